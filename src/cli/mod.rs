@@ -1,0 +1,201 @@
+//! The command line (DESIGN.md's CLI contract). Arguments are parsed and checked here, then
+//! handed to the library's pure cores; `main.rs` only sets up logging and reports errors.
+
+mod bench;
+mod plan;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use crate::geometry::Vec3;
+use crate::planner::{Algorithm, VertexMode};
+
+/// Command-line interface of `skylane`.
+#[derive(Debug, Parser)]
+#[command(
+    name = "skylane",
+    version,
+    about = "UAV flight companion: Grossberg-network 3-D path planning and MPC tracking over MAVLink"
+)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Plan an obstacle-free path offline and print it.
+    Plan(PlanArgs),
+    /// Measure planner performance and path quality on seeded random cities (JSON).
+    Bench(BenchArgs),
+    /// Write a seeded random city as a world file (for tests and experiments).
+    RandomCity(RandomCityArgs),
+}
+
+/// `skylane random-city` arguments.
+#[derive(Debug, clap::Args)]
+pub struct RandomCityArgs {
+    /// Seed; the same seed gives the same city.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Number of buildings (the side grows with it: 100 buildings per 2 km x 2 km).
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub buildings: u32,
+    /// Output file (YAML); standard output when absent.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `skylane plan` arguments.
+#[derive(Debug, clap::Args)]
+pub struct PlanArgs {
+    /// World file (YAML).
+    #[arg(long)]
+    pub world: PathBuf,
+    /// Start X,Y,Z in metres (x north, y east, z up).
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    pub from: Vec3,
+    /// Goal X,Y,Z in metres (x north, y east, z up).
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    pub to: Vec3,
+    /// Path algorithm.
+    #[arg(long, value_enum, default_value = "grossberg")]
+    pub algorithm: AlgorithmArg,
+    /// Vertex generation mode.
+    #[arg(long, value_enum, default_value = "sections")]
+    pub vertices: VerticesArg,
+    /// Spacing of edge points in `corners` mode (metres; 0 = corners only).
+    #[arg(long, default_value_t = 50.0)]
+    pub corner_spacing: f64,
+    /// Keep the algorithm's raw path (no shortcut pass).
+    #[arg(long)]
+    pub no_shortcut: bool,
+    /// Settle the network once, for the start, instead of again at every vertex of the walk.
+    #[arg(long)]
+    pub no_receding: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write a top and side view as SVG.
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
+}
+
+/// `skylane bench` arguments.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Print JSON (the only format; kept for the CLI contract).
+    #[arg(long)]
+    pub json: bool,
+    /// Fewer repetitions, for a smoke run.
+    #[arg(long)]
+    pub quick: bool,
+    /// Seed of the random cities.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// `--algorithm` values.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum AlgorithmArg {
+    /// The paper's Grossberg network.
+    Grossberg,
+    /// Shortest path on the same graph.
+    Dijkstra,
+}
+
+/// `--vertices` values.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum VerticesArg {
+    /// The paper's two section planes.
+    Sections,
+    /// Corners and edge points.
+    Corners,
+}
+
+impl From<AlgorithmArg> for Algorithm {
+    fn from(a: AlgorithmArg) -> Self {
+        match a {
+            AlgorithmArg::Grossberg => Algorithm::Grossberg,
+            AlgorithmArg::Dijkstra => Algorithm::Dijkstra,
+        }
+    }
+}
+
+impl From<VerticesArg> for VertexMode {
+    fn from(v: VerticesArg) -> Self {
+        match v {
+            VerticesArg::Sections => VertexMode::Sections,
+            VerticesArg::Corners => VertexMode::Corners,
+        }
+    }
+}
+
+/// Parses `X,Y,Z` (three finite numbers, metres).
+pub fn parse_point(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!(
+            "'{s}' is not X,Y,Z (three comma-separated numbers)"
+        ));
+    }
+    let mut v = [0.0; 3];
+    for (k, p) in parts.iter().enumerate() {
+        v[k] = p
+            .parse::<f64>()
+            .map_err(|_| format!("'{p}' in '{s}' is not a number"))?;
+        if !v[k].is_finite() {
+            return Err(format!("'{p}' in '{s}' is not a finite number"));
+        }
+    }
+    Ok(Vec3::new(v[0], v[1], v[2]))
+}
+
+/// Runs the parsed command.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Plan(args) => plan::run(&args),
+        Command::Bench(args) => bench::run(&args),
+        Command::RandomCity(args) => {
+            let spec = crate::world::RandomCity::with_density(args.buildings as usize);
+            let world = crate::world::random_city(args.seed, &spec);
+            let text = format!(
+                "# Random city: seed {}, {} buildings in {:.0} m x {:.0} m (skylane random-city)\n{}",
+                args.seed,
+                world.obstacles.len(),
+                spec.extent,
+                spec.extent,
+                world.to_yaml()
+            );
+            match &args.out {
+                Some(path) => std::fs::write(path, text)
+                    .map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", path.display()))?,
+                None => print!("{text}"),
+            }
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_points() {
+        assert_eq!(parse_point("1,-2.5, 3").unwrap(), Vec3::new(1.0, -2.5, 3.0));
+        assert!(parse_point("1,2").unwrap_err().contains("X,Y,Z"));
+        assert!(parse_point("1,2,nan").unwrap_err().contains("finite"));
+        assert!(parse_point("1,2,inf").is_err());
+        assert!(parse_point("1,b,3").unwrap_err().contains("'b'"));
+    }
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+    }
+}

@@ -1,0 +1,11 @@
+//! skylane: a real-time flight-companion daemon. Plans obstacle-free 3-D paths through a city
+//! with a Grossberg neural network on a visibility graph, and flies them with MPC over MAVLink.
+//!
+//! Pure cores: [`geometry`], [`world`], [`planner`]. The command line lives in [`cli`].
+
+pub mod bench;
+pub mod cli;
+pub mod geometry;
+pub mod planner;
+pub mod plot;
+pub mod world;

@@ -1,0 +1,236 @@
+//! The Grossberg shunting network of the paper (eq. 2–3), one neuron per roadmap vertex:
+//!
+//! `dx_i/dt = -A x_i + (B - x_i) (E_i + Σ_j w_ij x_j)`, `w_ij = mu / d_ij` over visibility
+//! edges, `E_i = D / max(d_per,i, eps)` plus `E2` at the goal, where `d_per,i` is the distance
+//! of vertex i from the line through start and goal.
+//!
+//! The steady state solves `x_i = B S_i / (A + S_i)` with `S_i = E_i + Σ_j w_ij x_j`; it is
+//! reached by Gauss–Seidel sweeps of that fixed point (a contraction while Σ_j w_ij < A/B).
+//! The start is where the vehicle is, not a candidate: it has no neuron (activity 0).
+//! With `D > 0` every activity is at least `B E_min / (A + E_min)`, far above f64's range
+//! limits, so nothing underflows however many hops the goal is away.
+
+use super::visibility::{GOAL, Roadmap, START};
+use crate::geometry::Vec3;
+
+/// Network parameters; the defaults are the paper's.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetworkParams {
+    /// Passive decay rate A.
+    pub a: f64,
+    /// Upper bound of activity B.
+    pub b: f64,
+    /// Gain D of the closeness-to-line excitation E1.
+    pub d: f64,
+    /// Lateral weight scale mu (w_ij = mu / d_ij).
+    pub mu: f64,
+    /// Goal excitation E2.
+    pub e2: f64,
+    /// Floor on d_per in E1 (metres).
+    pub d_per_min: f64,
+    /// Relative change per sweep at which the network counts as settled.
+    pub tolerance: f64,
+    /// Sweep limit.
+    pub max_iterations: usize,
+}
+
+impl Default for NetworkParams {
+    fn default() -> Self {
+        NetworkParams {
+            a: 10.0,
+            b: 1.0,
+            d: 0.05,
+            mu: 0.1,
+            e2: 100.0,
+            d_per_min: 1.0,
+            tolerance: 1e-12,
+            max_iterations: 500,
+        }
+    }
+}
+
+impl NetworkParams {
+    /// Checks that every parameter is finite and in its range; names the first that is not.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("a", self.a),
+            ("b", self.b),
+            ("d", self.d),
+            ("mu", self.mu),
+            ("e2", self.e2),
+            ("d_per_min", self.d_per_min),
+            ("tolerance", self.tolerance),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!(
+                    "network.{name} is {v}; it must be a finite number > 0"
+                ));
+            }
+        }
+        if self.max_iterations == 0 || self.max_iterations > 100_000 {
+            return Err("network.max_iterations must be in 1..=100000".into());
+        }
+        Ok(())
+    }
+}
+
+/// Settled activities.
+#[derive(Debug, Clone)]
+pub struct Activity {
+    /// Activity per roadmap node (0 for the start and for dead nodes).
+    pub x: Vec<f64>,
+    /// Sweeps done.
+    pub iterations: usize,
+    /// Largest relative change in the last sweep.
+    pub residual: f64,
+}
+
+/// External input E_i of every node, with `d_per` measured from the line through the UAV's
+/// position `uav` and the goal.
+pub fn excitation(map: &Roadmap, p: &NetworkParams, uav: &Vec3) -> Vec<f64> {
+    let pts = map.points();
+    let t = pts[GOAL];
+    (0..pts.len())
+        .map(|i| {
+            if i == START || !map.is_alive(i) {
+                return 0.0;
+            }
+            let e1 = p.d / distance_to_line(&pts[i], uav, &t).max(p.d_per_min);
+            if i == GOAL { e1 + p.e2 } else { e1 }
+        })
+        .collect()
+}
+
+/// Runs the network to steady state for the UAV at the start, from rest.
+pub fn settle(map: &Roadmap, p: &NetworkParams) -> Activity {
+    let mut x = vec![0.0; map.points().len()];
+    let (iterations, residual) = settle_into(map, p, &map.points()[START], &mut x);
+    Activity {
+        x,
+        iterations,
+        residual,
+    }
+}
+
+/// Runs the network to steady state for the UAV at `uav`, starting from the activities in `x`
+/// (a warm start after a move); returns the sweeps done and the last relative change.
+pub fn settle_into(map: &Roadmap, p: &NetworkParams, uav: &Vec3, x: &mut [f64]) -> (usize, f64) {
+    let e = excitation(map, p, uav);
+    let mut residual = f64::INFINITY;
+    let mut iterations = 0;
+    while iterations < p.max_iterations && residual > p.tolerance {
+        iterations += 1;
+        residual = 0.0;
+        for i in 0..e.len() {
+            if i == START || !map.is_alive(i) {
+                continue;
+            }
+            let s = total_input(map, p, &e, x, i);
+            let new = p.b * s / (p.a + s);
+            let change = (new - x[i]).abs() / new.max(f64::MIN_POSITIVE);
+            residual = residual.max(change);
+            x[i] = new;
+        }
+    }
+    (iterations, residual)
+}
+
+/// `S_i = E_i + Σ_j w_ij x_j`.
+fn total_input(map: &Roadmap, p: &NetworkParams, e: &[f64], x: &[f64], i: usize) -> f64 {
+    let lateral: f64 = map
+        .neighbours(i)
+        .iter()
+        .map(|edge| p.mu / edge.len.max(p.d_per_min) * x[edge.to as usize])
+        .sum();
+    e[i] + lateral
+}
+
+/// Right-hand side of eq. 2 at `x` for node `i` (0 at steady state).
+pub fn rate(map: &Roadmap, p: &NetworkParams, uav: &Vec3, x: &[f64], i: usize) -> f64 {
+    let e = excitation(map, p, uav);
+    let s = total_input(map, p, &e, x, i);
+    -p.a * x[i] + (p.b - x[i]) * s
+}
+
+/// Distance from `p` to the line through `s` and `t` (to `s` when they coincide).
+pub fn distance_to_line(p: &Vec3, s: &Vec3, t: &Vec3) -> f64 {
+    let d = t - s;
+    let len = d.norm();
+    if len < 1e-9 {
+        return (p - s).norm();
+    }
+    (p - s).cross(&d).norm() / len
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::index::BoxIndex;
+    use crate::planner::vertices::VertexMode;
+    use crate::planner::visibility::VertexSpec;
+    use crate::world::{RandomCity, random_city};
+
+    fn city_map() -> Roadmap {
+        let w = random_city(21, &RandomCity::with_density(40));
+        let idx = BoxIndex::new(w.buffered());
+        let spec = VertexSpec {
+            mode: VertexMode::Corners,
+            spacing: 0.0,
+            bound: f64::INFINITY,
+        };
+        Roadmap::build(
+            &idx,
+            Vec3::new(-20.0, -20.0, 25.0),
+            Vec3::new(1200.0, 1250.0, 20.0),
+            spec,
+        )
+    }
+
+    #[test]
+    fn settled_activities_satisfy_the_fixed_point() {
+        let map = city_map();
+        let p = NetworkParams::default();
+        let act = settle(&map, &p);
+        assert!(act.residual <= p.tolerance, "residual {}", act.residual);
+        assert!(act.iterations < p.max_iterations);
+        for i in 1..map.points().len() {
+            let r = rate(&map, &p, &map.points()[START], &act.x, i);
+            // |dx/dt| relative to the size of the terms in eq. 2
+            assert!(
+                r.abs() <= 1e-9 * (p.a * act.x[i]).max(1e-12),
+                "node {i}: rate {r}"
+            );
+            assert!(act.x[i] > 0.0 && act.x[i] < p.b);
+        }
+    }
+
+    #[test]
+    fn the_goal_is_the_most_active_neuron() {
+        let map = city_map();
+        let act = settle(&map, &NetworkParams::default());
+        let best = (0..act.x.len())
+            .max_by(|&a, &b| act.x[a].total_cmp(&act.x[b]))
+            .unwrap();
+        assert_eq!(best, GOAL);
+        assert_eq!(act.x[START], 0.0);
+    }
+
+    #[test]
+    fn validate_names_the_bad_parameter() {
+        let p = NetworkParams {
+            mu: f64::NAN,
+            ..Default::default()
+        };
+        assert!(p.validate().unwrap_err().contains("network.mu"));
+        assert!(NetworkParams::default().validate().is_ok());
+    }
+
+    #[test]
+    fn line_distance() {
+        let (s, t) = (Vec3::zeros(), Vec3::new(10.0, 0.0, 0.0));
+        assert!((distance_to_line(&Vec3::new(3.0, 4.0, 0.0), &s, &t) - 4.0).abs() < 1e-12);
+        assert!((distance_to_line(&Vec3::new(3.0, 4.0, 0.0), &s, &s) - 5.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,258 @@
+//! A uniform 2-D grid over the buffered boxes' footprints, walked cell by cell along a segment
+//! (Amanatides–Woo), so that a visibility test costs the boxes near the segment, not all of
+//! them. Each cell also keeps the highest box top in it: a segment above that is skipped.
+//!
+//! Invariant: `segment_free` answers exactly what testing every box with
+//! [`segment_hits_box`] plus the ground test would; the grid only skips boxes that cannot hit.
+
+use crate::geometry::{Aabb, Segment, TOL, Vec3, segment_below_ground};
+
+/// Boxes plus the grid over them.
+#[derive(Debug, Clone)]
+pub struct BoxIndex {
+    boxes: Vec<Aabb>,
+    origin: (f64, f64),
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    cells: Vec<Vec<u32>>,
+    top: Vec<f64>,
+}
+
+const MAX_CELLS_PER_AXIS: usize = 512;
+
+impl BoxIndex {
+    /// Indexes `boxes` (already buffered).
+    pub fn new(boxes: Vec<Aabb>) -> Self {
+        let mut idx = BoxIndex {
+            boxes: Vec::new(),
+            origin: (0.0, 0.0),
+            cell: 1.0,
+            nx: 1,
+            ny: 1,
+            cells: vec![Vec::new()],
+            top: vec![f64::NEG_INFINITY],
+        };
+        if boxes.is_empty() {
+            return idx;
+        }
+        let (mut lo, mut hi) = (boxes[0].min, boxes[0].max);
+        for b in &boxes {
+            lo = lo.inf(&b.min);
+            hi = hi.sup(&b.max);
+        }
+        let (w, h) = ((hi.x - lo.x).max(1.0), (hi.y - lo.y).max(1.0));
+        // About two cells per box, but never below the typical footprint size.
+        let mean_side = boxes
+            .iter()
+            .map(|b| ((b.max.x - b.min.x) + (b.max.y - b.min.y)) * 0.5)
+            .sum::<f64>()
+            / boxes.len() as f64;
+        let by_count = (w * h / (2.0 * boxes.len() as f64)).sqrt();
+        let cell = by_count
+            .max(mean_side)
+            .max(w.max(h) / MAX_CELLS_PER_AXIS as f64);
+        idx.origin = (lo.x, lo.y);
+        idx.cell = cell;
+        idx.nx = ((w / cell).ceil() as usize).max(1);
+        idx.ny = ((h / cell).ceil() as usize).max(1);
+        idx.cells = vec![Vec::new(); idx.nx * idx.ny];
+        idx.top = vec![f64::NEG_INFINITY; idx.nx * idx.ny];
+        for b in boxes {
+            idx.insert(b);
+        }
+        idx
+    }
+
+    /// The indexed boxes.
+    pub fn boxes(&self) -> &[Aabb] {
+        &self.boxes
+    }
+
+    /// Adds one box. A box outside the grid's area is clamped into the border cells' lists so
+    /// that lookups stay exact (the walk clamps the same way).
+    pub fn insert(&mut self, b: Aabb) -> usize {
+        let id = self.boxes.len();
+        self.boxes.push(b);
+        let (i0, j0) = self.cell_of(b.min.x, b.min.y);
+        let (i1, j1) = self.cell_of(b.max.x, b.max.y);
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let c = j * self.nx + i;
+                self.cells[c].push(id as u32);
+                self.top[c] = self.top[c].max(b.max.z);
+            }
+        }
+        id
+    }
+
+    /// True when any indexed box's interior contains `p`.
+    pub fn point_blocked(&self, p: &Vec3) -> bool {
+        let (i, j) = self.cell_of(p.x, p.y);
+        self.cells[j * self.nx + i]
+            .iter()
+            .any(|&k| self.boxes[k as usize].contains_interior(p))
+    }
+
+    /// True when the segment stays above ground and outside every box interior.
+    pub fn segment_free(&self, a: &Vec3, b: &Vec3) -> bool {
+        if segment_below_ground(a, b) {
+            return false;
+        }
+        let seg = Segment::new(a, b);
+        let mut free = true;
+        self.walk(a, b, |ids| {
+            free = !ids.iter().any(|&k| seg.hits(&self.boxes[k as usize]));
+            free
+        });
+        free
+    }
+
+    fn cell_of(&self, x: f64, y: f64) -> (usize, usize) {
+        let f = |v: f64, o: f64, n: usize| -> usize {
+            let c = ((v - o) / self.cell).floor();
+            if c.is_nan() || c < 0.0 {
+                0
+            } else {
+                (c as usize).min(n - 1)
+            }
+        };
+        (f(x, self.origin.0, self.nx), f(y, self.origin.1, self.ny))
+    }
+
+    /// Calls `visit` with the box ids of each cell the segment's footprint crosses, skipping
+    /// cells whose tallest box is below the segment there; stops when `visit` returns false.
+    fn walk(&self, a: &Vec3, b: &Vec3, mut visit: impl FnMut(&[u32]) -> bool) {
+        let d = b - a;
+        let (mut i, mut j) = self.cell_of(a.x, a.y);
+        let (ie, je) = self.cell_of(b.x, b.y);
+        let step = |dv: f64| if dv > 0.0 { 1i64 } else { -1 };
+        let (si, sj) = (step(d.x), step(d.y));
+        // Parameter t at which the walk crosses the next vertical cell boundary in x and in y.
+        let next_t = |pos: f64, dir: f64, idx: usize, o: f64| -> f64 {
+            if dir == 0.0 {
+                return f64::INFINITY;
+            }
+            let edge = o + (idx as f64 + if dir > 0.0 { 1.0 } else { 0.0 }) * self.cell;
+            ((edge - pos) / dir).max(0.0)
+        };
+        let mut tx = next_t(a.x, d.x, i, self.origin.0);
+        let mut ty = next_t(a.y, d.y, j, self.origin.1);
+        let dtx = if d.x == 0.0 {
+            f64::INFINITY
+        } else {
+            self.cell / d.x.abs()
+        };
+        let dty = if d.y == 0.0 {
+            f64::INFINITY
+        } else {
+            self.cell / d.y.abs()
+        };
+        let mut t_in = 0.0f64;
+        loop {
+            let t_out = tx.min(ty).min(1.0);
+            let c = j * self.nx + i;
+            let z_low = (a.z + d.z * t_in).min(a.z + d.z * t_out);
+            if z_low < self.top[c] - TOL && !self.cells[c].is_empty() && !visit(&self.cells[c]) {
+                return;
+            }
+            if (i, j) == (ie, je) || t_out >= 1.0 {
+                return;
+            }
+            // Clamped border cells: stop stepping once the walk would leave the grid.
+            if tx < ty {
+                let ni = i as i64 + si;
+                if ni < 0 || ni >= self.nx as i64 {
+                    tx = f64::INFINITY;
+                    if ty.is_infinite() {
+                        return;
+                    }
+                    continue;
+                }
+                i = ni as usize;
+                t_in = tx;
+                tx += dtx;
+            } else {
+                let nj = j as i64 + sj;
+                if nj < 0 || nj >= self.ny as i64 {
+                    ty = f64::INFINITY;
+                    if tx.is_infinite() {
+                        return;
+                    }
+                    continue;
+                }
+                j = nj as usize;
+                t_in = ty;
+                ty += dty;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::segment_hits_box;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn brute(boxes: &[Aabb], a: &Vec3, b: &Vec3) -> bool {
+        !segment_below_ground(a, b) && !boxes.iter().any(|x| segment_hits_box(a, b, x))
+    }
+
+    #[test]
+    fn grid_agrees_with_brute_force_on_random_segments() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let boxes: Vec<Aabb> = (0..120)
+            .map(|_| {
+                let (x, y) = (rng.gen_range(0.0..1500.0), rng.gen_range(0.0..1500.0));
+                let (w, h) = (rng.gen_range(10.0..150.0), rng.gen_range(10.0..150.0));
+                let z0 = if rng.gen_bool(0.2) {
+                    rng.gen_range(0.0..50.0)
+                } else {
+                    0.0
+                };
+                Aabb::from_row([x, y, z0, x + w, y + h, z0 + rng.gen_range(5.0..200.0)])
+            })
+            .collect();
+        let idx = BoxIndex::new(boxes.clone());
+        let mut disagreements = 0;
+        for n in 0..20_000 {
+            let mut p = || {
+                Vec3::new(
+                    rng.gen_range(-300.0..1800.0),
+                    rng.gen_range(-300.0..1800.0),
+                    rng.gen_range(0.0..250.0),
+                )
+            };
+            let a = p();
+            // Some axis-parallel and vertical segments too.
+            let b = match n % 4 {
+                0 => Vec3::new(a.x, rng.gen_range(-300.0..1800.0), a.z),
+                1 => Vec3::new(a.x, a.y, rng.gen_range(0.0..250.0)),
+                _ => p(),
+            };
+            if idx.segment_free(&a, &b) != brute(&boxes, &a, &b) {
+                disagreements += 1;
+            }
+        }
+        assert_eq!(disagreements, 0);
+    }
+
+    #[test]
+    fn empty_index_only_checks_the_ground() {
+        let idx = BoxIndex::new(Vec::new());
+        assert!(idx.segment_free(&Vec3::new(0., 0., 1.), &Vec3::new(5., 5., 1.)));
+        assert!(!idx.segment_free(&Vec3::new(0., 0., -1.), &Vec3::new(5., 5., 1.)));
+    }
+
+    #[test]
+    fn inserted_boxes_are_found() {
+        let mut idx = BoxIndex::new(vec![Aabb::from_row([0., 0., 0., 10., 10., 10.])]);
+        let (a, b) = (Vec3::new(40., -5., 5.), Vec3::new(40., 60., 5.));
+        assert!(idx.segment_free(&a, &b));
+        idx.insert(Aabb::from_row([30., 20., 0., 50., 30., 20.]));
+        assert!(!idx.segment_free(&a, &b));
+        assert!(idx.point_blocked(&Vec3::new(40., 25., 5.)));
+    }
+}

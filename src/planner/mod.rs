@@ -1,0 +1,322 @@
+//! The upper layer: obstacle-free 3-D paths through a city of buffered boxes, by the
+//! Grossberg network on a visibility graph (the paper's section II.A), with A*/Dijkstra on the
+//! same graph as the reference and fallback. Pure: no I/O, no clock.
+
+pub mod grossberg;
+pub mod index;
+pub mod path;
+pub mod search;
+pub mod vertices;
+pub mod visibility;
+
+pub use grossberg::NetworkParams;
+pub use index::BoxIndex;
+pub use vertices::VertexMode;
+
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::Vec3;
+use crate::world::World;
+use visibility::{Roadmap, VertexSpec};
+
+/// After this many bounded roadmaps the next one is built without a bound.
+const MAX_BOUNDED_ROADMAPS: usize = 4;
+
+/// Which algorithm picks the path on the roadmap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algorithm {
+    /// The paper's network and greedy walk.
+    Grossberg,
+    /// Shortest path on the same graph (A*, equal to Dijkstra).
+    Dijkstra,
+}
+
+/// Planner settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    /// Path algorithm.
+    pub algorithm: Algorithm,
+    /// Vertex mode.
+    pub vertices: VertexMode,
+    /// Spacing of edge points in `corners` mode (metres; 0 = corners only).
+    pub corner_spacing: f64,
+    /// Apply the shortcut (string-pulling) pass.
+    pub shortcut: bool,
+    /// Regenerate the activities at every vertex of the walk (E1 from the line through the
+    /// vehicle's new position and the goal); off = settle once, for the start.
+    pub receding: bool,
+    /// Prefer neighbours closer to the goal than the current vertex in the walk (see
+    /// [`path::greedy_walk`]); off = the bare highest-activity rule.
+    pub progress: bool,
+    /// Network parameters.
+    pub network: NetworkParams,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig {
+            algorithm: Algorithm::Grossberg,
+            vertices: VertexMode::Sections,
+            corner_spacing: 50.0,
+            shortcut: true,
+            receding: true,
+            progress: true,
+            network: NetworkParams::default(),
+        }
+    }
+}
+
+impl PlannerConfig {
+    /// Checks the ranges; the message names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        let s = self.corner_spacing;
+        if !s.is_finite() || !(s == 0.0 || (1.0..=10_000.0).contains(&s)) {
+            return Err(format!(
+                "corner_spacing is {s}; it must be 0 or in 1..=10000 m"
+            ));
+        }
+        self.network.validate()
+    }
+}
+
+/// Why no plan was made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// A coordinate is NaN or infinite, or absurdly large.
+    #[error("{what} {p:?} is not a finite position within ±1e6 m")]
+    NotFinite {
+        /// "start" or "goal".
+        what: &'static str,
+        /// The value.
+        p: [f64; 3],
+    },
+    /// Below z = 0.
+    #[error("{what} [{}, {}, {}] is below the ground (z must be >= 0)", p[0], p[1], p[2])]
+    BelowGround {
+        /// "start" or "goal".
+        what: &'static str,
+        /// The value.
+        p: [f64; 3],
+    },
+    /// Inside the buffer zone of a building.
+    #[error("{what} [{}, {}, {}] is inside the buffer zone of {building}", p[0], p[1], p[2])]
+    InsideBuilding {
+        /// "start" or "goal".
+        what: &'static str,
+        /// The value.
+        p: [f64; 3],
+        /// Which building.
+        building: String,
+    },
+    /// No path exists on the full roadmap.
+    #[error("no obstacle-free path from the start to the goal [{}, {}, {}]", goal[0], goal[1], goal[2])]
+    Unreachable {
+        /// The goal.
+        goal: [f64; 3],
+    },
+}
+
+/// Counters of one planning run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct PlanStats {
+    /// Live roadmap nodes (start and goal included) of the final roadmap.
+    pub vertices: usize,
+    /// Undirected visibility edges of the final roadmap.
+    pub edges: usize,
+    /// Network sweeps to steady state (0 for Dijkstra).
+    pub iterations: usize,
+    /// Largest relative change in the network's last sweep.
+    pub residual: f64,
+    /// The greedy walk got stuck and Dijkstra finished the plan.
+    pub fallback: bool,
+    /// `sections` vertices could not connect start and goal; `corners` were used.
+    pub vertex_fallback: bool,
+    /// Roadmaps built (the ellipsoid bound grows until a path fits).
+    pub roadmaps: usize,
+}
+
+/// A planned path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Waypoints, first = start, last = goal (after the shortcut pass if enabled).
+    pub path: Vec<Vec3>,
+    /// The algorithm's own path before the shortcut pass.
+    pub raw_path: Vec<Vec3>,
+    /// Length of `path` (metres).
+    pub length: f64,
+    /// The final roadmap's vertices (start and goal excluded), for figures.
+    pub roadmap_vertices: Vec<Vec3>,
+    /// Counters.
+    pub stats: PlanStats,
+}
+
+/// A world prepared for planning: buffered boxes in a spatial index.
+#[derive(Debug, Clone)]
+pub struct Planner {
+    index: BoxIndex,
+    world: World,
+    config: PlannerConfig,
+}
+
+impl Planner {
+    /// Prepares `world` for planning with `config` (validated by the caller).
+    pub fn new(world: World, config: PlannerConfig) -> Self {
+        Planner {
+            index: BoxIndex::new(world.buffered()),
+            world,
+            config,
+        }
+    }
+
+    /// The world planned in.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The spatial index of buffered boxes.
+    pub fn index(&self) -> &BoxIndex {
+        &self.index
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &PlannerConfig {
+        &self.config
+    }
+
+    /// Checks that `p` is a place the vehicle may be: finite, above ground, outside buffers.
+    pub fn check_point(&self, what: &'static str, p: &Vec3) -> Result<(), PlanError> {
+        let a = [p.x, p.y, p.z];
+        if !a
+            .iter()
+            .all(|c| c.is_finite() && c.abs() <= crate::world::MAX_COORD)
+        {
+            return Err(PlanError::NotFinite { what, p: a });
+        }
+        if p.z < 0.0 {
+            return Err(PlanError::BelowGround { what, p: a });
+        }
+        if let Some(i) = self
+            .index
+            .boxes()
+            .iter()
+            .position(|b| b.contains_interior(p))
+        {
+            let building = self.world.label(i);
+            return Err(PlanError::InsideBuilding {
+                what,
+                p: a,
+                building,
+            });
+        }
+        Ok(())
+    }
+
+    /// True when the segment is above ground and clear of every buffered building.
+    pub fn segment_free(&self, a: &Vec3, b: &Vec3) -> bool {
+        self.index.segment_free(a, b)
+    }
+
+    /// Plans from `start` to `goal`.
+    pub fn plan(&self, start: Vec3, goal: Vec3) -> Result<Plan, PlanError> {
+        self.check_point("start", &start)?;
+        self.check_point("goal", &goal)?;
+        let mut stats = PlanStats::default();
+        let first = self.plan_with(self.config.vertices, start, goal, &mut stats);
+        let (seq, roadmap_vertices) = match first {
+            Some(found) => found,
+            None if self.config.vertices == VertexMode::Sections => {
+                stats.vertex_fallback = true;
+                self.plan_with(VertexMode::Corners, start, goal, &mut stats)
+                    .ok_or(PlanError::Unreachable {
+                        goal: [goal.x, goal.y, goal.z],
+                    })?
+            }
+            None => {
+                return Err(PlanError::Unreachable {
+                    goal: [goal.x, goal.y, goal.z],
+                });
+            }
+        };
+        let raw_path = seq;
+        let path = if self.config.shortcut {
+            path::shortcut(&raw_path, &self.index)
+        } else {
+            raw_path.clone()
+        };
+        Ok(Plan {
+            length: path::polyline_length(&path),
+            roadmap_vertices,
+            path,
+            raw_path,
+            stats,
+        })
+    }
+
+    /// Plans on roadmaps of `mode` with a growing ellipsoid bound; `None` when even the full
+    /// roadmap has no path.
+    fn plan_with(
+        &self,
+        mode: VertexMode,
+        s: Vec3,
+        t: Vec3,
+        stats: &mut PlanStats,
+    ) -> Option<(Vec<Vec3>, Vec<Vec3>)> {
+        let direct = (t - s).norm();
+        let mut bound = direct + (0.1 * direct).max(4.0 * self.world.buffer + 100.0);
+        loop {
+            let spec = VertexSpec {
+                mode,
+                spacing: self.config.corner_spacing,
+                bound,
+            };
+            let map = Roadmap::build(&self.index, s, t, spec);
+            stats.roadmaps += 1;
+            // Dijkstra's answer is exact only if it fits the bound; the network's walk is a
+            // heuristic either way, so its first path stands.
+            let exact = self.config.algorithm == Algorithm::Dijkstra;
+            match self.pick(&map, stats) {
+                Some((seq, len)) if len <= bound || map.excluded == 0 || !exact => {
+                    stats.vertices = map.node_count();
+                    stats.edges = map.edge_count();
+                    let pts = map.points();
+                    let vertices = (2..pts.len()).filter(|&i| map.is_alive(i)).map(|i| pts[i]);
+                    return Some((seq.iter().map(|&i| pts[i]).collect(), vertices.collect()));
+                }
+                // The path is longer than the bound: a better one may use left-out vertices,
+                // and every vertex of a path of length L lies inside the bound L.
+                Some((_, len)) => bound = len * (1.0 + 1e-9),
+                None if map.excluded == 0 => return None,
+                None => bound *= 2.0,
+            }
+            if stats.roadmaps >= MAX_BOUNDED_ROADMAPS {
+                bound = f64::INFINITY;
+            }
+        }
+    }
+
+    /// Runs the configured algorithm on one roadmap: the node sequence and its length.
+    fn pick(&self, map: &Roadmap, stats: &mut PlanStats) -> Option<(Vec<usize>, f64)> {
+        match self.config.algorithm {
+            Algorithm::Dijkstra => search::shortest_path(map),
+            Algorithm::Grossberg => {
+                let cfg = &self.config;
+                let walk = path::network_walk(map, &cfg.network, cfg.receding, cfg.progress);
+                stats.iterations = walk.iterations;
+                stats.residual = walk.residual;
+                match walk.seq {
+                    Some(seq) => {
+                        let pts: Vec<Vec3> = seq.iter().map(|&i| map.points()[i]).collect();
+                        Some((seq, path::polyline_length(&pts)))
+                    }
+                    None => {
+                        let found = search::shortest_path(map);
+                        stats.fallback = found.is_some();
+                        found
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,147 @@
+//! Turning activities into a path: the greedy walk of the paper (move to the unvisited visible
+//! vertex of highest activity until the goal) and the shortcut pass.
+
+use super::grossberg::{NetworkParams, settle_into};
+use super::index::BoxIndex;
+use super::visibility::{GOAL, Roadmap, START};
+use crate::geometry::Vec3;
+
+/// Result of the network's walk.
+#[derive(Debug, Clone)]
+pub struct Walk {
+    /// Node sequence from start to goal; `None` when the walk got stuck.
+    pub seq: Option<Vec<usize>>,
+    /// Network sweeps, summed over every settle.
+    pub iterations: usize,
+    /// Largest final residual of any settle.
+    pub residual: f64,
+}
+
+/// The paper's walk: settle the network, move to the unvisited visible vertex of highest
+/// activity, and repeat until the goal. With `receding`, the activities are regenerated at each
+/// vertex with E1 measured from the line through the UAV's new position and the goal (the
+/// paper: "activities are generated every instant"), warm-started from the previous state;
+/// without it the network settles once, for the start.
+pub fn network_walk(map: &Roadmap, p: &NetworkParams, receding: bool, progress: bool) -> Walk {
+    let mut x = vec![0.0; map.points().len()];
+    let (mut iterations, mut residual) = settle_into(map, p, &map.points()[START], &mut x);
+    let seq = greedy_walk(map, &x, progress, |at, x| {
+        if receding {
+            let (it, r) = settle_into(map, p, &map.points()[at], x);
+            iterations += it;
+            residual = residual.max(r);
+        }
+    });
+    Walk {
+        seq,
+        iterations,
+        residual,
+    }
+}
+
+/// Walks from the start to the most active unvisited neighbour until the goal; `moved` may
+/// update the activities after each move. With `progress`, the candidates are first the
+/// neighbours closer to the goal than the current vertex (the places "where the UAV can be at
+/// next step"), and only if there are none every unvisited neighbour. `None` when the walk
+/// gets stuck (every visible vertex already visited).
+pub fn greedy_walk(
+    map: &Roadmap,
+    activity: &[f64],
+    progress: bool,
+    mut moved: impl FnMut(usize, &mut Vec<f64>),
+) -> Option<Vec<usize>> {
+    let n = map.points().len();
+    let mut visited = vec![false; n];
+    let mut seq = vec![START];
+    let mut activity = activity.to_vec();
+    visited[START] = true;
+    let mut at = START;
+    while at != GOAL {
+        let pts = map.points();
+        let goal = pts[GOAL];
+        let here = (pts[at] - goal).norm();
+        let best = |forward: bool| {
+            map.neighbours(at)
+                .iter()
+                .filter(|e| !visited[e.to as usize])
+                .filter(|e| !forward || (pts[e.to as usize] - goal).norm() < here)
+                .max_by(|a, b| {
+                    activity[a.to as usize]
+                        .total_cmp(&activity[b.to as usize])
+                        .then(b.len.total_cmp(&a.len))
+                })
+        };
+        let next = if progress {
+            best(true).or_else(|| best(false))?
+        } else {
+            best(false)?
+        };
+        at = next.to as usize;
+        visited[at] = true;
+        seq.push(at);
+        if at != GOAL {
+            moved(at, &mut activity);
+        }
+    }
+    Some(seq)
+}
+
+/// String pulling: from each kept point jump to the farthest later point it can see. Keeps the
+/// first and last point; never lengthens the path; every new segment is checked free.
+pub fn shortcut(path: &[Vec3], index: &BoxIndex) -> Vec<Vec3> {
+    let Some(&first) = path.first() else {
+        return Vec::new();
+    };
+    let mut out = vec![first];
+    let mut i = 0;
+    while i + 1 < path.len() {
+        let j = ((i + 1)..path.len())
+            .rev()
+            .find(|&j| j == i + 1 || index.segment_free(&path[i], &path[j]))
+            .unwrap_or(i + 1);
+        out.push(path[j]);
+        i = j;
+    }
+    out
+}
+
+/// Total length of a polyline.
+pub fn polyline_length(path: &[Vec3]) -> f64 {
+    path.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Aabb;
+
+    #[test]
+    fn shortcut_drops_vertices_whose_neighbours_see_each_other() {
+        let idx = BoxIndex::new(vec![Aabb::from_row([40., -10., 0., 60., 10., 50.])]);
+        let p = [
+            Vec3::new(0., 0., 10.),
+            Vec3::new(10., 30., 10.),
+            Vec3::new(30., 20., 10.),
+            Vec3::new(70., 20., 10.),
+            Vec3::new(100., 0., 10.),
+        ];
+        let s = shortcut(&p, &idx);
+        assert_eq!(s.first(), p.first());
+        assert_eq!(s.last(), p.last());
+        assert!(s.len() < p.len());
+        assert!(polyline_length(&s) <= polyline_length(&p));
+        assert!(s.windows(2).all(|w| idx.segment_free(&w[0], &w[1])));
+    }
+
+    #[test]
+    fn shortcut_keeps_a_path_with_no_shortcut() {
+        let idx = BoxIndex::new(vec![Aabb::from_row([40., -10., 0., 60., 10., 50.])]);
+        let p = [
+            Vec3::new(0., 0., 10.),
+            Vec3::new(39.999, -10.001, 10.),
+            Vec3::new(60.001, -10.001, 10.),
+            Vec3::new(100., 0., 10.),
+        ];
+        assert_eq!(shortcut(&p, &idx), p.to_vec());
+    }
+}

@@ -1,0 +1,231 @@
+//! The visibility graph ("roadmap"): start, goal and the candidate vertices, joined where the
+//! straight segment between them is free. Node 0 is the start, node 1 the goal.
+//!
+//! A roadmap may be limited to an ellipsoid `|S-v| + |v-T| <= bound`: a path of length L only
+//! visits vertices inside the ellipsoid of size L, so shortest paths shorter than the bound are
+//! exactly those of the unlimited graph. Adding a building later updates only what it touches:
+//! its own vertices, the vertices it swallows and the edges it cuts.
+
+use super::index::BoxIndex;
+use super::vertices::{SectionPlanes, VertexMode, box_vertices};
+use crate::geometry::{Aabb, Vec3, segment_hits_box};
+
+/// Node index of the start.
+pub const START: usize = 0;
+/// Node index of the goal.
+pub const GOAL: usize = 1;
+
+/// One directed half of an undirected visibility edge.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Edge {
+    /// The node it leads to.
+    pub to: u32,
+    /// Euclidean length (metres).
+    pub len: f64,
+}
+
+/// How the roadmap's vertices are made.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VertexSpec {
+    /// Sections (the paper) or corners.
+    pub mode: VertexMode,
+    /// Edge-point spacing for `corners` (metres; 0 = corners only).
+    pub spacing: f64,
+    /// Ellipsoid bound on `|S-v| + |v-T|` (metres; infinity = none).
+    pub bound: f64,
+}
+
+/// The visibility graph for one start and goal.
+#[derive(Debug, Clone)]
+pub struct Roadmap {
+    points: Vec<Vec3>,
+    alive: Vec<bool>,
+    adj: Vec<Vec<Edge>>,
+    spec: VertexSpec,
+    planes: SectionPlanes,
+    /// Vertices that the bound left out (0 means the roadmap is complete).
+    pub excluded: usize,
+}
+
+impl Roadmap {
+    /// Builds the roadmap for `start` and `goal` among the boxes of `index`.
+    pub fn build(index: &BoxIndex, start: Vec3, goal: Vec3, spec: VertexSpec) -> Self {
+        let mut r = Roadmap {
+            points: vec![start, goal],
+            alive: vec![true, true],
+            adj: vec![Vec::new(), Vec::new()],
+            spec,
+            planes: SectionPlanes::new(&start, &goal),
+            excluded: 0,
+        };
+        for b in index.boxes() {
+            r.add_vertices_of(index, b);
+        }
+        let n = r.points.len();
+        for i in 0..n {
+            for j in (i + 1)..n {
+                r.try_edge(index, i, j);
+            }
+        }
+        r
+    }
+
+    /// Adds building `b` (buffered) to `index` and updates the roadmap in place: vertices it
+    /// swallows die, edges through it go, its own vertices join with their edges.
+    pub fn add_box(&mut self, index: &mut BoxIndex, b: Aabb) {
+        index.insert(b);
+        for i in 2..self.points.len() {
+            if self.alive[i] && b.contains_interior(&self.points[i]) {
+                self.kill(i);
+            }
+        }
+        let points = &self.points;
+        for (i, edges) in self.adj.iter_mut().enumerate() {
+            edges.retain(|e| !segment_hits_box(&points[i], &points[e.to as usize], &b));
+        }
+        let first_new = self.points.len();
+        self.add_vertices_of(index, &b);
+        for i in first_new..self.points.len() {
+            for j in 0..i {
+                if self.alive[j] {
+                    self.try_edge(index, j, i);
+                }
+            }
+        }
+    }
+
+    /// All node positions (dead ones included; see [`Roadmap::is_alive`]).
+    pub fn points(&self) -> &[Vec3] {
+        &self.points
+    }
+
+    /// Whether node `i` is part of the graph.
+    pub fn is_alive(&self, i: usize) -> bool {
+        self.alive[i]
+    }
+
+    /// The edges leaving node `i`.
+    pub fn neighbours(&self, i: usize) -> &[Edge] {
+        &self.adj[i]
+    }
+
+    /// Number of live nodes, start and goal included.
+    pub fn node_count(&self) -> usize {
+        self.alive.iter().filter(|&&a| a).count()
+    }
+
+    /// Number of undirected edges.
+    pub fn edge_count(&self) -> usize {
+        self.adj.iter().map(Vec::len).sum::<usize>() / 2
+    }
+
+    /// Whether nodes `i` and `j` see each other.
+    pub fn has_edge(&self, i: usize, j: usize) -> bool {
+        self.adj[i].iter().any(|e| e.to as usize == j)
+    }
+
+    fn add_vertices_of(&mut self, index: &BoxIndex, b: &Aabb) {
+        let (s, t) = (self.points[START], self.points[GOAL]);
+        for v in box_vertices(b, self.spec.mode, &self.planes, self.spec.spacing) {
+            if index.point_blocked(&v) {
+                continue;
+            }
+            if (s - v).norm() + (v - t).norm() > self.spec.bound {
+                self.excluded += 1;
+                continue;
+            }
+            self.points.push(v);
+            self.alive.push(true);
+            self.adj.push(Vec::new());
+        }
+    }
+
+    fn try_edge(&mut self, index: &BoxIndex, i: usize, j: usize) {
+        let (a, b) = (self.points[i], self.points[j]);
+        if index.segment_free(&a, &b) {
+            let len = (a - b).norm();
+            self.adj[i].push(Edge { to: j as u32, len });
+            self.adj[j].push(Edge { to: i as u32, len });
+        }
+    }
+
+    fn kill(&mut self, i: usize) {
+        self.alive[i] = false;
+        for e in std::mem::take(&mut self.adj[i]) {
+            self.adj[e.to as usize].retain(|x| x.to as usize != i);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{RandomCity, random_city};
+
+    fn spec(mode: VertexMode) -> VertexSpec {
+        VertexSpec {
+            mode,
+            spacing: 40.0,
+            bound: f64::INFINITY,
+        }
+    }
+
+    fn edge_set(r: &Roadmap) -> Vec<(String, String)> {
+        let key = |p: &Vec3| format!("{:.6},{:.6},{:.6}", p.x, p.y, p.z);
+        let mut v: Vec<_> = (0..r.points().len())
+            .flat_map(|i| r.neighbours(i).iter().map(move |e| (i, e.to as usize)))
+            .map(|(i, j)| (key(&r.points()[i]), key(&r.points()[j])))
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn adding_a_building_matches_a_full_rebuild() {
+        for mode in [VertexMode::Sections, VertexMode::Corners] {
+            let world = random_city(5, &RandomCity::with_density(30));
+            let mut boxes = world.buffered();
+            let extra = boxes.pop().unwrap();
+            let (s, t) = (
+                Vec3::new(-50.0, -50.0, 30.0),
+                Vec3::new(1200.0, 1150.0, 40.0),
+            );
+            let mut index = BoxIndex::new(boxes.clone());
+            let mut r = Roadmap::build(&index, s, t, spec(mode));
+            r.add_box(&mut index, extra);
+            boxes.push(extra);
+            let full = Roadmap::build(&BoxIndex::new(boxes), s, t, spec(mode));
+            assert_eq!(r.node_count(), full.node_count(), "{mode:?}");
+            assert_eq!(edge_set(&r), edge_set(&full), "{mode:?}");
+        }
+    }
+
+    #[test]
+    fn a_building_on_the_line_cuts_the_direct_edge() {
+        let (s, t) = (Vec3::new(0.0, 0.0, 20.0), Vec3::new(1000.0, 0.0, 20.0));
+        let mut index = BoxIndex::new(Vec::new());
+        let mut r = Roadmap::build(&index, s, t, spec(VertexMode::Sections));
+        assert!(r.has_edge(START, GOAL));
+        r.add_box(
+            &mut index,
+            Aabb::from_row([400.0, -50.0, 0.0, 500.0, 50.0, 80.0]),
+        );
+        assert!(!r.has_edge(START, GOAL));
+        assert_eq!(r.node_count(), 2 + 6);
+    }
+
+    #[test]
+    fn the_bound_leaves_out_far_vertices() {
+        let world = random_city(9, &RandomCity::with_density(60));
+        let index = BoxIndex::new(world.buffered());
+        let (s, t) = (Vec3::new(0.0, 0.0, 30.0), Vec3::new(500.0, 500.0, 30.0));
+        let mut sp = spec(VertexMode::Corners);
+        sp.bound = 900.0;
+        let r = Roadmap::build(&index, s, t, sp);
+        assert!(r.excluded > 0);
+        for i in 2..r.points().len() {
+            let p = r.points()[i];
+            assert!((s - p).norm() + (p - t).norm() <= 900.0);
+        }
+    }
+}

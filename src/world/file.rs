@@ -1,0 +1,247 @@
+//! Reading and validating world files. serde_yaml stays behind this file (it is archived
+//! upstream; swapping it is a change to this file only).
+
+use std::path::Path;
+
+use serde::Deserialize;
+use serde_yaml::Value;
+
+use super::{MAX_COORD, Obstacle, World};
+use crate::geometry::Aabb;
+
+/// What can be wrong with a world file; every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    /// The file could not be read.
+    #[error("cannot read world file '{path}': {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// Not YAML, or not the world file's shape (unknown key, wrong type).
+    #[error("world file '{path}': {message}")]
+    Syntax {
+        /// The file.
+        path: String,
+        /// What serde_yaml said, with line and column.
+        message: String,
+    },
+    /// Well-formed but out of range.
+    #[error("world file '{path}': {key}: {message}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// The key path, e.g. `obstacles[3]`.
+        key: String,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WorldFile {
+    buffer: f64,
+    #[serde(default)]
+    obstacles: Vec<Value>,
+    #[serde(default)]
+    no_fly_zones: Vec<Value>,
+}
+
+impl World {
+    /// Loads and validates a world file.
+    pub fn load(path: &Path) -> Result<World, WorldError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| WorldError::Io {
+            path: name.clone(),
+            source,
+        })?;
+        World::from_yaml(&text, &name)
+    }
+
+    /// Parses and validates world YAML; `source` names it in errors.
+    pub fn from_yaml(text: &str, source: &str) -> Result<World, WorldError> {
+        let raw: WorldFile = serde_yaml::from_str(text).map_err(|e| WorldError::Syntax {
+            path: source.to_string(),
+            message: e.to_string(),
+        })?;
+        let invalid = |key: String, message: String| WorldError::Invalid {
+            path: source.to_string(),
+            key,
+            message,
+        };
+        if !raw.buffer.is_finite() || !(0.0..=1000.0).contains(&raw.buffer) {
+            return Err(invalid(
+                "buffer".into(),
+                format!("{} is not a distance in 0..=1000 m", raw.buffer),
+            ));
+        }
+        let rows = |list: &[Value], key: &str| -> Result<Vec<Obstacle>, WorldError> {
+            list.iter()
+                .enumerate()
+                .map(|(i, v)| parse_row(v).map_err(|m| invalid(format!("{key}[{i}]"), m)))
+                .collect()
+        };
+        Ok(World {
+            buffer: raw.buffer,
+            obstacles: rows(&raw.obstacles, "obstacles")?,
+            no_fly_zones: rows(&raw.no_fly_zones, "no_fly_zones")?,
+        })
+    }
+
+    /// The world as YAML in the file format (row form, names kept).
+    pub fn to_yaml(&self) -> String {
+        let row = |o: &Obstacle| {
+            let b = o.bounds.to_row().map(|x| format!("{x}")).join(", ");
+            match &o.name {
+                Some(n) => format!("  - {{name: {n:?}, box: [{b}]}}\n"),
+                None => format!("  - [{b}]\n"),
+            }
+        };
+        let mut s = format!("buffer: {}\nobstacles:\n", self.buffer);
+        self.obstacles.iter().for_each(|o| s.push_str(&row(o)));
+        s.push_str("no_fly_zones:");
+        if self.no_fly_zones.is_empty() {
+            s.push_str(" []\n");
+        } else {
+            s.push('\n');
+            self.no_fly_zones.iter().for_each(|o| s.push_str(&row(o)));
+        }
+        s
+    }
+}
+
+const ROW_FORM: &str = "[xmin, ymin, zmin, xmax, ymax, zmax] or {name, box: [...]}";
+
+fn parse_row(v: &Value) -> Result<Obstacle, String> {
+    match v {
+        Value::Sequence(_) => Ok(Obstacle {
+            name: None,
+            bounds: parse_box(v)?,
+        }),
+        Value::Mapping(m) => {
+            let mut name = None;
+            let mut bounds = None;
+            for (k, val) in m {
+                match k.as_str() {
+                    Some("name") => match val.as_str() {
+                        Some(s) => name = Some(s.to_string()),
+                        None => return Err("name must be a string".into()),
+                    },
+                    Some("box") => bounds = Some(parse_box(val)?),
+                    _ => return Err(format!("unknown key {k:?}; expected {ROW_FORM}")),
+                }
+            }
+            let bounds = bounds.ok_or_else(|| format!("missing 'box'; expected {ROW_FORM}"))?;
+            Ok(Obstacle { name, bounds })
+        }
+        _ => Err(format!("expected {ROW_FORM}")),
+    }
+}
+
+fn parse_box(v: &Value) -> Result<Aabb, String> {
+    let Some(seq) = v.as_sequence() else {
+        return Err(format!("expected {ROW_FORM}"));
+    };
+    if seq.len() != 6 {
+        return Err(format!("expected 6 numbers {ROW_FORM}, got {}", seq.len()));
+    }
+    let mut r = [0.0; 6];
+    for (k, x) in seq.iter().enumerate() {
+        r[k] = x
+            .as_f64()
+            .ok_or_else(|| format!("value {} is not a number", k + 1))?;
+        if !r[k].is_finite() || r[k].abs() > MAX_COORD {
+            return Err(format!(
+                "value {} is {}; coordinates must be finite and within ±{MAX_COORD} m",
+                k + 1,
+                r[k]
+            ));
+        }
+    }
+    const AXES: [&str; 3] = ["x", "y", "z"];
+    for k in 0..3 {
+        if r[k] >= r[k + 3] {
+            return Err(format!(
+                "{a}min {} is not less than {a}max {}",
+                r[k],
+                r[k + 3],
+                a = AXES[k]
+            ));
+        }
+    }
+    if r[2] < 0.0 {
+        return Err(format!("zmin {} is below the ground (z >= 0)", r[2]));
+    }
+    Ok(Aabb::from_row(r))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(text: &str) -> String {
+        World::from_yaml(text, "w.yaml").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn reads_both_row_forms() {
+        let w = World::from_yaml(
+            "buffer: 20\nobstacles:\n  - [500, 400, 0, 900, 900, 300]\n  - {name: tower, box: [1200, 1300, 0, 1600, 1800, 400]}\n",
+            "w.yaml",
+        )
+        .unwrap();
+        assert_eq!(w.obstacles.len(), 2);
+        assert_eq!(w.obstacles[1].name.as_deref(), Some("tower"));
+        assert_eq!(
+            w.obstacles[0].bounds.to_row(),
+            [500., 400., 0., 900., 900., 300.]
+        );
+        assert!(w.no_fly_zones.is_empty());
+    }
+
+    #[test]
+    fn round_trips_through_to_yaml() {
+        let w = World::from_yaml(
+            "buffer: 5\nobstacles:\n  - [0, 0, 0, 1, 1, 1]\n  - {name: a, box: [2, 2, 0, 3, 3, 3]}\nno_fly_zones:\n  - [9, 9, 0, 10, 10, 100]\n",
+            "w.yaml",
+        )
+        .unwrap();
+        assert_eq!(World::from_yaml(&w.to_yaml(), "again").unwrap(), w);
+    }
+
+    #[test]
+    fn rejects_unknown_keys() {
+        assert!(err("buffer: 1\nobstacle: []\n").contains("unknown field `obstacle`"));
+        assert!(
+            err("buffer: 1\nobstacles:\n  - {name: a, bx: [0,0,0,1,1,1]}\n")
+                .contains("obstacles[0]")
+        );
+    }
+
+    #[test]
+    fn rejects_nan_and_inverted_boxes() {
+        let e = err("buffer: 1\nobstacles:\n  - [0, 0, 0, 1, 1, 1]\n  - [0, 0, 0, .nan, 1, 1]\n");
+        assert!(e.contains("obstacles[1]") && e.contains("NaN"), "{e}");
+        let e = err("buffer: 1\nobstacles:\n  - [5, 0, 0, 1, 1, 1]\n");
+        assert!(e.contains("xmin 5 is not less than xmax 1"), "{e}");
+        let e = err("buffer: 1\nobstacles:\n  - [0, 0, -3, 1, 1, 1]\n");
+        assert!(e.contains("below the ground"), "{e}");
+    }
+
+    #[test]
+    fn rejects_bad_buffer_and_short_rows() {
+        assert!(err("buffer: -1\n").contains("buffer"));
+        assert!(err("buffer: .inf\n").contains("buffer"));
+        assert!(err("buffer: 1\nobstacles:\n  - [0, 0, 0, 1, 1]\n").contains("got 5"));
+        assert!(err("buffer: 1\nobstacles:\n  - [0, 0, 0, 1, 1, x]\n").contains("not a number"));
+    }
+
+    #[test]
+    fn rejects_malformed_yaml() {
+        assert!(err("buffer: [1\n").starts_with("world file 'w.yaml':"));
+        assert!(err("").contains("w.yaml"));
+    }
+}

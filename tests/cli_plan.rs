@@ -1,0 +1,164 @@
+//! `skylane plan` from the outside: JSON output on good input, one clear error line and a
+//! non-zero exit on every kind of bad input.
+
+use std::process::{Command, Output};
+
+fn skylane(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_skylane"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the skylane binary runs")
+}
+
+fn plan_json(world: &str, from: &str, to: &str, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "plan", "--world", world, "--from", from, "--to", to, "--json",
+    ];
+    args.extend_from_slice(extra);
+    let out = skylane(&args);
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+/// Runs a command that must fail; returns its single stderr line.
+fn one_error_line(args: &[&str]) -> String {
+    let out = skylane(args);
+    assert!(!out.status.success(), "{args:?} should fail");
+    let err = String::from_utf8_lossy(&out.stderr).trim_end().to_string();
+    assert_eq!(err.lines().count(), 1, "{args:?}: not one line:\n{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+#[test]
+fn plan_json_has_the_contract_fields() {
+    let v = plan_json("config/worlds/paper.yaml", "0,0,60", "1000,1000,100", &[]);
+    for key in [
+        "path",
+        "length_m",
+        "collision_free",
+        "vertices",
+        "edges",
+        "iterations",
+        "fallback",
+        "plan_time_us",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let path = v["path"].as_array().unwrap();
+    assert_eq!(path.first().unwrap(), &serde_json::json!([0.0, 0.0, 60.0]));
+    assert_eq!(
+        path.last().unwrap(),
+        &serde_json::json!([1000.0, 1000.0, 100.0])
+    );
+    assert_eq!(v["collision_free"], true);
+    assert!(v["iterations"].as_u64().unwrap() > 0);
+    assert!(
+        path.len() > 2,
+        "the paper scenario blocks the straight line"
+    );
+}
+
+#[test]
+fn both_algorithms_and_vertex_modes_run() {
+    for alg in ["grossberg", "dijkstra"] {
+        for mode in ["sections", "corners"] {
+            let v = plan_json(
+                "config/worlds/city.yaml",
+                "20,20,40",
+                "1980,1980,60",
+                &["--algorithm", alg, "--vertices", mode],
+            );
+            assert_eq!(v["collision_free"], true, "{alg}/{mode}");
+            assert_eq!(v["vertex_mode"], mode);
+        }
+    }
+}
+
+#[test]
+fn no_shortcut_keeps_the_raw_network_path() {
+    let raw = plan_json(
+        "config/worlds/city.yaml",
+        "20,20,40",
+        "1980,1980,60",
+        &["--no-shortcut"],
+    );
+    let cut = plan_json("config/worlds/city.yaml", "20,20,40", "1980,1980,60", &[]);
+    assert_eq!(raw["path"], raw["raw_path"]);
+    assert!(cut["length_m"].as_f64().unwrap() <= raw["length_m"].as_f64().unwrap() + 1e-9);
+}
+
+#[test]
+fn bad_world_files_get_one_clear_line() {
+    let cases = [
+        ("malformed.yaml", "malformed.yaml"),
+        ("unknown_key.yaml", "unknown field `buildings`"),
+        ("nan.yaml", "obstacles[1]"),
+        ("inverted.yaml", "zmin 80 is not less than zmax 20"),
+        ("negative_buffer.yaml", "buffer"),
+        ("below_ground.yaml", "below the ground"),
+    ];
+    for (file, expect) in cases {
+        let path = format!("tests/data/bad/{file}");
+        let err = one_error_line(&[
+            "plan", "--world", &path, "--from", "0,0,10", "--to", "50,50,10",
+        ]);
+        assert!(err.starts_with("error: world file"), "{err}");
+        assert!(err.contains(expect), "{file}: {err}");
+    }
+    let err = one_error_line(&[
+        "plan",
+        "--world",
+        "no/such.yaml",
+        "--from",
+        "0,0,10",
+        "--to",
+        "5,5,5",
+    ]);
+    assert!(
+        err.contains("cannot read world file 'no/such.yaml'"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_start_and_goal_get_one_clear_line() {
+    let w = "config/worlds/single.yaml";
+    let err = one_error_line(&[
+        "plan", "--world", w, "--from", "300,0,30", "--to", "600,0,30",
+    ]);
+    assert!(
+        err.contains("start") && err.contains("inside the buffer zone of obstacles[0] (block)"),
+        "{err}"
+    );
+    let err = one_error_line(&["plan", "--world", w, "--from", "0,0,30", "--to", "600,0,-1"]);
+    assert!(
+        err.contains("goal") && err.contains("below the ground"),
+        "{err}"
+    );
+    let err = one_error_line(&[
+        "plan", "--world", w, "--from", "0,0,nan", "--to", "600,0,30",
+    ]);
+    assert!(err.contains("--from") && err.contains("finite"), "{err}");
+    let err = one_error_line(&["plan", "--world", w, "--from", "0,0", "--to", "600,0,30"]);
+    assert!(err.contains("X,Y,Z"), "{err}");
+}
+
+#[test]
+fn an_unreachable_goal_gets_one_clear_line() {
+    let err = one_error_line(&[
+        "plan",
+        "--world",
+        "tests/data/sealed.yaml",
+        "--from",
+        "0,0,10",
+        "--to",
+        "100,100,10",
+    ]);
+    assert!(err.contains("no obstacle-free path"), "{err}");
+}

@@ -1,0 +1,3 @@
+buffer: 10
+obstacles:
+  - [0, 0, 0, 10, 10

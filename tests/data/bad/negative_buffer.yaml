@@ -1,0 +1,2 @@
+buffer: -5
+obstacles: []

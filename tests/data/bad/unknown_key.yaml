@@ -1,0 +1,3 @@
+buffer: 10
+obstacles: []
+buildings: []
