@@ -162,3 +162,83 @@ fn an_unreachable_goal_gets_one_clear_line() {
     ]);
     assert!(err.contains("no obstacle-free path"), "{err}");
 }
+
+#[test]
+fn the_documented_config_file_is_valid_and_is_the_default() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/skylane.yaml"))
+        .unwrap();
+    let cfg = skylane::config::Config::from_yaml(&text, "config/skylane.yaml").unwrap();
+    assert_eq!(cfg, skylane::config::Config::default());
+}
+
+#[test]
+fn simulate_writes_a_trajectory_that_follows_the_double_integrator() {
+    let dir = std::env::temp_dir().join(format!("skylane-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("flight.json");
+    let svg = dir.join("flight.svg");
+    let out = skylane(&[
+        "simulate",
+        "--world",
+        "config/worlds/paper.yaml",
+        "--from",
+        "0,0,60",
+        "--to",
+        "1000,1000,100",
+        "--profile",
+        "fixed-wing",
+        "--json",
+        json.to_str().unwrap(),
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let traj = v["trajectory"].as_array().unwrap();
+    let dt = v["dt"].as_f64().unwrap();
+    let vec = |x: &serde_json::Value| -> [f64; 3] {
+        [
+            x[0].as_f64().unwrap(),
+            x[1].as_f64().unwrap(),
+            x[2].as_f64().unwrap(),
+        ]
+    };
+    for w in traj.windows(2) {
+        let (v0, a0, v1) = (vec(&w[0]["vel"]), vec(&w[0]["acc"]), vec(&w[1]["vel"]));
+        for k in 0..3 {
+            assert!((v0[k] + a0[k] * dt - v1[k]).abs() < 1e-9);
+        }
+        let speed = v0.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let acc = a0.iter().map(|c| c * c).sum::<f64>().sqrt();
+        assert!(speed <= 35.7 + 1e-6 && acc <= 4.9 + 1e-9);
+    }
+    assert!(v["summary"]["arrival_time_s"].as_f64().is_some());
+    assert_eq!(v["summary"]["collision"], false);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn simulate_rejects_a_bad_config_with_one_line() {
+    let dir = std::env::temp_dir().join(format!("skylane-cfg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("bad.yaml");
+    std::fs::write(&cfg, "mpc:\n  dt: 3\n").unwrap();
+    let err = one_error_line(&[
+        "simulate",
+        "--world",
+        "config/worlds/paper.yaml",
+        "--from",
+        "0,0,60",
+        "--to",
+        "1000,1000,100",
+        "--config",
+        cfg.to_str().unwrap(),
+    ]);
+    assert!(err.contains("mpc.dt is 3; allowed 0.01..=0.5"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

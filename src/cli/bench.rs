@@ -2,23 +2,41 @@
 
 use super::BenchArgs;
 use crate::bench;
+use crate::vehicle::Profile;
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
-    let (n100, n1000, nq) = if args.quick { (5, 1, 5) } else { (60, 12, 40) };
-    // Start and goal between 10 and 60 m: most buildings are 15-60 m tall (70 %), so routes
-    // mix flying over and around. "low": 5-15 m, below nearly every roof, mostly around.
-    let mid = (10.0, 60.0);
-    let low = (5.0, 15.0);
-    let city100 = bench::cases(args.seed, 100, n100, mid);
-    let city1000 = bench::cases(args.seed + 1, 1000, n1000, mid);
-    let out = serde_json::json!({
-        "plan_city100_us": bench::plan_times(&city100),
-        "plan_city1000_us": bench::plan_times(&city1000),
-        "plan_city1000_low_us": bench::plan_times(&bench::cases(args.seed + 4, 1000, n1000, low)),
-        "path_quality_city100": bench::quality(&bench::cases(args.seed + 2, 100, nq, mid)),
-        "path_quality_city100_low": bench::quality(&bench::cases(args.seed + 3, 100, nq, low)),
-        "planner": "grossberg/sections (defaults), index build included, one thread",
+    let ticks = if args.quick { 200 } else { 2000 };
+    let mpc = match &args.config {
+        Some(path) => crate::config::Config::load(path)?.mpc,
+        None => crate::mpc::MpcConfig::default(),
+    };
+    let fixed_wing = bench::mpc_ticks(Profile::fixed_wing(), &mpc, ticks);
+    let multicopter = bench::mpc_ticks(Profile::multicopter(), &mpc, ticks);
+    let mut out = serde_json::json!({
+        "mpc_tick_us": fixed_wing["tick_us"],
+        "mpc_unconstrained_us": fixed_wing["unconstrained_us"],
+        "mpc_clarabel_rebuild_us": fixed_wing["clarabel_rebuild_us"],
+        "mpc_fixed_wing": fixed_wing,
+        "mpc_multicopter": multicopter,
+        "mpc": "Hz=20, Hu=5, dt=0.1 s; mpc_* = fixed-wing (every cone: |a|, |v|, min speed, box) on the default city flight",
     });
+    if !args.mpc_only {
+        let (n100, n1000, nq) = if args.quick { (5, 1, 5) } else { (60, 12, 40) };
+        // Start and goal between 10 and 60 m: most buildings are 15-60 m tall (70 %), so
+        // routes mix flying over and around. "low": 5-15 m, below nearly every roof.
+        let (mid, low) = ((10.0, 60.0), (5.0, 15.0));
+        let s = args.seed;
+        out["plan_city100_us"] =
+            serde_json::json!(bench::plan_times(&bench::cases(s, 100, n100, mid)));
+        out["plan_city1000_us"] =
+            serde_json::json!(bench::plan_times(&bench::cases(s + 1, 1000, n1000, mid)));
+        out["plan_city1000_low_us"] =
+            serde_json::json!(bench::plan_times(&bench::cases(s + 4, 1000, n1000, low)));
+        out["path_quality_city100"] = bench::quality(&bench::cases(s + 2, 100, nq, mid));
+        out["path_quality_city100_low"] = bench::quality(&bench::cases(s + 3, 100, nq, low));
+        out["planner"] =
+            serde_json::json!("grossberg/sections (defaults), index build included, one thread");
+    }
     println!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())
 }

@@ -3,6 +3,7 @@
 
 mod bench;
 mod plan;
+mod simulate;
 
 use std::path::PathBuf;
 
@@ -29,6 +30,8 @@ pub struct Cli {
 pub enum Command {
     /// Plan an obstacle-free path offline and print it.
     Plan(PlanArgs),
+    /// Fly a plan in closed loop (planner + MPC + vehicle model, no MAVLink).
+    Simulate(SimulateArgs),
     /// Measure planner performance and path quality on seeded random cities (JSON).
     Bench(BenchArgs),
     /// Write a seeded random city as a world file (for tests and experiments).
@@ -84,6 +87,36 @@ pub struct PlanArgs {
     pub svg: Option<PathBuf>,
 }
 
+/// `skylane simulate` arguments.
+#[derive(Debug, clap::Args)]
+pub struct SimulateArgs {
+    /// World file (YAML); defaults to the config file's `world`.
+    #[arg(long)]
+    pub world: Option<PathBuf>,
+    /// Start X,Y,Z in metres (x north, y east, z up).
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    pub from: Vec3,
+    /// Goal X,Y,Z in metres.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    pub to: Vec3,
+    /// Vehicle profile (overrides the config file's).
+    #[arg(long, value_enum)]
+    pub profile: Option<crate::vehicle::ProfileKind>,
+    /// Initial velocity VX,VY,VZ in m/s (default: rest, or cruise along the first leg for a
+    /// fixed-wing).
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    pub initial_velocity: Option<Vec3>,
+    /// Config file (skylane.yaml: vehicle, planner and mpc sections).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Write the trajectory and summary as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the figures (path vs flight, position, speed and |a| against time) as SVG.
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
+}
+
 /// `skylane bench` arguments.
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
@@ -96,6 +129,12 @@ pub struct BenchArgs {
     /// Seed of the random cities.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Config file whose `mpc` section the controller benchmark uses.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Only the MPC figures (skip the planner benchmarks).
+    #[arg(long)]
+    pub mpc_only: bool,
 }
 
 /// `--algorithm` values.
@@ -158,6 +197,7 @@ pub fn parse_point(s: &str) -> Result<Vec3, String> {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Plan(args) => plan::run(&args),
+        Command::Simulate(args) => simulate::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::RandomCity(args) => {
             let spec = crate::world::RandomCity::with_density(args.buildings as usize);

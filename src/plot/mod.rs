@@ -1,5 +1,8 @@
 //! SVG figures (plotters' SVG backend).
 
+mod common;
 pub mod plan_svg;
+pub mod trajectory_svg;
 
 pub use plan_svg::{PlanFigure, write_plan_svg};
+pub use trajectory_svg::{TrajectoryFigure, write_trajectory_svg};

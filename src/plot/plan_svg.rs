@@ -3,29 +3,20 @@
 
 use std::path::Path;
 
-use plotters::coord::Shift;
-use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
+use super::common::{
+    Area, BUFFER, DrawErr, Drawn, PATH, box_key, boxes, buildings, chart, finish, finite, line_key,
+    map_chart, mesh, span,
+};
 use crate::geometry::{Aabb, Vec3};
 use crate::world::World;
 
 /// Figure size in pixels: a title line over two panels side by side.
 const SIZE: (u32, u32) = (1400, 680);
-/// Chart margin and label-area sizes in pixels (the top view's equal scale is derived from them).
-const MARGIN: u32 = 12;
-const X_LABELS: u32 = 45;
-const Y_LABELS: u32 = 65;
 /// Most samples taken along the path for the side view's building profile.
 const MAX_SAMPLES: f64 = 2000.0;
-const PATH: RGBColor = RGBColor(0, 90, 200);
-const BUFFER: RGBColor = RGBColor(230, 120, 0);
-
-type Area<'b> = DrawingArea<SVGBackend<'b>, Shift>;
-type Chart<'c, 'b> = ChartContext<'c, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-type DrawErr = DrawingAreaErrorKind<std::io::Error>;
-type Drawn = Result<(), DrawErr>;
 
 /// What a plan figure shows.
 pub struct PlanFigure<'a> {
@@ -55,73 +46,6 @@ pub fn write_plan_svg(out: &Path, fig: &PlanFigure) -> Result<(), String> {
     root.present().map_err(err)
 }
 
-fn finite(p: &&Vec3) -> bool {
-    p.iter().all(|c| c.is_finite())
-}
-
-/// The finite buildings as (raw, buffered) boxes, lowest first so taller ones are drawn on top.
-fn boxes(w: &World) -> Vec<(Aabb, Aabb)> {
-    let buffer = w.buffer.max(0.0); // NaN gives 0; an infinite buffer drops every box below
-    let mut v: Vec<(Aabb, Aabb)> = (w.obstacles.iter())
-        .map(|o| (o.bounds, o.bounds.grown(buffer)))
-        .filter(|(_, g)| finite(&&g.min) && finite(&&g.max))
-        .collect();
-    v.sort_by(|a, b| a.0.max.z.total_cmp(&b.0.max.z));
-    v
-}
-
-/// `[lo, hi]` of the finite `vals`, widened by `pad` of the extent (at least 1 m) on each side,
-/// so it is never empty or of zero width.
-fn span(vals: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
-    let (lo, hi) = vals
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-            (l.min(v), h.max(v))
-        });
-    let p = ((hi - lo) * pad).max(1.0);
-    if lo > hi || !p.is_finite() || !(lo - p).is_finite() || !(hi + p).is_finite() {
-        return (-1.0, 1.0);
-    }
-    (lo - p, hi + p)
-}
-
-fn chart<'c, 'b>(
-    area: &'c Area<'b>,
-    x: (f64, f64),
-    y: (f64, f64),
-) -> Result<Chart<'c, 'b>, DrawErr> {
-    ChartBuilder::on(area)
-        .margin(MARGIN)
-        .x_label_area_size(X_LABELS)
-        .y_label_area_size(Y_LABELS)
-        .build_cartesian_2d(x.0..x.1, y.0..y.1)
-}
-
-/// Draws the legend, then the start (green) and goal (red, smaller, so both show when they
-/// coincide) markers at the ends of `pts`, so the legend never hides them.
-fn finish<'c, 'b: 'c>(chart: &mut Chart<'c, 'b>, pts: &[(f64, f64)]) -> Drawn {
-    (chart.configure_series_labels())
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.5))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
-    let ends = [(pts.first(), 7, GREEN), (pts.last(), 5, RED)];
-    let ends = ends
-        .into_iter()
-        .filter_map(|(p, r, c)| p.map(|p| Circle::new(*p, r, c.filled())));
-    chart.draw_series(ends)?;
-    Ok(())
-}
-
-/// Legend keys: a short line, and a filled swatch.
-fn line_key(style: ShapeStyle) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
-    move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style)
-}
-
-fn box_key(color: RGBColor) -> impl Fn((i32, i32)) -> Rectangle<(i32, i32)> {
-    move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], color.filled())
-}
-
 /// East (y) across, north (x) up, the same metres per pixel on both axes.
 fn top_view(area: &Area, fig: &PlanFigure, boxes: &[(Aabb, Aabb)]) -> Drawn {
     let area = area.titled("top view", ("sans-serif", 18))?;
@@ -129,46 +53,8 @@ fn top_view(area: &Area, fig: &PlanFigure, boxes: &[(Aabb, Aabb)]) -> Drawn {
     let corners = || boxes.iter().flat_map(|(_, g)| [g.min, g.max]);
     let (e0, e1) = span(pts().map(|p| p.y).chain(corners().map(|c| c.y)), 0.05);
     let (n0, n1) = span(pts().map(|p| p.x).chain(corners().map(|c| c.x)), 0.05);
-    let (w, h) = area.dim_in_pixel(); // minus the layout `chart` uses: the plotting area
-    let pw = f64::from(w.saturating_sub(2 * MARGIN + Y_LABELS).max(1));
-    let ph = f64::from(h.saturating_sub(2 * MARGIN + X_LABELS).max(1));
-    let mpp = ((e1 - e0) / pw).max((n1 - n0) / ph);
-    let (ce, cn) = ((e0 + e1) / 2.0, (n0 + n1) / 2.0);
-    let (he, hn) = (mpp * pw / 2.0, mpp * ph / 2.0);
-    let mut chart = chart(&area, (ce - he, ce + he), (cn - hn, cn + hn))?;
-    (chart.configure_mesh())
-        .x_desc("east y [m]")
-        .y_desc("north x [m]")
-        .light_line_style(WHITE)
-        .draw()?;
-
-    let (z0, z1) = span(boxes.iter().map(|(b, _)| b.max.z), 0.0);
-    let shade = move |z: f64| {
-        let v = (215.0 - 165.0 * ((z - z0) / (z1 - z0)).clamp(0.0, 1.0)) as u8;
-        RGBColor(v, v, v.saturating_add(10))
-    };
-    let ring = |b: &Aabb| {
-        let (a, c) = (b.min, b.max);
-        vec![(a.y, a.x), (c.y, a.x), (c.y, c.x), (a.y, c.x), (a.y, a.x)]
-    };
-    if !boxes.is_empty() {
-        let fills = boxes.iter().map(|(b, _)| {
-            Rectangle::new(
-                [(b.min.y, b.min.x), (b.max.y, b.max.x)],
-                shade(b.max.z).filled(),
-            )
-        });
-        (chart.draw_series(fills)?)
-            .label("building (darker = taller)")
-            .legend(box_key(shade(z1)));
-        let style = BUFFER.stroke_width(1);
-        let outlines = boxes
-            .iter()
-            .map(|(_, g)| DashedPathElement::new(ring(g), 5, 3, style));
-        (chart.draw_series(outlines)?)
-            .label("buffer zone")
-            .legend(line_key(style));
-    }
+    let mut chart = map_chart(&area, (e0, e1), (n0, n1))?;
+    buildings(&mut chart, boxes)?;
     if fig.vertices.iter().any(|p| finite(&p)) {
         let dot = PATH.mix(0.35).filled();
         let dots = fig.vertices.iter().filter(finite);
@@ -190,7 +76,7 @@ fn top_view(area: &Area, fig: &PlanFigure, boxes: &[(Aabb, Aabb)]) -> Drawn {
     (chart.draw_series(LineSeries::new(path.iter().copied(), PATH.stroke_width(3)))?)
         .label("path (start green, goal red)")
         .legend(line_key(PATH.stroke_width(3)));
-    finish(&mut chart, &path)
+    finish(&mut chart, &path, SeriesLabelPosition::UpperRight)
 }
 
 /// Altitude against 3-D distance along the path, over the raw (filled) and buffered (line) building tops beneath it.
@@ -230,11 +116,7 @@ fn side_view(area: &Area, fig: &PlanFigure, boxes: &[(Aabb, Aabb)]) -> Drawn {
     let heights = samples.iter().map(|(_, (_, b))| *b);
     let y = span(path.iter().map(|p| p.z).chain(heights).chain([0.0]), 0.08);
     let mut chart = chart(&area, x, y)?;
-    (chart.configure_mesh())
-        .x_desc("distance along path [m]")
-        .y_desc("altitude z [m]")
-        .light_line_style(WHITE)
-        .draw()?;
+    mesh(&mut chart, "distance along path [m]", "altitude z [m]")?;
     if samples.iter().any(|(_, (_, b))| *b > 0.0) {
         let grey = RGBColor(170, 170, 175);
         let mut outline: Vec<(f64, f64)> = vec![(0.0, 0.0)];
@@ -253,7 +135,7 @@ fn side_view(area: &Area, fig: &PlanFigure, boxes: &[(Aabb, Aabb)]) -> Drawn {
     (chart.draw_series(line)?)
         .label("path altitude")
         .legend(line_key(PATH.stroke_width(3)));
-    finish(&mut chart, &profile)
+    finish(&mut chart, &profile, SeriesLabelPosition::UpperRight)
 }
 
 #[cfg(test)]

@@ -1,49 +1,15 @@
-//! Benchmarks behind `skylane bench`: planning time on seeded random cities and path quality
-//! of each algorithm/vertex mode against a near-optimal reference. Wall-clock measurement lives
-//! here, at the edge, never in the pure cores or in tests.
+//! Planner benchmarks: planning time on seeded random cities, path quality against a
+//! near-optimal reference.
 
 use std::time::Instant;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
 
+use super::{Summary, summarize};
 use crate::geometry::Vec3;
 use crate::planner::{Algorithm, Planner, PlannerConfig, VertexMode};
 use crate::world::{RandomCity, World, random_city};
-
-/// Median and 99th percentile of a sample (microseconds or a ratio).
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
-pub struct Summary {
-    /// 50th percentile.
-    pub median: f64,
-    /// 99th percentile (nearest rank).
-    pub p99: f64,
-    /// Largest value.
-    pub max: f64,
-    /// Sample size.
-    pub n: usize,
-}
-
-/// Summarises `v` (sorted in place); all zeros for an empty sample.
-pub fn summarize(v: &mut [f64]) -> Summary {
-    if v.is_empty() {
-        return Summary {
-            median: 0.0,
-            p99: 0.0,
-            max: 0.0,
-            n: 0,
-        };
-    }
-    v.sort_by(f64::total_cmp);
-    let rank = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1];
-    Summary {
-        median: rank(0.5),
-        p99: rank(0.99),
-        max: v[v.len() - 1],
-        n: v.len(),
-    }
-}
 
 /// One random planning problem: a city and a start/goal pair across it.
 pub struct Case {
@@ -156,14 +122,6 @@ pub fn quality(cases: &[Case]) -> serde_json::Value {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn summary_uses_nearest_rank() {
-        let mut v: Vec<f64> = (1..=100).rev().map(f64::from).collect();
-        let s = summarize(&mut v);
-        assert_eq!((s.median, s.p99, s.max, s.n), (50.0, 99.0, 100.0, 100));
-        assert_eq!(summarize(&mut []).n, 0);
-    }
 
     #[test]
     fn cases_are_reproducible_and_far_apart() {

@@ -1,0 +1,42 @@
+# skylane configuration. Every key is optional; the values shown are the defaults.
+# Units are SI (metres, seconds, m/s, m/s²). Frame: x north, y east, z up.
+# Validate with: skylane check-config FILE (coming with the daemon); `skylane simulate
+# --config FILE` and `skylane bench --config FILE` read it today.
+
+# World file (relative to this file). Default: none (give --world).
+# world: worlds/city.yaml
+
+vehicle:
+  profile: multicopter      # multicopter | fixed-wing (fixed-wing: v 17.8-35.7, a 4.9, cruise 30)
+  # Overrides of the profile's limits (unset = the profile's value):
+  # v_min: 0.0              # m/s, 0..=100; must be 0 for a multicopter, > 0 for a fixed-wing
+  # v_max: 15.0             # m/s, (0, 150]
+  # a_max: 5.0              # m/s², (0, 50]
+  # cruise: 8.0             # m/s, above v_min and at most v_max
+
+planner:
+  algorithm: grossberg      # grossberg | dijkstra
+  vertices: sections        # sections (the paper, 6 per building) | corners
+  corner_spacing: 50.0      # m between edge points in corners mode; 0 = corners only, else 1..=10000
+  shortcut: true            # string-pull the path
+  receding: true            # re-settle the network at every vertex of the walk
+  progress: true            # walk prefers neighbours closer to the goal
+  network:                  # Grossberg network, eq. 2-3 (all > 0)
+    a: 10.0                 # passive decay A
+    b: 1.0                  # activity bound B
+    d: 0.05                 # line-closeness gain D
+    mu: 0.1                 # lateral weight scale mu (w_ij = mu / d_ij)
+    e2: 100.0               # goal excitation E2
+    d_per_min: 1.0          # m, floor on d_per and d_ij
+    tolerance: 1.0e-12      # relative change per sweep counted as settled
+    max_iterations: 500     # sweeps per settle, 1..=100000
+
+mpc:
+  dt: 0.1                   # s, control period and model step, 0.01..=0.5
+  q_pos: 1.0                # weight on position error (per m²), 1e-6..=1e6
+  q_vel: 0.5                # weight on velocity error (per (m/s)²), 0..=1e6
+  r_du: 0.2                 # weight on control increments (per (m/s²)²), 1e-6..=1e6
+  du_max: 0.0               # m/s² per step and component; 0 = a_max
+  max_iter: 40              # solver iterations per tick, 1..=1000
+  tolerance: 1.0e-6         # solver gap/feasibility tolerance, 1e-12..=1e-2
+  time_limit_ms: 20.0       # solver time limit per tick, 0.05..=1000

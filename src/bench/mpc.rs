@@ -1,0 +1,77 @@
+//! MPC benchmarks: per-tick times of the controller in a closed-loop flight.
+
+use std::time::Instant;
+
+use super::summarize;
+use crate::geometry::Vec3;
+use crate::planner::PlannerConfig;
+use crate::world::World;
+
+/// Per-tick MPC timings (microseconds) over a closed-loop flight of `profile` through the
+/// default city: the full tick (reference + cost update + conic solve + limits), the
+/// unconstrained optimum alone, and a naive baseline that builds a fresh Clarabel solver
+/// every tick. Also the fallback count and mean solver iterations.
+pub fn mpc_ticks(
+    profile: crate::vehicle::Profile,
+    cfg: &crate::mpc::MpcConfig,
+    ticks: usize,
+) -> serde_json::Value {
+    use crate::mpc::{Horizon, Mpc};
+    use crate::sim::{Scenario, prepare};
+    use crate::vehicle::State;
+    let world = match World::from_yaml(crate::DEFAULT_CITY, "city.yaml") {
+        Ok(w) => w,
+        Err(e) => return serde_json::json!({"error": e.to_string()}),
+    };
+    let scenario = Scenario {
+        world,
+        start: Vec3::new(20.0, 20.0, 40.0),
+        goal: Vec3::new(1980.0, 1980.0, 60.0),
+        initial_velocity: None,
+    };
+    let plan = match prepare(&scenario, profile, &PlannerConfig::default()) {
+        Ok(p) => p,
+        Err(e) => return serde_json::json!({"error": e.to_string()}),
+    };
+    let (Ok(mut mpc), Ok(naive)) = (
+        Mpc::new(profile, cfg.clone()),
+        Mpc::new(profile, cfg.clone()),
+    ) else {
+        return serde_json::json!({"error": "mpc setup failed"});
+    };
+    let mut reference = plan.reference();
+    let mut state = State {
+        pos: scenario.start,
+        vel: plan.initial_velocity,
+    };
+    let mut horizon = Horizon::default();
+    let (mut full, mut unc, mut rebuild) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..ticks {
+        let t0 = Instant::now();
+        reference.horizon(&state, cfg.dt, &mut horizon);
+        let cmd = mpc.control(&state, &horizon);
+        full.push(t0.elapsed().as_secs_f64() * 1e6);
+        let t1 = Instant::now();
+        std::hint::black_box(mpc.unconstrained(&state, &horizon));
+        unc.push(t1.elapsed().as_secs_f64() * 1e6);
+        if k % 10 == 0 {
+            let t2 = Instant::now();
+            if let Ok(mut fresh) = Mpc::new(profile, cfg.clone()) {
+                fresh.reset(cmd.acc);
+                std::hint::black_box(fresh.control(&state, &horizon));
+            }
+            rebuild.push(t2.elapsed().as_secs_f64() * 1e6);
+            std::hint::black_box(naive.stats());
+        }
+        state = state.step(&cmd.acc, cfg.dt);
+    }
+    let stats = mpc.stats();
+    serde_json::json!({
+        "tick_us": summarize(&mut full),
+        "unconstrained_us": summarize(&mut unc),
+        "clarabel_rebuild_us": summarize(&mut rebuild),
+        "fallbacks": stats.fallbacks,
+        "mean_iterations": stats.iterations as f64 / stats.ticks.max(1) as f64,
+        "max_iterations": stats.max_iterations,
+    })
+}

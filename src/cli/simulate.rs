@@ -1,0 +1,106 @@
+//! `skylane simulate`: the closed loop without MAVLink; summary on stdout, trajectory as JSON.
+
+use anyhow::{Context, anyhow};
+use serde_json::json;
+
+use super::SimulateArgs;
+use crate::config::Config;
+use crate::geometry::Vec3;
+use crate::plot::{TrajectoryFigure, write_trajectory_svg};
+use crate::sim::{Scenario, prepare, simulate};
+use crate::world::World;
+
+pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
+    let mut config = match &args.config {
+        Some(path) => Config::load(path)?,
+        None => Config::default(),
+    };
+    if let Some(kind) = args.profile {
+        config.vehicle.profile = kind;
+        config.validate().map_err(|e| anyhow!("--profile: {e}"))?;
+    }
+    let world_path = args
+        .world
+        .clone()
+        .or_else(|| config.world.clone())
+        .ok_or_else(|| anyhow!("no world: give --world FILE or set `world` in the config file"))?;
+    let world = World::load(&world_path)?;
+    if let Some(v) = args.initial_velocity {
+        if v.norm() > 200.0 {
+            return Err(anyhow!(
+                "--initial-velocity: {:.1} m/s is not a plausible speed",
+                v.norm()
+            ));
+        }
+    }
+    let scenario = Scenario {
+        world,
+        start: args.from,
+        goal: args.to,
+        initial_velocity: args.initial_velocity,
+    };
+    let profile = config.vehicle.resolve();
+    let plan = prepare(&scenario, profile, &config.planner)?;
+    let flight = simulate(plan, &scenario, &config.mpc)?;
+    let s = &flight.summary;
+    match s.arrival_time_s {
+        Some(t) => println!("arrived after {t:.1} s"),
+        None => println!("did NOT reach the goal"),
+    }
+    println!(
+        "path {:.1} m, flown {:.1} m; min clearance {:.1} m (buffer {:.1} m), min altitude {:.1} m",
+        s.path_length_m, s.flown_length_m, s.min_clearance_m, s.planning_buffer_m, s.min_altitude_m
+    );
+    println!(
+        "speed {:.2}..{:.2} m/s (limits {}..{}), max |a| {:.2} m/s² (limit {}); solver fallbacks {} of {} ticks; collision: {}",
+        s.speed_range[0],
+        s.speed_range[1],
+        profile.v_min,
+        profile.v_max,
+        s.max_acc,
+        profile.a_max,
+        s.solver_failures,
+        s.ticks,
+        s.collision
+    );
+    if let Some(path) = &args.json {
+        let row = |p: &Vec3| [p.x, p.y, p.z];
+        let trajectory: Vec<_> = flight
+            .samples
+            .iter()
+            .map(|m| json!({"t": m.t, "pos": row(&m.pos), "vel": row(&m.vel), "acc": row(&m.acc)}))
+            .collect();
+        let out = json!({
+            "trajectory": trajectory,
+            "summary": s,
+            "plan": {"path": flight.plan.plan.path.iter().map(row).collect::<Vec<_>>(), "length_m": flight.plan.plan.length},
+            "profile": profile,
+            "dt": config.mpc.dt,
+            "loiter": flight.plan.loiter.map(|l| json!({"center": row(&l.center), "radius_m": l.radius, "speed": l.speed})),
+        });
+        std::fs::write(path, serde_json::to_string(&out)?)
+            .with_context(|| format!("cannot write --json {}", path.display()))?;
+    }
+    if let Some(svg) = &args.svg {
+        let title = format!(
+            "{:?}: {:.0} m path, flown {:.0} m",
+            profile.kind, s.path_length_m, s.flown_length_m
+        );
+        let fig = TrajectoryFigure {
+            world: &scenario.world,
+            plan: &flight.plan.plan.path,
+            samples: &flight.samples,
+            profile: &profile,
+            title: &title,
+        };
+        write_trajectory_svg(svg, &fig).map_err(anyhow::Error::msg)?;
+    }
+    if s.arrival_time_s.is_none() || s.collision {
+        return Err(anyhow!(
+            "the simulated flight failed (arrived: {}, collision: {})",
+            s.arrival_time_s.is_some(),
+            s.collision
+        ));
+    }
+    Ok(())
+}

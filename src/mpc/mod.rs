@@ -1,0 +1,271 @@
+//! The lower layer: a condensed linear MPC (the paper's section II.B, eq. 7-10) on the double
+//! integrator, solved as a conic program by Clarabel, with a safe fallback. Pure: time is the
+//! tick count; nothing here allocates per tick except what Clarabel does inside `solve`.
+
+pub mod condensed;
+pub mod qp;
+pub mod reference;
+pub mod safety;
+
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::Vec3;
+use crate::vehicle::{Profile, State};
+use condensed::{Condensed, HU, HZ, Increments, NDU, NZ, Stacked};
+use qp::{ConicQp, QpFailure, QpLimits};
+
+pub use reference::{Horizon, PathReference};
+
+/// Controller settings (runtime; the horizons are compile-time constants).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MpcConfig {
+    /// Control period and model step, seconds (0.01..=0.5).
+    pub dt: f64,
+    /// Weight on position error, per m².
+    pub q_pos: f64,
+    /// Weight on velocity error, per (m/s)².
+    pub q_vel: f64,
+    /// Weight on control increments, per (m/s²)².
+    pub r_du: f64,
+    /// Largest increment of one acceleration component per step, m/s² (0 = a_max).
+    pub du_max: f64,
+    /// Solver iteration limit.
+    pub max_iter: u32,
+    /// Solver tolerance (gap and feasibility).
+    pub tolerance: f64,
+    /// Solver time limit per tick, milliseconds.
+    pub time_limit_ms: f64,
+}
+
+impl Default for MpcConfig {
+    fn default() -> Self {
+        MpcConfig {
+            dt: 0.1,
+            q_pos: 1.0,
+            q_vel: 0.5,
+            r_du: 0.2,
+            du_max: 0.0,
+            max_iter: 40,
+            tolerance: 1e-6,
+            time_limit_ms: 20.0,
+        }
+    }
+}
+
+impl MpcConfig {
+    /// Checks every key's range; names the first that is wrong.
+    pub fn validate(&self) -> Result<(), String> {
+        let checks: [(&str, f64, f64, f64); 7] = [
+            ("mpc.dt", self.dt, 0.01, 0.5),
+            ("mpc.q_pos", self.q_pos, 1e-6, 1e6),
+            ("mpc.q_vel", self.q_vel, 0.0, 1e6),
+            ("mpc.r_du", self.r_du, 1e-6, 1e6),
+            ("mpc.du_max", self.du_max, 0.0, 100.0),
+            ("mpc.tolerance", self.tolerance, 1e-12, 1e-2),
+            ("mpc.time_limit_ms", self.time_limit_ms, 0.05, 1000.0),
+        ];
+        for (key, v, lo, hi) in checks {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return Err(format!("{key} is {v}; allowed {lo}..={hi}"));
+            }
+        }
+        if !(1..=1000).contains(&self.max_iter) {
+            return Err(format!(
+                "mpc.max_iter is {}; allowed 1..=1000",
+                self.max_iter
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Where a command came from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Source {
+    /// The conic program's optimum.
+    Solver,
+    /// The unconstrained optimum projected onto the limits (the solver failed).
+    Fallback(QpFailure),
+}
+
+/// One tick's output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// Acceleration to apply until the next tick (finite, `|a| <= a_max`).
+    pub acc: Vec3,
+    /// Solver or fallback.
+    pub source: Source,
+}
+
+/// Counters (read by logs and benchmarks).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct MpcStats {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks that used the fallback.
+    pub fallbacks: u64,
+    /// Solver iterations, summed.
+    pub iterations: u64,
+    /// Largest iteration count of one tick.
+    pub max_iterations: u32,
+}
+
+/// The controller: prediction matrices, cost, the conic program and the fallback gain.
+pub struct Mpc {
+    profile: Profile,
+    config: MpcConfig,
+    cond: Condensed,
+    /// ΘᵀQ: maps the tracking error to the negative linear cost.
+    g: Box<SMatrix<f64, NDU, NZ>>,
+    /// H⁻¹ΘᵀQ: the unconstrained optimum's gain.
+    k: Box<SMatrix<f64, NDU, NZ>>,
+    qp: ConicQp,
+    last: Vec3,
+    stats: MpcStats,
+    du: Increments,
+}
+
+impl Mpc {
+    /// Builds the controller (validated profile and config).
+    pub fn new(profile: Profile, config: MpcConfig) -> Result<Self, String> {
+        profile.validate()?;
+        config.validate()?;
+        let cond = Condensed::new(config.dt);
+        let mut qdiag = Stacked::zeros();
+        for i in 0..HZ {
+            for a in 0..3 {
+                qdiag[6 * i + a] = config.q_pos;
+                qdiag[6 * i + 3 + a] = config.q_vel;
+            }
+        }
+        let theta = &*cond.theta;
+        let g: Box<SMatrix<f64, NDU, NZ>> =
+            Box::new(theta.transpose() * SMatrix::<f64, NZ, NZ>::from_diagonal(&qdiag));
+        let mut h: SMatrix<f64, NDU, NDU> = *g * theta;
+        for i in 0..NDU {
+            h[(i, i)] += config.r_du;
+        }
+        let chol = h
+            .cholesky()
+            .ok_or("mpc: the cost Hessian is not positive definite")?;
+        let k = Box::new(chol.solve(&*g));
+        let du_max = if config.du_max > 0.0 {
+            config.du_max
+        } else {
+            profile.a_max
+        };
+        let limits = QpLimits {
+            a_max: profile.a_max,
+            v_max: profile.v_max,
+            v_min: profile.v_min,
+            du_max,
+            max_iter: config.max_iter,
+            tolerance: config.tolerance,
+            time_limit: config.time_limit_ms * 1e-3,
+        };
+        let qp = ConicQp::new(&cond, &h, limits)?;
+        Ok(Mpc {
+            profile,
+            config,
+            cond,
+            g,
+            k,
+            qp,
+            last: Vec3::zeros(),
+            stats: MpcStats::default(),
+            du: Increments::zeros(),
+        })
+    }
+
+    /// The profile it enforces.
+    pub fn profile(&self) -> &Profile {
+        &self.profile
+    }
+
+    /// The control period, seconds.
+    pub fn dt(&self) -> f64 {
+        self.config.dt
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> MpcStats {
+        self.stats
+    }
+
+    /// Forgets the previous command (after a pause in control).
+    pub fn reset(&mut self, last: Vec3) {
+        self.last = if last.iter().all(|c| c.is_finite()) {
+            safety::clamp_norm(last, self.profile.a_max)
+        } else {
+            Vec3::zeros()
+        };
+    }
+
+    /// The tracking error `W - Ψx - Γu_prev`, positions relative to the vehicle, and the free
+    /// response `Ψx + Γu_prev`.
+    fn error(&self, state: &State, horizon: &Horizon) -> (Stacked, Stacked) {
+        let mut x = SVector::<f64, 6>::zeros();
+        x.fixed_rows_mut::<3>(3).copy_from(&state.vel);
+        let free = *self.cond.psi * x + *self.cond.gamma * self.last;
+        let mut e = Stacked::zeros();
+        for i in 0..HZ {
+            let p = horizon.pos[i] - state.pos;
+            for a in 0..3 {
+                e[6 * i + a] = p[a] - free[6 * i + a];
+                e[6 * i + 3 + a] = horizon.vel[i][a] - free[6 * i + 3 + a];
+            }
+        }
+        (e, free)
+    }
+
+    /// The unconstrained optimum's first acceleration, not limited.
+    pub fn unconstrained(&self, state: &State, horizon: &Horizon) -> Vec3 {
+        let (e, _) = self.error(state, horizon);
+        let du = *self.k * e;
+        self.last + du.fixed_rows::<3>(0)
+    }
+
+    /// One control tick: the acceleration to apply now.
+    pub fn control(&mut self, state: &State, horizon: &Horizon) -> Command {
+        self.stats.ticks += 1;
+        let (e, free) = self.error(state, horizon);
+        let lin = -(*self.g * e);
+        let dir = direction(&state.vel, horizon);
+        let solved = self.qp.solve(&lin, &free, &self.last, &dir, &mut self.du);
+        let iters = self.qp.last_iterations;
+        self.stats.iterations += u64::from(iters);
+        self.stats.max_iterations = self.stats.max_iterations.max(iters);
+        let (raw, source) = match solved {
+            Ok(()) => (self.last + self.du.fixed_rows::<3>(0), Source::Solver),
+            Err(why) => {
+                self.stats.fallbacks += 1;
+                let du = *self.k * e;
+                (self.last + du.fixed_rows::<3>(0), Source::Fallback(why))
+            }
+        };
+        let acc = safety::limit(&raw, &state.vel, &self.profile, self.config.dt);
+        self.last = acc;
+        Command { acc, source }
+    }
+
+    /// Horizon length (steps) and control horizon, for reports.
+    pub fn horizons() -> (usize, usize) {
+        (HZ, HU)
+    }
+}
+
+/// Unit direction for the minimum-speed halfspace: the current velocity, or the reference's
+/// first velocity when the vehicle is (nearly) still.
+fn direction(vel: &Vec3, horizon: &Horizon) -> Vec3 {
+    if vel.norm() > 0.5 {
+        return vel.normalize();
+    }
+    let r = horizon.vel[0];
+    if r.norm() > 1e-6 {
+        r.normalize()
+    } else {
+        Vec3::x()
+    }
+}
