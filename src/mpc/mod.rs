@@ -2,8 +2,10 @@
 //! integrator, solved as a conic program by Clarabel, with a safe fallback. Pure: time is the
 //! tick count; nothing here allocates per tick except what Clarabel does inside `solve`.
 
+pub mod clarabel;
 pub mod condensed;
-pub mod qp;
+pub mod ipm;
+pub mod program;
 pub mod reference;
 pub mod safety;
 
@@ -12,8 +14,20 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::Vec3;
 use crate::vehicle::{Profile, State};
+use clarabel::{Bounds, ClarabelQp};
 use condensed::{Condensed, HU, HZ, Increments, NDU, NZ, Stacked};
-use qp::{ConicQp, QpFailure, QpLimits};
+use ipm::Ipm;
+use program::{Limits, Program};
+
+/// Which solver runs first each tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SolverKind {
+    /// The specialised fixed-size interior-point solver, Clarabel when it fails.
+    Ipm,
+    /// Clarabel only.
+    Clarabel,
+}
 
 pub use reference::{Horizon, PathReference};
 
@@ -35,8 +49,10 @@ pub struct MpcConfig {
     pub max_iter: u32,
     /// Solver tolerance (gap and feasibility).
     pub tolerance: f64,
-    /// Solver time limit per tick, milliseconds.
+    /// Solver time limit per tick, milliseconds (Clarabel).
     pub time_limit_ms: f64,
+    /// First solver: `ipm` (specialised, Clarabel as its backup) or `clarabel`.
+    pub solver: SolverKind,
 }
 
 impl Default for MpcConfig {
@@ -50,6 +66,7 @@ impl Default for MpcConfig {
             max_iter: 40,
             tolerance: 1e-6,
             time_limit_ms: 20.0,
+            solver: SolverKind::Ipm,
         }
     }
 }
@@ -82,12 +99,14 @@ impl MpcConfig {
 }
 
 /// Where a command came from.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Source {
-    /// The conic program's optimum.
-    Solver,
-    /// The unconstrained optimum projected onto the limits (the solver failed).
-    Fallback(QpFailure),
+    /// The specialised solver's optimum.
+    Ipm,
+    /// Clarabel's optimum.
+    Clarabel,
+    /// The unconstrained optimum projected onto the limits (every solver failed).
+    Fallback,
 }
 
 /// One tick's output.
@@ -106,6 +125,8 @@ pub struct MpcStats {
     pub ticks: u64,
     /// Ticks that used the fallback.
     pub fallbacks: u64,
+    /// Ticks where the specialised solver failed (Clarabel took over).
+    pub ipm_failures: u64,
     /// Solver iterations, summed.
     pub iterations: u64,
     /// Largest iteration count of one tick.
@@ -121,7 +142,10 @@ pub struct Mpc {
     g: Box<SMatrix<f64, NDU, NZ>>,
     /// H⁻¹ΘᵀQ: the unconstrained optimum's gain.
     k: Box<SMatrix<f64, NDU, NZ>>,
-    qp: ConicQp,
+    h: Box<SMatrix<f64, NDU, NDU>>,
+    program: Program,
+    ipm: Ipm,
+    clarabel: ClarabelQp,
     last: Vec3,
     stats: MpcStats,
     du: Increments,
@@ -156,23 +180,29 @@ impl Mpc {
         } else {
             profile.a_max
         };
-        let limits = QpLimits {
+        let limits = Limits {
             a_max: profile.a_max,
             v_max: profile.v_max,
             v_min: profile.v_min,
             du_max,
+        };
+        let program = Program::new(&cond, limits);
+        let bounds = Bounds {
             max_iter: config.max_iter,
             tolerance: config.tolerance,
             time_limit: config.time_limit_ms * 1e-3,
         };
-        let qp = ConicQp::new(&cond, &h, limits)?;
+        let clarabel = ClarabelQp::new(&program, &h, profile.v_min > 0.0, bounds)?;
         Ok(Mpc {
             profile,
             config,
             cond,
             g,
             k,
-            qp,
+            h: Box::new(h),
+            program,
+            ipm: Ipm::default(),
+            clarabel,
             last: Vec3::zeros(),
             stats: MpcStats::default(),
             du: Increments::zeros(),
@@ -233,21 +263,69 @@ impl Mpc {
         let (e, free) = self.error(state, horizon);
         let lin = -(*self.g * e);
         let dir = direction(&state.vel, horizon);
-        let solved = self.qp.solve(&lin, &free, &self.last, &dir, &mut self.du);
-        let iters = self.qp.last_iterations;
+        self.program.update(&free, &self.last, &dir);
+        let (max_iter, tol) = (self.config.max_iter, self.config.tolerance);
+        let mut source = Source::Fallback;
+        let mut iters = 0;
+        if self.config.solver == SolverKind::Ipm {
+            match self
+                .ipm
+                .solve(&self.h, &self.program, &lin, &mut self.du, max_iter, tol)
+            {
+                Ok(()) => source = Source::Ipm,
+                Err(_) => self.stats.ipm_failures += 1,
+            }
+            iters += self.ipm.last_iterations;
+        }
+        if source == Source::Fallback
+            && self
+                .clarabel
+                .solve(&self.program, &lin, &mut self.du)
+                .is_ok()
+        {
+            source = Source::Clarabel;
+        }
+        if source != Source::Ipm {
+            iters += self.clarabel.last_iterations;
+        }
         self.stats.iterations += u64::from(iters);
         self.stats.max_iterations = self.stats.max_iterations.max(iters);
-        let (raw, source) = match solved {
-            Ok(()) => (self.last + self.du.fixed_rows::<3>(0), Source::Solver),
-            Err(why) => {
-                self.stats.fallbacks += 1;
-                let du = *self.k * e;
-                (self.last + du.fixed_rows::<3>(0), Source::Fallback(why))
-            }
+        let raw = if source == Source::Fallback {
+            self.stats.fallbacks += 1;
+            self.last + (*self.k * e).fixed_rows::<3>(0)
+        } else {
+            self.last + self.du.fixed_rows::<3>(0)
         };
         let acc = safety::limit(&raw, &state.vel, &self.profile, self.config.dt);
         self.last = acc;
         Command { acc, source }
+    }
+
+    /// Solves this tick's program with both solvers (for validation): the specialised
+    /// solver's and Clarabel's first acceleration, before limiting.
+    pub fn compare_solvers(
+        &mut self,
+        state: &State,
+        horizon: &Horizon,
+    ) -> (Option<Vec3>, Option<Vec3>) {
+        let (e, free) = self.error(state, horizon);
+        let lin = -(*self.g * e);
+        let dir = direction(&state.vel, horizon);
+        self.program.update(&free, &self.last, &dir);
+        let (mut a, mut b) = (Increments::zeros(), Increments::zeros());
+        let ipm = self.ipm.solve(
+            &self.h,
+            &self.program,
+            &lin,
+            &mut a,
+            self.config.max_iter,
+            self.config.tolerance,
+        );
+        let cla = self.clarabel.solve(&self.program, &lin, &mut b);
+        (
+            ipm.ok().map(|_| self.last + a.fixed_rows::<3>(0)),
+            cla.ok().map(|_| self.last + b.fixed_rows::<3>(0)),
+        )
     }
 
     /// Horizon length (steps) and control horizon, for reports.

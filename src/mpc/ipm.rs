@@ -1,0 +1,344 @@
+//! A specialised primal-dual interior-point solver for the tick's [`Program`]: dense,
+//! fixed-size (nalgebra stack matrices), allocation-free, Nesterov-Todd scaling and Mehrotra's
+//! predictor-corrector, following the cone QP method of CVXOPT (Vandenberghe, 2010). It solves
+//! exactly the program Clarabel solves (tests compare the two); the controller runs it first
+//! and hands the tick to Clarabel only if it fails.
+//!
+//! Cones: `NL` nonnegative rows, then `NSOC` second-order cones of dimension 4.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::condensed::{Increments, NDU};
+use super::program::{M, NL, NSOC, Program};
+
+type Rows = SVector<f64, M>;
+type V4 = SVector<f64, 4>;
+
+/// Why the solver gave up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IpmFailure {
+    /// Not converged within the iteration limit.
+    MaxIterations,
+    /// A scaling or factorisation broke down.
+    Numerical,
+}
+
+/// Scratch space (boxed once; nothing is allocated per solve).
+pub struct Ipm {
+    y: Box<SMatrix<f64, M, NDU>>,
+    /// Iterations of the last solve.
+    pub last_iterations: u32,
+}
+
+/// Nesterov-Todd scaling at one point.
+struct Scaling {
+    /// Nonnegative part: w_i = sqrt(s_i / z_i).
+    w: SVector<f64, NL>,
+    /// Per cone: β and v (W = β(2vvᵀ - J)).
+    beta: [f64; NSOC],
+    wbar: [V4; NSOC],
+}
+
+fn soc(v: &Rows, k: usize) -> V4 {
+    v.fixed_rows::<4>(NL + 4 * k).into_owned()
+}
+
+fn det(v: &V4) -> f64 {
+    v[0] * v[0] - v[1] * v[1] - v[2] * v[2] - v[3] * v[3]
+}
+
+fn jmul(v: &V4) -> V4 {
+    V4::new(v[0], -v[1], -v[2], -v[3])
+}
+
+impl Scaling {
+    fn new(s: &Rows, z: &Rows) -> Option<Self> {
+        let mut w = SVector::<f64, NL>::zeros();
+        for i in 0..NL {
+            if !(s[i] > 0.0 && z[i] > 0.0) {
+                return None;
+            }
+            w[i] = (s[i] / z[i]).sqrt();
+        }
+        let mut beta = [0.0; NSOC];
+        let mut wbar = [V4::zeros(); NSOC];
+        for k in 0..NSOC {
+            let (sk, zk) = (soc(s, k), soc(z, k));
+            let (ds, dz) = (det(&sk), det(&zk));
+            if !(ds > 0.0 && dz > 0.0 && sk[0] > 0.0 && zk[0] > 0.0) {
+                return None;
+            }
+            let (sb, zb) = (sk / ds.sqrt(), zk / dz.sqrt());
+            // The normalised NT point w̄ (w̄ᵀJw̄ = 1) and W = β(2vvᵀ - J) with
+            // v = (w̄ + e)/sqrt(2(w̄₀ + 1)), the square root of w̄'s quadratic representation.
+            let gamma = ((1.0 + sb.dot(&zb)) * 0.5).sqrt();
+            let w = (sb + jmul(&zb)) / (2.0 * gamma);
+            wbar[k] = (w + V4::x()) / (2.0 * (w[0] + 1.0)).sqrt();
+            beta[k] = (ds / dz).powf(0.25);
+        }
+        Some(Scaling { w, beta, wbar })
+    }
+
+    /// `W v`.
+    fn apply(&self, v: &Rows) -> Rows {
+        let mut out = *v;
+        for i in 0..NL {
+            out[i] = v[i] * self.w[i];
+        }
+        for k in 0..NSOC {
+            let x = soc(v, k);
+            let wb = &self.wbar[k];
+            let r = (wb * (2.0 * wb.dot(&x)) - jmul(&x)) * self.beta[k];
+            out.fixed_rows_mut::<4>(NL + 4 * k).copy_from(&r);
+        }
+        out
+    }
+
+    /// `W⁻¹ v` for a 4-vector of cone `k`.
+    fn inv4(&self, k: usize, x: &V4) -> V4 {
+        let jw = jmul(&self.wbar[k]);
+        (jw * (2.0 * jw.dot(x)) - jmul(x)) / self.beta[k]
+    }
+
+    /// `W⁻¹ v`.
+    fn apply_inv(&self, v: &Rows) -> Rows {
+        let mut out = *v;
+        for i in 0..NL {
+            out[i] = v[i] / self.w[i];
+        }
+        for k in 0..NSOC {
+            let r = self.inv4(k, &soc(v, k));
+            out.fixed_rows_mut::<4>(NL + 4 * k).copy_from(&r);
+        }
+        out
+    }
+}
+
+/// Jordan product `x ∘ y`.
+fn jprod(x: &Rows, y: &Rows) -> Rows {
+    let mut out = Rows::zeros();
+    for i in 0..NL {
+        out[i] = x[i] * y[i];
+    }
+    for k in 0..NSOC {
+        let (a, b) = (soc(x, k), soc(y, k));
+        let r = V4::new(
+            a.dot(&b),
+            a[0] * b[1] + b[0] * a[1],
+            a[0] * b[2] + b[0] * a[2],
+            a[0] * b[3] + b[0] * a[3],
+        );
+        out.fixed_rows_mut::<4>(NL + 4 * k).copy_from(&r);
+    }
+    out
+}
+
+/// Solves `λ ∘ y = r` for y.
+fn jdiv(l: &Rows, r: &Rows) -> Rows {
+    let mut out = Rows::zeros();
+    for i in 0..NL {
+        out[i] = r[i] / l[i];
+    }
+    for k in 0..NSOC {
+        let (a, b) = (soc(l, k), soc(r, k));
+        let a1 = a.fixed_rows::<3>(1);
+        let b1 = b.fixed_rows::<3>(1);
+        let y0 = (a[0] * b[0] - a1.dot(&b1)) / det(&a);
+        let y1 = (b1 - a1 * y0) / a[0];
+        out[NL + 4 * k] = y0;
+        out.fixed_rows_mut::<3>(NL + 4 * k + 1).copy_from(&y1);
+    }
+    out
+}
+
+/// The cone's identity element `e`.
+fn identity() -> Rows {
+    let mut e = Rows::zeros();
+    for i in 0..NL {
+        e[i] = 1.0;
+    }
+    for k in 0..NSOC {
+        e[NL + 4 * k] = 1.0;
+    }
+    e
+}
+
+/// Smallest "eigenvalue" of v over all cones (v is inside iff it is > 0).
+fn min_eig(v: &Rows) -> f64 {
+    let mut m = f64::INFINITY;
+    for i in 0..NL {
+        m = m.min(v[i]);
+    }
+    for k in 0..NSOC {
+        let x = soc(v, k);
+        m = m.min(x[0] - x.fixed_rows::<3>(1).norm());
+    }
+    m
+}
+
+/// Largest α >= 0 (capped at `cap`) with `v + α d` in the cone, for v strictly inside.
+fn max_step(v: &Rows, d: &Rows, cap: f64) -> f64 {
+    let mut alpha = cap;
+    for i in 0..NL {
+        if d[i] < 0.0 {
+            alpha = alpha.min(-v[i] / d[i]);
+        }
+    }
+    for k in 0..NSOC {
+        let (x, dx) = (soc(v, k), soc(d, k));
+        if dx[0] < 0.0 {
+            alpha = alpha.min(-x[0] / dx[0]);
+        }
+        let (a, b, c) = (
+            det(&dx),
+            2.0 * (x[0] * dx[0] - x.fixed_rows::<3>(1).dot(&dx.fixed_rows::<3>(1))),
+            det(&x),
+        );
+        let disc = b * b - 4.0 * a * c;
+        if disc < 0.0 {
+            continue;
+        }
+        let q = -0.5 * (b + b.signum() * disc.sqrt());
+        for root in [q / a, c / q] {
+            if root.is_finite() && root > 0.0 {
+                alpha = alpha.min(root);
+            }
+        }
+    }
+    alpha
+}
+
+impl Default for Ipm {
+    fn default() -> Self {
+        Ipm {
+            y: Box::new(SMatrix::zeros()),
+            last_iterations: 0,
+        }
+    }
+}
+
+impl Ipm {
+    /// Minimises `½ xᵀ H x + lin·x` subject to `prog`; writes x to `out`.
+    pub fn solve(
+        &mut self,
+        hess: &SMatrix<f64, NDU, NDU>,
+        prog: &Program,
+        lin: &Increments,
+        out: &mut Increments,
+        max_iter: u32,
+        tol: f64,
+    ) -> Result<(), IpmFailure> {
+        let (g, h) = (&*prog.g, &prog.h);
+        let e = identity();
+        // Start: the least-squares point of [H Gᵀ; G -I], pushed into the cone.
+        let k0 = (hess + g.tr_mul(g))
+            .cholesky()
+            .ok_or(IpmFailure::Numerical)?;
+        let mut x = k0.solve(&(g.tr_mul(h) - lin));
+        let mut s = h - g * x;
+        let mut z = -s;
+        for v in [&mut s, &mut z] {
+            let a = -min_eig(v);
+            if a >= -1e-8 {
+                *v += e * (1.0 + a);
+            }
+        }
+        let degree = (NL + NSOC) as f64;
+        let (hn, qn) = (h.amax().max(1.0), lin.amax().max(1.0));
+        for it in 0..max_iter {
+            self.last_iterations = it;
+            let rx = hess * x + lin + g.tr_mul(&z);
+            let rz = g * x + s - h;
+            let gap = s.dot(&z);
+            let pcost = 0.5 * x.dot(&(hess * x)) + lin.dot(&x);
+            if rz.amax() <= tol * hn && rx.amax() <= tol * qn && gap <= tol * pcost.abs().max(1.0) {
+                if !x.iter().all(|v| v.is_finite()) {
+                    return Err(IpmFailure::Numerical);
+                }
+                *out = x;
+                return Ok(());
+            }
+            let sc = Scaling::new(&s, &z).ok_or(IpmFailure::Numerical)?;
+            let lambda = sc.apply(&z);
+            // Y = W⁻¹ G, K = H + YᵀY.
+            for col in 0..NDU {
+                let c: Rows = g.column(col).into_owned();
+                self.y.set_column(col, &sc.apply_inv(&c));
+            }
+            let kk = (hess + self.y.tr_mul(&*self.y))
+                .cholesky()
+                .ok_or(IpmFailure::Numerical)?;
+            let winv_rz = sc.apply_inv(&rz);
+            let y = &*self.y;
+            let step = |rc: &Rows| {
+                let t = jdiv(&lambda, rc);
+                let dx = kk.solve(&(-rx - y.tr_mul(&(winv_rz + t))));
+                let dzt = y * dx + winv_rz + t;
+                let dst = t - dzt;
+                (dx, dst, dzt)
+            };
+            let mu = gap / degree;
+            let ll = jprod(&lambda, &lambda);
+            let (_, dsa, dza) = step(&(-ll));
+            let (ds_a, dz_a) = (sc.apply(&dsa), sc.apply_inv(&dza));
+            let alpha_a = max_step(&s, &ds_a, 1.0).min(max_step(&z, &dz_a, 1.0));
+            let sigma = ((s + ds_a * alpha_a).dot(&(z + dz_a * alpha_a)) / gap)
+                .clamp(0.0, 1.0)
+                .powi(3);
+            let rc = -ll - jprod(&dsa, &dza) + e * (sigma * mu);
+            let (dx, dst, dzt) = step(&rc);
+            let (ds, dz) = (sc.apply(&dst), sc.apply_inv(&dzt));
+            let alpha = (0.99
+                * max_step(&s, &ds, f64::INFINITY).min(max_step(&z, &dz, f64::INFINITY)))
+            .min(1.0);
+            x += dx * alpha;
+            s += ds * alpha;
+            z += dz * alpha;
+        }
+        Err(IpmFailure::MaxIterations)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inside(seed: f64) -> Rows {
+        let mut v = Rows::from_fn(|i, _| ((i as f64 + seed) * 0.7).sin());
+        for i in 0..NL {
+            v[i] = v[i].abs() + 0.1;
+        }
+        for k in 0..NSOC {
+            let n = v.fixed_rows::<3>(NL + 4 * k + 1).norm();
+            v[NL + 4 * k] = n + 0.2 + seed.abs() * 0.01;
+        }
+        v
+    }
+
+    #[test]
+    fn nt_scaling_maps_z_and_s_to_the_same_point() {
+        let (s, z) = (inside(1.0), inside(2.5));
+        let sc = Scaling::new(&s, &z).unwrap();
+        let (a, b) = (sc.apply(&z), sc.apply_inv(&s));
+        assert!((a - b).amax() < 1e-10, "{}", (a - b).amax());
+        let back = sc.apply_inv(&sc.apply(&s));
+        assert!((back - s).amax() < 1e-10);
+    }
+
+    #[test]
+    fn jordan_division_inverts_the_product() {
+        let (l, r) = (inside(0.3), inside(4.0));
+        let y = jdiv(&l, &r);
+        assert!((jprod(&l, &y) - r).amax() < 1e-10);
+    }
+
+    #[test]
+    fn max_step_stops_on_the_boundary() {
+        let v = inside(1.0);
+        let d = -inside(3.0) * 2.0;
+        let a = max_step(&v, &d, f64::INFINITY);
+        assert!(a.is_finite() && a > 0.0);
+        assert!(min_eig(&(v + d * (a * 0.999))) > 0.0);
+        assert!(min_eig(&(v + d * (a * 1.001))) < 0.0);
+    }
+}

@@ -1,0 +1,155 @@
+//! The conic program of one MPC tick, in dense form shared by both solvers.
+//!
+//! Decision variable ΔU (NDU). Cost `½ ΔUᵀ H ΔU + qᵀ ΔU` (eq. 8/10). Constraints
+//! `G ΔU + s = h`, `s` in the cone, rows in cone order:
+//! 1. box `|Δu_i| <= du_max` (nonnegative, 2·NDU rows);
+//! 2. minimum speed `d · v_k >= v_min` (nonnegative, NV rows), `d` the current direction of
+//!    flight; its G entries change every tick. Without a minimum speed these rows read
+//!    `0 <= 1` (kept so that the program has one fixed shape);
+//! 3. `‖a_m‖ <= a_max`, m = 0..HU-1 (second-order cones of 4; later steps hold `a_{HU-1}`);
+//! 4. `‖v_k‖ <= v_max` (second-order cones of 4).
+//!
+//! Rows 2 and 4 are imposed at the steps [`VEL_STEPS`] = 1..=HU and HZ only, which is exact:
+//! after the control horizon the acceleration is constant, so v_k is affine in k on HU..=HZ,
+//! and a convex constraint (a ball, a halfspace) that holds at both ends of a segment holds
+//! along it. The program has 80 rows instead of 150 at no loss.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::condensed::{Condensed, HU, HZ, NDU, Stacked};
+use crate::geometry::Vec3;
+
+/// Horizon steps (1-based) at which speed limits are imposed: 1..=HU and HZ.
+pub const VEL_STEPS: [usize; NV] = {
+    let mut s = [HZ; NV];
+    let mut i = 0;
+    while i < HU {
+        s[i] = i + 1;
+        i += 1;
+    }
+    s
+};
+/// Number of speed-limited steps.
+pub const NV: usize = HU + 1;
+/// Rows in the nonnegative cone.
+pub const NL: usize = 2 * NDU + NV;
+/// Number of second-order cones (each of dimension 4).
+pub const NSOC: usize = HU + NV;
+/// Rows in all.
+pub const M: usize = NL + 4 * NSOC;
+
+/// First row of the minimum-speed block.
+const MIN0: usize = 2 * NDU;
+/// First row of the acceleration cones.
+const ACC0: usize = NL;
+/// First row of the speed cones.
+const VEL0: usize = NL + 4 * HU;
+
+/// Limits the program enforces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Largest acceleration magnitude, m/s².
+    pub a_max: f64,
+    /// Largest speed, m/s.
+    pub v_max: f64,
+    /// Smallest speed along the current direction, m/s (0 = none).
+    pub v_min: f64,
+    /// Largest control increment per component per step, m/s².
+    pub du_max: f64,
+}
+
+/// G, h and the structural pattern of G (entries that may ever be non-zero).
+#[derive(Debug, Clone)]
+pub struct Program {
+    /// Constraint matrix.
+    pub g: Box<SMatrix<f64, M, NDU>>,
+    /// Right-hand side.
+    pub h: SVector<f64, M>,
+    /// Structural non-zeros of `g`.
+    pub pattern: Box<SMatrix<bool, M, NDU>>,
+    theta_v: Box<SMatrix<f64, NV, NDU>>,
+    limits: Limits,
+}
+
+impl Program {
+    /// The program's fixed parts for prediction `c`.
+    pub fn new(c: &Condensed, limits: Limits) -> Self {
+        let mut g = Box::new(SMatrix::<f64, M, NDU>::zeros());
+        let mut pattern = Box::new(SMatrix::<bool, M, NDU>::from_element(false));
+        let mut h = SVector::<f64, M>::zeros();
+        let mut set = |g: &mut SMatrix<f64, M, NDU>, r: usize, col: usize, v: f64| {
+            g[(r, col)] = v;
+            pattern[(r, col)] = true;
+        };
+        for i in 0..NDU {
+            set(&mut g, i, i, 1.0);
+            set(&mut g, NDU + i, i, -1.0);
+            h[i] = limits.du_max;
+            h[NDU + i] = limits.du_max;
+        }
+        // Θ_v: the (scalar, same on every axis) effect of Δu_m on v_k.
+        let mut theta_v = Box::new(SMatrix::<f64, NV, NDU>::zeros());
+        for (row, &k) in VEL_STEPS.iter().enumerate() {
+            for col in 0..NDU {
+                theta_v[(row, col)] = c.theta[(6 * (k - 1) + 3 + col % 3, col)];
+            }
+        }
+        for (row, &k) in VEL_STEPS.iter().enumerate() {
+            h[MIN0 + row] = 1.0;
+            if limits.v_min > 0.0 {
+                for col in 0..3 * k.min(HU) {
+                    set(&mut g, MIN0 + row, col, 0.0);
+                }
+            }
+            h[VEL0 + 4 * row] = limits.v_max;
+            for col in 0..NDU {
+                if theta_v[(row, col)] != 0.0 {
+                    set(
+                        &mut g,
+                        VEL0 + 4 * row + 1 + col % 3,
+                        col,
+                        -theta_v[(row, col)],
+                    );
+                }
+            }
+        }
+        for m in 0..HU {
+            h[ACC0 + 4 * m] = limits.a_max;
+            for axis in 0..3 {
+                for j in 0..=m {
+                    set(&mut g, ACC0 + 4 * m + 1 + axis, 3 * j + axis, -1.0);
+                }
+            }
+        }
+        Program {
+            g,
+            h,
+            pattern,
+            theta_v,
+            limits,
+        }
+    }
+
+    /// Writes this tick's data: the free response (Ψx + Γu_prev, positions relative to the
+    /// vehicle), the previous control and the unit direction of flight.
+    pub fn update(&mut self, free: &Stacked, u_prev: &Vec3, dir: &Vec3) {
+        let vel = |k: usize, axis: usize| free[6 * (k - 1) + 3 + axis];
+        for (row, &k) in VEL_STEPS.iter().enumerate() {
+            if self.limits.v_min > 0.0 {
+                let dv = dir.x * vel(k, 0) + dir.y * vel(k, 1) + dir.z * vel(k, 2);
+                self.h[MIN0 + row] = dv - self.limits.v_min;
+                for col in 0..3 * k.min(HU) {
+                    self.g[(MIN0 + row, col)] = -dir[col % 3] * self.theta_v[(row, col)];
+                }
+            }
+            for axis in 0..3 {
+                self.h[VEL0 + 4 * row + 1 + axis] = vel(k, axis);
+            }
+        }
+        for m in 0..HU {
+            for axis in 0..3 {
+                self.h[ACC0 + 4 * m + 1 + axis] = u_prev[axis];
+            }
+        }
+    }
+}
