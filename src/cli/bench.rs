@@ -12,13 +12,19 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     };
     let fixed_wing = bench::mpc_ticks(Profile::fixed_wing(), &mpc, ticks);
     let multicopter = bench::mpc_ticks(Profile::multicopter(), &mpc, ticks);
+    let clarabel_cfg = crate::mpc::MpcConfig {
+        solver: crate::mpc::SolverKind::Clarabel,
+        ..mpc.clone()
+    };
+    let clarabel = bench::mpc_ticks(Profile::fixed_wing(), &clarabel_cfg, ticks);
     let mut out = serde_json::json!({
         "mpc_tick_us": fixed_wing["tick_us"],
         "mpc_unconstrained_us": fixed_wing["unconstrained_us"],
         "mpc_clarabel_rebuild_us": fixed_wing["clarabel_rebuild_us"],
+        "mpc_tick_clarabel_us": clarabel["tick_us"],
         "mpc_fixed_wing": fixed_wing,
         "mpc_multicopter": multicopter,
-        "mpc": "Hz=20, Hu=5, dt=0.1 s; mpc_* = fixed-wing (every cone: |a|, |v|, min speed, box) on the default city flight",
+        "mpc": "Hz=20, Hu=5, dt=0.1 s; mpc_* = fixed-wing (every cone: |a|, |v|, min speed, box) on the default city flight; tick = specialised IPM (Clarabel backup), tick_clarabel = Clarabel alone, rebuild = a fresh Clarabel solver per tick",
     });
     if !args.mpc_only {
         let (n100, n1000, nq) = if args.quick { (5, 1, 5) } else { (60, 12, 40) };

@@ -23,9 +23,9 @@ pub enum IpmFailure {
     Numerical,
 }
 
-/// Scratch space (boxed once; nothing is allocated per solve).
+/// The solver (it keeps no state between solves but the iteration count).
+#[derive(Debug, Default)]
 pub struct Ipm {
-    y: Box<SMatrix<f64, M, NDU>>,
     /// Iterations of the last solve.
     pub last_iterations: u32,
 }
@@ -52,6 +52,15 @@ fn jmul(v: &V4) -> V4 {
 }
 
 impl Scaling {
+    /// W = I (w = 1, β = 1, v = e).
+    fn identity() -> Self {
+        Scaling {
+            w: SVector::repeat(1.0),
+            beta: [1.0; NSOC],
+            wbar: [V4::x(); NSOC],
+        }
+    }
+
     fn new(s: &Rows, z: &Rows) -> Option<Self> {
         let mut w = SVector::<f64, NL>::zeros();
         for i in 0..NL {
@@ -208,13 +217,47 @@ fn max_step(v: &Rows, d: &Rows, cap: f64) -> f64 {
     alpha
 }
 
-impl Default for Ipm {
-    fn default() -> Self {
-        Ipm {
-            y: Box::new(SMatrix::zeros()),
-            last_iterations: 0,
+/// `H + Gᵀ W⁻² G`, assembled from the program's structure instead of dense products: box
+/// rows are signed unit rows (diagonal terms), minimum-speed rows rank-one terms, and each
+/// second-order block `[0; -(cᵀ ⊗ I₃)]` contributes `(c cᵀ) ⊗ B` with `B = PᵀP`, P the last
+/// three columns of that cone's `W⁻¹`.
+fn normal_matrix(
+    hess: &SMatrix<f64, NDU, NDU>,
+    prog: &Program,
+    sc: &Scaling,
+) -> SMatrix<f64, NDU, NDU> {
+    let mut k = *hess;
+    for r in 0..2 * NDU {
+        let i = r % NDU;
+        k[(i, i)] += 1.0 / (sc.w[r] * sc.w[r]);
+    }
+    if prog.has_min_speed() {
+        for r in 2 * NDU..NL {
+            let g = prog.g.row(r);
+            k += g.transpose() * g / (sc.w[r] * sc.w[r]);
         }
     }
+    for (cone, c) in prog.soc_coeff.iter().enumerate() {
+        let mut p = SMatrix::<f64, 4, 3>::zeros();
+        for j in 0..3 {
+            let mut ej = V4::zeros();
+            ej[j + 1] = 1.0;
+            p.set_column(j, &sc.inv4(cone, &ej));
+        }
+        let b = p.tr_mul(&p);
+        for (a, &ca) in c.iter().enumerate() {
+            if ca == 0.0 {
+                continue;
+            }
+            for (bb, &cb) in c.iter().enumerate() {
+                if cb != 0.0 {
+                    let mut blk = k.fixed_view_mut::<3, 3>(3 * a, 3 * bb);
+                    blk += b * (ca * cb);
+                }
+            }
+        }
+    }
+    k
 }
 
 impl Ipm {
@@ -231,7 +274,7 @@ impl Ipm {
         let (g, h) = (&*prog.g, &prog.h);
         let e = identity();
         // Start: the least-squares point of [H Gᵀ; G -I], pushed into the cone.
-        let k0 = (hess + g.tr_mul(g))
+        let k0 = normal_matrix(hess, prog, &Scaling::identity())
             .cholesky()
             .ok_or(IpmFailure::Numerical)?;
         let mut x = k0.solve(&(g.tr_mul(h) - lin));
@@ -260,20 +303,16 @@ impl Ipm {
             }
             let sc = Scaling::new(&s, &z).ok_or(IpmFailure::Numerical)?;
             let lambda = sc.apply(&z);
-            // Y = W⁻¹ G, K = H + YᵀY.
-            for col in 0..NDU {
-                let c: Rows = g.column(col).into_owned();
-                self.y.set_column(col, &sc.apply_inv(&c));
-            }
-            let kk = (hess + self.y.tr_mul(&*self.y))
+            let kk = normal_matrix(hess, prog, &sc)
                 .cholesky()
                 .ok_or(IpmFailure::Numerical)?;
             let winv_rz = sc.apply_inv(&rz);
-            let y = &*self.y;
+            // With Y = W⁻¹G: dx from (H + YᵀY) dx = -rx - Yᵀ(W⁻¹rz + t), then the scaled
+            // dz̃ = Y dx + W⁻¹rz + t and ds̃ = t - dz̃ (λ ∘ (ds̃ + dz̃) = rc).
             let step = |rc: &Rows| {
                 let t = jdiv(&lambda, rc);
-                let dx = kk.solve(&(-rx - y.tr_mul(&(winv_rz + t))));
-                let dzt = y * dx + winv_rz + t;
+                let dx = kk.solve(&(-rx - g.tr_mul(&sc.apply_inv(&(winv_rz + t)))));
+                let dzt = sc.apply_inv(&(g * dx)) + winv_rz + t;
                 let dst = t - dzt;
                 (dx, dst, dzt)
             };
@@ -323,6 +362,42 @@ mod tests {
         assert!((a - b).amax() < 1e-10, "{}", (a - b).amax());
         let back = sc.apply_inv(&sc.apply(&s));
         assert!((back - s).amax() < 1e-10);
+    }
+
+    #[test]
+    fn structured_normal_matrix_equals_the_dense_product() {
+        use super::super::condensed::Condensed;
+        use super::super::program::Limits;
+        let mut prog = Program::new(
+            &Condensed::new(0.1),
+            Limits {
+                a_max: 4.9,
+                v_max: 35.7,
+                v_min: 17.8,
+                du_max: 4.9,
+            },
+        );
+        let free = super::super::condensed::Stacked::from_fn(|i, _| (i as f64 * 0.37).cos() * 20.0);
+        prog.update(
+            &free,
+            &crate::geometry::Vec3::new(1.0, -0.5, 0.2),
+            &crate::geometry::Vec3::new(0.6, 0.8, 0.0),
+        );
+        let (s, z) = (inside(1.0), inside(2.5));
+        let sc = Scaling::new(&s, &z).unwrap();
+        let hess = SMatrix::<f64, NDU, NDU>::identity() * 3.0;
+        let mut y = SMatrix::<f64, M, NDU>::zeros();
+        for col in 0..NDU {
+            let c: Rows = prog.g.column(col).into_owned();
+            y.set_column(col, &sc.apply_inv(&c));
+        }
+        let dense = hess + y.tr_mul(&y);
+        let fast = normal_matrix(&hess, &prog, &sc);
+        assert!(
+            (dense - fast).amax() < 1e-9 * dense.amax(),
+            "{}",
+            (dense - fast).amax()
+        );
     }
 
     #[test]

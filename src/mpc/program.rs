@@ -67,6 +67,9 @@ pub struct Program {
     pub h: SVector<f64, M>,
     /// Structural non-zeros of `g`.
     pub pattern: Box<SMatrix<bool, M, NDU>>,
+    /// Per second-order cone k: coefficients c with rows 1..=3 of its block equal to
+    /// `-(cᵀ ⊗ I₃)` (row 0 is zero). The solver uses this Kronecker structure.
+    pub soc_coeff: [[f64; HU]; NSOC],
     theta_v: Box<SMatrix<f64, NV, NDU>>,
     limits: Limits,
 }
@@ -121,13 +124,25 @@ impl Program {
                 }
             }
         }
+        let mut soc_coeff = [[0.0; HU]; NSOC];
+        for (k, c) in soc_coeff.iter_mut().enumerate() {
+            for (j, cj) in c.iter_mut().enumerate() {
+                *cj = -g[(NL + 4 * k + 1, 3 * j)];
+            }
+        }
         Program {
             g,
             h,
             pattern,
+            soc_coeff,
             theta_v,
             limits,
         }
+    }
+
+    /// True when the minimum-speed rows are live (a fixed-wing).
+    pub fn has_min_speed(&self) -> bool {
+        self.limits.v_min > 0.0
     }
 
     /// Writes this tick's data: the free response (Ψx + Γu_prev, positions relative to the
@@ -149,6 +164,66 @@ impl Program {
         for m in 0..HU {
             for axis in 0..3 {
                 self.h[ACC0 + 4 * m + 1 + axis] = u_prev[axis];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cone_blocks_have_the_kronecker_structure() {
+        let c = Condensed::new(0.1);
+        let p = Program::new(
+            &c,
+            Limits {
+                a_max: 5.0,
+                v_max: 15.0,
+                v_min: 17.0,
+                du_max: 5.0,
+            },
+        );
+        for k in 0..NSOC {
+            let r = NL + 4 * k;
+            for col in 0..NDU {
+                assert_eq!(p.g[(r, col)], 0.0);
+                for axis in 0..3 {
+                    let want = if col % 3 == axis {
+                        -p.soc_coeff[k][col / 3]
+                    } else {
+                        0.0
+                    };
+                    assert_eq!(
+                        p.g[(r + 1 + axis, col)],
+                        want,
+                        "cone {k} axis {axis} col {col}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn box_rows_are_signed_unit_rows() {
+        let p = Program::new(
+            &Condensed::new(0.1),
+            Limits {
+                a_max: 5.0,
+                v_max: 15.0,
+                v_min: 0.0,
+                du_max: 5.0,
+            },
+        );
+        for r in 0..2 * NDU {
+            for col in 0..NDU {
+                let want = if col == r % NDU {
+                    if r < NDU { 1.0 } else { -1.0 }
+                } else {
+                    0.0
+                };
+                assert_eq!(p.g[(r, col)], want);
             }
         }
     }
