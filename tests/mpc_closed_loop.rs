@@ -176,3 +176,28 @@ fn a_fixed_wing_is_refused_a_goal_it_cannot_loiter_at() {
     // The multicopter holds at the goal and needs no circle.
     assert!(prepare(&sc, Profile::multicopter(), &PlannerConfig::default()).is_ok());
 }
+
+#[test]
+fn fixed_wing_jog_in_the_default_city_stays_clear() {
+    // Regression: with sharp corners in the reference, the fixed-wing overshot a jog near
+    // (880, 1170) and passed 0.4 m from a building. With rounded corners it stays inside the
+    // buffer it planned with.
+    let world = World::from_yaml(skylane::DEFAULT_CITY, "city").unwrap();
+    let sc = Scenario {
+        world,
+        start: Vec3::new(20.0, 20.0, 40.0),
+        goal: Vec3::new(1980.0, 1980.0, 60.0),
+        initial_velocity: None,
+    };
+    for profile in [Profile::multicopter(), Profile::fixed_wing()] {
+        let flight = fly(&sc, profile, &MpcConfig::default()).unwrap();
+        check_flight(&flight, &profile, 0.1).unwrap();
+        let s = &flight.summary;
+        assert!(
+            s.min_clearance_m > 0.5 * sc.world.buffer,
+            "{:?}: clearance {}",
+            profile.kind,
+            s.min_clearance_m
+        );
+    }
+}

@@ -4,6 +4,7 @@
 
 pub mod clarabel;
 pub mod condensed;
+pub mod fillet;
 pub mod ipm;
 pub mod program;
 pub mod reference;

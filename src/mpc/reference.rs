@@ -7,11 +7,14 @@
 //! Built once per plan (allocates); `horizon` is allocation-free.
 
 use super::condensed::HZ;
+use super::fillet::{Rounded, TurnTooSharp, round_corners};
 use crate::geometry::Vec3;
 use crate::vehicle::{Profile, ProfileKind, State};
 
-/// Share of `a_max` used sideways in corners and in the loiter turn.
-pub const TURN_SHARE: f64 = 0.8;
+pub use super::fillet::TURN_SHARE;
+/// How far ahead of the last projection the next one may be found (plus twice the vehicle's
+/// distance from that projection), metres.
+const LOOK_AHEAD: f64 = 80.0;
 /// Share of `a_max` used to slow down along the path.
 pub const BRAKE_SHARE: f64 = 0.5;
 
@@ -116,37 +119,38 @@ pub struct PathReference {
 impl PathReference {
     /// The reference along `path` (at least 2 points) for `profile`, keeping corner cuts
     /// within `clearance` metres. `loiter` is required for a fixed-wing.
-    pub fn new(path: &[Vec3], profile: &Profile, clearance: f64, loiter: Option<Loiter>) -> Self {
-        let pts: Vec<Vec3> = if path.len() >= 2 {
-            path.to_vec()
+    pub fn new(
+        path: &[Vec3],
+        profile: &Profile,
+        clearance: f64,
+        loiter: Option<Loiter>,
+    ) -> Result<Self, TurnTooSharp> {
+        let padded: Vec<Vec3>;
+        let path = if path.len() >= 2 {
+            path
         } else {
-            vec![path.first().copied().unwrap_or_default(); 2]
+            padded = vec![path.first().copied().unwrap_or_default(); 2];
+            &padded
         };
+        let Rounded {
+            points: pts,
+            caps: mut cap,
+        } = round_corners(path, profile, clearance)?;
         let n = pts.len();
         let mut cum = vec![0.0; n];
         for i in 1..n {
             cum[i] = cum[i - 1] + (pts[i] - pts[i - 1]).norm();
         }
         let brake = profile.a_max * BRAKE_SHARE;
-        let floor = if profile.kind == ProfileKind::FixedWing {
-            profile.v_min * 1.05
-        } else {
-            0.0
-        };
-        let mut cap = vec![profile.cruise; n];
-        for (i, c) in cap.iter_mut().enumerate().take(n - 1).skip(1) {
-            *c = corner_speed(&pts[i - 1], &pts[i], &pts[i + 1], profile, clearance).max(floor);
-        }
         cap[n - 1] = match (&loiter, profile.kind) {
             (Some(l), ProfileKind::FixedWing) => l.speed,
             _ => 0.0,
         };
-        cap[0] = profile.cruise;
         for i in (0..n - 1).rev() {
             let reach = (cap[i + 1].powi(2) + 2.0 * brake * (cum[i + 1] - cum[i])).sqrt();
             cap[i] = cap[i].min(reach).min(profile.cruise);
         }
-        PathReference {
+        Ok(PathReference {
             pts,
             cum,
             cap,
@@ -161,7 +165,7 @@ impl PathReference {
             seg: 0,
             s_last: 0.0,
             in_loiter: false,
-        }
+        })
     }
 
     /// Path length, metres.
@@ -244,11 +248,16 @@ impl PathReference {
     }
 
     /// Moves the projection forward to the point of the path nearest `p` (never backward,
-    /// looking at most a few segments ahead so a path that doubles back is not skipped).
+    /// looking at most `LOOK_AHEAD` metres ahead so a path that doubles back is not skipped).
     fn project(&mut self, p: &Vec3) {
         let n = self.pts.len();
         let mut best = (f64::INFINITY, self.seg, self.s_last);
-        for i in self.seg..(self.seg + 4).min(n - 1) {
+        // A vehicle far from its last projection may have moved far along: look further.
+        let limit = self.s_last + LOOK_AHEAD + 2.0 * (self.point_at(self.s_last).0 - p).norm();
+        for i in self.seg..n - 1 {
+            if i > self.seg + 1 && self.cum[i] > limit {
+                break;
+            }
             let (a, b) = (self.pts[i], self.pts[i + 1]);
             let ab = b - a;
             let l2 = ab.norm_squared();
@@ -291,31 +300,6 @@ impl PathReference {
     }
 }
 
-/// Largest speed through the corner at `b` whose turn (a circle tangent to both legs, using
-/// `TURN_SHARE` of `a_max`) cuts the corner by at most half of `clearance`.
-pub fn corner_speed(a: &Vec3, b: &Vec3, c: &Vec3, profile: &Profile, clearance: f64) -> f64 {
-    let (u, w) = (b - a, c - b);
-    if u.norm() < 1e-9 || w.norm() < 1e-9 {
-        return profile.cruise;
-    }
-    let cos_phi = (u.dot(&w) / (u.norm() * w.norm())).clamp(-1.0, 1.0);
-    let half = 0.5 * cos_phi.acos();
-    let excess = 1.0 / half.cos().max(1e-9) - 1.0;
-    if excess < 1e-9 {
-        return profile.cruise;
-    }
-    let radius = 0.5 * clearance / excess;
-    (profile.a_max * TURN_SHARE * radius)
-        .sqrt()
-        .min(profile.cruise)
-}
-
-/// How far a vehicle at speed `v` cuts a corner of deflection `phi` (radians).
-pub fn corner_cut(v: f64, phi: f64, profile: &Profile) -> f64 {
-    let r = profile.turn_radius(v, TURN_SHARE);
-    r * (1.0 / (0.5 * phi).cos().max(1e-9) - 1.0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -331,18 +315,17 @@ mod tests {
     #[test]
     fn slows_before_a_right_angle_and_stops_at_the_goal() {
         let p = Profile::multicopter();
-        let r = PathReference::new(&l_path(), &p, 10.0, None);
+        let r = PathReference::new(&l_path(), &p, 10.0, None).unwrap();
         assert!((r.speed_at(0.0) - p.cruise).abs() < 1e-9);
         let corner = r.speed_at(100.0);
         assert!(corner < p.cruise && corner > 0.5, "{corner}");
-        assert!(corner_cut(corner, std::f64::consts::FRAC_PI_2, &p) <= 5.0 + 1e-9);
-        assert!(r.speed_at(199.9) < 1.0);
+        assert!(r.speed_at(r.length() - 0.1) < 1.0);
     }
 
     #[test]
     fn horizon_moves_forward_along_the_path_and_holds_at_the_end() {
         let p = Profile::multicopter();
-        let mut r = PathReference::new(&l_path(), &p, 10.0, None);
+        let mut r = PathReference::new(&l_path(), &p, 10.0, None).unwrap();
         let mut h = Horizon::default();
         r.horizon(
             &State {
@@ -379,7 +362,7 @@ mod tests {
         assert!(l.speed >= p.v_min && l.speed * l.speed / l.radius <= p.a_max);
         assert!((l.at(0.0).0 - goal).norm() < 1e-9);
         assert!((l.at(0.0).1.normalize() - Vec3::y()).norm() < 1e-9);
-        let mut r = PathReference::new(&l_path(), &p, 60.0, Some(l));
+        let mut r = PathReference::new(&l_path(), &p, 60.0, Some(l)).unwrap();
         assert!(r.speed_at(0.0) >= p.v_min);
         let mut h = Horizon::default();
         r.horizon(

@@ -4,13 +4,10 @@
 
 use super::Scenario;
 use crate::geometry::Vec3;
-use crate::mpc::reference::{Loiter, PathReference, corner_cut};
+use crate::mpc::fillet::{TRACKING_MARGIN, TurnTooSharp, cut, min_radius};
+use crate::mpc::reference::{Loiter, PathReference};
 use crate::planner::{Plan, PlanError, Planner, PlannerConfig};
 use crate::vehicle::{Profile, ProfileKind};
-
-/// Extra margin (metres) kept between a fixed-wing's corner cut and the buffer's edge, for
-/// tracking error.
-pub const TRACKING_MARGIN: f64 = 5.0;
 
 /// Why a scenario cannot be flown.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -28,24 +25,28 @@ pub enum SimError {
     },
     /// A corner too sharp for the fixed-wing's minimum turn radius.
     #[error(
-        "fixed-wing cannot fly the {angle_deg:.0} degree turn at waypoint [{:.1}, {:.1}, {:.1}]: at its minimum speed it cuts the corner by {cut_m:.1} m; it needs a buffer of at least {needed_m:.1} m (the planning clearance is {clearance_m:.1} m)",
-        at[0], at[1], at[2]
+        "fixed-wing cannot fly the {angle_deg:.0} degree turn at waypoint [{:.1}, {:.1}, {:.1}]: {}",
+        at[0], at[1], at[2],
+        match short_leg_m {
+            Some(room) => format!("with only {room:.0} m of leg to turn on it would overshoot; it needs a buffer of at least {needed_m:.1} m (the planning clearance is {clearance_m:.1} m)"),
+            None => format!("at its minimum turn radius it needs a buffer of at least {needed_m:.1} m (the planning clearance is {clearance_m:.1} m)"),
+        }
     )]
     TurnTooSharp {
         /// The waypoint.
         at: [f64; 3],
         /// Deflection.
         angle_deg: f64,
-        /// Corner cut at the minimum corner speed.
-        cut_m: f64,
         /// Buffer needed.
         needed_m: f64,
         /// Buffer used.
         clearance_m: f64,
+        /// Leg room when that is what is short.
+        short_leg_m: Option<f64>,
     },
     /// No free circle for the loiter at the goal.
     #[error(
-        "no room for the fixed-wing's loiter circle (radius {radius_m:.0} m) through the goal on either side"
+        "no room for the fixed-wing's loiter circle (radius {radius_m:.0} m) through the goal in any direction; a fixed-wing needs open space around its goal"
     )]
     NoLoiterRoom {
         /// Loiter radius.
@@ -69,12 +70,13 @@ pub struct FlightPlan {
     pub loiter: Option<Loiter>,
     /// Velocity at the start.
     pub initial_velocity: Vec3,
+    reference: PathReference,
 }
 
 impl FlightPlan {
-    /// A fresh reference for this plan.
+    /// A fresh reference for this plan (corners rounded, at the start of the path).
     pub fn reference(&self) -> PathReference {
-        PathReference::new(&self.plan.path, &self.profile, self.buffer, self.loiter)
+        self.reference.clone()
     }
 
     /// Length of the path, metres.
@@ -86,7 +88,7 @@ impl FlightPlan {
 /// The buffer a fixed-wing needs so that a right-angle corner at its minimum corner speed
 /// stays inside it.
 pub fn fixed_wing_clearance(profile: &Profile) -> f64 {
-    corner_cut(profile.v_min * 1.05, std::f64::consts::FRAC_PI_2, profile) + TRACKING_MARGIN
+    cut(min_radius(profile), std::f64::consts::FRAC_PI_2) + TRACKING_MARGIN
 }
 
 /// Plans `scenario` for `profile`.
@@ -115,12 +117,23 @@ pub fn prepare(
     })?;
     let mut loiter = None;
     if fixed_wing {
-        check_turns(&plan.path, &profile, buffer)?;
         let n = plan.path.len();
         let tangent = plan.path[n - 1] - plan.path[n - 2];
-        loiter = [1.0, -1.0]
+        // Circles through the goal, tangent to the last leg first, then turned up to 60
+        // degrees from it (the entry is then a corner the buffer still covers), either side.
+        let flat = Vec3::new(tangent.x, tangent.y, 0.0);
+        let flat = if flat.norm() > 1e-9 {
+            flat.normalize()
+        } else {
+            Vec3::x()
+        };
+        loiter = [0.0f64, 30.0, -30.0, 60.0, -60.0]
             .into_iter()
-            .map(|side| Loiter::new(&profile, scenario.goal, tangent, side))
+            .flat_map(|deg| {
+                let (sn, cs) = deg.to_radians().sin_cos();
+                let t = Vec3::new(flat.x * cs - flat.y * sn, flat.x * sn + flat.y * cs, 0.0);
+                [1.0, -1.0].map(|side| Loiter::new(&profile, scenario.goal, t, side))
+            })
             .find(|l| {
                 let ring = l.polygon(48);
                 ring.windows(2).all(|w| planner.segment_free(&w[0], &w[1]))
@@ -142,35 +155,26 @@ pub fn prepare(
             }
         }
     };
+    let reference = PathReference::new(&plan.path, &profile, buffer, loiter)
+        .map_err(|t| turn_error(t, buffer))?;
     Ok(FlightPlan {
         profile,
         buffer,
         plan,
         loiter,
         initial_velocity,
+        reference,
     })
 }
 
-fn check_turns(path: &[Vec3], profile: &Profile, buffer: f64) -> Result<(), SimError> {
-    let v_floor = profile.v_min * 1.05;
-    for w in path.windows(3) {
-        let (u, v) = (w[1] - w[0], w[2] - w[1]);
-        if u.norm() < 1e-9 || v.norm() < 1e-9 {
-            continue;
-        }
-        let phi = (u.dot(&v) / (u.norm() * v.norm())).clamp(-1.0, 1.0).acos();
-        let cut = corner_cut(v_floor, phi, profile);
-        if cut + TRACKING_MARGIN > buffer {
-            return Err(SimError::TurnTooSharp {
-                at: [w[1].x, w[1].y, w[1].z],
-                angle_deg: phi.to_degrees(),
-                cut_m: cut,
-                needed_m: cut + TRACKING_MARGIN,
-                clearance_m: buffer,
-            });
-        }
+fn turn_error(t: TurnTooSharp, clearance: f64) -> SimError {
+    SimError::TurnTooSharp {
+        at: [t.at.x, t.at.y, t.at.z],
+        angle_deg: t.angle_deg,
+        needed_m: t.needed_m,
+        clearance_m: clearance,
+        short_leg_m: t.short_leg_m,
     }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -181,20 +185,13 @@ mod tests {
     fn sharp_turns_are_refused_with_the_buffer_they_need() {
         let fw = Profile::fixed_wing();
         let clearance = fixed_wing_clearance(&fw);
-        let right_angle = [
-            Vec3::new(0., 0., 50.),
-            Vec3::new(500., 0., 50.),
-            Vec3::new(500., 500., 50.),
-        ];
-        assert!(check_turns(&right_angle, &fw, clearance).is_ok());
         let hairpin = [
             Vec3::new(0., 0., 50.),
             Vec3::new(500., 0., 50.),
             Vec3::new(0., 100., 50.),
         ];
-        let e = check_turns(&hairpin, &fw, clearance)
-            .unwrap_err()
-            .to_string();
+        let t = crate::mpc::fillet::round_corners(&hairpin, &fw, clearance).unwrap_err();
+        let e = turn_error(t, clearance).to_string();
         assert!(
             e.contains("needs a buffer of at least") && e.contains("[500.0, 0.0, 50.0]"),
             "{e}"
