@@ -1,0 +1,15 @@
+//! skylane-sitl: a software-in-the-loop vehicle for skylane's tests and for users without an
+//! aircraft. Double-integrator physics at a fixed internal rate, PX4's offboard rules and
+//! messages over MAVLink 2 on UDP, and the independent judge of collisions against the raw
+//! buildings of a world file. It shares only the vehicle model and world types with skylane.
+
+pub mod codec;
+pub mod faults;
+pub mod link;
+pub mod px4;
+pub mod record;
+pub mod run;
+pub mod telemetry;
+pub mod vehicle;
+
+pub use run::{SitlConfig, run};

@@ -1,0 +1,283 @@
+//! PX4's answers to commands and setpoints: custom-mode encoding, arming, mode changes with
+//! the offboard rule, message requests, and the type-mask/frame rules for
+//! SET_POSITION_TARGET_LOCAL_NED.
+
+use mavlink::dialects::common::{
+    MavCmd, MavFrame, MavResult, PositionTargetTypemask, SET_POSITION_TARGET_LOCAL_NED_DATA,
+};
+use skylane::geometry::Vec3;
+
+use crate::vehicle::{Mode, Setpoint, SimVehicle};
+
+/// PX4 main mode AUTO.
+pub const MAIN_AUTO: u32 = 4;
+/// PX4 main mode OFFBOARD.
+pub const MAIN_OFFBOARD: u32 = 6;
+/// PX4 AUTO sub mode LOITER (HOLD).
+pub const SUB_LOITER: u32 = 3;
+/// The magic param2 that forces a disarm in the air.
+pub const FORCE_DISARM: f32 = 21196.0;
+/// Message id of HOME_POSITION.
+pub const HOME_POSITION_ID: u32 = 242;
+/// Message id of AUTOPILOT_VERSION.
+pub const AUTOPILOT_VERSION_ID: u32 = 148;
+
+/// `custom_mode` of a heartbeat for `mode`.
+pub fn custom_mode(mode: Mode) -> u32 {
+    match mode {
+        Mode::Offboard => MAIN_OFFBOARD << 16,
+        Mode::Hold => (MAIN_AUTO << 16) | (SUB_LOITER << 24),
+    }
+}
+
+/// A message the command asks the vehicle to send.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reply {
+    /// HOME_POSITION.
+    Home,
+    /// AUTOPILOT_VERSION.
+    Version,
+}
+
+/// The outcome of a command: the ACK result, an optional STATUSTEXT and message to send.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// COMMAND_ACK result.
+    pub result: MavResult,
+    /// Why, for a STATUSTEXT (denials and events).
+    pub text: Option<String>,
+    /// A message to send back.
+    pub reply: Option<Reply>,
+}
+
+fn outcome(result: MavResult, text: Option<String>) -> Outcome {
+    Outcome {
+        result,
+        text,
+        reply: None,
+    }
+}
+
+/// Applies a command (COMMAND_LONG or COMMAND_INT, params 1-3) to `v` at time `t`.
+pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 3], t: f64) -> Outcome {
+    match cmd {
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => {
+            if p[0] == 1.0 {
+                if v.crashed {
+                    return outcome(
+                        MavResult::MAV_RESULT_DENIED,
+                        Some("Arming denied: vehicle crashed".into()),
+                    );
+                }
+                v.armed = true;
+                outcome(MavResult::MAV_RESULT_ACCEPTED, Some("Armed".into()))
+            } else if p[0] == 0.0 {
+                if !v.landed() && p[1] != FORCE_DISARM && !v.crashed {
+                    return outcome(
+                        MavResult::MAV_RESULT_DENIED,
+                        Some("Disarming denied: not landed".into()),
+                    );
+                }
+                v.armed = false;
+                outcome(MavResult::MAV_RESULT_ACCEPTED, Some("Disarmed".into()))
+            } else {
+                outcome(
+                    MavResult::MAV_RESULT_DENIED,
+                    Some(format!("Arm/disarm: param1 {} is not 0 or 1", p[0])),
+                )
+            }
+        }
+        MavCmd::MAV_CMD_DO_SET_MODE => {
+            let (main, sub) = (p[1] as u32, p[2] as u32);
+            match (main, sub) {
+                (MAIN_OFFBOARD, _) => {
+                    if !v.setpoints_fresh(t) {
+                        return outcome(
+                            MavResult::MAV_RESULT_DENIED,
+                            Some("Switching to Offboard denied: no setpoint stream".into()),
+                        );
+                    }
+                    v.set_mode(Mode::Offboard);
+                    outcome(MavResult::MAV_RESULT_ACCEPTED, None)
+                }
+                (MAIN_AUTO, SUB_LOITER) => {
+                    v.set_mode(Mode::Hold);
+                    outcome(MavResult::MAV_RESULT_ACCEPTED, None)
+                }
+                _ => outcome(
+                    MavResult::MAV_RESULT_UNSUPPORTED,
+                    Some(format!("Mode {main}/{sub} not supported by the SITL")),
+                ),
+            }
+        }
+        MavCmd::MAV_CMD_REQUEST_MESSAGE => match p[0] as u32 {
+            HOME_POSITION_ID => Outcome {
+                result: MavResult::MAV_RESULT_ACCEPTED,
+                text: None,
+                reply: Some(Reply::Home),
+            },
+            AUTOPILOT_VERSION_ID => Outcome {
+                result: MavResult::MAV_RESULT_ACCEPTED,
+                text: None,
+                reply: Some(Reply::Version),
+            },
+            _ => outcome(MavResult::MAV_RESULT_UNSUPPORTED, None),
+        },
+        #[allow(deprecated)] // MAVSDK and QGroundControl still send it
+        MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => Outcome {
+            result: MavResult::MAV_RESULT_ACCEPTED,
+            text: None,
+            reply: Some(Reply::Version),
+        },
+        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => outcome(MavResult::MAV_RESULT_ACCEPTED, None),
+        _ => outcome(MavResult::MAV_RESULT_UNSUPPORTED, None),
+    }
+}
+
+/// Why a setpoint was not taken.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SetpointRefusal {
+    /// Not MAV_FRAME_LOCAL_NED.
+    Frame(MavFrame),
+    /// NaN, infinity or absurd magnitude in a used field.
+    Invalid,
+    /// The mask ignores everything.
+    Empty,
+}
+
+/// Turns a SET_POSITION_TARGET_LOCAL_NED into a setpoint in the z-up local frame, honouring
+/// the type mask as PX4 does (position, else velocity, else acceleration).
+pub fn setpoint(d: &SET_POSITION_TARGET_LOCAL_NED_DATA) -> Result<Setpoint, SetpointRefusal> {
+    if d.coordinate_frame != MavFrame::MAV_FRAME_LOCAL_NED {
+        return Err(SetpointRefusal::Frame(d.coordinate_frame));
+    }
+    let m = d.type_mask;
+    let used = |flags: [PositionTargetTypemask; 3]| flags.iter().all(|f| !m.contains(*f));
+    let up = |x: f32, y: f32, z: f32| Vec3::new(f64::from(x), f64::from(y), -f64::from(z));
+    let ok = |v: &Vec3, max: f64| v.iter().all(|c| c.is_finite()) && v.norm() <= max;
+    use PositionTargetTypemask as T;
+    let pos = used([
+        T::POSITION_TARGET_TYPEMASK_X_IGNORE,
+        T::POSITION_TARGET_TYPEMASK_Y_IGNORE,
+        T::POSITION_TARGET_TYPEMASK_Z_IGNORE,
+    ]);
+    let vel = used([
+        T::POSITION_TARGET_TYPEMASK_VX_IGNORE,
+        T::POSITION_TARGET_TYPEMASK_VY_IGNORE,
+        T::POSITION_TARGET_TYPEMASK_VZ_IGNORE,
+    ]);
+    let acc = used([
+        T::POSITION_TARGET_TYPEMASK_AX_IGNORE,
+        T::POSITION_TARGET_TYPEMASK_AY_IGNORE,
+        T::POSITION_TARGET_TYPEMASK_AZ_IGNORE,
+    ]);
+    let (p, v, a) = (
+        up(d.x, d.y, d.z),
+        up(d.vx, d.vy, d.vz),
+        up(d.afx, d.afy, d.afz),
+    );
+    let zero = Vec3::zeros();
+    let checked = |used: bool, x: Vec3, max: f64| -> Result<Vec3, SetpointRefusal> {
+        if !used {
+            Ok(zero)
+        } else if ok(&x, max) {
+            Ok(x)
+        } else {
+            Err(SetpointRefusal::Invalid)
+        }
+    };
+    let (pc, vc, ac) = (
+        checked(pos, p, 1e6)?,
+        checked(vel, v, 1000.0)?,
+        checked(acc, a, 1000.0)?,
+    );
+    if pos {
+        Ok(Setpoint::Position(pc, vc, ac))
+    } else if vel {
+        Ok(Setpoint::Velocity(vc, ac))
+    } else if acc {
+        Ok(Setpoint::Accel(ac))
+    } else {
+        Err(SetpointRefusal::Empty)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skylane::vehicle::Profile;
+
+    fn accel_sp(ax: f32) -> SET_POSITION_TARGET_LOCAL_NED_DATA {
+        SET_POSITION_TARGET_LOCAL_NED_DATA {
+            afx: ax,
+            afz: -0.5,
+            type_mask: PositionTargetTypemask::from_bits_retain(3135),
+            coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn mask_3135_is_an_acceleration_setpoint_in_z_up() {
+        assert_eq!(
+            setpoint(&accel_sp(1.0)).unwrap(),
+            Setpoint::Accel(Vec3::new(1.0, 0.0, 0.5))
+        );
+        assert_eq!(setpoint(&accel_sp(f32::NAN)), Err(SetpointRefusal::Invalid));
+        let mut body = accel_sp(1.0);
+        body.coordinate_frame = MavFrame::MAV_FRAME_BODY_FRD;
+        assert!(matches!(setpoint(&body), Err(SetpointRefusal::Frame(_))));
+    }
+
+    #[test]
+    fn offboard_needs_a_fresh_stream() {
+        let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 10.0), Profile::multicopter());
+        let o = command(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 6.0, 0.0], 5.0);
+        assert_eq!(o.result, MavResult::MAV_RESULT_DENIED);
+        v.set_setpoint(Setpoint::Accel(Vec3::zeros()), 4.5);
+        let o = command(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 6.0, 0.0], 5.0);
+        assert_eq!(o.result, MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(v.mode, Mode::Offboard);
+        let o = command(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 2.0, 0.0], 5.0);
+        assert_eq!(o.result, MavResult::MAV_RESULT_UNSUPPORTED);
+        assert_eq!(custom_mode(Mode::Offboard), 6 << 16);
+        assert_eq!(custom_mode(Mode::Hold), (4 << 16) | (3 << 24));
+    }
+
+    #[test]
+    fn arming_and_disarming_rules() {
+        let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 10.0), Profile::multicopter());
+        assert_eq!(
+            command(
+                &mut v,
+                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                [1.0, 0.0, 0.0],
+                0.0
+            )
+            .result,
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert!(v.armed);
+        assert_eq!(
+            command(
+                &mut v,
+                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                [0.0, 0.0, 0.0],
+                0.0
+            )
+            .result,
+            MavResult::MAV_RESULT_DENIED
+        );
+        assert_eq!(
+            command(
+                &mut v,
+                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                [0.0, FORCE_DISARM, 0.0],
+                0.0
+            )
+            .result,
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert!(!v.armed);
+    }
+}

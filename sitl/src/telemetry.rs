@@ -1,0 +1,176 @@
+//! The messages the SITL sends, built from a vehicle's state as a healthy PX4 would fill them.
+
+use mavlink::dialects::common::*;
+use skylane::vehicle::ProfileKind;
+
+use crate::px4::custom_mode;
+use crate::vehicle::SimVehicle;
+
+/// Where the local origin is on the globe (degrees, metres AMSL).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Home {
+    /// Latitude, degrees.
+    pub lat: f64,
+    /// Longitude, degrees.
+    pub lon: f64,
+    /// Altitude above mean sea level, metres.
+    pub alt: f64,
+}
+
+const EARTH_RADIUS: f64 = 6_371_000.0;
+
+/// HEARTBEAT.
+pub fn heartbeat(v: &SimVehicle) -> MavMessage {
+    let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
+    if v.armed {
+        base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+    }
+    let status = if v.crashed {
+        MavState::MAV_STATE_EMERGENCY
+    } else if v.armed {
+        MavState::MAV_STATE_ACTIVE
+    } else {
+        MavState::MAV_STATE_STANDBY
+    };
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: custom_mode(v.mode),
+        mavtype: match v.profile.kind {
+            ProfileKind::Multicopter => MavType::MAV_TYPE_QUADROTOR,
+            ProfileKind::FixedWing => MavType::MAV_TYPE_FIXED_WING,
+        },
+        autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+        base_mode: base,
+        system_status: status,
+        mavlink_version: 3,
+    })
+}
+
+/// LOCAL_POSITION_NED (NED: z = -height).
+pub fn local_position(v: &SimVehicle, time_boot_ms: u32) -> MavMessage {
+    let s = v.state;
+    MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+        time_boot_ms,
+        x: s.pos.x as f32,
+        y: s.pos.y as f32,
+        z: -s.pos.z as f32,
+        vx: s.vel.x as f32,
+        vy: s.vel.y as f32,
+        vz: -s.vel.z as f32,
+    })
+}
+
+/// GLOBAL_POSITION_INT from `home` (flat earth around it).
+pub fn global_position(v: &SimVehicle, time_boot_ms: u32, home: &Home) -> MavMessage {
+    let s = v.state;
+    let lat = home.lat + (s.pos.x / EARTH_RADIUS).to_degrees();
+    let lon = home.lon + (s.pos.y / (EARTH_RADIUS * home.lat.to_radians().cos())).to_degrees();
+    MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+        time_boot_ms,
+        lat: (lat * 1e7).round() as i32,
+        lon: (lon * 1e7).round() as i32,
+        alt: ((home.alt + s.pos.z) * 1000.0).round() as i32,
+        relative_alt: (s.pos.z * 1000.0).round() as i32,
+        vx: (s.vel.x * 100.0).round() as i16,
+        vy: (s.vel.y * 100.0).round() as i16,
+        vz: (-s.vel.z * 100.0).round() as i16,
+        hdg: u16::MAX,
+    })
+}
+
+/// SYS_STATUS with the sensor bits a healthy PX4 multicopter sets.
+pub fn sys_status() -> MavMessage {
+    let sensors = MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_GYRO
+        | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_ACCEL
+        | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_MAG
+        | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+        | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_GPS
+        | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+        | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+        | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_YAW_POSITION
+        | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+        | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+        | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+        | MavSysStatusSensor::MAV_SYS_STATUS_AHRS
+        | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_BATTERY
+        | MavSysStatusSensor::MAV_SYS_STATUS_PREARM_CHECK;
+    MavMessage::SYS_STATUS(SYS_STATUS_DATA {
+        onboard_control_sensors_present: sensors,
+        onboard_control_sensors_enabled: sensors,
+        onboard_control_sensors_health: sensors,
+        load: 100,
+        voltage_battery: 16_200,
+        current_battery: 500,
+        drop_rate_comm: 0,
+        errors_comm: 0,
+        errors_count1: 0,
+        errors_count2: 0,
+        errors_count3: 0,
+        errors_count4: 0,
+        battery_remaining: 90,
+    })
+}
+
+/// EXTENDED_SYS_STATE (landed state).
+pub fn extended_sys_state(v: &SimVehicle) -> MavMessage {
+    MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
+        vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
+        landed_state: if v.landed() || !v.armed && v.state.pos.z <= 0.05 {
+            MavLandedState::MAV_LANDED_STATE_ON_GROUND
+        } else {
+            MavLandedState::MAV_LANDED_STATE_IN_AIR
+        },
+    })
+}
+
+/// HOME_POSITION (the local origin).
+pub fn home_position(home: &Home) -> MavMessage {
+    MavMessage::HOME_POSITION(HOME_POSITION_DATA {
+        latitude: (home.lat * 1e7).round() as i32,
+        longitude: (home.lon * 1e7).round() as i32,
+        altitude: (home.alt * 1000.0).round() as i32,
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        q: [1.0, 0.0, 0.0, 0.0],
+        approach_x: 0.0,
+        approach_y: 0.0,
+        approach_z: 0.0,
+    })
+}
+
+/// AUTOPILOT_VERSION with the capabilities an offboard peer checks.
+pub fn autopilot_version(sysid: u8) -> MavMessage {
+    MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
+        capabilities: MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MAVLINK2
+            | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+            | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+            | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MISSION_INT,
+        uid: 0x5349_544c_0000_0000 | u64::from(sysid),
+        flight_sw_version: 0x010f_0000,
+        middleware_sw_version: 0,
+        os_sw_version: 0,
+        board_version: 0,
+        flight_custom_version: [0; 8],
+        middleware_custom_version: [0; 8],
+        os_custom_version: [0; 8],
+        vendor_id: 0,
+        product_id: 0,
+    })
+}
+
+/// STATUSTEXT (text cut to the 50 bytes MAVLink carries).
+pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
+    let mut bytes = [0u8; 50];
+    for (b, c) in bytes.iter_mut().zip(text.bytes()) {
+        *b = c;
+    }
+    MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+        severity,
+        text: bytes.into(),
+    })
+}
+
+/// COMMAND_ACK.
+pub fn command_ack(command: MavCmd, result: MavResult) -> MavMessage {
+    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA { command, result })
+}

@@ -1,0 +1,248 @@
+//! One simulated vehicle: the double integrator stepped at the internal rate, PX4's offboard
+//! and hold behaviour, and the collision judge against the raw buildings and the ground.
+//! Disarmed, the vehicle stays where it is (the model is an autopilot-held point, no gravity).
+
+use skylane::geometry::{Aabb, Vec3};
+use skylane::vehicle::{Profile, State};
+
+/// PX4's offboard loss timeout `COM_OF_LOSS_T`, seconds.
+pub const OFFBOARD_LOSS_S: f64 = 1.0;
+
+/// Flight mode (the subset of PX4's modes the SITL flies).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// AUTO.LOITER: brake to a stop and hold position.
+    Hold,
+    /// OFFBOARD: follow the setpoint stream.
+    Offboard,
+}
+
+/// The latest setpoint, in the local frame (z up).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Setpoint {
+    /// Acceleration.
+    Accel(Vec3),
+    /// Velocity, with an optional acceleration feed-forward.
+    Velocity(Vec3, Vec3),
+    /// Position, with velocity and acceleration feed-forward.
+    Position(Vec3, Vec3, Vec3),
+}
+
+/// Something the vehicle reports.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// No setpoint for `OFFBOARD_LOSS_S`: switched to hold.
+    OffboardLost,
+    /// Touched a raw building (index) or the ground (`None`) at a position.
+    Collision(Option<usize>, Vec3),
+}
+
+/// A simulated vehicle.
+#[derive(Debug, Clone)]
+pub struct SimVehicle {
+    /// MAVLink system id.
+    pub sysid: u8,
+    /// Position and velocity (z up).
+    pub state: State,
+    /// Acceleration applied in the last step.
+    pub acc: Vec3,
+    /// Armed.
+    pub armed: bool,
+    /// Mode.
+    pub mode: Mode,
+    /// Crashed (stopped for good).
+    pub crashed: bool,
+    /// Latest accepted setpoint.
+    pub setpoint: Option<Setpoint>,
+    /// Time of the latest accepted setpoint (sim seconds).
+    pub last_setpoint: f64,
+    /// Limits.
+    pub profile: Profile,
+    hold_at: Option<Vec3>,
+}
+
+impl SimVehicle {
+    /// A disarmed vehicle in hold at `start`.
+    pub fn new(sysid: u8, start: Vec3, profile: Profile) -> Self {
+        SimVehicle {
+            sysid,
+            state: State {
+                pos: start,
+                vel: Vec3::zeros(),
+            },
+            acc: Vec3::zeros(),
+            armed: false,
+            mode: Mode::Hold,
+            crashed: false,
+            setpoint: None,
+            last_setpoint: f64::NEG_INFINITY,
+            profile,
+            hold_at: Some(start),
+        }
+    }
+
+    /// Whether a setpoint arrived within the offboard loss timeout.
+    pub fn setpoints_fresh(&self, t: f64) -> bool {
+        t - self.last_setpoint <= OFFBOARD_LOSS_S
+    }
+
+    /// Accepts a (checked, finite) setpoint at time `t`.
+    pub fn set_setpoint(&mut self, sp: Setpoint, t: f64) {
+        self.setpoint = Some(sp);
+        self.last_setpoint = t;
+    }
+
+    /// Switches mode (hold restarts its brake-then-hold).
+    pub fn set_mode(&mut self, mode: Mode) {
+        if mode == Mode::Hold && self.mode != Mode::Hold {
+            self.hold_at = None;
+        }
+        self.mode = mode;
+    }
+
+    /// Whether the vehicle is on the ground.
+    pub fn landed(&self) -> bool {
+        self.state.pos.z <= 0.05 && self.state.vel.norm() < 0.5
+    }
+
+    /// One physics step of `dt` at time `t` among the raw `buildings`.
+    pub fn step(&mut self, t: f64, dt: f64, buildings: &[Aabb], events: &mut Vec<Event>) {
+        if self.crashed || !self.armed {
+            self.acc = Vec3::zeros();
+            self.state.vel = Vec3::zeros();
+            return;
+        }
+        if self.mode == Mode::Offboard && !self.setpoints_fresh(t) {
+            self.set_mode(Mode::Hold);
+            events.push(Event::OffboardLost);
+        }
+        let s = self.state;
+        let wanted = match (self.mode, self.setpoint) {
+            (Mode::Offboard, Some(Setpoint::Accel(a))) => a,
+            (Mode::Offboard, Some(Setpoint::Velocity(v, ff))) => (v - s.vel) * 2.0 + ff,
+            (Mode::Offboard, Some(Setpoint::Position(p, v, ff))) => {
+                (p - s.pos) * 1.0 + (v - s.vel) * 2.0 + ff
+            }
+            _ => self.hold_accel(),
+        };
+        let a = clamp(wanted, self.profile.a_max);
+        let mut next = s.step(&a, dt);
+        let speed = next.vel.norm();
+        if speed > self.profile.v_max {
+            next.vel *= self.profile.v_max / speed;
+        }
+        self.acc = a;
+        self.state = next;
+        if next.pos.z < 0.0 {
+            if next.vel.z < -1.0 {
+                self.crash(None, events);
+            } else {
+                self.state.pos.z = 0.0;
+                self.state.vel.z = self.state.vel.z.max(0.0);
+            }
+        }
+        if let Some(i) = buildings
+            .iter()
+            .position(|b| b.contains_interior(&self.state.pos))
+        {
+            self.crash(Some(i), events);
+        }
+    }
+
+    fn hold_accel(&mut self) -> Vec3 {
+        let s = self.state;
+        if self.hold_at.is_none() && s.vel.norm() < 0.3 {
+            self.hold_at = Some(s.pos);
+        }
+        match self.hold_at {
+            Some(p) => (p - s.pos) * 1.0 - s.vel * 2.0,
+            None => -s.vel * 2.0,
+        }
+    }
+
+    fn crash(&mut self, building: Option<usize>, events: &mut Vec<Event>) {
+        self.crashed = true;
+        self.state.vel = Vec3::zeros();
+        self.acc = Vec3::zeros();
+        events.push(Event::Collision(building, self.state.pos));
+    }
+}
+
+fn clamp(a: Vec3, max: f64) -> Vec3 {
+    let n = a.norm();
+    if n > max { a * (max / n) } else { a }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn armed() -> SimVehicle {
+        let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 20.0), Profile::multicopter());
+        v.armed = true;
+        v
+    }
+
+    #[test]
+    fn one_metre_per_second_squared_for_two_seconds_adds_two_metres_per_second() {
+        let mut v = armed();
+        let mut ev = Vec::new();
+        for k in 0..500 {
+            let t = k as f64 / 250.0;
+            v.set_setpoint(Setpoint::Accel(Vec3::new(1.0, 0.0, 0.0)), t);
+            v.set_mode(Mode::Offboard);
+            v.step(t, 1.0 / 250.0, &[], &mut ev);
+        }
+        assert!((v.state.vel.x - 2.0).abs() < 1e-9, "{}", v.state.vel.x);
+        assert!(ev.is_empty());
+    }
+
+    #[test]
+    fn setpoint_loss_drops_to_hold_and_stops() {
+        let mut v = armed();
+        v.state.vel = Vec3::new(5.0, 0.0, 0.0);
+        v.set_setpoint(Setpoint::Accel(Vec3::zeros()), 0.0);
+        v.set_mode(Mode::Offboard);
+        let mut ev = Vec::new();
+        for k in 0..2500 {
+            v.step(k as f64 / 250.0, 1.0 / 250.0, &[], &mut ev);
+        }
+        assert_eq!(ev, vec![Event::OffboardLost]);
+        assert_eq!(v.mode, Mode::Hold);
+        assert!(v.state.vel.norm() < 0.05);
+    }
+
+    #[test]
+    fn flying_into_a_building_is_a_collision() {
+        let mut v = armed();
+        let wall = Aabb::from_row([10.0, -50.0, 0.0, 12.0, 50.0, 100.0]);
+        let mut ev = Vec::new();
+        for k in 0..2500 {
+            let t = k as f64 / 250.0;
+            v.set_setpoint(
+                Setpoint::Velocity(Vec3::new(5.0, 0.0, 0.0), Vec3::zeros()),
+                t,
+            );
+            v.set_mode(Mode::Offboard);
+            v.step(t, 1.0 / 250.0, &[wall], &mut ev);
+        }
+        assert!(v.crashed);
+        assert!(
+            matches!(ev.as_slice(), [Event::Collision(Some(0), p)] if p.x > 10.0 && p.x < 10.1)
+        );
+    }
+
+    #[test]
+    fn acceleration_is_saturated_and_speed_limited() {
+        let mut v = armed();
+        let mut ev = Vec::new();
+        for k in 0..5000 {
+            let t = k as f64 / 250.0;
+            v.set_setpoint(Setpoint::Accel(Vec3::new(0.0, 1e6, 0.0)), t);
+            v.set_mode(Mode::Offboard);
+            v.step(t, 1.0 / 250.0, &[], &mut ev);
+            assert!(v.acc.norm() <= 5.0 + 1e-9);
+        }
+        assert!((v.state.vel.norm() - 15.0).abs() < 1e-9);
+    }
+}
