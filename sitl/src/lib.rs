@@ -4,6 +4,7 @@
 //! buildings of a world file. It shares only the vehicle model and world types with skylane.
 
 pub mod codec;
+pub mod core;
 pub mod faults;
 pub mod link;
 pub mod px4;

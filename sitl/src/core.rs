@@ -1,0 +1,349 @@
+//! The SITL's deterministic core: fixed-rate physics, inbound datagrams through the fault line
+//! into the PX4 logic, telemetry at PX4's rates out through the fault line. No sockets and no
+//! clock: step k is at k/250 s, so the same inputs at the same steps give the same trajectory.
+
+use std::net::SocketAddr;
+
+use mavlink::MavHeader;
+use mavlink::dialects::common::{
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavMessage, MavResult, MavSeverity,
+};
+use skylane::geometry::Aabb;
+
+use crate::codec::{DecodeStats, decode, encode};
+use crate::faults::Faults;
+use crate::link::Inbound;
+use crate::px4::{Reply, SetpointRefusal, command, setpoint};
+use crate::run::SitlConfig;
+use crate::telemetry::{self, Home};
+use crate::vehicle::{Event, SimVehicle};
+
+/// Physics rate, Hz.
+pub const PHYSICS_HZ: u32 = 250;
+
+/// Counters printed at exit.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct Counters {
+    /// Frame-level decode results.
+    pub decode: DecodeStats,
+    /// Setpoints taken.
+    pub setpoints: u64,
+    /// Setpoints refused (frame, NaN, absurd, empty mask).
+    pub setpoints_refused: u64,
+    /// Messages for other system ids or components.
+    pub other_targets: u64,
+    /// Commands answered.
+    pub commands: u64,
+    /// Datagrams dropped by fault injection.
+    pub fault_drops: u64,
+}
+
+/// Where an outgoing datagram goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// Every peer of every link (telemetry, STATUSTEXT).
+    All,
+    /// One peer of one link (COMMAND_ACK and requested messages go to the sender).
+    Peer(usize, SocketAddr),
+}
+
+/// A datagram to send.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Outgoing {
+    /// Destination.
+    pub target: Target,
+    /// One MAVLink 2 frame.
+    pub bytes: Vec<u8>,
+}
+
+struct Out {
+    dest: Target,
+    sysid: u8,
+    msg: MavMessage,
+}
+
+/// The simulation without I/O.
+pub struct Core {
+    vehicles: Vec<SimVehicle>,
+    seqs: Vec<u8>,
+    buildings: Vec<Aabb>,
+    home: Home,
+    inbound: Faults<Inbound>,
+    outbound: Faults<Outgoing>,
+    counters: Counters,
+    step: u64,
+    due_in: Vec<Inbound>,
+    decoded: Vec<(MavHeader, MavMessage)>,
+    events: Vec<Event>,
+    out: Vec<Out>,
+}
+
+impl Core {
+    /// A core for `cfg` (vehicle i has system id i + 1).
+    pub fn new(cfg: &SitlConfig) -> Self {
+        let buildings = cfg
+            .world
+            .as_ref()
+            .map(|w| w.obstacles.iter().map(|o| o.bounds).collect())
+            .unwrap_or_default();
+        let vehicles: Vec<SimVehicle> = cfg
+            .starts
+            .iter()
+            .enumerate()
+            .map(|(i, s)| SimVehicle::new((i + 1) as u8, *s, cfg.profile))
+            .collect();
+        Core {
+            seqs: vec![0; vehicles.len()],
+            vehicles,
+            buildings,
+            home: cfg.home,
+            inbound: Faults::new(cfg.faults, cfg.seed),
+            outbound: Faults::new(cfg.faults, cfg.seed ^ 0x9e37_79b9),
+            counters: Counters::default(),
+            step: 0,
+            due_in: Vec::new(),
+            decoded: Vec::new(),
+            events: Vec::new(),
+            out: Vec::new(),
+        }
+    }
+
+    /// Simulated time of the next step, seconds.
+    pub fn time(&self) -> f64 {
+        self.step as f64 / f64::from(PHYSICS_HZ)
+    }
+
+    /// Steps done.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// The vehicles.
+    pub fn vehicles(&self) -> &[SimVehicle] {
+        &self.vehicles
+    }
+
+    /// Counters so far.
+    pub fn counters(&self) -> Counters {
+        Counters {
+            fault_drops: self.inbound.dropped + self.outbound.dropped,
+            ..self.counters
+        }
+    }
+
+    /// Offers a received datagram (it passes the inbound fault line).
+    pub fn offer(&mut self, pkt: Inbound) {
+        self.inbound.push(self.time(), pkt);
+    }
+
+    /// One physics step: handles due datagrams (calling `heard` with each sender), moves the
+    /// vehicles, and appends the datagrams due to leave now to `sent`.
+    pub fn step(&mut self, heard: &mut impl FnMut(usize, SocketAddr), sent: &mut Vec<Outgoing>) {
+        let t = self.time();
+        let dt = 1.0 / f64::from(PHYSICS_HZ);
+        let step = self.step;
+        self.inbound.drain_due(t, &mut self.due_in);
+        let mut due = std::mem::take(&mut self.due_in);
+        for pkt in due.drain(..) {
+            heard(pkt.link, pkt.from);
+            self.decoded.clear();
+            let s = decode(&pkt.bytes, &mut self.decoded);
+            self.counters.decode.decoded += s.decoded;
+            self.counters.decode.mavlink1 += s.mavlink1;
+            self.counters.decode.undecodable += s.undecodable;
+            let msgs = std::mem::take(&mut self.decoded);
+            for (_, msg) in msgs.iter().cloned() {
+                self.handle(msg, t, (pkt.link, pkt.from));
+            }
+            self.decoded = msgs;
+        }
+        self.due_in = due;
+        for v in self.vehicles.iter_mut() {
+            v.step(t, dt, &self.buildings, &mut self.events);
+            for e in self.events.drain(..) {
+                let (sev, text) = match e {
+                    Event::OffboardLost => (
+                        MavSeverity::MAV_SEVERITY_WARNING,
+                        "Failsafe: offboard lost, switching to Hold".to_string(),
+                    ),
+                    Event::Collision(Some(i), p) => (
+                        MavSeverity::MAV_SEVERITY_CRITICAL,
+                        format!(
+                            "collision: building {i} at {:.1},{:.1},{:.1}",
+                            p.x, p.y, p.z
+                        ),
+                    ),
+                    Event::Collision(None, p) => (
+                        MavSeverity::MAV_SEVERITY_CRITICAL,
+                        format!("collision: ground at {:.1},{:.1}", p.x, p.y),
+                    ),
+                };
+                self.out.push(Out {
+                    dest: Target::All,
+                    sysid: v.sysid,
+                    msg: telemetry::statustext(sev, &text),
+                });
+            }
+        }
+        let ms = (t * 1000.0).round() as u32;
+        for v in &self.vehicles {
+            let all = |msg| Out {
+                dest: Target::All,
+                sysid: v.sysid,
+                msg,
+            };
+            if step % 5 == 0 {
+                self.out.push(all(telemetry::local_position(v, ms)));
+            }
+            if step % 25 == 0 {
+                self.out
+                    .push(all(telemetry::global_position(v, ms, &self.home)));
+            }
+            if step % u64::from(PHYSICS_HZ) == 0 {
+                self.out.push(all(telemetry::heartbeat(v)));
+                self.out.push(all(telemetry::sys_status()));
+                self.out.push(all(telemetry::extended_sys_state(v)));
+            }
+        }
+        for o in self.out.drain(..) {
+            let Some(i) = self.vehicles.iter().position(|v| v.sysid == o.sysid) else {
+                continue;
+            };
+            let header = MavHeader {
+                system_id: u32::from(o.sysid),
+                component_id: 1,
+                sequence: self.seqs[i],
+            };
+            self.seqs[i] = self.seqs[i].wrapping_add(1);
+            self.outbound.push(
+                t,
+                Outgoing {
+                    target: o.dest,
+                    bytes: encode(header, &o.msg),
+                },
+            );
+        }
+        self.outbound.drain_due(t, sent);
+        self.step += 1;
+    }
+
+    fn handle(&mut self, msg: MavMessage, t: f64, from: (usize, SocketAddr)) {
+        let sender = Target::Peer(from.0, from.1);
+        match msg {
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(d) => {
+                let hit = self.targets(d.target_system);
+                if hit.is_empty() {
+                    self.counters.other_targets += 1;
+                    return;
+                }
+                match setpoint(&d) {
+                    Ok(sp) => {
+                        self.counters.setpoints += 1;
+                        for i in hit {
+                            self.vehicles[i].set_setpoint(sp, t);
+                        }
+                    }
+                    Err(why) => {
+                        self.counters.setpoints_refused += 1;
+                        // Say why, at most once in 50 refusals.
+                        if self.counters.setpoints_refused % 50 == 1 {
+                            let text = match why {
+                                SetpointRefusal::Frame(f) => {
+                                    format!("Offboard: frame {} ignored, use LOCAL_NED", f as u32)
+                                }
+                                SetpointRefusal::Invalid => {
+                                    "Offboard: invalid setpoint (NaN or absurd) ignored".into()
+                                }
+                                SetpointRefusal::Empty => {
+                                    "Offboard: setpoint ignores every field".into()
+                                }
+                            };
+                            for i in hit {
+                                let sysid = self.vehicles[i].sysid;
+                                self.out.push(Out {
+                                    dest: Target::All,
+                                    sysid,
+                                    msg: telemetry::statustext(
+                                        MavSeverity::MAV_SEVERITY_WARNING,
+                                        &text,
+                                    ),
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+            MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+                command: cmd,
+                target_system,
+                target_component,
+                param1,
+                param2,
+                param3,
+                ..
+            })
+            | MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+                command: cmd,
+                target_system,
+                target_component,
+                param1,
+                param2,
+                param3,
+                ..
+            }) => {
+                let hit = self.targets(target_system);
+                if hit.is_empty() || (target_component != 0 && target_component != 1) {
+                    self.counters.other_targets += 1;
+                    return;
+                }
+                for i in hit {
+                    self.counters.commands += 1;
+                    let v = &mut self.vehicles[i];
+                    let o = command(v, cmd, [param1, param2, param3], t);
+                    let sysid = v.sysid;
+                    self.out.push(Out {
+                        dest: sender,
+                        sysid,
+                        msg: telemetry::command_ack(cmd, o.result),
+                    });
+                    if let Some(text) = o.text {
+                        let sev = if o.result == MavResult::MAV_RESULT_ACCEPTED {
+                            MavSeverity::MAV_SEVERITY_INFO
+                        } else {
+                            MavSeverity::MAV_SEVERITY_WARNING
+                        };
+                        self.out.push(Out {
+                            dest: Target::All,
+                            sysid,
+                            msg: telemetry::statustext(sev, &text),
+                        });
+                    }
+                    match o.reply {
+                        Some(Reply::Home) => self.out.push(Out {
+                            dest: sender,
+                            sysid,
+                            msg: telemetry::home_position(&self.home),
+                        }),
+                        Some(Reply::Version) => self.out.push(Out {
+                            dest: sender,
+                            sysid,
+                            msg: telemetry::autopilot_version(sysid),
+                        }),
+                        None => {}
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// Indices of the vehicles a message for `target` (0 = broadcast) concerns.
+    fn targets(&self, target: u8) -> Vec<usize> {
+        self.vehicles
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| target == 0 || v.sysid == target)
+            .map(|(i, _)| i)
+            .collect()
+    }
+}

@@ -1,0 +1,124 @@
+//! Same inputs at the same steps and the same seed give a bit-identical trajectory, faults
+//! and all; another seed gives another one.
+
+use std::net::SocketAddr;
+
+use mavlink::MavHeader;
+use mavlink::dialects::common::*;
+use skylane::geometry::Vec3;
+use skylane::vehicle::Profile;
+use skylane_sitl::SitlConfig;
+use skylane_sitl::codec::encode;
+use skylane_sitl::core::Core;
+use skylane_sitl::faults::FaultConfig;
+use skylane_sitl::link::Inbound;
+use skylane_sitl::telemetry::Home;
+
+fn config(seed: u64) -> SitlConfig {
+    SitlConfig {
+        links: Vec::new(),
+        world: None,
+        starts: vec![Vec3::new(0.0, 0.0, 30.0), Vec3::new(0.0, 50.0, 30.0)],
+        profile: Profile::multicopter(),
+        time_scale: 1.0,
+        faults: FaultConfig {
+            loss: 0.2,
+            latency: 0.05,
+            duplicate: 0.05,
+            reorder: 0.05,
+        },
+        seed,
+        record: None,
+        home: Home {
+            lat: 47.0,
+            lon: 8.0,
+            alt: 400.0,
+        },
+        duration: None,
+    }
+}
+
+fn packet(msg: &MavMessage) -> Inbound {
+    let from: SocketAddr = "127.0.0.1:40000".parse().unwrap();
+    Inbound {
+        link: 0,
+        from,
+        bytes: encode(
+            MavHeader {
+                system_id: 245,
+                component_id: 191,
+                sequence: 0,
+            },
+            msg,
+        ),
+    }
+}
+
+fn cmd(command: MavCmd, target: u8, p: [f32; 3]) -> MavMessage {
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1: p[0],
+        param2: p[1],
+        param3: p[2],
+        command,
+        target_system: target,
+        target_component: 1,
+        ..Default::default()
+    })
+}
+
+/// Flies a scripted session (arm, stream, offboard, a manoeuvre, stream loss) and returns
+/// every vehicle state at every step.
+fn fly(seed: u64) -> Vec<[f64; 6]> {
+    let mut core = Core::new(&config(seed));
+    let mut out = Vec::new();
+    let mut states = Vec::new();
+    for step in 0..3000u32 {
+        if step % 50 == 10 && step < 1500 {
+            core.offer(packet(&cmd(
+                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                0,
+                [1.0, 0.0, 0.0],
+            )));
+        }
+        if (20..1500).contains(&step) && step % 5 == 0 {
+            let t = f64::from(step) / 250.0;
+            let sp = SET_POSITION_TARGET_LOCAL_NED_DATA {
+                afx: (t.sin() * 2.0) as f32,
+                afy: (t * 0.7).cos() as f32,
+                afz: -0.2,
+                target_system: 0,
+                target_component: 1,
+                type_mask: PositionTargetTypemask::from_bits_retain(3135),
+                coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+                ..Default::default()
+            };
+            core.offer(packet(&MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp)));
+        }
+        if step % 100 == 60 && step < 1500 {
+            core.offer(packet(&cmd(
+                MavCmd::MAV_CMD_DO_SET_MODE,
+                0,
+                [1.0, 6.0, 0.0],
+            )));
+        }
+        core.step(&mut |_, _| {}, &mut out);
+        out.clear();
+        for v in core.vehicles() {
+            let s = v.state;
+            states.push([s.pos.x, s.pos.y, s.pos.z, s.vel.x, s.vel.y, s.vel.z]);
+        }
+    }
+    states
+}
+
+#[test]
+fn same_inputs_and_seed_give_the_same_trajectory() {
+    let a = fly(7);
+    let b = fly(7);
+    assert_eq!(a.len(), b.len());
+    assert!(a.iter().zip(&b).all(|(x, y)| x == y), "trajectories differ");
+    // The vehicles did move (armed, offboard, manoeuvred) ...
+    assert!(a.iter().any(|s| s[3].abs() > 1.0));
+    // ... and the seed matters: other losses, another flight.
+    assert_ne!(a, fly(8));
+}
