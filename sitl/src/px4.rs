@@ -230,6 +230,27 @@ mod tests {
     }
 
     #[test]
+    fn velocity_and_position_masks_are_honoured() {
+        let mut d = accel_sp(0.0);
+        d.vx = 2.0;
+        d.vz = -1.0;
+        d.type_mask = PositionTargetTypemask::from_bits_retain(0b1101_1100_0111); // velocity only (3527)
+        assert_eq!(
+            setpoint(&d).unwrap(),
+            Setpoint::Velocity(Vec3::new(2.0, 0.0, 1.0), Vec3::zeros())
+        );
+        d.x = 10.0;
+        d.z = -30.0;
+        d.type_mask = PositionTargetTypemask::from_bits_retain(0b1101_1111_1000); // position only
+        assert_eq!(
+            setpoint(&d).unwrap(),
+            Setpoint::Position(Vec3::new(10.0, 0.0, 30.0), Vec3::zeros(), Vec3::zeros())
+        );
+        d.type_mask = PositionTargetTypemask::from_bits_retain(0b1101_1111_1111);
+        assert_eq!(setpoint(&d), Err(SetpointRefusal::Empty));
+    }
+
+    #[test]
     fn offboard_needs_a_fresh_stream() {
         let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 10.0), Profile::multicopter());
         let o = command(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 6.0, 0.0], 5.0);

@@ -42,6 +42,10 @@ def test_arming_and_offboard_follow_px4s_rules(sitl):
     assert s.command(M.MAV_CMD_DO_SET_MODE, 1, 6, 0).result == M.MAV_RESULT_ACCEPTED
     assert s.recv("HEARTBEAT").custom_mode == PX4_OFFBOARD
     assert s.command(M.MAV_CMD_DO_SET_MODE, 1, 2, 0).result == M.MAV_RESULT_UNSUPPORTED
+    # COMMAND_INT is taken like COMMAND_LONG: back to Hold.
+    s.mav.mav.command_int_send(1, 1, 0, M.MAV_CMD_DO_SET_MODE, 0, 0, 1, 4, 3, 0, 0, 0, 0)
+    assert s.recv("COMMAND_ACK", cond=lambda m: m.command == M.MAV_CMD_DO_SET_MODE).result == M.MAV_RESULT_ACCEPTED
+    assert s.recv("HEARTBEAT").custom_mode == PX4_HOLD
     v = s.command(M.MAV_CMD_REQUEST_MESSAGE, 148)
     assert v.result == M.MAV_RESULT_ACCEPTED
     assert s.recv("AUTOPILOT_VERSION").capabilities & M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
@@ -152,3 +156,31 @@ def test_loss_and_latency_injection(sitl):
     after = s.recv("LOCAL_POSITION_NED")
     # The request waited 200 ms on the way in, the answer 200 ms on the way out.
     assert after.time_boot_ms - t0 >= 380, after.time_boot_ms - t0
+
+
+def test_several_vehicles_answer_to_their_own_system_id_and_are_recorded(sitl, tmp_path):
+    record = tmp_path / "truth.csv"
+    s = sitl("--vehicles", "2", "--start", "0,0,20", "--time-scale", "2", "--record", str(record), "--duration", "6")
+    seen = {s.recv("HEARTBEAT").get_srcSystem(), s.recv("HEARTBEAT").get_srcSystem()}
+    seen |= {s.recv("HEARTBEAT").get_srcSystem() for _ in range(2)}
+    assert seen == {1, 2}
+    assert s.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1, target=2).get_srcSystem() == 2
+    first = s.recv("LOCAL_POSITION_NED", cond=lambda m: m.get_srcSystem() == 2)
+    while True:
+        s.accel(0.0, 2.0, 0.0, target=2)
+        m = s.recv("LOCAL_POSITION_NED", cond=lambda m: m.get_srcSystem() == 2)
+        if m.time_boot_ms - first.time_boot_ms > 300:
+            break
+    assert s.command(M.MAV_CMD_DO_SET_MODE, 1, 6, 0, target=2).result == M.MAV_RESULT_ACCEPTED
+    for _ in range(50):
+        s.accel(0.0, 2.0, 0.0, target=2)
+        s.recv("LOCAL_POSITION_NED")
+    one = s.recv("LOCAL_POSITION_NED", cond=lambda m: m.get_srcSystem() == 1)
+    two = s.recv("LOCAL_POSITION_NED", cond=lambda m: m.get_srcSystem() == 2)
+    assert speed(one) == 0.0 and two.vy > 1.0
+    assert (one.y, round(two.y - 20.0, 0) >= 0) == (0.0, True)  # vehicle 2 starts 20 m east
+    assert s.proc.wait(timeout=30) == 0
+    rows = record.read_text().splitlines()
+    assert rows[0] == "t,sysid,x,y,z,vx,vy,vz,ax,ay,az,mode,armed,crashed"
+    assert {r.split(",")[1] for r in rows[1:]} == {"1", "2"}
+    assert any(r.split(",")[11] == "offboard" and r.split(",")[1] == "2" for r in rows[1:])
