@@ -6,13 +6,12 @@
 pub mod bench;
 pub mod cli;
 pub mod config;
-pub mod geometry;
 pub mod mpc;
 pub mod planner;
 pub mod plot;
 pub mod sim;
-pub mod vehicle;
-pub mod world;
+
+pub use skylane_model::{geometry, vehicle, world};
 
 /// The default demo city (`config/worlds/city.yaml`), compiled in so it runs from anywhere.
 pub const DEFAULT_CITY: &str = include_str!("../config/worlds/city.yaml");

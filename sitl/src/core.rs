@@ -8,7 +8,7 @@ use mavlink::MavHeader;
 use mavlink::dialects::common::{
     COMMAND_INT_DATA, COMMAND_LONG_DATA, MavMessage, MavResult, MavSeverity,
 };
-use skylane::geometry::Aabb;
+use skylane_model::geometry::Aabb;
 
 use crate::codec::{DecodeStats, decode, encode};
 use crate::faults::Faults;

@@ -6,9 +6,9 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, bail};
 use clap::Parser;
-use skylane::geometry::Vec3;
-use skylane::vehicle::{Profile, ProfileKind};
-use skylane::world::World;
+use skylane_model::geometry::Vec3;
+use skylane_model::vehicle::{Profile, ProfileKind};
+use skylane_model::world::World;
 use skylane_sitl::faults::FaultConfig;
 use skylane_sitl::telemetry::Home;
 use skylane_sitl::{SitlConfig, run};

@@ -5,7 +5,7 @@
 use mavlink::dialects::common::{
     MavCmd, MavFrame, MavResult, PositionTargetTypemask, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
-use skylane::geometry::Vec3;
+use skylane_model::geometry::Vec3;
 
 use crate::vehicle::{Mode, Setpoint, SimVehicle};
 
@@ -205,7 +205,7 @@ pub fn setpoint(d: &SET_POSITION_TARGET_LOCAL_NED_DATA) -> Result<Setpoint, Setp
 #[cfg(test)]
 mod tests {
     use super::*;
-    use skylane::vehicle::Profile;
+    use skylane_model::vehicle::Profile;
 
     fn accel_sp(ax: f32) -> SET_POSITION_TARGET_LOCAL_NED_DATA {
         SET_POSITION_TARGET_LOCAL_NED_DATA {

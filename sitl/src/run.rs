@@ -7,9 +7,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use skylane::geometry::Vec3;
-use skylane::vehicle::Profile;
-use skylane::world::World;
+use skylane_model::geometry::Vec3;
+use skylane_model::vehicle::Profile;
+use skylane_model::world::World;
 
 use crate::core::{Core, Counters, PHYSICS_HZ, Target};
 use crate::faults::FaultConfig;

@@ -1,7 +1,7 @@
 //! The messages the SITL sends, built from a vehicle's state as a healthy PX4 would fill them.
 
 use mavlink::dialects::common::*;
-use skylane::vehicle::ProfileKind;
+use skylane_model::vehicle::ProfileKind;
 
 use crate::px4::custom_mode;
 use crate::vehicle::SimVehicle;

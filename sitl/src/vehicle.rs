@@ -2,8 +2,8 @@
 //! and hold behaviour, and the collision judge against the raw buildings and the ground.
 //! Disarmed, the vehicle stays where it is (the model is an autopilot-held point, no gravity).
 
-use skylane::geometry::{Aabb, Vec3};
-use skylane::vehicle::{Profile, State};
+use skylane_model::geometry::{Aabb, Vec3};
+use skylane_model::vehicle::{Profile, State};
 
 /// PX4's offboard loss timeout `COM_OF_LOSS_T`, seconds.
 pub const OFFBOARD_LOSS_S: f64 = 1.0;

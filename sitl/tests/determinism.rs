@@ -5,8 +5,8 @@ use std::net::SocketAddr;
 
 use mavlink::MavHeader;
 use mavlink::dialects::common::*;
-use skylane::geometry::Vec3;
-use skylane::vehicle::Profile;
+use skylane_model::geometry::Vec3;
+use skylane_model::vehicle::Profile;
 use skylane_sitl::SitlConfig;
 use skylane_sitl::codec::encode;
 use skylane_sitl::core::Core;
