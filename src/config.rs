@@ -50,6 +50,92 @@ impl VehicleConfig {
     }
 }
 
+/// MAVLink section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MavlinkConfig {
+    /// Links; the first is the autopilot's (`udpin:HOST:PORT`, `udpout:HOST:PORT`).
+    pub links: Vec<String>,
+    /// The autopilot's system id (also ours).
+    pub autopilot_system: u8,
+    /// The autopilot's component id.
+    pub autopilot_component: u8,
+    /// Our component id (191 = MAV_COMP_ID_ONBOARD_COMPUTER).
+    pub component: u8,
+}
+
+impl Default for MavlinkConfig {
+    fn default() -> Self {
+        MavlinkConfig {
+            links: vec!["udpin:0.0.0.0:14540".into()],
+            autopilot_system: 1,
+            autopilot_component: 1,
+            component: 191,
+        }
+    }
+}
+
+/// Mission section.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MissionConfig {
+    /// Goal `[x, y, z]` in metres (z up); none = wait for a NAV_WAYPOINT from a GCS.
+    pub goal: Option<[f64; 3]>,
+    /// Arm and switch to OFFBOARD by ourselves (SITL and tests); off = leave it to the pilot.
+    pub auto_engage: bool,
+}
+
+/// Daemon timing section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlConfig {
+    /// Control loop rate, Hz (1..=100; the MPC's dt stays `mpc.dt`).
+    pub rate_hz: f64,
+    /// Telemetry older than this stops the setpoints, seconds (0.1..=5).
+    pub stale_after_s: f64,
+    /// Shortest time between replans, seconds (0.1..=60).
+    pub replan_interval_s: f64,
+    /// Distance from the plan that triggers a replan, metres (1..=1000).
+    pub stray_m: f64,
+    /// Simulated seconds per wall second (SITL runs only; 1 on a real aircraft).
+    pub time_scale: f64,
+}
+
+impl Default for ControlConfig {
+    fn default() -> Self {
+        ControlConfig {
+            rate_hz: 20.0,
+            stale_after_s: 0.5,
+            replan_interval_s: 1.0,
+            stray_m: 25.0,
+            time_scale: 1.0,
+        }
+    }
+}
+
+impl ControlConfig {
+    fn validate(&self) -> Result<(), String> {
+        let checks = [
+            ("control.rate_hz", self.rate_hz, 1.0, 100.0),
+            ("control.stale_after_s", self.stale_after_s, 0.1, 5.0),
+            (
+                "control.replan_interval_s",
+                self.replan_interval_s,
+                0.1,
+                60.0,
+            ),
+            ("control.stray_m", self.stray_m, 1.0, 1000.0),
+            ("control.time_scale", self.time_scale, 0.1, 100.0),
+        ];
+        for (key, v, lo, hi) in checks {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return Err(format!("{key} is {v}; allowed {lo}..={hi}"));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The whole file.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -62,6 +148,12 @@ pub struct Config {
     pub planner: PlannerConfig,
     /// Lower layer.
     pub mpc: MpcConfig,
+    /// MAVLink links and identities.
+    pub mavlink: MavlinkConfig,
+    /// Goal and engagement.
+    pub mission: MissionConfig,
+    /// Daemon timing.
+    pub control: ControlConfig,
 }
 
 /// A config problem, naming the file.
@@ -135,7 +227,20 @@ impl Config {
         self.planner
             .validate()
             .map_err(|e| format!("planner.{e}"))?;
-        self.mpc.validate()
+        self.mpc.validate()?;
+        self.control.validate()?;
+        if self.mavlink.links.is_empty() {
+            return Err("mavlink.links is empty; give at least the autopilot's link".into());
+        }
+        for l in &self.mavlink.links {
+            crate::daemon::link::parse_url(l).map_err(|e| format!("mavlink.links: {e}"))?;
+        }
+        if let Some(g) = self.mission.goal {
+            if !g.iter().all(|c| c.is_finite() && c.abs() <= 1e6) || g[2] < 0.0 {
+                return Err(format!("mission.goal {g:?} must be finite with z >= 0"));
+            }
+        }
+        Ok(())
     }
 
     /// The resolved config as YAML (what `check-config` prints).

@@ -2,7 +2,9 @@
 //! handed to the library's pure cores; `main.rs` only sets up logging and reports errors.
 
 mod bench;
+mod demo;
 mod plan;
+mod run;
 mod simulate;
 
 use std::path::PathBuf;
@@ -30,6 +32,12 @@ pub struct Cli {
 pub enum Command {
     /// Plan an obstacle-free path offline and print it.
     Plan(PlanArgs),
+    /// Run the flight-companion daemon (what systemd starts).
+    Run(RunArgs),
+    /// Fly the default city against the built-in SITL, in one process, and summarise it.
+    Demo(DemoArgs),
+    /// Validate a config file and print it resolved, or one clear error.
+    CheckConfig(CheckConfigArgs),
     /// Fly a plan in closed loop (planner + MPC + vehicle model, no MAVLink).
     Simulate(SimulateArgs),
     /// Measure planner performance and path quality on seeded random cities (JSON).
@@ -85,6 +93,62 @@ pub struct PlanArgs {
     /// Also write a top and side view as SVG.
     #[arg(long)]
     pub svg: Option<PathBuf>,
+}
+
+/// `skylane run` arguments (each overrides the config file's key).
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Config file (skylane.yaml); without it the documented defaults apply.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// MAVLink link, repeatable; the first is the autopilot's (`udpin:HOST:PORT`, `udpout:HOST:PORT`).
+    #[arg(long = "mavlink")]
+    pub links: Vec<String>,
+    /// World file (YAML).
+    #[arg(long)]
+    pub world: Option<PathBuf>,
+    /// Goal X,Y,Z in metres, z up.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    pub goal: Option<Vec3>,
+    /// Vehicle profile.
+    #[arg(long, value_enum)]
+    pub profile: Option<crate::vehicle::ProfileKind>,
+    /// Arm and switch to OFFBOARD by ourselves (SITL and tests).
+    #[arg(long)]
+    pub auto_engage: bool,
+    /// Simulated seconds per wall second (SITL runs only).
+    #[arg(long)]
+    pub time_scale: Option<f64>,
+}
+
+/// `skylane demo` arguments.
+#[derive(Debug, clap::Args)]
+pub struct DemoArgs {
+    /// World file (default: the embedded config/worlds/city.yaml).
+    #[arg(long)]
+    pub world: Option<PathBuf>,
+    /// Start X,Y,Z (z up).
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true, default_value = "20,20,40")]
+    pub from: Vec3,
+    /// Goal X,Y,Z (z up).
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true, default_value = "1980,1980,60")]
+    pub to: Vec3,
+    /// Vehicle profile.
+    #[arg(long, value_enum, default_value = "multicopter")]
+    pub profile: crate::vehicle::ProfileKind,
+    /// Simulated seconds per wall second.
+    #[arg(long, default_value_t = 8.0)]
+    pub time_scale: f64,
+    /// Where to write the flight figure.
+    #[arg(long, default_value = "skylane-demo.svg")]
+    pub svg: PathBuf,
+}
+
+/// `skylane check-config` arguments.
+#[derive(Debug, clap::Args)]
+pub struct CheckConfigArgs {
+    /// The config file.
+    pub file: PathBuf,
 }
 
 /// `skylane simulate` arguments.
@@ -197,6 +261,13 @@ pub fn parse_point(s: &str) -> Result<Vec3, String> {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Plan(args) => plan::run(&args),
+        Command::Run(args) => run::run(&args),
+        Command::Demo(args) => demo::run(&args),
+        Command::CheckConfig(args) => {
+            let cfg = crate::config::Config::load(&args.file)?;
+            print!("{}", cfg.to_yaml());
+            Ok(())
+        }
         Command::Simulate(args) => simulate::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::RandomCity(args) => {

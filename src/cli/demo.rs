@@ -1,0 +1,192 @@
+//! `skylane demo`: the built-in SITL and the daemon in one process on loopback, flying the
+//! default city to the goal, with a progress bar, a summary and the flight figure.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use anyhow::{Context, anyhow};
+use indicatif::{ProgressBar, ProgressStyle};
+use tokio_util::sync::CancellationToken;
+
+use super::DemoArgs;
+use crate::config::Config;
+use crate::daemon::Daemon;
+use crate::plot::{TrajectoryFigure, write_trajectory_svg};
+use crate::world::World;
+
+pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
+    let world = match &args.world {
+        Some(p) => World::load(p)?,
+        None => World::from_yaml(crate::DEFAULT_CITY, "config/worlds/city.yaml (embedded)")?,
+    };
+    if !(args.time_scale.is_finite() && (0.1..=50.0).contains(&args.time_scale)) {
+        return Err(anyhow!(
+            "--time-scale {} must be in 0.1..=50",
+            args.time_scale
+        ));
+    }
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .and_then(|s| s.local_addr())
+        .context("no free UDP port")?
+        .port();
+    let mut cfg = Config::default();
+    cfg.vehicle.profile = args.profile;
+    cfg.mavlink.links = vec![format!("udpin:127.0.0.1:{port}")];
+    cfg.mission.goal = Some([args.to.x, args.to.y, args.to.z]);
+    cfg.mission.auto_engage = true;
+    cfg.control.time_scale = args.time_scale;
+    cfg.validate().map_err(|e| anyhow!(e))?;
+    let profile = cfg.vehicle.resolve();
+    let sitl_cfg = skylane_sitl::SitlConfig {
+        links: vec![format!("udpout:127.0.0.1:{port}")],
+        world: Some(world.clone()),
+        starts: vec![args.from],
+        profile,
+        time_scale: args.time_scale,
+        faults: Default::default(),
+        seed: 1,
+        record: None,
+        home: skylane_sitl::telemetry::Home {
+            lat: 47.397742,
+            lon: 8.545594,
+            alt: 488.0,
+        },
+        duration: None,
+    };
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("tokio runtime")?;
+    rt.block_on(async move {
+        let cancel = CancellationToken::new();
+        let daemon = Daemon::start(cfg, world.clone(), cancel.clone(), true)
+            .await
+            .map_err(|e| anyhow!(e))?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let sitl_stop = stop.clone();
+        let sitl = std::thread::spawn(move || skylane_sitl::run(sitl_cfg, sitl_stop));
+        let total = (args.to - args.from).norm();
+        let bar = ProgressBar::new(total.ceil() as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        let limit = 3.0 * total / profile.cruise + 120.0;
+        let mut outcome = Err(anyhow!(
+            "the flight did not reach the goal within {limit:.0} s"
+        ));
+        loop {
+            tokio::time::sleep(Duration::from_millis(200)).await;
+            let t = *daemon.telemetry.borrow();
+            let to_go = (args.to - t.state.pos).norm();
+            let mode = match t.custom_mode {
+                m if m == 6 << 16 => "OFFBOARD",
+                m if m == (4 << 16) | (3 << 24) => "HOLD",
+                _ => "-",
+            };
+            bar.set_position((total - to_go).max(0.0) as u64);
+            bar.set_message(format!(
+                "{to_go:6.0} m to go  {:5.1} m/s  {mode}{}",
+                t.state.vel.norm(),
+                if t.armed { " armed" } else { "" }
+            ));
+            if daemon.shared.goal_reached.load(Ordering::Relaxed) {
+                outcome = Ok(());
+                break;
+            }
+            if daemon.shared.now() > limit {
+                break;
+            }
+        }
+        bar.finish_and_clear();
+        let plan = daemon.plan.borrow().clone();
+        cancel.cancel();
+        let counters = daemon.shared.counters.snapshot();
+        let samples = daemon
+            .shared
+            .flight
+            .as_ref()
+            .and_then(|f| f.lock().ok().map(|f| f.clone()))
+            .unwrap_or_default();
+        let _ = tokio::time::timeout(Duration::from_secs(3), daemon.join()).await;
+        stop.store(true, Ordering::Relaxed);
+        let sitl_counters = sitl
+            .join()
+            .map_err(|_| anyhow!("the SITL thread panicked"))?
+            .map_err(|e| anyhow!(e))?;
+        let raw: Vec<_> = world.obstacles.iter().map(|o| o.bounds).collect();
+        let clearance = samples
+            .iter()
+            .map(|s| {
+                raw.iter()
+                    .map(|b| b.distance(&s.pos))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let flown: f64 = samples
+            .windows(2)
+            .map(|w| (w[1].pos - w[0].pos).norm())
+            .sum();
+        let speeds = samples.iter().map(|s| s.vel.norm());
+        let (vmin, vmax) = speeds.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+        let amax = samples.iter().map(|s| s.acc.norm()).fold(0.0f64, f64::max);
+        let time = samples.last().map(|s| s.t).unwrap_or(0.0);
+        println!(
+            "skylane demo: {:?} from {:?} to {:?}",
+            profile.kind,
+            [args.from.x, args.from.y, args.from.z],
+            [args.to.x, args.to.y, args.to.z]
+        );
+        println!(
+            "  result             {}",
+            if outcome.is_ok() {
+                "goal reached"
+            } else {
+                "NOT reached"
+            }
+        );
+        println!("  distance flown     {flown:.0} m (straight line {total:.0} m)");
+        println!(
+            "  time               {time:.1} s (simulated, x{} wall)",
+            args.time_scale
+        );
+        println!(
+            "  min clearance      {clearance:.1} m to the raw buildings (buffer {} m)",
+            world.buffer
+        );
+        println!(
+            "  speed              {vmin:.1} .. {vmax:.1} m/s (limit {} m/s)",
+            profile.v_max
+        );
+        println!(
+            "  |acceleration|     0 .. {amax:.2} m/s² (limit {} m/s²)",
+            profile.a_max
+        );
+        println!(
+            "  replans            {}; solver fallbacks {}; setpoints {}; stale {}",
+            counters.replans, counters.solver_fallbacks, counters.setpoints, counters.stale
+        );
+        println!(
+            "  SITL               {} setpoints taken, {} refused",
+            sitl_counters.setpoints, sitl_counters.setpoints_refused
+        );
+        if let Some(p) = plan {
+            let title = format!("skylane demo: {flown:.0} m flown, min clearance {clearance:.1} m");
+            let fig = TrajectoryFigure {
+                world: &world,
+                plan: &p.plan.path,
+                samples: &samples,
+                profile: &profile,
+                title: &title,
+            };
+            write_trajectory_svg(&args.svg, &fig).map_err(anyhow::Error::msg)?;
+            println!("  figure             {}", args.svg.display());
+        }
+        if clearance <= 0.0 {
+            return Err(anyhow!("the flight touched a building"));
+        }
+        outcome
+    })
+}

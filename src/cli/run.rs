@@ -1,0 +1,91 @@
+//! `skylane run`: the daemon. Signals: SIGTERM/SIGINT stop the setpoints, say so and exit 0;
+//! SIGHUP reloads the world file and replans.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::{Context, anyhow};
+use mavlink::dialects::common::MavSeverity;
+use tokio::signal::unix::{SignalKind, signal};
+use tokio_util::sync::CancellationToken;
+
+use super::RunArgs;
+use crate::config::Config;
+use crate::daemon::Daemon;
+use crate::world::World;
+
+/// The config file with the command line applied on top.
+pub fn resolve(args: &RunArgs) -> anyhow::Result<Config> {
+    let mut cfg = match &args.config {
+        Some(p) => Config::load(p)?,
+        None => Config::default(),
+    };
+    if !args.links.is_empty() {
+        cfg.mavlink.links = args.links.clone();
+    }
+    if let Some(w) = &args.world {
+        cfg.world = Some(w.clone());
+    }
+    if let Some(g) = args.goal {
+        cfg.mission.goal = Some([g.x, g.y, g.z]);
+    }
+    if let Some(p) = args.profile {
+        cfg.vehicle.profile = p;
+    }
+    if args.auto_engage {
+        cfg.mission.auto_engage = true;
+    }
+    if let Some(k) = args.time_scale {
+        cfg.control.time_scale = k;
+    }
+    cfg.validate().map_err(|e| anyhow!("{e}"))?;
+    Ok(cfg)
+}
+
+pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    let cfg = resolve(args)?;
+    let world_path = cfg
+        .world
+        .clone()
+        .ok_or_else(|| anyhow!("no world: give --world FILE or set `world` in the config"))?;
+    let world = World::load(&world_path)?;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("tokio runtime")?;
+    rt.block_on(async move {
+        let cancel = CancellationToken::new();
+        let daemon = Daemon::start(cfg, world, cancel.clone(), false).await.map_err(|e| anyhow!(e))?;
+        tracing::info!("skylane running");
+        daemon.say(MavSeverity::MAV_SEVERITY_INFO, "skylane: started").await;
+        let mut term = signal(SignalKind::terminate()).context("SIGTERM handler")?;
+        let mut int = signal(SignalKind::interrupt()).context("SIGINT handler")?;
+        let mut hup = signal(SignalKind::hangup()).context("SIGHUP handler")?;
+        loop {
+            tokio::select! {
+                _ = term.recv() => break,
+                _ = int.recv() => break,
+                _ = cancel.cancelled() => break,
+                _ = hup.recv() => match World::load(&world_path) {
+                    Ok(w) => {
+                        daemon.world.send_replace(Arc::new(w));
+                        daemon.say(MavSeverity::MAV_SEVERITY_INFO, "skylane: world reloaded").await;
+                    }
+                    Err(e) => {
+                        tracing::warn!("SIGHUP: {e}");
+                        daemon.say(MavSeverity::MAV_SEVERITY_WARNING, "skylane: world reload failed, keeping the old one").await;
+                    }
+                },
+            }
+        }
+        daemon.say(MavSeverity::MAV_SEVERITY_WARNING, "skylane: stopping, setpoints end").await;
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        cancel.cancel();
+        let counters = tokio::time::timeout(Duration::from_millis(1500), daemon.join()).await;
+        if let Ok(c) = counters {
+            tracing::info!(?c, "skylane stopped");
+        }
+        Ok(())
+    })
+}

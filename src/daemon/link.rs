@@ -1,0 +1,138 @@
+//! MAVLink 2 over UDP for the daemon: `udpin:HOST:PORT` (bind; every peer heard is answered at
+//! its own address) and `udpout:HOST:PORT` (one fixed peer). The `mavlink` crate's own `udpin`
+//! answers only the last peer, which would send setpoints to a ground station; so the daemon
+//! keeps its own per-peer addressing over plain tokio sockets.
+
+use std::net::{SocketAddr, ToSocketAddrs};
+use std::sync::Mutex;
+
+use mavlink::dialects::common::MavMessage;
+use mavlink::error::MessageReadError;
+use mavlink::{
+    MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader, MavlinkReader, MavlinkVersion, Message,
+};
+use tokio::net::UdpSocket;
+
+/// Parses a link URL into (is `udpin`, address).
+pub fn parse_url(url: &str) -> Result<(bool, SocketAddr), String> {
+    let (kind, rest) = url
+        .split_once(':')
+        .ok_or_else(|| format!("'{url}': expected udpin:HOST:PORT or udpout:HOST:PORT"))?;
+    let inbound = match kind {
+        "udpin" => true,
+        "udpout" => false,
+        other => {
+            return Err(format!(
+                "'{url}': link kind '{other}' is not supported (udpin, udpout)"
+            ));
+        }
+    };
+    let addr = rest
+        .to_socket_addrs()
+        .map_err(|e| format!("'{url}': bad address '{rest}': {e}"))?
+        .next()
+        .ok_or_else(|| format!("'{url}': '{rest}' resolves to nothing"))?;
+    Ok((inbound, addr))
+}
+
+/// One open link.
+#[derive(Debug)]
+pub struct Link {
+    /// The socket.
+    pub socket: UdpSocket,
+    fixed: Option<SocketAddr>,
+    peers: Mutex<Vec<SocketAddr>>,
+}
+
+impl Link {
+    /// Opens `url`.
+    pub async fn open(url: &str) -> Result<Link, String> {
+        let (inbound, addr) = parse_url(url)?;
+        let bind: SocketAddr = if inbound {
+            addr
+        } else if addr.is_ipv4() {
+            ([0, 0, 0, 0], 0).into()
+        } else {
+            ([0u16; 8], 0).into()
+        };
+        let socket = UdpSocket::bind(bind)
+            .await
+            .map_err(|e| format!("'{url}': cannot bind {bind}: {e}"))?;
+        Ok(Link {
+            socket,
+            fixed: (!inbound).then_some(addr),
+            peers: Mutex::new(Vec::new()),
+        })
+    }
+
+    /// The local address (to tell a test peer where we listen).
+    pub fn local_addr(&self) -> Option<SocketAddr> {
+        self.socket.local_addr().ok()
+    }
+
+    /// Remembers a peer of an `udpin` link (at most 16).
+    pub fn heard(&self, from: SocketAddr) {
+        if self.fixed.is_some() {
+            return;
+        }
+        if let Ok(mut p) = self.peers.lock() {
+            if !p.contains(&from) {
+                if p.len() >= 16 {
+                    p.remove(0);
+                }
+                p.push(from);
+            }
+        }
+    }
+
+    /// Every peer to send broadcast messages to.
+    pub fn peers(&self) -> Vec<SocketAddr> {
+        match self.fixed {
+            Some(a) => vec![a],
+            None => self.peers.lock().map(|p| p.clone()).unwrap_or_default(),
+        }
+    }
+}
+
+/// What one datagram held.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Decoded {
+    /// MAVLink 1 frames refused.
+    pub mavlink1: u64,
+    /// Frames that did not decode.
+    pub bad: u64,
+}
+
+/// Decodes the MAVLink 2 messages of a datagram into `out`.
+pub fn decode(datagram: &[u8], out: &mut Vec<(MavHeader, MavMessage)>) -> Decoded {
+    let mut d = Decoded::default();
+    let mut reader = MavlinkReader::new(datagram);
+    loop {
+        match reader.read_any_raw_message::<MavMessage>() {
+            Ok(MAVLinkMessageRaw::V1(_)) => d.mavlink1 += 1,
+            Ok(MAVLinkMessageRaw::V2(raw)) => {
+                match MavMessage::parse(MavlinkVersion::V2, raw.message_id(), raw.payload()) {
+                    Ok(msg) => out.push((
+                        MavHeader {
+                            system_id: raw.system_id(),
+                            component_id: raw.component_id(),
+                            sequence: raw.sequence(),
+                        },
+                        msg,
+                    )),
+                    Err(_) => d.bad += 1,
+                }
+            }
+            Err(MessageReadError::Io(_)) => break,
+            Err(_) => d.bad += 1,
+        }
+    }
+    d
+}
+
+/// One MAVLink 2 frame.
+pub fn encode(header: MavHeader, msg: &MavMessage) -> Vec<u8> {
+    let mut raw = MAVLinkV2MessageRaw::new();
+    raw.serialize_message(header, msg);
+    raw.raw_bytes().to_vec()
+}

@@ -1,0 +1,341 @@
+//! The flight-companion daemon: tokio tasks around the pure cores. Link receive and send
+//! (bounded queues), the vehicle state and the plan in `watch` channels, the planner on its own
+//! thread, the fixed-rate control loop, a 1 Hz heartbeat, and shutdown by CancellationToken.
+//!
+//! ```text
+//! link rx ──► router ──► watch<Telemetry> ──┬──► control (fast) ──► SET_POSITION_TARGET_LOCAL_NED
+//!                │                           │
+//!                └──► watch<goal> ──► planner thread ──► watch<Arc<FlightPlan>>
+//! ```
+
+pub mod control;
+pub mod link;
+pub mod messages;
+pub mod planner_task;
+pub mod router;
+
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use mavlink::MavHeader;
+use mavlink::dialects::common::{MavMessage, MavSeverity};
+use serde::Serialize;
+use tokio::sync::{mpsc, watch};
+use tokio_util::sync::CancellationToken;
+
+use crate::config::Config;
+use crate::geometry::Vec3;
+use crate::vehicle::{Sample, State};
+use crate::world::World;
+use link::Link;
+
+/// The newest telemetry from the autopilot.
+#[derive(Debug, Clone, Copy)]
+pub struct Telemetry {
+    /// Position and velocity, z up.
+    pub state: State,
+    /// When it arrived (`None`: nothing yet).
+    pub at: Option<Instant>,
+    /// Armed, from the heartbeat.
+    pub armed: bool,
+    /// PX4 custom mode, from the heartbeat.
+    pub custom_mode: u32,
+}
+
+/// Where a message goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dest {
+    /// The autopilot's address.
+    Autopilot,
+    /// Every peer of every link.
+    All,
+    /// One sender.
+    Peer(usize, SocketAddr),
+}
+
+/// A message to send.
+#[derive(Debug, Clone)]
+pub struct Outgoing {
+    /// Destination.
+    pub dest: Dest,
+    /// The message.
+    pub msg: MavMessage,
+}
+
+/// Counters of a run (reported in logs, the demo summary and benchmarks).
+#[derive(Debug, Default)]
+pub struct Counters {
+    /// Telemetry from systems other than the configured autopilot, dropped.
+    pub foreign: AtomicU64,
+    /// Frames that failed to decode or MAVLink 1 frames.
+    pub bad_frames: AtomicU64,
+    /// Position messages refused (NaN, absurd).
+    pub bad_telemetry: AtomicU64,
+    /// Datagrams dropped because a queue was full.
+    pub queue_full: AtomicU64,
+    /// Setpoints sent.
+    pub setpoints: AtomicU64,
+    /// Control ticks that took longer than the period.
+    pub overruns: AtomicU64,
+    /// Times telemetry went stale.
+    pub stale: AtomicU64,
+    /// Plans made.
+    pub replans: AtomicU64,
+    /// Plans that failed.
+    pub plan_failures: AtomicU64,
+    /// MPC solver fallbacks.
+    pub solver_fallbacks: AtomicU64,
+    /// Goals accepted / denied from the GCS.
+    pub goals_accepted: AtomicU64,
+    /// Goals denied.
+    pub goals_denied: AtomicU64,
+}
+
+/// A copy of the counters.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+#[allow(missing_docs)]
+pub struct CounterSnapshot {
+    pub foreign: u64,
+    pub bad_frames: u64,
+    pub bad_telemetry: u64,
+    pub queue_full: u64,
+    pub setpoints: u64,
+    pub overruns: u64,
+    pub stale: u64,
+    pub replans: u64,
+    pub plan_failures: u64,
+    pub solver_fallbacks: u64,
+    pub goals_accepted: u64,
+    pub goals_denied: u64,
+}
+
+impl Counters {
+    /// A snapshot.
+    pub fn snapshot(&self) -> CounterSnapshot {
+        let g = |a: &AtomicU64| a.load(Ordering::Relaxed);
+        CounterSnapshot {
+            foreign: g(&self.foreign),
+            bad_frames: g(&self.bad_frames),
+            bad_telemetry: g(&self.bad_telemetry),
+            queue_full: g(&self.queue_full),
+            setpoints: g(&self.setpoints),
+            overruns: g(&self.overruns),
+            stale: g(&self.stale),
+            replans: g(&self.replans),
+            plan_failures: g(&self.plan_failures),
+            solver_fallbacks: g(&self.solver_fallbacks),
+            goals_accepted: g(&self.goals_accepted),
+            goals_denied: g(&self.goals_denied),
+        }
+    }
+}
+
+/// State shared by the tasks.
+pub struct Shared {
+    /// The resolved config.
+    pub config: Config,
+    /// The open links (the first is the autopilot's).
+    pub links: Vec<Link>,
+    /// Where the autopilot was last heard.
+    pub autopilot: Mutex<Option<(usize, SocketAddr)>>,
+    /// Counters.
+    pub counters: Counters,
+    /// Healthy (heartbeat ACTIVE) or not (CRITICAL).
+    pub healthy: AtomicBool,
+    /// The goal reached.
+    pub goal_reached: AtomicBool,
+    /// The flight as the daemon saw it (demo only: telemetry and commanded acceleration).
+    pub flight: Option<Mutex<Vec<Sample>>>,
+    /// When the daemon started.
+    pub started: Instant,
+}
+
+impl Shared {
+    /// Simulated seconds since start (wall seconds times `time_scale`).
+    pub fn now(&self) -> f64 {
+        self.started.elapsed().as_secs_f64() * self.config.control.time_scale
+    }
+
+    /// A wall-clock duration for `sim_seconds` of simulated time.
+    pub fn wall(&self, sim_seconds: f64) -> Duration {
+        Duration::from_secs_f64(sim_seconds / self.config.control.time_scale)
+    }
+}
+
+/// Handles for the outside (tests, the demo): channels and the shared state.
+pub struct Daemon {
+    /// Shared state.
+    pub shared: Arc<Shared>,
+    /// The goal (set it to fly elsewhere).
+    pub goal: watch::Sender<Option<Vec3>>,
+    /// The world (send a new one to replan).
+    pub world: watch::Sender<Arc<World>>,
+    /// The newest plan.
+    pub plan: watch::Receiver<Option<Arc<crate::sim::FlightPlan>>>,
+    /// The newest telemetry.
+    pub telemetry: watch::Receiver<Telemetry>,
+    tasks: tokio::task::JoinSet<()>,
+    planner: Option<std::thread::JoinHandle<()>>,
+    out: mpsc::Sender<Outgoing>,
+}
+
+impl Daemon {
+    /// Opens the links and starts every task; `record` keeps the flight for the demo's plots.
+    pub async fn start(
+        config: Config,
+        world: World,
+        cancel: CancellationToken,
+        record: bool,
+    ) -> Result<Daemon, String> {
+        config.validate()?;
+        let mut links = Vec::new();
+        for url in &config.mavlink.links {
+            links.push(Link::open(url).await?);
+        }
+        let goal0 = config.mission.goal.map(|g| Vec3::new(g[0], g[1], g[2]));
+        let shared = Arc::new(Shared {
+            config,
+            links,
+            autopilot: Mutex::new(None),
+            counters: Counters::default(),
+            healthy: AtomicBool::new(true),
+            goal_reached: AtomicBool::new(false),
+            flight: record.then(|| Mutex::new(Vec::new())),
+            started: Instant::now(),
+        });
+        let (out_tx, out_rx) = mpsc::channel::<Outgoing>(256);
+        let (tel_tx, tel_rx) = watch::channel(Telemetry {
+            state: State::default(),
+            at: None,
+            armed: false,
+            custom_mode: 0,
+        });
+        let (goal_tx, goal_rx) = watch::channel(goal0);
+        let (world_tx, world_rx) = watch::channel(Arc::new(world));
+        let (plan_tx, plan_rx) = watch::channel(None);
+        let mut tasks = tokio::task::JoinSet::new();
+        for i in 0..shared.links.len() {
+            tasks.spawn(router::receive(
+                shared.clone(),
+                i,
+                tel_tx.clone(),
+                goal_tx.clone(),
+                world_rx.clone(),
+                out_tx.clone(),
+                cancel.clone(),
+            ));
+        }
+        tasks.spawn(send(shared.clone(), out_rx, cancel.clone()));
+        tasks.spawn(heartbeat(shared.clone(), out_tx.clone(), cancel.clone()));
+        tasks.spawn(control::run(
+            shared.clone(),
+            tel_rx.clone(),
+            plan_rx.clone(),
+            goal_rx.clone(),
+            out_tx.clone(),
+            cancel.clone(),
+        ));
+        let planner = planner_task::spawn(
+            shared.clone(),
+            tel_rx.clone(),
+            goal_rx,
+            world_rx,
+            plan_tx,
+            out_tx.clone(),
+            cancel.clone(),
+        );
+        Ok(Daemon {
+            shared,
+            goal: goal_tx,
+            world: world_tx,
+            plan: plan_rx,
+            telemetry: tel_rx,
+            tasks,
+            planner: Some(planner),
+            out: out_tx,
+        })
+    }
+
+    /// Sends a STATUSTEXT to every peer.
+    pub async fn say(&self, severity: MavSeverity, text: &str) {
+        let _ = self
+            .out
+            .send(Outgoing {
+                dest: Dest::All,
+                msg: messages::statustext(severity, text),
+            })
+            .await;
+    }
+
+    /// Waits for every task to finish (after the token is cancelled).
+    pub async fn join(mut self) -> CounterSnapshot {
+        while self.tasks.join_next().await.is_some() {}
+        if let Some(p) = self.planner.take() {
+            let _ = tokio::task::spawn_blocking(move || p.join()).await;
+        }
+        self.shared.counters.snapshot()
+    }
+}
+
+/// Sends queued messages with our identity; setpoints go to the autopilot's address only.
+async fn send(shared: Arc<Shared>, mut rx: mpsc::Receiver<Outgoing>, cancel: CancellationToken) {
+    let mut seq: u8 = 0;
+    let id = &shared.config.mavlink;
+    loop {
+        let o = tokio::select! {
+            _ = cancel.cancelled() => break,
+            o = rx.recv() => match o { Some(o) => o, None => break },
+        };
+        let header = MavHeader {
+            system_id: u32::from(id.autopilot_system),
+            component_id: id.component,
+            sequence: seq,
+        };
+        seq = seq.wrapping_add(1);
+        let bytes = link::encode(header, &o.msg);
+        let targets: Vec<(usize, SocketAddr)> = match o.dest {
+            Dest::Peer(l, a) => vec![(l, a)],
+            Dest::Autopilot => {
+                let known = shared.autopilot.lock().ok().and_then(|a| *a);
+                match known {
+                    Some(a) => vec![a],
+                    None => shared
+                        .links
+                        .first()
+                        .map(|l| l.peers().into_iter().map(|p| (0, p)).collect())
+                        .unwrap_or_default(),
+                }
+            }
+            Dest::All => shared
+                .links
+                .iter()
+                .enumerate()
+                .flat_map(|(i, l)| l.peers().into_iter().map(move |p| (i, p)))
+                .collect(),
+        };
+        for (l, addr) in targets {
+            if let Some(link) = shared.links.get(l) {
+                let _ = link.socket.send_to(&bytes, addr).await;
+            }
+        }
+    }
+}
+
+/// HEARTBEAT at 1 Hz: ACTIVE while healthy, CRITICAL otherwise. The first one goes out at once
+/// so that a router or `udpin` peer learns our address.
+async fn heartbeat(shared: Arc<Shared>, out: mpsc::Sender<Outgoing>, cancel: CancellationToken) {
+    let mut tick = tokio::time::interval(shared.wall(1.0));
+    loop {
+        tokio::select! {
+            _ = cancel.cancelled() => break,
+            _ = tick.tick() => {}
+        }
+        let healthy = shared.healthy.load(Ordering::Relaxed);
+        let _ = out.try_send(Outgoing {
+            dest: Dest::All,
+            msg: messages::heartbeat(healthy),
+        });
+    }
+}
