@@ -1,0 +1,100 @@
+//! The daemon flies the real SITL over real UDP on 127.0.0.1: auto-engage, plan, MPC,
+//! setpoints, goal reached, and the SITL (the independent judge) records no collision.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use skylane::config::Config;
+use skylane::daemon::Daemon;
+use skylane::geometry::Vec3;
+use skylane::world::World;
+use tokio_util::sync::CancellationToken;
+
+#[test]
+fn the_daemon_flies_the_sitl_to_the_goal_without_a_collision() {
+    let world = World::from_yaml(
+        "buffer: 10\nobstacles:\n  - [100, -40, 0, 140, 40, 120]\n  - [220, 20, 0, 260, 90, 60]\n",
+        "e2e",
+    )
+    .unwrap();
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let record = std::env::temp_dir().join(format!("skylane-e2e-{}.csv", std::process::id()));
+    let mut cfg = Config::default();
+    cfg.mavlink.links = vec![format!("udpin:127.0.0.1:{port}")];
+    cfg.mission.goal = Some([350.0, 30.0, 30.0]);
+    cfg.mission.auto_engage = true;
+    cfg.control.time_scale = 8.0;
+    let sitl = skylane_sitl::SitlConfig {
+        links: vec![format!("udpout:127.0.0.1:{port}")],
+        world: Some(world.clone()),
+        starts: vec![Vec3::new(0.0, 0.0, 30.0)],
+        profile: cfg.vehicle.resolve(),
+        time_scale: 8.0,
+        faults: Default::default(),
+        seed: 1,
+        record: Some(record.clone()),
+        home: skylane_sitl::telemetry::Home {
+            lat: 47.0,
+            lon: 8.0,
+            alt: 400.0,
+        },
+        duration: None,
+    };
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let reached = rt.block_on(async move {
+        let cancel = CancellationToken::new();
+        let daemon = Daemon::start(cfg, world, cancel.clone(), false)
+            .await
+            .unwrap();
+        let stop = Arc::new(AtomicBool::new(false));
+        let s = stop.clone();
+        let handle = std::thread::spawn(move || skylane_sitl::run(sitl, s));
+        let mut reached = false;
+        for _ in 0..600 {
+            tokio::time::sleep(Duration::from_millis(100)).await;
+            if daemon.shared.goal_reached.load(Ordering::Relaxed) {
+                reached = true;
+                break;
+            }
+        }
+        cancel.cancel();
+        let counters = daemon.join().await;
+        stop.store(true, Ordering::Relaxed);
+        handle.join().unwrap().unwrap();
+        assert!(counters.setpoints > 100, "{counters:?}");
+        assert_eq!(counters.solver_fallbacks, 0);
+        reached
+    });
+    assert!(reached, "goal not reached");
+    let csv = std::fs::read_to_string(&record).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(
+        rows.iter().all(|r| r.ends_with(",0")),
+        "the SITL recorded a crash"
+    );
+    assert!(
+        rows.iter().any(|r| r.contains(",offboard,1,")),
+        "never flew in offboard"
+    );
+    let last: Vec<f64> = rows
+        .last()
+        .unwrap()
+        .split(',')
+        .take(5)
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(
+        (Vec3::new(last[2], last[3], last[4]) - Vec3::new(350.0, 30.0, 30.0)).norm() < 2.0,
+        "{last:?}"
+    );
+    std::fs::remove_file(&record).ok();
+}

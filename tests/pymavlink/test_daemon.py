@@ -1,0 +1,107 @@
+"""skylane run from the outside: a pymavlink peer plays a minimal PX4 (heartbeat and
+LOCAL_POSITION_NED from system 1, component 1) and a ground station."""
+
+import math
+import signal
+import subprocess
+import threading
+import time
+
+from pymavlink import mavutil
+
+from conftest import ROOT, free_port
+
+M = mavutil.mavlink
+SKYLANE = ROOT / "target" / "release" / "skylane"
+
+
+class Autopilot:
+    """Sends PX4-like telemetry at 50 Hz from a thread; `paused` stops it, `position` sets it."""
+
+    def __init__(self, port):
+        self.mav = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1, source_component=1)
+        self.position = (0.0, 0.0, -30.0)
+        self.paused = False
+        self.running = True
+        self.thread = threading.Thread(target=self.loop, daemon=True)
+        self.thread.start()
+
+    def loop(self):
+        k = 0
+        while self.running:
+            if not self.paused:
+                x, y, z = self.position
+                self.mav.mav.local_position_ned_send(k * 20, x, y, z, 0, 0, 0)
+                if k % 50 == 0:
+                    self.mav.mav.heartbeat_send(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, (4 << 16) | (3 << 24), M.MAV_STATE_STANDBY)
+            k += 1
+            time.sleep(0.02)
+
+    def setpoints(self, seconds):
+        """Setpoints received in `seconds` of wall time, with their arrival times."""
+        got = []
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            m = self.mav.recv_match(type="SET_POSITION_TARGET_LOCAL_NED", blocking=True, timeout=0.1)
+            if m is not None:
+                got.append((time.monotonic(), m))
+        return got
+
+
+def test_daemon_as_seen_by_an_autopilot_and_a_ground_station():
+    port = free_port()
+    proc = subprocess.Popen(
+        [str(SKYLANE), "run", "--world", str(ROOT / "config/worlds/single.yaml"), "--mavlink", f"udpin:127.0.0.1:{port}", "--goal", "600,0,30"],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    ap = Autopilot(port)
+    try:
+        # Setpoints stream at >= 15 Hz (20 Hz nominal), acceleration-only, local NED, for us.
+        ap.setpoints(2.0)
+        got = ap.setpoints(3.0)
+        assert len(got) >= 45, len(got)
+        for _, m in got:
+            assert m.type_mask == 3135 and m.coordinate_frame == M.MAV_FRAME_LOCAL_NED
+            assert (m.target_system, m.target_component) == (1, 1)
+            assert all(math.isfinite(v) for v in (m.afx, m.afy, m.afz))
+            assert math.sqrt(m.afx**2 + m.afy**2 + m.afz**2) <= 5.0 + 1e-6
+
+        # Telemetry stops: so do the setpoints, within 1 s; they resume when it returns.
+        ap.paused = True
+        stopped_at = time.monotonic()
+        got = ap.setpoints(2.0)
+        last = max((t for t, _ in got), default=stopped_at)
+        assert last - stopped_at <= 1.0, last - stopped_at
+        ap.paused = False
+        assert len(ap.setpoints(1.5)) >= 10
+
+        # Garbage, NaN and absurd positions, an impostor: still running, still finite.
+        ap.mav.write(b"\xfd\xff garbage " * 30)
+        impostor = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=7, source_component=1)
+        for _ in range(25):
+            ap.mav.mav.local_position_ned_send(0, float("nan"), 0, 0, 0, 0, 0)
+            ap.mav.mav.local_position_ned_send(0, 1e12, 0, -30, 0, 0, 0)
+            impostor.mav.local_position_ned_send(0, 300, 0, -10, 50, 0, 0)
+            time.sleep(0.01)
+        got = ap.setpoints(1.5)
+        assert len(got) >= 10 and proc.poll() is None
+        assert all(math.isfinite(v) for _, m in got for v in (m.afx, m.afy, m.afz))
+
+        # A ground station sends a new goal: ACCEPTED; one inside a building: DENIED.
+        gcs = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255, source_component=190)
+        gcs.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, M.MAV_STATE_ACTIVE)
+        gcs.mav.command_int_send(1, 191, M.MAV_FRAME_LOCAL_NED, M.MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0, 0, 500 * 10000, 0, -30)
+        ack = gcs.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
+        assert ack is not None and ack.command == M.MAV_CMD_NAV_WAYPOINT and ack.result == M.MAV_RESULT_ACCEPTED
+        gcs.mav.command_int_send(1, 191, M.MAV_FRAME_LOCAL_NED, M.MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0, 0, 300 * 10000, 0, -30)
+        ack = gcs.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
+        assert ack is not None and ack.result == M.MAV_RESULT_DENIED
+
+        # SIGTERM: exit code 0 within 3 s.
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=3) == 0
+    finally:
+        ap.running = False
+        if proc.poll() is None:
+            proc.kill()
