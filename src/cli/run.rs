@@ -79,6 +79,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
                 },
             }
         }
+        daemon.shared.notify.stopping();
         daemon.say(MavSeverity::MAV_SEVERITY_WARNING, "skylane: stopping, setpoints end").await;
         tokio::time::sleep(Duration::from_millis(50)).await;
         cancel.cancel();

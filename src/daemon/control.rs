@@ -125,6 +125,7 @@ pub async fn run(
             msg: messages::accel_setpoint(&acc, ms, target),
         });
         shared.counters.setpoints.fetch_add(1, Ordering::Relaxed);
+        shared.notify.watchdog();
         if let Some(f) = &shared.flight {
             if let Ok(mut f) = f.lock() {
                 f.push(Sample {

@@ -11,6 +11,7 @@
 pub mod control;
 pub mod link;
 pub mod messages;
+pub mod notify;
 pub mod planner_task;
 pub mod router;
 
@@ -150,6 +151,8 @@ pub struct Shared {
     pub flight: Option<Mutex<Vec<Sample>>>,
     /// When the daemon started.
     pub started: Instant,
+    /// systemd notifications.
+    pub notify: notify::Notifier,
 }
 
 impl Shared {
@@ -204,6 +207,7 @@ impl Daemon {
             goal_reached: AtomicBool::new(false),
             flight: record.then(|| Mutex::new(Vec::new())),
             started: Instant::now(),
+            notify: notify::Notifier::from_env(),
         });
         let (out_tx, out_rx) = mpsc::channel::<Outgoing>(256);
         let (tel_tx, tel_rx) = watch::channel(Telemetry {

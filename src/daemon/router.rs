@@ -74,6 +74,7 @@ pub async fn receive(
                     if let Ok(mut a) = shared.autopilot.lock() {
                         *a = Some((index, from));
                     }
+                    shared.notify.ready();
                     tel.send_modify(|t| {
                         t.state = state;
                         t.at = Some(Instant::now());

@@ -1,0 +1,96 @@
+//! The notify protocol for real: a Unix datagram socket as NOTIFY_SOCKET, WATCHDOG_USEC set,
+//! `skylane run` against the real SITL; READY=1, WATCHDOG=1 and, after SIGTERM, STOPPING=1 and
+//! exit code 0.
+
+use std::os::unix::net::UnixDatagram;
+use std::process::Command;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use skylane::geometry::Vec3;
+use skylane::vehicle::Profile;
+
+#[test]
+fn ready_watchdog_and_stopping_arrive() {
+    let dir = std::env::temp_dir().join(format!("skylane-notify-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sock_path = dir.join("notify.sock");
+    let sock = UnixDatagram::bind(&sock_path).unwrap();
+    sock.set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let stop = Arc::new(AtomicBool::new(false));
+    let sitl = skylane_sitl::SitlConfig {
+        links: vec![format!("udpout:127.0.0.1:{port}")],
+        world: None,
+        starts: vec![Vec3::new(0.0, 0.0, 20.0)],
+        profile: Profile::multicopter(),
+        time_scale: 1.0,
+        faults: Default::default(),
+        seed: 1,
+        record: None,
+        home: skylane_sitl::telemetry::Home {
+            lat: 47.0,
+            lon: 8.0,
+            alt: 400.0,
+        },
+        duration: None,
+    };
+    let s = stop.clone();
+    let sim = std::thread::spawn(move || skylane_sitl::run(sitl, s));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_skylane"))
+        .args([
+            "run",
+            "--world",
+            "config/worlds/empty.yaml",
+            "--mavlink",
+            &format!("udpin:127.0.0.1:{port}"),
+            "--goal",
+            "100,0,20",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("NOTIFY_SOCKET", &sock_path)
+        .env("WATCHDOG_USEC", "1000000")
+        .spawn()
+        .unwrap();
+    let mut seen = Vec::new();
+    let mut buf = [0u8; 512];
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut terminated = false;
+    while Instant::now() < deadline {
+        if let Ok(n) = sock.recv(&mut buf) {
+            seen.push(String::from_utf8_lossy(&buf[..n]).to_string());
+        }
+        let ready = seen.iter().any(|m| m.contains("READY=1"));
+        let kicks = seen.iter().filter(|m| m.contains("WATCHDOG=1")).count();
+        if ready && kicks >= 2 && !terminated {
+            Command::new("kill")
+                .args(["-TERM", &child.id().to_string()])
+                .status()
+                .unwrap();
+            terminated = true;
+        }
+        if seen.iter().any(|m| m.contains("STOPPING=1")) {
+            break;
+        }
+    }
+    if !terminated {
+        child.kill().ok();
+    }
+    let status = child.wait().unwrap();
+    stop.store(true, Ordering::Relaxed);
+    sim.join().unwrap().unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(seen.iter().any(|m| m.contains("READY=1")), "{seen:?}");
+    assert!(
+        seen.iter().filter(|m| m.contains("WATCHDOG=1")).count() >= 2,
+        "{seen:?}"
+    );
+    assert!(seen.iter().any(|m| m.contains("STOPPING=1")), "{seen:?}");
+    assert!(status.success(), "{status:?}");
+}
