@@ -1,7 +1,7 @@
 # skylane configuration. Every key is optional; the values shown are the defaults.
 # Units are SI (metres, seconds, m/s, m/s²). Frame: x north, y east, z up.
-# Validate with: skylane check-config FILE (coming with the daemon); `skylane simulate
-# --config FILE` and `skylane bench --config FILE` read it today.
+# Validate with: skylane check-config FILE. Read by `skylane run --config FILE` (the daemon),
+# `skylane simulate --config FILE` and `skylane bench --config FILE`.
 
 # World file (relative to this file). Default: none (give --world).
 # world: worlds/city.yaml
@@ -40,3 +40,21 @@ mpc:
   max_iter: 40              # solver iterations per tick, 1..=1000
   tolerance: 1.0e-6         # solver gap/feasibility tolerance, 1e-12..=1e-2
   time_limit_ms: 20.0       # solver time limit per tick, 0.05..=1000
+
+mavlink:
+  links:                    # the first is the autopilot's; others e.g. a ground station's
+    - udpin:0.0.0.0:14540   # udpin:HOST:PORT (bind, answer each peer) | udpout:HOST:PORT
+  autopilot_system: 1       # the autopilot's MAVLink system id (also ours), 1..=255
+  autopilot_component: 1    # the autopilot's component id
+  component: 191            # ours: MAV_COMP_ID_ONBOARD_COMPUTER
+
+mission:
+  goal: null                # [x, y, z] metres, z up; null = wait for a NAV_WAYPOINT from a GCS
+  auto_engage: false        # true = arm and switch to OFFBOARD ourselves (SITL and tests only)
+
+control:
+  rate_hz: 20.0             # control loop and setpoint rate, 1..=100 Hz (PX4 needs > 2 Hz)
+  stale_after_s: 0.5        # no LOCAL_POSITION_NED for this long stops the setpoints, 0.1..=5 s
+  replan_interval_s: 1.0    # shortest time between replans, 0.1..=60 s
+  stray_m: 25.0             # replan when this far from the plan, 1..=1000 m
+  time_scale: 1.0           # simulated seconds per wall second (SITL runs only), 0.1..=100
