@@ -1,0 +1,73 @@
+"""A whole flight as a ground station sees it: skylane-sitl and `skylane run --auto-engage` on
+loopback, a random city neither was written for, and a pymavlink GCS on the SITL's second link
+judging clearance from the SITL's own telemetry."""
+
+import math
+import subprocess
+import time
+
+from pymavlink import mavutil
+
+from conftest import ROOT, SITL, free_port
+
+SKYLANE = ROOT / "target" / "release" / "skylane"
+
+
+def boxes(path):
+    rows = []
+    for line in path.read_text().splitlines():
+        line = line.strip()
+        if line.startswith("- ["):
+            rows.append([float(v) for v in line[3:-1].split(",")])
+    return rows
+
+
+def distance(p, b):
+    return math.sqrt(sum(max(b[k] - p[k], 0.0, p[k] - b[k + 3]) ** 2 for k in range(3)))
+
+
+def test_a_gcs_watches_the_daemon_fly_a_random_city_without_a_collision(tmp_path):
+    world = tmp_path / "city.yaml"
+    subprocess.run([str(SKYLANE), "random-city", "--seed", "4242", "--buildings", "30", "--out", str(world)], check=True)
+    raw = boxes(world)
+    start, goal = (5.0, 5.0, 25.0), (1000.0, 1000.0, 35.0)
+    daemon_port, gcs_port = free_port(), free_port()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
+    sitl = subprocess.Popen(
+        [str(SITL), "--world", str(world), "--start", ",".join(map(str, start)), "--time-scale", "8",
+         "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
+        stderr=subprocess.DEVNULL,
+    )
+    daemon = subprocess.Popen(
+        [str(SKYLANE), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
+         "--goal", ",".join(map(str, goal)), "--auto-engage", "--time-scale", "8"],
+        stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        clearance, closest, texts, offboard = float("inf"), float("inf"), [], False
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            m = gcs.recv_match(blocking=True, timeout=1)
+            if m is None:
+                continue
+            kind = m.get_type()
+            if kind == "LOCAL_POSITION_NED":
+                p = (m.x, m.y, -m.z)
+                clearance = min(clearance, min(distance(p, b) for b in raw))
+                to_goal = math.dist(p, goal)
+                closest = min(closest, to_goal)
+                if to_goal < 1.0 and math.sqrt(m.vx**2 + m.vy**2 + m.vz**2) < 0.3:
+                    break
+            elif kind == "HEARTBEAT" and m.get_srcSystem() == 1:
+                offboard |= m.custom_mode == 6 << 16
+            elif kind == "STATUSTEXT":
+                texts.append(m.text)
+        assert offboard, "the daemon never engaged OFFBOARD"
+        assert closest < 1.0, f"goal not reached (closest {closest:.1f} m)"
+        assert not [t for t in texts if "collision" in t], texts
+        assert clearance > 0.0, clearance
+    finally:
+        daemon.terminate()
+        sitl.terminate()
+        daemon.wait(timeout=5)
+        sitl.wait(timeout=5)
