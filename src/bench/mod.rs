@@ -2,9 +2,11 @@
 //! (`planner`), MPC tick times in a closed-loop flight (`mpc`). Wall-clock measurement lives
 //! here, at the edge, never in the pure cores or in tests.
 
+mod daemon;
 mod mpc;
 mod planner;
 
+pub use daemon::daemon_figures;
 pub use mpc::mpc_ticks;
 pub use planner::{Case, cases, plan_times, quality};
 

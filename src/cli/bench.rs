@@ -5,6 +5,15 @@ use crate::bench;
 use crate::vehicle::Profile;
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    let secs = if args.quick { 3.0 } else { 20.0 };
+    if args.daemon_only {
+        let out = serde_json::json!({
+            "daemon_20hz": bench::daemon_figures(20.0, secs),
+            "daemon_100hz": bench::daemon_figures(100.0, secs),
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
     let ticks = if args.quick { 200 } else { 2000 };
     let mpc = match &args.config {
         Some(path) => crate::config::Config::load(path)?.mpc,

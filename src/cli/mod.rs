@@ -196,9 +196,12 @@ pub struct BenchArgs {
     /// Config file whose `mpc` section the controller benchmark uses.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Only the MPC figures (skip the planner benchmarks).
+    /// Only the MPC figures (skip the planner and daemon benchmarks).
     #[arg(long)]
     pub mpc_only: bool,
+    /// Only the daemon figures (latency, jitter, CPU, memory at 20 and 100 Hz).
+    #[arg(long)]
+    pub daemon_only: bool,
 }
 
 /// `--algorithm` values.

@@ -126,6 +126,11 @@ pub async fn run(
         });
         shared.counters.setpoints.fetch_add(1, Ordering::Relaxed);
         shared.notify.watchdog();
+        if let Some(Ok(mut v)) = shared.tick_us.as_ref().map(|m| m.lock()) {
+            if v.len() < v.capacity() {
+                v.push(started.elapsed().as_secs_f32() * 1e6);
+            }
+        }
         if let Some(f) = &shared.flight {
             if let Ok(mut f) = f.lock() {
                 f.push(Sample {

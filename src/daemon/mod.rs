@@ -149,6 +149,9 @@ pub struct Shared {
     pub goal_reached: AtomicBool,
     /// The flight as the daemon saw it (demo only: telemetry and commanded acceleration).
     pub flight: Option<Mutex<Vec<Sample>>>,
+    /// Benchmarks only: per-tick time from reading the telemetry to the setpoint queued, µs
+    /// (capacity reserved up front, so recording does not allocate).
+    pub tick_us: Option<Mutex<Vec<f32>>>,
     /// When the daemon started.
     pub started: Instant,
     /// systemd notifications.
@@ -192,6 +195,17 @@ impl Daemon {
         cancel: CancellationToken,
         record: bool,
     ) -> Result<Daemon, String> {
+        Daemon::start_with(config, world, cancel, record, 0).await
+    }
+
+    /// As [`Daemon::start`], also timing up to `ticks` control ticks (benchmarks).
+    pub async fn start_with(
+        config: Config,
+        world: World,
+        cancel: CancellationToken,
+        record: bool,
+        ticks: usize,
+    ) -> Result<Daemon, String> {
         config.validate()?;
         let mut links = Vec::new();
         for url in &config.mavlink.links {
@@ -206,9 +220,18 @@ impl Daemon {
             healthy: AtomicBool::new(true),
             goal_reached: AtomicBool::new(false),
             flight: record.then(|| Mutex::new(Vec::new())),
+            tick_us: None,
             started: Instant::now(),
             notify: notify::Notifier::from_env(),
         });
+        let shared = if ticks > 0 {
+            let mut s =
+                Arc::try_unwrap(shared).map_err(|_| "daemon state shared too early".to_string())?;
+            s.tick_us = Some(Mutex::new(Vec::with_capacity(ticks)));
+            Arc::new(s)
+        } else {
+            shared
+        };
         let (out_tx, out_rx) = mpsc::channel::<Outgoing>(256);
         let (tel_tx, tel_rx) = watch::channel(Telemetry {
             state: State::default(),

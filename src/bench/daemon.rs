@@ -1,0 +1,149 @@
+//! Daemon benchmark: the real daemon on loopback UDP against a minimal autopilot in this
+//! process (LOCAL_POSITION_NED at 50 Hz, a heartbeat, a point-mass that integrates the
+//! setpoints), on a 100-building city. Reports per-tick latency (telemetry read to setpoint
+//! queued), setpoint interval jitter as the autopilot sees it, CPU share and resident memory.
+
+use std::time::{Duration, Instant};
+
+use mavlink::MavHeader;
+use mavlink::dialects::common::*;
+use tokio_util::sync::CancellationToken;
+
+use super::summarize;
+use crate::config::Config;
+use crate::daemon::Daemon;
+use crate::daemon::link::{decode, encode};
+use crate::geometry::Vec3;
+use crate::vehicle::State;
+use crate::world::{RandomCity, random_city};
+
+/// Runs the daemon at `rate_hz` for `seconds` and returns the figures.
+pub fn daemon_figures(rate_hz: f64, seconds: f64) -> serde_json::Value {
+    let rt = match tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+    {
+        Ok(rt) => rt,
+        Err(e) => return serde_json::json!({"error": e.to_string()}),
+    };
+    rt.block_on(async move {
+        run(rate_hz, seconds)
+            .await
+            .unwrap_or_else(|e| serde_json::json!({"error": e}))
+    })
+}
+
+async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, String> {
+    let spec = RandomCity::with_density(100);
+    let world = random_city(5, &spec);
+    let ap = tokio::net::UdpSocket::bind("127.0.0.1:0")
+        .await
+        .map_err(|e| e.to_string())?;
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .and_then(|s| s.local_addr())
+        .map_err(|e| e.to_string())?
+        .port();
+    let mut cfg = Config::default();
+    cfg.mavlink.links = vec![format!("udpin:127.0.0.1:{port}")];
+    cfg.mission.goal = Some([spec.extent - 30.0, spec.extent - 30.0, 200.0]);
+    cfg.control.rate_hz = rate_hz;
+    let cancel = CancellationToken::new();
+    let ticks = (rate_hz * seconds * 1.5) as usize + 16;
+    let daemon = Daemon::start_with(cfg, world, cancel.clone(), false, ticks).await?;
+    let daemon_addr = format!("127.0.0.1:{port}");
+    let (cpu0, wall0) = (cpu_seconds(), Instant::now());
+    let mut state = State {
+        pos: Vec3::new(5.0, 5.0, 200.0),
+        vel: Vec3::zeros(),
+    };
+    let mut acc = Vec3::zeros();
+    let mut arrivals = Vec::new();
+    let mut buf = vec![0u8; 2048];
+    let mut msgs = Vec::new();
+    let mut tick = tokio::time::interval(Duration::from_millis(20));
+    let end = Instant::now() + Duration::from_secs_f64(seconds);
+    let mut k: u32 = 0;
+    while Instant::now() < end {
+        tokio::select! {
+            _ = tick.tick() => {
+                state = state.step(&acc, 0.02);
+                let h = MavHeader { system_id: 1, component_id: 1, sequence: k as u8 };
+                let lpn = MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+                    time_boot_ms: k * 20,
+                    x: state.pos.x as f32, y: state.pos.y as f32, z: -state.pos.z as f32,
+                    vx: state.vel.x as f32, vy: state.vel.y as f32, vz: -state.vel.z as f32,
+                });
+                let _ = ap.send_to(&encode(h, &lpn), &daemon_addr).await;
+                k += 1;
+            }
+            r = ap.recv_from(&mut buf) => {
+                let Ok((n, _)) = r else { continue };
+                msgs.clear();
+                decode(&buf[..n], &mut msgs);
+                for (_, m) in msgs.drain(..) {
+                    if let MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp) = m {
+                        arrivals.push(Instant::now());
+                        acc = Vec3::new(f64::from(sp.afx), f64::from(sp.afy), -f64::from(sp.afz));
+                    }
+                }
+            }
+        }
+    }
+    let cpu = (cpu_seconds() - cpu0) / wall0.elapsed().as_secs_f64();
+    let rss_mb = rss_kb() / 1024.0;
+    let mut ticks: Vec<f64> = daemon
+        .shared
+        .tick_us
+        .as_ref()
+        .and_then(|m| {
+            m.lock()
+                .ok()
+                .map(|v| v.iter().map(|&x| f64::from(x)).collect())
+        })
+        .unwrap_or_default();
+    let counters = daemon.shared.counters.snapshot();
+    cancel.cancel();
+    let _ = tokio::time::timeout(Duration::from_secs(3), daemon.join()).await;
+    let period_ms = 1000.0 / rate_hz;
+    let mut jitter: Vec<f64> = arrivals
+        .windows(2)
+        .skip(5)
+        .map(|w| ((w[1] - w[0]).as_secs_f64() * 1000.0 - period_ms).abs())
+        .collect();
+    Ok(serde_json::json!({
+        "rate_hz": rate_hz,
+        "seconds": seconds,
+        "tick_latency_us": summarize(&mut ticks),
+        "setpoint_jitter_ms": summarize(&mut jitter),
+        "setpoints_received": arrivals.len(),
+        "cpu_share": cpu,
+        "rss_mb": rss_mb,
+        "overruns": counters.overruns,
+        "solver_fallbacks": counters.solver_fallbacks,
+    }))
+}
+
+/// User + system CPU seconds of this process (Linux /proc; 0 elsewhere).
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    let after = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Resident set size in kB (Linux /proc; 0 elsewhere).
+fn rss_kb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse().ok())
+        })
+        .unwrap_or(0.0)
+}
