@@ -11,6 +11,7 @@ from pymavlink import mavutil
 from conftest import ROOT, SITL, free_port
 
 SKYLANE = ROOT / "target" / "release" / "skylane"
+SEED = __import__("os").environ.get("SKYLANE_FLIGHT_SEED", "4242")
 
 
 def boxes(path):
@@ -28,9 +29,19 @@ def distance(p, b):
 
 def test_a_gcs_watches_the_daemon_fly_a_random_city_without_a_collision(tmp_path):
     world = tmp_path / "city.yaml"
-    subprocess.run([str(SKYLANE), "random-city", "--seed", "4242", "--buildings", "30", "--out", str(world)], check=True)
+    subprocess.run([str(SKYLANE), "random-city", "--seed", SEED, "--buildings", "30", "--out", str(world)], check=True)
     raw = boxes(world)
-    start, goal = (5.0, 5.0, 25.0), (1000.0, 1000.0, 35.0)
+    buffer = float(world.read_text().split("buffer:")[1].split()[0])
+
+    def free_near(x, y, z):
+        for dx in range(0, 400, 20):
+            for dy in range(0, 400, 20):
+                p = (x - dx, y - dy, z)
+                if all(distance(p, b) > buffer + 5.0 for b in raw):
+                    return p
+        raise AssertionError("no free point")
+
+    start, goal = free_near(5.0, 5.0, 25.0), free_near(1000.0, 1000.0, 35.0)
     daemon_port, gcs_port = free_port(), free_port()
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
     sitl = subprocess.Popen(
