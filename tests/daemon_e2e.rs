@@ -30,26 +30,16 @@ fn the_daemon_flies_the_sitl_to_the_goal_without_a_collision() {
     cfg.mission.auto_engage = true;
     cfg.control.time_scale = 8.0;
     let sitl = skylane_sitl::SitlConfig {
-        links: vec![format!("udpout:127.0.0.1:{port}")],
         world: Some(world.clone()),
-        starts: vec![Vec3::new(0.0, 0.0, 30.0)],
-        profile: cfg.vehicle.resolve(),
         time_scale: 8.0,
-        faults: Default::default(),
-        seed: 1,
         record: Some(record.clone()),
-        home: skylane_sitl::telemetry::Home {
-            lat: 47.0,
-            lon: 8.0,
-            alt: 400.0,
-        },
-        duration: None,
+        ..skylane_sitl::SitlConfig::new(
+            vec![format!("udpout:127.0.0.1:{port}")],
+            vec![Vec3::new(0.0, 0.0, 30.0)],
+            cfg.vehicle.resolve(),
+        )
     };
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let rt = skylane::daemon::runtime().unwrap();
     let reached = rt.block_on(async move {
         let cancel = CancellationToken::new();
         let daemon = Daemon::start(cfg, world, cancel.clone(), false)

@@ -25,22 +25,11 @@ fn ready_watchdog_and_stopping_arrive() {
         .unwrap()
         .port();
     let stop = Arc::new(AtomicBool::new(false));
-    let sitl = skylane_sitl::SitlConfig {
-        links: vec![format!("udpout:127.0.0.1:{port}")],
-        world: None,
-        starts: vec![Vec3::new(0.0, 0.0, 20.0)],
-        profile: Profile::multicopter(),
-        time_scale: 1.0,
-        faults: Default::default(),
-        seed: 1,
-        record: None,
-        home: skylane_sitl::telemetry::Home {
-            lat: 47.0,
-            lon: 8.0,
-            alt: 400.0,
-        },
-        duration: None,
-    };
+    let sitl = skylane_sitl::SitlConfig::new(
+        vec![format!("udpout:127.0.0.1:{port}")],
+        vec![Vec3::new(0.0, 0.0, 20.0)],
+        Profile::multicopter(),
+    );
     let s = stop.clone();
     let sim = std::thread::spawn(move || skylane_sitl::run(sitl, s));
     let mut child = Command::new(env!("CARGO_BIN_EXE_skylane"))

@@ -42,6 +42,29 @@ pub struct SitlConfig {
     pub duration: Option<f64>,
 }
 
+impl SitlConfig {
+    /// A quiet SITL on `links` with one vehicle per start: empty sky, real time, no faults,
+    /// seed 1, no record, home at PX4 SITL's default (Zurich), no time limit.
+    pub fn new(links: Vec<String>, starts: Vec<Vec3>, profile: Profile) -> Self {
+        SitlConfig {
+            links,
+            world: None,
+            starts,
+            profile,
+            time_scale: 1.0,
+            faults: FaultConfig::default(),
+            seed: 1,
+            record: None,
+            home: Home {
+                lat: 47.397742,
+                lon: 8.545594,
+                alt: 488.0,
+            },
+            duration: None,
+        }
+    }
+}
+
 /// Runs until `stop` is set or `duration` has passed; returns the counters.
 pub fn run(cfg: SitlConfig, stop: Arc<AtomicBool>) -> Result<Counters, String> {
     let (tx, rx) = channel();

@@ -19,11 +19,7 @@ use crate::world::{RandomCity, random_city};
 
 /// Runs the daemon at `rate_hz` for `seconds` and returns the figures.
 pub fn daemon_figures(rate_hz: f64, seconds: f64) -> serde_json::Value {
-    let rt = match tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-    {
+    let rt = match crate::daemon::runtime() {
         Ok(rt) => rt,
         Err(e) => return serde_json::json!({"error": e.to_string()}),
     };

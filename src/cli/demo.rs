@@ -39,26 +39,15 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     cfg.validate().map_err(|e| anyhow!(e))?;
     let profile = cfg.vehicle.resolve();
     let sitl_cfg = skylane_sitl::SitlConfig {
-        links: vec![format!("udpout:127.0.0.1:{port}")],
         world: Some(world.clone()),
-        starts: vec![args.from],
-        profile,
         time_scale: args.time_scale,
-        faults: Default::default(),
-        seed: 1,
-        record: None,
-        home: skylane_sitl::telemetry::Home {
-            lat: 47.397742,
-            lon: 8.545594,
-            alt: 488.0,
-        },
-        duration: None,
+        ..skylane_sitl::SitlConfig::new(
+            vec![format!("udpout:127.0.0.1:{port}")],
+            vec![args.from],
+            profile,
+        )
     };
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("tokio runtime")?;
+    let rt = crate::daemon::runtime().context("tokio runtime")?;
     rt.block_on(async move {
         let cancel = CancellationToken::new();
         let daemon = Daemon::start(cfg, world.clone(), cancel.clone(), true)

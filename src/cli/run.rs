@@ -49,11 +49,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         .clone()
         .ok_or_else(|| anyhow!("no world: give --world FILE or set `world` in the config"))?;
     let world = World::load(&world_path)?;
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("tokio runtime")?;
+    let rt = crate::daemon::runtime().context("tokio runtime")?;
     rt.block_on(async move {
         let cancel = CancellationToken::new();
         let daemon = Daemon::start(cfg, world, cancel.clone(), false).await.map_err(|e| anyhow!(e))?;

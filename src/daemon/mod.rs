@@ -306,6 +306,15 @@ impl Daemon {
     }
 }
 
+/// The runtime the daemon runs on: two workers (the companion computers it targets have few
+/// cores; the planner has a thread of its own).
+pub fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+}
+
 /// Sends queued messages with our identity; setpoints go to the autopilot's address only.
 async fn send(shared: Arc<Shared>, mut rx: mpsc::Receiver<Outgoing>, cancel: CancellationToken) {
     let mut seq: u8 = 0;
