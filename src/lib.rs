@@ -6,7 +6,9 @@
 pub mod bench;
 pub mod cli;
 pub mod config;
+pub mod control;
 pub mod daemon;
+pub mod flight;
 pub mod import;
 pub mod mpc;
 pub mod planner;

@@ -8,11 +8,11 @@ use rand_chacha::ChaCha8Rng;
 use skylane::geometry::Vec3;
 use skylane::mpc::MpcConfig;
 use skylane::planner::PlannerConfig;
-use skylane::sim::{Flight, Scenario, SimError, prepare, simulate};
+use skylane::sim::{Flight, FlightError, Scenario, prepare, simulate};
 use skylane::vehicle::{Profile, ProfileKind};
 use skylane::world::{RandomCity, World, random_city};
 
-fn fly(scenario: &Scenario, profile: Profile, mpc: &MpcConfig) -> Result<Flight, SimError> {
+fn fly(scenario: &Scenario, profile: Profile, mpc: &MpcConfig) -> Result<Flight, FlightError> {
     let plan = prepare(scenario, profile, &PlannerConfig::default())?;
     simulate(plan, scenario, mpc)
 }

@@ -1,25 +1,23 @@
-//! The fast control task: at a fixed rate, the newest telemetry and plan go through the
-//! reference and the MPC, and one acceleration setpoint goes to the autopilot. It stops
-//! sending while telemetry is stale (the autopilot's own offboard failsafe takes over), holds
-//! without a plan, reports the goal, and engages (arm, OFFBOARD) when told to.
+//! The goto mission's fast task: a thin adapter around the vehicle-control core
+//! ([`crate::control`]). At a fixed rate it hands the core the clock's time, the newest
+//! telemetry and plan, and carries out what the core decides: one acceleration setpoint to
+//! the autopilot, an engage command, STATUSTEXTs and counters for what happened, and a
+//! systemd watchdog kick for each setpoint queued (so a stale link or a stuck loop stops the
+//! kicks).
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
-use std::time::Instant;
 
-use mavlink::dialects::common::{MavCmd, MavSeverity};
+use mavlink::dialects::common::MavSeverity;
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
+use crate::control::{ControlSettings, Events, Guide, Tick, VehicleControl};
+use crate::flight::FlightPlan;
 use crate::geometry::Vec3;
 use crate::mpc::reference::PathReference;
-use crate::mpc::{Horizon, Mpc, safety};
-use crate::sim::{ARRIVE_RADIUS_FIXED_WING, ARRIVE_RADIUS_MULTICOPTER, FlightPlan};
-use crate::vehicle::{ProfileKind, Sample};
-
-/// PX4's OFFBOARD custom mode.
-const PX4_OFFBOARD: u32 = 6 << 16;
+use crate::vehicle::Sample;
 
 /// Runs until cancelled.
 pub async fn run(
@@ -31,9 +29,14 @@ pub async fn run(
     cancel: CancellationToken,
 ) {
     let cfg = &shared.config;
-    let profile = cfg.vehicle.resolve();
-    let mut mpc = match Mpc::new(profile, cfg.mpc.clone()) {
-        Ok(m) => m,
+    let settings = ControlSettings::goto(
+        cfg.vehicle.resolve(),
+        cfg.mpc.clone(),
+        cfg.control.stale_after_s,
+        cfg.mission.auto_engage,
+    );
+    let mut core = match VehicleControl::new(settings) {
+        Ok(c) => c,
         Err(e) => {
             tracing::error!("mpc setup: {e}");
             cancel.cancel();
@@ -48,167 +51,132 @@ pub async fn run(
     let mut tick = tokio::time::interval(period);
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     let mut reference: Option<PathReference> = None;
-    let mut horizon = Horizon::default();
-    let mut stale = false;
-    let mut streaming_since: Option<f64> = None;
-    let mut engage = Engage::default();
-    let say = |sev, text: &str| {
-        let _ = out.try_send(Outgoing {
-            dest: Dest::All,
-            msg: messages::statustext(sev, text),
-        });
-    };
     loop {
         tokio::select! {
             _ = cancel.cancelled() => break,
             _ = tick.tick() => {}
         }
-        let started = Instant::now();
+        let started = shared.clock.elapsed();
         let t = *tel.borrow();
-        let fresh =
-            t.at.is_some_and(|at| at.elapsed() <= shared.wall(cfg.control.stale_after_s));
-        if !fresh {
-            if !stale && t.at.is_some() {
-                stale = true;
-                shared.counters.stale.fetch_add(1, Ordering::Relaxed);
-                shared.healthy.store(false, Ordering::Relaxed);
-                say(
-                    MavSeverity::MAV_SEVERITY_CRITICAL,
-                    "skylane: telemetry stale, setpoints stopped",
-                );
-            }
-            streaming_since = None;
-            continue;
-        }
-        if stale {
-            stale = false;
-            shared.healthy.store(true, Ordering::Relaxed);
-            mpc.reset(Vec3::zeros());
-            say(
-                MavSeverity::MAV_SEVERITY_NOTICE,
-                "skylane: telemetry back, setpoints resumed",
-            );
-        }
         if plan.has_changed().unwrap_or(false) {
             reference = plan.borrow_and_update().as_ref().map(|p| p.reference());
         }
-        let dt = mpc.dt();
-        let acc = match reference.as_mut() {
-            Some(r) => {
-                r.horizon(&t.state, dt, &mut horizon);
-                let cmd = mpc.control(&t.state, &horizon);
-                if cmd.source == crate::mpc::Source::Fallback {
-                    shared
-                        .counters
-                        .solver_fallbacks
-                        .fetch_add(1, Ordering::Relaxed);
-                }
-                cmd.acc
-            }
-            // No plan: a multicopter brakes and holds, a fixed-wing keeps flying straight.
-            None if profile.kind == ProfileKind::Multicopter => {
-                safety::limit(&(-t.state.vel * 0.8), &t.state.vel, &profile, dt)
-            }
-            None => Vec3::zeros(),
-        };
-        // The last check before anything leaves: finite and within the limit.
-        if !acc.iter().all(|c| c.is_finite()) || acc.norm() > profile.a_max * (1.0 + 1e-9) {
-            shared
-                .counters
-                .solver_fallbacks
-                .fetch_add(1, Ordering::Relaxed);
-            continue;
-        }
-        let ms = (shared.now() * 1000.0) as u32;
-        let _ = out.try_send(Outgoing {
-            dest: Dest::Autopilot,
-            msg: messages::accel_setpoint(&acc, ms, target),
-        });
-        shared.counters.setpoints.fetch_add(1, Ordering::Relaxed);
-        shared.notify.watchdog();
-        if let Some(Ok(mut v)) = shared.tick_us.as_ref().map(|m| m.lock()) {
-            if v.len() < v.capacity() {
-                v.push(started.elapsed().as_secs_f32() * 1e6);
-            }
-        }
-        if let Some(f) = &shared.flight {
-            if let Ok(mut f) = f.lock() {
-                f.push(Sample {
-                    t: shared.now(),
-                    pos: t.state.pos,
-                    vel: t.state.vel,
-                    acc,
-                });
-            }
-        }
         let now = shared.now();
-        let since = *streaming_since.get_or_insert(now);
-        if let (Some(r), Some(g)) = (reference.as_ref(), *goal.borrow()) {
-            let radius = if profile.kind == ProfileKind::FixedWing {
-                ARRIVE_RADIUS_FIXED_WING
-            } else {
-                ARRIVE_RADIUS_MULTICOPTER
-            };
-            let slow = profile.kind == ProfileKind::FixedWing || t.state.vel.norm() < 0.3;
-            if r.finished()
-                && (t.state.pos - g).norm() < radius
-                && slow
-                && !shared.goal_reached.swap(true, Ordering::Relaxed)
-            {
-                say(MavSeverity::MAV_SEVERITY_INFO, "skylane: Goal reached");
-            }
+        let guide = match (reference.as_mut(), *goal.borrow()) {
+            (Some(r), Some(g)) => Guide::Path(r, g),
+            _ => Guide::None,
+        };
+        let decided = core.tick(now, &t.observation(), guide);
+        let ev = &decided.events;
+        report(&shared, &out, ev, None);
+        if ev.went_stale || ev.resumed {
+            shared.healthy.store(ev.resumed, Ordering::Relaxed);
         }
-        if cfg.mission.auto_engage && now - since >= 1.0 {
-            if let Some((cmd, params)) = engage.step(now, t.armed, t.custom_mode) {
-                let _ = out.try_send(Outgoing {
-                    dest: Dest::Autopilot,
-                    msg: messages::command(cmd, params, target),
-                });
-            }
-            if engage.confirmed(t.armed, t.custom_mode) {
-                say(MavSeverity::MAV_SEVERITY_INFO, "skylane: offboard engaged");
-            }
+        // The flag is the mission's: the router clears it when it accepts a new goal.
+        if ev.at_goal && !shared.goal_reached.swap(true, Ordering::Relaxed) {
+            shared.say(
+                &out,
+                MavSeverity::MAV_SEVERITY_INFO,
+                "skylane: Goal reached",
+            );
         }
-        if started.elapsed() > period {
+        if send(&shared, &out, Dest::Autopilot, target, now, &decided) {
+            shared.notify.watchdog(shared.clock.elapsed());
+        }
+        if let Some(acc) = decided.setpoint {
+            record(&shared, &t, acc, started);
+        }
+        if shared.clock.elapsed().saturating_sub(started) > period {
             shared.counters.overruns.fetch_add(1, Ordering::Relaxed);
         }
     }
 }
 
-/// Arm, then OFFBOARD, each retried with a doubling backoff until the heartbeat confirms it.
-#[derive(Debug, Default, Clone)]
-pub(super) struct Engage {
-    next_try: f64,
-    backoff: f64,
-    reported: bool,
+/// Counters and STATUSTEXTs for what a vehicle's core reports; `vehicle` names a fleet
+/// vehicle (surveil), `None` is the goto mission's one vehicle.
+pub(super) fn report(
+    shared: &Shared,
+    out: &mpsc::Sender<Outgoing>,
+    ev: &Events,
+    vehicle: Option<u8>,
+) {
+    let c = &shared.counters;
+    let say = |sev, goto: &str, fleet: &str| match vehicle {
+        None => shared.say(out, sev, goto),
+        Some(id) => shared.say(out, sev, &format!("skylane: vehicle {id} {fleet}")),
+    };
+    if ev.went_stale {
+        c.stale.fetch_add(1, Ordering::Relaxed);
+        let text = "skylane: telemetry stale, setpoints stopped";
+        say(
+            MavSeverity::MAV_SEVERITY_CRITICAL,
+            text,
+            "stale, its setpoints stop",
+        );
+    }
+    if ev.resumed {
+        let text = "skylane: telemetry back, setpoints resumed";
+        say(
+            MavSeverity::MAV_SEVERITY_NOTICE,
+            text,
+            "back, setpoints resume",
+        );
+    }
+    if ev.fallback {
+        c.solver_fallbacks.fetch_add(1, Ordering::Relaxed);
+    }
+    if ev.refused {
+        c.refused_commands.fetch_add(1, Ordering::Relaxed);
+    }
+    if ev.engaged {
+        say(
+            MavSeverity::MAV_SEVERITY_INFO,
+            "skylane: offboard engaged",
+            "offboard",
+        );
+    }
 }
 
-impl Engage {
-    /// The command due at `now` for a vehicle with this heartbeat, if any.
-    pub(super) fn step(&mut self, now: f64, armed: bool, mode: u32) -> Option<(MavCmd, [f32; 3])> {
-        if (armed && mode == PX4_OFFBOARD) || now < self.next_try {
-            return None;
+/// Queues the core's setpoint and engage command for `dest` (a setpoint counted only once
+/// queued); true if a setpoint was queued.
+pub(super) fn send(
+    shared: &Shared,
+    out: &mpsc::Sender<Outgoing>,
+    dest: Dest,
+    target: (u8, u8),
+    now: f64,
+    decided: &Tick,
+) -> bool {
+    let mut queued = false;
+    if let Some(acc) = decided.setpoint {
+        let msg = messages::accel_setpoint(&acc, (now * 1000.0) as u32, target);
+        queued = shared.queue(out, dest, msg);
+        if queued {
+            shared.counters.setpoints.fetch_add(1, Ordering::Relaxed);
         }
-        self.backoff = if self.backoff == 0.0 {
-            1.0
-        } else {
-            (self.backoff * 2.0).min(8.0)
-        };
-        self.next_try = now + self.backoff;
-        Some(if !armed {
-            (MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0])
-        } else {
-            (MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 6.0, 0.0])
-        })
     }
+    if let Some((cmd, params)) = decided.command {
+        shared.queue(out, dest, messages::command(cmd, params, target));
+    }
+    queued
+}
 
-    /// True once, when the heartbeat first shows armed and OFFBOARD.
-    pub(super) fn confirmed(&mut self, armed: bool, mode: u32) -> bool {
-        if armed && mode == PX4_OFFBOARD && !self.reported {
-            self.reported = true;
-            self.backoff = 0.0;
-            return true;
+/// The demo's flight record and the benchmark's tick latency (both preallocated or off).
+fn record(shared: &Shared, t: &Telemetry, acc: Vec3, started: std::time::Duration) {
+    if let Some(Ok(mut v)) = shared.tick_us.as_ref().map(|m| m.lock()) {
+        if v.len() < v.capacity() {
+            let us = shared.clock.elapsed().saturating_sub(started).as_secs_f32() * 1e6;
+            v.push(us);
         }
-        false
+    }
+    if let Some(f) = &shared.flight {
+        if let Ok(mut f) = f.lock() {
+            f.push(Sample {
+                t: shared.now(),
+                pos: t.state.pos,
+                vel: t.state.vel,
+                acc,
+            });
+        }
     }
 }

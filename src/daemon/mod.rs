@@ -12,6 +12,7 @@
 //! one MPC per vehicle); the link, router, send and heartbeat tasks are shared. With
 //! `mavlink.signing` the send task signs every frame and the router verifies ([`signing`]).
 
+pub mod clock;
 pub mod control;
 pub mod link;
 pub mod messages;
@@ -23,11 +24,12 @@ pub mod signing;
 pub mod state_file;
 pub mod surveil;
 mod tasks;
+pub mod telemetry;
 
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use mavlink::MavHeader;
 use mavlink::dialects::common::{MavMessage, MavSeverity};
@@ -37,24 +39,13 @@ use tokio_util::sync::CancellationToken;
 
 use crate::config::{Config, MissionKind};
 use crate::geometry::Vec3;
-use crate::vehicle::{Sample, State};
+use crate::vehicle::Sample;
 use crate::world::World;
+pub use clock::Clock;
 use link::Link;
 pub use tasks::STATS_EVERY_S;
 use tasks::{heartbeat, keep_signing_streams, log_plans, persist_mission, send, tlog_header};
-
-/// The newest telemetry from the autopilot.
-#[derive(Debug, Clone, Copy)]
-pub struct Telemetry {
-    /// Position and velocity, z up.
-    pub state: State,
-    /// When it arrived (`None`: nothing yet).
-    pub at: Option<Instant>,
-    /// Armed, from the heartbeat.
-    pub armed: bool,
-    /// PX4 custom mode, from the heartbeat.
-    pub custom_mode: u32,
-}
+pub use telemetry::{FleetTelemetry, Telemetry};
 
 /// Where a message goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -87,10 +78,14 @@ pub struct Counters {
     pub bad_frames: AtomicU64,
     /// Position messages refused (NaN, absurd).
     pub bad_telemetry: AtomicU64,
-    /// Datagrams dropped because a queue was full.
+    /// Outgoing messages dropped because the send queue was full.
     pub queue_full: AtomicU64,
-    /// Setpoints sent.
+    /// Datagrams the socket refused to send.
+    pub send_errors: AtomicU64,
+    /// Setpoints queued for sending.
     pub setpoints: AtomicU64,
+    /// Commands that failed the last check (not finite or beyond `a_max`) and were not sent.
+    pub refused_commands: AtomicU64,
     /// Control ticks that took longer than the period.
     pub overruns: AtomicU64,
     /// Times telemetry went stale.
@@ -125,7 +120,9 @@ pub struct CounterSnapshot {
     pub bad_frames: u64,
     pub bad_telemetry: u64,
     pub queue_full: u64,
+    pub send_errors: u64,
     pub setpoints: u64,
+    pub refused_commands: u64,
     pub overruns: u64,
     pub stale: u64,
     pub replans: u64,
@@ -151,7 +148,9 @@ impl Counters {
             bad_frames: g(&self.bad_frames),
             bad_telemetry: g(&self.bad_telemetry),
             queue_full: g(&self.queue_full),
+            send_errors: g(&self.send_errors),
             setpoints: g(&self.setpoints),
+            refused_commands: g(&self.refused_commands),
             overruns: g(&self.overruns),
             stale: g(&self.stale),
             replans: g(&self.replans),
@@ -191,8 +190,8 @@ pub struct Shared {
     /// Benchmarks only: per-tick time from reading the telemetry to the setpoint queued, µs
     /// (capacity reserved up front, so recording does not allocate).
     pub tick_us: Option<Mutex<Vec<f32>>>,
-    /// When the daemon started.
-    pub started: Instant,
+    /// The daemon's one clock.
+    pub clock: Clock,
     /// systemd notifications.
     pub notify: notify::Notifier,
     /// The flight log (`--tlog`, `log.tlog`), if one is written.
@@ -205,7 +204,7 @@ pub struct Shared {
 impl Shared {
     /// Simulated seconds since start (wall seconds times `time_scale`).
     pub fn now(&self) -> f64 {
-        self.started.elapsed().as_secs_f64() * self.config.control.time_scale
+        self.clock.now()
     }
 
     /// Logs a frame received (that parsed) or sent; never waits.
@@ -217,7 +216,24 @@ impl Shared {
 
     /// A wall-clock duration for `sim_seconds` of simulated time.
     pub fn wall(&self, sim_seconds: f64) -> Duration {
-        Duration::from_secs_f64(sim_seconds / self.config.control.time_scale)
+        self.clock.wall(sim_seconds)
+    }
+
+    /// Queues `msg` for `dest` without waiting; a full queue drops it and counts it.
+    pub fn queue(&self, out: &mpsc::Sender<Outgoing>, dest: Dest, msg: MavMessage) -> bool {
+        match out.try_send(Outgoing { dest, msg }) {
+            Ok(()) => true,
+            Err(mpsc::error::TrySendError::Full(_)) => {
+                self.counters.queue_full.fetch_add(1, Ordering::Relaxed);
+                false
+            }
+            Err(mpsc::error::TrySendError::Closed(_)) => false,
+        }
+    }
+
+    /// Queues a STATUSTEXT to every peer (see [`Shared::queue`]).
+    pub fn say(&self, out: &mpsc::Sender<Outgoing>, severity: MavSeverity, text: &str) {
+        self.queue(out, Dest::All, messages::statustext(severity, text));
     }
 }
 
@@ -230,11 +246,11 @@ pub struct Daemon {
     /// The world (send a new one to replan).
     pub world: watch::Sender<Arc<World>>,
     /// The newest plan.
-    pub plan: watch::Receiver<Option<Arc<crate::sim::FlightPlan>>>,
+    pub plan: watch::Receiver<Option<Arc<crate::flight::FlightPlan>>>,
     /// The newest telemetry.
     pub telemetry: watch::Receiver<Telemetry>,
     /// The newest telemetry of the fleet (surveil).
-    pub fleet: watch::Receiver<surveil::FleetTelemetry>,
+    pub fleet: watch::Receiver<FleetTelemetry>,
     /// The surveillance target (set it to move the target; `None` = the fleet loiters).
     pub target: watch::Sender<Option<surveil::TargetFix>>,
     /// The newest fleet references (surveil).
@@ -304,7 +320,7 @@ impl Daemon {
             tracing::warn!(?goal_start, ?target_start, "resuming the saved mission");
         }
         let goal0 = goal_start.map(|g| Vec3::new(g[0], g[1], g[2]));
-        let fleet0 = surveil::FleetTelemetry::new(&config.surveil.fleet);
+        let fleet0 = FleetTelemetry::new(&config.surveil.fleet);
         let target0 = target_start.map(|pos| surveil::TargetFix {
             pos,
             vel: config.surveil.target_velocity,
@@ -319,6 +335,7 @@ impl Daemon {
             )?),
             None => None,
         };
+        let clock = Clock::start(config.control.time_scale);
         let shared = Arc::new(Shared {
             vehicles: Mutex::new(vec![None; fleet0.vehicles().len()]),
             config,
@@ -329,7 +346,7 @@ impl Daemon {
             goal_reached: AtomicBool::new(false),
             flight: record.then(|| Mutex::new(Vec::new())),
             tick_us: None,
-            started: Instant::now(),
+            clock,
             notify: notify::Notifier::from_env(),
             tlog,
             verifier,
@@ -344,10 +361,8 @@ impl Daemon {
         };
         let (out_tx, out_rx) = mpsc::channel::<Outgoing>(256);
         let (tel_tx, tel_rx) = watch::channel(Telemetry {
-            state: State::default(),
-            at: None,
-            armed: false,
-            custom_mode: 0,
+            sysid: shared.config.mavlink.autopilot_system,
+            ..Telemetry::default()
         });
         let (goal_tx, goal_rx) = watch::channel(goal0);
         let (world_tx, world_rx) = watch::channel(Arc::new(world));
@@ -451,9 +466,17 @@ impl Daemon {
 
     /// Waits for every task to finish (after the token is cancelled).
     pub async fn join(mut self) -> CounterSnapshot {
-        while self.tasks.join_next().await.is_some() {}
+        while let Some(r) = self.tasks.join_next().await {
+            if let Err(e) = r {
+                tracing::error!("a daemon task failed: {e}");
+            }
+        }
         if let Some(p) = self.planner.take() {
-            let _ = tokio::task::spawn_blocking(move || p.join()).await;
+            match tokio::task::spawn_blocking(move || p.join()).await {
+                Ok(Ok(())) => {}
+                Ok(Err(_)) => tracing::error!("the planner thread panicked"),
+                Err(e) => tracing::error!("joining the planner thread failed: {e}"),
+            }
         }
         let shared = self.shared.clone();
         let _ = tokio::task::spawn_blocking(move || {

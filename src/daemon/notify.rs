@@ -1,10 +1,39 @@
 //! systemd's notify protocol (`Type=notify`): READY=1 once the autopilot is heard, WATCHDOG=1
 //! from the control loop only while it is healthy (at half the `WatchdogSec=` interval), and
-//! STOPPING=1 on shutdown. Without NOTIFY_SOCKET every call is a no-op.
+//! STOPPING=1 on shutdown. Without NOTIFY_SOCKET every call is a no-op. Time comes from the
+//! caller (the daemon's clock), so the kick schedule ([`Kicks`]) is tested without waiting.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+/// When the next WATCHDOG=1 is due: at half the watchdog interval after the last one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Kicks {
+    interval: Duration,
+    last: Option<Duration>,
+}
+
+impl Kicks {
+    /// A schedule for systemd's `WatchdogSec=` of `interval`.
+    pub fn new(interval: Duration) -> Self {
+        Kicks {
+            interval,
+            last: None,
+        }
+    }
+
+    /// True (and remembered) if a kick is due at `now` (wall time on the daemon's clock).
+    pub fn due(&mut self, now: Duration) -> bool {
+        let due = self
+            .last
+            .is_none_or(|t| now.saturating_sub(t) >= self.interval / 2);
+        if due {
+            self.last = Some(now);
+        }
+        due
+    }
+}
 
 use sd_notify::NotifyState;
 
@@ -12,8 +41,7 @@ use sd_notify::NotifyState;
 #[derive(Debug)]
 pub struct Notifier {
     enabled: bool,
-    watchdog: Option<Duration>,
-    last_kick: Mutex<Option<Instant>>,
+    kicks: Option<Mutex<Kicks>>,
     ready: AtomicBool,
 }
 
@@ -35,8 +63,7 @@ impl Notifier {
             .map(Duration::from_micros);
         Notifier {
             enabled,
-            watchdog,
-            last_kick: Mutex::new(None),
+            kicks: watchdog.map(|w| Mutex::new(Kicks::new(w))),
             ready: AtomicBool::new(false),
         }
     }
@@ -56,16 +83,13 @@ impl Notifier {
         }
     }
 
-    /// WATCHDOG=1 if half the watchdog interval has passed since the last one.
-    pub fn watchdog(&self) {
-        let Some(interval) = self.watchdog else {
+    /// WATCHDOG=1 if half the watchdog interval has passed since the last one; `now` is the
+    /// wall time on the daemon's clock. Called only while healthy.
+    pub fn watchdog(&self, now: Duration) {
+        let Some(Ok(mut kicks)) = self.kicks.as_ref().map(|k| k.lock()) else {
             return;
         };
-        let Ok(mut last) = self.last_kick.lock() else {
-            return;
-        };
-        if last.is_none_or(|t| t.elapsed() >= interval / 2) {
-            *last = Some(Instant::now());
+        if kicks.due(now) {
             self.send(NotifyState::Watchdog);
         }
     }
@@ -73,5 +97,21 @@ impl Notifier {
     /// STOPPING=1.
     pub fn stopping(&self) {
         self.send(NotifyState::Stopping);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kicks_come_at_half_the_watchdog_interval() {
+        let mut k = Kicks::new(Duration::from_secs(2));
+        let ms = Duration::from_millis;
+        assert!(k.due(ms(100)), "the first is due at once");
+        assert!(!k.due(ms(1099)));
+        assert!(k.due(ms(1100)));
+        assert!(!k.due(ms(2000)));
+        assert!(k.due(ms(5000)), "after a gap, at once");
     }
 }

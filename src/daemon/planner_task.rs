@@ -1,20 +1,64 @@
 //! The slow planner, on its own thread so it never blocks the runtime or the control loop:
 //! replans when the goal or the world changes, when the vehicle strays from the plan, at most
 //! once per `replan_interval_s`, and publishes `Arc<FlightPlan>` through a `watch`. On failure
-//! it publishes no plan (the control loop holds) and reports once.
+//! it publishes no plan (the control loop holds) and reports once. A planner that panics is
+//! caught, counted and reported like a failure; the thread lives on. When to replan is a pure
+//! rule ([`Replan`]) on the daemon's simulated time.
 
+use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
-use std::time::Instant;
 
 use mavlink::dialects::common::MavSeverity;
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
-use super::{Dest, Outgoing, Shared, Telemetry, messages};
+use super::{Outgoing, Shared, Telemetry};
+use crate::flight::{FlightPlan, Scenario, prepare};
 use crate::geometry::Vec3;
-use crate::sim::{FlightPlan, Scenario, prepare};
 use crate::world::World;
+
+/// Seconds (simulated) between two looks at the goal, the world and the vehicle.
+const POLL_S: f64 = 0.05;
+
+/// When to replan: at once for a new goal or world, after a stray or a failure at most once
+/// per `interval` (simulated seconds).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replan {
+    interval: f64,
+    planned_for: Option<Vec3>,
+    last: Option<f64>,
+    failed: bool,
+}
+
+impl Replan {
+    /// A rule with the shortest time `interval` between throttled replans.
+    pub fn new(interval: f64) -> Self {
+        Replan {
+            interval,
+            planned_for: None,
+            last: None,
+            failed: false,
+        }
+    }
+
+    /// True if a plan for `goal` is due at `now`; the caller then plans and reports the
+    /// outcome with [`Replan::done`].
+    pub fn due(&self, now: f64, goal: Vec3, world_changed: bool, strayed: bool) -> bool {
+        let throttle_over = self.last.is_none_or(|at| now - at >= self.interval);
+        self.planned_for != Some(goal)
+            || world_changed
+            || (strayed && throttle_over)
+            || (self.failed && throttle_over)
+    }
+
+    /// Records a planning attempt for `goal` at `now` and whether it failed.
+    pub fn done(&mut self, now: f64, goal: Vec3, failed: bool) {
+        self.planned_for = Some(goal);
+        self.last = Some(now);
+        self.failed = failed;
+    }
+}
 
 /// Starts the planner thread.
 pub fn spawn(
@@ -29,26 +73,21 @@ pub fn spawn(
     std::thread::spawn(move || {
         let cfg = &shared.config;
         let profile = cfg.vehicle.resolve();
-        let mut planned_for: Option<Vec3> = None;
-        let mut last_plan: Option<Instant> = None;
+        let mut rule = Replan::new(cfg.control.replan_interval_s);
         let mut last_error: Option<String> = None;
         while !cancel.is_cancelled() {
-            std::thread::sleep(shared.wall(0.05));
+            shared.clock.sleep_until(shared.now() + POLL_S, &cancel);
+            let now = shared.now();
             let t = *tel.borrow();
             let Some(g) = *goal.borrow() else { continue };
             if t.at.is_none() {
                 continue;
             }
             let world_changed = world.has_changed().unwrap_or(false);
-            let goal_changed = planned_for != Some(g);
-            let current = plan.borrow().clone();
-            let strayed = current.as_ref().is_some_and(|p| {
+            let strayed = plan.borrow().as_ref().is_some_and(|p| {
                 distance_to_path(&p.plan.path, &t.state.pos) > cfg.control.stray_m
             });
-            let due = last_plan
-                .is_none_or(|at| at.elapsed() >= shared.wall(cfg.control.replan_interval_s));
-            let retry = last_error.is_some() && due;
-            if !(goal_changed || world_changed || (strayed && due) || retry) {
+            if !rule.due(now, g, world_changed, strayed) {
                 continue;
             }
             let w = world.borrow_and_update().clone();
@@ -60,9 +99,12 @@ pub fn spawn(
                 goal: g,
                 initial_velocity: Some(t.state.vel),
             };
-            last_plan = Some(Instant::now());
-            planned_for = Some(g);
-            match prepare(&scenario, profile, &cfg.planner) {
+            let made = catch_unwind(AssertUnwindSafe(|| {
+                prepare(&scenario, profile, &cfg.planner).map_err(|e| e.to_string())
+            }))
+            .unwrap_or_else(|_| Err("the planner failed (internal error)".into()));
+            rule.done(now, g, made.is_err());
+            match made {
                 Ok(fp) => {
                     shared.counters.replans.fetch_add(1, Ordering::Relaxed);
                     let text = format!(
@@ -70,10 +112,7 @@ pub fn spawn(
                         fp.plan.path.len(),
                         fp.plan.length
                     );
-                    let _ = out.try_send(Outgoing {
-                        dest: Dest::All,
-                        msg: messages::statustext(MavSeverity::MAV_SEVERITY_INFO, &text),
-                    });
+                    shared.say(&out, MavSeverity::MAV_SEVERITY_INFO, &text);
                     plan.send_replace(Some(Arc::new(fp)));
                     last_error = None;
                 }
@@ -85,10 +124,7 @@ pub fn spawn(
                     let text = format!("Plan failed, holding: {e}");
                     if last_error.as_deref() != Some(text.as_str()) {
                         tracing::warn!("{text}");
-                        let _ = out.try_send(Outgoing {
-                            dest: Dest::All,
-                            msg: messages::statustext(MavSeverity::MAV_SEVERITY_WARNING, &text),
-                        });
+                        shared.say(&out, MavSeverity::MAV_SEVERITY_WARNING, &text);
                         last_error = Some(text);
                     }
                     plan.send_replace(None);
@@ -112,4 +148,41 @@ fn distance_to_path(path: &[Vec3], p: &Vec3) -> f64 {
             (w[0] + ab * t - p).norm()
         })
         .fold(f64::INFINITY, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_new_goal_or_world_replans_at_once_a_stray_or_failure_once_per_interval() {
+        let (a, b) = (Vec3::new(100.0, 0.0, 20.0), Vec3::new(0.0, 100.0, 20.0));
+        let mut r = Replan::new(1.0);
+        assert!(r.due(0.0, a, false, false), "first goal");
+        r.done(0.0, a, false);
+        assert!(!r.due(0.05, a, false, false), "nothing new");
+        assert!(r.due(0.05, a, true, false), "world changed: at once");
+        assert!(r.due(0.05, b, false, false), "new goal: at once");
+        assert!(!r.due(0.99, a, false, true), "strayed, but throttled");
+        assert!(r.due(1.0, a, false, true), "strayed, interval over");
+        r.done(1.0, a, true);
+        assert!(!r.due(1.5, a, false, false), "failed: retry throttled");
+        assert!(
+            r.due(2.0, a, false, false),
+            "failed: retried after the interval"
+        );
+        r.done(2.0, a, false);
+        assert!(!r.due(10.0, a, false, false), "succeeded: no retry");
+    }
+
+    #[test]
+    fn distance_to_path_is_to_the_nearest_leg() {
+        let path = [
+            Vec3::zeros(),
+            Vec3::new(10.0, 0.0, 0.0),
+            Vec3::new(10.0, 10.0, 0.0),
+        ];
+        assert!((distance_to_path(&path, &Vec3::new(5.0, 3.0, 0.0)) - 3.0).abs() < 1e-12);
+        assert!((distance_to_path(&path, &Vec3::new(12.0, 5.0, 0.0)) - 2.0).abs() < 1e-12);
+    }
 }

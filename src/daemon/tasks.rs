@@ -67,7 +67,9 @@ pub(super) async fn send(
         };
         for (l, addr) in targets {
             if let Some(link) = shared.links.get(l) {
-                let _ = link.socket.send_to(&bytes, addr).await;
+                if link.socket.send_to(&bytes, addr).await.is_err() {
+                    shared.counters.send_errors.fetch_add(1, Ordering::Relaxed);
+                }
             }
         }
     }
@@ -98,7 +100,7 @@ pub(super) fn tlog_header(config: &Config) -> crate::tlog::SidecarHeader {
 /// Writes each new plan's waypoints to the flight log's sidecar.
 pub(super) async fn log_plans(
     shared: Arc<Shared>,
-    mut plan: watch::Receiver<Option<Arc<crate::sim::FlightPlan>>>,
+    mut plan: watch::Receiver<Option<Arc<crate::flight::FlightPlan>>>,
     cancel: CancellationToken,
 ) {
     loop {

@@ -1,27 +1,14 @@
-//! Closed loop without MAVLink: planner + reference + MPC + the exact double integrator. The
-//! same pure cores the daemon runs; time is the tick count, so runs are bit-reproducible.
+//! Closed loop without MAVLink: the plan, the daemon's own vehicle-control core
+//! ([`crate::control`]) and the exact double integrator. Time is the tick count, so runs are
+//! bit-reproducible.
 
-mod setup;
+pub use crate::flight::{FlightError, FlightPlan, Scenario, prepare};
 
-pub use setup::{FlightPlan, SimError, prepare};
-
+use crate::control::{ControlSettings, Guide, Observation, VehicleControl};
 use crate::geometry::{Vec3, segment_below_ground, segment_hits_box};
-use crate::mpc::{Horizon, Mpc, MpcConfig, MpcStats};
+use crate::mpc::{MpcConfig, MpcStats};
 use crate::vehicle::{ProfileKind, Sample, State};
 use crate::world::World;
-
-/// What to fly.
-#[derive(Debug, Clone)]
-pub struct Scenario {
-    /// The world (raw buildings; the planner adds the buffer).
-    pub world: World,
-    /// Start, metres, z up.
-    pub start: Vec3,
-    /// Goal, metres, z up.
-    pub goal: Vec3,
-    /// Initial velocity; `None` = rest (multicopter) or cruise along the first leg (fixed-wing).
-    pub initial_velocity: Option<Vec3>,
-}
 
 /// Figures of one flight.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -65,65 +52,58 @@ pub struct Flight {
     pub summary: Summary,
 }
 
-/// Distance within which a multicopter counts as arrived (and slower than 0.3 m/s).
-pub const ARRIVE_RADIUS_MULTICOPTER: f64 = 1.0;
-/// Distance within which a fixed-wing counts as arrived.
-pub const ARRIVE_RADIUS_FIXED_WING: f64 = 10.0;
-
 /// Flies `scenario` with `mpc_config` and the planner/profile of `plan_setup`.
 pub fn simulate(
     plan: FlightPlan,
     scenario: &Scenario,
     mpc_config: &MpcConfig,
-) -> Result<Flight, SimError> {
+) -> Result<Flight, FlightError> {
     let profile = plan.profile;
-    let mut mpc = Mpc::new(profile, mpc_config.clone()).map_err(SimError::Config)?;
-    let dt = mpc.dt();
+    // Telemetry is exact and fresh every tick; nothing engages.
+    let settings = ControlSettings::goto(profile, mpc_config.clone(), 1.0, false);
+    let mut core = VehicleControl::new(settings).map_err(FlightError::Config)?;
+    let dt = core.dt();
     let mut reference = plan.reference();
     let mut state = State {
         pos: scenario.start,
         vel: plan.initial_velocity,
     };
-    let mut horizon = Horizon::default();
     let length = reference.length();
     let max_time = 3.0 * length / profile.cruise + 60.0;
     let lap = plan
         .loiter
         .map(|l| std::f64::consts::TAU * l.radius / l.speed)
         .unwrap_or(0.0);
+    let settle = if profile.kind == ProfileKind::FixedWing {
+        lap
+    } else {
+        3.0
+    };
     let mut samples = Vec::with_capacity((max_time / dt) as usize + 2);
     let mut arrival: Option<f64> = None;
     let mut tick: u64 = 0;
     let mut t;
     loop {
         t = tick as f64 * dt;
-        reference.horizon(&state, dt, &mut horizon);
-        let cmd = mpc.control(&state, &horizon);
+        let obs = Observation {
+            state,
+            at: Some(t),
+            ..Observation::default()
+        };
+        let decided = core.tick(t, &obs, Guide::Path(&mut reference, scenario.goal));
+        // The core never lets a non-finite or out-of-limit command through; coast if so.
+        let acc = decided.setpoint.unwrap_or_else(Vec3::zeros);
         samples.push(Sample {
             t,
             pos: state.pos,
             vel: state.vel,
-            acc: cmd.acc,
+            acc,
         });
-        state = state.step(&cmd.acc, dt);
-        tick += 1;
-        let to_goal = (state.pos - scenario.goal).norm();
-        if arrival.is_none() {
-            let arrived = match profile.kind {
-                ProfileKind::Multicopter => {
-                    to_goal < ARRIVE_RADIUS_MULTICOPTER && state.vel.norm() < 0.3
-                }
-                ProfileKind::FixedWing => to_goal < ARRIVE_RADIUS_FIXED_WING,
-            };
-            if arrived {
-                arrival = Some(tick as f64 * dt);
-            }
+        if arrival.is_none() && decided.events.at_goal {
+            arrival = Some(t);
         }
-        let settle = if profile.kind == ProfileKind::FixedWing {
-            lap
-        } else {
-            3.0
-        };
+        state = state.step(&acc, dt);
+        tick += 1;
         let done = arrival.is_some_and(|a| tick as f64 * dt >= a + settle);
         if done || tick as f64 * dt > max_time || !state.is_finite() {
             break;
@@ -135,7 +115,7 @@ pub fn simulate(
         vel: state.vel,
         acc: Vec3::zeros(),
     });
-    let summary = summarize(&scenario.world, &plan, &samples, arrival, mpc.stats());
+    let summary = summarize(&scenario.world, &plan, &samples, arrival, core.mpc_stats());
     Ok(Flight {
         plan,
         samples,

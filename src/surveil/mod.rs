@@ -3,6 +3,7 @@
 //! whose segment dynamics and in-view objective are small neural networks plans the controls;
 //! an orbit-following law is the baseline; the closed loop judges both with the exact model.
 
+pub mod airframe;
 mod baseline;
 mod closed_loop;
 mod guidance;
@@ -10,9 +11,11 @@ mod horizon;
 mod models;
 mod network;
 mod optimizer;
+pub mod rollout;
 mod scenario;
 mod train;
 
+pub use airframe::{MIN_TRACK_SPEED, airframe_limit, airframe_profile, fw_state};
 pub use baseline::OrbitBaseline;
 pub use closed_loop::{MinMean, PlanTime, RECORD_DT, Run, Step, Summary, VehicleSample, fly};
 pub use guidance::Guidance;
@@ -20,5 +23,6 @@ pub use horizon::{Problem, Weights, Workspace, evaluate};
 pub use models::{ExactSegment, ExactView, Networks, SegmentModel, ViewModel};
 pub use network::{Mlp, NetworkError};
 pub use optimizer::{Backend, FleetPlanner, PlannerConfig, PlannerError, descend};
+pub use rollout::{Reference, rollout};
 pub use scenario::{DEFAULT_ALTITUDE, MIN_SEPARATION, Scenario, Zone, zones_at};
 pub use train::{Fit, TrainConfig, segment_output_names, train_segment, train_view};

@@ -10,7 +10,6 @@
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
-use std::time::Instant;
 
 use mavlink::dialects::common::{
     COMMAND_INT_DATA, COMMAND_LONG_DATA, MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult,
@@ -134,7 +133,7 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
                     shared.notify.ready();
                     tel.send_modify(|t| {
                         t.state = state;
-                        t.at = Some(Instant::now());
+                        t.at = Some(shared.now());
                     });
                 }
                 MavMessage::HEARTBEAT(hb) if from_autopilot => {

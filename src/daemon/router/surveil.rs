@@ -3,7 +3,6 @@
 
 use std::net::SocketAddr;
 use std::sync::atomic::Ordering;
-use std::time::Instant;
 
 use mavlink::dialects::common::{
     MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, MavSeverity,
@@ -56,7 +55,7 @@ pub(super) async fn surveil_message(
             fleet.send_modify(|f| {
                 if let Some(v) = f.get_mut(i) {
                     v.state = state;
-                    v.at = Some(Instant::now());
+                    v.at = Some(shared.now());
                 }
             });
         }
@@ -79,7 +78,7 @@ pub(super) async fn surveil_message(
                 if let Some(v) = f.get_mut(i) {
                     v.roll = roll;
                     v.yaw = yaw;
-                    v.attitude_at = Some(Instant::now());
+                    v.attitude_at = Some(shared.now());
                 }
             });
         }

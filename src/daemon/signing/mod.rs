@@ -23,7 +23,6 @@ pub use verifier::{StreamsFile, Verifier};
 
 use std::os::unix::fs::MetadataExt;
 use std::path::Path;
-use std::time::SystemTime;
 
 use mavlink::Message;
 use mavlink::dialects::common::MavMessage;
@@ -50,10 +49,7 @@ const EPOCH_2015: u64 = 1_420_070_400;
 
 /// Now, in signing units (10 µs since 2015-01-01).
 pub fn now() -> u64 {
-    let us = SystemTime::now()
-        .duration_since(SystemTime::UNIX_EPOCH)
-        .map(|d| d.as_micros())
-        .unwrap_or(0);
+    let us = crate::daemon::clock::unix_micros();
     (us.saturating_sub(u128::from(EPOCH_2015) * 1_000_000) / 10) as u64
 }
 

@@ -1,17 +1,17 @@
 //! The daemon's surveil cores in closed loop with the SITL's fixed-wing airframe, no sockets:
-//! telemetry → model states → guidance rollout → MPC per vehicle → airframe limit →
-//! acceleration setpoint → the SITL's own setpoint law and physics.
+//! telemetry → model states → guidance rollout → the vehicle-control core per vehicle (MPC,
+//! airframe limit, last check) → acceleration setpoint → the SITL's own setpoint law and
+//! physics.
 
 use skylane_model::fixed_wing::FwLimits;
 use skylane_sitl::fixed_wing::{FixedWing, FwStart};
 use skylane_sitl::vehicle::Setpoint;
 
-use super::rollout::{Reference, rollout};
-use super::telemetry::fw_state;
-use super::{GuidanceKind, airframe_limit, guidance, profile};
+use super::{GuidanceKind, fleet_settings, guidance};
+use crate::control::{Guide, Observation, VehicleControl};
 use crate::geometry::Vec3;
-use crate::mpc::{Horizon, Mpc, MpcConfig};
-use crate::surveil::{MIN_SEPARATION, Scenario};
+use crate::mpc::MpcConfig;
+use crate::surveil::{MIN_SEPARATION, Reference, Scenario, fw_state, rollout};
 use crate::world::World;
 
 struct Flown {
@@ -39,15 +39,14 @@ fn fly(
         .map(|s| FixedWing::new(Vec3::new(s.x, s.y, 100.0), FwStart::default()))
         .collect();
     let cfg = MpcConfig::default();
-    let mut mpcs: Vec<Mpc> = (0..2)
-        .map(|_| Mpc::new(profile(&lim), cfg.clone()).unwrap())
+    let mut cores: Vec<VehicleControl> = (0..2)
+        .map(|_| VehicleControl::new(fleet_settings(&cfg, 0.5, false)).unwrap())
         .collect();
     sc.starts = planes.iter().map(|p| p.state).collect();
     let mut g = guidance(kind, &sc);
     let (h, per_control, per_plan) = (0.005, 10, 20);
     let mut refs: Vec<Option<Reference>> = vec![None, None];
     let mut acc = [Vec3::zeros(); 2];
-    let mut horizon = Horizon::default();
     let (mut seen, mut counted, mut min_sep, mut max_acc) = (0usize, 0usize, f64::INFINITY, 0.0f64);
     let steps = (duration / h) as usize;
     for k in 0..steps {
@@ -88,10 +87,16 @@ fn fly(
             for i in 0..2 {
                 let state = planes[i].kinematics();
                 let Some(r) = &refs[i] else { continue };
-                r.horizon(t, cfg.dt, &mut horizon);
-                let cmd = mpcs[i].control(&state, &horizon);
-                let a = airframe_limit(&cmd.acc, &state.vel, planes[i].state.psi, &lim);
-                mpcs[i].reset(a);
+                let obs = Observation {
+                    state,
+                    at: Some(t),
+                    heading: planes[i].state.psi,
+                    ..Observation::default()
+                };
+                let decided = cores[i].tick(t, &obs, Guide::Rollout(r));
+                let a = decided
+                    .setpoint
+                    .expect("a fresh vehicle with a reference is flown");
                 assert!(a.iter().all(|c| c.is_finite()));
                 max_acc = max_acc.max(a.norm());
                 acc[i] = a;
@@ -114,7 +119,7 @@ fn fly(
         coverage: seen as f64 / counted.max(1) as f64,
         min_separation: min_sep,
         max_accel: max_acc,
-        fallbacks: mpcs.iter().map(|m| m.stats().fallbacks).sum::<u64>(),
+        fallbacks: cores.iter().map(|c| c.mpc_stats().fallbacks).sum::<u64>(),
     }
 }
 

@@ -14,21 +14,18 @@
 
 pub mod control;
 pub mod planner;
-pub mod rollout;
-pub mod telemetry;
 
 use std::sync::Arc;
 
-use skylane_model::fixed_wing::{FwLimits, G};
-
 use crate::config::GuidanceKind;
-use crate::geometry::Vec3;
+use crate::control::{ControlSettings, Hold};
+pub use crate::daemon::telemetry::FleetTelemetry;
+use crate::mpc::MpcConfig;
 use crate::surveil::{
     Backend, FleetPlanner, Guidance, Networks, OrbitBaseline, PlannerConfig, Scenario,
 };
-use crate::vehicle::{Profile, ProfileKind};
-pub use rollout::Reference;
-pub use telemetry::{FleetTelemetry, VehicleTelemetry};
+pub use crate::surveil::{Reference, airframe_limit, airframe_profile};
+use skylane_model::fixed_wing::FwLimits;
 
 /// The guidance law of `kind` for `scenario`: the one place a new law is plugged in. Called
 /// again whenever the target, the world or the set of vehicles with fresh telemetry changes.
@@ -58,6 +55,20 @@ pub fn guidance(kind: GuidanceKind, scenario: &Scenario) -> Box<dyn Guidance + S
     }
 }
 
+/// How each fleet vehicle is controlled: the surveillance airframe's MPC limits and split,
+/// nothing sent without a reference.
+pub fn fleet_settings(mpc: &MpcConfig, stale_after_s: f64, auto_engage: bool) -> ControlSettings {
+    let limits = FwLimits::default();
+    ControlSettings {
+        profile: airframe_profile(&limits),
+        mpc: mpc.clone(),
+        stale_after_s,
+        auto_engage,
+        hold: Hold::Silent,
+        airframe: Some(limits),
+    }
+}
+
 /// Where the target is: `pos` (north, east) at simulated time `at`, moving at `vel`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TargetFix {
@@ -80,85 +91,10 @@ pub struct FleetPlan {
 /// The fleet plan as the channel carries it.
 pub type SharedPlan = Option<Arc<FleetPlan>>;
 
-/// The MPC's limits for the surveillance airframe: its speed band, and the largest
-/// acceleration the split into along-track `u_a` and cross-track `g tan(bank)` allows
-/// (each part is then limited on its own by [`airframe_limit`]).
-pub fn profile(lim: &FwLimits) -> Profile {
-    Profile {
-        kind: ProfileKind::FixedWing,
-        v_min: lim.v_min,
-        v_max: lim.v_max,
-        a_max: lim.accel_max.hypot(G * lim.bank_max.tan()),
-        cruise: 0.5 * (lim.v_min + lim.v_max),
-    }
-}
-
-/// The acceleration command limited to what the fixed-wing can fly: horizontal only, the
-/// along-track part within `±accel_max`, the cross-track part within `±g tan(bank_max)`;
-/// the track is the velocity's direction (or `heading` when slower than
-/// [`telemetry::MIN_TRACK_SPEED`]). Non-finite input gives zero.
-pub fn airframe_limit(acc: &Vec3, vel: &Vec3, heading: f64, lim: &FwLimits) -> Vec3 {
-    if !acc.iter().all(|c| c.is_finite()) {
-        return Vec3::zeros();
-    }
-    let speed = vel.x.hypot(vel.y);
-    let psi = if speed >= telemetry::MIN_TRACK_SPEED && speed.is_finite() {
-        vel.y.atan2(vel.x)
-    } else if heading.is_finite() {
-        heading
-    } else {
-        return Vec3::zeros();
-    };
-    let (s, c) = psi.sin_cos();
-    let (t, n) = (Vec3::new(c, s, 0.0), Vec3::new(-s, c, 0.0));
-    let cross_max = G * lim.bank_max.tan();
-    let along = acc.dot(&t).clamp(-lim.accel_max, lim.accel_max);
-    let cross = acc.dot(&n).clamp(-cross_max, cross_max);
-    t * along + n * cross
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::world::World;
-
-    #[test]
-    fn airframe_limit_splits_along_and_across_the_track() {
-        let lim = FwLimits::default();
-        let east = Vec3::new(0.0, 22.0, 0.0);
-        // Heading east: +y is along, -x is to the right wing.
-        let a = airframe_limit(&Vec3::new(-3.0, 1.0, 2.0), &east, 0.0, &lim);
-        assert!((a - Vec3::new(-3.0, 1.0, 0.0)).norm() < 1e-12, "{a:?}");
-        let a = airframe_limit(&Vec3::new(-50.0, 9.0, 0.0), &east, 0.0, &lim);
-        let cross_max = G * 30f64.to_radians().tan();
-        assert!(
-            (a - Vec3::new(-cross_max, 1.5, 0.0)).norm() < 1e-12,
-            "{a:?}"
-        );
-        assert!(a.norm() <= profile(&lim).a_max + 1e-12);
-        // Too slow for a track: the heading decides.
-        let a = airframe_limit(&Vec3::new(5.0, 0.0, 0.0), &Vec3::zeros(), 0.0, &lim);
-        assert!((a - Vec3::new(1.5, 0.0, 0.0)).norm() < 1e-12);
-        for bad in [f64::NAN, f64::INFINITY] {
-            assert_eq!(
-                airframe_limit(&Vec3::new(bad, 0.0, 0.0), &east, 0.0, &lim),
-                Vec3::zeros()
-            );
-            assert_eq!(
-                airframe_limit(&Vec3::new(1.0, 0.0, 0.0), &Vec3::zeros(), bad, &lim),
-                Vec3::zeros()
-            );
-        }
-    }
-
-    #[test]
-    fn the_mpc_profile_is_valid_and_covers_the_airframe() {
-        let lim = FwLimits::default();
-        let p = profile(&lim);
-        assert!(p.validate().is_ok(), "{p:?}");
-        assert_eq!((p.v_min, p.v_max), (18.0, 27.0));
-        assert!(p.a_max > G * lim.bank_max.tan());
-    }
 
     #[test]
     fn orbit_guidance_flies_one_circle_per_vehicle() {

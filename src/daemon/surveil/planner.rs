@@ -9,18 +9,16 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
-use std::time::{Duration, Instant};
 
 use mavlink::dialects::common::MavSeverity;
 use skylane_model::fixed_wing::{FwLimits, FwState};
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
-use super::rollout::{Reference, rollout};
-use super::telemetry::{FleetTelemetry, fw_state};
+use super::FleetTelemetry;
 use super::{FleetPlan, SharedPlan, TargetFix, guidance};
 use crate::daemon::{Dest, Outgoing, Shared, messages};
-use crate::surveil::{Guidance, Scenario, zones_at};
+use crate::surveil::{Guidance, Reference, Scenario, fw_state, rollout, zones_at};
 use crate::world::World;
 
 /// Seconds (simulated) between reminders that there is no target.
@@ -58,7 +56,7 @@ pub fn spawn(
         let mut last_active: Option<usize> = None;
         let mut failed = false;
         while !cancel.is_cancelled() {
-            let started = Instant::now();
+            let started = shared.now();
             let period = built
                 .as_ref()
                 .map_or(0.1, |b| b.guidance.period())
@@ -66,12 +64,12 @@ pub fn spawn(
             let now = shared.now();
             let snapshot = *fleet.borrow();
             let fix = *target.borrow();
-            let fresh = shared.wall(cfg.control.stale_after_s);
+            let fresh = cfg.control.stale_after_s;
             let active: Vec<usize> = snapshot
                 .vehicles()
                 .iter()
                 .enumerate()
-                .filter(|(_, v)| v.at.is_some_and(|at| at.elapsed() <= fresh))
+                .filter(|(_, v)| v.fresh(now, fresh))
                 .map(|(i, _)| i)
                 .collect();
             if last_active != Some(active.len()) && !active.is_empty() {
@@ -111,10 +109,8 @@ pub fn spawn(
             let mut heights = Vec::with_capacity(active.len());
             for &i in &active {
                 let v = &snapshot.vehicles()[i];
-                let att = v.attitude_at.is_some_and(|at| at.elapsed() <= fresh);
-                let age = v.at.map_or(0.0, |at| {
-                    at.elapsed().as_secs_f64() * cfg.control.time_scale
-                });
+                let att = v.attitude_at.is_some_and(|at| now - at <= fresh);
+                let age = v.at.map_or(0.0, |at| (now - at).max(0.0));
                 let s = fw_state(
                     &v.state,
                     att.then_some(v.roll),
@@ -234,15 +230,7 @@ fn fail(
     }
 }
 
-/// Sleeps out the rest of `period` (simulated seconds) after `started`, in short naps so a
-/// cancellation is seen quickly.
-fn pace(shared: &Shared, cancel: &CancellationToken, started: Instant, period: f64) {
-    let until = started + shared.wall(period);
-    while !cancel.is_cancelled() {
-        let now = Instant::now();
-        if now >= until {
-            break;
-        }
-        std::thread::sleep((until - now).min(Duration::from_millis(20)));
-    }
+/// Sleeps out the rest of `period` (simulated seconds) after `started`.
+fn pace(shared: &Shared, cancel: &CancellationToken, started: f64, period: f64) {
+    shared.clock.sleep_until(started + period, cancel);
 }

@@ -1,72 +1,51 @@
-//! The fleet's telemetry, one slot per `surveil.fleet` entry (fleet order), filled by the
-//! router from LOCAL_POSITION_NED, ATTITUDE and HEARTBEAT of each vehicle's system id, and
-//! its conversion into the surveillance model's [`FwState`]. A fixed-size array, so the fast
-//! loop copies it out of the `watch` without allocating.
+//! The surveillance airframe as the vehicle-control core flies it: the MPC's limits for it
+//! ([`airframe_profile`]), the command split into what a fixed-wing can fly ([`airframe_limit`]), and a
+//! vehicle's measured state as the model's [`FwState`] ([`fw_state`]). Pure.
 
-use std::time::Instant;
+use skylane_model::fixed_wing::{FwControl, FwLimits, FwState, G};
 
-use skylane_model::fixed_wing::{FwControl, FwLimits, FwState};
-
-use crate::config::MAX_FLEET;
-use crate::vehicle::State;
+use crate::geometry::Vec3;
+use crate::vehicle::{Profile, ProfileKind, State};
 
 /// Below this horizontal speed (m/s) the velocity has no usable direction and the heading
 /// comes from ATTITUDE's yaw.
 pub const MIN_TRACK_SPEED: f64 = 1.0;
 
-/// The newest telemetry of one vehicle.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct VehicleTelemetry {
-    /// Its system id.
-    pub sysid: u8,
-    /// Position and velocity, z up (from LOCAL_POSITION_NED, checked).
-    pub state: State,
-    /// When the position arrived (`None`: never).
-    pub at: Option<Instant>,
-    /// Bank (ATTITUDE roll), radians, right wing down positive.
-    pub roll: f64,
-    /// Heading (ATTITUDE yaw), radians from north toward east.
-    pub yaw: f64,
-    /// When the attitude arrived (`None`: never).
-    pub attitude_at: Option<Instant>,
-    /// Armed, from the heartbeat.
-    pub armed: bool,
-    /// PX4 custom mode, from the heartbeat.
-    pub custom_mode: u32,
+/// The MPC's limits for the surveillance airframe: its speed band, and the largest
+/// acceleration the split into along-track `u_a` and cross-track `g tan(bank)` allows
+/// (each part is then limited on its own by [`airframe_limit`]).
+pub fn airframe_profile(lim: &FwLimits) -> Profile {
+    Profile {
+        kind: ProfileKind::FixedWing,
+        v_min: lim.v_min,
+        v_max: lim.v_max,
+        a_max: lim.accel_max.hypot(G * lim.bank_max.tan()),
+        cruise: 0.5 * (lim.v_min + lim.v_max),
+    }
 }
 
-/// Every vehicle of the fleet, in `surveil.fleet` order.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FleetTelemetry {
-    len: usize,
-    slots: [VehicleTelemetry; MAX_FLEET],
-}
-
-impl FleetTelemetry {
-    /// Empty slots for the system ids of `fleet` (at most [`MAX_FLEET`]; more are ignored).
-    pub fn new(fleet: &[u8]) -> Self {
-        let mut slots = [VehicleTelemetry::default(); MAX_FLEET];
-        let len = fleet.len().min(MAX_FLEET);
-        for (s, &id) in slots.iter_mut().zip(&fleet[..len]) {
-            s.sysid = id;
-        }
-        FleetTelemetry { len, slots }
+/// The acceleration command limited to what the fixed-wing can fly: horizontal only, the
+/// along-track part within `±accel_max`, the cross-track part within `±g tan(bank_max)`;
+/// the track is the velocity's direction (or `heading` when slower than
+/// [`MIN_TRACK_SPEED`]). Non-finite input gives zero.
+pub fn airframe_limit(acc: &Vec3, vel: &Vec3, heading: f64, lim: &FwLimits) -> Vec3 {
+    if !acc.iter().all(|c| c.is_finite()) {
+        return Vec3::zeros();
     }
-
-    /// The vehicles, in fleet order.
-    pub fn vehicles(&self) -> &[VehicleTelemetry] {
-        &self.slots[..self.len]
-    }
-
-    /// The fleet index of system id `sysid`.
-    pub fn index_of(&self, sysid: u8) -> Option<usize> {
-        self.vehicles().iter().position(|v| v.sysid == sysid)
-    }
-
-    /// Vehicle `i` to update (`None` outside the fleet).
-    pub fn get_mut(&mut self, i: usize) -> Option<&mut VehicleTelemetry> {
-        self.slots[..self.len].get_mut(i)
-    }
+    let speed = vel.x.hypot(vel.y);
+    let psi = if speed >= MIN_TRACK_SPEED && speed.is_finite() {
+        vel.y.atan2(vel.x)
+    } else if heading.is_finite() {
+        heading
+    } else {
+        return Vec3::zeros();
+    };
+    let (s, c) = psi.sin_cos();
+    let (t, n) = (Vec3::new(c, s, 0.0), Vec3::new(-s, c, 0.0));
+    let cross_max = G * lim.bank_max.tan();
+    let along = acc.dot(&t).clamp(-lim.accel_max, lim.accel_max);
+    let cross = acc.dot(&n).clamp(-cross_max, cross_max);
+    t * along + n * cross
 }
 
 /// The model state of a vehicle from its telemetry, `age` seconds (simulated) after it was
@@ -112,7 +91,6 @@ pub fn fw_state(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Vec3;
 
     fn state(pos: [f64; 3], vel: [f64; 3]) -> State {
         State {
@@ -202,15 +180,40 @@ mod tests {
     }
 
     #[test]
-    fn fleet_slots_follow_the_fleet_order() {
-        let mut f = FleetTelemetry::new(&[7, 3]);
-        assert_eq!(f.vehicles().len(), 2);
-        assert_eq!(
-            (f.index_of(3), f.index_of(7), f.index_of(1)),
-            (Some(1), Some(0), None)
+    fn airframe_limit_splits_along_and_across_the_track() {
+        let lim = FwLimits::default();
+        let east = Vec3::new(0.0, 22.0, 0.0);
+        // Heading east: +y is along, -x is to the right wing.
+        let a = airframe_limit(&Vec3::new(-3.0, 1.0, 2.0), &east, 0.0, &lim);
+        assert!((a - Vec3::new(-3.0, 1.0, 0.0)).norm() < 1e-12, "{a:?}");
+        let a = airframe_limit(&Vec3::new(-50.0, 9.0, 0.0), &east, 0.0, &lim);
+        let cross_max = G * 30f64.to_radians().tan();
+        assert!(
+            (a - Vec3::new(-cross_max, 1.5, 0.0)).norm() < 1e-12,
+            "{a:?}"
         );
-        f.get_mut(1).unwrap().armed = true;
-        assert!(f.vehicles()[1].armed && !f.vehicles()[0].armed);
-        assert!(f.get_mut(2).is_none());
+        assert!(a.norm() <= airframe_profile(&lim).a_max + 1e-12);
+        // Too slow for a track: the heading decides.
+        let a = airframe_limit(&Vec3::new(5.0, 0.0, 0.0), &Vec3::zeros(), 0.0, &lim);
+        assert!((a - Vec3::new(1.5, 0.0, 0.0)).norm() < 1e-12);
+        for bad in [f64::NAN, f64::INFINITY] {
+            assert_eq!(
+                airframe_limit(&Vec3::new(bad, 0.0, 0.0), &east, 0.0, &lim),
+                Vec3::zeros()
+            );
+            assert_eq!(
+                airframe_limit(&Vec3::new(1.0, 0.0, 0.0), &Vec3::zeros(), bad, &lim),
+                Vec3::zeros()
+            );
+        }
+    }
+
+    #[test]
+    fn the_mpc_profile_is_valid_and_covers_the_airframe() {
+        let lim = FwLimits::default();
+        let p = airframe_profile(&lim);
+        assert!(p.validate().is_ok(), "{p:?}");
+        assert_eq!((p.v_min, p.v_max), (18.0, 27.0));
+        assert!(p.a_max > G * lim.bank_max.tan());
     }
 }

@@ -1,6 +1,6 @@
 //! Turning a scenario into something flyable: the planning clearance a profile needs, the
 //! plan, the corner check for a fixed-wing, its loiter circle and the initial velocity. Shared
-//! by `simulate` and, later, the daemon's planner task.
+//! by `simulate` and the daemon's planner task.
 
 use super::Scenario;
 use crate::geometry::Vec3;
@@ -11,7 +11,7 @@ use crate::vehicle::{Profile, ProfileKind};
 
 /// Why a scenario cannot be flown.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SimError {
+pub enum FlightError {
     /// The planner refused.
     #[error("{0}")]
     Plan(#[from] PlanError),
@@ -107,8 +107,8 @@ pub fn prepare(
     scenario: &Scenario,
     profile: Profile,
     planner: &PlannerConfig,
-) -> Result<FlightPlan, SimError> {
-    profile.validate().map_err(SimError::Config)?;
+) -> Result<FlightPlan, FlightError> {
+    profile.validate().map_err(FlightError::Config)?;
     let fixed_wing = profile.kind == ProfileKind::FixedWing;
     let mut world = scenario.world.clone();
     if fixed_wing {
@@ -116,7 +116,7 @@ pub fn prepare(
     }
     let buffer = world.buffer;
     if fixed_wing && scenario.goal.z < buffer {
-        return Err(SimError::GoalTooLow {
+        return Err(FlightError::GoalTooLow {
             z: scenario.goal.z,
             clearance: buffer,
         });
@@ -124,12 +124,12 @@ pub fn prepare(
     let planner = Planner::new(world, planner.clone());
     let plan = planner.plan(scenario.start, scenario.goal).map_err(|e| {
         if fixed_wing && buffer > scenario.world.buffer {
-            SimError::FixedWingPlan {
+            FlightError::FixedWingPlan {
                 clearance: buffer,
                 source: e,
             }
         } else {
-            SimError::Plan(e)
+            FlightError::Plan(e)
         }
     })?;
     let mut loiter = None;
@@ -157,7 +157,7 @@ pub fn prepare(
             });
         if loiter.is_none() {
             let l = Loiter::new(&profile, scenario.goal, tangent, 1.0);
-            return Err(SimError::NoLoiterRoom { radius_m: l.radius });
+            return Err(FlightError::NoLoiterRoom { radius_m: l.radius });
         }
     }
     let initial_velocity = match (scenario.initial_velocity, fixed_wing) {
@@ -184,8 +184,8 @@ pub fn prepare(
     })
 }
 
-fn turn_error(t: TurnTooSharp, clearance: f64) -> SimError {
-    SimError::TurnTooSharp {
+fn turn_error(t: TurnTooSharp, clearance: f64) -> FlightError {
+    FlightError::TurnTooSharp {
         at: [t.at.x, t.at.y, t.at.z],
         angle_deg: t.angle_deg,
         needed_m: t.needed_m,

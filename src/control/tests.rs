@@ -1,0 +1,238 @@
+//! The core in simulated time: every test drives `tick` with explicit instants and asserts
+//! the exact tick at which the core acts.
+
+use super::*;
+use crate::flight::{Scenario, prepare};
+use crate::planner::PlannerConfig;
+use crate::world::World;
+
+const DT: f64 = 0.05;
+
+fn settings(auto_engage: bool) -> ControlSettings {
+    ControlSettings::goto(
+        Profile::multicopter(),
+        MpcConfig::default(),
+        0.5,
+        auto_engage,
+    )
+}
+
+fn plan(goal: Vec3) -> crate::flight::FlightPlan {
+    let sc = Scenario {
+        world: World::from_boxes(0.0, []),
+        start: Vec3::new(0.0, 0.0, 20.0),
+        goal,
+        initial_velocity: None,
+    };
+    prepare(&sc, Profile::multicopter(), &PlannerConfig::default()).unwrap()
+}
+
+fn hovering(at: f64) -> Observation {
+    Observation {
+        state: State {
+            pos: Vec3::new(0.0, 0.0, 20.0),
+            vel: Vec3::zeros(),
+        },
+        at: Some(at),
+        ..Observation::default()
+    }
+}
+
+#[test]
+fn setpoints_stop_within_stale_after_s_of_the_last_telemetry_and_resume_on_the_first_fresh_sample()
+{
+    let mut c = VehicleControl::new(settings(false)).unwrap();
+    let last_telemetry = 2.0;
+    let mut last_setpoint = None;
+    let mut went_stale_at = None;
+    for k in 0..=100 {
+        let now = k as f64 * DT;
+        // Telemetry at 50 Hz until 2.0 s, then silence.
+        let at = (now * 50.0).floor() / 50.0;
+        let obs = hovering(at.min(last_telemetry));
+        let t = c.tick(now, &obs, Guide::None);
+        if t.setpoint.is_some() {
+            last_setpoint = Some(now);
+        }
+        if t.events.went_stale {
+            assert!(went_stale_at.is_none(), "stale reported twice");
+            went_stale_at = Some(now);
+        }
+    }
+    let last = last_setpoint.unwrap();
+    assert!(last <= last_telemetry + 0.5 + 1e-9, "setpoint at {last} s");
+    assert!(
+        last > last_telemetry + 0.5 - DT,
+        "stopped early at {last} s"
+    );
+    assert!((went_stale_at.unwrap() - (last + DT)).abs() < 1e-9);
+    // The first fresh sample: a setpoint at once, the resume reported.
+    let now = 10.0;
+    let t = c.tick(now, &hovering(now - 0.01), Guide::None);
+    assert!(
+        t.events.resumed && t.events.fresh && t.setpoint.is_some(),
+        "{t:?}"
+    );
+    let t = c.tick(now + DT, &hovering(now), Guide::None);
+    assert!(!t.events.resumed && t.setpoint.is_some());
+}
+
+#[test]
+fn never_heard_is_not_stale_and_sends_nothing() {
+    let mut c = VehicleControl::new(settings(true)).unwrap();
+    let t = c.tick(5.0, &Observation::default(), Guide::None);
+    assert_eq!(t, Tick::default());
+}
+
+#[test]
+fn engage_starts_after_a_second_of_streaming_and_backs_off() {
+    let mut c = VehicleControl::new(settings(true)).unwrap();
+    let mut sent = Vec::new();
+    for k in 0..200 {
+        let now = 3.0 + k as f64 * DT;
+        let t = c.tick(now, &hovering(now), Guide::None);
+        assert!(t.setpoint.is_some());
+        if let Some((cmd, _)) = t.command {
+            sent.push((now, cmd));
+        }
+    }
+    let times: Vec<f64> = sent.iter().map(|s| s.0 - 3.0).collect();
+    let want = [1.0, 2.0, 4.0, 8.0];
+    for (got, want) in times.iter().zip(want) {
+        assert!((got - want).abs() < 1e-9, "{times:?}");
+    }
+    assert!(
+        sent.iter()
+            .all(|s| s.1 == mavlink::dialects::common::MavCmd::MAV_CMD_COMPONENT_ARM_DISARM)
+    );
+    // Stale telemetry restarts the second of streaming before any command.
+    let mut c = VehicleControl::new(settings(true)).unwrap();
+    c.tick(0.0, &hovering(0.0), Guide::None);
+    assert!(c.tick(0.9, &hovering(0.9), Guide::None).command.is_none());
+    assert!(
+        c.tick(1.5, &hovering(0.9), Guide::None).setpoint.is_none(),
+        "stale"
+    );
+    assert!(
+        c.tick(1.6, &hovering(1.6), Guide::None).command.is_none(),
+        "stream restarted"
+    );
+    assert!(c.tick(2.6, &hovering(2.6), Guide::None).command.is_some());
+    // Armed and in OFFBOARD: nothing more to send, reported once.
+    let mut engaged = Observation {
+        armed: true,
+        custom_mode: PX4_OFFBOARD,
+        ..hovering(2.7)
+    };
+    let t = c.tick(2.7, &engaged, Guide::None);
+    assert!(t.events.engaged && t.command.is_none());
+    engaged.at = Some(2.8);
+    assert!(!c.tick(2.8, &engaged, Guide::None).events.engaged);
+}
+
+#[test]
+fn arrival_is_reported_on_the_first_tick_at_the_goal_finished_and_slow() {
+    let goal = Vec3::new(60.0, 0.0, 20.0);
+    let fp = plan(goal);
+    let mut reference = fp.reference();
+    let mut c = VehicleControl::new(settings(false)).unwrap();
+    let dt = c.dt();
+    let mut state = State {
+        pos: Vec3::new(0.0, 0.0, 20.0),
+        vel: Vec3::zeros(),
+    };
+    let mut first = None;
+    for k in 0..2000 {
+        let now = k as f64 * dt;
+        let obs = Observation {
+            state,
+            at: Some(now),
+            ..Observation::default()
+        };
+        let near_and_slow = crate::flight::arrived(ProfileKind::Multicopter, &state, &goal);
+        let t = c.tick(now, &obs, Guide::Path(&mut reference, goal));
+        if t.events.at_goal {
+            assert!(near_and_slow && reference.finished());
+            first = Some(k);
+            break;
+        }
+        state = state.step(&t.setpoint.unwrap(), dt);
+    }
+    let k = first.expect("never arrived");
+    assert!(k > 10, "arrived at tick {k}");
+    // Near the goal but fast is not arrival.
+    let mut r = fp.reference();
+    let fast = Observation {
+        state: State {
+            pos: goal,
+            vel: Vec3::new(2.0, 0.0, 0.0),
+        },
+        at: Some(0.0),
+        ..Observation::default()
+    };
+    assert!(!c.tick(0.0, &fast, Guide::Path(&mut r, goal)).events.at_goal);
+}
+
+#[test]
+fn a_silent_hold_sends_nothing_and_a_stalled_rollout_is_not_flown() {
+    let mut s = settings(true);
+    s.hold = Hold::Silent;
+    let mut c = VehicleControl::new(s).unwrap();
+    let stalled = Reference {
+        t0: 0.0,
+        dt: 0.1,
+        samples: vec![State::default(); 15],
+    };
+    let t = c.tick(1.0, &hovering(1.0), Guide::Rollout(&stalled));
+    assert!(t.events.fresh && t.setpoint.is_none() && t.command.is_none());
+    let ahead = Reference {
+        t0: 1.0,
+        dt: 0.1,
+        samples: vec![hovering(1.0).state; 40],
+    };
+    assert!(
+        c.tick(1.0, &hovering(1.0), Guide::Rollout(&ahead))
+            .setpoint
+            .is_some()
+    );
+}
+
+#[test]
+fn the_airframe_split_limits_what_a_surveillance_vehicle_is_sent() {
+    let lim = FwLimits::default();
+    let profile = crate::surveil::airframe_profile(&lim);
+    let mut c = VehicleControl::new(ControlSettings {
+        profile,
+        mpc: MpcConfig::default(),
+        stale_after_s: 0.5,
+        auto_engage: false,
+        hold: Hold::Silent,
+        airframe: Some(lim),
+    })
+    .unwrap();
+    // Flying north at 22 m/s; the reference turns hard east.
+    let state = State {
+        pos: Vec3::new(0.0, 0.0, 100.0),
+        vel: Vec3::new(22.0, 0.0, 0.0),
+    };
+    let samples = (0..60)
+        .map(|j| State {
+            pos: Vec3::new(0.0, 30.0 * j as f64 * 0.1, 100.0),
+            vel: Vec3::new(0.0, 27.0, 0.0),
+        })
+        .collect();
+    let r = Reference {
+        t0: 0.0,
+        dt: 0.1,
+        samples,
+    };
+    let obs = Observation {
+        state,
+        at: Some(0.0),
+        ..Observation::default()
+    };
+    let a = c.tick(0.0, &obs, Guide::Rollout(&r)).setpoint.unwrap();
+    assert!(a.x.abs() <= lim.accel_max + 1e-12, "{a:?}");
+    let cross_max = skylane_model::fixed_wing::G * lim.bank_max.tan();
+    assert!(a.y.abs() <= cross_max + 1e-12 && a.z == 0.0, "{a:?}");
+}

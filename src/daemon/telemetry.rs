@@ -1,0 +1,99 @@
+//! What the router hears from a vehicle ([`Telemetry`]: LOCAL_POSITION_NED, ATTITUDE and
+//! HEARTBEAT, with the simulated time each arrived) and the fleet's telemetry, one slot per
+//! `surveil.fleet` entry. A goto mission's vehicle is one [`Telemetry`]. Fixed-size, so the
+//! fast loop copies them out of their `watch` without allocating.
+
+use crate::config::MAX_FLEET;
+use crate::control::Observation;
+use crate::vehicle::State;
+
+/// The newest telemetry of one vehicle.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Telemetry {
+    /// Its system id.
+    pub sysid: u8,
+    /// Position and velocity, z up (from LOCAL_POSITION_NED, checked).
+    pub state: State,
+    /// When the position arrived, simulated seconds on the daemon's clock (`None`: never).
+    pub at: Option<f64>,
+    /// Bank (ATTITUDE roll), radians, right wing down positive.
+    pub roll: f64,
+    /// Heading (ATTITUDE yaw), radians from north toward east.
+    pub yaw: f64,
+    /// When the attitude arrived, simulated seconds (`None`: never).
+    pub attitude_at: Option<f64>,
+    /// Armed, from the heartbeat.
+    pub armed: bool,
+    /// PX4 custom mode, from the heartbeat.
+    pub custom_mode: u32,
+}
+
+impl Telemetry {
+    /// What the vehicle-control core needs of it.
+    pub fn observation(&self) -> Observation {
+        Observation {
+            state: self.state,
+            at: self.at,
+            heading: self.yaw,
+            armed: self.armed,
+            custom_mode: self.custom_mode,
+        }
+    }
+
+    /// Telemetry no older than `max_age` simulated seconds at `now`.
+    pub fn fresh(&self, now: f64, max_age: f64) -> bool {
+        self.at.is_some_and(|at| now - at <= max_age)
+    }
+}
+
+/// Every vehicle of the fleet, in `surveil.fleet` order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FleetTelemetry {
+    len: usize,
+    slots: [Telemetry; MAX_FLEET],
+}
+
+impl FleetTelemetry {
+    /// Empty slots for the system ids of `fleet` (at most [`MAX_FLEET`]; more are ignored).
+    pub fn new(fleet: &[u8]) -> Self {
+        let mut slots = [Telemetry::default(); MAX_FLEET];
+        let len = fleet.len().min(MAX_FLEET);
+        for (s, &id) in slots.iter_mut().zip(&fleet[..len]) {
+            s.sysid = id;
+        }
+        FleetTelemetry { len, slots }
+    }
+
+    /// The vehicles, in fleet order.
+    pub fn vehicles(&self) -> &[Telemetry] {
+        &self.slots[..self.len]
+    }
+
+    /// The fleet index of system id `sysid`.
+    pub fn index_of(&self, sysid: u8) -> Option<usize> {
+        self.vehicles().iter().position(|v| v.sysid == sysid)
+    }
+
+    /// Vehicle `i` to update (`None` outside the fleet).
+    pub fn get_mut(&mut self, i: usize) -> Option<&mut Telemetry> {
+        self.slots[..self.len].get_mut(i)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fleet_slots_follow_the_fleet_order() {
+        let mut f = FleetTelemetry::new(&[7, 3]);
+        assert_eq!(f.vehicles().len(), 2);
+        assert_eq!(
+            (f.index_of(3), f.index_of(7), f.index_of(1)),
+            (Some(1), Some(0), None)
+        );
+        f.get_mut(1).unwrap().armed = true;
+        assert!(f.vehicles()[1].armed && !f.vehicles()[0].armed);
+        assert!(f.get_mut(2).is_none());
+    }
+}
