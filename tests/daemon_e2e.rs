@@ -18,33 +18,33 @@ fn the_daemon_flies_the_sitl_to_the_goal_without_a_collision() {
         "e2e",
     )
     .unwrap();
-    let port = std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
     let record = std::env::temp_dir().join(format!("skylane-e2e-{}.csv", std::process::id()));
     let mut cfg = Config::default();
-    cfg.mavlink.links = vec![format!("udpin:127.0.0.1:{port}")];
+    // The daemon binds a port the OS picks; the SITL is told the real one once it is bound, so
+    // no other process can take the port in between.
+    cfg.mavlink.links = vec!["udpin:127.0.0.1:0".to_string()];
     cfg.mission.goal = Some([350.0, 30.0, 30.0]);
     cfg.mission.auto_engage = true;
     cfg.control.time_scale = 8.0;
-    let sitl = skylane_sitl::SitlConfig {
-        world: Some(world.clone()),
-        time_scale: 8.0,
-        record: Some(record.clone()),
-        ..skylane_sitl::SitlConfig::new(
-            vec![format!("udpout:127.0.0.1:{port}")],
-            vec![Vec3::new(0.0, 0.0, 30.0)],
-            cfg.vehicle.resolve(),
-        )
-    };
+    let profile = cfg.vehicle.resolve();
+    let sitl_record = record.clone();
     let rt = skylane::daemon::runtime().unwrap();
     let reached = rt.block_on(async move {
         let cancel = CancellationToken::new();
-        let daemon = Daemon::start(cfg, world, cancel.clone(), false)
+        let daemon = Daemon::start(cfg, world.clone(), cancel.clone(), false)
             .await
             .unwrap();
+        let port = daemon.shared.links[0].local_addr().unwrap().port();
+        let sitl = skylane_sitl::SitlConfig {
+            world: Some(world),
+            time_scale: 8.0,
+            record: Some(sitl_record),
+            ..skylane_sitl::SitlConfig::new(
+                vec![format!("udpout:127.0.0.1:{port}")],
+                vec![Vec3::new(0.0, 0.0, 30.0)],
+                profile,
+            )
+        };
         let stop = Arc::new(AtomicBool::new(false));
         let s = stop.clone();
         let handle = std::thread::spawn(move || skylane_sitl::run(sitl, s));

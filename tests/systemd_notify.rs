@@ -2,14 +2,47 @@
 //! `skylane run` against the real SITL; READY=1, WATCHDOG=1 and, after SIGTERM, STOPPING=1 and
 //! exit code 0.
 
+use std::net::{SocketAddr, UdpSocket};
 use std::os::unix::net::UnixDatagram;
 use std::process::Command;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use skylane::geometry::Vec3;
 use skylane::vehicle::Profile;
+
+/// Forwards every datagram heard on one socket to the last peer heard on the other, both ways,
+/// until `stop` is set.
+fn relay(sides: [UdpSocket; 2], stop: Arc<AtomicBool>) -> Vec<JoinHandle<()>> {
+    let sides = Arc::new(sides);
+    let peers: Arc<Mutex<[Option<SocketAddr>; 2]>> = Arc::default();
+    (0..2)
+        .map(|i| {
+            let (sides, peers, stop) = (sides.clone(), peers.clone(), stop.clone());
+            std::thread::spawn(move || {
+                sides[i]
+                    .set_read_timeout(Some(Duration::from_millis(50)))
+                    .unwrap();
+                let mut buf = vec![0u8; 65536];
+                while !stop.load(Ordering::Relaxed) {
+                    let Ok((n, from)) = sides[i].recv_from(&mut buf) else {
+                        continue;
+                    };
+                    let to = {
+                        let mut p = peers.lock().unwrap();
+                        p[i] = Some(from);
+                        p[1 - i]
+                    };
+                    if let Some(to) = to {
+                        let _ = sides[1 - i].send_to(&buf[..n], to);
+                    }
+                }
+            })
+        })
+        .collect()
+}
 
 #[test]
 fn ready_watchdog_and_stopping_arrive() {
@@ -19,14 +52,19 @@ fn ready_watchdog_and_stopping_arrive() {
     let sock = UnixDatagram::bind(&sock_path).unwrap();
     sock.set_read_timeout(Some(Duration::from_millis(200)))
         .unwrap();
-    let port = std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    // The daemon is a child process, so the test cannot read the port it bound, and the SITL
+    // does not report the port it bound either. So neither listens: both are `udpout` to a
+    // socket of a relay that the test binds and keeps open, and the relay passes datagrams
+    // between them (it learns each side's address from its first datagram; the daemon sends a
+    // heartbeat at once, the SITL its telemetry). No port is chosen, dropped and then reused.
+    let daemon_side = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let sitl_side = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let daemon_link = format!("udpout:{}", daemon_side.local_addr().unwrap());
+    let sitl_link = format!("udpout:{}", sitl_side.local_addr().unwrap());
     let stop = Arc::new(AtomicBool::new(false));
+    let relays = relay([daemon_side, sitl_side], stop.clone());
     let sitl = skylane_sitl::SitlConfig::new(
-        vec![format!("udpout:127.0.0.1:{port}")],
+        vec![sitl_link],
         vec![Vec3::new(0.0, 0.0, 20.0)],
         Profile::multicopter(),
     );
@@ -38,7 +76,7 @@ fn ready_watchdog_and_stopping_arrive() {
             "--world",
             "config/worlds/empty.yaml",
             "--mavlink",
-            &format!("udpin:127.0.0.1:{port}"),
+            &daemon_link,
             "--goal",
             "100,0,20",
         ])
@@ -74,6 +112,9 @@ fn ready_watchdog_and_stopping_arrive() {
     let status = child.wait().unwrap();
     stop.store(true, Ordering::Relaxed);
     sim.join().unwrap().unwrap();
+    for r in relays {
+        r.join().unwrap();
+    }
     std::fs::remove_dir_all(&dir).ok();
     assert!(seen.iter().any(|m| m.contains("READY=1")), "{seen:?}");
     assert!(

@@ -26,33 +26,34 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             args.time_scale
         ));
     }
-    let port = std::net::UdpSocket::bind("127.0.0.1:0")
-        .and_then(|s| s.local_addr())
-        .context("no free UDP port")?
-        .port();
     let mut cfg = Config::default();
     cfg.vehicle.profile = args.profile;
-    cfg.mavlink.links = vec![format!("udpin:127.0.0.1:{port}")];
+    // The daemon binds a port the OS picks and the SITL is pointed at the bound address, so no
+    // other process can take the port between choosing it and using it.
+    cfg.mavlink.links = vec!["udpin:127.0.0.1:0".to_string()];
     cfg.mission.goal = Some([args.to.x, args.to.y, args.to.z]);
     cfg.mission.auto_engage = true;
     cfg.control.time_scale = args.time_scale;
     cfg.validate().map_err(|e| anyhow!(e))?;
     let profile = cfg.vehicle.resolve();
-    let sitl_cfg = skylane_sitl::SitlConfig {
-        world: Some(world.clone()),
-        time_scale: args.time_scale,
-        ..skylane_sitl::SitlConfig::new(
-            vec![format!("udpout:127.0.0.1:{port}")],
-            vec![args.from],
-            profile,
-        )
-    };
     let rt = crate::daemon::runtime().context("tokio runtime")?;
     rt.block_on(async move {
         let cancel = CancellationToken::new();
         let daemon = Daemon::start(cfg, world.clone(), cancel.clone(), true)
             .await
             .map_err(|e| anyhow!(e))?;
+        let daemon_addr = daemon.shared.links[0]
+            .local_addr()
+            .context("the daemon's link has no local address")?;
+        let sitl_cfg = skylane_sitl::SitlConfig {
+            world: Some(world.clone()),
+            time_scale: args.time_scale,
+            ..skylane_sitl::SitlConfig::new(
+                vec![format!("udpout:{daemon_addr}")],
+                vec![args.from],
+                profile,
+            )
+        };
         let stop = Arc::new(AtomicBool::new(false));
         let sitl_stop = stop.clone();
         let sitl = std::thread::spawn(move || skylane_sitl::run(sitl_cfg, sitl_stop));
