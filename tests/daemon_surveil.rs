@@ -21,10 +21,6 @@ fn socket() -> UdpSocket {
     s
 }
 
-fn port() -> u16 {
-    socket().local_addr().unwrap().port()
-}
-
 fn send(s: &UdpSocket, to: u16, sysid: u8, component: u8, msg: &MavMessage) {
     let h = MavHeader {
         system_id: u32::from(sysid),
@@ -124,82 +120,123 @@ fn acks(msgs: &[(MavHeader, MavMessage)]) -> Vec<MavResult> {
         .collect()
 }
 
+/// What each socket has heard so far.
+#[derive(Default)]
+struct Heard {
+    a: Vec<(MavHeader, MavMessage)>,
+    b: Vec<(MavHeader, MavMessage)>,
+    gcs: Vec<(MavHeader, MavMessage)>,
+    impostor: Vec<(MavHeader, MavMessage)>,
+}
+
+/// The two vehicles, the impostor and the GCS, each on its own socket, and the daemon's ports.
+struct Sky {
+    a: UdpSocket,
+    b: UdpSocket,
+    impostor: UdpSocket,
+    gcs: UdpSocket,
+    vehicle_port: u16,
+    gcs_port: u16,
+}
+
+/// How long a test waits for an event before it gives up; far above what it takes on a loaded
+/// machine, and only ever reached when the test fails.
+const CAP: Duration = Duration::from_secs(20);
+
+impl Sky {
+    /// Sends telemetry from every vehicle and collects what each socket hears, until `done`
+    /// holds or [`CAP`] has passed. It returns either way: the assertions after it say what is
+    /// missing, and a note on stderr says that the wait ran out.
+    fn fly_until(&self, heard: &mut Heard, what: &str, done: impl Fn(&Heard) -> bool) {
+        let until = Instant::now() + CAP;
+        while !done(heard) {
+            if Instant::now() >= until {
+                eprintln!("gave up waiting for {what} after {} s", CAP.as_secs());
+                return;
+            }
+            telemetry(&self.a, self.vehicle_port, 11, -800.0, -300.0);
+            telemetry(&self.b, self.vehicle_port, 12, -800.0, 300.0);
+            telemetry(&self.impostor, self.vehicle_port, 13, -800.0, 0.0);
+            drain(&self.a, &mut heard.a);
+            drain(&self.b, &mut heard.b);
+            drain(&self.gcs, &mut heard.gcs);
+            drain(&self.impostor, &mut heard.impostor);
+        }
+    }
+}
+
 #[test]
 fn each_vehicle_gets_its_own_setpoints_once_there_is_a_target() {
-    let (daemon_port, gcs_port) = (port(), port());
     let mut cfg = Config::default();
     cfg.mission.kind = MissionKind::Surveil;
+    // Both links bind ports the OS picks; the fake peers are told the real ones after the
+    // daemon has bound them, so no other process can take a port in between.
     cfg.mavlink.links = vec![
-        format!("udpin:127.0.0.1:{daemon_port}"),
-        format!("udpin:127.0.0.1:{gcs_port}"),
+        "udpin:127.0.0.1:0".to_string(),
+        "udpin:127.0.0.1:0".to_string(),
     ];
     cfg.surveil.fleet = vec![11, 12];
     cfg.control.time_scale = 2.0;
-    let (a, b, gcs, impostor) = (socket(), socket(), socket(), socket());
     let rt = skylane::daemon::runtime().unwrap();
     rt.block_on(async {
         let cancel = CancellationToken::new();
         let daemon = Daemon::start(cfg, World::from_boxes(0.0, []), cancel.clone(), false)
             .await
             .unwrap();
-        let (mut at_a, mut at_b, mut at_gcs, mut at_impostor) = (vec![], vec![], vec![], vec![]);
+        let port_of = |i: usize| daemon.shared.links[i].local_addr().unwrap().port();
+        let sky = Sky {
+            a: socket(),
+            b: socket(),
+            impostor: socket(),
+            gcs: socket(),
+            vehicle_port: port_of(0),
+            gcs_port: port_of(1),
+        };
+        let mut heard = Heard::default();
         // Phase 1, no target: telemetry flows, nothing is commanded, the GCS is told why.
         send(
-            &gcs,
-            gcs_port,
+            &sky.gcs,
+            sky.gcs_port,
             255,
             190,
             &MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()),
         );
-        let fly = |seconds: f64,
-                   at_a: &mut Vec<_>,
-                   at_b: &mut Vec<_>,
-                   at_gcs: &mut Vec<_>,
-                   at_impostor: &mut Vec<_>| {
-            let until = Instant::now() + Duration::from_secs_f64(seconds);
-            while Instant::now() < until {
-                telemetry(&a, daemon_port, 11, -800.0, -300.0);
-                telemetry(&b, daemon_port, 12, -800.0, 300.0);
-                telemetry(&impostor, daemon_port, 13, -800.0, 0.0);
-                drain(&a, at_a);
-                drain(&b, at_b);
-                drain(&gcs, at_gcs);
-                drain(&impostor, at_impostor);
-            }
-        };
-        fly(0.6, &mut at_a, &mut at_b, &mut at_gcs, &mut at_impostor);
-        assert!(setpoints(&at_a).is_empty() && setpoints(&at_b).is_empty());
-        assert!(
-            texts(&at_gcs)
+        let told = |h: &Heard| {
+            texts(&h.gcs)
                 .iter()
-                .any(|t| t.contains("no surveil target")),
-            "{:?}",
-            texts(&at_gcs)
-        );
+                .any(|t| t.contains("no surveil target"))
+        };
+        sky.fly_until(&mut heard, "the \"no surveil target\" text", told);
+        assert!(setpoints(&heard.a).is_empty() && setpoints(&heard.b).is_empty());
+        assert!(told(&heard), "{:?}", texts(&heard.gcs));
         // A global-frame target is refused, a local one accepted.
         send(
-            &gcs,
-            gcs_port,
+            &sky.gcs,
+            sky.gcs_port,
             255,
             190,
             &roi(MavFrame::MAV_FRAME_GLOBAL, 1, 1),
         );
         send(
-            &gcs,
-            gcs_port,
+            &sky.gcs,
+            sky.gcs_port,
             255,
             190,
             &roi(MavFrame::MAV_FRAME_LOCAL_NED, 0, 0),
         );
-        fly(1.0, &mut at_a, &mut at_b, &mut at_gcs, &mut at_impostor);
+        sky.fly_until(
+            &mut heard,
+            "both ACKs and more than 20 setpoints for each vehicle",
+            |h| acks(&h.gcs).len() >= 2 && setpoints(&h.a).len() > 20 && setpoints(&h.b).len() > 20,
+        );
         assert_eq!(
-            acks(&at_gcs),
+            acks(&heard.gcs),
             vec![
                 MavResult::MAV_RESULT_UNSUPPORTED,
                 MavResult::MAV_RESULT_ACCEPTED
             ]
         );
-        for (sysid, got) in [(11u8, &at_a), (12, &at_b)] {
+        for (sysid, got) in [(11u8, &heard.a), (12, &heard.b)] {
             let sp = setpoints(got);
             assert!(sp.len() > 20, "vehicle {sysid}: {} setpoints", sp.len());
             for d in &sp {
@@ -211,7 +248,7 @@ fn each_vehicle_gets_its_own_setpoints_once_there_is_a_target() {
                 assert!(d.afx.abs() <= 1.5 + 1e-4 && d.afy.abs() <= 5.67 && d.afz == 0.0);
             }
         }
-        assert!(setpoints(&at_impostor).is_empty());
+        assert!(setpoints(&heard.impostor).is_empty());
         let counters = {
             cancel.cancel();
             daemon.join().await
