@@ -5,6 +5,7 @@
 
 use crate::config::MAX_FLEET;
 use crate::control::Observation;
+use crate::daemon::router::Report;
 use crate::vehicle::State;
 
 /// The newest telemetry of one vehicle.
@@ -37,6 +38,25 @@ impl Telemetry {
             heading: self.yaw,
             armed: self.armed,
             custom_mode: self.custom_mode,
+        }
+    }
+
+    /// Stores a checked report received at simulated time `now`.
+    pub fn apply(&mut self, report: &Report, now: f64) {
+        match *report {
+            Report::Position(state) => {
+                self.state = state;
+                self.at = Some(now);
+            }
+            Report::Attitude { roll, yaw } => {
+                self.roll = roll;
+                self.yaw = yaw;
+                self.attitude_at = Some(now);
+            }
+            Report::Heartbeat { armed, custom_mode } => {
+                self.armed = armed;
+                self.custom_mode = custom_mode;
+            }
         }
     }
 

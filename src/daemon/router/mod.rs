@@ -1,45 +1,33 @@
-//! Link receive: datagrams to messages, telemetry from the configured autopilot into the
-//! `watch`, goals from a GCS (COMMAND_INT/LONG `MAV_CMD_NAV_WAYPOINT` in the local frame)
-//! checked and answered. A surveil mission instead takes telemetry from every fleet system id
-//! (LOCAL_POSITION_NED, ATTITUDE, HEARTBEAT) into the fleet's `watch`, and targets from
-//! `MAV_CMD_DO_SET_ROI_LOCATION` / `MAV_CMD_DO_SET_ROI_NONE`. Everything else, and everything
-//! from other systems, is dropped and counted. Nothing here trusts a number it has not checked.
-//! Before any of that, with `mavlink.signing` on, a frame must carry a valid, fresh signature
-//! (unsigned telemetry by policy); and goals, targets and mode/arm commands to us are taken
-//! only from `mavlink.gcs_systems` (others: DENIED and a STATUSTEXT).
+//! Link receive: datagrams to messages, each routed by the pure [`route::route`] and its
+//! [`Effects`] carried out here (the only I/O: watches, addresses, the send queue, counters,
+//! the signing streams). Telemetry from the configured autopilot (goto) or from every fleet
+//! system id (surveil) goes into its `watch`; goals (`MAV_CMD_NAV_WAYPOINT`, local frame) and
+//! targets (`MAV_CMD_DO_SET_ROI_LOCATION` / `_NONE`) from a GCS are checked and answered.
+//! Everything else, and everything from other systems, is dropped and counted. With
+//! `mavlink.signing` a frame must carry a valid, fresh signature (unsigned telemetry by
+//! policy); goals, targets and mode/arm commands to us are taken only from
+//! `mavlink.gcs_systems` (others: DENIED and a STATUSTEXT).
 
+use std::net::SocketAddr;
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 
-use mavlink::dialects::common::{
-    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult,
-};
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
-use super::signing::Auth;
 use super::surveil::{FleetTelemetry, TargetFix};
 use super::tasks::save_signing_streams;
-use super::{Outgoing, Shared, Telemetry, link};
-use crate::config::MissionKind;
+use super::{Dest, Outgoing, Shared, Telemetry, link, messages, signing};
 use crate::geometry::Vec3;
-use crate::vehicle::State;
 use crate::world::World;
 
 mod admission;
 mod commands;
+mod route;
 mod surveil;
 
-use admission::{admitted, check_signature, for_us, is_telemetry, refused_commander};
-use commands::{answer_goal, is_roi, refuse};
-use surveil::surveil_message;
-
-/// Largest plausible position magnitude (m) and speed (m/s) in telemetry.
-const MAX_POS: f64 = 1.0e6;
-const MAX_SPEED: f64 = 300.0;
-
-/// Largest plausible bank or pitch in ATTITUDE, radians.
-const MAX_ROLL: f64 = std::f64::consts::FRAC_PI_2;
+pub use admission::is_telemetry;
+pub use route::{Context, Count, Effects, Reply, Report, Slot, route};
 
 /// The channels a receive task feeds.
 pub struct Channels {
@@ -59,15 +47,6 @@ pub struct Channels {
 
 /// Receives on link `index` until cancelled.
 pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: CancellationToken) {
-    let Channels {
-        tel,
-        goal,
-        world,
-        fleet,
-        target,
-        out,
-    } = ch;
-    let surveil = shared.config.mission.kind == MissionKind::Surveil;
     let mut buf = vec![0u8; 65536];
     let mut msgs = Vec::new();
     loop {
@@ -84,7 +63,10 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
             &buf[..n],
             |f| {
                 shared.log_frame(f);
-                check_signature(&shared, f)
+                match &shared.verifier {
+                    Some(v) => v.verify(f, signing::now()),
+                    None => signing::Auth::Unsigned,
+                }
             },
             &mut msgs,
         );
@@ -93,113 +75,85 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
             .bad_frames
             .fetch_add(d.mavlink1 + d.bad, Ordering::Relaxed);
         for (h, msg, auth) in msgs.drain(..) {
-            if !admitted(&shared, &msg, auth) {
-                continue;
-            }
-            if auth == Auth::Valid && !is_telemetry(&msg) {
-                // Before acting on it: after a restart this frame must be a replay. (To the
-                // page cache: an fsync here could stall this link's telemetry for seconds.)
-                save_signing_streams(&shared, false).await;
-            }
-            if let Some(c) = refused_commander(&shared, h.system_id, &msg) {
-                shared
-                    .counters
-                    .commands_refused
-                    .fetch_add(1, Ordering::Relaxed);
-                let why = format!("command from system {} refused", h.system_id);
-                tracing::warn!("{why} ({c:?}): not in mavlink.gcs_systems");
-                refuse(&out, (index, from), c, MavResult::MAV_RESULT_DENIED, &why).await;
-                continue;
-            }
-            let id = &shared.config.mavlink;
-            if surveil {
-                surveil_message(&shared, index, from, h, msg, &fleet, &target, &out).await;
-                continue;
-            }
-            let from_autopilot = h.system_id == u32::from(id.autopilot_system)
-                && h.component_id == id.autopilot_component;
-            match msg {
-                MavMessage::LOCAL_POSITION_NED(p) if from_autopilot => {
-                    let Some(state) = checked_state(&p) else {
-                        shared
-                            .counters
-                            .bad_telemetry
-                            .fetch_add(1, Ordering::Relaxed);
-                        continue;
-                    };
-                    if let Ok(mut a) = shared.autopilot.lock() {
-                        *a = Some((index, from));
-                    }
-                    shared.notify.ready();
-                    tel.send_modify(|t| {
-                        t.state = state;
-                        t.at = Some(shared.now());
-                    });
-                }
-                MavMessage::HEARTBEAT(hb) if from_autopilot => {
-                    tel.send_modify(|t| {
-                        t.armed = hb
-                            .base_mode
-                            .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
-                        t.custom_mode = hb.custom_mode;
-                    });
-                }
-                MavMessage::COMMAND_INT(c)
-                    if c.command == MavCmd::MAV_CMD_NAV_WAYPOINT
-                        && for_us(&shared, c.target_system, c.target_component) =>
-                {
-                    let local = c.frame == MavFrame::MAV_FRAME_LOCAL_NED;
-                    let p = Vec3::new(
-                        f64::from(c.x) * 1e-4,
-                        f64::from(c.y) * 1e-4,
-                        -f64::from(c.z),
-                    );
-                    answer_goal(&shared, local, p, &goal, &world, &out, (index, from)).await;
-                }
-                MavMessage::COMMAND_LONG(c)
-                    if c.command == MavCmd::MAV_CMD_NAV_WAYPOINT
-                        && for_us(&shared, c.target_system, c.target_component) =>
-                {
-                    // COMMAND_LONG has no frame: params 5-7 are taken as local NED metres.
-                    let p = Vec3::new(
-                        f64::from(c.param5),
-                        f64::from(c.param6),
-                        -f64::from(c.param7),
-                    );
-                    answer_goal(&shared, true, p, &goal, &world, &out, (index, from)).await;
-                }
-                MavMessage::COMMAND_INT(COMMAND_INT_DATA {
-                    command,
-                    target_system,
-                    target_component,
-                    ..
-                })
-                | MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-                    command,
-                    target_system,
-                    target_component,
-                    ..
-                }) if is_roi(command) && for_us(&shared, target_system, target_component) => {
-                    let why = "surveil targets need mission.kind surveil";
-                    let unsupported = MavResult::MAV_RESULT_UNSUPPORTED;
-                    refuse(&out, (index, from), command, unsupported, why).await;
-                }
-                _ if from_autopilot => {}
-                MavMessage::LOCAL_POSITION_NED(_) | MavMessage::HEARTBEAT(_) => {
-                    shared.counters.foreign.fetch_add(1, Ordering::Relaxed);
-                }
-                _ => {}
-            }
+            let fx = {
+                let world = ch.world.borrow().clone();
+                let fleet = *ch.fleet.borrow();
+                let ctx = Context {
+                    config: &shared.config,
+                    world: &world,
+                    fleet: &fleet,
+                    now: shared.now(),
+                };
+                route(&ctx, &h, &msg, auth)
+            };
+            apply(&shared, &ch, (index, from), fx).await;
         }
     }
 }
 
-/// LOCAL_POSITION_NED as a z-up state, if every number is finite and plausible.
-fn checked_state(p: &mavlink::dialects::common::LOCAL_POSITION_NED_DATA) -> Option<State> {
-    let state = State {
-        pos: Vec3::new(f64::from(p.x), f64::from(p.y), -f64::from(p.z)),
-        vel: Vec3::new(f64::from(p.vx), f64::from(p.vy), -f64::from(p.vz)),
-    };
-    (state.is_finite() && state.pos.norm() <= MAX_POS && state.vel.norm() <= MAX_SPEED)
-        .then_some(state)
+/// Carries out what the router decided.
+async fn apply(shared: &Arc<Shared>, ch: &Channels, sender: (usize, SocketAddr), fx: Effects) {
+    if fx.save_streams {
+        // To the page cache: an fsync here could stall this link's telemetry for seconds.
+        save_signing_streams(shared, false).await;
+    }
+    if let Some(c) = fx.count {
+        counter(shared, c).fetch_add(1, Ordering::Relaxed);
+    }
+    if let Some(w) = &fx.warn {
+        tracing::warn!("{w}");
+    }
+    if let Some((slot, report)) = fx.report {
+        let now = shared.now();
+        if matches!(report, Report::Position(_)) {
+            let heard = match slot {
+                Slot::Autopilot => shared.autopilot.lock().ok().map(|mut a| *a = Some(sender)),
+                Slot::Vehicle(i) => shared
+                    .vehicles
+                    .lock()
+                    .ok()
+                    .and_then(|mut v| v.get_mut(i).map(|a| *a = Some(sender))),
+            };
+            if heard.is_some() {
+                shared.notify.ready();
+            }
+        }
+        match slot {
+            Slot::Autopilot => ch.tel.send_modify(|t| t.apply(&report, now)),
+            Slot::Vehicle(i) => ch.fleet.send_modify(|f| {
+                if let Some(v) = f.get_mut(i) {
+                    v.apply(&report, now);
+                }
+            }),
+        }
+    }
+    if let Some(g) = fx.goal {
+        shared.goal_reached.store(false, Ordering::Relaxed);
+        ch.goal.send_replace(Some(g));
+    }
+    if let Some(t) = fx.target {
+        ch.target.send_replace(t);
+    }
+    for r in fx.replies {
+        let (dest, msg) = match r {
+            Reply::Ack(cmd, result) => (Dest::Peer(sender.0, sender.1), messages::ack(cmd, result)),
+            Reply::Text(sev, text) => (Dest::All, messages::statustext(sev, &text)),
+        };
+        let _ = ch.out.send(Outgoing { dest, msg }).await;
+    }
+}
+
+/// The counter a [`Count`] goes to.
+fn counter(shared: &Shared, c: Count) -> &std::sync::atomic::AtomicU64 {
+    let k = &shared.counters;
+    match c {
+        Count::Foreign => &k.foreign,
+        Count::BadTelemetry => &k.bad_telemetry,
+        Count::UnsignedRefused => &k.unsigned_refused,
+        Count::BadSignatures => &k.bad_signatures,
+        Count::Replayed => &k.replayed,
+        Count::CommandsRefused => &k.commands_refused,
+        Count::GoalsAccepted => &k.goals_accepted,
+        Count::GoalsDenied => &k.goals_denied,
+    }
 }

@@ -1,0 +1,280 @@
+//! The routing decision for one received message, pure: a function of the message, its
+//! header and signature verdict, the time and the daemon's state (config, world, fleet), and
+//! its result is a list of [`Effects`] (telemetry to store, a new goal or target, ACKs and
+//! STATUSTEXTs, a counter), which the receive task carries out. Every command path is tested
+//! here without sockets.
+
+use mavlink::MavHeader;
+use mavlink::dialects::common::{
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, LOCAL_POSITION_NED_DATA, MavCmd, MavFrame, MavMessage,
+    MavModeFlag, MavResult, MavSeverity,
+};
+
+use super::admission::{admit, for_us, is_telemetry, refused_commander};
+use super::commands::{goal_verdict, is_roi};
+use super::surveil::surveil_message;
+use crate::config::{Config, MissionKind};
+use crate::daemon::signing::Auth;
+use crate::daemon::surveil::FleetTelemetry;
+use crate::daemon::surveil::TargetFix;
+use crate::geometry::Vec3;
+use crate::vehicle::State;
+use crate::world::World;
+
+/// Largest plausible position magnitude (m) and speed (m/s) in telemetry.
+const MAX_POS: f64 = 1.0e6;
+const MAX_SPEED: f64 = 300.0;
+
+/// Largest plausible bank or pitch in ATTITUDE, radians.
+pub(super) const MAX_ROLL: f64 = std::f64::consts::FRAC_PI_2;
+
+/// A counter the router bumps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Count {
+    /// Telemetry from a system that is not ours.
+    Foreign,
+    /// A position or attitude with a non-finite or absurd number.
+    BadTelemetry,
+    /// Signing on: an unsigned frame that must be signed.
+    UnsignedRefused,
+    /// Signing on: a wrong signature.
+    BadSignatures,
+    /// Signing on: an old or repeated timestamp.
+    Replayed,
+    /// A command from a system not in `mavlink.gcs_systems`.
+    CommandsRefused,
+    /// A goal or target accepted.
+    GoalsAccepted,
+    /// A goal or target refused.
+    GoalsDenied,
+}
+
+/// Whose telemetry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Slot {
+    /// The goto mission's autopilot.
+    Autopilot,
+    /// Fleet vehicle `i` (surveil; `surveil.fleet` order).
+    Vehicle(usize),
+}
+
+/// A checked piece of telemetry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Report {
+    /// LOCAL_POSITION_NED as a z-up state.
+    Position(State),
+    /// ATTITUDE roll and yaw, radians.
+    Attitude {
+        /// Bank.
+        roll: f64,
+        /// Heading.
+        yaw: f64,
+    },
+    /// HEARTBEAT's armed flag and custom mode.
+    Heartbeat {
+        /// Armed.
+        armed: bool,
+        /// Custom mode.
+        custom_mode: u32,
+    },
+}
+
+/// A message to send back.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Reply {
+    /// COMMAND_ACK to the sender.
+    Ack(MavCmd, MavResult),
+    /// STATUSTEXT to every peer.
+    Text(MavSeverity, String),
+}
+
+/// What to do about one message.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Effects {
+    /// A counter to bump.
+    pub count: Option<Count>,
+    /// Telemetry to store (a position also tells where that vehicle is heard).
+    pub report: Option<(Slot, Report)>,
+    /// A new goal (goto).
+    pub goal: Option<Vec3>,
+    /// A new target, or `Some(None)` to clear it (surveil).
+    pub target: Option<Option<TargetFix>>,
+    /// Replies, in order.
+    pub replies: Vec<Reply>,
+    /// Save the signing streams before acting (a signed command).
+    pub save_streams: bool,
+    /// A warning for the log.
+    pub warn: Option<String>,
+}
+
+impl Effects {
+    fn counted(count: Count) -> Self {
+        Effects {
+            count: Some(count),
+            ..Effects::default()
+        }
+    }
+
+    /// A refusal: `result` to the sender and `why` as a warning STATUSTEXT.
+    pub(super) fn refusal(count: Option<Count>, cmd: MavCmd, result: MavResult, why: &str) -> Self {
+        Effects {
+            count,
+            replies: vec![
+                Reply::Ack(cmd, result),
+                Reply::Text(MavSeverity::MAV_SEVERITY_WARNING, why.into()),
+            ],
+            ..Effects::default()
+        }
+    }
+}
+
+/// What the router knows besides the message.
+#[derive(Debug, Clone, Copy)]
+pub struct Context<'a> {
+    /// The config.
+    pub config: &'a Config,
+    /// The world, to check goals.
+    pub world: &'a World,
+    /// The fleet's slots (surveil).
+    pub fleet: &'a FleetTelemetry,
+    /// Simulated time on the daemon's clock.
+    pub now: f64,
+}
+
+/// The decision on one message.
+pub fn route(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage, auth: Auth) -> Effects {
+    let cfg = ctx.config;
+    if let Err(count) = admit(cfg.mavlink.signing.as_ref(), msg, auth) {
+        return Effects::counted(count);
+    }
+    // Before acting on it: after a restart this frame must be a replay.
+    let save_streams = auth == Auth::Valid && !is_telemetry(msg);
+    let mut fx = if let Some(c) = refused_commander(&cfg.mavlink, h.system_id, msg) {
+        let why = format!("command from system {} refused", h.system_id);
+        let mut fx = Effects::refusal(
+            Some(Count::CommandsRefused),
+            c,
+            MavResult::MAV_RESULT_DENIED,
+            &why,
+        );
+        fx.warn = Some(format!("{why} ({c:?}): not in mavlink.gcs_systems"));
+        fx
+    } else if cfg.mission.kind == MissionKind::Surveil {
+        surveil_message(ctx, h, msg)
+    } else {
+        goto_message(ctx, h, msg)
+    };
+    fx.save_streams = save_streams;
+    fx
+}
+
+/// A goto mission's message.
+fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
+    let id = &ctx.config.mavlink;
+    let from_autopilot =
+        h.system_id == u32::from(id.autopilot_system) && h.component_id == id.autopilot_component;
+    match msg {
+        MavMessage::LOCAL_POSITION_NED(p) if from_autopilot => position(Slot::Autopilot, p),
+        MavMessage::HEARTBEAT(hb) if from_autopilot => Effects {
+            report: Some((Slot::Autopilot, heartbeat(hb))),
+            ..Effects::default()
+        },
+        MavMessage::COMMAND_INT(c)
+            if c.command == MavCmd::MAV_CMD_NAV_WAYPOINT
+                && for_us(id, c.target_system, c.target_component) =>
+        {
+            let local = c.frame == MavFrame::MAV_FRAME_LOCAL_NED;
+            let p = Vec3::new(
+                f64::from(c.x) * 1e-4,
+                f64::from(c.y) * 1e-4,
+                -f64::from(c.z),
+            );
+            answer_goal(ctx.world, local, p)
+        }
+        MavMessage::COMMAND_LONG(c)
+            if c.command == MavCmd::MAV_CMD_NAV_WAYPOINT
+                && for_us(id, c.target_system, c.target_component) =>
+        {
+            // COMMAND_LONG has no frame: params 5-7 are taken as local NED metres.
+            let p = Vec3::new(
+                f64::from(c.param5),
+                f64::from(c.param6),
+                -f64::from(c.param7),
+            );
+            answer_goal(ctx.world, true, p)
+        }
+        MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+            command,
+            target_system,
+            target_component,
+            ..
+        })
+        | MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            command,
+            target_system,
+            target_component,
+            ..
+        }) if is_roi(*command) && for_us(id, *target_system, *target_component) => {
+            let why = "surveil targets need mission.kind surveil";
+            Effects::refusal(None, *command, MavResult::MAV_RESULT_UNSUPPORTED, why)
+        }
+        _ if from_autopilot => Effects::default(),
+        MavMessage::LOCAL_POSITION_NED(_) | MavMessage::HEARTBEAT(_) => {
+            Effects::counted(Count::Foreign)
+        }
+        _ => Effects::default(),
+    }
+}
+
+/// A goal checked and answered: ACCEPTED (and a new goal) or DENIED with the reason.
+fn answer_goal(world: &World, local: bool, p: Vec3) -> Effects {
+    match goal_verdict(local, p, world) {
+        Ok(g) => Effects {
+            count: Some(Count::GoalsAccepted),
+            goal: Some(g),
+            replies: vec![
+                Reply::Ack(MavCmd::MAV_CMD_NAV_WAYPOINT, MavResult::MAV_RESULT_ACCEPTED),
+                Reply::Text(
+                    MavSeverity::MAV_SEVERITY_INFO,
+                    format!("New goal {:.0},{:.0},{:.0}", g.x, g.y, g.z),
+                ),
+            ],
+            ..Effects::default()
+        },
+        Err(why) => Effects::refusal(
+            Some(Count::GoalsDenied),
+            MavCmd::MAV_CMD_NAV_WAYPOINT,
+            MavResult::MAV_RESULT_DENIED,
+            &why,
+        ),
+    }
+}
+
+/// A position for `slot`, if every number is finite and plausible.
+pub(super) fn position(slot: Slot, p: &LOCAL_POSITION_NED_DATA) -> Effects {
+    let state = State {
+        pos: Vec3::new(f64::from(p.x), f64::from(p.y), -f64::from(p.z)),
+        vel: Vec3::new(f64::from(p.vx), f64::from(p.vy), -f64::from(p.vz)),
+    };
+    if state.is_finite() && state.pos.norm() <= MAX_POS && state.vel.norm() <= MAX_SPEED {
+        Effects {
+            report: Some((slot, Report::Position(state))),
+            ..Effects::default()
+        }
+    } else {
+        Effects::counted(Count::BadTelemetry)
+    }
+}
+
+/// HEARTBEAT's armed flag and custom mode.
+pub(super) fn heartbeat(hb: &mavlink::dialects::common::HEARTBEAT_DATA) -> Report {
+    Report::Heartbeat {
+        armed: hb
+            .base_mode
+            .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+        custom_mode: hb.custom_mode,
+    }
+}
+
+#[cfg(test)]
+mod tests;
