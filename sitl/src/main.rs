@@ -5,6 +5,7 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, bail};
+use clap::builder::{EnumValueParser, TypedValueParser};
 use clap::{Parser, ValueEnum};
 use skylane_model::fixed_wing::FwLimits;
 use skylane_model::geometry::Vec3;
@@ -25,6 +26,31 @@ enum ModelKind {
     DoubleIntegrator,
     /// The surveillance fixed-wing at constant altitude, armed and loitering from the start.
     FixedWing,
+}
+
+/// The `--profile` values: the command-line face of [`ProfileKind`] (the model crate does not
+/// depend on clap). The names are [`ProfileKind::name`]'s, pinned by a test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ProfileArg {
+    /// Hovers: may stop, holds at the goal.
+    Multicopter,
+    /// Must keep flying: minimum speed, loiters at the goal.
+    FixedWing,
+}
+
+impl From<ProfileArg> for ProfileKind {
+    fn from(p: ProfileArg) -> Self {
+        match p {
+            ProfileArg::Multicopter => ProfileKind::Multicopter,
+            ProfileArg::FixedWing => ProfileKind::FixedWing,
+        }
+    }
+}
+
+/// The `--profile` parser: a [`ProfileArg`] (so `--help` lists the values) turned into the
+/// model's [`ProfileKind`].
+fn profile_parser() -> impl TypedValueParser<Value = ProfileKind> {
+    EnumValueParser::<ProfileArg>::new().map(ProfileKind::from)
 }
 
 /// A simulated vehicle (double integrator or fixed-wing) that speaks MAVLink 2 over UDP like
@@ -67,7 +93,7 @@ struct Args {
     starts: Vec<String>,
     /// Airframe limits of the double integrator [default: multicopter] (a fixed-wing has its
     /// own).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = profile_parser())]
     profile: Option<ProfileKind>,
     /// Vehicle model.
     #[arg(long, value_enum, default_value = "double-integrator")]
@@ -323,6 +349,19 @@ mod tests {
         assert_eq!(c.first_sysid, 1);
         assert!(parse(&["--heading", "90"]).is_err());
         assert!(parse(&["--model", "glider"]).is_err());
+    }
+
+    #[test]
+    fn profile_args_are_spelled_like_the_model() {
+        let names: Vec<String> = ProfileArg::value_variants()
+            .iter()
+            .filter_map(|p| p.to_possible_value().map(|v| v.get_name().to_owned()))
+            .collect();
+        let model: Vec<&str> = ProfileKind::ALL.iter().map(|k| k.name()).collect();
+        assert_eq!(names, model);
+        let c = parse(&["--profile", "fixed-wing"]).unwrap();
+        assert_eq!(c.profile, Profile::fixed_wing());
+        assert!(parse(&["--profile", "glider"]).is_err());
     }
 
     #[test]

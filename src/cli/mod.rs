@@ -17,10 +17,12 @@ pub use train::TrainArgs;
 
 use std::path::PathBuf;
 
+use clap::builder::{EnumValueParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 
 use crate::geometry::Vec3;
 use crate::planner::{Algorithm, VertexMode};
+use crate::vehicle::ProfileKind;
 
 /// Command-line interface of `skylane`.
 #[derive(Debug, Parser)]
@@ -80,8 +82,8 @@ pub struct ReportArgs {
     #[arg(long)]
     pub system: Option<u8>,
     /// Limits to draw (default: the sidecar's, else multicopter).
-    #[arg(long, value_enum)]
-    pub profile: Option<crate::vehicle::ProfileKind>,
+    #[arg(long, value_parser = profile_parser())]
+    pub profile: Option<ProfileKind>,
 }
 
 /// `skylane random-city` arguments.
@@ -149,8 +151,8 @@ pub struct RunArgs {
     #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
     pub goal: Option<Vec3>,
     /// Vehicle profile.
-    #[arg(long, value_enum)]
-    pub profile: Option<crate::vehicle::ProfileKind>,
+    #[arg(long, value_parser = profile_parser())]
+    pub profile: Option<ProfileKind>,
     /// Arm and switch to OFFBOARD by ourselves (SITL and tests).
     #[arg(long)]
     pub auto_engage: bool,
@@ -179,8 +181,8 @@ pub struct DemoArgs {
     #[arg(long, value_parser = parse_point, allow_hyphen_values = true, default_value = "1980,1980,60")]
     pub to: Vec3,
     /// Vehicle profile.
-    #[arg(long, value_enum, default_value = "multicopter")]
-    pub profile: crate::vehicle::ProfileKind,
+    #[arg(long, value_parser = profile_parser(), default_value = "multicopter")]
+    pub profile: ProfileKind,
     /// Simulated seconds per wall second.
     #[arg(long, default_value_t = 8.0)]
     pub time_scale: f64,
@@ -209,8 +211,8 @@ pub struct SimulateArgs {
     #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
     pub to: Vec3,
     /// Vehicle profile (overrides the config file's).
-    #[arg(long, value_enum)]
-    pub profile: Option<crate::vehicle::ProfileKind>,
+    #[arg(long, value_parser = profile_parser())]
+    pub profile: Option<ProfileKind>,
     /// Initial velocity VX,VY,VZ in m/s (default: rest, or cruise along the first leg for a
     /// fixed-wing).
     #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
@@ -265,6 +267,31 @@ pub enum VerticesArg {
     Sections,
     /// Corners and edge points.
     Corners,
+}
+
+/// `--profile` values: the command-line face of [`ProfileKind`] (the model crate does not
+/// depend on clap). The names are [`ProfileKind::name`]'s, pinned by a test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ProfileArg {
+    /// Hovers: may stop, holds at the goal.
+    Multicopter,
+    /// Must keep flying: minimum speed, loiters at the goal.
+    FixedWing,
+}
+
+impl From<ProfileArg> for ProfileKind {
+    fn from(p: ProfileArg) -> Self {
+        match p {
+            ProfileArg::Multicopter => ProfileKind::Multicopter,
+            ProfileArg::FixedWing => ProfileKind::FixedWing,
+        }
+    }
+}
+
+/// The `--profile` parser: a [`ProfileArg`] (so `--help` lists the values) turned into the
+/// model's [`ProfileKind`].
+pub fn profile_parser() -> impl TypedValueParser<Value = ProfileKind> {
+    EnumValueParser::<ProfileArg>::new().map(ProfileKind::from)
 }
 
 impl From<AlgorithmArg> for Algorithm {
@@ -358,6 +385,29 @@ mod tests {
         assert!(parse_point("1,2,nan").unwrap_err().contains("finite"));
         assert!(parse_point("1,2,inf").is_err());
         assert!(parse_point("1,b,3").unwrap_err().contains("'b'"));
+    }
+
+    #[test]
+    fn profile_args_are_spelled_like_the_model() {
+        use clap::ValueEnum;
+        let names: Vec<String> = ProfileArg::value_variants()
+            .iter()
+            .filter_map(|p| p.to_possible_value().map(|v| v.get_name().to_owned()))
+            .collect();
+        let model: Vec<&str> = ProfileKind::ALL.iter().map(|k| k.name()).collect();
+        assert_eq!(names, model);
+        for p in ProfileArg::value_variants() {
+            assert_eq!(
+                ProfileKind::from(*p).name(),
+                p.to_possible_value().unwrap().get_name()
+            );
+        }
+        let cli = Cli::try_parse_from(["skylane", "demo", "--profile", "fixed-wing"]).unwrap();
+        let Command::Demo(d) = cli.command else {
+            panic!("not demo")
+        };
+        assert_eq!(d.profile, ProfileKind::FixedWing);
+        assert!(Cli::try_parse_from(["skylane", "demo", "--profile", "glider"]).is_err());
     }
 
     #[test]

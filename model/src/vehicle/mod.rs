@@ -49,13 +49,28 @@ pub struct Sample {
 }
 
 /// Which kind of airframe: decides the behaviour at the goal and the minimum speed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+/// The spelling in config files and on the command line is [`ProfileKind::name`]; the
+/// command-line adapters live in the CLI crates, so this crate does not depend on clap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ProfileKind {
     /// Hovers: may stop, holds at the goal.
     Multicopter,
     /// Must keep flying: minimum speed, loiters at the goal.
     FixedWing,
+}
+
+impl ProfileKind {
+    /// Every kind, in the order the CLI lists them.
+    pub const ALL: [ProfileKind; 2] = [ProfileKind::Multicopter, ProfileKind::FixedWing];
+
+    /// The kebab-case name used in config files and on the command line.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ProfileKind::Multicopter => "multicopter",
+            ProfileKind::FixedWing => "fixed-wing",
+        }
+    }
 }
 
 /// Speed and acceleration limits of an airframe (SI units).
@@ -189,5 +204,15 @@ mod tests {
         p = Profile::multicopter();
         p.a_max = f64::NAN;
         assert!(p.validate().unwrap_err().contains("vehicle.a_max"));
+    }
+
+    #[test]
+    fn profile_kind_names_are_the_config_spelling() {
+        for kind in ProfileKind::ALL {
+            let yaml = serde_yaml::to_string(&kind).unwrap();
+            assert_eq!(yaml.trim(), kind.name());
+            let back: ProfileKind = serde_yaml::from_str(kind.name()).unwrap();
+            assert_eq!(back, kind);
+        }
     }
 }
