@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 use clap::builder::{EnumValueParser, TypedValueParser};
 use clap::{Parser, ValueEnum};
 use skylane_model::fixed_wing::FwLimits;
@@ -89,8 +89,8 @@ struct Args {
     sysid: u8,
     /// Start X,Y,Z (z up), repeatable per vehicle; with one start and N vehicles they are
     /// spaced 20 m apart eastwards.
-    #[arg(long = "start", allow_hyphen_values = true)]
-    starts: Vec<String>,
+    #[arg(long = "start", value_parser = parse_point, allow_hyphen_values = true)]
+    starts: Vec<Vec3>,
     /// Airframe limits of the double integrator [default: multicopter] (a fixed-wing has its
     /// own).
     #[arg(long, value_parser = profile_parser())]
@@ -129,24 +129,24 @@ struct Args {
     #[arg(
         long,
         default_value = "47.397742,8.545594,488.0",
+        value_parser = parse_home,
         allow_hyphen_values = true
     )]
-    home: String,
+    home: [f64; 3],
     /// Stop after this many simulated seconds.
     #[arg(long)]
     duration: Option<f64>,
 }
 
-fn triple(s: &str, what: &str) -> anyhow::Result<[f64; 3]> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| p.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .with_context(|| format!("{what} '{s}' is not three numbers"))?;
-    match v.as_slice() {
-        [a, b, c] if v.iter().all(|x| x.is_finite()) => Ok([*a, *b, *c]),
-        _ => bail!("{what} '{s}' is not three finite numbers X,Y,Z"),
-    }
+/// Parses `--start X,Y,Z`.
+fn parse_point(s: &str) -> Result<Vec3, String> {
+    let [x, y, z] = skylane_model::parse::numbers::<3>(s, "X,Y,Z")?;
+    Ok(Vec3::new(x, y, z))
+}
+
+/// Parses `--home LAT,LON,ALT`.
+fn parse_home(s: &str) -> Result<[f64; 3], String> {
+    skylane_model::parse::numbers::<3>(s, "LAT,LON,ALT")
 }
 
 /// The model and the profile named by --model, --profile, --heading and --speed.
@@ -205,11 +205,7 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
         Some(p) => Some(World::load(p)?),
         None => None,
     };
-    let mut starts: Vec<Vec3> = a
-        .starts
-        .iter()
-        .map(|s| triple(s, "--start").map(|t| Vec3::new(t[0], t[1], t[2])))
-        .collect::<anyhow::Result<_>>()?;
+    let mut starts = a.starts;
     if starts.is_empty() {
         let z = if fixed_wing {
             FIXED_WING_DEFAULT_Z
@@ -252,7 +248,7 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
             );
         }
     }
-    let h = triple(&a.home, "--home")?;
+    let h = a.home;
     if !(-90.0..=90.0).contains(&h[0]) || !(-180.0..=180.0).contains(&h[1]) {
         bail!("--home {},{} is not a latitude/longitude", h[0], h[1]);
     }
@@ -362,6 +358,18 @@ mod tests {
         let c = parse(&["--profile", "fixed-wing"]).unwrap();
         assert_eq!(c.profile, Profile::fixed_wing());
         assert!(parse(&["--profile", "glider"]).is_err());
+    }
+
+    #[test]
+    fn start_and_home_are_comma_separated_numbers() {
+        let c = parse(&["--start", "-5, 2,10", "--home", "-33.9,151.2,3"]).unwrap();
+        assert_eq!(c.starts, vec![Vec3::new(-5.0, 2.0, 10.0)]);
+        assert_eq!((c.home.lat, c.home.lon, c.home.alt), (-33.9, 151.2, 3.0));
+        let err = |args: &[&str]| parse(args).unwrap_err().to_string();
+        assert!(err(&["--start", "1,2"]).contains("not X,Y,Z"));
+        assert!(err(&["--start", "1,2,nan"]).contains("finite"));
+        assert!(err(&["--home", "47,8"]).contains("not LAT,LON,ALT"));
+        assert!(err(&["--home", "47,x,0"]).contains("'x'"));
     }
 
     #[test]

@@ -314,22 +314,8 @@ impl From<VerticesArg> for VertexMode {
 
 /// Parses `X,Y,Z` (three finite numbers, metres).
 pub fn parse_point(s: &str) -> Result<Vec3, String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(format!(
-            "'{s}' is not X,Y,Z (three comma-separated numbers)"
-        ));
-    }
-    let mut v = [0.0; 3];
-    for (k, p) in parts.iter().enumerate() {
-        v[k] = p
-            .parse::<f64>()
-            .map_err(|_| format!("'{p}' in '{s}' is not a number"))?;
-        if !v[k].is_finite() {
-            return Err(format!("'{p}' in '{s}' is not a finite number"));
-        }
-    }
-    Ok(Vec3::new(v[0], v[1], v[2]))
+    let [x, y, z] = skylane_model::parse::numbers::<3>(s, "X,Y,Z")?;
+    Ok(Vec3::new(x, y, z))
 }
 
 /// Runs the parsed command.

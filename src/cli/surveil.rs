@@ -57,16 +57,13 @@ pub enum BaselineKind {
 }
 
 fn parse_pair(s: &str) -> Result<[f64; 2], String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| p.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| format!("'{s}' is not two numbers \"X,Y\""))?;
-    match v[..] {
-        [a, b] if a.is_finite() && b.is_finite() && a.abs() <= 1e6 && b.abs() <= 1e6 => Ok([a, b]),
-        _ => Err(format!(
+    let [a, b] = skylane_model::parse::numbers::<2>(s, "X,Y")?;
+    if a.abs() <= 1e6 && b.abs() <= 1e6 {
+        Ok([a, b])
+    } else {
+        Err(format!(
             "'{s}' must be two finite numbers \"X,Y\" within 1e6"
-        )),
+        ))
     }
 }
 
@@ -123,4 +120,18 @@ pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
         s.min_separation
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pairs_are_two_finite_numbers_within_1e6() {
+        assert_eq!(parse_pair(" 4.6, 0"), Ok([4.6, 0.0]));
+        assert!(parse_pair("1,2,3").unwrap_err().contains("not X,Y"));
+        assert!(parse_pair("1,x").unwrap_err().contains("'x'"));
+        assert!(parse_pair("1,inf").unwrap_err().contains("finite"));
+        assert!(parse_pair("2e6,0").unwrap_err().contains("within 1e6"));
+    }
 }
