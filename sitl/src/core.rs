@@ -13,10 +13,10 @@ use mavlink::dialects::common::{
 use skylane_model::geometry::Aabb;
 
 use crate::codec::{DecodeStats, decode, encode};
+use crate::config::{SitlConfig, VehicleModel};
 use crate::faults::Faults;
 use crate::link::Inbound;
 use crate::px4::{Reply, SetpointRefusal, command, setpoint};
-use crate::run::{SitlConfig, VehicleModel};
 use crate::telemetry::{self, Home};
 use crate::vehicle::{Event, SimVehicle};
 

@@ -5,6 +5,7 @@
 //! skylane.
 
 pub mod codec;
+pub mod config;
 pub mod core;
 pub mod faults;
 pub mod fixed_wing;
@@ -15,4 +16,5 @@ pub mod run;
 pub mod telemetry;
 pub mod vehicle;
 
-pub use run::{SitlConfig, VehicleModel, run};
+pub use config::{SitlConfig, SitlConfigError, VehicleModel};
+pub use run::run;

@@ -7,7 +7,6 @@ use std::sync::atomic::AtomicBool;
 use anyhow::bail;
 use clap::builder::{EnumValueParser, TypedValueParser};
 use clap::{Parser, ValueEnum};
-use skylane_model::fixed_wing::FwLimits;
 use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::{Profile, ProfileKind};
 use skylane_model::world::World;
@@ -149,7 +148,8 @@ fn parse_home(s: &str) -> Result<[f64; 3], String> {
     skylane_model::parse::numbers::<3>(s, "LAT,LON,ALT")
 }
 
-/// The model and the profile named by --model, --profile, --heading and --speed.
+/// The model and the profile named by --model, --profile, --heading and --speed (the
+/// combinations the options allow; the values are [`SitlConfig::validate`]'s to check).
 fn model(a: &Args) -> anyhow::Result<(VehicleModel, Profile)> {
     match a.model {
         ModelKind::DoubleIntegrator => {
@@ -163,95 +163,40 @@ fn model(a: &Args) -> anyhow::Result<(VehicleModel, Profile)> {
             if a.profile == Some(ProfileKind::Multicopter) {
                 bail!("--profile multicopter does not apply to --model fixed-wing");
             }
-            let heading = a.heading.unwrap_or(0.0);
-            if !(heading.is_finite() && heading.abs() <= 3600.0) {
-                bail!("--heading {heading} must be a finite number of degrees");
-            }
-            let lim = FwLimits::default();
-            let speed = a.speed.unwrap_or(22.0);
-            if !(lim.v_min..=lim.v_max).contains(&speed) {
-                bail!(
-                    "--speed {speed} must be in {}..={} m/s for the fixed-wing",
-                    lim.v_min,
-                    lim.v_max
-                );
-            }
             let start = FwStart {
-                heading: heading.to_radians(),
-                speed,
+                heading: a.heading.unwrap_or(0.0).to_radians(),
+                speed: a.speed.unwrap_or(FwStart::default().speed),
             };
             Ok((VehicleModel::FixedWing(start), Profile::fixed_wing()))
         }
     }
 }
 
+/// The config the arguments ask for, validated ([`SitlConfig::validate`] holds every rule on
+/// the values; this only fills defaults and checks how the options combine).
 fn config(a: Args) -> anyhow::Result<SitlConfig> {
     let (model, profile) = model(&a)?;
-    let fixed_wing = matches!(model, VehicleModel::FixedWing(_));
-    let prob = |name: &str, p: f64| -> anyhow::Result<f64> {
-        if (0.0..=1.0).contains(&p) {
-            Ok(p)
-        } else {
-            bail!("--{name} {p} is not a probability in 0..=1")
-        }
-    };
-    if !(a.time_scale.is_finite() && a.time_scale > 0.0 && a.time_scale <= 1000.0) {
-        bail!("--time-scale {} must be in (0, 1000]", a.time_scale);
-    }
-    if !(a.latency_ms.is_finite() && (0.0..=10_000.0).contains(&a.latency_ms)) {
-        bail!("--latency-ms {} must be in 0..=10000", a.latency_ms);
-    }
     let world = match &a.world {
         Some(p) => Some(World::load(p)?),
         None => None,
     };
-    let mut starts = a.starts;
-    if starts.is_empty() {
-        let z = if fixed_wing {
-            FIXED_WING_DEFAULT_Z
-        } else {
-            0.0
-        };
-        starts.push(Vec3::new(0.0, 0.0, z));
-    }
     let n = usize::from(a.vehicles);
-    if usize::from(a.sysid) + n - 1 > 255 {
-        bail!(
-            "--sysid {} with --vehicles {n} would need system ids above 255",
-            a.sysid
-        );
-    }
-    if starts.len() == 1 && n > 1 {
-        let s = starts[0];
-        starts = (0..n)
-            .map(|i| s + Vec3::new(0.0, 20.0 * i as f64, 0.0))
-            .collect();
-    } else if starts.len() != n {
-        bail!(
+    let starts = match a.starts.as_slice() {
+        [] => {
+            let z = match model {
+                VehicleModel::FixedWing(_) => FIXED_WING_DEFAULT_Z,
+                VehicleModel::DoubleIntegrator => 0.0,
+            };
+            spaced(Vec3::new(0.0, 0.0, z), n)
+        }
+        [s] => spaced(*s, n),
+        all if all.len() == n => all.to_vec(),
+        all => bail!(
             "--start given {} times for {} vehicles (give one, or one per vehicle)",
-            starts.len(),
+            all.len(),
             n
-        );
-    }
-    for s in &starts {
-        if s.z < 0.0 || !s.iter().all(|c| c.is_finite() && c.abs() <= 1e6) {
-            bail!(
-                "--start {:?} must be finite and at or above the ground (z >= 0)",
-                [s.x, s.y, s.z]
-            );
-        }
-        if fixed_wing && s.z <= 0.0 {
-            bail!(
-                "--start {:?}: a fixed-wing flies at its start height, which must be above \
-                 the ground (z > 0)",
-                [s.x, s.y, s.z]
-            );
-        }
-    }
-    let h = a.home;
-    if !(-90.0..=90.0).contains(&h[0]) || !(-180.0..=180.0).contains(&h[1]) {
-        bail!("--home {},{} is not a latitude/longitude", h[0], h[1]);
-    }
+        ),
+    };
     let mut links = a.links;
     if let Some(l) = a.listen {
         links.push(format!("udpin:{l}"));
@@ -259,7 +204,8 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
     if links.is_empty() {
         links.push("udpout:127.0.0.1:14540".into());
     }
-    Ok(SitlConfig {
+    let [lat, lon, alt] = a.home;
+    let cfg = SitlConfig {
         links,
         world,
         starts,
@@ -268,20 +214,25 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
         model,
         time_scale: a.time_scale,
         faults: FaultConfig {
-            loss: prob("loss", a.loss)?,
+            loss: a.loss,
             latency: a.latency_ms / 1000.0,
-            duplicate: prob("duplicate", a.duplicate)?,
-            reorder: prob("reorder", a.reorder)?,
+            duplicate: a.duplicate,
+            reorder: a.reorder,
         },
         seed: a.seed,
         record: a.record,
-        home: Home {
-            lat: h[0],
-            lon: h[1],
-            alt: h[2],
-        },
+        home: Home { lat, lon, alt },
         duration: a.duration,
-    })
+    };
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// `n` starts from `s`, 20 m apart eastwards.
+fn spaced(s: Vec3, n: usize) -> Vec<Vec3> {
+    (0..n)
+        .map(|i| s + Vec3::new(0.0, 20.0 * i as f64, 0.0))
+        .collect()
 }
 
 fn main() {
@@ -370,6 +321,27 @@ mod tests {
         assert!(err(&["--start", "1,2,nan"]).contains("finite"));
         assert!(err(&["--home", "47,8"]).contains("not LAT,LON,ALT"));
         assert!(err(&["--home", "47,x,0"]).contains("'x'"));
+    }
+
+    #[test]
+    fn values_are_checked_by_the_library_with_the_field_named() {
+        let err = |args: &[&str]| parse(args).unwrap_err().to_string();
+        assert_eq!(
+            err(&["--time-scale", "0"]),
+            "time_scale 0 must be in (0, 1000]"
+        );
+        assert!(err(&["--duration", "0"]).starts_with("duration 0 "));
+        assert!(err(&["--duration=-3"]).starts_with("duration -3 "));
+        assert!(err(&["--loss", "2"]).starts_with("faults.loss 2 "));
+        assert!(err(&["--latency-ms", "20000"]).starts_with("faults.latency 20 s"));
+        assert!(err(&["--start", "0,0,-1"]).starts_with("starts[0] "));
+        assert!(err(&["--home", "95,8,0"]).starts_with("home.lat 95 "));
+        assert!(parse(&["--duration", "0.5", "--time-scale", "1000"]).is_ok());
+        assert!(parse(&["--vehicles", "2", "--start", "0,0,0", "--start", "1,0,0"]).is_ok());
+        assert!(
+            err(&["--vehicles", "3", "--start", "0,0,0", "--start", "1,0,0"])
+                .contains("--start given 2 times")
+        );
     }
 
     #[test]

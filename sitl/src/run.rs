@@ -2,90 +2,19 @@
 //! clock (`time_scale` simulated seconds per second), sends its datagrams to the links' peers,
 //! and records the ground truth.
 
-use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use skylane_model::geometry::Vec3;
-use skylane_model::vehicle::Profile;
-use skylane_model::world::World;
-
+use crate::config::{SitlConfig, VehicleModel};
 use crate::core::{Core, Counters, PHYSICS_HZ, Target};
-use crate::faults::FaultConfig;
-use crate::fixed_wing::FwStart;
 use crate::link::{Link, LinkStats, channel};
 use crate::record::Recorder;
-use crate::telemetry::Home;
 
-/// The vehicle model every vehicle of a run flies.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub enum VehicleModel {
-    /// The double integrator with [`SitlConfig::profile`]'s limits (disarmed at the start).
-    #[default]
-    DoubleIntegrator,
-    /// The fixed-wing at constant altitude ([`crate::fixed_wing`]), armed and loitering at
-    /// the start with this heading and speed.
-    FixedWing(FwStart),
-}
-
-/// Everything the SITL is started with.
-#[derive(Debug, Clone)]
-pub struct SitlConfig {
-    /// Link URLs (`udpin:` / `udpout:`).
-    pub links: Vec<String>,
-    /// World (raw buildings judge collisions); `None` = empty sky.
-    pub world: Option<World>,
-    /// Start position of each vehicle (z up); vehicle i gets system id `first_sysid + i`.
-    pub starts: Vec<Vec3>,
-    /// System id of the first vehicle (1 by default; `first_sysid + starts.len() - 1` must
-    /// fit in a u8).
-    pub first_sysid: u8,
-    /// Limits of the double integrator.
-    pub profile: Profile,
-    /// Vehicle model.
-    pub model: VehicleModel,
-    /// Simulated seconds per wall-clock second.
-    pub time_scale: f64,
-    /// Link faults.
-    pub faults: FaultConfig,
-    /// Seed of the faults.
-    pub seed: u64,
-    /// Ground-truth CSV.
-    pub record: Option<PathBuf>,
-    /// Geographic home of the local origin.
-    pub home: Home,
-    /// Stop after this many simulated seconds.
-    pub duration: Option<f64>,
-}
-
-impl SitlConfig {
-    /// A quiet SITL on `links` with one double integrator per start: empty sky, real time, no
-    /// faults, seed 1, no record, home at PX4 SITL's default (Zurich), no time limit.
-    pub fn new(links: Vec<String>, starts: Vec<Vec3>, profile: Profile) -> Self {
-        SitlConfig {
-            links,
-            world: None,
-            starts,
-            first_sysid: 1,
-            profile,
-            model: VehicleModel::DoubleIntegrator,
-            time_scale: 1.0,
-            faults: FaultConfig::default(),
-            seed: 1,
-            record: None,
-            home: Home {
-                lat: 47.397742,
-                lon: 8.545594,
-                alt: 488.0,
-            },
-            duration: None,
-        }
-    }
-}
-
-/// Runs until `stop` is set or `duration` has passed; returns the counters.
+/// Runs until `stop` is set or `duration` has passed; returns the counters. A config that
+/// [`SitlConfig::validate`] refuses is an error before any socket is opened.
 pub fn run(cfg: SitlConfig, stop: Arc<AtomicBool>) -> Result<Counters, String> {
+    cfg.validate().map_err(|e| e.to_string())?;
     let (tx, rx) = channel();
     let stats = Arc::new(LinkStats::default());
     let mut links: Vec<Link> = Vec::new();
@@ -156,4 +85,36 @@ pub fn run(cfg: SitlConfig, stop: Arc<AtomicBool>) -> Result<Counters, String> {
         r.flush().map_err(|e| format!("--record: {e}"))?;
     }
     Ok(core.counters())
+}
+
+#[cfg(test)]
+mod tests {
+    use skylane_model::geometry::Vec3;
+    use skylane_model::vehicle::Profile;
+
+    use super::*;
+
+    fn quiet() -> SitlConfig {
+        SitlConfig {
+            time_scale: 1000.0,
+            duration: Some(0.05),
+            ..SitlConfig::new(Vec::new(), vec![Vec3::zeros()], Profile::multicopter())
+        }
+    }
+
+    #[test]
+    fn time_scale_zero_is_an_error_not_a_panic() {
+        let cfg = SitlConfig {
+            time_scale: 0.0,
+            ..quiet()
+        };
+        let err = run(cfg, Arc::new(AtomicBool::new(false))).unwrap_err();
+        assert_eq!(err, "time_scale 0 must be in (0, 1000]");
+    }
+
+    #[test]
+    fn a_valid_run_stops_after_its_duration() {
+        let c = run(quiet(), Arc::new(AtomicBool::new(false))).unwrap();
+        assert_eq!(c.collisions, 0);
+    }
 }

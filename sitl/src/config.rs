@@ -1,0 +1,477 @@
+//! What the SITL is started with ([`SitlConfig`]) and its one validation step: every rule on
+//! the config lives in [`SitlConfig::validate`], which [`crate::run`] calls first, so the library
+//! refuses a bad config with an error naming the field instead of panicking. The binary only
+//! turns arguments into a config.
+
+use std::path::PathBuf;
+
+use skylane_model::fixed_wing::FwLimits;
+use skylane_model::geometry::Vec3;
+use skylane_model::vehicle::Profile;
+use skylane_model::world::World;
+
+use crate::faults::FaultConfig;
+use crate::fixed_wing::FwStart;
+use crate::telemetry::Home;
+
+/// Largest `time_scale`, simulated seconds per wall-clock second.
+pub const MAX_TIME_SCALE: f64 = 1000.0;
+/// Largest `faults.latency`, seconds.
+pub const MAX_LATENCY_S: f64 = 10.0;
+/// Largest start coordinate magnitude, metres.
+pub const MAX_START_M: f64 = 1e6;
+/// Largest fixed-wing start heading magnitude, degrees (ten turns either way).
+pub const MAX_HEADING_DEG: f64 = 3600.0;
+
+/// The vehicle model every vehicle of a run flies.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum VehicleModel {
+    /// The double integrator with [`SitlConfig::profile`]'s limits (disarmed at the start).
+    #[default]
+    DoubleIntegrator,
+    /// The fixed-wing at constant altitude ([`crate::fixed_wing`]), armed and loitering at
+    /// the start with this heading and speed.
+    FixedWing(FwStart),
+}
+
+/// Everything the SITL is started with.
+#[derive(Debug, Clone)]
+pub struct SitlConfig {
+    /// Link URLs (`udpin:` / `udpout:`).
+    pub links: Vec<String>,
+    /// World (raw buildings judge collisions); `None` = empty sky.
+    pub world: Option<World>,
+    /// Start position of each vehicle (z up); vehicle i gets system id `first_sysid + i`.
+    pub starts: Vec<Vec3>,
+    /// System id of the first vehicle (1 by default; `first_sysid + starts.len() - 1` must
+    /// fit in a u8).
+    pub first_sysid: u8,
+    /// Limits of the double integrator.
+    pub profile: Profile,
+    /// Vehicle model.
+    pub model: VehicleModel,
+    /// Simulated seconds per wall-clock second.
+    pub time_scale: f64,
+    /// Link faults.
+    pub faults: FaultConfig,
+    /// Seed of the faults.
+    pub seed: u64,
+    /// Ground-truth CSV.
+    pub record: Option<PathBuf>,
+    /// Geographic home of the local origin.
+    pub home: Home,
+    /// Stop after this many simulated seconds.
+    pub duration: Option<f64>,
+}
+
+impl SitlConfig {
+    /// A quiet SITL on `links` with one double integrator per start: empty sky, real time, no
+    /// faults, seed 1, no record, home at PX4 SITL's default (Zurich), no time limit.
+    pub fn new(links: Vec<String>, starts: Vec<Vec3>, profile: Profile) -> Self {
+        SitlConfig {
+            links,
+            world: None,
+            starts,
+            first_sysid: 1,
+            profile,
+            model: VehicleModel::DoubleIntegrator,
+            time_scale: 1.0,
+            faults: FaultConfig::default(),
+            seed: 1,
+            record: None,
+            home: Home {
+                lat: 47.397742,
+                lon: 8.545594,
+                alt: 488.0,
+            },
+            duration: None,
+        }
+    }
+}
+
+/// A config rule that does not hold: the field (`time_scale`, `starts[1]`, `faults.loss`) and
+/// what is wrong with it; shown as one lowercase line, `time_scale 0 must be in (0, 1000]`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field} {problem}")]
+pub struct SitlConfigError {
+    /// The field, as a path into [`SitlConfig`].
+    pub field: String,
+    /// What is wrong with it, starting with its value.
+    pub problem: String,
+}
+
+fn refuse(field: impl Into<String>, problem: String) -> Result<(), SitlConfigError> {
+    Err(SitlConfigError {
+        field: field.into(),
+        problem,
+    })
+}
+
+impl SitlConfig {
+    /// Checks every rule the run relies on; the first that does not hold is the error.
+    ///
+    /// - `time_scale` in (0, [`MAX_TIME_SCALE`]]; `duration`, when given, finite and above 0;
+    /// - `starts` not empty, each finite, within [`MAX_START_M`] and at or above the ground
+    ///   (above it for a fixed-wing, which flies at its start height);
+    /// - `first_sysid` not 0 (broadcast) and `first_sysid + starts.len() - 1` at most 255;
+    /// - `profile` valid ([`Profile::validate`]);
+    /// - a fixed-wing start: heading finite within [`MAX_HEADING_DEG`], speed within
+    ///   [`FwLimits`];
+    /// - `faults`: probabilities in [0, 1], latency in [0, [`MAX_LATENCY_S`]] s;
+    /// - `home` a latitude in [-90, 90], a longitude in [-180, 180] and a finite altitude.
+    pub fn validate(&self) -> Result<(), SitlConfigError> {
+        let ts = self.time_scale;
+        if !(ts.is_finite() && ts > 0.0 && ts <= MAX_TIME_SCALE) {
+            refuse(
+                "time_scale",
+                format!("{ts} must be in (0, {MAX_TIME_SCALE}]"),
+            )?;
+        }
+        if let Some(d) = self.duration {
+            if !(d.is_finite() && d > 0.0) {
+                refuse(
+                    "duration",
+                    format!("{d} must be a finite number of seconds above 0"),
+                )?;
+            }
+        }
+        self.validate_starts()?;
+        let n = self.starts.len();
+        if self.first_sysid == 0 {
+            refuse(
+                "first_sysid",
+                "0 is the broadcast id; it must be in 1..=255".into(),
+            )?;
+        }
+        if usize::from(self.first_sysid) + n - 1 > usize::from(u8::MAX) {
+            refuse(
+                "first_sysid",
+                format!(
+                    "{} with {n} vehicles would need system ids above 255",
+                    self.first_sysid
+                ),
+            )?;
+        }
+        if let Err(e) = self.profile.validate() {
+            refuse("profile", format!("is invalid: {e}"))?;
+        }
+        if let VehicleModel::FixedWing(fw) = self.model {
+            let deg = fw.heading.to_degrees();
+            if !(deg.is_finite() && deg.abs() <= MAX_HEADING_DEG) {
+                refuse(
+                    "model.heading",
+                    format!(
+                        "{deg} deg must be a finite number of degrees within ±{MAX_HEADING_DEG}"
+                    ),
+                )?;
+            }
+            let lim = FwLimits::default();
+            if !(lim.v_min..=lim.v_max).contains(&fw.speed) {
+                refuse(
+                    "model.speed",
+                    format!(
+                        "{} must be in {}..={} m/s for the fixed-wing",
+                        fw.speed, lim.v_min, lim.v_max
+                    ),
+                )?;
+            }
+        }
+        self.validate_faults()?;
+        let h = self.home;
+        if !(-90.0..=90.0).contains(&h.lat) {
+            refuse(
+                "home.lat",
+                format!("{} must be in [-90, 90] degrees", h.lat),
+            )?;
+        }
+        if !(-180.0..=180.0).contains(&h.lon) {
+            refuse(
+                "home.lon",
+                format!("{} must be in [-180, 180] degrees", h.lon),
+            )?;
+        }
+        if !h.alt.is_finite() {
+            refuse(
+                "home.alt",
+                format!("{} must be a finite number of metres", h.alt),
+            )?;
+        }
+        Ok(())
+    }
+
+    fn validate_starts(&self) -> Result<(), SitlConfigError> {
+        if self.starts.is_empty() {
+            refuse(
+                "starts",
+                "is empty; it needs one position per vehicle".into(),
+            )?;
+        }
+        let fixed_wing = matches!(self.model, VehicleModel::FixedWing(_));
+        for (i, s) in self.starts.iter().enumerate() {
+            let xyz = [s.x, s.y, s.z];
+            if !s.iter().all(|c| c.is_finite() && c.abs() <= MAX_START_M) || s.z < 0.0 {
+                refuse(
+                    format!("starts[{i}]"),
+                    format!(
+                        "{xyz:?} must be finite, within {MAX_START_M} m and at or above the \
+                         ground (z >= 0)"
+                    ),
+                )?;
+            }
+            if fixed_wing && s.z <= 0.0 {
+                refuse(
+                    format!("starts[{i}]"),
+                    format!(
+                        "{xyz:?}: a fixed-wing flies at its start height, which must be above \
+                         the ground (z > 0)"
+                    ),
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_faults(&self) -> Result<(), SitlConfigError> {
+        let f = self.faults;
+        for (name, p) in [
+            ("loss", f.loss),
+            ("duplicate", f.duplicate),
+            ("reorder", f.reorder),
+        ] {
+            if !(0.0..=1.0).contains(&p) {
+                refuse(
+                    format!("faults.{name}"),
+                    format!("{p} must be a probability in [0, 1]"),
+                )?;
+            }
+        }
+        if !(f.latency.is_finite() && (0.0..=MAX_LATENCY_S).contains(&f.latency)) {
+            refuse(
+                "faults.latency",
+                format!("{} s must be in [0, {MAX_LATENCY_S}] s", f.latency),
+            )?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quiet() -> SitlConfig {
+        SitlConfig::new(
+            Vec::new(),
+            vec![Vec3::new(0.0, 0.0, 10.0)],
+            Profile::multicopter(),
+        )
+    }
+
+    fn field(cfg: &SitlConfig) -> String {
+        cfg.validate()
+            .map(|()| String::new())
+            .unwrap_or_else(|e| e.field)
+    }
+
+    #[test]
+    fn the_defaults_are_valid() {
+        assert_eq!(quiet().validate(), Ok(()));
+        let fw = SitlConfig {
+            model: VehicleModel::FixedWing(FwStart::default()),
+            ..SitlConfig::new(
+                Vec::new(),
+                vec![Vec3::new(0.0, 0.0, 50.0)],
+                Profile::fixed_wing(),
+            )
+        };
+        assert_eq!(fw.validate(), Ok(()));
+    }
+
+    #[test]
+    fn time_scale_zero_is_refused_not_a_panic() {
+        let cfg = SitlConfig {
+            time_scale: 0.0,
+            ..quiet()
+        };
+        let e = cfg.validate().unwrap_err();
+        assert_eq!(e.field, "time_scale");
+        assert_eq!(e.to_string(), "time_scale 0 must be in (0, 1000]");
+        for ts in [-1.0, f64::NAN, f64::INFINITY, 1000.5] {
+            let cfg = SitlConfig {
+                time_scale: ts,
+                ..quiet()
+            };
+            assert_eq!(field(&cfg), "time_scale", "{ts}");
+        }
+        let cfg = SitlConfig {
+            time_scale: 1000.0,
+            ..quiet()
+        };
+        assert_eq!(cfg.validate(), Ok(()));
+    }
+
+    #[test]
+    fn duration_must_be_positive_and_finite() {
+        for d in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+            let cfg = SitlConfig {
+                duration: Some(d),
+                ..quiet()
+            };
+            assert_eq!(field(&cfg), "duration", "{d}");
+        }
+        let cfg = SitlConfig {
+            duration: Some(0.5),
+            ..quiet()
+        };
+        assert_eq!(cfg.validate(), Ok(()));
+    }
+
+    #[test]
+    fn starts_are_checked_one_by_one() {
+        let mut cfg = quiet();
+        cfg.starts.clear();
+        assert_eq!(field(&cfg), "starts");
+        for bad in [
+            Vec3::new(0.0, 0.0, -1.0),
+            Vec3::new(f64::NAN, 0.0, 1.0),
+            Vec3::new(2e6, 0.0, 1.0),
+        ] {
+            cfg.starts = vec![Vec3::zeros(), bad];
+            assert_eq!(field(&cfg), "starts[1]", "{bad:?}");
+        }
+        cfg.starts = vec![Vec3::zeros()];
+        assert_eq!(cfg.validate(), Ok(()));
+        cfg.model = VehicleModel::FixedWing(FwStart::default());
+        let e = cfg.validate().unwrap_err();
+        assert!(e.field == "starts[0]" && e.problem.contains("z > 0"), "{e}");
+    }
+
+    #[test]
+    fn system_ids_must_fit_a_byte_and_not_be_broadcast() {
+        let mut cfg = quiet();
+        cfg.first_sysid = 0;
+        assert_eq!(field(&cfg), "first_sysid");
+        cfg.first_sysid = 255;
+        assert_eq!(cfg.validate(), Ok(()));
+        cfg.first_sysid = 254;
+        cfg.starts = (0..3).map(|i| Vec3::new(0.0, f64::from(i), 0.0)).collect();
+        let e = cfg.validate().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "first_sysid 254 with 3 vehicles would need system ids above 255"
+        );
+        cfg.first_sysid = 253;
+        assert_eq!(cfg.validate(), Ok(()));
+    }
+
+    #[test]
+    fn faults_are_probabilities_and_a_bounded_latency() {
+        for (name, f) in [
+            (
+                "faults.loss",
+                FaultConfig {
+                    loss: 1.5,
+                    ..FaultConfig::default()
+                },
+            ),
+            (
+                "faults.duplicate",
+                FaultConfig {
+                    duplicate: -0.1,
+                    ..FaultConfig::default()
+                },
+            ),
+            (
+                "faults.reorder",
+                FaultConfig {
+                    reorder: f64::NAN,
+                    ..FaultConfig::default()
+                },
+            ),
+            (
+                "faults.latency",
+                FaultConfig {
+                    latency: -0.001,
+                    ..FaultConfig::default()
+                },
+            ),
+            (
+                "faults.latency",
+                FaultConfig {
+                    latency: f64::INFINITY,
+                    ..FaultConfig::default()
+                },
+            ),
+            (
+                "faults.latency",
+                FaultConfig {
+                    latency: 11.0,
+                    ..FaultConfig::default()
+                },
+            ),
+        ] {
+            let cfg = SitlConfig {
+                faults: f,
+                ..quiet()
+            };
+            assert_eq!(field(&cfg), name, "{f:?}");
+        }
+        let cfg = SitlConfig {
+            faults: FaultConfig {
+                loss: 1.0,
+                latency: 10.0,
+                duplicate: 0.0,
+                reorder: 0.5,
+            },
+            ..quiet()
+        };
+        assert_eq!(cfg.validate(), Ok(()));
+    }
+
+    #[test]
+    fn profile_fixed_wing_start_and_home_are_checked() {
+        let mut cfg = quiet();
+        cfg.profile.a_max = f64::NAN;
+        let e = cfg.validate().unwrap_err();
+        assert!(
+            e.field == "profile" && e.problem.contains("vehicle.a_max"),
+            "{e}"
+        );
+        let mut cfg = SitlConfig {
+            model: VehicleModel::FixedWing(FwStart {
+                heading: 0.0,
+                speed: 30.0,
+            }),
+            ..quiet()
+        };
+        assert_eq!(field(&cfg), "model.speed");
+        cfg.model = VehicleModel::FixedWing(FwStart {
+            heading: f64::INFINITY,
+            speed: 22.0,
+        });
+        assert_eq!(field(&cfg), "model.heading");
+        let mut cfg = quiet();
+        cfg.home.lat = 91.0;
+        assert_eq!(field(&cfg), "home.lat");
+        cfg.home.lat = 0.0;
+        cfg.home.lon = -181.0;
+        assert_eq!(field(&cfg), "home.lon");
+        cfg.home.lon = 0.0;
+        cfg.home.alt = f64::NAN;
+        assert_eq!(field(&cfg), "home.alt");
+    }
+
+    #[test]
+    fn every_message_is_one_lowercase_line_naming_the_field() {
+        let mut cfg = quiet();
+        cfg.time_scale = -2.0;
+        cfg.home.lat = f64::NAN;
+        let e = cfg.validate().unwrap_err();
+        let text = e.to_string();
+        assert!(text.starts_with(&e.field) && !text.contains('\n'), "{text}");
+        assert!(
+            text.chars().next().is_some_and(|c| c.is_lowercase()),
+            "{text}"
+        );
+    }
+}
