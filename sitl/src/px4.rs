@@ -1,20 +1,15 @@
-//! PX4's answers to commands and setpoints: custom-mode encoding, arming, mode changes with
-//! the offboard rule, message requests, and the type-mask/frame rules for
-//! SET_POSITION_TARGET_LOCAL_NED.
+//! PX4's answers to commands and setpoints: the heartbeat's custom mode (encoded by
+//! [`skylane_model::px4`]), arming, mode changes with the offboard rule, message requests, and
+//! the type-mask/frame rules for SET_POSITION_TARGET_LOCAL_NED.
 
 use mavlink::dialects::common::{
     MavCmd, MavFrame, MavResult, PositionTargetTypemask, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use skylane_model::geometry::Vec3;
+use skylane_model::px4::{self, MAIN_AUTO, MAIN_OFFBOARD, SUB_AUTO_LOITER};
 
 use crate::vehicle::{Mode, Setpoint, SimVehicle};
 
-/// PX4 main mode AUTO.
-pub const MAIN_AUTO: u32 = 4;
-/// PX4 main mode OFFBOARD.
-pub const MAIN_OFFBOARD: u32 = 6;
-/// PX4 AUTO sub mode LOITER (HOLD).
-pub const SUB_LOITER: u32 = 3;
 /// The magic param2 that forces a disarm in the air.
 pub const FORCE_DISARM: f32 = 21196.0;
 /// Message id of HOME_POSITION.
@@ -25,8 +20,8 @@ pub const AUTOPILOT_VERSION_ID: u32 = 148;
 /// `custom_mode` of a heartbeat for `mode`.
 pub fn custom_mode(mode: Mode) -> u32 {
     match mode {
-        Mode::Offboard => MAIN_OFFBOARD << 16,
-        Mode::Hold => (MAIN_AUTO << 16) | (SUB_LOITER << 24),
+        Mode::Offboard => px4::OFFBOARD,
+        Mode::Hold => px4::HOLD,
     }
 }
 
@@ -90,7 +85,7 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 3], t: f64) -> Outcome 
         MavCmd::MAV_CMD_DO_SET_MODE => {
             let (main, sub) = (p[1] as u32, p[2] as u32);
             match (main, sub) {
-                (MAIN_OFFBOARD, _) => {
+                (m, _) if m == u32::from(MAIN_OFFBOARD) => {
                     if !v.setpoints_fresh(t) {
                         return outcome(
                             MavResult::MAV_RESULT_DENIED,
@@ -100,7 +95,7 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 3], t: f64) -> Outcome 
                     v.set_mode(Mode::Offboard);
                     outcome(MavResult::MAV_RESULT_ACCEPTED, None)
                 }
-                (MAIN_AUTO, SUB_LOITER) => {
+                (m, s) if m == u32::from(MAIN_AUTO) && s == u32::from(SUB_AUTO_LOITER) => {
                     v.set_mode(Mode::Hold);
                     outcome(MavResult::MAV_RESULT_ACCEPTED, None)
                 }

@@ -70,11 +70,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             tokio::time::sleep(Duration::from_millis(200)).await;
             let t = *daemon.telemetry.borrow();
             let to_go = (args.to - t.state.pos).norm();
-            let mode = match t.custom_mode {
-                m if m == 6 << 16 => "OFFBOARD",
-                m if m == (4 << 16) | (3 << 24) => "HOLD",
-                _ => "-",
-            };
+            let mode = skylane_model::px4::mode_name(t.custom_mode);
             bar.set_position((total - to_go).max(0.0) as u64);
             bar.set_message(format!(
                 "{to_go:6.0} m to go  {:5.1} m/s  {mode}{}",
