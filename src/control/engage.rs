@@ -3,9 +3,8 @@
 //! caller passes the time and the vehicle's last heartbeat.
 
 use mavlink::dialects::common::MavCmd;
-
-/// PX4's OFFBOARD custom mode (main mode 6 << 16).
-pub const PX4_OFFBOARD: u32 = 6 << 16;
+pub use skylane_model::px4::OFFBOARD as PX4_OFFBOARD;
+use skylane_model::px4::MAIN_OFFBOARD;
 
 /// The longest wait between two attempts, seconds.
 pub const MAX_BACKOFF_S: f64 = 8.0;
@@ -36,7 +35,7 @@ impl Engage {
         Some(if !armed {
             (MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0])
         } else {
-            (MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 6.0, 0.0])
+            (MavCmd::MAV_CMD_DO_SET_MODE, [1.0, f32::from(MAIN_OFFBOARD), 0.0])
         })
     }
 
