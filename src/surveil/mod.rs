@@ -3,6 +3,7 @@
 //! whose segment dynamics and in-view objective are small neural networks plans the controls;
 //! an orbit-following law is the baseline; the closed loop judges both with the exact model.
 
+mod airframe;
 mod baseline;
 mod closed_loop;
 mod guidance;
@@ -13,6 +14,7 @@ mod optimizer;
 mod scenario;
 mod train;
 
+pub use airframe::mpc_profile;
 pub use baseline::OrbitBaseline;
 pub use closed_loop::{MinMean, PlanTime, RECORD_DT, Run, Step, Summary, VehicleSample, fly};
 pub use guidance::Guidance;

@@ -23,10 +23,12 @@ use skylane_model::fixed_wing::{FwLimits, G};
 
 use crate::config::GuidanceKind;
 use crate::geometry::Vec3;
+/// The MPC's limits for the surveillance airframe (in the surveil core, where the config reads
+/// them too).
+pub use crate::surveil::mpc_profile as profile;
 use crate::surveil::{
     Backend, FleetPlanner, Guidance, Networks, OrbitBaseline, PlannerConfig, Scenario,
 };
-use crate::vehicle::{Profile, ProfileKind};
 pub use rollout::Reference;
 pub use telemetry::{FleetTelemetry, VehicleTelemetry};
 
@@ -79,19 +81,6 @@ pub struct FleetPlan {
 
 /// The fleet plan as the channel carries it.
 pub type SharedPlan = Option<Arc<FleetPlan>>;
-
-/// The MPC's limits for the surveillance airframe: its speed band, and the largest
-/// acceleration the split into along-track `u_a` and cross-track `g tan(bank)` allows
-/// (each part is then limited on its own by [`airframe_limit`]).
-pub fn profile(lim: &FwLimits) -> Profile {
-    Profile {
-        kind: ProfileKind::FixedWing,
-        v_min: lim.v_min,
-        v_max: lim.v_max,
-        a_max: lim.accel_max.hypot(G * lim.bank_max.tan()),
-        cruise: 0.5 * (lim.v_min + lim.v_max),
-    }
-}
 
 /// The acceleration command limited to what the fixed-wing can fly: horizontal only, the
 /// along-track part within `±accel_max`, the cross-track part within `±g tan(bank_max)`;
@@ -149,15 +138,6 @@ mod tests {
                 Vec3::zeros()
             );
         }
-    }
-
-    #[test]
-    fn the_mpc_profile_is_valid_and_covers_the_airframe() {
-        let lim = FwLimits::default();
-        let p = profile(&lim);
-        assert!(p.validate().is_ok(), "{p:?}");
-        assert_eq!((p.v_min, p.v_max), (18.0, 27.0));
-        assert!(p.a_max > G * lim.bank_max.tan());
     }
 
     #[test]
