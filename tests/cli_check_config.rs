@@ -1,4 +1,6 @@
-//! `skylane check-config` checks the signing key file as the daemon would at start.
+//! `skylane check-config` checks the signing key file as the daemon would at start, and link
+//! addresses by their syntax only (no name is resolved, so the network does not change the
+//! verdict).
 
 use std::os::unix::fs::PermissionsExt;
 use std::process::Command;
@@ -28,5 +30,51 @@ fn check_config_refuses_a_signing_key_that_is_too_open() {
         ok.status.success(),
         "{}",
         String::from_utf8_lossy(&ok.stderr)
+    );
+}
+
+/// Link hosts are not resolved to check a config: an unresolvable name passes (the daemon
+/// resolves it when it opens the link), so the verdict is the same with or without a network.
+#[test]
+fn check_config_accepts_a_link_host_that_does_not_resolve() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.yaml");
+    std::fs::write(
+        &cfg,
+        "mavlink:\n  links: ['udpout:no-such-host.invalid:14550']\n",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_skylane"))
+        .arg("check-config")
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        printed.contains("udpout:no-such-host.invalid:14550"),
+        "{printed}"
+    );
+}
+
+#[test]
+fn check_config_refuses_a_malformed_link_naming_its_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.yaml");
+    std::fs::write(&cfg, "mavlink:\n  links: ['udpout:gcs:port']\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_skylane"))
+        .arg("check-config")
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("c.yaml") && err.contains("mavlink.links[0]") && err.contains("port 'port'"),
+        "{err}"
     );
 }

@@ -162,7 +162,7 @@ fn the_documented_config_file_is_valid_and_is_the_default() {
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/skylane.yaml"))
         .unwrap();
     let cfg = skylane::config::Config::from_yaml(&text, "config/skylane.yaml").unwrap();
-    assert_eq!(cfg, skylane::config::Config::default());
+    assert_eq!(cfg.raw(), &skylane::config::RawConfig::default());
 }
 
 #[test]

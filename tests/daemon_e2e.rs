@@ -5,7 +5,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use skylane::config::Config;
+use skylane::config::RawConfig;
 use skylane::daemon::Daemon;
 use skylane::geometry::Vec3;
 use skylane::world::World;
@@ -24,11 +24,12 @@ fn the_daemon_flies_the_sitl_to_the_goal_without_a_collision() {
         .unwrap()
         .port();
     let record = std::env::temp_dir().join(format!("skylane-e2e-{}.csv", std::process::id()));
-    let mut cfg = Config::default();
+    let mut cfg = RawConfig::default();
     cfg.mavlink.links = vec![format!("udpin:127.0.0.1:{port}")];
     cfg.mission.goal = Some([350.0, 30.0, 30.0]);
     cfg.mission.auto_engage = true;
     cfg.control.time_scale = 8.0;
+    let cfg = cfg.validate().unwrap();
     let sitl = skylane_sitl::SitlConfig {
         world: Some(world.clone()),
         time_scale: 8.0,

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use mavlink::MavHeader;
 use mavlink::dialects::common::*;
-use skylane::config::{Config, MissionKind};
+use skylane::config::{MissionKind, RawConfig};
 use skylane::daemon::Daemon;
 use skylane::daemon::link::{decode, encode};
 use skylane::world::World;
@@ -127,7 +127,7 @@ fn acks(msgs: &[(MavHeader, MavMessage)]) -> Vec<MavResult> {
 #[test]
 fn each_vehicle_gets_its_own_setpoints_once_there_is_a_target() {
     let (daemon_port, gcs_port) = (port(), port());
-    let mut cfg = Config::default();
+    let mut cfg = RawConfig::default();
     cfg.mission.kind = MissionKind::Surveil;
     cfg.mavlink.links = vec![
         format!("udpin:127.0.0.1:{daemon_port}"),
@@ -135,6 +135,7 @@ fn each_vehicle_gets_its_own_setpoints_once_there_is_a_target() {
     ];
     cfg.surveil.fleet = vec![11, 12];
     cfg.control.time_scale = 2.0;
+    let cfg = cfg.validate().unwrap();
     let (a, b, gcs, impostor) = (socket(), socket(), socket(), socket());
     let rt = skylane::daemon::runtime().unwrap();
     rt.block_on(async {

@@ -187,7 +187,10 @@ fn the_default_config_loads_and_its_world_ships() {
     let pkg = package();
     let assets = assets(&pkg);
     let cfg = Config::load(&Path::new(ROOT).join("debian/skylane.yaml")).unwrap();
-    let world = cfg.world.expect("the packaged config names a world");
+    let world = cfg
+        .into_raw()
+        .world
+        .expect("the packaged config names a world");
     assert!(world.is_absolute(), "{}", world.display());
     // Find the asset that installs it, and load the repository file it comes from.
     let shipped = assets

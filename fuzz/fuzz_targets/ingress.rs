@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use libfuzzer_sys::fuzz_target;
 use mavlink::MavHeader;
-use skylane::config::Config;
+use skylane::config::RawConfig;
 use skylane::daemon::{Daemon, link, messages};
 use skylane::world::World;
 
@@ -32,8 +32,9 @@ fn harness() -> &'static Harness {
             .enable_all()
             .build()
             .expect("runtime");
-        let mut cfg = Config::default();
+        let mut cfg = RawConfig::default();
         cfg.mavlink.links = vec!["udpin:127.0.0.1:0".into()];
+        let cfg = cfg.validate().expect("the harness config is valid");
         let world = World::from_yaml(include_str!("../../config/worlds/city.yaml"), "city.yaml")
             .expect("the shipped city loads");
         let cancel = tokio_util::sync::CancellationToken::new();

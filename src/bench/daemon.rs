@@ -10,7 +10,7 @@ use mavlink::dialects::common::*;
 use tokio_util::sync::CancellationToken;
 
 use super::summarize;
-use crate::config::Config;
+use crate::config::RawConfig;
 use crate::daemon::Daemon;
 use crate::daemon::link::{decode, encode};
 use crate::geometry::Vec3;
@@ -40,10 +40,11 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, String> {
         .and_then(|s| s.local_addr())
         .map_err(|e| e.to_string())?
         .port();
-    let mut cfg = Config::default();
+    let mut cfg = RawConfig::default();
     cfg.mavlink.links = vec![format!("udpin:127.0.0.1:{port}")];
     cfg.mission.goal = Some([spec.extent - 30.0, spec.extent - 30.0, 200.0]);
     cfg.control.rate_hz = rate_hz;
+    let cfg = cfg.validate().map_err(|e| e.to_string())?;
     let cancel = CancellationToken::new();
     let ticks = (rate_hz * seconds * 1.5) as usize + 16;
     let daemon = Daemon::start_with(cfg, world, cancel.clone(), false, ticks).await?;

@@ -16,7 +16,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     }
     let ticks = if args.quick { 200 } else { 2000 };
     let mpc = match &args.config {
-        Some(path) => crate::config::Config::load(path)?.mpc,
+        Some(path) => crate::config::Config::load(path)?.into_raw().mpc,
         None => crate::mpc::MpcConfig::default(),
     };
     let fixed_wing = bench::mpc_ticks(Profile::fixed_wing(), &mpc, ticks);

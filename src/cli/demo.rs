@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use tokio_util::sync::CancellationToken;
 
 use super::DemoArgs;
-use crate::config::Config;
+use crate::config::RawConfig;
 use crate::daemon::Daemon;
 use crate::plot::{TrajectoryFigure, write_trajectory_svg};
 use crate::world::World;
@@ -30,14 +30,14 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         .and_then(|s| s.local_addr())
         .context("no free UDP port")?
         .port();
-    let mut cfg = Config::default();
+    let mut cfg = RawConfig::default();
     cfg.vehicle.profile = args.profile;
     cfg.mavlink.links = vec![format!("udpin:127.0.0.1:{port}")];
     cfg.mission.goal = Some([args.to.x, args.to.y, args.to.z]);
     cfg.mission.auto_engage = true;
     cfg.control.time_scale = args.time_scale;
-    cfg.validate().map_err(|e| anyhow!(e))?;
-    let profile = cfg.vehicle.resolve();
+    let cfg = cfg.validate()?;
+    let profile = cfg.profile();
     let sitl_cfg = skylane_sitl::SitlConfig {
         world: Some(world.clone()),
         time_scale: args.time_scale,

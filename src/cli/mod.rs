@@ -305,6 +305,27 @@ pub fn parse_point(s: &str) -> Result<Vec3, String> {
     Ok(Vec3::new(v[0], v[1], v[2]))
 }
 
+/// Validates a config the command line has applied its overrides to (once). The error names
+/// the flag when its key starts with one of `flags`' keys (`("vehicle.", "--profile")`: the
+/// keys that flag set), else the config file it came from, if any.
+fn validate(
+    raw: crate::config::RawConfig,
+    file: Option<&std::path::Path>,
+    flags: &[(&str, &str)],
+) -> anyhow::Result<crate::config::Config> {
+    let e = match raw.validate() {
+        Ok(cfg) => return Ok(cfg),
+        Err(e) => e,
+    };
+    if let Some((_, flag)) = flags.iter().find(|(key, _)| e.key.starts_with(key)) {
+        return Err(anyhow::anyhow!("{flag}: {e}"));
+    }
+    match file {
+        Some(path) => Err(e.in_file(path.display().to_string()).into()),
+        None => Err(e.into()),
+    }
+}
+
 /// Runs the parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
@@ -358,6 +379,32 @@ mod tests {
         assert!(parse_point("1,2,nan").unwrap_err().contains("finite"));
         assert!(parse_point("1,2,inf").is_err());
         assert!(parse_point("1,b,3").unwrap_err().contains("'b'"));
+    }
+
+    #[test]
+    fn a_bad_override_names_its_flag_and_a_bad_file_value_the_file() {
+        let surveil = || {
+            let mut raw = crate::config::RawConfig::default();
+            raw.mission.kind = crate::config::MissionKind::Surveil;
+            raw.surveil.fleet = vec![1];
+            raw
+        };
+        let file = Some(std::path::Path::new("s.yaml"));
+        let mut raw = surveil();
+        raw.vehicle.profile = crate::vehicle::ProfileKind::FixedWing;
+        let flags = [("vehicle.", "--profile")];
+        let e = validate(raw.clone(), file, &flags).unwrap_err().to_string();
+        assert!(e.starts_with("--profile: vehicle.profile is set"), "{e}");
+        let e = validate(raw, file, &[]).unwrap_err().to_string();
+        assert!(
+            e.starts_with("config file 's.yaml': vehicle.profile"),
+            "{e}"
+        );
+        let mut raw = surveil();
+        raw.surveil.fleet.clear();
+        let e = validate(raw, None, &flags).unwrap_err().to_string();
+        assert!(e.starts_with("surveil.fleet is empty"), "{e}");
+        assert!(validate(surveil(), file, &flags).is_ok());
     }
 
     #[test]

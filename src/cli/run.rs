@@ -10,27 +10,32 @@ use tokio::signal::unix::{SignalKind, signal};
 use tokio_util::sync::CancellationToken;
 
 use super::RunArgs;
-use crate::config::{Config, MissionKind};
+use crate::config::{Config, MissionKind, RawConfig};
 use crate::daemon::Daemon;
 use crate::world::World;
 
-/// The config file with the command line applied on top.
+/// The config file with the command line applied on top, then validated (once).
 pub fn resolve(args: &RunArgs) -> anyhow::Result<Config> {
     let mut cfg = match &args.config {
-        Some(p) => Config::load(p)?,
-        None => Config::default(),
+        Some(p) => RawConfig::load(p)?,
+        None => RawConfig::default(),
     };
+    // The keys the flags set, so that an error in one names the flag rather than the file.
+    let mut flags = Vec::new();
     if !args.links.is_empty() {
         cfg.mavlink.links = args.links.clone();
+        flags.push(("mavlink.links", "--mavlink"));
     }
     if let Some(w) = &args.world {
         cfg.world = Some(w.clone());
     }
     if let Some(g) = args.goal {
         cfg.mission.goal = Some([g.x, g.y, g.z]);
+        flags.push(("mission.goal", "--goal"));
     }
     if let Some(p) = args.profile {
         cfg.vehicle.profile = p;
+        flags.push(("vehicle.", "--profile"));
     }
     if args.auto_engage {
         cfg.mission.auto_engage = true;
@@ -43,9 +48,9 @@ pub fn resolve(args: &RunArgs) -> anyhow::Result<Config> {
     }
     if let Some(k) = args.time_scale {
         cfg.control.time_scale = k;
+        flags.push(("control.time_scale", "--time-scale"));
     }
-    cfg.validate().map_err(|e| anyhow!("{e}"))?;
-    Ok(cfg)
+    super::validate(cfg, args.config.as_deref(), &flags)
 }
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {

@@ -4,7 +4,7 @@ use anyhow::{Context, anyhow};
 use serde_json::json;
 
 use super::SimulateArgs;
-use crate::config::Config;
+use crate::config::RawConfig;
 use crate::geometry::Vec3;
 use crate::plot::{TrajectoryFigure, write_trajectory_svg};
 use crate::sim::{Scenario, prepare, simulate};
@@ -12,13 +12,15 @@ use crate::world::World;
 
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let mut config = match &args.config {
-        Some(path) => Config::load(path)?,
-        None => Config::default(),
+        Some(path) => RawConfig::load(path)?,
+        None => RawConfig::default(),
     };
+    let mut flags = Vec::new();
     if let Some(kind) = args.profile {
         config.vehicle.profile = kind;
-        config.validate().map_err(|e| anyhow!("--profile: {e}"))?;
+        flags.push(("vehicle.", "--profile"));
     }
+    let config = super::validate(config, args.config.as_deref(), &flags)?;
     let world_path = args
         .world
         .clone()
@@ -39,7 +41,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         goal: args.to,
         initial_velocity: args.initial_velocity,
     };
-    let profile = config.vehicle.resolve();
+    let profile = config.profile();
     let plan = prepare(&scenario, profile, &config.planner)?;
     let flight = simulate(plan, &scenario, &config.mpc)?;
     let s = &flight.summary;

@@ -1,6 +1,8 @@
-//! The daemon's configuration file (`config/skylane.yaml` documents every key). Parsed with
-//! `deny_unknown_fields` everywhere, then validated into checked values; an error names the
-//! file, the key path and the allowed range. serde_yaml stays behind this file and world/file.rs.
+//! The daemon's configuration file (`config/skylane.yaml` documents every key), in two stages:
+//! [`RawConfig`] is the file's shape (serde, `deny_unknown_fields` everywhere, defaults), what
+//! the command line applies its overrides to; [`RawConfig::validate`] checks it once into a
+//! [`Config`], the only thing the daemon takes. An error names the file, the key path and the
+//! allowed range. serde_yaml stays behind this module and world/file.rs.
 
 use std::path::{Path, PathBuf};
 
@@ -10,8 +12,14 @@ use crate::mpc::MpcConfig;
 use crate::planner::PlannerConfig;
 use crate::vehicle::{Profile, ProfileKind};
 
+mod error;
+mod link_addr;
 mod surveil;
+mod validated;
+pub use error::{ConfigError, KeyError};
+pub use link_addr::{Direction, LinkAddr, LinkAddrError};
 pub use surveil::{GuidanceKind, MAX_FLEET, MAX_TARGET, MAX_TARGET_SPEED, SurveilConfig};
+pub use validated::{Config, Mission};
 
 /// Vehicle section: a profile plus optional overrides of its limits.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,7 +65,8 @@ impl VehicleConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MavlinkConfig {
-    /// Links; the first is the autopilot's (`udpin:HOST:PORT`, `udpout:HOST:PORT`).
+    /// Links; the first is the autopilot's (`udpin:HOST:PORT`, `udpout:HOST:PORT`), parsed
+    /// into [`LinkAddr`]s by [`RawConfig::validate`] (see [`Config::links`]).
     pub links: Vec<String>,
     /// The autopilot's system id (also ours).
     pub autopilot_system: u8,
@@ -157,6 +166,7 @@ impl Default for ControlConfig {
 }
 
 impl ControlConfig {
+    /// Checks the section; the message starts with the key (`control.rate_hz is 0; ...`).
     fn validate(&self) -> Result<(), String> {
         let checks = [
             ("control.rate_hz", self.rate_hz, 1.0, 100.0),
@@ -179,10 +189,12 @@ impl ControlConfig {
     }
 }
 
-/// The whole file.
+/// The whole file, as written (not yet validated): every field public and mutable, so the
+/// command line can apply its overrides before [`RawConfig::validate`] turns it into a
+/// [`Config`].
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct Config {
+pub struct RawConfig {
     /// World file (relative paths are relative to the config file).
     pub world: Option<PathBuf>,
     /// Vehicle profile and limits.
@@ -206,7 +218,7 @@ pub struct Config {
     pub state_dir: Option<PathBuf>,
 }
 
-impl Config {
+impl RawConfig {
     /// The state directory: `state_dir`, else the first of systemd's `$STATE_DIRECTORY`.
     pub fn state_directory(&self) -> Option<PathBuf> {
         self.state_dir.clone().or_else(|| {
@@ -226,45 +238,17 @@ pub struct LogConfig {
     pub tlog: Option<PathBuf>,
 }
 
-/// A config problem, naming the file.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    /// Unreadable.
-    #[error("cannot read config file '{path}': {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// OS error.
-        source: std::io::Error,
-    },
-    /// Not YAML or not the config's shape (serde_yaml names the key path, line and column).
-    #[error("config file '{path}': {message}")]
-    Syntax {
-        /// The file.
-        path: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// A value out of range.
-    #[error("config file '{path}': {message}")]
-    Invalid {
-        /// The file.
-        path: String,
-        /// Key path and allowed range.
-        message: String,
-    },
-}
-
-impl Config {
-    /// Reads, parses and validates a config file; a relative `world` is resolved against the
+impl RawConfig {
+    /// Reads and parses a config file (no validation: [`Config::load`] does both); relative
+    /// `world`, `mavlink.signing.key_file`, `log.tlog` and `state_dir` are resolved against the
     /// file's directory.
-    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+    pub fn load(path: &Path) -> Result<RawConfig, ConfigError> {
         let name = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
             path: name.clone(),
             source,
         })?;
-        let mut cfg = Config::from_yaml(&text, &name)?;
+        let mut cfg = RawConfig::from_yaml(&text, &name)?;
         if let Some(dir) = path.parent() {
             let resolve = |p: &mut PathBuf| {
                 if p.is_relative() {
@@ -291,63 +275,16 @@ impl Config {
         Ok(cfg)
     }
 
-    /// Parses and validates config YAML; `source` names it in errors. An empty document is
-    /// the default config.
-    pub fn from_yaml(text: &str, source: &str) -> Result<Config, ConfigError> {
-        let cfg: Config = if text.trim().is_empty() {
-            Config::default()
-        } else {
-            serde_yaml::from_str(text).map_err(|e| ConfigError::Syntax {
-                path: source.into(),
-                message: e.to_string(),
-            })?
-        };
-        cfg.validate().map_err(|message| ConfigError::Invalid {
+    /// Parses config YAML (no validation: [`Config::from_yaml`] does both); `source` names it
+    /// in errors. An empty document is the default config.
+    pub fn from_yaml(text: &str, source: &str) -> Result<RawConfig, ConfigError> {
+        if text.trim().is_empty() {
+            return Ok(RawConfig::default());
+        }
+        serde_yaml::from_str(text).map_err(|e| ConfigError::Syntax {
             path: source.into(),
-            message,
-        })?;
-        Ok(cfg)
-    }
-
-    /// Checks every section.
-    pub fn validate(&self) -> Result<(), String> {
-        self.vehicle.resolve().validate()?;
-        self.planner
-            .validate()
-            .map_err(|e| format!("planner.{e}"))?;
-        self.mpc.validate()?;
-        self.control.validate()?;
-        if self.mavlink.links.is_empty() {
-            return Err("mavlink.links is empty; give at least the autopilot's link".into());
-        }
-        for l in &self.mavlink.links {
-            crate::daemon::link::parse_url(l).map_err(|e| format!("mavlink.links: {e}"))?;
-        }
-        if let Some(i) = self.mavlink.gcs_systems.iter().position(|&s| s == 0) {
-            return Err(format!(
-                "mavlink.gcs_systems[{i}]: 0 is the broadcast id; a system id is 1..=255"
-            ));
-        }
-        if let Some(s) = &self.mavlink.signing {
-            if s.key_file.as_os_str().is_empty() {
-                return Err("mavlink.signing.key_file is empty; give the key file's path".into());
-            }
-        }
-        if let Some(g) = self.mission.goal {
-            if !g.iter().all(|c| c.is_finite() && c.abs() <= 1e6) || g[2] < 0.0 {
-                return Err(format!("mission.goal {g:?} must be finite with z >= 0"));
-            }
-        }
-        let surveil = self.mission.kind == MissionKind::Surveil;
-        if surveil && self.mission.goal.is_some() {
-            return Err(
-                "mission.goal is for mission.kind goto; a surveil mission flies around \
-                 surveil.target"
-                    .into(),
-            );
-        }
-        self.surveil.validate(surveil)?;
-        Ok(())
+            message: e.to_string(),
+        })
     }
 
     /// The resolved config as YAML (what `check-config` prints).
@@ -362,180 +299,60 @@ mod tests {
 
     #[test]
     fn empty_file_is_the_default() {
-        assert_eq!(Config::from_yaml("", "c.yaml").unwrap(), Config::default());
+        assert_eq!(
+            RawConfig::from_yaml("", "c.yaml").unwrap(),
+            RawConfig::default()
+        );
+        assert_eq!(
+            Config::from_yaml("", "c.yaml").unwrap().into_raw(),
+            RawConfig::default()
+        );
     }
 
     #[test]
-    fn errors_name_the_file_and_key() {
-        let e = Config::from_yaml("mpc:\n  dt: 5\n", "c.yaml")
+    fn parsing_alone_does_not_validate() {
+        let raw = RawConfig::from_yaml("mpc:\n  dt: 5\n", "c.yaml").unwrap();
+        assert_eq!(raw.mpc.dt, 5.0);
+        let e = RawConfig::from_yaml("mpc:\n  dtt: 0.1\n", "c.yaml")
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("c.yaml") && e.contains("mpc.dt") && e.contains("0.01..=0.5"),
+            e.contains("c.yaml") && e.contains("unknown field `dtt`"),
             "{e}"
         );
-        let e = Config::from_yaml("mpc:\n  dtt: 0.1\n", "c.yaml")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("unknown field `dtt`"), "{e}");
-        let e = Config::from_yaml("vehicle:\n  profile: fixed-wing\n  cruise: 50\n", "c.yaml")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("vehicle.cruise"), "{e}");
-        let e = Config::from_yaml("planner:\n  network:\n    mu: -1\n", "c.yaml")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("network.mu"), "{e}");
-    }
-
-    fn surveil(text: &str) -> Result<Config, String> {
-        Config::from_yaml(&format!("mission:\n  kind: surveil\n{text}"), "s.yaml")
-            .map_err(|e| e.to_string())
-    }
-
-    #[test]
-    fn goto_stays_the_default_and_ignores_an_empty_fleet() {
-        let c = Config::default();
-        assert_eq!(c.mission.kind, MissionKind::Goto);
-        assert!(c.surveil.fleet.is_empty());
-        assert_eq!(c.surveil.altitude, 100.0);
-        assert_eq!(c.surveil.target_velocity, [0.0, 0.0]);
-        assert_eq!(c.surveil.guidance, GuidanceKind::Optimizer);
-    }
-
-    #[test]
-    fn surveil_reads_fleet_target_velocity_altitude_and_guidance() {
-        let c = surveil(
-            "surveil:\n  fleet: [11, 12]\n  target: [100, -50]\n  target_velocity: [2, 1]\n  \
-             altitude: 120\n  guidance: orbit\n  horizon_s: 16\n",
-        )
-        .unwrap();
-        assert_eq!(c.mission.kind, MissionKind::Surveil);
-        assert_eq!(c.surveil.fleet, vec![11, 12]);
-        assert_eq!(c.surveil.target, Some([100.0, -50.0]));
-        assert_eq!(c.surveil.target_velocity, [2.0, 1.0]);
-        assert_eq!((c.surveil.altitude, c.surveil.horizon_s), (120.0, 16.0));
-        assert_eq!(
-            Config::from_yaml(&c.to_yaml(), "again").unwrap(),
-            c,
-            "round trip"
-        );
-    }
-
-    #[test]
-    fn rejects_bad_surveil_values_with_the_key() {
-        for (text, want) in [
-            ("", "surveil.fleet is empty"),
-            ("surveil:\n  fleet: []\n", "surveil.fleet is empty"),
-            (
-                "surveil:\n  fleet: [1,2,3,4,5,6,7,8,9]\n",
-                "surveil.fleet has 9 vehicles; allowed 1..=8",
-            ),
-            ("surveil:\n  fleet: [1, 0]\n", "surveil.fleet[1] is 0"),
-            (
-                "surveil:\n  fleet: [3, 4, 3]\n",
-                "system id 3 is listed twice",
-            ),
-            ("surveil:\n  fleet: [256]\n", "surveil.fleet"),
-            (
-                "surveil:\n  fleet: [1]\n  target: [.nan, 0]\n",
-                "surveil.target",
-            ),
-            (
-                "surveil:\n  fleet: [1]\n  target: [2e6, 0]\n",
-                "surveil.target",
-            ),
-            (
-                "surveil:\n  fleet: [1]\n  target: [1, 2, 3]\n",
-                "surveil.target",
-            ),
-            (
-                "surveil:\n  fleet: [1]\n  target_velocity: [30, 0]\n",
-                "surveil.target_velocity",
-            ),
-            (
-                "surveil:\n  fleet: [1]\n  altitude: 5\n",
-                "surveil.altitude is 5",
-            ),
-            (
-                "surveil:\n  fleet: [1]\n  altitude: 5\n  guidance: orbit\n",
-                "surveil.altitude is 5; allowed",
-            ),
-            (
-                "surveil:\n  fleet: [1]\n  altitude: 150\n",
-                "trained for 100 m",
-            ),
-            (
-                "surveil:\n  fleet: [1]\n  horizon_s: .inf\n",
-                "surveil.horizon_s",
-            ),
-            (
-                "surveil:\n  fleet: [1]\n  guidance: magic\n",
-                "unknown variant `magic`",
-            ),
-            (
-                "surveil:\n  fleet: [1]\n  speed: 3\n",
-                "unknown field `speed`",
-            ),
-            (
-                "  goal: [1, 2, 3]\nsurveil:\n  fleet: [1]\n",
-                "mission.goal is for",
-            ),
-        ] {
-            let e = surveil(text).unwrap_err();
-            assert!(e.contains(want) && e.contains("s.yaml"), "{text:?}: {e}");
-        }
-        let e = Config::from_yaml("mission:\n  kind: patrol\n", "k.yaml")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("unknown variant `patrol`"), "{e}");
-        // A fleet in the file does not bother a goto mission, but it is still checked.
-        assert!(Config::from_yaml("surveil:\n  fleet: [1, 2]\n", "g.yaml").is_ok());
-        assert!(Config::from_yaml("surveil:\n  fleet: [1, 1]\n", "g.yaml").is_err());
-    }
-
-    #[test]
-    fn the_surveil_example_is_valid() {
-        let c = Config::from_yaml(
-            include_str!("../../config/surveil.yaml"),
-            "config/surveil.yaml",
-        )
-        .unwrap();
-        assert_eq!(c.mission.kind, MissionKind::Surveil);
-        assert_eq!(c.surveil.fleet, vec![1, 2]);
-        assert_eq!(c.surveil.target, Some([0.0, 0.0]));
     }
 
     #[test]
     fn a_relative_tlog_is_relative_to_the_config_file() {
-        let dir = std::env::temp_dir().join(format!("skylane-cfg-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("c.yaml");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.yaml");
         std::fs::write(&path, "log:\n  tlog: logs/f.tlog\n").unwrap();
         let c = Config::load(&path).unwrap();
-        assert_eq!(c.log.tlog, Some(dir.join("logs/f.tlog")));
-        let _ = std::fs::remove_dir_all(&dir);
-        assert_eq!(Config::default().log.tlog, None);
+        assert_eq!(c.log.tlog, Some(dir.path().join("logs/f.tlog")));
+        assert_eq!(RawConfig::load(&path).unwrap(), c.into_raw());
+        assert_eq!(RawConfig::default().log.tlog, None);
     }
 
     #[test]
     fn round_trips_through_yaml() {
-        let mut c = Config::default();
+        let mut c = RawConfig::default();
         c.vehicle.profile = ProfileKind::FixedWing;
         c.mpc.dt = 0.05;
+        let c = c.validate().unwrap();
         assert_eq!(Config::from_yaml(&c.to_yaml(), "again").unwrap(), c);
     }
 
     #[test]
     fn reads_signing_and_gcs_systems_with_defaults() {
-        let c = Config::default();
+        let c = RawConfig::default();
         assert_eq!(c.mavlink.gcs_systems, vec![255]);
         assert!(c.mavlink.signing.is_none());
         let c = Config::from_yaml(
             "mavlink:\n  gcs_systems: [255, 245]\n  signing:\n    key_file: /k\n",
             "c.yaml",
         )
-        .unwrap();
+        .unwrap()
+        .into_raw();
         assert_eq!(c.mavlink.gcs_systems, vec![255, 245]);
         let s = c.mavlink.signing.unwrap();
         assert_eq!((s.link_id, s.accept_unsigned_telemetry), (0, true));
@@ -545,38 +362,11 @@ mod tests {
         std::fs::write(&path, "mavlink:\n  signing: {key_file: k}\nstate_dir: st\n").unwrap();
         let c = Config::load(&path).unwrap();
         assert_eq!(c.state_directory(), Some(dir.path().join("st")));
-        let s = c.mavlink.signing.unwrap();
+        let s = c.into_raw().mavlink.signing.unwrap();
         assert_eq!(
             s.key_file,
             dir.path().join("k"),
             "relative to the config file"
         );
-    }
-
-    #[test]
-    fn rejects_bad_signing_and_gcs_values_with_the_key() {
-        for (text, want) in [
-            (
-                "mavlink:\n  gcs_systems: [255, 0]\n",
-                "mavlink.gcs_systems[1]: 0",
-            ),
-            ("mavlink:\n  gcs_systems: [256]\n", "mavlink.gcs_systems"),
-            (
-                "mavlink:\n  signing: {key_file: ''}\n",
-                "mavlink.signing.key_file is empty",
-            ),
-            (
-                "mavlink:\n  signing: {key_file: k, link_id: 300}\n",
-                "link_id",
-            ),
-            (
-                "mavlink:\n  signing: {key_file: k, key: x}\n",
-                "unknown field `key`",
-            ),
-            ("mavlink:\n  signing: {}\n", "missing field `key_file`"),
-        ] {
-            let e = Config::from_yaml(text, "c.yaml").unwrap_err().to_string();
-            assert!(e.contains(want), "{text}: {e}");
-        }
     }
 }

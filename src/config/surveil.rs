@@ -76,7 +76,7 @@ impl SurveilConfig {
             }
             if self.fleet[..i].contains(&id) {
                 return Err(format!(
-                    "surveil.fleet[{i}]: system id {id} is listed twice; ids must be distinct"
+                    "surveil.fleet[{i}] repeats system id {id}; ids must be distinct"
                 ));
             }
         }

@@ -1,9 +1,10 @@
 //! MAVLink 2 over UDP for the daemon: `udpin:HOST:PORT` (bind; every peer heard is answered at
 //! its own address) and `udpout:HOST:PORT` (one fixed peer). The `mavlink` crate's own `udpin`
 //! answers only the last peer, which would send setpoints to a ground station; so the daemon
-//! keeps its own per-peer addressing over plain tokio sockets.
+//! keeps its own per-peer addressing over plain tokio sockets. The addresses come parsed from
+//! the config ([`LinkAddr`]); their host names are resolved only here, when a link opens.
 
-use std::net::{SocketAddr, ToSocketAddrs};
+use std::net::SocketAddr;
 use std::sync::Mutex;
 
 use mavlink::dialects::common::MavMessage;
@@ -14,28 +15,7 @@ use mavlink::{
 use tokio::net::UdpSocket;
 
 use super::signing::Auth;
-
-/// Parses a link URL into (is `udpin`, address).
-pub fn parse_url(url: &str) -> Result<(bool, SocketAddr), String> {
-    let (kind, rest) = url
-        .split_once(':')
-        .ok_or_else(|| format!("'{url}': expected udpin:HOST:PORT or udpout:HOST:PORT"))?;
-    let inbound = match kind {
-        "udpin" => true,
-        "udpout" => false,
-        other => {
-            return Err(format!(
-                "'{url}': link kind '{other}' is not supported (udpin, udpout)"
-            ));
-        }
-    };
-    let addr = rest
-        .to_socket_addrs()
-        .map_err(|e| format!("'{url}': bad address '{rest}': {e}"))?
-        .next()
-        .ok_or_else(|| format!("'{url}': '{rest}' resolves to nothing"))?;
-    Ok((inbound, addr))
-}
+use crate::config::{Direction, LinkAddr};
 
 /// One open link.
 #[derive(Debug)]
@@ -47,22 +27,29 @@ pub struct Link {
 }
 
 impl Link {
-    /// Opens `url`.
-    pub async fn open(url: &str) -> Result<Link, String> {
-        let (inbound, addr) = parse_url(url)?;
+    /// Opens `addr`: resolves its host (the only place a link name is looked up, so a name
+    /// that does not resolve fails here, naming the URL), then binds (`udpin`) or binds any
+    /// port of the peer's family (`udpout`).
+    pub async fn open(addr: &LinkAddr) -> Result<Link, String> {
+        let inbound = addr.direction == Direction::Inbound;
+        let peer = tokio::net::lookup_host((addr.host.as_str(), addr.port))
+            .await
+            .map_err(|e| format!("'{addr}': cannot resolve '{}': {e}", addr.host))?
+            .next()
+            .ok_or_else(|| format!("'{addr}': '{}' resolves to nothing", addr.host))?;
         let bind: SocketAddr = if inbound {
-            addr
-        } else if addr.is_ipv4() {
+            peer
+        } else if peer.is_ipv4() {
             ([0, 0, 0, 0], 0).into()
         } else {
             ([0u16; 8], 0).into()
         };
         let socket = UdpSocket::bind(bind)
             .await
-            .map_err(|e| format!("'{url}': cannot bind {bind}: {e}"))?;
+            .map_err(|e| format!("'{addr}': cannot bind {bind}: {e}"))?;
         Ok(Link {
             socket,
-            fixed: (!inbound).then_some(addr),
+            fixed: (!inbound).then_some(peer),
             peers: Mutex::new(Vec::new()),
         })
     }
@@ -151,4 +138,30 @@ pub fn encode(header: MavHeader, msg: &MavMessage) -> Vec<u8> {
     let mut raw = MAVLinkV2MessageRaw::new();
     raw.serialize_message(header, msg);
     raw.raw_bytes().to_vec()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test]
+    async fn opens_an_inbound_link_and_names_the_url_when_a_host_does_not_resolve() {
+        let link = Link::open(&"udpin:127.0.0.1:0".parse().unwrap())
+            .await
+            .unwrap();
+        assert!(link.local_addr().unwrap().port() > 0);
+        assert!(link.peers().is_empty());
+        let out = Link::open(&"udpout:127.0.0.1:14550".parse().unwrap())
+            .await
+            .unwrap();
+        assert_eq!(out.peers(), vec![SocketAddr::from(([127, 0, 0, 1], 14550))]);
+        // `.invalid` never resolves (RFC 6761), with or without a network.
+        let e = Link::open(&"udpout:no-such-host.invalid:14550".parse().unwrap())
+            .await
+            .unwrap_err();
+        assert!(
+            e.contains("'udpout:no-such-host.invalid:14550'") && e.contains("resolve"),
+            "{e}"
+        );
+    }
 }

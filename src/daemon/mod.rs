@@ -172,7 +172,7 @@ impl Counters {
 
 /// State shared by the tasks.
 pub struct Shared {
-    /// The resolved config.
+    /// The validated config.
     pub config: Config,
     /// The open links (the first is the autopilot's).
     pub links: Vec<Link>,
@@ -246,6 +246,9 @@ pub struct Daemon {
 
 impl Daemon {
     /// Opens the links and starts every task; `record` keeps the flight for the demo's plots.
+    /// The config was validated when it was made ([`crate::config::RawConfig::validate`]); what
+    /// can still fail here is what needs the machine: a link's host that does not resolve or a
+    /// port taken, the signing key file, the state directory, the tlog.
     pub async fn start(
         config: Config,
         world: World,
@@ -263,7 +266,6 @@ impl Daemon {
         record: bool,
         ticks: usize,
     ) -> Result<Daemon, String> {
-        config.validate()?;
         let (verifier, signer) = match &config.mavlink.signing {
             Some(sc) => {
                 let key = signing::Key::load(&sc.key_file)?;
@@ -279,8 +281,8 @@ impl Daemon {
             None => (None, None),
         };
         let mut links = Vec::new();
-        for url in &config.mavlink.links {
-            links.push(Link::open(url).await?);
+        for addr in config.links() {
+            links.push(Link::open(addr).await?);
         }
         let state_dir = config.state_directory();
         let saved = match &state_dir {

@@ -73,7 +73,8 @@ pub(super) async fn send(
     }
 }
 
-/// The sidecar header of the flight log: what this config flies.
+/// The sidecar header of the flight log: what this config flies (the limits actually flown:
+/// the surveillance airframe's in a surveil mission, not the unused `vehicle` section).
 pub(super) fn tlog_header(config: &Config) -> crate::tlog::SidecarHeader {
     let world = config
         .world
@@ -85,7 +86,7 @@ pub(super) fn tlog_header(config: &Config) -> crate::tlog::SidecarHeader {
             MissionKind::Goto => "goto".into(),
             MissionKind::Surveil => "surveil".into(),
         },
-        profile: config.vehicle.resolve(),
+        profile: config.profile(),
         world,
         goal: config.mission.goal,
         time_scale: config.control.time_scale,
@@ -199,5 +200,36 @@ pub(super) async fn heartbeat(
             dest: Dest::All,
             msg: messages::heartbeat(healthy),
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::RawConfig;
+    use crate::vehicle::{Profile, ProfileKind};
+
+    #[test]
+    fn the_tlog_header_records_the_limits_actually_flown() {
+        let mut raw = RawConfig::default();
+        raw.vehicle.profile = ProfileKind::FixedWing;
+        let goto = tlog_header(&raw.validate().unwrap());
+        assert_eq!(
+            (goto.mission.as_str(), goto.profile),
+            ("goto", Profile::fixed_wing())
+        );
+        let mut raw = RawConfig::default();
+        raw.mission.kind = MissionKind::Surveil;
+        raw.surveil.fleet = vec![1, 2];
+        let cfg = raw.validate().unwrap();
+        let h = tlog_header(&cfg);
+        assert_eq!(h.mission, "surveil");
+        assert_eq!(h.profile, cfg.profile());
+        assert_eq!(
+            h.profile,
+            surveil::profile(&skylane_model::fixed_wing::FwLimits::default()),
+            "the surveillance airframe, not the default vehicle section"
+        );
+        assert_ne!(h.profile, cfg.vehicle.resolve());
     }
 }
