@@ -6,6 +6,8 @@
 # World file (relative to this file). Default: none (give --world).
 # world: worlds/city.yaml
 
+# Vehicle (goto only: a surveil mission flies the surveillance airframe, see surveil below, and
+# refuses any vehicle key that differs from these defaults).
 vehicle:
   profile: multicopter      # multicopter | fixed-wing (fixed-wing: v 17.8-35.7, a 4.9, cruise 30)
   # Overrides of the profile's limits (unset = the profile's value):
@@ -44,6 +46,8 @@ mpc:
 mavlink:
   links:                    # the first is the autopilot's; others e.g. a ground station's
     - udpin:0.0.0.0:14540   # udpin:HOST:PORT (bind, answer each peer) | udpout:HOST:PORT
+                            # (HOST: an IP, [IPv6] in brackets, or a name resolved when the
+                            # daemon opens the link, not by check-config); PORT 0..=65535
   autopilot_system: 1       # the autopilot's MAVLink system id (also ours), 1..=255; in a
                             # surveil mission only ours (commands to us name it, component 191)
   autopilot_component: 1    # the autopilot's component id (every fleet vehicle's, in surveil)
@@ -72,7 +76,8 @@ mission:
 
 # Fleet surveillance, read when mission.kind is surveil (checked always). The fleet is
 # fixed-wings flying the surveillance airframe (18-27 m/s, bank <= 30 deg at <= 45 deg/s,
-# |u_a| <= 1.5 m/s²) with a side camera 30 deg below the right wing (20 deg half field of view).
+# |u_a| <= 1.5 m/s²: the limits flown and logged, whatever the vehicle section) with a side
+# camera 30 deg below the right wing (20 deg half field of view).
 # Telemetry per vehicle: LOCAL_POSITION_NED (speed, heading atan2(ve, vn)) and ATTITUDE
 # (bank); a vehicle silent for control.stale_after_s gets no setpoints and is left out of the
 # guidance until it is heard again. The world file (optional here) gives the no-fly zones.
