@@ -5,7 +5,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use skylane::config::Config;
+use skylane::config::RawConfig;
 use skylane::daemon::Daemon;
 use skylane::geometry::Vec3;
 use skylane::world::World;
@@ -19,14 +19,15 @@ fn the_daemon_flies_the_sitl_to_the_goal_without_a_collision() {
     )
     .unwrap();
     let record = std::env::temp_dir().join(format!("skylane-e2e-{}.csv", std::process::id()));
-    let mut cfg = Config::default();
+    let mut cfg = RawConfig::default();
     // The daemon binds a port the OS picks; the SITL is told the real one once it is bound, so
     // no other process can take the port in between.
     cfg.mavlink.links = vec!["udpin:127.0.0.1:0".to_string()];
     cfg.mission.goal = Some([350.0, 30.0, 30.0]);
     cfg.mission.auto_engage = true;
     cfg.control.time_scale = 8.0;
-    let profile = cfg.vehicle.resolve();
+    let cfg = cfg.validate().unwrap();
+    let profile = cfg.profile();
     let sitl_record = record.clone();
     let rt = skylane::daemon::runtime().unwrap();
     let reached = rt.block_on(async move {

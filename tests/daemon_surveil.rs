@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use mavlink::MavHeader;
 use mavlink::dialects::common::*;
-use skylane::config::{Config, MissionKind};
+use skylane::config::{MissionKind, RawConfig};
 use skylane::daemon::Daemon;
 use skylane::daemon::link::{decode, encode};
 use skylane::world::World;
@@ -167,7 +167,7 @@ impl Sky {
 
 #[test]
 fn each_vehicle_gets_its_own_setpoints_once_there_is_a_target() {
-    let mut cfg = Config::default();
+    let mut cfg = RawConfig::default();
     cfg.mission.kind = MissionKind::Surveil;
     // Both links bind ports the OS picks; the fake peers are told the real ones after the
     // daemon has bound them, so no other process can take a port in between.
@@ -177,6 +177,7 @@ fn each_vehicle_gets_its_own_setpoints_once_there_is_a_target() {
     ];
     cfg.surveil.fleet = vec![11, 12];
     cfg.control.time_scale = 2.0;
+    let cfg = cfg.validate().unwrap();
     let rt = skylane::daemon::runtime().unwrap();
     rt.block_on(async {
         let cancel = CancellationToken::new();

@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use tokio_util::sync::CancellationToken;
 
 use super::DemoArgs;
-use crate::config::Config;
+use crate::config::RawConfig;
 use crate::daemon::Daemon;
 use crate::plot::{TrajectoryFigure, write_trajectory_svg};
 use crate::world::World;
@@ -26,7 +26,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             args.time_scale
         ));
     }
-    let mut cfg = Config::default();
+    let mut cfg = RawConfig::default();
     cfg.vehicle.profile = args.profile;
     // The daemon binds a port the OS picks and the SITL is pointed at the bound address, so no
     // other process can take the port between choosing it and using it.
@@ -34,8 +34,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     cfg.mission.goal = Some([args.to.x, args.to.y, args.to.z]);
     cfg.mission.auto_engage = true;
     cfg.control.time_scale = args.time_scale;
-    cfg.validate().map_err(|e| anyhow!(e))?;
-    let profile = cfg.vehicle.resolve();
+    let cfg = cfg.validate()?;
+    let profile = cfg.profile();
     let rt = crate::daemon::runtime().context("tokio runtime")?;
     rt.block_on(async move {
         let cancel = CancellationToken::new();

@@ -30,7 +30,7 @@ pub async fn run(
 ) {
     let cfg = &shared.config;
     let settings = ControlSettings::goto(
-        cfg.vehicle.resolve(),
+        cfg.profile(),
         cfg.mpc.clone(),
         cfg.control.stale_after_s,
         cfg.mission.auto_engage,

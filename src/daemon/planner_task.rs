@@ -72,7 +72,7 @@ pub fn spawn(
 ) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         let cfg = &shared.config;
-        let profile = cfg.vehicle.resolve();
+        let profile = cfg.profile();
         let mut rule = Replan::new(cfg.control.replan_interval_s);
         let mut last_error: Option<String> = None;
         while !cancel.is_cancelled() {

@@ -5,19 +5,19 @@ use mavlink::dialects::common::{
 };
 
 use super::*;
-use crate::config::SigningConfig;
+use crate::config::{RawConfig, SigningConfig};
 use crate::geometry::Aabb;
 
 fn goto_config() -> Config {
-    Config::default()
+    RawConfig::default().validate().unwrap()
 }
 
 fn surveil_config() -> Config {
-    let mut c = Config::default();
+    let mut c = RawConfig::default();
     c.mission.kind = MissionKind::Surveil;
     c.surveil.fleet = vec![11, 12];
     c.surveil.target_velocity = [1.0, 2.0];
-    c
+    c.validate().unwrap()
 }
 
 fn world() -> World {
@@ -210,12 +210,16 @@ fn commands_from_a_system_not_listed_are_denied() {
 
 #[test]
 fn with_signing_on_only_valid_frames_and_unsigned_telemetry_pass() {
-    let mut cfg = goto_config();
-    cfg.mavlink.signing = Some(SigningConfig {
-        key_file: "/k".into(),
-        link_id: 0,
-        accept_unsigned_telemetry: true,
-    });
+    let signed = |accept_unsigned_telemetry| {
+        let mut raw = RawConfig::default();
+        raw.mavlink.signing = Some(SigningConfig {
+            key_file: "/k".into(),
+            link_id: 0,
+            accept_unsigned_telemetry,
+        });
+        raw.validate().unwrap()
+    };
+    let cfg = signed(true);
     let local = MavFrame::MAV_FRAME_LOCAL_NED;
     let goal = || waypoint_int(local, 300.0, 0.0, 40.0);
     let gcs = from(255, 190);
@@ -238,9 +242,7 @@ fn with_signing_on_only_valid_frames_and_unsigned_telemetry_pass() {
         Some(Count::BadSignatures),
         "a wrong signature never passes"
     );
-    if let Some(s) = cfg.mavlink.signing.as_mut() {
-        s.accept_unsigned_telemetry = false;
-    }
+    let cfg = signed(false);
     let fx = decide(&cfg, from(1, 1), position(1.0), Auth::Unsigned);
     assert_eq!(fx.count, Some(Count::UnsignedRefused));
 }
