@@ -1,32 +1,45 @@
-//! The controller's own per-tick work allocates nothing: reference sampling, the cost and
-//! model arithmetic, the unconstrained optimum, the safety limits and the model step are
-//! counted by a global allocator. (Clarabel's `solve` may allocate inside; that is allowed and
-//! reported, not asserted.)
+//! The fast loop allocates nothing per tick, counted by a global allocator: reference
+//! sampling, the unconstrained optimum, the safety limits and the model step; a whole MPC tick
+//! solved by the specialised solver; and a whole vehicle-control-core tick (goto path and
+//! surveillance rollout). Only a tick the specialised solver fails falls back to Clarabel,
+//! whose `solve` may allocate inside; such ticks are counted apart and reported.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
+use skylane::control::{ControlSettings, Guide, Observation, VehicleControl};
+use skylane::daemon::surveil::fleet_settings;
+use skylane::flight::{Scenario, prepare};
 use skylane::geometry::Vec3;
 use skylane::mpc::{Horizon, Mpc, MpcConfig, safety};
 use skylane::planner::PlannerConfig;
-use skylane::sim::{Scenario, prepare};
+use skylane::surveil::Reference;
 use skylane::vehicle::{Profile, State};
 use skylane::world::World;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Per thread: the tests run in parallel, and one test's set-up must not count in another's
+    // window. Const-initialised, so reading it never allocates.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: during thread teardown the slot may be gone; nothing to count then.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -34,10 +47,11 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Allocations made by this thread while `f` runs.
 fn allocations_in(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = ALLOCATIONS.with(Cell::get);
     f();
-    ALLOCATIONS.load(Ordering::SeqCst) - before
+    ALLOCATIONS.with(Cell::get) - before
 }
 
 #[test]
@@ -60,14 +74,20 @@ fn reference_and_model_code_allocate_nothing_per_tick() {
         let mut horizon = Horizon::default();
         let dt = mpc.dt();
         let mut ours = 0;
-        let mut solver = 0;
+        let (mut solved, mut backup) = (0, 0);
         for _ in 0..300 {
             ours += allocations_in(|| reference.horizon(&state, dt, &mut horizon));
             ours += allocations_in(|| {
                 std::hint::black_box(mpc.unconstrained(&state, &horizon));
             });
+            let failures = mpc.stats().ipm_failures;
             let mut cmd = None;
-            solver += allocations_in(|| cmd = Some(mpc.control(&state, &horizon)));
+            let n = allocations_in(|| cmd = Some(mpc.control(&state, &horizon)));
+            if mpc.stats().ipm_failures == failures {
+                solved += n;
+            } else {
+                backup += n;
+            }
             let acc = cmd.unwrap().acc;
             ours += allocations_in(|| {
                 let a = safety::limit(&acc, &state.vel, &profile, dt);
@@ -79,9 +99,92 @@ fn reference_and_model_code_allocate_nothing_per_tick() {
             "{:?}: our per-tick code allocated {ours} times",
             profile.kind
         );
+        assert_eq!(
+            solved, 0,
+            "{:?}: MPC ticks solved by the specialised solver allocated {solved} times",
+            profile.kind
+        );
         println!(
-            "{:?}: Clarabel's solve allocated {solver} times in 300 ticks",
+            "{:?}: ticks that fell back to Clarabel allocated {backup} times in 300 ticks",
             profile.kind
         );
     }
+}
+
+#[test]
+fn a_vehicle_control_core_tick_allocates_nothing() {
+    let world = World::from_yaml(skylane::DEFAULT_CITY, "city").unwrap();
+    let sc = Scenario {
+        world,
+        start: Vec3::new(20.0, 20.0, 40.0),
+        goal: Vec3::new(1980.0, 1980.0, 60.0),
+        initial_velocity: None,
+    };
+    let profile = Profile::multicopter();
+    let plan = prepare(&sc, profile, &PlannerConfig::default()).unwrap();
+    let mut reference = plan.reference();
+    let settings = ControlSettings::goto(profile, MpcConfig::default(), 0.5, true);
+    let mut core = VehicleControl::new(settings).unwrap();
+    let dt = core.dt();
+    let mut state = State {
+        pos: sc.start,
+        vel: plan.initial_velocity,
+    };
+    let mut allocations = 0;
+    for k in 0..300 {
+        let now = k as f64 * dt;
+        let obs = Observation {
+            state,
+            at: Some(now),
+            ..Observation::default()
+        };
+        let mut tick = None;
+        allocations += allocations_in(|| {
+            tick = Some(core.tick(now, &obs, Guide::Path(&mut reference, sc.goal)));
+        });
+        let acc = tick.unwrap().setpoint.unwrap_or_else(Vec3::zeros);
+        state = state.step(&acc, dt);
+    }
+    assert_eq!(core.mpc_stats().ipm_failures, 0, "the backup solver ran");
+    assert_eq!(
+        allocations, 0,
+        "goto core ticks allocated {allocations} times"
+    );
+    // A surveillance vehicle on a rollout (built before counting).
+    let mut fleet = VehicleControl::new(fleet_settings(&MpcConfig::default(), 0.5, true)).unwrap();
+    let samples = (0..200)
+        .map(|j| State {
+            pos: Vec3::new(22.0 * 0.1 * j as f64, 0.0, 100.0),
+            vel: Vec3::new(22.0, 0.0, 0.0),
+        })
+        .collect();
+    let rollout = Reference {
+        t0: 0.0,
+        dt: 0.1,
+        samples,
+    };
+    let mut state = State {
+        pos: Vec3::new(0.0, 5.0, 100.0),
+        vel: Vec3::new(22.0, 0.0, 0.0),
+    };
+    let mut allocations = 0;
+    for k in 0..100 {
+        let now = k as f64 * 0.1;
+        let obs = Observation {
+            state,
+            at: Some(now),
+            ..Observation::default()
+        };
+        let mut tick = None;
+        allocations += allocations_in(|| {
+            tick = Some(fleet.tick(now, &obs, Guide::Rollout(&rollout)));
+        });
+        let acc = tick.unwrap().setpoint.unwrap_or_else(Vec3::zeros);
+        state = state.step(&acc, 0.1);
+    }
+    assert_eq!(fleet.mpc_stats().ipm_failures, 0, "the backup solver ran");
+    assert_eq!(
+        allocations, 0,
+        "fleet core ticks allocated {allocations} times"
+    );
 }

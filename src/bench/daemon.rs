@@ -36,19 +36,21 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, String> {
     let ap = tokio::net::UdpSocket::bind("127.0.0.1:0")
         .await
         .map_err(|e| e.to_string())?;
-    let port = std::net::UdpSocket::bind("127.0.0.1:0")
-        .and_then(|s| s.local_addr())
-        .map_err(|e| e.to_string())?
-        .port();
     let mut cfg = RawConfig::default();
-    cfg.mavlink.links = vec![format!("udpin:127.0.0.1:{port}")];
+    // The daemon binds a port the OS picks; the autopilot sends to the bound address.
+    cfg.mavlink.links = vec!["udpin:127.0.0.1:0".to_string()];
     cfg.mission.goal = Some([spec.extent - 30.0, spec.extent - 30.0, 200.0]);
     cfg.control.rate_hz = rate_hz;
     let cfg = cfg.validate().map_err(|e| e.to_string())?;
     let cancel = CancellationToken::new();
     let ticks = (rate_hz * seconds * 1.5) as usize + 16;
     let daemon = Daemon::start_with(cfg, world, cancel.clone(), false, ticks).await?;
-    let daemon_addr = format!("127.0.0.1:{port}");
+    let daemon_addr = daemon
+        .shared
+        .links
+        .first()
+        .and_then(|l| l.local_addr())
+        .ok_or("the daemon's link has no local address")?;
     let (cpu0, wall0) = (cpu_seconds(), Instant::now());
     let mut state = State {
         pos: Vec3::new(5.0, 5.0, 200.0),

@@ -99,7 +99,10 @@ pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
             Box::new(FleetPlanner::new(cfg, backend, &scenario)?)
         }
     };
-    let run = fly(&scenario, guidance.as_mut(), a.duration);
+    let started = std::time::Instant::now();
+    let run = fly(&scenario, guidance.as_mut(), a.duration, &|| {
+        started.elapsed()
+    });
     let text = serde_json::to_string(&run)?;
     std::fs::write(&a.json, text)
         .with_context(|| format!("cannot write '{}'", a.json.display()))?;

@@ -158,15 +158,11 @@ mod tests {
 
     /// Writes `fig` to a fresh temp file and returns the text, checked to be an SVG document.
     fn write_and_read(fig: &PlanFigure, tag: &str) -> String {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_nanos());
-        let name = format!("skylane_plan_{tag}_{}_{nanos}.svg", std::process::id());
-        let out = std::env::temp_dir().join(name);
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join(format!("skylane_plan_{tag}.svg"));
         write_plan_svg(&out, fig).unwrap();
         assert!(out.exists());
         let text = std::fs::read_to_string(&out).unwrap();
-        let _ = std::fs::remove_file(&out);
         let body = text.trim_start();
         let body = match body.strip_prefix("<?xml") {
             Some(rest) => rest.split_once("?>").map_or("", |(_, r)| r).trim_start(),

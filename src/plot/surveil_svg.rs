@@ -329,7 +329,12 @@ mod tests {
             min: [-400.0, -100.0],
             max: [-300.0, 100.0],
         }];
-        let run = fly(&sc, &mut Bank(20f64.to_radians()), 80.0);
+        let run = fly(
+            &sc,
+            &mut Bank(20f64.to_radians()),
+            80.0,
+            &crate::surveil::no_clock,
+        );
         let dir = std::env::temp_dir().join(format!("skylane_surveil_svg_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let out = dir.join("run.svg");

@@ -139,7 +139,7 @@ impl Guidance for OrbitBaseline {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surveil::{Zone, fly};
+    use crate::surveil::{Zone, fly, no_clock};
 
     fn case(zone: bool, moving: bool) -> Scenario {
         let mut sc = Scenario::new(
@@ -174,7 +174,7 @@ mod tests {
         for (zone, moving, floor) in [(true, false, 0.9), (false, true, 0.87), (false, false, 0.9)]
         {
             let sc = case(zone, moving);
-            let run = fly(&sc, &mut OrbitBaseline::new(&sc), 300.0);
+            let run = fly(&sc, &mut OrbitBaseline::new(&sc), 300.0, &no_clock);
             let s = &run.summary;
             assert_eq!(s.no_fly_violations, 0);
             assert!(s.min_separation >= 30.0, "{}", s.min_separation);

@@ -1,9 +1,9 @@
 //! The offline closed loop of the fleet: the exact kinematics stepped at the record rate, the
-//! guidance called at its own period (its wall time measured), and the result judged with the
-//! exact camera: coverage by at least one UAV, its 30 s moving average, no-fly-zone entries,
-//! separation.
+//! guidance called at its own period (its wall time measured on a clock the caller passes),
+//! and the result judged with the exact camera: coverage by at least one UAV, its 30 s moving
+//! average, no-fly-zone entries, separation.
 
-use std::time::Instant;
+use std::time::Duration;
 
 use serde::Serialize;
 use skylane_model::fixed_wing::{FwControl, FwState};
@@ -101,8 +101,22 @@ pub struct Run {
     pub summary: Summary,
 }
 
-/// Fly `scenario` for `duration` seconds under `guidance`.
-pub fn fly(scenario: &Scenario, guidance: &mut dyn Guidance, duration: f64) -> Run {
+/// A monotonic clock: the time since some fixed instant (the CLI passes the wall clock,
+/// tests [`no_clock`]).
+pub type Stopwatch<'a> = &'a dyn Fn() -> Duration;
+
+/// A clock that never moves: replan times are all zero.
+pub fn no_clock() -> Duration {
+    Duration::ZERO
+}
+
+/// Fly `scenario` for `duration` seconds under `guidance`; replans are timed on `clock`.
+pub fn fly(
+    scenario: &Scenario,
+    guidance: &mut dyn Guidance,
+    duration: f64,
+    clock: Stopwatch<'_>,
+) -> Run {
     let steps = (duration / RECORD_DT).round().max(0.0) as usize;
     let per_call = ((guidance.period() / RECORD_DT).round() as usize).max(1);
     let mut fleet: Vec<FwState> = scenario.starts.clone();
@@ -112,10 +126,10 @@ pub fn fly(scenario: &Scenario, guidance: &mut dyn Guidance, duration: f64) -> R
     for k in 0..=steps {
         let t = k as f64 * RECORD_DT;
         if k < steps && k % per_call == 0 {
-            let started = Instant::now();
+            let started = clock();
             let c = guidance.controls(t, &fleet, scenario);
             if guidance.replanned() {
-                times.push(started.elapsed().as_secs_f64() * 1e3);
+                times.push(clock().saturating_sub(started).as_secs_f64() * 1e3);
             }
             controls = c.into_iter().map(|c| scenario.limits.clamp(c)).collect();
             controls.resize(fleet.len(), FwControl::default());
@@ -277,7 +291,12 @@ mod tests {
             psi: 0.0,
             phi: bank,
         }];
-        let run = fly(&sc, &mut Hold(FwControl { accel: 0.0, bank }), 60.0);
+        let run = fly(
+            &sc,
+            &mut Hold(FwControl { accel: 0.0, bank }),
+            60.0,
+            &no_clock,
+        );
         assert!(run.summary.coverage > 0.99, "{:?}", run.summary);
         assert_eq!(run.trajectory.len(), 601);
         assert!(run.summary.min_separation.is_infinite());

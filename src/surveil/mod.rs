@@ -17,7 +17,9 @@ mod train;
 
 pub use airframe::{MIN_TRACK_SPEED, airframe_limit, airframe_profile, fw_state};
 pub use baseline::OrbitBaseline;
-pub use closed_loop::{MinMean, PlanTime, RECORD_DT, Run, Step, Summary, VehicleSample, fly};
+pub use closed_loop::{
+    MinMean, PlanTime, RECORD_DT, Run, Step, Stopwatch, Summary, VehicleSample, fly, no_clock,
+};
 pub use guidance::Guidance;
 pub use horizon::{Problem, Weights, Workspace, evaluate};
 pub use models::{ExactSegment, ExactView, Networks, SegmentModel, ViewModel};

@@ -447,7 +447,7 @@ mod tests {
 
     #[test]
     fn beats_the_orbit_baseline_over_a_no_fly_zone() {
-        use crate::surveil::{OrbitBaseline, Zone, fly};
+        use crate::surveil::{OrbitBaseline, Zone, fly, no_clock};
         let mut sc = Scenario::new(
             2,
             [0.0; 2],
@@ -461,8 +461,8 @@ mod tests {
         let nets = Box::new(Networks::shipped().unwrap());
         let mut planner =
             FleetPlanner::new(PlannerConfig::default(), Backend::Networks(nets), &sc).unwrap();
-        let run = fly(&sc, &mut planner, 300.0);
-        let base = fly(&sc, &mut OrbitBaseline::new(&sc), 300.0);
+        let run = fly(&sc, &mut planner, 300.0, &no_clock);
+        let base = fly(&sc, &mut OrbitBaseline::new(&sc), 300.0, &no_clock);
         let s = &run.summary;
         assert_eq!(s.no_fly_violations, 0);
         assert!(s.min_separation >= 30.0, "{}", s.min_separation);
