@@ -7,6 +7,7 @@
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
+use std::time::Duration;
 
 use mavlink::dialects::common::MavSeverity;
 use tokio::sync::{mpsc, watch};
@@ -35,28 +36,16 @@ pub async fn run(
         cfg.control.stale_after_s,
         cfg.mission.auto_engage,
     );
-    let mut core = match VehicleControl::new(settings) {
-        Ok(c) => c,
-        Err(e) => {
-            tracing::error!("mpc setup: {e}");
-            cancel.cancel();
-            return;
-        }
+    let Some(mut cores) = cores(&settings, 1, &cancel) else {
+        return;
     };
     let target = (
         cfg.mavlink.autopilot_system,
         cfg.mavlink.autopilot_component,
     );
-    let period = shared.wall(1.0 / cfg.control.rate_hz);
-    let mut tick = tokio::time::interval(period);
-    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let mut ticker = Ticker::new(&shared);
     let mut reference: Option<PathReference> = None;
-    loop {
-        tokio::select! {
-            _ = cancel.cancelled() => break,
-            _ = tick.tick() => {}
-        }
-        let started = shared.clock.elapsed();
+    while let Some(started) = ticker.next(&shared, &cancel).await {
         let t = *tel.borrow();
         if plan.has_changed().unwrap_or(false) {
             reference = plan.borrow_and_update().as_ref().map(|p| p.reference());
@@ -66,6 +55,7 @@ pub async fn run(
             (Some(r), Some(g)) => Guide::Path(r, g),
             _ => Guide::None,
         };
+        let Some(core) = cores.first_mut() else { break };
         let decided = core.tick(now, &t.observation(), guide);
         let ev = &decided.events;
         report(&shared, &out, ev, None);
@@ -86,7 +76,61 @@ pub async fn run(
         if let Some(acc) = decided.setpoint {
             record(&shared, &t, acc, started);
         }
-        if shared.clock.elapsed().saturating_sub(started) > period {
+        ticker.done(&shared, started);
+    }
+}
+
+/// `n` vehicle-control cores for `settings` (a goto mission is a fleet of one); on an
+/// invalid setting, logged, the daemon is stopped and `None` returned.
+pub(super) fn cores(
+    settings: &ControlSettings,
+    n: usize,
+    cancel: &CancellationToken,
+) -> Option<Vec<VehicleControl>> {
+    match (0..n)
+        .map(|_| VehicleControl::new(settings.clone()))
+        .collect::<Result<Vec<_>, _>>()
+    {
+        Ok(c) => Some(c),
+        Err(e) => {
+            tracing::error!("mpc setup: {e}");
+            cancel.cancel();
+            None
+        }
+    }
+}
+
+/// The fast loop's fixed rate (`control.rate_hz` of simulated time; missed ticks skipped) and
+/// its overrun count.
+pub(super) struct Ticker {
+    interval: tokio::time::Interval,
+    period: Duration,
+}
+
+impl Ticker {
+    /// The control rate of `shared`'s config.
+    pub(super) fn new(shared: &Shared) -> Self {
+        let period = shared.wall(1.0 / shared.config.control.rate_hz);
+        let mut interval = tokio::time::interval(period);
+        interval.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        Ticker { interval, period }
+    }
+
+    /// Waits for the next tick; its start on the daemon's clock, or `None` once cancelled.
+    pub(super) async fn next(
+        &mut self,
+        shared: &Shared,
+        cancel: &CancellationToken,
+    ) -> Option<Duration> {
+        tokio::select! {
+            _ = cancel.cancelled() => None,
+            _ = self.interval.tick() => Some(shared.clock.elapsed()),
+        }
+    }
+
+    /// Counts an overrun if the tick that began at `started` took longer than the period.
+    pub(super) fn done(&self, shared: &Shared, started: Duration) {
+        if shared.clock.elapsed().saturating_sub(started) > self.period {
             shared.counters.overruns.fetch_add(1, Ordering::Relaxed);
         }
     }
@@ -162,7 +206,7 @@ pub(super) fn send(
 }
 
 /// The demo's flight record and the benchmark's tick latency (both preallocated or off).
-fn record(shared: &Shared, t: &Telemetry, acc: Vec3, started: std::time::Duration) {
+fn record(shared: &Shared, t: &Telemetry, acc: Vec3, started: Duration) {
     if let Some(Ok(mut v)) = shared.tick_us.as_ref().map(|m| m.lock()) {
         if v.len() < v.capacity() {
             let us = shared.clock.elapsed().saturating_sub(started).as_secs_f32() * 1e6;

@@ -12,8 +12,8 @@ use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
 use super::{FleetTelemetry, SharedPlan, fleet_settings};
-use crate::control::{Guide, VehicleControl};
-use crate::daemon::control::{report, send};
+use crate::control::Guide;
+use crate::daemon::control::{Ticker, cores, report, send};
 use crate::daemon::{Dest, Outgoing, Shared};
 
 /// Runs until cancelled.
@@ -27,28 +27,13 @@ pub async fn run(
     let cfg = &shared.config;
     let settings = fleet_settings(&cfg.mpc, cfg.control.stale_after_s, cfg.mission.auto_engage);
     let n = fleet.borrow().vehicles().len();
-    let mut cores = Vec::with_capacity(n);
-    for _ in 0..n {
-        match VehicleControl::new(settings.clone()) {
-            Ok(c) => cores.push(c),
-            Err(e) => {
-                tracing::error!("mpc setup: {e}");
-                cancel.cancel();
-                return;
-            }
-        }
-    }
-    let period = shared.wall(1.0 / cfg.control.rate_hz);
-    let mut tick = tokio::time::interval(period);
-    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let Some(mut cores) = cores(&settings, n, &cancel) else {
+        return;
+    };
+    let mut ticker = Ticker::new(&shared);
     let mut current: SharedPlan = None;
     let component = cfg.mavlink.autopilot_component;
-    loop {
-        tokio::select! {
-            _ = cancel.cancelled() => break,
-            _ = tick.tick() => {}
-        }
-        let started = shared.clock.elapsed();
+    while let Some(started) = ticker.next(&shared, &cancel).await {
         let snapshot = *fleet.borrow();
         if plan.has_changed().unwrap_or(false) {
             current = plan.borrow_and_update().clone();
@@ -75,8 +60,6 @@ pub async fn run(
             // The loop and the link are alive even while no target gives setpoints.
             shared.notify.watchdog(shared.clock.elapsed());
         }
-        if shared.clock.elapsed().saturating_sub(started) > period {
-            shared.counters.overruns.fetch_add(1, Ordering::Relaxed);
-        }
+        ticker.done(&shared, started);
     }
 }
