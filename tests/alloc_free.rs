@@ -2,6 +2,7 @@
 //! model arithmetic, the unconstrained optimum, the safety limits and the model step are
 //! counted by a global allocator. (Clarabel's `solve` may allocate inside; that is allowed and
 //! reported, not asserted.)
+#![expect(unsafe_code, reason = "the counting allocator forwards to System")]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -1,6 +1,8 @@
 //! `skylane check-config` checks the signing key file as the daemon would at start, and link
 //! addresses by their syntax only (no name is resolved, so the network does not change the
 //! verdict).
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 use std::os::unix::fs::PermissionsExt;
 use std::process::Command;

@@ -1,5 +1,7 @@
 //! `skylane plan` from the outside: JSON output on good input, one clear error line and a
 //! non-zero exit on every kind of bad input.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 mod common;
 

@@ -1,5 +1,7 @@
 //! `skylane run --tlog` and `skylane report` from the outside: clear one-line errors, never a
 //! panic, on a log that cannot be created or read.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 mod common;
 

@@ -1,5 +1,7 @@
 //! The daemon flies the real SITL over real UDP on 127.0.0.1: auto-engage, plan, MPC,
 //! setpoints, goal reached, and the SITL (the independent judge) records no collision.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -3,6 +3,8 @@
 //! DO_SET_ROI_LOCATION accepted, then each vehicle gets finite acceleration setpoints addressed
 //! to its own system id at its own address, within the airframe's limits; foreign systems and
 //! bad frames are refused.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 use std::net::UdpSocket;
 use std::time::{Duration, Instant};

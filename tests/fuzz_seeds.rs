@@ -2,6 +2,8 @@
 //! that `tests/run` exercises it without cargo-fuzz: every seed world and config loads (they
 //! are the shipped files), a loaded config reloads from its own YAML, and every ingress seed
 //! decodes to at least one MAVLink 2 message.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 use std::path::Path;
 

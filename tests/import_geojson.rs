@@ -1,5 +1,7 @@
 //! `skylane import-geojson` end to end on tests/data/buildings.geojson: the report's counts,
 //! the written world through `World::load`, and `skylane plan` on it.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 mod common;
 

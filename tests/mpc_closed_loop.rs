@@ -1,6 +1,8 @@
 //! The lower layer in closed loop (planner + MPC + exact double integrator), from the public
 //! API: limits hold at every tick, the flight reaches the goal without touching a raw building,
 //! runs are bit-reproducible, and a solver that always fails still yields safe commands.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 use proptest::prelude::*;
 use rand::SeedableRng;

@@ -2,6 +2,8 @@
 //! the repository: every asset exists, the unit runs the binary and the config the package
 //! installs, as the user the sysusers file creates, and the default config and its world load.
 //! It needs neither cargo-deb nor dpkg.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

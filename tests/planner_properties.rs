@@ -2,6 +2,8 @@
 //! and clears every buffered building and the ground, in both vertex modes and with both
 //! algorithms. Collisions are judged by brute force over the world's boxes, not by the
 //! planner's own spatial index.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 use proptest::prelude::*;
 use rand::SeedableRng;

@@ -1,6 +1,8 @@
 //! The specialised interior-point solver and Clarabel solve the same program: along
 //! closed-loop flights of both profiles, tick by tick, their first accelerations agree and the
 //! specialised solver never fails where Clarabel succeeds.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 use skylane::geometry::Vec3;
 use skylane::mpc::{Horizon, Mpc, MpcConfig, SolverKind};

@@ -1,6 +1,8 @@
 //! The notify protocol for real: a Unix datagram socket as NOTIFY_SOCKET, WATCHDOG_USEC set,
 //! `skylane run` against the real SITL; READY=1, WATCHDOG=1 and, after SIGTERM, STOPPING=1 and
 //! exit code 0.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 use std::net::{SocketAddr, UdpSocket};
 use std::os::unix::net::UnixDatagram;

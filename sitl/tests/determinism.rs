@@ -1,5 +1,7 @@
 //! Same inputs at the same steps and the same seed give a bit-identical trajectory, faults
 //! and all, for both vehicle models; another seed gives another one.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 use std::net::SocketAddr;
 

@@ -1,6 +1,8 @@
 //! The fixed-wing model end to end: setpoints through the vehicle (bank, turn radius, speed,
 //! loiter, failsafe, collisions) and through the core (refusals counted, telemetry of several
 //! vehicles with ATTITUDE).
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
 use std::net::SocketAddr;
 

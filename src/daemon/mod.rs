@@ -114,7 +114,7 @@ pub struct Counters {
 
 /// A copy of the counters.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
-#[allow(missing_docs)]
+#[expect(missing_docs, reason = "mirrors `Counters`, documented there")]
 pub struct CounterSnapshot {
     pub foreign: u64,
     pub bad_frames: u64,

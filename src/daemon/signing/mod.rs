@@ -97,7 +97,8 @@ impl Key {
         let name = path.display();
         let meta = std::fs::metadata(path)
             .map_err(|e| format!("mavlink.signing.key_file '{name}': {e}"))?;
-        // SAFETY: geteuid has no preconditions and cannot fail.
+        // SAFETY: geteuid has no preconditions, touches no memory of ours and cannot fail.
+        #[expect(unsafe_code, reason = "libc FFI; std has no safe geteuid")]
         let euid = unsafe { libc::geteuid() };
         check_private(&meta, euid)
             .map_err(|e| format!("mavlink.signing.key_file '{name}': {e}"))?;
