@@ -3,6 +3,7 @@
 //! solved by the specialised solver; and a whole vehicle-control-core tick (goto path and
 //! surveillance rollout). Only a tick the specialised solver fails falls back to Clarabel,
 //! whose `solve` may allocate inside; such ticks are counted apart and reported.
+#![expect(unsafe_code, reason = "the counting allocator forwards to System")]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
