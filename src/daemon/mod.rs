@@ -14,6 +14,8 @@
 
 pub mod clock;
 pub mod control;
+#[cfg(test)]
+mod control_tests;
 pub mod link;
 pub mod messages;
 pub mod mission_state;

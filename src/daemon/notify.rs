@@ -4,7 +4,7 @@
 //! caller (the daemon's clock), so the kick schedule ([`Kicks`]) is tested without waiting.
 
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Duration;
 
 /// When the next WATCHDOG=1 is due: at half the watchdog interval after the last one.
@@ -42,6 +42,7 @@ use sd_notify::NotifyState;
 pub struct Notifier {
     enabled: bool,
     kicks: Option<Mutex<Kicks>>,
+    kicked: AtomicU64,
     ready: AtomicBool,
 }
 
@@ -64,6 +65,7 @@ impl Notifier {
         Notifier {
             enabled,
             kicks: watchdog.map(|w| Mutex::new(Kicks::new(w))),
+            kicked: AtomicU64::new(0),
             ready: AtomicBool::new(false),
         }
     }
@@ -90,7 +92,23 @@ impl Notifier {
             return;
         };
         if kicks.due(now) {
+            self.kicked.fetch_add(1, Ordering::Relaxed);
             self.send(NotifyState::Watchdog);
+        }
+    }
+
+    /// WATCHDOG=1 kicks so far.
+    pub fn kicks(&self) -> u64 {
+        self.kicked.load(Ordering::Relaxed)
+    }
+
+    /// A notifier that keeps the watchdog schedule of `interval` but sends nothing (tests).
+    pub fn silent_with_watchdog(interval: Duration) -> Self {
+        Notifier {
+            enabled: false,
+            kicks: Some(Mutex::new(Kicks::new(interval))),
+            kicked: AtomicU64::new(0),
+            ready: AtomicBool::new(false),
         }
     }
 

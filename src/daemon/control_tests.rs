@@ -1,0 +1,118 @@
+//! The goto control task in virtual time (tokio's paused clock, which is the daemon's clock):
+//! setpoints and watchdog kicks stop exactly when telemetry goes stale and resume on the
+//! first fresh sample.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use mavlink::dialects::common::MavMessage;
+use tokio::sync::{mpsc, watch};
+use tokio_util::sync::CancellationToken;
+
+use super::notify::Notifier;
+use super::{Clock, Counters, Outgoing, Shared, Telemetry, control};
+use crate::config::RawConfig;
+use crate::geometry::Vec3;
+
+fn shared() -> Arc<Shared> {
+    let config = RawConfig::default().validate().unwrap();
+    Arc::new(Shared {
+        clock: Clock::start(config.control.time_scale),
+        config,
+        links: Vec::new(),
+        autopilot: Mutex::new(None),
+        vehicles: Mutex::new(Vec::new()),
+        counters: Counters::default(),
+        healthy: AtomicBool::new(true),
+        goal_reached: AtomicBool::new(false),
+        flight: None,
+        tick_us: None,
+        notify: Notifier::silent_with_watchdog(Duration::from_millis(200)),
+        tlog: None,
+        verifier: None,
+    })
+}
+
+/// Simulated times (ms) of the setpoints queued so far.
+fn setpoint_times(rx: &mut mpsc::Receiver<Outgoing>) -> Vec<u32> {
+    let mut t = Vec::new();
+    while let Ok(o) = rx.try_recv() {
+        if let MavMessage::SET_POSITION_TARGET_LOCAL_NED(d) = o.msg {
+            t.push(d.time_boot_ms);
+        }
+    }
+    t
+}
+
+#[tokio::test(start_paused = true)]
+async fn setpoints_and_watchdog_kicks_stop_at_stale_after_s_and_resume_on_fresh_telemetry() {
+    let shared = shared();
+    let stale_after = shared.config.control.stale_after_s;
+    let (tel_tx, tel_rx) = watch::channel(Telemetry::default());
+    let (_plan_tx, plan_rx) = watch::channel(None);
+    let (_goal_tx, goal_rx) = watch::channel(None::<Vec3>);
+    let (out_tx, mut out_rx) = mpsc::channel(4096);
+    let cancel = CancellationToken::new();
+    let task = tokio::spawn(control::run(
+        shared.clone(),
+        tel_rx,
+        plan_rx,
+        goal_rx,
+        out_tx,
+        cancel.clone(),
+    ));
+    let fresh = |tx: &watch::Sender<Telemetry>, now: f64| {
+        tx.send_modify(|t| {
+            t.at = Some(now);
+            t.state.pos = Vec3::new(0.0, 0.0, 20.0);
+        })
+    };
+    // Two seconds of 50 Hz telemetry: a setpoint every tick, the watchdog kicked.
+    let mut last = 0.0;
+    while shared.now() < 2.0 {
+        last = shared.now();
+        fresh(&tel_tx, last);
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let healthy = setpoint_times(&mut out_rx);
+    assert!(
+        healthy.len() >= 35,
+        "{} setpoints in 2 s at 20 Hz",
+        healthy.len()
+    );
+    let kicks = shared.notify.kicks();
+    assert!(kicks >= 9, "{kicks} kicks in 2 s at a 200 ms watchdog");
+    // Silence: the last setpoint is at or before stale_after_s after the last telemetry, and
+    // no later than one tick before it.
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    let after = setpoint_times(&mut out_rx);
+    let last_ms = *after.last().unwrap_or(healthy.last().unwrap());
+    let limit_ms = ((last + stale_after) * 1000.0) as u32;
+    assert!(
+        last_ms <= limit_ms,
+        "setpoint at {last_ms} ms, limit {limit_ms} ms"
+    );
+    assert!(last_ms + 50 > limit_ms, "stopped early: {last_ms} ms");
+    assert_eq!(shared.counters.stale.load(Ordering::Relaxed), 1);
+    assert!(!shared.healthy.load(Ordering::Relaxed));
+    let kicks_when_stale = shared.notify.kicks();
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    assert_eq!(
+        shared.notify.kicks(),
+        kicks_when_stale,
+        "no kicks while stale"
+    );
+    assert!(setpoint_times(&mut out_rx).is_empty());
+    // One fresh sample: the next tick sends and kicks again.
+    let back = shared.now();
+    fresh(&tel_tx, back);
+    tokio::time::sleep(Duration::from_millis(60)).await;
+    let resumed = setpoint_times(&mut out_rx);
+    let first = *resumed.first().expect("no setpoint after fresh telemetry");
+    assert!(first >= (back * 1000.0) as u32 && first <= ((back + 0.05) * 1000.0) as u32 + 1);
+    assert!(shared.notify.kicks() > kicks_when_stale);
+    assert!(shared.healthy.load(Ordering::Relaxed));
+    cancel.cancel();
+    task.await.unwrap();
+}
