@@ -104,7 +104,7 @@ control:
   stale_after_s: 0.5        # no LOCAL_POSITION_NED for this long stops the setpoints, 0.1..=5 s
   replan_interval_s: 1.0    # shortest time between replans, 0.1..=60 s
   stray_m: 25.0             # replan when this far from the plan, 1..=1000 m
-  time_scale: 1.0           # simulated seconds per wall second (SITL runs only), 0.1..=100
+  time_scale: 1.0           # simulated seconds per wall second (SITL runs only), 1..=50
 
 # Flight log (also `skylane run --tlog FILE`). Every MAVLink frame the daemon receives (that
 # parses) and sends, in the standard tlog format (8-byte big-endian µs since the Unix epoch,

@@ -225,3 +225,35 @@ fn regression_seed_4620748480242911889_low_fixed_wing_goal_is_refused() {
         "{err}"
     );
 }
+
+/// Regression (issue 12): a fixed-wing below its minimum speed (at rest before take-off, as
+/// in `skylane demo --profile fixed-wing`) made every tick's program infeasible, so the MPC
+/// fell back on every tick until the vehicle was fast. The floor now follows what the
+/// airframe can reach: no fallback, full acceleration up to `v_min`.
+#[test]
+fn a_fixed_wing_starting_at_rest_climbs_to_its_minimum_speed_without_a_fallback() {
+    let profile = Profile::fixed_wing();
+    for v0 in [0.0, 6.0, 15.0] {
+        let sc = Scenario {
+            world: World::from_boxes(0.0, []),
+            start: Vec3::new(0.0, 0.0, 100.0),
+            goal: Vec3::new(1500.0, 300.0, 120.0),
+            initial_velocity: Some(Vec3::new(v0, 0.0, 0.0)),
+        };
+        let flight = fly(&sc, profile, &MpcConfig::default()).unwrap();
+        let s = &flight.summary;
+        assert_eq!(s.solver_failures, 0, "from {v0} m/s: {s:?}");
+        assert!(s.arrival_time_s.is_some(), "from {v0} m/s: {s:?}");
+        // 0.9 a_max from rest: 17.8 m/s within about 4 s.
+        let slow_for = flight
+            .samples
+            .iter()
+            .filter(|m| m.vel.norm() < profile.v_min - 0.5)
+            .count() as f64
+            * 0.1;
+        assert!(
+            slow_for <= 5.0,
+            "from {v0} m/s: below v_min for {slow_for} s"
+        );
+    }
+}

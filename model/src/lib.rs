@@ -10,3 +10,42 @@ pub mod parse;
 pub mod px4;
 pub mod vehicle;
 pub mod world;
+
+/// The one range of time scales (simulated seconds per wall second) of every command that has
+/// one: `skylane demo --time-scale`, `control.time_scale` (and `skylane run`), and
+/// `skylane-sitl --time-scale`. 1 is real time, as on a real aircraft; slower than real time
+/// gains nothing; above 50 the daemon's 20 Hz loop would tick more often than every
+/// millisecond, the SITL's 250 Hz physics 12,500 times a wall second, and PX4's one-second
+/// offboard timeout would be 20 ms of wall time, which two cores no longer keep reliably.
+pub const TIME_SCALES: std::ops::RangeInclusive<f64> = 1.0..=50.0;
+
+/// `Ok` for a time scale in [`TIME_SCALES`], else the problem (`"100 must be in 1..=50"`).
+pub fn check_time_scale(v: f64) -> Result<f64, String> {
+    if v.is_finite() && TIME_SCALES.contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{v} must be in {}..={}",
+            TIME_SCALES.start(),
+            TIME_SCALES.end()
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_time_scale_range_real_time_to_fifty() {
+        assert_eq!(check_time_scale(1.0), Ok(1.0));
+        assert_eq!(check_time_scale(50.0), Ok(50.0));
+        for bad in [0.0, 0.5, 50.5, 1000.0, f64::NAN, f64::INFINITY, -8.0] {
+            assert!(check_time_scale(bad).is_err(), "{bad}");
+        }
+        assert_eq!(
+            check_time_scale(100.0).unwrap_err(),
+            "100 must be in 1..=50"
+        );
+    }
+}

@@ -14,8 +14,6 @@ use crate::faults::FaultConfig;
 use crate::fixed_wing::FwStart;
 use crate::telemetry::Home;
 
-/// Largest `time_scale`, simulated seconds per wall-clock second.
-pub const MAX_TIME_SCALE: f64 = 1000.0;
 /// Largest `faults.latency`, seconds.
 pub const MAX_LATENCY_S: f64 = 10.0;
 /// Largest start coordinate magnitude, metres.
@@ -90,7 +88,7 @@ impl SitlConfig {
 }
 
 /// A config rule that does not hold: the field (`time_scale`, `starts[1]`, `faults.loss`) and
-/// what is wrong with it; shown as one lowercase line, `time_scale 0 must be in (0, 1000]`.
+/// what is wrong with it; shown as one lowercase line, `time_scale 0 must be in 1..=50`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{field} {problem}")]
 pub struct SitlConfigError {
@@ -110,7 +108,7 @@ fn refuse(field: impl Into<String>, problem: String) -> Result<(), SitlConfigErr
 impl SitlConfig {
     /// Checks every rule the run relies on; the first that does not hold is the error.
     ///
-    /// - `time_scale` in (0, [`MAX_TIME_SCALE`]]; `duration`, when given, finite and above 0;
+    /// - `time_scale` in [`skylane_model::TIME_SCALES`]; `duration`, when given, finite and above 0;
     /// - `starts` not empty, each finite, within [`MAX_START_M`] and at or above the ground
     ///   (above it for a fixed-wing, which flies at its start height);
     /// - `first_sysid` not 0 (broadcast) and `first_sysid + starts.len() - 1` at most 255;
@@ -120,12 +118,8 @@ impl SitlConfig {
     /// - `faults`: probabilities in [0, 1], latency in [0, [`MAX_LATENCY_S`]] s;
     /// - `home` a latitude in [-90, 90], a longitude in [-180, 180] and a finite altitude.
     pub fn validate(&self) -> Result<(), SitlConfigError> {
-        let ts = self.time_scale;
-        if !(ts.is_finite() && ts > 0.0 && ts <= MAX_TIME_SCALE) {
-            refuse(
-                "time_scale",
-                format!("{ts} must be in (0, {MAX_TIME_SCALE}]"),
-            )?;
+        if let Err(e) = skylane_model::check_time_scale(self.time_scale) {
+            refuse("time_scale", e)?;
         }
         if let Some(d) = self.duration {
             if !(d.is_finite() && d > 0.0) {
@@ -295,7 +289,7 @@ mod tests {
         };
         let e = cfg.validate().unwrap_err();
         assert_eq!(e.field, "time_scale");
-        assert_eq!(e.to_string(), "time_scale 0 must be in (0, 1000]");
+        assert_eq!(e.to_string(), "time_scale 0 must be in 1..=50");
         for ts in [-1.0, f64::NAN, f64::INFINITY, 1000.5] {
             let cfg = SitlConfig {
                 time_scale: ts,
@@ -304,7 +298,7 @@ mod tests {
             assert_eq!(field(&cfg), "time_scale", "{ts}");
         }
         let cfg = SitlConfig {
-            time_scale: 1000.0,
+            time_scale: 50.0,
             ..quiet()
         };
         assert_eq!(cfg.validate(), Ok(()));

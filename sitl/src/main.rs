@@ -103,7 +103,7 @@ struct Args {
     /// Fixed-wing start airspeed, m/s, 18..=27 [default: 22].
     #[arg(long)]
     speed: Option<f64>,
-    /// Simulated seconds per wall-clock second.
+    /// Simulated seconds per wall-clock second, 1..=50.
     #[arg(long, default_value_t = 1.0)]
     time_scale: f64,
     /// Probability a datagram is lost (each direction).
@@ -328,7 +328,7 @@ mod tests {
         let err = |args: &[&str]| parse(args).unwrap_err().to_string();
         assert_eq!(
             err(&["--time-scale", "0"]),
-            "time_scale 0 must be in (0, 1000]"
+            "time_scale 0 must be in 1..=50"
         );
         assert!(err(&["--duration", "0"]).starts_with("duration 0 "));
         assert!(err(&["--duration=-3"]).starts_with("duration -3 "));
@@ -336,7 +336,8 @@ mod tests {
         assert!(err(&["--latency-ms", "20000"]).starts_with("faults.latency 20 s"));
         assert!(err(&["--start", "0,0,-1"]).starts_with("starts[0] "));
         assert!(err(&["--home", "95,8,0"]).starts_with("home.lat 95 "));
-        assert!(parse(&["--duration", "0.5", "--time-scale", "1000"]).is_ok());
+        assert!(parse(&["--duration", "0.5", "--time-scale", "50"]).is_ok());
+        assert!(err(&["--time-scale", "1000"]).starts_with("time_scale 1000 "));
         assert!(parse(&["--vehicles", "2", "--start", "0,0,0", "--start", "1,0,0"]).is_ok());
         assert!(
             err(&["--vehicles", "3", "--start", "0,0,0", "--start", "1,0,0"])

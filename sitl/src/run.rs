@@ -96,7 +96,7 @@ mod tests {
 
     fn quiet() -> SitlConfig {
         SitlConfig {
-            time_scale: 1000.0,
+            time_scale: 50.0,
             duration: Some(0.05),
             ..SitlConfig::new(Vec::new(), vec![Vec3::zeros()], Profile::multicopter())
         }
@@ -109,7 +109,7 @@ mod tests {
             ..quiet()
         };
         let err = run(cfg, Arc::new(AtomicBool::new(false))).unwrap_err();
-        assert_eq!(err, "time_scale 0 must be in (0, 1000]");
+        assert_eq!(err, "time_scale 0 must be in 1..=50");
     }
 
     #[test]

@@ -20,12 +20,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         Some(p) => World::load(p)?,
         None => World::from_yaml(crate::DEFAULT_CITY, "config/worlds/city.yaml (embedded)")?,
     };
-    if !(args.time_scale.is_finite() && (0.1..=50.0).contains(&args.time_scale)) {
-        return Err(anyhow!(
-            "--time-scale {} must be in 0.1..=50",
-            args.time_scale
-        ));
-    }
+    skylane_model::check_time_scale(args.time_scale).map_err(|e| anyhow!("--time-scale {e}"))?;
     let mut cfg = RawConfig::default();
     cfg.vehicle.profile = args.profile;
     // The daemon binds a port the OS picks and the SITL is pointed at the bound address, so no

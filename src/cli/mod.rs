@@ -156,7 +156,7 @@ pub struct RunArgs {
     /// Arm and switch to OFFBOARD by ourselves (SITL and tests).
     #[arg(long)]
     pub auto_engage: bool,
-    /// Simulated seconds per wall second (SITL runs only).
+    /// Simulated seconds per wall second (SITL runs only), 1..=50.
     #[arg(long)]
     pub time_scale: Option<f64>,
     /// Write every MAVLink frame received and sent to this tlog file (and the plans to
@@ -183,7 +183,7 @@ pub struct DemoArgs {
     /// Vehicle profile.
     #[arg(long, value_parser = profile_parser(), default_value = "multicopter")]
     pub profile: ProfileKind,
-    /// Simulated seconds per wall second.
+    /// Simulated seconds per wall second, 1..=50.
     #[arg(long, default_value_t = 8.0)]
     pub time_scale: f64,
     /// Where to write the flight figure.

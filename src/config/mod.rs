@@ -149,7 +149,7 @@ pub struct ControlConfig {
     pub replan_interval_s: f64,
     /// Distance from the plan that triggers a replan, metres (1..=1000).
     pub stray_m: f64,
-    /// Simulated seconds per wall second (SITL runs only; 1 on a real aircraft).
+    /// Simulated seconds per wall second (SITL runs only; 1 on a real aircraft), 1..=50.
     pub time_scale: f64,
 }
 
@@ -178,7 +178,12 @@ impl ControlConfig {
                 60.0,
             ),
             ("control.stray_m", self.stray_m, 1.0, 1000.0),
-            ("control.time_scale", self.time_scale, 0.1, 100.0),
+            (
+                "control.time_scale",
+                self.time_scale,
+                *skylane_model::TIME_SCALES.start(),
+                *skylane_model::TIME_SCALES.end(),
+            ),
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {

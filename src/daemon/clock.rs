@@ -19,7 +19,7 @@ pub struct Clock {
 
 impl Clock {
     /// A clock starting now, running `scale` simulated seconds per wall second (validated
-    /// config: `control.time_scale` in 0.1..=100).
+    /// config: `control.time_scale` in `skylane_model::TIME_SCALES`).
     pub fn start(scale: f64) -> Self {
         let scale = if scale.is_finite() && scale > 0.0 {
             scale

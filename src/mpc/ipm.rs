@@ -382,6 +382,7 @@ mod tests {
             &free,
             &crate::geometry::Vec3::new(1.0, -0.5, 0.2),
             &crate::geometry::Vec3::new(0.6, 0.8, 0.0),
+            20.0,
         );
         let (s, z) = (inside(1.0), inside(2.5));
         let sc = Scaling::new(&s, &z).unwrap();

@@ -264,7 +264,8 @@ impl Mpc {
         let (e, free) = self.error(state, horizon);
         let lin = -(*self.g * e);
         let dir = direction(&state.vel, horizon);
-        self.program.update(&free, &self.last, &dir);
+        self.program
+            .update(&free, &self.last, &dir, dir.dot(&state.vel));
         let (max_iter, tol) = (self.config.max_iter, self.config.tolerance);
         let mut source = Source::Fallback;
         let mut iters = 0;
@@ -312,7 +313,8 @@ impl Mpc {
         let (e, free) = self.error(state, horizon);
         let lin = -(*self.g * e);
         let dir = direction(&state.vel, horizon);
-        self.program.update(&free, &self.last, &dir);
+        self.program
+            .update(&free, &self.last, &dir, dir.dot(&state.vel));
         let (mut a, mut b) = (Increments::zeros(), Increments::zeros());
         let ipm = self.ipm.solve(
             &self.h,

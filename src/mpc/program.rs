@@ -3,9 +3,13 @@
 //! Decision variable ΔU (NDU). Cost `½ ΔUᵀ H ΔU + qᵀ ΔU` (eq. 8/10). Constraints
 //! `G ΔU + s = h`, `s` in the cone, rows in cone order:
 //! 1. box `|Δu_i| <= du_max` (nonnegative, 2·NDU rows);
-//! 2. minimum speed `d · v_k >= v_min` (nonnegative, NV rows), `d` the current direction of
-//!    flight; its G entries change every tick. Without a minimum speed these rows read
-//!    `0 <= 1` (kept so that the program has one fixed shape);
+//! 2. minimum speed `d · v_k >= min(v_min, reachable_k)` (nonnegative, NV rows), `d` the
+//!    current direction of flight; its G entries change every tick. `reachable_k` is a speed
+//!    the airframe can surely reach along `d` by step k from its speed now (see
+//!    [`Program::update`]), so a fixed-wing below its minimum speed (at rest before take-off,
+//!    or slowed by its autopilot's hold) gets a feasible program that climbs back to `v_min`
+//!    at full acceleration instead of an infeasible one. Without a minimum speed these rows
+//!    read `0 <= 1` (kept so that the program has one fixed shape);
 //! 3. `‖a_m‖ <= a_max`, m = 0..HU-1 (second-order cones of 4; later steps hold `a_{HU-1}`);
 //! 4. `‖v_k‖ <= v_max` (second-order cones of 4).
 //!
@@ -72,7 +76,12 @@ pub struct Program {
     pub soc_coeff: [[f64; HU]; NSOC],
     theta_v: Box<SMatrix<f64, NV, NDU>>,
     limits: Limits,
+    dt: f64,
+    turn_steps: f64,
 }
+
+/// The share of `a_max` the minimum-speed floor assumes when the vehicle is below `v_min`.
+const REACH: f64 = 0.9;
 
 impl Program {
     /// The program's fixed parts for prediction `c`.
@@ -130,6 +139,12 @@ impl Program {
                 *cj = -g[(NL + 4 * k + 1, 3 * j)];
             }
         }
+        // Steps to turn any acceleration round to `a_max` along `d` at `du_max` per step.
+        let turn_steps = if limits.du_max > 0.0 {
+            (2.0 * limits.a_max / limits.du_max).ceil()
+        } else {
+            f64::INFINITY
+        };
         Program {
             g,
             h,
@@ -137,6 +152,8 @@ impl Program {
             soc_coeff,
             theta_v,
             limits,
+            dt: c.dt,
+            turn_steps,
         }
     }
 
@@ -146,13 +163,23 @@ impl Program {
     }
 
     /// Writes this tick's data: the free response (Ψx + Γu_prev, positions relative to the
-    /// vehicle), the previous control and the unit direction of flight.
-    pub fn update(&mut self, free: &Stacked, u_prev: &Vec3, dir: &Vec3) {
+    /// vehicle), the previous control, the unit direction of flight `dir` and the speed along
+    /// it now. The minimum-speed floor at step k is `v_min`, or, when the vehicle is too slow
+    /// to reach that, what it surely reaches: `along + 0.9 a_max (k - turn) dt`, where `turn`
+    /// steps of `du_max` suffice to swing any acceleration round to `a_max` along `dir`.
+    pub fn update(&mut self, free: &Stacked, u_prev: &Vec3, dir: &Vec3, along: f64) {
         let vel = |k: usize, axis: usize| free[6 * (k - 1) + 3 + axis];
         for (row, &k) in VEL_STEPS.iter().enumerate() {
             if self.limits.v_min > 0.0 {
                 let dv = dir.x * vel(k, 0) + dir.y * vel(k, 1) + dir.z * vel(k, 2);
-                self.h[MIN0 + row] = dv - self.limits.v_min;
+                let reachable =
+                    along + REACH * self.limits.a_max * (k as f64 - self.turn_steps) * self.dt;
+                let floor = if reachable.is_finite() {
+                    self.limits.v_min.min(reachable)
+                } else {
+                    self.limits.v_min
+                };
+                self.h[MIN0 + row] = dv - floor;
                 for col in 0..3 * k.min(HU) {
                     self.g[(MIN0 + row, col)] = -dir[col % 3] * self.theta_v[(row, col)];
                 }
