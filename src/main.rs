@@ -1,24 +1,24 @@
 //! The `skylane` binary: parse the command line, set up logging, run, report one error line.
 
+use std::io::IsTerminal;
+
 use clap::Parser;
 
 fn main() {
-    let cli = match skylane::cli::Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(e) if e.use_stderr() => {
-            // One line, as every other error: clap's first line names the argument and value.
-            let text = e.to_string();
-            let first = text.lines().next().unwrap_or("error: invalid arguments");
-            eprintln!("{first} (see --help)");
-            std::process::exit(2);
-        }
-        Err(e) => e.exit(),
+    // clap's whole message: the argument, what is wrong, the usage line (exit 2).
+    let cli = skylane::cli::Cli::parse();
+    // The daemon says what it does (a systemd journal's lines); the other commands print their
+    // own results and log only warnings. RUST_LOG overrides both.
+    let default = match cli.command {
+        skylane::cli::Command::Run(_) => "warn,skylane=info",
+        _ => "warn",
     };
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default)),
         )
+        .with_ansi(std::io::stderr().is_terminal())
         .with_writer(std::io::stderr)
         .init();
     if let Err(e) = skylane::cli::run(cli) {

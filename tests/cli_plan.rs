@@ -21,12 +21,18 @@ fn plan_json(world: &str, from: &str, to: &str, extra: &[&str]) -> serde_json::V
     serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
 }
 
-/// Runs a command that must fail; returns its single stderr line.
+/// Runs a command that must fail; returns its single stderr line (clap's own hint line
+/// "For more information, try '--help'." aside).
 fn one_error_line(args: &[&str]) -> String {
     let out = skylane(args);
     assert!(!out.status.success(), "{args:?} should fail");
-    let err = String::from_utf8_lossy(&out.stderr).trim_end().to_string();
-    assert_eq!(err.lines().count(), 1, "{args:?}: not one line:\n{err}");
+    let full = String::from_utf8_lossy(&out.stderr);
+    let err = full
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with("For more information"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert_eq!(err.lines().count(), 1, "{args:?}: not one line:\n{full}");
     assert!(!err.contains("panicked"), "{err}");
     err
 }

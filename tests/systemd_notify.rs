@@ -4,47 +4,19 @@
 // clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
 #![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
-use std::net::{SocketAddr, UdpSocket};
+use std::net::UdpSocket;
 use std::os::unix::net::UnixDatagram;
 use std::process::Command;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+#[path = "common/relay.rs"]
+mod relay;
+
+use relay::relay;
 use skylane::geometry::Vec3;
 use skylane::vehicle::Profile;
-
-/// Forwards every datagram heard on one socket to the last peer heard on the other, both ways,
-/// until `stop` is set.
-fn relay(sides: [UdpSocket; 2], stop: Arc<AtomicBool>) -> Vec<JoinHandle<()>> {
-    let sides = Arc::new(sides);
-    let peers: Arc<Mutex<[Option<SocketAddr>; 2]>> = Arc::default();
-    (0..2)
-        .map(|i| {
-            let (sides, peers, stop) = (sides.clone(), peers.clone(), stop.clone());
-            std::thread::spawn(move || {
-                sides[i]
-                    .set_read_timeout(Some(Duration::from_millis(50)))
-                    .unwrap();
-                let mut buf = vec![0u8; 65536];
-                while !stop.load(Ordering::Relaxed) {
-                    let Ok((n, from)) = sides[i].recv_from(&mut buf) else {
-                        continue;
-                    };
-                    let to = {
-                        let mut p = peers.lock().unwrap();
-                        p[i] = Some(from);
-                        p[1 - i]
-                    };
-                    if let Some(to) = to {
-                        let _ = sides[1 - i].send_to(&buf[..n], to);
-                    }
-                }
-            })
-        })
-        .collect()
-}
 
 #[test]
 fn ready_watchdog_and_stopping_arrive() {

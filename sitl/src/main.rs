@@ -236,18 +236,8 @@ fn spaced(s: Vec3, n: usize) -> Vec<Vec3> {
 }
 
 fn main() {
-    let args = match Args::try_parse() {
-        Ok(a) => a,
-        Err(e) if e.use_stderr() => {
-            let text = e.to_string();
-            eprintln!(
-                "{} (see --help)",
-                text.lines().next().unwrap_or("error: invalid arguments")
-            );
-            std::process::exit(2);
-        }
-        Err(e) => e.exit(),
-    };
+    // clap's whole message: the argument, what is wrong, the usage line (exit 2).
+    let args = Args::parse();
     // SIGTERM / SIGINT end the run cleanly, so the counters (collisions included) are printed.
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {

@@ -79,11 +79,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         let mut term = signal(SignalKind::terminate()).context("SIGTERM handler")?;
         let mut int = signal(SignalKind::interrupt()).context("SIGINT handler")?;
         let mut hup = signal(SignalKind::hangup()).context("SIGHUP handler")?;
-        loop {
+        let why = loop {
             tokio::select! {
-                _ = term.recv() => break,
-                _ = int.recv() => break,
-                _ = cancel.cancelled() => break,
+                _ = term.recv() => break "SIGTERM",
+                _ = int.recv() => break "SIGINT",
+                _ = cancel.cancelled() => break "a fatal error",
                 _ = hup.recv() => match world_path.as_ref().map(|p| World::load(p)).transpose() {
                     Ok(None) => {}
                     Ok(Some(w)) => {
@@ -96,7 +96,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
                     }
                 },
             }
-        }
+        };
+        tracing::info!("shutting down ({why}): setpoints end, the autopilot's failsafe takes over");
         daemon.shared.notify.stopping();
         daemon.say(MavSeverity::MAV_SEVERITY_WARNING, "skylane: stopping, setpoints end").await;
         tokio::time::sleep(Duration::from_millis(50)).await;

@@ -64,6 +64,7 @@ pub async fn run(
         }
         // The flag is the mission's: the router clears it when it accepts a new goal.
         if ev.at_goal && !shared.goal_reached.swap(true, Ordering::Relaxed) {
+            tracing::info!("goal reached");
             shared.say(
                 &out,
                 MavSeverity::MAV_SEVERITY_INFO,
@@ -149,7 +150,13 @@ pub(super) fn report(
         None => shared.say(out, sev, goto),
         Some(id) => shared.say(out, sev, &format!("skylane: vehicle {id} {fleet}")),
     };
+    let who = vehicle.map_or_else(String::new, |id| format!("vehicle {id}: "));
     if ev.went_stale {
+        tracing::warn!(
+            "{who}failsafe: telemetry older than {} s, setpoints stopped (the autopilot's \
+             offboard failsafe takes over)",
+            shared.config.control.stale_after_s
+        );
         c.stale.fetch_add(1, Ordering::Relaxed);
         let text = "skylane: telemetry stale, setpoints stopped";
         say(
@@ -159,6 +166,7 @@ pub(super) fn report(
         );
     }
     if ev.resumed {
+        tracing::info!("{who}failsafe left: telemetry back, setpoints resumed");
         let text = "skylane: telemetry back, setpoints resumed";
         say(
             MavSeverity::MAV_SEVERITY_NOTICE,
@@ -173,6 +181,7 @@ pub(super) fn report(
         c.refused_commands.fetch_add(1, Ordering::Relaxed);
     }
     if ev.engaged {
+        tracing::info!("{who}engaged: armed and in OFFBOARD");
         say(
             MavSeverity::MAV_SEVERITY_INFO,
             "skylane: offboard engaged",

@@ -86,6 +86,8 @@ pub struct Counters {
     pub send_errors: AtomicU64,
     /// Setpoints queued for sending.
     pub setpoints: AtomicU64,
+    /// Positions (LOCAL_POSITION_NED) taken from the autopilot or the fleet.
+    pub positions: AtomicU64,
     /// Commands that failed the last check (not finite or beyond `a_max`) and were not sent.
     pub refused_commands: AtomicU64,
     /// Control ticks that took longer than the period.
@@ -124,6 +126,7 @@ pub struct CounterSnapshot {
     pub queue_full: u64,
     pub send_errors: u64,
     pub setpoints: u64,
+    pub positions: u64,
     pub refused_commands: u64,
     pub overruns: u64,
     pub stale: u64,
@@ -152,6 +155,7 @@ impl Counters {
             queue_full: g(&self.queue_full),
             send_errors: g(&self.send_errors),
             setpoints: g(&self.setpoints),
+            positions: g(&self.positions),
             refused_commands: g(&self.refused_commands),
             overruns: g(&self.overruns),
             stale: g(&self.stale),
@@ -300,7 +304,12 @@ impl Daemon {
         };
         let mut links = Vec::new();
         for addr in config.links() {
-            links.push(Link::open(addr).await?);
+            let link = Link::open(addr).await?;
+            match link.local_addr() {
+                Some(local) => tracing::info!("link up: {addr} (local {local})"),
+                None => tracing::info!("link up: {addr}"),
+            }
+            links.push(link);
         }
         let state_dir = config.state_directory();
         let saved = match &state_dir {

@@ -99,6 +99,7 @@ pub fn spawn(
                 goal: g,
                 initial_velocity: Some(t.state.vel),
             };
+            let started = shared.clock.elapsed();
             let made = catch_unwind(AssertUnwindSafe(|| {
                 prepare(&scenario, profile, &cfg.planner).map_err(|e| e.to_string())
             }))
@@ -107,6 +108,15 @@ pub fn spawn(
             match made {
                 Ok(fp) => {
                     shared.counters.replans.fetch_add(1, Ordering::Relaxed);
+                    let ms = shared.clock.elapsed().saturating_sub(started).as_secs_f64() * 1e3;
+                    tracing::info!(
+                        "plan made: {:.0} m, {} waypoints, to {:.0},{:.0},{:.0}, in {ms:.0} ms",
+                        fp.plan.length,
+                        fp.plan.path.len(),
+                        g.x,
+                        g.y,
+                        g.z
+                    );
                     let text = format!(
                         "Plan: {} waypoints, {:.0} m",
                         fp.plan.path.len(),

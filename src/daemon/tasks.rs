@@ -187,6 +187,7 @@ pub(super) async fn heartbeat(
     let mut tick = tokio::time::interval(shared.wall(1.0));
     let mut stats = tokio::time::interval(Duration::from_secs(STATS_EVERY_S));
     stats.tick().await;
+    let mut rate = TelemetryRate::default();
     loop {
         tokio::select! {
             _ = cancel.cancelled() => break,
@@ -198,10 +199,56 @@ pub(super) async fn heartbeat(
             _ = tick.tick() => {}
         }
         let healthy = shared.healthy.load(Ordering::Relaxed);
-        let _ = out.try_send(Outgoing {
-            dest: Dest::All,
-            msg: messages::heartbeat(healthy),
-        });
+        shared.queue(&out, Dest::All, messages::heartbeat(healthy));
+        rate.look(
+            shared.now(),
+            shared.counters.positions.load(Ordering::Relaxed),
+        );
+    }
+}
+
+/// Seconds (simulated) of telemetry over which its rate is measured and logged, once.
+const RATE_WINDOW_S: f64 = 5.0;
+
+/// Logs the position telemetry's rate once, `RATE_WINDOW_S` after the first position: the
+/// journal's "telemetry rate" line (a warning below the 10 Hz the control loop needs to stay
+/// fresh with margin).
+#[derive(Debug, Default)]
+struct TelemetryRate {
+    first: Option<(f64, u64)>,
+    logged: bool,
+}
+
+impl TelemetryRate {
+    /// The line for `positions` received by simulated time `now`, once the window is full.
+    fn line(&mut self, now: f64, positions: u64) -> Option<(bool, String)> {
+        if self.logged || positions == 0 {
+            return None;
+        }
+        let (t0, n0) = *self.first.get_or_insert((now, positions));
+        if now - t0 < RATE_WINDOW_S {
+            return None;
+        }
+        self.logged = true;
+        let hz = (positions - n0) as f64 / (now - t0);
+        let low = hz < 10.0;
+        let hint = if low {
+            ": too slow for the control loop; raise the autopilot's stream rate"
+        } else {
+            ""
+        };
+        Some((
+            low,
+            format!("telemetry: LOCAL_POSITION_NED at {hz:.0} Hz{hint}"),
+        ))
+    }
+
+    fn look(&mut self, now: f64, positions: u64) {
+        match self.line(now, positions) {
+            Some((true, l)) => tracing::warn!("{l}"),
+            Some((false, l)) => tracing::info!("{l}"),
+            None => {}
+        }
     }
 }
 
@@ -210,6 +257,24 @@ mod tests {
     use super::*;
     use crate::config::RawConfig;
     use crate::vehicle::{Profile, ProfileKind};
+
+    #[test]
+    fn the_telemetry_rate_is_logged_once_after_its_window() {
+        let mut r = TelemetryRate::default();
+        assert_eq!(r.line(1.0, 0), None, "nothing heard yet");
+        assert_eq!(r.line(2.0, 10), None, "the window starts");
+        assert_eq!(r.line(6.9, 250), None);
+        let (low, line) = r.line(7.0, 260).unwrap();
+        assert!(!low && line.ends_with("at 50 Hz"), "{line}");
+        assert_eq!(r.line(20.0, 900), None, "once");
+        let mut r = TelemetryRate::default();
+        r.line(0.0, 1);
+        let (low, line) = r.line(5.0, 6).unwrap();
+        assert!(
+            low && line.contains("1 Hz") && line.contains("stream rate"),
+            "{line}"
+        );
+    }
 
     #[test]
     fn the_tlog_header_records_the_limits_actually_flown() {

@@ -7,6 +7,7 @@ use crate::config::MAX_FLEET;
 use crate::control::Observation;
 use crate::daemon::router::Report;
 use crate::vehicle::State;
+use skylane_model::px4;
 
 /// The newest telemetry of one vehicle.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -27,6 +28,8 @@ pub struct Telemetry {
     pub armed: bool,
     /// PX4 custom mode, from the heartbeat.
     pub custom_mode: u32,
+    /// When the last heartbeat arrived, simulated seconds (`None`: never).
+    pub heartbeat_at: Option<f64>,
 }
 
 impl Telemetry {
@@ -53,11 +56,56 @@ impl Telemetry {
                 self.yaw = yaw;
                 self.attitude_at = Some(now);
             }
-            Report::Heartbeat { armed, custom_mode } => {
+            Report::Heartbeat {
+                armed, custom_mode, ..
+            } => {
                 self.armed = armed;
                 self.custom_mode = custom_mode;
+                self.heartbeat_at = Some(now);
             }
         }
+    }
+
+    /// What a journal should hear about `report` arriving on top of this telemetry: the
+    /// first heartbeat (who the autopilot is), an arm or disarm, a mode change (leaving
+    /// OFFBOARD is a pilot's or a failsafe's override). `None` for everything else.
+    pub fn news(&self, report: &Report) -> Option<String> {
+        let Report::Heartbeat {
+            armed,
+            custom_mode,
+            mav_type,
+            autopilot,
+        } = *report
+        else {
+            return None;
+        };
+        let id = self.sysid;
+        if self.heartbeat_at.is_none() {
+            return Some(format!(
+                "autopilot heard: system {id}, {mav_type:?}, {autopilot:?}, mode {}{}",
+                px4::mode_name(custom_mode),
+                if armed { ", armed" } else { "" }
+            ));
+        }
+        if custom_mode != self.custom_mode {
+            let (from, to) = (
+                px4::mode_name(self.custom_mode),
+                px4::mode_name(custom_mode),
+            );
+            let why = if self.custom_mode == px4::OFFBOARD {
+                " (an override: the pilot, a failsafe or a ground station)"
+            } else {
+                ""
+            };
+            return Some(format!("system {id}: mode {from} -> {to}{why}"));
+        }
+        if armed != self.armed {
+            return Some(format!(
+                "system {id} {}",
+                if armed { "armed" } else { "disarmed" }
+            ));
+        }
+        None
     }
 
     /// Telemetry no older than `max_age` simulated seconds at `now`.
@@ -103,6 +151,35 @@ impl FleetTelemetry {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use mavlink::dialects::common::{MavAutopilot, MavType};
+
+    #[test]
+    fn the_journal_hears_the_first_heartbeat_mode_changes_and_arming() {
+        let hb = |armed, custom_mode| Report::Heartbeat {
+            armed,
+            custom_mode,
+            mav_type: MavType::MAV_TYPE_QUADROTOR,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+        };
+        let mut t = Telemetry {
+            sysid: 1,
+            ..Telemetry::default()
+        };
+        let first = t.news(&hb(false, px4::HOLD)).unwrap();
+        assert!(
+            first.contains("autopilot heard: system 1") && first.contains("PX4"),
+            "{first}"
+        );
+        t.apply(&hb(false, px4::HOLD), 1.0);
+        assert_eq!(t.news(&hb(false, px4::HOLD)), None, "nothing new");
+        assert_eq!(t.news(&hb(true, px4::HOLD)).unwrap(), "system 1 armed");
+        t.apply(&hb(true, px4::OFFBOARD), 2.0);
+        let left = t.news(&hb(true, px4::HOLD)).unwrap();
+        assert!(
+            left.contains("OFFBOARD -> HOLD") && left.contains("override"),
+            "{left}"
+        );
+    }
 
     #[test]
     fn fleet_slots_follow_the_fleet_order() {

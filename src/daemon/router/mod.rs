@@ -106,6 +106,7 @@ async fn apply(shared: &Arc<Shared>, ch: &Channels, sender: (usize, SocketAddr),
     if let Some((slot, report)) = fx.report {
         let now = shared.now();
         if matches!(report, Report::Position(_)) {
+            shared.counters.positions.fetch_add(1, Ordering::Relaxed);
             let heard = match slot {
                 Slot::Autopilot => shared.autopilot.lock().ok().map(|mut a| *a = Some(sender)),
                 Slot::Vehicle(i) => shared
@@ -118,13 +119,21 @@ async fn apply(shared: &Arc<Shared>, ch: &Channels, sender: (usize, SocketAddr),
                 shared.notify.ready();
             }
         }
+        let mut news = None;
         match slot {
-            Slot::Autopilot => ch.tel.send_modify(|t| t.apply(&report, now)),
+            Slot::Autopilot => ch.tel.send_modify(|t| {
+                news = t.news(&report);
+                t.apply(&report, now);
+            }),
             Slot::Vehicle(i) => ch.fleet.send_modify(|f| {
                 if let Some(v) = f.get_mut(i) {
+                    news = v.news(&report);
                     v.apply(&report, now);
                 }
             }),
+        }
+        if let Some(n) = news {
+            tracing::info!("{n}");
         }
     }
     if let Some(g) = fx.goal {

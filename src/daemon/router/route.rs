@@ -6,8 +6,8 @@
 
 use mavlink::MavHeader;
 use mavlink::dialects::common::{
-    COMMAND_INT_DATA, COMMAND_LONG_DATA, LOCAL_POSITION_NED_DATA, MavCmd, MavFrame, MavMessage,
-    MavModeFlag, MavResult, MavSeverity,
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, LOCAL_POSITION_NED_DATA, MavAutopilot, MavCmd, MavFrame,
+    MavMessage, MavModeFlag, MavResult, MavSeverity, MavType,
 };
 
 use super::admission::{admit, for_us, is_telemetry, refused_commander};
@@ -70,12 +70,16 @@ pub enum Report {
         /// Heading.
         yaw: f64,
     },
-    /// HEARTBEAT's armed flag and custom mode.
+    /// HEARTBEAT's armed flag, custom mode, vehicle type and autopilot.
     Heartbeat {
         /// Armed.
         armed: bool,
         /// Custom mode.
         custom_mode: u32,
+        /// MAV_TYPE.
+        mav_type: MavType,
+        /// MAV_AUTOPILOT.
+        autopilot: MavAutopilot,
     },
 }
 
@@ -273,6 +277,8 @@ pub(super) fn heartbeat(hb: &mavlink::dialects::common::HEARTBEAT_DATA) -> Repor
             .base_mode
             .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
         custom_mode: hb.custom_mode,
+        mav_type: hb.mavtype,
+        autopilot: hb.autopilot,
     }
 }
 

@@ -128,7 +128,9 @@ fn the_autopilots_position_and_heartbeat_are_stored_and_others_counted() {
             Slot::Autopilot,
             Report::Heartbeat {
                 armed: true,
-                custom_mode: 6 << 16
+                custom_mode: 6 << 16,
+                mav_type: MavType::MAV_TYPE_GENERIC,
+                autopilot: MavAutopilot::MAV_AUTOPILOT_GENERIC,
             }
         ))
     );
