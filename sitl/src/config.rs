@@ -110,7 +110,8 @@ impl SitlConfig {
     ///
     /// - `time_scale` in [`skylane_model::TIME_SCALES`]; `duration`, when given, finite and above 0;
     /// - `starts` not empty, each finite, within [`MAX_START_M`] and at or above the ground
-    ///   (above it for a fixed-wing, which flies at its start height);
+    ///   (above it for a fixed-wing, which flies at its start height), and outside every
+    ///   building of `world`;
     /// - `first_sysid` not 0 (broadcast) and `first_sysid + starts.len() - 1` at most 255;
     /// - `profile` valid ([`Profile::validate`]);
     /// - a fixed-wing start: heading finite within [`MAX_HEADING_DEG`], speed within
@@ -221,6 +222,19 @@ impl SitlConfig {
                     ),
                 )?;
             }
+            let inside = self.world.as_ref().and_then(|w| {
+                let i = w
+                    .obstacles
+                    .iter()
+                    .position(|o| o.bounds.contains_interior(s))?;
+                Some(w.label(i))
+            });
+            if let Some(building) = inside {
+                refuse(
+                    format!("starts[{i}]"),
+                    format!("{xyz:?} is inside {building} of the world; start outside it"),
+                )?;
+            }
         }
         Ok(())
     }
@@ -265,6 +279,32 @@ mod tests {
         cfg.validate()
             .map(|()| String::new())
             .unwrap_or_else(|e| e.field)
+    }
+
+    #[test]
+    fn refuses_a_start_inside_a_building_naming_both() {
+        let world = World::from_yaml(
+            "buffer: 10\nobstacles:\n  - {name: block, box: [250, -60, 0, 350, 60, 80]}\n",
+            "w.yaml",
+        )
+        .unwrap();
+        let cfg = SitlConfig {
+            world: Some(world),
+            starts: vec![Vec3::new(0.0, 0.0, 10.0), Vec3::new(300.0, 0.0, 30.0)],
+            ..quiet()
+        };
+        let e = cfg.validate().unwrap_err();
+        assert_eq!(e.field, "starts[1]");
+        assert!(
+            e.to_string().contains("is inside obstacles[0] (block)"),
+            "{e}"
+        );
+        // In the buffer but outside the building: the SITL flies it (the daemon plans around).
+        let near = SitlConfig {
+            starts: vec![Vec3::new(245.0, 0.0, 30.0)],
+            ..cfg
+        };
+        assert_eq!(near.validate(), Ok(()));
     }
 
     #[test]

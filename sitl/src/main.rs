@@ -81,10 +81,10 @@ struct Args {
     #[arg(long)]
     listen: Option<String>,
     /// Number of vehicles (system ids SYSID..SYSID+N-1).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=250))]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=250))]
     vehicles: u8,
     /// System id of the first vehicle; the others count up from it.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=255))]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=255))]
     sysid: u8,
     /// Start X,Y,Z (z up), repeatable per vehicle; with one start and N vehicles they are
     /// spaced 20 m apart eastwards.
@@ -101,25 +101,25 @@ struct Args {
     #[arg(long, allow_hyphen_values = true)]
     heading: Option<f64>,
     /// Fixed-wing start airspeed, m/s, 18..=27 [default: 22].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed: Option<f64>,
     /// Simulated seconds per wall-clock second, 1..=50.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     time_scale: f64,
     /// Probability a datagram is lost (each direction).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     loss: f64,
     /// One-way latency, milliseconds of simulated time.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     latency_ms: f64,
     /// Probability a datagram is duplicated.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     duplicate: f64,
     /// Probability a datagram is reordered.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     reorder: f64,
     /// Seed of the fault injection.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     seed: u64,
     /// Write the ground-truth trajectory as CSV.
     #[arg(long)]
@@ -133,7 +133,7 @@ struct Args {
     )]
     home: [f64; 3],
     /// Stop after this many simulated seconds.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
 }
 
@@ -224,8 +224,37 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
         home: Home { lat, lon, alt },
         duration: a.duration,
     };
-    cfg.validate()?;
+    cfg.validate()
+        .map_err(|e| anyhow::anyhow!("{} {}", flag_of(&e.field), e.problem))?;
     Ok(cfg)
+}
+
+/// The command-line flag that sets a [`SitlConfig`] field, so an error names what the user
+/// typed (`starts[1]` is the second `--start`).
+fn flag_of(field: &str) -> String {
+    if let Some(i) = field
+        .strip_prefix("starts[")
+        .and_then(|r| r.strip_suffix(']'))
+        .and_then(|i| i.parse::<usize>().ok())
+    {
+        return format!("--start (vehicle {})", i + 1);
+    }
+    let flag = match field {
+        "starts" => "--start",
+        "time_scale" => "--time-scale",
+        "duration" => "--duration",
+        "first_sysid" => "--sysid",
+        "profile" => "--profile",
+        "model.heading" => "--heading",
+        "model.speed" => "--speed",
+        "faults.loss" => "--loss",
+        "faults.duplicate" => "--duplicate",
+        "faults.reorder" => "--reorder",
+        "faults.latency" => "--latency-ms",
+        f if f.starts_with("home.") => "--home",
+        f => return f.to_string(),
+    };
+    flag.to_string()
 }
 
 /// `n` starts from `s`, 20 m apart eastwards.
@@ -318,16 +347,17 @@ mod tests {
         let err = |args: &[&str]| parse(args).unwrap_err().to_string();
         assert_eq!(
             err(&["--time-scale", "0"]),
-            "time_scale 0 must be in 1..=50"
+            "--time-scale 0 must be in 1..=50"
         );
-        assert!(err(&["--duration", "0"]).starts_with("duration 0 "));
-        assert!(err(&["--duration=-3"]).starts_with("duration -3 "));
-        assert!(err(&["--loss", "2"]).starts_with("faults.loss 2 "));
-        assert!(err(&["--latency-ms", "20000"]).starts_with("faults.latency 20 s"));
-        assert!(err(&["--start", "0,0,-1"]).starts_with("starts[0] "));
-        assert!(err(&["--home", "95,8,0"]).starts_with("home.lat 95 "));
+        assert!(err(&["--duration", "0"]).starts_with("--duration 0 "));
+        assert!(err(&["--duration=-3"]).starts_with("--duration -3 "));
+        assert!(err(&["--duration", "-3"]).starts_with("--duration -3 "));
+        assert!(err(&["--loss", "2"]).starts_with("--loss 2 "));
+        assert!(err(&["--latency-ms", "20000"]).starts_with("--latency-ms 20 s"));
+        assert!(err(&["--start", "0,0,-1"]).starts_with("--start (vehicle 1) "));
+        assert!(err(&["--home", "95,8,0"]).starts_with("--home 95 "));
         assert!(parse(&["--duration", "0.5", "--time-scale", "50"]).is_ok());
-        assert!(err(&["--time-scale", "1000"]).starts_with("time_scale 1000 "));
+        assert!(err(&["--time-scale", "1000"]).starts_with("--time-scale 1000 "));
         assert!(parse(&["--vehicles", "2", "--start", "0,0,0", "--start", "1,0,0"]).is_ok());
         assert!(
             err(&["--vehicles", "3", "--start", "0,0,0", "--start", "1,0,0"])

@@ -21,6 +21,12 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         None => World::from_yaml(crate::DEFAULT_CITY, "config/worlds/city.yaml (embedded)")?,
     };
     skylane_model::check_time_scale(args.time_scale).map_err(|e| anyhow!("--time-scale {e}"))?;
+    // A start or goal inside a building could never fly: say so now, not after the timeout.
+    let file = args.world.as_deref();
+    super::preflight::check_point(&world, file, "start", args.from)
+        .map_err(|e| anyhow!("--from: {e}"))?;
+    super::preflight::check_point(&world, file, "goal", args.to)
+        .map_err(|e| anyhow!("--to: {e}"))?;
     let mut cfg = RawConfig::default();
     cfg.vehicle.profile = args.profile;
     // The daemon binds a port the OS picks and the SITL is pointed at the bound address, so no

@@ -5,6 +5,7 @@ mod bench;
 mod demo;
 mod import;
 mod plan;
+pub mod preflight;
 mod report;
 mod run;
 mod simulate;
@@ -346,11 +347,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => run::run(&args),
         Command::Demo(args) => demo::run(&args),
         Command::CheckConfig(args) => {
+            // Everything `run` refuses at start (its world, goal, tlog, signing key), but a
+            // link's host is not resolved: the verdict is the same with or without a network.
             let cfg = crate::config::Config::load(&args.file)?;
-            if let Some(sc) = &cfg.mavlink.signing {
-                // The daemon refuses a missing, malformed or too-open key at start: say it now.
-                crate::daemon::signing::Key::load(&sc.key_file).map_err(anyhow::Error::msg)?;
-            }
+            let world = preflight::load_world(&cfg)?;
+            let goal_from = format!("config file '{}': mission.goal", args.file.display());
+            preflight::check(&cfg, world.as_ref(), &goal_from)?;
             print!("{}", cfg.to_yaml());
             Ok(())
         }

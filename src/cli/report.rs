@@ -20,6 +20,13 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         Ok(text) => Sidecar::parse(&text),
         Err(_) => Sidecar::default(),
     };
+    if let Some((line, e)) = &side.first_bad {
+        eprintln!(
+            "warning: tlog sidecar '{}' line {line} does not parse ({e}); {} bad line(s) skipped",
+            side_path.display(),
+            side.bad_lines
+        );
+    }
     let profile = Profile::of(
         args.profile
             .unwrap_or(crate::vehicle::ProfileKind::Multicopter),
@@ -37,6 +44,20 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
             args.log.display(),
             data.len()
         ));
+    }
+    if let Some(n) = args.system {
+        if !f.systems.contains(&n) {
+            let held: Vec<String> = f.systems.iter().map(u8::to_string).collect();
+            return Err(anyhow!(
+                "--system {n}: '{}' holds no position of system {n}; it holds {}",
+                args.log.display(),
+                if held.is_empty() {
+                    "none".to_string()
+                } else {
+                    format!("system(s) {}", held.join(", "))
+                }
+            ));
+        }
     }
     let scale = if s.time_scale == 1.0 {
         String::new()

@@ -69,6 +69,13 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         Some(p) => World::load(p)?,
         None => World::from_boxes(0.0, []),
     };
+    // What can never fly is refused here, before a link is opened or an engine armed.
+    let goal_from = match (&args.goal, &args.config) {
+        (Some(_), _) => "--goal".to_string(),
+        (None, Some(f)) => format!("config file '{}': mission.goal", f.display()),
+        (None, None) => "mission.goal".to_string(),
+    };
+    super::preflight::check(&cfg, Some(&world), &goal_from)?;
     let log_path = cfg.log.tlog.clone();
     let rt = crate::daemon::runtime().context("tokio runtime")?;
     rt.block_on(async move {

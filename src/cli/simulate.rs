@@ -27,11 +27,15 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         .or_else(|| config.world.clone())
         .ok_or_else(|| anyhow!("no world: give --world FILE or set `world` in the config file"))?;
     let world = World::load(&world_path)?;
+    let profile = config.profile();
     if let Some(v) = args.initial_velocity {
-        if v.norm() > 200.0 {
+        // The vehicle cannot fly faster than its profile's v_max: no start above it.
+        if v.norm() > profile.v_max {
             return Err(anyhow!(
-                "--initial-velocity: {:.1} m/s is not a plausible speed",
-                v.norm()
+                "--initial-velocity: {:.1} m/s is above the {} profile's v_max {} m/s",
+                v.norm(),
+                config.vehicle.profile.name(),
+                profile.v_max
             ));
         }
     }
@@ -41,7 +45,6 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         goal: args.to,
         initial_velocity: args.initial_velocity,
     };
-    let profile = config.profile();
     let plan = prepare(&scenario, profile, &config.planner)?;
     let flight = simulate(plan, &scenario, &config.mpc)?;
     let s = &flight.summary;

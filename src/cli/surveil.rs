@@ -74,8 +74,22 @@ fn parse_duration(s: &str) -> Result<f64, String> {
     }
 }
 
+/// Refuses a target faster than the daemon's config allows (`surveil.target_velocity`), so
+/// the offline loop flies only what the daemon could.
+fn check_target_velocity([vn, ve]: [f64; 2]) -> anyhow::Result<()> {
+    let max = crate::config::MAX_TARGET_SPEED;
+    if vn.hypot(ve) <= max {
+        return Ok(());
+    }
+    Err(anyhow::anyhow!(
+        "--target-velocity: {vn},{ve} is {:.1} m/s; allowed at most {max} m/s",
+        vn.hypot(ve)
+    ))
+}
+
 /// Runs `skylane surveil`.
 pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
+    check_target_velocity(a.target_velocity)?;
     let world = match &a.world {
         Some(p) => World::load(p)?,
         None => World::from_boxes(0.0, []),
@@ -136,5 +150,16 @@ mod tests {
         assert!(parse_pair("1,x").unwrap_err().contains("'x'"));
         assert!(parse_pair("1,inf").unwrap_err().contains("finite"));
         assert!(parse_pair("2e6,0").unwrap_err().contains("within 1e6"));
+    }
+
+    #[test]
+    fn refuses_a_target_faster_than_the_config_allows() {
+        assert!(check_target_velocity([4.6, 0.0]).is_ok());
+        assert!(check_target_velocity([15.0, 0.0]).is_ok());
+        let e = check_target_velocity([100.0, 0.0]).unwrap_err().to_string();
+        assert!(
+            e.starts_with("--target-velocity: 100,0 is 100.0 m/s; allowed at most 15 m/s"),
+            "{e}"
+        );
     }
 }

@@ -22,20 +22,26 @@ pub struct Sidecar {
     pub plans: Vec<(u64, Vec<Vec3>)>,
     /// Lines that did not parse (skipped).
     pub bad_lines: u64,
+    /// The first line that did not parse: its number (from 1) and the parser's error.
+    pub first_bad: Option<(usize, String)>,
 }
 
 impl Sidecar {
     /// Parses sidecar text line by line; a bad line is skipped and counted.
     pub fn parse(text: &str) -> Sidecar {
         let mut s = Sidecar::default();
-        for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let lines = text.lines().enumerate();
+        for (n, line) in lines.filter(|(_, l)| !l.trim().is_empty()) {
             match serde_json::from_str::<SidecarLine>(line) {
                 Ok(SidecarLine::Header(h)) => s.header = Some(h),
                 Ok(SidecarLine::Plan { t_us, waypoints }) => {
                     let w = waypoints.iter().map(|p| Vec3::new(p[0], p[1], p[2]));
                     s.plans.push((t_us, w.collect()));
                 }
-                Err(_) => s.bad_lines += 1,
+                Err(e) => {
+                    s.bad_lines += 1;
+                    s.first_bad.get_or_insert((n + 1, e.to_string()));
+                }
             }
         }
         s
@@ -95,6 +101,8 @@ pub struct Flight {
     pub profile: Profile,
     /// The numbers.
     pub summary: Summary,
+    /// The systems whose LOCAL_POSITION_NED the log holds (not ours), in order, each once.
+    pub systems: Vec<u8>,
 }
 
 /// Reads the flight of `system` (default: the sidecar's autopilot, else the first system
@@ -117,6 +125,16 @@ pub fn analyse(data: &[u8], side: &Sidecar, system: Option<u8>, profile: Profile
         })
     });
     let system = system.unwrap_or(1);
+    let mut systems: Vec<u8> = Vec::new();
+    for r in &records {
+        if let (Some(MavMessage::LOCAL_POSITION_NED(_)), false) = (&r.msg, is_ours(r)) {
+            if let Ok(id) = u8::try_from(r.header.system_id) {
+                if !systems.contains(&id) {
+                    systems.push(id);
+                }
+            }
+        }
+    }
     let scale = h.map_or(1.0, |h| h.time_scale);
     let t0 = records.first().map_or(0, |r| r.t_us);
     let t_of = |t_us: u64| t_us.saturating_sub(t0) as f64 * 1e-6 * scale;
@@ -193,6 +211,7 @@ pub fn analyse(data: &[u8], side: &Sidecar, system: Option<u8>, profile: Profile
         plan,
         profile,
         summary,
+        systems,
     }
 }
 
@@ -243,6 +262,7 @@ mod tests {
         );
         let s = &f.summary;
         assert_eq!((s.system, s.frames_in, s.frames_out), (1, 3, 1));
+        assert_eq!(f.systems, [1, 2]);
         assert_eq!((s.positions, s.setpoints, s.read.records), (2, 1, 4));
         assert!(s.read.truncated_bytes > 0);
         assert_eq!((s.max_speed, s.max_accel), (2.0, 5.0));
@@ -276,6 +296,11 @@ mod tests {
         );
         let side = Sidecar::parse(&text);
         assert_eq!((side.bad_lines, side.plans.len()), (1, 1));
+        assert_eq!(
+            side.first_bad.as_ref().map(|b| b.0),
+            Some(2),
+            "line numbers from 1"
+        );
         h.time_scale = 4.0;
         assert_eq!(side.header, Some(h));
         let t0 = 1_700_000_000_000_000;

@@ -1,0 +1,126 @@
+//! What `skylane run` checks at start, before it opens a link, and `skylane check-config`
+//! checks too (the one place both call): the world file loads, a goal given at start can be
+//! planned to (finite, above ground, outside every building's buffer), the tlog and its sidecar
+//! can be written (an existing log is neither truncated nor changed), the signing key loads.
+
+use std::fs::OpenOptions;
+use std::io::ErrorKind;
+use std::path::Path;
+
+use anyhow::anyhow;
+
+use crate::config::{Config, Mission};
+use crate::geometry::Vec3;
+use crate::planner::{Planner, PlannerConfig};
+use crate::world::World;
+
+/// Loads the config's `world`, if it names one.
+pub fn load_world(cfg: &Config) -> anyhow::Result<Option<World>> {
+    Ok(cfg.world.as_deref().map(World::load).transpose()?)
+}
+
+/// Checks what `run` would refuse at start, given the world it would fly in (`None`: the
+/// config names none). `goal_from` names where the goal came from (`--goal`, or
+/// `config file 'F': mission.goal`) and starts the error.
+pub fn check(cfg: &Config, world: Option<&World>, goal_from: &str) -> anyhow::Result<()> {
+    if let (Mission::Goto { goal: Some(goal) }, Some(world)) = (cfg.mission(), world) {
+        check_point(world, cfg.world.as_deref(), "goal", *goal)
+            .map_err(|e| anyhow!("{goal_from}: {e}"))?;
+    }
+    if let Some(path) = &cfg.log.tlog {
+        check_writable(path, "tlog").map_err(anyhow::Error::msg)?;
+        let side = crate::tlog::sidecar_path(path);
+        check_writable(&side, "tlog sidecar").map_err(anyhow::Error::msg)?;
+    }
+    if let Some(sc) = &cfg.mavlink.signing {
+        crate::daemon::signing::Key::load(&sc.key_file).map_err(anyhow::Error::msg)?;
+    }
+    Ok(())
+}
+
+/// Checks that `p` (`what`: `goal`, `start`) is a point the planner can plan to or from in
+/// `world` (loaded from `file`, named in the error when known).
+pub fn check_point(
+    world: &World,
+    file: Option<&Path>,
+    what: &'static str,
+    p: Vec3,
+) -> Result<(), String> {
+    let planner = Planner::new(world.clone(), PlannerConfig::default());
+    planner.check_point(what, &p).map_err(|e| match file {
+        Some(f) => format!("{e} in world file '{}'", f.display()),
+        None => e.to_string(),
+    })
+}
+
+/// Checks that the log writer could open `path` (`what` names it in the error, as the
+/// writer's own error does): an existing file is opened for append and left as it was; a
+/// new one is created and removed again.
+pub fn check_writable(path: &Path, what: &str) -> Result<(), String> {
+    let fail = |e: std::io::Error| format!("cannot create {what} '{}': {e}", path.display());
+    match OpenOptions::new().write(true).create_new(true).open(path) {
+        Ok(_) => std::fs::remove_file(path).map_err(fail),
+        Err(e) if e.kind() == ErrorKind::AlreadyExists => OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map(|_| ())
+            .map_err(fail),
+        Err(e) => Err(fail(e)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one_block() -> World {
+        World::from_yaml(
+            "buffer: 10\nobstacles:\n  - {name: block, box: [250, -60, 0, 350, 60, 80]}\n",
+            "w.yaml",
+        )
+        .unwrap()
+    }
+
+    fn goto(goal: [f64; 3], tlog: Option<&Path>) -> Config {
+        let mut raw = crate::config::RawConfig::default();
+        raw.mission.goal = Some(goal);
+        raw.world = Some("w.yaml".into());
+        raw.log.tlog = tlog.map(Path::to_path_buf);
+        raw.validate().unwrap()
+    }
+
+    #[test]
+    fn refuses_a_goal_inside_a_building_naming_both() {
+        let w = one_block();
+        let e = check(&goto([300.0, 0.0, 30.0], None), Some(&w), "--goal")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(
+                "--goal: goal [300, 0, 30] is inside the buffer zone of obstacles[0] (block)"
+            ) && e.contains("world file 'w.yaml'"),
+            "{e}"
+        );
+        assert!(check(&goto([0.0, 0.0, 30.0], None), Some(&w), "--goal").is_ok());
+        // No world yet (check-config of a file without one): nothing to check the goal in.
+        assert!(check(&goto([300.0, 0.0, 30.0], None), None, "--goal").is_ok());
+    }
+
+    #[test]
+    fn a_tlog_check_leaves_an_existing_log_alone_and_no_new_file_behind() {
+        let dir = tempfile::tempdir().unwrap();
+        let old = dir.path().join("old.tlog");
+        std::fs::write(&old, b"frames").unwrap();
+        check(&goto([0.0, 0.0, 30.0], Some(&old)), None, "").unwrap();
+        assert_eq!(std::fs::read(&old).unwrap(), b"frames");
+        assert!(!crate::tlog::sidecar_path(&old).exists());
+        let new = dir.path().join("new.tlog");
+        check(&goto([0.0, 0.0, 30.0], Some(&new)), None, "").unwrap();
+        assert!(!new.exists());
+        let e = check_writable(&dir.path().join("no/such.tlog"), "tlog").unwrap_err();
+        assert!(
+            e.starts_with("cannot create tlog '") && e.contains("no/such.tlog"),
+            "{e}"
+        );
+    }
+}
