@@ -8,6 +8,7 @@ pub mod fixed_wing;
 pub mod geometry;
 pub mod parse;
 pub mod px4;
+pub mod show;
 pub mod vehicle;
 pub mod world;
 

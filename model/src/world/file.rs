@@ -8,17 +8,18 @@ use serde_yaml::Value;
 
 use super::{MAX_COORD, Obstacle, World};
 use crate::geometry::Aabb;
+use crate::show::{num, serde_message};
 
 /// What can be wrong with a world file; every variant names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum WorldError {
     /// The file could not be read.
-    #[error("cannot read world file '{path}': {source}")]
+    #[error("cannot read world file '{path}': {cause}")]
     Io {
         /// The file.
         path: String,
-        /// The OS error.
-        source: std::io::Error,
+        /// The OS error; in the message, not a `source()`, so that a chain prints it once.
+        cause: std::io::Error,
     },
     /// Not YAML, or not the world file's shape (unknown key, wrong type).
     #[error("world file '{path}': {message}")]
@@ -41,7 +42,10 @@ pub enum WorldError {
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a mapping with `buffer`, `obstacles`, `no_fly_zones`"
+)]
 struct WorldFile {
     buffer: f64,
     #[serde(default)]
@@ -54,9 +58,9 @@ impl World {
     /// Loads and validates a world file.
     pub fn load(path: &Path) -> Result<World, WorldError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| WorldError::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| WorldError::Io {
             path: name.clone(),
-            source,
+            cause,
         })?;
         World::from_yaml(&text, &name)
     }
@@ -65,7 +69,7 @@ impl World {
     pub fn from_yaml(text: &str, source: &str) -> Result<World, WorldError> {
         let raw: WorldFile = serde_yaml::from_str(text).map_err(|e| WorldError::Syntax {
             path: source.to_string(),
-            message: e.to_string(),
+            message: serde_message(&e.to_string()),
         })?;
         let invalid = |key: String, message: String| WorldError::Invalid {
             path: source.to_string(),
@@ -75,7 +79,7 @@ impl World {
         if !raw.buffer.is_finite() || !(0.0..=1000.0).contains(&raw.buffer) {
             return Err(invalid(
                 "buffer".into(),
-                format!("{} is not a distance in 0..=1000 m", raw.buffer),
+                format!("{} is not a distance in 0..=1000 m", num(raw.buffer)),
             ));
         }
         let rows = |list: &[Value], key: &str| -> Result<Vec<Obstacle>, WorldError> {
@@ -131,13 +135,28 @@ fn parse_row(v: &Value) -> Result<Obstacle, String> {
                         None => return Err("name must be a string".into()),
                     },
                     Some("box") => bounds = Some(parse_box(val)?),
-                    _ => return Err(format!("unknown key {k:?}; expected {ROW_FORM}")),
+                    _ => {
+                        return Err(format!(
+                            "unknown key {} (allowed: name, box); expected {ROW_FORM}",
+                            key_name(k)
+                        ));
+                    }
                 }
             }
             let bounds = bounds.ok_or_else(|| format!("missing 'box'; expected {ROW_FORM}"))?;
             Ok(Obstacle { name, bounds })
         }
         _ => Err(format!("expected {ROW_FORM}")),
+    }
+}
+
+/// A mapping key as the user wrote it: `'extra'` for a string, else its YAML (`7`, `[1, 2]`).
+fn key_name(k: &Value) -> String {
+    match k {
+        Value::String(s) => format!("'{s}'"),
+        other => serde_yaml::to_string(other)
+            .map(|s| format!("'{}'", s.trim()))
+            .unwrap_or_else(|_| "(not a string)".into()),
     }
 }
 
@@ -157,7 +176,7 @@ fn parse_box(v: &Value) -> Result<Aabb, String> {
             return Err(format!(
                 "value {} is {}; coordinates must be finite and within ±{MAX_COORD} m",
                 k + 1,
-                r[k]
+                num(r[k])
             ));
         }
     }
@@ -166,14 +185,14 @@ fn parse_box(v: &Value) -> Result<Aabb, String> {
         if r[k] >= r[k + 3] {
             return Err(format!(
                 "{a}min {} is not less than {a}max {}",
-                r[k],
-                r[k + 3],
+                num(r[k]),
+                num(r[k + 3]),
                 a = AXES[k]
             ));
         }
     }
     if r[2] < 0.0 {
-        return Err(format!("zmin {} is below the ground (z >= 0)", r[2]));
+        return Err(format!("zmin {} is below the ground (z >= 0)", num(r[2])));
     }
     Ok(Aabb::from_row(r))
 }
@@ -237,6 +256,48 @@ mod tests {
         assert!(err("buffer: .inf\n").contains("buffer"));
         assert!(err("buffer: 1\nobstacles:\n  - [0, 0, 0, 1, 1]\n").contains("got 5"));
         assert!(err("buffer: 1\nobstacles:\n  - [0, 0, 0, 1, 1, x]\n").contains("not a number"));
+    }
+
+    #[test]
+    fn messages_name_what_the_user_wrote_not_rust_types() {
+        let e = err("- 1\n- 2\n");
+        assert!(
+            e.contains("expected a mapping with `buffer`, `obstacles`, `no_fly_zones`"),
+            "{e}"
+        );
+        assert!(!e.contains("struct"), "{e}");
+        let e = err("buffer: 1\nobstacles:\n  - {name: a, extra: 1, box: [0,0,0,1,1,1]}\n");
+        assert!(
+            e.contains("unknown key 'extra' (allowed: name, box)"),
+            "{e}"
+        );
+        assert!(!e.contains("String("), "{e}");
+        let e = err("buffer: x\n");
+        assert!(!e.contains("f64"), "{e}");
+    }
+
+    #[test]
+    fn huge_values_print_compactly() {
+        let e = err("buffer: 1e308\n");
+        assert!(
+            e.contains("buffer: 1e308 is not a distance in 0..=1000 m"),
+            "{e}"
+        );
+        let e = err("buffer: 1\nobstacles:\n  - [0, 0, 0, 1e308, 1, 1]\n");
+        assert!(e.contains("value 4 is 1e308"), "{e}");
+        assert!(e.len() < 200, "{e}");
+    }
+
+    #[test]
+    fn missing_file_names_the_os_error_once() {
+        let e = World::load(Path::new("/nonexistent/w.yaml")).unwrap_err();
+        assert!(std::error::Error::source(&e).is_none());
+        let text = e.to_string();
+        assert_eq!(text.matches("os error 2").count(), 1, "{text}");
+        assert!(
+            text.starts_with("cannot read world file '/nonexistent/w.yaml': "),
+            "{text}"
+        );
     }
 
     #[test]

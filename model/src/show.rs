@@ -1,0 +1,116 @@
+//! Numbers in messages for people: a value a user wrote (or a range) printed compactly, so that
+//! `1e308` reads `1e308` and not 309 digits, and `0.30000000000000004` reads `0.3`.
+
+/// `x` compactly: at most three decimals (trailing zeros dropped) between 0.001 and 1e6,
+/// scientific notation outside (`1e308`, `-2.5e7`, `1e-9`), `NaN`, `inf` and `-inf` as such.
+pub fn num(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let a = x.abs();
+    if a >= 1e6 || (a != 0.0 && a < 1e-3) {
+        let s = format!("{x:.3e}");
+        let (mantissa, exp) = s.split_once('e').unwrap_or((&s, "0"));
+        return format!("{}e{exp}", trim(mantissa));
+    }
+    let s = trim(&format!("{x:.3}"));
+    if s == "-0" { "0".into() } else { s }
+}
+
+/// A serde message with Rust type names put in a user's words: `expected f64` → `expected a
+/// number`, `expected u32` → `expected a whole number`, `expected struct Foo` → `expected a
+/// mapping`, `expected enum Foo` → `expected one of the names`.
+pub fn serde_message(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg;
+    while let Some(i) = rest.find("expected ") {
+        let (head, tail) = rest.split_at(i + "expected ".len());
+        out.push_str(head);
+        let word_end = |t: &str| {
+            t.find(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .unwrap_or(t.len())
+        };
+        let w = word_end(tail);
+        let (word, after) = tail.split_at(w);
+        let replaced = match word {
+            "f32" | "f64" => Some("a number"),
+            "u8" | "u16" | "u32" | "u64" | "u128" | "usize" => Some("a whole number >= 0"),
+            "i8" | "i16" | "i32" | "i64" | "i128" | "isize" => Some("a whole number"),
+            "char" => Some("one character"),
+            _ => None,
+        };
+        match (replaced, word) {
+            (Some(r), _) => {
+                out.push_str(r);
+                rest = after;
+            }
+            (None, "struct" | "enum" | "tuple") if after.starts_with(' ') => {
+                let name_len = word_end(&after[1..]);
+                out.push_str(if word == "enum" {
+                    "one of the allowed names"
+                } else if word == "tuple" {
+                    "a sequence"
+                } else {
+                    "a mapping"
+                });
+                rest = &after[1 + name_len..];
+            }
+            _ => rest = tail,
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// `1.500` → `1.5`, `2.000` → `2`; a string without a point is left alone.
+fn trim(s: &str) -> String {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::num;
+
+    #[test]
+    fn huge_values_are_not_309_digits() {
+        assert_eq!(num(1e308), "1e308");
+        assert_eq!(num(-2.5e7), "-2.5e7");
+        assert_eq!(num(f64::MAX), "1.798e308");
+        assert!(num(f64::MAX).len() < 12);
+    }
+
+    #[test]
+    fn serde_messages_lose_rust_type_names() {
+        use super::serde_message as m;
+        assert_eq!(
+            m("buffer: invalid type: string \"x\", expected f64 at line 1 column 9"),
+            "buffer: invalid type: string \"x\", expected a number at line 1 column 9"
+        );
+        assert_eq!(
+            m("invalid type: sequence, expected struct WorldFile"),
+            "invalid type: sequence, expected a mapping"
+        );
+        assert_eq!(m("expected u32"), "expected a whole number >= 0");
+        assert_eq!(
+            m("unknown field `x`, expected one of `a`, `b`"),
+            "unknown field `x`, expected one of `a`, `b`"
+        );
+    }
+
+    #[test]
+    fn ordinary_values_read_as_written() {
+        assert_eq!(num(5.0), "5");
+        assert_eq!(num(-1.0), "-1");
+        assert_eq!(num(0.1 + 0.2), "0.3");
+        assert_eq!(num(12.25), "12.25");
+        assert_eq!(num(999_999.0), "999999");
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(-0.0001), "-1e-4");
+        assert_eq!(num(f64::NAN), "NaN");
+        assert_eq!(num(f64::NEG_INFINITY), "-inf");
+    }
+}
