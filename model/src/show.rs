@@ -17,6 +17,11 @@ pub fn num(x: f64) -> String {
     if s == "-0" { "0".into() } else { s }
 }
 
+/// A point as `[x, y, z]`, each coordinate as [`num`] writes it.
+pub fn point(p: &crate::geometry::Vec3) -> String {
+    format!("[{}, {}, {}]", num(p.x), num(p.y), num(p.z))
+}
+
 /// A serde message with Rust type names put in a user's words: `expected f64` → `expected a
 /// number`, `expected u32` → `expected a whole number`, `expected struct Foo` → `expected a
 /// mapping`, `expected enum Foo` → `expected one of the names`.

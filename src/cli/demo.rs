@@ -121,10 +121,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         let amax = samples.iter().map(|s| s.acc.norm()).fold(0.0f64, f64::max);
         let time = samples.last().map(|s| s.t).unwrap_or(0.0);
         println!(
-            "skylane demo: {:?} from {:?} to {:?}",
-            profile.kind,
-            [args.from.x, args.from.y, args.from.z],
-            [args.to.x, args.to.y, args.to.z]
+            "skylane demo: {} from {} to {}",
+            profile.kind.name(),
+            skylane_model::show::point(&args.from),
+            skylane_model::show::point(&args.to)
         );
         println!(
             "  result             {}",

@@ -17,10 +17,10 @@ pub struct ImportGeojsonArgs {
     #[arg(long, value_parser = parse_origin, allow_hyphen_values = true)]
     pub origin: Projection,
     /// Height (m) of buildings with neither `height` nor `building:levels`.
-    #[arg(long, default_value_t = 10.0, value_parser = parse_height)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 10.0, value_parser = parse_height)]
     pub default_height: f64,
     /// The world file's buffer zone (m added to every face before planning).
-    #[arg(long, default_value_t = 20.0, value_parser = parse_buffer)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 20.0, value_parser = parse_buffer)]
     pub buffer: f64,
     /// Output world file (YAML); standard output when absent.
     #[arg(long)]

@@ -80,7 +80,7 @@ pub struct ReportArgs {
     #[arg(long)]
     pub world: Option<PathBuf>,
     /// The vehicle's system id (default: the sidecar's autopilot, else the first heard).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub system: Option<u8>,
     /// Limits to draw (default: the sidecar's, else multicopter).
     #[arg(long, value_parser = profile_parser())]
@@ -91,10 +91,10 @@ pub struct ReportArgs {
 #[derive(Debug, clap::Args)]
 pub struct RandomCityArgs {
     /// Seed; the same seed gives the same city.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub seed: u64,
     /// Number of buildings (the side grows with it: 100 buildings per 2 km x 2 km).
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=100_000))]
     pub buildings: u32,
     /// Output file (YAML); standard output when absent.
     #[arg(long)]
@@ -120,7 +120,7 @@ pub struct PlanArgs {
     #[arg(long, value_enum, default_value = "sections")]
     pub vertices: VerticesArg,
     /// Spacing of edge points in `corners` mode (metres; 0 = corners only).
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 50.0)]
     pub corner_spacing: f64,
     /// Keep the algorithm's raw path (no shortcut pass).
     #[arg(long)]
@@ -158,7 +158,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub auto_engage: bool,
     /// Simulated seconds per wall second (SITL runs only), 1..=50.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub time_scale: Option<f64>,
     /// Write every MAVLink frame received and sent to this tlog file (and the plans to
     /// FILE.plan.jsonl).
@@ -185,7 +185,7 @@ pub struct DemoArgs {
     #[arg(long, value_parser = profile_parser(), default_value = "multicopter")]
     pub profile: ProfileKind,
     /// Simulated seconds per wall second, 1..=50.
-    #[arg(long, default_value_t = 8.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 8.0)]
     pub time_scale: f64,
     /// Where to write the flight figure.
     #[arg(long, default_value = "skylane-demo.svg")]
@@ -239,7 +239,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub quick: bool,
     /// Seed of the random cities.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub seed: u64,
     /// Config file whose `mpc` section the controller benchmark uses.
     #[arg(long)]

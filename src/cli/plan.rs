@@ -70,9 +70,9 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
     }
     if let Some(svg) = &args.svg {
         let title = format!(
-            "{:?}/{:?}: {:.0} m",
-            planner.config().algorithm,
-            planner.config().vertices,
+            "{}/{}: {:.0} m",
+            planner.config().algorithm.name(),
+            planner.config().vertices.name(),
             plan.length
         );
         let fig = PlanFigure {

@@ -88,8 +88,10 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     }
     if let Some(svg) = &args.svg {
         let title = format!(
-            "{:?}: {:.0} m path, flown {:.0} m",
-            profile.kind, s.path_length_m, s.flown_length_m
+            "{}: {:.0} m path, flown {:.0} m",
+            profile.kind.name(),
+            s.path_length_m,
+            s.flown_length_m
         );
         let fig = TrajectoryFigure {
             world: &scenario.world,

@@ -15,7 +15,7 @@ use crate::surveil::{
 #[derive(Debug, clap::Args)]
 pub struct SurveilArgs {
     /// Number of UAVs (default start: UAV i at x = -800, y = -300 + 600 i, heading north).
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=8))]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=8))]
     pub vehicles: u32,
     /// Target position at t = 0, "X,Y" metres (x north, y east).
     #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
@@ -27,13 +27,13 @@ pub struct SurveilArgs {
     #[arg(long)]
     pub world: Option<PathBuf>,
     /// Simulated seconds.
-    #[arg(long, default_value_t = 300.0, value_parser = parse_duration)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 300.0, value_parser = parse_duration)]
     pub duration: f64,
     /// Nodes of the horizon (segments + 1).
-    #[arg(long, default_value_t = 9)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 9)]
     pub nodes: usize,
     /// Horizon, seconds.
-    #[arg(long, default_value_t = 16.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 16.0)]
     pub horizon: f64,
     /// Optimise on the exact model (finite differences) instead of the networks.
     #[arg(long, conflicts_with = "baseline")]

@@ -16,14 +16,14 @@ pub struct TrainArgs {
     #[arg(long, default_value = "config/models")]
     pub out: PathBuf,
     /// Seed of the training data and the initial weights.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub seed: u64,
     /// Passes over the training data.
     #[arg(long, default_value_t = 60,
           value_parser = clap::value_parser!(u32).range(1..=100_000))]
     pub epochs: u32,
     /// Segment length the dynamics network predicts, seconds (horizon / (nodes - 1)).
-    #[arg(long, default_value_t = 2.0, value_parser = parse_segment)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 2.0, value_parser = parse_segment)]
     pub segment: f64,
 }
 

@@ -45,12 +45,12 @@ impl KeyError {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// Unreadable.
-    #[error("cannot read config file '{path}': {source}")]
+    #[error("cannot read config file '{path}': {cause}")]
     Io {
         /// The file.
         path: String,
-        /// OS error.
-        source: std::io::Error,
+        /// OS error; in the message, not a `source()`, so that a chain prints it once.
+        cause: std::io::Error,
     },
     /// Not YAML or not the config's shape (serde_yaml names the key path, line and column).
     #[error("config file '{path}': {message}")]

@@ -249,9 +249,9 @@ impl RawConfig {
     /// file's directory.
     pub fn load(path: &Path) -> Result<RawConfig, ConfigError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| ConfigError::Io {
             path: name.clone(),
-            source,
+            cause,
         })?;
         let mut cfg = RawConfig::from_yaml(&text, &name)?;
         if let Some(dir) = path.parent() {

@@ -13,15 +13,15 @@ use crate::vehicle::{Profile, ProfileKind};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FlightError {
     /// The planner refused.
-    #[error("{0}")]
+    #[error(transparent)]
     Plan(#[from] PlanError),
     /// The planner refused with the larger fixed-wing clearance.
-    #[error("with the fixed-wing's planning clearance of {clearance:.1} m: {source}")]
+    #[error("with the fixed-wing's planning clearance of {clearance:.1} m: {cause}")]
     FixedWingPlan {
         /// Clearance used.
         clearance: f64,
-        /// The planner's error.
-        source: PlanError,
+        /// The planner's error; in the message, not a `source()`, so a chain prints it once.
+        cause: PlanError,
     },
     /// A corner too sharp for the fixed-wing's minimum turn radius.
     #[error(
@@ -126,7 +126,7 @@ pub fn prepare(
         if fixed_wing && buffer > scenario.world.buffer {
             FlightError::FixedWingPlan {
                 clearance: buffer,
-                source: e,
+                cause: e,
             }
         } else {
             FlightError::Plan(e)

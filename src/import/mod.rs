@@ -33,12 +33,12 @@ const MIN_AREA_M2: f64 = 0.01;
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {
     /// The file could not be read.
-    #[error("cannot read GeoJSON file '{path}': {source}")]
+    #[error("cannot read GeoJSON file '{path}': {cause}")]
     Io {
         /// The file.
         path: String,
-        /// The OS error.
-        source: std::io::Error,
+        /// The OS error; in the message, not a `source()`, so that a chain prints it once.
+        cause: std::io::Error,
     },
     /// Larger than [`MAX_FILE_BYTES`].
     #[error("GeoJSON file '{path}' is larger than {max} MiB; crop or split it", max = MAX_FILE_BYTES >> 20)]
@@ -87,9 +87,9 @@ pub struct Imported {
 /// Reads and imports a GeoJSON file (at most [`MAX_FILE_BYTES`]).
 pub fn import_file(path: &Path, opts: &ImportOptions) -> Result<Imported, ImportError> {
     let name = path.display().to_string();
-    let io = |source| ImportError::Io {
+    let io = |cause| ImportError::Io {
         path: name.clone(),
-        source,
+        cause,
     };
     let mut text = String::new();
     std::fs::File::open(path)

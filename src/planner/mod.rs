@@ -32,6 +32,16 @@ pub enum Algorithm {
     Dijkstra,
 }
 
+impl Algorithm {
+    /// The name as the config and the command line spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Grossberg => "grossberg",
+            Algorithm::Dijkstra => "dijkstra",
+        }
+    }
+}
+
 /// Planner settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

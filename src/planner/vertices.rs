@@ -28,6 +28,16 @@ pub enum VertexMode {
     Corners,
 }
 
+impl VertexMode {
+    /// The name as the config and the command line spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            VertexMode::Sections => "sections",
+            VertexMode::Corners => "corners",
+        }
+    }
+}
+
 /// The two section planes through S and T, as unit normals.
 #[derive(Debug, Clone, Copy)]
 pub struct SectionPlanes {

@@ -23,6 +23,12 @@ pub(super) type Chart<'c, 'b> =
 pub(super) type DrawErr = DrawingAreaErrorKind<std::io::Error>;
 pub(super) type Drawn = Result<(), DrawErr>;
 
+/// Writes a drawn figure to `out`: "cannot write figure 'out': <the OS error>" if it cannot (a
+/// missing directory, no permission), rather than plotters' "Drawing backend error".
+pub(super) fn write_figure(out: &std::path::Path, svg: &str) -> Result<(), String> {
+    std::fs::write(out, svg).map_err(|e| format!("cannot write figure '{}': {e}", out.display()))
+}
+
 /// True when every coordinate of the point is finite.
 pub(super) fn finite(p: &&Vec3) -> bool {
     p.iter().all(|c| c.is_finite())

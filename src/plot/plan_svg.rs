@@ -8,7 +8,7 @@ use plotters::prelude::*;
 
 use super::common::{
     Area, BUFFER, DrawErr, Drawn, PATH, box_key, boxes, buildings, chart, finish, finite, line_key,
-    map_chart, mesh, span,
+    map_chart, mesh, span, write_figure,
 };
 use crate::geometry::{Aabb, Vec3};
 use crate::world::World;
@@ -35,8 +35,18 @@ pub struct PlanFigure<'a> {
 /// Writes the top and side views of `fig` to `out` as one SVG. Non-finite points and boxes are
 /// skipped; empty inputs give empty (but labelled) panels.
 pub fn write_plan_svg(out: &Path, fig: &PlanFigure) -> Result<(), String> {
-    let err = |e: DrawErr| format!("cannot write svg '{}': {e}", out.display());
-    let root = SVGBackend::new(out, SIZE).into_drawing_area();
+    let mut text = String::new();
+    draw_plan(
+        out,
+        fig,
+        SVGBackend::with_string(&mut text, SIZE).into_drawing_area(),
+    )?;
+    write_figure(out, &text)
+}
+
+/// Draws the figure on `root` (in memory: only [`write_figure`] touches the file system).
+fn draw_plan(out: &Path, fig: &PlanFigure, root: Area<'_>) -> Result<(), String> {
+    let err = |e: DrawErr| format!("cannot draw figure '{}': {e}", out.display());
     root.fill(&WHITE).map_err(err)?;
     let body = root.titled(fig.title, ("sans-serif", 24)).map_err(err)?;
     let (left, right) = body.split_horizontally(SIZE.0 / 2);
@@ -207,6 +217,10 @@ mod tests {
         let world = World::from_boxes(0.0, []);
         let out = std::env::temp_dir().join("skylane_no_such_dir_4c1f/fig.svg");
         let e = write_plan_svg(&out, &figure(&world, &[], "x")).unwrap_err();
-        assert!(e.contains("cannot write svg"), "{e}");
+        assert!(
+            e.contains("cannot write figure") && e.contains("os error"),
+            "{e}"
+        );
+        assert!(!e.contains("backend error"), "{e}");
     }
 }

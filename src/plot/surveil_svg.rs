@@ -10,6 +10,7 @@ use plotters::prelude::*;
 
 use super::common::{
     Area, DrawErr, Drawn, chart, legend, line_key, map_chart, mesh, quiet_corner, span,
+    write_figure,
 };
 use crate::surveil::{RECORD_DT, Run, Zone};
 
@@ -40,8 +41,19 @@ fn color(i: usize) -> RGBColor {
 /// at equal scale (thicker where that UAV sees the target) above the coverage timeline.
 /// Non-finite positions are skipped; an empty run gives empty (but labelled) panels.
 pub fn write_surveil_svg(path: &Path, run: &Run, zones: &[Zone]) -> Result<(), String> {
-    let err = |e: DrawErr| format!("cannot write svg '{}': {e}", path.display());
-    let root = SVGBackend::new(path, SIZE).into_drawing_area();
+    let mut text = String::new();
+    draw_surveil(
+        path,
+        run,
+        zones,
+        SVGBackend::with_string(&mut text, SIZE).into_drawing_area(),
+    )?;
+    write_figure(path, &text)
+}
+
+/// Draws the figure on `root` (in memory: only [`write_figure`] touches the file system).
+fn draw_surveil(path: &Path, run: &Run, zones: &[Zone], root: Area<'_>) -> Result<(), String> {
+    let err = |e: DrawErr| format!("cannot draw figure '{}': {e}", path.display());
     root.fill(&WHITE).map_err(err)?;
     let s = &run.summary;
     let m = run.trajectory.first().map_or(0, |s| s.vehicles.len());

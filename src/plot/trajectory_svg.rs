@@ -10,7 +10,7 @@ use plotters::prelude::*;
 
 use super::common::{
     Area, BUFFER, Chart, DrawErr, Drawn, PATH, boxes, buildings, chart, finish, finite, legend,
-    line_key, map_chart, mesh, quiet_corner, span,
+    line_key, map_chart, mesh, quiet_corner, span, write_figure,
 };
 use crate::geometry::{Aabb, Vec3};
 use crate::vehicle::{Profile, Sample};
@@ -46,8 +46,18 @@ pub struct TrajectoryFigure<'a> {
 /// speed, acceleration and distance to the plan. Non-finite values are skipped, flights of
 /// more than 5000 samples are thinned, and empty inputs give empty (but labelled) panels.
 pub fn write_trajectory_svg(out: &Path, fig: &TrajectoryFigure) -> Result<(), String> {
-    let err = |e: DrawErr| format!("cannot write svg '{}': {e}", out.display());
-    let root = SVGBackend::new(out, SIZE).into_drawing_area();
+    let mut text = String::new();
+    draw_trajectory(
+        out,
+        fig,
+        SVGBackend::with_string(&mut text, SIZE).into_drawing_area(),
+    )?;
+    write_figure(out, &text)
+}
+
+/// Draws the figure on `root` (in memory: only [`write_figure`] touches the file system).
+fn draw_trajectory(out: &Path, fig: &TrajectoryFigure, root: Area<'_>) -> Result<(), String> {
+    let err = |e: DrawErr| format!("cannot draw figure '{}': {e}", out.display());
     root.fill(&WHITE).map_err(err)?;
     let body = root.titled(fig.title, ("sans-serif", 24)).map_err(err)?;
     let panels = body.split_evenly((2, 3));
@@ -342,7 +352,11 @@ mod tests {
             title,
         };
         let e = write_trajectory_svg(&out, &fig).unwrap_err();
-        assert!(e.contains("cannot write svg"), "{e}");
+        assert!(
+            e.contains("cannot write figure") && e.contains("os error"),
+            "{e}"
+        );
+        assert!(!e.contains("backend error"), "{e}");
     }
 
     #[test]

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 pub enum NetworkError {
     /// Not valid JSON for a network.
     #[error("not a network file: {0}")]
-    Json(#[from] serde_json::Error),
+    Json(serde_json::Error),
     /// The shapes do not match what this network needs.
     #[error("'{field}' has shape {found}, expected {expected}")]
     Shape {
@@ -34,6 +34,14 @@ pub enum NetworkError {
         /// Kind wanted.
         expected: String,
     },
+}
+
+/// By hand, not `#[from]`: the JSON error is in the message, so it is not also a `source()`
+/// (a chain would print it twice).
+impl From<serde_json::Error> for NetworkError {
+    fn from(e: serde_json::Error) -> Self {
+        NetworkError::Json(e)
+    }
 }
 
 /// One-hidden-layer tanh network with `I` inputs, `H` hidden units and `O` outputs.
