@@ -138,6 +138,25 @@ fn demo_refuses_a_start_or_goal_inside_a_building_before_flying() {
     );
 }
 
+/// A start sealed in by buildings has no path out: refused before the flight, not after
+/// its timeout.
+#[test]
+fn demo_refuses_a_start_no_path_leaves() {
+    let err = refused(&[
+        "demo",
+        "--world",
+        "tests/data/sealed.yaml",
+        "--from",
+        "100,100,10",
+        "--to",
+        "600,0,10",
+    ]);
+    assert!(
+        err.contains("--from/--to") && err.contains("no obstacle-free path"),
+        "{err}"
+    );
+}
+
 #[test]
 fn surveil_refuses_a_target_faster_than_the_config_allows() {
     let dir = tempfile::tempdir().unwrap();
@@ -259,4 +278,136 @@ fn a_missing_argument_is_named_with_the_usage_line() {
             "{cmd}: {err}"
         );
     }
+}
+
+/// Asserts a message is for people: no Rust type names, no 309-digit numbers, each cause once.
+fn for_people(err: &str) {
+    for rust in [
+        "struct ",
+        "enum ",
+        "String(",
+        "f64",
+        "u32",
+        "FixedWing",
+        "Some(",
+    ] {
+        assert!(!err.contains(rust), "Rust's '{rust}' in: {err}");
+    }
+    let digits = err.split(|c: char| !c.is_ascii_digit()).map(str::len).max();
+    assert!(digits.unwrap_or(0) < 20, "a long number in: {err}");
+    assert!(
+        err.matches("os error").count() <= 1,
+        "a doubled cause in: {err}"
+    );
+}
+
+#[test]
+fn config_messages_name_the_key_in_a_users_words() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.yaml");
+    let cases = [
+        (
+            "control:\n  rate_hz: 1e308\n",
+            "control.rate_hz is 1e308; allowed 1..=100",
+        ),
+        (
+            "planner:\n  shortcut: 1e308\n",
+            "planner.shortcut: invalid type: floating point `1e308`",
+        ),
+        ("foo: 1\n", "unknown field `foo`"),
+        ("<svg>\n", "config file"),
+    ];
+    for (text, expected) in cases {
+        std::fs::write(&cfg, text).unwrap();
+        let err = refused(&["check-config", cfg.to_str().unwrap()]);
+        assert!(err.contains(expected), "{text}: {err}");
+        for_people(&err);
+    }
+    let err = refused(&["check-config", "no-such-config.yaml"]);
+    assert!(err.contains("'no-such-config.yaml'"), "{err}");
+    for_people(&err);
+}
+
+#[test]
+fn world_messages_name_the_entry_in_a_users_words() {
+    let dir = tempfile::tempdir().unwrap();
+    let world = dir.path().join("w.yaml");
+    let cases = [
+        (
+            "buffer: 1\nobstacles:\n  - {name: a, box: [0, 0, 0, 1, 1, 1], extra: 2}\n",
+            "unknown key 'extra'",
+        ),
+        ("[1, 2]\n", "expected a mapping"),
+        (
+            "buffer: 1\nobstacles:\n  - [0, 0, 0, 1e308, 1, 1]\n",
+            "value 4 is 1e308",
+        ),
+    ];
+    for (text, expected) in cases {
+        std::fs::write(&world, text).unwrap();
+        let w = world.to_str().unwrap();
+        let err = refused(&["plan", "--world", w, "--from", "0,0,30", "--to", "600,0,30"]);
+        assert!(
+            err.contains(expected) && err.contains("w.yaml"),
+            "{text}: {err}"
+        );
+        for_people(&err);
+    }
+    let err = refused(&[
+        "plan",
+        "--world",
+        "no-such.yaml",
+        "--from",
+        "0,0,30",
+        "--to",
+        "9,0,30",
+    ]);
+    assert!(err.contains("'no-such.yaml'"), "{err}");
+    for_people(&err);
+    let err = refused(&[
+        "plan",
+        "--world",
+        "tests/data/sealed.yaml",
+        "--from",
+        "100,100,10",
+        "--to",
+        "600,0,10",
+    ]);
+    assert_eq!(err.matches("no obstacle-free path").count(), 1, "{err}");
+}
+
+#[test]
+fn cli_values_are_checked_whichever_way_they_are_written() {
+    for spacing in [["--corner-spacing", "-1"], ["--corner-spacing=-1", ""]] {
+        let mut args = vec![
+            "plan", "--world", WORLD, "--from", "0,0,30", "--to", "600,0,30",
+        ];
+        args.extend(["--vertices", "corners"]);
+        args.extend(spacing.iter().filter(|a| !a.is_empty()));
+        let err = refused(&args);
+        assert!(err.contains("corner_spacing is -1"), "{err}");
+    }
+    let err = refused(&["demo", "--time-scale", "1e308"]);
+    assert!(
+        err.contains("--time-scale 1e308 must be in 1..=50"),
+        "{err}"
+    );
+    for_people(&err);
+    let err = refused(&[
+        "simulate",
+        "--world",
+        WORLD,
+        "--from",
+        "0,0,30",
+        "--to",
+        "600,0,30",
+        "--svg",
+        "no-such-dir/f.svg",
+    ]);
+    assert!(
+        err.contains("cannot write figure 'no-such-dir/f.svg'"),
+        "{err}"
+    );
+    assert!(!err.contains("backend"), "{err}");
+    for_people(&err);
 }

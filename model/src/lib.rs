@@ -26,7 +26,8 @@ pub fn check_time_scale(v: f64) -> Result<f64, String> {
         Ok(v)
     } else {
         Err(format!(
-            "{v} must be in {}..={}",
+            "{} must be in {}..={}",
+            show::num(v),
             TIME_SCALES.start(),
             TIME_SCALES.end()
         ))

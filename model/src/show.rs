@@ -64,6 +64,54 @@ pub fn serde_message(msg: &str) -> String {
         }
     }
     out.push_str(rest);
+    elide_quotes(&compact_ticked_numbers(&out), 40)
+}
+
+/// Writes every number serde quotes in backticks (`` `1000…0.0` `` for 1e308) as [`num`] does.
+fn compact_ticked_numbers(msg: &str) -> String {
+    let mut parts = msg.split('`');
+    let mut out = parts.next().unwrap_or_default().to_string();
+    for (i, part) in parts.enumerate() {
+        out.push('`');
+        match part.parse::<f64>() {
+            Ok(x) if i % 2 == 0 => out.push_str(&num(x)),
+            _ => out.push_str(part),
+        }
+    }
+    out
+}
+
+/// Cuts every double-quoted text in `msg` longer than `max` characters to its first `max`
+/// and `…"` (a non-YAML file fed as YAML is not echoed whole). Backslash escapes are kept
+/// whole.
+fn elide_quotes(msg: &str, max: usize) -> String {
+    let mut out = String::with_capacity(msg.len().min(4 * max + 64));
+    let mut chars = msg.chars();
+    while let Some(c) = chars.next() {
+        out.push(c);
+        if c != '"' {
+            continue;
+        }
+        let mut kept = 0;
+        let mut elided = false;
+        while let Some(q) = chars.next() {
+            let escaped = if q == '\\' { chars.next() } else { None };
+            if q == '"' {
+                if elided {
+                    out.push('…');
+                }
+                out.push('"');
+                break;
+            }
+            if kept < max {
+                out.push(q);
+                out.extend(escaped);
+                kept += 1;
+            } else {
+                elided = true;
+            }
+        }
+    }
     out
 }
 
@@ -86,6 +134,38 @@ mod tests {
         assert_eq!(num(-2.5e7), "-2.5e7");
         assert_eq!(num(f64::MAX), "1.798e308");
         assert!(num(f64::MAX).len() < 12);
+    }
+
+    #[test]
+    fn ticked_numbers_are_compact() {
+        let m = format!(
+            "invalid type: floating point `{}.0`, expected a boolean",
+            "1".to_string() + &"0".repeat(308)
+        );
+        assert_eq!(
+            super::serde_message(&m),
+            "invalid type: floating point `1e308`, expected a boolean"
+        );
+        let names = "unknown field `foo`, expected one of `world`, `vehicle`";
+        assert_eq!(super::serde_message(names), names);
+    }
+
+    #[test]
+    fn long_quoted_values_are_elided() {
+        let long = format!(
+            "invalid type: string \"{}\", expected a mapping",
+            "x".repeat(100)
+        );
+        let m = super::serde_message(&long);
+        assert_eq!(
+            m,
+            format!(
+                "invalid type: string \"{}…\", expected a mapping",
+                "x".repeat(40)
+            )
+        );
+        let short = r#"unknown variant `a`, found "ab\"c""#;
+        assert_eq!(super::serde_message(short), short);
     }
 
     #[test]

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use skylane_model::fixed_wing::FwLimits;
 use skylane_model::geometry::Vec3;
+use skylane_model::show::{num, point};
 use skylane_model::vehicle::Profile;
 use skylane_model::world::World;
 
@@ -126,7 +127,7 @@ impl SitlConfig {
             if !(d.is_finite() && d > 0.0) {
                 refuse(
                     "duration",
-                    format!("{d} must be a finite number of seconds above 0"),
+                    format!("{} must be a finite number of seconds above 0", num(d)),
                 )?;
             }
         }
@@ -156,7 +157,8 @@ impl SitlConfig {
                 refuse(
                     "model.heading",
                     format!(
-                        "{deg} deg must be a finite number of degrees within ±{MAX_HEADING_DEG}"
+                        "{} deg must be a finite number of degrees within ±{MAX_HEADING_DEG}",
+                        num(deg)
                     ),
                 )?;
             }
@@ -166,7 +168,9 @@ impl SitlConfig {
                     "model.speed",
                     format!(
                         "{} must be in {}..={} m/s for the fixed-wing",
-                        fw.speed, lim.v_min, lim.v_max
+                        num(fw.speed),
+                        lim.v_min,
+                        lim.v_max
                     ),
                 )?;
             }
@@ -176,19 +180,19 @@ impl SitlConfig {
         if !(-90.0..=90.0).contains(&h.lat) {
             refuse(
                 "home.lat",
-                format!("{} must be in [-90, 90] degrees", h.lat),
+                format!("{} must be in [-90, 90] degrees", num(h.lat)),
             )?;
         }
         if !(-180.0..=180.0).contains(&h.lon) {
             refuse(
                 "home.lon",
-                format!("{} must be in [-180, 180] degrees", h.lon),
+                format!("{} must be in [-180, 180] degrees", num(h.lon)),
             )?;
         }
         if !h.alt.is_finite() {
             refuse(
                 "home.alt",
-                format!("{} must be a finite number of metres", h.alt),
+                format!("{} must be a finite number of metres", num(h.alt)),
             )?;
         }
         Ok(())
@@ -203,12 +207,12 @@ impl SitlConfig {
         }
         let fixed_wing = matches!(self.model, VehicleModel::FixedWing(_));
         for (i, s) in self.starts.iter().enumerate() {
-            let xyz = [s.x, s.y, s.z];
+            let xyz = point(s);
             if !s.iter().all(|c| c.is_finite() && c.abs() <= MAX_START_M) || s.z < 0.0 {
                 refuse(
                     format!("starts[{i}]"),
                     format!(
-                        "{xyz:?} must be finite, within {MAX_START_M} m and at or above the \
+                        "{xyz} must be finite, within {MAX_START_M} m and at or above the \
                          ground (z >= 0)"
                     ),
                 )?;
@@ -217,7 +221,7 @@ impl SitlConfig {
                 refuse(
                     format!("starts[{i}]"),
                     format!(
-                        "{xyz:?}: a fixed-wing flies at its start height, which must be above \
+                        "{xyz}: a fixed-wing flies at its start height, which must be above \
                          the ground (z > 0)"
                     ),
                 )?;
@@ -232,7 +236,10 @@ impl SitlConfig {
             if let Some(building) = inside {
                 refuse(
                     format!("starts[{i}]"),
-                    format!("{xyz:?} is inside {building} of the world; start outside it"),
+                    format!(
+                        "{} is inside {building} of the world; start outside it",
+                        point(s)
+                    ),
                 )?;
             }
         }
@@ -249,14 +256,14 @@ impl SitlConfig {
             if !(0.0..=1.0).contains(&p) {
                 refuse(
                     format!("faults.{name}"),
-                    format!("{p} must be a probability in [0, 1]"),
+                    format!("{} must be a probability in [0, 1]", num(p)),
                 )?;
             }
         }
         if !(f.latency.is_finite() && (0.0..=MAX_LATENCY_S).contains(&f.latency)) {
             refuse(
                 "faults.latency",
-                format!("{} s must be in [0, {MAX_LATENCY_S}] s", f.latency),
+                format!("{} s must be in [0, {MAX_LATENCY_S}] s", num(f.latency)),
             )?;
         }
         Ok(())

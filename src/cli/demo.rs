@@ -37,6 +37,16 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     cfg.control.time_scale = args.time_scale;
     let cfg = cfg.validate()?;
     let profile = cfg.profile();
+    // A start enclosed by buildings (or a goal no path reaches) could never fly either: plan
+    // once as the daemon will, and say so now.
+    let scenario = crate::flight::Scenario {
+        world: world.clone(),
+        start: args.from,
+        goal: args.to,
+        initial_velocity: None,
+    };
+    crate::flight::prepare(&scenario, profile, &cfg.planner)
+        .map_err(|e| anyhow!("--from/--to: {e}"))?;
     let rt = crate::daemon::runtime().context("tokio runtime")?;
     rt.block_on(async move {
         let cancel = CancellationToken::new();

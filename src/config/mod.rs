@@ -187,7 +187,10 @@ impl ControlConfig {
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(format!("{key} is {v}; allowed {lo}..={hi}"));
+                return Err(format!(
+                    "{key} is {}; allowed {lo}..={hi}",
+                    skylane_model::show::num(v)
+                ));
             }
         }
         Ok(())
@@ -288,7 +291,7 @@ impl RawConfig {
         }
         serde_yaml::from_str(text).map_err(|e| ConfigError::Syntax {
             path: source.into(),
-            message: e.to_string(),
+            message: skylane_model::show::serde_message(&e.to_string()),
         })
     }
 

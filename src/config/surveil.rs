@@ -101,7 +101,7 @@ impl SurveilConfig {
             return Err(format!(
                 "surveil.altitude is {}; the optimizer's view network is trained for {} m \
                  (retrain with `skylane train`, or use guidance: orbit)",
-                self.altitude,
+                skylane_model::show::num(self.altitude),
                 crate::surveil::DEFAULT_ALTITUDE
             ));
         }
@@ -111,7 +111,10 @@ impl SurveilConfig {
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(format!("{key} is {v}; allowed {lo}..={hi}"));
+                return Err(format!(
+                    "{key} is {}; allowed {lo}..={hi}",
+                    skylane_model::show::num(v)
+                ));
             }
         }
         Ok(())

@@ -86,7 +86,10 @@ impl MpcConfig {
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(format!("{key} is {v}; allowed {lo}..={hi}"));
+                return Err(format!(
+                    "{key} is {}; allowed {lo}..={hi}",
+                    skylane_model::show::num(v)
+                ));
             }
         }
         if !(1..=1000).contains(&self.max_iter) {

@@ -65,7 +65,8 @@ impl NetworkParams {
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!(
-                    "network.{name} is {v}; it must be a finite number > 0"
+                    "network.{name} is {}; it must be a finite number > 0",
+                    skylane_model::show::num(v)
                 ));
             }
         }

@@ -84,7 +84,8 @@ impl PlannerConfig {
         let s = self.corner_spacing;
         if !s.is_finite() || !(s == 0.0 || (1.0..=10_000.0).contains(&s)) {
             return Err(format!(
-                "corner_spacing is {s}; it must be 0 or in 1..=10000 m"
+                "corner_spacing is {}; it must be 0 or in 1..=10000 m",
+                skylane_model::show::num(s)
             ));
         }
         self.network.validate()

@@ -55,7 +55,7 @@ pub enum PlannerError {
     #[error("--nodes {0} must be 2..=33")]
     Nodes(usize),
     /// Horizon out of range.
-    #[error("--horizon {0} s must be finite and in 1..=120 s")]
+    #[error("--horizon {} s must be finite and in 1..=120 s", skylane_model::show::num(*.0))]
     Horizon(f64),
     /// The segment the networks were trained for differs from horizon / (nodes - 1).
     #[error(

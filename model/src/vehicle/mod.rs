@@ -131,7 +131,10 @@ impl Profile {
         ];
         for (k, v) in finite {
             if !v.is_finite() {
-                return Err(format!("vehicle.{k} is {v}; it must be a finite number"));
+                return Err(format!(
+                    "vehicle.{k} is {}; it must be a finite number",
+                    crate::show::num(v)
+                ));
             }
         }
         if !(0.0..=100.0).contains(&self.v_min) {
