@@ -41,7 +41,9 @@ mpc:
   du_max: 0.0               # m/s² per step and component; 0 = a_max
   max_iter: 40              # solver iterations per tick, 1..=1000
   tolerance: 1.0e-6         # solver gap/feasibility tolerance, 1e-12..=1e-2
-  time_limit_ms: 20.0       # solver time limit per tick, 0.05..=1000
+  time_limit_ms: 20.0       # Clarabel's time limit per tick, 0.05..=1000
+  solver: ipm               # first solver each tick: ipm (the specialised interior-point
+                            # solver, Clarabel when it fails) | clarabel (Clarabel only)
 
 mavlink:
   links:                    # the first is the autopilot's; others e.g. a ground station's

@@ -173,6 +173,43 @@ fn the_documented_config_file_is_valid_and_is_the_default() {
     assert_eq!(cfg.raw(), &skylane::config::RawConfig::default());
 }
 
+/// Every key of the config structs' defaults, as dotted paths (`mpc.solver`).
+fn key_paths(v: &serde_yaml::Value, prefix: &str, out: &mut Vec<String>) {
+    if let serde_yaml::Value::Mapping(m) = v {
+        for (k, v) in m {
+            let path = format!("{prefix}{}", k.as_str().unwrap_or("?"));
+            key_paths(v, &format!("{path}."), out);
+            out.push(path);
+        }
+    }
+}
+
+#[test]
+fn the_documented_config_file_names_every_key() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/skylane.yaml"))
+        .unwrap();
+    let doc: serde_yaml::Value = serde_yaml::from_str(&text).unwrap();
+    let defaults = serde_yaml::to_value(skylane::config::RawConfig::default()).unwrap();
+    let mut keys = Vec::new();
+    key_paths(&defaults, "", &mut keys);
+    assert!(keys.iter().any(|k| k == "mpc.solver"), "{keys:?}");
+    // A key is documented when the file sets it, or (an optional one, e.g. vehicle.v_min)
+    // shows it commented out: `# v_min: ...`.
+    let missing: Vec<&String> = (keys.iter())
+        .filter(|k| {
+            let set = k.split('.').try_fold(&doc, |v, part| v.get(part)).is_some();
+            let last = k.rsplit('.').next().unwrap_or(k);
+            let commented = text.lines().any(|l| {
+                let l = l.trim_start();
+                l.strip_prefix('#')
+                    .is_some_and(|r| r.trim_start().starts_with(&format!("{last}:")))
+            });
+            !set && !commented
+        })
+        .collect();
+    assert!(missing.is_empty(), "config/skylane.yaml lacks {missing:?}");
+}
+
 #[test]
 fn simulate_writes_a_trajectory_that_follows_the_double_integrator() {
     let dir = std::env::temp_dir().join(format!("skylane-sim-{}", std::process::id()));
