@@ -165,6 +165,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 world: &world,
                 plan: &p.plan.path,
                 samples: &samples,
+                others: &[],
                 profile: &profile,
                 title: &title,
             };

@@ -79,7 +79,8 @@ pub struct ReportArgs {
     /// World file to draw (default: the sidecar's, if it still exists).
     #[arg(long)]
     pub world: Option<PathBuf>,
-    /// The vehicle's system id (default: the sidecar's autopilot, else the first heard).
+    /// Report this vehicle alone (default: every vehicle in the log, the figure of the
+    /// sidecar's autopilot if the log holds it, else of the first heard).
     #[arg(long, allow_negative_numbers = true)]
     pub system: Option<u8>,
     /// Limits to draw (default: the sidecar's, else multicopter).

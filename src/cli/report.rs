@@ -7,7 +7,7 @@ use serde_json::json;
 
 use super::ReportArgs;
 use crate::plot::{TrajectoryFigure, write_trajectory_svg};
-use crate::tlog::report::{Sidecar, analyse};
+use crate::tlog::report::{Flight, Sidecar, analyse_all};
 use crate::tlog::sidecar_path;
 use crate::vehicle::Profile;
 use crate::world::World;
@@ -31,12 +31,17 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         args.profile
             .unwrap_or(crate::vehicle::ProfileKind::Multicopter),
     );
-    let mut f = analyse(&data, &side, args.system, profile);
+    let mut flights = analyse_all(&data, &side, args.system, profile);
     if let Some(kind) = args.profile {
-        f.profile = Profile::of(kind);
-        let p = &f.profile;
-        (f.summary.v_min, f.summary.v_max, f.summary.a_max) = (p.v_min, p.v_max, p.a_max);
+        for f in &mut flights {
+            f.profile = Profile::of(kind);
+            let p = &f.profile;
+            (f.summary.v_min, f.summary.v_max, f.summary.a_max) = (p.v_min, p.v_max, p.a_max);
+        }
     }
+    let Some(f) = flights.first() else {
+        return Err(anyhow!("'{}': no flight to report", args.log.display()));
+    };
     let s = &f.summary;
     if s.read.records == 0 {
         return Err(anyhow!(
@@ -67,6 +72,12 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
             s.sim_duration_s, s.time_scale
         )
     };
+    let p = &f.profile;
+    let from = match (args.profile, &side.header) {
+        (Some(_), _) => "--profile".to_string(),
+        (None, Some(h)) => format!("the sidecar, {} mission", h.mission),
+        (None, None) => "no sidecar: multicopter, or give --profile".to_string(),
+    };
     let mut text = String::new();
     text += &format!("log: {}\n", args.log.display());
     text += &format!("duration: {:.1} s{scale}\n", s.duration_s);
@@ -80,19 +91,11 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         s.read.truncated_bytes
     );
     text += &format!(
-        "vehicle {}: {} positions, {} setpoints, {} plans\n",
-        s.system, s.positions, s.setpoints, s.plans
+        "limits: v {:.1}-{:.1} m/s, a_max {:.1} m/s² (from {from})\n",
+        p.v_min, p.v_max, p.a_max
     );
-    text += &format!(
-        "max speed: {:.2} m/s (v_max {:.1})\n",
-        s.max_speed, f.profile.v_max
-    );
-    text += &format!(
-        "max |a| setpoint: {:.2} m/s² (a_max {:.1})\n",
-        s.max_accel, f.profile.a_max
-    );
-    if let Some(d) = s.final_distance_to_goal {
-        text += &format!("last position to goal: {d:.1} m\n");
+    for f in &flights {
+        text += &vehicle_block(f);
     }
     // A closed stdout (`| head`) is not an error of the report.
     let _ = std::io::Write::write_all(&mut std::io::stdout(), text.as_bytes());
@@ -106,34 +109,88 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         Some(p) => World::load(p)?,
         None => World::from_boxes(0.0, []),
     };
+    let row = |p: &crate::geometry::Vec3| [p.x, p.y, p.z];
+    let track = |f: &Flight| {
+        let t = f.samples.iter();
+        t.map(|m| json!({"t": m.t, "pos": row(&m.pos), "vel": row(&m.vel)}))
+            .collect::<Vec<_>>()
+    };
+    let setpoints = |f: &Flight| {
+        let t = f.setpoints.iter();
+        t.map(|(t, a)| json!({"t": t, "acc": row(a)}))
+            .collect::<Vec<_>>()
+    };
     if let Some(path) = &args.json {
-        let row = |p: &crate::geometry::Vec3| [p.x, p.y, p.z];
+        let vehicles = flights
+            .iter()
+            .map(|f| json!({"summary": f.summary, "track": track(f), "setpoints": setpoints(f)}));
         let out = json!({
             "summary": s,
             "profile": f.profile,
             "plan": f.plan.iter().map(row).collect::<Vec<_>>(),
-            "track": f.samples.iter().map(|m| json!({"t": m.t, "pos": row(&m.pos), "vel": row(&m.vel)})).collect::<Vec<_>>(),
-            "setpoints": f.setpoints.iter().map(|(t, a)| json!({"t": t, "acc": row(a)})).collect::<Vec<_>>(),
+            "track": track(f),
+            "setpoints": setpoints(f),
+            "vehicles": vehicles.collect::<Vec<_>>(),
         });
         std::fs::write(path, serde_json::to_string(&out)?)
             .with_context(|| format!("cannot write --json '{}'", path.display()))?;
     }
+    let fleet = if flights.len() > 1 {
+        let ids: Vec<String> = flights
+            .iter()
+            .map(|f| f.summary.system.to_string())
+            .collect();
+        format!(", top view: vehicles {}", ids.join(", "))
+    } else {
+        String::new()
+    };
     let title = format!(
-        "{}: {:.0} s, max |v| {:.1} m/s, max |a| setpoint {:.1} m/s² (held between setpoints)",
+        "{}, vehicle {}: {:.0} s, max |v| {:.1} m/s, max |a| setpoint {:.1} m/s² (held between setpoints){fleet}",
         args.log
             .file_name()
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+        s.system,
         s.sim_duration_s,
         s.max_speed,
         s.max_accel
     );
+    let others: Vec<(String, &[crate::vehicle::Sample])> = (flights.iter().skip(1))
+        .map(|o| (format!("vehicle {}", o.summary.system), &o.samples[..]))
+        .collect();
     let fig = TrajectoryFigure {
         world: &world,
         plan: &f.plan,
         samples: &f.samples,
+        others: &others,
         profile: &f.profile,
         title: &title,
     };
     write_trajectory_svg(&args.svg, &fig).map_err(anyhow::Error::msg)?;
     Ok(())
+}
+
+/// One vehicle's lines of the summary.
+fn vehicle_block(f: &Flight) -> String {
+    let s = &f.summary;
+    let mut text = format!(
+        "vehicle {}: {} positions, {} setpoints, {} plans\n",
+        s.system, s.positions, s.setpoints, s.plans
+    );
+    let v_min = if f.profile.v_min > 0.0 {
+        format!("v_min {:.1}, ", f.profile.v_min)
+    } else {
+        String::new()
+    };
+    text += &format!(
+        "  max speed: {:.2} m/s ({v_min}v_max {:.1})\n",
+        s.max_speed, f.profile.v_max
+    );
+    text += &format!(
+        "  max |a| setpoint: {:.2} m/s² (a_max {:.1})\n",
+        s.max_accel, f.profile.a_max
+    );
+    if let Some(d) = s.final_distance_to_goal {
+        text += &format!("  last position to goal: {d:.1} m\n");
+    }
+    text
 }

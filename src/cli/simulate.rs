@@ -97,6 +97,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             world: &scenario.world,
             plan: &flight.plan.plan.path,
             samples: &flight.samples,
+            others: &[],
             profile: &profile,
             title: &title,
         };

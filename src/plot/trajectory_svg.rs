@@ -21,6 +21,13 @@ const SIZE: (u32, u32) = (1600, 1000);
 /// Most samples drawn; longer flights are thinned evenly (the last sample is always kept).
 const MAX_POINTS: usize = 5000;
 const FLOWN: RGBColor = RGBColor(25, 25, 25);
+/// Colours of the other vehicles' tracks in the top view, in turn.
+const OTHERS: [RGBColor; 4] = [
+    RGBColor(150, 60, 190),
+    RGBColor(0, 150, 150),
+    RGBColor(190, 120, 0),
+    RGBColor(120, 120, 120),
+];
 const LIMIT: RGBColor = RGBColor(210, 30, 30);
 const AXES: [(&str, RGBColor); 3] = [
     ("x (north)", RGBColor(200, 40, 40)),
@@ -36,6 +43,9 @@ pub struct TrajectoryFigure<'a> {
     pub plan: &'a [Vec3],
     /// The flown trajectory, one sample per control tick.
     pub samples: &'a [Sample],
+    /// Other vehicles' flown tracks `(label, samples)`, drawn in the top view only (a fleet's
+    /// log); empty for one vehicle.
+    pub others: &'a [(String, &'a [Sample])],
     /// Limits to draw on the speed and acceleration panels.
     pub profile: &'a Profile,
     /// Title line.
@@ -97,6 +107,8 @@ struct Flight<'a> {
     along: Vec<f64>,
     samples: Vec<&'a Sample>,
     t: (f64, f64),
+    /// The other vehicles' finite positions (thinned), with their labels.
+    others: Vec<(&'a str, Vec<Vec3>)>,
 }
 
 impl<'a> Flight<'a> {
@@ -105,11 +117,17 @@ impl<'a> Flight<'a> {
         let timed: Vec<&Sample> = fig.samples.iter().filter(|s| s.t.is_finite()).collect();
         let samples = thin(&timed);
         let t = span(samples.iter().map(|s| s.t), 0.02);
+        let others = fig.others.iter().map(|(label, track)| {
+            let all: Vec<&Sample> = track.iter().collect();
+            let pos = thin(&all).into_iter().map(|s| s.pos);
+            (label.as_str(), pos.filter(|p| finite(&p)).collect())
+        });
         Flight {
             along: along(&plan),
             plan,
             samples,
             t,
+            others: others.collect(),
         }
     }
 
@@ -209,12 +227,27 @@ fn top_view(area: &Area, fl: &Flight, boxes: &[(Aabb, Aabb)]) -> Drawn {
             [(a.y, a.x), (b.y, b.x), (a.y, b.x), (b.y, a.x), (c.y, c.x)]
         })
     };
-    let pts = || plan.iter().chain(&flown).copied().chain(corners());
+    let others: Vec<(&str, Vec<(f64, f64)>)> = (fl.others.iter())
+        .map(|(label, pos)| (*label, pos.iter().map(|p| (p.y, p.x)).collect()))
+        .collect();
+    let other_pts = || others.iter().flat_map(|(_, t)| t.iter().copied());
+    let pts = || {
+        (plan.iter().chain(&flown).copied())
+            .chain(corners())
+            .chain(other_pts())
+    };
     let e = span(pts().map(|p| p.0), 0.05);
     let n = span(pts().map(|p| p.1), 0.05);
     let mut chart = map_chart(&area, e, n)?;
     buildings(&mut chart, boxes)?;
-    plan_and_flown(&mut chart, &plan, &flown, &corners().collect::<Vec<_>>())
+    for ((label, track), color) in others.iter().zip(OTHERS.iter().cycle()) {
+        let style = color.stroke_width(2);
+        (chart.draw_series(LineSeries::new(track.iter().copied(), style))?)
+            .label(format!("{label} flown"))
+            .legend(line_key(style));
+    }
+    let quiet: Vec<(f64, f64)> = corners().chain(other_pts()).collect();
+    plan_and_flown(&mut chart, &plan, &flown, &quiet)
 }
 
 /// Altitude against distance along the plan (the flown samples at their nearest point of the
@@ -302,6 +335,7 @@ mod tests {
             world,
             plan,
             samples,
+            others: &[],
             profile,
             title,
         };
@@ -335,6 +369,31 @@ mod tests {
     }
 
     #[test]
+    fn other_vehicles_are_drawn_and_keyed_in_the_top_view() {
+        let world = World::from_boxes(0.0, []);
+        let (mine, theirs) = (arc(50), arc(40));
+        let others = [("vehicle 12".to_string(), &theirs[..])];
+        let out =
+            std::env::temp_dir().join(format!("skylane_traj_fleet_{}.svg", std::process::id()));
+        let fig = TrajectoryFigure {
+            world: &world,
+            plan: &[],
+            samples: &mine,
+            others: &others,
+            profile: &Profile::fixed_wing(),
+            title: "fleet",
+        };
+        write_trajectory_svg(&out, &fig).unwrap();
+        let text = std::fs::read_to_string(&out).unwrap();
+        let _ = std::fs::remove_file(&out);
+        assert!(text.lines().any(|l| l.trim() == "vehicle 12 flown"));
+        assert!(
+            text.contains("stroke=\"#963CBE\""),
+            "the other track in its colour"
+        );
+    }
+
+    #[test]
     fn empty_and_tiny_flights_still_write_and_bad_paths_fail() {
         let world = World::from_boxes(0.0, []);
         let profile = Profile::multicopter();
@@ -348,6 +407,7 @@ mod tests {
             world,
             plan,
             samples,
+            others: &[],
             profile,
             title,
         };

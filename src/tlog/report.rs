@@ -2,6 +2,8 @@
 //! the vehicle's track from its LOCAL_POSITION_NED, the acceleration setpoints sent to it
 //! (SET_POSITION_TARGET_LOCAL_NED), and from the sidecar the plans and the airframe's limits.
 
+use std::iter::once;
+
 use mavlink::dialects::common::MavMessage;
 use serde::Serialize;
 
@@ -105,29 +107,49 @@ pub struct Flight {
     pub systems: Vec<u8>,
 }
 
-/// Reads the flight of `system` (default: the sidecar's autopilot, else the first system
-/// that sent LOCAL_POSITION_NED) from log bytes and an optional sidecar; `profile` stands in
-/// for the sidecar's limits when there is none.
+/// Reads the flight of `system` (default: the sidecar's autopilot when the log holds its
+/// positions, else the first system that sent LOCAL_POSITION_NED) from log bytes and an
+/// optional sidecar; `profile` stands in for the sidecar's limits when there is none.
 pub fn analyse(data: &[u8], side: &Sidecar, system: Option<u8>, profile: Profile) -> Flight {
     let (records, stats) = read(data);
-    let h = side.header.as_ref();
-    let (our_sys, our_comp) = h.map_or((1, 191), |h| (h.autopilot_system, h.component));
-    let ap_comp = h.map_or(1, |h| h.autopilot_component);
-    let is_ours = |r: &super::Record| {
-        r.header.system_id == u32::from(our_sys) && r.header.component_id == our_comp
-    };
-    let system = system.or(h.map(|h| h.autopilot_system)).or_else(|| {
-        records.iter().find_map(|r| match r.msg {
-            Some(MavMessage::LOCAL_POSITION_NED(_)) if !is_ours(r) => {
-                u8::try_from(r.header.system_id).ok()
-            }
-            _ => None,
-        })
-    });
-    let system = system.unwrap_or(1);
+    let systems = systems_of(&records, side);
+    let system = system.unwrap_or_else(|| default_system(&systems, side));
+    flight_of(&records, stats, side, system, profile, systems)
+}
+
+/// Reads every vehicle's flight from a log: one [`Flight`] per system whose
+/// LOCAL_POSITION_NED it holds (a surveillance fleet: each aircraft, all with the sidecar's
+/// airframe limits), the default system (see [`analyse`]) first, the others in the order first
+/// heard; `system` reads that one alone. A log without positions gives the default system's
+/// (empty) flight.
+pub fn analyse_all(
+    data: &[u8],
+    side: &Sidecar,
+    system: Option<u8>,
+    profile: Profile,
+) -> Vec<Flight> {
+    let (records, stats) = read(data);
+    let systems = systems_of(&records, side);
+    let first = system.unwrap_or_else(|| default_system(&systems, side));
+    let others = systems.iter().filter(|&&s| s != first && system.is_none());
+    once(first)
+        .chain(others.copied())
+        .map(|s| flight_of(&records, stats, side, s, profile, systems.clone()))
+        .collect()
+}
+
+/// Our system and component ids (the sidecar's, else 1 and 191).
+fn ours(side: &Sidecar) -> (u8, u8) {
+    (side.header.as_ref()).map_or((1, 191), |h| (h.autopilot_system, h.component))
+}
+
+/// The systems whose LOCAL_POSITION_NED the log holds (not ours), in order, each once.
+fn systems_of(records: &[super::Record], side: &Sidecar) -> Vec<u8> {
+    let (our_sys, our_comp) = ours(side);
     let mut systems: Vec<u8> = Vec::new();
-    for r in &records {
-        if let (Some(MavMessage::LOCAL_POSITION_NED(_)), false) = (&r.msg, is_ours(r)) {
+    for r in records {
+        let theirs = r.header.system_id != u32::from(our_sys) || r.header.component_id != our_comp;
+        if let (Some(MavMessage::LOCAL_POSITION_NED(_)), true) = (&r.msg, theirs) {
             if let Ok(id) = u8::try_from(r.header.system_id) {
                 if !systems.contains(&id) {
                     systems.push(id);
@@ -135,13 +157,42 @@ pub fn analyse(data: &[u8], side: &Sidecar, system: Option<u8>, profile: Profile
             }
         }
     }
+    systems
+}
+
+/// The vehicle a report shows by default: the sidecar's autopilot if the log holds its
+/// positions (a goto flight), else the first system heard (a surveillance fleet, whose
+/// `autopilot_system` is only ours), else the sidecar's autopilot, else 1.
+fn default_system(systems: &[u8], side: &Sidecar) -> u8 {
+    let ap = side.header.as_ref().map(|h| h.autopilot_system);
+    (ap.filter(|a| systems.contains(a)))
+        .or(systems.first().copied())
+        .or(ap)
+        .unwrap_or(1)
+}
+
+/// The flight of `system` in `records`.
+fn flight_of(
+    records: &[super::Record],
+    stats: ReadStats,
+    side: &Sidecar,
+    system: u8,
+    profile: Profile,
+    systems: Vec<u8>,
+) -> Flight {
+    let h = side.header.as_ref();
+    let (our_sys, our_comp) = ours(side);
+    let ap_comp = h.map_or(1, |h| h.autopilot_component);
+    let is_ours = |r: &super::Record| {
+        r.header.system_id == u32::from(our_sys) && r.header.component_id == our_comp
+    };
     let scale = h.map_or(1.0, |h| h.time_scale);
     let t0 = records.first().map_or(0, |r| r.t_us);
     let t_of = |t_us: u64| t_us.saturating_sub(t0) as f64 * 1e-6 * scale;
     let (mut frames_in, mut frames_out) = (0, 0);
     let mut track: Vec<(f64, Vec3, Vec3)> = Vec::new();
     let mut setpoints: Vec<(f64, Vec3)> = Vec::new();
-    for r in &records {
+    for r in records {
         if is_ours(r) {
             frames_out += 1;
         } else {
@@ -312,5 +363,67 @@ mod tests {
         assert_eq!((f.summary.duration_s, f.summary.sim_duration_s), (1.0, 4.0));
         assert_eq!(f.plan.len(), 2);
         assert!(f.summary.final_distance_to_goal.unwrap() < 1e-6);
+    }
+
+    /// A surveillance log: fleet systems 11 and 12 (ours is 1/191), each sent setpoints.
+    fn fleet_log() -> (Vec<u8>, Sidecar) {
+        let airframe = crate::surveil::airframe_profile(&Default::default());
+        let h = crate::tlog::SidecarHeader {
+            version: 1,
+            mission: "surveil".into(),
+            profile: airframe,
+            world: None,
+            goal: None,
+            time_scale: 1.0,
+            autopilot_system: 1,
+            autopilot_component: 1,
+            component: 191,
+        };
+        let side = Sidecar {
+            header: Some(h),
+            ..Sidecar::default()
+        };
+        let t0 = 1_700_000_000_000_000;
+        let mut d = Vec::new();
+        for k in 0..3u64 {
+            for (i, sys) in [11u8, 12].into_iter().enumerate() {
+                let t = t0 + k * 100_000 + i as u64 * 10_000;
+                rec(
+                    &mut d,
+                    t,
+                    sys,
+                    1,
+                    &pos(k as f32, 20.0 + f32::from(sys - 10)),
+                );
+                let sp = messages::accel_setpoint(&Vec3::new(1.0, 0.0, 0.0), 0, (sys, 1));
+                rec(&mut d, t + 5_000, 1, 191, &sp);
+            }
+        }
+        (d, side)
+    }
+
+    #[test]
+    fn a_fleet_log_reports_every_vehicle_with_the_airframe_limits() {
+        let (d, side) = fleet_log();
+        let airframe = crate::surveil::airframe_profile(&Default::default());
+        let all = analyse_all(&d, &side, None, Profile::multicopter());
+        let ids: Vec<u8> = all.iter().map(|f| f.summary.system).collect();
+        assert_eq!(ids, [11, 12], "every vehicle, not our system id 1");
+        for f in &all {
+            let s = &f.summary;
+            assert_eq!((s.positions, s.setpoints), (3, 3), "vehicle {}", s.system);
+            assert_eq!(f.profile, airframe);
+            assert_eq!((s.v_min, s.v_max), (airframe.v_min, airframe.v_max));
+            assert_eq!(s.max_speed, 20.0 + f64::from(s.system - 10));
+        }
+        assert_eq!(
+            analyse(&d, &side, None, Profile::multicopter())
+                .summary
+                .system,
+            11
+        );
+        let one = analyse_all(&d, &side, Some(12), Profile::multicopter());
+        assert_eq!(one.len(), 1);
+        assert_eq!((one[0].summary.system, one[0].summary.positions), (12, 3));
     }
 }
