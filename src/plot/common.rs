@@ -186,6 +186,17 @@ pub(super) fn finish<'c, 'b: 'c>(
     Ok(())
 }
 
+/// Legend entries for the start and goal markers that [`finish`] draws after the legend (so
+/// no series carries them): the same circles, labelled.
+pub(super) fn end_keys<'c, 'b: 'c>(chart: &mut Chart<'c, 'b>) -> Drawn {
+    for (label, r, c) in [("start", 7, GREEN), ("goal", 5, RED)] {
+        (chart.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?)
+            .label(label)
+            .legend(move |(x, y)| Circle::new((x + 8, y), r, c.filled()));
+    }
+    Ok(())
+}
+
 /// Legend keys: a short line, and a filled swatch.
 pub(super) fn line_key(style: ShapeStyle) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
     move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style)

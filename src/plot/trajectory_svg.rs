@@ -9,8 +9,8 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use super::common::{
-    Area, BUFFER, Chart, DrawErr, Drawn, PATH, boxes, buildings, chart, finish, finite, legend,
-    line_key, map_chart, mesh, quiet_corner, span, write_figure,
+    Area, BUFFER, Chart, DrawErr, Drawn, PATH, boxes, buildings, chart, end_keys, finish, finite,
+    legend, line_key, map_chart, mesh, quiet_corner, span, write_figure,
 };
 use crate::geometry::{Aabb, Vec3};
 use crate::vehicle::{Profile, Sample};
@@ -211,8 +211,12 @@ fn plan_and_flown<'c, 'b: 'c>(
     (chart.draw_series(plan.iter().map(|p| Cross::new(*p, 5, style)))?)
         .label("plan (x = waypoint)")
         .legend(line_key(style));
+    let ends = if plan.is_empty() { flown } else { plan };
+    if !ends.is_empty() {
+        end_keys(chart)?;
+    }
     let corner = quiet_corner(chart, plan.iter().chain(flown).chain(others).copied());
-    finish(chart, if plan.is_empty() { flown } else { plan }, corner)
+    finish(chart, ends, corner)
 }
 
 /// East (y) across, north (x) up at equal scale, over the buildings.
@@ -366,6 +370,10 @@ mod tests {
         assert!(text.contains("v_min = ") && text.contains("cruise = "));
         assert!(text.contains("east y [m]") && text.contains("time t [s]"));
         assert!(!text.contains("NaN"));
+        let labels: Vec<&str> = text.lines().map(str::trim).collect();
+        for key in ["building (darker = taller)", "buffer zone", "start", "goal"] {
+            assert!(labels.contains(&key), "no legend entry '{key}'");
+        }
     }
 
     #[test]
