@@ -175,6 +175,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 world: &world,
                 plan: &p.plan.path,
                 samples: &samples,
+                others: &[],
                 profile: &profile,
                 title: &title,
             };
