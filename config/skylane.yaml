@@ -67,6 +67,10 @@ mavlink:
   #                                   # (an autopilot that does not sign); commands, setpoints and
   #                                   # anything else must be signed. Wrong signatures and replayed
   #                                   # timestamps are always refused (and counted)
+  autopilot: auto           # whose rules: auto (the HEARTBEAT's autopilot: 12 PX4, 3 ArduPilot;
+                            # any other is not engaged) | px4 | ardupilot. The control mode,
+                            # its number and the mode names follow the stack (PX4 OFFBOARD,
+                            # ArduCopter GUIDED 4); ArduPlane is refused (README "Autopilots")
 
 mission:
   kind: goto                # goto: one vehicle to `goal` through the world's buildings |

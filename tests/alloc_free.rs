@@ -131,22 +131,36 @@ fn a_vehicle_control_core_tick_allocates_nothing() {
         pos: sc.start,
         vel: plan.initial_velocity,
     };
-    let mut allocations = 0;
+    let (mut allocations, mut streams, mut commands) = (0, 0, 0);
     for k in 0..300 {
         let now = k as f64 * dt;
+        // A PX4 heartbeat whose position rate climbs through 10 Hz: the stream requests, the
+        // low-rate wait and the engage commands all run inside the counted ticks.
         let obs = Observation {
             state,
             at: Some(now),
+            identity: Some(skylane::control::Identity {
+                autopilot: mavlink::dialects::common::MavAutopilot::MAV_AUTOPILOT_PX4,
+                mav_type: mavlink::dialects::common::MavType::MAV_TYPE_QUADROTOR,
+            }),
+            position_rate_hz: Some(if k < 100 { 1.0 } else { 50.0 }),
             ..Observation::default()
         };
         let mut tick = None;
         allocations += allocations_in(|| {
             tick = Some(core.tick(now, &obs, Guide::Path(&mut reference, sc.goal)));
         });
+        let t = tick.as_ref().unwrap();
+        streams += usize::from(t.streams.is_some());
+        commands += usize::from(t.command.is_some());
         let acc = tick.unwrap().setpoint.unwrap_or_else(Vec3::zeros);
         state = state.step(&acc, dt);
     }
     assert_eq!(core.mpc_stats().ipm_failures, 0, "the backup solver ran");
+    assert!(
+        streams > 0 && commands > 0,
+        "{streams} stream requests, {commands} commands"
+    );
     assert_eq!(
         allocations, 0,
         "goto core ticks allocated {allocations} times"

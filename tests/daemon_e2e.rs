@@ -91,3 +91,82 @@ fn the_daemon_flies_the_sitl_to_the_goal_without_a_collision() {
     );
     std::fs::remove_file(&record).ok();
 }
+
+/// A PX4 whose MAVLink instance is in Normal mode sends LOCAL_POSITION_NED at 1 Hz: the daemon
+/// asks for 50 Hz (SET_MESSAGE_INTERVAL) and engages only once the rate has arrived, then
+/// flies to the goal. Judged from the daemon's own tlog (every frame in and out, timestamped).
+#[test]
+fn a_normal_mode_link_is_raised_to_50_hz_before_the_daemon_engages() {
+    use mavlink::dialects::common::{MavCmd, MavMessage};
+    let dir = tempfile::tempdir().unwrap();
+    let tlog = dir.path().join("normal.tlog");
+    let mut cfg = RawConfig::default();
+    cfg.mavlink.links = vec!["udpin:127.0.0.1:0".to_string()];
+    cfg.mission.goal = Some([120.0, 0.0, 30.0]);
+    cfg.mission.auto_engage = true;
+    cfg.control.time_scale = 8.0;
+    cfg.log.tlog = Some(tlog.clone());
+    let cfg = cfg.validate().unwrap();
+    let profile = cfg.profile();
+    let rt = skylane::daemon::runtime().unwrap();
+    let reached = rt.block_on(async move {
+        let cancel = CancellationToken::new();
+        let world = World::from_boxes(0.0, []);
+        let daemon = Daemon::start(cfg, world, cancel.clone(), false)
+            .await
+            .unwrap();
+        let port = daemon.shared.links[0].local_addr().unwrap().port();
+        let sitl = skylane_sitl::SitlConfig {
+            time_scale: 8.0,
+            link_mode: skylane_sitl::config::LinkMode::Normal,
+            ..skylane_sitl::SitlConfig::new(
+                vec![format!("udpout:127.0.0.1:{port}")],
+                vec![Vec3::new(0.0, 0.0, 30.0)],
+                profile,
+            )
+        };
+        let stop = Arc::new(AtomicBool::new(false));
+        let s = stop.clone();
+        let handle = std::thread::spawn(move || skylane_sitl::run(sitl, s));
+        let mut reached = false;
+        for _ in 0..600 {
+            tokio::time::sleep(Duration::from_millis(100)).await;
+            if daemon.shared.goal_reached.load(Ordering::Relaxed) {
+                reached = true;
+                break;
+            }
+        }
+        cancel.cancel();
+        daemon.join().await;
+        stop.store(true, Ordering::Relaxed);
+        handle.join().unwrap().unwrap();
+        reached
+    });
+    assert!(reached, "goal not reached");
+    let data = std::fs::read(&tlog).unwrap();
+    let (records, _) = skylane::tlog::read(&data);
+    let ours = |r: &&skylane::tlog::Record| r.header.system_id == 1 && r.header.component_id == 191;
+    let command = |cmd: MavCmd| {
+        records
+            .iter()
+            .filter(ours)
+            .position(|r| matches!(&r.msg, Some(MavMessage::COMMAND_LONG(c)) if c.command == cmd))
+    };
+    let sent: Vec<&skylane::tlog::Record> = records.iter().filter(ours).collect();
+    let asked = command(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL).expect("no SET_MESSAGE_INTERVAL");
+    let engage = command(MavCmd::MAV_CMD_DO_SET_MODE).expect("never engaged");
+    assert!(asked < engage, "engaged before asking for the rate");
+    // In the 0.1 s of wall time before the first engage command (x8: 0.8 s simulated) the
+    // positions came at more than 10 Hz of simulated time (at 1 Hz: one at most).
+    let t_engage = sent[engage].t_us;
+    let positions = records
+        .iter()
+        .filter(|r| r.header.system_id == 1 && r.header.component_id == 1)
+        .filter(|r| matches!(r.msg, Some(MavMessage::LOCAL_POSITION_NED(_))))
+        .filter(|r| r.t_us < t_engage && r.t_us + 100_000 >= t_engage)
+        .count();
+    assert!(
+        positions > 8,
+        "{positions} positions in the 0.8 s before engaging"
+    );
+}

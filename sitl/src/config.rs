@@ -61,6 +61,20 @@ pub struct SitlConfig {
     pub home: Home,
     /// Stop after this many simulated seconds.
     pub duration: Option<f64>,
+    /// The PX4 MAVLink instance mode: which telemetry rates it starts with.
+    pub link_mode: LinkMode,
+}
+
+/// The mode of PX4's MAVLink instance (`MAV_n_MODE`), which sets its default stream rates
+/// (`Mavlink::configure_streams_to_default`): Onboard sends LOCAL_POSITION_NED at a companion's
+/// rate (50 Hz here), Normal at 1 Hz until a SET_MESSAGE_INTERVAL asks for more.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum LinkMode {
+    /// Companion-computer rates.
+    #[default]
+    Onboard,
+    /// A ground station's: LOCAL_POSITION_NED at 1 Hz.
+    Normal,
 }
 
 impl SitlConfig {
@@ -84,6 +98,7 @@ impl SitlConfig {
                 alt: 488.0,
             },
             duration: None,
+            link_mode: LinkMode::Onboard,
         }
     }
 }

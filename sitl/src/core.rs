@@ -13,7 +13,7 @@ use mavlink::dialects::common::{
 use skylane_model::geometry::Aabb;
 
 use crate::codec::{DecodeStats, decode, encode};
-use crate::config::{SitlConfig, VehicleModel};
+use crate::config::{LinkMode, SitlConfig, VehicleModel};
 use crate::faults::Faults;
 use crate::link::Inbound;
 use crate::px4::{Reply, SetpointRefusal, command, setpoint};
@@ -96,10 +96,14 @@ impl Core {
             .enumerate()
             .map(|(i, s)| {
                 let id = u8::try_from(usize::from(cfg.first_sysid) + i).unwrap_or(u8::MAX);
-                match cfg.model {
+                let mut v = match cfg.model {
                     VehicleModel::DoubleIntegrator => SimVehicle::new(id, *s, cfg.profile),
                     VehicleModel::FixedWing(fw) => SimVehicle::new_fixed_wing(id, *s, fw),
+                };
+                if cfg.link_mode == LinkMode::Normal {
+                    v.position_every = Some(u64::from(PHYSICS_HZ));
                 }
+                v
             })
             .collect();
         Core {
@@ -205,8 +209,11 @@ impl Core {
                 sysid: v.sysid,
                 msg,
             };
-            if step % 5 == 0 {
+            let due = |every: Option<u64>| every.is_some_and(|n| step % n == 0);
+            if due(v.position_every) {
                 self.out.push(all(telemetry::local_position(v, ms)));
+            }
+            if due(v.attitude_every) {
                 if let Some(att) = telemetry::attitude(v, ms) {
                     self.out.push(all(att));
                 }

@@ -10,6 +10,7 @@ use clap::{Parser, ValueEnum};
 use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::{Profile, ProfileKind};
 use skylane_model::world::World;
+use skylane_sitl::config::LinkMode;
 use skylane_sitl::faults::FaultConfig;
 use skylane_sitl::fixed_wing::FwStart;
 use skylane_sitl::telemetry::Home;
@@ -135,6 +136,19 @@ struct Args {
     /// Stop after this many simulated seconds.
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
+    /// PX4's MAVLink instance mode (MAV_n_MODE): onboard sends LOCAL_POSITION_NED at 50 Hz,
+    /// normal at 1 Hz until a SET_MESSAGE_INTERVAL asks for more.
+    #[arg(long, value_enum, default_value = "onboard")]
+    link_mode: LinkModeArg,
+}
+
+/// `--link-mode`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum LinkModeArg {
+    /// Companion-computer rates.
+    Onboard,
+    /// A ground station's rates.
+    Normal,
 }
 
 /// Parses `--start X,Y,Z`.
@@ -223,6 +237,10 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
         record: a.record,
         home: Home { lat, lon, alt },
         duration: a.duration,
+        link_mode: match a.link_mode {
+            LinkModeArg::Onboard => LinkMode::Onboard,
+            LinkModeArg::Normal => LinkMode::Normal,
+        },
     };
     cfg.validate()
         .map_err(|e| anyhow::anyhow!("{} {}", flag_of(&e.field), e.problem))?;

@@ -8,6 +8,7 @@ use mavlink::dialects::common::{
 use skylane_model::geometry::Vec3;
 use skylane_model::px4::{self, MAIN_AUTO, MAIN_OFFBOARD, SUB_AUTO_LOITER};
 
+use crate::core::PHYSICS_HZ;
 use crate::vehicle::{Mode, Setpoint, SimVehicle};
 
 /// The magic param2 that forces a disarm in the air.
@@ -16,6 +17,10 @@ pub const FORCE_DISARM: f32 = 21196.0;
 pub const HOME_POSITION_ID: u32 = 242;
 /// Message id of AUTOPILOT_VERSION.
 pub const AUTOPILOT_VERSION_ID: u32 = 148;
+/// Message id of LOCAL_POSITION_NED.
+pub const LOCAL_POSITION_NED_ID: u32 = 32;
+/// Message id of ATTITUDE.
+pub const ATTITUDE_ID: u32 = 30;
 
 /// `custom_mode` of a heartbeat for `mode`.
 pub fn custom_mode(mode: Mode) -> u32 {
@@ -124,7 +129,25 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 3], t: f64) -> Outcome 
             text: None,
             reply: Some(Reply::Version),
         },
-        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => outcome(MavResult::MAV_RESULT_ACCEPTED, None),
+        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
+            // param1 the message id, param2 the interval in µs (-1 stop, 0 default).
+            let every = match p[1] {
+                -1.0 => None,
+                0.0 => Some(5),
+                i if i.is_finite() && i > 0.0 => {
+                    let steps = (f64::from(i) * 1e-6 * f64::from(PHYSICS_HZ)).round();
+                    Some(steps.clamp(1.0, 60.0 * f64::from(PHYSICS_HZ)) as u64)
+                }
+                _ => return outcome(MavResult::MAV_RESULT_DENIED, None),
+            };
+            match p[0] as u32 {
+                LOCAL_POSITION_NED_ID => v.position_every = every,
+                ATTITUDE_ID => v.attitude_every = every,
+                // Other streams are not modelled; MAVSDK asks for many.
+                _ => {}
+            }
+            outcome(MavResult::MAV_RESULT_ACCEPTED, None)
+        }
         _ => outcome(MavResult::MAV_RESULT_UNSUPPORTED, None),
     }
 }
@@ -210,6 +233,48 @@ mod tests {
             coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
             ..Default::default()
         }
+    }
+
+    #[test]
+    fn set_message_interval_sets_the_position_and_attitude_periods() {
+        let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 10.0), Profile::multicopter());
+        v.position_every = Some(250);
+        let ask = |v: &mut SimVehicle, id: u32, us: f32| {
+            command(
+                v,
+                MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+                [id as f32, us, 0.0],
+                0.0,
+            )
+            .result
+        };
+        assert_eq!(
+            ask(&mut v, LOCAL_POSITION_NED_ID, 20_000.0),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(
+            v.position_every,
+            Some(5),
+            "50 Hz is every 5th step at 250 Hz"
+        );
+        assert_eq!(
+            ask(&mut v, ATTITUDE_ID, 100_000.0),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(v.attitude_every, Some(25));
+        ask(&mut v, LOCAL_POSITION_NED_ID, -1.0);
+        assert_eq!(v.position_every, None, "-1 stops it");
+        ask(&mut v, LOCAL_POSITION_NED_ID, 0.0);
+        assert_eq!(v.position_every, Some(5), "0 is the default");
+        assert_eq!(
+            ask(&mut v, LOCAL_POSITION_NED_ID, f32::NAN),
+            MavResult::MAV_RESULT_DENIED
+        );
+        assert_eq!(
+            ask(&mut v, 1, 1000.0),
+            MavResult::MAV_RESULT_ACCEPTED,
+            "not modelled"
+        );
     }
 
     #[test]

@@ -65,6 +65,11 @@ pub struct SimVehicle {
     pub profile: Profile,
     /// The fixed-wing airframe, `None` for the double integrator. `state` and `acc` mirror it.
     pub fixed_wing: Option<FixedWing>,
+    /// LOCAL_POSITION_NED's period in physics steps (`None`: not sent); set by
+    /// SET_MESSAGE_INTERVAL.
+    pub position_every: Option<u64>,
+    /// ATTITUDE's period in physics steps (`None`: not sent).
+    pub attitude_every: Option<u64>,
     hold_at: Option<Vec3>,
 }
 
@@ -85,6 +90,8 @@ impl SimVehicle {
             last_setpoint: f64::NEG_INFINITY,
             profile,
             fixed_wing: None,
+            position_every: Some(5),
+            attitude_every: Some(5),
             hold_at: Some(start),
         }
     }

@@ -40,6 +40,7 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
             alt: 400.0,
         },
         duration: None,
+        link_mode: skylane_sitl::config::LinkMode::Onboard,
     }
 }
 

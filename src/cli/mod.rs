@@ -155,9 +155,13 @@ pub struct RunArgs {
     /// Vehicle profile.
     #[arg(long, value_parser = profile_parser())]
     pub profile: Option<ProfileKind>,
-    /// Arm and switch to OFFBOARD by ourselves (SITL and tests).
+    /// Switch to the stack's control mode (PX4 OFFBOARD, ArduCopter GUIDED) and arm by
+    /// ourselves, once per request (at start and on each new goal).
     #[arg(long)]
     pub auto_engage: bool,
+    /// Whose rules to follow: auto (from the HEARTBEAT), px4 or ardupilot.
+    #[arg(long, value_enum)]
+    pub autopilot: Option<AutopilotArg>,
     /// Simulated seconds per wall second (SITL runs only), 1..=50.
     #[arg(long, allow_negative_numbers = true)]
     pub time_scale: Option<f64>,
@@ -168,6 +172,27 @@ pub struct RunArgs {
     /// Keep the mission here to resume it after a crash (default: `$STATE_DIRECTORY`).
     #[arg(long)]
     pub state_dir: Option<PathBuf>,
+}
+
+/// `--autopilot`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum AutopilotArg {
+    /// From the autopilot's HEARTBEAT.
+    Auto,
+    /// PX4.
+    Px4,
+    /// ArduPilot.
+    Ardupilot,
+}
+
+impl From<AutopilotArg> for crate::control::AutopilotChoice {
+    fn from(a: AutopilotArg) -> Self {
+        match a {
+            AutopilotArg::Auto => crate::control::AutopilotChoice::Auto,
+            AutopilotArg::Px4 => crate::control::AutopilotChoice::Px4,
+            AutopilotArg::Ardupilot => crate::control::AutopilotChoice::Ardupilot,
+        }
+    }
 }
 
 /// `skylane demo` arguments.

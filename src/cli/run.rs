@@ -40,6 +40,9 @@ pub fn resolve(args: &RunArgs) -> anyhow::Result<Config> {
     if args.auto_engage {
         cfg.mission.auto_engage = true;
     }
+    if let Some(a) = args.autopilot {
+        cfg.mavlink.autopilot = a.into();
+    }
     if let Some(d) = &args.state_dir {
         cfg.state_dir = Some(d.clone());
     }

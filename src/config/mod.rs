@@ -79,6 +79,8 @@ pub struct MavlinkConfig {
     pub gcs_systems: Vec<u8>,
     /// MAVLink 2 message signing; absent = off.
     pub signing: Option<SigningConfig>,
+    /// Whose rules to follow: `auto` (from the autopilot's HEARTBEAT), `px4`, `ardupilot`.
+    pub autopilot: crate::control::AutopilotChoice,
 }
 
 /// `mavlink.signing`: sign every frame we send, and refuse unsigned or wrongly signed ones.
@@ -110,6 +112,7 @@ impl Default for MavlinkConfig {
             component: 191,
             gcs_systems: vec![255],
             signing: None,
+            autopilot: crate::control::AutopilotChoice::Auto,
         }
     }
 }

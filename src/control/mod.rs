@@ -11,14 +11,19 @@
 //!   airframe split;
 //! - **last check**: a command that is not finite or exceeds `a_max` never leaves;
 //! - **arrival** ([`crate::flight::arrived`]) once the path is finished;
-//! - **engage** ([`Engage`]) after a second of streaming, when `auto_engage` is on.
+//! - **engage** ([`Engage`]) after a second of streaming, once per request when `auto_engage`
+//!   is on, in the stack's own terms ([`dialect`]), handing over to the pilot on an override.
 //!
 //! The goto loop (a fleet of one), the surveillance loop (one core per vehicle) and the
 //! offline closed loop (`sim::simulate`) all run this one tick.
 
+pub mod dialect;
 mod engage;
+pub mod streams;
 
-pub use engage::{Engage, EngageCommand, MAX_BACKOFF_S, PX4_OFFBOARD};
+pub use dialect::{AutopilotChoice, Dialect, Identity, Refusal};
+pub use engage::{Change, Engage, EngageCommand, MAX_BACKOFF_S, Phase};
+pub use streams::{MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
 
 use skylane_model::fixed_wing::FwLimits;
 
@@ -55,8 +60,10 @@ pub struct ControlSettings {
     pub mpc: MpcConfig,
     /// Telemetry older than this (simulated seconds) stops the setpoints.
     pub stale_after_s: f64,
-    /// Arm and switch to OFFBOARD by ourselves.
+    /// Switch to the stack's control mode and arm by ourselves, once per request.
     pub auto_engage: bool,
+    /// Which stack's rules to follow (`mavlink.autopilot`).
+    pub autopilot: AutopilotChoice,
     /// Without a guide.
     pub hold: Hold,
     /// The fixed-wing airframe split applied after the MPC (surveillance), if any.
@@ -64,7 +71,8 @@ pub struct ControlSettings {
 }
 
 impl ControlSettings {
-    /// A goto mission's vehicle: multicopters brake without a plan, fixed-wings coast.
+    /// A goto mission's vehicle: multicopters brake without a plan, fixed-wings coast; the
+    /// autopilot's stack from its heartbeat (see [`ControlSettings::autopilot`]).
     pub fn goto(profile: Profile, mpc: MpcConfig, stale_after_s: f64, auto_engage: bool) -> Self {
         let hold = match profile.kind {
             ProfileKind::Multicopter => Hold::Brake,
@@ -75,6 +83,7 @@ impl ControlSettings {
             mpc,
             stale_after_s,
             auto_engage,
+            autopilot: AutopilotChoice::Auto,
             hold,
             airframe: None,
         }
@@ -94,6 +103,10 @@ pub struct Observation {
     pub armed: bool,
     /// The autopilot's custom mode, from the heartbeat.
     pub custom_mode: u32,
+    /// Who the autopilot is, from the heartbeat (`None`: none heard yet).
+    pub identity: Option<Identity>,
+    /// LOCAL_POSITION_NED's rate now, Hz (`None`: not measured yet).
+    pub position_rate_hz: Option<f64>,
 }
 
 /// What the vehicle follows this tick.
@@ -109,7 +122,7 @@ pub enum Guide<'a> {
 
 /// What happened in a tick (each true at most on the tick it happened, except `fresh` and
 /// `at_goal`, which are states).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Events {
     /// Telemetry was fresh this tick.
     pub fresh: bool,
@@ -123,8 +136,9 @@ pub struct Events {
     pub refused: bool,
     /// The path is finished and the vehicle is at its goal ([`crate::flight::arrived`]).
     pub at_goal: bool,
-    /// The heartbeat just confirmed armed and OFFBOARD.
-    pub engaged: bool,
+    /// What engaging found this tick (engaged, an override, the pilot handing back, a
+    /// refusal).
+    pub engage: Change,
 }
 
 /// One tick's outcome.
@@ -134,6 +148,8 @@ pub struct Tick {
     pub setpoint: Option<Vec3>,
     /// An engage command to send, if one is due.
     pub command: Option<EngageCommand>,
+    /// Telemetry to ask the autopilot for, if due.
+    pub streams: Option<StreamRequest>,
     /// What happened.
     pub events: Events,
 }
@@ -144,6 +160,8 @@ pub struct VehicleControl {
     mpc: Mpc,
     horizon: Horizon,
     engage: Engage,
+    streams: StreamRequests,
+    low_rate_said: bool,
     stale: bool,
     streaming_since: Option<f64>,
 }
@@ -162,11 +180,17 @@ impl VehicleControl {
     /// A controller for `settings` (errors: invalid profile or MPC settings).
     pub fn new(settings: ControlSettings) -> Result<Self, String> {
         let mpc = Mpc::new(settings.profile, settings.mpc.clone())?;
+        let mut engage = Engage::default();
+        if settings.auto_engage {
+            engage.request();
+        }
         Ok(VehicleControl {
             settings,
             mpc,
             horizon: Horizon::default(),
-            engage: Engage::default(),
+            engage,
+            streams: StreamRequests::default(),
+            low_rate_said: false,
             stale: false,
             streaming_since: None,
         })
@@ -187,9 +211,32 @@ impl VehicleControl {
         &self.settings
     }
 
+    /// A new goal or target: engage again (clearing an override) if `auto_engage` is on.
+    pub fn request_engage(&mut self) {
+        if self.settings.auto_engage {
+            self.engage.request();
+            self.low_rate_said = false;
+        }
+    }
+
+    /// Where engaging stands.
+    pub fn engage_phase(&self) -> Phase {
+        self.engage.phase()
+    }
+
+    /// The vehicle's dialect as the settings read its heartbeat (`None`: none heard yet).
+    pub fn dialect(&self, obs: &Observation) -> Option<Result<Dialect, Refusal>> {
+        obs.identity
+            .map(|id| dialect::flyable(self.settings.autopilot, id))
+    }
+
     /// One tick at simulated time `now`.
     pub fn tick(&mut self, now: f64, obs: &Observation, guide: Guide<'_>) -> Tick {
         let mut tick = Tick::default();
+        let dialect = self.dialect(obs);
+        if let Some(Ok(d)) = &dialect {
+            tick.streams = self.streams.due(now, d, obs.position_rate_hz);
+        }
         let ev = &mut tick.events;
         let fresh = obs
             .at
@@ -241,9 +288,20 @@ impl VehicleControl {
         }
         tick.setpoint = Some(acc);
         let since = *self.streaming_since.get_or_insert(now);
-        if self.settings.auto_engage && now - since >= ENGAGE_AFTER_S {
-            tick.command = self.engage.step(now, obs.armed, obs.custom_mode);
-            tick.events.engaged = self.engage.confirmed(obs.armed, obs.custom_mode);
+        let rate = obs.position_rate_hz.unwrap_or(0.0);
+        let starved = self.engage.phase() == Phase::Engaging
+            && matches!(dialect, Some(Ok(_)))
+            && rate < MIN_ENGAGE_RATE_HZ;
+        if starved {
+            // Not below 10 Hz: the autopilot would see a stream with gaps and leave the mode.
+            if !self.low_rate_said && now - since >= ENGAGE_AFTER_S {
+                self.low_rate_said = true;
+                tick.events.engage = Change::LowRate(rate);
+            }
+        } else if now - since >= ENGAGE_AFTER_S {
+            let (command, change) = self.engage.step(now, dialect, obs.armed, obs.custom_mode);
+            tick.command = command;
+            tick.events.engage = change;
         }
         tick
     }

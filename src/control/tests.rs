@@ -34,9 +34,19 @@ fn hovering(at: f64) -> Observation {
             vel: Vec3::zeros(),
         },
         at: Some(at),
+        identity: Some(PX4_QUAD),
+        position_rate_hz: Some(50.0),
         ..Observation::default()
     }
 }
+
+/// A PX4 quadrotor's HEARTBEAT identity.
+const PX4_QUAD: Identity = Identity {
+    autopilot: mavlink::dialects::common::MavAutopilot::MAV_AUTOPILOT_PX4,
+    mav_type: mavlink::dialects::common::MavType::MAV_TYPE_QUADROTOR,
+};
+
+const PX4_OFFBOARD: u32 = skylane_model::px4::OFFBOARD;
 
 #[test]
 fn setpoints_stop_within_stale_after_s_of_the_last_telemetry_and_resume_on_the_first_fresh_sample()
@@ -101,9 +111,10 @@ fn engage_starts_after_a_second_of_streaming_and_backs_off() {
     for (got, want) in times.iter().zip(want) {
         assert!((got - want).abs() < 1e-9, "{times:?}");
     }
+    // The vehicle never switches: the mode request (OFFBOARD first) is what is retried.
     assert!(
         sent.iter()
-            .all(|s| s.1 == mavlink::dialects::common::MavCmd::MAV_CMD_COMPONENT_ARM_DISARM)
+            .all(|s| s.1 == mavlink::dialects::common::MavCmd::MAV_CMD_DO_SET_MODE)
     );
     // Stale telemetry restarts the second of streaming before any command.
     let mut c = VehicleControl::new(settings(true)).unwrap();
@@ -125,9 +136,77 @@ fn engage_starts_after_a_second_of_streaming_and_backs_off() {
         ..hovering(2.7)
     };
     let t = c.tick(2.7, &engaged, Guide::None);
-    assert!(t.events.engaged && t.command.is_none());
+    assert!(t.events.engage == Change::Engaged && t.command.is_none());
     engaged.at = Some(2.8);
-    assert!(!c.tick(2.8, &engaged, Guide::None).events.engaged);
+    assert_eq!(
+        c.tick(2.8, &engaged, Guide::None).events.engage,
+        Change::None
+    );
+}
+
+#[test]
+fn an_override_stops_every_command_until_a_new_goal_requests_engage_again() {
+    let mut c = VehicleControl::new(settings(true)).unwrap();
+    let posctl = skylane_model::px4::custom_mode(skylane_model::px4::MAIN_POSCTL, 0);
+    let obs = |at: f64, armed: bool, custom_mode: u32| Observation {
+        armed,
+        custom_mode,
+        ..hovering(at)
+    };
+    for k in 0..=30 {
+        let now = k as f64 * DT;
+        c.tick(now, &obs(now, true, PX4_OFFBOARD), Guide::None);
+    }
+    assert_eq!(c.engage_phase(), Phase::Engaged);
+    let t = c.tick(1.6, &obs(1.6, true, posctl), Guide::None);
+    assert_eq!(t.events.engage, Change::ModeOverride(PX4_OFFBOARD, posctl));
+    // The stream goes on (PX4 needs it for the pilot to re-select OFFBOARD), commands do not.
+    for k in 33..400 {
+        let now = k as f64 * DT;
+        let t = c.tick(now, &obs(now, true, posctl), Guide::None);
+        assert!(t.setpoint.is_some() && t.command.is_none(), "{now}: {t:?}");
+    }
+    c.request_engage();
+    let t = c.tick(20.0, &obs(20.0, true, posctl), Guide::None);
+    let cmd = t.command.map(|c| c.0);
+    assert_eq!(
+        cmd,
+        Some(mavlink::dialects::common::MavCmd::MAV_CMD_DO_SET_MODE)
+    );
+}
+
+#[test]
+fn without_auto_engage_nothing_is_commanded_even_on_a_new_goal() {
+    let mut c = VehicleControl::new(settings(false)).unwrap();
+    c.request_engage();
+    for k in 0..200 {
+        let now = k as f64 * DT;
+        assert!(c.tick(now, &hovering(now), Guide::None).command.is_none());
+    }
+}
+
+#[test]
+fn an_autopilot_skylane_does_not_know_is_refused_once_and_never_commanded() {
+    let mut c = VehicleControl::new(settings(true)).unwrap();
+    let unknown = Identity {
+        autopilot: mavlink::dialects::common::MavAutopilot::MAV_AUTOPILOT_GENERIC,
+        ..PX4_QUAD
+    };
+    let mut refusals = 0;
+    for k in 0..200 {
+        let now = k as f64 * DT;
+        let obs = Observation {
+            identity: Some(unknown),
+            ..hovering(now)
+        };
+        let t = c.tick(now, &obs, Guide::None);
+        assert!(t.command.is_none());
+        if let Change::Refused(r) = t.events.engage {
+            assert!(r.to_string().contains("neither PX4 nor ArduPilot"), "{r}");
+            refusals += 1;
+        }
+    }
+    assert_eq!(refusals, 1);
 }
 
 #[test]
@@ -206,6 +285,7 @@ fn the_airframe_split_limits_what_a_surveillance_vehicle_is_sent() {
         mpc: MpcConfig::default(),
         stale_after_s: 0.5,
         auto_engage: false,
+        autopilot: AutopilotChoice::Auto,
         hold: Hold::Silent,
         airframe: Some(lim),
     })
@@ -235,4 +315,39 @@ fn the_airframe_split_limits_what_a_surveillance_vehicle_is_sent() {
     assert!(a.x.abs() <= lim.accel_max + 1e-12, "{a:?}");
     let cross_max = skylane_model::fixed_wing::G * lim.bank_max.tan();
     assert!(a.y.abs() <= cross_max + 1e-12 && a.z == 0.0, "{a:?}");
+}
+
+#[test]
+fn a_slow_position_stream_is_asked_up_and_never_engaged_on() {
+    let mut c = VehicleControl::new(settings(true)).unwrap();
+    let slow = |at: f64| Observation {
+        position_rate_hz: Some(1.0),
+        ..hovering(at)
+    };
+    let (mut asked, mut low) = (Vec::new(), 0);
+    for k in 0..200 {
+        let now = k as f64 * DT;
+        let t = c.tick(now, &slow(now), Guide::None);
+        assert!(t.command.is_none(), "engaged on 1 Hz at {now}");
+        if t.streams.is_some() {
+            asked.push(now);
+        }
+        if let Change::LowRate(hz) = t.events.engage {
+            assert_eq!(hz, 1.0);
+            low += 1;
+        }
+    }
+    let want = [0.0, 2.0, 4.0, 6.0, 8.0];
+    assert_eq!(asked.len(), want.len(), "{asked:?}");
+    assert!(
+        asked
+            .iter()
+            .zip(want)
+            .all(|(a, w)| (a - w).abs() < DT / 2.0),
+        "{asked:?}"
+    );
+    assert_eq!(low, 1, "said once");
+    // The rate arrives: no more asking, and engaging starts.
+    let t = c.tick(10.0, &hovering(10.0), Guide::None);
+    assert!(t.streams.is_none() && t.command.is_some(), "{t:?}");
 }

@@ -14,7 +14,9 @@ use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
-use crate::control::{ControlSettings, Events, Guide, Tick, VehicleControl};
+use crate::control::{
+    Change, ControlSettings, Dialect, Events, Guide, Refusal, Tick, VehicleControl,
+};
 use crate::flight::FlightPlan;
 use crate::geometry::Vec3;
 use crate::mpc::reference::PathReference;
@@ -30,12 +32,15 @@ pub async fn run(
     cancel: CancellationToken,
 ) {
     let cfg = &shared.config;
-    let settings = ControlSettings::goto(
-        cfg.profile(),
-        cfg.mpc.clone(),
-        cfg.control.stale_after_s,
-        cfg.mission.auto_engage,
-    );
+    let settings = ControlSettings {
+        autopilot: cfg.mavlink.autopilot,
+        ..ControlSettings::goto(
+            cfg.profile(),
+            cfg.mpc.clone(),
+            cfg.control.stale_after_s,
+            cfg.mission.auto_engage,
+        )
+    };
     let Some(mut cores) = cores(&settings, 1, &cancel) else {
         return;
     };
@@ -44,6 +49,7 @@ pub async fn run(
         cfg.mavlink.autopilot_component,
     );
     let mut ticker = Ticker::new(&shared);
+    let mut requests = Requests::default();
     let mut reference: Option<PathReference> = None;
     while let Some(started) = ticker.next(&shared, &cancel).await {
         let t = *tel.borrow();
@@ -51,14 +57,19 @@ pub async fn run(
             reference = plan.borrow_and_update().as_ref().map(|p| p.reference());
         }
         let now = shared.now();
+        let Some(core) = cores.first_mut() else { break };
+        // A goal from the ground is a new request to engage (and clears an override).
+        if requests.changed(&shared) {
+            core.request_engage();
+        }
         let guide = match (reference.as_mut(), *goal.borrow()) {
             (Some(r), Some(g)) => Guide::Path(r, g),
             _ => Guide::None,
         };
-        let Some(core) = cores.first_mut() else { break };
-        let decided = core.tick(now, &t.observation(), guide);
+        let obs = t.observation(now);
+        let decided = core.tick(now, &obs, guide);
         let ev = &decided.events;
-        report(&shared, &out, ev, None);
+        report(&shared, &out, ev, core.dialect(&obs), None);
         if ev.went_stale || ev.resumed {
             shared.healthy.store(ev.resumed, Ordering::Relaxed);
         }
@@ -108,6 +119,18 @@ pub(super) struct Ticker {
     period: Duration,
 }
 
+/// The engage requests a loop has seen ([`Shared::engage_requests`]).
+#[derive(Debug, Default)]
+pub(super) struct Requests(u64);
+
+impl Requests {
+    /// True once for each new request since the last call.
+    pub(super) fn changed(&mut self, shared: &Shared) -> bool {
+        let n = shared.engage_requests.load(Ordering::Relaxed);
+        std::mem::replace(&mut self.0, n) != n
+    }
+}
+
 impl Ticker {
     /// The control rate of `shared`'s config.
     pub(super) fn new(shared: &Shared) -> Self {
@@ -143,6 +166,7 @@ pub(super) fn report(
     shared: &Shared,
     out: &mpsc::Sender<Outgoing>,
     ev: &Events,
+    dialect: Option<Result<Dialect, Refusal>>,
     vehicle: Option<u8>,
 ) {
     let c = &shared.counters;
@@ -180,13 +204,70 @@ pub(super) fn report(
     if ev.refused {
         c.refused_commands.fetch_add(1, Ordering::Relaxed);
     }
-    if ev.engaged {
-        tracing::info!("{who}engaged: armed and in OFFBOARD");
-        say(
-            MavSeverity::MAV_SEVERITY_INFO,
-            "skylane: offboard engaged",
-            "offboard",
-        );
+    let d = dialect.and_then(Result::ok);
+    let control = d.map_or("OFFBOARD", |d| d.control_mode_name());
+    let name = |mode: u32| d.map_or("-", |d| d.mode_name(mode));
+    match ev.engage {
+        Change::None => {}
+        Change::Engaged => {
+            tracing::info!("{who}engaged: armed and in {control}");
+            let text = format!("skylane: {control} engaged");
+            say(MavSeverity::MAV_SEVERITY_INFO, &text, control);
+        }
+        Change::ModeOverride(from, to) => {
+            tracing::warn!(
+                "{who}override: mode {} -> {} not commanded by skylane (the pilot, a failsafe \
+                 or a ground station); no more mode or arm commands until {control} is selected \
+                 again or a new goal arrives",
+                name(from),
+                name(to)
+            );
+            let text = format!("skylane: override ({}), hands off", name(to));
+            say(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                &text,
+                "override, hands off",
+            );
+        }
+        Change::Disarmed => {
+            tracing::warn!(
+                "{who}override: disarmed by someone else; skylane will not arm again until a \
+                 new goal arrives"
+            );
+            let text = "skylane: disarmed by pilot, hands off";
+            say(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                text,
+                "disarmed, hands off",
+            );
+        }
+        Change::Resumed => {
+            tracing::info!("{who}override cleared: {control} selected again, armed");
+            let text = format!("skylane: {control} again, flying");
+            say(MavSeverity::MAV_SEVERITY_INFO, &text, "back in control");
+        }
+        Change::LowRate(hz) => {
+            tracing::warn!(
+                "{who}not engaging yet: LOCAL_POSITION_NED at {hz:.1} Hz, below {} Hz; asking \
+                 the autopilot for {} Hz (PX4: MAV_n_MODE Onboard; ArduPilot: SRn_POSITION)",
+                crate::control::MIN_ENGAGE_RATE_HZ,
+                crate::control::streams::WANTED_RATE_HZ
+            );
+            let text = format!("skylane: position at {hz:.0} Hz, waiting for 10");
+            say(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                &text,
+                "position rate low, waiting",
+            );
+        }
+        Change::Refused(why) => {
+            tracing::warn!("{who}will not engage: {why}");
+            say(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                "skylane: will not engage this autopilot (see log)",
+                "will not engage (see log)",
+            );
+        }
     }
 }
 
@@ -210,6 +291,11 @@ pub(super) fn send(
     }
     if let Some((cmd, params)) = decided.command {
         shared.queue(out, dest, messages::command(cmd, params, target));
+    }
+    if let Some(req) = decided.streams {
+        for msg in messages::stream_requests(req, target) {
+            shared.queue(out, dest, msg);
+        }
     }
     queued
 }

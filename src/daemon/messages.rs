@@ -2,6 +2,9 @@
 
 use mavlink::dialects::common::*;
 
+use crate::control::StreamRequest;
+use crate::control::dialect::Stack;
+use crate::control::streams::WANTED_RATE_HZ;
 use crate::geometry::Vec3;
 
 /// Our HEARTBEAT: an onboard controller, ACTIVE or CRITICAL.
@@ -57,6 +60,45 @@ pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
 /// COMMAND_ACK.
 pub fn ack(command: MavCmd, result: MavResult) -> MavMessage {
     MavMessage::COMMAND_ACK(COMMAND_ACK_DATA { command, result })
+}
+
+/// What asks the autopilot for `req`'s telemetry at [`WANTED_RATE_HZ`]: SET_MESSAGE_INTERVAL
+/// for LOCAL_POSITION_NED (and ATTITUDE), param3 0 (the stack's default target, which
+/// ArduPilot requires: `GCS_MAVLINK::handle_command_set_message_interval`), and on ArduPilot
+/// REQUEST_DATA_STREAM for the POSITION (and EXTRA1) group too, for firmware that ignores the
+/// interval or a link with `MAVn_OPTIONS` stream overrides. At most four messages, no heap.
+/// (REQUEST_DATA_STREAM is deprecated in common.xml, but ArduPilot's `SRn_*` groups are still
+/// set by it: `GCS_MAVLINK::handle_request_data_stream`.)
+#[allow(deprecated)]
+pub fn stream_requests(req: StreamRequest, target: (u8, u8)) -> impl Iterator<Item = MavMessage> {
+    const LOCAL_POSITION_NED: f32 = 32.0;
+    const ATTITUDE: f32 = 30.0;
+    let interval_us = (1e6 / WANTED_RATE_HZ) as f32;
+    let interval = |id: f32| {
+        command(
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+            [id, interval_us, 0.0],
+            target,
+        )
+    };
+    let stream = |id: MavDataStream| {
+        MavMessage::REQUEST_DATA_STREAM(REQUEST_DATA_STREAM_DATA {
+            req_message_rate: WANTED_RATE_HZ as u16,
+            target_system: target.0,
+            target_component: target.1,
+            req_stream_id: id,
+            start_stop: 1,
+        })
+    };
+    let ardupilot = req.stack == Stack::ArduPilot;
+    [
+        Some(interval(LOCAL_POSITION_NED)),
+        req.attitude.then(|| interval(ATTITUDE)),
+        ardupilot.then(|| stream(MavDataStream::MAV_DATA_STREAM_POSITION)),
+        (ardupilot && req.attitude).then(|| stream(MavDataStream::MAV_DATA_STREAM_EXTRA1)),
+    ]
+    .into_iter()
+    .flatten()
 }
 
 /// COMMAND_LONG to the autopilot.

@@ -191,6 +191,9 @@ pub struct Shared {
     pub healthy: AtomicBool,
     /// The goal reached.
     pub goal_reached: AtomicBool,
+    /// Requests to engage from the ground: goals and targets accepted (the control loops
+    /// engage once per request, clearing an override).
+    pub engage_requests: AtomicU64,
     /// The flight as the daemon saw it (demo only: telemetry and commanded acceleration).
     pub flight: Option<Mutex<Vec<Sample>>>,
     /// Benchmarks only: per-tick time from reading the telemetry to the setpoint queued, µs
@@ -357,6 +360,7 @@ impl Daemon {
             counters,
             healthy: AtomicBool::new(true),
             goal_reached: AtomicBool::new(false),
+            engage_requests: AtomicU64::new(0),
             flight: record.then(|| Mutex::new(Vec::new())),
             tick_us: None,
             clock,

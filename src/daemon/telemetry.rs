@@ -4,10 +4,9 @@
 //! fast loop copies them out of their `watch` without allocating.
 
 use crate::config::MAX_FLEET;
-use crate::control::Observation;
+use crate::control::{AutopilotChoice, Identity, Observation, RateMeter, dialect};
 use crate::daemon::router::Report;
 use crate::vehicle::State;
-use skylane_model::px4;
 
 /// The newest telemetry of one vehicle.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -18,6 +17,8 @@ pub struct Telemetry {
     pub state: State,
     /// When the position arrived, simulated seconds on the daemon's clock (`None`: never).
     pub at: Option<f64>,
+    /// LOCAL_POSITION_NED's rate.
+    pub position_rate: RateMeter,
     /// Bank (ATTITUDE roll), radians, right wing down positive.
     pub roll: f64,
     /// Heading (ATTITUDE yaw), radians from north toward east.
@@ -26,21 +27,25 @@ pub struct Telemetry {
     pub attitude_at: Option<f64>,
     /// Armed, from the heartbeat.
     pub armed: bool,
-    /// PX4 custom mode, from the heartbeat.
+    /// The autopilot's custom mode, from the heartbeat (its meaning is the stack's).
     pub custom_mode: u32,
+    /// Who the autopilot is, from the heartbeat (`None`: none heard yet).
+    pub identity: Option<Identity>,
     /// When the last heartbeat arrived, simulated seconds (`None`: never).
     pub heartbeat_at: Option<f64>,
 }
 
 impl Telemetry {
-    /// What the vehicle-control core needs of it.
-    pub fn observation(&self) -> Observation {
+    /// What the vehicle-control core needs of it at simulated time `now`.
+    pub fn observation(&self, now: f64) -> Observation {
         Observation {
+            position_rate_hz: self.position_rate.rate(now),
             state: self.state,
             at: self.at,
             heading: self.yaw,
             armed: self.armed,
             custom_mode: self.custom_mode,
+            identity: self.identity,
         }
     }
 
@@ -50,6 +55,7 @@ impl Telemetry {
             Report::Position(state) => {
                 self.state = state;
                 self.at = Some(now);
+                self.position_rate.sample(now);
             }
             Report::Attitude { roll, yaw } => {
                 self.roll = roll;
@@ -57,19 +63,27 @@ impl Telemetry {
                 self.attitude_at = Some(now);
             }
             Report::Heartbeat {
-                armed, custom_mode, ..
+                armed,
+                custom_mode,
+                mav_type,
+                autopilot,
             } => {
                 self.armed = armed;
                 self.custom_mode = custom_mode;
+                self.identity = Some(Identity {
+                    autopilot,
+                    mav_type,
+                });
                 self.heartbeat_at = Some(now);
             }
         }
     }
 
     /// What a journal should hear about `report` arriving on top of this telemetry: the
-    /// first heartbeat (who the autopilot is), an arm or disarm, a mode change (leaving
-    /// OFFBOARD is a pilot's or a failsafe's override). `None` for everything else.
-    pub fn news(&self, report: &Report) -> Option<String> {
+    /// first heartbeat (who the autopilot is, as `choice` reads it, and whether skylane will
+    /// fly it), an arm or disarm, a mode change in the stack's own names (leaving its control
+    /// mode is an override). `None` for everything else.
+    pub fn news(&self, report: &Report, choice: AutopilotChoice) -> Option<String> {
         let Report::Heartbeat {
             armed,
             custom_mode,
@@ -80,24 +94,48 @@ impl Telemetry {
             return None;
         };
         let id = self.sysid;
+        let flyable = dialect::flyable(
+            choice,
+            Identity {
+                autopilot,
+                mav_type,
+            },
+        );
+        let d = dialect::detect(
+            choice,
+            Identity {
+                autopilot,
+                mav_type,
+            },
+        )
+        .ok();
+        let name = |mode: u32| d.map_or("-", |d| d.mode_name(mode));
         if self.heartbeat_at.is_none() {
+            let who = match (&flyable, d) {
+                (Ok(d), _) => d.name().to_string(),
+                (Err(why), Some(d)) => {
+                    format!("{}, which skylane will not engage: {why}", d.name())
+                }
+                (Err(why), None) => format!("which skylane will not engage: {why}"),
+            };
             return Some(format!(
-                "autopilot heard: system {id}, {mav_type:?}, {autopilot:?}, mode {}{}",
-                px4::mode_name(custom_mode),
+                "autopilot heard: system {id}, {mav_type:?}, {autopilot:?}: {who}; mode {}{}",
+                name(custom_mode),
                 if armed { ", armed" } else { "" }
             ));
         }
         if custom_mode != self.custom_mode {
-            let (from, to) = (
-                px4::mode_name(self.custom_mode),
-                px4::mode_name(custom_mode),
-            );
-            let why = if self.custom_mode == px4::OFFBOARD {
+            let left_control = d.is_some_and(|d| d.in_control(self.custom_mode));
+            let why = if left_control {
                 " (an override: the pilot, a failsafe or a ground station)"
             } else {
                 ""
             };
-            return Some(format!("system {id}: mode {from} -> {to}{why}"));
+            return Some(format!(
+                "system {id}: mode {} -> {}{why}",
+                name(self.custom_mode),
+                name(custom_mode)
+            ));
         }
         if armed != self.armed {
             return Some(format!(
@@ -152,6 +190,9 @@ impl FleetTelemetry {
 mod tests {
     use super::*;
     use mavlink::dialects::common::{MavAutopilot, MavType};
+    use skylane_model::px4;
+
+    const AUTO: AutopilotChoice = AutopilotChoice::Auto;
 
     #[test]
     fn the_journal_hears_the_first_heartbeat_mode_changes_and_arming() {
@@ -165,20 +206,51 @@ mod tests {
             sysid: 1,
             ..Telemetry::default()
         };
-        let first = t.news(&hb(false, px4::HOLD)).unwrap();
+        let first = t.news(&hb(false, px4::HOLD), AUTO).unwrap();
         assert!(
             first.contains("autopilot heard: system 1") && first.contains("PX4"),
             "{first}"
         );
         t.apply(&hb(false, px4::HOLD), 1.0);
-        assert_eq!(t.news(&hb(false, px4::HOLD)), None, "nothing new");
-        assert_eq!(t.news(&hb(true, px4::HOLD)).unwrap(), "system 1 armed");
+        assert_eq!(t.news(&hb(false, px4::HOLD), AUTO), None, "nothing new");
+        assert_eq!(
+            t.news(&hb(true, px4::HOLD), AUTO).unwrap(),
+            "system 1 armed"
+        );
         t.apply(&hb(true, px4::OFFBOARD), 2.0);
-        let left = t.news(&hb(true, px4::HOLD)).unwrap();
+        let left = t.news(&hb(true, px4::HOLD), AUTO).unwrap();
         assert!(
             left.contains("OFFBOARD -> HOLD") && left.contains("override"),
             "{left}"
         );
+    }
+
+    #[test]
+    fn ardupilot_modes_are_named_from_its_own_table() {
+        let hb = |custom_mode, autopilot| Report::Heartbeat {
+            armed: false,
+            custom_mode,
+            mav_type: MavType::MAV_TYPE_QUADROTOR,
+            autopilot,
+        };
+        let ap = MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA;
+        let mut t = Telemetry::default();
+        let first = t.news(&hb(5, ap), AUTO).unwrap();
+        assert!(first.contains("ArduCopter; mode LOITER"), "{first}");
+        t.apply(&hb(4, ap), 1.0);
+        let rtl = t.news(&hb(6, ap), AUTO).unwrap();
+        assert!(
+            rtl.contains("GUIDED -> RTL") && rtl.contains("override"),
+            "{rtl}"
+        );
+        let generic = MavAutopilot::MAV_AUTOPILOT_GENERIC;
+        let unknown = Telemetry::default().news(&hb(0, generic), AUTO).unwrap();
+        assert!(
+            unknown.contains("will not engage: autopilot 0"),
+            "{unknown}"
+        );
+        let forced = Telemetry::default().news(&hb(4, generic), AutopilotChoice::Ardupilot);
+        assert!(forced.unwrap().contains("ArduCopter; mode GUIDED"));
     }
 
     #[test]

@@ -1,6 +1,9 @@
 """A link that disappears and comes back from a new source port (a router restart) is
 re-acquired: the SITL talks to the daemon through a relay; mid-flight the relay goes silent
-for 1.5 s and comes back on a fresh socket. The flight arrives without a collision."""
+for 1.5 s and comes back on a fresh socket. The autopilot's offboard-loss failsafe holds
+meanwhile, and skylane does not reverse it (an override); the daemon streams again on the new
+port, so when the pilot selects OFFBOARD again the flight resumes and arrives without a
+collision."""
 
 import math
 import select
@@ -11,7 +14,7 @@ import time
 
 from pymavlink import mavutil
 
-from conftest import ROOT, SITL, free_port
+from conftest import PX4_HOLD, PX4_OFFBOARD, ROOT, SITL, free_port
 from city import City, stop, wait_position
 
 SKYLANE = ROOT / "target" / "release" / "skylane"
@@ -69,6 +72,16 @@ class Relay:
                     self.down.sendto(data, self.sitl)
 
 
+def wait_mode(gcs, mode, wall_s):
+    """True once a HEARTBEAT of system 1 shows `mode` within `wall_s` wall seconds."""
+    deadline = time.monotonic() + wall_s
+    while time.monotonic() < deadline:
+        m = gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        if m is not None and m.get_srcSystem() == 1 and m.custom_mode == mode:
+            return True
+    return False
+
+
 def test_a_link_that_comes_back_from_a_new_port_is_reacquired(tmp_path):
     city = City(tmp_path / "city.yaml", 17)
     world = city.path
@@ -88,6 +101,12 @@ def test_a_link_that_comes_back_from_a_new_port_is_reacquired(tmp_path):
         leg = math.dist(start, goal)
         assert wait_position(gcs, lambda m: math.dist((m.x, m.y, -m.z), start) > leg / 3, 60), "no progress"
         relay.restart(1.5)
+        assert wait_mode(gcs, PX4_HOLD, 30), "the offboard-loss failsafe did not hold"
+        # The pilot hands control back: OFFBOARD works only on the daemon's live stream.
+        deadline = time.monotonic() + 30
+        while not wait_mode(gcs, PX4_OFFBOARD, 1):
+            assert time.monotonic() < deadline, "OFFBOARD refused: no stream on the new port"
+            gcs.mav.command_long_send(1, 1, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
         end = wait_position(gcs, lambda m: math.dist((m.x, m.y, -m.z), goal) < 1.0
                         and math.sqrt(m.vx**2 + m.vy**2 + m.vz**2) < 0.3, 90)
         assert end is not None, "the flight did not resume on the new source port"

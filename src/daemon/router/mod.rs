@@ -122,12 +122,12 @@ async fn apply(shared: &Arc<Shared>, ch: &Channels, sender: (usize, SocketAddr),
         let mut news = None;
         match slot {
             Slot::Autopilot => ch.tel.send_modify(|t| {
-                news = t.news(&report);
+                news = t.news(&report, shared.config.mavlink.autopilot);
                 t.apply(&report, now);
             }),
             Slot::Vehicle(i) => ch.fleet.send_modify(|f| {
                 if let Some(v) = f.get_mut(i) {
-                    news = v.news(&report);
+                    news = v.news(&report, shared.config.mavlink.autopilot);
                     v.apply(&report, now);
                 }
             }),
@@ -139,8 +139,12 @@ async fn apply(shared: &Arc<Shared>, ch: &Channels, sender: (usize, SocketAddr),
     if let Some(g) = fx.goal {
         shared.goal_reached.store(false, Ordering::Relaxed);
         ch.goal.send_replace(Some(g));
+        shared.engage_requests.fetch_add(1, Ordering::Relaxed);
     }
     if let Some(t) = fx.target {
+        if t.is_some() {
+            shared.engage_requests.fetch_add(1, Ordering::Relaxed);
+        }
         ch.target.send_replace(t);
     }
     for r in fx.replies {

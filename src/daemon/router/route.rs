@@ -222,11 +222,46 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             let why = "surveil targets need mission.kind surveil";
             Effects::refusal(None, *command, MavResult::MAV_RESULT_UNSUPPORTED, why)
         }
-        _ if from_autopilot => Effects::default(),
+        _ if from_autopilot => autopilot_says(msg),
         MavMessage::LOCAL_POSITION_NED(_) | MavMessage::HEARTBEAT(_) => {
             Effects::counted(Count::Foreign)
         }
         _ => Effects::default(),
+    }
+}
+
+/// What the autopilot tells us that the journal should show: a COMMAND_ACK refusing one of
+/// our commands (arm, mode, stream rate), with the stack's result, and a STATUSTEXT of
+/// WARNING or worse (PX4's "Arming denied: ...", ArduPilot's "PreArm: ..." come as CRITICAL).
+pub(super) fn autopilot_says(msg: &MavMessage) -> Effects {
+    let warn = match msg {
+        MavMessage::COMMAND_ACK(a)
+            if matches!(
+                a.command,
+                MavCmd::MAV_CMD_DO_SET_MODE
+                    | MavCmd::MAV_CMD_COMPONENT_ARM_DISARM
+                    | MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL
+            ) && !matches!(
+                a.result,
+                MavResult::MAV_RESULT_ACCEPTED | MavResult::MAV_RESULT_IN_PROGRESS
+            ) =>
+        {
+            Some(format!(
+                "autopilot answered {:?} with {:?}",
+                a.command, a.result
+            ))
+        }
+        MavMessage::STATUSTEXT(t)
+            if (t.severity as u32) <= MavSeverity::MAV_SEVERITY_WARNING as u32 =>
+        {
+            let text = String::from_utf8_lossy(t.text.as_ref());
+            Some(format!("autopilot says: {}", text.trim_end_matches('\0')))
+        }
+        _ => None,
+    };
+    Effects {
+        warn,
+        ..Effects::default()
     }
 }
 

@@ -59,6 +59,7 @@ pub(super) fn surveil_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage
             let p = [f64::from(c.param5), f64::from(c.param6)];
             answer_target(ctx, c.command, Some(p))
         }
+        _ if slot.is_some() => super::route::autopilot_says(msg),
         _ => Effects::default(),
     }
 }

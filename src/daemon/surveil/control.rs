@@ -12,8 +12,8 @@ use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
 use super::{FleetTelemetry, SharedPlan, fleet_settings};
-use crate::control::Guide;
-use crate::daemon::control::{Ticker, cores, report, send};
+use crate::control::{ControlSettings, Guide, VehicleControl};
+use crate::daemon::control::{Requests, Ticker, cores, report, send};
 use crate::daemon::{Dest, Outgoing, Shared};
 
 /// Runs until cancelled.
@@ -25,12 +25,16 @@ pub async fn run(
     cancel: CancellationToken,
 ) {
     let cfg = &shared.config;
-    let settings = fleet_settings(&cfg.mpc, cfg.control.stale_after_s, cfg.mission.auto_engage);
+    let settings = ControlSettings {
+        autopilot: cfg.mavlink.autopilot,
+        ..fleet_settings(&cfg.mpc, cfg.control.stale_after_s, cfg.mission.auto_engage)
+    };
     let n = fleet.borrow().vehicles().len();
     let Some(mut cores) = cores(&settings, n, &cancel) else {
         return;
     };
     let mut ticker = Ticker::new(&shared);
+    let mut requests = Requests::default();
     let mut current: SharedPlan = None;
     let component = cfg.mavlink.autopilot_component;
     while let Some(started) = ticker.next(&shared, &cancel).await {
@@ -39,6 +43,10 @@ pub async fn run(
             current = plan.borrow_and_update().clone();
         }
         let now = shared.now();
+        // A new target from the ground is a new request to engage every vehicle.
+        if requests.changed(&shared) {
+            cores.iter_mut().for_each(VehicleControl::request_engage);
+        }
         let (mut any_fresh, mut any_stale) = (false, false);
         for (i, (v, core)) in snapshot.vehicles().iter().zip(cores.iter_mut()).enumerate() {
             let reference = current
@@ -46,10 +54,17 @@ pub async fn run(
                 .and_then(|p| p.refs.get(i))
                 .and_then(|r| r.as_ref());
             let guide = reference.map_or(Guide::None, Guide::Rollout);
-            let decided = core.tick(now, &v.observation(), guide);
+            let obs = v.observation(now);
+            let decided = core.tick(now, &obs, guide);
             any_fresh |= decided.events.fresh;
             any_stale |= !decided.events.fresh && v.at.is_some();
-            report(&shared, &out, &decided.events, Some(v.sysid));
+            report(
+                &shared,
+                &out,
+                &decided.events,
+                core.dialect(&obs),
+                Some(v.sysid),
+            );
             let target = (v.sysid, component);
             send(&shared, &out, Dest::Vehicle(i), target, now, &decided);
         }

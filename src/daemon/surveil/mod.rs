@@ -64,6 +64,7 @@ pub fn fleet_settings(mpc: &MpcConfig, stale_after_s: f64, auto_engage: bool) ->
         mpc: mpc.clone(),
         stale_after_s,
         auto_engage,
+        autopilot: crate::control::AutopilotChoice::Auto,
         hold: Hold::Silent,
         airframe: Some(limits),
     }

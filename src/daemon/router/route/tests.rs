@@ -318,3 +318,56 @@ fn a_local_target_is_taken_at_now_with_the_configured_velocity() {
     let other = command_long(MavCmd::MAV_CMD_DO_SET_HOME, 191, [0.0; 3]);
     assert_eq!(decide(&cfg, gcs, other, Auth::Unsigned), Effects::default());
 }
+
+#[test]
+#[allow(
+    clippy::needless_update,
+    reason = "the MAVLink 2 extension fields, once built with them"
+)]
+fn the_autopilots_refusals_and_warnings_reach_the_journal() {
+    use mavlink::dialects::common::{COMMAND_ACK_DATA, STATUSTEXT_DATA};
+    let ack = |command, result| {
+        MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+            command,
+            result,
+            ..Default::default()
+        })
+    };
+    let text = |severity, s: &str| {
+        let mut bytes = [0u8; 50];
+        bytes[..s.len()].copy_from_slice(s.as_bytes());
+        MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+            severity,
+            text: bytes.into(),
+            ..Default::default()
+        })
+    };
+    let cfg = goto_config();
+    let warn = |msg| decide(&cfg, from(1, 1), msg, Auth::Unsigned).warn;
+    let denied = warn(ack(
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        MavResult::MAV_RESULT_TEMPORARILY_REJECTED,
+    ))
+    .unwrap();
+    assert!(
+        denied.contains("ARM_DISARM") && denied.contains("TEMPORARILY_REJECTED"),
+        "{denied}"
+    );
+    let accepted = ack(MavCmd::MAV_CMD_DO_SET_MODE, MavResult::MAV_RESULT_ACCEPTED);
+    assert_eq!(warn(accepted), None);
+    let prearm = warn(text(
+        MavSeverity::MAV_SEVERITY_CRITICAL,
+        "PreArm: Need 3D Fix",
+    ))
+    .unwrap();
+    assert_eq!(prearm, "autopilot says: PreArm: Need 3D Fix");
+    assert_eq!(warn(text(MavSeverity::MAV_SEVERITY_INFO, "Armed")), None);
+    // The same from another system is not the autopilot's word.
+    let other = decide(
+        &cfg,
+        from(7, 1),
+        text(MavSeverity::MAV_SEVERITY_CRITICAL, "PreArm: spoof"),
+        Auth::Unsigned,
+    );
+    assert_eq!(other.warn, None);
+}

@@ -1,0 +1,135 @@
+//! Telemetry we ask for, not assume. PX4 sends `LOCAL_POSITION_NED` at 1 Hz on a MAVLink
+//! instance in Normal mode (`Mavlink::configure_streams_to_default`), ArduPilot nothing on a
+//! port whose `SRn_POSITION` is 0; at 1 Hz the 0.5 s staleness rule would stop every other
+//! setpoint. So the core measures the rate ([`RateMeter`]), asks for [`WANTED_RATE_HZ`] while
+//! the rate is short of it ([`StreamRequests`]: `MAV_CMD_SET_MESSAGE_INTERVAL`, and on
+//! ArduPilot `REQUEST_DATA_STREAM` as well), and does not engage below [`MIN_ENGAGE_RATE_HZ`].
+
+use super::dialect::{Airframe, Dialect, Stack};
+
+/// The position rate asked for, Hz.
+pub const WANTED_RATE_HZ: f64 = 50.0;
+/// Below this position rate (Hz) the core does not engage.
+pub const MIN_ENGAGE_RATE_HZ: f64 = 10.0;
+/// A rate this share of [`WANTED_RATE_HZ`] or more is not asked for again.
+const GOOD_ENOUGH: f64 = 0.8;
+/// The rate is measured over windows of this many seconds.
+const WINDOW_S: f64 = 1.0;
+/// While the rate is short, ask again this often, seconds.
+pub const REQUEST_EVERY_S: f64 = 2.0;
+
+/// Samples per second, measured over whole windows of [`WINDOW_S`] (pure, fixed-size).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RateMeter {
+    window_start: Option<f64>,
+    count: u32,
+    last: Option<f64>,
+    rate: Option<f64>,
+}
+
+impl RateMeter {
+    /// Counts a sample that arrived at `at`.
+    pub fn sample(&mut self, at: f64) {
+        let start = *self.window_start.get_or_insert(at);
+        self.count += 1;
+        self.last = Some(at);
+        if at - start >= WINDOW_S {
+            self.rate = Some(f64::from(self.count - 1) / (at - start));
+            self.window_start = Some(at);
+            self.count = 1;
+        }
+    }
+
+    /// The rate at `now` (Hz): the last whole window's, or lower if the samples have since
+    /// stopped (one sample in the time since the last); `None` before a first window.
+    pub fn rate(&self, now: f64) -> Option<f64> {
+        let rate = self.rate?;
+        let since = self.last.map_or(0.0, |l| now - l);
+        Some(if since > WINDOW_S {
+            rate.min(1.0 / since)
+        } else {
+            rate
+        })
+    }
+}
+
+/// What to ask the autopilot for this tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StreamRequest {
+    /// The stack (ArduPilot also gets `REQUEST_DATA_STREAM`).
+    pub stack: Stack,
+    /// `ATTITUDE` too (a plane's heading and bank).
+    pub attitude: bool,
+}
+
+/// When to ask: at once on the first heartbeat, then every [`REQUEST_EVERY_S`] while the
+/// position rate is short of [`WANTED_RATE_HZ`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StreamRequests {
+    next: Option<f64>,
+}
+
+impl StreamRequests {
+    /// The request due at `now` for a vehicle of `dialect` whose position rate is `rate`.
+    pub fn due(&mut self, now: f64, dialect: &Dialect, rate: Option<f64>) -> Option<StreamRequest> {
+        if rate.is_some_and(|r| r >= GOOD_ENOUGH * WANTED_RATE_HZ) {
+            return None;
+        }
+        if self.next.is_some_and(|next| now < next) {
+            return None;
+        }
+        self.next = Some(now + REQUEST_EVERY_S);
+        Some(StreamRequest {
+            stack: dialect.stack,
+            attitude: dialect.airframe == Airframe::Plane,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_meter_measures_whole_windows_and_notices_silence() {
+        let mut m = RateMeter::default();
+        assert_eq!(m.rate(0.0), None);
+        for k in 0..=50 {
+            m.sample(f64::from(k) * 0.02);
+        }
+        assert!((m.rate(1.0).unwrap() - 50.0).abs() < 1e-6);
+        let mut slow = RateMeter::default();
+        for k in 0..=3 {
+            slow.sample(f64::from(k));
+        }
+        assert!((slow.rate(3.0).unwrap() - 1.0).abs() < 1e-9);
+        // Silence: the rate falls with the time since the last sample.
+        assert!((m.rate(11.0).unwrap() - 0.1).abs() < 1e-9);
+    }
+
+    #[test]
+    fn asks_at_once_then_every_two_seconds_until_the_rate_is_good() {
+        let px4 = Dialect {
+            stack: Stack::Px4,
+            airframe: Airframe::Copter,
+        };
+        let mut r = StreamRequests::default();
+        let want = Some(StreamRequest {
+            stack: Stack::Px4,
+            attitude: false,
+        });
+        assert_eq!(r.due(0.0, &px4, None), want);
+        assert_eq!(r.due(1.9, &px4, Some(1.0)), None);
+        assert_eq!(r.due(2.0, &px4, Some(1.0)), want);
+        assert_eq!(r.due(10.0, &px4, Some(49.0)), None, "good enough");
+        let plane = Dialect {
+            stack: Stack::ArduPilot,
+            airframe: Airframe::Plane,
+        };
+        let asked = StreamRequests::default().due(0.0, &plane, Some(0.0));
+        assert_eq!(
+            asked.map(|a| (a.stack, a.attitude)),
+            Some((Stack::ArduPilot, true))
+        );
+    }
+}
