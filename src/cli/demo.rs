@@ -78,9 +78,23 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         let mut outcome = Err(anyhow!(
             "the flight did not reach the goal within {limit:.0} s"
         ));
+        // The demo is also the pilot: skylane never reverses the autopilot's failsafe by
+        // itself, so if a busy machine stalls the loopback long enough for the SITL's
+        // offboard-loss failsafe (1 s simulated: 20 ms of wall time at x50), the demo asks
+        // again, as a ground station would by sending the goal again, and counts it.
+        let (mut was_offboard, mut reengaged) = (false, 0u32);
         loop {
             tokio::time::sleep(Duration::from_millis(200)).await;
             let t = *daemon.telemetry.borrow();
+            let offboard = t.custom_mode == skylane_model::px4::OFFBOARD;
+            if was_offboard && !offboard && t.custom_mode == skylane_model::px4::HOLD {
+                daemon
+                    .shared
+                    .engage_requests
+                    .fetch_add(1, Ordering::Relaxed);
+                reengaged += 1;
+            }
+            was_offboard = offboard;
             let to_go = (args.to - t.state.pos).norm();
             let mode = skylane_model::px4::mode_name(t.custom_mode);
             bar.set_position((total - to_go).max(0.0) as u64);
@@ -162,8 +176,12 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             profile.a_max
         );
         println!(
-            "  replans            {}; solver fallbacks {}; setpoints {}; stale {}",
-            counters.replans, counters.solver_fallbacks, counters.setpoints, counters.stale
+            "  replans            {}; solver fallbacks {}; setpoints {}; stale {}; re-engaged {}",
+            counters.replans,
+            counters.solver_fallbacks,
+            counters.setpoints,
+            counters.stale,
+            reengaged
         );
         println!(
             "  SITL               {} setpoints taken, {} refused",
