@@ -166,8 +166,9 @@ impl Core {
             self.counters.decode.mavlink1 += s.mavlink1;
             self.counters.decode.undecodable += s.undecodable;
             let msgs = std::mem::take(&mut self.decoded);
-            for (_, msg) in msgs.iter().cloned() {
-                self.handle(msg, t, (pkt.link, pkt.from));
+            for (h, msg) in msgs.iter().cloned() {
+                let requester = (u8::try_from(h.system_id).unwrap_or(0), h.component_id);
+                self.handle(msg, t, (pkt.link, pkt.from), requester);
             }
             self.decoded = msgs;
         }
@@ -250,7 +251,7 @@ impl Core {
         self.step += 1;
     }
 
-    fn handle(&mut self, msg: MavMessage, t: f64, from: (usize, SocketAddr)) {
+    fn handle(&mut self, msg: MavMessage, t: f64, from: (usize, SocketAddr), requester: (u8, u8)) {
         let sender = Target::Peer(from.0, from.1);
         match msg {
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(d) => {
@@ -327,7 +328,7 @@ impl Core {
                     self.out.push(Out {
                         dest: sender,
                         sysid,
-                        msg: telemetry::command_ack(cmd, o.result),
+                        msg: telemetry::command_ack(cmd, o.result, requester),
                     });
                     if let Some(text) = o.text {
                         let sev = if o.result == MavResult::MAV_RESULT_ACCEPTED {

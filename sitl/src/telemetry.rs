@@ -134,6 +134,7 @@ pub fn sys_status() -> MavMessage {
         errors_count3: 0,
         errors_count4: 0,
         battery_remaining: 90,
+        ..Default::default()
     })
 }
 
@@ -162,6 +163,7 @@ pub fn home_position(home: &Home) -> MavMessage {
         approach_x: 0.0,
         approach_y: 0.0,
         approach_z: 0.0,
+        ..Default::default()
     })
 }
 
@@ -182,6 +184,7 @@ pub fn autopilot_version(sysid: u8) -> MavMessage {
         os_custom_version: [0; 8],
         vendor_id: 0,
         product_id: 0,
+        ..Default::default()
     })
 }
 
@@ -194,10 +197,17 @@ pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
     MavMessage::STATUSTEXT(STATUSTEXT_DATA {
         severity,
         text: bytes.into(),
+        ..Default::default()
     })
 }
 
-/// COMMAND_ACK.
-pub fn command_ack(command: MavCmd, result: MavResult) -> MavMessage {
-    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA { command, result })
+/// COMMAND_ACK to the `requester` (system, component).
+pub fn command_ack(command: MavCmd, result: MavResult, requester: (u8, u8)) -> MavMessage {
+    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+        command,
+        result,
+        target_system: requester.0,
+        target_component: requester.1,
+        ..Default::default()
+    })
 }

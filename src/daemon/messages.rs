@@ -54,12 +54,20 @@ pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
     MavMessage::STATUSTEXT(STATUSTEXT_DATA {
         severity,
         text: bytes.into(),
+        ..Default::default()
     })
 }
 
-/// COMMAND_ACK.
-pub fn ack(command: MavCmd, result: MavResult) -> MavMessage {
-    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA { command, result })
+/// COMMAND_ACK to the `requester` (system, component): MAVLink 2's target fields, so that a
+/// ground station on a shared link knows the answer is its own.
+pub fn ack(command: MavCmd, result: MavResult, requester: (u8, u8)) -> MavMessage {
+    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+        command,
+        result,
+        target_system: requester.0,
+        target_component: requester.1,
+        ..Default::default()
+    })
 }
 
 /// What asks the autopilot for `req`'s telemetry at [`WANTED_RATE_HZ`]: SET_MESSAGE_INTERVAL

@@ -86,13 +86,20 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
                 };
                 route(&ctx, &h, &msg, auth)
             };
-            apply(&shared, &ch, (index, from), fx).await;
+            let requester = (u8::try_from(h.system_id).unwrap_or(0), h.component_id);
+            apply(&shared, &ch, (index, from), requester, fx).await;
         }
     }
 }
 
 /// Carries out what the router decided.
-async fn apply(shared: &Arc<Shared>, ch: &Channels, sender: (usize, SocketAddr), fx: Effects) {
+async fn apply(
+    shared: &Arc<Shared>,
+    ch: &Channels,
+    sender: (usize, SocketAddr),
+    requester: (u8, u8),
+    fx: Effects,
+) {
     if fx.save_streams {
         // To the page cache: an fsync here could stall this link's telemetry for seconds.
         save_signing_streams(shared, false).await;
@@ -149,7 +156,10 @@ async fn apply(shared: &Arc<Shared>, ch: &Channels, sender: (usize, SocketAddr),
     }
     for r in fx.replies {
         let (dest, msg) = match r {
-            Reply::Ack(cmd, result) => (Dest::Peer(sender.0, sender.1), messages::ack(cmd, result)),
+            Reply::Ack(cmd, result) => (
+                Dest::Peer(sender.0, sender.1),
+                messages::ack(cmd, result, requester),
+            ),
             Reply::Text(sev, text) => (Dest::All, messages::statustext(sev, &text)),
         };
         let _ = ch.out.send(Outgoing { dest, msg }).await;
