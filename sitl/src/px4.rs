@@ -1,15 +1,28 @@
-//! PX4's answers to commands and setpoints: the heartbeat's custom mode (encoded by
-//! [`skylane_model::px4`]), arming, mode changes with the offboard rule, message requests, and
-//! the type-mask/frame rules for SET_POSITION_TARGET_LOCAL_NED.
+//! PX4's answers to commands and setpoints: the heartbeat's custom mode, arming, mode changes
+//! with the offboard rule, message requests, and the type-mask/frame rules for
+//! SET_POSITION_TARGET_LOCAL_NED. The mode numbers are the SITL's own reading of PX4's
+//! `px4_custom_mode.h` (union `px4_custom_mode`: a reserved `uint16_t`, then the main and the
+//! sub mode byte), not the daemon's table: the SITL judges the daemon, so a wrong number on
+//! either side shows as a refused mode.
 
 use mavlink::dialects::common::{
     MavCmd, MavFrame, MavResult, PositionTargetTypemask, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use skylane_model::geometry::Vec3;
-use skylane_model::px4::{self, MAIN_AUTO, MAIN_OFFBOARD, SUB_AUTO_LOITER};
 
 use crate::core::PHYSICS_HZ;
 use crate::vehicle::{Mode, Setpoint, SimVehicle};
+
+/// PX4's main mode AUTO (`PX4_CUSTOM_MAIN_MODE_AUTO`).
+const MAIN_AUTO: u8 = 4;
+/// PX4's main mode OFFBOARD (`PX4_CUSTOM_MAIN_MODE_OFFBOARD`).
+const MAIN_OFFBOARD: u8 = 6;
+/// AUTO's sub mode LOITER, shown as HOLD (`PX4_CUSTOM_SUB_MODE_AUTO_LOITER`).
+const SUB_AUTO_LOITER: u8 = 3;
+/// OFFBOARD's `custom_mode`: the main mode in the third byte.
+const OFFBOARD: u32 = (MAIN_OFFBOARD as u32) << 16;
+/// HOLD's `custom_mode`: AUTO in the third byte, LOITER in the fourth.
+const HOLD: u32 = ((MAIN_AUTO as u32) << 16) | ((SUB_AUTO_LOITER as u32) << 24);
 
 /// The magic param2 that forces a disarm in the air.
 pub const FORCE_DISARM: f32 = 21196.0;
@@ -25,8 +38,8 @@ pub const ATTITUDE_ID: u32 = 30;
 /// `custom_mode` of a heartbeat for `mode`.
 pub fn custom_mode(mode: Mode) -> u32 {
     match mode {
-        Mode::Offboard => px4::OFFBOARD,
-        Mode::Hold => px4::HOLD,
+        Mode::Offboard => OFFBOARD,
+        Mode::Hold => HOLD,
     }
 }
 
@@ -233,6 +246,13 @@ mod tests {
             coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
             ..Default::default()
         }
+    }
+
+    #[test]
+    fn heartbeat_modes_are_pxs_wire_values() {
+        // QGroundControl shows 0x00060000 as Offboard and 0x03040000 as Hold.
+        assert_eq!(custom_mode(Mode::Offboard), 0x0006_0000);
+        assert_eq!(custom_mode(Mode::Hold), 0x0304_0000);
     }
 
     #[test]

@@ -84,7 +84,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         // again, as a ground station would by sending the goal again, and counts it.
         let (mut was_offboard, mut reengaged) = (false, 0u32);
         loop {
-            tokio::time::sleep(Duration::from_millis(200)).await;
+            tokio::time::sleep(Duration::from_millis(20)).await;
             let t = *daemon.telemetry.borrow();
             let offboard = t.custom_mode == skylane_model::px4::OFFBOARD;
             if was_offboard && !offboard && t.custom_mode == skylane_model::px4::HOLD {
