@@ -75,6 +75,25 @@ pub struct Dialect {
     pub airframe: Airframe,
 }
 
+/// What a setpoint carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SetpointKind {
+    /// Acceleration only (type mask 3135).
+    Acceleration,
+    /// Position, velocity and acceleration (type mask 3072).
+    Track,
+}
+
+impl SetpointKind {
+    /// The kind an airframe's controller flies.
+    pub fn of(airframe: Airframe) -> Self {
+        match airframe {
+            Airframe::Copter => SetpointKind::Acceleration,
+            Airframe::Plane => SetpointKind::Track,
+        }
+    }
+}
+
 /// What a HEARTBEAT says of the vehicle: its `autopilot` and `type`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Identity {
@@ -93,6 +112,9 @@ pub enum Refusal {
     Airframe(Stack, MavType),
     /// The stack does not fly the setpoints skylane sends ([`Dialect::unsupported`]).
     Unsupported(Dialect),
+    /// The vehicle is not the airframe the profile describes (`true`: the profile is a
+    /// fixed-wing).
+    Profile(Dialect, bool),
 }
 
 impl std::fmt::Display for Refusal {
@@ -113,6 +135,12 @@ impl std::fmt::Display for Refusal {
                 if stack == Stack::Px4 { ", VTOL" } else { "" }
             ),
             Refusal::Unsupported(d) => f.write_str(d.unsupported().unwrap_or("not supported")),
+            Refusal::Profile(d, fixed_wing) => write!(
+                f,
+                "the vehicle is a {} but the profile is a {}; set vehicle.profile to match",
+                d.name(),
+                if fixed_wing { "fixed-wing" } else { "multicopter" }
+            ),
         }
     }
 }
@@ -199,6 +227,24 @@ impl Dialect {
             (Stack::ArduPilot, Airframe::Copter) => custom_mode == COPTER_GUIDED,
             (Stack::ArduPilot, Airframe::Plane) => custom_mode == PLANE_GUIDED,
         }
+    }
+
+    /// True when skylane must command the take-off of a vehicle it armed on the ground:
+    /// ArduCopter ignores setpoints while landed and needs `MAV_CMD_NAV_TAKEOFF` in GUIDED
+    /// (`ModeGuided::do_user_takeoff_start`); PX4 takes off from an upward acceleration.
+    pub fn takes_off_by_command(&self) -> bool {
+        matches!(
+            (self.stack, self.airframe),
+            (Stack::ArduPilot, Airframe::Copter)
+        )
+    }
+
+    /// The setpoint kind the stack's controller flies: acceleration for multicopters, a
+    /// position on the trajectory with its velocity (and the acceleration as feed-forward)
+    /// for a fixed-wing, whose position controller flies no velocity- or acceleration-only
+    /// setpoint (PX4 `FixedwingPositionControl`).
+    pub fn setpoint_kind(&self) -> SetpointKind {
+        SetpointKind::of(self.airframe)
     }
 
     /// DO_SET_MODE's params 1-3 that select that mode.

@@ -1,10 +1,12 @@
 //! Engaging the companion's control, once per request, and never against the pilot. A request
 //! (`--auto-engage` at start, or a new goal or target) starts [`Phase::Engaging`]: the
-//! stack's control mode (PX4 OFFBOARD, ArduPilot GUIDED), then arm, each retried with a
-//! doubling backoff (1, 2, 4, 8, 8 ... s) until the heartbeat shows both. A mode change or a
-//! disarm skylane did not command latches [`Phase::Overridden`]: no more mode or arm commands
-//! until the pilot selects the control mode again (armed) or a new request comes. Pure: the
-//! caller passes the time, the dialect and the vehicle's last heartbeat.
+//! stack's control mode (PX4 OFFBOARD, ArduPilot GUIDED), then arm, then (ArduCopter, when
+//! skylane armed it on the ground) `MAV_CMD_NAV_TAKEOFF` to the plan's first altitude, each
+//! retried with a doubling backoff (1, 2, 4, 8, 8 ... s) until the heartbeat (and, for the
+//! take-off, the altitude) shows it done. A mode change or a disarm skylane did not command
+//! latches [`Phase::Overridden`]: no more mode or arm commands until the pilot selects the
+//! control mode again (armed) or a new request comes. Pure: the caller passes the time, the
+//! dialect and what the vehicle last said.
 
 use mavlink::dialects::common::MavCmd;
 
@@ -13,8 +15,38 @@ use super::dialect::{Dialect, Refusal};
 /// The longest wait between two attempts, seconds.
 pub const MAX_BACKOFF_S: f64 = 8.0;
 
-/// A command to send to the autopilot: the command and its params 1-3.
-pub type EngageCommand = (MavCmd, [f32; 3]);
+/// A command to send to the autopilot: the command and its params 1-7.
+pub type EngageCommand = (MavCmd, [f32; 7]);
+
+/// An ArduCopter take-off counts as done this close (metres) below its altitude.
+pub const TAKEOFF_REACHED_M: f64 = 0.5;
+
+/// A take-off that has not lifted the vehicle this far (metres) when its retry is due is sent
+/// again (the autopilot refused it).
+const TAKEOFF_LIFTED_M: f64 = 0.5;
+
+/// What the vehicle last said, as engaging needs it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Heard {
+    /// Armed, from the heartbeat.
+    pub armed: bool,
+    /// The custom mode, from the heartbeat.
+    pub mode: u32,
+    /// Height in the local frame (z up), metres.
+    pub altitude: f64,
+}
+
+/// An ArduCopter take-off of ours.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+enum Takeoff {
+    /// None needed (airborne when engaged, or a stack that takes off from setpoints).
+    #[default]
+    None,
+    /// We armed it on the ground: a take-off is due once armed.
+    Due,
+    /// Sent: climbing from `from` to `to` (local z, metres).
+    Climbing { from: f64, to: f64 },
+}
 
 /// Where engaging stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -58,6 +90,7 @@ pub struct Engage {
     next_try: f64,
     backoff: f64,
     seen: Option<(bool, u32)>,
+    takeoff: Takeoff,
 }
 
 impl Engage {
@@ -71,18 +104,42 @@ impl Engage {
         self.phase = Phase::Engaging;
         self.backoff = 0.0;
         self.next_try = f64::NEG_INFINITY;
+        self.takeoff = Takeoff::None;
     }
 
-    /// Notes the heartbeat (`armed`, `mode`) at `now`; returns the command due, if any, and
-    /// what changed. `dialect`: `None` before the first heartbeat (wait), `Err` for a vehicle
-    /// skylane does not fly (a request is dropped, once, with the reason).
+    /// True while the autopilot flies our take-off: setpoints would end it (ArduCopter's
+    /// GUIDED leaves its take-off for the first SET_POSITION_TARGET), so none are sent.
+    pub fn taking_off(&self) -> bool {
+        self.phase == Phase::Engaging && matches!(self.takeoff, Takeoff::Climbing { .. })
+    }
+
+    /// The next retry time, with the backoff doubled.
+    fn backoff(&mut self, now: f64) {
+        self.backoff = if self.backoff == 0.0 {
+            1.0
+        } else {
+            (self.backoff * 2.0).min(MAX_BACKOFF_S)
+        };
+        self.next_try = now + self.backoff;
+    }
+
+    /// Notes what the vehicle said at `now`; returns the command due, if any, and what
+    /// changed. `dialect`: `None` before the first heartbeat (wait), `Err` for a vehicle
+    /// skylane does not fly (a request is dropped, once, with the reason). `takeoff_alt`: the
+    /// plan's first altitude (local z), if there is a plan; an ArduCopter on the ground is
+    /// armed only once there is one, as it disarms itself if no take-off follows.
     pub fn step(
         &mut self,
         now: f64,
         dialect: Option<Result<Dialect, Refusal>>,
-        armed: bool,
-        mode: u32,
+        heard: Heard,
+        takeoff_alt: Option<f64>,
     ) -> (Option<EngageCommand>, Change) {
+        let Heard {
+            armed,
+            mode,
+            altitude,
+        } = heard;
         let seen = self.seen.replace((armed, mode));
         let mode_changed = seen.is_some_and(|(_, m)| m != mode);
         let disarmed = seen.is_some_and(|(a, _)| a && !armed);
@@ -112,32 +169,67 @@ impl Engage {
                 (None, Change::Resumed)
             }
             Phase::Overridden => (None, Change::None),
-            Phase::Engaging if armed && ours => {
-                self.phase = Phase::Engaged;
-                self.backoff = 0.0;
-                (None, Change::Engaged)
-            }
-            // We command only the control mode and arming: any other change is someone else's.
+            // We command only the control mode, arming and the take-off: any other change is
+            // someone else's.
             Phase::Engaging if disarmed || (mode_changed && !ours) => {
                 (None, overridden(&mut self.phase))
             }
+            Phase::Engaging if armed && ours => self.climb(now, altitude, takeoff_alt),
             Phase::Engaging if now < self.next_try => (None, Change::None),
+            Phase::Engaging if !ours => {
+                self.backoff(now);
+                (Some(mode_command(d.set_mode_params())), Change::None)
+            }
             Phase::Engaging => {
-                self.backoff = if self.backoff == 0.0 {
-                    1.0
-                } else {
-                    (self.backoff * 2.0).min(MAX_BACKOFF_S)
-                };
-                self.next_try = now + self.backoff;
-                let cmd = if !ours {
-                    (MavCmd::MAV_CMD_DO_SET_MODE, d.set_mode_params())
-                } else {
-                    (MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0])
-                };
-                (Some(cmd), Change::None)
+                if d.takes_off_by_command() {
+                    if takeoff_alt.is_none() {
+                        return (None, Change::None);
+                    }
+                    self.takeoff = Takeoff::Due;
+                }
+                self.backoff(now);
+                let arm = (MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0., 0., 0., 0., 0., 0.]);
+                (Some(arm), Change::None)
             }
         }
     }
+
+    /// Armed in the control mode while engaging: engaged, unless our take-off is due or
+    /// still climbing.
+    fn climb(
+        &mut self,
+        now: f64,
+        altitude: f64,
+        takeoff_alt: Option<f64>,
+    ) -> (Option<EngageCommand>, Change) {
+        match self.takeoff {
+            Takeoff::Climbing { to, .. } if altitude < to - TAKEOFF_REACHED_M => {}
+            Takeoff::None | Takeoff::Climbing { .. } => {
+                self.phase = Phase::Engaged;
+                self.backoff = 0.0;
+                self.takeoff = Takeoff::None;
+                return (None, Change::Engaged);
+            }
+            Takeoff::Due => {}
+        }
+        let retry = match self.takeoff {
+            Takeoff::Climbing { from, .. } => now >= self.next_try && altitude < from + TAKEOFF_LIFTED_M,
+            _ => true,
+        };
+        match takeoff_alt {
+            Some(to) if retry => {
+                self.takeoff = Takeoff::Climbing { from: altitude, to };
+                self.backoff(now);
+                let cmd = (MavCmd::MAV_CMD_NAV_TAKEOFF, [0., 0., 0., 0., 0., 0., to as f32]);
+                (Some(cmd), Change::None)
+            }
+            _ => (None, Change::None),
+        }
+    }
+}
+
+fn mode_command(p: [f32; 3]) -> EngageCommand {
+    (MavCmd::MAV_CMD_DO_SET_MODE, [p[0], p[1], p[2], 0., 0., 0., 0.])
 }
 
 #[cfg(test)]
@@ -164,43 +256,51 @@ mod tests {
         dialect(MavAutopilot::MAV_AUTOPILOT_PX4, MavType::MAV_TYPE_QUADROTOR)
     }
 
+    fn h(armed: bool, mode: u32) -> Heard {
+        Heard {
+            armed,
+            mode,
+            altitude: 10.0,
+        }
+    }
+
     const POSCTL: u32 = px4::custom_mode(px4::MAIN_POSCTL, 0);
 
     #[test]
     fn mode_first_then_arm_with_a_doubling_backoff() {
         let d = px4();
         let mut e = Engage::default();
-        assert_eq!(e.step(0.0, d, false, POSCTL), (None, Change::None), "idle");
+        assert_eq!(e.step(0.0, d, h(false, POSCTL), None), (None, Change::None), "idle");
         e.request();
         let cmd = |r: (Option<EngageCommand>, Change)| r.0.map(|c| c.0);
         assert_eq!(
-            e.step(10.0, d, false, POSCTL).0,
-            Some((MODE, [1.0, 6.0, 0.0]))
+            e.step(10.0, d, h(false, POSCTL), None).0,
+            Some((MODE, [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
         );
-        assert_eq!(cmd(e.step(10.9, d, false, POSCTL)), None);
-        assert_eq!(cmd(e.step(11.0, d, false, POSCTL)), Some(MODE), "after 1 s");
-        assert_eq!(cmd(e.step(12.9, d, false, px4::OFFBOARD)), None);
+        assert_eq!(cmd(e.step(10.9, d, h(false, POSCTL), None)), None);
+        assert_eq!(cmd(e.step(11.0, d, h(false, POSCTL), None)), Some(MODE), "after 1 s");
+        assert_eq!(cmd(e.step(12.9, d, h(false, px4::OFFBOARD), None)), None);
         assert_eq!(
-            cmd(e.step(13.0, d, false, px4::OFFBOARD)),
+            cmd(e.step(13.0, d, h(false, px4::OFFBOARD), None)),
             Some(ARM),
             "after 2 s"
         );
         let mut t = 13.0;
         for wait in [4.0, 8.0, 8.0] {
-            assert_eq!(cmd(e.step(t + wait - 0.01, d, false, px4::OFFBOARD)), None);
+            assert_eq!(cmd(e.step(t + wait - 0.01, d, h(false, px4::OFFBOARD), None)), None);
             t += wait;
             assert_eq!(
-                cmd(e.step(t, d, false, px4::OFFBOARD)),
+                cmd(e.step(t, d, h(false, px4::OFFBOARD), None)),
                 Some(ARM),
                 "{wait} s"
             );
         }
         assert_eq!(
-            e.step(t + 0.1, d, true, px4::OFFBOARD),
+            e.step(t + 0.1, d, h(true, px4::OFFBOARD), None),
             (None, Change::Engaged)
         );
         assert_eq!(
-            e.step(t + 100.0, d, true, px4::OFFBOARD),
+            e.step(t + 100.0, d, h(true, px4::OFFBOARD), None),
             (None, Change::None)
         );
         assert_eq!(e.phase(), Phase::Engaged);
@@ -211,31 +311,31 @@ mod tests {
         let d = px4();
         let mut e = Engage::default();
         e.request();
-        e.step(0.0, d, true, px4::OFFBOARD);
+        e.step(0.0, d, h(true, px4::OFFBOARD), None);
         assert_eq!(e.phase(), Phase::Engaged);
         // The pilot switches to Position mode: override, and no command for ever after.
-        let r = e.step(1.0, d, true, POSCTL);
+        let r = e.step(1.0, d, h(true, POSCTL), None);
         assert_eq!(r, (None, Change::ModeOverride(px4::OFFBOARD, POSCTL)));
         for t in 2..200 {
-            assert_eq!(e.step(f64::from(t), d, true, POSCTL).0, None);
+            assert_eq!(e.step(f64::from(t), d, h(true, POSCTL), None).0, None);
         }
         // The pilot selects OFFBOARD again: ours again, without a command.
         assert_eq!(
-            e.step(201.0, d, true, px4::OFFBOARD),
+            e.step(201.0, d, h(true, px4::OFFBOARD), None),
             (None, Change::Resumed)
         );
         // A disarm: override; a disarmed vehicle is never re-armed.
         assert_eq!(
-            e.step(202.0, d, false, px4::OFFBOARD),
+            e.step(202.0, d, h(false, px4::OFFBOARD), None),
             (None, Change::Disarmed)
         );
         for t in 203..300 {
-            assert_eq!(e.step(f64::from(t), d, false, px4::OFFBOARD).0, None);
+            assert_eq!(e.step(f64::from(t), d, h(false, px4::OFFBOARD), None).0, None);
         }
         // Only a new request engages again.
         e.request();
         assert_eq!(
-            e.step(301.0, d, false, px4::OFFBOARD).0.map(|c| c.0),
+            e.step(301.0, d, h(false, px4::OFFBOARD), None).0.map(|c| c.0),
             Some(ARM)
         );
     }
@@ -245,13 +345,13 @@ mod tests {
         let d = px4();
         let mut e = Engage::default();
         e.request();
-        assert!(e.step(0.0, d, false, POSCTL).0.is_some());
+        assert!(e.step(0.0, d, h(false, POSCTL), None).0.is_some());
         let hold = px4::HOLD;
         assert_eq!(
-            e.step(0.5, d, false, hold),
+            e.step(0.5, d, h(false, hold), None),
             (None, Change::ModeOverride(POSCTL, hold))
         );
-        assert_eq!(e.step(9.0, d, false, hold).0, None);
+        assert_eq!(e.step(9.0, d, h(false, hold), None).0, None);
     }
 
     #[test]
@@ -264,13 +364,15 @@ mod tests {
         e.request();
         let loiter = 5;
         assert_eq!(
-            e.step(0.0, copter, false, loiter).0,
-            Some((MODE, [1.0, 4.0, 0.0]))
+            e.step(0.0, copter, h(false, loiter), None).0,
+            Some((MODE, [1.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
         );
-        assert_eq!(e.step(1.0, copter, false, 4).0.map(|c| c.0), Some(ARM));
-        assert_eq!(e.step(1.5, copter, true, 4).1, Change::Engaged);
+        assert_eq!(e.step(1.0, copter, h(false, 4), Some(30.0)).0.map(|c| c.0), Some(ARM));
+        let takeoff = e.step(1.5, copter, h(true, 4), Some(10.2)).0;
+        assert_eq!(takeoff.map(|c| c.0), Some(MavCmd::MAV_CMD_NAV_TAKEOFF));
+        assert_eq!(e.step(1.6, copter, h(true, 4), Some(10.2)).1, Change::Engaged);
         // RTL (6) is not GUIDED: an override, not ours.
-        assert_eq!(e.step(2.0, copter, true, 6).1, Change::ModeOverride(4, 6));
+        assert_eq!(e.step(2.0, copter, h(true, 6), None).1, Change::ModeOverride(4, 6));
     }
 
     #[test]
@@ -278,7 +380,7 @@ mod tests {
         let mut e = Engage::default();
         e.request();
         assert_eq!(
-            e.step(0.0, None, false, 0),
+            e.step(0.0, None, h(false, 0), None),
             (None, Change::None),
             "no heartbeat yet"
         );
@@ -287,9 +389,63 @@ mod tests {
             MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
             MavType::MAV_TYPE_FIXED_WING,
         );
-        let (cmd, change) = e.step(1.0, plane, false, 12);
+        let (cmd, change) = e.step(1.0, plane, h(false, 12), None);
         assert!(cmd.is_none() && matches!(change, Change::Refused(Refusal::Unsupported(_))));
         assert_eq!(e.phase(), Phase::Idle, "said once, then nothing");
-        assert_eq!(e.step(2.0, plane, false, 12), (None, Change::None));
+        assert_eq!(e.step(2.0, plane, h(false, 12), None), (None, Change::None));
+    }
+
+    #[test]
+    fn arducopter_armed_on_the_ground_takes_off_before_it_is_engaged() {
+        let copter = dialect(
+            MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            MavType::MAV_TYPE_QUADROTOR,
+        );
+        const GUIDED: u32 = 4;
+        let at = |armed, altitude| Heard {
+            armed,
+            mode: GUIDED,
+            altitude,
+        };
+        let mut e = Engage::default();
+        e.request();
+        assert_eq!(
+            e.step(0.0, copter, at(false, 0.0), None),
+            (None, Change::None),
+            "no plan yet: not armed, as it would disarm itself without a take-off"
+        );
+        assert_eq!(e.step(0.1, copter, at(false, 0.0), Some(30.0)).0.map(|c| c.0), Some(ARM));
+        let takeoff = (
+            MavCmd::MAV_CMD_NAV_TAKEOFF,
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 30.0],
+        );
+        assert_eq!(e.step(0.5, copter, at(true, 0.0), Some(30.0)).0, Some(takeoff), "at once");
+        assert!(e.taking_off());
+        assert_eq!(e.step(1.0, copter, at(true, 0.0), Some(30.0)).0, None);
+        // Not lifted when the retry is due: the take-off was refused, sent again.
+        assert_eq!(e.step(2.4, copter, at(true, 0.1), Some(30.0)).0, None);
+        assert_eq!(e.step(2.5, copter, at(true, 0.1), Some(30.0)).0, Some(takeoff), "after 2 s");
+        assert_eq!(e.step(7.0, copter, at(true, 5.0), Some(30.0)).0, None, "climbing");
+        assert_eq!(e.step(9.0, copter, at(true, 20.0), Some(30.0)).0, None, "still climbing");
+        assert!(e.taking_off());
+        assert_eq!(
+            e.step(12.0, copter, at(true, 29.6), Some(30.0)),
+            (None, Change::Engaged)
+        );
+        assert!(!e.taking_off());
+        // Already flying in GUIDED when asked: engaged without a take-off.
+        let mut e = Engage::default();
+        e.request();
+        assert_eq!(
+            e.step(0.0, copter, at(true, 40.0), Some(30.0)),
+            (None, Change::Engaged)
+        );
+        // A disarm during the take-off (ArduCopter's auto-disarm) is an override.
+        let mut e = Engage::default();
+        e.request();
+        e.step(0.0, copter, at(false, 0.0), Some(30.0));
+        e.step(0.5, copter, at(true, 0.0), Some(30.0));
+        assert_eq!(e.step(0.6, copter, at(false, 0.0), Some(30.0)), (None, Change::Disarmed));
+        assert!(!e.taking_off());
     }
 }

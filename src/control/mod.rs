@@ -21,8 +21,8 @@ pub mod dialect;
 mod engage;
 pub mod streams;
 
-pub use dialect::{AutopilotChoice, Dialect, Identity, Refusal};
-pub use engage::{Change, Engage, EngageCommand, MAX_BACKOFF_S, Phase};
+pub use dialect::{Airframe, AutopilotChoice, Dialect, Identity, Refusal, SetpointKind};
+pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
 pub use streams::{MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
 
 use skylane_model::fixed_wing::FwLimits;
@@ -39,6 +39,9 @@ pub const MIN_REFERENCE_AHEAD_S: f64 = 2.0;
 
 /// Streaming this long (seconds) before the engage commands start.
 pub const ENGAGE_AFTER_S: f64 = 1.0;
+
+/// An ArduCopter take-off climbs at least this far (metres) above where it is.
+pub const MIN_TAKEOFF_M: f64 = 2.0;
 
 /// What to send while there is no guide.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -139,6 +142,18 @@ pub struct Events {
     /// What engaging found this tick (engaged, an override, the pilot handing back, a
     /// refusal).
     pub engage: Change,
+    /// The autopilot flies our take-off: no setpoint is sent (a state).
+    pub taking_off: bool,
+}
+
+/// Where a setpoint puts the vehicle one model step ahead on the MPC's trajectory, for a
+/// stack that flies a position and velocity ([`SetpointKind::Track`]); z up.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Track {
+    /// Position, metres.
+    pub pos: Vec3,
+    /// Velocity, m/s.
+    pub vel: Vec3,
 }
 
 /// One tick's outcome.
@@ -146,6 +161,9 @@ pub struct Events {
 pub struct Tick {
     /// The acceleration setpoint to send (finite, `|a| <= a_max`), if any.
     pub setpoint: Option<Vec3>,
+    /// With the setpoint, for a [`SetpointKind::Track`] stack: the position and velocity it
+    /// leads to.
+    pub track: Option<Track>,
     /// An engage command to send, if one is due.
     pub command: Option<EngageCommand>,
     /// Telemetry to ask the autopilot for, if due.
@@ -225,9 +243,23 @@ impl VehicleControl {
     }
 
     /// The vehicle's dialect as the settings read its heartbeat (`None`: none heard yet).
+    /// A vehicle that is not the profile's airframe is refused.
     pub fn dialect(&self, obs: &Observation) -> Option<Result<Dialect, Refusal>> {
-        obs.identity
-            .map(|id| dialect::flyable(self.settings.autopilot, id))
+        let fixed_wing = self.settings.profile.kind == ProfileKind::FixedWing;
+        let airframe = if fixed_wing {
+            Airframe::Plane
+        } else {
+            Airframe::Copter
+        };
+        obs.identity.map(|id| {
+            dialect::flyable(self.settings.autopilot, id).and_then(|d| {
+                if d.airframe == airframe {
+                    Ok(d)
+                } else {
+                    Err(Refusal::Profile(d, fixed_wing))
+                }
+            })
+        })
     }
 
     /// One tick at simulated time `now`.
@@ -258,16 +290,19 @@ impl VehicleControl {
         let state = &obs.state;
         let dt = self.mpc.dt();
         let profile = self.settings.profile;
+        let mut first_altitude = None;
         let acc = match guide {
             Guide::Path(reference, goal) => {
                 reference.horizon(state, dt, &mut self.horizon);
                 let acc = self.track(state, obs.heading, ev);
                 ev.at_goal =
                     reference.finished() && crate::flight::arrived(profile.kind, state, &goal);
+                first_altitude = Some(reference.first_altitude());
                 acc
             }
             Guide::Rollout(r) if r.end() - now >= MIN_REFERENCE_AHEAD_S => {
                 r.horizon(now, dt, &mut self.horizon);
+                first_altitude = self.horizon.pos.last().map(|p| p.z);
                 self.track(state, obs.heading, ev)
             }
             Guide::Rollout(_) | Guide::None => match self.settings.hold {
@@ -286,7 +321,6 @@ impl VehicleControl {
             ev.refused = true;
             return tick;
         }
-        tick.setpoint = Some(acc);
         let since = *self.streaming_since.get_or_insert(now);
         let rate = obs.position_rate_hz.unwrap_or(0.0);
         let starved = self.engage.phase() == Phase::Engaging
@@ -299,9 +333,33 @@ impl VehicleControl {
                 tick.events.engage = Change::LowRate(rate);
             }
         } else if now - since >= ENGAGE_AFTER_S {
-            let (command, change) = self.engage.step(now, dialect, obs.armed, obs.custom_mode);
+            let heard = Heard {
+                armed: obs.armed,
+                mode: obs.custom_mode,
+                altitude: state.pos.z,
+            };
+            let takeoff_alt = first_altitude.map(|z| z.max(state.pos.z + MIN_TAKEOFF_M));
+            let (command, change) = self.engage.step(now, dialect, heard, takeoff_alt);
             tick.command = command;
             tick.events.engage = change;
+        }
+        if self.engage.taking_off() {
+            // The MPC starts afresh from the hover the take-off ends in.
+            tick.events.taking_off = true;
+            self.mpc.reset(Vec3::zeros());
+            return tick;
+        }
+        tick.setpoint = Some(acc);
+        let kind = match &dialect {
+            Some(Ok(d)) => d.setpoint_kind(),
+            _ if profile.kind == ProfileKind::FixedWing => SetpointKind::Track,
+            _ => SetpointKind::Acceleration,
+        };
+        if kind == SetpointKind::Track {
+            tick.track = Some(Track {
+                pos: state.pos + state.vel * dt + acc * (0.5 * dt * dt),
+                vel: state.vel + acc * dt,
+            });
         }
         tick
     }

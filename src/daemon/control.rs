@@ -82,7 +82,8 @@ pub async fn run(
                 "skylane: Goal reached",
             );
         }
-        if send(&shared, &out, Dest::Autopilot, target, now, &decided) {
+        // Alive while setpoints flow, and while the autopilot flies our take-off.
+        if send(&shared, &out, Dest::Autopilot, target, now, &decided) || ev.taking_off {
             shared.notify.watchdog(shared.clock.elapsed());
         }
         if let Some(acc) = decided.setpoint {
@@ -283,7 +284,8 @@ pub(super) fn send(
 ) -> bool {
     let mut queued = false;
     if let Some(acc) = decided.setpoint {
-        let msg = messages::accel_setpoint(&acc, (now * 1000.0) as u32, target);
+        let track = decided.track.as_ref();
+        let msg = messages::setpoint(&acc, track, (now * 1000.0) as u32, target);
         queued = shared.queue(out, dest, msg);
         if queued {
             shared.counters.setpoints.fetch_add(1, Ordering::Relaxed);

@@ -2,7 +2,7 @@
 
 use mavlink::dialects::common::*;
 
-use crate::control::StreamRequest;
+use crate::control::{StreamRequest, Track};
 use crate::control::dialect::Stack;
 use crate::control::streams::WANTED_RATE_HZ;
 use crate::geometry::Vec3;
@@ -23,22 +23,37 @@ pub fn heartbeat(healthy: bool) -> MavMessage {
     })
 }
 
-/// An acceleration setpoint (z-up input, sent NED) with type mask 3135.
-pub fn accel_setpoint(acc: &Vec3, time_boot_ms: u32, target: (u8, u8)) -> MavMessage {
+/// Type mask of an acceleration-only setpoint: position, velocity, yaw and yaw rate ignored.
+pub const ACCEL_MASK: u16 = 3135;
+/// Type mask of a position, velocity and acceleration setpoint: yaw and yaw rate ignored.
+pub const TRACK_MASK: u16 = 3072;
+
+/// A setpoint (z-up input, sent NED): the acceleration alone (mask [`ACCEL_MASK`]), or with
+/// the position and velocity it leads to (mask [`TRACK_MASK`]) for a fixed-wing.
+pub fn setpoint(
+    acc: &Vec3,
+    track: Option<&Track>,
+    time_boot_ms: u32,
+    target: (u8, u8),
+) -> MavMessage {
+    let (p, v, mask) = match track {
+        Some(t) => (t.pos, t.vel, TRACK_MASK),
+        None => (Vec3::zeros(), Vec3::zeros(), ACCEL_MASK),
+    };
     MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
         time_boot_ms,
-        x: 0.0,
-        y: 0.0,
-        z: 0.0,
-        vx: 0.0,
-        vy: 0.0,
-        vz: 0.0,
+        x: p.x as f32,
+        y: p.y as f32,
+        z: -p.z as f32,
+        vx: v.x as f32,
+        vy: v.y as f32,
+        vz: -v.z as f32,
         afx: acc.x as f32,
         afy: acc.y as f32,
         afz: -acc.z as f32,
         yaw: 0.0,
         yaw_rate: 0.0,
-        type_mask: PositionTargetTypemask::from_bits_retain(3135),
+        type_mask: PositionTargetTypemask::from_bits_retain(mask),
         target_system: target.0,
         target_component: target.1,
         coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
@@ -85,7 +100,7 @@ pub fn stream_requests(req: StreamRequest, target: (u8, u8)) -> impl Iterator<It
     let interval = |id: f32| {
         command(
             MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
-            [id, interval_us, 0.0],
+            [id, interval_us, 0.0, 0.0, 0.0, 0.0, 0.0],
             target,
         )
     };
@@ -110,15 +125,16 @@ pub fn stream_requests(req: StreamRequest, target: (u8, u8)) -> impl Iterator<It
 }
 
 /// COMMAND_LONG to the autopilot.
-pub fn command(command: MavCmd, params: [f32; 3], target: (u8, u8)) -> MavMessage {
+pub fn command(command: MavCmd, params: [f32; 7], target: (u8, u8)) -> MavMessage {
+    let [param1, param2, param3, param4, param5, param6, param7] = params;
     MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        param1: params[0],
-        param2: params[1],
-        param3: params[2],
-        param4: 0.0,
-        param5: 0.0,
-        param6: 0.0,
-        param7: 0.0,
+        param1,
+        param2,
+        param3,
+        param4,
+        param5,
+        param6,
+        param7,
         command,
         target_system: target.0,
         target_component: target.1,

@@ -188,6 +188,11 @@ impl PathReference {
         self.in_loiter || self.s_last >= self.length() - 1e-6
     }
 
+    /// The altitude (z) of the path's first point after the start: where a take-off climbs.
+    pub fn first_altitude(&self) -> f64 {
+        self.pts[1.min(self.pts.len() - 1)].z
+    }
+
     /// The loiter circle, for a fixed-wing.
     pub fn loiter(&self) -> Option<&Loiter> {
         self.loiter.as_ref()

@@ -233,7 +233,7 @@ mod tests {
         };
         link::encode(
             h,
-            &messages::accel_setpoint(&Vec3::new(1.0, 2.0, 3.0), 7, (1, 1)),
+            &messages::setpoint(&Vec3::new(1.0, 2.0, 3.0), None, 7, (1, 1)),
         )
     }
 

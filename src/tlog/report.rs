@@ -300,7 +300,7 @@ mod tests {
         let t0 = 1_700_000_000_000_000;
         let mut d = Vec::new();
         rec(&mut d, t0, 1, 1, &pos(0.0, 1.0));
-        let sp = messages::accel_setpoint(&Vec3::new(3.0, 4.0, 0.0), 0, (1, 1));
+        let sp = messages::setpoint(&Vec3::new(3.0, 4.0, 0.0), None, 0, (1, 1));
         rec(&mut d, t0 + 50_000, 1, 191, &sp);
         rec(&mut d, t0 + 100_000, 1, 1, &pos(0.1, 2.0));
         rec(&mut d, t0 + 150_000, 2, 1, &pos(99.0, 99.0)); // another system: not this flight
@@ -395,7 +395,7 @@ mod tests {
                     1,
                     &pos(k as f32, 20.0 + f32::from(sys - 10)),
                 );
-                let sp = messages::accel_setpoint(&Vec3::new(1.0, 0.0, 0.0), 0, (sys, 1));
+                let sp = messages::setpoint(&Vec3::new(1.0, 0.0, 0.0), None, 0, (sys, 1));
                 rec(&mut d, t + 5_000, 1, 191, &sp);
             }
         }
