@@ -14,6 +14,7 @@ use skylane_model::world::World;
 use crate::faults::FaultConfig;
 use crate::fixed_wing::FwStart;
 use crate::telemetry::Home;
+use crate::vehicle::Stack;
 
 /// Largest `faults.latency`, seconds.
 pub const MAX_LATENCY_S: f64 = 10.0;
@@ -63,6 +64,8 @@ pub struct SitlConfig {
     pub duration: Option<f64>,
     /// The PX4 MAVLink instance mode: which telemetry rates it starts with.
     pub link_mode: LinkMode,
+    /// The flight stack the vehicles behave as (ArduPilot: multicopters only).
+    pub autopilot: Stack,
 }
 
 /// The mode of PX4's MAVLink instance (`MAV_n_MODE`), which sets its default stream rates
@@ -99,6 +102,7 @@ impl SitlConfig {
             },
             duration: None,
             link_mode: LinkMode::Onboard,
+            autopilot: Stack::Px4,
         }
     }
 }
@@ -165,6 +169,14 @@ impl SitlConfig {
         }
         if let Err(e) = self.profile.validate() {
             refuse("profile", format!("is invalid: {e}"))?;
+        }
+        if let (VehicleModel::FixedWing(_), Stack::ArduPilot) = (self.model, self.autopilot) {
+            refuse(
+                "autopilot",
+                "ardupilot models ArduCopter only; ArduPlane is not modelled (skylane does not \
+                 fly it)"
+                    .into(),
+            )?;
         }
         if let VehicleModel::FixedWing(fw) = self.model {
             let deg = fw.heading.to_degrees();

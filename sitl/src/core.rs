@@ -8,7 +8,7 @@ use std::net::SocketAddr;
 
 use mavlink::MavHeader;
 use mavlink::dialects::common::{
-    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavMessage, MavResult, MavSeverity,
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavCmd, MavMessage, MavResult, MavSeverity,
 };
 use skylane_model::geometry::Aabb;
 
@@ -16,9 +16,10 @@ use crate::codec::{DecodeStats, decode, encode};
 use crate::config::{LinkMode, SitlConfig, VehicleModel};
 use crate::faults::Faults;
 use crate::link::Inbound;
-use crate::px4::{Reply, SetpointRefusal, command, setpoint};
+use crate::ardupilot;
+use crate::px4::{self, Reply, SetpointRefusal, setpoint};
 use crate::telemetry::{self, Home};
-use crate::vehicle::{Event, SimVehicle};
+use crate::vehicle::{Event, Setpoint, SimVehicle, Stack};
 
 /// Physics rate, Hz.
 pub const PHYSICS_HZ: u32 = 250;
@@ -97,10 +98,12 @@ impl Core {
             .map(|(i, s)| {
                 let id = u8::try_from(usize::from(cfg.first_sysid) + i).unwrap_or(u8::MAX);
                 let mut v = match cfg.model {
-                    VehicleModel::DoubleIntegrator => SimVehicle::new(id, *s, cfg.profile),
+                    VehicleModel::DoubleIntegrator => {
+                        SimVehicle::new_on(cfg.autopilot, id, *s, cfg.profile)
+                    }
                     VehicleModel::FixedWing(fw) => SimVehicle::new_fixed_wing(id, *s, fw),
                 };
-                if cfg.link_mode == LinkMode::Normal {
+                if cfg.link_mode == LinkMode::Normal && v.stack == Stack::Px4 {
                     v.position_every = Some(u64::from(PHYSICS_HZ));
                 }
                 v
@@ -184,6 +187,14 @@ impl Core {
                         MavSeverity::MAV_SEVERITY_WARNING,
                         "Failsafe: offboard lost, switching to Hold".to_string(),
                     ),
+                    Event::AutoDisarmed => (
+                        MavSeverity::MAV_SEVERITY_INFO,
+                        "Disarming motors: landed, no takeoff (DISARM_DELAY)".to_string(),
+                    ),
+                    Event::TakeoffDone => (
+                        MavSeverity::MAV_SEVERITY_INFO,
+                        "Takeoff complete".to_string(),
+                    ),
                     Event::Collision(Some(i), p) => (
                         MavSeverity::MAV_SEVERITY_CRITICAL,
                         format!(
@@ -219,14 +230,18 @@ impl Core {
                     self.out.push(all(att));
                 }
             }
-            if step % 25 == 0 {
+            // ArduPilot sends only HEARTBEAT on a port nobody asked streams of.
+            let streams = v.stack == Stack::Px4 || v.position_every.is_some();
+            if step % 25 == 0 && streams {
                 self.out
                     .push(all(telemetry::global_position(v, ms, &self.home)));
             }
             if step % u64::from(PHYSICS_HZ) == 0 {
                 self.out.push(all(telemetry::heartbeat(v)));
-                self.out.push(all(telemetry::sys_status()));
-                self.out.push(all(telemetry::extended_sys_state(v)));
+                if streams {
+                    self.out.push(all(telemetry::sys_status()));
+                    self.out.push(all(telemetry::extended_sys_state(v)));
+                }
             }
         }
         for o in self.out.drain(..) {
@@ -260,7 +275,18 @@ impl Core {
                     self.counters.other_targets += 1;
                     return;
                 }
+                let plane_refuses = |v: &SimVehicle, sp: &Setpoint| {
+                    v.fixed_wing.is_some() && !matches!(sp, Setpoint::Position(..))
+                };
                 match setpoint(&d) {
+                    Ok(sp) if hit.iter().any(|&i| plane_refuses(&self.vehicles[i], &sp)) => {
+                        // PX4's fixed-wing flies no velocity- or acceleration-only setpoint.
+                        self.counters.setpoints_refused += 1;
+                        if self.counters.setpoints_refused % 50 == 1 {
+                            let text = "Offboard: fixed-wing needs a position setpoint";
+                            self.say_to(&hit, MavSeverity::MAV_SEVERITY_WARNING, text);
+                        }
+                    }
                     Ok(sp) => {
                         self.counters.setpoints += 1;
                         for i in hit {
@@ -282,17 +308,7 @@ impl Core {
                                     "Offboard: setpoint ignores every field".into()
                                 }
                             };
-                            for i in hit {
-                                let sysid = self.vehicles[i].sysid;
-                                self.out.push(Out {
-                                    dest: Target::All,
-                                    sysid,
-                                    msg: telemetry::statustext(
-                                        MavSeverity::MAV_SEVERITY_WARNING,
-                                        &text,
-                                    ),
-                                });
-                            }
+                            self.say_to(&hit, MavSeverity::MAV_SEVERITY_WARNING, &text);
                         }
                     }
                 }
@@ -304,60 +320,110 @@ impl Core {
                 param1,
                 param2,
                 param3,
+                param4,
+                param5,
+                param6,
+                param7,
                 ..
-            })
-            | MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+            }) => {
+                let p = [param1, param2, param3, param4, param5, param6, param7];
+                self.command(cmd, p, t, (target_system, target_component), sender, requester);
+            }
+            MavMessage::COMMAND_INT(COMMAND_INT_DATA {
                 command: cmd,
                 target_system,
                 target_component,
                 param1,
                 param2,
                 param3,
+                param4,
+                z,
                 ..
             }) => {
-                let hit = self.targets(target_system);
-                if hit.is_empty() || (target_component != 0 && target_component != 1) {
-                    self.counters.other_targets += 1;
-                    return;
-                }
-                for i in hit {
-                    self.counters.commands += 1;
+                // x and y are integers (lat/lon); no command the SITL models reads them.
+                let p = [param1, param2, param3, param4, 0.0, 0.0, z];
+                self.command(cmd, p, t, (target_system, target_component), sender, requester);
+            }
+            #[allow(deprecated)] // ArduPilot still serves it
+            MavMessage::REQUEST_DATA_STREAM(d) => {
+                for i in self.targets(d.target_system) {
                     let v = &mut self.vehicles[i];
-                    let o = command(v, cmd, [param1, param2, param3], t);
-                    let sysid = v.sysid;
-                    self.out.push(Out {
-                        dest: sender,
-                        sysid,
-                        msg: telemetry::command_ack(cmd, o.result, requester),
-                    });
-                    if let Some(text) = o.text {
-                        let sev = if o.result == MavResult::MAV_RESULT_ACCEPTED {
-                            MavSeverity::MAV_SEVERITY_INFO
-                        } else {
-                            MavSeverity::MAV_SEVERITY_WARNING
-                        };
-                        self.out.push(Out {
-                            dest: Target::All,
-                            sysid,
-                            msg: telemetry::statustext(sev, &text),
-                        });
-                    }
-                    match o.reply {
-                        Some(Reply::Home) => self.out.push(Out {
-                            dest: sender,
-                            sysid,
-                            msg: telemetry::home_position(&self.home),
-                        }),
-                        Some(Reply::Version) => self.out.push(Out {
-                            dest: sender,
-                            sysid,
-                            msg: telemetry::autopilot_version(sysid),
-                        }),
-                        None => {}
+                    if v.stack == Stack::ArduPilot {
+                        let start = d.start_stop == 1;
+                        ardupilot::data_stream(v, d.req_stream_id, d.req_message_rate, start);
                     }
                 }
             }
             _ => {}
+        }
+    }
+
+    /// A COMMAND_LONG or COMMAND_INT for `target` (system, component), answered to `sender`.
+    fn command(
+        &mut self,
+        cmd: MavCmd,
+        p: [f32; 7],
+        t: f64,
+        target: (u8, u8),
+        sender: Target,
+        requester: (u8, u8),
+    ) {
+        let (target_system, target_component) = target;
+        let hit = self.targets(target_system);
+        if hit.is_empty() || (target_component != 0 && target_component != 1) {
+            self.counters.other_targets += 1;
+            return;
+        }
+        for i in hit {
+            self.counters.commands += 1;
+            let v = &mut self.vehicles[i];
+            let o = match v.stack {
+                Stack::Px4 => px4::command(v, cmd, [p[0], p[1], p[2]], t),
+                Stack::ArduPilot => ardupilot::command(v, cmd, p, t),
+            };
+            let sysid = v.sysid;
+            self.out.push(Out {
+                dest: sender,
+                sysid,
+                msg: telemetry::command_ack(cmd, o.result, requester),
+            });
+            if let Some(text) = o.text {
+                let sev = if o.result == MavResult::MAV_RESULT_ACCEPTED {
+                    MavSeverity::MAV_SEVERITY_INFO
+                } else {
+                    MavSeverity::MAV_SEVERITY_WARNING
+                };
+                self.out.push(Out {
+                    dest: Target::All,
+                    sysid,
+                    msg: telemetry::statustext(sev, &text),
+                });
+            }
+            match o.reply {
+                Some(Reply::Home) => self.out.push(Out {
+                    dest: sender,
+                    sysid,
+                    msg: telemetry::home_position(&self.home),
+                }),
+                Some(Reply::Version) => self.out.push(Out {
+                    dest: sender,
+                    sysid,
+                    msg: telemetry::autopilot_version(sysid),
+                }),
+                None => {}
+            }
+        }
+    }
+
+    /// A STATUSTEXT from each vehicle of `hit`.
+    fn say_to(&mut self, hit: &[usize], severity: MavSeverity, text: &str) {
+        for &i in hit {
+            let sysid = self.vehicles[i].sysid;
+            self.out.push(Out {
+                dest: Target::All,
+                sysid,
+                msg: telemetry::statustext(severity, text),
+            });
         }
     }
 
@@ -371,3 +437,4 @@ impl Core {
             .collect()
     }
 }
+

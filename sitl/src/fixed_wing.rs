@@ -10,7 +10,8 @@
 //!   heading-rate demand `K_HEADING * (heading of v - psi)` (the short way round, right when
 //!   exactly behind) flown as the cross-track acceleration `V * rate + a_ff·cross`; a horizontal
 //!   velocity under [`MIN_DIRECTION`] keeps the heading;
-//! - position `p` with `v_ff`, `a_ff`: the velocity law toward `v_ff + K_POSITION (p - pos)`
+//! - position `p` with `v_ff`, `a_ff`: the line through `p` along `v_ff` (PX4's path following):
+//!   the velocity law toward `v_ff + K_POSITION × cross-track offset`, the along-track offset
 //!   (it flies to the point, then turns back over it: a fixed-wing cannot stop).
 //!
 //! Both controls are then clamped to [`FwLimits`] and the bank is rate-limited by
@@ -132,8 +133,16 @@ impl FixedWing {
             }
             Setpoint::Velocity(v, ff) => self.velocity_control(v, ff),
             Setpoint::Position(p, v, ff) => {
-                let here = self.kinematics().pos;
-                self.velocity_control(v + (p - here) * K_POSITION, ff)
+                // PX4's fixed-wing flies the line through the position along the velocity:
+                // only the cross-track error steers, the along-track one is not chased.
+                let mut off = p - self.kinematics().pos;
+                off.z = 0.0;
+                let along = Vec3::new(v.x, v.y, 0.0);
+                if along.norm() >= MIN_DIRECTION {
+                    let dir = along.normalize();
+                    off -= dir * off.dot(&dir);
+                }
+                self.velocity_control(v + off * K_POSITION, ff)
             }
         }
     }

@@ -4,6 +4,7 @@
 //! the raw buildings of a world file. It shares only the vehicle models and world types with
 //! skylane.
 
+pub mod ardupilot;
 pub mod codec;
 pub mod config;
 pub mod core;

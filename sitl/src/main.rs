@@ -11,6 +11,7 @@ use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::{Profile, ProfileKind};
 use skylane_model::world::World;
 use skylane_sitl::config::LinkMode;
+use skylane_sitl::vehicle::Stack;
 use skylane_sitl::faults::FaultConfig;
 use skylane_sitl::fixed_wing::FwStart;
 use skylane_sitl::telemetry::Home;
@@ -140,6 +141,20 @@ struct Args {
     /// normal at 1 Hz until a SET_MESSAGE_INTERVAL asks for more.
     #[arg(long, value_enum, default_value = "onboard")]
     link_mode: LinkModeArg,
+    /// The flight stack to behave as: px4, or ardupilot (ArduCopter: GUIDED 4, LOITER 5,
+    /// take-off by MAV_CMD_NAV_TAKEOFF, no streams until requested; start it on the ground,
+    /// z 0).
+    #[arg(long, value_enum, default_value = "px4")]
+    autopilot: AutopilotArg,
+}
+
+/// `--autopilot`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum AutopilotArg {
+    /// PX4.
+    Px4,
+    /// ArduCopter.
+    Ardupilot,
 }
 
 /// `--link-mode`.
@@ -241,6 +256,10 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
             LinkModeArg::Onboard => LinkMode::Onboard,
             LinkModeArg::Normal => LinkMode::Normal,
         },
+        autopilot: match a.autopilot {
+            AutopilotArg::Px4 => Stack::Px4,
+            AutopilotArg::Ardupilot => Stack::ArduPilot,
+        },
     };
     cfg.validate()
         .map_err(|e| anyhow::anyhow!("{} {}", flag_of(&e.field), e.problem))?;
@@ -266,6 +285,7 @@ fn flag_of(field: &str) -> String {
         "model.heading" => "--heading",
         "model.speed" => "--speed",
         "faults.loss" => "--loss",
+        "autopilot" => "--autopilot",
         "faults.duplicate" => "--duplicate",
         "faults.reorder" => "--reorder",
         "faults.latency" => "--latency-ms",

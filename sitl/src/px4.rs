@@ -63,7 +63,8 @@ pub struct Outcome {
     pub reply: Option<Reply>,
 }
 
-fn outcome(result: MavResult, text: Option<String>) -> Outcome {
+/// An outcome without a reply.
+pub fn outcome(result: MavResult, text: Option<String>) -> Outcome {
     Outcome {
         result,
         text,
@@ -83,6 +84,7 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 3], t: f64) -> Outcome 
                     );
                 }
                 v.armed = true;
+                v.armed_at = t;
                 outcome(MavResult::MAV_RESULT_ACCEPTED, Some("Armed".into()))
             } else if p[0] == 0.0 {
                 if !v.landed() && p[1] != FORCE_DISARM && !v.crashed {
@@ -142,27 +144,30 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 3], t: f64) -> Outcome 
             text: None,
             reply: Some(Reply::Version),
         },
-        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
-            // param1 the message id, param2 the interval in µs (-1 stop, 0 default).
-            let every = match p[1] {
-                -1.0 => None,
-                0.0 => Some(5),
-                i if i.is_finite() && i > 0.0 => {
-                    let steps = (f64::from(i) * 1e-6 * f64::from(PHYSICS_HZ)).round();
-                    Some(steps.clamp(1.0, 60.0 * f64::from(PHYSICS_HZ)) as u64)
-                }
-                _ => return outcome(MavResult::MAV_RESULT_DENIED, None),
-            };
-            match p[0] as u32 {
-                LOCAL_POSITION_NED_ID => v.position_every = every,
-                ATTITUDE_ID => v.attitude_every = every,
-                // Other streams are not modelled; MAVSDK asks for many.
-                _ => {}
-            }
-            outcome(MavResult::MAV_RESULT_ACCEPTED, None)
-        }
+        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => message_interval(v, p),
         _ => outcome(MavResult::MAV_RESULT_UNSUPPORTED, None),
     }
+}
+
+/// MAV_CMD_SET_MESSAGE_INTERVAL (both stacks): param1 the message id, param2 the interval in
+/// µs (-1 stop, 0 default).
+pub fn message_interval(v: &mut SimVehicle, p: [f32; 3]) -> Outcome {
+    let every = match p[1] {
+        -1.0 => None,
+        0.0 => Some(5),
+        i if i.is_finite() && i > 0.0 => {
+            let steps = (f64::from(i) * 1e-6 * f64::from(PHYSICS_HZ)).round();
+            Some(steps.clamp(1.0, 60.0 * f64::from(PHYSICS_HZ)) as u64)
+        }
+        _ => return outcome(MavResult::MAV_RESULT_DENIED, None),
+    };
+    match p[0] as u32 {
+        LOCAL_POSITION_NED_ID => v.position_every = every,
+        ATTITUDE_ID => v.attitude_every = every,
+        // Other streams are not modelled; MAVSDK asks for many.
+        _ => {}
+    }
+    outcome(MavResult::MAV_RESULT_ACCEPTED, None)
 }
 
 /// Why a setpoint was not taken.

@@ -5,7 +5,7 @@ use skylane_model::fixed_wing::angle_diff;
 use skylane_model::vehicle::ProfileKind;
 
 use crate::px4::custom_mode;
-use crate::vehicle::SimVehicle;
+use crate::vehicle::{SimVehicle, Stack};
 
 /// Where the local origin is on the globe (degrees, metres AMSL).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,12 +34,18 @@ pub fn heartbeat(v: &SimVehicle) -> MavMessage {
         MavState::MAV_STATE_STANDBY
     };
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: custom_mode(v.mode),
+        custom_mode: match v.stack {
+            Stack::Px4 => custom_mode(v.mode),
+            Stack::ArduPilot => crate::ardupilot::custom_mode(v.mode),
+        },
         mavtype: match (v.fixed_wing.is_some(), v.profile.kind) {
             (true, _) | (_, ProfileKind::FixedWing) => MavType::MAV_TYPE_FIXED_WING,
             (false, ProfileKind::Multicopter) => MavType::MAV_TYPE_QUADROTOR,
         },
-        autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+        autopilot: match v.stack {
+            Stack::Px4 => MavAutopilot::MAV_AUTOPILOT_PX4,
+            Stack::ArduPilot => MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        },
         base_mode: base,
         system_status: status,
         mavlink_version: 3,

@@ -1,5 +1,7 @@
 //! One simulated vehicle: the double integrator or the fixed-wing ([`crate::fixed_wing`])
-//! stepped at the internal rate, PX4's offboard and hold behaviour, and the collision judge
+//! stepped at the internal rate, PX4's offboard and hold behaviour or ArduCopter's GUIDED
+//! (setpoints do nothing while landed, `MAV_CMD_NAV_TAKEOFF` climbs, a setpoint ends the
+//! take-off, `GUID_TIMEOUT` stops it in the mode, `DISARM_DELAY`), and the collision judge
 //! against the raw buildings and the ground. Disarmed, a double integrator stays where it is
 //! (the model is an autopilot-held point, no gravity); a fixed-wing starts armed and flying,
 //! and one disarmed in the air (only a forced disarm can) falls: a ground collision below it.
@@ -7,17 +9,29 @@
 use skylane_model::geometry::{Aabb, Vec3};
 use skylane_model::vehicle::{Profile, State};
 
+use crate::ardupilot::{DISARM_DELAY_S, GUIDED_TIMEOUT_S, TAKEOFF_CLIMB_MPS};
 use crate::fixed_wing::{FixedWing, FwStart};
+
+/// The flight stack the SITL behaves as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Stack {
+    /// PX4: OFFBOARD needs a stream, is lost after [`OFFBOARD_LOSS_S`] into Hold.
+    #[default]
+    Px4,
+    /// ArduCopter: GUIDED, take-off by command, streams only on request.
+    ArduPilot,
+}
 
 /// PX4's offboard loss timeout `COM_OF_LOSS_T`, seconds.
 pub const OFFBOARD_LOSS_S: f64 = 1.0;
 
-/// Flight mode (the subset of PX4's modes the SITL flies).
+/// Flight mode (the subset of the stack's modes the SITL flies).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
-    /// AUTO.LOITER: brake to a stop and hold position (a fixed-wing circles).
+    /// PX4 AUTO.LOITER, ArduCopter LOITER: brake to a stop and hold position (a fixed-wing
+    /// circles).
     Hold,
-    /// OFFBOARD: follow the setpoint stream.
+    /// PX4 OFFBOARD, ArduCopter GUIDED: follow the setpoint stream.
     Offboard,
 }
 
@@ -37,6 +51,10 @@ pub enum Setpoint {
 pub enum Event {
     /// No setpoint for `OFFBOARD_LOSS_S`: switched to hold.
     OffboardLost,
+    /// ArduCopter: landed and armed for `DISARM_DELAY` without a take-off: disarmed.
+    AutoDisarmed,
+    /// ArduCopter: the take-off reached its altitude.
+    TakeoffDone,
     /// Touched a raw building (index) or the ground (`None`) at a position.
     Collision(Option<usize>, Vec3),
 }
@@ -70,12 +88,25 @@ pub struct SimVehicle {
     pub position_every: Option<u64>,
     /// ATTITUDE's period in physics steps (`None`: not sent).
     pub attitude_every: Option<u64>,
+    /// The stack it behaves as.
+    pub stack: Stack,
+    /// ArduCopter: the altitude a take-off climbs to.
+    pub takeoff_to: Option<f64>,
+    /// When it was last armed (sim seconds).
+    pub armed_at: f64,
     hold_at: Option<Vec3>,
 }
 
 impl SimVehicle {
-    /// A disarmed vehicle in hold at `start`.
+    /// A disarmed PX4 vehicle in hold at `start`.
     pub fn new(sysid: u8, start: Vec3, profile: Profile) -> Self {
+        Self::new_on(Stack::Px4, sysid, start, profile)
+    }
+
+    /// A disarmed vehicle of `stack` in hold (LOITER) at `start`; an ArduPilot one sends no
+    /// telemetry streams until asked.
+    pub fn new_on(stack: Stack, sysid: u8, start: Vec3, profile: Profile) -> Self {
+        let every = (stack == Stack::Px4).then_some(5);
         SimVehicle {
             sysid,
             state: State {
@@ -90,8 +121,11 @@ impl SimVehicle {
             last_setpoint: f64::NEG_INFINITY,
             profile,
             fixed_wing: None,
-            position_every: Some(5),
-            attitude_every: Some(5),
+            position_every: every,
+            attitude_every: every,
+            stack,
+            takeoff_to: None,
+            armed_at: f64::NEG_INFINITY,
             hold_at: Some(start),
         }
     }
@@ -113,10 +147,14 @@ impl SimVehicle {
         t - self.last_setpoint <= OFFBOARD_LOSS_S
     }
 
-    /// Accepts a (checked, finite) setpoint at time `t`.
+    /// Accepts a (checked, finite) setpoint at time `t` (ArduCopter: one in GUIDED ends a
+    /// take-off, as the submode changes).
     pub fn set_setpoint(&mut self, sp: Setpoint, t: f64) {
         self.setpoint = Some(sp);
         self.last_setpoint = t;
+        if self.stack == Stack::ArduPilot && self.mode == Mode::Offboard {
+            self.takeoff_to = None;
+        }
     }
 
     /// Switches mode (hold restarts its brake-then-hold).
@@ -143,14 +181,26 @@ impl SimVehicle {
             }
             return;
         }
-        if self.mode == Mode::Offboard && !self.setpoints_fresh(t) {
-            self.set_mode(Mode::Hold);
-            events.push(Event::OffboardLost);
+        match self.stack {
+            Stack::Px4 if self.mode == Mode::Offboard && !self.setpoints_fresh(t) => {
+                self.set_mode(Mode::Hold);
+                events.push(Event::OffboardLost);
+            }
+            Stack::ArduPilot
+                if self.landed()
+                    && self.takeoff_to.is_none()
+                    && t - self.armed_at >= DISARM_DELAY_S =>
+            {
+                self.armed = false;
+                events.push(Event::AutoDisarmed);
+                return;
+            }
+            _ => {}
         }
         if self.fixed_wing.is_some() {
             self.fly_fixed_wing(dt);
         } else {
-            self.fly_double_integrator(dt, events);
+            self.fly_double_integrator(t, dt, events);
         }
         if self.crashed {
             return;
@@ -163,9 +213,17 @@ impl SimVehicle {
         }
     }
 
-    fn fly_double_integrator(&mut self, dt: f64, events: &mut Vec<Event>) {
+    fn fly_double_integrator(&mut self, t: f64, dt: f64, events: &mut Vec<Event>) {
         let s = self.state;
-        let wanted = match (self.mode, self.setpoint) {
+        let guided = self.stack == Stack::ArduPilot && self.mode == Mode::Offboard;
+        let setpoint = if guided && (self.landed() || t - self.last_setpoint > GUIDED_TIMEOUT_S) {
+            // GUIDED does nothing on the ground, and stops after GUID_TIMEOUT.
+            None
+        } else {
+            self.setpoint
+        };
+        let wanted = match (self.mode, setpoint) {
+            _ if guided && self.takeoff_to.is_some() => self.takeoff_accel(events),
             (Mode::Offboard, Some(Setpoint::Accel(a))) => a,
             (Mode::Offboard, Some(Setpoint::Velocity(v, ff))) => (v - s.vel) * 2.0 + ff,
             (Mode::Offboard, Some(Setpoint::Position(p, v, ff))) => {
@@ -207,6 +265,25 @@ impl SimVehicle {
             self.acc = (next.vel - self.state.vel) / dt;
         }
         self.state = next;
+    }
+
+    /// ArduCopter's GUIDED take-off: straight up at [`TAKEOFF_CLIMB_MPS`], then hold there.
+    fn takeoff_accel(&mut self, events: &mut Vec<Event>) -> Vec3 {
+        let Some(to) = self.takeoff_to else {
+            return self.hold_accel();
+        };
+        let s = self.state;
+        let left = to - s.pos.z;
+        if left < 0.05 && s.vel.z.abs() < 0.3 {
+            self.takeoff_to = None;
+            self.hold_at = Some(Vec3::new(s.pos.x, s.pos.y, to));
+            events.push(Event::TakeoffDone);
+            return self.hold_accel();
+        }
+        let climb = TAKEOFF_CLIMB_MPS.min(left.max(0.0));
+        let mut a = -s.vel * 2.0;
+        a.z = (climb - s.vel.z) * 2.0;
+        a
     }
 
     fn hold_accel(&mut self) -> Vec3 {

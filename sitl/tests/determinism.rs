@@ -41,6 +41,7 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
         },
         duration: None,
         link_mode: skylane_sitl::config::LinkMode::Onboard,
+        autopilot: skylane_sitl::vehicle::Stack::Px4,
     }
 }
 
@@ -88,7 +89,7 @@ fn fly(seed: u64, model: VehicleModel) -> Vec<[f64; 7]> {
         }
         if (20..1500).contains(&step) && step % 5 == 0 {
             let t = f64::from(step) / 250.0;
-            let sp = SET_POSITION_TARGET_LOCAL_NED_DATA {
+            let mut sp = SET_POSITION_TARGET_LOCAL_NED_DATA {
                 afx: (t.sin() * 2.0) as f32,
                 afy: (t * 0.7).cos() as f32,
                 afz: -0.2,
@@ -98,6 +99,12 @@ fn fly(seed: u64, model: VehicleModel) -> Vec<[f64; 7]> {
                 coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
                 ..Default::default()
             };
+            if let VehicleModel::FixedWing(_) = model {
+                // PX4's fixed-wing flies a position with its velocity: a weaving line.
+                let turn = 1.5 * (2.0 * t).sin();
+                (sp.vx, sp.vy) = ((20.0 * turn.cos()) as f32, (20.0 * turn.sin()) as f32);
+                sp.type_mask = PositionTargetTypemask::from_bits_retain(3072);
+            }
             core.offer(packet(&MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp)));
         }
         if step % 100 == 60 && step < 1500 {

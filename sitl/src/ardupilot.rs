@@ -1,0 +1,181 @@
+//! ArduCopter's answers to commands and data-stream requests, the SITL's own reading of its
+//! source (not the daemon's table): `ArduCopter/mode.h` (GUIDED 4, LOITER 5);
+//! `GCS_MAVLINK_Copter::handle_MAV_CMD_NAV_TAKEOFF` and `Mode::do_user_takeoff` (armed,
+//! landed, GUIDED, above the vehicle, else FAILED); `ModeGuided::allows_arming` (a GCS may
+//! arm in GUIDED); `Copter::auto_disarm_check` (`DISARM_DELAY` 10 s landed); GUIDED's
+//! setpoint rules and `GUID_TIMEOUT` live in [`crate::vehicle`]. Streams: a port whose
+//! `SRn_*` rates are 0 sends only HEARTBEAT until `REQUEST_DATA_STREAM` or
+//! `SET_MESSAGE_INTERVAL` asks (`GCS_MAVLINK::handle_request_data_stream`).
+
+#[allow(deprecated)] // ArduPilot still serves REQUEST_DATA_STREAM
+use mavlink::dialects::common::MavDataStream;
+use mavlink::dialects::common::{MavCmd, MavResult};
+
+use crate::core::PHYSICS_HZ;
+use crate::px4::{Outcome, message_interval, outcome};
+use crate::vehicle::{Mode, SimVehicle};
+
+/// ArduCopter's GUIDED.
+pub const GUIDED: u32 = 4;
+/// ArduCopter's LOITER.
+pub const LOITER: u32 = 5;
+/// `GUID_TIMEOUT`: GUIDED stops after this long (seconds) without a setpoint.
+pub const GUIDED_TIMEOUT_S: f64 = 3.0;
+/// `DISARM_DELAY`: landed and armed this long (seconds) without a take-off, it disarms.
+pub const DISARM_DELAY_S: f64 = 10.0;
+/// `WPNAV_SPEED_UP`: GUIDED's take-off climb rate, m/s.
+pub const TAKEOFF_CLIMB_MPS: f64 = 2.5;
+/// The magic param2 that forces a disarm in the air (as PX4's).
+const FORCE_DISARM: f32 = 21196.0;
+
+/// `custom_mode` of a heartbeat for `mode`.
+pub fn custom_mode(mode: Mode) -> u32 {
+    match mode {
+        Mode::Offboard => GUIDED,
+        Mode::Hold => LOITER,
+    }
+}
+
+/// Applies a command (COMMAND_LONG or COMMAND_INT, params 1-7) to `v` at time `t`.
+pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome {
+    let denied = |text: &str| outcome(MavResult::MAV_RESULT_DENIED, Some(text.to_string()));
+    let failed = |text: &str| outcome(MavResult::MAV_RESULT_FAILED, Some(text.to_string()));
+    match cmd {
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if p[0] == 1.0 => {
+            if v.crashed {
+                return denied("Arm: vehicle crashed");
+            }
+            if !v.armed {
+                v.armed = true;
+                v.armed_at = t;
+            }
+            outcome(MavResult::MAV_RESULT_ACCEPTED, None)
+        }
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM if p[0] == 0.0 => {
+            if !v.landed() && p[1] != FORCE_DISARM && !v.crashed {
+                return denied("Disarm: not landed");
+            }
+            v.armed = false;
+            v.takeoff_to = None;
+            outcome(MavResult::MAV_RESULT_ACCEPTED, None)
+        }
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => {
+            denied(&format!("Arm: param1 {} is not 0 or 1", p[0]))
+        }
+        MavCmd::MAV_CMD_DO_SET_MODE => match p[1] as u32 {
+            GUIDED => {
+                v.set_mode(Mode::Offboard);
+                outcome(MavResult::MAV_RESULT_ACCEPTED, None)
+            }
+            LOITER => {
+                v.takeoff_to = None;
+                v.set_mode(Mode::Hold);
+                outcome(MavResult::MAV_RESULT_ACCEPTED, None)
+            }
+            m => outcome(
+                MavResult::MAV_RESULT_UNSUPPORTED,
+                Some(format!("Mode {m} not modelled by the SITL (GUIDED 4, LOITER 5)")),
+            ),
+        },
+        MavCmd::MAV_CMD_NAV_TAKEOFF => {
+            let to = f64::from(p[6]);
+            if v.mode != Mode::Offboard {
+                failed("Takeoff: not in GUIDED")
+            } else if !v.armed {
+                failed("Takeoff: not armed")
+            } else if !v.landed() {
+                failed("Takeoff: already flying")
+            } else if !(to.is_finite() && to > v.state.pos.z && to < 10_000.0) {
+                failed("Takeoff: altitude must be above the vehicle")
+            } else {
+                v.takeoff_to = Some(to);
+                outcome(MavResult::MAV_RESULT_ACCEPTED, None)
+            }
+        }
+        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => message_interval(v, [p[0], p[1], p[2]]),
+        // The common protocol's message requests, answered as PX4 does.
+        #[allow(deprecated)]
+        MavCmd::MAV_CMD_REQUEST_MESSAGE | MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
+            crate::px4::command(v, cmd, [p[0], p[1], p[2]], t)
+        }
+        _ => outcome(MavResult::MAV_RESULT_UNSUPPORTED, None),
+    }
+}
+
+/// REQUEST_DATA_STREAM: `rate_hz` 0 or `start` false stops the stream. POSITION carries
+/// LOCAL_POSITION_NED, EXTRA1 ATTITUDE, ALL both.
+#[allow(deprecated)]
+pub fn data_stream(v: &mut SimVehicle, stream: MavDataStream, rate_hz: u16, start: bool) {
+    let every = (start && rate_hz > 0)
+        .then(|| (u64::from(PHYSICS_HZ) / u64::from(rate_hz.min(250))).max(1));
+    match stream {
+        MavDataStream::MAV_DATA_STREAM_POSITION => v.position_every = every,
+        MavDataStream::MAV_DATA_STREAM_EXTRA1 => v.attitude_every = every,
+        MavDataStream::MAV_DATA_STREAM_ALL => {
+            v.position_every = every;
+            v.attitude_every = every;
+        }
+        _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skylane_model::geometry::Vec3;
+    use skylane_model::vehicle::Profile;
+
+    use crate::vehicle::Stack;
+
+    fn landed() -> SimVehicle {
+        SimVehicle::new_on(
+            Stack::ArduPilot,
+            1,
+            Vec3::new(0.0, 0.0, 0.0),
+            Profile::multicopter(),
+        )
+    }
+
+    fn send(v: &mut SimVehicle, cmd: MavCmd, p1: f32, p2: f32, p7: f32) -> MavResult {
+        command(v, cmd, [p1, p2, 0.0, 0.0, 0.0, 0.0, p7], 0.0).result
+    }
+
+    #[test]
+    fn guided_then_arm_then_takeoff_as_arducopter_wants() {
+        let mut v = landed();
+        assert!(v.position_every.is_none(), "SRn rates 0: nothing but HEARTBEAT");
+        let takeoff = MavCmd::MAV_CMD_NAV_TAKEOFF;
+        assert_eq!(send(&mut v, takeoff, 0.0, 0.0, 20.0), MavResult::MAV_RESULT_FAILED);
+        assert_eq!(
+            send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 4.0, 0.0),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(custom_mode(v.mode), GUIDED);
+        assert_eq!(send(&mut v, takeoff, 0.0, 0.0, 20.0), MavResult::MAV_RESULT_FAILED, "disarmed");
+        let arm = MavCmd::MAV_CMD_COMPONENT_ARM_DISARM;
+        assert_eq!(send(&mut v, arm, 1.0, 0.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(send(&mut v, takeoff, 0.0, 0.0, -5.0), MavResult::MAV_RESULT_FAILED);
+        assert_eq!(send(&mut v, takeoff, 0.0, 0.0, 20.0), MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(v.takeoff_to, Some(20.0));
+        assert_eq!(
+            send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 6.0, 0.0),
+            MavResult::MAV_RESULT_UNSUPPORTED,
+            "RTL is not modelled"
+        );
+        assert_eq!(send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 5.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(custom_mode(v.mode), LOITER);
+        assert_eq!(v.takeoff_to, None, "LOITER ends the take-off");
+    }
+
+    #[test]
+    #[allow(deprecated)]
+    fn data_streams_set_the_rates() {
+        let mut v = landed();
+        data_stream(&mut v, MavDataStream::MAV_DATA_STREAM_POSITION, 50, true);
+        assert_eq!(v.position_every, Some(5));
+        data_stream(&mut v, MavDataStream::MAV_DATA_STREAM_EXTRA1, 10, true);
+        assert_eq!(v.attitude_every, Some(25));
+        data_stream(&mut v, MavDataStream::MAV_DATA_STREAM_ALL, 0, true);
+        assert_eq!((v.position_every, v.attitude_every), (None, None));
+    }
+}
