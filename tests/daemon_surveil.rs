@@ -244,9 +244,12 @@ fn each_vehicle_gets_its_own_setpoints_once_there_is_a_target() {
             assert!(sp.len() > 20, "vehicle {sysid}: {} setpoints", sp.len());
             for d in &sp {
                 assert_eq!((d.target_system, d.target_component), (sysid, 1));
-                assert_eq!(d.type_mask.bits(), 3135);
-                let acc = [d.afx, d.afy, d.afz];
-                assert!(acc.iter().all(|c| c.is_finite()), "{acc:?}");
+                // A fixed-wing flies a position on the trajectory with its velocity, the
+                // acceleration as feed-forward (PX4 FixedwingPositionControl).
+                assert_eq!(d.type_mask.bits(), 3072);
+                let all = [d.x, d.y, d.z, d.vx, d.vy, d.vz, d.afx, d.afy, d.afz];
+                assert!(all.iter().all(|c| c.is_finite()), "{all:?}");
+                assert!(d.vx.hypot(d.vy) > 10.0, "flying speed: {all:?}");
                 // Heading north: along-track is x (|u_a| <= 1.5), cross-track y (g tan 30°).
                 assert!(d.afx.abs() <= 1.5 + 1e-4 && d.afy.abs() <= 5.67 && d.afz == 0.0);
             }

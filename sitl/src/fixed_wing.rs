@@ -11,8 +11,8 @@
 //!   exactly behind) flown as the cross-track acceleration `V * rate + a_ff·cross`; a horizontal
 //!   velocity under [`MIN_DIRECTION`] keeps the heading;
 //! - position `p` with `v_ff`, `a_ff`: the line through `p` along `v_ff` (PX4's path following):
-//!   the velocity law toward `v_ff + K_POSITION × cross-track offset`, the along-track offset
-//!   (it flies to the point, then turns back over it: a fixed-wing cannot stop).
+//!   the velocity law toward `v_ff + K_POSITION × cross-track offset`; the along-track offset
+//!   is not chased.
 //!
 //! Both controls are then clamped to [`FwLimits`] and the bank is rate-limited by
 //! [`FwState::step`]. Hold is PX4's fixed-wing loiter: a steady clockwise (seen from above,

@@ -382,4 +382,61 @@ mod tests {
         }
         assert!((v.state.vel.norm() - 15.0).abs() < 1e-9);
     }
+
+    fn arducopter_on_the_ground() -> SimVehicle {
+        let mut v = SimVehicle::new_on(Stack::ArduPilot, 1, Vec3::zeros(), Profile::multicopter());
+        v.set_mode(Mode::Offboard);
+        v.armed = true;
+        v.armed_at = 0.0;
+        v
+    }
+
+    #[test]
+    fn arducopter_ignores_setpoints_landed_and_takes_off_by_command() {
+        let mut v = arducopter_on_the_ground();
+        let mut ev = Vec::new();
+        let dt = 1.0 / 250.0;
+        for k in 0..500 {
+            let t = f64::from(k) * dt;
+            v.set_setpoint(Setpoint::Accel(Vec3::new(1.0, 0.0, 3.0)), t);
+            v.step(t, dt, &[], &mut ev);
+        }
+        assert_eq!(v.state.pos, Vec3::zeros(), "GUIDED does nothing on the ground");
+        v.takeoff_to = Some(10.0);
+        let mut top = 0.0f64;
+        let mut t = 2.0;
+        while v.takeoff_to.is_some() && t < 30.0 {
+            v.step(t, dt, &[], &mut ev);
+            top = top.max(v.state.vel.z);
+            t += dt;
+        }
+        assert!((v.state.pos.z - 10.0).abs() < 0.1, "{}", v.state.pos.z);
+        assert!(top <= TAKEOFF_CLIMB_MPS + 1e-9 && top > 2.0, "{top}");
+        assert_eq!(ev, vec![Event::TakeoffDone]);
+        // Airborne, a setpoint flies; after GUID_TIMEOUT without one it stops, still GUIDED.
+        for _ in 0..250 {
+            v.set_setpoint(Setpoint::Accel(Vec3::new(2.0, 0.0, 0.0)), t);
+            v.step(t, dt, &[], &mut ev);
+            t += dt;
+        }
+        assert!(v.state.vel.x > 1.9);
+        for _ in 0..(250 * 8) {
+            v.step(t, dt, &[], &mut ev);
+            t += dt;
+        }
+        assert!(v.state.vel.norm() < 0.05 && v.mode == Mode::Offboard);
+        assert_eq!(ev.len(), 1, "no failsafe, no mode change: {ev:?}");
+    }
+
+    #[test]
+    fn arducopter_disarms_itself_when_no_takeoff_follows() {
+        let mut v = arducopter_on_the_ground();
+        let mut ev = Vec::new();
+        let dt = 1.0 / 250.0;
+        for k in 0..(250 * 11) {
+            v.step(f64::from(k) * dt, dt, &[], &mut ev);
+        }
+        assert!(!v.armed);
+        assert_eq!(ev, vec![Event::AutoDisarmed]);
+    }
 }

@@ -16,6 +16,8 @@ SITL = ROOT / "target" / "release" / "skylane-sitl"
 PX4_OFFBOARD = 6 << 16
 PX4_HOLD = (4 << 16) | (3 << 24)
 ACCEL_MASK = 3135
+TRACK_MASK = 3072  # position, velocity and acceleration
+ARDU_GUIDED, ARDU_LOITER = 4, 5
 
 
 def free_port():
@@ -64,6 +66,12 @@ class Sitl:
 
     def accel(self, ax, ay, az_down, target=1, frame=mavutil.mavlink.MAV_FRAME_LOCAL_NED, mask=ACCEL_MASK):
         self.mav.mav.set_position_target_local_ned_send(0, target, 1, frame, mask, 0, 0, 0, 0, 0, 0, ax, ay, az_down, 0, 0)
+
+    def track(self, pos, vel, acc, target=1):
+        """A position/velocity/acceleration setpoint (NED), as PX4's fixed-wing needs."""
+        self.mav.mav.set_position_target_local_ned_send(
+            0, target, 1, mavutil.mavlink.MAV_FRAME_LOCAL_NED, TRACK_MASK, *pos, *vel, *acc, 0, 0
+        )
 
     def stream(self, seconds, ax=0.0, ay=0.0, az=0.0):
         """Sends an acceleration setpoint on every LOCAL_POSITION_NED for `seconds` of

@@ -2,7 +2,9 @@
 loopback, a random city neither was written for, and a pymavlink GCS on the SITL's second link
 judging clearance from the SITL's own telemetry; once on a clean link and once through 20 %
 loss, 50 ms latency, 5 % duplicates and 5 % reordering, where the SITL's own collision count
-(printed at exit) is the judge as well, since telemetry is lost too."""
+(printed at exit) is the judge as well, since telemetry is lost too. And once as an ArduCopter
+on the ground, sending no telemetry until asked: skylane requests the streams, selects GUIDED,
+arms, commands the take-off and flies the city once it is up."""
 
 import math
 import subprocess
@@ -28,14 +30,22 @@ def test_an_impaired_link_still_arrives_without_a_collision(tmp_path):
     fly(tmp_path, IMPAIRED)
 
 
-def fly(tmp_path, faults):
+def test_an_arducopter_takes_off_from_the_ground_and_flies_a_random_city(tmp_path):
+    texts = fly(tmp_path, [], stack="ardupilot")
+    assert "Takeoff complete" in texts, texts
+
+
+def fly(tmp_path, faults, stack="px4"):
     city = City(tmp_path / "city.yaml", SEED)
     world, raw = city.path, city.raw
-    start, goal = city.free_near(5.0, 5.0, 25.0), city.free_near(1000.0, 1000.0, 35.0)
+    height = 0.0 if stack == "ardupilot" else 25.0
+    start, goal = city.free_near(5.0, 5.0, height), city.free_near(1000.0, 1000.0, 35.0)
+    engaged_mode = 4 if stack == "ardupilot" else 6 << 16  # GUIDED, OFFBOARD
     daemon_port, gcs_port = free_port(), free_port()
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
     sitl = subprocess.Popen(
         [str(SITL), "--world", str(world), "--start", ",".join(map(str, start)), "--time-scale", "8",
+         "--autopilot", stack,
          "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"]
         + faults,
         stderr=subprocess.PIPE, text=True,
@@ -61,10 +71,10 @@ def fly(tmp_path, faults):
                 if to_goal < 1.0 and math.sqrt(m.vx**2 + m.vy**2 + m.vz**2) < 0.3:
                     break
             elif kind == "HEARTBEAT" and m.get_srcSystem() == 1:
-                offboard |= m.custom_mode == 6 << 16
+                offboard |= m.custom_mode == engaged_mode and bool(m.base_mode & 128)
             elif kind == "STATUSTEXT":
                 texts.append(m.text)
-        assert offboard, "the daemon never engaged OFFBOARD"
+        assert offboard, "the daemon never engaged OFFBOARD / GUIDED"
         assert closest < 1.0, f"goal not reached (closest {closest:.1f} m)"
         assert not [t for t in texts if "collision" in t], texts
         assert clearance > 0.0, clearance
@@ -73,3 +83,4 @@ def fly(tmp_path, faults):
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
     if faults:
         assert " 0 dropped by fault injection" not in sitl_err, sitl_err[-500:]
+    return texts

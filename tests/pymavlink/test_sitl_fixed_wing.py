@@ -1,5 +1,6 @@
 """skylane-sitl --model fixed-wing driven by pymavlink: aircraft that fly from the start, loiter in
-Hold, report ATTITUDE, and bank and turn as a cross-track acceleration stream asks."""
+Hold, report ATTITUDE, refuse acceleration-only setpoints as PX4's fixed-wing does, and bank and
+turn as a position/velocity stream with a cross-track acceleration asks."""
 
 import math
 
@@ -45,6 +46,18 @@ def test_two_fixed_wings_fly_loiter_and_report_attitude(sitl):
         assert s.recv("GLOBAL_POSITION_INT", cond=of(sysid)).relative_alt == 60000
 
 
+def test_acceleration_only_setpoints_are_refused_and_offboard_denied(sitl):
+    s = sitl("--model", "fixed-wing", "--start", "0,0,60", "--time-scale", "2")
+    s.accel(0.0, 1.0, 0.0)
+    text = s.recv("STATUSTEXT", cond=lambda m: "needs a position setpoint" in m.text)
+    assert text.severity == M.MAV_SEVERITY_WARNING
+    for _ in range(20):
+        s.accel(0.0, 1.0, 0.0)
+    ack = s.command(M.MAV_CMD_DO_SET_MODE, 1, 6, 0)
+    assert ack.result == M.MAV_RESULT_DENIED  # no stream it would fly
+    assert s.recv("HEARTBEAT").custom_mode == PX4_HOLD
+
+
 def test_a_cross_track_acceleration_stream_banks_and_turns_at_g_tan_phi_over_v(sitl):
     s = sitl("--model", "fixed-wing", "--vehicles", "2", "--start", "0,0,60", "--time-scale", "2")
     phi = math.radians(20)
@@ -57,7 +70,8 @@ def test_a_cross_track_acceleration_stream_banks_and_turns_at_g_tan_phi_over_v(s
         while pos[-1].time_boot_ms - pos[0].time_boot_ms < seconds * 1000:
             m = pos[-1]
             v = ground_speed(m)
-            s.accel(-m.vy / v * a_c, m.vx / v * a_c, 0.0, target=1)
+            # On the line it flies now, curving at a_c: PX4 takes the acceleration as curvature.
+            s.track((m.x, m.y, m.z), (m.vx, m.vy, 0.0), (-m.vy / v * a_c, m.vx / v * a_c, 0.0), target=1)
             m = s.recv(["LOCAL_POSITION_NED", "ATTITUDE"], cond=of(1))
             (att if m.get_type() == "ATTITUDE" else pos).append(m)
         return att, pos
