@@ -31,8 +31,9 @@ def test_an_impaired_link_still_arrives_without_a_collision(tmp_path):
 
 
 def test_an_arducopter_takes_off_from_the_ground_and_flies_a_random_city(tmp_path):
-    texts = fly(tmp_path, [], stack="ardupilot")
-    assert "Takeoff complete" in texts, texts
+    climb = fly(tmp_path, [], stack="ardupilot")
+    # GUIDED flies no setpoint on the ground: only the commanded take-off lifts it, straight up.
+    assert climb >= 2.0, climb
 
 
 def fly(tmp_path, faults, stack="px4"):
@@ -57,6 +58,7 @@ def fly(tmp_path, faults, stack="px4"):
     )
     try:
         clearance, closest, texts, offboard = float("inf"), float("inf"), [], False
+        climb = 0.0  # the height reached straight above the start
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
             m = gcs.recv_match(blocking=True, timeout=1)
@@ -65,6 +67,8 @@ def fly(tmp_path, faults, stack="px4"):
             kind = m.get_type()
             if kind == "LOCAL_POSITION_NED":
                 p = (m.x, m.y, -m.z)
+                if math.hypot(p[0] - start[0], p[1] - start[1]) < 0.5:
+                    climb = max(climb, p[2] - start[2])
                 clearance = min(clearance, min(distance(p, b) for b in raw))
                 to_goal = math.dist(p, goal)
                 closest = min(closest, to_goal)
@@ -83,4 +87,4 @@ def fly(tmp_path, faults, stack="px4"):
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
     if faults:
         assert " 0 dropped by fault injection" not in sitl_err, sitl_err[-500:]
-    return texts
+    return climb

@@ -90,15 +90,15 @@ def test_a_pilots_mode_switch_is_never_reversed_and_a_new_goal_engages_again(tmp
         # At the goal the ground station disarms it (forced: it hovers).
         disarm_at = time.time()
         gcs.mav.command_long_send(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 21196, 0, 0, 0, 0, 0)
-        time.sleep(3.0)  # 24 simulated seconds
-        armed = heartbeats(gcs, 1.0, armed=True)
+        armed = heartbeats(gcs, 4.0, armed=True)  # 32 simulated seconds
     finally:
         sitl_err = stop(daemon, sitl)
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
     journal = log.read_text()
     assert said in journal, journal[-2000:]
     assert "disarmed by someone else" in journal or "override: disarmed" in journal, journal[-2000:]
-    assert armed and not any(armed), f"armed again after the disarm: {armed}"
+    assert False in armed, f"never disarmed: {armed}"
+    assert not any(armed[armed.index(False):]), f"armed again after the disarm: {armed}"
     engage = {M.MAV_CMD_DO_SET_MODE, M.MAV_CMD_COMPONENT_ARM_DISARM}
     sent = [(t, c) for t, c in our_commands(tlog) if c in engage]
     during = [c for t, c in sent if overridden_at < t < goal_at]
