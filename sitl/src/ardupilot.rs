@@ -1,5 +1,5 @@
 //! ArduCopter's answers to commands and data-stream requests, the SITL's own reading of its
-//! source (not the daemon's table): `ArduCopter/mode.h` (GUIDED 4, LOITER 5);
+//! source (not the daemon's table): `ArduCopter/mode.h` (GUIDED 4, LOITER 5, BRAKE 17);
 //! `GCS_MAVLINK_Copter::handle_MAV_CMD_NAV_TAKEOFF` and `Mode::do_user_takeoff` (armed,
 //! landed, GUIDED, above the vehicle, else FAILED); `ModeGuided::allows_arming` (a GCS may
 //! arm in GUIDED); `Copter::auto_disarm_check` (`DISARM_DELAY` 10 s landed); GUIDED's
@@ -19,6 +19,8 @@ use crate::vehicle::{Mode, SimVehicle};
 pub const GUIDED: u32 = 4;
 /// ArduCopter's LOITER.
 pub const LOITER: u32 = 5;
+/// ArduCopter's BRAKE (MAVSDK v4's Hold for a copter).
+pub const BRAKE: u32 = 17;
 /// `GUID_TIMEOUT`: GUIDED stops after this long (seconds) without a setpoint.
 pub const GUIDED_TIMEOUT_S: f64 = 3.0;
 /// `DISARM_DELAY`: landed and armed this long (seconds) without a take-off, it disarms.
@@ -33,6 +35,7 @@ pub fn custom_mode(mode: Mode) -> u32 {
     match mode {
         Mode::Offboard => GUIDED,
         Mode::Hold => LOITER,
+        Mode::Brake => BRAKE,
     }
 }
 
@@ -67,14 +70,20 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome 
                 v.set_mode(Mode::Offboard);
                 outcome(MavResult::MAV_RESULT_ACCEPTED, None)
             }
-            LOITER => {
+            LOITER | BRAKE => {
                 v.takeoff_to = None;
-                v.set_mode(Mode::Hold);
+                v.set_mode(if p[1] as u32 == LOITER {
+                    Mode::Hold
+                } else {
+                    Mode::Brake
+                });
                 outcome(MavResult::MAV_RESULT_ACCEPTED, None)
             }
             m => outcome(
                 MavResult::MAV_RESULT_UNSUPPORTED,
-                Some(format!("Mode {m} not modelled by the SITL (GUIDED 4, LOITER 5)")),
+                Some(format!(
+                    "Mode {m} not modelled by the SITL (GUIDED 4, LOITER 5, BRAKE 17)"
+                )),
             ),
         },
         MavCmd::MAV_CMD_NAV_TAKEOFF => {

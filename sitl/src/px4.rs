@@ -39,7 +39,7 @@ pub const ATTITUDE_ID: u32 = 30;
 pub fn custom_mode(mode: Mode) -> u32 {
     match mode {
         Mode::Offboard => OFFBOARD,
-        Mode::Hold => HOLD,
+        Mode::Hold | Mode::Brake => HOLD,
     }
 }
 

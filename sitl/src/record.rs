@@ -30,7 +30,7 @@ impl Recorder {
     pub fn row(&mut self, t: f64, v: &SimVehicle) -> std::io::Result<()> {
         let (p, w, a) = (v.state.pos, v.state.vel, v.acc);
         let mode = match v.mode {
-            Mode::Hold => "hold",
+            Mode::Hold | Mode::Brake => "hold",
             Mode::Offboard => "offboard",
         };
         write!(

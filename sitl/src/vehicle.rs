@@ -33,6 +33,8 @@ pub enum Mode {
     Hold,
     /// PX4 OFFBOARD, ArduCopter GUIDED: follow the setpoint stream.
     Offboard,
+    /// ArduCopter BRAKE (MAVSDK's Hold): as [`Mode::Hold`].
+    Brake,
 }
 
 /// The latest setpoint, in the local frame (z up).
@@ -159,7 +161,7 @@ impl SimVehicle {
 
     /// Switches mode (hold restarts its brake-then-hold).
     pub fn set_mode(&mut self, mode: Mode) {
-        if mode == Mode::Hold && self.mode != Mode::Hold {
+        if mode != Mode::Offboard && self.mode == Mode::Offboard {
             self.hold_at = None;
         }
         self.mode = mode;

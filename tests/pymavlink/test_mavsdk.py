@@ -93,3 +93,49 @@ def _vx(probe):
 
 def _time(probe):
     return _latest(probe).time_boot_ms
+
+
+def test_mavsdk_flies_the_sitl_as_an_arducopter():
+    """`--autopilot ardupilot`: MAVSDK sees an ArduPilot copter on the ground in LOITER (its
+    Hold), gets telemetry once it asks for the stream (none is sent unasked), arms, takes off
+    (GUIDED, then MAV_CMD_NAV_TAKEOFF) and changes flight mode to BRAKE (MAVSDK v4's Hold)."""
+    sdk_port = free_port()
+    proc = subprocess.Popen(
+        [str(SITL), "--autopilot", "ardupilot", "--start", "0,0,0", "--time-scale", "2",
+         "--mavlink", f"udpout:127.0.0.1:{sdk_port}"],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.COMPANION_COMPUTER))
+        sdk.add_any_connection(f"udpin://127.0.0.1:{sdk_port}")
+        system = sdk.first_autopilot(15.0)
+        assert system is not None, "MAVSDK did not discover the SITL"
+        telemetry, action = Telemetry(system), Action(system)
+        time.sleep(1.0)
+        assert telemetry.position_velocity_ned().position.down_m != 0.0, "telemetry before any request"
+        telemetry.set_rate_position_velocity_ned(20.0)  # SET_MESSAGE_INTERVAL, as on ArduPilot
+        deadline = time.monotonic() + 10
+        pv = telemetry.position_velocity_ned()
+        while pv.position.down_m != pv.position.down_m and time.monotonic() < deadline:
+            time.sleep(0.1)
+            pv = telemetry.position_velocity_ned()
+        assert pv.position.down_m == 0.0, "no telemetry: the stream request was not served"
+        assert _wait_mode(telemetry, FlightMode.HOLD)  # LOITER at the start
+
+        action.arm()
+        deadline = time.monotonic() + 10
+        while not telemetry.armed() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert telemetry.armed()
+        action.set_takeoff_altitude(5.0)
+        action.takeoff()  # GUIDED, then MAV_CMD_NAV_TAKEOFF
+        deadline = time.monotonic() + 20
+        while telemetry.position_velocity_ned().position.down_m > -4.5 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert telemetry.position_velocity_ned().position.down_m <= -4.5, "did not take off"
+        action.hold()
+        assert _wait_mode(telemetry, FlightMode.HOLD)
+    finally:
+        proc.terminate()
+        proc.wait(timeout=5)

@@ -1,0 +1,55 @@
+"""A PX4 fixed-wing goto as a ground station sees it: `skylane-sitl --model fixed-wing` (which,
+like PX4's FixedwingPositionControl, flies no velocity- or acceleration-only setpoint) and
+`skylane run --profile fixed-wing --auto-engage` past two towers. The judges: the SITL's own
+collision and refused-setpoint counts, and the GCS's reading of its telemetry (OFFBOARD,
+clearance from the raw towers, the pass through the goal)."""
+
+import math
+import subprocess
+import time
+
+from pymavlink import mavutil
+
+from city import distance, stop
+from conftest import PX4_OFFBOARD, ROOT, SITL, free_port
+
+SKYLANE = ROOT / "target" / "release" / "skylane"
+TOWERS = [[500.0, -60.0, 0.0, 560.0, 60.0, 200.0], [1000.0, 40.0, 0.0, 1060.0, 200.0, 200.0]]
+START, GOAL = (0.0, 0.0, 60.0), (1500.0, 0.0, 60.0)
+
+
+def test_a_fixed_wing_flies_position_setpoints_past_towers_to_its_goal(tmp_path):
+    world = tmp_path / "towers.yaml"
+    world.write_text("buffer: 5.0\nobstacles:\n" + "".join(f"  - {{name: t{i}, box: {b}}}\n" for i, b in enumerate(TOWERS)))
+    daemon_port, gcs_port = free_port(), free_port()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
+    sitl = subprocess.Popen(
+        [str(SITL), "--model", "fixed-wing", "--world", str(world), "--start", ",".join(map(str, START)),
+         "--heading", "0", "--time-scale", "5",
+         "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
+        stderr=subprocess.PIPE, text=True)
+    daemon = subprocess.Popen(
+        [str(SKYLANE), "run", "--profile", "fixed-wing", "--world", str(world),
+         "--mavlink", f"udpin:127.0.0.1:{daemon_port}", "--goal", ",".join(map(str, GOAL)),
+         "--auto-engage", "--time-scale", "5"],
+        stderr=subprocess.PIPE, text=True)
+    try:
+        clearance, closest, offboard = math.inf, math.inf, False
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and closest >= 10.0:
+            m = gcs.recv_match(blocking=True, timeout=1)
+            if m is None:
+                continue
+            if m.get_type() == "LOCAL_POSITION_NED":
+                p = (m.x, m.y, -m.z)
+                clearance = min(clearance, min(distance(p, b) for b in TOWERS))
+                closest = min(closest, math.dist(p, GOAL))
+            elif m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 1:
+                offboard |= m.custom_mode == PX4_OFFBOARD
+        assert offboard, "never engaged OFFBOARD"
+        assert closest < 10.0, f"did not pass through the goal (closest {closest:.1f} m)"
+        assert clearance > 0.0, clearance
+    finally:
+        sitl_err = stop(daemon, sitl)
+    assert ", 0 collisions" in sitl_err, sitl_err[-500:]
+    assert " (0 refused)" in sitl_err, sitl_err[-500:]  # every setpoint a position one
