@@ -1,5 +1,8 @@
-//! ArduCopter's answers to commands and data-stream requests, the SITL's own reading of its
-//! source (not the daemon's table): `ArduCopter/mode.h` (GUIDED 4, LOITER 5, BRAKE 17);
+//! ArduCopter's and ArduPlane's answers to commands and data-stream requests, the SITL's own
+//! reading of their source (not the daemon's table). ArduPlane (`ArduPlane/mode.h`: GUIDED
+//! 15, LOITER 12): GUIDED flies to the point of `MAV_CMD_DO_REPOSITION` (COMMAND_INT, FAILED
+//! outside GUIDED; `GCS_MAVLINK_Plane::handle_command_int_do_reposition`) and circles it, no
+//! take-off command. ArduCopter: `ArduCopter/mode.h` (GUIDED 4, LOITER 5, BRAKE 17);
 //! `GCS_MAVLINK_Copter::handle_MAV_CMD_NAV_TAKEOFF` and `Mode::do_user_takeoff` (armed,
 //! landed, GUIDED, above the vehicle, else FAILED); `ModeGuided::allows_arming` (a GCS may
 //! arm in GUIDED); `Copter::auto_disarm_check` (`DISARM_DELAY` 10 s landed); GUIDED's
@@ -30,17 +33,71 @@ pub const TAKEOFF_CLIMB_MPS: f64 = 2.5;
 /// The magic param2 that forces a disarm in the air (as PX4's).
 const FORCE_DISARM: f32 = 21196.0;
 
-/// `custom_mode` of a heartbeat for `mode`.
-pub fn custom_mode(mode: Mode) -> u32 {
-    match mode {
-        Mode::Offboard => GUIDED,
-        Mode::Hold => LOITER,
-        Mode::Brake => BRAKE,
+/// ArduPlane's GUIDED.
+pub const PLANE_GUIDED: u32 = 15;
+/// ArduPlane's LOITER.
+pub const PLANE_LOITER: u32 = 12;
+/// `WP_LOITER_RAD`: ArduPlane circles a guided point at this radius, metres.
+pub const LOITER_RADIUS_M: f64 = 60.0;
+
+/// `custom_mode` of `v`'s heartbeat.
+pub fn custom_mode(v: &SimVehicle) -> u32 {
+    match (v.fixed_wing.is_some(), v.mode) {
+        (true, Mode::Offboard) => PLANE_GUIDED,
+        (true, _) => PLANE_LOITER,
+        (false, Mode::Offboard) => GUIDED,
+        (false, Mode::Hold) => LOITER,
+        (false, Mode::Brake) => BRAKE,
     }
+}
+
+/// ArduPlane's answer to `cmd`, if it differs from ArduCopter's. DO_REPOSITION's params 5-7
+/// are the point in the local frame (north, east, up), converted by the caller.
+fn plane_command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7]) -> Option<Outcome> {
+    let accepted = outcome(MavResult::MAV_RESULT_ACCEPTED, None);
+    Some(match cmd {
+        MavCmd::MAV_CMD_DO_SET_MODE => match p[1] as u32 {
+            PLANE_GUIDED => {
+                v.set_mode(Mode::Offboard);
+                v.guided_wp = Some(v.state.pos);
+                accepted
+            }
+            PLANE_LOITER => {
+                v.set_mode(Mode::Hold);
+                accepted
+            }
+            m => outcome(
+                MavResult::MAV_RESULT_UNSUPPORTED,
+                Some(format!("Mode {m} not modelled by the SITL (GUIDED 15, LOITER 12)")),
+            ),
+        },
+        MavCmd::MAV_CMD_DO_REPOSITION if v.mode != Mode::Offboard => outcome(
+            MavResult::MAV_RESULT_FAILED,
+            Some("Reposition: not in GUIDED".into()),
+        ),
+        MavCmd::MAV_CMD_DO_REPOSITION => {
+            let to = [p[4], p[5], p[6]].map(f64::from);
+            if !to.iter().all(|c| c.is_finite()) {
+                return Some(outcome(MavResult::MAV_RESULT_DENIED, None));
+            }
+            v.guided_wp = Some(skylane_model::geometry::Vec3::new(to[0], to[1], to[2]));
+            accepted
+        }
+        MavCmd::MAV_CMD_NAV_TAKEOFF => outcome(
+            MavResult::MAV_RESULT_UNSUPPORTED,
+            Some("Takeoff: a plane takes off in TAKEOFF or AUTO".into()),
+        ),
+        _ => return None,
+    })
 }
 
 /// Applies a command (COMMAND_LONG or COMMAND_INT, params 1-7) to `v` at time `t`.
 pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome {
+    if v.fixed_wing.is_some() {
+        if let Some(o) = plane_command(v, cmd, p) {
+            return o;
+        }
+    }
     let denied = |text: &str| outcome(MavResult::MAV_RESULT_DENIED, Some(text.to_string()));
     let failed = |text: &str| outcome(MavResult::MAV_RESULT_FAILED, Some(text.to_string()));
     match cmd {
@@ -159,7 +216,7 @@ mod tests {
             send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 4.0, 0.0),
             MavResult::MAV_RESULT_ACCEPTED
         );
-        assert_eq!(custom_mode(v.mode), GUIDED);
+        assert_eq!(custom_mode(&v), GUIDED);
         assert_eq!(send(&mut v, takeoff, 0.0, 0.0, 20.0), MavResult::MAV_RESULT_FAILED, "disarmed");
         let arm = MavCmd::MAV_CMD_COMPONENT_ARM_DISARM;
         assert_eq!(send(&mut v, arm, 1.0, 0.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
@@ -172,7 +229,7 @@ mod tests {
             "RTL is not modelled"
         );
         assert_eq!(send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 5.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
-        assert_eq!(custom_mode(v.mode), LOITER);
+        assert_eq!(custom_mode(&v), LOITER);
         assert_eq!(v.takeoff_to, None, "LOITER ends the take-off");
     }
 

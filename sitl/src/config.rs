@@ -170,14 +170,6 @@ impl SitlConfig {
         if let Err(e) = self.profile.validate() {
             refuse("profile", format!("is invalid: {e}"))?;
         }
-        if let (VehicleModel::FixedWing(_), Stack::ArduPilot) = (self.model, self.autopilot) {
-            refuse(
-                "autopilot",
-                "ardupilot models ArduCopter only; ArduPlane is not modelled (skylane does not \
-                 fly it)"
-                    .into(),
-            )?;
-        }
         if let VehicleModel::FixedWing(fw) = self.model {
             let deg = fw.heading.to_degrees();
             if !(deg.is_finite() && deg.abs() <= MAX_HEADING_DEG) {

@@ -8,7 +8,7 @@ use std::net::SocketAddr;
 
 use mavlink::MavHeader;
 use mavlink::dialects::common::{
-    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavCmd, MavMessage, MavResult, MavSeverity,
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavCmd, MavFrame, MavMessage, MavResult, MavSeverity,
 };
 use skylane_model::geometry::Aabb;
 
@@ -101,7 +101,11 @@ impl Core {
                     VehicleModel::DoubleIntegrator => {
                         SimVehicle::new_on(cfg.autopilot, id, *s, cfg.profile)
                     }
-                    VehicleModel::FixedWing(fw) => SimVehicle::new_fixed_wing(id, *s, fw),
+                    VehicleModel::FixedWing(fw) => {
+                        let mut v = SimVehicle::new_fixed_wing(id, *s, fw);
+                        v.behave_as(cfg.autopilot);
+                        v
+                    }
                 };
                 if cfg.link_mode == LinkMode::Normal && v.stack == Stack::Px4 {
                     v.position_every = Some(u64::from(PHYSICS_HZ));
@@ -276,7 +280,9 @@ impl Core {
                     return;
                 }
                 let plane_refuses = |v: &SimVehicle, sp: &Setpoint| {
-                    v.fixed_wing.is_some() && !matches!(sp, Setpoint::Position(..))
+                    // ArduPlane takes only an altitude offset (LOCAL_OFFSET_NED) from it.
+                    v.fixed_wing.is_some()
+                        && (v.stack == Stack::ArduPilot || !matches!(sp, Setpoint::Position(..)))
                 };
                 match setpoint(&d) {
                     Ok(sp) if hit.iter().any(|&i| plane_refuses(&self.vehicles[i], &sp)) => {
@@ -337,11 +343,25 @@ impl Core {
                 param2,
                 param3,
                 param4,
+                x,
+                y,
                 z,
+                frame,
                 ..
             }) => {
-                // x and y are integers (lat/lon); no command the SITL models reads them.
-                let p = [param1, param2, param3, param4, 0.0, 0.0, z];
+                // x and y are integers (lat/lon): a reposition's point goes on in the local frame.
+                let mut p = [param1, param2, param3, param4, 0.0, 0.0, z];
+                if cmd == MavCmd::MAV_CMD_DO_REPOSITION {
+                    let up = match frame {
+                        MavFrame::MAV_FRAME_GLOBAL => {
+                            f64::from(z) - self.home.alt
+                        }
+                        _ => f64::from(z),
+                    };
+                    let (lat, lon) = (f64::from(x) * 1e-7, f64::from(y) * 1e-7);
+                    let local = self.home.to_local(lat, lon, up);
+                    p[4..7].copy_from_slice(&[local.x as f32, local.y as f32, local.z as f32]);
+                }
                 self.command(cmd, p, t, (target_system, target_component), sender, requester);
             }
             #[allow(deprecated)] // ArduPilot still serves it

@@ -161,6 +161,24 @@ impl FixedWing {
         )
     }
 
+    /// ArduPlane's GUIDED: straight at `wp` (no cross-track), then clockwise round it at
+    /// `radius`, at the speed it flies.
+    pub fn guided_control(&self, wp: Vec3, radius: f64) -> FwControl {
+        let here = self.kinematics().pos;
+        let mut out = here - wp;
+        out.z = 0.0;
+        let d = out.norm();
+        let speed = self.state.v;
+        if d > radius * 1.05 || d < 1e-6 {
+            let to = if d < 1e-6 { Vec3::zeros() } else { -out / d };
+            return self.velocity_control(to * speed, Vec3::zeros());
+        }
+        let r = out / d;
+        let tangent = Vec3::new(-r.y, r.x, 0.0);
+        let inward = -r * (speed * speed / radius);
+        self.velocity_control(tangent * speed - r * ((d - radius) * 0.2), inward)
+    }
+
     /// The Hold loiter: bank [`HOLD_BANK_DEG`] right, speed held.
     pub fn hold_control(&self) -> FwControl {
         FwControl {

@@ -2,6 +2,7 @@
 
 use mavlink::dialects::common::*;
 use skylane_model::fixed_wing::angle_diff;
+use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::ProfileKind;
 
 use crate::px4::custom_mode;
@@ -20,6 +21,18 @@ pub struct Home {
 
 const EARTH_RADIUS: f64 = 6_371_000.0;
 
+impl Home {
+    /// The local point (north, east, up) of latitude and longitude (degrees) at `up` metres
+    /// above home.
+    pub fn to_local(&self, lat: f64, lon: f64, up: f64) -> Vec3 {
+        Vec3::new(
+            (lat - self.lat).to_radians() * EARTH_RADIUS,
+            (lon - self.lon).to_radians() * EARTH_RADIUS * self.lat.to_radians().cos(),
+            up,
+        )
+    }
+}
+
 /// HEARTBEAT.
 pub fn heartbeat(v: &SimVehicle) -> MavMessage {
     let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
@@ -36,7 +49,7 @@ pub fn heartbeat(v: &SimVehicle) -> MavMessage {
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
         custom_mode: match v.stack {
             Stack::Px4 => custom_mode(v.mode),
-            Stack::ArduPilot => crate::ardupilot::custom_mode(v.mode),
+            Stack::ArduPilot => crate::ardupilot::custom_mode(v),
         },
         mavtype: match (v.fixed_wing.is_some(), v.profile.kind) {
             (true, _) | (_, ProfileKind::FixedWing) => MavType::MAV_TYPE_FIXED_WING,

@@ -9,7 +9,7 @@
 use skylane_model::geometry::{Aabb, Vec3};
 use skylane_model::vehicle::{Profile, State};
 
-use crate::ardupilot::{DISARM_DELAY_S, GUIDED_TIMEOUT_S, TAKEOFF_CLIMB_MPS};
+use crate::ardupilot::{DISARM_DELAY_S, GUIDED_TIMEOUT_S, LOITER_RADIUS_M, TAKEOFF_CLIMB_MPS};
 use crate::fixed_wing::{FixedWing, FwStart};
 
 /// The flight stack the SITL behaves as.
@@ -96,6 +96,8 @@ pub struct SimVehicle {
     pub takeoff_to: Option<f64>,
     /// When it was last armed (sim seconds).
     pub armed_at: f64,
+    /// ArduPlane: the point GUIDED flies to and circles.
+    pub guided_wp: Option<Vec3>,
     hold_at: Option<Vec3>,
 }
 
@@ -108,7 +110,22 @@ impl SimVehicle {
     /// A disarmed vehicle of `stack` in hold (LOITER) at `start`; an ArduPilot one sends no
     /// telemetry streams until asked.
     pub fn new_on(stack: Stack, sysid: u8, start: Vec3, profile: Profile) -> Self {
-        let every = (stack == Stack::Px4).then_some(5);
+        let mut v = Self::new_px4(sysid, start, profile);
+        v.behave_as(stack);
+        v
+    }
+
+    /// Behaves as `stack` from now on: an ArduPilot port sends no streams until asked.
+    pub fn behave_as(&mut self, stack: Stack) {
+        self.stack = stack;
+        if stack == Stack::ArduPilot {
+            self.position_every = None;
+            self.attitude_every = None;
+        }
+    }
+
+    fn new_px4(sysid: u8, start: Vec3, profile: Profile) -> Self {
+        let every = Some(5);
         SimVehicle {
             sysid,
             state: State {
@@ -125,9 +142,10 @@ impl SimVehicle {
             fixed_wing: None,
             position_every: every,
             attitude_every: every,
-            stack,
+            stack: Stack::Px4,
             takeoff_to: None,
             armed_at: f64::NEG_INFINITY,
+            guided_wp: None,
             hold_at: Some(start),
         }
     }
@@ -253,11 +271,15 @@ impl SimVehicle {
 
     /// Flies the setpoint in offboard, the loiter otherwise; `acc` is the velocity change.
     fn fly_fixed_wing(&mut self, dt: f64) {
-        let (mode, setpoint) = (self.mode, self.setpoint);
+        let (mode, setpoint, stack) = (self.mode, self.setpoint, self.stack);
+        let wp = self.guided_wp.unwrap_or(self.state.pos);
         let Some(plane) = self.fixed_wing.as_mut() else {
             return;
         };
         let control = match (mode, setpoint) {
+            (Mode::Offboard, _) if stack == Stack::ArduPilot => {
+                plane.guided_control(wp, LOITER_RADIUS_M)
+            }
             (Mode::Offboard, Some(sp)) => plane.control(sp),
             _ => plane.hold_control(),
         };

@@ -82,6 +82,9 @@ pub enum SetpointKind {
     Acceleration,
     /// Position, velocity and acceleration (type mask 3072).
     Track,
+    /// A point ahead on the reference, as `MAV_CMD_DO_REPOSITION` in latitude and longitude
+    /// (ArduPlane's GUIDED flies straight to it and would circle it, so it is kept ahead).
+    Carrot,
 }
 
 impl SetpointKind {
@@ -110,8 +113,8 @@ pub enum Refusal {
     Autopilot(MavAutopilot),
     /// HEARTBEAT `type` is not an airframe skylane flies on that stack.
     Airframe(Stack, MavType),
-    /// The stack does not fly the setpoints skylane sends ([`Dialect::unsupported`]).
-    Unsupported(Dialect),
+    /// A fixed-wing that is not flying (disarmed): skylane does not take a plane off.
+    NotFlying(Dialect),
     /// The vehicle is not the airframe the profile describes (`true`: the profile is a
     /// fixed-wing).
     Profile(Dialect, bool),
@@ -134,7 +137,12 @@ impl std::fmt::Display for Refusal {
                 stack_name(stack),
                 if stack == Stack::Px4 { ", VTOL" } else { "" }
             ),
-            Refusal::Unsupported(d) => f.write_str(d.unsupported().unwrap_or("not supported")),
+            Refusal::NotFlying(d) => write!(
+                f,
+                "the {} is not flying (disarmed); take off in TAKEOFF or AUTO first, skylane \
+                 does not take off a fixed-wing",
+                d.name()
+            ),
             Refusal::Profile(d, fixed_wing) => write!(
                 f,
                 "the vehicle is a {} but the profile is a {}; set vehicle.profile to match",
@@ -181,15 +189,6 @@ pub fn detect(choice: AutopilotChoice, id: Identity) -> Result<Dialect, Refusal>
         other => return Err(Refusal::Airframe(stack, other)),
     };
     Ok(Dialect { stack, airframe })
-}
-
-/// [`detect`], and then whether skylane flies that dialect at all.
-pub fn flyable(choice: AutopilotChoice, id: Identity) -> Result<Dialect, Refusal> {
-    let d = detect(choice, id)?;
-    match d.unsupported() {
-        Some(_) => Err(Refusal::Unsupported(d)),
-        None => Ok(d),
-    }
 }
 
 fn stack_name(stack: Stack) -> &'static str {
@@ -244,7 +243,21 @@ impl Dialect {
     /// for a fixed-wing, whose position controller flies no velocity- or acceleration-only
     /// setpoint (PX4 `FixedwingPositionControl`).
     pub fn setpoint_kind(&self) -> SetpointKind {
-        SetpointKind::of(self.airframe)
+        match (self.stack, self.airframe) {
+            // GCS_MAVLINK_Plane: SET_POSITION_TARGET_* move only the altitude; DO_REPOSITION
+            // sets the guided waypoint (`Plane::set_guided_WP`).
+            (Stack::ArduPilot, Airframe::Plane) => SetpointKind::Carrot,
+            (_, airframe) => SetpointKind::of(airframe),
+        }
+    }
+
+    /// True when the vehicle must already fly before skylane engages it (a fixed-wing on
+    /// ArduPilot: ArduPlane takes off only in TAKEOFF or AUTO, NAV_TAKEOFF is QuadPlane's).
+    pub fn must_be_flying(&self) -> bool {
+        matches!(
+            (self.stack, self.airframe),
+            (Stack::ArduPilot, Airframe::Plane)
+        )
     }
 
     /// DO_SET_MODE's params 1-3 that select that mode.
@@ -255,19 +268,6 @@ impl Dialect {
                 [CUSTOM_MODE_ENABLED, COPTER_GUIDED as f32, 0.0]
             }
             (Stack::ArduPilot, Airframe::Plane) => [CUSTOM_MODE_ENABLED, PLANE_GUIDED as f32, 0.0],
-        }
-    }
-
-    /// Why skylane will not engage this dialect, if it will not: its stack does not fly the
-    /// setpoints skylane sends.
-    pub fn unsupported(&self) -> Option<&'static str> {
-        match (self.stack, self.airframe) {
-            (Stack::ArduPilot, Airframe::Plane) => Some(
-                "ArduPlane's GUIDED takes only an altitude offset from SET_POSITION_TARGET_LOCAL_NED \
-                 (GCS_MAVLINK_Plane::handle_set_position_target_local_ned); skylane does not fly \
-                 ArduPlane yet",
-            ),
-            _ => None,
         }
     }
 
@@ -399,11 +399,9 @@ mod tests {
         let forced = detect(AutopilotChoice::Px4, id(AP, quad)).unwrap();
         assert_eq!(forced.name(), "PX4 multicopter");
         assert!(detect(AutopilotChoice::Px4, id(PX4, MavType::MAV_TYPE_GCS)).is_err());
-        let plane = id(AP, MavType::MAV_TYPE_FIXED_WING);
-        let e = flyable(AutopilotChoice::Auto, plane)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("ArduPlane") && e.contains("altitude"), "{e}");
+        let plane = detect(AutopilotChoice::Auto, id(AP, MavType::MAV_TYPE_FIXED_WING)).unwrap();
+        assert_eq!(plane.setpoint_kind(), SetpointKind::Carrot);
+        assert!(plane.must_be_flying() && !plane.takes_off_by_command());
     }
 
     #[test]
@@ -426,6 +424,6 @@ mod tests {
             ("BRAKE", "LOITER")
         );
         assert_eq!(copter.mode_name(8), "-");
-        assert!(plane.unsupported().is_some() && copter.unsupported().is_none());
+        assert!(copter.takes_off_by_command() && !copter.must_be_flying());
     }
 }

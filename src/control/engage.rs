@@ -175,6 +175,10 @@ impl Engage {
                 (None, overridden(&mut self.phase))
             }
             Phase::Engaging if armed && ours => self.climb(now, altitude, takeoff_alt),
+            Phase::Engaging if !armed && d.must_be_flying() => {
+                self.phase = Phase::Idle;
+                (None, Change::Refused(Refusal::NotFlying(d)))
+            }
             Phase::Engaging if now < self.next_try => (None, Change::None),
             Phase::Engaging if !ours => {
                 self.backoff(now);
@@ -235,7 +239,7 @@ fn mode_command(p: [f32; 3]) -> EngageCommand {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::dialect::{AutopilotChoice, Identity, flyable};
+    use crate::control::dialect::{AutopilotChoice, Identity, detect};
     use mavlink::dialects::common::{MavAutopilot, MavType};
     use skylane_model::px4;
 
@@ -243,7 +247,7 @@ mod tests {
     const MODE: MavCmd = MavCmd::MAV_CMD_DO_SET_MODE;
 
     fn dialect(autopilot: MavAutopilot, mav_type: MavType) -> Option<Result<Dialect, Refusal>> {
-        Some(flyable(
+        Some(detect(
             AutopilotChoice::Auto,
             Identity {
                 autopilot,
@@ -376,7 +380,7 @@ mod tests {
     }
 
     #[test]
-    fn an_unknown_or_unsupported_vehicle_is_not_engaged() {
+    fn an_unknown_vehicle_or_a_plane_on_the_ground_is_not_engaged() {
         let mut e = Engage::default();
         e.request();
         assert_eq!(
@@ -390,9 +394,18 @@ mod tests {
             MavType::MAV_TYPE_FIXED_WING,
         );
         let (cmd, change) = e.step(1.0, plane, h(false, 12), None);
-        assert!(cmd.is_none() && matches!(change, Change::Refused(Refusal::Unsupported(_))));
+        assert!(cmd.is_none() && matches!(change, Change::Refused(Refusal::NotFlying(_))));
         assert_eq!(e.phase(), Phase::Idle, "said once, then nothing");
         assert_eq!(e.step(2.0, plane, h(false, 12), None), (None, Change::None));
+        // Flying (armed) in LOITER: GUIDED, never an arm; engaged once in GUIDED.
+        e.request();
+        let guided = (MODE, [1.0, 15.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(e.step(3.0, plane, h(true, 12), None).0, Some(guided));
+        assert_eq!(e.step(3.5, plane, h(true, 15), None), (None, Change::Engaged));
+        let rover = dialect(MavAutopilot::MAV_AUTOPILOT_PX4, MavType::MAV_TYPE_GROUND_ROVER);
+        e.request();
+        let (cmd, change) = e.step(4.0, rover, h(true, 0), None);
+        assert!(cmd.is_none() && matches!(change, Change::Refused(Refusal::Airframe(..))));
     }
 
     #[test]

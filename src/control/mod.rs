@@ -43,6 +43,13 @@ pub const ENGAGE_AFTER_S: f64 = 1.0;
 /// An ArduCopter take-off climbs at least this far (metres) above where it is.
 pub const MIN_TAKEOFF_M: f64 = 2.0;
 
+/// An ArduPlane carrot is this far ahead on the reference, seconds: further than the plane
+/// covers between two carrots, so it never arrives and starts circling.
+pub const CARROT_AHEAD_S: f64 = 4.0;
+
+/// The shortest time between two carrots, seconds (each restarts ArduPlane's altitude slope).
+pub const CARROT_PERIOD_S: f64 = 0.2;
+
 /// What to send while there is no guide.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Hold {
@@ -164,6 +171,9 @@ pub struct Tick {
     /// With the setpoint, for a [`SetpointKind::Track`] stack: the position and velocity it
     /// leads to.
     pub track: Option<Track>,
+    /// Instead of a setpoint, for a [`SetpointKind::Carrot`] stack in its control mode: the
+    /// point ahead on the reference (z up) to fly to.
+    pub carrot: Option<Vec3>,
     /// An engage command to send, if one is due.
     pub command: Option<EngageCommand>,
     /// Telemetry to ask the autopilot for, if due.
@@ -182,6 +192,7 @@ pub struct VehicleControl {
     low_rate_said: bool,
     stale: bool,
     streaming_since: Option<f64>,
+    carrot_at: f64,
 }
 
 impl std::fmt::Debug for VehicleControl {
@@ -211,6 +222,7 @@ impl VehicleControl {
             low_rate_said: false,
             stale: false,
             streaming_since: None,
+            carrot_at: f64::NEG_INFINITY,
         })
     }
 
@@ -252,7 +264,7 @@ impl VehicleControl {
             Airframe::Copter
         };
         obs.identity.map(|id| {
-            dialect::flyable(self.settings.autopilot, id).and_then(|d| {
+            dialect::detect(self.settings.autopilot, id).and_then(|d| {
                 if d.airframe == airframe {
                     Ok(d)
                 } else {
@@ -291,6 +303,7 @@ impl VehicleControl {
         let dt = self.mpc.dt();
         let profile = self.settings.profile;
         let mut first_altitude = None;
+        let mut ahead = None;
         let acc = match guide {
             Guide::Path(reference, goal) => {
                 reference.horizon(state, dt, &mut self.horizon);
@@ -298,11 +311,13 @@ impl VehicleControl {
                 ev.at_goal =
                     reference.finished() && crate::flight::arrived(profile.kind, state, &goal);
                 first_altitude = Some(reference.first_altitude());
+                ahead = Some(self.carrot(dt));
                 acc
             }
             Guide::Rollout(r) if r.end() - now >= MIN_REFERENCE_AHEAD_S => {
                 r.horizon(now, dt, &mut self.horizon);
                 first_altitude = self.horizon.pos.last().map(|p| p.z);
+                ahead = Some(self.carrot(dt));
                 self.track(state, obs.heading, ev)
             }
             Guide::Rollout(_) | Guide::None => match self.settings.hold {
@@ -349,12 +364,21 @@ impl VehicleControl {
             self.mpc.reset(Vec3::zeros());
             return tick;
         }
-        tick.setpoint = Some(acc);
         let kind = match &dialect {
             Some(Ok(d)) => d.setpoint_kind(),
             _ if profile.kind == ProfileKind::FixedWing => SetpointKind::Track,
             _ => SetpointKind::Acceleration,
         };
+        if kind == SetpointKind::Carrot {
+            // Only in GUIDED: elsewhere ArduPlane fails a DO_REPOSITION.
+            let guided = matches!(&dialect, Some(Ok(d)) if d.in_control(obs.custom_mode));
+            if guided && obs.armed && now - self.carrot_at >= CARROT_PERIOD_S {
+                tick.carrot = ahead;
+                self.carrot_at = now;
+            }
+            return tick;
+        }
+        tick.setpoint = Some(acc);
         if kind == SetpointKind::Track {
             tick.track = Some(Track {
                 pos: state.pos + state.vel * dt + acc * (0.5 * dt * dt),
@@ -362,6 +386,14 @@ impl VehicleControl {
             });
         }
         tick
+    }
+
+    /// The carrot: the horizon's last point, carried on along its velocity to
+    /// [`CARROT_AHEAD_S`].
+    fn carrot(&self, dt: f64) -> Vec3 {
+        let n = self.horizon.pos.len();
+        let beyond = (CARROT_AHEAD_S - n as f64 * dt).max(0.0);
+        self.horizon.pos[n - 1] + self.horizon.vel[n - 1] * beyond
     }
 
     /// The MPC on the horizon already filled in, then the airframe split (if any).

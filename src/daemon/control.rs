@@ -17,6 +17,7 @@ use super::{Dest, Outgoing, Shared, Telemetry, messages};
 use crate::control::{
     Change, ControlSettings, Dialect, Events, Guide, Refusal, Tick, VehicleControl,
 };
+use crate::daemon::telemetry::GlobalAnchor;
 use crate::flight::FlightPlan;
 use crate::geometry::Vec3;
 use crate::mpc::reference::PathReference;
@@ -83,7 +84,8 @@ pub async fn run(
             );
         }
         // Alive while setpoints flow, and while the autopilot flies our take-off.
-        if send(&shared, &out, Dest::Autopilot, target, now, &decided) || ev.taking_off {
+        let anchor = t.global.as_ref();
+        if send(&shared, &out, Dest::Autopilot, target, now, &decided, anchor) || ev.taking_off {
             shared.notify.watchdog(shared.clock.elapsed());
         }
         if let Some(acc) = decided.setpoint {
@@ -272,8 +274,8 @@ pub(super) fn report(
     }
 }
 
-/// Queues the core's setpoint and engage command for `dest` (a setpoint counted only once
-/// queued); true if a setpoint was queued.
+/// Queues the core's setpoint (or carrot, placed on the Earth by `anchor`) and engage command
+/// for `dest` (each counted only once queued); true if one was queued.
 pub(super) fn send(
     shared: &Shared,
     out: &mpsc::Sender<Outgoing>,
@@ -281,8 +283,23 @@ pub(super) fn send(
     target: (u8, u8),
     now: f64,
     decided: &Tick,
+    anchor: Option<&GlobalAnchor>,
 ) -> bool {
     let mut queued = false;
+    match (decided.carrot, anchor) {
+        (Some(p), Some(a)) => {
+            let (lat, lon, alt) = a.to_global(&p);
+            queued = shared.queue(out, dest, messages::reposition(lat, lon, alt, target));
+            if queued {
+                shared.counters.setpoints.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        (Some(_), None) => {
+            // No GLOBAL_POSITION_INT yet: the plane keeps circling where GUIDED left it.
+            shared.counters.no_global.fetch_add(1, Ordering::Relaxed);
+        }
+        _ => {}
+    }
     if let Some(acc) = decided.setpoint {
         let track = decided.track.as_ref();
         let msg = messages::setpoint(&acc, track, (now * 1000.0) as u32, target);

@@ -19,8 +19,10 @@ pub struct Counters {
     pub queue_full: AtomicU64,
     /// Datagrams the socket refused to send.
     pub send_errors: AtomicU64,
-    /// Setpoints queued for sending.
+    /// Setpoints (and ArduPlane carrots) queued for sending.
     pub setpoints: AtomicU64,
+    /// ArduPlane carrots not sent: no GLOBAL_POSITION_INT heard yet to place them.
+    pub no_global: AtomicU64,
     /// Positions (LOCAL_POSITION_NED) taken from the autopilot or the fleet.
     pub positions: AtomicU64,
     /// Commands that failed the last check (not finite or beyond `a_max`) and were not sent.
@@ -61,6 +63,7 @@ pub struct CounterSnapshot {
     pub queue_full: u64,
     pub send_errors: u64,
     pub setpoints: u64,
+    pub no_global: u64,
     pub positions: u64,
     pub refused_commands: u64,
     pub overruns: u64,
@@ -90,6 +93,7 @@ impl Counters {
             queue_full: g(&self.queue_full),
             send_errors: g(&self.send_errors),
             setpoints: g(&self.setpoints),
+            no_global: g(&self.no_global),
             positions: g(&self.positions),
             refused_commands: g(&self.refused_commands),
             overruns: g(&self.overruns),

@@ -60,6 +60,27 @@ pub fn setpoint(
     })
 }
 
+/// `MAV_CMD_DO_REPOSITION` as COMMAND_INT (ArduPilot takes it only so) to latitude and
+/// longitude (degrees) at altitude AMSL (metres): default speed, no mode change, the
+/// default loiter radius.
+pub fn reposition(lat: f64, lon: f64, alt: f64, target: (u8, u8)) -> MavMessage {
+    MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+        param1: -1.0,
+        param2: 0.0,
+        param3: 0.0,
+        param4: 0.0,
+        x: (lat * 1e7).round() as i32,
+        y: (lon * 1e7).round() as i32,
+        z: alt as f32,
+        command: MavCmd::MAV_CMD_DO_REPOSITION,
+        target_system: target.0,
+        target_component: target.1,
+        frame: MavFrame::MAV_FRAME_GLOBAL,
+        current: 0,
+        autocontinue: 0,
+    })
+}
+
 /// STATUSTEXT (cut to 50 bytes).
 pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
     let mut bytes = [0u8; 50];

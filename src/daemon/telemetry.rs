@@ -6,6 +6,7 @@
 use crate::config::MAX_FLEET;
 use crate::control::{AutopilotChoice, Identity, Observation, RateMeter, dialect};
 use crate::daemon::router::Report;
+use crate::geometry::Vec3;
 use crate::vehicle::State;
 
 /// The newest telemetry of one vehicle.
@@ -33,6 +34,37 @@ pub struct Telemetry {
     pub identity: Option<Identity>,
     /// When the last heartbeat arrived, simulated seconds (`None`: never).
     pub heartbeat_at: Option<f64>,
+    /// The newest GLOBAL_POSITION_INT with the local position of that moment (`None`: none,
+    /// or no local position yet).
+    pub global: Option<GlobalAnchor>,
+}
+
+/// Where the vehicle was on the Earth and in the local frame at one moment: turns a nearby
+/// local point into latitude, longitude and altitude (flat Earth: under a centimetre at a
+/// kilometre).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct GlobalAnchor {
+    /// Latitude, degrees.
+    pub lat: f64,
+    /// Longitude, degrees.
+    pub lon: f64,
+    /// Altitude AMSL, metres.
+    pub alt: f64,
+    /// The local position (z up) at the same moment.
+    pub local: Vec3,
+}
+
+/// The mean Earth radius, metres.
+const EARTH_RADIUS_M: f64 = 6_371_000.0;
+
+impl GlobalAnchor {
+    /// Latitude and longitude (degrees) and altitude AMSL (metres) of local point `p`.
+    pub fn to_global(&self, p: &Vec3) -> (f64, f64, f64) {
+        let d = p - self.local;
+        let lat = self.lat + (d.x / EARTH_RADIUS_M).to_degrees();
+        let lon = self.lon + (d.y / (EARTH_RADIUS_M * self.lat.to_radians().cos())).to_degrees();
+        (lat, lon, self.alt + d.z)
+    }
 }
 
 impl Telemetry {
@@ -56,6 +88,16 @@ impl Telemetry {
                 self.state = state;
                 self.at = Some(now);
                 self.position_rate.sample(now);
+            }
+            Report::Global { lat, lon, alt } => {
+                if self.at.is_some() {
+                    self.global = Some(GlobalAnchor {
+                        lat,
+                        lon,
+                        alt,
+                        local: self.state.pos,
+                    });
+                }
             }
             Report::Attitude { roll, yaw } => {
                 self.roll = roll;
@@ -94,7 +136,7 @@ impl Telemetry {
             return None;
         };
         let id = self.sysid;
-        let flyable = dialect::flyable(
+        let flyable = dialect::detect(
             choice,
             Identity {
                 autopilot,

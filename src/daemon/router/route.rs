@@ -6,7 +6,7 @@
 
 use mavlink::MavHeader;
 use mavlink::dialects::common::{
-    COMMAND_INT_DATA, COMMAND_LONG_DATA, LOCAL_POSITION_NED_DATA, MavAutopilot, MavCmd, MavFrame,
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, GLOBAL_POSITION_INT_DATA, LOCAL_POSITION_NED_DATA, MavAutopilot, MavCmd, MavFrame,
     MavMessage, MavModeFlag, MavResult, MavSeverity, MavType,
 };
 
@@ -63,6 +63,16 @@ pub enum Slot {
 pub enum Report {
     /// LOCAL_POSITION_NED as a z-up state.
     Position(State),
+    /// GLOBAL_POSITION_INT: latitude and longitude (degrees), altitude above mean sea level
+    /// (metres).
+    Global {
+        /// Latitude, degrees.
+        lat: f64,
+        /// Longitude, degrees.
+        lon: f64,
+        /// Altitude AMSL, metres.
+        alt: f64,
+    },
     /// ATTITUDE roll and yaw, radians.
     Attitude {
         /// Bank.
@@ -179,6 +189,7 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
         h.system_id == u32::from(id.autopilot_system) && h.component_id == id.autopilot_component;
     match msg {
         MavMessage::LOCAL_POSITION_NED(p) if from_autopilot => position(Slot::Autopilot, p),
+        MavMessage::GLOBAL_POSITION_INT(g) if from_autopilot => global(Slot::Autopilot, g),
         MavMessage::HEARTBEAT(hb) if from_autopilot => Effects {
             report: Some((Slot::Autopilot, heartbeat(hb))),
             ..Effects::default()
@@ -298,6 +309,24 @@ pub(super) fn position(slot: Slot, p: &LOCAL_POSITION_NED_DATA) -> Effects {
     if state.is_finite() && state.pos.norm() <= MAX_POS && state.vel.norm() <= MAX_SPEED {
         Effects {
             report: Some((slot, Report::Position(state))),
+            ..Effects::default()
+        }
+    } else {
+        Effects::counted(Count::BadTelemetry)
+    }
+}
+
+/// A global position for `slot`, if it is on the Earth (a 0, 0 fix means none yet).
+pub(super) fn global(slot: Slot, g: &GLOBAL_POSITION_INT_DATA) -> Effects {
+    let (lat, lon, alt) = (
+        f64::from(g.lat) * 1e-7,
+        f64::from(g.lon) * 1e-7,
+        f64::from(g.alt) * 1e-3,
+    );
+    let none = g.lat == 0 && g.lon == 0;
+    if lat.abs() <= 89.0 && lon.abs() <= 180.0 && alt.abs() <= 20_000.0 && !none {
+        Effects {
+            report: Some((slot, Report::Global { lat, lon, alt })),
             ..Effects::default()
         }
     } else {

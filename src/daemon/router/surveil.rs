@@ -6,7 +6,7 @@ use mavlink::dialects::common::{MavCmd, MavFrame, MavMessage, MavResult, MavSeve
 
 use super::admission::for_us;
 use super::commands::target_verdict;
-use super::route::{Context, Count, Effects, MAX_ROLL, Reply, Report, Slot, heartbeat, position};
+use super::route::{Context, Count, Effects, MAX_ROLL, Reply, Report, Slot, global, heartbeat, position};
 use crate::daemon::surveil::TargetFix;
 
 /// One message of a surveil mission: fleet telemetry into its slot, target commands checked
@@ -25,6 +25,10 @@ pub(super) fn surveil_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage
     match msg {
         MavMessage::LOCAL_POSITION_NED(p) => match slot {
             Some(s) => position(s, p),
+            None => counted(Count::Foreign),
+        },
+        MavMessage::GLOBAL_POSITION_INT(g) => match slot {
+            Some(s) => global(s, g),
             None => counted(Count::Foreign),
         },
         MavMessage::ATTITUDE(a) => {
