@@ -5,13 +5,15 @@ first, then moves with COMMAND_INT MAV_CMD_DO_SET_ROI_LOCATION. The test judges 
 reading of each SITL's LOCAL_POSITION_NED and ATTITUDE, with the camera model of
 tests/surveil_judge.py (boresight (0, cos 30°, sin 30°) in the body frame, in view within 20°):
 coverage after each approach, separation, and that both aircraft flew on the daemon's
-setpoints (OFFBOARD)."""
+setpoints (OFFBOARD). Once as PX4 fixed-wings (position and velocity setpoints), once as
+ArduPlanes (GUIDED, DO_REPOSITION carrots in latitude and longitude)."""
 
 import math
 import subprocess
 import sys
 import time
 
+import pytest
 from pymavlink import mavutil
 
 from conftest import PX4_HOLD, PX4_OFFBOARD, ROOT, SITL, free_port
@@ -81,13 +83,20 @@ class Fleet:
         assert len(seen) > 20 * seconds, len(seen)  # 50 Hz telemetry, some lost at most
         return sum(seen) / len(seen)
 
-    def offboard_share(self, sysid, since, until):
-        modes = [mode for t, mode in self.modes[sysid] if since <= t <= until]
+    def share_in(self, mode, sysid, since, until):
+        modes = [m for t, m in self.modes[sysid] if since <= t <= until]
         assert len(modes) > 10, (sysid, modes)
-        return sum(mode == PX4_OFFBOARD for mode in modes) / len(modes)
+        return sum(m == mode for m in modes) / len(modes)
 
 
-def test_two_fixed_wings_keep_a_moving_roi_in_view(tmp_path):
+# Per stack: the mode skylane flies in, the mode once it stops (PX4's offboard failsafe takes
+# Hold; ArduPlane has no GUIDED timeout and circles the last carrot in GUIDED).
+STACKS = {"px4": (PX4_OFFBOARD, PX4_HOLD), "ardupilot": (15, 15)}
+
+
+@pytest.mark.parametrize("stack", STACKS)
+def test_two_fixed_wings_keep_a_moving_roi_in_view(tmp_path, stack):
+    flying, stopped = STACKS[stack]
     daemon_port, cmd_port, gcs_port = free_port(), free_port(), free_port()
     config = tmp_path / "surveil.yaml"
     config.write_text(
@@ -110,7 +119,7 @@ surveil:
     for i, sysid in enumerate(FLEET):
         procs.append(subprocess.Popen(
             [str(SITL), "--model", "fixed-wing", "--sysid", str(sysid), "--start", f"-800,{-300 + 600 * i},100",
-             "--heading", "0", "--speed", "22", "--time-scale", str(SCALE),
+             "--heading", "0", "--speed", "22", "--time-scale", str(SCALE), "--autopilot", stack,
              "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
             stderr=subprocess.DEVNULL,
         ))
@@ -146,11 +155,12 @@ surveil:
             p = fleet.pos[s]
             assert math.hypot(p.x - MOVED[0], p.y - MOVED[1]) < NEAR_M[s], (s, p.x, p.y)
 
-        # No target: the daemon stops the setpoints, says so, and the autopilots loiter in Hold.
+        # No target: the daemon stops the setpoints, says so, and the autopilots loiter (PX4 in
+        # Hold, ArduPlane in GUIDED round the last carrot).
         assert roi(M.MAV_FRAME_LOCAL_NED, 0, 0, M.MAV_CMD_DO_SET_ROI_NONE) == M.MAV_RESULT_ACCEPTED
         for _ in range(10):  # up to 20 simulated seconds for both to fall back to Hold
             fleet.pump(2.0)
-            if all(fleet.modes[s] and fleet.modes[s][-1][1] == PX4_HOLD for s in FLEET):
+            if all(fleet.modes[s] and fleet.modes[s][-1][1] == stopped for s in FLEET):
                 break
         deadline = time.monotonic() + 5
         while not any("no surveil target" in t for t in texts) and time.monotonic() < deadline:
@@ -160,12 +170,12 @@ surveil:
         assert any("New surveil target 400,300" in t for t in texts), texts
         assert any("no surveil target" in t for t in texts), texts
         for s in FLEET:
-            assert fleet.modes[s][-1][1] == PX4_HOLD, (s, fleet.modes[s][-3:])
+            assert fleet.modes[s][-1][1] == stopped, (s, fleet.modes[s][-3:])
 
         assert fleet.min_sep >= 30.0, f"aircraft came {fleet.min_sep:.1f} m apart"
         for s in FLEET:  # PX4 stays in OFFBOARD only on a stream of setpoints addressed to it
-            share = fleet.offboard_share(s, since=20.0, until=moved_at + APPROACH_S + WATCH_S)
-            assert share >= 0.95, f"vehicle {s} in OFFBOARD {share:.2f} of the time"
+            share = fleet.share_in(flying, s, since=20.0, until=moved_at + APPROACH_S + WATCH_S)
+            assert share >= 0.95, f"vehicle {s} in OFFBOARD / GUIDED {share:.2f} of the time"
         assert procs[0].poll() is None, log.read_text()
         print(log.read_text())
         print(f"coverage {first:.3f} then {moved:.3f} (moved at t={moved_at:.0f} s), "
