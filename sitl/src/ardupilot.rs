@@ -68,7 +68,9 @@ fn plane_command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7]) -> Option<Outcome
             }
             m => outcome(
                 MavResult::MAV_RESULT_UNSUPPORTED,
-                Some(format!("Mode {m} not modelled by the SITL (GUIDED 15, LOITER 12)")),
+                Some(format!(
+                    "Mode {m} not modelled by the SITL (GUIDED 15, LOITER 12)"
+                )),
             ),
         },
         MavCmd::MAV_CMD_DO_REPOSITION if v.mode != Mode::Offboard => outcome(
@@ -209,26 +211,48 @@ mod tests {
     #[test]
     fn guided_then_arm_then_takeoff_as_arducopter_wants() {
         let mut v = landed();
-        assert!(v.position_every.is_none(), "SRn rates 0: nothing but HEARTBEAT");
+        assert!(
+            v.position_every.is_none(),
+            "SRn rates 0: nothing but HEARTBEAT"
+        );
         let takeoff = MavCmd::MAV_CMD_NAV_TAKEOFF;
-        assert_eq!(send(&mut v, takeoff, 0.0, 0.0, 20.0), MavResult::MAV_RESULT_FAILED);
+        assert_eq!(
+            send(&mut v, takeoff, 0.0, 0.0, 20.0),
+            MavResult::MAV_RESULT_FAILED
+        );
         assert_eq!(
             send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 4.0, 0.0),
             MavResult::MAV_RESULT_ACCEPTED
         );
         assert_eq!(custom_mode(&v), GUIDED);
-        assert_eq!(send(&mut v, takeoff, 0.0, 0.0, 20.0), MavResult::MAV_RESULT_FAILED, "disarmed");
+        assert_eq!(
+            send(&mut v, takeoff, 0.0, 0.0, 20.0),
+            MavResult::MAV_RESULT_FAILED,
+            "disarmed"
+        );
         let arm = MavCmd::MAV_CMD_COMPONENT_ARM_DISARM;
-        assert_eq!(send(&mut v, arm, 1.0, 0.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
-        assert_eq!(send(&mut v, takeoff, 0.0, 0.0, -5.0), MavResult::MAV_RESULT_FAILED);
-        assert_eq!(send(&mut v, takeoff, 0.0, 0.0, 20.0), MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(
+            send(&mut v, arm, 1.0, 0.0, 0.0),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(
+            send(&mut v, takeoff, 0.0, 0.0, -5.0),
+            MavResult::MAV_RESULT_FAILED
+        );
+        assert_eq!(
+            send(&mut v, takeoff, 0.0, 0.0, 20.0),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
         assert_eq!(v.takeoff_to, Some(20.0));
         assert_eq!(
             send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 6.0, 0.0),
             MavResult::MAV_RESULT_UNSUPPORTED,
             "RTL is not modelled"
         );
-        assert_eq!(send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 5.0, 0.0), MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(
+            send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 5.0, 0.0),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
         assert_eq!(custom_mode(&v), LOITER);
         assert_eq!(v.takeoff_to, None, "LOITER ends the take-off");
     }

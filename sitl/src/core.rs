@@ -12,11 +12,11 @@ use mavlink::dialects::common::{
 };
 use skylane_model::geometry::Aabb;
 
+use crate::ardupilot;
 use crate::codec::{DecodeStats, decode, encode};
 use crate::config::{LinkMode, SitlConfig, VehicleModel};
 use crate::faults::Faults;
 use crate::link::Inbound;
-use crate::ardupilot;
 use crate::px4::{self, Reply, SetpointRefusal, setpoint};
 use crate::telemetry::{self, Home};
 use crate::vehicle::{Event, Setpoint, SimVehicle, Stack};
@@ -333,7 +333,14 @@ impl Core {
                 ..
             }) => {
                 let p = [param1, param2, param3, param4, param5, param6, param7];
-                self.command(cmd, p, t, (target_system, target_component), sender, requester);
+                self.command(
+                    cmd,
+                    p,
+                    t,
+                    (target_system, target_component),
+                    sender,
+                    requester,
+                );
             }
             MavMessage::COMMAND_INT(COMMAND_INT_DATA {
                 command: cmd,
@@ -353,16 +360,21 @@ impl Core {
                 let mut p = [param1, param2, param3, param4, 0.0, 0.0, z];
                 if cmd == MavCmd::MAV_CMD_DO_REPOSITION {
                     let up = match frame {
-                        MavFrame::MAV_FRAME_GLOBAL => {
-                            f64::from(z) - self.home.alt
-                        }
+                        MavFrame::MAV_FRAME_GLOBAL => f64::from(z) - self.home.alt,
                         _ => f64::from(z),
                     };
                     let (lat, lon) = (f64::from(x) * 1e-7, f64::from(y) * 1e-7);
                     let local = self.home.to_local(lat, lon, up);
                     p[4..7].copy_from_slice(&[local.x as f32, local.y as f32, local.z as f32]);
                 }
-                self.command(cmd, p, t, (target_system, target_component), sender, requester);
+                self.command(
+                    cmd,
+                    p,
+                    t,
+                    (target_system, target_component),
+                    sender,
+                    requester,
+                );
             }
             #[allow(deprecated)] // ArduPilot still serves it
             MavMessage::REQUEST_DATA_STREAM(d) => {
@@ -457,4 +469,3 @@ impl Core {
             .collect()
     }
 }
-

@@ -11,10 +11,10 @@ use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::{Profile, ProfileKind};
 use skylane_model::world::World;
 use skylane_sitl::config::LinkMode;
-use skylane_sitl::vehicle::Stack;
 use skylane_sitl::faults::FaultConfig;
 use skylane_sitl::fixed_wing::FwStart;
 use skylane_sitl::telemetry::Home;
+use skylane_sitl::vehicle::Stack;
 use skylane_sitl::{SitlConfig, VehicleModel, run};
 
 /// Start height of a fixed-wing when no --start is given, metres.

@@ -425,7 +425,11 @@ mod tests {
             v.set_setpoint(Setpoint::Accel(Vec3::new(1.0, 0.0, 3.0)), t);
             v.step(t, dt, &[], &mut ev);
         }
-        assert_eq!(v.state.pos, Vec3::zeros(), "GUIDED does nothing on the ground");
+        assert_eq!(
+            v.state.pos,
+            Vec3::zeros(),
+            "GUIDED does nothing on the ground"
+        );
         v.takeoff_to = Some(10.0);
         let mut top = 0.0f64;
         let mut t = 2.0;

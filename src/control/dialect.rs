@@ -147,7 +147,11 @@ impl std::fmt::Display for Refusal {
                 f,
                 "the vehicle is a {} but the profile is a {}; set vehicle.profile to match",
                 d.name(),
-                if fixed_wing { "fixed-wing" } else { "multicopter" }
+                if fixed_wing {
+                    "fixed-wing"
+                } else {
+                    "multicopter"
+                }
             ),
         }
     }

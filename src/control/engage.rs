@@ -192,7 +192,10 @@ impl Engage {
                     self.takeoff = Takeoff::Due;
                 }
                 self.backoff(now);
-                let arm = (MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0., 0., 0., 0., 0., 0.]);
+                let arm = (
+                    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                    [1.0, 0., 0., 0., 0., 0., 0.],
+                );
                 (Some(arm), Change::None)
             }
         }
@@ -217,14 +220,19 @@ impl Engage {
             Takeoff::Due => {}
         }
         let retry = match self.takeoff {
-            Takeoff::Climbing { from, .. } => now >= self.next_try && altitude < from + TAKEOFF_LIFTED_M,
+            Takeoff::Climbing { from, .. } => {
+                now >= self.next_try && altitude < from + TAKEOFF_LIFTED_M
+            }
             _ => true,
         };
         match takeoff_alt {
             Some(to) if retry => {
                 self.takeoff = Takeoff::Climbing { from: altitude, to };
                 self.backoff(now);
-                let cmd = (MavCmd::MAV_CMD_NAV_TAKEOFF, [0., 0., 0., 0., 0., 0., to as f32]);
+                let cmd = (
+                    MavCmd::MAV_CMD_NAV_TAKEOFF,
+                    [0., 0., 0., 0., 0., 0., to as f32],
+                );
                 (Some(cmd), Change::None)
             }
             _ => (None, Change::None),
@@ -233,7 +241,10 @@ impl Engage {
 }
 
 fn mode_command(p: [f32; 3]) -> EngageCommand {
-    (MavCmd::MAV_CMD_DO_SET_MODE, [p[0], p[1], p[2], 0., 0., 0., 0.])
+    (
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [p[0], p[1], p[2], 0., 0., 0., 0.],
+    )
 }
 
 #[cfg(test)]
@@ -274,7 +285,11 @@ mod tests {
     fn mode_first_then_arm_with_a_doubling_backoff() {
         let d = px4();
         let mut e = Engage::default();
-        assert_eq!(e.step(0.0, d, h(false, POSCTL), None), (None, Change::None), "idle");
+        assert_eq!(
+            e.step(0.0, d, h(false, POSCTL), None),
+            (None, Change::None),
+            "idle"
+        );
         e.request();
         let cmd = |r: (Option<EngageCommand>, Change)| r.0.map(|c| c.0);
         assert_eq!(
@@ -282,7 +297,11 @@ mod tests {
             Some((MODE, [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
         );
         assert_eq!(cmd(e.step(10.9, d, h(false, POSCTL), None)), None);
-        assert_eq!(cmd(e.step(11.0, d, h(false, POSCTL), None)), Some(MODE), "after 1 s");
+        assert_eq!(
+            cmd(e.step(11.0, d, h(false, POSCTL), None)),
+            Some(MODE),
+            "after 1 s"
+        );
         assert_eq!(cmd(e.step(12.9, d, h(false, px4::OFFBOARD), None)), None);
         assert_eq!(
             cmd(e.step(13.0, d, h(false, px4::OFFBOARD), None)),
@@ -291,7 +310,10 @@ mod tests {
         );
         let mut t = 13.0;
         for wait in [4.0, 8.0, 8.0] {
-            assert_eq!(cmd(e.step(t + wait - 0.01, d, h(false, px4::OFFBOARD), None)), None);
+            assert_eq!(
+                cmd(e.step(t + wait - 0.01, d, h(false, px4::OFFBOARD), None)),
+                None
+            );
             t += wait;
             assert_eq!(
                 cmd(e.step(t, d, h(false, px4::OFFBOARD), None)),
@@ -334,12 +356,17 @@ mod tests {
             (None, Change::Disarmed)
         );
         for t in 203..300 {
-            assert_eq!(e.step(f64::from(t), d, h(false, px4::OFFBOARD), None).0, None);
+            assert_eq!(
+                e.step(f64::from(t), d, h(false, px4::OFFBOARD), None).0,
+                None
+            );
         }
         // Only a new request engages again.
         e.request();
         assert_eq!(
-            e.step(301.0, d, h(false, px4::OFFBOARD), None).0.map(|c| c.0),
+            e.step(301.0, d, h(false, px4::OFFBOARD), None)
+                .0
+                .map(|c| c.0),
             Some(ARM)
         );
     }
@@ -371,12 +398,21 @@ mod tests {
             e.step(0.0, copter, h(false, loiter), None).0,
             Some((MODE, [1.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
         );
-        assert_eq!(e.step(1.0, copter, h(false, 4), Some(30.0)).0.map(|c| c.0), Some(ARM));
+        assert_eq!(
+            e.step(1.0, copter, h(false, 4), Some(30.0)).0.map(|c| c.0),
+            Some(ARM)
+        );
         let takeoff = e.step(1.5, copter, h(true, 4), Some(10.2)).0;
         assert_eq!(takeoff.map(|c| c.0), Some(MavCmd::MAV_CMD_NAV_TAKEOFF));
-        assert_eq!(e.step(1.6, copter, h(true, 4), Some(10.2)).1, Change::Engaged);
+        assert_eq!(
+            e.step(1.6, copter, h(true, 4), Some(10.2)).1,
+            Change::Engaged
+        );
         // RTL (6) is not GUIDED: an override, not ours.
-        assert_eq!(e.step(2.0, copter, h(true, 6), None).1, Change::ModeOverride(4, 6));
+        assert_eq!(
+            e.step(2.0, copter, h(true, 6), None).1,
+            Change::ModeOverride(4, 6)
+        );
     }
 
     #[test]
@@ -401,8 +437,14 @@ mod tests {
         e.request();
         let guided = (MODE, [1.0, 15.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
         assert_eq!(e.step(3.0, plane, h(true, 12), None).0, Some(guided));
-        assert_eq!(e.step(3.5, plane, h(true, 15), None), (None, Change::Engaged));
-        let rover = dialect(MavAutopilot::MAV_AUTOPILOT_PX4, MavType::MAV_TYPE_GROUND_ROVER);
+        assert_eq!(
+            e.step(3.5, plane, h(true, 15), None),
+            (None, Change::Engaged)
+        );
+        let rover = dialect(
+            MavAutopilot::MAV_AUTOPILOT_PX4,
+            MavType::MAV_TYPE_GROUND_ROVER,
+        );
         e.request();
         let (cmd, change) = e.step(4.0, rover, h(true, 0), None);
         assert!(cmd.is_none() && matches!(change, Change::Refused(Refusal::Airframe(..))));
@@ -427,19 +469,40 @@ mod tests {
             (None, Change::None),
             "no plan yet: not armed, as it would disarm itself without a take-off"
         );
-        assert_eq!(e.step(0.1, copter, at(false, 0.0), Some(30.0)).0.map(|c| c.0), Some(ARM));
+        assert_eq!(
+            e.step(0.1, copter, at(false, 0.0), Some(30.0))
+                .0
+                .map(|c| c.0),
+            Some(ARM)
+        );
         let takeoff = (
             MavCmd::MAV_CMD_NAV_TAKEOFF,
             [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 30.0],
         );
-        assert_eq!(e.step(0.5, copter, at(true, 0.0), Some(30.0)).0, Some(takeoff), "at once");
+        assert_eq!(
+            e.step(0.5, copter, at(true, 0.0), Some(30.0)).0,
+            Some(takeoff),
+            "at once"
+        );
         assert!(e.taking_off());
         assert_eq!(e.step(1.0, copter, at(true, 0.0), Some(30.0)).0, None);
         // Not lifted when the retry is due: the take-off was refused, sent again.
         assert_eq!(e.step(2.4, copter, at(true, 0.1), Some(30.0)).0, None);
-        assert_eq!(e.step(2.5, copter, at(true, 0.1), Some(30.0)).0, Some(takeoff), "after 2 s");
-        assert_eq!(e.step(7.0, copter, at(true, 5.0), Some(30.0)).0, None, "climbing");
-        assert_eq!(e.step(9.0, copter, at(true, 20.0), Some(30.0)).0, None, "still climbing");
+        assert_eq!(
+            e.step(2.5, copter, at(true, 0.1), Some(30.0)).0,
+            Some(takeoff),
+            "after 2 s"
+        );
+        assert_eq!(
+            e.step(7.0, copter, at(true, 5.0), Some(30.0)).0,
+            None,
+            "climbing"
+        );
+        assert_eq!(
+            e.step(9.0, copter, at(true, 20.0), Some(30.0)).0,
+            None,
+            "still climbing"
+        );
         assert!(e.taking_off());
         assert_eq!(
             e.step(12.0, copter, at(true, 29.6), Some(30.0)),
@@ -458,7 +521,10 @@ mod tests {
         e.request();
         e.step(0.0, copter, at(false, 0.0), Some(30.0));
         e.step(0.5, copter, at(true, 0.0), Some(30.0));
-        assert_eq!(e.step(0.6, copter, at(false, 0.0), Some(30.0)), (None, Change::Disarmed));
+        assert_eq!(
+            e.step(0.6, copter, at(false, 0.0), Some(30.0)),
+            (None, Change::Disarmed)
+        );
         assert!(!e.taking_off());
     }
 }

@@ -85,7 +85,16 @@ pub async fn run(
         }
         // Alive while setpoints flow, and while the autopilot flies our take-off.
         let anchor = t.global.as_ref();
-        if send(&shared, &out, Dest::Autopilot, target, now, &decided, anchor) || ev.taking_off {
+        if send(
+            &shared,
+            &out,
+            Dest::Autopilot,
+            target,
+            now,
+            &decided,
+            anchor,
+        ) || ev.taking_off
+        {
             shared.notify.watchdog(shared.clock.elapsed());
         }
         if let Some(acc) = decided.setpoint {

@@ -2,9 +2,9 @@
 
 use mavlink::dialects::common::*;
 
-use crate::control::{StreamRequest, Track};
 use crate::control::dialect::Stack;
 use crate::control::streams::WANTED_RATE_HZ;
+use crate::control::{StreamRequest, Track};
 use crate::geometry::Vec3;
 
 /// Our HEARTBEAT: an onboard controller, ACTIVE or CRITICAL.

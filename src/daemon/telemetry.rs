@@ -307,4 +307,29 @@ mod tests {
         assert!(f.vehicles()[1].armed && !f.vehicles()[0].armed);
         assert!(f.get_mut(2).is_none());
     }
+
+    #[test]
+    fn a_global_fix_anchors_the_local_frame_on_the_earth() {
+        let mut t = Telemetry::default();
+        let global = Report::Global {
+            lat: 47.0,
+            lon: 8.0,
+            alt: 500.0,
+        };
+        t.apply(&global, 0.0);
+        assert!(t.global.is_none(), "no local position to pair it with yet");
+        let here = State {
+            pos: Vec3::new(10.0, 20.0, 30.0),
+            vel: Vec3::zeros(),
+        };
+        t.apply(&Report::Position(here), 0.1);
+        t.apply(&global, 0.1);
+        let a = t.global.unwrap();
+        let (lat, lon, alt) = a.to_global(&Vec3::new(10.0 + 1000.0, 20.0 + 1000.0, 40.0));
+        // 1 km north is 1/111.19 of a degree; east, divided by cos 47°.
+        assert!((lat - 47.0 - 1000.0 / 111_194.9).abs() < 1e-6, "{lat}");
+        let east = 1000.0 / (111_194.9 * 47.0_f64.to_radians().cos());
+        assert!((lon - 8.0 - east).abs() < 1e-6, "{lon}");
+        assert!((alt - 510.0).abs() < 1e-9);
+    }
 }

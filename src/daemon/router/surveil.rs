@@ -6,7 +6,9 @@ use mavlink::dialects::common::{MavCmd, MavFrame, MavMessage, MavResult, MavSeve
 
 use super::admission::for_us;
 use super::commands::target_verdict;
-use super::route::{Context, Count, Effects, MAX_ROLL, Reply, Report, Slot, global, heartbeat, position};
+use super::route::{
+    Context, Count, Effects, MAX_ROLL, Reply, Report, Slot, global, heartbeat, position,
+};
 use crate::daemon::surveil::TargetFix;
 
 /// One message of a surveil mission: fleet telemetry into its slot, target commands checked

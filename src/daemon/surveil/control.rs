@@ -66,7 +66,15 @@ pub async fn run(
                 Some(v.sysid),
             );
             let target = (v.sysid, component);
-            send(&shared, &out, Dest::Vehicle(i), target, now, &decided, v.global.as_ref());
+            send(
+                &shared,
+                &out,
+                Dest::Vehicle(i),
+                target,
+                now,
+                &decided,
+                v.global.as_ref(),
+            );
         }
         shared
             .healthy

@@ -105,6 +105,33 @@ fn acks(fx: &Effects) -> Vec<MavResult> {
 }
 
 #[test]
+fn the_autopilots_global_position_is_stored_when_it_is_on_the_earth() {
+    let cfg = goto_config();
+    let global = |lat: i32, lon: i32| {
+        MavMessage::GLOBAL_POSITION_INT(mavlink::dialects::common::GLOBAL_POSITION_INT_DATA {
+            lat,
+            lon,
+            alt: 488_000,
+            ..Default::default()
+        })
+    };
+    let fx = decide(
+        &cfg,
+        from(1, 1),
+        global(473_977_420, 85_455_940),
+        Auth::Unsigned,
+    );
+    let Some((Slot::Autopilot, Report::Global { lat, lon, alt })) = fx.report else {
+        panic!("{fx:?}");
+    };
+    assert!((lat - 47.397742).abs() < 1e-9 && (lon - 8.545594).abs() < 1e-9 && alt == 488.0);
+    for bad in [global(0, 0), global(950_000_000, 0)] {
+        let fx = decide(&cfg, from(1, 1), bad, Auth::Unsigned);
+        assert_eq!((fx.count, fx.report), (Some(Count::BadTelemetry), None));
+    }
+}
+
+#[test]
 fn the_autopilots_position_and_heartbeat_are_stored_and_others_counted() {
     let cfg = goto_config();
     let fx = decide(&cfg, from(1, 1), position(5.0), Auth::Unsigned);
