@@ -140,8 +140,8 @@ fn a_vehicle_control_core_tick_allocates_nothing() {
             state,
             at: Some(now),
             identity: Some(skylane::control::Identity {
-                autopilot: mavlink::dialects::common::MavAutopilot::MAV_AUTOPILOT_PX4,
-                mav_type: mavlink::dialects::common::MavType::MAV_TYPE_QUADROTOR,
+                autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_PX4,
+                mav_type: mavlink::dialects::ardupilotmega::MavType::MAV_TYPE_QUADROTOR,
             }),
             position_rate_hz: Some(if k < 100 { 1.0 } else { 50.0 }),
             ..Observation::default()

@@ -199,7 +199,7 @@ fn simulate_refuses_an_initial_velocity_above_v_max() {
 #[test]
 fn report_refuses_a_system_the_log_does_not_hold_and_warns_of_a_bad_sidecar_line() {
     use mavlink::MavHeader;
-    use mavlink::dialects::common::{LOCAL_POSITION_NED_DATA, MavMessage};
+    use mavlink::dialects::ardupilotmega::{LOCAL_POSITION_NED_DATA, MavMessage};
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("f.tlog");
     let mut data = Vec::new();

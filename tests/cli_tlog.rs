@@ -71,7 +71,7 @@ fn report_says_what_is_wrong_with_a_log_it_cannot_use() {
 /// surveil mission being only ours), with the sidecar header of the surveillance airframe.
 fn write_fleet_log(dir: &std::path::Path) -> std::path::PathBuf {
     use mavlink::MavHeader;
-    use mavlink::dialects::common::{LOCAL_POSITION_NED_DATA, MavMessage};
+    use mavlink::dialects::ardupilotmega::{LOCAL_POSITION_NED_DATA, MavMessage};
     use skylane::vehicle::{Profile, ProfileKind};
     let log = dir.join("fleet.tlog");
     let mut data = Vec::new();

@@ -97,7 +97,7 @@ fn the_daemon_flies_the_sitl_to_the_goal_without_a_collision() {
 /// flies to the goal. Judged from the daemon's own tlog (every frame in and out, timestamped).
 #[test]
 fn a_normal_mode_link_is_raised_to_50_hz_before_the_daemon_engages() {
-    use mavlink::dialects::common::{MavCmd, MavMessage};
+    use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage};
     let dir = tempfile::tempdir().unwrap();
     let tlog = dir.path().join("normal.tlog");
     let mut cfg = RawConfig::default();

@@ -10,7 +10,7 @@ use std::net::UdpSocket;
 use std::time::{Duration, Instant};
 
 use mavlink::MavHeader;
-use mavlink::dialects::common::*;
+use mavlink::dialects::ardupilotmega::*;
 use skylane::config::{MissionKind, RawConfig};
 use skylane::daemon::Daemon;
 use skylane::daemon::link::{decode, encode};

@@ -236,8 +236,11 @@ impl SimVehicle {
     fn fly_double_integrator(&mut self, t: f64, dt: f64, events: &mut Vec<Event>) {
         let s = self.state;
         let guided = self.stack == Stack::ArduPilot && self.mode == Mode::Offboard;
-        let setpoint = if guided && (self.landed() || t - self.last_setpoint > GUIDED_TIMEOUT_S) {
-            // GUIDED does nothing on the ground, and stops after GUID_TIMEOUT.
+        // GUIDED stops after GUID_TIMEOUT (and holds where it stopped), does nothing landed.
+        if guided && t - self.last_setpoint > GUIDED_TIMEOUT_S && self.setpoint.take().is_some() {
+            self.hold_at = None;
+        }
+        let setpoint = if guided && self.landed() {
             None
         } else {
             self.setpoint
@@ -304,7 +307,7 @@ impl SimVehicle {
             events.push(Event::TakeoffDone);
             return self.hold_accel();
         }
-        let climb = TAKEOFF_CLIMB_MPS.min(left.max(0.0));
+        let climb = TAKEOFF_CLIMB_MPS.min(0.8 * left);
         let mut a = -s.vel * 2.0;
         a.z = (climb - s.vel.z) * 2.0;
         a

@@ -6,7 +6,7 @@
 use std::time::{Duration, Instant};
 
 use mavlink::MavHeader;
-use mavlink::dialects::common::*;
+use mavlink::dialects::ardupilotmega::*;
 use tokio_util::sync::CancellationToken;
 
 use super::summarize;

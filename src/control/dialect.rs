@@ -11,7 +11,7 @@
 //!   `ArduPlane/mode.h`, `enum Number` (GUIDED = 15). `GCS_MAVLINK::_set_mode_common`: a
 //!   DO_SET_MODE with `MAV_MODE_FLAG_CUSTOM_MODE_ENABLED` in param1 sets mode param2.
 
-use mavlink::dialects::common::{MavAutopilot, MavType};
+use mavlink::dialects::ardupilotmega::{MavAutopilot, MavType};
 use serde::{Deserialize, Serialize};
 use skylane_model::px4;
 

@@ -8,7 +8,7 @@
 //! control mode again (armed) or a new request comes. Pure: the caller passes the time, the
 //! dialect and what the vehicle last said.
 
-use mavlink::dialects::common::MavCmd;
+use mavlink::dialects::ardupilotmega::MavCmd;
 
 use super::dialect::{Dialect, Refusal};
 

@@ -42,8 +42,8 @@ fn hovering(at: f64) -> Observation {
 
 /// A PX4 quadrotor's HEARTBEAT identity.
 const PX4_QUAD: Identity = Identity {
-    autopilot: mavlink::dialects::common::MavAutopilot::MAV_AUTOPILOT_PX4,
-    mav_type: mavlink::dialects::common::MavType::MAV_TYPE_QUADROTOR,
+    autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_PX4,
+    mav_type: mavlink::dialects::ardupilotmega::MavType::MAV_TYPE_QUADROTOR,
 };
 
 const PX4_OFFBOARD: u32 = skylane_model::px4::OFFBOARD;
@@ -114,7 +114,7 @@ fn engage_starts_after_a_second_of_streaming_and_backs_off() {
     // The vehicle never switches: the mode request (OFFBOARD first) is what is retried.
     assert!(
         sent.iter()
-            .all(|s| s.1 == mavlink::dialects::common::MavCmd::MAV_CMD_DO_SET_MODE)
+            .all(|s| s.1 == mavlink::dialects::ardupilotmega::MavCmd::MAV_CMD_DO_SET_MODE)
     );
     // Stale telemetry restarts the second of streaming before any command.
     let mut c = VehicleControl::new(settings(true)).unwrap();
@@ -171,7 +171,7 @@ fn an_override_stops_every_command_until_a_new_goal_requests_engage_again() {
     let cmd = t.command.map(|c| c.0);
     assert_eq!(
         cmd,
-        Some(mavlink::dialects::common::MavCmd::MAV_CMD_DO_SET_MODE)
+        Some(mavlink::dialects::ardupilotmega::MavCmd::MAV_CMD_DO_SET_MODE)
     );
 }
 
@@ -189,7 +189,7 @@ fn without_auto_engage_nothing_is_commanded_even_on_a_new_goal() {
 fn an_autopilot_skylane_does_not_know_is_refused_once_and_never_commanded() {
     let mut c = VehicleControl::new(settings(true)).unwrap();
     let unknown = Identity {
-        autopilot: mavlink::dialects::common::MavAutopilot::MAV_AUTOPILOT_GENERIC,
+        autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_GENERIC,
         ..PX4_QUAD
     };
     let mut refusals = 0;
@@ -353,16 +353,16 @@ fn a_slow_position_stream_is_asked_up_and_never_engaged_on() {
 }
 
 /// An ArduPilot identity of `mav_type`.
-fn ardupilot(mav_type: mavlink::dialects::common::MavType) -> Identity {
+fn ardupilot(mav_type: mavlink::dialects::ardupilotmega::MavType) -> Identity {
     Identity {
-        autopilot: mavlink::dialects::common::MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
         mav_type,
     }
 }
 
 #[test]
 fn a_px4_plane_gets_position_and_velocity_an_arduplane_a_carrot_only_in_guided() {
-    use mavlink::dialects::common::MavType;
+    use mavlink::dialects::ardupilotmega::MavType;
     let fw = ControlSettings::goto(Profile::fixed_wing(), MpcConfig::default(), 0.5, false);
     let mut c = VehicleControl::new(fw).unwrap();
     let samples = (0..60)
@@ -427,7 +427,7 @@ fn a_px4_plane_gets_position_and_velocity_an_arduplane_a_carrot_only_in_guided()
 
 #[test]
 fn an_arducopter_on_the_ground_is_armed_taken_off_and_only_then_given_setpoints() {
-    use mavlink::dialects::common::{MavCmd, MavType};
+    use mavlink::dialects::ardupilotmega::{MavCmd, MavType};
     let mut c = VehicleControl::new(settings(true)).unwrap();
     let p = plan(Vec3::new(200.0, 0.0, 30.0));
     let mut reference = p.reference();

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
-use mavlink::dialects::common::MavSeverity;
+use mavlink::dialects::ardupilotmega::MavSeverity;
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 

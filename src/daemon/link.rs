@@ -7,7 +7,7 @@
 use std::net::SocketAddr;
 use std::sync::Mutex;
 
-use mavlink::dialects::common::MavMessage;
+use mavlink::dialects::ardupilotmega::MavMessage;
 use mavlink::error::MessageReadError;
 use mavlink::{
     MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader, MavlinkReader, MavlinkVersion, Message,
@@ -163,5 +163,28 @@ mod tests {
             e.contains("'udpout:no-such-host.invalid:14550'") && e.contains("resolve"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn ardupilots_own_messages_decode_and_a_mavlink1_frame_is_counted() {
+        use mavlink::dialects::ardupilotmega::{EKF_STATUS_REPORT_DATA, HEARTBEAT_DATA};
+        let h = MavHeader {
+            system_id: 1,
+            component_id: 1,
+            sequence: 0,
+        };
+        let mut datagram = encode(
+            h,
+            &MavMessage::EKF_STATUS_REPORT(EKF_STATUS_REPORT_DATA::default()),
+        );
+        datagram.extend(encode(h, &MavMessage::HEARTBEAT(HEARTBEAT_DATA::default())));
+        let mut v1 = Vec::new();
+        let msg = MavMessage::HEARTBEAT(HEARTBEAT_DATA::default());
+        mavlink::write_v1_msg(&mut v1, h, &msg).unwrap();
+        datagram.extend(v1);
+        let mut out = Vec::new();
+        let d = decode_with(&datagram, |_| Auth::Unsigned, &mut out);
+        assert_eq!((out.len(), d.bad, d.mavlink1), (2, 0, 1), "{out:?}");
+        assert!(matches!(out[0].1, MavMessage::EKF_STATUS_REPORT(_)));
     }
 }

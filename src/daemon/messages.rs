@@ -1,6 +1,6 @@
 //! The messages the daemon sends. Every number is checked finite before it gets here.
 
-use mavlink::dialects::common::*;
+use mavlink::dialects::ardupilotmega::*;
 
 use crate::control::dialect::Stack;
 use crate::control::streams::WANTED_RATE_HZ;

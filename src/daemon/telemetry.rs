@@ -231,7 +231,7 @@ impl FleetTelemetry {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use mavlink::dialects::common::{MavAutopilot, MavType};
+    use mavlink::dialects::ardupilotmega::{MavAutopilot, MavType};
     use skylane_model::px4;
 
     const AUTO: AutopilotChoice = AutopilotChoice::Auto;

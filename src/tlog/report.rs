@@ -4,7 +4,7 @@
 
 use std::iter::once;
 
-use mavlink::dialects::common::MavMessage;
+use mavlink::dialects::ardupilotmega::MavMessage;
 use serde::Serialize;
 
 use super::{ReadStats, SidecarHeader, SidecarLine, read};
@@ -272,7 +272,7 @@ mod tests {
     use crate::daemon::{link, messages};
     use crate::tlog::encode_record;
     use mavlink::MavHeader;
-    use mavlink::dialects::common::LOCAL_POSITION_NED_DATA;
+    use mavlink::dialects::ardupilotmega::LOCAL_POSITION_NED_DATA;
 
     fn rec(out: &mut Vec<u8>, t_us: u64, sys: u8, comp: u8, msg: &MavMessage) {
         let h = MavHeader {

@@ -212,7 +212,7 @@ mod tests {
     use super::*;
     use crate::daemon::{link, messages};
     use mavlink::MavHeader;
-    use mavlink::dialects::common::MavMessage;
+    use mavlink::dialects::ardupilotmega::MavMessage;
 
     fn header() -> SidecarHeader {
         SidecarHeader {

@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::control::dialect::{AutopilotChoice, Identity, detect};
-use mavlink::dialects::common::{MavAutopilot, MavType};
+use mavlink::dialects::ardupilotmega::{MavAutopilot, MavType};
 use skylane_model::px4;
 
 const ARM: MavCmd = MavCmd::MAV_CMD_COMPONENT_ARM_DISARM;

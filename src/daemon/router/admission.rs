@@ -1,7 +1,7 @@
 //! Who may talk to us, pure: the signing policy (valid and fresh, or unsigned telemetry by
 //! policy) and the ground-station allowlist for commands.
 
-use mavlink::dialects::common::{MavCmd, MavMessage};
+use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage};
 
 use super::Count;
 use crate::config::{MavlinkConfig, SigningConfig};

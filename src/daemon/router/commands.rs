@@ -1,6 +1,6 @@
 //! Verdicts on what a ground station asks, pure: a goal (goto) or a target (surveil).
 
-use mavlink::dialects::common::{MavCmd, MavResult};
+use mavlink::dialects::ardupilotmega::{MavCmd, MavResult};
 
 use crate::config::MAX_TARGET;
 use crate::geometry::Vec3;

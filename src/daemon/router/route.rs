@@ -5,7 +5,7 @@
 //! here without sockets.
 
 use mavlink::MavHeader;
-use mavlink::dialects::common::{
+use mavlink::dialects::ardupilotmega::{
     COMMAND_INT_DATA, COMMAND_LONG_DATA, GLOBAL_POSITION_INT_DATA, LOCAL_POSITION_NED_DATA,
     MavAutopilot, MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, MavSeverity, MavType,
 };
@@ -335,7 +335,7 @@ pub(super) fn global(slot: Slot, g: &GLOBAL_POSITION_INT_DATA) -> Effects {
 }
 
 /// HEARTBEAT's armed flag and custom mode.
-pub(super) fn heartbeat(hb: &mavlink::dialects::common::HEARTBEAT_DATA) -> Report {
+pub(super) fn heartbeat(hb: &mavlink::dialects::ardupilotmega::HEARTBEAT_DATA) -> Report {
     Report::Heartbeat {
         armed: hb
             .base_mode

@@ -2,7 +2,7 @@
 //! `MAV_CMD_DO_SET_ROI_LOCATION` / `MAV_CMD_DO_SET_ROI_NONE`, checked and answered.
 
 use mavlink::MavHeader;
-use mavlink::dialects::common::{MavCmd, MavFrame, MavMessage, MavResult, MavSeverity};
+use mavlink::dialects::ardupilotmega::{MavCmd, MavFrame, MavMessage, MavResult, MavSeverity};
 
 use super::admission::for_us;
 use super::commands::target_verdict;

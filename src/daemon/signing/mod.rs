@@ -25,7 +25,7 @@ use std::os::unix::fs::MetadataExt;
 use std::path::Path;
 
 use mavlink::Message;
-use mavlink::dialects::common::MavMessage;
+use mavlink::dialects::ardupilotmega::MavMessage;
 use sha2::{Digest, Sha256};
 
 /// Incompat flag: the frame is signed.
@@ -211,13 +211,13 @@ mod tests {
             component_id: 190,
             sequence: 0,
         };
-        let hb = mavlink::dialects::common::MavMessage::HEARTBEAT(
-            mavlink::dialects::common::HEARTBEAT_DATA {
+        let hb = mavlink::dialects::ardupilotmega::MavMessage::HEARTBEAT(
+            mavlink::dialects::ardupilotmega::HEARTBEAT_DATA {
                 custom_mode: 0,
-                mavtype: mavlink::dialects::common::MavType::MAV_TYPE_GCS,
-                autopilot: mavlink::dialects::common::MavAutopilot::MAV_AUTOPILOT_INVALID,
-                base_mode: mavlink::dialects::common::MavModeFlag::empty(),
-                system_status: mavlink::dialects::common::MavState::MAV_STATE_UNINIT,
+                mavtype: mavlink::dialects::ardupilotmega::MavType::MAV_TYPE_GCS,
+                autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_INVALID,
+                base_mode: mavlink::dialects::ardupilotmega::MavModeFlag::empty(),
+                system_status: mavlink::dialects::ardupilotmega::MavState::MAV_STATE_UNINIT,
                 mavlink_version: 3,
             },
         );

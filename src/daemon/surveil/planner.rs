@@ -10,7 +10,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 
-use mavlink::dialects::common::MavSeverity;
+use mavlink::dialects::ardupilotmega::MavSeverity;
 use skylane_model::fixed_wing::{FwLimits, FwState};
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;

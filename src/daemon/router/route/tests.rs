@@ -1,6 +1,6 @@
 //! Every command path of the router, without sockets.
 
-use mavlink::dialects::common::{
+use mavlink::dialects::ardupilotmega::{
     ATTITUDE_DATA, COMMAND_INT_DATA, COMMAND_LONG_DATA, HEARTBEAT_DATA, MavModeFlag,
 };
 
@@ -108,12 +108,14 @@ fn acks(fx: &Effects) -> Vec<MavResult> {
 fn the_autopilots_global_position_is_stored_when_it_is_on_the_earth() {
     let cfg = goto_config();
     let global = |lat: i32, lon: i32| {
-        MavMessage::GLOBAL_POSITION_INT(mavlink::dialects::common::GLOBAL_POSITION_INT_DATA {
-            lat,
-            lon,
-            alt: 488_000,
-            ..Default::default()
-        })
+        MavMessage::GLOBAL_POSITION_INT(
+            mavlink::dialects::ardupilotmega::GLOBAL_POSITION_INT_DATA {
+                lat,
+                lon,
+                alt: 488_000,
+                ..Default::default()
+            },
+        )
     };
     let fx = decide(
         &cfg,
@@ -352,7 +354,7 @@ fn a_local_target_is_taken_at_now_with_the_configured_velocity() {
     reason = "the MAVLink 2 extension fields, once built with them"
 )]
 fn the_autopilots_refusals_and_warnings_reach_the_journal() {
-    use mavlink::dialects::common::{COMMAND_ACK_DATA, STATUSTEXT_DATA};
+    use mavlink::dialects::ardupilotmega::{COMMAND_ACK_DATA, STATUSTEXT_DATA};
     let ack = |command, result| {
         MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
             command,
