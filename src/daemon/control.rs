@@ -274,9 +274,13 @@ pub(super) fn report(
         }
         Change::Refused(why) => {
             tracing::warn!("{who}will not engage: {why}");
+            let text = match why {
+                Refusal::NotFlying(_) => "skylane: plane not flying, take off first",
+                _ => "skylane: will not engage this autopilot (see log)",
+            };
             say(
                 MavSeverity::MAV_SEVERITY_WARNING,
-                "skylane: will not engage this autopilot (see log)",
+                text,
                 "will not engage (see log)",
             );
         }
