@@ -153,10 +153,11 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome 
                 failed("Takeoff: not armed")
             } else if !v.landed() {
                 failed("Takeoff: already flying")
-            } else if !(to.is_finite() && to > v.state.pos.z && to < 10_000.0) {
-                failed("Takeoff: altitude must be above the vehicle")
+            } else if !(to.is_finite() && to > 0.0 && to < 10_000.0) {
+                failed("Takeoff: altitude must be above home")
             } else {
-                v.takeoff_to = Some(to);
+                // Above home, which ArduCopter sets where it armed: where it stands now.
+                v.takeoff_to = Some(v.state.pos.z + to);
                 outcome(MavResult::MAV_RESULT_ACCEPTED, None)
             }
         }

@@ -21,6 +21,9 @@ pub type EngageCommand = (MavCmd, [f32; 7]);
 /// An ArduCopter take-off counts as done this close (metres) below its altitude.
 pub const TAKEOFF_REACHED_M: f64 = 0.5;
 
+/// A lifted vehicle climbing slower than this (m/s) has ended its take-off.
+const TAKEOFF_STOPPED_MPS: f64 = 0.1;
+
 /// A take-off that has not lifted the vehicle this far (metres) when its retry is due is sent
 /// again (the autopilot refused it).
 const TAKEOFF_LIFTED_M: f64 = 0.5;
@@ -34,6 +37,8 @@ pub struct Heard {
     pub mode: u32,
     /// Height in the local frame (z up), metres.
     pub altitude: f64,
+    /// Climb rate (z up), m/s.
+    pub climb_rate: f64,
 }
 
 /// An ArduCopter take-off of ours.
@@ -99,12 +104,12 @@ impl Engage {
         self.phase
     }
 
-    /// A new request: engage (again), clearing an override.
+    /// A new request: engage (again), clearing an override. A take-off of ours that is due
+    /// or climbing goes on (the vehicle is still on its way up).
     pub fn request(&mut self) {
         self.phase = Phase::Engaging;
         self.backoff = 0.0;
         self.next_try = f64::NEG_INFINITY;
-        self.takeoff = Takeoff::None;
     }
 
     /// True while the autopilot flies our take-off: setpoints would end it (ArduCopter's
@@ -139,6 +144,7 @@ impl Engage {
             armed,
             mode,
             altitude,
+            climb_rate,
         } = heard;
         let seen = self.seen.replace((armed, mode));
         let mode_changed = seen.is_some_and(|(_, m)| m != mode);
@@ -152,8 +158,9 @@ impl Engage {
             _ => return (None, Change::None),
         };
         let ours = d.in_control(mode);
-        let overridden = |phase: &mut Phase| {
+        let overridden = |phase: &mut Phase, takeoff: &mut Takeoff| {
             *phase = Phase::Overridden;
+            *takeoff = Takeoff::None;
             if disarmed {
                 Change::Disarmed
             } else {
@@ -162,7 +169,9 @@ impl Engage {
         };
         match self.phase {
             Phase::Idle => (None, Change::None),
-            Phase::Engaged if disarmed || !ours => (None, overridden(&mut self.phase)),
+            Phase::Engaged if disarmed || !ours => {
+                (None, overridden(&mut self.phase, &mut self.takeoff))
+            }
             Phase::Engaged => (None, Change::None),
             Phase::Overridden if armed && ours && (mode_changed || !seen.is_some_and(|s| s.0)) => {
                 self.phase = Phase::Engaged;
@@ -172,9 +181,9 @@ impl Engage {
             // We command only the control mode, arming and the take-off: any other change is
             // someone else's.
             Phase::Engaging if disarmed || (mode_changed && !ours) => {
-                (None, overridden(&mut self.phase))
+                (None, overridden(&mut self.phase, &mut self.takeoff))
             }
-            Phase::Engaging if armed && ours => self.climb(now, altitude, takeoff_alt),
+            Phase::Engaging if armed && ours => self.climb(now, altitude, climb_rate, takeoff_alt),
             Phase::Engaging if !armed && d.must_be_flying() => {
                 self.phase = Phase::Idle;
                 (None, Change::Refused(Refusal::NotFlying(d)))
@@ -202,15 +211,21 @@ impl Engage {
     }
 
     /// Armed in the control mode while engaging: engaged, unless our take-off is due or
-    /// still climbing.
+    /// still climbing. The climb is over near its altitude, or once the vehicle has lifted
+    /// and stopped climbing (the autopilot ended its take-off where it saw fit: its home is
+    /// not our origin).
     fn climb(
         &mut self,
         now: f64,
         altitude: f64,
+        climb_rate: f64,
         takeoff_alt: Option<f64>,
     ) -> (Option<EngageCommand>, Change) {
         match self.takeoff {
-            Takeoff::Climbing { to, .. } if altitude < to - TAKEOFF_REACHED_M => {}
+            Takeoff::Climbing { from, to }
+                if altitude < to - TAKEOFF_REACHED_M
+                    && !(altitude >= from + TAKEOFF_LIFTED_M
+                        && climb_rate.abs() < TAKEOFF_STOPPED_MPS) => {}
             Takeoff::None | Takeoff::Climbing { .. } => {
                 self.phase = Phase::Engaged;
                 self.backoff = 0.0;
@@ -229,9 +244,11 @@ impl Engage {
             Some(to) if retry => {
                 self.takeoff = Takeoff::Climbing { from: altitude, to };
                 self.backoff(now);
+                // param7 is metres above home, which ArduCopter sets where it armed: here.
+                let above_home = (to - altitude) as f32;
                 let cmd = (
                     MavCmd::MAV_CMD_NAV_TAKEOFF,
-                    [0., 0., 0., 0., 0., 0., to as f32],
+                    [0., 0., 0., 0., 0., 0., above_home],
                 );
                 (Some(cmd), Change::None)
             }

@@ -47,6 +47,10 @@ pub const MIN_TAKEOFF_M: f64 = 2.0;
 /// covers between two carrots, so it never arrives and starts circling.
 pub const CARROT_AHEAD_S: f64 = 4.0;
 
+/// ... and at least this far ahead, metres: twice ArduPlane's default `WP_LOITER_RAD` (60 m),
+/// as its navigation turns onto the loiter circle before it reaches a point.
+pub const CARROT_MIN_M: f64 = 120.0;
+
 /// The shortest time between two carrots, seconds (each restarts ArduPlane's altitude slope).
 pub const CARROT_PERIOD_S: f64 = 0.2;
 
@@ -352,6 +356,7 @@ impl VehicleControl {
                 armed: obs.armed,
                 mode: obs.custom_mode,
                 altitude: state.pos.z,
+                climb_rate: state.vel.z,
             };
             let takeoff_alt = first_altitude.map(|z| z.max(state.pos.z + MIN_TAKEOFF_M));
             let (command, change) = self.engage.step(now, dialect, heard, takeoff_alt);
@@ -364,6 +369,10 @@ impl VehicleControl {
             self.mpc.reset(Vec3::zeros());
             return tick;
         }
+        if matches!(dialect, Some(Err(_))) {
+            // Refused: nothing that could fly it, should anyone select the mode.
+            return tick;
+        }
         let kind = match &dialect {
             Some(Ok(d)) => d.setpoint_kind(),
             _ if profile.kind == ProfileKind::FixedWing => SetpointKind::Track,
@@ -372,6 +381,7 @@ impl VehicleControl {
         if kind == SetpointKind::Carrot {
             // Only in GUIDED: elsewhere ArduPlane fails a DO_REPOSITION.
             let guided = matches!(&dialect, Some(Ok(d)) if d.in_control(obs.custom_mode));
+            let ahead = ahead.filter(|p| p.iter().all(|c| c.is_finite()));
             if guided && obs.armed && now - self.carrot_at >= CARROT_PERIOD_S {
                 tick.carrot = ahead;
                 self.carrot_at = now;
@@ -389,11 +399,17 @@ impl VehicleControl {
     }
 
     /// The carrot: the horizon's last point, carried on along its velocity to
-    /// [`CARROT_AHEAD_S`].
+    /// [`CARROT_AHEAD_S`] or [`CARROT_MIN_M`], whichever is further.
     fn carrot(&self, dt: f64) -> Vec3 {
         let n = self.horizon.pos.len();
-        let beyond = (CARROT_AHEAD_S - n as f64 * dt).max(0.0);
-        self.horizon.pos[n - 1] + self.horizon.vel[n - 1] * beyond
+        let (end, vel) = (self.horizon.pos[n - 1], self.horizon.vel[n - 1]);
+        let speed = vel.norm();
+        let ahead_s = if speed > 1.0 {
+            CARROT_AHEAD_S.max(CARROT_MIN_M / speed)
+        } else {
+            CARROT_AHEAD_S
+        };
+        end + vel * (ahead_s - n as f64 * dt).max(0.0)
     }
 
     /// The MPC on the horizon already filled in, then the airframe split (if any).

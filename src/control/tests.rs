@@ -406,7 +406,8 @@ fn a_px4_plane_gets_position_and_velocity_an_arduplane_a_carrot_only_in_guided()
     let carrot = t.carrot.unwrap();
     assert!(t.setpoint.is_none());
     let ahead = (carrot - state.pos).norm();
-    assert!((ahead - 22.0 * CARROT_AHEAD_S).abs() < 5.0, "{ahead}");
+    let want = (22.0 * CARROT_AHEAD_S).max(CARROT_MIN_M);
+    assert!((ahead - want).abs() < 5.0, "{ahead}");
     assert!(
         c.tick(0.2, &obs(plane, 15, 0.2), Guide::Rollout(&r))
             .carrot
@@ -422,6 +423,11 @@ fn a_px4_plane_gets_position_and_velocity_an_arduplane_a_carrot_only_in_guided()
     assert!(
         matches!(wrong, Some(Err(Refusal::Profile(_, true)))),
         "{wrong:?}"
+    );
+    let t = c.tick(0.4, &obs(PX4_QUAD, 0, 0.4), Guide::Rollout(&r));
+    assert!(
+        t.setpoint.is_none() && t.track.is_none(),
+        "nothing it could fly: {t:?}"
     );
 }
 
@@ -456,7 +462,8 @@ fn an_arducopter_on_the_ground_is_armed_taken_off_and_only_then_given_setpoints(
         if t.events.taking_off {
             assert!(t.setpoint.is_none(), "a setpoint would end the take-off");
             held += 1;
-            obs.state.pos.z += 2.5 * DT; // ArduCopter climbs
+            obs.state.vel.z = 2.5; // ArduCopter climbs
+            obs.state.pos.z += 2.5 * DT;
         }
         if t.events.engage == Change::Engaged {
             break;

@@ -83,9 +83,11 @@ pub async fn run(
                 "skylane: Goal reached",
             );
         }
-        // Alive while setpoints flow, and while the autopilot flies our take-off.
+        // Alive while setpoints flow, and while fresh telemetry asks for none (our take-off,
+        // ArduPlane between carrots, a refused vehicle).
+        let quiet = ev.fresh && decided.setpoint.is_none() && decided.carrot.is_none();
         let anchor = t.global.as_ref();
-        if send(
+        let queued = send(
             &shared,
             &out,
             Dest::Autopilot,
@@ -93,8 +95,8 @@ pub async fn run(
             now,
             &decided,
             anchor,
-        ) || ev.taking_off
-        {
+        );
+        if queued || quiet {
             shared.notify.watchdog(shared.clock.elapsed());
         }
         if let Some(acc) = decided.setpoint {
@@ -300,13 +302,20 @@ pub(super) fn send(
 ) -> bool {
     let mut queued = false;
     match (decided.carrot, anchor) {
-        (Some(p), Some(a)) => {
-            let (lat, lon, alt) = a.to_global(&p);
-            queued = shared.queue(out, dest, messages::reposition(lat, lon, alt, target));
-            if queued {
-                shared.counters.setpoints.fetch_add(1, Ordering::Relaxed);
+        (Some(p), Some(a)) => match a.to_global(&p) {
+            Some((lat, lon, alt)) => {
+                queued = shared.queue(out, dest, messages::reposition(lat, lon, alt, target));
+                if queued {
+                    shared.counters.setpoints.fetch_add(1, Ordering::Relaxed);
+                }
             }
-        }
+            None => {
+                shared
+                    .counters
+                    .refused_commands
+                    .fetch_add(1, Ordering::Relaxed);
+            }
+        },
         (Some(_), None) => {
             // No GLOBAL_POSITION_INT yet: the plane keeps circling where GUIDED left it.
             shared.counters.no_global.fetch_add(1, Ordering::Relaxed);

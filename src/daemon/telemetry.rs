@@ -58,12 +58,16 @@ pub struct GlobalAnchor {
 const EARTH_RADIUS_M: f64 = 6_371_000.0;
 
 impl GlobalAnchor {
-    /// Latitude and longitude (degrees) and altitude AMSL (metres) of local point `p`.
-    pub fn to_global(&self, p: &Vec3) -> (f64, f64, f64) {
+    /// Latitude and longitude (degrees, longitude in [-180, 180)) and altitude AMSL (metres)
+    /// of local point `p`; `None` unless finite and on the Earth.
+    pub fn to_global(&self, p: &Vec3) -> Option<(f64, f64, f64)> {
         let d = p - self.local;
         let lat = self.lat + (d.x / EARTH_RADIUS_M).to_degrees();
         let lon = self.lon + (d.y / (EARTH_RADIUS_M * self.lat.to_radians().cos())).to_degrees();
-        (lat, lon, self.alt + d.z)
+        let lon = (lon + 180.0).rem_euclid(360.0) - 180.0;
+        let alt = self.alt + d.z;
+        let ok = lat.is_finite() && lon.is_finite() && alt.is_finite() && lat.abs() <= 90.0;
+        ok.then_some((lat, lon, alt))
     }
 }
 
@@ -325,11 +329,17 @@ mod tests {
         t.apply(&Report::Position(here), 0.1);
         t.apply(&global, 0.1);
         let a = t.global.unwrap();
-        let (lat, lon, alt) = a.to_global(&Vec3::new(10.0 + 1000.0, 20.0 + 1000.0, 40.0));
+        let (lat, lon, alt) = a
+            .to_global(&Vec3::new(10.0 + 1000.0, 20.0 + 1000.0, 40.0))
+            .unwrap();
         // 1 km north is 1/111.19 of a degree; east, divided by cos 47°.
         assert!((lat - 47.0 - 1000.0 / 111_194.9).abs() < 1e-6, "{lat}");
         let east = 1000.0 / (111_194.9 * 47.0_f64.to_radians().cos());
         assert!((lon - 8.0 - east).abs() < 1e-6, "{lon}");
         assert!((alt - 510.0).abs() < 1e-9);
+        assert_eq!(a.to_global(&Vec3::new(f64::NAN, 0.0, 0.0)), None);
+        let east_edge = GlobalAnchor { lon: 179.9999, ..a };
+        let (_, lon, _) = east_edge.to_global(&Vec3::new(10.0, 1000.0, 0.0)).unwrap();
+        assert!(lon < -179.98, "wraps: {lon}");
     }
 }

@@ -65,4 +65,6 @@ def test_a_fixed_wing_flies_past_towers_to_its_goal(tmp_path, stack):
     finally:
         sitl_err = stop(daemon, sitl)
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
-    assert " (0 refused)" in sitl_err, sitl_err[-500:]  # every setpoint a position one
+    # PX4: every setpoint a position one; ArduPlane: none at all (it flies only DO_REPOSITION).
+    want = " (0 refused)" if stack == "px4" else " 0 setpoints (0 refused)"
+    assert want in sitl_err, sitl_err[-500:]

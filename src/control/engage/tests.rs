@@ -27,6 +27,7 @@ fn h(armed: bool, mode: u32) -> Heard {
         armed,
         mode,
         altitude: 10.0,
+        climb_rate: 0.0,
     }
 }
 
@@ -212,6 +213,7 @@ fn arducopter_armed_on_the_ground_takes_off_before_it_is_engaged() {
         armed,
         mode: GUIDED,
         altitude,
+        climb_rate: 2.5,
     };
     let mut e = Engage::default();
     e.request();
@@ -238,9 +240,9 @@ fn arducopter_armed_on_the_ground_takes_off_before_it_is_engaged() {
     assert!(e.taking_off());
     assert_eq!(e.step(1.0, copter, at(true, 0.0), Some(30.0)).0, None);
     // Not lifted when the retry is due: the take-off was refused, sent again.
-    assert_eq!(e.step(2.4, copter, at(true, 0.1), Some(30.0)).0, None);
+    assert_eq!(e.step(2.4, copter, at(true, 0.0), Some(30.0)).0, None);
     assert_eq!(
-        e.step(2.5, copter, at(true, 0.1), Some(30.0)).0,
+        e.step(2.5, copter, at(true, 0.0), Some(30.0)).0,
         Some(takeoff),
         "after 2 s"
     );
@@ -267,6 +269,28 @@ fn arducopter_armed_on_the_ground_takes_off_before_it_is_engaged() {
         e.step(0.0, copter, at(true, 40.0), Some(30.0)),
         (None, Change::Engaged)
     );
+    // Home is not our origin: the take-off levels off short of our altitude. Lifted and no
+    // longer climbing, it is over.
+    let mut e = Engage::default();
+    e.request();
+    e.step(0.0, copter, at(false, 0.0), Some(30.0));
+    e.step(0.5, copter, at(true, 0.0), Some(30.0));
+    let level = Heard {
+        climb_rate: 0.02,
+        ..at(true, 28.0)
+    };
+    assert_eq!(
+        e.step(20.0, copter, level, Some(30.0)),
+        (None, Change::Engaged)
+    );
+    // A new goal while it climbs does not forget the take-off.
+    let mut e = Engage::default();
+    e.request();
+    e.step(0.0, copter, at(false, 0.0), Some(30.0));
+    e.step(0.5, copter, at(true, 0.0), Some(30.0));
+    e.request();
+    assert!(e.taking_off());
+    assert_eq!(e.step(1.0, copter, at(true, 3.0), Some(30.0)).0, None);
     // A disarm during the take-off (ArduCopter's auto-disarm) is an override.
     let mut e = Engage::default();
     e.request();
