@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
-use mavlink::dialects::ardupilotmega::MavSeverity;
+use mavlink::dialects::ardupilotmega::{MavCmd, MavSeverity};
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
@@ -331,6 +331,13 @@ pub(super) fn send(
         }
     }
     if let Some((cmd, params)) = decided.command {
+        if cmd == MavCmd::MAV_CMD_NAV_TAKEOFF {
+            tracing::info!(
+                "system {}: take-off, climbing {:.1} m (MAV_CMD_NAV_TAKEOFF); setpoints once up",
+                target.0,
+                params[6]
+            );
+        }
         shared.queue(out, dest, messages::command(cmd, params, target));
     }
     if let Some(req) = decided.streams {
