@@ -88,3 +88,31 @@ fn bad_input_is_one_clear_error() {
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("latitude within"));
 }
+
+#[test]
+fn the_origin_with_its_altitude_is_written_into_the_world() {
+    let out = std::env::temp_dir().join(format!("skylane-origin-{}.yaml", std::process::id()));
+    let out_s = out.to_str().unwrap();
+    let args = [
+        "import-geojson",
+        "tests/data/buildings.geojson",
+        "--origin",
+        "48.1370,11.5750",
+        "--out",
+        out_s,
+    ];
+    let r = skylane(&[&args[..], &["--origin-alt", "519.5"]].concat());
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let o = World::load(&out).unwrap().origin.unwrap();
+    assert_eq!((o.lat, o.lon, o.alt), (48.137, 11.575, 519.5));
+    let r = skylane(&args);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        r.status.success() && stderr.contains("no --origin-alt"),
+        "{stderr}"
+    );
+    assert_eq!(World::load(&out).unwrap().origin, None);
+    let r = skylane(&[&args[..], &["--origin-alt", "nan"]].concat());
+    assert!(!r.status.success());
+    std::fs::remove_file(&out).ok();
+}

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 
 use crate::import::{ImportOptions, MAX_HEIGHT_M, MAX_ORIGIN_LAT, Projection, import_file};
-use crate::world::World;
+use crate::world::{GeoOrigin, MAX_ORIGIN_ALT, World};
 
 /// `skylane import-geojson` arguments.
 #[derive(Debug, clap::Args)]
@@ -16,6 +16,10 @@ pub struct ImportGeojsonArgs {
     /// Origin of the local frame, LAT,LON in degrees (the autopilot's home / EKF origin).
     #[arg(long, value_parser = parse_origin, allow_hyphen_values = true)]
     pub origin: Projection,
+    /// Metres above mean sea level of the ground at the origin (world z = 0): written as the
+    /// world's `origin` with --origin; without it the world has no origin.
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_origin_alt)]
+    pub origin_alt: Option<f64>,
     /// Height (m) of buildings with neither `height` nor `building:levels`.
     #[arg(long, allow_negative_numbers = true, default_value_t = 10.0, value_parser = parse_height)]
     pub default_height: f64,
@@ -46,6 +50,15 @@ fn parse_origin(s: &str) -> Result<Projection, String> {
     })
 }
 
+fn parse_origin_alt(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v.abs() <= MAX_ORIGIN_ALT => Ok(v),
+        _ => Err(format!(
+            "'{s}' is not an altitude within ±{MAX_ORIGIN_ALT} m AMSL"
+        )),
+    }
+}
+
 fn parse_height(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v > 0.0 && v <= MAX_HEIGHT_M => Ok(v),
@@ -67,8 +80,15 @@ pub fn run(a: &ImportGeojsonArgs) -> anyhow::Result<()> {
         default_height: a.default_height,
         buffer: a.buffer,
     };
-    let imported = import_file(&a.file, &opts)?;
+    let mut imported = import_file(&a.file, &opts)?;
     let (lat, lon) = a.origin.origin();
+    imported.world.origin = a.origin_alt.map(|alt| GeoOrigin { lat, lon, alt });
+    if a.origin_alt.is_none() {
+        eprintln!(
+            "note: no --origin-alt, so the world gets no `origin`: skylane will take it to be \
+             in the autopilot's local frame"
+        );
+    }
     let text = format!(
         "# Imported from '{}' by skylane import-geojson: origin {lat}, {lon} (x north, y east, z up, metres;\n\
          # equirectangular around the origin). One box per footprint polygon, rounded outwards to the cm.\n{}",

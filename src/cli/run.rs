@@ -79,6 +79,24 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         (None, None) => "mission.goal".to_string(),
     };
     super::preflight::check(&cfg, Some(&world), &goal_from)?;
+    if let Some(p) = &world_path {
+        match world.origin {
+            None => tracing::warn!(
+                "world file '{}' has no `origin`: its x, y, z are taken to be the autopilot's \
+                 local frame (metres from its EKF origin), as they are",
+                p.display()
+            ),
+            Some(o) => tracing::warn!(
+                "world file '{}' is anchored at {}, {}, {} m AMSL, but skylane does not yet \
+                 project it onto the autopilot's EKF origin: it flies the world's x, y, z as \
+                 the autopilot's local frame",
+                p.display(),
+                o.lat,
+                o.lon,
+                o.alt
+            ),
+        }
+    }
     let log_path = cfg.log.tlog.clone();
     let rt = crate::daemon::runtime().context("tokio runtime")?;
     rt.block_on(async move {

@@ -6,7 +6,10 @@ use std::path::Path;
 use serde::Deserialize;
 use serde_yaml::Value;
 
-use super::{MAX_COORD, Obstacle, World};
+use super::{GeoOrigin, MAX_COORD, Obstacle, World};
+
+/// Largest `origin.alt` magnitude, metres (above Everest, below the deepest dry land).
+pub const MAX_ORIGIN_ALT: f64 = 10_000.0;
 use crate::geometry::Aabb;
 use crate::show::{num, serde_message};
 
@@ -44,14 +47,24 @@ pub enum WorldError {
 #[derive(Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "a mapping with `buffer`, `obstacles`, `no_fly_zones`"
+    expecting = "a mapping with `buffer`, `obstacles`, `no_fly_zones`, `origin`"
 )]
 struct WorldFile {
     buffer: f64,
     #[serde(default)]
+    origin: Option<OriginFile>,
+    #[serde(default)]
     obstacles: Vec<Value>,
     #[serde(default)]
     no_fly_zones: Vec<Value>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a mapping with `lat`, `lon`, `alt`")]
+struct OriginFile {
+    lat: f64,
+    lon: f64,
+    alt: f64,
 }
 
 impl World {
@@ -88,10 +101,36 @@ impl World {
                 .map(|(i, v)| parse_row(v).map_err(|m| invalid(format!("{key}[{i}]"), m)))
                 .collect()
         };
+        let origin = match raw.origin {
+            None => None,
+            Some(o) => {
+                let bad = |key: &str, v: f64, range: &str| {
+                    invalid(
+                        format!("origin.{key}"),
+                        format!("{} is not {range}", num(v)),
+                    )
+                };
+                if !(-90.0..=90.0).contains(&o.lat) {
+                    return Err(bad("lat", o.lat, "a latitude in [-90, 90] degrees"));
+                }
+                if !(-180.0..=180.0).contains(&o.lon) {
+                    return Err(bad("lon", o.lon, "a longitude in [-180, 180] degrees"));
+                }
+                if !(o.alt.is_finite() && o.alt.abs() <= MAX_ORIGIN_ALT) {
+                    return Err(bad("alt", o.alt, "an altitude within ±10000 m AMSL"));
+                }
+                Some(GeoOrigin {
+                    lat: o.lat,
+                    lon: o.lon,
+                    alt: o.alt,
+                })
+            }
+        };
         Ok(World {
             buffer: raw.buffer,
             obstacles: rows(&raw.obstacles, "obstacles")?,
             no_fly_zones: rows(&raw.no_fly_zones, "no_fly_zones")?,
+            origin,
         })
     }
 
@@ -104,7 +143,14 @@ impl World {
                 None => format!("  - [{b}]\n"),
             }
         };
-        let mut s = format!("buffer: {}\nobstacles:\n", self.buffer);
+        let mut s = format!("buffer: {}\n", self.buffer);
+        if let Some(o) = self.origin {
+            s.push_str(&format!(
+                "origin: {{lat: {}, lon: {}, alt: {}}}\n",
+                o.lat, o.lon, o.alt
+            ));
+        }
+        s.push_str("obstacles:\n");
         self.obstacles.iter().for_each(|o| s.push_str(&row(o)));
         s.push_str("no_fly_zones:");
         if self.no_fly_zones.is_empty() {
@@ -219,6 +265,26 @@ mod tests {
             [500., 400., 0., 900., 900., 300.]
         );
         assert!(w.no_fly_zones.is_empty());
+    }
+
+    #[test]
+    fn an_origin_is_read_checked_and_written_back() {
+        let text =
+            "buffer: 5\norigin: {lat: 47.397742, lon: 8.545594, alt: 488.5}\nobstacles: []\n";
+        let w = World::from_yaml(text, "w.yaml").unwrap();
+        let o = w.origin.unwrap();
+        assert_eq!((o.lat, o.lon, o.alt), (47.397742, 8.545594, 488.5));
+        assert_eq!(World::from_yaml(&w.to_yaml(), "again").unwrap(), w);
+        assert_eq!(
+            World::from_yaml("buffer: 5\n", "w.yaml").unwrap().origin,
+            None
+        );
+        let e = err("buffer: 5\norigin: {lat: 91, lon: 8, alt: 0}\n");
+        assert!(e.contains("origin.lat: 91 is not a latitude"), "{e}");
+        let e = err("buffer: 5\norigin: {lat: 47, lon: 8, alt: .nan}\n");
+        assert!(e.contains("origin.alt"), "{e}");
+        let e = err("buffer: 5\norigin: {lat: 47, lon: 8}\n");
+        assert!(e.contains("alt"), "{e}");
     }
 
     #[test]

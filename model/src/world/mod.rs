@@ -5,7 +5,7 @@
 mod file;
 mod random;
 
-pub use file::WorldError;
+pub use file::{MAX_ORIGIN_ALT, WorldError};
 pub use random::{RandomCity, random_city};
 
 use crate::geometry::{Aabb, Vec3};
@@ -22,6 +22,18 @@ pub struct Obstacle {
     pub bounds: Aabb,
 }
 
+/// Where the world's x = y = z = 0 is on the Earth (WGS84): x north and y east are metres on
+/// the local tangent plane there, z metres up from `alt`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeoOrigin {
+    /// Latitude, degrees in [-90, 90].
+    pub lat: f64,
+    /// Longitude, degrees in [-180, 180].
+    pub lon: f64,
+    /// Metres above mean sea level of world z = 0.
+    pub alt: f64,
+}
+
 /// A validated world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct World {
@@ -31,6 +43,8 @@ pub struct World {
     pub obstacles: Vec<Obstacle>,
     /// No-fly zones (used by the surveillance planner).
     pub no_fly_zones: Vec<Obstacle>,
+    /// Where the world is on the Earth; `None`: in the autopilot's local frame, as it is.
+    pub origin: Option<GeoOrigin>,
 }
 
 impl World {
@@ -43,6 +57,7 @@ impl World {
                 .map(|bounds| Obstacle { name: None, bounds })
                 .collect(),
             no_fly_zones: Vec::new(),
+            origin: None,
         }
     }
 
