@@ -5,6 +5,7 @@
 //! own so that the simulator can depend on it and the `skylane` binary on the simulator.
 
 pub mod fixed_wing;
+pub mod geo;
 pub mod geometry;
 pub mod parse;
 pub mod px4;

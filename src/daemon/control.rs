@@ -13,11 +13,11 @@ use mavlink::dialects::ardupilotmega::{MavCmd, MavSeverity};
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
+use super::anchor::OriginRequests;
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
 use crate::control::{
-    Change, ControlSettings, Dialect, Events, Guide, Refusal, Tick, VehicleControl,
+    Change, ControlSettings, Dialect, Events, Guide, Refusal, Tick, Track, VehicleControl,
 };
-use crate::daemon::telemetry::GlobalAnchor;
 use crate::flight::FlightPlan;
 use crate::geometry::Vec3;
 use crate::mpc::reference::PathReference;
@@ -51,6 +51,7 @@ pub async fn run(
     );
     let mut ticker = Ticker::new(&shared);
     let mut requests = Requests::default();
+    let mut origin = OriginRequests::default();
     let mut reference: Option<PathReference> = None;
     while let Some(started) = ticker.next(&shared, &cancel).await {
         let t = *tel.borrow();
@@ -86,16 +87,9 @@ pub async fn run(
         // Alive while setpoints flow, and while fresh telemetry asks for none (our take-off,
         // ArduPlane between carrots, a refused vehicle).
         let quiet = ev.fresh && decided.setpoint.is_none() && decided.carrot.is_none();
-        let anchor = t.global.as_ref();
-        let queued = send(
-            &shared,
-            &out,
-            Dest::Autopilot,
-            target,
-            now,
-            &decided,
-            anchor,
-        );
+        let queued = send(&shared, &out, Dest::Autopilot, target, now, &decided, &t);
+        let to = (Dest::Autopilot, target);
+        ask_origin(&shared, &out, to, &t, &mut origin, now, None);
         if queued || quiet {
             shared.notify.watchdog(shared.clock.elapsed());
         }
@@ -289,8 +283,49 @@ pub(super) fn report(
     }
 }
 
-/// Queues the core's setpoint (or carrot, placed on the Earth by `anchor`) and engage command
-/// for `dest` (each counted only once queued); true if one was queued.
+/// Asks `t`'s autopilot for its EKF origin and home when due, and says (journal, STATUSTEXT)
+/// while nothing can be flown for want of the origin; `vehicle` names a fleet vehicle.
+pub(super) fn ask_origin(
+    shared: &Shared,
+    out: &mpsc::Sender<Outgoing>,
+    (dest, target): (Dest, (u8, u8)),
+    t: &Telemetry,
+    requests: &mut OriginRequests,
+    now: f64,
+    vehicle: Option<u8>,
+) {
+    let due = requests.due(now, t.heartbeat_at.is_some(), &t.anchor);
+    if due.ask {
+        for msg in messages::origin_requests(target) {
+            shared.queue(out, dest, msg);
+        }
+    }
+    if due.say_waiting {
+        let who = vehicle.map_or_else(String::new, |id| format!("vehicle {id}: "));
+        tracing::warn!(
+            "{who}not flying yet: the world has an origin and the autopilot's EKF origin is not \
+             known (asking for GPS_GLOBAL_ORIGIN); no plan, no setpoint, no engage until it is"
+        );
+        let text = match vehicle {
+            None => "skylane: waiting for EKF origin".to_string(),
+            Some(id) => format!("skylane: vehicle {id} waiting for EKF origin"),
+        };
+        shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
+    }
+}
+
+/// The position on the Earth of world point `p`: through the world's or the EKF origin, or
+/// without either from the newest GLOBAL_POSITION_INT (`None` if none is known).
+fn on_earth(t: &Telemetry, p: &Vec3) -> Option<Option<(f64, f64, f64)>> {
+    match t.anchor.world_to_global(p) {
+        Some(g) => Some(Some((g.lat, g.lon, g.alt))),
+        None => t.global.as_ref().map(|a| a.to_global(p)),
+    }
+}
+
+/// Queues the core's setpoint (positions in the autopilot's local frame; a carrot placed on
+/// the Earth) and engage command for `dest` (each counted only once queued); true if one was
+/// queued.
 pub(super) fn send(
     shared: &Shared,
     out: &mpsc::Sender<Outgoing>,
@@ -298,11 +333,11 @@ pub(super) fn send(
     target: (u8, u8),
     now: f64,
     decided: &Tick,
-    anchor: Option<&GlobalAnchor>,
+    t: &Telemetry,
 ) -> bool {
     let mut queued = false;
-    match (decided.carrot, anchor) {
-        (Some(p), Some(a)) => match a.to_global(&p) {
+    match decided.carrot.map(|p| on_earth(t, &p)) {
+        Some(Some(global)) => match global {
             Some((lat, lon, alt)) => {
                 queued = shared.queue(out, dest, messages::reposition(lat, lon, alt, target));
                 if queued {
@@ -316,18 +351,33 @@ pub(super) fn send(
                     .fetch_add(1, Ordering::Relaxed);
             }
         },
-        (Some(_), None) => {
+        Some(None) => {
             // No GLOBAL_POSITION_INT yet: the plane keeps circling where GUIDED left it.
             shared.counters.no_global.fetch_add(1, Ordering::Relaxed);
         }
-        _ => {}
+        None => {}
     }
     if let Some(acc) = decided.setpoint {
-        let track = decided.track.as_ref();
-        let msg = messages::setpoint(&acc, track, (now * 1000.0) as u32, target);
-        queued = shared.queue(out, dest, msg);
-        if queued {
-            shared.counters.setpoints.fetch_add(1, Ordering::Relaxed);
+        // A track's position goes to the autopilot in its own frame (velocity: the same axes).
+        match decided
+            .track
+            .map(|tr| t.to_local(&tr.pos).map(|pos| Track { pos, ..tr }))
+        {
+            Some(None) => {
+                // Not on the Earth (the anchor keeps it from happening): nothing sent.
+                shared
+                    .counters
+                    .refused_commands
+                    .fetch_add(1, Ordering::Relaxed);
+            }
+            track => {
+                let track = track.flatten();
+                let msg = messages::setpoint(&acc, track.as_ref(), (now * 1000.0) as u32, target);
+                queued = shared.queue(out, dest, msg);
+                if queued {
+                    shared.counters.setpoints.fetch_add(1, Ordering::Relaxed);
+                }
+            }
         }
     }
     if let Some((cmd, params)) = decided.command {

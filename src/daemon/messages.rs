@@ -106,6 +106,17 @@ pub fn ack(command: MavCmd, result: MavResult, requester: (u8, u8)) -> MavMessag
     })
 }
 
+/// MISSION_ACK (a mission, not a fence or rally) to the `requester`.
+pub fn mission_ack(result: MavMissionResult, requester: (u8, u8)) -> MavMessage {
+    MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+        target_system: requester.0,
+        target_component: requester.1,
+        mavtype: result,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        ..Default::default()
+    })
+}
+
 /// What asks the autopilot for `req`'s telemetry at [`WANTED_RATE_HZ`]: SET_MESSAGE_INTERVAL
 /// for LOCAL_POSITION_NED (and ATTITUDE), param3 0 (the stack's default target, which
 /// ArduPilot requires: `GCS_MAVLINK::handle_command_set_message_interval`), and on ArduPilot
@@ -161,4 +172,17 @@ pub fn command(command: MavCmd, params: [f32; 7], target: (u8, u8)) -> MavMessag
         target_component: target.1,
         confirmation: 0,
     })
+}
+
+/// `MAV_CMD_REQUEST_MESSAGE` for the EKF origin (GPS_GLOBAL_ORIGIN, 49) and home
+/// (HOME_POSITION, 242).
+pub fn origin_requests(target: (u8, u8)) -> [MavMessage; 2] {
+    let ask = |id: f32| {
+        command(
+            MavCmd::MAV_CMD_REQUEST_MESSAGE,
+            [id, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            target,
+        )
+    };
+    [ask(49.0), ask(242.0)]
 }

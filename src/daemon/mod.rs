@@ -12,6 +12,7 @@
 //! one MPC per vehicle); the link, router, send and heartbeat tasks are shared. With
 //! `mavlink.signing` the send task signs every frame and the router verifies ([`signing`]).
 
+pub mod anchor;
 pub mod clock;
 pub mod control;
 #[cfg(test)]
@@ -233,7 +234,7 @@ impl Daemon {
             tracing::warn!(?goal_start, ?target_start, "resuming the saved mission");
         }
         let goal0 = goal_start.map(|g| Vec3::new(g[0], g[1], g[2]));
-        let fleet0 = FleetTelemetry::new(&config.surveil.fleet);
+        let fleet0 = FleetTelemetry::new(&config.surveil.fleet, world.origin);
         let target0 = target_start.map(|pos| surveil::TargetFix {
             pos,
             vel: config.surveil.target_velocity,
@@ -274,10 +275,10 @@ impl Daemon {
             shared
         };
         let (out_tx, out_rx) = mpsc::channel::<Outgoing>(256);
-        let (tel_tx, tel_rx) = watch::channel(Telemetry {
-            sysid: shared.config.mavlink.autopilot_system,
-            ..Telemetry::default()
-        });
+        let (tel_tx, tel_rx) = watch::channel(Telemetry::new(
+            shared.config.mavlink.autopilot_system,
+            world.origin,
+        ));
         let (goal_tx, goal_rx) = watch::channel(goal0);
         let (world_tx, world_rx) = watch::channel(Arc::new(world));
         let (plan_tx, plan_rx) = watch::channel(None);

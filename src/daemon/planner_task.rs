@@ -75,6 +75,7 @@ pub fn spawn(
         let profile = cfg.profile();
         let mut rule = Replan::new(cfg.control.replan_interval_s);
         let mut last_error: Option<String> = None;
+        let mut anchor_epoch = None;
         while !cancel.is_cancelled() {
             shared.clock.sleep_until(shared.now() + POLL_S, &cancel);
             let now = shared.now();
@@ -83,7 +84,9 @@ pub fn spawn(
             if t.at.is_none() {
                 continue;
             }
-            let world_changed = world.has_changed().unwrap_or(false);
+            // A new EKF origin moves the world under the vehicle: plan again from where it is.
+            let reanchored = anchor_epoch.replace(t.anchor.epoch()) != Some(t.anchor.epoch());
+            let world_changed = world.has_changed().unwrap_or(false) || reanchored;
             let strayed = plan.borrow().as_ref().is_some_and(|p| {
                 distance_to_path(&p.plan.path, &t.state.pos) > cfg.control.stray_m
             });

@@ -1,10 +1,16 @@
-//! What the router hears from a vehicle ([`Telemetry`]: LOCAL_POSITION_NED, ATTITUDE and
-//! HEARTBEAT, with the simulated time each arrived) and the fleet's telemetry, one slot per
-//! `surveil.fleet` entry. A goto mission's vehicle is one [`Telemetry`]. Fixed-size, so the
-//! fast loop copies them out of their `watch` without allocating.
+//! What the router hears from a vehicle ([`Telemetry`]: LOCAL_POSITION_NED, ATTITUDE,
+//! HEARTBEAT, GPS_GLOBAL_ORIGIN and HOME_POSITION, with the simulated time each arrived) and
+//! the fleet's telemetry, one slot per `surveil.fleet` entry. A goto mission's vehicle is one
+//! [`Telemetry`]. Positions are kept in world coordinates ([`Anchor`]): with a world origin,
+//! none counts as heard until the EKF origin is known. Fixed-size, so the fast loop copies
+//! them out of their `watch` without allocating.
+
+use mavlink::dialects::ardupilotmega::MavAutopilot;
+use skylane_model::geo::{GeoPoint, Plane};
 
 use crate::config::MAX_FLEET;
 use crate::control::{AutopilotChoice, Identity, Observation, RateMeter, dialect};
+use crate::daemon::anchor::{Anchor, Anchored};
 use crate::daemon::router::Report;
 use crate::geometry::Vec3;
 use crate::vehicle::State;
@@ -14,10 +20,20 @@ use crate::vehicle::State;
 pub struct Telemetry {
     /// Its system id.
     pub sysid: u8,
-    /// Position and velocity, z up (from LOCAL_POSITION_NED, checked).
+    /// Position and velocity in world coordinates, z up (from LOCAL_POSITION_NED, checked,
+    /// through the anchor).
     pub state: State,
-    /// When the position arrived, simulated seconds on the daemon's clock (`None`: never).
+    /// When that position arrived, simulated seconds on the daemon's clock (`None`: never, or
+    /// not anchored yet).
     pub at: Option<f64>,
+    /// The newest LOCAL_POSITION_NED as sent, z up (the autopilot's local frame).
+    pub local: State,
+    /// When it arrived (`None`: never).
+    pub local_at: Option<f64>,
+    /// The world on the autopilot's local frame.
+    pub anchor: Anchor,
+    /// HOME_POSITION's position on the Earth (`None`: not heard).
+    pub home: Option<GeoPoint>,
     /// LOCAL_POSITION_NED's rate.
     pub position_rate: RateMeter,
     /// Bank (ATTITUDE roll), radians, right wing down positive.
@@ -72,6 +88,41 @@ impl GlobalAnchor {
 }
 
 impl Telemetry {
+    /// No telemetry yet for system `sysid`, in a world drawn around `origin`.
+    pub fn new(sysid: u8, origin: Option<GeoPoint>) -> Self {
+        Telemetry {
+            sysid,
+            anchor: Anchor::new(origin),
+            ..Telemetry::default()
+        }
+    }
+
+    /// The plane projection of this vehicle's stack (PX4's until a heartbeat says ArduPilot).
+    pub fn plane(&self) -> Plane {
+        match self.identity {
+            Some(id) if id.autopilot == MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA => {
+                Plane::ArduPilot
+            }
+            _ => Plane::Px4,
+        }
+    }
+
+    /// The local point (for the autopilot) of world point `p`; `None` while not anchored.
+    pub fn to_local(&self, p: &Vec3) -> Option<Vec3> {
+        self.anchor.to_local(p)
+    }
+
+    /// The world state of the newest local position, if anchored.
+    fn derive_state(&mut self) {
+        if let (Some(at), Some(pos)) = (self.local_at, self.anchor.to_world(&self.local.pos)) {
+            self.state = State {
+                pos,
+                vel: self.local.vel,
+            };
+            self.at = Some(at);
+        }
+    }
+
     /// What the vehicle-control core needs of it at simulated time `now`.
     pub fn observation(&self, now: f64) -> Observation {
         Observation {
@@ -88,11 +139,23 @@ impl Telemetry {
     /// Stores a checked report received at simulated time `now`.
     pub fn apply(&mut self, report: &Report, now: f64) {
         match *report {
-            Report::Position(state) => {
-                self.state = state;
-                self.at = Some(now);
+            Report::Position(local) => {
+                self.local = local;
+                self.local_at = Some(now);
                 self.position_rate.sample(now);
+                self.derive_state();
             }
+            Report::Origin(origin) => {
+                let plane = self.plane();
+                if self
+                    .anchor
+                    .set_origin(origin, plane)
+                    .is_some_and(|a| a != Anchored::Same)
+                {
+                    self.derive_state();
+                }
+            }
+            Report::Home(home) => self.home = Some(home),
             Report::Global { lat, lon, alt } => {
                 if self.at.is_some() {
                     self.global = Some(GlobalAnchor {
@@ -116,11 +179,17 @@ impl Telemetry {
             } => {
                 self.armed = armed;
                 self.custom_mode = custom_mode;
+                let plane = self.plane();
                 self.identity = Some(Identity {
                     autopilot,
                     mav_type,
                 });
                 self.heartbeat_at = Some(now);
+                // An origin heard before the first heartbeat was projected as PX4's.
+                if let Some(o) = self.anchor.ekf_origin().filter(|_| plane != self.plane()) {
+                    let _ = self.anchor.set_origin(o, self.plane());
+                    self.derive_state();
+                }
             }
         }
     }
@@ -130,6 +199,9 @@ impl Telemetry {
     /// fly it), an arm or disarm, a mode change in the stack's own names (leaving its control
     /// mode is an override). `None` for everything else.
     pub fn news(&self, report: &Report, choice: AutopilotChoice) -> Option<String> {
+        if let Report::Origin(o) = *report {
+            return self.origin_news(o);
+        }
         let Report::Heartbeat {
             armed,
             custom_mode,
@@ -192,6 +264,32 @@ impl Telemetry {
         None
     }
 
+    /// The journal's line on an EKF origin: the first (with where the world origin is in the
+    /// local frame, the offset to check against the map), or a reset.
+    fn origin_news(&self, o: GeoPoint) -> Option<String> {
+        let mut a = self.anchor;
+        let id = self.sysid;
+        let at = format!("{:.7}, {:.7}, {:.1} m AMSL", o.lat, o.lon, o.alt);
+        match a.set_origin(o, self.plane())? {
+            Anchored::Same => None,
+            Anchored::First(Some(w)) => Some(format!(
+                "system {id}: EKF origin {at}; the world origin is {:.1} m north, {:.1} m east, \
+                 {:.1} m up of it ({:.1} m away): world anchored",
+                w.x,
+                w.y,
+                w.z,
+                w.norm()
+            )),
+            Anchored::First(None) => Some(format!(
+                "system {id}: EKF origin {at}; the world has no origin: flown as the local frame"
+            )),
+            Anchored::Moved(d) => Some(format!(
+                "system {id}: EKF origin reset to {at}: the world moved {d:.1} m in the local \
+                 frame; re-anchored, planning again"
+            )),
+        }
+    }
+
     /// Telemetry no older than `max_age` simulated seconds at `now`.
     pub fn fresh(&self, now: f64, max_age: f64) -> bool {
         self.at.is_some_and(|at| now - at <= max_age)
@@ -206,12 +304,13 @@ pub struct FleetTelemetry {
 }
 
 impl FleetTelemetry {
-    /// Empty slots for the system ids of `fleet` (at most [`MAX_FLEET`]; more are ignored).
-    pub fn new(fleet: &[u8]) -> Self {
+    /// Empty slots for the system ids of `fleet` (at most [`MAX_FLEET`]; more are ignored), in
+    /// a world drawn around `origin`.
+    pub fn new(fleet: &[u8], origin: Option<GeoPoint>) -> Self {
         let mut slots = [Telemetry::default(); MAX_FLEET];
         let len = fleet.len().min(MAX_FLEET);
         for (s, &id) in slots.iter_mut().zip(&fleet[..len]) {
-            s.sysid = id;
+            *s = Telemetry::new(id, origin);
         }
         FleetTelemetry { len, slots }
     }
@@ -301,7 +400,7 @@ mod tests {
 
     #[test]
     fn fleet_slots_follow_the_fleet_order() {
-        let mut f = FleetTelemetry::new(&[7, 3]);
+        let mut f = FleetTelemetry::new(&[7, 3], None);
         assert_eq!(f.vehicles().len(), 2);
         assert_eq!(
             (f.index_of(3), f.index_of(7), f.index_of(1)),

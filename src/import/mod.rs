@@ -8,13 +8,12 @@
 
 mod geojson;
 mod height;
-mod project;
 mod report;
 
 pub use geojson::Skip;
 pub use height::{HeightSource, LEVEL_HEIGHT_M, MAX_HEIGHT_M};
-pub use project::{EARTH_RADIUS_M, MAX_ORIGIN_LAT, Projection};
 pub use report::Report;
+pub use skylane_model::geo::equirect::{EARTH_RADIUS_M, Equirect as Projection, MAX_ORIGIN_LAT};
 
 use std::io::Read;
 use std::path::Path;

@@ -23,16 +23,8 @@ pub struct Obstacle {
 }
 
 /// Where the world's x = y = z = 0 is on the Earth (WGS84): x north and y east are metres on
-/// the local tangent plane there, z metres up from `alt`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GeoOrigin {
-    /// Latitude, degrees in [-90, 90].
-    pub lat: f64,
-    /// Longitude, degrees in [-180, 180].
-    pub lon: f64,
-    /// Metres above mean sea level of world z = 0.
-    pub alt: f64,
-}
+/// the world's plane there ([`crate::geo::Plane::World`]), z metres up from `alt` (AMSL).
+pub type GeoOrigin = crate::geo::GeoPoint;
 
 /// A validated world.
 #[derive(Debug, Clone, PartialEq)]

@@ -19,6 +19,7 @@ pub fn is_telemetry(msg: &MavMessage) -> bool {
             | MavMessage::SYS_STATUS(_)
             | MavMessage::EXTENDED_SYS_STATE(_)
             | MavMessage::HOME_POSITION(_)
+            | MavMessage::GPS_GLOBAL_ORIGIN(_)
             | MavMessage::AUTOPILOT_VERSION(_)
             | MavMessage::STATUSTEXT(_)
             | MavMessage::COMMAND_ACK(_)

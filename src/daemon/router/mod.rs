@@ -23,6 +23,7 @@ use crate::world::World;
 
 mod admission;
 mod commands;
+mod place;
 mod route;
 mod surveil;
 
@@ -78,10 +79,12 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
             let fx = {
                 let world = ch.world.borrow().clone();
                 let fleet = *ch.fleet.borrow();
+                let vehicle = *ch.tel.borrow();
                 let ctx = Context {
                     config: &shared.config,
                     world: &world,
                     fleet: &fleet,
+                    vehicle: &vehicle,
                     now: shared.now(),
                 };
                 route(&ctx, &h, &msg, auth)
@@ -159,6 +162,10 @@ async fn apply(
             Reply::Ack(cmd, result) => (
                 Dest::Peer(sender.0, sender.1),
                 messages::ack(cmd, result, requester),
+            ),
+            Reply::MissionAck(result) => (
+                Dest::Peer(sender.0, sender.1),
+                messages::mission_ack(result, requester),
             ),
             Reply::Text(sev, text) => (Dest::All, messages::statustext(sev, &text)),
         };

@@ -7,19 +7,23 @@
 use mavlink::MavHeader;
 use mavlink::dialects::ardupilotmega::{
     COMMAND_INT_DATA, COMMAND_LONG_DATA, GLOBAL_POSITION_INT_DATA, LOCAL_POSITION_NED_DATA,
-    MavAutopilot, MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, MavSeverity, MavType,
+    MISSION_ITEM_INT_DATA, MavAutopilot, MavCmd, MavMessage, MavMissionResult, MavMissionType,
+    MavModeFlag, MavResult, MavSeverity, MavType,
 };
 
 use super::admission::{admit, for_us, is_telemetry, refused_commander};
-use super::commands::{goal_verdict, is_roi};
+use super::commands::{goal_verdict, is_goal, is_roi};
+use super::place::{self, Place, Unplaceable};
 use super::surveil::surveil_message;
 use crate::config::{Config, MissionKind};
+use crate::daemon::Telemetry;
 use crate::daemon::signing::Auth;
 use crate::daemon::surveil::FleetTelemetry;
 use crate::daemon::surveil::TargetFix;
 use crate::geometry::Vec3;
 use crate::vehicle::State;
 use crate::world::World;
+use skylane_model::geo::GeoPoint;
 
 /// Largest plausible position magnitude (m) and speed (m/s) in telemetry.
 const MAX_POS: f64 = 1.0e6;
@@ -73,6 +77,10 @@ pub enum Report {
         /// Altitude AMSL, metres.
         alt: f64,
     },
+    /// GPS_GLOBAL_ORIGIN: the autopilot's EKF origin.
+    Origin(GeoPoint),
+    /// HOME_POSITION's position on the Earth.
+    Home(GeoPoint),
     /// ATTITUDE roll and yaw, radians.
     Attitude {
         /// Bank.
@@ -98,6 +106,8 @@ pub enum Report {
 pub enum Reply {
     /// COMMAND_ACK to the sender.
     Ack(MavCmd, MavResult),
+    /// MISSION_ACK (mission type 0) to the sender.
+    MissionAck(MavMissionResult),
     /// STATUSTEXT to every peer.
     Text(MavSeverity, String),
 }
@@ -151,6 +161,8 @@ pub struct Context<'a> {
     pub world: &'a World,
     /// The fleet's slots (surveil).
     pub fleet: &'a FleetTelemetry,
+    /// The goto mission's vehicle (its anchor and home place a global goal).
+    pub vehicle: &'a Telemetry,
     /// Simulated time on the daemon's clock.
     pub now: f64,
 }
@@ -190,33 +202,47 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
     match msg {
         MavMessage::LOCAL_POSITION_NED(p) if from_autopilot => position(Slot::Autopilot, p),
         MavMessage::GLOBAL_POSITION_INT(g) if from_autopilot => global(Slot::Autopilot, g),
+        MavMessage::GPS_GLOBAL_ORIGIN(o) if from_autopilot => located(
+            Slot::Autopilot,
+            o.latitude,
+            o.longitude,
+            o.altitude,
+            Report::Origin,
+        ),
+        MavMessage::HOME_POSITION(o) if from_autopilot => located(
+            Slot::Autopilot,
+            o.latitude,
+            o.longitude,
+            o.altitude,
+            Report::Home,
+        ),
         MavMessage::HEARTBEAT(hb) if from_autopilot => Effects {
             report: Some((Slot::Autopilot, heartbeat(hb))),
             ..Effects::default()
         },
         MavMessage::COMMAND_INT(c)
-            if c.command == MavCmd::MAV_CMD_NAV_WAYPOINT
-                && for_us(id, c.target_system, c.target_component) =>
+            if is_goal(c.command) && for_us(id, c.target_system, c.target_component) =>
         {
-            let local = c.frame == MavFrame::MAV_FRAME_LOCAL_NED;
-            let p = Vec3::new(
-                f64::from(c.x) * 1e-4,
-                f64::from(c.y) * 1e-4,
-                -f64::from(c.z),
-            );
-            answer_goal(ctx.world, local, p)
+            let place = place::from_int(c.frame, c.x, c.y, c.z);
+            command_answer(c.command, goal(ctx, place))
         }
         MavMessage::COMMAND_LONG(c)
-            if c.command == MavCmd::MAV_CMD_NAV_WAYPOINT
-                && for_us(id, c.target_system, c.target_component) =>
+            if is_goal(c.command) && for_us(id, c.target_system, c.target_component) =>
         {
-            // COMMAND_LONG has no frame: params 5-7 are taken as local NED metres.
-            let p = Vec3::new(
-                f64::from(c.param5),
-                f64::from(c.param6),
-                -f64::from(c.param7),
-            );
-            answer_goal(ctx.world, true, p)
+            let place = place::from_long(c.param5, c.param6, c.param7);
+            command_answer(c.command, goal(ctx, Ok(place)))
+        }
+        MavMessage::MISSION_ITEM_INT(m) if for_us(id, m.target_system, m.target_component) => {
+            guided_item(ctx, m)
+        }
+        MavMessage::MISSION_COUNT(m)
+            if m.target_system == id.autopilot_system && m.target_component == id.component =>
+        {
+            mission_refusal(
+                MavMissionResult::MAV_MISSION_UNSUPPORTED,
+                "skylane takes no mission: send a goal (DO_REPOSITION, or MISSION_ITEM_INT with \
+                 current = 2)",
+            )
         }
         MavMessage::COMMAND_INT(COMMAND_INT_DATA {
             command,
@@ -237,7 +263,107 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
         MavMessage::LOCAL_POSITION_NED(_) | MavMessage::HEARTBEAT(_) => {
             Effects::counted(Count::Foreign)
         }
-        _ => Effects::default(),
+        _ => unsupported(id, msg),
+    }
+}
+
+/// Any other command addressed to our component (not broadcast): UNSUPPORTED, since the
+/// command protocol asks for an answer.
+pub(super) fn unsupported(id: &crate::config::MavlinkConfig, msg: &MavMessage) -> Effects {
+    let (command, system, component) = match msg {
+        MavMessage::COMMAND_INT(c) => (c.command, c.target_system, c.target_component),
+        MavMessage::COMMAND_LONG(c) => (c.command, c.target_system, c.target_component),
+        _ => return Effects::default(),
+    };
+    if system != id.autopilot_system || component != id.component {
+        return Effects::default();
+    }
+    Effects {
+        replies: vec![Reply::Ack(command, MavResult::MAV_RESULT_UNSUPPORTED)],
+        ..Effects::default()
+    }
+}
+
+/// A goal's place turned into an accepted world point, or the result and reason to refuse.
+fn goal(ctx: &Context<'_>, place: Result<Place, Unplaceable>) -> Result<Vec3, Unplaceable> {
+    let denied = |why: String| (MavResult::MAV_RESULT_DENIED, format!("goal refused: {why}"));
+    let (result, why) = match place {
+        Ok(p) => {
+            let v = ctx.vehicle;
+            let w = place::to_world(p, &v.anchor, v.home).map_err(denied)?;
+            return goal_verdict(w, ctx.world).map_err(|e| (MavResult::MAV_RESULT_DENIED, e));
+        }
+        Err(e) => e,
+    };
+    Err((result, format!("goal refused: {why}")))
+}
+
+/// The effects of a goal verdict: the new goal and its announcement, or a refusal; answered
+/// with `ack` (a COMMAND_ACK or a MISSION_ACK of the verdict).
+fn goal_effects(verdict: Result<Vec3, Unplaceable>, ack: impl Fn(MavResult) -> Reply) -> Effects {
+    match verdict {
+        Ok(g) => Effects {
+            count: Some(Count::GoalsAccepted),
+            goal: Some(g),
+            replies: vec![
+                ack(MavResult::MAV_RESULT_ACCEPTED),
+                Reply::Text(
+                    MavSeverity::MAV_SEVERITY_INFO,
+                    format!("New goal {:.0},{:.0},{:.0}", g.x, g.y, g.z),
+                ),
+            ],
+            ..Effects::default()
+        },
+        Err((result, why)) => Effects {
+            count: Some(Count::GoalsDenied),
+            replies: vec![
+                ack(result),
+                Reply::Text(MavSeverity::MAV_SEVERITY_WARNING, why),
+            ],
+            ..Effects::default()
+        },
+    }
+}
+
+/// A goal command answered with COMMAND_ACK.
+fn command_answer(cmd: MavCmd, verdict: Result<Vec3, Unplaceable>) -> Effects {
+    goal_effects(verdict, |r| Reply::Ack(cmd, r))
+}
+
+/// A MISSION_ITEM_INT to us: with `current = 2` a guided "fly here" (NAV_WAYPOINT) goal,
+/// answered with MISSION_ACK as ArduPilot and QGroundControl do; otherwise refused (skylane
+/// holds no mission).
+fn guided_item(ctx: &Context<'_>, m: &MISSION_ITEM_INT_DATA) -> Effects {
+    if m.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+        return mission_refusal(
+            MavMissionResult::MAV_MISSION_UNSUPPORTED,
+            "no fence or rally",
+        );
+    }
+    if m.current != 2 || m.command != MavCmd::MAV_CMD_NAV_WAYPOINT {
+        let why = "skylane takes only a guided NAV_WAYPOINT (MISSION_ITEM_INT current = 2)";
+        return mission_refusal(MavMissionResult::MAV_MISSION_UNSUPPORTED, why);
+    }
+    let verdict = goal(ctx, place::from_int(m.frame, m.x, m.y, m.z));
+    goal_effects(verdict, |r| {
+        Reply::MissionAck(match r {
+            MavResult::MAV_RESULT_ACCEPTED => MavMissionResult::MAV_MISSION_ACCEPTED,
+            MavResult::MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME => {
+                MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME
+            }
+            _ => MavMissionResult::MAV_MISSION_DENIED,
+        })
+    })
+}
+
+/// A MISSION_ACK refusal with the reason as a warning.
+fn mission_refusal(result: MavMissionResult, why: &str) -> Effects {
+    Effects {
+        replies: vec![
+            Reply::MissionAck(result),
+            Reply::Text(MavSeverity::MAV_SEVERITY_WARNING, why.into()),
+        ],
+        ..Effects::default()
     }
 }
 
@@ -276,30 +402,6 @@ pub(super) fn autopilot_says(msg: &MavMessage) -> Effects {
     }
 }
 
-/// A goal checked and answered: ACCEPTED (and a new goal) or DENIED with the reason.
-fn answer_goal(world: &World, local: bool, p: Vec3) -> Effects {
-    match goal_verdict(local, p, world) {
-        Ok(g) => Effects {
-            count: Some(Count::GoalsAccepted),
-            goal: Some(g),
-            replies: vec![
-                Reply::Ack(MavCmd::MAV_CMD_NAV_WAYPOINT, MavResult::MAV_RESULT_ACCEPTED),
-                Reply::Text(
-                    MavSeverity::MAV_SEVERITY_INFO,
-                    format!("New goal {:.0},{:.0},{:.0}", g.x, g.y, g.z),
-                ),
-            ],
-            ..Effects::default()
-        },
-        Err(why) => Effects::refusal(
-            Some(Count::GoalsDenied),
-            MavCmd::MAV_CMD_NAV_WAYPOINT,
-            MavResult::MAV_RESULT_DENIED,
-            &why,
-        ),
-    }
-}
-
 /// A position for `slot`, if every number is finite and plausible.
 pub(super) fn position(slot: Slot, p: &LOCAL_POSITION_NED_DATA) -> Effects {
     let state = State {
@@ -334,6 +436,31 @@ pub(super) fn global(slot: Slot, g: &GLOBAL_POSITION_INT_DATA) -> Effects {
     }
 }
 
+/// A position on the Earth (degrees × 1e7, millimetres AMSL) as `report`, if it is on the
+/// Earth and not the 0, 0 of "none yet".
+pub(super) fn located(
+    slot: Slot,
+    lat: i32,
+    lon: i32,
+    alt_mm: i32,
+    report: fn(GeoPoint) -> Report,
+) -> Effects {
+    let p = GeoPoint {
+        lat: f64::from(lat) * 1e-7,
+        lon: f64::from(lon) * 1e-7,
+        alt: f64::from(alt_mm) * 1e-3,
+    };
+    let none = lat == 0 && lon == 0;
+    if p.is_valid() && p.lat.abs() <= 89.0 && p.alt.abs() <= 20_000.0 && !none {
+        Effects {
+            report: Some((slot, report(p))),
+            ..Effects::default()
+        }
+    } else {
+        Effects::counted(Count::BadTelemetry)
+    }
+}
+
 /// HEARTBEAT's armed flag and custom mode.
 pub(super) fn heartbeat(hb: &mavlink::dialects::ardupilotmega::HEARTBEAT_DATA) -> Report {
     Report::Heartbeat {
@@ -346,5 +473,7 @@ pub(super) fn heartbeat(hb: &mavlink::dialects::ardupilotmega::HEARTBEAT_DATA) -
     }
 }
 
+#[cfg(test)]
+mod global_tests;
 #[cfg(test)]
 mod tests;

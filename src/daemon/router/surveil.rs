@@ -2,13 +2,16 @@
 //! `MAV_CMD_DO_SET_ROI_LOCATION` / `MAV_CMD_DO_SET_ROI_NONE`, checked and answered.
 
 use mavlink::MavHeader;
-use mavlink::dialects::ardupilotmega::{MavCmd, MavFrame, MavMessage, MavResult, MavSeverity};
+use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage, MavResult, MavSeverity};
+use skylane_model::geo::GeoPoint;
 
 use super::admission::for_us;
 use super::commands::target_verdict;
+use super::place::{self, Place, Unplaceable};
 use super::route::{
-    Context, Count, Effects, MAX_ROLL, Reply, Report, Slot, global, heartbeat, position,
+    Context, Count, Effects, MAX_ROLL, Reply, Report, Slot, global, heartbeat, located, position,
 };
+use crate::daemon::anchor::Anchor;
 use crate::daemon::surveil::TargetFix;
 
 /// One message of a surveil mission: fleet telemetry into its slot, target commands checked
@@ -31,6 +34,14 @@ pub(super) fn surveil_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage
         },
         MavMessage::GLOBAL_POSITION_INT(g) => match slot {
             Some(s) => global(s, g),
+            None => counted(Count::Foreign),
+        },
+        MavMessage::GPS_GLOBAL_ORIGIN(o) => match slot {
+            Some(s) => located(s, o.latitude, o.longitude, o.altitude, Report::Origin),
+            None => counted(Count::Foreign),
+        },
+        MavMessage::HOME_POSITION(o) => match slot {
+            Some(s) => located(s, o.latitude, o.longitude, o.altitude, Report::Home),
             None => counted(Count::Foreign),
         },
         MavMessage::ATTITUDE(a) => {
@@ -56,33 +67,64 @@ pub(super) fn surveil_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage
             None => counted(Count::Foreign),
         },
         MavMessage::COMMAND_INT(c) if for_us(id, c.target_system, c.target_component) => {
-            let p = [f64::from(c.x) * 1e-4, f64::from(c.y) * 1e-4];
-            let frame = (c.frame == MavFrame::MAV_FRAME_LOCAL_NED).then_some(p);
-            answer_target(ctx, c.command, frame)
+            let place = place::from_int(c.frame, c.x, c.y, c.z);
+            answer_target(ctx, msg, c.command, place)
         }
         MavMessage::COMMAND_LONG(c) if for_us(id, c.target_system, c.target_component) => {
-            // COMMAND_LONG has no frame: params 5-6 are taken as local metres (north, east).
-            let p = [f64::from(c.param5), f64::from(c.param6)];
-            answer_target(ctx, c.command, Some(p))
+            let place = place::from_long(c.param5, c.param6, c.param7);
+            answer_target(ctx, msg, c.command, Ok(place))
         }
         _ if slot.is_some() => super::route::autopilot_says(msg),
         _ => Effects::default(),
     }
 }
 
+/// A target's (north, east) in world coordinates. Its height does not matter, so a height
+/// above an unknown home is taken as none. A local target is in the first fleet vehicle's
+/// local frame; a global one goes through the world's origin (or that vehicle's EKF origin).
+fn target_xy(
+    ctx: &Context<'_>,
+    place: Result<Place, Unplaceable>,
+) -> Result<[f64; 2], Unplaceable> {
+    let place = match place? {
+        Place::AboveHome { lat, lon, .. } => Place::Global(GeoPoint { lat, lon, alt: 0.0 }),
+        p => p,
+    };
+    let v = ctx.fleet.vehicles().first();
+    let anchor = v.map_or_else(|| Anchor::new(ctx.world.origin), |v| v.anchor);
+    place::to_world(place, &anchor, None)
+        .map(|w| [w.x, w.y])
+        .map_err(|why| {
+            (
+                MavResult::MAV_RESULT_DENIED,
+                format!("target refused: {why}"),
+            )
+        })
+}
+
 /// A target command checked and answered: ACCEPTED (and the fleet turns to the new target,
 /// moving at `surveil.target_velocity` from now), DENIED or UNSUPPORTED. Other commands are
 /// not ours to answer.
-fn answer_target(ctx: &Context<'_>, command: MavCmd, local: Option<[f64; 2]>) -> Effects {
+fn answer_target(
+    ctx: &Context<'_>,
+    msg: &MavMessage,
+    command: MavCmd,
+    place: Result<Place, Unplaceable>,
+) -> Effects {
     if !matches!(
         command,
         MavCmd::MAV_CMD_DO_SET_ROI_LOCATION
             | MavCmd::MAV_CMD_DO_SET_ROI_NONE
             | MavCmd::MAV_CMD_NAV_WAYPOINT
+            | MavCmd::MAV_CMD_DO_REPOSITION
     ) {
-        return Effects::default();
+        return super::route::unsupported(&ctx.config.mavlink, msg);
     }
-    match target_verdict(command, local) {
+    let xy = match command {
+        MavCmd::MAV_CMD_DO_SET_ROI_LOCATION => target_xy(ctx, place),
+        _ => Ok([0.0; 2]),
+    };
+    match target_verdict(command, xy) {
         Ok(fix) => {
             let fix = fix.map(|pos| TargetFix {
                 pos,

@@ -13,7 +13,8 @@ use tokio_util::sync::CancellationToken;
 
 use super::{FleetTelemetry, SharedPlan, fleet_settings};
 use crate::control::{ControlSettings, Guide, VehicleControl};
-use crate::daemon::control::{Requests, Ticker, cores, report, send};
+use crate::daemon::anchor::OriginRequests;
+use crate::daemon::control::{Requests, Ticker, ask_origin, cores, report, send};
 use crate::daemon::{Dest, Outgoing, Shared};
 
 /// Runs until cancelled.
@@ -36,6 +37,7 @@ pub async fn run(
     let mut ticker = Ticker::new(&shared);
     let mut requests = Requests::default();
     let mut current: SharedPlan = None;
+    let mut origin = vec![OriginRequests::default(); n];
     let component = cfg.mavlink.autopilot_component;
     while let Some(started) = ticker.next(&shared, &cancel).await {
         let snapshot = *fleet.borrow();
@@ -66,15 +68,18 @@ pub async fn run(
                 Some(v.sysid),
             );
             let target = (v.sysid, component);
-            send(
-                &shared,
-                &out,
-                Dest::Vehicle(i),
-                target,
-                now,
-                &decided,
-                v.global.as_ref(),
-            );
+            send(&shared, &out, Dest::Vehicle(i), target, now, &decided, v);
+            if let Some(r) = origin.get_mut(i) {
+                ask_origin(
+                    &shared,
+                    &out,
+                    (Dest::Vehicle(i), target),
+                    v,
+                    r,
+                    now,
+                    Some(v.sysid),
+                );
+            }
         }
         shared
             .healthy

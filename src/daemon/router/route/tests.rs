@@ -1,18 +1,18 @@
 //! Every command path of the router, without sockets.
 
 use mavlink::dialects::ardupilotmega::{
-    ATTITUDE_DATA, COMMAND_INT_DATA, COMMAND_LONG_DATA, HEARTBEAT_DATA, MavModeFlag,
+    ATTITUDE_DATA, COMMAND_INT_DATA, COMMAND_LONG_DATA, HEARTBEAT_DATA, MavFrame, MavModeFlag,
 };
 
 use super::*;
 use crate::config::{RawConfig, SigningConfig};
 use crate::geometry::Aabb;
 
-fn goto_config() -> Config {
+pub(super) fn goto_config() -> Config {
     RawConfig::default().validate().unwrap()
 }
 
-fn surveil_config() -> Config {
+pub(super) fn surveil_config() -> Config {
     let mut c = RawConfig::default();
     c.mission.kind = MissionKind::Surveil;
     c.surveil.fleet = vec![11, 12];
@@ -20,14 +20,14 @@ fn surveil_config() -> Config {
     c.validate().unwrap()
 }
 
-fn world() -> World {
+pub(super) fn world() -> World {
     World::from_boxes(
         0.0,
         [Aabb::from_row([100.0, 100.0, 0.0, 200.0, 200.0, 50.0])],
     )
 }
 
-fn from(system: u32, component: u8) -> MavHeader {
+pub(super) fn from(system: u32, component: u8) -> MavHeader {
     MavHeader {
         system_id: system,
         component_id: component,
@@ -37,11 +37,24 @@ fn from(system: u32, component: u8) -> MavHeader {
 
 fn decide(cfg: &Config, h: MavHeader, msg: MavMessage, auth: Auth) -> Effects {
     let w = world();
-    let fleet = FleetTelemetry::new(&cfg.surveil.fleet);
+    let fleet = FleetTelemetry::new(&cfg.surveil.fleet, None);
+    decide_with(cfg, &w, (&fleet, &Telemetry::default()), h, msg, auth)
+}
+
+/// The decision with this world, fleet and goto vehicle.
+pub(super) fn decide_with(
+    cfg: &Config,
+    w: &World,
+    (fleet, vehicle): (&FleetTelemetry, &Telemetry),
+    h: MavHeader,
+    msg: MavMessage,
+    auth: Auth,
+) -> Effects {
     let ctx = Context {
         config: cfg,
-        world: &w,
-        fleet: &fleet,
+        world: w,
+        fleet,
+        vehicle,
         now: 42.0,
     };
     route(&ctx, &h, &msg, auth)
@@ -94,12 +107,12 @@ fn roi_int(frame: MavFrame, north: f64, east: f64) -> MavMessage {
     })
 }
 
-fn acks(fx: &Effects) -> Vec<MavResult> {
+pub(super) fn acks(fx: &Effects) -> Vec<MavResult> {
     fx.replies
         .iter()
         .filter_map(|r| match r {
             Reply::Ack(_, res) => Some(*res),
-            Reply::Text(..) => None,
+            _ => None,
         })
         .collect()
 }
@@ -184,7 +197,7 @@ fn a_local_goal_is_accepted_and_anything_unflyable_denied() {
         (waypoint_int(local, 150.0, 150.0, 10.0), "inside a building"),
         (
             waypoint_int(MavFrame::MAV_FRAME_GLOBAL, 47.0, 8.0, 10.0),
-            "global frame",
+            "x, y read as degrees e7 with no origin known",
         ),
         (waypoint_int(local, 10.0, 10.0, -5.0), "below ground"),
     ] {
@@ -197,10 +210,14 @@ fn a_local_goal_is_accepted_and_anything_unflyable_denied() {
             "{why}: {fx:?}"
         );
     }
-    // COMMAND_LONG: params 5-7 as local NED metres.
-    let long = command_long(MavCmd::MAV_CMD_NAV_WAYPOINT, 0, [50.0, 60.0, -20.0]);
+    // COMMAND_LONG: params 5-7 are latitude, longitude, altitude; with no origin known at all
+    // they cannot be placed (no longer read as local metres).
+    let long = command_long(MavCmd::MAV_CMD_NAV_WAYPOINT, 0, [47.4, 8.5, 500.0]);
     let fx = decide(&cfg, gcs, long, Auth::Unsigned);
-    assert_eq!(fx.goal, Some(Vec3::new(50.0, 60.0, 20.0)));
+    assert_eq!(
+        (fx.goal, acks(&fx)),
+        (None, vec![MavResult::MAV_RESULT_DENIED])
+    );
     // Another component's command is not ours to answer.
     let other = command_long(MavCmd::MAV_CMD_NAV_WAYPOINT, 1, [50.0, 60.0, -20.0]);
     assert_eq!(decide(&cfg, gcs, other, Auth::Unsigned), Effects::default());
@@ -328,12 +345,15 @@ fn a_local_target_is_taken_at_now_with_the_configured_velocity() {
     let fx = decide(
         &cfg,
         gcs,
-        roi_int(MavFrame::MAV_FRAME_GLOBAL, 47.0, 8.0),
+        roi_int(MavFrame::MAV_FRAME_BODY_FRD, 47.0, 8.0),
         Auth::Unsigned,
     );
     assert_eq!(
         (fx.target, acks(&fx)),
-        (None, vec![MavResult::MAV_RESULT_UNSUPPORTED])
+        (
+            None,
+            vec![MavResult::MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME]
+        )
     );
     let none = command_long(MavCmd::MAV_CMD_DO_SET_ROI_NONE, 191, [0.0; 3]);
     let fx = decide(&cfg, gcs, none, Auth::Unsigned);
@@ -344,8 +364,13 @@ fn a_local_target_is_taken_at_now_with_the_configured_velocity() {
         (fx.goal, acks(&fx)),
         (None, vec![MavResult::MAV_RESULT_UNSUPPORTED])
     );
+    // Any other command to our component is answered (the command protocol asks for it).
     let other = command_long(MavCmd::MAV_CMD_DO_SET_HOME, 191, [0.0; 3]);
-    assert_eq!(decide(&cfg, gcs, other, Auth::Unsigned), Effects::default());
+    let fx = decide(&cfg, gcs, other, Auth::Unsigned);
+    assert_eq!(
+        (fx.target, acks(&fx)),
+        (None, vec![MavResult::MAV_RESULT_UNSUPPORTED])
+    );
 }
 
 #[test]

@@ -5,7 +5,7 @@
 //! Error: against the azimuthal-equidistant projection on the same sphere (what PX4's
 //! `MapProjection` uses for its local frame) the difference is second order in the distance
 //! from the origin, about `|x| |y| tan(lat0) / R` east and `y² tan(lat0) / (2R)` north: 0.7 m
-//! at 2 km and 48° latitude, 17 m at 10 km. [`Projection::error_m`] measures it exactly for a
+//! at 2 km and 48° latitude, 17 m at 10 km. [`Equirect::error_m`] measures it exactly for a
 //! given point. The sphere itself differs from the WGS84 ellipsoid's local radii by up to
 //! 0.6 % (north, at the equator), the same for every consumer of a spherical local frame.
 
@@ -17,21 +17,21 @@ pub const MAX_ORIGIN_LAT: f64 = 85.0;
 
 /// A checked origin and its projection.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Projection {
+pub struct Equirect {
     lat0: f64,
     lon0: f64,
     cos_lat0: f64,
 }
 
-impl Projection {
+impl Equirect {
     /// The projection around `lat0`, `lon0` (degrees); `None` unless both are finite, |lat0| is
     /// at most [`MAX_ORIGIN_LAT`] and |lon0| at most 180.
-    pub fn new(lat0: f64, lon0: f64) -> Option<Projection> {
+    pub fn new(lat0: f64, lon0: f64) -> Option<Equirect> {
         let ok = lat0.is_finite()
             && lon0.is_finite()
             && lat0.abs() <= MAX_ORIGIN_LAT
             && lon0.abs() <= 180.0;
-        ok.then(|| Projection {
+        ok.then(|| Equirect {
             lat0,
             lon0,
             cos_lat0: lat0.to_radians().cos(),
@@ -55,6 +55,14 @@ impl Projection {
         Some((x, y))
     }
 
+    /// The WGS84 position (lat, lon degrees, longitude in [-180, 180)) of the point `x` north,
+    /// `y` east: the inverse of [`Equirect::project`]; `None` unless finite and on the globe.
+    pub fn reproject(&self, x: f64, y: f64) -> Option<(f64, f64)> {
+        let lat = self.lat0 + (x / EARTH_RADIUS_M).to_degrees();
+        let lon = wrap_degrees(self.lon0 + (y / (EARTH_RADIUS_M * self.cos_lat0)).to_degrees());
+        (lat.is_finite() && lon.is_finite() && lat.abs() <= 90.0).then_some((lat, lon))
+    }
+
     /// Distance in metres between this projection's point for (lon, lat) and the
     /// azimuthal-equidistant one (exact great-circle distance and initial bearing from the
     /// origin on the same sphere): the projection error at that point.
@@ -72,7 +80,7 @@ impl Projection {
 }
 
 /// `d` degrees folded into [-180, 180).
-fn wrap_degrees(d: f64) -> f64 {
+pub fn wrap_degrees(d: f64) -> f64 {
     (d + 180.0).rem_euclid(360.0) - 180.0
 }
 
@@ -82,7 +90,7 @@ mod tests {
 
     #[test]
     fn one_degree_north_is_the_meridian_arc() {
-        let p = Projection::new(48.0, 11.0).unwrap();
+        let p = Equirect::new(48.0, 11.0).unwrap();
         let (x, y) = p.project(11.0, 49.0).unwrap();
         assert!((x - 111_195.08).abs() < 0.01, "{x}");
         assert!(y.abs() < 1e-9);
@@ -96,24 +104,36 @@ mod tests {
 
     #[test]
     fn rejects_positions_off_the_globe_and_bad_origins() {
-        let p = Projection::new(0.0, 0.0).unwrap();
+        let p = Equirect::new(0.0, 0.0).unwrap();
         assert!(p.project(0.0, 90.5).is_none());
         assert!(p.project(181.0, 0.0).is_none());
         assert!(p.project(f64::NAN, 0.0).is_none());
-        assert!(Projection::new(89.0, 0.0).is_none());
-        assert!(Projection::new(0.0, f64::INFINITY).is_none());
+        assert!(Equirect::new(89.0, 0.0).is_none());
+        assert!(Equirect::new(0.0, f64::INFINITY).is_none());
+    }
+
+    #[test]
+    fn reproject_inverts_project() {
+        let p = Equirect::new(47.397742, 8.545594).unwrap();
+        for (x, y) in [(0.0, 0.0), (1234.5, -987.25), (-50.0, 50.0)] {
+            let (lat, lon) = p.reproject(x, y).unwrap();
+            let (x2, y2) = p.project(lon, lat).unwrap();
+            assert!((x - x2).abs() < 1e-6 && (y - y2).abs() < 1e-6, "{x},{y}");
+        }
+        assert!(p.reproject(f64::NAN, 0.0).is_none());
+        assert!(p.reproject(1e9, 0.0).is_none());
     }
 
     #[test]
     fn crosses_the_antimeridian_the_short_way() {
-        let p = Projection::new(-17.0, 179.999).unwrap();
+        let p = Equirect::new(-17.0, 179.999).unwrap();
         let (_, y) = p.project(-179.999, -17.0).unwrap();
         assert!(y > 0.0 && y < 250.0, "{y}");
     }
 
     #[test]
     fn error_is_second_order_and_matches_the_bound() {
-        let p = Projection::new(48.0, 11.0).unwrap();
+        let p = Equirect::new(48.0, 11.0).unwrap();
         // 2 km north-east: the documented bound is about |x||y| tan(lat0) / R.
         let (dlat, dlon) = (
             1414.0 / 111_195.08,
