@@ -1,45 +1,95 @@
-//! A MAVLink link address, `udpin:HOST:PORT` or `udpout:HOST:PORT`, as a typed value.
+//! A MAVLink link address as a typed value, in rust-mavlink's URL forms: `udpin:HOST:PORT`,
+//! `udpout:HOST:PORT`, `tcpin:HOST:PORT` (listen, accept clients), `tcpout:HOST:PORT` (connect
+//! to a server) and `serial:PATH:BAUD` (a tty, e.g. `serial:/dev/ttyTHS1:921600`).
 //!
-//! Parsing checks the syntax only (the kind, a host, a port number) and never resolves a
-//! name, so a config gets the same verdict with or without a network; the daemon resolves the
-//! host when it opens the link. IPv6 literals go in brackets (`udpin:[::1]:14540`), and
+//! Parsing checks the syntax only (the kind, a host, a port number; an absolute device path and
+//! a standard baud rate) and never resolves a name or opens a device, so a config gets the same
+//! verdict with or without a network or the hardware; the daemon resolves the host and opens
+//! the device when it opens the link. IPv6 literals go in brackets (`udpin:[::1]:14540`), and
 //! [`Display`](fmt::Display) prints the same URL text back.
 
 use std::fmt;
 use std::net::Ipv6Addr;
 use std::str::FromStr;
 
-/// Which way a link is set up.
+/// The baud rates a `serial:` link may ask for: the standard termios rates from 9600 up
+/// (1500000 and above where the platform defines them; Linux does).
+pub const SERIAL_BAUDS: &[u32] = &[
+    9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600, 1000000, 1152000,
+    1500000, 2000000, 2500000, 3000000,
+];
+
+/// Which way a network link is set up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Direction {
-    /// `udpin`: bind HOST:PORT and answer every peer heard at its own address.
+    /// `udpin` / `tcpin`: bind HOST:PORT; answer every peer heard (UDP) or every client
+    /// connected (TCP) at its own address.
     Inbound,
-    /// `udpout`: send to the one peer at HOST:PORT.
+    /// `udpout` / `tcpout`: talk to the one peer at HOST:PORT (TCP: connect, reconnect).
     Outbound,
 }
 
-impl Direction {
-    /// The URL scheme: `udpin` or `udpout`.
-    pub fn scheme(self) -> &'static str {
+/// The transport of a network link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Transport {
+    /// Datagrams: each holds whole frames.
+    Udp,
+    /// A byte stream: frames are cut out of it.
+    Tcp,
+}
+
+/// A link address.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum LinkAddr {
+    /// `udpin`, `udpout`, `tcpin` or `tcpout`: a host (an IP literal or a name, not yet
+    /// resolved) and a port.
+    Net {
+        /// UDP or TCP.
+        transport: Transport,
+        /// In (bind / listen) or out (send / connect).
+        direction: Direction,
+        /// An IPv4 or IPv6 literal (without brackets) or a host name.
+        host: String,
+        /// The port (0 = any free port, for `udpin` and `tcpin`).
+        port: u16,
+    },
+    /// `serial:PATH:BAUD`: a tty in raw mode, 8N1, no flow control.
+    Serial {
+        /// The device's absolute path.
+        path: String,
+        /// One of [`SERIAL_BAUDS`].
+        baud: u32,
+    },
+}
+
+impl LinkAddr {
+    /// The URL scheme: `udpin`, `udpout`, `tcpin`, `tcpout` or `serial`.
+    pub fn scheme(&self) -> &'static str {
         match self {
-            Direction::Inbound => "udpin",
-            Direction::Outbound => "udpout",
+            LinkAddr::Net {
+                transport,
+                direction,
+                ..
+            } => match (transport, direction) {
+                (Transport::Udp, Direction::Inbound) => "udpin",
+                (Transport::Udp, Direction::Outbound) => "udpout",
+                (Transport::Tcp, Direction::Inbound) => "tcpin",
+                (Transport::Tcp, Direction::Outbound) => "tcpout",
+            },
+            LinkAddr::Serial { .. } => "serial",
+        }
+    }
+
+    /// Host and port of a network link (`None` for `serial`).
+    pub fn host_port(&self) -> Option<(&str, u16)> {
+        match self {
+            LinkAddr::Net { host, port, .. } => Some((host.as_str(), *port)),
+            LinkAddr::Serial { .. } => None,
         }
     }
 }
 
-/// A link address: direction, host (an IP literal or a name, not yet resolved) and port.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
-pub struct LinkAddr {
-    /// `udpin` or `udpout`.
-    pub direction: Direction,
-    /// An IPv4 or IPv6 literal (without brackets) or a host name.
-    pub host: String,
-    /// The UDP port (0 = any free port, for `udpin`).
-    pub port: u16,
-}
-
-/// A link URL that is not `udpin:HOST:PORT` or `udpout:HOST:PORT`.
+/// A link URL that is not one of the [`LinkAddr`] forms.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("'{url}': {problem}")]
 pub struct LinkAddrError {
@@ -48,6 +98,10 @@ pub struct LinkAddrError {
     /// What is wrong with it.
     pub problem: String,
 }
+
+/// The forms, for error messages.
+const FORMS: &str = "udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT, tcpout:HOST:PORT or \
+                     serial:PATH:BAUD";
 
 impl FromStr for LinkAddr {
     type Err = LinkAddrError;
@@ -59,13 +113,16 @@ impl FromStr for LinkAddr {
         };
         let (kind, rest) = url
             .split_once(':')
-            .ok_or_else(|| fail("expected udpin:HOST:PORT or udpout:HOST:PORT".into()))?;
-        let direction = match kind {
-            "udpin" => Direction::Inbound,
-            "udpout" => Direction::Outbound,
+            .ok_or_else(|| fail(format!("expected {FORMS}")))?;
+        let (transport, direction) = match kind {
+            "udpin" => (Transport::Udp, Direction::Inbound),
+            "udpout" => (Transport::Udp, Direction::Outbound),
+            "tcpin" => (Transport::Tcp, Direction::Inbound),
+            "tcpout" => (Transport::Tcp, Direction::Outbound),
+            "serial" => return parse_serial(rest).map_err(fail),
             other => {
                 return Err(fail(format!(
-                    "link kind '{other}' is not supported (udpin, udpout)"
+                    "link kind '{other}' is not supported (udpin, udpout, tcpin, tcpout, serial)"
                 )));
             }
         };
@@ -75,12 +132,50 @@ impl FromStr for LinkAddr {
             false => None,
         }
         .ok_or_else(|| fail(format!("port '{port}' is not a number in 0..=65535")))?;
-        Ok(LinkAddr {
+        Ok(LinkAddr::Net {
+            transport,
             direction,
             host: host.to_owned(),
             port,
         })
     }
+}
+
+/// Parses `PATH:BAUD` (the device path may itself hold colons: the baud is after the last).
+fn parse_serial(rest: &str) -> Result<LinkAddr, String> {
+    let (path, baud) = rest.rsplit_once(':').ok_or_else(|| {
+        format!("expected serial:PATH:BAUD (e.g. serial:/dev/ttyTHS1:921600), got 'serial:{rest}'")
+    })?;
+    if path.is_empty() {
+        return Err("the device path is empty; give e.g. serial:/dev/ttyTHS1:921600".into());
+    }
+    if !path.starts_with('/') {
+        return Err(format!(
+            "the device path '{path}' is not absolute (e.g. /dev/ttyTHS1)"
+        ));
+    }
+    let rates = || {
+        SERIAL_BAUDS
+            .iter()
+            .map(u32::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let baud = match baud.bytes().all(|b| b.is_ascii_digit()) {
+        true => baud.parse::<u32>().ok(),
+        false => None,
+    }
+    .ok_or_else(|| format!("baud '{baud}' is not a number (one of {})", rates()))?;
+    if !SERIAL_BAUDS.contains(&baud) {
+        return Err(format!(
+            "baud {baud} is not a standard rate (one of {})",
+            rates()
+        ));
+    }
+    Ok(LinkAddr::Serial {
+        path: path.to_owned(),
+        baud,
+    })
 }
 
 /// Splits `HOST:PORT` or `[IPV6]:PORT`, checking the host's syntax.
@@ -113,11 +208,13 @@ fn split_host_port(rest: &str) -> Result<(&str, &str), String> {
 
 impl fmt::Display for LinkAddr {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let scheme = self.direction.scheme();
-        if self.host.contains(':') {
-            write!(f, "{scheme}:[{}]:{}", self.host, self.port)
-        } else {
-            write!(f, "{scheme}:{}:{}", self.host, self.port)
+        let scheme = self.scheme();
+        match self {
+            LinkAddr::Net { host, port, .. } if host.contains(':') => {
+                write!(f, "{scheme}:[{host}]:{port}")
+            }
+            LinkAddr::Net { host, port, .. } => write!(f, "{scheme}:{host}:{port}"),
+            LinkAddr::Serial { path, baud } => write!(f, "{scheme}:{path}:{baud}"),
         }
     }
 }
@@ -130,54 +227,95 @@ mod tests {
         url.parse::<LinkAddr>().map_err(|e| e.to_string())
     }
 
+    fn net(transport: Transport, direction: Direction, host: &str, port: u16) -> LinkAddr {
+        LinkAddr::Net {
+            transport,
+            direction,
+            host: host.into(),
+            port,
+        }
+    }
+
     #[test]
     fn parses_kind_host_and_port_and_prints_them_back() {
-        for (url, direction, host, port) in [
-            ("udpin:0.0.0.0:14540", Direction::Inbound, "0.0.0.0", 14540),
+        use Direction::{Inbound, Outbound};
+        use Transport::{Tcp, Udp};
+        for (url, want) in [
+            ("udpin:0.0.0.0:14540", net(Udp, Inbound, "0.0.0.0", 14540)),
             (
                 "udpout:127.0.0.1:14550",
-                Direction::Outbound,
-                "127.0.0.1",
-                14550,
+                net(Udp, Outbound, "127.0.0.1", 14550),
             ),
-            ("udpin:127.0.0.1:0", Direction::Inbound, "127.0.0.1", 0),
-            ("udpin:[::1]:14540", Direction::Inbound, "::1", 14540),
-            ("udpout:[::]:65535", Direction::Outbound, "::", 65535),
+            ("udpin:127.0.0.1:0", net(Udp, Inbound, "127.0.0.1", 0)),
+            ("udpin:[::1]:14540", net(Udp, Inbound, "::1", 14540)),
+            ("udpout:[::]:65535", net(Udp, Outbound, "::", 65535)),
             (
                 "udpout:gcs.example.org:14550",
-                Direction::Outbound,
-                "gcs.example.org",
-                14550,
+                net(Udp, Outbound, "gcs.example.org", 14550),
+            ),
+            ("tcpin:0.0.0.0:5760", net(Tcp, Inbound, "0.0.0.0", 5760)),
+            ("tcpin:127.0.0.1:0", net(Tcp, Inbound, "127.0.0.1", 0)),
+            (
+                "tcpout:127.0.0.1:5760",
+                net(Tcp, Outbound, "127.0.0.1", 5760),
+            ),
+            ("tcpout:[::1]:5760", net(Tcp, Outbound, "::1", 5760)),
+            ("tcpout:fc.local:5760", net(Tcp, Outbound, "fc.local", 5760)),
+        ] {
+            let a = parse(url).unwrap();
+            assert_eq!(a, want, "{url}");
+            assert_eq!(a.to_string(), url, "round trip");
+            assert_eq!(a.scheme(), url.split(':').next().unwrap());
+        }
+    }
+
+    #[test]
+    fn parses_a_serial_device_and_baud_and_prints_them_back() {
+        for (url, path, baud) in [
+            ("serial:/dev/ttyTHS1:921600", "/dev/ttyTHS1", 921600),
+            ("serial:/dev/ttyUSB0:57600", "/dev/ttyUSB0", 57600),
+            ("serial:/dev/ttyACM0:115200", "/dev/ttyACM0", 115200),
+            ("serial:/dev/ttyS0:9600", "/dev/ttyS0", 9600),
+            ("serial:/dev/ttyAMA0:3000000", "/dev/ttyAMA0", 3000000),
+            // A by-id path holds colons; the baud is after the last one.
+            (
+                "serial:/dev/serial/by-id/usb-Hex_ProfiCNC_CubeOrange:if00:921600",
+                "/dev/serial/by-id/usb-Hex_ProfiCNC_CubeOrange:if00",
+                921600,
             ),
         ] {
             let a = parse(url).unwrap();
             assert_eq!(
                 a,
-                LinkAddr {
-                    direction,
-                    host: host.into(),
-                    port
+                LinkAddr::Serial {
+                    path: path.into(),
+                    baud
                 },
                 "{url}"
             );
             assert_eq!(a.to_string(), url, "round trip");
+            assert_eq!(a.host_port(), None);
         }
     }
 
     #[test]
     fn an_unresolvable_name_parses_since_nothing_is_resolved() {
         let a = parse("udpout:no-such-host.invalid:14550").unwrap();
-        assert_eq!((a.host.as_str(), a.port), ("no-such-host.invalid", 14550));
+        assert_eq!(a.host_port(), Some(("no-such-host.invalid", 14550)));
+        let a = parse("tcpout:no-such-host.invalid:5760").unwrap();
+        assert_eq!(a.host_port(), Some(("no-such-host.invalid", 5760)));
     }
 
     #[test]
     fn refuses_bad_kind_host_and_port() {
         for (url, want) in [
             ("udpin", "expected udpin:HOST:PORT"),
-            ("tcpin:1.2.3.4:5", "link kind 'tcpin' is not supported"),
-            ("serial:/dev/ttyS0:57600", "link kind 'serial'"),
+            ("tcp:1.2.3.4:5", "link kind 'tcp' is not supported"),
+            ("file:/tmp/x.tlog", "link kind 'file' is not supported"),
             ("udpin:nonsense", "expected HOST:PORT"),
+            ("tcpin:nonsense", "expected HOST:PORT"),
             ("udpin::14540", "the host is empty"),
+            ("tcpout::5760", "the host is empty"),
             ("udpout:::1:14540", "goes in brackets"),
             ("udpout:[::1:14540", "expected [IPV6]:PORT"),
             ("udpout:[nope]:14540", "'[nope]' is not an IPv6 address"),
@@ -189,13 +327,41 @@ mod tests {
                 "udpin:0.0.0.0:65536",
                 "port '65536' is not a number in 0..=65535",
             ),
+            ("tcpout:1.2.3.4:70000", "port '70000'"),
             ("udpin:0.0.0.0:-1", "port '-1'"),
             ("udpin:0.0.0.0:+1", "port '+1'"),
             ("udpin:0.0.0.0:", "port ''"),
-            ("udpin:0.0.0.0:http", "port 'http'"),
+            ("tcpin:0.0.0.0:http", "port 'http'"),
         ] {
             let e = parse(url).unwrap_err();
             assert!(e.contains(want) && e.contains(url), "{url}: {e}");
         }
+    }
+
+    #[test]
+    fn refuses_a_serial_link_without_a_device_path_or_a_standard_baud() {
+        for (url, want) in [
+            ("serial:", "expected serial:PATH:BAUD"),
+            ("serial:/dev/ttyUSB0", "expected serial:PATH:BAUD"),
+            ("serial::921600", "the device path is empty"),
+            ("serial:ttyUSB0:57600", "'ttyUSB0' is not absolute"),
+            ("serial:/dev/ttyUSB0:", "baud '' is not a number"),
+            ("serial:/dev/ttyUSB0:fast", "baud 'fast' is not a number"),
+            ("serial:/dev/ttyUSB0:-9600", "baud '-9600'"),
+            (
+                "serial:/dev/ttyUSB0:12345",
+                "baud 12345 is not a standard rate",
+            ),
+            (
+                "serial:/dev/ttyUSB0:4800",
+                "baud 4800 is not a standard rate",
+            ),
+            ("serial:/dev/ttyUSB0:99999999999", "baud '99999999999'"),
+        ] {
+            let e = parse(url).unwrap_err();
+            assert!(e.contains(want) && e.contains(url), "{url}: {e}");
+        }
+        let e = parse("serial:/dev/ttyUSB0:12345").unwrap_err();
+        assert!(e.contains("921600"), "lists the rates: {e}");
     }
 }

@@ -17,7 +17,7 @@ mod link_addr;
 mod surveil;
 mod validated;
 pub use error::{ConfigError, KeyError};
-pub use link_addr::{Direction, LinkAddr, LinkAddrError};
+pub use link_addr::{Direction, LinkAddr, LinkAddrError, SERIAL_BAUDS, Transport};
 pub use surveil::{GuidanceKind, MAX_FLEET, MAX_TARGET, MAX_TARGET_SPEED, SurveilConfig};
 pub use validated::{Config, Mission};
 
@@ -65,7 +65,8 @@ impl VehicleConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MavlinkConfig {
-    /// Links; the first is the autopilot's (`udpin:HOST:PORT`, `udpout:HOST:PORT`), parsed
+    /// Links; the first is the autopilot's (`udpin:`/`udpout:`/`tcpin:`/`tcpout:HOST:PORT`,
+    /// `serial:PATH:BAUD`), parsed
     /// into [`LinkAddr`]s by [`RawConfig::validate`] (see [`Config::links`]).
     pub links: Vec<String>,
     /// The autopilot's system id (also ours).

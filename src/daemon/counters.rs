@@ -11,13 +11,15 @@ use serde::Serialize;
 pub struct Counters {
     /// Telemetry from systems other than the configured autopilot, dropped.
     pub foreign: AtomicU64,
-    /// Frames that failed to decode or MAVLink 1 frames.
+    /// Frames that failed to decode, MAVLink 1 frames, and on stream links each loss of
+    /// synchronisation (a run of garbage skipped, a frame cut short).
     pub bad_frames: AtomicU64,
     /// Position messages refused (NaN, absurd).
     pub bad_telemetry: AtomicU64,
     /// Outgoing messages dropped because the send queue was full.
     pub queue_full: AtomicU64,
-    /// Datagrams the socket refused to send.
+    /// Frames that could not be sent: a socket error, or on a stream link no such connection
+    /// (gone, not yet up) or its send queue full.
     pub send_errors: AtomicU64,
     /// Setpoints (and ArduPlane carrots) queued for sending.
     pub setpoints: AtomicU64,

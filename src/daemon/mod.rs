@@ -202,9 +202,11 @@ impl Daemon {
             }
             None => (None, None),
         };
+        // The tasks serving stream links (TCP, serial) join the daemon's set from the start.
+        let mut tasks = tokio::task::JoinSet::new();
         let mut links = Vec::new();
         for addr in config.links() {
-            let link = Link::open(addr).await?;
+            let link = Link::open(addr, &mut tasks, &cancel).await?;
             match link.local_addr() {
                 Some(local) => tracing::info!("link up: {addr} (local {local})"),
                 None => tracing::info!("link up: {addr}"),
@@ -284,7 +286,6 @@ impl Daemon {
         let (fleet_tx, fleet_rx) = watch::channel(fleet0);
         let (target_tx, target_rx) = watch::channel(target0);
         let (fleet_plan_tx, fleet_plan_rx) = watch::channel(None);
-        let mut tasks = tokio::task::JoinSet::new();
         for i in 0..shared.links.len() {
             let ch = router::Channels {
                 tel: tel_tx.clone(),

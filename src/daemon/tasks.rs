@@ -67,7 +67,7 @@ pub(super) async fn send(
         };
         for (l, addr) in targets {
             if let Some(link) = shared.links.get(l) {
-                if link.socket.send_to(&bytes, addr).await.is_err() {
+                if !link.send_to(&bytes, addr).await {
                     shared.counters.send_errors.fetch_add(1, Ordering::Relaxed);
                 }
             }

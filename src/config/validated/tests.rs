@@ -1,7 +1,7 @@
 //! Validation: every refusal names its key (and the file); what a valid config resolves to.
 
 use super::*;
-use crate::config::{Direction, GuidanceKind};
+use crate::config::{Direction, GuidanceKind, LinkAddr};
 use crate::vehicle::ProfileKind;
 
 fn err(text: &str) -> String {
@@ -61,11 +61,18 @@ fn a_goto_config_resolves_its_links_profile_and_goal() {
     assert_eq!(c.mission().kind(), MissionKind::Goto);
     let l = c.links();
     assert_eq!(l.len(), 2);
-    assert_eq!((l[0].direction, l[0].port), (Direction::Inbound, 14540));
-    assert_eq!(
-        (l[1].direction, l[1].host.as_str()),
-        (Direction::Outbound, "::1")
-    );
+    assert!(matches!(
+        l[0],
+        LinkAddr::Net {
+            direction: Direction::Inbound,
+            port: 14540,
+            ..
+        }
+    ));
+    assert!(matches!(
+        &l[1],
+        LinkAddr::Net { direction: Direction::Outbound, host, .. } if host == "::1"
+    ));
     let text: Vec<String> = l.iter().map(ToString::to_string).collect();
     assert_eq!(text, c.mavlink.links, "each link prints back as written");
 }
@@ -77,7 +84,10 @@ fn an_unresolvable_link_host_validates_offline() {
         "c.yaml",
     )
     .unwrap();
-    assert_eq!(c.links()[0].host, "no-such-host.invalid");
+    assert_eq!(
+        c.links()[0].host_port(),
+        Some(("no-such-host.invalid", 14550))
+    );
 }
 
 #[test]
@@ -96,6 +106,14 @@ fn rejects_bad_links_with_the_key() {
         (
             "mavlink:\n  links: ['udpout::14550']\n",
             "mavlink.links[0] is 'udpout::14550': the host is empty",
+        ),
+        (
+            "mavlink:\n  links: ['serial:/dev/ttyTHS1:12345']\n",
+            "mavlink.links[0] is 'serial:/dev/ttyTHS1:12345': baud 12345 is not a standard rate",
+        ),
+        (
+            "mavlink:\n  links: ['serial::921600']\n",
+            "mavlink.links[0] is 'serial::921600': the device path is empty",
         ),
     ] {
         let e = err(text);

@@ -1,4 +1,4 @@
-//! Link receive: datagrams to messages, each routed by the pure [`route::route`] and its
+//! Link receive: datagrams (or a stream link's whole frames) to messages, each routed by the pure [`route::route`] and its
 //! [`Effects`] carried out here (the only I/O: watches, addresses, the send queue, counters,
 //! the signing streams). Telemetry from the configured autopilot (goto) or from every fleet
 //! system id (surveil) goes into its `watch`; goals (`MAV_CMD_NAV_WAYPOINT`, local frame) and
@@ -50,13 +50,14 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
     let mut buf = vec![0u8; 65536];
     let mut msgs = Vec::new();
     loop {
-        let (n, from) = tokio::select! {
+        let got = tokio::select! {
             _ = cancel.cancelled() => break,
-            r = shared.links[index].socket.recv_from(&mut buf) => match r {
+            r = shared.links[index].recv(&mut buf) => match r {
                 Ok(x) => x,
                 Err(_) => continue,
             },
         };
+        let (n, from) = (got.len, got.from);
         shared.links[index].heard(from);
         msgs.clear();
         let d = link::decode_with(
@@ -73,7 +74,7 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
         shared
             .counters
             .bad_frames
-            .fetch_add(d.mavlink1 + d.bad, Ordering::Relaxed);
+            .fetch_add(d.mavlink1 + d.bad + got.resyncs, Ordering::Relaxed);
         for (h, msg, auth) in msgs.drain(..) {
             let fx = {
                 let world = ch.world.borrow().clone();
