@@ -37,7 +37,7 @@ pub enum VehicleModel {
 /// Everything the SITL is started with.
 #[derive(Debug, Clone)]
 pub struct SitlConfig {
-    /// Link URLs (`udpin:` / `udpout:`).
+    /// Link URLs (`udpin:`, `udpout:`, `tcpin:`, `tcpout:` HOST:PORT; `serial:PATH:BAUD`).
     pub links: Vec<String>,
     /// World (raw buildings judge collisions); `None` = empty sky.
     pub world: Option<World>,

@@ -18,4 +18,4 @@ pub mod telemetry;
 pub mod vehicle;
 
 pub use config::{SitlConfig, SitlConfigError, VehicleModel};
-pub use run::run;
+pub use run::{Sitl, run};

@@ -76,7 +76,8 @@ struct Args {
     /// World file whose raw buildings judge collisions.
     #[arg(long)]
     world: Option<PathBuf>,
-    /// MAVLink link, `udpout:HOST:PORT` or `udpin:HOST:PORT` (repeatable).
+    /// MAVLink link (repeatable): `udpout:HOST:PORT`, `udpin:HOST:PORT`, `tcpout:HOST:PORT`
+    /// (connect, reconnect), `tcpin:HOST:PORT` (listen) or `serial:PATH:BAUD`.
     #[arg(long = "mavlink")]
     links: Vec<String>,
     /// Shorthand for `--mavlink udpin:ADDR`.

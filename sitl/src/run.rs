@@ -1,27 +1,65 @@
-//! The SITL's I/O shell: opens the UDP links, paces the deterministic [`Core`] against the wall
-//! clock (`time_scale` simulated seconds per second), sends its datagrams to the links' peers,
-//! and records the ground truth.
+//! The SITL's I/O shell: opens the links (UDP, TCP, serial), paces the deterministic [`Core`]
+//! against the wall clock (`time_scale` simulated seconds per second), sends its datagrams to
+//! the links' peers, and records the ground truth.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
 use crate::config::{SitlConfig, VehicleModel};
 use crate::core::{Core, Counters, PHYSICS_HZ, Target};
-use crate::link::{Link, LinkStats, channel};
+use crate::link::{Inbound, Link, LinkStats, channel};
 use crate::record::Recorder;
 
 /// Runs until `stop` is set or `duration` has passed; returns the counters. A config that
 /// [`SitlConfig::validate`] refuses is an error before any socket is opened.
 pub fn run(cfg: SitlConfig, stop: Arc<AtomicBool>) -> Result<Counters, String> {
-    cfg.validate().map_err(|e| e.to_string())?;
-    let (tx, rx) = channel();
-    let stats = Arc::new(LinkStats::default());
-    let mut links: Vec<Link> = Vec::new();
-    for (i, url) in cfg.links.iter().enumerate() {
-        links.push(Link::open(i, url, tx.clone(), stats.clone())?);
+    Sitl::open(cfg)?.run(stop)
+}
+
+/// A SITL whose links are open (bound, listening, connecting) but whose clock has not
+/// started: a caller can learn the ports the system chose ([`Sitl::local_addrs`]) before
+/// telling a peer.
+#[derive(Debug)]
+pub struct Sitl {
+    cfg: SitlConfig,
+    links: Vec<Link>,
+    rx: Receiver<Inbound>,
+}
+
+impl Sitl {
+    /// Validates `cfg` and opens its links.
+    pub fn open(cfg: SitlConfig) -> Result<Sitl, String> {
+        cfg.validate().map_err(|e| e.to_string())?;
+        let (tx, rx) = channel();
+        let stats = Arc::new(LinkStats::default());
+        let mut links: Vec<Link> = Vec::new();
+        for (i, url) in cfg.links.iter().enumerate() {
+            links.push(Link::open(i, url, tx.clone(), stats.clone())?);
+        }
+        Ok(Sitl { cfg, links, rx })
     }
-    drop(tx);
+
+    /// The local address of each link (`None` for `tcpout` and `serial`).
+    pub fn local_addrs(&self) -> Vec<Option<std::net::SocketAddr>> {
+        self.links.iter().map(Link::local_addr).collect()
+    }
+
+    /// Runs until `stop` is set or `duration` has passed; returns the counters.
+    pub fn run(self, stop: Arc<AtomicBool>) -> Result<Counters, String> {
+        let Sitl { cfg, mut links, rx } = self;
+        fly(&cfg, &mut links, &rx, &stop)
+    }
+}
+
+/// The paced loop.
+fn fly(
+    cfg: &SitlConfig,
+    links: &mut [Link],
+    rx: &Receiver<Inbound>,
+    stop: &AtomicBool,
+) -> Result<Counters, String> {
     let mut recorder = match &cfg.record {
         Some(p) => Some(
             Recorder::create(p, matches!(cfg.model, VehicleModel::FixedWing(_)))
@@ -29,7 +67,7 @@ pub fn run(cfg: SitlConfig, stop: Arc<AtomicBool>) -> Result<Counters, String> {
         ),
         None => None,
     };
-    let mut core = Core::new(&cfg);
+    let mut core = Core::new(cfg);
     let started = Instant::now();
     let mut sent = Vec::new();
     while !stop.load(Ordering::Relaxed) {
@@ -57,10 +95,8 @@ pub fn run(cfg: SitlConfig, stop: Arc<AtomicBool>) -> Result<Counters, String> {
         for o in sent.drain(..) {
             match o.target {
                 Target::All => {
-                    for link in &links {
-                        for peer in &link.peers {
-                            link.send_to(&o.bytes, *peer);
-                        }
+                    for link in links.iter() {
+                        link.broadcast(&o.bytes);
                     }
                 }
                 Target::Peer(li, addr) => {

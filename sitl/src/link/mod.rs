@@ -1,129 +1,229 @@
-//! UDP links in the `mavlink` crate's address forms: `udpout:HOST:PORT` (send to one peer,
-//! hear its replies) and `udpin:HOST:PORT` (bind, and talk to every peer that has been heard,
-//! each at its own address). A receiver thread per link feeds one bounded channel.
+//! The SITL's links, in the `mavlink` crate's address forms: `udpout:HOST:PORT` (send to one
+//! peer, hear its replies), `udpin:HOST:PORT` (bind, and talk to every peer that has been
+//! heard, each at its own address), `tcpin:HOST:PORT` (listen; every client connected is a
+//! peer), `tcpout:HOST:PORT` (connect, and reconnect when refused or dropped) and
+//! `serial:PATH:BAUD` (a raw tty, reopened if it goes away). Threads per link feed one bounded
+//! channel; stream links send only whole frames ([`skylane_model::framing`]), so the core
+//! decodes every [`Inbound`] alike.
 
-use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+mod serial;
+mod stream;
+mod tcp;
+mod udp;
+
+use std::net::{SocketAddr, ToSocketAddrs};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 
-/// A datagram heard on link `link` from `from`.
+pub use serial::{BAUDS, SERIAL_PEER};
+use stream::Conns;
+use udp::UdpLink;
+
+/// A datagram, or whole frames from a stream, heard on link `link` from `from`.
 #[derive(Debug, Clone)]
 pub struct Inbound {
     /// Index of the link.
     pub link: usize,
-    /// Sender's address.
+    /// Sender's address ([`SERIAL_PEER`] on a serial line).
     pub from: SocketAddr,
     /// The bytes.
     pub bytes: Vec<u8>,
 }
 
-/// One UDP link.
+/// A parsed link URL.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum LinkUrl {
+    /// `udpin` (`inbound`) or `udpout`.
+    Udp {
+        /// Bind (`udpin`) rather than send.
+        inbound: bool,
+        /// The address bound or sent to.
+        addr: SocketAddr,
+    },
+    /// `tcpin` (`inbound`) or `tcpout`.
+    Tcp {
+        /// Listen (`tcpin`) rather than connect.
+        inbound: bool,
+        /// The address listened on or connected to.
+        addr: SocketAddr,
+    },
+    /// `serial:PATH:BAUD`.
+    Serial {
+        /// The device.
+        path: String,
+        /// One of [`BAUDS`].
+        baud: u32,
+    },
+}
+
+/// One link.
 #[derive(Debug)]
 pub struct Link {
-    socket: UdpSocket,
-    /// Peers to send telemetry to.
-    pub peers: Vec<SocketAddr>,
-    fixed: bool,
+    io: Io,
+    local: Option<SocketAddr>,
     /// The URL it was made from.
     pub url: String,
 }
 
-/// Counters shared with the receiver threads.
-#[derive(Debug, Default)]
-pub struct LinkStats {
-    /// Datagrams dropped because the main loop fell behind.
-    pub overflow: AtomicU64,
+/// The transport under a [`Link`].
+#[derive(Debug)]
+enum Io {
+    Udp(UdpLink),
+    Stream(Arc<Conns>),
 }
 
-/// Parses a link URL into (bind or peer) address and direction.
-pub fn parse_url(url: &str) -> Result<(bool, SocketAddr), String> {
-    let (kind, rest) = url
-        .split_once(':')
-        .ok_or_else(|| format!("link '{url}': expected udpin:HOST:PORT or udpout:HOST:PORT"))?;
-    let inbound = match kind {
-        "udpin" => true,
-        "udpout" | "udp" => false,
-        other => {
-            return Err(format!(
-                "link '{url}': unsupported kind '{other}' (the SITL speaks udpin and udpout)"
-            ));
-        }
-    };
-    let addr = rest
-        .to_socket_addrs()
+/// Counters shared with the link threads.
+#[derive(Debug, Default)]
+pub struct LinkStats {
+    /// Datagrams (or chunks of frames) dropped because the main loop fell behind, and frames
+    /// a stream connection's full send queue dropped.
+    pub overflow: AtomicU64,
+    /// Stream links: losses of synchronisation (garbage skipped, a frame cut short).
+    pub resyncs: AtomicU64,
+}
+
+/// Resolves `HOST:PORT` of `url`.
+fn resolve(url: &str, rest: &str) -> Result<SocketAddr, String> {
+    rest.to_socket_addrs()
         .map_err(|e| format!("link '{url}': bad address '{rest}': {e}"))?
         .next()
-        .ok_or_else(|| format!("link '{url}': address '{rest}' resolves to nothing"))?;
-    Ok((inbound, addr))
+        .ok_or_else(|| format!("link '{url}': address '{rest}' resolves to nothing"))
+}
+
+/// Parses a link URL (resolving its host).
+pub fn parse_url(url: &str) -> Result<LinkUrl, String> {
+    let (kind, rest) = url.split_once(':').ok_or_else(|| {
+        format!(
+            "link '{url}': expected udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT, \
+             tcpout:HOST:PORT or serial:PATH:BAUD"
+        )
+    })?;
+    Ok(match kind {
+        "udpin" => LinkUrl::Udp {
+            inbound: true,
+            addr: resolve(url, rest)?,
+        },
+        "udpout" | "udp" => LinkUrl::Udp {
+            inbound: false,
+            addr: resolve(url, rest)?,
+        },
+        "tcpin" => LinkUrl::Tcp {
+            inbound: true,
+            addr: resolve(url, rest)?,
+        },
+        "tcpout" | "tcp" => LinkUrl::Tcp {
+            inbound: false,
+            addr: resolve(url, rest)?,
+        },
+        "serial" => {
+            let (path, baud) = rest
+                .rsplit_once(':')
+                .filter(|(p, _)| !p.is_empty())
+                .ok_or_else(|| format!("link '{url}': expected serial:PATH:BAUD"))?;
+            let baud = baud
+                .parse::<u32>()
+                .ok()
+                .filter(|b| BAUDS.contains(b))
+                .ok_or_else(|| {
+                    format!("link '{url}': baud '{baud}' is not a standard rate {BAUDS:?}")
+                })?;
+            LinkUrl::Serial {
+                path: path.to_owned(),
+                baud,
+            }
+        }
+        other => {
+            return Err(format!(
+                "link '{url}': unsupported kind '{other}' (the SITL speaks udpin, udpout, \
+                 tcpin, tcpout and serial)"
+            ));
+        }
+    })
 }
 
 impl Link {
-    /// Opens the link and starts its receiver thread feeding `tx`.
+    /// Opens the link and starts its threads feeding `tx`.
     pub fn open(
         index: usize,
         url: &str,
         tx: SyncSender<Inbound>,
         stats: Arc<LinkStats>,
     ) -> Result<Link, String> {
-        let (inbound, addr) = parse_url(url)?;
-        let socket = if inbound {
-            UdpSocket::bind(addr).map_err(|e| format!("link '{url}': cannot bind {addr}: {e}"))?
-        } else {
-            let any: SocketAddr = if addr.is_ipv4() {
-                ([0, 0, 0, 0], 0).into()
-            } else {
-                ([0u16; 8], 0).into()
-            };
-            UdpSocket::bind(any)
-                .map_err(|e| format!("link '{url}': cannot bind a local port: {e}"))?
+        let (io, local) = match parse_url(url)? {
+            LinkUrl::Udp { inbound, addr } => {
+                let udp = UdpLink::open(index, url, inbound, addr, tx, stats)?;
+                let local = udp.local_addr();
+                (Io::Udp(udp), local)
+            }
+            LinkUrl::Tcp { inbound, addr } => {
+                let conns = Arc::new(Conns::default());
+                let local = if inbound {
+                    Some(tcp::listen(index, url, addr, conns.clone(), tx, stats)?)
+                } else {
+                    tcp::connect(index, url, addr, conns.clone(), tx, stats)?;
+                    None
+                };
+                (Io::Stream(conns), local)
+            }
+            LinkUrl::Serial { path, baud } => {
+                let first = serial::open(url, &path, baud)?;
+                let conns = Arc::new(Conns::default());
+                serial::start(index, url, path, baud, first, conns.clone(), tx, stats)?;
+                (Io::Stream(conns), None)
+            }
         };
-        let reader = socket
-            .try_clone()
-            .map_err(|e| format!("link '{url}': {e}"))?;
-        std::thread::Builder::new()
-            .name(format!("sitl-rx-{index}"))
-            .spawn(move || {
-                let mut buf = vec![0u8; 65536];
-                while let Ok((n, from)) = reader.recv_from(&mut buf) {
-                    let pkt = Inbound {
-                        link: index,
-                        from,
-                        bytes: buf[..n].to_vec(),
-                    };
-                    match tx.try_send(pkt) {
-                        Ok(()) => {}
-                        Err(TrySendError::Full(_)) => {
-                            stats.overflow.fetch_add(1, Ordering::Relaxed);
-                        }
-                        Err(TrySendError::Disconnected(_)) => break,
-                    }
-                }
-            })
-            .map_err(|e| format!("link '{url}': cannot start its receiver: {e}"))?;
-        let peers = if inbound { Vec::new() } else { vec![addr] };
         Ok(Link {
-            socket,
-            peers,
-            fixed: !inbound,
+            io,
+            local,
             url: url.to_string(),
         })
     }
 
-    /// Remembers `from` as a peer of an `udpin` link (at most 16, oldest forgotten).
+    /// The local address (`udpin`, `udpout`, `tcpin`).
+    pub fn local_addr(&self) -> Option<SocketAddr> {
+        self.local
+    }
+
+    /// Remembers `from` as a peer of an `udpin` link (at most 16, oldest forgotten); stream
+    /// links know their peers.
     pub fn heard(&mut self, from: SocketAddr) {
-        if self.fixed || self.peers.contains(&from) {
-            return;
+        if let Io::Udp(u) = &mut self.io {
+            u.heard(from);
         }
-        if self.peers.len() >= 16 {
-            self.peers.remove(0);
+    }
+
+    /// The peers telemetry goes to now.
+    pub fn peers(&self) -> Vec<SocketAddr> {
+        match &self.io {
+            Io::Udp(u) => u.peers().to_vec(),
+            Io::Stream(c) => c.peers(),
         }
-        self.peers.push(from);
     }
 
     /// Sends `bytes` to `to` (errors are counted by the caller, never fatal).
     pub fn send_to(&self, bytes: &[u8], to: SocketAddr) -> bool {
-        self.socket.send_to(bytes, to).is_ok()
+        match &self.io {
+            Io::Udp(u) => u.send_to(bytes, to),
+            Io::Stream(c) => c.send_to(bytes, to),
+        }
+    }
+
+    /// Sends `bytes` to every peer; returns how many refused them.
+    pub fn broadcast(&self, bytes: &[u8]) -> u64 {
+        match &self.io {
+            Io::Udp(u) => u.peers().iter().filter(|&&p| !u.send_to(bytes, p)).count() as u64,
+            Io::Stream(c) => c.broadcast(bytes),
+        }
+    }
+}
+
+impl Drop for Link {
+    /// Ends the threads of a stream link (within a tick) when the SITL stops.
+    fn drop(&mut self) {
+        if let Io::Stream(c) = &self.io {
+            c.closed.store(true, Ordering::Relaxed);
+        }
     }
 }
 
@@ -133,26 +233,4 @@ pub fn channel() -> (SyncSender<Inbound>, Receiver<Inbound>) {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn parses_the_address_forms() {
-        assert_eq!(
-            parse_url("udpin:127.0.0.1:14540").unwrap(),
-            (true, "127.0.0.1:14540".parse().unwrap())
-        );
-        assert!(!parse_url("udpout:127.0.0.1:14550").unwrap().0);
-        assert!(
-            parse_url("tcpin:1.2.3.4:5")
-                .unwrap_err()
-                .contains("unsupported")
-        );
-        assert!(parse_url("udpin").unwrap_err().contains("expected"));
-        assert!(
-            parse_url("udpin:nonsense")
-                .unwrap_err()
-                .contains("bad address")
-        );
-    }
-}
+mod tests;
