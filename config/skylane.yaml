@@ -48,6 +48,9 @@ mpc:
 mavlink:
   links:                    # the first is the autopilot's; others e.g. a ground station's
     - udpin:0.0.0.0:14540   # udpin:HOST:PORT (bind, answer each peer) | udpout:HOST:PORT
+                            # | tcpin:HOST:PORT (listen, every client a peer) | tcpout:HOST:PORT
+                            # (connect, reconnect with backoff) | serial:PATH:BAUD (e.g.
+                            # serial:/dev/ttyTHS1:921600; a standard rate 9600..=3000000)
                             # (HOST: an IP, [IPv6] in brackets, or a name resolved when the
                             # daemon opens the link, not by check-config); PORT 0..=65535
   autopilot_system: 1       # the autopilot's MAVLink system id (also ours), 1..=255; in a

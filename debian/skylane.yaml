@@ -9,7 +9,7 @@ world: /usr/share/skylane/worlds/city.yaml
 
 mavlink:
   links:                    # the first is the autopilot's
-    - udpin:0.0.0.0:14540   # udpin:HOST:PORT (bind) or udpout:HOST:PORT
+    - udpin:0.0.0.0:14540   # udpin:/udpout:/tcpin:/tcpout:HOST:PORT or serial:PATH:BAUD
   autopilot_system: 1
 
 mission:

@@ -3,34 +3,15 @@
 // clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
 #![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+#[path = "common/flight.rs"]
+mod flight;
 
+use flight::fly_until_goal;
 use skylane::config::RawConfig;
 use skylane::daemon::Daemon;
 use skylane::geometry::Vec3;
 use skylane::world::World;
 use tokio_util::sync::CancellationToken;
-
-/// Runs the SITL on its own thread until the daemon reports the goal reached (at most 60 s of
-/// wall time); stops it and returns whether the goal was reached.
-async fn fly_until_goal(daemon: &Daemon, sitl: skylane_sitl::SitlConfig) -> bool {
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    let handle = std::thread::spawn(move || skylane_sitl::run(sitl, s));
-    let mut reached = false;
-    for _ in 0..600 {
-        tokio::time::sleep(Duration::from_millis(100)).await;
-        if daemon.shared.goal_reached.load(Ordering::Relaxed) {
-            reached = true;
-            break;
-        }
-    }
-    stop.store(true, Ordering::Relaxed);
-    handle.join().unwrap().unwrap();
-    reached
-}
 
 #[test]
 fn the_daemon_flies_the_sitl_to_the_goal_without_a_collision() {
@@ -67,7 +48,8 @@ fn the_daemon_flies_the_sitl_to_the_goal_without_a_collision() {
                 profile,
             )
         };
-        let reached = fly_until_goal(&daemon, sitl).await;
+        let sitl = skylane_sitl::Sitl::open(sitl).unwrap();
+        let (reached, _) = fly_until_goal(&daemon, sitl).await;
         cancel.cancel();
         let counters = daemon.join().await;
         assert!(counters.setpoints > 100, "{counters:?}");
@@ -132,7 +114,8 @@ fn a_normal_mode_link_is_raised_to_50_hz_before_the_daemon_engages() {
                 profile,
             )
         };
-        let reached = fly_until_goal(&daemon, sitl).await;
+        let sitl = skylane_sitl::Sitl::open(sitl).unwrap();
+        let (reached, _) = fly_until_goal(&daemon, sitl).await;
         cancel.cancel();
         daemon.join().await;
         reached

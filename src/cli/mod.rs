@@ -143,7 +143,8 @@ pub struct RunArgs {
     /// Config file (skylane.yaml); without it the documented defaults apply.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// MAVLink link, repeatable; the first is the autopilot's (`udpin:HOST:PORT`, `udpout:HOST:PORT`).
+    /// MAVLink link, repeatable; the first is the autopilot's (`udpin:`, `udpout:`, `tcpin:`,
+    /// `tcpout:HOST:PORT`, `serial:PATH:BAUD`).
     #[arg(long = "mavlink")]
     pub links: Vec<String>,
     /// World file (YAML).

@@ -66,8 +66,8 @@ impl VehicleConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct MavlinkConfig {
     /// Links; the first is the autopilot's (`udpin:`/`udpout:`/`tcpin:`/`tcpout:HOST:PORT`,
-    /// `serial:PATH:BAUD`), parsed
-    /// into [`LinkAddr`]s by [`RawConfig::validate`] (see [`Config::links`]).
+    /// `serial:PATH:BAUD`), parsed into [`LinkAddr`]s by [`RawConfig::validate`] (see
+    /// [`Config::links`]).
     pub links: Vec<String>,
     /// The autopilot's system id (also ours).
     pub autopilot_system: u8,

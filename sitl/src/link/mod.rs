@@ -112,7 +112,7 @@ pub fn parse_url(url: &str) -> Result<LinkUrl, String> {
             inbound: true,
             addr: resolve(url, rest)?,
         },
-        "tcpout" | "tcp" => LinkUrl::Tcp {
+        "tcpout" => LinkUrl::Tcp {
             inbound: false,
             addr: resolve(url, rest)?,
         },
