@@ -212,7 +212,8 @@ fn each_vehicle_gets_its_own_setpoints_once_there_is_a_target() {
         sky.fly_until(&mut heard, "the \"no surveil target\" text", told);
         assert!(setpoints(&heard.a).is_empty() && setpoints(&heard.b).is_empty());
         assert!(told(&heard), "{:?}", texts(&heard.gcs));
-        // A global-frame target is refused, a local one accepted.
+        // A global-frame target cannot be placed (no world or EKF origin): DENIED; a local one
+        // is accepted.
         send(
             &sky.gcs,
             sky.gcs_port,
@@ -234,10 +235,7 @@ fn each_vehicle_gets_its_own_setpoints_once_there_is_a_target() {
         );
         assert_eq!(
             acks(&heard.gcs),
-            vec![
-                MavResult::MAV_RESULT_UNSUPPORTED,
-                MavResult::MAV_RESULT_ACCEPTED
-            ]
+            vec![MavResult::MAV_RESULT_DENIED, MavResult::MAV_RESULT_ACCEPTED]
         );
         for (sysid, got) in [(11u8, &heard.a), (12, &heard.b)] {
             let sp = setpoints(got);

@@ -58,8 +58,12 @@ pub struct SitlConfig {
     pub seed: u64,
     /// Ground-truth CSV.
     pub record: Option<PathBuf>,
-    /// Geographic home of the local origin.
+    /// Where the world's origin is on the Earth (`--origin`).
     pub home: Home,
+    /// The autopilot's EKF origin (`None`: the world's: the world is its local frame).
+    pub ekf_origin: Option<Home>,
+    /// Simulated second the EKF origin is set (0: from the start).
+    pub ekf_origin_after: f64,
     /// Stop after this many simulated seconds.
     pub duration: Option<f64>,
     /// The PX4 MAVLink instance mode: which telemetry rates it starts with.
@@ -100,6 +104,8 @@ impl SitlConfig {
                 lon: 8.545594,
                 alt: 488.0,
             },
+            ekf_origin: None,
+            ekf_origin_after: 0.0,
             duration: None,
             link_mode: LinkMode::Onboard,
             autopilot: Stack::Px4,
@@ -116,6 +122,31 @@ pub struct SitlConfigError {
     pub field: String,
     /// What is wrong with it, starting with its value.
     pub problem: String,
+}
+
+/// A place on the Earth a local frame can be drawn around: |latitude| at most 85 degrees
+/// (the east scale vanishes at the poles), |longitude| at most 180, a finite altitude.
+fn check_place(field: &str, h: Home) -> Result<(), SitlConfigError> {
+    let max = skylane_model::geo::equirect::MAX_ORIGIN_LAT;
+    if !(h.lat.is_finite() && h.lat.abs() <= max) {
+        refuse(
+            format!("{field}.lat"),
+            format!("{} must be in [-{max}, {max}] degrees", num(h.lat)),
+        )?;
+    }
+    if !(-180.0..=180.0).contains(&h.lon) {
+        refuse(
+            format!("{field}.lon"),
+            format!("{} must be in [-180, 180] degrees", num(h.lon)),
+        )?;
+    }
+    if !h.alt.is_finite() {
+        refuse(
+            format!("{field}.alt"),
+            format!("{} must be a finite number of metres", num(h.alt)),
+        )?;
+    }
+    Ok(())
 }
 
 fn refuse(field: impl Into<String>, problem: String) -> Result<(), SitlConfigError> {
@@ -137,7 +168,8 @@ impl SitlConfig {
     /// - a fixed-wing start: heading finite within [`MAX_HEADING_DEG`], speed within
     ///   [`FwLimits`];
     /// - `faults`: probabilities in [0, 1], latency in [0, [`MAX_LATENCY_S`]] s;
-    /// - `home` a latitude in [-90, 90], a longitude in [-180, 180] and a finite altitude.
+    /// - `home` and `ekf_origin` a latitude in [-85, 85], a longitude in [-180, 180] and a
+    ///   finite altitude; `ekf_origin_after` finite, 0 or more.
     pub fn validate(&self) -> Result<(), SitlConfigError> {
         if let Err(e) = skylane_model::check_time_scale(self.time_scale) {
             refuse("time_scale", e)?;
@@ -195,23 +227,18 @@ impl SitlConfig {
             }
         }
         self.validate_faults()?;
-        let h = self.home;
-        if !(-90.0..=90.0).contains(&h.lat) {
-            refuse(
-                "home.lat",
-                format!("{} must be in [-90, 90] degrees", num(h.lat)),
-            )?;
+        check_place("home", self.home)?;
+        if let Some(o) = self.ekf_origin {
+            check_place("ekf_origin", o)?;
         }
-        if !(-180.0..=180.0).contains(&h.lon) {
+        let after = self.ekf_origin_after;
+        if !(after.is_finite() && after >= 0.0) {
             refuse(
-                "home.lon",
-                format!("{} must be in [-180, 180] degrees", num(h.lon)),
-            )?;
-        }
-        if !h.alt.is_finite() {
-            refuse(
-                "home.alt",
-                format!("{} must be a finite number of metres", num(h.alt)),
+                "ekf_origin_after",
+                format!(
+                    "{} must be a finite number of seconds, 0 or more",
+                    num(after)
+                ),
             )?;
         }
         Ok(())

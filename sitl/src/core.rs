@@ -15,10 +15,11 @@ use skylane_model::geometry::Aabb;
 use crate::ardupilot;
 use crate::codec::{DecodeStats, decode, encode};
 use crate::config::{LinkMode, SitlConfig, VehicleModel};
+use crate::earth::Earth;
 use crate::faults::Faults;
 use crate::link::Inbound;
 use crate::px4::{self, Reply, SetpointRefusal, setpoint};
-use crate::telemetry::{self, Home};
+use crate::telemetry;
 use crate::vehicle::{Event, Setpoint, SimVehicle, Stack};
 
 /// Physics rate, Hz.
@@ -67,12 +68,31 @@ struct Out {
     msg: MavMessage,
 }
 
+/// GPS_GLOBAL_ORIGIN's message id.
+const ORIGIN_ID: u32 = 49;
+
+/// MAV_CMD_REQUEST_MESSAGE for GPS_GLOBAL_ORIGIN: sent once the EKF has an origin. Before it,
+/// PX4 answers DENIED (`MavlinkReceiver` acks whether the stream sent) and ArduPilot
+/// ACCEPTED with nothing sent.
+fn origin_request(stack: Stack, known: bool) -> px4::Outcome {
+    match (known, stack) {
+        (true, _) => px4::Outcome {
+            result: MavResult::MAV_RESULT_ACCEPTED,
+            text: None,
+            reply: Some(Reply::Origin),
+        },
+        (false, Stack::Px4) => px4::outcome(MavResult::MAV_RESULT_DENIED, None),
+        (false, Stack::ArduPilot) => px4::outcome(MavResult::MAV_RESULT_ACCEPTED, None),
+    }
+}
+
 /// The simulation without I/O.
 pub struct Core {
     vehicles: Vec<SimVehicle>,
     seqs: Vec<u8>,
     buildings: Vec<Aabb>,
-    home: Home,
+    earth: Earth,
+    origin_told: bool,
     inbound: Faults<Inbound>,
     outbound: Faults<Outgoing>,
     counters: Counters,
@@ -117,7 +137,13 @@ impl Core {
             seqs: vec![0; vehicles.len()],
             vehicles,
             buildings,
-            home: cfg.home,
+            earth: Earth::new(
+                cfg.home,
+                cfg.ekf_origin,
+                cfg.autopilot,
+                cfg.ekf_origin_after,
+            ),
+            origin_told: cfg.ekf_origin_after <= 0.0,
             inbound: Faults::new(cfg.faults, cfg.seed),
             outbound: Faults::new(cfg.faults, cfg.seed ^ 0x9e37_79b9),
             counters: Counters::default(),
@@ -218,6 +244,7 @@ impl Core {
                 });
             }
         }
+        self.tell_origin(t);
         let ms = (t * 1000.0).round() as u32;
         for v in &self.vehicles {
             let all = |msg| Out {
@@ -226,8 +253,10 @@ impl Core {
                 msg,
             };
             let due = |every: Option<u64>| every.is_some_and(|n| step % n == 0);
-            if due(v.position_every) {
-                self.out.push(all(telemetry::local_position(v, ms)));
+            // No local position without an EKF origin (ArduPilot's `send_local_position`).
+            if due(v.position_every) && self.earth.has_origin(t) {
+                self.out
+                    .push(all(telemetry::local_position(v, ms, &self.earth)));
             }
             if due(v.attitude_every) {
                 if let Some(att) = telemetry::attitude(v, ms) {
@@ -238,7 +267,7 @@ impl Core {
             let streams = v.stack == Stack::Px4 || v.position_every.is_some();
             if step % 25 == 0 && streams {
                 self.out
-                    .push(all(telemetry::global_position(v, ms, &self.home)));
+                    .push(all(telemetry::global_position(v, ms, &self.earth)));
             }
             if step % u64::from(PHYSICS_HZ) == 0 {
                 self.out.push(all(telemetry::heartbeat(v)));
@@ -284,7 +313,13 @@ impl Core {
                     v.fixed_wing.is_some()
                         && (v.stack == Stack::ArduPilot || !matches!(sp, Setpoint::Position(..)))
                 };
-                match setpoint(&d) {
+                // A position setpoint is in the autopilot's local frame.
+                let earth = self.earth;
+                let in_world = |sp| match sp {
+                    Setpoint::Position(p, v, a) => Setpoint::Position(earth.to_world(&p), v, a),
+                    other => other,
+                };
+                match setpoint(&d).map(in_world) {
                     Ok(sp) if hit.iter().any(|&i| plane_refuses(&self.vehicles[i], &sp)) => {
                         // PX4's fixed-wing flies no velocity- or acceleration-only setpoint.
                         self.counters.setpoints_refused += 1;
@@ -356,16 +391,22 @@ impl Core {
                 frame,
                 ..
             }) => {
-                // x and y are integers (lat/lon): a reposition's point goes on in the local frame.
+                // x and y are integers (lat/lon): a reposition's point goes on in world
+                // coordinates (AMSL in MAV_FRAME_GLOBAL, else above home, the EKF origin).
                 let mut p = [param1, param2, param3, param4, 0.0, 0.0, z];
                 if cmd == MavCmd::MAV_CMD_DO_REPOSITION {
-                    let up = match frame {
-                        MavFrame::MAV_FRAME_GLOBAL => f64::from(z) - self.home.alt,
-                        _ => f64::from(z),
+                    let home = self.earth.ekf_origin().map_or(0.0, |o| o.alt);
+                    let alt = match frame {
+                        MavFrame::MAV_FRAME_GLOBAL => f64::from(z),
+                        _ => home + f64::from(z),
                     };
                     let (lat, lon) = (f64::from(x) * 1e-7, f64::from(y) * 1e-7);
-                    let local = self.home.to_local(lat, lon, up);
-                    p[4..7].copy_from_slice(&[local.x as f32, local.y as f32, local.z as f32]);
+                    let world = self.earth.world_of(&telemetry::Home { lat, lon, alt });
+                    let Some(w) = world else {
+                        self.counters.setpoints_refused += 1;
+                        return;
+                    };
+                    p[4..7].copy_from_slice(&[w.x as f32, w.y as f32, w.z as f32]);
                 }
                 self.command(
                     cmd,
@@ -406,10 +447,14 @@ impl Core {
             self.counters.other_targets += 1;
             return;
         }
+        let known = self.earth.has_origin(t);
         for i in hit {
             self.counters.commands += 1;
             let v = &mut self.vehicles[i];
             let o = match v.stack {
+                _ if cmd == MavCmd::MAV_CMD_REQUEST_MESSAGE && p[0] as u32 == ORIGIN_ID => {
+                    origin_request(v.stack, known)
+                }
                 Stack::Px4 => px4::command(v, cmd, [p[0], p[1], p[2]], t),
                 Stack::ArduPilot => ardupilot::command(v, cmd, p, t),
             };
@@ -431,18 +476,49 @@ impl Core {
                     msg: telemetry::statustext(sev, &text),
                 });
             }
-            match o.reply {
-                Some(Reply::Home) => self.out.push(Out {
+            let origin = self.earth.ekf_origin();
+            match (o.reply, origin) {
+                (Some(Reply::Home), Some(home)) => self.out.push(Out {
                     dest: sender,
                     sysid,
-                    msg: telemetry::home_position(&self.home),
+                    msg: telemetry::home_position(&home),
                 }),
-                Some(Reply::Version) => self.out.push(Out {
+                (Some(Reply::Origin), Some(origin)) => self.out.push(Out {
+                    dest: sender,
+                    sysid,
+                    msg: telemetry::gps_global_origin(&origin),
+                }),
+                (Some(Reply::Version), _) => self.out.push(Out {
                     dest: sender,
                     sysid,
                     msg: telemetry::autopilot_version(sysid),
                 }),
-                None => {}
+                _ => {}
+            }
+        }
+    }
+
+    /// The EKF origin set late (`--ekf-origin-after`): told to every peer as it is set, as
+    /// PX4 streams GPS_GLOBAL_ORIGIN on a change and ArduPilot's `AP_AHRS::set_home` sends
+    /// it with HOME_POSITION.
+    fn tell_origin(&mut self, t: f64) {
+        if self.origin_told || !self.earth.has_origin(t) {
+            return;
+        }
+        self.origin_told = true;
+        let Some(origin) = self.earth.ekf_origin() else {
+            return;
+        };
+        for v in &self.vehicles {
+            for msg in [
+                telemetry::gps_global_origin(&origin),
+                telemetry::home_position(&origin),
+            ] {
+                self.out.push(Out {
+                    dest: Target::All,
+                    sysid: v.sysid,
+                    msg,
+                });
             }
         }
     }

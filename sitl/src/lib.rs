@@ -8,6 +8,7 @@ pub mod ardupilot;
 pub mod codec;
 pub mod config;
 pub mod core;
+pub mod earth;
 pub mod faults;
 pub mod fixed_wing;
 pub mod link;

@@ -127,14 +127,18 @@ struct Args {
     /// Write the ground-truth trajectory as CSV.
     #[arg(long)]
     record: Option<PathBuf>,
-    /// Geographic home LAT,LON,ALT of the local origin (degrees, metres AMSL).
-    #[arg(
-        long,
-        default_value = "47.397742,8.545594,488.0",
-        value_parser = parse_home,
-        allow_hyphen_values = true
-    )]
-    home: [f64; 3],
+    /// Where the world's origin is, LAT,LON,ALT (degrees, metres AMSL of world z = 0); default:
+    /// the world file's `origin`, else 47.397742,8.545594,488 (PX4 SITL's Zurich).
+    #[arg(long, alias = "home", value_parser = parse_home, allow_hyphen_values = true)]
+    origin: Option<[f64; 3]>,
+    /// The autopilot's EKF origin, LAT,LON,ALT: its LOCAL_POSITION_NED is metres from here
+    /// (default: the world's origin, so the world is its local frame).
+    #[arg(long, value_parser = parse_home, allow_hyphen_values = true)]
+    ekf_origin: Option<[f64; 3]>,
+    /// Seconds of simulated time before the EKF has its origin: no LOCAL_POSITION_NED and no
+    /// GPS_GLOBAL_ORIGIN until then.
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
+    ekf_origin_after: f64,
     /// Stop after this many simulated seconds.
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
@@ -173,7 +177,7 @@ fn parse_point(s: &str) -> Result<Vec3, String> {
     Ok(Vec3::new(x, y, z))
 }
 
-/// Parses `--home LAT,LON,ALT`.
+/// Parses `--origin LAT,LON,ALT` (and `--ekf-origin`).
 fn parse_home(s: &str) -> Result<[f64; 3], String> {
     skylane_model::parse::numbers::<3>(s, "LAT,LON,ALT")
 }
@@ -234,7 +238,16 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
     if links.is_empty() {
         links.push("udpout:127.0.0.1:14540".into());
     }
-    let [lat, lon, alt] = a.home;
+    let place = |[lat, lon, alt]: [f64; 3]| Home { lat, lon, alt };
+    let home = a
+        .origin
+        .map(place)
+        .or(world.as_ref().and_then(|w| w.origin))
+        .unwrap_or(Home {
+            lat: 47.397742,
+            lon: 8.545594,
+            alt: 488.0,
+        });
     let cfg = SitlConfig {
         links,
         world,
@@ -251,7 +264,9 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
         },
         seed: a.seed,
         record: a.record,
-        home: Home { lat, lon, alt },
+        home,
+        ekf_origin: a.ekf_origin.map(place),
+        ekf_origin_after: a.ekf_origin_after,
         duration: a.duration,
         link_mode: match a.link_mode {
             LinkModeArg::Onboard => LinkMode::Onboard,
@@ -290,7 +305,9 @@ fn flag_of(field: &str) -> String {
         "faults.duplicate" => "--duplicate",
         "faults.reorder" => "--reorder",
         "faults.latency" => "--latency-ms",
-        f if f.starts_with("home.") => "--home",
+        f if f.starts_with("home.") => "--origin",
+        f if f.starts_with("ekf_origin.") => "--ekf-origin",
+        "ekf_origin_after" => "--ekf-origin-after",
         f => return f.to_string(),
     };
     flag.to_string()
@@ -371,14 +388,16 @@ mod tests {
 
     #[test]
     fn start_and_home_are_comma_separated_numbers() {
-        let c = parse(&["--start", "-5, 2,10", "--home", "-33.9,151.2,3"]).unwrap();
+        let c = parse(&["--start", "-5, 2,10", "--origin", "-33.9,151.2,3"]).unwrap();
         assert_eq!(c.starts, vec![Vec3::new(-5.0, 2.0, 10.0)]);
         assert_eq!((c.home.lat, c.home.lon, c.home.alt), (-33.9, 151.2, 3.0));
         let err = |args: &[&str]| parse(args).unwrap_err().to_string();
         assert!(err(&["--start", "1,2"]).contains("not X,Y,Z"));
         assert!(err(&["--start", "1,2,nan"]).contains("finite"));
-        assert!(err(&["--home", "47,8"]).contains("not LAT,LON,ALT"));
-        assert!(err(&["--home", "47,x,0"]).contains("'x'"));
+        assert!(err(&["--origin", "47,8"]).contains("not LAT,LON,ALT"));
+        assert!(err(&["--ekf-origin", "47,x,0"]).contains("'x'"));
+        let c = parse(&["--home", "1,2,3", "--ekf-origin", "1.001,2,5"]).unwrap();
+        assert_eq!((c.home.lat, c.ekf_origin.map(|o| o.alt)), (1.0, Some(5.0)));
     }
 
     #[test]
@@ -394,7 +413,9 @@ mod tests {
         assert!(err(&["--loss", "2"]).starts_with("--loss 2 "));
         assert!(err(&["--latency-ms", "20000"]).starts_with("--latency-ms 20 s"));
         assert!(err(&["--start", "0,0,-1"]).starts_with("--start (vehicle 1) "));
-        assert!(err(&["--home", "95,8,0"]).starts_with("--home 95 "));
+        assert!(err(&["--origin", "95,8,0"]).starts_with("--origin 95 "));
+        assert!(err(&["--ekf-origin", "47,200,0"]).starts_with("--ekf-origin 200 "));
+        assert!(err(&["--ekf-origin-after", "-1"]).starts_with("--ekf-origin-after -1 "));
         assert!(parse(&["--duration", "0.5", "--time-scale", "50"]).is_ok());
         assert!(err(&["--time-scale", "1000"]).starts_with("--time-scale 1000 "));
         assert!(parse(&["--vehicles", "2", "--start", "0,0,0", "--start", "1,0,0"]).is_ok());

@@ -48,6 +48,8 @@ pub fn custom_mode(mode: Mode) -> u32 {
 pub enum Reply {
     /// HOME_POSITION.
     Home,
+    /// GPS_GLOBAL_ORIGIN.
+    Origin,
     /// AUTOPILOT_VERSION.
     Version,
 }

@@ -2,36 +2,14 @@
 
 use mavlink::dialects::common::*;
 use skylane_model::fixed_wing::angle_diff;
-use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::ProfileKind;
 
+use crate::earth::Earth;
 use crate::px4::custom_mode;
 use crate::vehicle::{SimVehicle, Stack};
 
-/// Where the local origin is on the globe (degrees, metres AMSL).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Home {
-    /// Latitude, degrees.
-    pub lat: f64,
-    /// Longitude, degrees.
-    pub lon: f64,
-    /// Altitude above mean sea level, metres.
-    pub alt: f64,
-}
-
-const EARTH_RADIUS: f64 = 6_371_000.0;
-
-impl Home {
-    /// The local point (north, east, up) of latitude and longitude (degrees) at `up` metres
-    /// above home.
-    pub fn to_local(&self, lat: f64, lon: f64, up: f64) -> Vec3 {
-        Vec3::new(
-            (lat - self.lat).to_radians() * EARTH_RADIUS,
-            (lon - self.lon).to_radians() * EARTH_RADIUS * self.lat.to_radians().cos(),
-            up,
-        )
-    }
-}
+/// A place on the Earth (degrees, metres AMSL): the world's origin, home, the EKF origin.
+pub type Home = skylane_model::geo::GeoPoint;
 
 /// HEARTBEAT.
 pub fn heartbeat(v: &SimVehicle) -> MavMessage {
@@ -65,14 +43,15 @@ pub fn heartbeat(v: &SimVehicle) -> MavMessage {
     })
 }
 
-/// LOCAL_POSITION_NED (NED: z = -height).
-pub fn local_position(v: &SimVehicle, time_boot_ms: u32) -> MavMessage {
+/// LOCAL_POSITION_NED (NED: z = -height) in the autopilot's frame.
+pub fn local_position(v: &SimVehicle, time_boot_ms: u32, earth: &Earth) -> MavMessage {
     let s = v.state;
+    let p = earth.to_local(&s.pos);
     MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
         time_boot_ms,
-        x: s.pos.x as f32,
-        y: s.pos.y as f32,
-        z: -s.pos.z as f32,
+        x: p.x as f32,
+        y: p.y as f32,
+        z: -p.z as f32,
         vx: s.vel.x as f32,
         vy: s.vel.y as f32,
         vz: -s.vel.z as f32,
@@ -101,18 +80,22 @@ pub fn attitude(v: &SimVehicle, time_boot_ms: u32) -> Option<MavMessage> {
     }))
 }
 
-/// GLOBAL_POSITION_INT from `home` (flat earth around it); `hdg` is a fixed-wing's heading,
-/// unknown (`u16::MAX`) for the double integrator.
-pub fn global_position(v: &SimVehicle, time_boot_ms: u32, home: &Home) -> MavMessage {
+/// GLOBAL_POSITION_INT of the truth; `relative_alt` above home (the EKF origin); `hdg` is a
+/// fixed-wing's heading, unknown (`u16::MAX`) for the double integrator.
+pub fn global_position(v: &SimVehicle, time_boot_ms: u32, earth: &Earth) -> MavMessage {
     let s = v.state;
-    let lat = home.lat + (s.pos.x / EARTH_RADIUS).to_degrees();
-    let lon = home.lon + (s.pos.y / (EARTH_RADIUS * home.lat.to_radians().cos())).to_degrees();
+    let home = earth.ekf_origin().map_or(0.0, |o| o.alt);
+    let g = earth.global_of(&s.pos).unwrap_or(Home {
+        lat: 0.0,
+        lon: 0.0,
+        alt: home + s.pos.z,
+    });
     MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
         time_boot_ms,
-        lat: (lat * 1e7).round() as i32,
-        lon: (lon * 1e7).round() as i32,
-        alt: ((home.alt + s.pos.z) * 1000.0).round() as i32,
-        relative_alt: (s.pos.z * 1000.0).round() as i32,
+        lat: (g.lat * 1e7).round() as i32,
+        lon: (g.lon * 1e7).round() as i32,
+        alt: (g.alt * 1000.0).round() as i32,
+        relative_alt: ((g.alt - home) * 1000.0).round() as i32,
         vx: (s.vel.x * 100.0).round() as i16,
         vy: (s.vel.y * 100.0).round() as i16,
         vz: (-s.vel.z * 100.0).round() as i16,
@@ -171,6 +154,7 @@ pub fn extended_sys_state(v: &SimVehicle) -> MavMessage {
 
 /// HOME_POSITION (the local origin).
 pub fn home_position(home: &Home) -> MavMessage {
+    // Home is the EKF origin here: its local position is 0, 0, 0.
     MavMessage::HOME_POSITION(HOME_POSITION_DATA {
         latitude: (home.lat * 1e7).round() as i32,
         longitude: (home.lon * 1e7).round() as i32,
@@ -182,6 +166,16 @@ pub fn home_position(home: &Home) -> MavMessage {
         approach_x: 0.0,
         approach_y: 0.0,
         approach_z: 0.0,
+        ..Default::default()
+    })
+}
+
+/// GPS_GLOBAL_ORIGIN: the EKF origin.
+pub fn gps_global_origin(origin: &Home) -> MavMessage {
+    MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
+        latitude: (origin.lat * 1e7).round() as i32,
+        longitude: (origin.lon * 1e7).round() as i32,
+        altitude: (origin.alt * 1000.0).round() as i32,
         ..Default::default()
     })
 }

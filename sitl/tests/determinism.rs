@@ -39,6 +39,8 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
             lon: 8.0,
             alt: 400.0,
         },
+        ekf_origin: None,
+        ekf_origin_after: 0.0,
         duration: None,
         link_mode: skylane_sitl::config::LinkMode::Onboard,
         autopilot: skylane_sitl::vehicle::Stack::Px4,

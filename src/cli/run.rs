@@ -83,13 +83,13 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         match world.origin {
             None => tracing::warn!(
                 "world file '{}' has no `origin`: its x, y, z are taken to be the autopilot's \
-                 local frame (metres from its EKF origin), as they are",
+                 local frame (metres from its EKF origin, wherever that is), as they are; give \
+                 it an `origin` to have it placed on the Earth",
                 p.display()
             ),
-            Some(o) => tracing::warn!(
-                "world file '{}' is anchored at {}, {}, {} m AMSL, but skylane does not yet \
-                 project it onto the autopilot's EKF origin: it flies the world's x, y, z as \
-                 the autopilot's local frame",
+            Some(o) => tracing::info!(
+                "world file '{}' is anchored at {}, {}, {} m AMSL: it is placed on the \
+                 autopilot's EKF origin once that is known (nothing is flown before)",
                 p.display(),
                 o.lat,
                 o.lon,
