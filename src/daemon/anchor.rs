@@ -58,6 +58,11 @@ impl Anchor {
         self.ekf.is_some()
     }
 
+    /// A latitude and longitude can be placed (the world's or the EKF origin is known).
+    pub fn can_place(&self) -> bool {
+        self.world.or(self.ekf).is_some()
+    }
+
     /// The EKF origin, if known.
     pub fn ekf_origin(&self) -> Option<GeoPoint> {
         self.ekf.map(|e| e.origin())

@@ -186,3 +186,33 @@ pub fn origin_requests(target: (u8, u8)) -> [MavMessage; 2] {
     };
     [ask(49.0), ask(242.0)]
 }
+
+/// MISSION_REQUEST_LIST for the geofence.
+pub fn fence_request_list(target: (u8, u8)) -> MavMessage {
+    MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+        target_system: target.0,
+        target_component: target.1,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE,
+    })
+}
+
+/// MISSION_REQUEST_INT for geofence item `seq`.
+pub fn fence_request_item(seq: u16, target: (u8, u8)) -> MavMessage {
+    MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+        seq,
+        target_system: target.0,
+        target_component: target.1,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE,
+    })
+}
+
+/// MISSION_ACK (accepted) closing a geofence download.
+pub fn fence_ack(target: (u8, u8)) -> MavMessage {
+    MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+        target_system: target.0,
+        target_component: target.1,
+        mavtype: MavMissionResult::MAV_MISSION_ACCEPTED,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE,
+        ..Default::default()
+    })
+}

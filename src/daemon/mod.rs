@@ -18,6 +18,7 @@ pub mod control;
 #[cfg(test)]
 mod control_tests;
 mod counters;
+pub mod fence;
 pub mod link;
 pub mod messages;
 pub mod mission_state;
@@ -282,7 +283,16 @@ impl Daemon {
             world.origin,
         ));
         let (goal_tx, goal_rx) = watch::channel(goal0);
-        let (world_tx, world_rx) = watch::channel(Arc::new(world));
+        let (world_tx, base_rx) = watch::channel(Arc::new(world));
+        // A goto mission flies the world file with the autopilot's geofence (the fence task
+        // publishes it); a surveil mission the world file.
+        let (flown_tx, flown_rx) = watch::channel(base_rx.borrow().clone());
+        let world_rx = match shared.config.mission.kind {
+            MissionKind::Goto => flown_rx,
+            MissionKind::Surveil => base_rx.clone(),
+        };
+        let (fence_tx, fence_rx) = watch::channel(Arc::new(fence::Fence::default()));
+        let (news_tx, news_rx) = mpsc::channel(64);
         let (plan_tx, plan_rx) = watch::channel(None);
         let (fleet_tx, fleet_rx) = watch::channel(fleet0);
         let (target_tx, target_rx) = watch::channel(target0);
@@ -292,6 +302,8 @@ impl Daemon {
                 tel: tel_tx.clone(),
                 goal: goal_tx.clone(),
                 world: world_rx.clone(),
+                fence: fence_rx.clone(),
+                fence_news: news_tx.clone(),
                 fleet: fleet_tx.clone(),
                 target: target_tx.clone(),
                 out: out_tx.clone(),
@@ -314,6 +326,15 @@ impl Daemon {
         }
         let planner = match shared.config.mission.kind {
             MissionKind::Goto => {
+                let ch = fence::FenceChannels {
+                    tel: tel_rx.clone(),
+                    base: base_rx,
+                    flown: flown_tx,
+                    fence: fence_tx,
+                    news: news_rx,
+                    out: out_tx.clone(),
+                };
+                tasks.spawn(fence::run(shared.clone(), ch, cancel.clone()));
                 if shared.tlog.is_some() {
                     tasks.spawn(log_plans(shared.clone(), plan_rx.clone(), cancel.clone()));
                 }

@@ -70,15 +70,12 @@ mod tests {
             target_verdict(roi, Ok([300.0, -20.5])),
             Ok(Some([300.0, -20.5]))
         );
-        let unplaced = Err((MavResult::MAV_RESULT_DENIED, "no origin".to_string()));
+        let why = (MavResult::MAV_RESULT_DENIED, "no origin".to_string());
         assert_eq!(
-            target_verdict(MavCmd::MAV_CMD_DO_SET_ROI_NONE, unplaced.clone()),
+            target_verdict(MavCmd::MAV_CMD_DO_SET_ROI_NONE, Err(why.clone())),
             Ok(None)
         );
-        assert_eq!(
-            target_verdict(roi, unplaced.clone()),
-            Err(unplaced.unwrap_err())
-        );
+        assert_eq!(target_verdict(roi, Err(why.clone())), Err(why));
         for bad in [[f64::NAN, 0.0], [0.0, f64::INFINITY], [2e6, 0.0]] {
             let (r, _) = target_verdict(roi, Ok(bad)).unwrap_err();
             assert_eq!(r, MavResult::MAV_RESULT_DENIED, "{bad:?}");

@@ -15,6 +15,7 @@ use std::sync::atomic::Ordering;
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
+use super::fence::{Fence, FenceNews};
 use super::surveil::{FleetTelemetry, TargetFix};
 use super::tasks::save_signing_streams;
 use super::{Dest, Outgoing, Shared, Telemetry, link, messages, signing};
@@ -36,8 +37,12 @@ pub struct Channels {
     pub tel: watch::Sender<Telemetry>,
     /// Goal (goto).
     pub goal: watch::Sender<Option<Vec3>>,
-    /// The world, to check goals.
+    /// The world flown, to check goals.
     pub world: watch::Receiver<Arc<World>>,
+    /// The autopilot's geofence, to check goals.
+    pub fence: watch::Receiver<Arc<Fence>>,
+    /// Geofence news for the fence task.
+    pub fence_news: mpsc::Sender<FenceNews>,
     /// Telemetry of the fleet (surveil).
     pub fleet: watch::Sender<FleetTelemetry>,
     /// The surveillance target (surveil).
@@ -81,11 +86,13 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
                 let world = ch.world.borrow().clone();
                 let fleet = *ch.fleet.borrow();
                 let vehicle = *ch.tel.borrow();
+                let fence = ch.fence.borrow().clone();
                 let ctx = Context {
                     config: &shared.config,
                     world: &world,
                     fleet: &fleet,
                     vehicle: &vehicle,
+                    fence: &fence,
                     now: shared.now(),
                 };
                 route(&ctx, &h, &msg, auth)
@@ -146,6 +153,10 @@ async fn apply(
         if let Some(n) = news {
             tracing::info!("{n}");
         }
+    }
+    if let Some(n) = fx.fence {
+        // The fence task is slow to matter: a full queue drops the news (a retry follows).
+        let _ = ch.fence_news.try_send(n);
     }
     if let Some(g) = fx.goal {
         shared.goal_reached.store(false, Ordering::Relaxed);

@@ -17,6 +17,7 @@ use super::place::{self, Place, Unplaceable};
 use super::surveil::surveil_message;
 use crate::config::{Config, MissionKind};
 use crate::daemon::Telemetry;
+use crate::daemon::fence::{Fence, FenceItem, FenceNews};
 use crate::daemon::signing::Auth;
 use crate::daemon::surveil::FleetTelemetry;
 use crate::daemon::surveil::TargetFix;
@@ -129,6 +130,8 @@ pub struct Effects {
     pub save_streams: bool,
     /// A warning for the log.
     pub warn: Option<String>,
+    /// News of the autopilot's geofence (goto).
+    pub fence: Option<FenceNews>,
 }
 
 impl Effects {
@@ -163,6 +166,8 @@ pub struct Context<'a> {
     pub fleet: &'a FleetTelemetry,
     /// The goto mission's vehicle (its anchor and home place a global goal).
     pub vehicle: &'a Telemetry,
+    /// The autopilot's geofence (goals inside an exclusion or outside an inclusion: DENIED).
+    pub fence: &'a Fence,
     /// Simulated time on the daemon's clock.
     pub now: f64,
 }
@@ -220,6 +225,10 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             report: Some((Slot::Autopilot, heartbeat(hb))),
             ..Effects::default()
         },
+        _ if from_autopilot && fence_news(msg).is_some() => Effects {
+            fence: fence_news(msg),
+            ..Effects::default()
+        },
         MavMessage::COMMAND_INT(c)
             if is_goal(c.command) && for_us(id, c.target_system, c.target_component) =>
         {
@@ -267,6 +276,35 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
     }
 }
 
+/// The autopilot's answers in a geofence download (mission type FENCE) and MISSION_CURRENT's
+/// fence id.
+fn fence_news(msg: &MavMessage) -> Option<FenceNews> {
+    let fence = MavMissionType::MAV_MISSION_TYPE_FENCE;
+    match msg {
+        MavMessage::MISSION_COUNT(m) if m.mission_type == fence => {
+            Some(FenceNews::Count(m.count, m.opaque_id))
+        }
+        MavMessage::MISSION_ITEM_INT(m) if m.mission_type == fence => Some(FenceNews::Item(
+            m.seq,
+            FenceItem {
+                command: m.command as u16,
+                frame: m.frame as u8,
+                param1: m.param1,
+                x: m.x,
+                y: m.y,
+                z: m.z,
+            },
+        )),
+        MavMessage::MISSION_ACK(m)
+            if m.mission_type == fence && m.mavtype != MavMissionResult::MAV_MISSION_ACCEPTED =>
+        {
+            Some(FenceNews::Refused)
+        }
+        MavMessage::MISSION_CURRENT(m) => Some(FenceNews::Current(m.fence_id)),
+        _ => None,
+    }
+}
+
 /// Any other command addressed to our component (not broadcast): UNSUPPORTED, since the
 /// command protocol asks for an answer.
 pub(super) fn unsupported(id: &crate::config::MavlinkConfig, msg: &MavMessage) -> Effects {
@@ -291,6 +329,9 @@ fn goal(ctx: &Context<'_>, place: Result<Place, Unplaceable>) -> Result<Vec3, Un
         Ok(p) => {
             let v = ctx.vehicle;
             let w = place::to_world(p, &v.anchor, v.home).map_err(denied)?;
+            if let Some(why) = ctx.fence.breach(&w) {
+                return Err(denied(why));
+            }
             return goal_verdict(w, ctx.world).map_err(|e| (MavResult::MAV_RESULT_DENIED, e));
         }
         Err(e) => e,

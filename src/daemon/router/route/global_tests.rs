@@ -9,6 +9,7 @@ use skylane_model::geo::{GeoFrame, GeoPoint, Plane};
 
 use super::tests::{acks, decide_with, from, goto_config, surveil_config, world};
 use super::*;
+use crate::daemon::fence::{Fence, FenceNews};
 
 const ORIGIN: GeoPoint = GeoPoint {
     lat: 47.397742,
@@ -331,5 +332,104 @@ fn the_autopilots_ekf_origin_is_a_report_when_it_is_on_the_earth() {
     assert_eq!(
         hear(origin(950_000_000, 0)).count,
         Some(Count::BadTelemetry)
+    );
+}
+
+#[test]
+fn the_autopilots_fence_download_answers_go_to_the_fence_task() {
+    use mavlink::dialects::ardupilotmega::{MISSION_ACK_DATA, MavMissionType};
+    let fence = MavMissionType::MAV_MISSION_TYPE_FENCE;
+    let count = MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+        count: 4,
+        target_system: 1,
+        target_component: 191,
+        mission_type: fence,
+        opaque_id: 99,
+    });
+    let cfg = goto_config();
+    let fleet = FleetTelemetry::new(&[], None);
+    let t = vehicle();
+    let hear = |h, msg| {
+        decide_with(
+            &cfg,
+            &anchored_world(),
+            (&fleet, &t),
+            h,
+            msg,
+            Auth::Unsigned,
+        )
+    };
+    assert_eq!(
+        hear(from(1, 1), count.clone()).fence,
+        Some(FenceNews::Count(4, 99))
+    );
+    // From a ground station it is a mission upload to us: refused, not a fence.
+    let fx = hear(from(255, 190), count);
+    assert_eq!(
+        (fx.fence, mission_acks(&fx)),
+        (None, vec![MavMissionResult::MAV_MISSION_UNSUPPORTED])
+    );
+    let item = MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+        seq: 2,
+        command: MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+        param1: 4.0,
+        x: 1,
+        y: 2,
+        target_system: 1,
+        target_component: 191,
+        mission_type: fence,
+        ..Default::default()
+    });
+    let Some(FenceNews::Item(2, it)) = hear(from(1, 1), item).fence else {
+        panic!("an item")
+    };
+    assert_eq!((it.command, it.param1, it.x, it.y), (5002, 4.0, 1, 2));
+    let refused = MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+        mavtype: MavMissionResult::MAV_MISSION_UNSUPPORTED,
+        mission_type: fence,
+        ..Default::default()
+    });
+    assert_eq!(hear(from(1, 1), refused).fence, Some(FenceNews::Refused));
+}
+
+#[test]
+fn a_goal_inside_the_geofence_is_denied_with_the_reason() {
+    use crate::daemon::fence::volumes::Shape;
+    let fence = Fence {
+        exclusions: vec![Shape::Polygon(vec![
+            [250.0, -50.0],
+            [350.0, -50.0],
+            [300.0, 50.0],
+        ])],
+        inclusions: Vec::new(),
+    };
+    let cfg = goto_config();
+    let fleet = FleetTelemetry::new(&[], None);
+    let (w, t) = (anchored_world(), vehicle());
+    let ctx = Context {
+        config: &cfg,
+        world: &w,
+        fleet: &fleet,
+        vehicle: &t,
+        fence: &fence,
+        now: 0.0,
+    };
+    let repo = MavCmd::MAV_CMD_DO_REPOSITION;
+    let msg = command_int(repo, MavFrame::MAV_FRAME_GLOBAL, on_earth(300.0, 0.0, 40.0));
+    let fx = route(&ctx, &from(255, 190), &msg, Auth::Unsigned);
+    assert_eq!(acks(&fx), vec![MavResult::MAV_RESULT_DENIED]);
+    assert!(
+        matches!(&fx.replies[1], Reply::Text(_, t) if t.contains("geofence's exclusion zone 1")),
+        "{fx:?}"
+    );
+    let outside = command_int(
+        repo,
+        MavFrame::MAV_FRAME_GLOBAL,
+        on_earth(300.0, 80.0, 40.0),
+    );
+    assert!(
+        route(&ctx, &from(255, 190), &outside, Auth::Unsigned)
+            .goal
+            .is_some()
     );
 }

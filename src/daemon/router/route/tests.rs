@@ -50,11 +50,13 @@ pub(super) fn decide_with(
     msg: MavMessage,
     auth: Auth,
 ) -> Effects {
+    let fence = crate::daemon::fence::Fence::default();
     let ctx = Context {
         config: cfg,
         world: w,
         fleet,
         vehicle,
+        fence: &fence,
         now: 42.0,
     };
     route(&ctx, &h, &msg, auth)

@@ -1,0 +1,274 @@
+//! The autopilot's geofence as skylane flies it, pure: fence items (the mission encoding,
+//! latitude and longitude) turned into shapes on the world plane, and the shapes into
+//! obstacles for the planner. Volumes go through the same buffer and visibility code as
+//! buildings, so each becomes boxes: an exclusion polygon or circle its bounding box from the
+//! ground to [`FENCE_TOP_M`] (conservative: the corners outside a polygon are lost, never
+//! flown into); an inclusion polygon or circle four walls around its bounding box (the
+//! vehicle stays inside the box, less the buffer; for a polygon that is not a rectangle the
+//! box is larger than the fence, said in ARCHITECTURE.md). Goals are judged exactly (point in
+//! polygon, distance to the centre) by [`Fence::breach`]. Fence altitudes are not read: the
+//! stacks' altitude limits are parameters (FENCE_ALT_MAX, GF_MAX_VER_DIST), not items.
+
+use skylane_model::geo::GeoPoint;
+
+use super::download::FenceItem;
+use crate::daemon::anchor::Anchor;
+use crate::geometry::{Aabb, Vec3};
+use crate::world::Obstacle;
+
+/// Top of a fence volume, metres (the fences are from the ground up).
+pub const FENCE_TOP_M: f64 = 10_000.0;
+/// Thickness of an inclusion fence's walls, metres.
+pub const WALL_M: f64 = 20.0;
+
+const RETURN_POINT: u16 = 5000;
+const POLYGON_INCLUSION: u16 = 5001;
+const POLYGON_EXCLUSION: u16 = 5002;
+const CIRCLE_INCLUSION: u16 = 5003;
+const CIRCLE_EXCLUSION: u16 = 5004;
+
+/// A fence shape on the world plane (x north, y east, metres).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// A polygon's vertices.
+    Polygon(Vec<[f64; 2]>),
+    /// A circle's centre and radius.
+    Circle([f64; 2], f64),
+}
+
+/// The fence: what must not be entered and what must not be left.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Fence {
+    /// Exclusion shapes.
+    pub exclusions: Vec<Shape>,
+    /// Inclusion shapes (inside every one, if any).
+    pub inclusions: Vec<Shape>,
+}
+
+impl Shape {
+    fn contains(&self, p: [f64; 2]) -> bool {
+        match self {
+            Shape::Circle(c, r) => (p[0] - c[0]).hypot(p[1] - c[1]) <= *r,
+            Shape::Polygon(v) => {
+                // Even-odd rule.
+                let mut inside = false;
+                for (a, b) in v.iter().zip(v.iter().cycle().skip(1)) {
+                    if (a[1] > p[1]) != (b[1] > p[1]) {
+                        let x = a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+                        if p[0] < x {
+                            inside = !inside;
+                        }
+                    }
+                }
+                inside
+            }
+        }
+    }
+
+    /// (min, max) corners on the plane.
+    fn bounds(&self) -> ([f64; 2], [f64; 2]) {
+        match self {
+            Shape::Circle(c, r) => ([c[0] - r, c[1] - r], [c[0] + r, c[1] + r]),
+            Shape::Polygon(v) => v.iter().fold(
+                ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+                |(lo, hi), p| {
+                    (
+                        [lo[0].min(p[0]), lo[1].min(p[1])],
+                        [hi[0].max(p[0]), hi[1].max(p[1])],
+                    )
+                },
+            ),
+        }
+    }
+}
+
+impl Fence {
+    /// The shapes of `items`, placed by `anchor`; or what is wrong with them.
+    pub fn from_items(items: &[FenceItem], anchor: &Anchor) -> Result<Fence, String> {
+        let place = |it: &FenceItem| -> Result<[f64; 2], String> {
+            let g = GeoPoint {
+                lat: f64::from(it.x) * 1e-7,
+                lon: f64::from(it.y) * 1e-7,
+                alt: 0.0,
+            };
+            let w = anchor
+                .global_to_world(&g)
+                .ok_or("a fence point cannot be placed (no origin known, or off the Earth)")?;
+            Ok([w.x, w.y])
+        };
+        let mut fence = Fence::default();
+        let mut i = 0;
+        while i < items.len() {
+            let it = &items[i];
+            match it.command {
+                POLYGON_INCLUSION | POLYGON_EXCLUSION => {
+                    let n = it.param1;
+                    if !(n.is_finite() && n >= 3.0 && n.fract() == 0.0) {
+                        return Err(format!("fence item {i}: a polygon of {n} vertices"));
+                    }
+                    let n = n as usize;
+                    let run = items.get(i..i + n).ok_or(format!(
+                        "fence item {i}: a polygon of {n} vertices with {} left",
+                        items.len() - i
+                    ))?;
+                    if run.iter().any(|v| v.command != it.command) {
+                        return Err(format!("fence item {i}: a polygon's vertices disagree"));
+                    }
+                    let v = run.iter().map(place).collect::<Result<Vec<_>, _>>()?;
+                    let shape = Shape::Polygon(v);
+                    match it.command {
+                        POLYGON_INCLUSION => fence.inclusions.push(shape),
+                        _ => fence.exclusions.push(shape),
+                    }
+                    i += n;
+                }
+                CIRCLE_INCLUSION | CIRCLE_EXCLUSION => {
+                    let r = f64::from(it.param1);
+                    if !(r.is_finite() && r > 0.0 && r <= FENCE_TOP_M * 10.0) {
+                        return Err(format!("fence item {i}: a circle of radius {r} m"));
+                    }
+                    let shape = Shape::Circle(place(it)?, r);
+                    match it.command {
+                        CIRCLE_INCLUSION => fence.inclusions.push(shape),
+                        _ => fence.exclusions.push(shape),
+                    }
+                    i += 1;
+                }
+                RETURN_POINT => i += 1,
+                other => return Err(format!("fence item {i}: command {other} is not a fence")),
+            }
+        }
+        Ok(fence)
+    }
+
+    /// True without any shape.
+    pub fn is_empty(&self) -> bool {
+        self.exclusions.is_empty() && self.inclusions.is_empty()
+    }
+
+    /// Why world point `p` breaks the fence (inside an exclusion, outside an inclusion).
+    pub fn breach(&self, p: &Vec3) -> Option<String> {
+        let q = [p.x, p.y];
+        if let Some(k) = self.exclusions.iter().position(|s| s.contains(q)) {
+            return Some(format!("inside the geofence's exclusion zone {}", k + 1));
+        }
+        if let Some(k) = self.inclusions.iter().position(|s| !s.contains(q)) {
+            return Some(format!("outside the geofence's inclusion zone {}", k + 1));
+        }
+        None
+    }
+
+    /// The boxes the planner avoids.
+    pub fn obstacles(&self) -> Vec<Obstacle> {
+        let boxed = |name: String, lo: [f64; 2], hi: [f64; 2]| Obstacle {
+            name: Some(name),
+            bounds: Aabb::from_row([lo[0], lo[1], 0.0, hi[0], hi[1], FENCE_TOP_M]),
+        };
+        let mut out = Vec::new();
+        for (k, s) in self.exclusions.iter().enumerate() {
+            let (lo, hi) = s.bounds();
+            out.push(boxed(format!("fence exclusion {}", k + 1), lo, hi));
+        }
+        for (k, s) in self.inclusions.iter().enumerate() {
+            let (lo, hi) = s.bounds();
+            let w = WALL_M;
+            let name = || format!("fence inclusion {} wall", k + 1);
+            out.push(boxed(name(), [lo[0] - w, lo[1] - w], [lo[0], hi[1] + w]));
+            out.push(boxed(name(), [hi[0], lo[1] - w], [hi[0] + w, hi[1] + w]));
+            out.push(boxed(name(), [lo[0], lo[1] - w], [hi[0], lo[1]]));
+            out.push(boxed(name(), [lo[0], hi[1]], [hi[0], hi[1] + w]));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skylane_model::geo::{GeoFrame, Plane};
+
+    const ORIGIN: GeoPoint = GeoPoint {
+        lat: 47.397742,
+        lon: 8.545594,
+        alt: 488.0,
+    };
+
+    fn at(command: u16, param1: f32, north: f64, east: f64) -> FenceItem {
+        let g = GeoFrame::new(ORIGIN, Plane::World)
+            .unwrap()
+            .to_global(&Vec3::new(north, east, 0.0))
+            .unwrap();
+        FenceItem {
+            command,
+            frame: 0,
+            param1,
+            x: (g.lat * 1e7).round() as i32,
+            y: (g.lon * 1e7).round() as i32,
+            z: 0.0,
+        }
+    }
+
+    #[test]
+    fn an_exclusion_polygon_is_a_box_from_the_ground_and_an_exact_test() {
+        let items = [
+            at(POLYGON_EXCLUSION, 3.0, 100.0, -50.0),
+            at(POLYGON_EXCLUSION, 3.0, 200.0, -50.0),
+            at(POLYGON_EXCLUSION, 3.0, 150.0, 60.0),
+            at(RETURN_POINT, 0.0, 0.0, 0.0),
+        ];
+        let f = Fence::from_items(&items, &Anchor::new(Some(ORIGIN))).unwrap();
+        assert_eq!(f.exclusions.len(), 1);
+        let b = f.obstacles()[0].bounds;
+        assert!(
+            (b.min.x - 100.0).abs() < 0.05 && (b.max.y - 60.0).abs() < 0.05,
+            "{b:?}"
+        );
+        assert_eq!((b.min.z, b.max.z), (0.0, FENCE_TOP_M));
+        assert!(
+            f.breach(&Vec3::new(150.0, 0.0, 500.0)).is_some(),
+            "at any height"
+        );
+        // In the box but outside the triangle: not a breach, though the planner keeps out.
+        assert!(f.breach(&Vec3::new(105.0, 55.0, 10.0)).is_none());
+        assert!(f.breach(&Vec3::new(300.0, 0.0, 10.0)).is_none());
+    }
+
+    #[test]
+    fn an_inclusion_circle_is_walled_in_and_leaving_it_is_a_breach() {
+        let items = [at(CIRCLE_INCLUSION, 500.0, 0.0, 0.0)];
+        let f = Fence::from_items(&items, &Anchor::new(Some(ORIGIN))).unwrap();
+        assert_eq!(f.obstacles().len(), 4);
+        assert!(f.breach(&Vec3::new(100.0, 100.0, 0.0)).is_none());
+        let why = f.breach(&Vec3::new(600.0, 0.0, 0.0)).unwrap();
+        assert!(why.contains("outside"), "{why}");
+    }
+
+    #[test]
+    fn malformed_fences_are_refused_with_the_item() {
+        let anchor = Anchor::new(Some(ORIGIN));
+        let short = [
+            at(POLYGON_EXCLUSION, 3.0, 0.0, 0.0),
+            at(POLYGON_EXCLUSION, 3.0, 1.0, 0.0),
+        ];
+        assert!(
+            Fence::from_items(&short, &anchor)
+                .unwrap_err()
+                .contains("left")
+        );
+        let two = [
+            at(POLYGON_EXCLUSION, 2.0, 0.0, 0.0),
+            at(POLYGON_EXCLUSION, 2.0, 1.0, 0.0),
+        ];
+        assert!(Fence::from_items(&two, &anchor).is_err());
+        let bad_r = [at(CIRCLE_EXCLUSION, f32::NAN, 0.0, 0.0)];
+        assert!(Fence::from_items(&bad_r, &anchor).is_err());
+        let wp = [at(16, 0.0, 0.0, 0.0)];
+        assert!(
+            Fence::from_items(&wp, &anchor)
+                .unwrap_err()
+                .contains("not a fence")
+        );
+        let unplaced = [at(CIRCLE_EXCLUSION, 5.0, 0.0, 0.0)];
+        assert!(Fence::from_items(&unplaced, &Anchor::new(None)).is_err());
+    }
+}
