@@ -1,0 +1,99 @@
+"""A geofence uploaded by a ground station to the autopilot, as on a real vehicle: a pymavlink
+GCS uploads an exclusion polygon lying across the direct path to the SITL with the mission
+protocol (mission_type FENCE). skylane downloads it from the autopilot, says so, DENIES a goal
+inside it with the reason, and flies around it to a goal beyond. The judges: the SITL's own
+collision and fence-breach counts, and this file's own point-in-polygon test of every true
+position (GLOBAL_POSITION_INT) the GCS hears."""
+
+import math
+import subprocess
+import time
+
+from pymavlink import mavutil
+
+from city import stop
+from conftest import SITL, free_port
+from test_anchor import EKF, ORIGIN, SKYLANE, to_earth, to_world
+
+M = mavutil.mavlink
+FENCE = 1  # MAV_MISSION_TYPE_FENCE
+# A 100 m x 300 m block of sky across the line from the start to the goal (world x, y).
+ZONE = [(250.0, -150.0), (350.0, -150.0), (350.0, 150.0), (250.0, 150.0)]
+START, GOAL = (5.0, 5.0, 25.0), (600.0, 0.0, 30.0)
+
+
+def inside(p, poly):
+    """Even-odd point in polygon on the world plane."""
+    x, y, hit = p[0], p[1], False
+    for (ax, ay), (bx, by) in zip(poly, poly[1:] + poly[:1]):
+        if (ay > y) != (by > y) and x < ax + (y - ay) / (by - ay) * (bx - ax):
+            hit = not hit
+    return hit
+
+
+def upload_fence(gcs, zone):
+    """The mission protocol's upload, as QGroundControl does it for a polygon fence."""
+    gcs.mav.mission_count_send(1, 1, len(zone), FENCE)
+    for _ in range(len(zone)):
+        req = gcs.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST"], blocking=True, timeout=5)
+        assert req is not None and req.mission_type == FENCE, req
+        lat, lon, _ = to_earth(*zone[req.seq], 0.0)
+        gcs.mav.mission_item_int_send(1, 1, req.seq, M.MAV_FRAME_GLOBAL, M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+                                      0, 1, len(zone), 0, 0, 0, round(lat * 1e7), round(lon * 1e7), 0.0, FENCE)
+    ack = gcs.recv_match(type="MISSION_ACK", blocking=True, timeout=5)
+    assert ack is not None and ack.type == M.MAV_MISSION_ACCEPTED and ack.mission_type == FENCE, ack
+
+
+def reposition(cmd, p):
+    lat, lon, alt = to_earth(*p)
+    cmd.mav.command_int_send(1, 191, M.MAV_FRAME_GLOBAL, M.MAV_CMD_DO_REPOSITION, 0, 0,
+                             -1, 0, 0, 0, round(lat * 1e7), round(lon * 1e7), alt)
+    return cmd.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
+
+
+def test_a_fence_uploaded_to_the_autopilot_is_flown_around_and_a_goal_in_it_denied(tmp_path):
+    world = tmp_path / "open.yaml"
+    world.write_text(f"buffer: 5.0\nobstacles: []\norigin: {{lat: {ORIGIN[0]}, lon: {ORIGIN[1]}, alt: {ORIGIN[2]}}}\n")
+    daemon_port, gcs_port, cmd_port = free_port(), free_port(), free_port()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
+    sitl = subprocess.Popen(
+        [str(SITL), "--world", str(world), "--start", ",".join(map(str, START)), "--time-scale", "8",
+         "--ekf-origin", ",".join(map(str, EKF)),
+         "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
+        stderr=subprocess.PIPE, text=True)
+    daemon = subprocess.Popen(
+        [str(SKYLANE), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
+         "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--auto-engage", "--time-scale", "8"],
+        stderr=subprocess.PIPE, text=True)
+    cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=254)
+    try:
+        assert gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None
+        upload_fence(gcs, ZONE)
+        # skylane tells its peers once it has the fence (the command link is one).
+        deadline, told = time.monotonic() + 30, False
+        while time.monotonic() < deadline and not told:
+            cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            t = cmd.recv_match(type="STATUSTEXT", blocking=True, timeout=1)
+            told = t is not None and "geofence 1 excl" in t.text
+        assert told, "skylane never reported the fence"
+        ack = reposition(cmd, (300.0, 0.0, 30.0))
+        assert ack is not None and ack.result == M.MAV_RESULT_DENIED, ack
+        ack = reposition(cmd, GOAL)
+        assert ack is not None and ack.result == M.MAV_RESULT_ACCEPTED, ack
+        closest, breached, deadline = math.inf, [], time.monotonic() + 90
+        while time.monotonic() < deadline:
+            m = gcs.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=1)
+            if m is None:
+                continue
+            p = to_world(m.lat * 1e-7, m.lon * 1e-7, m.alt * 1e-3)
+            if inside(p, ZONE):
+                breached.append(p)
+            closest = min(closest, math.dist(p, GOAL))
+            if closest < 1.5 and math.hypot(m.vx, m.vy, m.vz) < 30:
+                break
+        assert not breached, breached[:3]
+        assert closest < 1.5, f"goal not reached (closest {closest:.1f} m)"
+    finally:
+        sitl_err = stop(daemon, sitl)
+    assert ", 0 collisions" in sitl_err, sitl_err[-500:]
+    assert ", 0 fence breaches" in sitl_err, sitl_err[-500:]
