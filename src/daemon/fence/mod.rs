@@ -65,6 +65,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
     let mut dl = Download::default();
     let mut items: Option<(Vec<FenceItem>, u32)> = None;
     let mut fence = Fence::default();
+    let mut unanswered = false;
     let mut placed_epoch = None;
     let mut next_refresh = 0.0;
     let mut tick = tokio::time::interval(shared.wall(TICK_S));
@@ -107,9 +108,12 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
             };
             shared.queue(&ch.out, Dest::Autopilot, msg);
         }
-        if step.gave_up {
+        if step.gave_up && !unanswered {
+            // Said once: an autopilot without fence support would otherwise fill the journal.
+            unanswered = true;
             tracing::warn!(
-                "geofence: the autopilot did not answer the fence download; trying again in {} s",
+                "geofence: the autopilot did not answer the fence download (no fence \
+                 support?); flying without its fence, trying again every {} s",
                 download::RETRY_AFTER_S
             );
         }
