@@ -11,7 +11,9 @@ use skylane_model::show::{num, point};
 use skylane_model::vehicle::Profile;
 use skylane_model::world::World;
 
+use crate::earth::Earth;
 use crate::faults::FaultConfig;
+use crate::fence::{Fence, FenceItem};
 use crate::fixed_wing::FwStart;
 use crate::telemetry::Home;
 use crate::vehicle::Stack;
@@ -70,6 +72,9 @@ pub struct SitlConfig {
     pub link_mode: LinkMode,
     /// The flight stack the vehicles behave as (ArduPilot: multicopters only).
     pub autopilot: Stack,
+    /// The geofence every vehicle holds at the start (`--fence`), in the mission encoding;
+    /// empty: none (a GCS may upload one).
+    pub fence: Vec<FenceItem>,
 }
 
 /// The mode of PX4's MAVLink instance (`MAV_n_MODE`), which sets its default stream rates
@@ -109,6 +114,7 @@ impl SitlConfig {
             duration: None,
             link_mode: LinkMode::Onboard,
             autopilot: Stack::Px4,
+            fence: Vec::new(),
         }
     }
 }
@@ -169,7 +175,8 @@ impl SitlConfig {
     ///   [`FwLimits`];
     /// - `faults`: probabilities in [0, 1], latency in [0, [`MAX_LATENCY_S`]] s;
     /// - `home` and `ekf_origin` a latitude in [-85, 85], a longitude in [-180, 180] and a
-    ///   finite altitude; `ekf_origin_after` finite, 0 or more.
+    ///   finite altitude; `ekf_origin_after` finite, 0 or more;
+    /// - `fence` a fence [`Fence::new`] accepts on the world around `home`.
     pub fn validate(&self) -> Result<(), SitlConfigError> {
         if let Err(e) = skylane_model::check_time_scale(self.time_scale) {
             refuse("time_scale", e)?;
@@ -241,7 +248,22 @@ impl SitlConfig {
                 ),
             )?;
         }
+        let earth = Earth::new(self.home, self.ekf_origin, self.autopilot, after);
+        if let Err(e) = Fence::new(self.fence.clone(), &earth) {
+            refuse("fence", format!("item {}: {}", e.seq, e.why))?;
+        }
         Ok(())
+    }
+
+    /// The fence the vehicles start with (empty if [`SitlConfig::validate`] would refuse it).
+    pub fn start_fence(&self) -> Fence {
+        let earth = Earth::new(
+            self.home,
+            self.ekf_origin,
+            self.autopilot,
+            self.ekf_origin_after,
+        );
+        Fence::new(self.fence.clone(), &earth).unwrap_or_default()
     }
 
     fn validate_starts(&self) -> Result<(), SitlConfigError> {

@@ -2,14 +2,17 @@
 //! into the PX4 logic, telemetry at PX4's rates out through the fault line. No sockets and no
 //! clock: step k is at k/250 s, so the same inputs at the same steps give the same trajectory.
 //! Telemetry: LOCAL_POSITION_NED (and ATTITUDE for a fixed-wing) at 50 Hz, GLOBAL_POSITION_INT
-//! at 10 Hz, HEARTBEAT, SYS_STATUS and EXTENDED_SYS_STATE at 1 Hz.
+//! at 10 Hz, HEARTBEAT, SYS_STATUS, EXTENDED_SYS_STATE and MISSION_CURRENT (with the fence
+//! id) at 1 Hz. Each vehicle holds a geofence ([`crate::fence`], served by
+//! [`crate::mission`]); the core judges its breaches as it judges collisions.
 
 use std::net::SocketAddr;
 
-use mavlink::MavHeader;
 use mavlink::dialects::common::{
-    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavCmd, MavFrame, MavMessage, MavResult, MavSeverity,
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, MISSION_CURRENT_DATA, MavCmd, MavFrame, MavMessage,
+    MavResult, MavSeverity, MissionState,
 };
+use mavlink::{MavHeader, Message};
 use skylane_model::geometry::Aabb;
 
 use crate::ardupilot;
@@ -18,6 +21,7 @@ use crate::config::{LinkMode, SitlConfig, VehicleModel};
 use crate::earth::Earth;
 use crate::faults::Faults;
 use crate::link::Inbound;
+use crate::mission::FenceServer;
 use crate::px4::{self, Reply, SetpointRefusal, setpoint};
 use crate::telemetry;
 use crate::vehicle::{Event, Setpoint, SimVehicle, Stack};
@@ -42,6 +46,9 @@ pub struct Counters {
     pub fault_drops: u64,
     /// Collisions judged (with a building or the ground).
     pub collisions: u64,
+    /// Geofence breaches judged: entries into an exclusion shape or out of the inclusion
+    /// shapes, not steps spent there.
+    pub fence_breaches: u64,
 }
 
 /// Where an outgoing datagram goes.
@@ -86,6 +93,20 @@ fn origin_request(stack: Stack, known: bool) -> px4::Outcome {
     }
 }
 
+/// MISSION_CURRENT of a SITL without missions: seq 0 of 0, and the fence id (PX4's
+/// `MavlinkMissionManager` sends its fence CRC there; 0: no fence, or ArduPilot).
+fn mission_current(fence_id: u32) -> MavMessage {
+    MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+        seq: 0,
+        total: 0,
+        mission_state: MissionState::MISSION_STATE_NO_MISSION,
+        mission_mode: 0,
+        mission_id: 0,
+        fence_id,
+        rally_points_id: 0,
+    })
+}
+
 /// The simulation without I/O.
 pub struct Core {
     vehicles: Vec<SimVehicle>,
@@ -93,6 +114,10 @@ pub struct Core {
     buildings: Vec<Aabb>,
     earth: Earth,
     origin_told: bool,
+    fences: Vec<FenceServer<Target>>,
+    /// Whether each vehicle is in breach of its fence now.
+    breaching: Vec<bool>,
+    replies: Vec<(Target, MavMessage)>,
     inbound: Faults<Inbound>,
     outbound: Faults<Outgoing>,
     counters: Counters,
@@ -133,8 +158,15 @@ impl Core {
                 v
             })
             .collect();
+        let fence = cfg.start_fence();
         Core {
             seqs: vec![0; vehicles.len()],
+            fences: vehicles
+                .iter()
+                .map(|v| FenceServer::new(fence.clone(), v.stack == Stack::Px4))
+                .collect(),
+            breaching: vec![false; vehicles.len()],
+            replies: Vec::new(),
             vehicles,
             buildings,
             earth: Earth::new(
@@ -206,8 +238,31 @@ impl Core {
             self.decoded = msgs;
         }
         self.due_in = due;
-        for v in self.vehicles.iter_mut() {
+        for (i, v) in self.vehicles.iter_mut().enumerate() {
             v.step(t, dt, &self.buildings, &mut self.events);
+            // The breach judge. No failsafe follows: the autopilot's fence action (PX4's
+            // GF_ACTION, ArduPilot's FENCE_ACTION) is not modelled; the vehicle flies on.
+            let breach = self.fences[i].fence().breached(&v.state.pos, v.stack);
+            if breach && !self.breaching[i] {
+                self.counters.fence_breaches += 1;
+                self.out.push(Out {
+                    dest: Target::All,
+                    sysid: v.sysid,
+                    msg: telemetry::statustext(
+                        MavSeverity::MAV_SEVERITY_CRITICAL,
+                        "Geofence breach",
+                    ),
+                });
+            }
+            self.breaching[i] = breach;
+            self.fences[i].tick(t, &mut self.replies);
+            for (dest, msg) in self.replies.drain(..) {
+                self.out.push(Out {
+                    dest,
+                    sysid: v.sysid,
+                    msg,
+                });
+            }
             for e in self.events.drain(..) {
                 if matches!(e, Event::Collision(..)) {
                     self.counters.collisions += 1;
@@ -246,7 +301,7 @@ impl Core {
         }
         self.tell_origin(t);
         let ms = (t * 1000.0).round() as u32;
-        for v in &self.vehicles {
+        for (i, v) in self.vehicles.iter().enumerate() {
             let all = |msg| Out {
                 dest: Target::All,
                 sysid: v.sysid,
@@ -274,6 +329,8 @@ impl Core {
                 if streams {
                     self.out.push(all(telemetry::sys_status()));
                     self.out.push(all(telemetry::extended_sys_state(v)));
+                    self.out
+                        .push(all(mission_current(self.fences[i].fence_id())));
                 }
             }
         }
@@ -427,7 +484,34 @@ impl Core {
                     }
                 }
             }
+            MavMessage::MISSION_COUNT(_)
+            | MavMessage::MISSION_ITEM_INT(_)
+            | MavMessage::MISSION_REQUEST_LIST(_)
+            | MavMessage::MISSION_REQUEST_INT(_)
+            | MavMessage::MISSION_CLEAR_ALL(_)
+            | MavMessage::MISSION_ACK(_) => self.mission(&msg, t, sender, requester),
+            #[allow(deprecated)] // PX4 still answers it
+            MavMessage::MISSION_REQUEST(_) => self.mission(&msg, t, sender, requester),
             _ => {}
+        }
+    }
+
+    /// A mission-protocol message, for the fence server of each vehicle it targets.
+    fn mission(&mut self, msg: &MavMessage, t: f64, sender: Target, requester: (u8, u8)) {
+        let target = msg.target_system_id().unwrap_or(0);
+        let component = msg.target_component_id().unwrap_or(0);
+        let hit = self.targets(target);
+        if hit.is_empty() || (component != 0 && component != 1) {
+            self.counters.other_targets += 1;
+            return;
+        }
+        for i in hit {
+            let earth = self.earth;
+            self.fences[i].handle(msg, t, sender, requester, &earth, &mut self.replies);
+            let sysid = self.vehicles[i].sysid;
+            for (dest, msg) in self.replies.drain(..) {
+                self.out.push(Out { dest, sysid, msg });
+            }
         }
     }
 

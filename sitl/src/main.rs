@@ -151,6 +151,11 @@ struct Args {
     /// z 0).
     #[arg(long, value_enum, default_value = "px4")]
     autopilot: AutopilotArg,
+    /// Geofence every vehicle holds from the start: a YAML file of `exclusion_polygons`,
+    /// `inclusion_polygons` ([[lat, lon], ...] each), `exclusion_circles`,
+    /// `inclusion_circles` ({lat, lon, radius}) and an optional `return_point`.
+    #[arg(long)]
+    fence: Option<PathBuf>,
 }
 
 /// `--autopilot`.
@@ -214,6 +219,10 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
         Some(p) => Some(World::load(p)?),
         None => None,
     };
+    let fence = match &a.fence {
+        Some(p) => skylane_sitl::fence::file::load(p)?,
+        None => Vec::new(),
+    };
     let n = usize::from(a.vehicles);
     let starts = match a.starts.as_slice() {
         [] => {
@@ -276,6 +285,7 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
             AutopilotArg::Px4 => Stack::Px4,
             AutopilotArg::Ardupilot => Stack::ArduPilot,
         },
+        fence,
     };
     cfg.validate()
         .map_err(|e| anyhow::anyhow!("{} {}", flag_of(&e.field), e.problem))?;
@@ -308,6 +318,7 @@ fn flag_of(field: &str) -> String {
         f if f.starts_with("home.") => "--origin",
         f if f.starts_with("ekf_origin.") => "--ekf-origin",
         "ekf_origin_after" => "--ekf-origin-after",
+        "fence" => "--fence",
         f => return f.to_string(),
     };
     flag.to_string()
@@ -334,7 +345,7 @@ fn main() {
     let result = config(args).and_then(|cfg| run(cfg, stop).map_err(anyhow::Error::msg));
     match result {
         Ok(c) => eprintln!(
-            "skylane-sitl: {} messages, {} setpoints ({} refused), {} commands, {} MAVLink 1 frames and {} undecodable refused, {} for other systems, {} dropped by fault injection, {} collisions",
+            "skylane-sitl: {} messages, {} setpoints ({} refused), {} commands, {} MAVLink 1 frames and {} undecodable refused, {} for other systems, {} dropped by fault injection, {} collisions, {} fence breaches",
             c.decode.decoded,
             c.setpoints,
             c.setpoints_refused,
@@ -343,7 +354,8 @@ fn main() {
             c.decode.undecodable,
             c.other_targets,
             c.fault_drops,
-            c.collisions
+            c.collisions,
+            c.fence_breaches
         ),
         Err(e) => {
             eprintln!("error: {e:#}");

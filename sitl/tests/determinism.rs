@@ -44,6 +44,7 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
         duration: None,
         link_mode: skylane_sitl::config::LinkMode::Onboard,
         autopilot: skylane_sitl::vehicle::Stack::Px4,
+        fence: Vec::new(),
     }
 }
 

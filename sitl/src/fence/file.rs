@@ -1,0 +1,190 @@
+//! `--fence FILE`: the fence items in a readable YAML form, turned into the mission
+//! encoding ([`FenceItem`]s in MAV_FRAME_GLOBAL), every value checked with the file and
+//! the item named:
+//!
+//! ```yaml
+//! exclusion_polygons: [[[47.3980, 8.5460], [47.3980, 8.5470], [47.3985, 8.5465]]]
+//! inclusion_polygons: []
+//! exclusion_circles: [{lat: 47.3990, lon: 8.5450, radius: 20}]
+//! inclusion_circles: []
+//! return_point: [47.3977, 8.5456]   # optional, stored, unused
+//! ```
+//!
+//! serde_yaml stays behind this file.
+
+use std::path::{Path, PathBuf};
+
+use mavlink::dialects::common::{MavCmd, MavFrame};
+use serde::Deserialize;
+
+use super::FenceItem;
+
+/// A fence file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum FenceFileError {
+    /// The file could not be read.
+    #[error("cannot read fence file {}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Not YAML of the expected shape.
+    #[error("fence file {}: {message}", path.display())]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// What serde_yaml said, with line and column.
+        message: String,
+    },
+    /// An item with a value out of range.
+    #[error("fence file {}: {item} {problem}", path.display())]
+    Item {
+        /// The file.
+        path: PathBuf,
+        /// The item, as a path into the file (`exclusion_polygons[0][2]`).
+        item: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Circle {
+    lat: f64,
+    lon: f64,
+    radius: f64,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct FenceFile {
+    exclusion_polygons: Vec<Vec<[f64; 2]>>,
+    inclusion_polygons: Vec<Vec<[f64; 2]>>,
+    exclusion_circles: Vec<Circle>,
+    inclusion_circles: Vec<Circle>,
+    return_point: Option<[f64; 2]>,
+}
+
+/// Reads and checks the fence file at `path`.
+pub fn load(path: &Path) -> Result<Vec<FenceItem>, FenceFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| FenceFileError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse(&text).map_err(|e| match e {
+        Problem::Syntax(message) => FenceFileError::Syntax {
+            path: path.to_path_buf(),
+            message,
+        },
+        Problem::Item(item, problem) => FenceFileError::Item {
+            path: path.to_path_buf(),
+            item,
+            problem,
+        },
+    })
+}
+
+/// What is wrong with a file's text.
+#[derive(Debug, PartialEq)]
+pub enum Problem {
+    /// Not YAML of the expected shape.
+    Syntax(String),
+    /// The item named and what is wrong with it.
+    Item(String, String),
+}
+
+/// degE7 of a checked coordinate.
+fn e7(deg: f64) -> i32 {
+    (deg * 1e7).round() as i32
+}
+
+fn place(item: &str, [lat, lon]: [f64; 2]) -> Result<(i32, i32), Problem> {
+    if !(lat.is_finite() && lat.abs() <= 90.0) {
+        return Err(Problem::Item(
+            item.into(),
+            format!("latitude {lat} must be in [-90, 90] degrees"),
+        ));
+    }
+    if !(lon.is_finite() && lon.abs() <= 180.0) {
+        return Err(Problem::Item(
+            item.into(),
+            format!("longitude {lon} must be in [-180, 180] degrees"),
+        ));
+    }
+    Ok((e7(lat), e7(lon)))
+}
+
+/// The items of a fence file's text, in the order polygons (exclusion, inclusion), circles
+/// (exclusion, inclusion), return point.
+pub fn parse(text: &str) -> Result<Vec<FenceItem>, Problem> {
+    let f: FenceFile = serde_yaml::from_str(text).map_err(|e| Problem::Syntax(e.to_string()))?;
+    let mut items = Vec::new();
+    let item = |command, param1, (x, y)| FenceItem {
+        command,
+        frame: MavFrame::MAV_FRAME_GLOBAL,
+        param1,
+        x,
+        y,
+        z: 0.0,
+    };
+    for (key, polygons, command) in [
+        (
+            "exclusion_polygons",
+            &f.exclusion_polygons,
+            MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+        ),
+        (
+            "inclusion_polygons",
+            &f.inclusion_polygons,
+            MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+        ),
+    ] {
+        for (i, poly) in polygons.iter().enumerate() {
+            if poly.len() < 3 || poly.len() > usize::from(u16::MAX) {
+                return Err(Problem::Item(
+                    format!("{key}[{i}]"),
+                    format!("has {} vertices; a polygon needs 3 or more", poly.len()),
+                ));
+            }
+            for (j, v) in poly.iter().enumerate() {
+                let p = place(&format!("{key}[{i}][{j}]"), *v)?;
+                items.push(item(command, poly.len() as f32, p));
+            }
+        }
+    }
+    for (key, circles, command) in [
+        (
+            "exclusion_circles",
+            &f.exclusion_circles,
+            MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+        ),
+        (
+            "inclusion_circles",
+            &f.inclusion_circles,
+            MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+        ),
+    ] {
+        for (i, c) in circles.iter().enumerate() {
+            let name = format!("{key}[{i}]");
+            let r = c.radius as f32;
+            if !(c.radius.is_finite() && r.is_finite() && r > 0.0) {
+                return Err(Problem::Item(
+                    name,
+                    format!(
+                        "radius {} must be a finite number of metres above 0",
+                        c.radius
+                    ),
+                ));
+            }
+            items.push(item(command, r, place(&name, [c.lat, c.lon])?));
+        }
+    }
+    if let Some(p) = f.return_point {
+        let p = place("return_point", p)?;
+        items.push(item(MavCmd::MAV_CMD_NAV_FENCE_RETURN_POINT, 0.0, p));
+    }
+    Ok(items)
+}

@@ -1,0 +1,263 @@
+//! The mission protocol's server for `mission_type` FENCE, one per vehicle: upload
+//! (MISSION_COUNT, then MISSION_REQUEST_INT for each item in turn, MISSION_ACK with the new
+//! fence id), download (MISSION_REQUEST_LIST, MISSION_REQUEST_INT or the deprecated
+//! MISSION_REQUEST, answered with MISSION_ITEM_INT) and MISSION_CLEAR_ALL. One transfer at a
+//! time: a new MISSION_COUNT restarts it. Other mission types are not served (no reply):
+//! the SITL flies no missions. Pure: time is passed in, replies are appended with the peer
+//! they go to. The stored fence changes only when a whole upload is accepted.
+
+use mavlink::dialects::common::{
+    MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_ITEM_INT_DATA, MISSION_REQUEST_INT_DATA,
+    MavMessage, MavMissionResult, MavMissionType,
+};
+
+use crate::earth::Earth;
+use crate::fence::{Fence, FenceItem, check_item};
+
+/// Simulated seconds without the next item before an upload is dropped (ArduPilot gives up
+/// after 8 s; PX4 re-requests a few times first).
+pub const UPLOAD_TIMEOUT_S: f64 = 5.0;
+
+const FENCE: MavMissionType = MavMissionType::MAV_MISSION_TYPE_FENCE;
+
+struct Upload<P> {
+    peer: P,
+    requester: (u8, u8),
+    count: u16,
+    items: Vec<FenceItem>,
+    heard: f64,
+}
+
+/// The fence and its transfer.
+pub struct FenceServer<P> {
+    fence: Fence,
+    upload: Option<Upload<P>>,
+    /// Whether the stack reports fence ids (PX4 does; ArduPilot has none: 0).
+    ids: bool,
+}
+
+impl<P: Copy> FenceServer<P> {
+    /// A server holding `fence`; `ids`: whether fence ids are reported.
+    pub fn new(fence: Fence, ids: bool) -> Self {
+        FenceServer {
+            fence,
+            upload: None,
+            ids,
+        }
+    }
+
+    /// The stored fence.
+    pub fn fence(&self) -> &Fence {
+        &self.fence
+    }
+
+    /// The fence id as reported (MISSION_CURRENT.fence_id, opaque_id): 0 without a fence or
+    /// for a stack without fence ids.
+    pub fn fence_id(&self) -> u32 {
+        if self.ids { self.fence.id() } else { 0 }
+    }
+
+    /// Whether an upload is in progress.
+    pub fn uploading(&self) -> bool {
+        self.upload.is_some()
+    }
+
+    /// Handles `msg` from `peer` (system, component `requester`) at time `t`; replies go to
+    /// `out`. Returns whether the stored fence changed. Messages of other mission types and
+    /// other messages are ignored.
+    pub fn handle(
+        &mut self,
+        msg: &MavMessage,
+        t: f64,
+        peer: P,
+        requester: (u8, u8),
+        earth: &Earth,
+        out: &mut Vec<(P, MavMessage)>,
+    ) -> bool {
+        match msg {
+            MavMessage::MISSION_COUNT(d) if d.mission_type == FENCE => {
+                if d.count == 0 {
+                    self.upload = None;
+                    self.fence = Fence::default();
+                    out.push((
+                        peer,
+                        self.ack(requester, MavMissionResult::MAV_MISSION_ACCEPTED),
+                    ));
+                    return true;
+                }
+                self.upload = Some(Upload {
+                    peer,
+                    requester,
+                    count: d.count,
+                    items: Vec::with_capacity(usize::from(d.count)),
+                    heard: t,
+                });
+                out.push((peer, request(0, requester)));
+            }
+            MavMessage::MISSION_ITEM_INT(d) if d.mission_type == FENCE => {
+                return self.item(d, t, peer, requester, earth, out);
+            }
+            MavMessage::MISSION_REQUEST_LIST(d) if d.mission_type == FENCE => {
+                out.push((
+                    peer,
+                    MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+                        count: u16::try_from(self.fence.items().len()).unwrap_or(u16::MAX),
+                        target_system: requester.0,
+                        target_component: requester.1,
+                        mission_type: FENCE,
+                        opaque_id: self.fence_id(),
+                    }),
+                ));
+            }
+            MavMessage::MISSION_REQUEST_INT(d) if d.mission_type == FENCE => {
+                out.push((peer, self.item_for(d.seq, requester)));
+            }
+            #[allow(deprecated)] // PX4 still answers it, with MISSION_ITEM_INT
+            MavMessage::MISSION_REQUEST(d) if d.mission_type == FENCE => {
+                out.push((peer, self.item_for(d.seq, requester)));
+            }
+            MavMessage::MISSION_CLEAR_ALL(d) if d.mission_type == FENCE => {
+                self.upload = None;
+                let had = !self.fence.is_empty();
+                self.fence = Fence::default();
+                out.push((
+                    peer,
+                    self.ack(requester, MavMissionResult::MAV_MISSION_ACCEPTED),
+                ));
+                return had;
+            }
+            // The client's MISSION_ACK ends a download; nothing to answer.
+            _ => {}
+        }
+        false
+    }
+
+    /// Drops an upload that heard no item for [`UPLOAD_TIMEOUT_S`] at time `t`, telling its
+    /// peer MAV_MISSION_OPERATION_CANCELLED.
+    pub fn tick(&mut self, t: f64, out: &mut Vec<(P, MavMessage)>) {
+        let Some(u) = &self.upload else {
+            return;
+        };
+        if t - u.heard > UPLOAD_TIMEOUT_S {
+            let (peer, requester) = (u.peer, u.requester);
+            self.upload = None;
+            let cancelled = MavMissionResult::MAV_MISSION_OPERATION_CANCELLED;
+            out.push((peer, self.ack(requester, cancelled)));
+        }
+    }
+
+    fn item(
+        &mut self,
+        d: &MISSION_ITEM_INT_DATA,
+        t: f64,
+        peer: P,
+        requester: (u8, u8),
+        earth: &Earth,
+        out: &mut Vec<(P, MavMessage)>,
+    ) -> bool {
+        let it = FenceItem {
+            command: d.command,
+            frame: d.frame,
+            param1: d.param1,
+            x: d.x,
+            y: d.y,
+            z: d.z,
+        };
+        let Some(u) = self.upload.as_mut() else {
+            // The last item again: our ACK was lost; say it again.
+            let n = self.fence.items().len();
+            if n > 0 && usize::from(d.seq) == n - 1 && self.fence.items()[n - 1] == it {
+                out.push((
+                    peer,
+                    self.ack(requester, MavMissionResult::MAV_MISSION_ACCEPTED),
+                ));
+            }
+            return false;
+        };
+        let expected = u.items.len();
+        if usize::from(d.seq) != expected {
+            // A duplicate or an item out of turn: ask again for the one we need.
+            u.heard = t;
+            out.push((u.peer, request(expected as u16, u.requester)));
+            return false;
+        }
+        if let Err(e) = check_item(expected, &it) {
+            let requester = u.requester;
+            self.upload = None;
+            out.push((peer, self.ack(requester, e.result)));
+            return false;
+        }
+        u.items.push(it);
+        u.heard = t;
+        if u.items.len() < usize::from(u.count) {
+            out.push((u.peer, request(u.items.len() as u16, u.requester)));
+            return false;
+        }
+        let Some(u) = self.upload.take() else {
+            return false;
+        };
+        match Fence::new(u.items, earth) {
+            Ok(f) => {
+                self.fence = f;
+                out.push((
+                    peer,
+                    self.ack(u.requester, MavMissionResult::MAV_MISSION_ACCEPTED),
+                ));
+                true
+            }
+            Err(e) => {
+                out.push((peer, self.ack(u.requester, e.result)));
+                false
+            }
+        }
+    }
+
+    fn item_for(&self, seq: u16, requester: (u8, u8)) -> MavMessage {
+        let Some(it) = self.fence.items().get(usize::from(seq)) else {
+            return self.ack(requester, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE);
+        };
+        MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            param1: it.param1,
+            param2: 0.0,
+            param3: 0.0,
+            param4: 0.0,
+            x: it.x,
+            y: it.y,
+            z: it.z,
+            seq,
+            command: it.command,
+            target_system: requester.0,
+            target_component: requester.1,
+            frame: it.frame,
+            current: 0,
+            autocontinue: 0,
+            mission_type: FENCE,
+        })
+    }
+
+    fn ack(&self, requester: (u8, u8), result: MavMissionResult) -> MavMessage {
+        MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+            target_system: requester.0,
+            target_component: requester.1,
+            mavtype: result,
+            mission_type: FENCE,
+            opaque_id: if result == MavMissionResult::MAV_MISSION_ACCEPTED {
+                self.fence_id()
+            } else {
+                0
+            },
+        })
+    }
+}
+
+fn request(seq: u16, requester: (u8, u8)) -> MavMessage {
+    MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+        seq,
+        target_system: requester.0,
+        target_component: requester.1,
+        mission_type: FENCE,
+    })
+}
+
+#[cfg(test)]
+mod tests;
