@@ -242,3 +242,29 @@ fn every_message_is_one_lowercase_line_naming_the_field() {
         "{text}"
     );
 }
+
+#[test]
+fn refuses_a_fence_cut_short_naming_the_item() {
+    let mut fence = crate::fence::file::parse(
+        "exclusion_polygons: [[[47.398, 8.546], [47.398, 8.547], [47.3985, 8.5465]]]\n",
+    )
+    .unwrap();
+    fence.pop();
+    let cfg = SitlConfig { fence, ..quiet() };
+    let e = cfg.validate().unwrap_err();
+    assert_eq!(e.field, "fence");
+    assert!(
+        e.problem
+            .starts_with("item 1: polygon from item 0 has 2 of its 3"),
+        "{e}"
+    );
+    assert!(cfg.start_fence().is_empty());
+    let ok =
+        crate::fence::file::parse("inclusion_circles: [{lat: 47.3977, lon: 8.5456, radius: 9}]");
+    let cfg = SitlConfig {
+        fence: ok.unwrap(),
+        ..quiet()
+    };
+    assert_eq!(field(&cfg), "");
+    assert_ne!(cfg.start_fence().id(), 0);
+}
