@@ -453,8 +453,9 @@ impl Core {
                 let mut p = [param1, param2, param3, param4, 0.0, 0.0, z];
                 if cmd == MavCmd::MAV_CMD_DO_REPOSITION {
                     let home = self.earth.ekf_origin().map_or(0.0, |o| o.alt);
+                    #[allow(deprecated)] // GLOBAL_INT: still sent by ground stations
                     let alt = match frame {
-                        MavFrame::MAV_FRAME_GLOBAL => f64::from(z),
+                        MavFrame::MAV_FRAME_GLOBAL | MavFrame::MAV_FRAME_GLOBAL_INT => f64::from(z),
                         _ => home + f64::from(z),
                     };
                     let (lat, lon) = (f64::from(x) * 1e-7, f64::from(y) * 1e-7);
@@ -560,7 +561,8 @@ impl Core {
                     msg: telemetry::statustext(sev, &text),
                 });
             }
-            let origin = self.earth.ekf_origin();
+            // Home and the EKF origin exist once the EKF has its origin.
+            let origin = self.earth.ekf_origin().filter(|_| known);
             match (o.reply, origin) {
                 (Some(Reply::Home), Some(home)) => self.out.push(Out {
                     dest: sender,

@@ -65,7 +65,7 @@ def test_a_fence_uploaded_to_the_autopilot_is_flown_around_and_a_goal_in_it_deni
         [str(SKYLANE), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
          "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--auto-engage", "--time-scale", "8"],
         stderr=subprocess.PIPE, text=True)
-    cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=254)
+    cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255)
     try:
         assert gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None
         upload_fence(gcs, ZONE)

@@ -114,8 +114,11 @@ impl Download {
             return Step::default();
         }
         self.id = id;
-        if count == 0 || count > MAX_ITEMS {
-            // None (or too many to be a fence: taken as none, and said so by the caller).
+        if count > MAX_ITEMS {
+            // Too many to be a fence: the last one is kept.
+            return self.give_up(now);
+        }
+        if count == 0 {
             self.phase = Phase::Idle;
             return Step {
                 ask: Some(Ask::Ack),

@@ -1,7 +1,7 @@
 //! The geofence task (goto missions): downloads the autopilot's fence with the mission
 //! protocol ([`download`]) once the autopilot is heard and its points can be placed, again when
-//! the autopilot reports a new fence (PX4: MISSION_CURRENT's `fence_id`) and every
-//! [`REFRESH_S`] (ArduPilot has no fence id), turns it into volumes ([`volumes`]) and
+//! the autopilot reports a new fence (PX4: MISSION_CURRENT's `fence_id`; then every
+//! [`BACKSTOP_S`]) and, without a fence id (ArduPilot), every [`REFRESH_S`], turns it into volumes ([`volumes`]) and
 //! publishes the world the daemon flies: the world file's buildings and the fence's boxes.
 //! The router judges goals against the [`Fence`] itself. A fence that cannot be read keeps the
 //! last good one and is said (journal, STATUSTEXT).
@@ -24,6 +24,8 @@ use crate::world::World;
 
 /// Seconds between downloads when nothing says the fence changed.
 pub const REFRESH_S: f64 = 30.0;
+/// With a fence id (PX4), seconds between downloads all the same.
+pub const BACKSTOP_S: f64 = 300.0;
 /// Seconds between looks at the download's timeouts.
 const TICK_S: f64 = 0.25;
 
@@ -66,6 +68,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
     let mut items: Option<(Vec<FenceItem>, u32)> = None;
     let mut fence = Fence::default();
     let mut unanswered = false;
+    let (mut seen_id, mut asked_for) = (false, None);
     let mut placed_epoch = None;
     let mut next_refresh = 0.0;
     let mut tick = tokio::time::interval(shared.wall(TICK_S));
@@ -79,15 +82,26 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
                 Some(FenceNews::Item(seq, item)) => dl.on_item(seq, item, now),
                 Some(FenceNews::Refused) => dl.on_refusal(now),
                 Some(FenceNews::Current(id)) => {
+                    // PX4 names its fence: download when the name changes, once per name.
+                    seen_id |= id != 0;
                     let known = items.as_ref().map(|(_, k)| *k);
-                    if id != 0 && known != Some(id) { dl.start(now) } else { Step::default() }
+                    let placeable = ch.tel.borrow().anchor.can_place();
+                    if id != 0 && known != Some(id) && asked_for != Some(id) && placeable {
+                        asked_for = Some(id);
+                        dl.start(now)
+                    } else {
+                        Step::default()
+                    }
                 }
                 None => break,
             },
             _ = tick.tick() => {
                 let t = *ch.tel.borrow();
                 if t.heartbeat_at.is_some() && t.anchor.can_place() && now >= next_refresh && !dl.busy() {
-                    next_refresh = now + REFRESH_S;
+                    // Polling is for stacks without a fence id (ArduPilot); with one, a slow
+                    // backstop (PX4 serves one transfer at a time: a poll could make a ground
+                    // station's upload wait).
+                    next_refresh = now + if seen_id { BACKSTOP_S } else { REFRESH_S };
                     dl.start(now)
                 } else {
                     dl.tick(now)

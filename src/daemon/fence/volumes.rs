@@ -107,10 +107,13 @@ impl Fence {
                         return Err(format!("fence item {i}: a polygon of {n} vertices"));
                     }
                     let n = n as usize;
-                    let run = items.get(i..i + n).ok_or(format!(
-                        "fence item {i}: a polygon of {n} vertices with {} left",
-                        items.len() - i
-                    ))?;
+                    let run = i
+                        .checked_add(n)
+                        .and_then(|end| items.get(i..end))
+                        .ok_or(format!(
+                            "fence item {i}: a polygon of {n} vertices with {} left",
+                            items.len() - i
+                        ))?;
                     if run.iter().any(|v| v.command != it.command) {
                         return Err(format!("fence item {i}: a polygon's vertices disagree"));
                     }

@@ -12,7 +12,8 @@ use crate::daemon::signing::Auth;
 pub fn is_telemetry(msg: &MavMessage) -> bool {
     matches!(
         msg,
-        MavMessage::HEARTBEAT(_)
+        MavMessage::MISSION_CURRENT(_)
+            | MavMessage::HEARTBEAT(_)
             | MavMessage::LOCAL_POSITION_NED(_)
             | MavMessage::ATTITUDE(_)
             | MavMessage::GLOBAL_POSITION_INT(_)
@@ -26,16 +27,26 @@ pub fn is_telemetry(msg: &MavMessage) -> bool {
     )
 }
 
-/// The signing policy: with signing off (`None`) everything passes; with it on a frame passes
+/// The autopilot's answers in a mission transfer we started (the geofence download): its
+/// reports, like telemetry, not commands.
+pub fn is_mission_reply(msg: &MavMessage) -> bool {
+    matches!(
+        msg,
+        MavMessage::MISSION_COUNT(_) | MavMessage::MISSION_ITEM_INT(_) | MavMessage::MISSION_ACK(_)
+    )
+}
+
+/// The signing policy (`telemetry`: the frame is a report, [`is_telemetry`] or the autopilot's
+/// [`is_mission_reply`]): with signing off (`None`) everything passes; with it on a frame passes
 /// if its signature is valid and fresh, or it is unsigned telemetry and the policy takes that.
 /// A refusal names the counter it goes to.
-pub fn admit(policy: Option<&SigningConfig>, msg: &MavMessage, auth: Auth) -> Result<(), Count> {
+pub fn admit(policy: Option<&SigningConfig>, telemetry: bool, auth: Auth) -> Result<(), Count> {
     let Some(policy) = policy else {
         return Ok(());
     };
     match auth {
         Auth::Valid => Ok(()),
-        Auth::Unsigned if policy.accept_unsigned_telemetry && is_telemetry(msg) => Ok(()),
+        Auth::Unsigned if policy.accept_unsigned_telemetry && telemetry => Ok(()),
         Auth::Unsigned => Err(Count::UnsignedRefused),
         Auth::BadSignature => Err(Count::BadSignatures),
         Auth::Replayed => Err(Count::Replayed),
@@ -52,6 +63,7 @@ pub fn refused_commander(ids: &MavlinkConfig, system: u32, msg: &MavMessage) -> 
     };
     let guarded = match command {
         MavCmd::MAV_CMD_NAV_WAYPOINT
+        | MavCmd::MAV_CMD_DO_REPOSITION
         | MavCmd::MAV_CMD_DO_SET_ROI_LOCATION
         | MavCmd::MAV_CMD_DO_SET_ROI_NONE => for_us(ids, target, component),
         // Sent to the autopilot (or broadcast) they are the autopilot's to answer.
@@ -62,6 +74,26 @@ pub fn refused_commander(ids: &MavlinkConfig, system: u32, msg: &MavMessage) -> 
     };
     let listed = u8::try_from(system).is_ok_and(|s| ids.gcs_systems.contains(&s));
     (guarded && !listed).then_some(command)
+}
+
+/// A guided MISSION_ITEM_INT (a mission's, not the autopilot's fence answers) to our
+/// component from a system not in `mavlink.gcs_systems`.
+pub fn refused_item(ids: &MavlinkConfig, system: u32, msg: &MavMessage) -> bool {
+    let MavMessage::MISSION_ITEM_INT(m) = msg else {
+        return false;
+    };
+    if m.mission_type != mavlink::dialects::ardupilotmega::MavMissionType::MAV_MISSION_TYPE_MISSION
+    {
+        return false;
+    }
+    let listed = u8::try_from(system).is_ok_and(|s| ids.gcs_systems.contains(&s));
+    for_us_only(ids, m.target_system, m.target_component) && !listed
+}
+
+/// Addressed to our component alone (not broadcast): what a goal the autopilot would also act
+/// on (DO_REPOSITION, a guided mission item) must be, so that only one of us flies it.
+pub fn for_us_only(ids: &MavlinkConfig, system: u8, component: u8) -> bool {
+    system == ids.autopilot_system && component == ids.component
 }
 
 /// Addressed to us: our system id and our component (or every component).

@@ -11,7 +11,9 @@ use mavlink::dialects::ardupilotmega::{
     MavModeFlag, MavResult, MavSeverity, MavType,
 };
 
-use super::admission::{admit, for_us, is_telemetry, refused_commander};
+use super::admission::{
+    admit, for_us, for_us_only, is_mission_reply, is_telemetry, refused_commander, refused_item,
+};
 use super::commands::{goal_verdict, is_goal, is_roi};
 use super::place::{self, Place, Unplaceable};
 use super::surveil::surveil_message;
@@ -175,12 +177,22 @@ pub struct Context<'a> {
 /// The decision on one message.
 pub fn route(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage, auth: Auth) -> Effects {
     let cfg = ctx.config;
-    if let Err(count) = admit(cfg.mavlink.signing.as_ref(), msg, auth) {
+    let id = &cfg.mavlink;
+    let from_autopilot =
+        h.system_id == u32::from(id.autopilot_system) && h.component_id == id.autopilot_component;
+    let telemetry = is_telemetry(msg) || (from_autopilot && is_mission_reply(msg));
+    if let Err(count) = admit(cfg.mavlink.signing.as_ref(), telemetry, auth) {
         return Effects::counted(count);
     }
     // Before acting on it: after a restart this frame must be a replay.
-    let save_streams = auth == Auth::Valid && !is_telemetry(msg);
-    let mut fx = if let Some(c) = refused_commander(&cfg.mavlink, h.system_id, msg) {
+    let save_streams = auth == Auth::Valid && !telemetry;
+    let mut fx = if refused_item(&cfg.mavlink, h.system_id, msg) {
+        let why = format!("mission item from system {} refused", h.system_id);
+        let mut fx = mission_refusal(MavMissionResult::MAV_MISSION_DENIED, &why);
+        fx.count = Some(Count::CommandsRefused);
+        fx.warn = Some(format!("{why}: not in mavlink.gcs_systems"));
+        fx
+    } else if let Some(c) = refused_commander(&cfg.mavlink, h.system_id, msg) {
         let why = format!("command from system {} refused", h.system_id);
         let mut fx = Effects::refusal(
             Some(Count::CommandsRefused),
@@ -225,23 +237,25 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             report: Some((Slot::Autopilot, heartbeat(hb))),
             ..Effects::default()
         },
-        _ if from_autopilot && fence_news(msg).is_some() => Effects {
-            fence: fence_news(msg),
+        _ if from_autopilot && fence_news(id, msg).is_some() => Effects {
+            fence: fence_news(id, msg),
             ..Effects::default()
         },
         MavMessage::COMMAND_INT(c)
-            if is_goal(c.command) && for_us(id, c.target_system, c.target_component) =>
+            if is_goal(c.command)
+                && goal_for_us(id, c.command, c.target_system, c.target_component) =>
         {
             let place = place::from_int(c.frame, c.x, c.y, c.z);
             command_answer(c.command, goal(ctx, place))
         }
         MavMessage::COMMAND_LONG(c)
-            if is_goal(c.command) && for_us(id, c.target_system, c.target_component) =>
+            if is_goal(c.command)
+                && goal_for_us(id, c.command, c.target_system, c.target_component) =>
         {
             let place = place::from_long(c.param5, c.param6, c.param7);
             command_answer(c.command, goal(ctx, Ok(place)))
         }
-        MavMessage::MISSION_ITEM_INT(m) if for_us(id, m.target_system, m.target_component) => {
+        MavMessage::MISSION_ITEM_INT(m) if for_us_only(id, m.target_system, m.target_component) => {
             guided_item(ctx, m)
         }
         MavMessage::MISSION_COUNT(m)
@@ -276,27 +290,45 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
     }
 }
 
-/// The autopilot's answers in a geofence download (mission type FENCE) and MISSION_CURRENT's
-/// fence id.
-fn fence_news(msg: &MavMessage) -> Option<FenceNews> {
+/// A goal command for us: DO_REPOSITION, which the autopilot would act on too, only to our
+/// component; NAV_WAYPOINT (no autopilot takes it as a command) to ours or to every one.
+fn goal_for_us(id: &crate::config::MavlinkConfig, cmd: MavCmd, system: u8, component: u8) -> bool {
+    match cmd {
+        MavCmd::MAV_CMD_DO_REPOSITION => for_us_only(id, system, component),
+        _ => for_us(id, system, component),
+    }
+}
+
+/// The autopilot's answers to our geofence download (mission type FENCE, addressed to us:
+/// not its answers to a ground station) and MISSION_CURRENT's fence id.
+fn fence_news(id: &crate::config::MavlinkConfig, msg: &MavMessage) -> Option<FenceNews> {
     let fence = MavMissionType::MAV_MISSION_TYPE_FENCE;
+    let to_us = |s: u8, c: u8| for_us_only(id, s, c);
     match msg {
-        MavMessage::MISSION_COUNT(m) if m.mission_type == fence => {
+        MavMessage::MISSION_COUNT(m)
+            if m.mission_type == fence && to_us(m.target_system, m.target_component) =>
+        {
             Some(FenceNews::Count(m.count, m.opaque_id))
         }
-        MavMessage::MISSION_ITEM_INT(m) if m.mission_type == fence => Some(FenceNews::Item(
-            m.seq,
-            FenceItem {
-                command: m.command as u16,
-                frame: m.frame as u8,
-                param1: m.param1,
-                x: m.x,
-                y: m.y,
-                z: m.z,
-            },
-        )),
+        MavMessage::MISSION_ITEM_INT(m)
+            if m.mission_type == fence && to_us(m.target_system, m.target_component) =>
+        {
+            Some(FenceNews::Item(
+                m.seq,
+                FenceItem {
+                    command: m.command as u16,
+                    frame: m.frame as u8,
+                    param1: m.param1,
+                    x: m.x,
+                    y: m.y,
+                    z: m.z,
+                },
+            ))
+        }
         MavMessage::MISSION_ACK(m)
-            if m.mission_type == fence && m.mavtype != MavMissionResult::MAV_MISSION_ACCEPTED =>
+            if m.mission_type == fence
+                && m.mavtype != MavMissionResult::MAV_MISSION_ACCEPTED
+                && to_us(m.target_system, m.target_component) =>
         {
             Some(FenceNews::Refused)
         }

@@ -387,6 +387,8 @@ fn the_autopilots_fence_download_answers_go_to_the_fence_task() {
     let refused = MavMessage::MISSION_ACK(MISSION_ACK_DATA {
         mavtype: MavMissionResult::MAV_MISSION_UNSUPPORTED,
         mission_type: fence,
+        target_system: 1,
+        target_component: 191,
         ..Default::default()
     });
     assert_eq!(hear(from(1, 1), refused).fence, Some(FenceNews::Refused));
@@ -432,4 +434,55 @@ fn a_goal_inside_the_geofence_is_denied_with_the_reason() {
             .goal
             .is_some()
     );
+}
+
+#[test]
+fn new_goal_forms_keep_to_the_allowlist_and_to_our_component() {
+    let repo = MavCmd::MAV_CMD_DO_REPOSITION;
+    let at = on_earth(300.0, -20.0, 40.0);
+    let cfg = goto_config();
+    let fleet = FleetTelemetry::new(&[], None);
+    let t = vehicle();
+    let hear = |h, msg| {
+        decide_with(
+            &cfg,
+            &anchored_world(),
+            (&fleet, &t),
+            h,
+            msg,
+            Auth::Unsigned,
+        )
+    };
+    // A system not in mavlink.gcs_systems (255 by default): DENIED, for both forms.
+    let fx = hear(
+        from(42, 190),
+        command_int(repo, MavFrame::MAV_FRAME_GLOBAL, at),
+    );
+    assert_eq!(
+        (fx.goal, acks(&fx)),
+        (None, vec![MavResult::MAV_RESULT_DENIED])
+    );
+    let fx = hear(from(42, 190), item(2, MavFrame::MAV_FRAME_GLOBAL, at));
+    assert_eq!(
+        (fx.goal, mission_acks(&fx)),
+        (None, vec![MavMissionResult::MAV_MISSION_DENIED])
+    );
+    // Broadcast to every component, the autopilot would fly it too: not ours.
+    let MavMessage::COMMAND_INT(mut c) = command_int(repo, MavFrame::MAV_FRAME_GLOBAL, at) else {
+        unreachable!()
+    };
+    c.target_component = 0;
+    assert_eq!(
+        hear(from(255, 190), MavMessage::COMMAND_INT(c)),
+        Effects::default()
+    );
+    // The autopilot's fence answer to a ground station is not ours.
+    let to_gcs = MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+        count: 4,
+        target_system: 255,
+        target_component: 190,
+        mission_type: mavlink::dialects::ardupilotmega::MavMissionType::MAV_MISSION_TYPE_FENCE,
+        opaque_id: 1,
+    });
+    assert_eq!(hear(from(1, 1), to_gcs).fence, None);
 }
