@@ -129,7 +129,8 @@ surveil:
         first = fleet.coverage(FIRST, WATCH_S)
         assert first >= MIN_COVERAGE, f"first target in view {first:.2f} of the time"
 
-        # Move the target: a bad frame is refused, the local frame (x, y in 1e-4 m) accepted.
+        # Move the target: a frame skylane does not read is refused, a latitude and longitude
+        # thousands of kilometres away denied, the local frame (x, y in 1e-4 m) accepted.
         cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
         texts = []
@@ -145,7 +146,9 @@ surveil:
                     return m.result
             raise AssertionError(f"no COMMAND_ACK for {command}")
 
-        assert roi(M.MAV_FRAME_GLOBAL_INT, 47.4e-3, 8.5e-3) == M.MAV_RESULT_UNSUPPORTED
+        unsupported_frame = 9  # MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME (newer than this pymavlink)
+        assert roi(M.MAV_FRAME_BODY_FRD, 47.4e-3, 8.5e-3) == unsupported_frame
+        assert roi(M.MAV_FRAME_GLOBAL_INT, 47.4e-3, 8.5e-3) == M.MAV_RESULT_DENIED
         assert roi(M.MAV_FRAME_LOCAL_NED, *MOVED) == M.MAV_RESULT_ACCEPTED
         moved_at = fleet.t
         fleet.pump(APPROACH_S)
