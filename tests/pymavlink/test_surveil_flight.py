@@ -130,13 +130,16 @@ surveil:
         assert first >= MIN_COVERAGE, f"first target in view {first:.2f} of the time"
 
         # Move the target: a frame skylane does not read is refused, a latitude and longitude
-        # thousands of kilometres away denied, the local frame (x, y in 1e-4 m) accepted.
+        # thousands of kilometres away denied, one nearby accepted.
         cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
         texts = []
 
         def roi(frame, x, y, command=M.MAV_CMD_DO_SET_ROI_LOCATION):
             cmd.mav.command_int_send(1, 191, frame, command, 0, 0, 0, 0, 0, 0, int(x * 1e4), int(y * 1e4), 0.0)
+            return roi_ack(command)
+
+        def roi_ack(command):
             deadline = time.monotonic() + 5
             while time.monotonic() < deadline:
                 m = cmd.recv_match(type=["COMMAND_ACK", "STATUSTEXT"], blocking=True, timeout=0.5)
@@ -149,7 +152,13 @@ surveil:
         unsupported_frame = 9  # MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME (newer than this pymavlink)
         assert roi(M.MAV_FRAME_BODY_FRD, 47.4e-3, 8.5e-3) == unsupported_frame
         assert roi(M.MAV_FRAME_GLOBAL_INT, 47.4e-3, 8.5e-3) == M.MAV_RESULT_DENIED
-        assert roi(M.MAV_FRAME_LOCAL_NED, *MOVED) == M.MAV_RESULT_ACCEPTED
+        # COMMAND_LONG's params 5-6 are latitude and longitude (the SITL's origin, PX4 SITL's
+        # Zurich): 400 m north and 300 m east of it is the moved target.
+        lat0, lon0, r = 47.397742, 8.545594, 6_371_000.0
+        lat = lat0 + math.degrees(MOVED[0] / r)
+        lon = lon0 + math.degrees(MOVED[1] / (r * math.cos(math.radians(lat0))))
+        cmd.mav.command_long_send(1, 191, M.MAV_CMD_DO_SET_ROI_LOCATION, 0, 0, 0, 0, 0, lat, lon, 0)
+        assert roi_ack(M.MAV_CMD_DO_SET_ROI_LOCATION) == M.MAV_RESULT_ACCEPTED
         moved_at = fleet.t
         fleet.pump(APPROACH_S)
         moved = fleet.coverage(MOVED, WATCH_S)
