@@ -68,6 +68,12 @@ def test_a_fence_uploaded_to_the_autopilot_is_flown_around_and_a_goal_in_it_deni
     cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255)
     try:
         assert gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None
+        # Be one of skylane's peers before the fence exists (it tells its peers once).
+        deadline, peer = time.monotonic() + 10, None
+        while time.monotonic() < deadline and peer is None:
+            cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            peer = cmd.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        assert peer is not None, "skylane never answered on the command link"
         upload_fence(gcs, ZONE)
         # skylane tells its peers once it has the fence (the command link is one).
         deadline, told = time.monotonic() + 30, False

@@ -179,7 +179,9 @@ surveil:
             m = cmd.recv_match(type="STATUSTEXT", blocking=True, timeout=0.5)
             if m is not None:
                 texts.append(m.text)
-        assert any("New surveil target 400,300" in t for t in texts), texts
+        # Placed by the stack's own projection (ArduPilot's radius is 0.1 % longer): within 2 m.
+        new = [t.split("New surveil target ")[1] for t in texts if "New surveil target " in t]
+        assert new and math.dist(map(float, new[-1].split(",")), MOVED) <= 2.0, texts
         assert any("no surveil target" in t for t in texts), texts
         for s in FLEET:
             assert fleet.modes[s][-1][1] == stopped, (s, fleet.modes[s][-3:])
