@@ -24,6 +24,7 @@ use crate::world::World;
 
 mod admission;
 mod commands;
+mod goals;
 mod place;
 mod route;
 mod surveil;

@@ -118,7 +118,7 @@ fn answer_target(
             | MavCmd::MAV_CMD_NAV_WAYPOINT
             | MavCmd::MAV_CMD_DO_REPOSITION
     ) {
-        return super::route::unsupported(&ctx.config.mavlink, msg);
+        return super::goals::unsupported(&ctx.config.mavlink, msg);
     }
     let xy = match command {
         MavCmd::MAV_CMD_DO_SET_ROI_LOCATION => target_xy(ctx, place),

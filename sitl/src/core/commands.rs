@@ -1,0 +1,173 @@
+//! The SITL core's commands and mission messages: COMMAND_LONG / COMMAND_INT for a target
+//! (answered to the sender as PX4 or ArduPilot would, with the message a request asks for),
+//! the fence server's messages, the EKF origin announced once set, STATUSTEXTs, and which
+//! vehicles a message concerns.
+
+use mavlink::Message;
+use mavlink::dialects::common::{MavCmd, MavMessage, MavResult, MavSeverity};
+
+use super::{Core, Out, Target};
+use crate::ardupilot;
+use crate::px4::{self, Reply};
+use crate::telemetry;
+use crate::vehicle::Stack;
+
+/// GPS_GLOBAL_ORIGIN's message id.
+const ORIGIN_ID: u32 = 49;
+
+/// MAV_CMD_REQUEST_MESSAGE for GPS_GLOBAL_ORIGIN: sent once the EKF has an origin. Before it,
+/// PX4 answers DENIED (`MavlinkReceiver` acks whether the stream sent) and ArduPilot
+/// ACCEPTED with nothing sent.
+fn origin_request(stack: Stack, known: bool) -> px4::Outcome {
+    match (known, stack) {
+        (true, _) => px4::Outcome {
+            result: MavResult::MAV_RESULT_ACCEPTED,
+            text: None,
+            reply: Some(Reply::Origin),
+        },
+        (false, Stack::Px4) => px4::outcome(MavResult::MAV_RESULT_DENIED, None),
+        (false, Stack::ArduPilot) => px4::outcome(MavResult::MAV_RESULT_ACCEPTED, None),
+    }
+}
+
+impl Core {
+    /// A mission-protocol message, for the fence server of each vehicle it targets.
+    pub(super) fn mission(
+        &mut self,
+        msg: &MavMessage,
+        t: f64,
+        sender: Target,
+        requester: (u8, u8),
+    ) {
+        let target = msg.target_system_id().unwrap_or(0);
+        let component = msg.target_component_id().unwrap_or(0);
+        let hit = self.targets(target);
+        if hit.is_empty() || (component != 0 && component != 1) {
+            self.counters.other_targets += 1;
+            return;
+        }
+        for i in hit {
+            let earth = self.earth;
+            self.fences[i].handle(msg, t, sender, requester, &earth, &mut self.replies);
+            let sysid = self.vehicles[i].sysid;
+            for (dest, msg) in self.replies.drain(..) {
+                self.out.push(Out { dest, sysid, msg });
+            }
+        }
+    }
+
+    /// A COMMAND_LONG or COMMAND_INT for `target` (system, component), answered to `sender`.
+    pub(super) fn command(
+        &mut self,
+        cmd: MavCmd,
+        p: [f32; 7],
+        t: f64,
+        target: (u8, u8),
+        sender: Target,
+        requester: (u8, u8),
+    ) {
+        let (target_system, target_component) = target;
+        let hit = self.targets(target_system);
+        if hit.is_empty() || (target_component != 0 && target_component != 1) {
+            self.counters.other_targets += 1;
+            return;
+        }
+        let known = self.earth.has_origin(t);
+        for i in hit {
+            self.counters.commands += 1;
+            let v = &mut self.vehicles[i];
+            let o = match v.stack {
+                _ if cmd == MavCmd::MAV_CMD_REQUEST_MESSAGE && p[0] as u32 == ORIGIN_ID => {
+                    origin_request(v.stack, known)
+                }
+                Stack::Px4 => px4::command(v, cmd, [p[0], p[1], p[2]], t),
+                Stack::ArduPilot => ardupilot::command(v, cmd, p, t),
+            };
+            let sysid = v.sysid;
+            self.out.push(Out {
+                dest: sender,
+                sysid,
+                msg: telemetry::command_ack(cmd, o.result, requester),
+            });
+            if let Some(text) = o.text {
+                let sev = if o.result == MavResult::MAV_RESULT_ACCEPTED {
+                    MavSeverity::MAV_SEVERITY_INFO
+                } else {
+                    MavSeverity::MAV_SEVERITY_WARNING
+                };
+                self.out.push(Out {
+                    dest: Target::All,
+                    sysid,
+                    msg: telemetry::statustext(sev, &text),
+                });
+            }
+            // Home and the EKF origin exist once the EKF has its origin.
+            let origin = self.earth.ekf_origin().filter(|_| known);
+            match (o.reply, origin) {
+                (Some(Reply::Home), Some(home)) => self.out.push(Out {
+                    dest: sender,
+                    sysid,
+                    msg: telemetry::home_position(&home),
+                }),
+                (Some(Reply::Origin), Some(origin)) => self.out.push(Out {
+                    dest: sender,
+                    sysid,
+                    msg: telemetry::gps_global_origin(&origin),
+                }),
+                (Some(Reply::Version), _) => self.out.push(Out {
+                    dest: sender,
+                    sysid,
+                    msg: telemetry::autopilot_version(sysid),
+                }),
+                _ => {}
+            }
+        }
+    }
+
+    /// The EKF origin set late (`--ekf-origin-after`): told to every peer as it is set, as
+    /// PX4 streams GPS_GLOBAL_ORIGIN on a change and ArduPilot's `AP_AHRS::set_home` sends
+    /// it with HOME_POSITION.
+    pub(super) fn tell_origin(&mut self, t: f64) {
+        if self.origin_told || !self.earth.has_origin(t) {
+            return;
+        }
+        self.origin_told = true;
+        let Some(origin) = self.earth.ekf_origin() else {
+            return;
+        };
+        for v in &self.vehicles {
+            for msg in [
+                telemetry::gps_global_origin(&origin),
+                telemetry::home_position(&origin),
+            ] {
+                self.out.push(Out {
+                    dest: Target::All,
+                    sysid: v.sysid,
+                    msg,
+                });
+            }
+        }
+    }
+
+    /// A STATUSTEXT from each vehicle of `hit`.
+    pub(super) fn say_to(&mut self, hit: &[usize], severity: MavSeverity, text: &str) {
+        for &i in hit {
+            let sysid = self.vehicles[i].sysid;
+            self.out.push(Out {
+                dest: Target::All,
+                sysid,
+                msg: telemetry::statustext(severity, text),
+            });
+        }
+    }
+
+    /// Indices of the vehicles a message for `target` (0 = broadcast) concerns.
+    pub(super) fn targets(&self, target: u8) -> Vec<usize> {
+        self.vehicles
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| target == 0 || v.sysid == target)
+            .map(|(i, _)| i)
+            .collect()
+    }
+}

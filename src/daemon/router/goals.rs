@@ -1,0 +1,170 @@
+//! The goal answers, pure: a goal command or guided mission item placed, checked against the
+//! fence and the world, and answered (COMMAND_ACK or MISSION_ACK, with a STATUSTEXT); the
+//! autopilot's fence-download answers told apart from a ground station's; any other command to
+//! our component answered UNSUPPORTED.
+
+use mavlink::dialects::ardupilotmega::{
+    MISSION_ITEM_INT_DATA, MavCmd, MavMessage, MavMissionResult, MavMissionType, MavResult,
+    MavSeverity,
+};
+
+use super::admission::{for_us, for_us_only};
+use super::commands::goal_verdict;
+use super::place::{self, Place, Unplaceable};
+use super::route::{Context, Count, Effects, Reply};
+use crate::config::MavlinkConfig;
+use crate::daemon::fence::{FenceItem, FenceNews};
+use crate::geometry::Vec3;
+
+/// A goal command for us: DO_REPOSITION, which the autopilot would act on too, only to our
+/// component; NAV_WAYPOINT (no autopilot takes it as a command) to ours or to every one.
+pub(super) fn goal_for_us(id: &MavlinkConfig, cmd: MavCmd, system: u8, component: u8) -> bool {
+    match cmd {
+        MavCmd::MAV_CMD_DO_REPOSITION => for_us_only(id, system, component),
+        _ => for_us(id, system, component),
+    }
+}
+
+/// The autopilot's answers to our geofence download (mission type FENCE, addressed to us:
+/// not its answers to a ground station) and MISSION_CURRENT's fence id.
+pub(super) fn fence_news(id: &MavlinkConfig, msg: &MavMessage) -> Option<FenceNews> {
+    let fence = MavMissionType::MAV_MISSION_TYPE_FENCE;
+    let to_us = |s: u8, c: u8| for_us_only(id, s, c);
+    match msg {
+        MavMessage::MISSION_COUNT(m)
+            if m.mission_type == fence && to_us(m.target_system, m.target_component) =>
+        {
+            Some(FenceNews::Count(m.count, m.opaque_id))
+        }
+        MavMessage::MISSION_ITEM_INT(m)
+            if m.mission_type == fence && to_us(m.target_system, m.target_component) =>
+        {
+            Some(FenceNews::Item(
+                m.seq,
+                FenceItem {
+                    command: m.command as u16,
+                    frame: m.frame as u8,
+                    param1: m.param1,
+                    x: m.x,
+                    y: m.y,
+                    z: m.z,
+                },
+            ))
+        }
+        MavMessage::MISSION_ACK(m)
+            if m.mission_type == fence
+                && m.mavtype != MavMissionResult::MAV_MISSION_ACCEPTED
+                && to_us(m.target_system, m.target_component) =>
+        {
+            Some(FenceNews::Refused)
+        }
+        MavMessage::MISSION_CURRENT(m) => Some(FenceNews::Current(m.fence_id)),
+        _ => None,
+    }
+}
+
+/// Any other command addressed to our component (not broadcast): UNSUPPORTED, since the
+/// command protocol asks for an answer.
+pub(super) fn unsupported(id: &MavlinkConfig, msg: &MavMessage) -> Effects {
+    let (command, system, component) = match msg {
+        MavMessage::COMMAND_INT(c) => (c.command, c.target_system, c.target_component),
+        MavMessage::COMMAND_LONG(c) => (c.command, c.target_system, c.target_component),
+        _ => return Effects::default(),
+    };
+    if system != id.autopilot_system || component != id.component {
+        return Effects::default();
+    }
+    Effects {
+        replies: vec![Reply::Ack(command, MavResult::MAV_RESULT_UNSUPPORTED)],
+        ..Effects::default()
+    }
+}
+
+/// A goal's place turned into an accepted world point, or the result and reason to refuse.
+pub(super) fn goal(
+    ctx: &Context<'_>,
+    place: Result<Place, Unplaceable>,
+) -> Result<Vec3, Unplaceable> {
+    let denied = |why: String| (MavResult::MAV_RESULT_DENIED, format!("goal refused: {why}"));
+    let (result, why) = match place {
+        Ok(p) => {
+            let v = ctx.vehicle;
+            let w = place::to_world(p, &v.anchor, v.home).map_err(denied)?;
+            if let Some(why) = ctx.fence.breach(&w) {
+                return Err(denied(why));
+            }
+            return goal_verdict(w, ctx.world).map_err(|e| (MavResult::MAV_RESULT_DENIED, e));
+        }
+        Err(e) => e,
+    };
+    Err((result, format!("goal refused: {why}")))
+}
+
+/// The effects of a goal verdict: the new goal and its announcement, or a refusal; answered
+/// with `ack` (a COMMAND_ACK or a MISSION_ACK of the verdict).
+fn goal_effects(verdict: Result<Vec3, Unplaceable>, ack: impl Fn(MavResult) -> Reply) -> Effects {
+    match verdict {
+        Ok(g) => Effects {
+            count: Some(Count::GoalsAccepted),
+            goal: Some(g),
+            replies: vec![
+                ack(MavResult::MAV_RESULT_ACCEPTED),
+                Reply::Text(
+                    MavSeverity::MAV_SEVERITY_INFO,
+                    format!("New goal {:.0},{:.0},{:.0}", g.x, g.y, g.z),
+                ),
+            ],
+            ..Effects::default()
+        },
+        Err((result, why)) => Effects {
+            count: Some(Count::GoalsDenied),
+            replies: vec![
+                ack(result),
+                Reply::Text(MavSeverity::MAV_SEVERITY_WARNING, why),
+            ],
+            ..Effects::default()
+        },
+    }
+}
+
+/// A goal command answered with COMMAND_ACK.
+pub(super) fn command_answer(cmd: MavCmd, verdict: Result<Vec3, Unplaceable>) -> Effects {
+    goal_effects(verdict, |r| Reply::Ack(cmd, r))
+}
+
+/// A MISSION_ITEM_INT to us: with `current = 2` a guided "fly here" (NAV_WAYPOINT) goal,
+/// answered with MISSION_ACK as ArduPilot and QGroundControl do; otherwise refused (skylane
+/// holds no mission).
+pub(super) fn guided_item(ctx: &Context<'_>, m: &MISSION_ITEM_INT_DATA) -> Effects {
+    if m.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+        return mission_refusal(
+            MavMissionResult::MAV_MISSION_UNSUPPORTED,
+            "no fence or rally",
+        );
+    }
+    if m.current != 2 || m.command != MavCmd::MAV_CMD_NAV_WAYPOINT {
+        let why = "skylane takes only a guided NAV_WAYPOINT (MISSION_ITEM_INT current = 2)";
+        return mission_refusal(MavMissionResult::MAV_MISSION_UNSUPPORTED, why);
+    }
+    let verdict = goal(ctx, place::from_int(m.frame, m.x, m.y, m.z));
+    goal_effects(verdict, |r| {
+        Reply::MissionAck(match r {
+            MavResult::MAV_RESULT_ACCEPTED => MavMissionResult::MAV_MISSION_ACCEPTED,
+            MavResult::MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME => {
+                MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME
+            }
+            _ => MavMissionResult::MAV_MISSION_DENIED,
+        })
+    })
+}
+
+/// A MISSION_ACK refusal with the reason as a warning.
+pub(super) fn mission_refusal(result: MavMissionResult, why: &str) -> Effects {
+    Effects {
+        replies: vec![
+            Reply::MissionAck(result),
+            Reply::Text(MavSeverity::MAV_SEVERITY_WARNING, why.into()),
+        ],
+        ..Effects::default()
+    }
+}
