@@ -15,6 +15,7 @@ use crate::earth::Earth;
 use crate::faults::FaultConfig;
 use crate::fence::{Fence, FenceItem};
 use crate::fixed_wing::FwStart;
+use crate::params::Params;
 use crate::telemetry::Home;
 use crate::vehicle::Stack;
 
@@ -75,6 +76,8 @@ pub struct SitlConfig {
     /// The geofence every vehicle holds at the start (`--fence`), in the mission encoding;
     /// empty: none (a GCS may upload one).
     pub fence: Vec<FenceItem>,
+    /// Parameters set at the start (`--param NAME=VALUE`), over the stack's defaults.
+    pub params: Vec<(String, f32)>,
 }
 
 /// The mode of PX4's MAVLink instance (`MAV_n_MODE`), which sets its default stream rates
@@ -115,6 +118,7 @@ impl SitlConfig {
             link_mode: LinkMode::Onboard,
             autopilot: Stack::Px4,
             fence: Vec::new(),
+            params: Vec::new(),
         }
     }
 }
@@ -252,7 +256,19 @@ impl SitlConfig {
         if let Err(e) = Fence::new(self.fence.clone(), &earth) {
             refuse("fence", format!("item {}: {}", e.seq, e.why))?;
         }
-        Ok(())
+        self.start_params().map(|_| ())
+    }
+
+    /// The parameters the vehicles start with: the stack's defaults and `params`.
+    pub fn start_params(&self) -> Result<Params, SitlConfigError> {
+        let plane = matches!(self.model, VehicleModel::FixedWing(_));
+        let mut p = Params::new(self.autopilot, plane);
+        for (name, value) in &self.params {
+            if let Err(why) = p.set(name, *value) {
+                refuse("params", why)?;
+            }
+        }
+        Ok(p)
     }
 
     /// The fence the vehicles start with (empty if [`SitlConfig::validate`] would refuse it).

@@ -22,6 +22,7 @@ use crate::earth::Earth;
 use crate::faults::Faults;
 use crate::link::Inbound;
 use crate::mission::FenceServer;
+use crate::params::Params;
 use crate::px4::{SetpointRefusal, setpoint};
 use crate::telemetry;
 use crate::vehicle::{Event, Setpoint, SimVehicle, Stack};
@@ -99,6 +100,7 @@ pub struct Core {
     earth: Earth,
     origin_told: bool,
     fences: Vec<FenceServer<Target>>,
+    params: Vec<Params>,
     /// Whether each vehicle is in breach of its fence now.
     breaching: Vec<bool>,
     replies: Vec<(Target, MavMessage)>,
@@ -143,7 +145,12 @@ impl Core {
             })
             .collect();
         let fence = cfg.start_fence();
+        let plane = matches!(cfg.model, VehicleModel::FixedWing(_));
+        let params = cfg
+            .start_params()
+            .unwrap_or_else(|_| Params::new(cfg.autopilot, plane));
         Core {
+            params: vec![params; vehicles.len()],
             seqs: vec![0; vehicles.len()],
             fences: vehicles
                 .iter()
@@ -222,11 +229,10 @@ impl Core {
             self.decoded = msgs;
         }
         self.due_in = due;
-        for (i, v) in self.vehicles.iter_mut().enumerate() {
-            v.step(t, dt, &self.buildings, &mut self.events);
-            // The breach judge. No failsafe follows: the autopilot's fence action (PX4's
-            // GF_ACTION, ArduPilot's FENCE_ACTION) is not modelled; the vehicle flies on.
-            let breach = self.fences[i].fence().breached(&v.state.pos, v.stack);
+        for i in 0..self.vehicles.len() {
+            self.vehicles[i].step(t, dt, &self.buildings, &mut self.events);
+            let breach = self.breached(i);
+            let v = &self.vehicles[i];
             if breach && !self.breaching[i] {
                 self.counters.fence_breaches += 1;
                 self.out.push(Out {
@@ -477,6 +483,9 @@ impl Core {
             | MavMessage::MISSION_ACK(_) => self.mission(&msg, t, sender, requester),
             #[allow(deprecated)] // PX4 still answers it
             MavMessage::MISSION_REQUEST(_) => self.mission(&msg, t, sender, requester),
+            MavMessage::PARAM_REQUEST_READ(_)
+            | MavMessage::PARAM_REQUEST_LIST(_)
+            | MavMessage::PARAM_SET(_) => self.param(&msg, sender),
             _ => {}
         }
     }

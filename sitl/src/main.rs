@@ -156,6 +156,11 @@ struct Args {
     /// `inclusion_circles` ({lat, lon, radius}) and an optional `return_point`.
     #[arg(long)]
     fence: Option<PathBuf>,
+    /// Set an autopilot parameter at the start (repeatable): the fence limits PX4's
+    /// GF_MAX_VER_DIST / GF_MAX_HOR_DIST, ArduPilot's FENCE_ENABLE, FENCE_AUTOENABLE,
+    /// FENCE_TYPE, FENCE_ALT_MAX, FENCE_RADIUS (a GCS may also set them with PARAM_SET).
+    #[arg(long = "param", value_name = "NAME=VALUE", value_parser = skylane_sitl::params::parse_assignment)]
+    params: Vec<(String, f32)>,
 }
 
 /// `--autopilot`.
@@ -286,6 +291,7 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
             AutopilotArg::Ardupilot => Stack::ArduPilot,
         },
         fence,
+        params: a.params.clone(),
     };
     cfg.validate()
         .map_err(|e| anyhow::anyhow!("{} {}", flag_of(&e.field), e.problem))?;
@@ -319,6 +325,7 @@ fn flag_of(field: &str) -> String {
         f if f.starts_with("ekf_origin.") => "--ekf-origin",
         "ekf_origin_after" => "--ekf-origin-after",
         "fence" => "--fence",
+        "params" => "--param",
         f => return f.to_string(),
     };
     flag.to_string()

@@ -45,6 +45,7 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
         link_mode: skylane_sitl::config::LinkMode::Onboard,
         autopilot: skylane_sitl::vehicle::Stack::Px4,
         fence: Vec::new(),
+        params: Vec::new(),
     }
 }
 

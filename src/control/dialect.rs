@@ -160,14 +160,7 @@ impl std::fmt::Display for Refusal {
 /// The dialect of a vehicle that says `id`, as `choice` asks, or why skylane will not engage
 /// it (an unknown stack or airframe). Allocates nothing.
 pub fn detect(choice: AutopilotChoice, id: Identity) -> Result<Dialect, Refusal> {
-    let stack = match (choice, id.autopilot) {
-        (AutopilotChoice::Px4, _) | (AutopilotChoice::Auto, MavAutopilot::MAV_AUTOPILOT_PX4) => {
-            Stack::Px4
-        }
-        (AutopilotChoice::Ardupilot, _)
-        | (AutopilotChoice::Auto, MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA) => Stack::ArduPilot,
-        (AutopilotChoice::Auto, other) => return Err(Refusal::Autopilot(other)),
-    };
+    let stack = stack_of(choice, id.autopilot).ok_or(Refusal::Autopilot(id.autopilot))?;
     use MavType::*;
     let airframe = match id.mav_type {
         MAV_TYPE_QUADROTOR
@@ -193,6 +186,21 @@ pub fn detect(choice: AutopilotChoice, id: Identity) -> Result<Dialect, Refusal>
         other => return Err(Refusal::Airframe(stack, other)),
     };
     Ok(Dialect { stack, airframe })
+}
+
+/// The stack `choice` names, or that HEARTBEAT `autopilot` says (`None`: neither PX4 nor
+/// ArduPilot).
+pub fn stack_of(choice: AutopilotChoice, autopilot: MavAutopilot) -> Option<Stack> {
+    match (choice, autopilot) {
+        (AutopilotChoice::Px4, _) | (AutopilotChoice::Auto, MavAutopilot::MAV_AUTOPILOT_PX4) => {
+            Some(Stack::Px4)
+        }
+        (AutopilotChoice::Ardupilot, _)
+        | (AutopilotChoice::Auto, MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA) => {
+            Some(Stack::ArduPilot)
+        }
+        (AutopilotChoice::Auto, _) => None,
+    }
 }
 
 fn stack_name(stack: Stack) -> &'static str {

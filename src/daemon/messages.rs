@@ -216,3 +216,13 @@ pub fn fence_ack(target: (u8, u8)) -> MavMessage {
         ..Default::default()
     })
 }
+
+/// PARAM_REQUEST_READ of parameter `name` (by name: index -1).
+pub fn param_request_read(name: &str, target: (u8, u8)) -> MavMessage {
+    MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+        param_index: -1,
+        target_system: target.0,
+        target_component: target.1,
+        param_id: name.into(),
+    })
+}

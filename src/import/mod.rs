@@ -141,6 +141,7 @@ pub fn import_str(text: &str, source: &str, opts: &ImportOptions) -> Result<Impo
             obstacles,
             no_fly_zones: Vec::new(),
             origin: None,
+            ceiling: None,
         },
         report,
     })

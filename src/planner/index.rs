@@ -1,9 +1,12 @@
 //! A uniform 2-D grid over the buffered boxes' footprints, walked cell by cell along a segment
 //! (Amanatides–Woo), so that a visibility test costs the boxes near the segment, not all of
 //! them. Each cell also keeps the highest box top in it: a segment above that is skipped.
+//! An optional ceiling (the autopilot's fence altitude, less the buffer) blocks everything
+//! above it: a segment is under it when both ends are.
 //!
 //! Invariant: `segment_free` answers exactly what testing every box with
-//! [`segment_hits_box`] plus the ground test would; the grid only skips boxes that cannot hit.
+//! [`segment_hits_box`] plus the ground and ceiling tests would; the grid only skips boxes
+//! that cannot hit.
 
 use crate::geometry::{Aabb, Segment, TOL, Vec3, segment_below_ground};
 
@@ -17,6 +20,7 @@ pub struct BoxIndex {
     ny: usize,
     cells: Vec<Vec<u32>>,
     top: Vec<f64>,
+    ceiling: f64,
 }
 
 const MAX_CELLS_PER_AXIS: usize = 512;
@@ -32,6 +36,7 @@ impl BoxIndex {
             ny: 1,
             cells: vec![Vec::new()],
             top: vec![f64::NEG_INFINITY],
+            ceiling: f64::INFINITY,
         };
         if boxes.is_empty() {
             return idx;
@@ -64,6 +69,17 @@ impl BoxIndex {
         idx
     }
 
+    /// The same index with nothing allowed above `z` (infinity: no ceiling).
+    pub fn with_ceiling(mut self, z: f64) -> Self {
+        self.ceiling = z;
+        self
+    }
+
+    /// Whether `p` is above the ceiling.
+    pub fn above_ceiling(&self, p: &Vec3) -> bool {
+        p.z > self.ceiling + TOL
+    }
+
     /// The indexed boxes.
     pub fn boxes(&self) -> &[Aabb] {
         &self.boxes
@@ -86,17 +102,21 @@ impl BoxIndex {
         id
     }
 
-    /// True when any indexed box's interior contains `p`.
+    /// True when any indexed box's interior contains `p`, or it is above the ceiling.
     pub fn point_blocked(&self, p: &Vec3) -> bool {
+        if self.above_ceiling(p) {
+            return true;
+        }
         let (i, j) = self.cell_of(p.x, p.y);
         self.cells[j * self.nx + i]
             .iter()
             .any(|&k| self.boxes[k as usize].contains_interior(p))
     }
 
-    /// True when the segment stays above ground and outside every box interior.
+    /// True when the segment stays above ground, below the ceiling and outside every box
+    /// interior.
     pub fn segment_free(&self, a: &Vec3, b: &Vec3) -> bool {
-        if segment_below_ground(a, b) {
+        if segment_below_ground(a, b) || self.above_ceiling(a) || self.above_ceiling(b) {
             return false;
         }
         let seg = Segment::new(a, b);
@@ -254,5 +274,15 @@ mod tests {
         idx.insert(Aabb::from_row([30., 20., 0., 50., 30., 20.]));
         assert!(!idx.segment_free(&a, &b));
         assert!(idx.point_blocked(&Vec3::new(40., 25., 5.)));
+    }
+
+    #[test]
+    fn a_ceiling_blocks_points_and_segments_above_it() {
+        let idx = BoxIndex::new(Vec::new()).with_ceiling(20.0);
+        assert!(idx.point_blocked(&Vec3::new(0.0, 0.0, 20.5)));
+        assert!(!idx.point_blocked(&Vec3::new(0.0, 0.0, 20.0)));
+        let (a, b) = (Vec3::new(0.0, 0.0, 10.0), Vec3::new(100.0, 0.0, 19.0));
+        assert!(idx.segment_free(&a, &b));
+        assert!(!idx.segment_free(&a, &Vec3::new(100.0, 0.0, 21.0)));
     }
 }

@@ -121,6 +121,16 @@ pub enum PlanError {
         /// Which building.
         building: String,
     },
+    /// Above the ceiling (the autopilot's fence altitude limit, less the buffer).
+    #[error("{what} [{}, {}, {}] is above the geofence's ceiling (z {ceiling} with the buffer)", p[0], p[1], p[2])]
+    AboveCeiling {
+        /// "start" or "goal".
+        what: &'static str,
+        /// The value.
+        p: [f64; 3],
+        /// The highest z planned through.
+        ceiling: f64,
+    },
     /// No path exists on the full roadmap.
     #[error("no obstacle-free path from the start to the goal [{}, {}, {}]", goal[0], goal[1], goal[2])]
     Unreachable {
@@ -174,8 +184,9 @@ pub struct Planner {
 impl Planner {
     /// Prepares `world` for planning with `config` (validated by the caller).
     pub fn new(world: World, config: PlannerConfig) -> Self {
+        let ceiling = world.ceiling.map_or(f64::INFINITY, |c| c - world.buffer);
         Planner {
-            index: BoxIndex::new(world.buffered()),
+            index: BoxIndex::new(world.buffered()).with_ceiling(ceiling),
             world,
             config,
         }
@@ -207,6 +218,14 @@ impl Planner {
         }
         if p.z < 0.0 {
             return Err(PlanError::BelowGround { what, p: a });
+        }
+        if self.index.above_ceiling(p) {
+            let ceiling = self.world.ceiling.unwrap_or(f64::INFINITY) - self.world.buffer;
+            return Err(PlanError::AboveCeiling {
+                what,
+                p: a,
+                ceiling,
+            });
         }
         if let Some(i) = self
             .index
@@ -329,5 +348,47 @@ impl Planner {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Aabb;
+
+    /// A wall 400 m wide and 22 m tall across the way from (0,0,10) to (200,0,10).
+    fn wall(ceiling: Option<f64>) -> Planner {
+        let mut world = World::from_boxes(5.0, [Aabb::from_row([90., -200., 0., 110., 200., 22.])]);
+        world.ceiling = ceiling;
+        Planner::new(world, PlannerConfig::default())
+    }
+
+    #[test]
+    fn without_a_ceiling_the_plan_goes_over_the_wall() {
+        let plan = wall(None)
+            .plan(Vec3::new(0., 0., 10.), Vec3::new(200., 0., 10.))
+            .unwrap();
+        let top = plan.path.iter().map(|p| p.z).fold(0.0, f64::max);
+        assert!(top >= 27.0 - 1e-6, "over the 27 m buffered top: {top}");
+    }
+
+    #[test]
+    fn under_a_ceiling_the_plan_goes_around_and_stays_a_buffer_below() {
+        let plan = wall(Some(25.0))
+            .plan(Vec3::new(0., 0., 10.), Vec3::new(200., 0., 10.))
+            .unwrap();
+        let top = plan.path.iter().map(|p| p.z).fold(0.0, f64::max);
+        assert!(top <= 20.0 + 1e-6, "at most 25 - 5 m: {top}");
+        let wide = plan.path.iter().map(|p| p.y.abs()).fold(0.0, f64::max);
+        assert!(wide >= 205.0 - 1e-6, "around the wall's end: {wide}");
+    }
+
+    #[test]
+    fn a_goal_above_the_ceiling_less_the_buffer_is_refused() {
+        let p = wall(Some(25.0));
+        let e = p.check_point("goal", &Vec3::new(0., 50., 21.)).unwrap_err();
+        assert!(matches!(e, PlanError::AboveCeiling { .. }), "{e}");
+        assert!(e.to_string().contains("ceiling"), "{e}");
+        assert!(p.check_point("goal", &Vec3::new(0., 50., 19.)).is_ok());
     }
 }

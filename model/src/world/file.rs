@@ -131,6 +131,7 @@ impl World {
             obstacles: rows(&raw.obstacles, "obstacles")?,
             no_fly_zones: rows(&raw.no_fly_zones, "no_fly_zones")?,
             origin,
+            ceiling: None,
         })
     }
 

@@ -37,6 +37,9 @@ pub struct World {
     pub no_fly_zones: Vec<Obstacle>,
     /// Where the world is on the Earth; `None`: in the autopilot's local frame, as it is.
     pub origin: Option<GeoOrigin>,
+    /// Highest world z that may be flown (the autopilot's fence altitude limit; never from the
+    /// world file); the planner keeps the buffer below it. `None`: no ceiling.
+    pub ceiling: Option<f64>,
 }
 
 impl World {
@@ -50,6 +53,7 @@ impl World {
                 .collect(),
             no_fly_zones: Vec::new(),
             origin: None,
+            ceiling: None,
         }
     }
 

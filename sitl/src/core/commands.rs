@@ -1,7 +1,8 @@
 //! The SITL core's commands and mission messages: COMMAND_LONG / COMMAND_INT for a target
 //! (answered to the sender as PX4 or ArduPilot would, with the message a request asks for),
-//! the fence server's messages, the EKF origin announced once set, STATUSTEXTs, and which
-//! vehicles a message concerns.
+//! the fence server's messages, the parameter messages, the fence breach judge (shapes and the
+//! stack's altitude and distance limits around home), the EKF origin announced once set,
+//! STATUSTEXTs, and which vehicles a message concerns.
 
 use mavlink::Message;
 use mavlink::dialects::common::{MavCmd, MavMessage, MavResult, MavSeverity};
@@ -31,6 +32,41 @@ fn origin_request(stack: Stack, known: bool) -> px4::Outcome {
 }
 
 impl Core {
+    /// A parameter message (PARAM_REQUEST_READ, PARAM_REQUEST_LIST, PARAM_SET) for the vehicles
+    /// it targets: the value to the sender, or after a change to every peer.
+    pub(super) fn param(&mut self, msg: &MavMessage, sender: Target) {
+        let target = msg.target_system_id().unwrap_or(0);
+        let component = msg.target_component_id().unwrap_or(0);
+        let hit = self.targets(target);
+        if hit.is_empty() || (component != 0 && component != 1) {
+            self.counters.other_targets += 1;
+            return;
+        }
+        for i in hit {
+            let Some((values, to_all)) = self.params[i].handle(msg) else {
+                continue;
+            };
+            let dest = if to_all { Target::All } else { sender };
+            let sysid = self.vehicles[i].sysid;
+            for msg in values {
+                self.out.push(Out { dest, sysid, msg });
+            }
+        }
+    }
+
+    /// Whether vehicle `i` is in breach of its fence now: a shape, or its stack's altitude or
+    /// distance limit around home (the EKF origin: the SITL's home). No failsafe follows: the
+    /// fence action (PX4's GF_ACTION, ArduPilot's FENCE_ACTION) is not modelled.
+    pub(super) fn breached(&self, i: usize) -> bool {
+        let v = &self.vehicles[i];
+        let p = v.state.pos;
+        let home = self.earth.to_world(&skylane_model::geometry::Vec3::zeros());
+        let (ceiling, radius) = self.params[i].limits();
+        self.fences[i].fence().breached(&p, v.stack)
+            || ceiling.is_some_and(|c| p.z - home.z > c)
+            || radius.is_some_and(|r| (p.x - home.x).hypot(p.y - home.y) > r)
+    }
+
     /// A mission-protocol message, for the fence server of each vehicle it targets.
     pub(super) fn mission(
         &mut self,

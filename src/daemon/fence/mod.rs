@@ -3,10 +3,13 @@
 //! the autopilot reports a new fence (PX4: MISSION_CURRENT's `fence_id`; then every
 //! [`BACKSTOP_S`]) and, without a fence id (ArduPilot), every [`REFRESH_S`], turns it into volumes ([`volumes`]) and
 //! publishes the world the daemon flies: the world file's buildings and the fence's boxes.
-//! The router judges goals against the [`Fence`] itself. A fence that cannot be read keeps the
-//! last good one and is said (journal, STATUSTEXT).
+//! The stack's altitude and distance limits, parameters around home, are read beside it
+//! ([`limits`]) and placed once home is known. The router judges goals against the [`Fence`]
+//! itself. A fence that cannot be read keeps the last good one and is said (journal,
+//! STATUSTEXT).
 
 pub mod download;
+pub mod limits;
 pub mod volumes;
 
 use std::sync::Arc;
@@ -17,9 +20,11 @@ use tokio_util::sync::CancellationToken;
 
 pub use download::FenceItem;
 use download::{Ask, Download, Step};
+use limits::{LimitReader, Limits};
 pub use volumes::Fence;
 
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
+use crate::control::dialect::stack_of;
 use crate::world::World;
 
 /// Seconds between downloads when nothing says the fence changed.
@@ -40,6 +45,8 @@ pub enum FenceNews {
     Refused,
     /// MISSION_CURRENT's `fence_id` (0: none or not supported).
     Current(u32),
+    /// A PARAM_VALUE: the name's bytes and the number.
+    Param([u8; 16], f64),
 }
 
 /// The channels the task uses.
@@ -69,7 +76,8 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
     let mut fence = Fence::default();
     let mut unanswered = false;
     let (mut seen_id, mut asked_for) = (false, None);
-    let mut placed_epoch = None;
+    let mut reader: Option<LimitReader> = None;
+    let (mut placed, mut version) = (None, 0u64);
     let mut next_refresh = 0.0;
     let mut tick = tokio::time::interval(shared.wall(TICK_S));
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
@@ -81,6 +89,12 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
                 Some(FenceNews::Count(count, id)) => dl.on_count(count, id, now),
                 Some(FenceNews::Item(seq, item)) => dl.on_item(seq, item, now),
                 Some(FenceNews::Refused) => dl.on_refusal(now),
+                Some(FenceNews::Param(name, value)) => {
+                    if let (Some(r), Ok(name)) = (reader.as_mut(), std::str::from_utf8(&name)) {
+                        r.on_value(name.trim_end_matches('\0'), value);
+                    }
+                    Step::default()
+                }
                 Some(FenceNews::Current(id)) => {
                     // PX4 names its fence: download when the name changes, once per name.
                     seen_id |= id != 0;
@@ -97,6 +111,18 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
             },
             _ = tick.tick() => {
                 let t = *ch.tel.borrow();
+                let stack = t.identity.and_then(|i| {
+                    stack_of(shared.config.mavlink.autopilot, i.autopilot)
+                });
+                if stack.is_some() && reader.as_ref().map(LimitReader::stack) != stack {
+                    reader = stack.map(LimitReader::new);
+                }
+                if let (Some(r), Some(_)) = (reader.as_mut(), t.heartbeat_at) {
+                    for name in r.due(now) {
+                        let msg = messages::param_request_read(name, target);
+                        shared.queue(&ch.out, Dest::Autopilot, msg);
+                    }
+                }
                 if t.heartbeat_at.is_some() && t.anchor.can_place() && now >= next_refresh && !dl.busy() {
                     // Polling is for stacks without a fence id (ArduPilot); with one, a slow
                     // backstop (PX4 serves one transfer at a time: a poll could make a ground
@@ -134,30 +160,18 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
         if let Some(done) = step.done {
             if items.as_ref() != Some(&done) {
                 items = Some(done);
-                placed_epoch = None;
+                version += 1;
             }
         }
-        let epoch = ch.tel.borrow().anchor.epoch();
-        if let (Some((list, _)), true) = (&items, placed_epoch != Some(epoch)) {
-            placed_epoch = Some(epoch);
-            let anchor = ch.tel.borrow().anchor;
-            match Fence::from_items(list, &anchor) {
+        let t = *ch.tel.borrow();
+        let limits = reader.as_ref().and_then(LimitReader::limits);
+        let key = Some((t.anchor.epoch(), t.home, limits, version));
+        if placed != key && (items.is_some() || limits.is_some_and(|l| l != Limits::default())) {
+            placed = key;
+            let list = items.as_ref().map_or(&[][..], |(list, _)| &list[..]);
+            match place(list, limits, &t) {
                 Ok(f) => {
-                    tracing::info!(
-                        "geofence from the autopilot: {} exclusion and {} inclusion zones ({} \
-                         items); planning around them",
-                        f.exclusions.len(),
-                        f.inclusions.len(),
-                        list.len()
-                    );
-                    if !f.is_empty() {
-                        let text = format!(
-                            "skylane: geofence {} excl, {} incl",
-                            f.exclusions.len(),
-                            f.inclusions.len()
-                        );
-                        shared.say(&ch.out, MavSeverity::MAV_SEVERITY_INFO, &text);
-                    }
+                    announce(&shared, &ch, &f, list.len());
                     fence = f;
                     publish(&ch, &fence);
                 }
@@ -171,10 +185,52 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
     }
 }
 
+/// The fence of `items` with the stack's `limits` around home, placed by `t`'s anchor.
+fn place(items: &[FenceItem], limits: Option<Limits>, t: &Telemetry) -> Result<Fence, String> {
+    let fence = Fence::from_items(items, &t.anchor)?;
+    let Some(limits) = limits.filter(|l| *l != Limits::default()) else {
+        return Ok(fence);
+    };
+    match t.home.and_then(|h| t.anchor.global_to_world(&h)) {
+        Some(home) => Ok(fence.with_limits(limits, home)),
+        None => {
+            tracing::info!("geofence limits ({limits:?}) wait for the autopilot's home");
+            Ok(fence)
+        }
+    }
+}
+
+/// Says what fence is flown (journal; STATUSTEXT unless empty).
+fn announce(shared: &Shared, ch: &FenceChannels, f: &Fence, items: usize) {
+    let ceiling = f
+        .ceiling
+        .map_or(String::new(), |c| format!(", ceiling z {c:.1}"));
+    let circle = match &f.home_circle {
+        Some(volumes::Shape::Circle(_, r)) => format!(", {r:.0} m from home"),
+        _ => String::new(),
+    };
+    tracing::info!(
+        "geofence from the autopilot: {} exclusion and {} inclusion zones ({items} items){ceiling}{circle}; planning around them",
+        f.exclusions.len(),
+        f.inclusions.len(),
+    );
+    if !f.is_empty() {
+        let text = format!(
+            "skylane: geofence {} excl, {} incl{}",
+            f.exclusions.len(),
+            f.inclusions.len(),
+            f.ceiling
+                .map_or(String::new(), |c| format!(", ceil {c:.0}")),
+        );
+        shared.say(&ch.out, MavSeverity::MAV_SEVERITY_INFO, &text);
+    }
+}
+
 /// Publishes the world with `fence`'s volumes, and the fence.
 fn publish(ch: &FenceChannels, fence: &Fence) {
     let mut world = (**ch.base.borrow()).clone();
     world.obstacles.extend(fence.obstacles());
+    world.ceiling = fence.ceiling;
     ch.fence.send_replace(Arc::new(fence.clone()));
     ch.flown.send_replace(Arc::new(world));
 }

@@ -6,12 +6,15 @@
 //! flown into); an inclusion polygon or circle four walls around its bounding box (the
 //! vehicle stays inside the box, less the buffer; for a polygon that is not a rectangle the
 //! box is larger than the fence, said in ARCHITECTURE.md). Goals are judged exactly (point in
-//! polygon, distance to the centre) by [`Fence::breach`]. Fence altitudes are not read: the
-//! stacks' altitude limits are parameters (FENCE_ALT_MAX, GF_MAX_VER_DIST), not items.
+//! polygon, distance to the centre) by [`Fence::breach`]. The stacks' altitude and distance
+//! limits are parameters ([`super::limits`]), placed by [`Fence::with_limits`]: a ceiling the
+//! planner keeps the buffer below (the world's `ceiling`, not a box) and a circle around home
+//! walled in like an inclusion circle.
 
 use skylane_model::geo::GeoPoint;
 
 use super::download::FenceItem;
+use super::limits::Limits;
 use crate::daemon::anchor::Anchor;
 use crate::geometry::{Aabb, Vec3};
 use crate::world::Obstacle;
@@ -43,6 +46,10 @@ pub struct Fence {
     pub exclusions: Vec<Shape>,
     /// Inclusion shapes (inside every one, if any).
     pub inclusions: Vec<Shape>,
+    /// Highest world z (the altitude limit above home).
+    pub ceiling: Option<f64>,
+    /// The circle around home not to be left (the distance limit), on the world plane.
+    pub home_circle: Option<Shape>,
 }
 
 impl Shape {
@@ -144,9 +151,19 @@ impl Fence {
         Ok(fence)
     }
 
-    /// True without any shape.
+    /// This fence with the stack's limits placed around `home` (world coordinates).
+    pub fn with_limits(mut self, limits: Limits, home: Vec3) -> Fence {
+        self.ceiling = limits.ceiling.map(|c| home.z + c);
+        self.home_circle = limits.radius.map(|r| Shape::Circle([home.x, home.y], r));
+        self
+    }
+
+    /// True without any shape or limit.
     pub fn is_empty(&self) -> bool {
-        self.exclusions.is_empty() && self.inclusions.is_empty()
+        self.exclusions.is_empty()
+            && self.inclusions.is_empty()
+            && self.ceiling.is_none()
+            && self.home_circle.is_none()
     }
 
     /// Why world point `p` breaks the fence (inside an exclusion, outside an inclusion).
@@ -157,6 +174,12 @@ impl Fence {
         }
         if let Some(k) = self.inclusions.iter().position(|s| !s.contains(q)) {
             return Some(format!("outside the geofence's inclusion zone {}", k + 1));
+        }
+        if let Some(c) = self.ceiling.filter(|&c| p.z > c) {
+            return Some(format!("above the geofence's ceiling (z {c:.1})"));
+        }
+        if let Some(Shape::Circle(_, r)) = self.home_circle.as_ref().filter(|s| !s.contains(q)) {
+            return Some(format!("farther than the geofence's {r:.0} m from home"));
         }
         None
     }
@@ -172,14 +195,24 @@ impl Fence {
             let (lo, hi) = s.bounds();
             out.push(boxed(format!("fence exclusion {}", k + 1), lo, hi));
         }
-        for (k, s) in self.inclusions.iter().enumerate() {
+        let named = self.inclusions.iter().enumerate();
+        let inclusions = named.map(|(k, s)| (format!("fence inclusion {} wall", k + 1), s));
+        let home = self.home_circle.iter();
+        for (name, s) in inclusions.chain(home.map(|s| ("fence home circle wall".into(), s))) {
             let (lo, hi) = s.bounds();
             let w = WALL_M;
-            let name = || format!("fence inclusion {} wall", k + 1);
-            out.push(boxed(name(), [lo[0] - w, lo[1] - w], [lo[0], hi[1] + w]));
-            out.push(boxed(name(), [hi[0], lo[1] - w], [hi[0] + w, hi[1] + w]));
-            out.push(boxed(name(), [lo[0], lo[1] - w], [hi[0], lo[1]]));
-            out.push(boxed(name(), [lo[0], hi[1]], [hi[0], hi[1] + w]));
+            out.push(boxed(
+                name.clone(),
+                [lo[0] - w, lo[1] - w],
+                [lo[0], hi[1] + w],
+            ));
+            out.push(boxed(
+                name.clone(),
+                [hi[0], lo[1] - w],
+                [hi[0] + w, hi[1] + w],
+            ));
+            out.push(boxed(name.clone(), [lo[0], lo[1] - w], [hi[0], lo[1]]));
+            out.push(boxed(name, [lo[0], hi[1]], [hi[0], hi[1] + w]));
         }
         out
     }
@@ -273,5 +306,26 @@ mod tests {
         );
         let unplaced = [at(CIRCLE_EXCLUSION, 5.0, 0.0, 0.0)];
         assert!(Fence::from_items(&unplaced, &Anchor::new(None)).is_err());
+    }
+
+    #[test]
+    fn the_stack_limits_are_a_ceiling_above_home_and_a_walled_circle_around_it() {
+        let limits = Limits {
+            ceiling: Some(30.0),
+            radius: Some(400.0),
+        };
+        let f = Fence::default().with_limits(limits, Vec3::new(10.0, 0.0, 3.0));
+        assert_eq!(f.ceiling, Some(33.0));
+        assert!(!f.is_empty());
+        assert_eq!(
+            f.obstacles().len(),
+            4,
+            "the circle's walls; the ceiling is no box"
+        );
+        assert!(f.breach(&Vec3::new(0.0, 0.0, 32.0)).is_none());
+        let why = f.breach(&Vec3::new(0.0, 0.0, 34.0)).unwrap();
+        assert!(why.contains("ceiling"), "{why}");
+        let why = f.breach(&Vec3::new(420.0, 0.0, 10.0)).unwrap();
+        assert!(why.contains("400 m from home"), "{why}");
     }
 }

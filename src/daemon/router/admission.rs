@@ -27,12 +27,15 @@ pub fn is_telemetry(msg: &MavMessage) -> bool {
     )
 }
 
-/// The autopilot's answers in a mission transfer we started (the geofence download): its
-/// reports, like telemetry, not commands.
+/// The autopilot's answers in a mission transfer we started (the geofence download) and to our
+/// parameter reads: its reports, like telemetry, not commands.
 pub fn is_mission_reply(msg: &MavMessage) -> bool {
     matches!(
         msg,
-        MavMessage::MISSION_COUNT(_) | MavMessage::MISSION_ITEM_INT(_) | MavMessage::MISSION_ACK(_)
+        MavMessage::MISSION_COUNT(_)
+            | MavMessage::MISSION_ITEM_INT(_)
+            | MavMessage::MISSION_ACK(_)
+            | MavMessage::PARAM_VALUE(_)
     )
 }
 

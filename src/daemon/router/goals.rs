@@ -4,8 +4,8 @@
 //! our component answered UNSUPPORTED.
 
 use mavlink::dialects::ardupilotmega::{
-    MISSION_ITEM_INT_DATA, MavCmd, MavMessage, MavMissionResult, MavMissionType, MavResult,
-    MavSeverity,
+    MISSION_ITEM_INT_DATA, MavCmd, MavMessage, MavMissionResult, MavMissionType, MavParamType,
+    MavResult, MavSeverity,
 };
 
 use super::admission::{for_us, for_us_only};
@@ -13,6 +13,7 @@ use super::commands::goal_verdict;
 use super::place::{self, Place, Unplaceable};
 use super::route::{Context, Count, Effects, Reply};
 use crate::config::MavlinkConfig;
+use crate::control::dialect::Stack;
 use crate::daemon::fence::{FenceItem, FenceNews};
 use crate::geometry::Vec3;
 
@@ -26,8 +27,13 @@ pub(super) fn goal_for_us(id: &MavlinkConfig, cmd: MavCmd, system: u8, component
 }
 
 /// The autopilot's answers to our geofence download (mission type FENCE, addressed to us:
-/// not its answers to a ground station) and MISSION_CURRENT's fence id.
-pub(super) fn fence_news(id: &MavlinkConfig, msg: &MavMessage) -> Option<FenceNews> {
+/// not its answers to a ground station), MISSION_CURRENT's fence id and its parameter values
+/// (read as `stack` encodes them; none before the stack is known).
+pub(super) fn fence_news(
+    id: &MavlinkConfig,
+    msg: &MavMessage,
+    stack: Option<Stack>,
+) -> Option<FenceNews> {
     let fence = MavMissionType::MAV_MISSION_TYPE_FENCE;
     let to_us = |s: u8, c: u8| for_us_only(id, s, c);
     match msg {
@@ -59,8 +65,32 @@ pub(super) fn fence_news(id: &MavlinkConfig, msg: &MavMessage) -> Option<FenceNe
             Some(FenceNews::Refused)
         }
         MavMessage::MISSION_CURRENT(m) => Some(FenceNews::Current(m.fence_id)),
+        MavMessage::PARAM_VALUE(m) => {
+            let value = param_number(m.param_value, m.param_type, stack?)?;
+            Some(FenceNews::Param(m.param_id.into(), value))
+        }
         _ => None,
     }
+}
+
+/// A PARAM_VALUE's number: a float as sent; an integer as `stack` packs it, PX4 its bytes in the
+/// float's (`MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE`), ArduPilot cast to float
+/// (`..._PARAM_ENCODE_C_CAST`). `None` if not finite.
+fn param_number(value: f32, ty: MavParamType, stack: Stack) -> Option<f64> {
+    use MavParamType::*;
+    let bits = value.to_bits();
+    let n = match (stack, ty) {
+        (_, MAV_PARAM_TYPE_REAL32 | MAV_PARAM_TYPE_REAL64) | (Stack::ArduPilot, _) => {
+            f64::from(value)
+        }
+        (Stack::Px4, MAV_PARAM_TYPE_UINT8) => f64::from(bits as u8),
+        (Stack::Px4, MAV_PARAM_TYPE_INT8) => f64::from(bits as u8 as i8),
+        (Stack::Px4, MAV_PARAM_TYPE_UINT16) => f64::from(bits as u16),
+        (Stack::Px4, MAV_PARAM_TYPE_INT16) => f64::from(bits as u16 as i16),
+        (Stack::Px4, MAV_PARAM_TYPE_UINT32) => f64::from(bits),
+        (Stack::Px4, _) => f64::from(bits as i32),
+    };
+    n.is_finite().then_some(n)
 }
 
 /// Any other command addressed to our component (not broadcast): UNSUPPORTED, since the

@@ -21,6 +21,7 @@ use super::goals::{
 use super::place;
 use super::surveil::surveil_message;
 use crate::config::{Config, MissionKind};
+use crate::control::dialect::stack_of;
 use crate::daemon::Telemetry;
 use crate::daemon::fence::{Fence, FenceNews};
 use crate::daemon::signing::Auth;
@@ -217,6 +218,8 @@ pub fn route(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage, auth: Auth) -> 
 /// A goto mission's message.
 fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
     let id = &ctx.config.mavlink;
+    let identity = ctx.vehicle.identity;
+    let stack = identity.and_then(|i| stack_of(id.autopilot, i.autopilot));
     let from_autopilot =
         h.system_id == u32::from(id.autopilot_system) && h.component_id == id.autopilot_component;
     match msg {
@@ -240,8 +243,8 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             report: Some((Slot::Autopilot, heartbeat(hb))),
             ..Effects::default()
         },
-        _ if from_autopilot && fence_news(id, msg).is_some() => Effects {
-            fence: fence_news(id, msg),
+        _ if from_autopilot && fence_news(id, msg, stack).is_some() => Effects {
+            fence: fence_news(id, msg, stack),
             ..Effects::default()
         },
         MavMessage::COMMAND_INT(c)

@@ -395,6 +395,73 @@ fn the_autopilots_fence_download_answers_go_to_the_fence_task() {
 }
 
 #[test]
+fn the_autopilots_parameter_values_go_to_the_fence_task_as_its_stack_encodes_them() {
+    use crate::control::dialect::Identity;
+    use mavlink::dialects::ardupilotmega::{MavAutopilot, MavParamType, MavType, PARAM_VALUE_DATA};
+    let value = |name: &str, param_value: f32, param_type| {
+        MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+            param_value,
+            param_id: name.into(),
+            param_type,
+            ..Default::default()
+        })
+    };
+    let cfg = goto_config();
+    let fleet = FleetTelemetry::new(&[], None);
+    let mut t = vehicle();
+    let hear = |t: &Telemetry, h, msg| {
+        decide_with(&cfg, &anchored_world(), (&fleet, t), h, msg, Auth::Unsigned).fence
+    };
+    let real = value("GF_MAX_VER_DIST", 30.0, MavParamType::MAV_PARAM_TYPE_REAL32);
+    assert_eq!(
+        hear(&t, from(1, 1), real.clone()),
+        None,
+        "no stack known yet"
+    );
+    t.identity = Some(Identity {
+        autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+        mav_type: MavType::MAV_TYPE_QUADROTOR,
+    });
+    let mut name = [0u8; 16];
+    name[..15].copy_from_slice(b"GF_MAX_VER_DIST");
+    assert_eq!(
+        hear(&t, from(1, 1), real.clone()),
+        Some(FenceNews::Param(name, 30.0))
+    );
+    assert_eq!(
+        hear(&t, from(255, 190), real),
+        None,
+        "a GCS's is not the autopilot's"
+    );
+    // PX4 packs an integer's bytes into the float.
+    let int = value(
+        "GF_ACTION",
+        f32::from_bits(3),
+        MavParamType::MAV_PARAM_TYPE_INT32,
+    );
+    assert!(matches!(
+        hear(&t, from(1, 1), int.clone()),
+        Some(FenceNews::Param(_, 3.0))
+    ));
+    // ArduPilot casts it.
+    t.identity = Some(Identity {
+        autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        mav_type: MavType::MAV_TYPE_QUADROTOR,
+    });
+    let cast = value("FENCE_TYPE", 7.0, MavParamType::MAV_PARAM_TYPE_INT8);
+    assert!(matches!(
+        hear(&t, from(1, 1), cast),
+        Some(FenceNews::Param(_, 7.0))
+    ));
+    let nan = value(
+        "FENCE_ALT_MAX",
+        f32::NAN,
+        MavParamType::MAV_PARAM_TYPE_REAL32,
+    );
+    assert_eq!(hear(&t, from(1, 1), nan), None, "not a number: dropped");
+}
+
+#[test]
 fn a_goal_inside_the_geofence_is_denied_with_the_reason() {
     use crate::daemon::fence::volumes::Shape;
     let fence = Fence {
@@ -403,7 +470,7 @@ fn a_goal_inside_the_geofence_is_denied_with_the_reason() {
             [350.0, -50.0],
             [300.0, 50.0],
         ])],
-        inclusions: Vec::new(),
+        ..Fence::default()
     };
     let cfg = goto_config();
     let fleet = FleetTelemetry::new(&[], None);

@@ -1,0 +1,210 @@
+//! The autopilot parameters the SITL holds: the geofence's altitude and distance limits,
+//! served over the parameter protocol (PARAM_REQUEST_READ by name or index,
+//! PARAM_REQUEST_LIST, PARAM_SET, each answered with PARAM_VALUE), with each stack's names and
+//! defaults as its source has them:
+//!
+//! - PX4 (`src/modules/navigator/geofence_params.c`): `GF_MAX_VER_DIST` 0 and `GF_MAX_HOR_DIST`
+//!   0, metres above and from home, off at 0 (`Geofence::isBelowMaxAltitude`,
+//!   `Geofence::isCloserThanMaxDistToHome`).
+//! - ArduPilot (`libraries/AC_Fence/AC_Fence.cpp`): `FENCE_ENABLE` 0, `FENCE_AUTOENABLE` 0,
+//!   `FENCE_TYPE` 7 (ArduPlane 4: polygons only), `FENCE_ALT_MAX` 100, `FENCE_RADIUS` 300; the
+//!   altitude limit with `FENCE_TYPE` bit 0, the circle with bit 1, each only with the fence
+//!   on (`AC_Fence::check_fence_alt_max`, `AC_Fence::check_fence_circle`). Integers go out cast
+//!   to float, as ArduPilot sends them.
+
+use mavlink::dialects::common::{MavMessage, MavParamType, PARAM_VALUE_DATA};
+
+use crate::vehicle::Stack;
+
+/// One parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Param {
+    name: &'static str,
+    value: f32,
+    kind: MavParamType,
+}
+
+/// A vehicle's parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    stack: Stack,
+    table: Vec<Param>,
+}
+
+const REAL: MavParamType = MavParamType::MAV_PARAM_TYPE_REAL32;
+const INT8: MavParamType = MavParamType::MAV_PARAM_TYPE_INT8;
+
+impl Params {
+    /// `stack`'s defaults (`plane`: ArduPlane's fence type).
+    pub fn new(stack: Stack, plane: bool) -> Self {
+        let p = |name, value, kind| Param { name, value, kind };
+        let table = match stack {
+            Stack::Px4 => vec![
+                p("GF_MAX_VER_DIST", 0.0, REAL),
+                p("GF_MAX_HOR_DIST", 0.0, REAL),
+            ],
+            Stack::ArduPilot => vec![
+                p("FENCE_ENABLE", 0.0, INT8),
+                p("FENCE_AUTOENABLE", 0.0, INT8),
+                p("FENCE_TYPE", if plane { 4.0 } else { 7.0 }, INT8),
+                p("FENCE_ALT_MAX", 100.0, REAL),
+                p("FENCE_RADIUS", 300.0, REAL),
+            ],
+        };
+        Params { stack, table }
+    }
+
+    /// Sets `name` to `value`; an unknown name or a value that is not a finite number (or not
+    /// an integer for an integer parameter) is refused with the reason.
+    pub fn set(&mut self, name: &str, value: f32) -> Result<(), String> {
+        let known: Vec<&str> = self.table.iter().map(|p| p.name).collect();
+        let p = self
+            .table
+            .iter_mut()
+            .find(|p| p.name == name)
+            .ok_or_else(|| format!("{name} is not held (known: {})", known.join(", ")))?;
+        if !value.is_finite() || (p.kind == INT8 && (value.fract() != 0.0 || value.abs() > 127.0)) {
+            return Err(format!("{name} = {value} is not a valid value"));
+        }
+        p.value = value;
+        Ok(())
+    }
+
+    /// The answer to a parameter message: PARAM_VALUEs, and whether they go to every peer (a
+    /// change) or only to the asker. `None` for other messages or unknown names (both stacks
+    /// say nothing then).
+    pub fn handle(&mut self, msg: &MavMessage) -> Option<(Vec<MavMessage>, bool)> {
+        match msg {
+            MavMessage::PARAM_REQUEST_READ(r) => {
+                let i = match usize::try_from(r.param_index) {
+                    Ok(i) => i,
+                    Err(_) => self.index_of(r.param_id.to_str().ok()?)?,
+                };
+                Some((vec![self.value(i)?], false))
+            }
+            MavMessage::PARAM_REQUEST_LIST(_) => Some((
+                (0..self.table.len())
+                    .filter_map(|i| self.value(i))
+                    .collect(),
+                false,
+            )),
+            MavMessage::PARAM_SET(s) => {
+                let i = self.index_of(s.param_id.to_str().ok()?)?;
+                let name = self.table[i].name;
+                self.set(name, s.param_value).ok()?;
+                Some((vec![self.value(i)?], true))
+            }
+            _ => None,
+        }
+    }
+
+    /// The altitude limit above home and the distance limit from home in force, metres.
+    pub fn limits(&self) -> (Option<f64>, Option<f64>) {
+        let get = |name: &str| {
+            self.table
+                .iter()
+                .find(|p| p.name == name)
+                .map_or(0.0, |p| f64::from(p.value))
+        };
+        let positive = |name: &str| Some(get(name)).filter(|&v| v > 0.0);
+        match self.stack {
+            Stack::Px4 => (positive("GF_MAX_VER_DIST"), positive("GF_MAX_HOR_DIST")),
+            Stack::ArduPilot => {
+                let on = get("FENCE_ENABLE") != 0.0 || get("FENCE_AUTOENABLE") != 0.0;
+                let kinds = get("FENCE_TYPE") as u32;
+                let with = |bit: u32, name: &str| (on && kinds & bit != 0).then(|| positive(name));
+                (
+                    with(1, "FENCE_ALT_MAX").flatten(),
+                    with(2, "FENCE_RADIUS").flatten(),
+                )
+            }
+        }
+    }
+
+    fn index_of(&self, name: &str) -> Option<usize> {
+        let name = name.trim_end_matches('\0');
+        self.table.iter().position(|p| p.name == name)
+    }
+
+    fn value(&self, i: usize) -> Option<MavMessage> {
+        let p = self.table.get(i)?;
+        Some(MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+            param_value: p.value,
+            param_count: self.table.len() as u16,
+            param_index: i as u16,
+            param_id: p.name.into(),
+            param_type: p.kind,
+        }))
+    }
+}
+
+/// `NAME=VALUE` (the `--param` flag) split and parsed.
+pub fn parse_assignment(s: &str) -> Result<(String, f32), String> {
+    let (name, value) = s
+        .split_once('=')
+        .ok_or_else(|| format!("{s:?} is not NAME=VALUE"))?;
+    let value: f32 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?}: {value:?} is not a number"))?;
+    Ok((name.trim().to_string(), value))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mavlink::dialects::common::{PARAM_REQUEST_READ_DATA, PARAM_SET_DATA};
+
+    fn read(name: &str) -> MavMessage {
+        MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+            param_index: -1,
+            param_id: name.into(),
+            ..Default::default()
+        })
+    }
+
+    #[test]
+    fn px4_serves_its_distances_and_they_are_off_at_zero() {
+        let mut p = Params::new(Stack::Px4, false);
+        assert_eq!(p.limits(), (None, None));
+        let (out, all) = p.handle(&read("GF_MAX_VER_DIST")).unwrap();
+        assert!(!all);
+        let MavMessage::PARAM_VALUE(v) = &out[0] else {
+            panic!()
+        };
+        assert_eq!((v.param_value, v.param_count), (0.0, 2));
+        assert!(p.handle(&read("FENCE_ALT_MAX")).is_none(), "not PX4's");
+        let set = MavMessage::PARAM_SET(PARAM_SET_DATA {
+            param_value: 30.0,
+            param_id: "GF_MAX_VER_DIST".into(),
+            param_type: REAL,
+            ..Default::default()
+        });
+        let (_, all) = p.handle(&set).unwrap();
+        assert!(all, "a change goes to every peer");
+        assert_eq!(p.limits(), (Some(30.0), None));
+    }
+
+    #[test]
+    fn ardupilot_limits_need_the_fence_on_and_the_type_bit() {
+        let mut p = Params::new(Stack::ArduPilot, false);
+        assert_eq!(p.limits(), (None, None), "FENCE_ENABLE 0");
+        p.set("FENCE_ENABLE", 1.0).unwrap();
+        assert_eq!(p.limits(), (Some(100.0), Some(300.0)));
+        let plane = Params::new(Stack::ArduPilot, true);
+        assert_eq!(plane.limits(), (None, None));
+        assert!(p.set("FENCE_TYPE", 2.5).is_err());
+        assert!(p.set("NOPE", 1.0).unwrap_err().contains("known"));
+        assert!(p.set("FENCE_ALT_MAX", f32::NAN).is_err());
+    }
+
+    #[test]
+    fn assignments_are_parsed_or_refused() {
+        assert_eq!(
+            parse_assignment("GF_MAX_VER_DIST=30").unwrap(),
+            ("GF_MAX_VER_DIST".to_string(), 30.0)
+        );
+        assert!(parse_assignment("GF_MAX_VER_DIST").is_err());
+        assert!(parse_assignment("X=abc").is_err());
+    }
+}

@@ -1,0 +1,253 @@
+//! The stacks' fence limits, which are parameters, not fence items, read with the parameter
+//! protocol (pure; time is the daemon's clock, passed in):
+//!
+//! - PX4: `GF_MAX_VER_DIST` (metres above home) and `GF_MAX_HOR_DIST` (metres from home), each
+//!   off at 0 (`Geofence::isBelowMaxAltitude`, `Geofence::isCloserThanMaxDistToHome`).
+//! - ArduPilot: `FENCE_ALT_MAX` (above home) when `FENCE_TYPE` has bit 0, `FENCE_RADIUS` (from
+//!   home) when it has bit 1, both only with the fence on: `FENCE_ENABLE`, or
+//!   `FENCE_AUTOENABLE` (it turns itself on in flight) (`AC_Fence::check_fence_alt_max`,
+//!   `AC_Fence::check_fence_circle`).
+//!
+//! Each name is asked with PARAM_REQUEST_READ until its PARAM_VALUE comes, again after
+//! [`TIMEOUT_S`], at most [`RETRIES`] times; a name never answered is taken as absent (an older
+//! firmware without it). A PARAM_VALUE heard at any time counts (both stacks send one to every
+//! peer after a ground station's PARAM_SET), and everything is read again every
+//! [`REREAD_S`].
+
+use crate::control::dialect::Stack;
+
+/// Seconds before a name is asked again.
+pub const TIMEOUT_S: f64 = 1.5;
+/// Asks of one name before it is taken as absent.
+pub const RETRIES: u32 = 5;
+/// Seconds between readings of every name.
+pub const REREAD_S: f64 = 30.0;
+
+const PX4: [&str; 2] = ["GF_MAX_VER_DIST", "GF_MAX_HOR_DIST"];
+const ARDUPILOT: [&str; 5] = [
+    "FENCE_ENABLE",
+    "FENCE_AUTOENABLE",
+    "FENCE_TYPE",
+    "FENCE_ALT_MAX",
+    "FENCE_RADIUS",
+];
+/// ArduPilot's FENCE_TYPE bits.
+const TYPE_ALT_MAX: u32 = 1;
+const TYPE_CIRCLE: u32 = 2;
+
+/// The limits in force, relative to home.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Limits {
+    /// Highest altitude above home, metres.
+    pub ceiling: Option<f64>,
+    /// Farthest horizontal distance from home, metres.
+    pub radius: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    name: &'static str,
+    value: Option<f64>,
+    absent: bool,
+    asks: u32,
+    asked_at: f64,
+}
+
+/// The reading of one stack's fence parameters.
+#[derive(Debug, Clone)]
+pub struct LimitReader {
+    stack: Stack,
+    slots: Vec<Slot>,
+    next_reread: f64,
+}
+
+impl LimitReader {
+    /// A reader for `stack`'s names, nothing asked yet.
+    pub fn new(stack: Stack) -> Self {
+        let names: &[&'static str] = match stack {
+            Stack::Px4 => &PX4,
+            Stack::ArduPilot => &ARDUPILOT,
+        };
+        let slots = names
+            .iter()
+            .map(|&name| Slot {
+                name,
+                value: None,
+                absent: false,
+                asks: 0,
+                asked_at: f64::NEG_INFINITY,
+            })
+            .collect();
+        LimitReader {
+            stack,
+            slots,
+            next_reread: REREAD_S,
+        }
+    }
+
+    /// The stack read.
+    pub fn stack(&self) -> Stack {
+        self.stack
+    }
+
+    /// The names to ask now.
+    pub fn due(&mut self, now: f64) -> Vec<&'static str> {
+        if now >= self.next_reread {
+            self.next_reread = now + REREAD_S;
+            for s in &mut self.slots {
+                (s.asks, s.absent) = (0, false);
+            }
+        }
+        let mut out = Vec::new();
+        for s in &mut self.slots {
+            let waiting = s.value.is_none() || s.asks == 0;
+            if !waiting || s.absent || now - s.asked_at < TIMEOUT_S {
+                continue;
+            }
+            if s.asks >= RETRIES {
+                s.absent = true;
+                continue;
+            }
+            s.asks += 1;
+            s.asked_at = now;
+            out.push(s.name);
+        }
+        out
+    }
+
+    /// Takes a PARAM_VALUE; true when it is one of ours and the limits may have changed.
+    pub fn on_value(&mut self, name: &str, value: f64) -> bool {
+        let Some(s) = self.slots.iter_mut().find(|s| s.name == name) else {
+            return false;
+        };
+        // Answered: not asked again until the next reading.
+        s.asks = s.asks.max(1);
+        s.absent = false;
+        let changed = s.value != Some(value);
+        s.value = Some(value);
+        changed
+    }
+
+    /// The limits, once every name is answered or absent (`None` before).
+    pub fn limits(&self) -> Option<Limits> {
+        if self.slots.iter().any(|s| s.value.is_none() && !s.absent) {
+            return None;
+        }
+        let get = |name: &str| {
+            self.slots
+                .iter()
+                .find(|s| s.name == name)
+                .and_then(|s| s.value)
+                .filter(|v| v.is_finite())
+        };
+        let positive = |name: &str| get(name).filter(|&v| v > 0.0);
+        Some(match self.stack {
+            Stack::Px4 => Limits {
+                ceiling: positive("GF_MAX_VER_DIST"),
+                radius: positive("GF_MAX_HOR_DIST"),
+            },
+            Stack::ArduPilot => {
+                let on = [get("FENCE_ENABLE"), get("FENCE_AUTOENABLE")]
+                    .iter()
+                    .any(|v| v.is_some_and(|v| v != 0.0));
+                let kinds = get("FENCE_TYPE").map_or(0, |t| t.clamp(0.0, 255.0) as u32);
+                let with = |bit: u32, name: &str| {
+                    (on && kinds & bit != 0).then(|| positive(name)).flatten()
+                };
+                Limits {
+                    ceiling: with(TYPE_ALT_MAX, "FENCE_ALT_MAX"),
+                    radius: with(TYPE_CIRCLE, "FENCE_RADIUS"),
+                }
+            }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn answer(r: &mut LimitReader, values: &[(&str, f64)]) {
+        for (n, v) in values {
+            r.on_value(n, *v);
+        }
+    }
+
+    #[test]
+    fn px4_limits_are_its_two_distances_off_at_zero() {
+        let mut r = LimitReader::new(Stack::Px4);
+        assert_eq!(r.due(0.0), PX4.to_vec());
+        assert_eq!(r.limits(), None, "nothing answered yet");
+        answer(
+            &mut r,
+            &[("GF_MAX_VER_DIST", 120.0), ("GF_MAX_HOR_DIST", 0.0)],
+        );
+        let l = r.limits().unwrap();
+        assert_eq!((l.ceiling, l.radius), (Some(120.0), None));
+        assert!(r.due(1.0).is_empty() && r.due(10.0).is_empty(), "answered");
+    }
+
+    #[test]
+    fn ardupilot_limits_need_the_fence_on_and_their_type_bit() {
+        let mut r = LimitReader::new(Stack::ArduPilot);
+        r.due(0.0);
+        let mut all = vec![
+            ("FENCE_ENABLE", 0.0),
+            ("FENCE_AUTOENABLE", 0.0),
+            ("FENCE_TYPE", 7.0),
+            ("FENCE_ALT_MAX", 100.0),
+            ("FENCE_RADIUS", 300.0),
+        ];
+        answer(&mut r, &all);
+        assert_eq!(r.limits(), Some(Limits::default()), "fence off");
+        all[0].1 = 1.0;
+        answer(&mut r, &all);
+        let l = r.limits().unwrap();
+        assert_eq!((l.ceiling, l.radius), (Some(100.0), Some(300.0)));
+        answer(&mut r, &[("FENCE_TYPE", 4.0)]);
+        assert_eq!(r.limits(), Some(Limits::default()), "polygons only");
+        answer(&mut r, &[("FENCE_ENABLE", 0.0), ("FENCE_AUTOENABLE", 1.0)]);
+        answer(&mut r, &[("FENCE_TYPE", 1.0)]);
+        assert_eq!(r.limits().unwrap().ceiling, Some(100.0), "auto-enabled");
+    }
+
+    #[test]
+    fn a_name_never_answered_is_asked_five_times_then_taken_as_absent() {
+        let mut r = LimitReader::new(Stack::Px4);
+        let mut asks = 0;
+        let mut t = 0.0;
+        while t < 20.0 {
+            asks += r.due(t).iter().filter(|n| **n == "GF_MAX_HOR_DIST").count();
+            if t == 0.0 {
+                answer(&mut r, &[("GF_MAX_VER_DIST", 50.0)]);
+            }
+            t += 0.25;
+        }
+        assert_eq!(asks, RETRIES as usize);
+        let l = r.limits().unwrap();
+        assert_eq!((l.ceiling, l.radius), (Some(50.0), None));
+    }
+
+    #[test]
+    fn a_change_heard_later_counts_and_everything_is_read_again() {
+        let mut r = LimitReader::new(Stack::Px4);
+        r.due(0.0);
+        answer(
+            &mut r,
+            &[("GF_MAX_VER_DIST", 50.0), ("GF_MAX_HOR_DIST", 0.0)],
+        );
+        assert!(
+            r.on_value("GF_MAX_VER_DIST", 40.0),
+            "a GCS's PARAM_SET echoed"
+        );
+        assert!(!r.on_value("GF_MAX_VER_DIST", 40.0), "the same again");
+        assert!(!r.on_value("MPC_XY_VEL_MAX", 12.0), "not ours");
+        assert_eq!(r.limits().unwrap().ceiling, Some(40.0));
+        assert_eq!(r.due(REREAD_S).len(), 2);
+        assert_eq!(
+            r.limits().unwrap().ceiling,
+            Some(40.0),
+            "kept while re-read"
+        );
+    }
+}
