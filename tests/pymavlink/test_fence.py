@@ -103,3 +103,71 @@ def test_a_fence_uploaded_to_the_autopilot_is_flown_around_and_a_goal_in_it_deni
         sitl_err = stop(daemon, sitl)
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
     assert ", 0 fence breaches" in sitl_err, sitl_err[-500:]
+
+
+# A wall 20 m thick, 400 m wide and 40 m tall across the way: the plan goes over it (buffered
+# top 45 m) unless a ceiling keeps it lower.
+WALL = (290.0, -200.0, 0.0, 310.0, 200.0, 40.0)
+CEILING_ABOVE_HOME = 40.0
+EKF_UP = EKF[2] - ORIGIN[2]  # home (the EKF origin) is 3 m above world z 0
+
+
+def test_a_ceiling_set_by_a_gcs_is_flown_under_and_a_goal_above_it_denied(tmp_path):
+    """PX4's GF_MAX_VER_DIST set by a ground station with PARAM_SET: the autopilot tells every
+    peer the new value, skylane takes it as a ceiling 40 m above home (the EKF origin, world
+    z 3), flies around the wall instead of over it and refuses a goal above the ceiling."""
+    world = tmp_path / "wall.yaml"
+    world.write_text(f"buffer: 5.0\nobstacles:\n  - [{', '.join(map(str, WALL))}]\n"
+                     f"origin: {{lat: {ORIGIN[0]}, lon: {ORIGIN[1]}, alt: {ORIGIN[2]}}}\n")
+    ceiling = EKF_UP + CEILING_ABOVE_HOME
+    daemon_port, gcs_port, cmd_port = free_port(), free_port(), free_port()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
+    sitl = subprocess.Popen(
+        [str(SITL), "--world", str(world), "--start", ",".join(map(str, START)), "--time-scale", "8",
+         "--ekf-origin", ",".join(map(str, EKF)),
+         "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
+        stderr=subprocess.PIPE, text=True)
+    daemon = subprocess.Popen(
+        [str(SKYLANE), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
+         "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--auto-engage", "--time-scale", "8"],
+        stderr=subprocess.PIPE, text=True)
+    cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255)
+    try:
+        assert gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None
+        deadline, peer = time.monotonic() + 10, None
+        while time.monotonic() < deadline and peer is None:
+            cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            peer = cmd.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        assert peer is not None, "skylane never answered on the command link"
+        gcs.mav.param_set_send(1, 1, b"GF_MAX_VER_DIST", CEILING_ABOVE_HOME, M.MAV_PARAM_TYPE_REAL32)
+        echo = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=5)
+        assert echo is not None and echo.param_id == "GF_MAX_VER_DIST", echo
+        assert echo.param_value == CEILING_ABOVE_HOME, echo
+        deadline, told = time.monotonic() + 30, None
+        while time.monotonic() < deadline and told is None:
+            cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            t = cmd.recv_match(type="STATUSTEXT", blocking=True, timeout=1)
+            told = t.text if t is not None and "ceil" in t.text else None
+        assert told is not None, "skylane never reported the ceiling"
+        assert f"ceil {ceiling:.0f}" in told, told
+        ack = reposition(cmd, (600.0, 0.0, ceiling + 5.0))
+        assert ack is not None and ack.result == M.MAV_RESULT_DENIED, ack
+        ack = reposition(cmd, GOAL)
+        assert ack is not None and ack.result == M.MAV_RESULT_ACCEPTED, ack
+        closest, top, deadline = math.inf, 0.0, time.monotonic() + 120
+        while time.monotonic() < deadline:
+            m = gcs.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=1)
+            if m is None:
+                continue
+            p = to_world(m.lat * 1e-7, m.lon * 1e-7, m.alt * 1e-3)
+            top = max(top, p[2])
+            closest = min(closest, math.dist(p, GOAL))
+            if closest < 1.5 and math.hypot(m.vx, m.vy, m.vz) < 30:
+                break
+        assert closest < 1.5, f"goal not reached (closest {closest:.1f} m)"
+        # Over the wall would be at least its buffered top, 45 m.
+        assert top <= ceiling - 2.0, f"flew up to z {top:.1f} under a ceiling at {ceiling}"
+    finally:
+        sitl_err = stop(daemon, sitl)
+    assert ", 0 collisions" in sitl_err, sitl_err[-500:]
+    assert ", 0 fence breaches" in sitl_err, sitl_err[-500:]
