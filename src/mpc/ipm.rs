@@ -232,9 +232,14 @@ fn normal_matrix(
         k[(i, i)] += 1.0 / (sc.w[r] * sc.w[r]);
     }
     if prog.has_min_speed() {
-        for r in 2 * NDU..NL {
-            let g = prog.g.row(r);
-            k += g.transpose() * g / (sc.w[r] * sc.w[r]);
+        for row in 0..NL - 2 * NDU {
+            let (g, n) = prog.min_speed_row(row);
+            let w2 = 1.0 / (sc.w[2 * NDU + row] * sc.w[2 * NDU + row]);
+            for a in 0..n {
+                for b in 0..n {
+                    k[(a, b)] += g[a] * g[b] * w2;
+                }
+            }
         }
     }
     for (cone, c) in prog.soc_coeff.iter().enumerate() {
@@ -271,14 +276,14 @@ impl Ipm {
         max_iter: u32,
         tol: f64,
     ) -> Result<(), IpmFailure> {
-        let (g, h) = (&*prog.g, &prog.h);
+        let h = &prog.h;
         let e = identity();
         // Start: the least-squares point of [H Gᵀ; G -I], pushed into the cone.
         let k0 = normal_matrix(hess, prog, &Scaling::identity())
             .cholesky()
             .ok_or(IpmFailure::Numerical)?;
-        let mut x = k0.solve(&(g.tr_mul(h) - lin));
-        let mut s = h - g * x;
+        let mut x = k0.solve(&(prog.gt_mul(h) - lin));
+        let mut s = h - prog.g_mul(&x);
         let mut z = -s;
         for v in [&mut s, &mut z] {
             let a = -min_eig(v);
@@ -290,10 +295,11 @@ impl Ipm {
         let (hn, qn) = (h.amax().max(1.0), lin.amax().max(1.0));
         for it in 0..max_iter {
             self.last_iterations = it;
-            let rx = hess * x + lin + g.tr_mul(&z);
-            let rz = g * x + s - h;
+            let hx = hess * x;
+            let rx = hx + lin + prog.gt_mul(&z);
+            let rz = prog.g_mul(&x) + s - h;
             let gap = s.dot(&z);
-            let pcost = 0.5 * x.dot(&(hess * x)) + lin.dot(&x);
+            let pcost = 0.5 * x.dot(&hx) + lin.dot(&x);
             if rz.amax() <= tol * hn && rx.amax() <= tol * qn && gap <= tol * pcost.abs().max(1.0) {
                 if !x.iter().all(|v| v.is_finite()) {
                     return Err(IpmFailure::Numerical);
@@ -311,8 +317,8 @@ impl Ipm {
             // dz̃ = Y dx + W⁻¹rz + t and ds̃ = t - dz̃ (λ ∘ (ds̃ + dz̃) = rc).
             let step = |rc: &Rows| {
                 let t = jdiv(&lambda, rc);
-                let dx = kk.solve(&(-rx - g.tr_mul(&sc.apply_inv(&(winv_rz + t)))));
-                let dzt = sc.apply_inv(&(g * dx)) + winv_rz + t;
+                let dx = kk.solve(&(-rx - prog.gt_mul(&sc.apply_inv(&(winv_rz + t)))));
+                let dzt = sc.apply_inv(&prog.g_mul(&dx)) + winv_rz + t;
                 let dst = t - dzt;
                 (dx, dst, dzt)
             };

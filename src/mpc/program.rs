@@ -158,6 +158,66 @@ impl Program {
     }
 
     /// True when the minimum-speed rows are live (a fixed-wing).
+    /// `G x` from G's structure (the same as the dense product, in a fifth of the work): the
+    /// box rows' signed units, the minimum-speed rows' leading columns, and each cone's
+    /// `-(cᵀ ⊗ I₃)` block.
+    pub fn g_mul(&self, x: &SVector<f64, NDU>) -> SVector<f64, M> {
+        let mut out = SVector::<f64, M>::zeros();
+        for i in 0..NDU {
+            out[i] = x[i];
+            out[NDU + i] = -x[i];
+        }
+        if self.has_min_speed() {
+            for (row, &k) in VEL_STEPS.iter().enumerate() {
+                let r = MIN0 + row;
+                out[r] = (0..3 * k.min(HU)).map(|c| self.g[(r, c)] * x[c]).sum();
+            }
+        }
+        for (k, c) in self.soc_coeff.iter().enumerate() {
+            let mut acc = [0.0; 3];
+            for (j, &cj) in c.iter().enumerate() {
+                for (a, v) in acc.iter_mut().enumerate() {
+                    *v -= cj * x[3 * j + a];
+                }
+            }
+            for (a, v) in acc.iter().enumerate() {
+                out[NL + 4 * k + 1 + a] = *v;
+            }
+        }
+        out
+    }
+
+    /// `Gᵀ v` from G's structure (see [`Program::g_mul`]).
+    pub fn gt_mul(&self, v: &SVector<f64, M>) -> SVector<f64, NDU> {
+        let mut out = SVector::<f64, NDU>::zeros();
+        for i in 0..NDU {
+            out[i] = v[i] - v[NDU + i];
+        }
+        if self.has_min_speed() {
+            for (row, &k) in VEL_STEPS.iter().enumerate() {
+                let r = MIN0 + row;
+                for c in 0..3 * k.min(HU) {
+                    out[c] += self.g[(r, c)] * v[r];
+                }
+            }
+        }
+        for (k, c) in self.soc_coeff.iter().enumerate() {
+            let r = NL + 4 * k + 1;
+            for (j, &cj) in c.iter().enumerate() {
+                for a in 0..3 {
+                    out[3 * j + a] -= cj * v[r + a];
+                }
+            }
+        }
+        out
+    }
+
+    /// The minimum-speed row `row` (0..NV) of G and its leading non-zero columns.
+    pub fn min_speed_row(&self, row: usize) -> (SVector<f64, NDU>, usize) {
+        let r = MIN0 + row;
+        (self.g.row(r).transpose(), 3 * VEL_STEPS[row].min(HU))
+    }
+
     pub fn has_min_speed(&self) -> bool {
         self.limits.v_min > 0.0
     }
@@ -229,6 +289,33 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn structured_products_equal_the_dense_ones() {
+        let c = Condensed::new(0.1);
+        for v_min in [0.0, 17.8] {
+            let mut p = Program::new(
+                &c,
+                Limits {
+                    a_max: 4.9,
+                    v_max: 35.7,
+                    v_min,
+                    du_max: 4.9,
+                },
+            );
+            let free = Stacked::from_fn(|i, _| (i as f64 * 0.37).cos() * 20.0);
+            p.update(
+                &free,
+                &Vec3::new(1.0, -0.5, 0.2),
+                &Vec3::new(0.6, 0.8, 0.0),
+                20.0,
+            );
+            let x = SVector::<f64, NDU>::from_fn(|i, _| (i as f64 * 1.3).sin());
+            let v = SVector::<f64, M>::from_fn(|i, _| (i as f64 * 0.7).cos());
+            assert!((p.g_mul(&x) - *p.g * x).amax() < 1e-12);
+            assert!((p.gt_mul(&v) - p.g.tr_mul(&v)).amax() < 1e-12);
         }
     }
 
