@@ -2,13 +2,15 @@
 //! fixed-size (nalgebra stack matrices), allocation-free, Nesterov-Todd scaling and Mehrotra's
 //! predictor-corrector, following the cone QP method of CVXOPT (Vandenberghe, 2010). It solves
 //! exactly the program Clarabel solves (tests compare the two); the controller runs it first
-//! and hands the tick to Clarabel only if it fails.
+//! and hands the tick to Clarabel only if it fails. Each solve starts from the last one's
+//! solution shifted a step and pushed inside the cone (a warm start; cold after a failure or
+//! [`Ipm::forget`]).
 //!
 //! Cones: `NL` nonnegative rows, then `NSOC` second-order cones of dimension 4.
 
 use nalgebra::{SMatrix, SVector};
 
-use super::condensed::{Increments, NDU};
+use super::condensed::{HU, Increments, NDU};
 use super::program::{M, NL, NSOC, Program};
 
 type Rows = SVector<f64, M>;
@@ -23,11 +25,48 @@ pub enum IpmFailure {
     Numerical,
 }
 
-/// The solver (it keeps no state between solves but the iteration count).
+/// The solver: keeps the last solution, shifted one step, as the next solve's start.
 #[derive(Debug, Default)]
 pub struct Ipm {
     /// Iterations of the last solve.
     pub last_iterations: u32,
+    warm: Option<(Increments, Rows)>,
+}
+
+/// How far inside the cone a warm start is pushed (its smallest eigenvalue). Measured on the
+/// default city flight (`skylane bench --mpc-only`): 0.01 gives the fewest iterations on
+/// average (3.5 against 7.1 cold) but the most at worst (12 against 10); 0.3 gives 4.4 and 9.
+const WARM_MARGIN: f64 = 0.3;
+
+/// `v` with its per-step blocks moved one step earlier (the last kept): the previous tick's
+/// solution as a guess for this one, whose first step is the previous second.
+fn shift(x: &Increments) -> Increments {
+    let mut out = *x;
+    for i in 0..NDU - 3 {
+        out[i] = x[i + 3];
+    }
+    for i in NDU - 3..NDU {
+        out[i] = 0.0;
+    }
+    out
+}
+
+/// The duals' blocks shifted like [`shift`]: box rows by an increment, the minimum-speed
+/// rows and the speed cones of steps 1..HU by a step, the acceleration cones by a step.
+fn shift_duals(z: &Rows) -> Rows {
+    let mut out = *z;
+    for i in 0..NDU - 3 {
+        out[i] = z[i + 3];
+        out[NDU + i] = z[NDU + i + 3];
+    }
+    for r in 0..HU - 1 {
+        out[2 * NDU + r] = z[2 * NDU + r + 1];
+    }
+    for k in (0..HU - 1).chain(HU..2 * HU - 1) {
+        let v = soc(z, k + 1);
+        out.fixed_rows_mut::<4>(NL + 4 * k).copy_from(&v);
+    }
+    out
 }
 
 /// Nesterov-Todd scaling at one point.
@@ -266,6 +305,11 @@ fn normal_matrix(
 }
 
 impl Ipm {
+    /// Forgets the last solution (the next solve starts cold).
+    pub fn forget(&mut self) {
+        self.warm = None;
+    }
+
     /// Minimises `½ xᵀ H x + lin·x` subject to `prog`; writes x to `out`.
     pub fn solve(
         &mut self,
@@ -278,19 +322,37 @@ impl Ipm {
     ) -> Result<(), IpmFailure> {
         let h = &prog.h;
         let e = identity();
-        // Start: the least-squares point of [H Gᵀ; G -I], pushed into the cone.
-        let k0 = normal_matrix(hess, prog, &Scaling::identity())
-            .cholesky()
-            .ok_or(IpmFailure::Numerical)?;
-        let mut x = k0.solve(&(prog.gt_mul(h) - lin));
-        let mut s = h - prog.g_mul(&x);
-        let mut z = -s;
-        for v in [&mut s, &mut z] {
-            let a = -min_eig(v);
-            if a >= -1e-8 {
-                *v += e * (1.0 + a);
+        let (mut x, mut s, mut z) = match self.warm.take() {
+            // Warm: the last solution shifted a step, pushed inside the cone.
+            Some((x0, z0)) => {
+                let x = shift(&x0);
+                let mut s = h - prog.g_mul(&x);
+                let mut z = shift_duals(&z0);
+                for v in [&mut s, &mut z] {
+                    let m = min_eig(v);
+                    if m < WARM_MARGIN {
+                        *v += e * (WARM_MARGIN - m);
+                    }
+                }
+                (x, s, z)
             }
-        }
+            // Cold: the least-squares point of [H Gᵀ; G -I], pushed into the cone.
+            None => {
+                let k0 = normal_matrix(hess, prog, &Scaling::identity())
+                    .cholesky()
+                    .ok_or(IpmFailure::Numerical)?;
+                let x = k0.solve(&(prog.gt_mul(h) - lin));
+                let mut s = h - prog.g_mul(&x);
+                let mut z = -s;
+                for v in [&mut s, &mut z] {
+                    let a = -min_eig(v);
+                    if a >= -1e-8 {
+                        *v += e * (1.0 + a);
+                    }
+                }
+                (x, s, z)
+            }
+        };
         let degree = (NL + NSOC) as f64;
         let (hn, qn) = (h.amax().max(1.0), lin.amax().max(1.0));
         for it in 0..max_iter {
@@ -305,6 +367,7 @@ impl Ipm {
                     return Err(IpmFailure::Numerical);
                 }
                 *out = x;
+                self.warm = Some((x, z));
                 return Ok(());
             }
             let sc = Scaling::new(&s, &z).ok_or(IpmFailure::Numerical)?;

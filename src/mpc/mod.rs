@@ -230,6 +230,7 @@ impl Mpc {
 
     /// Forgets the previous command (after a pause in control).
     pub fn reset(&mut self, last: Vec3) {
+        self.ipm.forget();
         self.last = if last.iter().all(|c| c.is_finite()) {
             safety::clamp_norm(last, self.profile.a_max)
         } else {
