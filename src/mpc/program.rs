@@ -157,7 +157,6 @@ impl Program {
         }
     }
 
-    /// True when the minimum-speed rows are live (a fixed-wing).
     /// `G x` from G's structure (the same as the dense product, in a fifth of the work): the
     /// box rows' signed units, the minimum-speed rows' leading columns, and each cone's
     /// `-(cᵀ ⊗ I₃)` block.
@@ -218,6 +217,7 @@ impl Program {
         (self.g.row(r).transpose(), 3 * VEL_STEPS[row].min(HU))
     }
 
+    /// True when the minimum-speed rows are live (a fixed-wing).
     pub fn has_min_speed(&self) -> bool {
         self.limits.v_min > 0.0
     }
