@@ -197,6 +197,7 @@ pub struct VehicleControl {
     stale: bool,
     streaming_since: Option<f64>,
     carrot_at: f64,
+    engage_held: bool,
 }
 
 impl std::fmt::Debug for VehicleControl {
@@ -227,7 +228,14 @@ impl VehicleControl {
             stale: false,
             streaming_since: None,
             carrot_at: f64::NEG_INFINITY,
+            engage_held: false,
         })
+    }
+
+    /// Holds engaging (no mode, arm or take-off command; setpoints still stream) while `held`:
+    /// the goto mission waits for the autopilot's geofence.
+    pub fn hold_engage(&mut self, held: bool) {
+        self.engage_held = held;
     }
 
     /// The MPC's model step, seconds.
@@ -351,7 +359,7 @@ impl VehicleControl {
                 self.low_rate_said = true;
                 tick.events.engage = Change::LowRate(rate);
             }
-        } else if now - since >= ENGAGE_AFTER_S {
+        } else if now - since >= ENGAGE_AFTER_S && !self.engage_held {
             let heard = Heard {
                 armed: obs.armed,
                 mode: obs.custom_mode,

@@ -488,3 +488,24 @@ fn an_arducopter_on_the_ground_is_armed_taken_off_and_only_then_given_setpoints(
     );
     assert!(t.setpoint.is_some() && !t.events.taking_off);
 }
+
+#[test]
+fn a_held_engage_streams_setpoints_but_commands_nothing_until_released() {
+    let mut c = VehicleControl::new(settings(true)).unwrap();
+    c.hold_engage(true);
+    let (mut setpoints, mut commands) = (0, 0);
+    for k in 0..100 {
+        let now = k as f64 * DT;
+        let t = c.tick(now, &hovering(now), Guide::None);
+        setpoints += usize::from(t.setpoint.is_some());
+        commands += usize::from(t.command.is_some());
+    }
+    assert!(setpoints > 50, "{setpoints} setpoints while held");
+    assert_eq!(commands, 0, "no mode or arm command while held");
+    c.hold_engage(false);
+    let first = (100..200).find(|&k| {
+        let now = k as f64 * DT;
+        c.tick(now, &hovering(now), Guide::None).command.is_some()
+    });
+    assert!(first.is_some(), "an engage command once released");
+}

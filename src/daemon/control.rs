@@ -53,6 +53,7 @@ pub async fn run(
     let mut requests = Requests::default();
     let mut origin = OriginRequests::default();
     let mut reference: Option<PathReference> = None;
+    let mut fence_said = false;
     while let Some(started) = ticker.next(&shared, &cancel).await {
         let t = *tel.borrow();
         if plan.has_changed().unwrap_or(false) {
@@ -69,6 +70,12 @@ pub async fn run(
             _ => Guide::None,
         };
         let obs = t.observation(now);
+        let settled = shared.fence_settled.load(Ordering::Relaxed);
+        if !settled && !fence_said && obs.at.is_some() {
+            fence_said = true;
+            tracing::info!("not engaging yet: waiting for the autopilot's geofence");
+        }
+        core.hold_engage(!settled);
         let decided = core.tick(now, &obs, guide);
         let ev = &decided.events;
         report(&shared, &out, ev, core.dialect(&obs), None);

@@ -26,6 +26,7 @@ fn shared() -> Arc<Shared> {
         counters: Counters::default(),
         healthy: AtomicBool::new(true),
         goal_reached: AtomicBool::new(false),
+        fence_settled: AtomicBool::new(true),
         engage_requests: std::sync::atomic::AtomicU64::new(0),
         flight: None,
         tick_us: None,

@@ -90,6 +90,9 @@ pub struct Shared {
     pub healthy: AtomicBool,
     /// The goal reached.
     pub goal_reached: AtomicBool,
+    /// The autopilot's geofence is known (downloaded, its limits read) or went unanswered: a
+    /// goto mission may engage.
+    pub fence_settled: AtomicBool,
     /// Requests to engage from the ground: goals and targets accepted (the control loops
     /// engage once per request, clearing an override).
     pub engage_requests: AtomicU64,
@@ -261,6 +264,7 @@ impl Daemon {
             counters,
             healthy: AtomicBool::new(true),
             goal_reached: AtomicBool::new(false),
+            fence_settled: AtomicBool::new(false),
             engage_requests: AtomicU64::new(0),
             flight: record.then(|| Mutex::new(Vec::new())),
             tick_us: None,

@@ -13,6 +13,7 @@ pub mod limits;
 pub mod volumes;
 
 use std::sync::Arc;
+use std::sync::atomic::Ordering;
 
 use mavlink::dialects::ardupilotmega::MavSeverity;
 use tokio::sync::{mpsc, watch};
@@ -77,6 +78,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
     let mut unanswered = false;
     let (mut seen_id, mut asked_for) = (false, None);
     let mut reader: Option<LimitReader> = None;
+    let (mut gave_up, mut settled) = (false, false);
     let (mut placed, mut version) = (None, 0u64);
     let mut next_refresh = 0.0;
     let mut tick = tokio::time::interval(shared.wall(TICK_S));
@@ -148,6 +150,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
             };
             shared.queue(&ch.out, Dest::Autopilot, msg);
         }
+        gave_up |= step.gave_up;
         if step.gave_up && !unanswered {
             // Said once: an autopilot without fence support would otherwise fill the journal.
             unanswered = true;
@@ -165,11 +168,18 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
         }
         let t = *ch.tel.borrow();
         let limits = reader.as_ref().and_then(LimitReader::limits);
+        if !settled && (items.is_some() || gave_up) && limits.is_some() {
+            // Known, or unanswered: the goto mission may engage (`Shared::fence_settled`).
+            settled = true;
+            shared.fence_settled.store(true, Ordering::Relaxed);
+        }
         let key = Some((t.anchor.epoch(), t.home, limits, version));
         if placed != key && (items.is_some() || limits.is_some_and(|l| l != Limits::default())) {
             placed = key;
             let list = items.as_ref().map_or(&[][..], |(list, _)| &list[..]);
             match place(list, limits, &t) {
+                // The same fence again (home heard again, say): nothing new to fly or say.
+                Ok(f) if f == fence && settled => {}
                 Ok(f) => {
                     announce(&shared, &ch, &f, list.len());
                     fence = f;
