@@ -1,7 +1,9 @@
 //! Daemon benchmark: the real daemon on loopback UDP against a minimal autopilot in this
 //! process (LOCAL_POSITION_NED at 50 Hz, a heartbeat, a point-mass that integrates the
 //! setpoints), on a 100-building city. Reports per-tick latency (telemetry read to setpoint
-//! queued), setpoint interval jitter as the autopilot sees it, CPU share and resident memory.
+//! queued), the age of the telemetry behind each setpoint as the autopilot sees it (from the
+//! newest LOCAL_POSITION_NED sent to the setpoint received; beside the telemetry period),
+//! setpoint interval jitter, CPU share and resident memory.
 
 use std::time::{Duration, Instant};
 
@@ -58,6 +60,7 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, String> {
     };
     let mut acc = Vec3::zeros();
     let mut arrivals = Vec::new();
+    let (mut last_sent, mut ages): (Option<Instant>, Vec<f64>) = (None, Vec::new());
     let mut buf = vec![0u8; 2048];
     let mut msgs = Vec::new();
     let mut tick = tokio::time::interval(Duration::from_millis(20));
@@ -74,6 +77,7 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, String> {
                     vx: state.vel.x as f32, vy: state.vel.y as f32, vz: -state.vel.z as f32,
                 });
                 let _ = ap.send_to(&encode(h, &lpn), &daemon_addr).await;
+                last_sent = Some(Instant::now());
                 k += 1;
             }
             r = ap.recv_from(&mut buf) => {
@@ -82,7 +86,11 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, String> {
                 decode(&buf[..n], &mut msgs);
                 for (_, m) in msgs.drain(..) {
                     if let MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp) = m {
-                        arrivals.push(Instant::now());
+                        let now = Instant::now();
+                        arrivals.push(now);
+                        if let Some(sent) = last_sent {
+                            ages.push((now - sent).as_secs_f64() * 1000.0);
+                        }
                         acc = Vec3::new(f64::from(sp.afx), f64::from(sp.afy), -f64::from(sp.afz));
                     }
                 }
@@ -104,7 +112,8 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, String> {
     let counters = daemon.shared.counters.snapshot();
     cancel.cancel();
     let _ = tokio::time::timeout(Duration::from_secs(3), daemon.join()).await;
-    let period_ms = 1000.0 / rate_hz;
+    // Ticks follow the telemetry (50 Hz) at most at the control rate.
+    let period_ms = (1000.0 / rate_hz).max(20.0);
     let mut jitter: Vec<f64> = arrivals
         .windows(2)
         .skip(5)
@@ -115,6 +124,8 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, String> {
         "seconds": seconds,
         "tick_latency_us": summarize(&mut ticks),
         "setpoint_jitter_ms": summarize(&mut jitter),
+        "telemetry_age_ms": summarize(&mut ages),
+        "telemetry_period_ms": 20.0,
         "setpoints_received": arrivals.len(),
         "cpu_share": cpu,
         "rss_mb": rss_mb,

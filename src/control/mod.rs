@@ -186,6 +186,9 @@ pub struct Tick {
     pub events: Events,
 }
 
+/// Longest gap, seconds, over which a measured state is carried forward to the tick.
+pub const MAX_PREDICT_S: f64 = 0.1;
+
 /// One vehicle's controller.
 pub struct VehicleControl {
     settings: ControlSettings,
@@ -198,6 +201,8 @@ pub struct VehicleControl {
     streaming_since: Option<f64>,
     carrot_at: f64,
     engage_held: bool,
+    /// The acceleration last sent (what the autopilot flies between two ticks).
+    sent: Vec3,
 }
 
 impl std::fmt::Debug for VehicleControl {
@@ -229,6 +234,7 @@ impl VehicleControl {
             streaming_since: None,
             carrot_at: f64::NEG_INFINITY,
             engage_held: false,
+            sent: Vec3::zeros(),
         })
     }
 
@@ -311,7 +317,16 @@ impl VehicleControl {
             ev.resumed = true;
             self.mpc.reset(Vec3::zeros());
         }
-        let state = &obs.state;
+        // From the instant it was measured to now, under the acceleration last sent: the MPC
+        // starts where the vehicle is when the setpoint leaves.
+        // (None sent this tick, nothing to carry into the next.)
+        let sent = std::mem::replace(&mut self.sent, Vec3::zeros());
+        let gap = obs.at.map_or(0.0, |at| now - at).clamp(0.0, MAX_PREDICT_S);
+        let predicted = State {
+            pos: obs.state.pos + obs.state.vel * gap + sent * (0.5 * gap * gap),
+            vel: obs.state.vel + sent * gap,
+        };
+        let state = &predicted;
         let dt = self.mpc.dt();
         let profile = self.settings.profile;
         let mut first_altitude = None;
@@ -397,6 +412,7 @@ impl VehicleControl {
             return tick;
         }
         tick.setpoint = Some(acc);
+        self.sent = acc;
         if kind == SetpointKind::Track {
             tick.track = Some(Track {
                 pos: state.pos + state.vel * dt + acc * (0.5 * dt * dt),

@@ -1,6 +1,6 @@
 //! The goto mission's fast task: a thin adapter around the vehicle-control core
-//! ([`crate::control`]). At a fixed rate it hands the core the clock's time, the newest
-//! telemetry and plan, and carries out what the core decides: one acceleration setpoint to
+//! ([`crate::control`]). On each new position ([`super::pacer`]) it hands the core the
+//! clock's time, the newest telemetry and plan, and carries out what the core decides: one acceleration setpoint to
 //! the autopilot, an engage command, STATUSTEXTs and counters for what happened, and a
 //! systemd watchdog kick for each setpoint queued (so a stale link or a stuck loop stops the
 //! kicks).
@@ -14,6 +14,7 @@ use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
 use super::anchor::OriginRequests;
+use super::pacer::Pacer;
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
 use crate::control::{
     Change, ControlSettings, Dialect, Events, Guide, Refusal, Tick, Track, VehicleControl,
@@ -26,7 +27,7 @@ use crate::vehicle::Sample;
 /// Runs until cancelled.
 pub async fn run(
     shared: Arc<Shared>,
-    tel: watch::Receiver<Telemetry>,
+    mut tel: watch::Receiver<Telemetry>,
     mut plan: watch::Receiver<Option<Arc<FlightPlan>>>,
     goal: watch::Receiver<Option<Vec3>>,
     out: mpsc::Sender<Outgoing>,
@@ -49,12 +50,13 @@ pub async fn run(
         cfg.mavlink.autopilot_system,
         cfg.mavlink.autopilot_component,
     );
-    let mut ticker = Ticker::new(&shared);
+    // On each new position (at most control.rate_hz), not on a timer of its own.
+    let mut pacer = Pacer::new(&shared);
     let mut requests = Requests::default();
     let mut origin = OriginRequests::default();
     let mut reference: Option<PathReference> = None;
     let mut fence_said = false;
-    while let Some(started) = ticker.next(&shared, &cancel).await {
+    while let Some(started) = pacer.next(&shared, &mut tel, &cancel).await {
         let t = *tel.borrow();
         if plan.has_changed().unwrap_or(false) {
             reference = plan.borrow_and_update().as_ref().map(|p| p.reference());
@@ -103,7 +105,7 @@ pub async fn run(
         if let Some(acc) = decided.setpoint {
             record(&shared, &t, acc, started);
         }
-        ticker.done(&shared, started);
+        pacer.done(&shared, started);
     }
 }
 
@@ -169,9 +171,7 @@ impl Ticker {
 
     /// Counts an overrun if the tick that began at `started` took longer than the period.
     pub(super) fn done(&self, shared: &Shared, started: Duration) {
-        if shared.clock.elapsed().saturating_sub(started) > self.period {
-            shared.counters.overruns.fetch_add(1, Ordering::Relaxed);
-        }
+        super::pacer::count_overrun(shared, started, self.period);
     }
 }
 

@@ -67,6 +67,7 @@ async fn setpoints_and_watchdog_kicks_stop_at_stale_after_s_and_resume_on_fresh_
     let fresh = |tx: &watch::Sender<Telemetry>, now: f64| {
         tx.send_modify(|t| {
             t.at = Some(now);
+            t.local_at = Some(now);
             t.state.pos = Vec3::new(0.0, 0.0, 20.0);
         })
     };
@@ -86,7 +87,7 @@ async fn setpoints_and_watchdog_kicks_stop_at_stale_after_s_and_resume_on_fresh_
     let kicks = shared.notify.kicks();
     assert!(kicks >= 9, "{kicks} kicks in 2 s at a 200 ms watchdog");
     // Silence: the last setpoint is at or before stale_after_s after the last telemetry, and
-    // no later than one tick before it.
+    // no earlier than one backstop tick (no telemetry: every 100 ms) before it.
     tokio::time::sleep(Duration::from_secs(2)).await;
     let after = setpoint_times(&mut out_rx);
     let last_ms = *after.last().unwrap_or(healthy.last().unwrap());
@@ -95,7 +96,8 @@ async fn setpoints_and_watchdog_kicks_stop_at_stale_after_s_and_resume_on_fresh_
         last_ms <= limit_ms,
         "setpoint at {last_ms} ms, limit {limit_ms} ms"
     );
-    assert!(last_ms + 50 > limit_ms, "stopped early: {last_ms} ms");
+    let backstop_ms = (crate::daemon::pacer::BACKSTOP_MIN_S * 1000.0) as u32;
+    assert!(last_ms + backstop_ms >= limit_ms, "stopped early: {last_ms} ms");
     assert_eq!(shared.counters.stale.load(Ordering::Relaxed), 1);
     assert!(!shared.healthy.load(Ordering::Relaxed));
     let kicks_when_stale = shared.notify.kicks();

@@ -23,6 +23,7 @@ pub mod link;
 pub mod messages;
 pub mod mission_state;
 pub mod notify;
+pub mod pacer;
 pub mod planner_task;
 pub mod router;
 pub mod signing;

@@ -18,9 +18,11 @@ SKYLANE = ROOT / "target" / "release" / "skylane"
 class Autopilot:
     """Sends PX4-like telemetry at 50 Hz from a thread; `paused` stops it, `position` sets it."""
 
-    def __init__(self, port):
+    def __init__(self, port, period=0.02):
         self.mav = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1, source_component=1)
         self.position = (0.0, 0.0, -30.0)
+        self.period = period
+        self.sent = 0
         self.paused = False
         self.running = True
         self.thread = threading.Thread(target=self.loop, daemon=True)
@@ -31,11 +33,12 @@ class Autopilot:
         while self.running:
             if not self.paused:
                 x, y, z = self.position
-                self.mav.mav.local_position_ned_send(k * 20, x, y, z, 0, 0, 0)
-                if k % 50 == 0:
+                self.mav.mav.local_position_ned_send(int(k * self.period * 1000), x, y, z, 0, 0, 0)
+                self.sent += 1
+                if k % max(1, round(1 / self.period)) == 0:
                     self.mav.mav.heartbeat_send(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, (4 << 16) | (3 << 24), M.MAV_STATE_STANDBY)
             k += 1
-            time.sleep(0.02)
+            time.sleep(self.period)
 
     def setpoints(self, seconds):
         """Setpoints received in `seconds` of wall time, with their arrival times."""
@@ -115,3 +118,27 @@ def test_daemon_as_seen_by_an_autopilot_and_a_ground_station():
         ap.running = False
         if proc.poll() is None:
             proc.kill()
+
+
+def test_setpoints_follow_the_telemetry_not_a_timer_of_their_own():
+    """At 12.5 Hz of telemetry and control.rate_hz 20, a loop on its own timer would send
+    20 setpoints a second, most on an old position; skylane ticks on each new position, so it
+    sends one per position (a count, not a timing: a slow machine delays both alike)."""
+    port = free_port()
+    proc = subprocess.Popen(
+        [str(SKYLANE), "run", "--world", str(ROOT / "config/worlds/single.yaml"), "--mavlink", f"udpin:127.0.0.1:{port}", "--goal", "600,0,30"],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    ap = Autopilot(port, period=0.08)
+    try:
+        ap.setpoints(2.0)
+        before = ap.sent
+        got = ap.setpoints(4.0)
+        positions = ap.sent - before
+        assert positions >= 20, positions
+        assert 0.8 * positions <= len(got) <= positions + 2, (len(got), positions)
+    finally:
+        ap.running = False
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=10)
