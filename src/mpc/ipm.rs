@@ -122,7 +122,7 @@ impl Scaling {
             let gamma = ((1.0 + sb.dot(&zb)) * 0.5).sqrt();
             let w = (sb + jmul(&zb)) / (2.0 * gamma);
             wbar[k] = (w + V4::x()) / (2.0 * (w[0] + 1.0)).sqrt();
-            beta[k] = (ds / dz).powf(0.25);
+            beta[k] = (ds / dz).sqrt().sqrt();
         }
         Some(Scaling { w, beta, wbar })
     }
@@ -289,16 +289,23 @@ fn normal_matrix(
             p.set_column(j, &sc.inv4(cone, &ej));
         }
         let b = p.tr_mul(&p);
+        // The upper blocks only; the lower ones are mirrored below (K is symmetric).
         for (a, &ca) in c.iter().enumerate() {
             if ca == 0.0 {
                 continue;
             }
-            for (bb, &cb) in c.iter().enumerate() {
+            for (bb, &cb) in c.iter().enumerate().skip(a) {
                 if cb != 0.0 {
                     let mut blk = k.fixed_view_mut::<3, 3>(3 * a, 3 * bb);
                     blk += b * (ca * cb);
                 }
             }
+        }
+    }
+    for a in 0..HU {
+        for bb in 0..a {
+            let upper = k.fixed_view::<3, 3>(3 * bb, 3 * a).transpose();
+            k.fixed_view_mut::<3, 3>(3 * a, 3 * bb).copy_from(&upper);
         }
     }
     k
