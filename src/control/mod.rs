@@ -454,3 +454,5 @@ impl VehicleControl {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tick_tests;

@@ -6,9 +6,9 @@ use crate::flight::{Scenario, prepare};
 use crate::planner::PlannerConfig;
 use crate::world::World;
 
-const DT: f64 = 0.05;
+pub(super) const DT: f64 = 0.05;
 
-fn settings(auto_engage: bool) -> ControlSettings {
+pub(super) fn settings(auto_engage: bool) -> ControlSettings {
     ControlSettings::goto(
         Profile::multicopter(),
         MpcConfig::default(),
@@ -27,7 +27,7 @@ fn plan(goal: Vec3) -> crate::flight::FlightPlan {
     prepare(&sc, Profile::multicopter(), &PlannerConfig::default()).unwrap()
 }
 
-fn hovering(at: f64) -> Observation {
+pub(super) fn hovering(at: f64) -> Observation {
     Observation {
         state: State {
             pos: Vec3::new(0.0, 0.0, 20.0),
@@ -487,49 +487,4 @@ fn an_arducopter_on_the_ground_is_armed_taken_off_and_only_then_given_setpoints(
         Guide::Path(&mut reference, goal),
     );
     assert!(t.setpoint.is_some() && !t.events.taking_off);
-}
-
-#[test]
-fn a_held_engage_streams_setpoints_but_commands_nothing_until_released() {
-    let mut c = VehicleControl::new(settings(true)).unwrap();
-    c.hold_engage(true);
-    let (mut setpoints, mut commands) = (0, 0);
-    for k in 0..100 {
-        let now = k as f64 * DT;
-        let t = c.tick(now, &hovering(now), Guide::None);
-        setpoints += usize::from(t.setpoint.is_some());
-        commands += usize::from(t.command.is_some());
-    }
-    assert!(setpoints > 50, "{setpoints} setpoints while held");
-    assert_eq!(commands, 0, "no mode or arm command while held");
-    c.hold_engage(false);
-    let first = (100..200).find(|&k| {
-        let now = k as f64 * DT;
-        c.tick(now, &hovering(now), Guide::None).command.is_some()
-    });
-    assert!(first.is_some(), "an engage command once released");
-}
-
-#[test]
-fn a_tick_starts_from_the_state_carried_to_it_under_the_last_setpoint() {
-    // Moving at 5 m/s, holding (brake: -0.8 v). One core ticks on a fresh sample, the other
-    // 40 ms after its sample: it starts from the velocity the last setpoint made since.
-    let moving = |at: f64| Observation {
-        state: State {
-            pos: Vec3::new(0.0, 0.0, 20.0),
-            vel: Vec3::new(5.0, 0.0, 0.0),
-        },
-        ..hovering(at)
-    };
-    let (mut a, mut b) = (
-        VehicleControl::new(settings(false)).unwrap(),
-        VehicleControl::new(settings(false)).unwrap(),
-    );
-    let sent = a.tick(0.0, &moving(0.0), Guide::None).setpoint.unwrap();
-    assert_eq!(b.tick(0.0, &moving(0.0), Guide::None).setpoint, Some(sent));
-    let on_time = a.tick(0.04, &moving(0.04), Guide::None).setpoint.unwrap();
-    let late = b.tick(0.04, &moving(0.0), Guide::None).setpoint.unwrap();
-    assert!((on_time.x - (-4.0)).abs() < 1e-9, "{on_time:?}");
-    // v = 5 + 0.04 * (-4) = 4.84, braked at -0.8 v.
-    assert!((late.x - (-0.8 * 4.84)).abs() < 1e-9, "{late:?}");
 }

@@ -97,7 +97,10 @@ async fn setpoints_and_watchdog_kicks_stop_at_stale_after_s_and_resume_on_fresh_
         "setpoint at {last_ms} ms, limit {limit_ms} ms"
     );
     let backstop_ms = (crate::daemon::pacer::BACKSTOP_MIN_S * 1000.0) as u32;
-    assert!(last_ms + backstop_ms >= limit_ms, "stopped early: {last_ms} ms");
+    assert!(
+        last_ms + backstop_ms >= limit_ms,
+        "stopped early: {last_ms} ms"
+    );
     assert_eq!(shared.counters.stale.load(Ordering::Relaxed), 1);
     assert!(!shared.healthy.load(Ordering::Relaxed));
     let kicks_when_stale = shared.notify.kicks();

@@ -403,6 +403,8 @@ pub(super) fn heartbeat(hb: &mavlink::dialects::ardupilotmega::HEARTBEAT_DATA) -
 }
 
 #[cfg(test)]
+mod fence_tests;
+#[cfg(test)]
 mod global_tests;
 #[cfg(test)]
 mod tests;

@@ -9,16 +9,15 @@ use skylane_model::geo::{GeoFrame, GeoPoint, Plane};
 
 use super::tests::{acks, decide_with, from, goto_config, surveil_config, world};
 use super::*;
-use crate::daemon::fence::{Fence, FenceNews};
 
-const ORIGIN: GeoPoint = GeoPoint {
+pub(super) const ORIGIN: GeoPoint = GeoPoint {
     lat: 47.397742,
     lon: 8.545594,
     alt: 488.0,
 };
 
 /// The world with an origin.
-fn anchored_world() -> World {
+pub(super) fn anchored_world() -> World {
     World {
         origin: Some(ORIGIN),
         ..world()
@@ -26,7 +25,7 @@ fn anchored_world() -> World {
 }
 
 /// Latitude and longitude × 1e7 and altitude AMSL of world point (north, east, up).
-fn on_earth(north: f64, east: f64, up: f64) -> (i32, i32, f32) {
+pub(super) fn on_earth(north: f64, east: f64, up: f64) -> (i32, i32, f32) {
     let g = GeoFrame::new(ORIGIN, Plane::World)
         .unwrap()
         .to_global(&Vec3::new(north, east, up))
@@ -40,7 +39,7 @@ fn on_earth(north: f64, east: f64, up: f64) -> (i32, i32, f32) {
 
 /// A vehicle whose EKF origin is 50 m north of the world origin and 3 m higher, home 5 m
 /// above the world origin.
-fn vehicle() -> Telemetry {
+pub(super) fn vehicle() -> Telemetry {
     let mut t = Telemetry::new(1, Some(ORIGIN));
     let (lat, lon, alt) = on_earth(50.0, 0.0, 3.0);
     t.apply(&Report::Origin(located_point(lat, lon, alt)), 0.0);
@@ -51,7 +50,7 @@ fn vehicle() -> Telemetry {
     t
 }
 
-fn located_point(lat: i32, lon: i32, alt: f32) -> GeoPoint {
+pub(super) fn located_point(lat: i32, lon: i32, alt: f32) -> GeoPoint {
     GeoPoint {
         lat: f64::from(lat) * 1e-7,
         lon: f64::from(lon) * 1e-7,
@@ -59,7 +58,11 @@ fn located_point(lat: i32, lon: i32, alt: f32) -> GeoPoint {
     }
 }
 
-fn command_int(command: MavCmd, frame: MavFrame, (x, y, z): (i32, i32, f32)) -> MavMessage {
+pub(super) fn command_int(
+    command: MavCmd,
+    frame: MavFrame,
+    (x, y, z): (i32, i32, f32),
+) -> MavMessage {
     MavMessage::COMMAND_INT(COMMAND_INT_DATA {
         command,
         frame,
@@ -72,7 +75,7 @@ fn command_int(command: MavCmd, frame: MavFrame, (x, y, z): (i32, i32, f32)) -> 
     })
 }
 
-fn goto(t: &Telemetry, msg: MavMessage) -> Effects {
+pub(super) fn goto(t: &Telemetry, msg: MavMessage) -> Effects {
     let cfg = goto_config();
     let fleet = FleetTelemetry::new(&[], None);
     decide_with(
@@ -85,7 +88,7 @@ fn goto(t: &Telemetry, msg: MavMessage) -> Effects {
     )
 }
 
-fn near(a: Option<Vec3>, b: Vec3) -> bool {
+pub(super) fn near(a: Option<Vec3>, b: Vec3) -> bool {
     a.is_some_and(|a| (a - b).norm() < 0.05)
 }
 
@@ -201,7 +204,7 @@ fn a_roi_with_latitude_and_longitude_is_taken_as_such() {
     );
 }
 
-fn item(current: u8, frame: MavFrame, (x, y, z): (i32, i32, f32)) -> MavMessage {
+pub(super) fn item(current: u8, frame: MavFrame, (x, y, z): (i32, i32, f32)) -> MavMessage {
     MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
         command: MavCmd::MAV_CMD_NAV_WAYPOINT,
         current,
@@ -215,7 +218,7 @@ fn item(current: u8, frame: MavFrame, (x, y, z): (i32, i32, f32)) -> MavMessage 
     })
 }
 
-fn mission_acks(fx: &Effects) -> Vec<MavMissionResult> {
+pub(super) fn mission_acks(fx: &Effects) -> Vec<MavMissionResult> {
     fx.replies
         .iter()
         .filter_map(|r| match r {
@@ -332,174 +335,6 @@ fn the_autopilots_ekf_origin_is_a_report_when_it_is_on_the_earth() {
     assert_eq!(
         hear(origin(950_000_000, 0)).count,
         Some(Count::BadTelemetry)
-    );
-}
-
-#[test]
-fn the_autopilots_fence_download_answers_go_to_the_fence_task() {
-    use mavlink::dialects::ardupilotmega::{MISSION_ACK_DATA, MavMissionType};
-    let fence = MavMissionType::MAV_MISSION_TYPE_FENCE;
-    let count = MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-        count: 4,
-        target_system: 1,
-        target_component: 191,
-        mission_type: fence,
-        opaque_id: 99,
-    });
-    let cfg = goto_config();
-    let fleet = FleetTelemetry::new(&[], None);
-    let t = vehicle();
-    let hear = |h, msg| {
-        decide_with(
-            &cfg,
-            &anchored_world(),
-            (&fleet, &t),
-            h,
-            msg,
-            Auth::Unsigned,
-        )
-    };
-    assert_eq!(
-        hear(from(1, 1), count.clone()).fence,
-        Some(FenceNews::Count(4, 99))
-    );
-    // From a ground station it is a mission upload to us: refused, not a fence.
-    let fx = hear(from(255, 190), count);
-    assert_eq!(
-        (fx.fence, mission_acks(&fx)),
-        (None, vec![MavMissionResult::MAV_MISSION_UNSUPPORTED])
-    );
-    let item = MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
-        seq: 2,
-        command: MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
-        param1: 4.0,
-        x: 1,
-        y: 2,
-        target_system: 1,
-        target_component: 191,
-        mission_type: fence,
-        ..Default::default()
-    });
-    let Some(FenceNews::Item(2, it)) = hear(from(1, 1), item).fence else {
-        panic!("an item")
-    };
-    assert_eq!((it.command, it.param1, it.x, it.y), (5002, 4.0, 1, 2));
-    let refused = MavMessage::MISSION_ACK(MISSION_ACK_DATA {
-        mavtype: MavMissionResult::MAV_MISSION_UNSUPPORTED,
-        mission_type: fence,
-        target_system: 1,
-        target_component: 191,
-        ..Default::default()
-    });
-    assert_eq!(hear(from(1, 1), refused).fence, Some(FenceNews::Refused));
-}
-
-#[test]
-fn the_autopilots_parameter_values_go_to_the_fence_task_as_its_stack_encodes_them() {
-    use crate::control::dialect::Identity;
-    use mavlink::dialects::ardupilotmega::{MavAutopilot, MavParamType, MavType, PARAM_VALUE_DATA};
-    let value = |name: &str, param_value: f32, param_type| {
-        MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
-            param_value,
-            param_id: name.into(),
-            param_type,
-            ..Default::default()
-        })
-    };
-    let cfg = goto_config();
-    let fleet = FleetTelemetry::new(&[], None);
-    let mut t = vehicle();
-    let hear = |t: &Telemetry, h, msg| {
-        decide_with(&cfg, &anchored_world(), (&fleet, t), h, msg, Auth::Unsigned).fence
-    };
-    let real = value("GF_MAX_VER_DIST", 30.0, MavParamType::MAV_PARAM_TYPE_REAL32);
-    assert_eq!(
-        hear(&t, from(1, 1), real.clone()),
-        None,
-        "no stack known yet"
-    );
-    t.identity = Some(Identity {
-        autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
-        mav_type: MavType::MAV_TYPE_QUADROTOR,
-    });
-    let mut name = [0u8; 16];
-    name[..15].copy_from_slice(b"GF_MAX_VER_DIST");
-    assert_eq!(
-        hear(&t, from(1, 1), real.clone()),
-        Some(FenceNews::Param(name, 30.0))
-    );
-    assert_eq!(
-        hear(&t, from(255, 190), real),
-        None,
-        "a GCS's is not the autopilot's"
-    );
-    // PX4 packs an integer's bytes into the float.
-    let int = value(
-        "GF_ACTION",
-        f32::from_bits(3),
-        MavParamType::MAV_PARAM_TYPE_INT32,
-    );
-    assert!(matches!(
-        hear(&t, from(1, 1), int.clone()),
-        Some(FenceNews::Param(_, 3.0))
-    ));
-    // ArduPilot casts it.
-    t.identity = Some(Identity {
-        autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-        mav_type: MavType::MAV_TYPE_QUADROTOR,
-    });
-    let cast = value("FENCE_TYPE", 7.0, MavParamType::MAV_PARAM_TYPE_INT8);
-    assert!(matches!(
-        hear(&t, from(1, 1), cast),
-        Some(FenceNews::Param(_, 7.0))
-    ));
-    let nan = value(
-        "FENCE_ALT_MAX",
-        f32::NAN,
-        MavParamType::MAV_PARAM_TYPE_REAL32,
-    );
-    assert_eq!(hear(&t, from(1, 1), nan), None, "not a number: dropped");
-}
-
-#[test]
-fn a_goal_inside_the_geofence_is_denied_with_the_reason() {
-    use crate::daemon::fence::volumes::Shape;
-    let fence = Fence {
-        exclusions: vec![Shape::Polygon(vec![
-            [250.0, -50.0],
-            [350.0, -50.0],
-            [300.0, 50.0],
-        ])],
-        ..Fence::default()
-    };
-    let cfg = goto_config();
-    let fleet = FleetTelemetry::new(&[], None);
-    let (w, t) = (anchored_world(), vehicle());
-    let ctx = Context {
-        config: &cfg,
-        world: &w,
-        fleet: &fleet,
-        vehicle: &t,
-        fence: &fence,
-        now: 0.0,
-    };
-    let repo = MavCmd::MAV_CMD_DO_REPOSITION;
-    let msg = command_int(repo, MavFrame::MAV_FRAME_GLOBAL, on_earth(300.0, 0.0, 40.0));
-    let fx = route(&ctx, &from(255, 190), &msg, Auth::Unsigned);
-    assert_eq!(acks(&fx), vec![MavResult::MAV_RESULT_DENIED]);
-    assert!(
-        matches!(&fx.replies[1], Reply::Text(_, t) if t.contains("geofence's exclusion zone 1")),
-        "{fx:?}"
-    );
-    let outside = command_int(
-        repo,
-        MavFrame::MAV_FRAME_GLOBAL,
-        on_earth(300.0, 80.0, 40.0),
-    );
-    assert!(
-        route(&ctx, &from(255, 190), &outside, Auth::Unsigned)
-            .goal
-            .is_some()
     );
 }
 
