@@ -1,7 +1,8 @@
 //! The fast loop allocates nothing per tick, counted by a global allocator: reference
 //! sampling, the unconstrained optimum, the safety limits and the model step; a whole MPC tick
 //! solved by the specialised solver; and a whole vehicle-control-core tick (goto path and
-//! surveillance rollout). Only a tick the specialised solver fails falls back to Clarabel,
+//! surveillance rollout); and the send path of a setpoint (encoded into a reused buffer, its
+//! peers listed without a Vec). Only a tick the specialised solver fails falls back to Clarabel,
 //! whose `solve` may allocate inside; such ticks are counted apart and reported.
 #![expect(unsafe_code, reason = "the counting allocator forwards to System")]
 
@@ -202,4 +203,50 @@ fn a_vehicle_control_core_tick_allocates_nothing() {
         allocations, 0,
         "fleet core ticks allocated {allocations} times"
     );
+}
+
+#[test]
+fn the_send_path_allocates_nothing_per_setpoint() {
+    use skylane::config::LinkAddr;
+    use skylane::daemon::link::{Link, encode_into};
+    use skylane::daemon::messages;
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let sink = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+        let to: LinkAddr = format!("udpout:{}", sink.local_addr().unwrap())
+            .parse()
+            .unwrap();
+        let mut tasks = tokio::task::JoinSet::new();
+        let cancel = tokio_util::sync::CancellationToken::new();
+        let link = Link::open(&to, &mut tasks, &cancel).await.unwrap();
+        let (mut bytes, mut targets) = (Vec::with_capacity(280), Vec::with_capacity(64));
+        let one = |k: u32, bytes: &mut Vec<u8>, targets: &mut Vec<_>| {
+            let msg = messages::setpoint(&Vec3::new(1.0, -2.0, 0.5), None, k, (1, 1));
+            let header = mavlink::MavHeader {
+                system_id: 1,
+                component_id: 191,
+                sequence: k as u8,
+            };
+            encode_into(header, &msg, bytes);
+            targets.clear();
+            link.each_peer(|p| targets.push(p));
+        };
+        one(0, &mut bytes, &mut targets);
+        let n = allocations_in(|| {
+            for k in 1..1000 {
+                one(k, &mut bytes, &mut targets);
+            }
+        });
+        assert_eq!(n, 0, "{n} allocations in 999 frames");
+        assert_eq!(targets.len(), 1);
+        for &p in &targets {
+            assert!(link.send_to(&bytes, p).await);
+        }
+        let mut buf = [0u8; 300];
+        let got = sink.recv(&mut buf).unwrap();
+        assert_eq!(&buf[..got], &bytes[..], "the frame arrived as encoded");
+    });
 }

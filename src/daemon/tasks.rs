@@ -4,6 +4,11 @@
 
 use super::*;
 
+/// The longest MAVLink 2 frame (280 bytes with the signature), the send buffer's size.
+const MAX_FRAME: usize = 280;
+/// Peers the send task expects at most (the buffer grows if there are more).
+const MAX_TARGETS: usize = 64;
+
 /// Sends queued messages with our identity, signed when signing is on; setpoints go to the
 /// autopilot's address only.
 pub(super) async fn send(
@@ -14,6 +19,9 @@ pub(super) async fn send(
 ) {
     let mut seq: u8 = 0;
     let mut persist_failed = false;
+    // Reused for every message: the send path allocates nothing per setpoint over UDP.
+    let mut bytes: Vec<u8> = Vec::with_capacity(MAX_FRAME);
+    let mut targets: Vec<(usize, SocketAddr)> = Vec::with_capacity(MAX_TARGETS);
     let id = &shared.config.mavlink;
     loop {
         let o = tokio::select! {
@@ -26,7 +34,7 @@ pub(super) async fn send(
             sequence: seq,
         };
         seq = seq.wrapping_add(1);
-        let mut bytes = link::encode(header, &o.msg);
+        link::encode_into(header, &o.msg, &mut bytes);
         if let Some(s) = signer.as_mut() {
             // The state write (about once a minute) is a small synchronous file write; it must
             // land before a timestamp beyond the old mark goes out, so it is not deferred.
@@ -38,8 +46,9 @@ pub(super) async fn send(
             }
         }
         shared.log_frame(&bytes);
-        let targets: Vec<(usize, SocketAddr)> = match o.dest {
-            Dest::Peer(l, a) => vec![(l, a)],
+        targets.clear();
+        match o.dest {
+            Dest::Peer(l, a) => targets.push((l, a)),
             Dest::Autopilot | Dest::Vehicle(_) => {
                 let known = match o.dest {
                     Dest::Vehicle(i) => shared
@@ -49,23 +58,19 @@ pub(super) async fn send(
                         .and_then(|v| v.get(i).copied().flatten()),
                     _ => shared.autopilot.lock().ok().and_then(|a| *a),
                 };
-                match known {
-                    Some(a) => vec![a],
-                    None => shared
-                        .links
-                        .first()
-                        .map(|l| l.peers().into_iter().map(|p| (0, p)).collect())
-                        .unwrap_or_default(),
+                match (known, shared.links.first()) {
+                    (Some(a), _) => targets.push(a),
+                    (None, Some(l)) => l.each_peer(|p| targets.push((0, p))),
+                    (None, None) => {}
                 }
             }
-            Dest::All => shared
-                .links
-                .iter()
-                .enumerate()
-                .flat_map(|(i, l)| l.peers().into_iter().map(move |p| (i, p)))
-                .collect(),
-        };
-        for (l, addr) in targets {
+            Dest::All => {
+                for (i, l) in shared.links.iter().enumerate() {
+                    l.each_peer(|p| targets.push((i, p)));
+                }
+            }
+        }
+        for &(l, addr) in &targets {
             if let Some(link) = shared.links.get(l) {
                 if !link.send_to(&bytes, addr).await {
                     shared.counters.send_errors.fetch_add(1, Ordering::Relaxed);

@@ -157,6 +157,14 @@ impl Link {
         }
     }
 
+    /// Calls `f` with each of [`Link::peers`] without collecting them (allocates nothing).
+    pub fn each_peer(&self, f: impl FnMut(SocketAddr)) {
+        match &self.io {
+            Io::Udp(u) => u.each_peer(f),
+            Io::Stream(s) => s.each_peer(f),
+        }
+    }
+
     /// Waits for the next datagram or chunk of whole frames, written to `buf`.
     pub async fn recv(&self, buf: &mut [u8]) -> std::io::Result<Received> {
         match &self.io {
@@ -237,9 +245,18 @@ pub fn decode_with(
 
 /// One MAVLink 2 frame.
 pub fn encode(header: MavHeader, msg: &MavMessage) -> Vec<u8> {
+    let mut out = Vec::new();
+    encode_into(header, msg, &mut out);
+    out
+}
+
+/// [`encode`] into `out` (cleared first), which keeps its capacity: no allocation once it
+/// has held the largest frame.
+pub fn encode_into(header: MavHeader, msg: &MavMessage, out: &mut Vec<u8>) {
     let mut raw = MAVLinkV2MessageRaw::new();
     raw.serialize_message(header, msg);
-    raw.raw_bytes().to_vec()
+    out.clear();
+    out.extend_from_slice(raw.raw_bytes());
 }
 
 #[cfg(test)]

@@ -71,10 +71,16 @@ impl Streams {
 
     /// The peers connected now.
     pub(super) fn peers(&self) -> Vec<SocketAddr> {
-        self.conns
-            .lock()
-            .map(|c| c.iter().map(|c| c.peer).collect())
-            .unwrap_or_default()
+        let mut out = Vec::new();
+        self.each_peer(|p| out.push(p));
+        out
+    }
+
+    /// Calls `f` with each peer connected now (allocates nothing).
+    pub(super) fn each_peer(&self, f: impl FnMut(SocketAddr)) {
+        if let Ok(c) = self.conns.lock() {
+            c.iter().map(|c| c.peer).for_each(f);
+        }
     }
 
     /// How many connections are open.

@@ -60,9 +60,20 @@ impl UdpLink {
 
     /// The fixed peer, or every peer heard.
     pub(super) fn peers(&self) -> Vec<SocketAddr> {
+        let mut out = Vec::new();
+        self.each_peer(|p| out.push(p));
+        out
+    }
+
+    /// Calls `f` with the fixed peer, or every peer heard (allocates nothing).
+    pub(super) fn each_peer(&self, mut f: impl FnMut(SocketAddr)) {
         match self.fixed {
-            Some(a) => vec![a],
-            None => self.peers.lock().map(|p| p.clone()).unwrap_or_default(),
+            Some(a) => f(a),
+            None => {
+                if let Ok(p) = self.peers.lock() {
+                    p.iter().copied().for_each(f);
+                }
+            }
         }
     }
 
