@@ -3,6 +3,7 @@
 //! whose segment dynamics and in-view objective are small neural networks plans the controls;
 //! an orbit-following law is the baseline; the closed loop judges both with the exact model.
 
+mod activation;
 pub mod airframe;
 mod baseline;
 mod closed_loop;
@@ -15,6 +16,7 @@ pub mod rollout;
 mod scenario;
 mod train;
 
+pub use activation::{TANH_MAX_ERROR, tanh_approx};
 pub use airframe::{MIN_TRACK_SPEED, airframe_limit, airframe_profile, fw_state};
 pub use baseline::OrbitBaseline;
 pub use closed_loop::{

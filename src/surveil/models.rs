@@ -41,6 +41,8 @@ pub type SegOut = SVector<f64, SEG_OUT>;
 pub type ViewIn = SVector<f64, 3>;
 /// Output of the view model: `(in-view score, wide score)`.
 pub type ViewOut = SVector<f64, 2>;
+/// The view model's scores and their Jacobian at one input.
+pub type ViewEval = (ViewOut, SMatrix<f64, 2, 3>);
 /// The dynamics network.
 pub type SegmentNet = Mlp<4, SEG_HIDDEN, SEG_OUT>;
 /// The view network.
@@ -55,7 +57,15 @@ pub trait SegmentModel {
 /// View scores with their gradient.
 pub trait ViewModel {
     /// Scores and Jacobian at `x`.
-    fn view(&self, x: &ViewIn) -> (ViewOut, SMatrix<f64, 2, 3>);
+    fn view(&self, x: &ViewIn) -> ViewEval;
+    /// Scores and Jacobians at every input of `xs`, into the same index of `out` (as many as
+    /// the shorter holds). The default calls [`ViewModel::view`] per input; the network
+    /// overrides it with a batched pass.
+    fn view_batch(&self, xs: &[ViewIn], out: &mut [ViewEval]) {
+        for (x, o) in xs.iter().zip(out.iter_mut()) {
+            *o = self.view(x);
+        }
+    }
 }
 
 impl SegmentModel for SegmentNet {
@@ -65,8 +75,12 @@ impl SegmentModel for SegmentNet {
 }
 
 impl ViewModel for ViewNet {
-    fn view(&self, x: &ViewIn) -> (ViewOut, SMatrix<f64, 2, 3>) {
+    fn view(&self, x: &ViewIn) -> ViewEval {
         self.forward_jacobian(x)
+    }
+
+    fn view_batch(&self, xs: &[ViewIn], out: &mut [ViewEval]) {
+        self.forward_jacobian_batch(xs, out);
     }
 }
 
@@ -142,7 +156,7 @@ impl ExactView {
 }
 
 impl ViewModel for ExactView {
-    fn view(&self, x: &ViewIn) -> (ViewOut, SMatrix<f64, 2, 3>) {
+    fn view(&self, x: &ViewIn) -> ViewEval {
         let steps = [1e-3, 1e-3, 1e-6];
         let mut j = SMatrix::<f64, 2, 3>::zeros();
         for (c, h) in steps.iter().enumerate() {

@@ -1,11 +1,14 @@
 //! A small multilayer perceptron on fixed-size nalgebra matrices: inputs scaled to unit range,
-//! one hidden tanh layer, a linear output layer scaled back to physical units. Gives the
-//! forward pass and the input Jacobian (the second paper's eq. 10:
-//! `dz/dx = D_o W2 D_h W1 D_i`, the D's diagonal), and reads/writes the weights as JSON
-//! (checked: shapes and finite numbers, since the file comes from outside).
+//! one hidden tanh layer ([`tanh_approx`], the same in training), a linear output layer scaled
+//! back to physical units. Gives the forward pass and the input Jacobian (the second paper's
+//! eq. 10: `dz/dx = D_o W2 D_h W1 D_i`, the D's diagonal), one input at a time or a batch, and
+//! reads/writes the weights as JSON (checked: shapes and finite numbers, since the file comes
+//! from outside).
 
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
+
+use super::activation::tanh_approx;
 
 /// Why a weight file was refused.
 #[derive(Debug, thiserror::Error)]
@@ -68,7 +71,7 @@ pub struct Mlp<const I: usize, const H: usize, const O: usize> {
 impl<const I: usize, const H: usize, const O: usize> Mlp<I, H, O> {
     /// Hidden activations for a scaled input.
     fn hidden(&self, xs: &SVector<f64, I>) -> SVector<f64, H> {
-        (self.w1 * xs + self.b1).map(f64::tanh)
+        (self.w1 * xs + self.b1).map(tanh_approx)
     }
 
     /// Scaled input.
@@ -98,6 +101,58 @@ impl<const I: usize, const H: usize, const O: usize> Mlp<I, H, O> {
             j.row_mut(r).scale_mut(*s);
         }
         (y, j)
+    }
+
+    /// Outputs and input Jacobians of every input of `xs`, written to the same index of `out`
+    /// (as many as the shorter holds); equal to [`Mlp::forward_jacobian`] up to rounding.
+    /// The Jacobian's layer products `out_scale[r] w2[r, h] w1[h, c] in_scale[c]` are formed
+    /// once per batch, so a sample costs its hidden layer and one weighted sum of the hidden
+    /// derivatives per Jacobian entry. Allocation-free (the products live on the stack).
+    pub fn forward_jacobian_batch(
+        &self,
+        xs: &[SVector<f64, I>],
+        out: &mut [(SVector<f64, O>, SMatrix<f64, O, I>)],
+    ) {
+        // Per hidden unit: its scaled output weights and Jacobian products, contiguous.
+        let mut w2s = [[0.0f64; O]; H];
+        let mut prod = [[[0.0f64; I]; O]; H];
+        for h in 0..H {
+            for r in 0..O {
+                w2s[h][r] = self.w2[(r, h)] * self.out_scale[r];
+                for c in 0..I {
+                    prod[h][r][c] = w2s[h][r] * self.w1[(h, c)] * self.in_scale[c];
+                }
+            }
+        }
+        let y0 = self.out_offset + self.b2.component_mul(&self.out_scale);
+        // Column-major: column c of w1 is w1s[c * H..(c + 1) * H].
+        let w1s = self.w1.as_slice();
+        for (x, (y, j)) in xs.iter().zip(out.iter_mut()) {
+            let xs = self.scaled(x);
+            let mut hid = [0.0f64; H];
+            hid.copy_from_slice(self.b1.as_slice());
+            for (c, col) in w1s.chunks_exact(H).enumerate() {
+                for (a, w) in hid.iter_mut().zip(col) {
+                    *a += w * xs[c];
+                }
+            }
+            let mut der = [0.0f64; H];
+            for (a, d) in hid.iter_mut().zip(der.iter_mut()) {
+                let t = tanh_approx(*a);
+                *a = t;
+                *d = 1.0 - t * t;
+            }
+            *y = y0;
+            *j = SMatrix::zeros();
+            for h in 0..H {
+                for r in 0..O {
+                    y[r] += w2s[h][r] * hid[h];
+                    for c in 0..I {
+                        j[(r, c)] += prod[h][r][c] * der[h];
+                    }
+                }
+            }
+        }
     }
 
     /// The weights as a JSON document of kind `kind`, with free-form metadata `meta`.
@@ -234,6 +289,22 @@ mod tests {
             for r in 0..2 {
                 assert!((d[r] - j[(r, c)]).abs() < 1e-7, "{r},{c}");
             }
+        }
+    }
+
+    #[test]
+    fn batch_matches_one_at_a_time() {
+        let net = sample();
+        let xs: Vec<SVector<f64, 3>> = (0..7)
+            .map(|k| {
+                SVector::<f64, 3>::new(0.4 * k as f64 - 1.0, 2.0 - 0.3 * k as f64, 0.1 * k as f64)
+            })
+            .collect();
+        let mut out = vec![(SVector::zeros(), SMatrix::zeros()); xs.len()];
+        net.forward_jacobian_batch(&xs, &mut out);
+        for (x, (y, j)) in xs.iter().zip(&out) {
+            let (y1, j1) = net.forward_jacobian(x);
+            assert!((y - y1).amax() < 1e-12 && (j - j1).amax() < 1e-12, "{x}");
         }
     }
 

@@ -1,6 +1,7 @@
 //! `skylane train`: training data from the exact kinematics and camera geometry, and a
 //! deterministic (seeded, single-threaded) Adam fit of the two networks, with the fit error
-//! on a held-out set in physical units.
+//! on a held-out set in physical units. The hidden activation is the inference one
+//! ([`tanh_approx`]), its derivative taken as `1 - h²`.
 
 use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
@@ -8,6 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use skylane_model::fixed_wing::{Camera, FwLimits};
 
+use super::activation::tanh_approx;
 use super::models::{ExactSegment, ExactView, SEG_OUT, SegIn, SegmentNet, ViewIn, ViewNet};
 use super::network::Mlp;
 
@@ -168,7 +170,8 @@ fn fit<const I: usize, const H: usize, const O: usize>(
         for batch in order.chunks(64) {
             let mut g = Grad::<I, H, O>::default();
             for &i in batch {
-                let h: SVector<f64, H> = (net.w1 * xs[i] + net.b1).map(f64::tanh);
+                // The inference activation, so the weights fit the function they run with.
+                let h: SVector<f64, H> = (net.w1 * xs[i] + net.b1).map(tanh_approx);
                 let dy = net.w2 * h + net.b2 - ts[i];
                 g.w2 += dy * h.transpose();
                 g.b2 += dy;
