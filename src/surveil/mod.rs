@@ -23,7 +23,7 @@ pub use closed_loop::{
     MinMean, PlanTime, RECORD_DT, Run, Step, Stopwatch, Summary, VehicleSample, fly, no_clock,
 };
 pub use guidance::Guidance;
-pub use horizon::{Problem, Weights, Workspace, evaluate};
+pub use horizon::{Objective, Problem, Weights, Workspace, evaluate};
 pub use models::{ExactSegment, ExactView, Networks, SegmentModel, ViewModel};
 pub use network::{Mlp, NetworkError};
 pub use optimizer::{Backend, FleetPlanner, PlannerConfig, PlannerError, descend};

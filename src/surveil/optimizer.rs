@@ -5,7 +5,7 @@
 use skylane_model::fixed_wing::{FwControl, FwState};
 
 use super::baseline::OrbitBaseline;
-use super::horizon::{Problem, Weights, Workspace, evaluate};
+use super::horizon::{Objective, Problem, Weights, Workspace};
 use super::models::{ExactSegment, ExactView, Networks, SUBSAMPLES, SegmentModel, ViewModel};
 use super::{Guidance, Scenario};
 
@@ -205,17 +205,15 @@ impl FleetPlanner {
             Backend::Exact => (&exact_seg, &exact_view),
         };
         let candidates = self.candidates(&orbit.z[k..]);
-        let ws = &mut self.ws;
+        let mut objective = Objective::new(&problem, seg, view, &mut self.ws);
         let mut scored: Vec<(f64, Vec<f64>)> = candidates
             .into_iter()
-            .map(|z| (evaluate(&problem, seg, view, &z, None, ws), z))
+            .map(|z| (objective.evaluate(&z, None), z))
             .collect();
         scored.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut best = (f64::INFINITY, Vec::new());
         for (_, z0) in scored.into_iter().take(self.cfg.starts.max(1)) {
-            let solved = descend(z0, self.cfg.iterations, |z, g| {
-                evaluate(&problem, seg, view, z, g, ws)
-            });
+            let solved = descend(z0, self.cfg.iterations, |z, g| objective.evaluate(z, g));
             if solved.0 < best.0 {
                 best = solved;
             }
