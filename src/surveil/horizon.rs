@@ -127,8 +127,10 @@ pub struct Workspace {
     uavs: Vec<Samples>,
     /// Node-state sensitivities of the UAV being predicted: `(x, y, psi, v, phi)` rows.
     node: Vec<f64>,
-    /// View-model inputs and results, sample-major (`j * m + i`).
+    /// View-model inputs and results, sample-major (`j * m + i`), and the heading's
+    /// `(sin, cos)` of the optimised samples.
     view_in: Vec<ViewIn>,
+    trig: Vec<[f64; 2]>,
     view_out: Vec<ViewEval>,
     /// Per sample: the chance that no fixed UAV sees the target.
     fixed_miss: Vec<f64>,
@@ -157,12 +159,16 @@ pub struct Objective<'p, 'w> {
 }
 
 /// The view model's input for a UAV sample `(x, y, psi, phi)` and the target position: the
-/// target in the UAV's heading frame (forward, right) and the bank.
-fn view_input(target: [f64; 2], s: [f64; 4]) -> ViewIn {
+/// target in the UAV's heading frame (forward, right) and the bank; with `(sin, cos)` of the
+/// heading, which the chain rule needs again.
+fn view_input(target: [f64; 2], s: [f64; 4]) -> (ViewIn, [f64; 2]) {
     let [x, y, psi, phi] = s;
     let (sn, cs) = psi.sin_cos();
     let (dx, dy) = (target[0] - x, target[1] - y);
-    ViewIn::new(cs * dx + sn * dy, -sn * dx + cs * dy, phi)
+    (
+        ViewIn::new(cs * dx + sn * dy, -sn * dx + cs * dy, phi),
+        [sn, cs],
+    )
 }
 
 fn no_view() -> ViewEval {
@@ -181,7 +187,7 @@ impl<'p, 'w> Objective<'p, 'w> {
         ws.view_in.clear();
         for f in p.fixed {
             for (j, s) in f.iter().take(samples).enumerate() {
-                ws.view_in.push(view_input(p.target_at(j), *s));
+                ws.view_in.push(view_input(p.target_at(j), *s).0);
             }
         }
         ws.view_out.resize_with(ws.view_in.len(), no_view);
@@ -221,10 +227,13 @@ impl<'p, 'w> Objective<'p, 'w> {
         }
         // Every optimised sample through the view model at once.
         ws.view_in.clear();
+        ws.trig.clear();
         for j in 0..samples {
             let target = p.target_at(j);
             for u in &ws.uavs {
-                ws.view_in.push(view_input(target, u.state[j]));
+                let (input, trig) = view_input(target, u.state[j]);
+                ws.view_in.push(input);
+                ws.trig.push(trig);
             }
         }
         ws.view_out.resize_with(ws.view_in.len(), no_view);
@@ -244,8 +253,8 @@ impl<'p, 'w> Objective<'p, 'w> {
         for j in 0..samples {
             let [tx, ty] = p.target_at(j);
             for i in 0..m {
-                let [x, y, psi, _] = ws.uavs[i].state[j];
-                let (sn, cs) = psi.sin_cos();
+                let [x, y, _, _] = ws.uavs[i].state[j];
+                let [sn, cs] = ws.trig[j * m + i];
                 let (dx, dy) = (tx - x, ty - y);
                 let (rf, rr) = (ws.view_in[j * m + i][0], ws.view_in[j * m + i][1]);
                 let (v, jac) = &ws.view_out[j * m + i];
@@ -267,7 +276,8 @@ impl<'p, 'w> Objective<'p, 'w> {
                 for c in 0..4 {
                     ds[c] = -dt * w.wide * dw[c] / m as f64;
                 }
-                let far = dx.hypot(dy);
+                // sqrt, not hypot: metres never overflow, and libm's hypot is slow.
+                let far = (dx * dx + dy * dy).sqrt();
                 if far > w.leash_m {
                     let depth = (far - w.leash_m) / w.leash_m;
                     cost += dt * w.leash * depth * depth;
@@ -292,7 +302,7 @@ impl<'p, 'w> Objective<'p, 'w> {
                 for (uav, ds) in ws.uavs.iter().zip(ws.dstate.iter_mut()) {
                     let a = uav.state[j];
                     let (ex, ey) = (a[0] - x, a[1] - y);
-                    let d = ex.hypot(ey).max(1e-6);
+                    let d = (ex * ex + ey * ey).sqrt().max(1e-6);
                     if d < w.separation_goal {
                         let depth = (w.separation_goal - d) / w.separation_goal;
                         cost += dt * w.separation * depth * depth;
@@ -317,7 +327,7 @@ impl<'p, 'w> Objective<'p, 'w> {
                 for k in i + 1..m {
                     let (a, b) = (ws.uavs[i].state[j], ws.uavs[k].state[j]);
                     let (ex, ey) = (a[0] - b[0], a[1] - b[1]);
-                    let d = ex.hypot(ey).max(1e-6);
+                    let d = (ex * ex + ey * ey).sqrt().max(1e-6);
                     if d < w.separation_goal {
                         let depth = (w.separation_goal - d) / w.separation_goal;
                         cost += dt * w.separation * depth * depth;
@@ -619,6 +629,7 @@ mod tests {
                 (ws.uavs.as_ptr() as usize, ws.uavs.capacity()),
                 (ws.node.as_ptr() as usize, ws.node.capacity()),
                 (ws.view_in.as_ptr() as usize, ws.view_in.capacity()),
+                (ws.trig.as_ptr() as usize, ws.trig.capacity()),
                 (ws.view_out.as_ptr() as usize, ws.view_out.capacity()),
                 (ws.fixed_miss.as_ptr() as usize, ws.fixed_miss.capacity()),
                 (ws.score.as_ptr() as usize, ws.score.capacity()),
