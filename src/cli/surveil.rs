@@ -8,7 +8,8 @@ use skylane_model::world::World;
 
 use crate::plot::write_surveil_svg;
 use crate::surveil::{
-    Backend, FleetPlanner, Guidance, Networks, OrbitBaseline, PlannerConfig, Scenario, fly,
+    Backend, FleetPlanner, Guidance, Networks, OrbitBaseline, PlanTime, PlannerConfig, Scenario,
+    fly, fly_compared,
 };
 
 /// `skylane surveil` arguments.
@@ -38,6 +39,10 @@ pub struct SurveilArgs {
     /// Optimise on the exact model (finite differences) instead of the networks.
     #[arg(long, conflicts_with = "baseline")]
     pub exact: bool,
+    /// Also time the `--exact` optimiser on the same replans (its plans are discarded), so the
+    /// networks' speed-up is read from one run.
+    #[arg(long, conflicts_with_all = ["exact", "baseline"])]
+    pub compare_exact: bool,
     /// Fly a baseline law instead of the optimiser.
     #[arg(long, value_enum)]
     pub baseline: Option<BaselineKind>,
@@ -95,6 +100,11 @@ pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
         None => World::from_boxes(0.0, []),
     };
     let scenario = Scenario::new(a.vehicles as usize, a.target, a.target_velocity, &world);
+    let cfg = PlannerConfig {
+        nodes: a.nodes,
+        horizon_s: a.horizon,
+        ..PlannerConfig::default()
+    };
     let mut guidance: Box<dyn Guidance> = match a.baseline {
         Some(BaselineKind::Orbit) => Box::new(OrbitBaseline::new(&scenario)),
         None => {
@@ -105,18 +115,17 @@ pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
                     Networks::shipped().context("the shipped networks do not load")?,
                 ))
             };
-            let cfg = PlannerConfig {
-                nodes: a.nodes,
-                horizon_s: a.horizon,
-                ..PlannerConfig::default()
-            };
             Box::new(FleetPlanner::new(cfg, backend, &scenario)?)
         }
     };
     let started = std::time::Instant::now();
-    let run = fly(&scenario, guidance.as_mut(), a.duration, &|| {
-        started.elapsed()
-    });
+    let clock = || started.elapsed();
+    let run = if a.compare_exact {
+        let mut exact = FleetPlanner::new(cfg, Backend::Exact, &scenario)?;
+        fly_compared(&scenario, guidance.as_mut(), &mut exact, a.duration, &clock)
+    } else {
+        fly(&scenario, guidance.as_mut(), a.duration, &clock)
+    };
     let text = serde_json::to_string(&run)?;
     std::fs::write(&a.json, text)
         .with_context(|| format!("cannot write '{}'", a.json.display()))?;
@@ -126,17 +135,32 @@ pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
     let s = &run.summary;
     println!(
         "coverage {:.1}% (30 s window min {:.1}% mean {:.1}%), replan mean {:.1} ms p99 {:.1} ms \
-         over {} replans, no-fly violations {}, min separation {:.1} m",
+         over {} replans{}, no-fly violations {}, min separation {:.1} m",
         100.0 * s.coverage,
         100.0 * s.coverage_30s.min,
         100.0 * s.coverage_30s.mean,
         s.plan_time_ms.mean,
         s.plan_time_ms.p99,
         s.plan_time_ms.calls,
+        s.plan_time_exact_ms
+            .map_or_else(String::new, |e| compared(&s.plan_time_ms, &e)),
         s.no_fly_violations,
         s.min_separation
     );
     Ok(())
+}
+
+/// The `--compare-exact` clause of the summary line.
+fn compared(nets: &PlanTime, exact: &PlanTime) -> String {
+    let ratio = if nets.mean > 0.0 {
+        format!(", {:.1}x the networks' mean", exact.mean / nets.mean)
+    } else {
+        String::new()
+    };
+    format!(
+        " (--exact on the same replans: mean {:.1} ms p99 {:.1} ms over {}{ratio})",
+        exact.mean, exact.p99, exact.calls
+    )
 }
 
 #[cfg(test)]
@@ -150,6 +174,22 @@ mod tests {
         assert!(parse_pair("1,x").unwrap_err().contains("'x'"));
         assert!(parse_pair("1,inf").unwrap_err().contains("finite"));
         assert!(parse_pair("2e6,0").unwrap_err().contains("within 1e6"));
+    }
+
+    #[test]
+    fn the_comparison_clause_names_both_times_and_the_ratio() {
+        let t = |mean, p99| PlanTime {
+            mean,
+            p99,
+            max: p99,
+            calls: 150,
+        };
+        assert_eq!(
+            compared(&t(5.0, 9.0), &t(60.0, 120.0)),
+            " (--exact on the same replans: mean 60.0 ms p99 120.0 ms over 150, 12.0x the \
+             networks' mean)"
+        );
+        assert!(!compared(&t(0.0, 0.0), &t(1.0, 1.0)).contains("x the"));
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! The offline closed loop of the fleet: the exact kinematics stepped at the record rate, the
 //! guidance called at its own period (its wall time measured on a clock the caller passes),
 //! and the result judged with the exact camera: coverage by at least one UAV, its 30 s moving
-//! average, no-fly-zone entries, separation.
+//! average, no-fly-zone entries, separation. [`fly_compared`] also times a second planner
+//! (the exact-model optimiser) on the same replans, so a speed-up is read from one run.
 
 use std::time::Duration;
 
@@ -80,6 +81,10 @@ pub struct Summary {
     pub coverage_by_vehicle: Vec<f64>,
     /// Guidance wall time.
     pub plan_time_ms: PlanTime,
+    /// The exact-model optimiser's wall time on the same replans (fleet states and times),
+    /// its plans discarded: only with `--compare-exact` ([`fly_compared`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plan_time_exact_ms: Option<PlanTime>,
     /// Samples with a UAV inside a no-fly zone.
     pub no_fly_violations: usize,
     /// Smallest distance between two UAVs, metres (infinite with one UAV).
@@ -117,11 +122,37 @@ pub fn fly(
     duration: f64,
     clock: Stopwatch<'_>,
 ) -> Run {
+    fly_inner(scenario, guidance, None, duration, clock)
+}
+
+/// As [`fly`], and after every replan of `guidance` (outside its timing) `exact` is called on
+/// the same fleet state and time; its replans are timed into
+/// [`Summary::plan_time_exact_ms`] and its controls discarded, so the flight is the one
+/// `guidance` alone flies (`exact` does warm-start from its own previous plans, as it would
+/// flying alone).
+pub fn fly_compared(
+    scenario: &Scenario,
+    guidance: &mut dyn Guidance,
+    exact: &mut dyn Guidance,
+    duration: f64,
+    clock: Stopwatch<'_>,
+) -> Run {
+    fly_inner(scenario, guidance, Some(exact), duration, clock)
+}
+
+fn fly_inner(
+    scenario: &Scenario,
+    guidance: &mut dyn Guidance,
+    mut exact: Option<&mut dyn Guidance>,
+    duration: f64,
+    clock: Stopwatch<'_>,
+) -> Run {
     let steps = (duration / RECORD_DT).round().max(0.0) as usize;
     let per_call = ((guidance.period() / RECORD_DT).round() as usize).max(1);
     let mut fleet: Vec<FwState> = scenario.starts.clone();
     let mut controls = vec![FwControl::default(); fleet.len()];
     let mut times = Vec::new();
+    let mut exact_times = Vec::new();
     let mut trajectory = Vec::with_capacity(steps + 1);
     for k in 0..=steps {
         let t = k as f64 * RECORD_DT;
@@ -130,6 +161,13 @@ pub fn fly(
             let c = guidance.controls(t, &fleet, scenario);
             if guidance.replanned() {
                 times.push(clock().saturating_sub(started).as_secs_f64() * 1e3);
+                if let Some(e) = exact.as_deref_mut() {
+                    let started = clock();
+                    e.controls(t, &fleet, scenario);
+                    if e.replanned() {
+                        exact_times.push(clock().saturating_sub(started).as_secs_f64() * 1e3);
+                    }
+                }
             }
             controls = c.into_iter().map(|c| scenario.limits.clamp(c)).collect();
             controls.resize(fleet.len(), FwControl::default());
@@ -141,7 +179,10 @@ pub fn fly(
             }
         }
     }
-    let summary = judge(scenario, &trajectory, &times, duration);
+    let mut summary = judge(scenario, &trajectory, &times, duration);
+    if exact.is_some() {
+        summary.plan_time_exact_ms = Some(plan_time(&exact_times));
+    }
     Run {
         trajectory,
         summary,
@@ -211,6 +252,7 @@ fn judge(scenario: &Scenario, traj: &[Step], times: &[f64], duration: f64) -> Su
         coverage_30s: moving_average(&seen),
         coverage_by_vehicle,
         plan_time_ms: plan_time(times),
+        plan_time_exact_ms: None,
         no_fly_violations,
         min_separation,
         speed_range: [v_lo, v_hi],
@@ -300,6 +342,39 @@ mod tests {
         assert!(run.summary.coverage > 0.99, "{:?}", run.summary);
         assert_eq!(run.trajectory.len(), 601);
         assert!(run.summary.min_separation.is_infinite());
+    }
+
+    /// Holds its controls and counts its calls; replans on every call.
+    struct Counted(usize);
+    impl Guidance for Counted {
+        fn period(&self) -> f64 {
+            1.0
+        }
+        fn controls(&mut self, _: f64, f: &[FwState], _: &Scenario) -> Vec<FwControl> {
+            self.0 += 1;
+            vec![FwControl::default(); f.len()]
+        }
+    }
+
+    #[test]
+    fn a_compared_run_times_the_second_planner_on_the_same_replans_and_flies_the_first() {
+        let sc = Scenario::new(2, [0.0, 0.0], [0.0, 0.0], &World::from_boxes(0.0, []));
+        let hold = FwControl {
+            accel: 0.0,
+            bank: 0.2,
+        };
+        let alone = fly(&sc, &mut Hold(hold), 20.0, &no_clock);
+        let mut other = Counted(0);
+        let run = fly_compared(&sc, &mut Hold(hold), &mut other, 20.0, &no_clock);
+        assert_eq!(other.0, 20);
+        let exact = run.summary.plan_time_exact_ms.unwrap();
+        assert_eq!(exact.calls, run.summary.plan_time_ms.calls);
+        assert_eq!(run.summary.coverage, alone.summary.coverage);
+        let last = |r: &Run| r.trajectory.last().unwrap().vehicles[1].pos;
+        assert_eq!(last(&run), last(&alone));
+        assert!(alone.summary.plan_time_exact_ms.is_none());
+        let json = serde_json::to_value(&alone.summary).unwrap();
+        assert!(json.get("plan_time_exact_ms").is_none());
     }
 
     #[test]

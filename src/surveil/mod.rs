@@ -20,7 +20,8 @@ pub use activation::{TANH_MAX_ERROR, tanh_approx};
 pub use airframe::{MIN_TRACK_SPEED, airframe_limit, airframe_profile, fw_state};
 pub use baseline::OrbitBaseline;
 pub use closed_loop::{
-    MinMean, PlanTime, RECORD_DT, Run, Step, Stopwatch, Summary, VehicleSample, fly, no_clock,
+    MinMean, PlanTime, RECORD_DT, Run, Step, Stopwatch, Summary, VehicleSample, fly, fly_compared,
+    no_clock,
 };
 pub use guidance::Guidance;
 pub use horizon::{Objective, Problem, Weights, Workspace, evaluate};
