@@ -116,11 +116,11 @@ impl<const I: usize, const H: usize, const O: usize> Mlp<I, H, O> {
         // Per hidden unit: its scaled output weights and Jacobian products, contiguous.
         let mut w2s = [[0.0f64; O]; H];
         let mut prod = [[[0.0f64; I]; O]; H];
-        for h in 0..H {
-            for r in 0..O {
-                w2s[h][r] = self.w2[(r, h)] * self.out_scale[r];
-                for c in 0..I {
-                    prod[h][r][c] = w2s[h][r] * self.w1[(h, c)] * self.in_scale[c];
+        for (h, (w2h, prod_h)) in w2s.iter_mut().zip(prod.iter_mut()).enumerate() {
+            for (r, (w, prod_hr)) in w2h.iter_mut().zip(prod_h.iter_mut()).enumerate() {
+                *w = self.w2[(r, h)] * self.out_scale[r];
+                for (c, p) in prod_hr.iter_mut().enumerate() {
+                    *p = *w * self.w1[(h, c)] * self.in_scale[c];
                 }
             }
         }
