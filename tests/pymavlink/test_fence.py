@@ -139,9 +139,17 @@ def test_a_ceiling_set_by_a_gcs_is_flown_under_and_a_goal_above_it_denied(tmp_pa
             cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
             peer = cmd.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
         assert peer is not None, "skylane never answered on the command link"
-        gcs.mav.param_set_send(1, 1, b"GF_MAX_VER_DIST", CEILING_ABOVE_HOME, M.MAV_PARAM_TYPE_REAL32)
-        echo = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=5)
-        assert echo is not None and echo.param_id == "GF_MAX_VER_DIST", echo
+        # As a ground station does: PARAM_SET again until the autopilot's PARAM_VALUE comes
+        # (a datagram can be lost; the parameter protocol retries).
+        deadline, echo = time.monotonic() + 20, None
+        while time.monotonic() < deadline and echo is None:
+            gcs.mav.param_set_send(1, 1, b"GF_MAX_VER_DIST", CEILING_ABOVE_HOME, M.MAV_PARAM_TYPE_REAL32)
+            end = time.monotonic() + 1.0
+            while time.monotonic() < end and echo is None:
+                m = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.2)
+                if m is not None and m.param_id == "GF_MAX_VER_DIST":
+                    echo = m
+        assert echo is not None, "the autopilot never echoed the PARAM_SET"
         assert echo.param_value == CEILING_ABOVE_HOME, echo
         deadline, told = time.monotonic() + 30, None
         while time.monotonic() < deadline and told is None:
