@@ -46,6 +46,10 @@ pub fn mpc_ticks(
     };
     let mut horizon = Horizon::default();
     let (mut full, mut unc, mut rebuild) = (Vec::new(), Vec::new(), Vec::new());
+    // Every tenth tick is kept for the rebuild baseline, timed after the flight: a fresh
+    // solver between two ticks would evict the flight's working set from the cache and
+    // charge that to the next tick.
+    let mut kept = Vec::new();
     for k in 0..ticks {
         let t0 = Instant::now();
         reference.horizon(&state, cfg.dt, &mut horizon);
@@ -55,15 +59,18 @@ pub fn mpc_ticks(
         std::hint::black_box(mpc.unconstrained(&state, &horizon));
         unc.push(t1.elapsed().as_secs_f64() * 1e6);
         if k % 10 == 0 {
-            let t2 = Instant::now();
-            if let Ok(mut fresh) = Mpc::new(profile, cfg.clone()) {
-                fresh.reset(cmd.acc);
-                std::hint::black_box(fresh.control(&state, &horizon));
-            }
-            rebuild.push(t2.elapsed().as_secs_f64() * 1e6);
-            std::hint::black_box(naive.stats());
+            kept.push((state, horizon, cmd.acc));
         }
         state = state.step(&cmd.acc, cfg.dt);
+    }
+    for (state, horizon, acc) in &kept {
+        let t2 = Instant::now();
+        if let Ok(mut fresh) = Mpc::new(profile, cfg.clone()) {
+            fresh.reset(*acc);
+            std::hint::black_box(fresh.control(state, horizon));
+        }
+        rebuild.push(t2.elapsed().as_secs_f64() * 1e6);
+        std::hint::black_box(naive.stats());
     }
     let stats = mpc.stats();
     serde_json::json!({

@@ -74,7 +74,17 @@ pub struct Program {
     /// Per second-order cone k: coefficients c with rows 1..=3 of its block equal to
     /// `-(cᵀ ⊗ I₃)` (row 0 is zero). The solver uses this Kronecker structure.
     pub soc_coeff: [[f64; HU]; NSOC],
+    /// Per second-order cone: how many leading coefficients of `soc_coeff` may be non-zero
+    /// (the rest are zero).
+    pub soc_len: [usize; NSOC],
+    /// Per second-order cone: whether its leading coefficients are all exactly one.
+    pub soc_unit: [bool; NSOC],
     theta_v: Box<SMatrix<f64, NV, NDU>>,
+    /// Per minimum-speed row: Θ_v's value on each control step's three columns (the same
+    /// on every axis).
+    theta_blocks: [[f64; HU]; NV],
+    /// The unit direction of flight of the minimum-speed rows (set by `update`).
+    dir: Vec3,
     limits: Limits,
     dt: f64,
     turn_steps: f64,
@@ -139,6 +149,11 @@ impl Program {
                 *cj = -g[(NL + 4 * k + 1, 3 * j)];
             }
         }
+        let soc_len = soc_coeff.map(|c| c.iter().rposition(|&v| v != 0.0).map_or(0, |i| i + 1));
+        let theta_blocks =
+            std::array::from_fn(|row| std::array::from_fn(|a| theta_v[(row, 3 * a)]));
+        let soc_unit =
+            std::array::from_fn(|k| soc_coeff[k][..soc_len[k]].iter().all(|&v| v == 1.0));
         // Steps to turn any acceleration round to `a_max` along `d` at `du_max` per step.
         let turn_steps = if limits.du_max > 0.0 {
             (2.0 * limits.a_max / limits.du_max).ceil()
@@ -150,7 +165,11 @@ impl Program {
             h,
             pattern,
             soc_coeff,
+            soc_len,
+            soc_unit,
             theta_v,
+            theta_blocks,
+            dir: Vec3::zeros(),
             limits,
             dt: c.dt,
             turn_steps,
@@ -162,28 +181,40 @@ impl Program {
     /// `-(cᵀ ⊗ I₃)` block.
     pub fn g_mul(&self, x: &SVector<f64, NDU>) -> SVector<f64, M> {
         let mut out = SVector::<f64, M>::zeros();
+        self.g_mul_into(x, &mut out);
+        out
+    }
+
+    /// `out = G x` (see [`Program::g_mul`]), without a temporary.
+    pub fn g_mul_into(&self, x: &SVector<f64, NDU>, out: &mut SVector<f64, M>) {
         for i in 0..NDU {
             out[i] = x[i];
             out[NDU + i] = -x[i];
         }
-        if self.has_min_speed() {
-            for (row, &k) in VEL_STEPS.iter().enumerate() {
-                let r = MIN0 + row;
-                out[r] = (0..3 * k.min(HU)).map(|c| self.g[(r, c)] * x[c]).sum();
-            }
+        let part = |j: usize| Vec3::new(x[3 * j], x[3 * j + 1], x[3 * j + 2]);
+        // Minimum-speed row r: -Σ θ_rj (d · x_j).
+        let along: [f64; HU] = std::array::from_fn(|j| self.dir.dot(&part(j)));
+        for row in 0..NV {
+            let (theta, n) = self.min_speed_blocks(row);
+            out[MIN0 + row] = -(0..n).map(|j| theta[j] * along[j]).sum::<f64>();
+        }
+        // A cone whose coefficients are ones takes minus the sum of its leading blocks.
+        let mut prefix = [Vec3::zeros(); HU + 1];
+        for j in 0..HU {
+            prefix[j + 1] = prefix[j] + part(j);
         }
         for (k, c) in self.soc_coeff.iter().enumerate() {
-            let mut acc = [0.0; 3];
-            for (j, &cj) in c.iter().enumerate() {
-                for (a, v) in acc.iter_mut().enumerate() {
-                    *v -= cj * x[3 * j + a];
-                }
-            }
-            for (a, v) in acc.iter().enumerate() {
-                out[NL + 4 * k + 1 + a] = *v;
+            let n = self.soc_len[k];
+            let acc = if self.soc_unit[k] {
+                prefix[n]
+            } else {
+                (0..n).fold(Vec3::zeros(), |acc, j| acc + part(j) * c[j])
+            };
+            out[NL + 4 * k] = 0.0;
+            for a in 0..3 {
+                out[NL + 4 * k + 1 + a] = -acc[a];
             }
         }
-        out
     }
 
     /// `Gᵀ v` from G's structure (see [`Program::g_mul`]).
@@ -192,29 +223,54 @@ impl Program {
         for i in 0..NDU {
             out[i] = v[i] - v[NDU + i];
         }
-        if self.has_min_speed() {
-            for (row, &k) in VEL_STEPS.iter().enumerate() {
-                let r = MIN0 + row;
-                for c in 0..3 * k.min(HU) {
-                    out[c] += self.g[(r, c)] * v[r];
+        let mut blocks = [Vec3::zeros(); HU];
+        let mut along = [0.0; HU];
+        for row in 0..NV {
+            let (theta, n) = self.min_speed_blocks(row);
+            for j in 0..n {
+                along[j] -= theta[j] * v[MIN0 + row];
+            }
+        }
+        // The ones-cones add to every block up to their length: summed by length, from the
+        // longest down.
+        let mut by_len = [Vec3::zeros(); HU + 1];
+        for (k, c) in self.soc_coeff.iter().enumerate() {
+            let r = NL + 4 * k + 1;
+            let vk = Vec3::new(v[r], v[r + 1], v[r + 2]);
+            let n = self.soc_len[k];
+            if self.soc_unit[k] {
+                by_len[n] += vk;
+            } else {
+                for (b, &cj) in blocks.iter_mut().zip(c).take(n) {
+                    *b += vk * cj;
                 }
             }
         }
-        for (k, c) in self.soc_coeff.iter().enumerate() {
-            let r = NL + 4 * k + 1;
-            for (j, &cj) in c.iter().enumerate() {
-                for a in 0..3 {
-                    out[3 * j + a] -= cj * v[r + a];
-                }
+        let mut suffix = Vec3::zeros();
+        for j in (0..HU).rev() {
+            suffix += by_len[j + 1];
+            let b = self.dir * along[j] - blocks[j] - suffix;
+            for a in 0..3 {
+                out[3 * j + a] += b[a];
             }
         }
         out
     }
 
-    /// The minimum-speed row `row` (0..NV) of G and its leading non-zero columns.
-    pub fn min_speed_row(&self, row: usize) -> (SVector<f64, NDU>, usize) {
-        let r = MIN0 + row;
-        (self.g.row(r).transpose(), 3 * VEL_STEPS[row].min(HU))
+    /// Minimum-speed row `row` of G as `-θ_j d` on control step j's columns: the θ_j and
+    /// the number of steps with them (none without a minimum speed).
+    pub fn min_speed_blocks(&self, row: usize) -> ([f64; HU], usize) {
+        let n = if self.has_min_speed() {
+            VEL_STEPS[row].min(HU)
+        } else {
+            0
+        };
+        (self.theta_blocks[row], n)
+    }
+
+    /// The unit direction of flight the minimum-speed rows are along.
+    pub fn direction(&self) -> Vec3 {
+        self.dir
     }
 
     /// True when the minimum-speed rows are live (a fixed-wing).
@@ -228,6 +284,7 @@ impl Program {
     /// to reach that, what it surely reaches: `along + 0.9 a_max (k - turn) dt`, where `turn`
     /// steps of `du_max` suffice to swing any acceleration round to `a_max` along `dir`.
     pub fn update(&mut self, free: &Stacked, u_prev: &Vec3, dir: &Vec3, along: f64) {
+        self.dir = *dir;
         let vel = |k: usize, axis: usize| free[6 * (k - 1) + 3 + axis];
         for (row, &k) in VEL_STEPS.iter().enumerate() {
             if self.limits.v_min > 0.0 {

@@ -1,0 +1,264 @@
+//! A specialised primal-dual interior-point solver for the tick's [`Program`]: dense,
+//! fixed-size, allocation-free, Nesterov-Todd scaling and Mehrotra's predictor-corrector,
+//! following the cone QP method of CVXOPT (Vandenberghe, 2010). It solves exactly the
+//! program Clarabel solves (tests compare the two); the controller runs it first and hands
+//! the tick to Clarabel only if it fails. Each solve starts from the last one's solution
+//! shifted a step and pushed inside the cone (a warm start; cold after a failure or
+//! [`Ipm::forget`]).
+//!
+//! The Newton directions are kept in the scaled space of λ = W z = W⁻¹ s: the predictor's
+//! right-hand side is then `-λ` itself, and both step lengths are measured from λ, so only
+//! the final step is mapped back to s and z.
+
+mod cone;
+mod normal;
+
+use nalgebra::SMatrix;
+
+use super::condensed::{HU, Increments, NDU};
+use super::program::{M, NL, NSOC, Program};
+use cone::{Rows, Scaling, StepBase, add_identity, jdiv, jprod, min_eig, sum_rows};
+use normal::{Factor, assemble};
+
+/// Why the solver gave up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IpmFailure {
+    /// Not converged within the iteration limit.
+    MaxIterations,
+    /// A scaling or factorisation broke down.
+    Numerical,
+}
+
+/// The solver: keeps the last solution, shifted one step, as the next solve's start.
+#[derive(Debug, Default)]
+pub struct Ipm {
+    /// Iterations of the last solve.
+    pub last_iterations: u32,
+    warm: Option<(Increments, Rows)>,
+}
+
+/// How far inside the cone a warm start is pushed (its smallest eigenvalue). Measured on the
+/// default city flight (`skylane bench --mpc-only`): 0.01 gives the fewest iterations on
+/// average (3.5 against 7.1 cold) but the most at worst (12 against 10); 0.3 gives 4.4 and 9.
+const WARM_MARGIN: f64 = 0.2;
+
+/// `v` with its per-step blocks moved one step earlier (the last kept): the previous tick's
+/// solution as a guess for this one, whose first step is the previous second.
+fn shift(x: &Increments) -> Increments {
+    let mut out = *x;
+    for i in 0..NDU - 3 {
+        out[i] = x[i + 3];
+    }
+    for i in NDU - 3..NDU {
+        out[i] = 0.0;
+    }
+    out
+}
+
+/// The duals' blocks shifted like [`shift`]: box rows by an increment, the minimum-speed
+/// rows and the speed cones of steps 1..HU by a step, the acceleration cones by a step.
+fn shift_duals(z: &Rows) -> Rows {
+    let mut out = *z;
+    for i in 0..NDU - 3 {
+        out[i] = z[i + 3];
+        out[NDU + i] = z[NDU + i + 3];
+    }
+    for r in 0..HU - 1 {
+        out[2 * NDU + r] = z[2 * NDU + r + 1];
+    }
+    for k in (0..HU - 1).chain(HU..2 * HU - 1) {
+        for d in 0..4 {
+            out[NL + 4 * k + d] = z[NL + 4 * (k + 1) + d];
+        }
+    }
+    out
+}
+
+/// The work vectors of one Newton direction, reused across iterations.
+struct Direction {
+    dx: Increments,
+    /// Scaled ds̃ and dz̃ (`ds = W ds̃`, `dz = W⁻¹ dz̃`).
+    ds: Rows,
+    dz: Rows,
+    tmp: Rows,
+    gdx: Rows,
+}
+
+impl Direction {
+    fn new() -> Self {
+        Direction {
+            dx: Increments::zeros(),
+            ds: Rows::zeros(),
+            dz: Rows::zeros(),
+            tmp: Rows::zeros(),
+            gdx: Rows::zeros(),
+        }
+    }
+
+    /// With Y = W⁻¹G and `a = W⁻¹ rz`: dx from (H + YᵀY) dx = -rx - Yᵀ(a + t), then the
+    /// scaled dz̃ = Y dx + a + t and ds̃ = t - dz̃ (so that λ ∘ (ds̃ + dz̃) = λ ∘ t).
+    fn solve(
+        &mut self,
+        prog: &Program,
+        sc: &Scaling,
+        kk: &Factor,
+        rx: &Increments,
+        a: &Rows,
+        t: &Rows,
+    ) {
+        // ds holds a + t until the end.
+        for i in 0..M {
+            self.ds[i] = a[i] + t[i];
+        }
+        sc.apply_inv(&self.ds, &mut self.tmp);
+        self.dx = kk.solve(&(-rx - prog.gt_mul(&self.tmp)));
+        prog.g_mul_into(&self.dx, &mut self.gdx);
+        sc.apply_inv(&self.gdx, &mut self.tmp);
+        for i in 0..M {
+            self.dz[i] = self.tmp[i] + self.ds[i];
+            self.ds[i] = t[i] - self.dz[i];
+        }
+    }
+
+    /// The largest step from λ along both scaled directions that stays in the cone.
+    fn max_step(&self, lambda: &StepBase, cap: f64) -> f64 {
+        lambda
+            .max_step(&self.ds, cap)
+            .min(lambda.max_step(&self.dz, cap))
+    }
+}
+
+impl Ipm {
+    /// Forgets the last solution (the next solve starts cold).
+    pub fn forget(&mut self) {
+        self.warm = None;
+    }
+
+    /// The starting point: warm from the last solution, else cold.
+    fn start(
+        &mut self,
+        hess: &SMatrix<f64, NDU, NDU>,
+        prog: &Program,
+        lin: &Increments,
+    ) -> Result<(Increments, Rows, Rows), IpmFailure> {
+        let h = &prog.h;
+        let mut gx = Rows::zeros();
+        Ok(match self.warm.take() {
+            // Warm: the last solution shifted a step, pushed inside the cone.
+            Some((x0, z0)) => {
+                let x = shift(&x0);
+                prog.g_mul_into(&x, &mut gx);
+                let mut s = h - gx;
+                let mut z = shift_duals(&z0);
+                for v in [&mut s, &mut z] {
+                    let m = min_eig(v);
+                    if m < WARM_MARGIN {
+                        add_identity(v, WARM_MARGIN - m);
+                    }
+                }
+                (x, s, z)
+            }
+            // Cold: the least-squares point of [H Gᵀ; G -I], pushed into the cone.
+            None => {
+                let mut k0 = Factor::default();
+                assemble(hess, prog, &Scaling::identity(), &mut k0.u);
+                if !k0.factor() {
+                    return Err(IpmFailure::Numerical);
+                }
+                let x = k0.solve(&(prog.gt_mul(h) - lin));
+                prog.g_mul_into(&x, &mut gx);
+                let mut s = h - gx;
+                let mut z = -s;
+                for v in [&mut s, &mut z] {
+                    let a = -min_eig(v);
+                    if a >= -1e-8 {
+                        add_identity(v, 1.0 + a);
+                    }
+                }
+                (x, s, z)
+            }
+        })
+    }
+
+    /// Minimises `½ xᵀ H x + lin·x` subject to `prog`; writes x to `out`.
+    pub fn solve(
+        &mut self,
+        hess: &SMatrix<f64, NDU, NDU>,
+        prog: &Program,
+        lin: &Increments,
+        out: &mut Increments,
+        max_iter: u32,
+        tol: f64,
+    ) -> Result<(), IpmFailure> {
+        let h = &prog.h;
+        let (mut x, mut s, mut z) = self.start(hess, prog, lin)?;
+        let degree = (NL + NSOC) as f64;
+        let (hn, qn) = (h.amax().max(1.0), lin.amax().max(1.0));
+        let (mut rz, mut a, mut lambda, mut t, mut rc) = (
+            Rows::zeros(),
+            Rows::zeros(),
+            Rows::zeros(),
+            Rows::zeros(),
+            Rows::zeros(),
+        );
+        let mut kk = Factor::default();
+        let mut sc = Scaling::identity();
+        let mut d = Direction::new();
+        for it in 0..max_iter {
+            self.last_iterations = it;
+            let hx = hess * x;
+            let rx = hx + lin + prog.gt_mul(&z);
+            prog.g_mul_into(&x, &mut rz);
+            for i in 0..M {
+                rz[i] += s[i] - h[i];
+            }
+            let gap = sum_rows(|i| s[i] * z[i]);
+            let pcost = 0.5 * x.dot(&hx) + lin.dot(&x);
+            if rz.amax() <= tol * hn && rx.amax() <= tol * qn && gap <= tol * pcost.abs().max(1.0) {
+                if !x.iter().all(|v| v.is_finite()) {
+                    return Err(IpmFailure::Numerical);
+                }
+                *out = x;
+                self.warm = Some((x, z));
+                return Ok(());
+            }
+            if !sc.update(&s, &z, &mut lambda) {
+                return Err(IpmFailure::Numerical);
+            }
+            assemble(hess, prog, &sc, &mut kk.u);
+            if !kk.factor() {
+                return Err(IpmFailure::Numerical);
+            }
+            sc.apply_inv(&rz, &mut a);
+            // Predictor: λ ∘ (ds̃ + dz̃) = -λ ∘ λ, i.e. t = -λ.
+            for i in 0..M {
+                t[i] = -lambda[i];
+            }
+            d.solve(prog, &sc, &kk, &rx, &a, &t);
+            let base = StepBase::new(&lambda);
+            let alpha_a = d.max_step(&base, 1.0);
+            let after =
+                sum_rows(|i| (lambda[i] + alpha_a * d.ds[i]) * (lambda[i] + alpha_a * d.dz[i]));
+            let sigma = (after / gap).clamp(0.0, 1.0).powi(3);
+            // Corrector: λ ∘ (ds̃ + dz̃) = -λ ∘ λ - ds̃ₐ ∘ dz̃ₐ + σμe, i.e.
+            // t = -λ + λ \ (σμe - ds̃ₐ ∘ dz̃ₐ).
+            jprod(&d.ds, &d.dz, &mut rc);
+            for i in 0..M {
+                rc[i] = -rc[i];
+            }
+            add_identity(&mut rc, sigma * gap / degree);
+            jdiv(&lambda, &rc, &mut t);
+            for i in 0..M {
+                t[i] -= lambda[i];
+            }
+            d.solve(prog, &sc, &kk, &rx, &a, &t);
+            let alpha = (0.99 * d.max_step(&base, f64::INFINITY)).min(1.0);
+            x += d.dx * alpha;
+            sc.apply(&d.ds, &mut rc);
+            s.axpy(alpha, &rc, 1.0);
+            sc.apply_inv(&d.dz, &mut rc);
+            z.axpy(alpha, &rc, 1.0);
+        }
+        Err(IpmFailure::MaxIterations)
+    }
+}
