@@ -10,6 +10,15 @@
 
 use crate::geometry::{Aabb, Segment, TOL, Vec3, segment_below_ground};
 
+/// Why a segment is not free.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Blocker {
+    /// Below the ground or above the ceiling.
+    Bounds,
+    /// Through the interior of the box with this id (its index in [`BoxIndex::boxes`]).
+    Box(u32),
+}
+
 /// Boxes plus the grid over them.
 #[derive(Debug, Clone)]
 pub struct BoxIndex {
@@ -116,16 +125,29 @@ impl BoxIndex {
     /// True when the segment stays above ground, below the ceiling and outside every box
     /// interior.
     pub fn segment_free(&self, a: &Vec3, b: &Vec3) -> bool {
+        self.blocker(a, b, &Segment::new(a, b)).is_none()
+    }
+
+    /// What blocks the segment `a`–`b` (`seg` is the same segment, prepared): `None` exactly
+    /// when [`BoxIndex::segment_free`] is true, else the bounds or the first box found.
+    pub fn blocker(&self, a: &Vec3, b: &Vec3, seg: &Segment) -> Option<Blocker> {
         if segment_below_ground(a, b) || self.above_ceiling(a) || self.above_ceiling(b) {
-            return false;
+            return Some(Blocker::Bounds);
         }
-        let seg = Segment::new(a, b);
-        let mut free = true;
+        let mut found = None;
         self.walk(a, b, |ids| {
-            free = !ids.iter().any(|&k| seg.hits(&self.boxes[k as usize]));
-            free
+            found = ids
+                .iter()
+                .copied()
+                .find(|&k| seg.hits(&self.boxes[k as usize]));
+            found.is_none()
         });
-        free
+        found.map(Blocker::Box)
+    }
+
+    /// Whether `seg` passes through the interior of box `id` (false for an unknown id).
+    pub fn hits_box(&self, seg: &Segment, id: u32) -> bool {
+        self.boxes.get(id as usize).is_some_and(|b| seg.hits(b))
     }
 
     fn cell_of(&self, x: f64, y: f64) -> (usize, usize) {
@@ -252,8 +274,18 @@ mod tests {
                 1 => Vec3::new(a.x, a.y, rng.gen_range(0.0..250.0)),
                 _ => p(),
             };
-            if idx.segment_free(&a, &b) != brute(&boxes, &a, &b) {
+            let free = brute(&boxes, &a, &b);
+            if idx.segment_free(&a, &b) != free {
                 disagreements += 1;
+            }
+            // The blocker named is one that really blocks.
+            match idx.blocker(&a, &b, &Segment::new(&a, &b)) {
+                None => assert!(free),
+                Some(Blocker::Bounds) => assert!(segment_below_ground(&a, &b)),
+                Some(Blocker::Box(k)) => {
+                    assert!(segment_hits_box(&a, &b, &boxes[k as usize]));
+                    assert!(idx.hits_box(&Segment::new(&a, &b), k));
+                }
             }
         }
         assert_eq!(disagreements, 0);

@@ -6,9 +6,12 @@
 //! exactly those of the unlimited graph. Adding a building later updates only what it touches:
 //! its own vertices, the vertices it swallows and the edges it cuts.
 
-use super::index::BoxIndex;
+use super::index::{Blocker, BoxIndex};
 use super::vertices::{SectionPlanes, VertexMode, box_vertices};
-use crate::geometry::{Aabb, Vec3, segment_hits_box};
+use crate::geometry::{Aabb, Segment, Vec3, segment_hits_box};
+
+/// No box remembered for a node.
+const NO_BOX: u32 = u32::MAX;
 
 /// Node index of the start.
 pub const START: usize = 0;
@@ -41,6 +44,9 @@ pub struct Roadmap {
     points: Vec<Vec3>,
     alive: Vec<bool>,
     adj: Vec<Vec<Edge>>,
+    /// Per node, the box that blocked its last blocked segment: tried first, since the
+    /// segments from one node are mostly blocked by the same few boxes near it.
+    blocker: Vec<u32>,
     spec: VertexSpec,
     planes: SectionPlanes,
     /// Vertices that the bound left out (0 means the roadmap is complete).
@@ -54,6 +60,7 @@ impl Roadmap {
             points: vec![start, goal],
             alive: vec![true, true],
             adj: vec![Vec::new(), Vec::new()],
+            blocker: vec![NO_BOX, NO_BOX],
             spec,
             planes: SectionPlanes::new(&start, &goal),
             excluded: 0,
@@ -137,15 +144,32 @@ impl Roadmap {
             self.points.push(v);
             self.alive.push(true);
             self.adj.push(Vec::new());
+            self.blocker.push(NO_BOX);
         }
     }
 
+    /// Adds the edge `i`–`j` when its segment is free. A box that blocked an earlier segment
+    /// of `i` or `j` is tried first: if it blocks this one too the answer is the same as the
+    /// index's (which tests every box that could), only sooner.
     fn try_edge(&mut self, index: &BoxIndex, i: usize, j: usize) {
         let (a, b) = (self.points[i], self.points[j]);
-        if index.segment_free(&a, &b) {
-            let len = (a - b).norm();
-            self.adj[i].push(Edge { to: j as u32, len });
-            self.adj[j].push(Edge { to: i as u32, len });
+        let seg = Segment::new(&a, &b);
+        let (bi, bj) = (self.blocker[i], self.blocker[j]);
+        if (bi != NO_BOX && index.hits_box(&seg, bi)) || (bj != NO_BOX && index.hits_box(&seg, bj))
+        {
+            return;
+        }
+        match index.blocker(&a, &b, &seg) {
+            None => {
+                let len = (a - b).norm();
+                self.adj[i].push(Edge { to: j as u32, len });
+                self.adj[j].push(Edge { to: i as u32, len });
+            }
+            Some(Blocker::Box(k)) => {
+                self.blocker[i] = k;
+                self.blocker[j] = k;
+            }
+            Some(Blocker::Bounds) => {}
         }
     }
 
@@ -197,6 +221,30 @@ mod tests {
             let full = Roadmap::build(&BoxIndex::new(boxes), s, t, spec(mode));
             assert_eq!(r.node_count(), full.node_count(), "{mode:?}");
             assert_eq!(edge_set(&r), edge_set(&full), "{mode:?}");
+        }
+    }
+
+    #[test]
+    fn the_edges_are_exactly_the_free_pairs() {
+        // The remembered blockers only answer sooner; every pair is as the brute force says.
+        let world = random_city(3, &RandomCity::with_density(40));
+        let boxes = world.buffered();
+        let index = BoxIndex::new(boxes.clone());
+        let (s, t) = (
+            Vec3::new(-30.0, 10.0, 25.0),
+            Vec3::new(1150.0, 1200.0, 35.0),
+        );
+        for mode in [VertexMode::Sections, VertexMode::Corners] {
+            let r = Roadmap::build(&index, s, t, spec(mode));
+            let pts = r.points();
+            for i in 0..pts.len() {
+                for j in (i + 1)..pts.len() {
+                    let free = pts[i].z >= 0.0
+                        && pts[j].z >= 0.0
+                        && !boxes.iter().any(|b| segment_hits_box(&pts[i], &pts[j], b));
+                    assert_eq!(r.has_edge(i, j), free, "{mode:?} {i}-{j}");
+                }
+            }
         }
     }
 
