@@ -46,7 +46,7 @@ pub struct Roadmap {
     adj: Vec<Vec<Edge>>,
     /// Per node, the box that blocked its last blocked segment: tried first, since the
     /// segments from one node are mostly blocked by the same few boxes near it.
-    blocker: Vec<u32>,
+    blocker: Vec<[u32; 2]>,
     spec: VertexSpec,
     planes: SectionPlanes,
     /// Vertices that the bound left out (0 means the roadmap is complete).
@@ -60,7 +60,7 @@ impl Roadmap {
             points: vec![start, goal],
             alive: vec![true, true],
             adj: vec![Vec::new(), Vec::new()],
-            blocker: vec![NO_BOX, NO_BOX],
+            blocker: vec![[NO_BOX; 2]; 2],
             spec,
             planes: SectionPlanes::new(&start, &goal),
             excluded: 0,
@@ -144,7 +144,7 @@ impl Roadmap {
             self.points.push(v);
             self.alive.push(true);
             self.adj.push(Vec::new());
-            self.blocker.push(NO_BOX);
+            self.blocker.push([NO_BOX; 2]);
         }
     }
 
@@ -154,10 +154,11 @@ impl Roadmap {
     fn try_edge(&mut self, index: &BoxIndex, i: usize, j: usize) {
         let (a, b) = (self.points[i], self.points[j]);
         let seg = Segment::new(&a, &b);
-        let (bi, bj) = (self.blocker[i], self.blocker[j]);
-        if (bi != NO_BOX && index.hits_box(&seg, bi)) || (bj != NO_BOX && index.hits_box(&seg, bj))
-        {
-            return;
+        let ([i0, i1], [j0, j1]) = (self.blocker[i], self.blocker[j]);
+        for k in [i0, j0, i1, j1] {
+            if k != NO_BOX && index.hits_box(&seg, k) {
+                return;
+            }
         }
         match index.blocker(&a, &b, &seg) {
             None => {
@@ -166,8 +167,12 @@ impl Roadmap {
                 self.adj[j].push(Edge { to: i as u32, len });
             }
             Some(Blocker::Box(k)) => {
-                self.blocker[i] = k;
-                self.blocker[j] = k;
+                for m in [i, j] {
+                    let slots = &mut self.blocker[m];
+                    if slots[0] != k {
+                        *slots = [k, slots[0]];
+                    }
+                }
             }
             Some(Blocker::Bounds) => {}
         }
