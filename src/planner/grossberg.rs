@@ -118,24 +118,71 @@ pub fn settle(map: &Roadmap, p: &NetworkParams) -> Activity {
 /// Runs the network to steady state for the UAV at `uav`, starting from the activities in `x`
 /// (a warm start after a move); returns the sweeps done and the last relative change.
 pub fn settle_into(map: &Roadmap, p: &NetworkParams, uav: &Vec3, x: &mut [f64]) -> (usize, f64) {
-    let e = excitation(map, p, uav);
-    let mut residual = f64::INFINITY;
-    let mut iterations = 0;
-    while iterations < p.max_iterations && residual > p.tolerance {
-        iterations += 1;
-        residual = 0.0;
-        for i in 0..e.len() {
-            if i == START || !map.is_alive(i) {
-                continue;
+    Weights::new(map, p).settle_into(map, p, uav, x)
+}
+
+/// The lateral weights `w_ij = mu / max(d_ij, d_per_min)` of one roadmap in flat arrays, in
+/// the roadmap's edge order: computed once for all the settles of a walk, each sweep then
+/// multiplies and adds the same numbers in the same order as [`total_input`].
+#[derive(Debug, Clone)]
+pub struct Weights {
+    /// Node i's edges are `first[i]..first[i + 1]`.
+    first: Vec<usize>,
+    to: Vec<u32>,
+    w: Vec<f64>,
+}
+
+impl Weights {
+    /// The weights of `map` under `p`.
+    pub fn new(map: &Roadmap, p: &NetworkParams) -> Self {
+        let n = map.points().len();
+        let mut first = Vec::with_capacity(n + 1);
+        let (mut to, mut w) = (Vec::new(), Vec::new());
+        first.push(0);
+        for i in 0..n {
+            for edge in map.neighbours(i) {
+                to.push(edge.to);
+                w.push(p.mu / edge.len.max(p.d_per_min));
             }
-            let s = total_input(map, p, &e, x, i);
-            let new = p.b * s / (p.a + s);
-            let change = (new - x[i]).abs() / new.max(f64::MIN_POSITIVE);
-            residual = residual.max(change);
-            x[i] = new;
+            first.push(to.len());
         }
+        Weights { first, to, w }
     }
-    (iterations, residual)
+
+    /// [`settle_into`] with these weights (made from `map` and `p`).
+    pub fn settle_into(
+        &self,
+        map: &Roadmap,
+        p: &NetworkParams,
+        uav: &Vec3,
+        x: &mut [f64],
+    ) -> (usize, f64) {
+        let e = excitation(map, p, uav);
+        let mut residual = f64::INFINITY;
+        let mut iterations = 0;
+        let n = e.len().min(x.len()).min(self.first.len().saturating_sub(1));
+        while iterations < p.max_iterations && residual > p.tolerance {
+            iterations += 1;
+            residual = 0.0;
+            for i in 0..n {
+                if i == START || !map.is_alive(i) {
+                    continue;
+                }
+                let span = self.first[i]..self.first[i + 1];
+                let lateral: f64 = self.w[span.clone()]
+                    .iter()
+                    .zip(&self.to[span])
+                    .map(|(w, &j)| w * x[j as usize])
+                    .sum();
+                let s = e[i] + lateral;
+                let new = p.b * s / (p.a + s);
+                let change = (new - x[i]).abs() / new.max(f64::MIN_POSITIVE);
+                residual = residual.max(change);
+                x[i] = new;
+            }
+        }
+        (iterations, residual)
+    }
 }
 
 /// `S_i = E_i + Σ_j w_ij x_j`.
@@ -204,6 +251,35 @@ mod tests {
                 "node {i}: rate {r}"
             );
             assert!(act.x[i] > 0.0 && act.x[i] < p.b);
+        }
+    }
+
+    #[test]
+    fn the_flat_weights_settle_bit_for_bit_like_the_plain_sweep() {
+        let map = city_map();
+        let p = NetworkParams::default();
+        // The plain Gauss-Seidel sweep over the roadmap's own edge lists.
+        let plain = |uav: &Vec3, x: &mut [f64]| {
+            let e = excitation(&map, &p, uav);
+            let (mut residual, mut iterations) = (f64::INFINITY, 0);
+            while iterations < p.max_iterations && residual > p.tolerance {
+                iterations += 1;
+                residual = 0.0;
+                for i in 1..e.len() {
+                    let s = total_input(&map, &p, &e, x, i);
+                    let new = p.b * s / (p.a + s);
+                    residual = residual.max((new - x[i]).abs() / new.max(f64::MIN_POSITIVE));
+                    x[i] = new;
+                }
+            }
+            (iterations, residual)
+        };
+        let w = Weights::new(&map, &p);
+        let (mut a, mut b) = (vec![0.0; map.points().len()], vec![0.0; map.points().len()]);
+        // From rest, then warm-started from elsewhere, as the receding walk does.
+        for uav in [map.points()[START], map.points()[map.points().len() / 2]] {
+            assert_eq!(w.settle_into(&map, &p, &uav, &mut a), plain(&uav, &mut b));
+            assert_eq!(a, b);
         }
     }
 

@@ -1,7 +1,7 @@
 //! Turning activities into a path: the greedy walk of the paper (move to the unvisited visible
 //! vertex of highest activity until the goal) and the shortcut pass.
 
-use super::grossberg::{NetworkParams, settle_into};
+use super::grossberg::{NetworkParams, Weights};
 use super::index::BoxIndex;
 use super::visibility::{GOAL, Roadmap, START};
 use crate::geometry::Vec3;
@@ -24,10 +24,11 @@ pub struct Walk {
 /// without it the network settles once, for the start.
 pub fn network_walk(map: &Roadmap, p: &NetworkParams, receding: bool, progress: bool) -> Walk {
     let mut x = vec![0.0; map.points().len()];
-    let (mut iterations, mut residual) = settle_into(map, p, &map.points()[START], &mut x);
+    let weights = Weights::new(map, p);
+    let (mut iterations, mut residual) = weights.settle_into(map, p, &map.points()[START], &mut x);
     let seq = greedy_walk(map, &x, progress, |at, x| {
         if receding {
-            let (it, r) = settle_into(map, p, &map.points()[at], x);
+            let (it, r) = weights.settle_into(map, p, &map.points()[at], x);
             iterations += it;
             residual = residual.max(r);
         }
