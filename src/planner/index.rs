@@ -151,13 +151,11 @@ impl BoxIndex {
     }
 
     fn cell_of(&self, x: f64, y: f64) -> (usize, usize) {
+        // Truncation is the floor for q >= 0; below 0 (or NaN) it is cell 0, as the floor
+        // would clamp it (and `floor` is a libm call on baseline x86-64).
         let f = |v: f64, o: f64, n: usize| -> usize {
-            let c = ((v - o) / self.cell).floor();
-            if c.is_nan() || c < 0.0 {
-                0
-            } else {
-                (c as usize).min(n - 1)
-            }
+            let q = (v - o) / self.cell;
+            if q >= 0.0 { (q as usize).min(n - 1) } else { 0 }
         };
         (f(x, self.origin.0, self.nx), f(y, self.origin.1, self.ny))
     }

@@ -22,39 +22,41 @@ pub struct Segment {
 
 impl Segment {
     /// The segment from `a` to `b`.
+    #[inline]
     pub fn new(a: &Vec3, b: &Vec3) -> Self {
         let d = b - a;
         Segment {
             a: *a,
             d,
-            inv: d.map(|c| 1.0 / c),
+            inv: Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z),
         }
     }
 
-    /// See [`segment_hits_box`].
+    /// See [`segment_hits_box`]. The slabs x, y, z in turn, each narrowing the parameter
+    /// interval `(t0, t1)` from `(0, 1)`; inlined, as the planner calls it millions of times.
+    #[inline]
     pub fn hits(&self, bx: &Aabb) -> bool {
-        let (a, d) = (&self.a, &self.d);
-        let mut t0 = 0.0f64;
-        let mut t1 = 1.0f64;
-        for k in 0..3 {
-            let lo = bx.min[k] + TOL;
-            let hi = bx.max[k] - TOL;
-            if d[k] == 0.0 {
-                if a[k] <= lo || a[k] >= hi {
-                    return false;
-                }
-                continue;
-            }
-            let (ta, tb) = ((lo - a[k]) * self.inv[k], (hi - a[k]) * self.inv[k]);
-            t0 = t0.max(ta.min(tb));
-            t1 = t1.min(ta.max(tb));
-            if t0 >= t1 {
-                return false;
-            }
-        }
-        // A zero-length segment got here only with its point inside on every axis.
-        *d == Vec3::zeros() || t0 < t1
+        let (a, d, inv) = (&self.a, &self.d, &self.inv);
+        let mut t = (0.0f64, 1.0f64);
+        slab(a.x, d.x, inv.x, bx.min.x + TOL, bx.max.x - TOL, &mut t)
+            && slab(a.y, d.y, inv.y, bx.min.y + TOL, bx.max.y - TOL, &mut t)
+            && slab(a.z, d.z, inv.z, bx.min.z + TOL, bx.max.z - TOL, &mut t)
+            // A zero-length segment got here only with its point inside on every axis.
+            && (*d == Vec3::zeros() || t.0 < t.1)
     }
+}
+
+/// One axis of the slab test: narrows `t` to where `a + s d` is strictly between `lo` and `hi`;
+/// false when nothing is left (or, for `d = 0`, when `a` is not strictly between them).
+#[inline(always)]
+fn slab(a: f64, d: f64, inv: f64, lo: f64, hi: f64, t: &mut (f64, f64)) -> bool {
+    if d == 0.0 {
+        return !(a <= lo || a >= hi);
+    }
+    let (ta, tb) = ((lo - a) * inv, (hi - a) * inv);
+    t.0 = t.0.max(ta.min(tb));
+    t.1 = t.1.min(ta.max(tb));
+    t.0 < t.1
 }
 
 /// True when any part of the segment is below the ground (z < -TOL). The segment is straight,
