@@ -32,16 +32,26 @@ def inside(p, poly):
 
 
 def upload_fence(gcs, zone):
-    """The mission protocol's upload, as QGroundControl does it for a polygon fence."""
+    """The mission protocol's upload, as QGroundControl does it for a polygon fence: MISSION_COUNT
+    again while no request comes (a datagram can be lost), each requested item sent, until the
+    autopilot's MISSION_ACK."""
+    deadline, requested = time.monotonic() + 20, False
     gcs.mav.mission_count_send(1, 1, len(zone), FENCE)
-    for _ in range(len(zone)):
-        req = gcs.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST"], blocking=True, timeout=5)
-        assert req is not None and req.mission_type == FENCE, req
-        lat, lon, _ = to_earth(*zone[req.seq], 0.0)
-        gcs.mav.mission_item_int_send(1, 1, req.seq, M.MAV_FRAME_GLOBAL, M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+    while time.monotonic() < deadline:
+        msg = gcs.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True, timeout=1.5)
+        if msg is None:
+            if not requested:
+                gcs.mav.mission_count_send(1, 1, len(zone), FENCE)
+            continue
+        assert msg.mission_type == FENCE, msg
+        if msg.get_type() == "MISSION_ACK":
+            assert msg.type == M.MAV_MISSION_ACCEPTED, msg
+            return
+        requested = True
+        lat, lon, _ = to_earth(*zone[msg.seq], 0.0)
+        gcs.mav.mission_item_int_send(1, 1, msg.seq, M.MAV_FRAME_GLOBAL, M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
                                       0, 1, len(zone), 0, 0, 0, round(lat * 1e7), round(lon * 1e7), 0.0, FENCE)
-    ack = gcs.recv_match(type="MISSION_ACK", blocking=True, timeout=5)
-    assert ack is not None and ack.type == M.MAV_MISSION_ACCEPTED and ack.mission_type == FENCE, ack
+    raise AssertionError("the fence upload was never acknowledged")
 
 
 def reposition(cmd, p):
@@ -51,9 +61,9 @@ def reposition(cmd, p):
     return cmd.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
 
 
-def test_a_fence_uploaded_to_the_autopilot_is_flown_around_and_a_goal_in_it_denied(tmp_path):
-    world = tmp_path / "open.yaml"
-    world.write_text(f"buffer: 5.0\nobstacles: []\norigin: {{lat: {ORIGIN[0]}, lon: {ORIGIN[1]}, alt: {ORIGIN[2]}}}\n")
+def launch(world):
+    """The SITL (EKF origin 50 m off) and skylane on `world`, a GCS on the SITL's second link and
+    a command link to skylane, joined as one of skylane's peers (it tells its peers once)."""
     daemon_port, gcs_port, cmd_port = free_port(), free_port(), free_port()
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
     sitl = subprocess.Popen(
@@ -66,14 +76,26 @@ def test_a_fence_uploaded_to_the_autopilot_is_flown_around_and_a_goal_in_it_deni
          "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--auto-engage", "--time-scale", "8"],
         stderr=subprocess.PIPE, text=True)
     cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255)
+    return gcs, cmd, sitl, daemon
+
+
+def join(gcs, cmd):
+    """Waits for the SITL's heartbeat and for skylane to answer on the command link."""
+    assert gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None
+    deadline, peer = time.monotonic() + 10, None
+    while time.monotonic() < deadline and peer is None:
+        cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        peer = cmd.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+    assert peer is not None, "skylane never answered on the command link"
+
+
+def test_a_fence_uploaded_to_the_autopilot_is_flown_around_and_a_goal_in_it_denied(tmp_path):
+    world = tmp_path / "open.yaml"
+    world.write_text(f"buffer: 5.0\nobstacles: []\norigin: {{lat: {ORIGIN[0]}, lon: {ORIGIN[1]}, alt: {ORIGIN[2]}}}\n")
+    gcs, cmd, sitl, daemon = launch(world)
     try:
-        assert gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None
         # Be one of skylane's peers before the fence exists (it tells its peers once).
-        deadline, peer = time.monotonic() + 10, None
-        while time.monotonic() < deadline and peer is None:
-            cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-            peer = cmd.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
-        assert peer is not None, "skylane never answered on the command link"
+        join(gcs, cmd)
         upload_fence(gcs, ZONE)
         # skylane tells its peers once it has the fence (the command link is one).
         deadline, told = time.monotonic() + 30, False
@@ -120,25 +142,9 @@ def test_a_ceiling_set_by_a_gcs_is_flown_under_and_a_goal_above_it_denied(tmp_pa
     world.write_text(f"buffer: 5.0\nobstacles:\n  - [{', '.join(map(str, WALL))}]\n"
                      f"origin: {{lat: {ORIGIN[0]}, lon: {ORIGIN[1]}, alt: {ORIGIN[2]}}}\n")
     ceiling = EKF_UP + CEILING_ABOVE_HOME
-    daemon_port, gcs_port, cmd_port = free_port(), free_port(), free_port()
-    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
-    sitl = subprocess.Popen(
-        [str(SITL), "--world", str(world), "--start", ",".join(map(str, START)), "--time-scale", "8",
-         "--ekf-origin", ",".join(map(str, EKF)),
-         "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
-        stderr=subprocess.PIPE, text=True)
-    daemon = subprocess.Popen(
-        [str(SKYLANE), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
-         "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--auto-engage", "--time-scale", "8"],
-        stderr=subprocess.PIPE, text=True)
-    cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255)
+    gcs, cmd, sitl, daemon = launch(world)
     try:
-        assert gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None
-        deadline, peer = time.monotonic() + 10, None
-        while time.monotonic() < deadline and peer is None:
-            cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-            peer = cmd.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
-        assert peer is not None, "skylane never answered on the command link"
+        join(gcs, cmd)
         # As a ground station does: PARAM_SET again until the autopilot's PARAM_VALUE comes
         # (a datagram can be lost; the parameter protocol retries).
         deadline, echo = time.monotonic() + 20, None

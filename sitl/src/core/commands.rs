@@ -35,14 +35,7 @@ impl Core {
     /// A parameter message (PARAM_REQUEST_READ, PARAM_REQUEST_LIST, PARAM_SET) for the vehicles
     /// it targets: the value to the sender, or after a change to every peer.
     pub(super) fn param(&mut self, msg: &MavMessage, sender: Target) {
-        let target = msg.target_system_id().unwrap_or(0);
-        let component = msg.target_component_id().unwrap_or(0);
-        let hit = self.targets(target);
-        if hit.is_empty() || (component != 0 && component != 1) {
-            self.counters.other_targets += 1;
-            return;
-        }
-        for i in hit {
+        for i in self.autopilots_addressed(msg) {
             let Some((values, to_all)) = self.params[i].handle(msg) else {
                 continue;
             };
@@ -75,14 +68,7 @@ impl Core {
         sender: Target,
         requester: (u8, u8),
     ) {
-        let target = msg.target_system_id().unwrap_or(0);
-        let component = msg.target_component_id().unwrap_or(0);
-        let hit = self.targets(target);
-        if hit.is_empty() || (component != 0 && component != 1) {
-            self.counters.other_targets += 1;
-            return;
-        }
-        for i in hit {
+        for i in self.autopilots_addressed(msg) {
             let earth = self.earth;
             self.fences[i].handle(msg, t, sender, requester, &earth, &mut self.replies);
             let sysid = self.vehicles[i].sysid;
@@ -195,6 +181,18 @@ impl Core {
                 msg: telemetry::statustext(severity, text),
             });
         }
+    }
+
+    /// The vehicles whose autopilot (component 1, or every component) a targeted message is
+    /// for; none, counted in `other_targets`, if it is for another system or component.
+    fn autopilots_addressed(&mut self, msg: &MavMessage) -> Vec<usize> {
+        let component = msg.target_component_id().unwrap_or(0);
+        let hit = self.targets(msg.target_system_id().unwrap_or(0));
+        if hit.is_empty() || (component != 0 && component != 1) {
+            self.counters.other_targets += 1;
+            return Vec::new();
+        }
+        hit
     }
 
     /// Indices of the vehicles a message for `target` (0 = broadcast) concerns.
