@@ -10,11 +10,14 @@ use crate::world::World;
 /// Per-tick MPC timings (microseconds) over a closed-loop flight of `profile` through the
 /// default city: the full tick (reference + cost update + conic solve + limits), the
 /// unconstrained optimum alone, and a naive baseline that builds a fresh Clarabel solver
-/// every tick. Also the fallback count and mean solver iterations.
+/// every tick. Also the fallback count and mean solver iterations, and (with `replays` > 0)
+/// the ticks' own cost: the flight's ticks replayed `replays` times on fresh controllers,
+/// each tick's fastest time kept, so that the machine's interrupts and neighbours drop out.
 pub fn mpc_ticks(
     profile: crate::vehicle::Profile,
     cfg: &crate::mpc::MpcConfig,
     ticks: usize,
+    replays: usize,
 ) -> serde_json::Value {
     use crate::mpc::{Horizon, Mpc};
     use crate::sim::{Scenario, prepare};
@@ -50,6 +53,7 @@ pub fn mpc_ticks(
     // solver between two ticks would evict the flight's working set from the cache and
     // charge that to the next tick.
     let mut kept = Vec::new();
+    let mut flown = Vec::with_capacity(ticks);
     for k in 0..ticks {
         let t0 = Instant::now();
         reference.horizon(&state, cfg.dt, &mut horizon);
@@ -60,6 +64,9 @@ pub fn mpc_ticks(
         unc.push(t1.elapsed().as_secs_f64() * 1e6);
         if k % 10 == 0 {
             kept.push((state, horizon, cmd.acc));
+        }
+        if replays > 0 {
+            flown.push((state, horizon));
         }
         state = state.step(&cmd.acc, cfg.dt);
     }
@@ -72,13 +79,28 @@ pub fn mpc_ticks(
         rebuild.push(t2.elapsed().as_secs_f64() * 1e6);
         std::hint::black_box(naive.stats());
     }
+    let mut best = vec![f64::INFINITY; flown.len()];
+    for _ in 0..replays {
+        let Ok(mut again) = Mpc::new(profile, cfg.clone()) else {
+            break;
+        };
+        for ((state, horizon), b) in flown.iter().zip(best.iter_mut()) {
+            let t = Instant::now();
+            std::hint::black_box(again.control(state, horizon));
+            *b = b.min(t.elapsed().as_secs_f64() * 1e6);
+        }
+    }
     let stats = mpc.stats();
-    serde_json::json!({
+    let mut out = serde_json::json!({
         "tick_us": summarize(&mut full),
         "unconstrained_us": summarize(&mut unc),
         "clarabel_rebuild_us": summarize(&mut rebuild),
         "fallbacks": stats.fallbacks,
         "mean_iterations": stats.iterations as f64 / stats.ticks.max(1) as f64,
         "max_iterations": stats.max_iterations,
-    })
+    });
+    if replays > 0 {
+        out[format!("tick_best_of_{replays}_us")] = serde_json::json!(summarize(&mut best));
+    }
+    out
 }

@@ -19,21 +19,31 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         Some(path) => crate::config::Config::load(path)?.into_raw().mpc,
         None => crate::mpc::MpcConfig::default(),
     };
-    let fixed_wing = bench::mpc_ticks(Profile::fixed_wing(), &mpc, ticks);
-    let multicopter = bench::mpc_ticks(Profile::multicopter(), &mpc, ticks);
+    // Replays of the flight for the ticks' own cost (see `bench::mpc_ticks`); Clarabel's
+    // take 20x longer, so it gets fewer.
+    let (replays, clarabel_replays) = if args.quick { (3, 1) } else { (30, 3) };
+    let fixed_wing = bench::mpc_ticks(Profile::fixed_wing(), &mpc, ticks, replays);
+    let multicopter = bench::mpc_ticks(Profile::multicopter(), &mpc, ticks, 0);
     let clarabel_cfg = crate::mpc::MpcConfig {
         solver: crate::mpc::SolverKind::Clarabel,
         ..mpc.clone()
     };
-    let clarabel = bench::mpc_ticks(Profile::fixed_wing(), &clarabel_cfg, ticks);
+    let clarabel = bench::mpc_ticks(
+        Profile::fixed_wing(),
+        &clarabel_cfg,
+        ticks,
+        clarabel_replays,
+    );
     let mut out = serde_json::json!({
         "mpc_tick_us": fixed_wing["tick_us"],
         "mpc_unconstrained_us": fixed_wing["unconstrained_us"],
         "mpc_clarabel_rebuild_us": fixed_wing["clarabel_rebuild_us"],
         "mpc_tick_clarabel_us": clarabel["tick_us"],
+        "mpc_tick_best_of_replays_us": fixed_wing[format!("tick_best_of_{replays}_us")],
+        "mpc_tick_clarabel_best_of_replays_us": clarabel[format!("tick_best_of_{clarabel_replays}_us")],
         "mpc_fixed_wing": fixed_wing,
         "mpc_multicopter": multicopter,
-        "mpc": "Hz=20, Hu=5, dt=0.1 s; mpc_* = fixed-wing (every cone: |a|, |v|, min speed, box) on the default city flight; tick = specialised IPM (Clarabel backup), tick_clarabel = Clarabel alone, rebuild = a fresh Clarabel solver per tick",
+        "mpc": "Hz=20, Hu=5, dt=0.1 s; mpc_* = fixed-wing (every cone: |a|, |v|, min speed, box) on the default city flight; tick = specialised IPM (Clarabel backup), tick_clarabel = Clarabel alone, rebuild = a fresh Clarabel solver per tick; best_of_replays = the flight's ticks replayed (30 times, Clarabel 3), each tick's fastest time: the ticks' own cost without the machine's interrupts",
     });
     if !args.mpc_only {
         let (n100, n1000, nq) = if args.quick { (5, 1, 5) } else { (60, 12, 40) };

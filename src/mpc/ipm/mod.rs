@@ -38,8 +38,9 @@ pub struct Ipm {
 }
 
 /// How far inside the cone a warm start is pushed (its smallest eigenvalue). Measured on the
-/// default city flight (`skylane bench --mpc-only`): 0.01 gives the fewest iterations on
-/// average (3.5 against 7.1 cold) but the most at worst (12 against 10); 0.3 gives 4.4 and 9.
+/// default city flight's 2,000 fixed-wing ticks (with the final step rule below): 0.2 gives a
+/// mean of 3.2 iterations (7.1 cold) and a p99 of 6; 0.1 a p99 of 7; 0.5 or more, more on
+/// average. The ticks at 6 or more are the climb to minimum speed and the sharp turns.
 const WARM_MARGIN: f64 = 0.2;
 
 /// `v` with its per-step blocks moved one step earlier (the last kept): the previous tick's
@@ -252,7 +253,11 @@ impl Ipm {
                 t[i] -= lambda[i];
             }
             d.solve(prog, &sc, &kk, &rx, &a, &t);
-            let alpha = (0.99 * d.max_step(&base, f64::INFINITY)).min(1.0);
+            // Nearer the boundary when the predictor went almost all the way (the direction is
+            // good); 0.99 otherwise. Measured on the city flight: mean iterations 4.16 -> 3.2,
+            // p99 6 either way; 0.999 always gives a p99 of 9.
+            let keep = if alpha_a >= 0.95 { 0.999 } else { 0.99 };
+            let alpha = (keep * d.max_step(&base, f64::INFINITY)).min(1.0);
             x += d.dx * alpha;
             sc.apply(&d.ds, &mut rc);
             s.axpy(alpha, &rc, 1.0);
