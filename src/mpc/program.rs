@@ -176,16 +176,9 @@ impl Program {
         }
     }
 
-    /// `G x` from G's structure (the same as the dense product, in a fifth of the work): the
-    /// box rows' signed units, the minimum-speed rows' leading columns, and each cone's
-    /// `-(cᵀ ⊗ I₃)` block.
-    pub fn g_mul(&self, x: &SVector<f64, NDU>) -> SVector<f64, M> {
-        let mut out = SVector::<f64, M>::zeros();
-        self.g_mul_into(x, &mut out);
-        out
-    }
-
-    /// `out = G x` (see [`Program::g_mul`]), without a temporary.
+    /// `out = G x` from G's structure (the same as the dense product, in a fraction of the
+    /// work): the box rows' signed units, the minimum-speed rows' Kronecker form, and each
+    /// cone's `-(cᵀ ⊗ I₃)` block.
     pub fn g_mul_into(&self, x: &SVector<f64, NDU>, out: &mut SVector<f64, M>) {
         for i in 0..NDU {
             out[i] = x[i];
@@ -217,7 +210,7 @@ impl Program {
         }
     }
 
-    /// `Gᵀ v` from G's structure (see [`Program::g_mul`]).
+    /// `Gᵀ v` from G's structure (see [`Program::g_mul_into`]).
     pub fn gt_mul(&self, v: &SVector<f64, M>) -> SVector<f64, NDU> {
         let mut out = SVector::<f64, NDU>::zeros();
         for i in 0..NDU {
@@ -371,7 +364,9 @@ mod tests {
             );
             let x = SVector::<f64, NDU>::from_fn(|i, _| (i as f64 * 1.3).sin());
             let v = SVector::<f64, M>::from_fn(|i, _| (i as f64 * 0.7).cos());
-            assert!((p.g_mul(&x) - *p.g * x).amax() < 1e-12);
+            let mut gx = SVector::<f64, M>::zeros();
+            p.g_mul_into(&x, &mut gx);
+            assert!((gx - *p.g * x).amax() < 1e-12);
             assert!((p.gt_mul(&v) - p.g.tr_mul(&v)).amax() < 1e-12);
         }
     }

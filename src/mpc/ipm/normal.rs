@@ -45,9 +45,10 @@ fn part(v: &Increments, a: usize) -> V3 {
 }
 
 /// `H + Gᵀ W⁻² G` into `k`. Box rows are signed unit rows (diagonal terms), a minimum-speed
-/// row `-θ ⊗ d` adds `θ_a θ_c d dᵀ / w²` to block (a, c), and each second-order block `[0; -(cᵀ ⊗ I₃)]`
-/// adds `c_a c_c B`, `B = PᵀP = I/β² + γũũᵀ` (see [`Scaling::cone_gram`]); the cones whose
-/// c is all ones (the acceleration cones) by sums of B instead.
+/// row `-θ ⊗ d` adds `θ_a θ_c d dᵀ / w²` to block (a, c), and each second-order block
+/// `[0; -(cᵀ ⊗ I₃)]` adds `c_a c_c B`, `B = PᵀP = I/β² + γũũᵀ` (see
+/// [`Scaling::cone_gram`]); the cones whose c is all ones (the acceleration cones) by sums of
+/// B instead.
 pub fn assemble(hess: &SMatrix<f64, NDU, NDU>, prog: &Program, sc: &Scaling, k: &mut Upper) {
     for a in 0..HU {
         for c in a..HU {

@@ -6,7 +6,9 @@ use mavlink::dialects::ardupilotmega::{
     MISSION_COUNT_DATA, MISSION_ITEM_INT_DATA, MavFrame, MavMissionResult,
 };
 
-use super::global_tests::{anchored_world, command_int, mission_acks, on_earth, vehicle};
+use super::global_tests::{
+    anchored_world, command_int, hear_anchored, mission_acks, on_earth, vehicle,
+};
 use super::tests::{acks, decide_with, from, goto_config};
 use super::*;
 use crate::daemon::fence::{Fence, FenceNews};
@@ -22,19 +24,7 @@ fn the_autopilots_fence_download_answers_go_to_the_fence_task() {
         mission_type: fence,
         opaque_id: 99,
     });
-    let cfg = goto_config();
-    let fleet = FleetTelemetry::new(&[], None);
-    let t = vehicle();
-    let hear = |h, msg| {
-        decide_with(
-            &cfg,
-            &anchored_world(),
-            (&fleet, &t),
-            h,
-            msg,
-            Auth::Unsigned,
-        )
-    };
+    let hear = hear_anchored;
     assert_eq!(
         hear(from(1, 1), count.clone()).fence,
         Some(FenceNews::Count(4, 99))

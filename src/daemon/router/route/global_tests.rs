@@ -50,6 +50,20 @@ pub(super) fn vehicle() -> Telemetry {
     t
 }
 
+/// What the router does with `msg` from `h` for a goto mission over the anchored world,
+/// with [`vehicle`] as the autopilot, unsigned.
+pub(super) fn hear_anchored(h: MavHeader, msg: MavMessage) -> Effects {
+    let fleet = FleetTelemetry::new(&[], None);
+    decide_with(
+        &goto_config(),
+        &anchored_world(),
+        (&fleet, &vehicle()),
+        h,
+        msg,
+        Auth::Unsigned,
+    )
+}
+
 pub(super) fn located_point(lat: i32, lon: i32, alt: f32) -> GeoPoint {
     GeoPoint {
         lat: f64::from(lat) * 1e-7,
@@ -342,19 +356,7 @@ fn the_autopilots_ekf_origin_is_a_report_when_it_is_on_the_earth() {
 fn new_goal_forms_keep_to_the_allowlist_and_to_our_component() {
     let repo = MavCmd::MAV_CMD_DO_REPOSITION;
     let at = on_earth(300.0, -20.0, 40.0);
-    let cfg = goto_config();
-    let fleet = FleetTelemetry::new(&[], None);
-    let t = vehicle();
-    let hear = |h, msg| {
-        decide_with(
-            &cfg,
-            &anchored_world(),
-            (&fleet, &t),
-            h,
-            msg,
-            Auth::Unsigned,
-        )
-    };
+    let hear = hear_anchored;
     // A system not in mavlink.gcs_systems (255 by default): DENIED, for both forms.
     let fx = hear(
         from(42, 190),
