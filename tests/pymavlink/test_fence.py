@@ -33,9 +33,9 @@ def inside(p, poly):
 
 def upload_fence(gcs, zone):
     """The mission protocol's upload, as QGroundControl does it for a polygon fence: MISSION_COUNT
-    again while no request comes (a datagram can be lost), each requested item sent, until the
-    autopilot's MISSION_ACK."""
-    deadline, requested = time.monotonic() + 20, False
+    again while no request comes (a datagram can be lost) or after the autopilot cancelled, each
+    requested item sent, until the autopilot accepts."""
+    deadline, requested = time.monotonic() + 30, False
     gcs.mav.mission_count_send(1, 1, len(zone), FENCE)
     while time.monotonic() < deadline:
         msg = gcs.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True, timeout=1.5)
@@ -45,6 +45,12 @@ def upload_fence(gcs, zone):
             continue
         assert msg.mission_type == FENCE, msg
         if msg.get_type() == "MISSION_ACK":
+            if msg.type == M.MAV_MISSION_OPERATION_CANCELLED:
+                # The autopilot gave up waiting for an item (our socket's backlog delayed it):
+                # start the upload again, as a ground station retries a failed transfer.
+                requested = False
+                gcs.mav.mission_count_send(1, 1, len(zone), FENCE)
+                continue
             assert msg.type == M.MAV_MISSION_ACCEPTED, msg
             return
         requested = True
