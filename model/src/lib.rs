@@ -1,8 +1,8 @@
 //! skylane's shared model, used by the daemon and by the SITL: 3-D geometry, the world file
 //! (buildings and no-fly zones), the double-integrator vehicle and its profiles, the surveillance
 //! fixed-wing with its camera, the comma-separated number parser of the command lines and PX4's
-//! custom-mode encoding, the MAVLink framing of byte streams and the geodesy of local frames
-//! (`geo`). A crate of its
+//! custom-mode encoding, the MAVLink framing of byte streams, the geodesy of local frames
+//! (`geo`) and the simulated clock a SITL shares with a daemon in one process. A crate of its
 //! own so that the simulator can depend on it and the `skylane` binary on the simulator.
 
 pub mod fixed_wing;
@@ -12,6 +12,7 @@ pub mod geometry;
 pub mod parse;
 pub mod px4;
 pub mod show;
+pub mod sim_clock;
 pub mod vehicle;
 pub mod world;
 

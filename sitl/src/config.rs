@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use skylane_model::fixed_wing::FwLimits;
 use skylane_model::geometry::Vec3;
 use skylane_model::show::{num, point};
+use skylane_model::sim_clock::SimClock;
 use skylane_model::vehicle::Profile;
 use skylane_model::world::World;
 
@@ -55,6 +56,10 @@ pub struct SitlConfig {
     pub model: VehicleModel,
     /// Simulated seconds per wall-clock second.
     pub time_scale: f64,
+    /// Lockstep with a companion in this process (`skylane demo`): the SITL publishes its
+    /// simulated time on this clock, which the companion reads, and waits (a bounded time)
+    /// for the companion's late setpoints instead of flying on without them ([`crate::pace`]).
+    pub lockstep: Option<SimClock>,
     /// Link faults.
     pub faults: FaultConfig,
     /// Seed of the faults.
@@ -104,6 +109,7 @@ impl SitlConfig {
             profile,
             model: VehicleModel::DoubleIntegrator,
             time_scale: 1.0,
+            lockstep: None,
             faults: FaultConfig::default(),
             seed: 1,
             record: None,

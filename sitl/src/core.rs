@@ -22,6 +22,7 @@ use crate::earth::Earth;
 use crate::faults::Faults;
 use crate::link::Inbound;
 use crate::mission::FenceServer;
+use crate::pace::PaceStats;
 use crate::params::Params;
 use crate::px4::{SetpointRefusal, setpoint};
 use crate::telemetry;
@@ -52,6 +53,8 @@ pub struct Counters {
     /// Geofence breaches judged: entries into an exclusion shape or out of the inclusion
     /// shapes, not steps spent there.
     pub fence_breaches: u64,
+    /// How the wall-clock pacing went (filled in by the I/O shell, [`crate::run`]).
+    pub pace: PaceStats,
 }
 
 /// Where an outgoing datagram goes.

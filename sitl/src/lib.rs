@@ -14,6 +14,7 @@ pub mod fence;
 pub mod fixed_wing;
 pub mod link;
 pub mod mission;
+pub mod pace;
 pub mod params;
 pub mod px4;
 pub mod record;

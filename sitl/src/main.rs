@@ -270,6 +270,8 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
         profile,
         model,
         time_scale: a.time_scale,
+        // A separate process cannot be paced by its peer without a protocol for it.
+        lockstep: None,
         faults: FaultConfig {
             loss: a.loss,
             latency: a.latency_ms / 1000.0,

@@ -5,11 +5,11 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Receiver;
-use std::time::{Duration, Instant};
 
 use crate::config::{SitlConfig, VehicleModel};
 use crate::core::{Core, Counters, PHYSICS_HZ, Target};
 use crate::link::{Inbound, Link, LinkStats, channel};
+use crate::pace::Pace;
 use crate::record::Recorder;
 
 /// Runs until `stop` is set or `duration` has passed; returns the counters. A config that
@@ -68,18 +68,20 @@ fn fly(
         None => None,
     };
     let mut core = Core::new(cfg);
-    let started = Instant::now();
+    let mut pace = Pace::new(cfg.time_scale, cfg.lockstep.is_some());
     let mut sent = Vec::new();
     while !stop.load(Ordering::Relaxed) {
         let t = core.time();
         if cfg.duration.is_some_and(|d| t > d) {
             break;
         }
-        if let Some(wait) =
-            Duration::from_secs_f64(t / cfg.time_scale).checked_sub(started.elapsed())
-        {
-            std::thread::sleep(wait);
+        if let Some(clock) = &cfg.lockstep {
+            clock.set(t);
         }
+        if let Some(left) = pace.awaits(t, core.vehicles()) {
+            pace.wait_for_companion(t, left, rx, &mut |pkt| core.offer(pkt));
+        }
+        pace.wait_until(t);
         while let Ok(pkt) = rx.try_recv() {
             core.offer(pkt);
         }
@@ -120,7 +122,10 @@ fn fly(
     if let Some(r) = recorder.as_mut() {
         r.flush().map_err(|e| format!("--record: {e}"))?;
     }
-    Ok(core.counters())
+    Ok(Counters {
+        pace: pace.stats(),
+        ..core.counters()
+    })
 }
 
 #[cfg(test)]

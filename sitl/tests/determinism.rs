@@ -26,6 +26,7 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
         profile: Profile::multicopter(),
         model,
         time_scale: 1.0,
+        lockstep: None,
         faults: FaultConfig {
             loss: 0.2,
             latency: 0.05,

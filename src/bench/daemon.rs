@@ -46,7 +46,8 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, String> {
     let cfg = cfg.validate().map_err(|e| e.to_string())?;
     let cancel = CancellationToken::new();
     let ticks = (rate_hz * seconds * 1.5) as usize + 16;
-    let daemon = Daemon::start_with(cfg, world, cancel.clone(), false, ticks).await?;
+    let clock = crate::daemon::Clock::start(cfg.control.time_scale);
+    let daemon = Daemon::start_with(cfg, world, cancel.clone(), false, ticks, clock).await?;
     let daemon_addr = daemon
         .shared
         .links

@@ -11,7 +11,7 @@ use tokio_util::sync::CancellationToken;
 
 use super::DemoArgs;
 use crate::config::RawConfig;
-use crate::daemon::Daemon;
+use crate::daemon::{Clock, Daemon};
 use crate::plot::{TrajectoryFigure, write_trajectory_svg};
 use crate::world::World;
 
@@ -50,7 +50,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let rt = crate::daemon::runtime().context("tokio runtime")?;
     rt.block_on(async move {
         let cancel = CancellationToken::new();
-        let daemon = Daemon::start(cfg, world.clone(), cancel.clone(), true)
+        // One simulated clock for both: a busy machine slows the flight down, never changes it.
+        let sim = skylane_model::sim_clock::SimClock::new();
+        let clock = Clock::lockstep(args.time_scale, sim.clone());
+        let daemon = Daemon::start_with(cfg, world.clone(), cancel.clone(), true, 0, clock)
             .await
             .map_err(|e| anyhow!(e))?;
         let daemon_addr = daemon.shared.links[0]
@@ -59,6 +62,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         let sitl_cfg = skylane_sitl::SitlConfig {
             world: Some(world.clone()),
             time_scale: args.time_scale,
+            lockstep: Some(sim),
             ..skylane_sitl::SitlConfig::new(
                 vec![format!("udpout:{daemon_addr}")],
                 vec![args.from],
@@ -79,9 +83,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             "the flight did not reach the goal within {limit:.0} s"
         ));
         // The demo is also the pilot: skylane never reverses the autopilot's failsafe by
-        // itself, so if a busy machine stalls the loopback long enough for the SITL's
-        // offboard-loss failsafe (1 s simulated: 20 ms of wall time at x50), the demo asks
-        // again, as a ground station would by sending the goal again, and counts it.
+        // itself, so if the daemon stalls past the SITL's lockstep wait (0.25 s of wall time)
+        // and then its offboard-loss failsafe (1 s simulated), the demo asks again, as a
+        // ground station would by sending the goal again, and counts it.
         let (mut was_offboard, mut reengaged) = (false, 0u32);
         loop {
             tokio::time::sleep(Duration::from_millis(20)).await;
@@ -107,7 +111,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 outcome = Ok(());
                 break;
             }
-            if daemon.shared.now() > limit {
+            if daemon.shared.now() > limit || sitl.is_finished() {
                 break;
             }
         }
@@ -183,9 +187,15 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             counters.stale,
             reengaged
         );
+        let pace = sitl_counters.pace;
         println!(
-            "  SITL               {} setpoints taken, {} refused",
-            sitl_counters.setpoints, sitl_counters.setpoints_refused
+            "  SITL               {} setpoints taken, {} refused; lockstep waits {} ({:.2} s \
+             wall); slips {}",
+            sitl_counters.setpoints,
+            sitl_counters.setpoints_refused,
+            pace.lockstep_waits,
+            pace.lockstep_wait_us as f64 * 1e-6,
+            pace.slips
         );
         if let Some(p) = plan {
             let title = format!("skylane demo: {flown:.0} m flown, min clearance {clearance:.1} m");

@@ -1,5 +1,6 @@
 //! The daemon's one clock. Every task reads time from a [`Clock`]: simulated seconds since
-//! start (wall seconds times `control.time_scale`) for the cores, wall durations for pacing.
+//! start (wall seconds times `control.time_scale`, or, in lockstep with a SITL in the same
+//! process, the SITL's own time) for the cores, wall durations for pacing.
 //! It is tokio's clock, so a test with `#[tokio::test(start_paused = true)]` drives the async
 //! tasks in virtual time; the pure cores take `now` as an argument and need no clock at all.
 //! The calendar (Unix time, for MAVLink signing timestamps) is read here too, and nowhere else
@@ -7,14 +8,17 @@
 
 use std::time::{Duration, SystemTime};
 
+use skylane_model::sim_clock::SimClock;
+
 use tokio::time::Instant;
 use tokio_util::sync::CancellationToken;
 
 /// Simulated time since the daemon started.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Clock {
     started: Instant,
     scale: f64,
+    lockstep: Option<SimClock>,
 }
 
 impl Clock {
@@ -29,12 +33,25 @@ impl Clock {
         Clock {
             started: Instant::now(),
             scale,
+            lockstep: None,
+        }
+    }
+
+    /// A clock whose simulated time is `sim`'s (a SITL in this process sets it as it steps),
+    /// `scale` still converting to wall time for pacing.
+    pub fn lockstep(scale: f64, sim: SimClock) -> Self {
+        Clock {
+            lockstep: Some(sim),
+            ..Clock::start(scale)
         }
     }
 
     /// Simulated seconds since start.
     pub fn now(&self) -> f64 {
-        self.started.elapsed().as_secs_f64() * self.scale
+        match &self.lockstep {
+            Some(sim) => sim.now(),
+            None => self.started.elapsed().as_secs_f64() * self.scale,
+        }
     }
 
     /// Wall time since start (pacing, systemd's watchdog, latency measurements).

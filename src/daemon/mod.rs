@@ -183,16 +183,19 @@ impl Daemon {
         cancel: CancellationToken,
         record: bool,
     ) -> Result<Daemon, String> {
-        Daemon::start_with(config, world, cancel, record, 0).await
+        let clock = Clock::start(config.control.time_scale);
+        Daemon::start_with(config, world, cancel, record, 0, clock).await
     }
 
-    /// As [`Daemon::start`], also timing up to `ticks` control ticks (benchmarks).
+    /// As [`Daemon::start`], also timing up to `ticks` control ticks (benchmarks), on `clock`
+    /// (a lockstep clock for a SITL in this process, [`Clock::lockstep`]).
     pub async fn start_with(
         config: Config,
         world: World,
         cancel: CancellationToken,
         record: bool,
         ticks: usize,
+        clock: Clock,
     ) -> Result<Daemon, String> {
         let (verifier, signer) = match &config.mavlink.signing {
             Some(sc) => {
@@ -256,7 +259,6 @@ impl Daemon {
             )?),
             None => None,
         };
-        let clock = Clock::start(config.control.time_scale);
         let shared = Arc::new(Shared {
             vehicles: Mutex::new(vec![None; fleet0.vehicles().len()]),
             config,

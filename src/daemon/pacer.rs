@@ -9,7 +9,6 @@
 use std::time::Duration;
 
 use tokio::sync::watch;
-use tokio::time::Instant;
 use tokio_util::sync::CancellationToken;
 
 use super::{Shared, Telemetry};
@@ -56,36 +55,29 @@ impl Bucket {
     }
 }
 
-/// The goto control loop's clock: waits for a new position (or the backstop).
+/// The goto control loop's clock: waits for a new position (or the backstop), both judged on
+/// the daemon's simulated time (in lockstep with a SITL, a stalled simulation ticks no more
+/// often per simulated second than a running one).
 pub struct Pacer {
     bucket: Bucket,
-    epoch: Instant,
     period: Duration,
-    backstop: Duration,
-    last_tick: Instant,
+    backstop_s: f64,
+    last_tick: f64,
     seen: Option<f64>,
 }
 
 impl Pacer {
-    /// A pacer at `shared`'s control rate (wall time: the rate times the time scale).
+    /// A pacer at `shared`'s control rate.
     pub fn new(shared: &Shared) -> Self {
-        let period = shared.wall(1.0 / shared.config.control.rate_hz);
-        let rate = 1.0 / period.as_secs_f64().max(1e-6);
-        let epoch = Instant::now();
+        let rate = shared.config.control.rate_hz;
+        let now = shared.now();
         Pacer {
-            bucket: Bucket::new(rate, 0.0),
-            epoch,
-            period,
-            backstop: period
-                .mul_f64(BACKSTOP_PERIODS)
-                .max(shared.wall(BACKSTOP_MIN_S)),
-            last_tick: epoch,
+            bucket: Bucket::new(rate, now),
+            period: shared.wall(1.0 / rate),
+            backstop_s: (BACKSTOP_PERIODS / rate).max(BACKSTOP_MIN_S),
+            last_tick: now,
             seen: None,
         }
-    }
-
-    fn secs(&self, t: Instant) -> f64 {
-        t.duration_since(self.epoch).as_secs_f64()
     }
 
     /// Waits for the next tick; its start on the daemon's clock, or `None` once cancelled or
@@ -97,10 +89,16 @@ impl Pacer {
         cancel: &CancellationToken,
     ) -> Option<Duration> {
         loop {
-            let deadline = self.last_tick + self.backstop;
+            let left = self.last_tick + self.backstop_s - shared.now();
+            if left <= 0.0 {
+                break;
+            }
+            // A nap of at least the wall time `left` takes at the time scale; a lockstep
+            // clock may have moved less, which the next turn of the loop sees.
+            let nap = shared.wall(left).max(Duration::from_micros(100));
             tokio::select! {
                 _ = cancel.cancelled() => return None,
-                _ = tokio::time::sleep_until(deadline) => break,
+                _ = tokio::time::sleep(nap) => {}
                 r = tel.changed() => {
                     r.ok()?;
                     let at = tel.borrow_and_update().local_at;
@@ -108,14 +106,14 @@ impl Pacer {
                         continue;
                     }
                     self.seen = at;
-                    if self.bucket.wait(self.secs(Instant::now())) == 0.0 {
+                    if self.bucket.wait(shared.now()) == 0.0 {
                         break;
                     }
                 }
             }
         }
-        let now = Instant::now();
-        self.bucket.take(self.secs(now));
+        let now = shared.now();
+        self.bucket.take(now);
         self.last_tick = now;
         Some(shared.clock.elapsed())
     }
