@@ -45,11 +45,12 @@ fn the_fixed_wing_demo_flies_the_same_flight_at_every_allowed_time_scale() {
     let slow = std::thread::spawn(move || fly_fixed_wing_demo(lo));
     let fast = fly_fixed_wing_demo(hi);
     let slow = slow.join().unwrap();
-    // The same flight, within what the wall clock's scheduling leaves: at x50 a 20 ms tick is
-    // 0.4 ms of wall time, so a busy machine shifts the turns by a few percent of the path
-    // (measured: 2,947 m at x1, 3,124 m at x50 while another build ran).
+    // The same flight: the demo's SITL and daemon share one simulated clock (lockstep), so a
+    // busy machine slows the x50 flight down without changing it (measured with four busy
+    // loops on two cores: 2,946-2,951 m at x50; before lockstep, 3,124 m while a build ran,
+    // and collisions).
     assert!(
-        (slow - fast).abs() < 0.1 * slow,
+        (slow - fast).abs() < 0.03 * slow,
         "x{lo} flew {slow} m, x{hi} {fast} m"
     );
 }
