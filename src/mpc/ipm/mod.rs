@@ -57,7 +57,11 @@ fn shift(x: &Increments) -> Increments {
 }
 
 /// The duals' blocks shifted like [`shift`]: box rows by an increment, the minimum-speed
-/// rows and the speed cones of steps 1..HU by a step, the acceleration cones by a step.
+/// rows, speed cones and acceleration cones of steps 1..HU-1 by a step. The step-HU blocks
+/// keep their own, as their successors are the held tail's (the step-HZ speed limit, the
+/// control held from step HU on), whose multipliers sum over up to HZ-HU+1 steps: handed to a
+/// single step they made the start's dual residual 13x larger on the climb. Measured on the
+/// bench flight: ticks at 6 or more iterations 81 -> 43 of 2,000.
 fn shift_duals(z: &Rows) -> Rows {
     let mut out = *z;
     for i in 0..NDU - 3 {
@@ -67,7 +71,7 @@ fn shift_duals(z: &Rows) -> Rows {
     for r in 0..HU - 1 {
         out[2 * NDU + r] = z[2 * NDU + r + 1];
     }
-    for k in (0..HU - 1).chain(HU..2 * HU - 1) {
+    for k in (0..HU - 2).chain(HU..2 * HU - 2) {
         for d in 0..4 {
             out[NL + 4 * k + d] = z[NL + 4 * (k + 1) + d];
         }
