@@ -157,7 +157,7 @@ impl Core {
             seqs: vec![0; vehicles.len()],
             fences: vehicles
                 .iter()
-                .map(|v| FenceServer::new(fence.clone(), v.stack == Stack::Px4))
+                .map(|v| FenceServer::new(fence.clone(), v.stack))
                 .collect(),
             breaching: vec![false; vehicles.len()],
             replies: Vec::new(),

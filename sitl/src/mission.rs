@@ -2,21 +2,62 @@
 //! (MISSION_COUNT, then MISSION_REQUEST_INT for each item in turn, MISSION_ACK with the new
 //! fence id), download (MISSION_REQUEST_LIST, MISSION_REQUEST_INT or the deprecated
 //! MISSION_REQUEST, answered with MISSION_ITEM_INT) and MISSION_CLEAR_ALL. One transfer at a
-//! time: a new MISSION_COUNT restarts it. Other mission types are not served (no reply):
+//! time: a new MISSION_COUNT restarts it. An upload whose next item does not come asks for it
+//! again, and gives up after a while, as each stack does (see [`Protocol`]). Other mission
+//! types are not served (no reply):
 //! the SITL flies no missions. Pure: time is passed in, replies are appended with the peer
 //! they go to. The stored fence changes only when a whole upload is accepted.
 
+#[allow(deprecated)]
+use mavlink::dialects::common::MISSION_REQUEST_DATA;
 use mavlink::dialects::common::{
     MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_ITEM_INT_DATA, MISSION_REQUEST_INT_DATA,
-    MavMessage, MavMissionResult, MavMissionType,
+    MavMessage, MavMissionResult, MavMissionType, MavSeverity,
 };
 
 use crate::earth::Earth;
 use crate::fence::{Fence, FenceItem, check_item};
+use crate::telemetry::statustext;
+use crate::vehicle::Stack;
 
-/// Simulated seconds without the next item before an upload is dropped (ArduPilot gives up
-/// after 8 s; PX4 re-requests a few times first).
-pub const UPLOAD_TIMEOUT_S: f64 = 5.0;
+/// How a stack's upload waits for an item: it asks again every `retry_s` and drops the
+/// upload `timeout_s` after the last item it took, then tells the peer (or not).
+///
+/// - PX4 (`src/modules/mavlink/mavlink_mission.cpp`, `MavlinkMissionManager::send`): the
+///   request for the same seq again every `MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT` (250 ms),
+///   idle after `MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT` (5 s) with the STATUSTEXT
+///   "Operation timeout" and no MISSION_ACK.
+/// - ArduPilot (`libraries/GCS_MAVLink/MissionItemProtocol.cpp`, `MissionItemProtocol::update`):
+///   the request again after `wp_recv_timeout_ms` (1 s on an unthrottled link), as the
+///   deprecated MISSION_REQUEST; after `upload_timeout_ms` (8 s) MISSION_ACK
+///   MAV_MISSION_OPERATION_CANCELLED.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Protocol {
+    /// Simulated seconds without the next item before the request is sent again.
+    pub retry_s: f64,
+    /// Simulated seconds after the last item taken before the upload is dropped.
+    pub timeout_s: f64,
+    /// ArduPilot: the retries are MISSION_REQUEST, the drop is acknowledged as cancelled.
+    pub ardupilot: bool,
+}
+
+impl Protocol {
+    /// The protocol of `stack`.
+    pub fn of(stack: Stack) -> Self {
+        match stack {
+            Stack::Px4 => Protocol {
+                retry_s: 0.25,
+                timeout_s: 5.0,
+                ardupilot: false,
+            },
+            Stack::ArduPilot => Protocol {
+                retry_s: 1.0,
+                timeout_s: 8.0,
+                ardupilot: true,
+            },
+        }
+    }
+}
 
 const FENCE: MavMissionType = MavMissionType::MAV_MISSION_TYPE_FENCE;
 
@@ -26,6 +67,7 @@ struct Upload<P> {
     count: u16,
     items: Vec<FenceItem>,
     heard: f64,
+    asked: f64,
 }
 
 /// The fence and its transfer.
@@ -34,15 +76,17 @@ pub struct FenceServer<P> {
     upload: Option<Upload<P>>,
     /// Whether the stack reports fence ids (PX4 does; ArduPilot has none: 0).
     ids: bool,
+    protocol: Protocol,
 }
 
 impl<P: Copy> FenceServer<P> {
-    /// A server holding `fence`; `ids`: whether fence ids are reported.
-    pub fn new(fence: Fence, ids: bool) -> Self {
+    /// A server holding `fence`, behaving as `stack` (PX4 reports fence ids, ArduPilot none).
+    pub fn new(fence: Fence, stack: Stack) -> Self {
         FenceServer {
             fence,
             upload: None,
-            ids,
+            ids: stack == Stack::Px4,
+            protocol: Protocol::of(stack),
         }
     }
 
@@ -91,6 +135,7 @@ impl<P: Copy> FenceServer<P> {
                     count: d.count,
                     items: Vec::with_capacity(usize::from(d.count)),
                     heard: t,
+                    asked: t,
                 });
                 out.push((peer, request(0, requester)));
             }
@@ -132,17 +177,32 @@ impl<P: Copy> FenceServer<P> {
         false
     }
 
-    /// Drops an upload that heard no item for [`UPLOAD_TIMEOUT_S`] at time `t`, telling its
-    /// peer MAV_MISSION_OPERATION_CANCELLED.
+    /// At time `t`: asks again for the item an upload waits for (every
+    /// [`Protocol::retry_s`]), or drops an upload that took no item for
+    /// [`Protocol::timeout_s`], telling its peer as the stack does.
     pub fn tick(&mut self, t: f64, out: &mut Vec<(P, MavMessage)>) {
-        let Some(u) = &self.upload else {
+        let p = self.protocol;
+        let Some(u) = self.upload.as_mut() else {
             return;
         };
-        if t - u.heard > UPLOAD_TIMEOUT_S {
+        if t - u.heard > p.timeout_s {
             let (peer, requester) = (u.peer, u.requester);
             self.upload = None;
-            let cancelled = MavMissionResult::MAV_MISSION_OPERATION_CANCELLED;
-            out.push((peer, self.ack(requester, cancelled)));
+            let said = if p.ardupilot {
+                self.ack(requester, MavMissionResult::MAV_MISSION_OPERATION_CANCELLED)
+            } else {
+                statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Operation timeout")
+            };
+            out.push((peer, said));
+        } else if t - u.asked > p.retry_s {
+            u.asked = t;
+            let seq = u.items.len() as u16;
+            let again = if p.ardupilot {
+                request_deprecated(seq, u.requester)
+            } else {
+                request(seq, u.requester)
+            };
+            out.push((u.peer, again));
         }
     }
 
@@ -178,6 +238,7 @@ impl<P: Copy> FenceServer<P> {
         if usize::from(d.seq) != expected {
             // A duplicate or an item out of turn: ask again for the one we need.
             u.heard = t;
+            u.asked = t;
             out.push((u.peer, request(expected as u16, u.requester)));
             return false;
         }
@@ -189,6 +250,7 @@ impl<P: Copy> FenceServer<P> {
         }
         u.items.push(it);
         u.heard = t;
+        u.asked = t;
         if u.items.len() < usize::from(u.count) {
             out.push((u.peer, request(u.items.len() as u16, u.requester)));
             return false;
@@ -248,6 +310,17 @@ impl<P: Copy> FenceServer<P> {
             },
         })
     }
+}
+
+/// MISSION_REQUEST, deprecated for MISSION_REQUEST_INT but what ArduPilot's retries send.
+#[allow(deprecated)]
+fn request_deprecated(seq: u16, requester: (u8, u8)) -> MavMessage {
+    MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
+        seq,
+        target_system: requester.0,
+        target_component: requester.1,
+        mission_type: FENCE,
+    })
 }
 
 fn request(seq: u16, requester: (u8, u8)) -> MavMessage {

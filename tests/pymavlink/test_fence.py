@@ -35,25 +35,24 @@ def upload_fence(gcs, zone):
     """The mission protocol's upload, as QGroundControl does it for a polygon fence: MISSION_COUNT
     again while no request comes (a datagram can be lost) or after the autopilot cancelled, each
     requested item sent, until the autopilot accepts."""
-    deadline, requested = time.monotonic() + 30, False
+    deadline = time.monotonic() + 30
     gcs.mav.mission_count_send(1, 1, len(zone), FENCE)
     while time.monotonic() < deadline:
         msg = gcs.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True, timeout=1.5)
         if msg is None:
-            if not requested:
-                gcs.mav.mission_count_send(1, 1, len(zone), FENCE)
+            # Nothing for 1.5 s while the autopilot asks again for a missing item every 250 ms
+            # simulated: the count was lost, or it gave up (PX4 says so only in a STATUSTEXT).
+            gcs.mav.mission_count_send(1, 1, len(zone), FENCE)
             continue
         assert msg.mission_type == FENCE, msg
         if msg.get_type() == "MISSION_ACK":
             if msg.type == M.MAV_MISSION_OPERATION_CANCELLED:
                 # The autopilot gave up waiting for an item (our socket's backlog delayed it):
                 # start the upload again, as a ground station retries a failed transfer.
-                requested = False
                 gcs.mav.mission_count_send(1, 1, len(zone), FENCE)
                 continue
             assert msg.type == M.MAV_MISSION_ACCEPTED, msg
             return
-        requested = True
         lat, lon, _ = to_earth(*zone[msg.seq], 0.0)
         gcs.mav.mission_item_int_send(1, 1, msg.seq, M.MAV_FRAME_GLOBAL, M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
                                       0, 1, len(zone), 0, 0, 0, round(lat * 1e7), round(lon * 1e7), 0.0, FENCE)

@@ -2,6 +2,7 @@ use mavlink::dialects::common::*;
 
 use super::*;
 use crate::fence::tests::{earth, square};
+use crate::vehicle::Stack;
 
 const GCS: (u8, u8) = (245, 190);
 const EXCL: MavCmd = MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION;
@@ -39,9 +40,9 @@ struct Gcs {
 }
 
 impl Gcs {
-    fn new(ids: bool) -> Self {
+    fn new(stack: Stack) -> Self {
         Gcs {
-            server: FenceServer::new(Fence::default(), ids),
+            server: FenceServer::new(Fence::default(), stack),
             out: Vec::new(),
             t: 0.0,
         }
@@ -99,7 +100,7 @@ fn upload(g: &mut Gcs, items: &[FenceItem]) -> (MavMissionResult, u32) {
 
 #[test]
 fn an_upload_requests_each_item_and_acks_with_the_fence_id() {
-    let mut g = Gcs::new(true);
+    let mut g = Gcs::new(Stack::Px4);
     let sq = square(EXCL, 30.0, 50.0, -10.0, 10.0);
     let (result, id) = upload(&mut g, &sq);
     assert_eq!(result, MavMissionResult::MAV_MISSION_ACCEPTED);
@@ -114,7 +115,7 @@ fn an_upload_requests_each_item_and_acks_with_the_fence_id() {
 
 #[test]
 fn a_duplicate_or_out_of_turn_item_gets_the_expected_one_requested() {
-    let mut g = Gcs::new(true);
+    let mut g = Gcs::new(Stack::Px4);
     let sq = square(EXCL, 30.0, 50.0, -10.0, 10.0);
     assert_eq!(requested(&g.send(count(4))), [0]);
     assert_eq!(requested(&g.send(item_msg(0, &sq[0]))), [1]);
@@ -141,7 +142,7 @@ fn a_duplicate_or_out_of_turn_item_gets_the_expected_one_requested() {
 
 #[test]
 fn count_0_clears_the_fence() {
-    let mut g = Gcs::new(true);
+    let mut g = Gcs::new(Stack::Px4);
     upload(&mut g, &square(EXCL, 30.0, 50.0, -10.0, 10.0));
     assert_eq!(
         acked(&g.send(count(0))),
@@ -151,23 +152,39 @@ fn count_0_clears_the_fence() {
     assert_eq!(g.server.fence_id(), 0);
 }
 
-#[test]
-fn an_upload_silent_for_5_s_is_cancelled_and_keeps_the_old_fence() {
-    let mut g = Gcs::new(true);
+/// A fence upload stalled after its first item at `heard`, on a server that holds `old`.
+fn stalled(stack: Stack) -> (Gcs, Vec<FenceItem>, Fence, f64) {
+    let mut g = Gcs::new(stack);
     let sq = square(EXCL, 30.0, 50.0, -10.0, 10.0);
     upload(&mut g, &sq);
     let old = g.server.fence().clone();
     g.send(count(4));
     g.send(item_msg(0, &sq[0]));
     let heard = g.t;
+    (g, sq, old, heard)
+}
+
+fn tick(g: &mut Gcs, t: f64) -> Vec<MavMessage> {
     let mut out = Vec::new();
-    g.server.tick(heard + UPLOAD_TIMEOUT_S - 0.01, &mut out);
-    assert!(out.is_empty() && g.server.uploading());
-    g.server.tick(heard + UPLOAD_TIMEOUT_S + 0.01, &mut out);
-    let replies: Vec<MavMessage> = out.into_iter().map(|(_, m)| m).collect();
-    assert_eq!(
-        acked(&replies).0,
-        MavMissionResult::MAV_MISSION_OPERATION_CANCELLED
+    g.server.tick(t, &mut out);
+    out.into_iter().map(|(_, m)| m).collect()
+}
+
+#[test]
+fn px4_asks_again_every_250_ms_then_times_out_after_5_s_without_an_ack() {
+    let (mut g, sq, old, heard) = stalled(Stack::Px4);
+    assert!(tick(&mut g, heard + 0.2).is_empty());
+    assert_eq!(requested(&tick(&mut g, heard + 0.26)), [1]);
+    assert!(
+        tick(&mut g, heard + 0.4).is_empty(),
+        "250 ms from the retry"
+    );
+    assert_eq!(requested(&tick(&mut g, heard + 0.52)), [1]);
+    assert!(g.server.uploading());
+    let said = tick(&mut g, heard + 5.01);
+    assert!(
+        matches!(&said[..], [MavMessage::STATUSTEXT(t)] if t.severity == MavSeverity::MAV_SEVERITY_CRITICAL),
+        "{said:?}"
     );
     assert!(!g.server.uploading());
     assert_eq!(g.server.fence(), &old);
@@ -176,8 +193,41 @@ fn an_upload_silent_for_5_s_is_cancelled_and_keeps_the_old_fence() {
 }
 
 #[test]
+fn a_retried_request_answered_completes_the_upload() {
+    let (mut g, sq, _, heard) = stalled(Stack::Px4);
+    assert_eq!(requested(&tick(&mut g, heard + 0.3)), [1]);
+    for k in 1..3 {
+        assert_eq!(
+            requested(&g.send(item_msg(k, &sq[usize::from(k)]))),
+            [k + 1]
+        );
+    }
+    let (result, _) = acked(&g.send(item_msg(3, &sq[3])));
+    assert_eq!(result, MavMissionResult::MAV_MISSION_ACCEPTED);
+}
+
+#[test]
+#[allow(deprecated)]
+fn ardupilot_asks_again_each_second_as_mission_request_then_cancels_after_8_s() {
+    let (mut g, _, old, heard) = stalled(Stack::ArduPilot);
+    assert!(tick(&mut g, heard + 0.9).is_empty());
+    let again = tick(&mut g, heard + 1.01);
+    assert!(
+        matches!(&again[..], [MavMessage::MISSION_REQUEST(r)] if r.seq == 1 && r.mission_type == FENCE),
+        "{again:?}"
+    );
+    assert!(g.server.uploading());
+    assert_eq!(
+        acked(&tick(&mut g, heard + 8.01)).0,
+        MavMissionResult::MAV_MISSION_OPERATION_CANCELLED
+    );
+    assert!(!g.server.uploading());
+    assert_eq!(g.server.fence(), &old);
+}
+
+#[test]
 fn a_bad_item_ends_the_upload_with_its_result() {
-    let mut g = Gcs::new(true);
+    let mut g = Gcs::new(Stack::Px4);
     let mut sq = square(EXCL, 30.0, 50.0, -10.0, 10.0);
     sq[1].frame = MavFrame::MAV_FRAME_LOCAL_NED;
     g.send(count(4));
@@ -197,7 +247,7 @@ fn a_bad_item_ends_the_upload_with_its_result() {
 
 #[test]
 fn a_download_returns_the_items_as_stored() {
-    let mut g = Gcs::new(true);
+    let mut g = Gcs::new(Stack::Px4);
     let sq = square(EXCL, 30.0, 50.0, -10.0, 10.0);
     upload(&mut g, &sq);
     let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
@@ -266,7 +316,7 @@ fn a_download_returns_the_items_as_stored() {
 
 #[test]
 fn missions_of_type_mission_are_not_served() {
-    let mut g = Gcs::new(true);
+    let mut g = Gcs::new(Stack::Px4);
     let m = MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
         count: 3,
         target_system: 1,
@@ -279,7 +329,7 @@ fn missions_of_type_mission_are_not_served() {
 
 #[test]
 fn ardupilot_reports_no_fence_id() {
-    let mut g = Gcs::new(false);
+    let mut g = Gcs::new(Stack::ArduPilot);
     let (r, id) = upload(&mut g, &square(EXCL, 30.0, 50.0, -10.0, 10.0));
     assert_eq!(
         (r, id, g.server.fence_id()),
