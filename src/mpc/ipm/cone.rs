@@ -222,6 +222,34 @@ pub fn add_identity(v: &mut Rows, c: f64) {
     }
 }
 
+/// Pushes `s` and `z` inside their cones block by block (a nonnegative row or a cone), each
+/// only as far as it needs: a block whose smallest eigenvalue is below its floor gains the
+/// difference times the identity. A block's floor is `mu` over its partner's largest
+/// eigenvalue (`z`'s for `s`; then `s`'s, pushed, for `z`), kept within `[low, high]`: an
+/// active block (a large multiplier) starts near its boundary, an inactive one `high` inside,
+/// and no block's complementarity starts far above `mu`.
+pub fn push_inside(s: &mut Rows, z: &mut Rows, mu: f64, low: f64, high: f64) {
+    let lift = |least: f64, partner_largest: f64| -> f64 {
+        let floor = if partner_largest > mu / high {
+            (mu / partner_largest).max(low)
+        } else {
+            high
+        };
+        (floor - least).max(0.0)
+    };
+    for i in 0..NL {
+        s[i] += lift(s[i], z[i]);
+        z[i] += lift(z[i], s[i]);
+    }
+    for k in 0..NSOC {
+        let r = soc0(k);
+        let (bs, bz) = (block(s, k), block(z, k));
+        let (ts, tz) = (tail_dot(&bs, &bs).sqrt(), tail_dot(&bz, &bz).sqrt());
+        s[r] += lift(bs[0] - ts, bz[0] + tz);
+        z[r] += lift(bz[0] - tz, s[r] + ts);
+    }
+}
+
 /// Smallest "eigenvalue" of v over all cones (v is inside iff it is > 0).
 pub fn min_eig(v: &Rows) -> f64 {
     let mut m = f64::INFINITY;
@@ -378,5 +406,30 @@ pub(super) mod tests {
     fn a_step_into_the_cone_is_unlimited() {
         let v = inside(2.0);
         assert_eq!(StepBase::new(&v).max_step(&inside(5.0), 7.0), 7.0);
+    }
+
+    #[test]
+    fn the_push_keeps_complementarity_near_mu_and_leaves_roomy_blocks_alone() {
+        // Row 0 active (s on the boundary, z large), row 1 inactive (s large, z zero), row 2
+        // roomy on both sides; cone 0 active, cone 1 outside on both sides.
+        let (mut s, mut z) = (inside(1.0), inside(2.0));
+        (s[0], z[0]) = (0.0, 50.0);
+        (s[1], z[1]) = (30.0, -1e-9);
+        (s[2], z[2]) = (3.0, 4.0);
+        let c = soc0(0);
+        (s[c], s[c + 1], s[c + 2], s[c + 3]) = (5.0, 3.0, 4.0, 0.0);
+        (z[c], z[c + 1], z[c + 2], z[c + 3]) = (100.0, -60.0, -80.0, 0.0);
+        let d = soc0(1);
+        (s[d], z[d]) = (-1.0, -1.0);
+        push_inside(&mut s, &mut z, 1.0, 0.005, 0.2);
+        assert!(min_eig(&s) > 0.0 && min_eig(&z) > 0.0);
+        assert!((s[0] - 1.0 / 50.0).abs() < 1e-12, "{}", s[0]);
+        assert_eq!(z[0], 50.0);
+        assert_eq!(s[1], 30.0);
+        assert!((z[1] - 1.0 / 30.0).abs() < 1e-9, "{}", z[1]);
+        assert_eq!((s[2], z[2]), (3.0, 4.0));
+        // The active cone's s: its smallest eigenvalue lifted to 1/200 (z's largest is 200).
+        assert!((s[c] - (5.0 + 1.0 / 200.0)).abs() < 1e-12, "{}", s[c]);
+        assert!(min_eig(&s) >= 0.005 - 1e-12);
     }
 }

@@ -17,7 +17,7 @@ use nalgebra::SMatrix;
 
 use super::condensed::{HU, Increments, NDU};
 use super::program::{M, NL, NSOC, Program};
-use cone::{Rows, Scaling, StepBase, add_identity, jdiv, jprod, min_eig, sum_rows};
+use cone::{Rows, Scaling, StepBase, add_identity, jdiv, jprod, min_eig, push_inside, sum_rows};
 use normal::{Factor, assemble};
 
 /// Why the solver gave up.
@@ -37,11 +37,16 @@ pub struct Ipm {
     warm: Option<(Increments, Rows)>,
 }
 
-/// How far inside the cone a warm start is pushed (its smallest eigenvalue). Measured on the
-/// default city flight's 2,000 fixed-wing ticks (with the final step rule below): 0.2 gives a
-/// mean of 3.2 iterations (7.1 cold) and a p99 of 6; 0.1 a p99 of 7; 0.5 or more, more on
-/// average. The ticks at 6 or more are the climb to minimum speed and the sharp turns.
-const WARM_MARGIN: f64 = 0.2;
+/// How far inside the cone a warm start is pushed ([`push_inside`]): each block to `WARM_MU`
+/// over its partner's size, within [`WARM_LOW`, `WARM_HIGH`]. Measured on the default city
+/// flight's 2,000 fixed-wing ticks: 10 ticks at 6 or more iterations (p99 5, mean 3.10),
+/// where a uniform margin of 0.2 on every block (CVXOPT's rule) gave 43 (p99 6, mean 3.16),
+/// 0.1 a p99 of 7; `WARM_MU` 0.5 or 4 gave 13 and 12 such ticks, `WARM_HIGH` 0.1, 16.
+const WARM_MU: f64 = 1.0;
+/// The least a block is pushed to.
+const WARM_LOW: f64 = 0.005;
+/// The most a block is pushed to (a block whose partner is about zero).
+const WARM_HIGH: f64 = 0.2;
 
 /// `v` with its per-step blocks moved one step earlier (the last kept): the previous tick's
 /// solution as a guess for this one, whose first step is the previous second.
@@ -155,12 +160,7 @@ impl Ipm {
                 prog.g_mul_into(&x, &mut gx);
                 let mut s = h - gx;
                 let mut z = shift_duals(&z0);
-                for v in [&mut s, &mut z] {
-                    let m = min_eig(v);
-                    if m < WARM_MARGIN {
-                        add_identity(v, WARM_MARGIN - m);
-                    }
-                }
+                push_inside(&mut s, &mut z, WARM_MU, WARM_LOW, WARM_HIGH);
                 (x, s, z)
             }
             // Cold: the least-squares point of [H Gᵀ; G -I], pushed into the cone.
