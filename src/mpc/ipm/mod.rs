@@ -39,14 +39,15 @@ pub struct Ipm {
 
 /// How far inside the cone a warm start is pushed ([`push_inside`]): each block to `WARM_MU`
 /// over its partner's size, within [`WARM_LOW`, `WARM_HIGH`]. Measured on the default city
-/// flight's 2,000 fixed-wing ticks: 10 ticks at 6 or more iterations (p99 5, mean 3.10),
-/// where a uniform margin of 0.2 on every block (CVXOPT's rule) gave 43 (p99 6, mean 3.16),
-/// 0.1 a p99 of 7; `WARM_MU` 0.5 or 4 gave 13 and 12 such ticks, `WARM_HIGH` 0.1, 16.
+/// flight's 2,000 fixed-wing ticks: 38 ticks at 5 or more iterations, 10 at 6 or more (p99 5,
+/// mean 3.10), where a uniform margin of 0.2 on every block (CVXOPT's rule) gave 101 and 43
+/// (p99 6, mean 3.16), 0.1 a p99 of 7; `WARM_MU` 0.7 or 2 gave 42 and 45 at 5 or more,
+/// `WARM_HIGH` 0.2, 42; `WARM_LOW` binds only above 5e-4 (0.005: 65).
 const WARM_MU: f64 = 1.0;
-/// The least a block is pushed to.
-const WARM_LOW: f64 = 0.005;
+/// The least a block is pushed to (a guard against a huge partner; it does not bind here).
+const WARM_LOW: f64 = 1e-4;
 /// The most a block is pushed to (a block whose partner is about zero).
-const WARM_HIGH: f64 = 0.2;
+const WARM_HIGH: f64 = 0.3;
 
 /// `v` with its per-step blocks moved one step earlier (the last kept): the previous tick's
 /// solution as a guess for this one, whose first step is the previous second.
