@@ -35,6 +35,50 @@ pub struct Ipm {
     /// Iterations of the last solve.
     pub last_iterations: u32,
     warm: Option<(Increments, Rows)>,
+    work: Work,
+}
+
+/// A solve's work space, kept between solves so that none is zeroed per tick (each is written
+/// in full before it is read).
+#[derive(Debug)]
+struct Work {
+    rz: Rows,
+    a: Rows,
+    lambda: Rows,
+    t: Rows,
+    rc: Rows,
+    kk: Factor,
+    sc: Scaling,
+    d: Direction,
+}
+
+impl Default for Work {
+    fn default() -> Self {
+        Work {
+            rz: Rows::zeros(),
+            a: Rows::zeros(),
+            lambda: Rows::zeros(),
+            t: Rows::zeros(),
+            rc: Rows::zeros(),
+            kk: Factor::default(),
+            sc: Scaling::identity(),
+            d: Direction::new(),
+        }
+    }
+}
+
+/// The largest magnitude in `v`; NaN if any entry is NaN (so that no test against it passes).
+fn amax(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m: f64, x| {
+        let a = x.abs();
+        if a > m || a.is_nan() { a } else { m }
+    })
+}
+
+/// Whether every entry of `v` is at most `bound` in magnitude (false on a NaN); stops at the
+/// first that is not.
+fn within(v: &[f64], bound: f64) -> bool {
+    v.iter().all(|x| x.abs() <= bound)
 }
 
 /// How far inside the cone a warm start is pushed ([`push_inside`]): each block to `WARM_MU`
@@ -86,6 +130,7 @@ fn shift_duals(z: &Rows) -> Rows {
 }
 
 /// The work vectors of one Newton direction, reused across iterations.
+#[derive(Debug)]
 struct Direction {
     dx: Increments,
     /// Scaled ds̃ and dz̃ (`ds = W ds̃`, `dz = W⁻¹ dz̃`).
@@ -199,28 +244,31 @@ impl Ipm {
         let h = &prog.h;
         let (mut x, mut s, mut z) = self.start(hess, prog, lin)?;
         let degree = (NL + NSOC) as f64;
-        let (hn, qn) = (h.amax().max(1.0), lin.amax().max(1.0));
-        let (mut rz, mut a, mut lambda, mut t, mut rc) = (
-            Rows::zeros(),
-            Rows::zeros(),
-            Rows::zeros(),
-            Rows::zeros(),
-            Rows::zeros(),
-        );
-        let mut kk = Factor::default();
-        let mut sc = Scaling::identity();
-        let mut d = Direction::new();
+        let (hn, qn) = (amax(h.as_slice()).max(1.0), amax(lin.as_slice()).max(1.0));
+        let Work {
+            rz,
+            a,
+            lambda,
+            t,
+            rc,
+            kk,
+            sc,
+            d,
+        } = &mut self.work;
         for it in 0..max_iter {
             self.last_iterations = it;
             let hx = hess * x;
             let rx = hx + lin + prog.gt_mul(&z);
-            prog.g_mul_into(&x, &mut rz);
+            prog.g_mul_into(&x, rz);
             for i in 0..M {
                 rz[i] += s[i] - h[i];
             }
             let gap = sum_rows(|i| s[i] * z[i]);
             let pcost = 0.5 * x.dot(&hx) + lin.dot(&x);
-            if rz.amax() <= tol * hn && rx.amax() <= tol * qn && gap <= tol * pcost.abs().max(1.0) {
+            if gap <= tol * pcost.abs().max(1.0)
+                && within(rz.as_slice(), tol * hn)
+                && within(rx.as_slice(), tol * qn)
+            {
                 if !x.iter().all(|v| v.is_finite()) {
                     return Err(IpmFailure::Numerical);
                 }
@@ -228,46 +276,46 @@ impl Ipm {
                 self.warm = Some((x, z));
                 return Ok(());
             }
-            if !sc.update(&s, &z, &mut lambda) {
+            if !sc.update(&s, &z, lambda) {
                 return Err(IpmFailure::Numerical);
             }
-            assemble(hess, prog, &sc, &mut kk.u);
+            assemble(hess, prog, sc, &mut kk.u);
             if !kk.factor() {
                 return Err(IpmFailure::Numerical);
             }
-            sc.apply_inv(&rz, &mut a);
+            sc.apply_inv(rz, a);
             // Predictor: λ ∘ (ds̃ + dz̃) = -λ ∘ λ, i.e. t = -λ.
             for i in 0..M {
                 t[i] = -lambda[i];
             }
-            d.solve(prog, &sc, &kk, &rx, &a, &t);
-            let base = StepBase::new(&lambda);
+            d.solve(prog, sc, kk, &rx, a, t);
+            let base = StepBase::new(lambda);
             let alpha_a = d.max_step(&base, 1.0);
             let after =
                 sum_rows(|i| (lambda[i] + alpha_a * d.ds[i]) * (lambda[i] + alpha_a * d.dz[i]));
             let sigma = (after / gap).clamp(0.0, 1.0).powi(3);
             // Corrector: λ ∘ (ds̃ + dz̃) = -λ ∘ λ - ds̃ₐ ∘ dz̃ₐ + σμe, i.e.
             // t = -λ + λ \ (σμe - ds̃ₐ ∘ dz̃ₐ).
-            jprod(&d.ds, &d.dz, &mut rc);
+            jprod(&d.ds, &d.dz, rc);
             for i in 0..M {
                 rc[i] = -rc[i];
             }
-            add_identity(&mut rc, sigma * gap / degree);
-            jdiv(&lambda, &rc, &mut t);
+            add_identity(rc, sigma * gap / degree);
+            jdiv(lambda, rc, t);
             for i in 0..M {
                 t[i] -= lambda[i];
             }
-            d.solve(prog, &sc, &kk, &rx, &a, &t);
+            d.solve(prog, sc, kk, &rx, a, t);
             // Nearer the boundary when the predictor went almost all the way (the direction is
             // good); 0.99 otherwise. Measured on the city flight: mean iterations 4.16 -> 3.2,
             // p99 6 either way; 0.999 always gives a p99 of 9.
             let keep = if alpha_a >= 0.95 { 0.999 } else { 0.99 };
             let alpha = (keep * d.max_step(&base, f64::INFINITY)).min(1.0);
             x += d.dx * alpha;
-            sc.apply(&d.ds, &mut rc);
-            s.axpy(alpha, &rc, 1.0);
-            sc.apply_inv(&d.dz, &mut rc);
-            z.axpy(alpha, &rc, 1.0);
+            sc.apply(&d.ds, rc);
+            s.axpy(alpha, rc, 1.0);
+            sc.apply_inv(&d.dz, rc);
+            z.axpy(alpha, rc, 1.0);
         }
         Err(IpmFailure::MaxIterations)
     }
