@@ -243,7 +243,7 @@ impl Mpc {
     fn error(&self, state: &State, horizon: &Horizon) -> (Stacked, Stacked) {
         let mut x = SVector::<f64, 6>::zeros();
         x.fixed_rows_mut::<3>(3).copy_from(&state.vel);
-        let free = *self.cond.psi * x + *self.cond.gamma * self.last;
+        let free = &*self.cond.psi * x + &*self.cond.gamma * self.last;
         let mut e = Stacked::zeros();
         for i in 0..HZ {
             let p = horizon.pos[i] - state.pos;
@@ -258,7 +258,7 @@ impl Mpc {
     /// The unconstrained optimum's first acceleration, not limited.
     pub fn unconstrained(&self, state: &State, horizon: &Horizon) -> Vec3 {
         let (e, _) = self.error(state, horizon);
-        let du = *self.k * e;
+        let du = &*self.k * e;
         self.last + du.fixed_rows::<3>(0)
     }
 
@@ -266,7 +266,7 @@ impl Mpc {
     pub fn control(&mut self, state: &State, horizon: &Horizon) -> Command {
         self.stats.ticks += 1;
         let (e, free) = self.error(state, horizon);
-        let lin = -(*self.g * e);
+        let lin = -(&*self.g * e);
         let dir = direction(&state.vel, horizon);
         self.program
             .update(&free, &self.last, &dir, dir.dot(&state.vel));
@@ -298,7 +298,7 @@ impl Mpc {
         self.stats.max_iterations = self.stats.max_iterations.max(iters);
         let raw = if source == Source::Fallback {
             self.stats.fallbacks += 1;
-            self.last + (*self.k * e).fixed_rows::<3>(0)
+            self.last + (&*self.k * e).fixed_rows::<3>(0)
         } else {
             self.last + self.du.fixed_rows::<3>(0)
         };
@@ -315,7 +315,7 @@ impl Mpc {
         horizon: &Horizon,
     ) -> (Option<Vec3>, Option<Vec3>) {
         let (e, free) = self.error(state, horizon);
-        let lin = -(*self.g * e);
+        let lin = -(&*self.g * e);
         let dir = direction(&state.vel, horizon);
         self.program
             .update(&free, &self.last, &dir, dir.dot(&state.vel));
