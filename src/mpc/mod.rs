@@ -241,9 +241,11 @@ impl Mpc {
     /// The tracking error `W - Ψx - Γu_prev`, positions relative to the vehicle, and the free
     /// response `Ψx + Γu_prev`.
     fn error(&self, state: &State, horizon: &Horizon) -> (Stacked, Stacked) {
+        // The boxed matrices are multiplied through `as_ref`: `*box * v` would copy the whole
+        // matrix (Ψ 5.8 KB, Γ 2.9 KB, the gains 14.4 KB) before the product, every tick.
         let mut x = SVector::<f64, 6>::zeros();
         x.fixed_rows_mut::<3>(3).copy_from(&state.vel);
-        let free = &*self.cond.psi * x + &*self.cond.gamma * self.last;
+        let free = self.cond.psi.as_ref() * x + self.cond.gamma.as_ref() * self.last;
         let mut e = Stacked::zeros();
         for i in 0..HZ {
             let p = horizon.pos[i] - state.pos;
@@ -258,7 +260,7 @@ impl Mpc {
     /// The unconstrained optimum's first acceleration, not limited.
     pub fn unconstrained(&self, state: &State, horizon: &Horizon) -> Vec3 {
         let (e, _) = self.error(state, horizon);
-        let du = &*self.k * e;
+        let du = self.k.as_ref() * e;
         self.last + du.fixed_rows::<3>(0)
     }
 
@@ -266,7 +268,7 @@ impl Mpc {
     pub fn control(&mut self, state: &State, horizon: &Horizon) -> Command {
         self.stats.ticks += 1;
         let (e, free) = self.error(state, horizon);
-        let lin = -(&*self.g * e);
+        let lin = -(self.g.as_ref() * e);
         let dir = direction(&state.vel, horizon);
         self.program
             .update(&free, &self.last, &dir, dir.dot(&state.vel));
@@ -298,7 +300,7 @@ impl Mpc {
         self.stats.max_iterations = self.stats.max_iterations.max(iters);
         let raw = if source == Source::Fallback {
             self.stats.fallbacks += 1;
-            self.last + (&*self.k * e).fixed_rows::<3>(0)
+            self.last + (self.k.as_ref() * e).fixed_rows::<3>(0)
         } else {
             self.last + self.du.fixed_rows::<3>(0)
         };
@@ -315,7 +317,7 @@ impl Mpc {
         horizon: &Horizon,
     ) -> (Option<Vec3>, Option<Vec3>) {
         let (e, free) = self.error(state, horizon);
-        let lin = -(&*self.g * e);
+        let lin = -(self.g.as_ref() * e);
         let dir = direction(&state.vel, horizon);
         self.program
             .update(&free, &self.last, &dir, dir.dot(&state.vel));
