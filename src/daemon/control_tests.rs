@@ -16,9 +16,18 @@ use crate::config::RawConfig;
 use crate::geometry::Vec3;
 
 fn shared() -> Arc<Shared> {
+    shared_on(None)
+}
+
+/// As [`shared`], on a lockstep clock when `sim` is given.
+fn shared_on(sim: Option<skylane_model::sim_clock::SimClock>) -> Arc<Shared> {
     let config = RawConfig::default().validate().unwrap();
+    let scale = config.control.time_scale;
     Arc::new(Shared {
-        clock: Clock::start(config.control.time_scale),
+        clock: match sim {
+            Some(sim) => Clock::lockstep(scale, sim),
+            None => Clock::start(scale),
+        },
         config,
         links: Vec::new(),
         autopilot: Mutex::new(None),
@@ -120,6 +129,58 @@ async fn setpoints_and_watchdog_kicks_stop_at_stale_after_s_and_resume_on_fresh_
     assert!(first >= (back * 1000.0) as u32 && first <= ((back + 0.05) * 1000.0) as u32 + 1);
     assert!(shared.notify.kicks() > kicks_when_stale);
     assert!(shared.healthy.load(Ordering::Relaxed));
+    cancel.cancel();
+    task.await.unwrap();
+}
+
+#[tokio::test(start_paused = true)]
+async fn in_lockstep_a_paused_simulation_gets_no_extra_ticks_and_no_staleness() {
+    let sim = skylane_model::sim_clock::SimClock::new();
+    let shared = shared_on(Some(sim.clone()));
+    let (tel_tx, tel_rx) = watch::channel(Telemetry::default());
+    let (_plan_tx, plan_rx) = watch::channel(None);
+    let (_goal_tx, goal_rx) = watch::channel(None::<Vec3>);
+    let (out_tx, mut out_rx) = mpsc::channel(4096);
+    let cancel = CancellationToken::new();
+    let task = tokio::spawn(control::run(
+        shared.clone(),
+        tel_rx,
+        plan_rx,
+        goal_rx,
+        out_tx,
+        cancel.clone(),
+    ));
+    let fresh = |tx: &watch::Sender<Telemetry>, now: f64| {
+        tx.send_modify(|t| {
+            t.at = Some(now);
+            t.local_at = Some(now);
+            t.state.pos = Vec3::new(0.0, 0.0, 20.0);
+        })
+    };
+    // One simulated second at 50 Hz: 20 Hz of setpoints.
+    for k in 1..=50 {
+        let now = f64::from(k) * 0.02;
+        sim.set(now);
+        fresh(&tel_tx, now);
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let running = setpoint_times(&mut out_rx).len();
+    assert!((15..=25).contains(&running), "{running} setpoints");
+    // The simulation pauses for ten wall seconds: on a wall-time backstop that would be 100
+    // ticks on the same sample, and then staleness; in lockstep, nothing.
+    tokio::time::sleep(Duration::from_secs(10)).await;
+    assert!(setpoint_times(&mut out_rx).is_empty());
+    assert_eq!(shared.counters.stale.load(Ordering::Relaxed), 0);
+    // It goes on: setpoints again, at the same rate.
+    for k in 51..=100 {
+        let now = f64::from(k) * 0.02;
+        sim.set(now);
+        fresh(&tel_tx, now);
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let again = setpoint_times(&mut out_rx).len();
+    assert!((15..=25).contains(&again), "{again} setpoints");
+    assert_eq!(shared.counters.stale.load(Ordering::Relaxed), 0);
     cancel.cancel();
     task.await.unwrap();
 }
