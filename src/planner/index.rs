@@ -8,7 +8,8 @@
 //! [`segment_hits_box`] plus the ground and ceiling tests would; the grid only skips boxes
 //! that cannot hit.
 
-use crate::geometry::{Aabb, Segment, TOL, Vec3, segment_below_ground};
+use super::probe::Probe;
+use crate::geometry::{Aabb, TOL, Vec3, segment_below_ground};
 
 /// Why a segment is not free.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,6 +32,9 @@ pub struct BoxIndex {
     top: Vec<f64>,
     ceiling: f64,
 }
+
+/// No box: a `tried` slot of [`BoxIndex::blocker_besides`] that names nothing.
+pub const NO_BOX: u32 = u32::MAX;
 
 const MAX_CELLS_PER_AXIS: usize = 512;
 
@@ -125,12 +129,25 @@ impl BoxIndex {
     /// True when the segment stays above ground, below the ceiling and outside every box
     /// interior.
     pub fn segment_free(&self, a: &Vec3, b: &Vec3) -> bool {
-        self.blocker(a, b, &Segment::new(a, b)).is_none()
+        self.blocker(a, b, &Probe::new(a, b)).is_none()
     }
 
     /// What blocks the segment `a`–`b` (`seg` is the same segment, prepared): `None` exactly
     /// when [`BoxIndex::segment_free`] is true, else the bounds or the first box found.
-    pub fn blocker(&self, a: &Vec3, b: &Vec3, seg: &Segment) -> Option<Blocker> {
+    pub fn blocker(&self, a: &Vec3, b: &Vec3, seg: &Probe) -> Option<Blocker> {
+        self.blocker_besides(a, b, seg, &[NO_BOX; 4])
+    }
+
+    /// [`BoxIndex::blocker`] for a caller that has already tested the boxes `tried` against
+    /// `seg` and found them clear ([`NO_BOX`] fills unused slots): the walk does not test them
+    /// again. The answer is `blocker`'s, since only boxes known not to hit are left out.
+    pub fn blocker_besides(
+        &self,
+        a: &Vec3,
+        b: &Vec3,
+        seg: &Probe,
+        tried: &[u32; 4],
+    ) -> Option<Blocker> {
         if segment_below_ground(a, b) || self.above_ceiling(a) || self.above_ceiling(b) {
             return Some(Blocker::Bounds);
         }
@@ -139,14 +156,15 @@ impl BoxIndex {
             found = ids
                 .iter()
                 .copied()
-                .find(|&k| seg.hits(&self.boxes[k as usize]));
+                .find(|&k| !tried.contains(&k) && seg.hits(&self.boxes[k as usize]));
             found.is_none()
         });
         found.map(Blocker::Box)
     }
 
     /// Whether `seg` passes through the interior of box `id` (false for an unknown id).
-    pub fn hits_box(&self, seg: &Segment, id: u32) -> bool {
+    #[inline(always)]
+    pub fn hits_box(&self, seg: &Probe, id: u32) -> bool {
         self.boxes.get(id as usize).is_some_and(|b| seg.hits(b))
     }
 
@@ -277,12 +295,12 @@ mod tests {
                 disagreements += 1;
             }
             // The blocker named is one that really blocks.
-            match idx.blocker(&a, &b, &Segment::new(&a, &b)) {
+            match idx.blocker(&a, &b, &Probe::new(&a, &b)) {
                 None => assert!(free),
                 Some(Blocker::Bounds) => assert!(segment_below_ground(&a, &b)),
                 Some(Blocker::Box(k)) => {
                     assert!(segment_hits_box(&a, &b, &boxes[k as usize]));
-                    assert!(idx.hits_box(&Segment::new(&a, &b), k));
+                    assert!(idx.hits_box(&Probe::new(&a, &b), k));
                 }
             }
         }

@@ -6,12 +6,10 @@
 //! exactly those of the unlimited graph. Adding a building later updates only what it touches:
 //! its own vertices, the vertices it swallows and the edges it cuts.
 
-use super::index::{Blocker, BoxIndex};
+use super::index::{Blocker, BoxIndex, NO_BOX};
+use super::probe::Probe;
 use super::vertices::{SectionPlanes, VertexMode, box_vertices};
-use crate::geometry::{Aabb, Segment, Vec3, segment_hits_box};
-
-/// No box remembered for a node.
-const NO_BOX: u32 = u32::MAX;
+use crate::geometry::{Aabb, Vec3, segment_hits_box};
 
 /// Node index of the start.
 pub const START: usize = 0;
@@ -153,14 +151,14 @@ impl Roadmap {
     /// index's (which tests every box that could), only sooner.
     fn try_edge(&mut self, index: &BoxIndex, i: usize, j: usize) {
         let (a, b) = (self.points[i], self.points[j]);
-        let seg = Segment::new(&a, &b);
+        let seg = Probe::new(&a, &b);
         let ([i0, i1], [j0, j1]) = (self.blocker[i], self.blocker[j]);
-        for k in [i0, j0, i1, j1] {
-            if k != NO_BOX && index.hits_box(&seg, k) {
-                return;
-            }
+        let blocked = |k: u32| k != NO_BOX && index.hits_box(&seg, k);
+        if blocked(i0) || blocked(j0) || blocked(i1) || blocked(j1) {
+            return;
         }
-        match index.blocker(&a, &b, &seg) {
+        let tried = [i0, j0, i1, j1];
+        match index.blocker_besides(&a, &b, &seg, &tried) {
             None => {
                 let len = (a - b).norm();
                 self.adj[i].push(Edge { to: j as u32, len });
