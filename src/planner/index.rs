@@ -170,10 +170,16 @@ impl BoxIndex {
 
     fn cell_of(&self, x: f64, y: f64) -> (usize, usize) {
         // Truncation is the floor for q >= 0; below 0 (or NaN) it is cell 0, as the floor
-        // would clamp it (and `floor` is a libm call on baseline x86-64).
+        // would clamp it (and `floor` is a libm call on baseline x86-64). Clamping before the
+        // truncation gives the same cell (n - 1 is a whole number), and a u32 (n <= 513) is
+        // cheaper to convert to and from than a usize.
         let f = |v: f64, o: f64, n: usize| -> usize {
             let q = (v - o) / self.cell;
-            if q >= 0.0 { (q as usize).min(n - 1) } else { 0 }
+            if q >= 0.0 {
+                q.min(f64::from(n as u32 - 1)) as u32 as usize
+            } else {
+                0
+            }
         };
         (f(x, self.origin.0, self.nx), f(y, self.origin.1, self.ny))
     }
@@ -191,7 +197,8 @@ impl BoxIndex {
             if dir == 0.0 {
                 return f64::INFINITY;
             }
-            let edge = o + (idx as f64 + if dir > 0.0 { 1.0 } else { 0.0 }) * self.cell;
+            let idx = f64::from(idx as u32);
+            let edge = o + (idx + if dir > 0.0 { 1.0 } else { 0.0 }) * self.cell;
             ((edge - pos) / dir).max(0.0)
         };
         let mut tx = next_t(a.x, d.x, i, self.origin.0);
@@ -210,8 +217,11 @@ impl BoxIndex {
         loop {
             let t_out = tx.min(ty).min(1.0);
             let c = j * self.nx + i;
-            let z_low = (a.z + d.z * t_in).min(a.z + d.z * t_out);
-            if z_low < self.top[c] - TOL && !self.cells[c].is_empty() && !visit(&self.cells[c]) {
+            // The segment's lowest point over the cell is below the tallest top: the same test
+            // as `min(z_in, z_out) < top - TOL`, NaN included (`min` returns the other one).
+            let below = self.top[c] - TOL;
+            let under = (a.z + d.z * t_in < below) | (a.z + d.z * t_out < below);
+            if under && !self.cells[c].is_empty() && !visit(&self.cells[c]) {
                 return;
             }
             if (i, j) == (ie, je) || t_out >= 1.0 {

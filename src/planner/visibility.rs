@@ -149,6 +149,7 @@ impl Roadmap {
     /// Adds the edge `i`–`j` when its segment is free. A box that blocked an earlier segment
     /// of `i` or `j` is tried first: if it blocks this one too the answer is the same as the
     /// index's (which tests every box that could), only sooner.
+    #[inline(always)]
     fn try_edge(&mut self, index: &BoxIndex, i: usize, j: usize) {
         let (a, b) = (self.points[i], self.points[j]);
         let seg = Probe::new(&a, &b);
