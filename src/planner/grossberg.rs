@@ -137,7 +137,8 @@ impl Weights {
     pub fn new(map: &Roadmap, p: &NetworkParams) -> Self {
         let n = map.points().len();
         let mut first = Vec::with_capacity(n + 1);
-        let (mut to, mut w) = (Vec::new(), Vec::new());
+        let m = (0..n).map(|i| map.neighbours(i).len()).sum();
+        let (mut to, mut w) = (Vec::with_capacity(m), Vec::with_capacity(m));
         first.push(0);
         for i in 0..n {
             for edge in map.neighbours(i) {

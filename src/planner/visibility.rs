@@ -66,11 +66,25 @@ impl Roadmap {
         for b in index.boxes() {
             r.add_vertices_of(index, b);
         }
+        // The free pairs in order first, then each node's list at its final size: the lists
+        // come out as pushing pair by pair made them (ascending `to`), without regrowing.
         let n = r.points.len();
+        let mut free = Vec::new();
         for i in 0..n {
             for j in (i + 1)..n {
-                r.try_edge(index, i, j);
+                if let Some(len) = r.try_edge(index, i, j) {
+                    free.push((i as u32, j as u32, len));
+                }
             }
+        }
+        let mut degree = vec![0usize; n];
+        for &(i, j, _) in &free {
+            degree[i as usize] += 1;
+            degree[j as usize] += 1;
+        }
+        r.adj = degree.into_iter().map(Vec::with_capacity).collect();
+        for (i, j, len) in free {
+            r.link(i as usize, j as usize, len);
         }
         r
     }
@@ -93,7 +107,9 @@ impl Roadmap {
         for i in first_new..self.points.len() {
             for j in 0..i {
                 if self.alive[j] {
-                    self.try_edge(index, j, i);
+                    if let Some(len) = self.try_edge(index, j, i) {
+                        self.link(j, i, len);
+                    }
                 }
             }
         }
@@ -146,25 +162,22 @@ impl Roadmap {
         }
     }
 
-    /// Adds the edge `i`–`j` when its segment is free. A box that blocked an earlier segment
-    /// of `i` or `j` is tried first: if it blocks this one too the answer is the same as the
-    /// index's (which tests every box that could), only sooner.
+    /// The length of the edge `i`–`j` when its segment is free (the caller adds it with
+    /// [`Roadmap::link`]). A box that blocked an earlier segment of `i` or `j` is tried first:
+    /// if it blocks this one too the answer is the same as the index's (which tests every box
+    /// that could), only sooner.
     #[inline(always)]
-    fn try_edge(&mut self, index: &BoxIndex, i: usize, j: usize) {
+    fn try_edge(&mut self, index: &BoxIndex, i: usize, j: usize) -> Option<f64> {
         let (a, b) = (self.points[i], self.points[j]);
         let seg = Probe::new(&a, &b);
         let ([i0, i1], [j0, j1]) = (self.blocker[i], self.blocker[j]);
         let blocked = |k: u32| k != NO_BOX && index.hits_box(&seg, k);
         if blocked(i0) || blocked(j0) || blocked(i1) || blocked(j1) {
-            return;
+            return None;
         }
         let tried = [i0, j0, i1, j1];
         match index.blocker_besides(&a, &b, &seg, &tried) {
-            None => {
-                let len = (a - b).norm();
-                self.adj[i].push(Edge { to: j as u32, len });
-                self.adj[j].push(Edge { to: i as u32, len });
-            }
+            None => return Some((a - b).norm()),
             Some(Blocker::Box(k)) => {
                 for m in [i, j] {
                     let slots = &mut self.blocker[m];
@@ -175,6 +188,13 @@ impl Roadmap {
             }
             Some(Blocker::Bounds) => {}
         }
+        None
+    }
+
+    /// Adds the edge `i`–`j` of length `len` to both nodes' lists.
+    fn link(&mut self, i: usize, j: usize, len: f64) {
+        self.adj[i].push(Edge { to: j as u32, len });
+        self.adj[j].push(Edge { to: i as u32, len });
     }
 
     fn kill(&mut self, i: usize) {
