@@ -8,7 +8,8 @@
 //! [`segment_hits_box`] plus the ground and ceiling tests would; the grid only skips boxes
 //! that cannot hit.
 
-use crate::geometry::{Aabb, Segment, TOL, Vec3, segment_below_ground};
+use super::probe::Probe;
+use crate::geometry::{Aabb, TOL, Vec3, segment_below_ground};
 
 /// Why a segment is not free.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,6 +32,9 @@ pub struct BoxIndex {
     top: Vec<f64>,
     ceiling: f64,
 }
+
+/// No box: a `tried` slot of [`BoxIndex::blocker_besides`] that names nothing.
+pub const NO_BOX: u32 = u32::MAX;
 
 const MAX_CELLS_PER_AXIS: usize = 512;
 
@@ -125,12 +129,25 @@ impl BoxIndex {
     /// True when the segment stays above ground, below the ceiling and outside every box
     /// interior.
     pub fn segment_free(&self, a: &Vec3, b: &Vec3) -> bool {
-        self.blocker(a, b, &Segment::new(a, b)).is_none()
+        self.blocker(a, b, &Probe::new(a, b)).is_none()
     }
 
     /// What blocks the segment `a`–`b` (`seg` is the same segment, prepared): `None` exactly
     /// when [`BoxIndex::segment_free`] is true, else the bounds or the first box found.
-    pub fn blocker(&self, a: &Vec3, b: &Vec3, seg: &Segment) -> Option<Blocker> {
+    pub fn blocker(&self, a: &Vec3, b: &Vec3, seg: &Probe) -> Option<Blocker> {
+        self.blocker_besides(a, b, seg, &[NO_BOX; 4])
+    }
+
+    /// [`BoxIndex::blocker`] for a caller that has already tested the boxes `tried` against
+    /// `seg` and found them clear ([`NO_BOX`] fills unused slots): the walk does not test them
+    /// again. The answer is `blocker`'s, since only boxes known not to hit are left out.
+    pub fn blocker_besides(
+        &self,
+        a: &Vec3,
+        b: &Vec3,
+        seg: &Probe,
+        tried: &[u32; 4],
+    ) -> Option<Blocker> {
         if segment_below_ground(a, b) || self.above_ceiling(a) || self.above_ceiling(b) {
             return Some(Blocker::Bounds);
         }
@@ -139,23 +156,30 @@ impl BoxIndex {
             found = ids
                 .iter()
                 .copied()
-                .find(|&k| seg.hits(&self.boxes[k as usize]));
+                .find(|&k| !tried.contains(&k) && seg.hits(&self.boxes[k as usize]));
             found.is_none()
         });
         found.map(Blocker::Box)
     }
 
     /// Whether `seg` passes through the interior of box `id` (false for an unknown id).
-    pub fn hits_box(&self, seg: &Segment, id: u32) -> bool {
+    #[inline(always)]
+    pub fn hits_box(&self, seg: &Probe, id: u32) -> bool {
         self.boxes.get(id as usize).is_some_and(|b| seg.hits(b))
     }
 
     fn cell_of(&self, x: f64, y: f64) -> (usize, usize) {
         // Truncation is the floor for q >= 0; below 0 (or NaN) it is cell 0, as the floor
-        // would clamp it (and `floor` is a libm call on baseline x86-64).
+        // would clamp it (and `floor` is a libm call on baseline x86-64). Clamping before the
+        // truncation gives the same cell (n - 1 is a whole number), and a u32 (n <= 513) is
+        // cheaper to convert to and from than a usize.
         let f = |v: f64, o: f64, n: usize| -> usize {
             let q = (v - o) / self.cell;
-            if q >= 0.0 { (q as usize).min(n - 1) } else { 0 }
+            if q >= 0.0 {
+                q.min(f64::from(n as u32 - 1)) as u32 as usize
+            } else {
+                0
+            }
         };
         (f(x, self.origin.0, self.nx), f(y, self.origin.1, self.ny))
     }
@@ -173,7 +197,8 @@ impl BoxIndex {
             if dir == 0.0 {
                 return f64::INFINITY;
             }
-            let edge = o + (idx as f64 + if dir > 0.0 { 1.0 } else { 0.0 }) * self.cell;
+            let idx = f64::from(idx as u32);
+            let edge = o + (idx + if dir > 0.0 { 1.0 } else { 0.0 }) * self.cell;
             ((edge - pos) / dir).max(0.0)
         };
         let mut tx = next_t(a.x, d.x, i, self.origin.0);
@@ -192,8 +217,11 @@ impl BoxIndex {
         loop {
             let t_out = tx.min(ty).min(1.0);
             let c = j * self.nx + i;
-            let z_low = (a.z + d.z * t_in).min(a.z + d.z * t_out);
-            if z_low < self.top[c] - TOL && !self.cells[c].is_empty() && !visit(&self.cells[c]) {
+            // The segment's lowest point over the cell is below the tallest top: the same test
+            // as `min(z_in, z_out) < top - TOL`, NaN included (`min` returns the other one).
+            let below = self.top[c] - TOL;
+            let under = (a.z + d.z * t_in < below) | (a.z + d.z * t_out < below);
+            if under && !self.cells[c].is_empty() && !visit(&self.cells[c]) {
                 return;
             }
             if (i, j) == (ie, je) || t_out >= 1.0 {
@@ -277,12 +305,12 @@ mod tests {
                 disagreements += 1;
             }
             // The blocker named is one that really blocks.
-            match idx.blocker(&a, &b, &Segment::new(&a, &b)) {
+            match idx.blocker(&a, &b, &Probe::new(&a, &b)) {
                 None => assert!(free),
                 Some(Blocker::Bounds) => assert!(segment_below_ground(&a, &b)),
                 Some(Blocker::Box(k)) => {
                     assert!(segment_hits_box(&a, &b, &boxes[k as usize]));
-                    assert!(idx.hits_box(&Segment::new(&a, &b), k));
+                    assert!(idx.hits_box(&Probe::new(&a, &b), k));
                 }
             }
         }
