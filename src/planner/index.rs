@@ -8,8 +8,7 @@
 //! [`segment_hits_box`] plus the ground and ceiling tests would; the grid only skips boxes
 //! that cannot hit.
 
-use super::probe::Probe;
-use crate::geometry::{Aabb, TOL, Vec3, segment_below_ground};
+use crate::geometry::{Aabb, Segment, TOL, Vec3, segment_below_ground};
 
 /// Why a segment is not free.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -129,12 +128,12 @@ impl BoxIndex {
     /// True when the segment stays above ground, below the ceiling and outside every box
     /// interior.
     pub fn segment_free(&self, a: &Vec3, b: &Vec3) -> bool {
-        self.blocker(a, b, &Probe::new(a, b)).is_none()
+        self.blocker(a, b, &Segment::new(a, b)).is_none()
     }
 
     /// What blocks the segment `a`–`b` (`seg` is the same segment, prepared): `None` exactly
     /// when [`BoxIndex::segment_free`] is true, else the bounds or the first box found.
-    pub fn blocker(&self, a: &Vec3, b: &Vec3, seg: &Probe) -> Option<Blocker> {
+    pub fn blocker(&self, a: &Vec3, b: &Vec3, seg: &Segment) -> Option<Blocker> {
         self.blocker_besides(a, b, seg, &[NO_BOX; 4])
     }
 
@@ -145,7 +144,7 @@ impl BoxIndex {
         &self,
         a: &Vec3,
         b: &Vec3,
-        seg: &Probe,
+        seg: &Segment,
         tried: &[u32; 4],
     ) -> Option<Blocker> {
         if segment_below_ground(a, b) || self.above_ceiling(a) || self.above_ceiling(b) {
@@ -164,7 +163,7 @@ impl BoxIndex {
 
     /// Whether `seg` passes through the interior of box `id` (false for an unknown id).
     #[inline(always)]
-    pub fn hits_box(&self, seg: &Probe, id: u32) -> bool {
+    pub fn hits_box(&self, seg: &Segment, id: u32) -> bool {
         self.boxes.get(id as usize).is_some_and(|b| seg.hits(b))
     }
 
@@ -305,12 +304,12 @@ mod tests {
                 disagreements += 1;
             }
             // The blocker named is one that really blocks.
-            match idx.blocker(&a, &b, &Probe::new(&a, &b)) {
+            match idx.blocker(&a, &b, &Segment::new(&a, &b)) {
                 None => assert!(free),
                 Some(Blocker::Bounds) => assert!(segment_below_ground(&a, &b)),
                 Some(Blocker::Box(k)) => {
                     assert!(segment_hits_box(&a, &b, &boxes[k as usize]));
-                    assert!(idx.hits_box(&Probe::new(&a, &b), k));
+                    assert!(idx.hits_box(&Segment::new(&a, &b), k));
                 }
             }
         }

@@ -5,7 +5,6 @@
 pub mod grossberg;
 pub mod index;
 pub mod path;
-pub mod probe;
 pub mod search;
 pub mod vertices;
 pub mod visibility;

@@ -7,9 +7,8 @@
 //! its own vertices, the vertices it swallows and the edges it cuts.
 
 use super::index::{Blocker, BoxIndex, NO_BOX};
-use super::probe::Probe;
 use super::vertices::{SectionPlanes, VertexMode, box_vertices};
-use crate::geometry::{Aabb, Vec3, segment_hits_box};
+use crate::geometry::{Aabb, Segment, Vec3, segment_hits_box};
 
 /// Node index of the start.
 pub const START: usize = 0;
@@ -169,7 +168,7 @@ impl Roadmap {
     #[inline(always)]
     fn try_edge(&mut self, index: &BoxIndex, i: usize, j: usize) -> Option<f64> {
         let (a, b) = (self.points[i], self.points[j]);
-        let seg = Probe::new(&a, &b);
+        let seg = Segment::new(&a, &b);
         let ([i0, i1], [j0, j1]) = (self.blocker[i], self.blocker[j]);
         let blocked = |k: u32| k != NO_BOX && index.hits_box(&seg, k);
         if blocked(i0) || blocked(j0) || blocked(i1) || blocked(j1) {

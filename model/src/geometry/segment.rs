@@ -22,7 +22,7 @@ pub struct Segment {
 
 impl Segment {
     /// The segment from `a` to `b`.
-    #[inline]
+    #[inline(always)]
     pub fn new(a: &Vec3, b: &Vec3) -> Self {
         let d = b - a;
         Segment {
@@ -33,8 +33,11 @@ impl Segment {
     }
 
     /// See [`segment_hits_box`]. The slabs x, y, z in turn, each narrowing the parameter
-    /// interval `(t0, t1)` from `(0, 1)`; inlined, as the planner calls it millions of times.
-    #[inline]
+    /// interval `(t0, t1)` from `(0, 1)`. Always inlined: the planner calls it millions of
+    /// times from its grid walk, whose loop then keeps its floating-point state in registers,
+    /// where a call (which may clobber every vector register) made it spill and reload that
+    /// state around each box test (5.6 % of a plan's instructions).
+    #[inline(always)]
     pub fn hits(&self, bx: &Aabb) -> bool {
         let (a, d, inv) = (&self.a, &self.d, &self.inv);
         let mut t = (0.0f64, 1.0f64);
