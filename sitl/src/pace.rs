@@ -69,16 +69,24 @@ impl Pace {
     /// Sleeps until simulated time `t` is due; if the wall clock is past it by more than
     /// [`MAX_BEHIND_S`] (the process did not get the CPU), the schedule slips to now instead.
     pub fn wait_until(&mut self, t: f64) {
+        if let Some(wait) = self.wait_at(t, Instant::now()) {
+            std::thread::sleep(wait);
+        }
+    }
+
+    /// How long to sleep at wall instant `now` before simulated time `t` is due (`None`: due
+    /// already; a schedule too far behind slips to `now` first).
+    fn wait_at(&mut self, t: f64, now: Instant) -> Option<Duration> {
         let due =
             self.origin + Duration::from_secs_f64(((t - self.origin_t) / self.scale).max(0.0));
-        let now = Instant::now();
         match due.checked_duration_since(now) {
-            Some(wait) => std::thread::sleep(wait),
+            Some(wait) => Some(wait),
             None if (now - due).as_secs_f64() * self.scale > MAX_BEHIND_S => {
                 self.stats.slips += 1;
                 self.slip_to(t, now);
+                None
             }
-            None => {}
+            None => None,
         }
     }
 
@@ -214,13 +222,18 @@ mod tests {
     #[test]
     fn a_starved_schedule_slips_instead_of_bursting() {
         let mut pace = Pace::new(50.0, false);
-        std::thread::sleep(Duration::from_millis(20));
-        pace.wait_until(0.004);
-        assert_eq!(pace.stats().slips, 1, "1 s of simulated time behind");
-        // After the slip the next step is due one step later, not at once.
-        let before = Instant::now();
-        pace.wait_until(0.004 + 0.05);
-        assert!(before.elapsed() > Duration::from_micros(500));
+        let start = pace.origin;
+        let ms = |n: u64| start + Duration::from_millis(n);
+        // On schedule: the step at 0.05 s is due 1 ms of wall time in.
+        assert_eq!(pace.wait_at(0.05, start), Some(Duration::from_millis(1)));
+        // 1 ms late (0.05 s simulated): within the bound, stepped at once, no slip.
+        assert_eq!(pace.wait_at(0.05, ms(2)), None);
+        assert_eq!(pace.stats().slips, 0);
+        // 20 ms of wall time starved: 1 s of simulated time behind, so it slips ...
+        assert_eq!(pace.wait_at(0.1, ms(22)), None);
+        assert_eq!(pace.stats().slips, 1);
+        // ... and the next step is due one step after the slip, not at once (no burst).
+        assert_eq!(pace.wait_at(0.15, ms(22)), Some(Duration::from_millis(1)));
         assert_eq!(pace.stats().slips, 1);
     }
 }
