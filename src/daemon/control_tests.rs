@@ -56,14 +56,22 @@ fn setpoint_times(rx: &mut mpsc::Receiver<Outgoing>) -> Vec<u32> {
     t
 }
 
-#[tokio::test(start_paused = true)]
-async fn setpoints_and_watchdog_kicks_stop_at_stale_after_s_and_resume_on_fresh_telemetry() {
-    let shared = shared();
-    let stale_after = shared.config.control.stale_after_s;
-    let (tel_tx, tel_rx) = watch::channel(Telemetry::default());
-    let (_plan_tx, plan_rx) = watch::channel(None);
-    let (_goal_tx, goal_rx) = watch::channel(None::<Vec3>);
-    let (out_tx, mut out_rx) = mpsc::channel(4096);
+/// The goto control task on `shared`, with no plan or goal: its telemetry, its outgoing
+/// queue, and what stops it (the plan and goal senders kept open).
+struct Running {
+    tel: watch::Sender<Telemetry>,
+    out: mpsc::Receiver<Outgoing>,
+    cancel: CancellationToken,
+    task: tokio::task::JoinHandle<()>,
+    _plan: watch::Sender<Option<Arc<crate::flight::FlightPlan>>>,
+    _goal: watch::Sender<Option<Vec3>>,
+}
+
+fn start(shared: &Arc<Shared>) -> Running {
+    let (tel, tel_rx) = watch::channel(Telemetry::default());
+    let (plan, plan_rx) = watch::channel(None);
+    let (goal, goal_rx) = watch::channel(None::<Vec3>);
+    let (out_tx, out) = mpsc::channel(4096);
     let cancel = CancellationToken::new();
     let task = tokio::spawn(control::run(
         shared.clone(),
@@ -73,13 +81,36 @@ async fn setpoints_and_watchdog_kicks_stop_at_stale_after_s_and_resume_on_fresh_
         out_tx,
         cancel.clone(),
     ));
-    let fresh = |tx: &watch::Sender<Telemetry>, now: f64| {
-        tx.send_modify(|t| {
-            t.at = Some(now);
-            t.local_at = Some(now);
-            t.state.pos = Vec3::new(0.0, 0.0, 20.0);
-        })
-    };
+    Running {
+        tel,
+        out,
+        cancel,
+        task,
+        _plan: plan,
+        _goal: goal,
+    }
+}
+
+/// A fresh position measured at simulated time `now`.
+fn fresh(tx: &watch::Sender<Telemetry>, now: f64) {
+    tx.send_modify(|t| {
+        t.at = Some(now);
+        t.local_at = Some(now);
+        t.state.pos = Vec3::new(0.0, 0.0, 20.0);
+    })
+}
+
+#[tokio::test(start_paused = true)]
+async fn setpoints_and_watchdog_kicks_stop_at_stale_after_s_and_resume_on_fresh_telemetry() {
+    let shared = shared();
+    let stale_after = shared.config.control.stale_after_s;
+    let Running {
+        tel: tel_tx,
+        out: mut out_rx,
+        cancel,
+        task,
+        ..
+    } = start(&shared);
     // Two seconds of 50 Hz telemetry: a setpoint every tick, the watchdog kicked.
     let mut last = 0.0;
     while shared.now() < 2.0 {
@@ -137,26 +168,13 @@ async fn setpoints_and_watchdog_kicks_stop_at_stale_after_s_and_resume_on_fresh_
 async fn in_lockstep_a_paused_simulation_gets_no_extra_ticks_and_no_staleness() {
     let sim = skylane_model::sim_clock::SimClock::new();
     let shared = shared_on(Some(sim.clone()));
-    let (tel_tx, tel_rx) = watch::channel(Telemetry::default());
-    let (_plan_tx, plan_rx) = watch::channel(None);
-    let (_goal_tx, goal_rx) = watch::channel(None::<Vec3>);
-    let (out_tx, mut out_rx) = mpsc::channel(4096);
-    let cancel = CancellationToken::new();
-    let task = tokio::spawn(control::run(
-        shared.clone(),
-        tel_rx,
-        plan_rx,
-        goal_rx,
-        out_tx,
-        cancel.clone(),
-    ));
-    let fresh = |tx: &watch::Sender<Telemetry>, now: f64| {
-        tx.send_modify(|t| {
-            t.at = Some(now);
-            t.local_at = Some(now);
-            t.state.pos = Vec3::new(0.0, 0.0, 20.0);
-        })
-    };
+    let Running {
+        tel: tel_tx,
+        out: mut out_rx,
+        cancel,
+        task,
+        ..
+    } = start(&shared);
     // One simulated second at 50 Hz: 20 Hz of setpoints.
     for k in 1..=50 {
         let now = f64::from(k) * 0.02;

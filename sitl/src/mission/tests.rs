@@ -85,6 +85,18 @@ fn acked(replies: &[MavMessage]) -> (MavMissionResult, u32) {
     }
 }
 
+/// Sends `items` from `first` on, each after the request for it; the result of the final ACK.
+fn send_from(g: &mut Gcs, items: &[FenceItem], first: u16) -> MavMissionResult {
+    let last = items.len() as u16 - 1;
+    for k in first..last {
+        assert_eq!(
+            requested(&g.send(item_msg(k, &items[usize::from(k)]))),
+            [k + 1]
+        );
+    }
+    acked(&g.send(item_msg(last, &items[usize::from(last)]))).0
+}
+
 fn upload(g: &mut Gcs, items: &[FenceItem]) -> (MavMissionResult, u32) {
     assert_eq!(requested(&g.send(count(items.len() as u16))), [0]);
     for (k, it) in items.iter().enumerate() {
@@ -123,14 +135,10 @@ fn a_duplicate_or_out_of_turn_item_gets_the_expected_one_requested() {
     assert_eq!(requested(&g.send(item_msg(0, &sq[0]))), [1]);
     // Item 3 before 1: ask for 1.
     assert_eq!(requested(&g.send(item_msg(3, &sq[3]))), [1]);
-    for k in 1..3 {
-        assert_eq!(
-            requested(&g.send(item_msg(k, &sq[usize::from(k)]))),
-            [k + 1]
-        );
-    }
-    let (r, _) = acked(&g.send(item_msg(3, &sq[3])));
-    assert_eq!(r, MavMissionResult::MAV_MISSION_ACCEPTED);
+    assert_eq!(
+        send_from(&mut g, &sq, 1),
+        MavMissionResult::MAV_MISSION_ACCEPTED
+    );
     assert_eq!(g.server.fence().items(), &sq[..]);
     // The last item again (our ACK was lost): the ACK again.
     let (r, id) = acked(&g.send(item_msg(3, &sq[3])));
@@ -196,14 +204,10 @@ fn px4_asks_again_every_250_ms_then_times_out_after_5_s_without_an_ack() {
 fn a_retried_request_answered_completes_the_upload() {
     let (mut g, sq, _, heard) = stalled(Stack::Px4);
     assert_eq!(requested(&tick(&mut g, heard + 0.3)), [1]);
-    for k in 1..3 {
-        assert_eq!(
-            requested(&g.send(item_msg(k, &sq[usize::from(k)]))),
-            [k + 1]
-        );
-    }
-    let (result, _) = acked(&g.send(item_msg(3, &sq[3])));
-    assert_eq!(result, MavMissionResult::MAV_MISSION_ACCEPTED);
+    assert_eq!(
+        send_from(&mut g, &sq, 1),
+        MavMissionResult::MAV_MISSION_ACCEPTED
+    );
 }
 
 #[test]

@@ -67,14 +67,6 @@ impl Default for Work {
     }
 }
 
-/// The largest magnitude in `v`; NaN if any entry is NaN (so that no test against it passes).
-fn amax(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m: f64, x| {
-        let a = x.abs();
-        if a > m || a.is_nan() { a } else { m }
-    })
-}
-
 /// Whether every entry of `v` is at most `bound` in magnitude (false on a NaN); stops at the
 /// first that is not.
 fn within(v: &[f64], bound: f64) -> bool {
@@ -244,7 +236,7 @@ impl Ipm {
         let h = &prog.h;
         let (mut x, mut s, mut z) = self.start(hess, prog, lin)?;
         let degree = (NL + NSOC) as f64;
-        let (hn, qn) = (amax(h.as_slice()).max(1.0), amax(lin.as_slice()).max(1.0));
+        let (hn, qn) = (h.amax().max(1.0), lin.amax().max(1.0));
         let Work {
             rz,
             a,
