@@ -97,6 +97,9 @@ pub fn mpc_ticks(
         "clarabel_rebuild_us": summarize(&mut rebuild),
         "fallbacks": stats.fallbacks,
         "mean_iterations": stats.iterations as f64 / stats.ticks.max(1) as f64,
+        "unconstrained_ticks": stats.unconstrained,
+        "mean_iterations_constrained": stats.iterations as f64
+            / stats.ticks.saturating_sub(stats.unconstrained).max(1) as f64,
         "max_iterations": stats.max_iterations,
     });
     if replays > 0 {

@@ -135,6 +135,8 @@ pub struct MpcStats {
     pub iterations: u64,
     /// Largest iteration count of one tick.
     pub max_iterations: u32,
+    /// Ticks whose unconstrained optimum met every limit (solved without an iteration).
+    pub unconstrained: u64,
 }
 
 /// The controller: prediction matrices, cost, the conic program and the fallback gain.
@@ -197,6 +199,7 @@ impl Mpc {
             time_limit: config.time_limit_ms * 1e-3,
         };
         let clarabel = ClarabelQp::new(&program, &h, profile.v_min > 0.0, bounds)?;
+        let ipm = Ipm::new(config.max_iter, config.tolerance);
         Ok(Mpc {
             profile,
             config,
@@ -205,7 +208,7 @@ impl Mpc {
             k,
             h: Box::new(h),
             program,
-            ipm: Ipm::default(),
+            ipm,
             clarabel,
             last: Vec3::zeros(),
             stats: MpcStats::default(),
@@ -272,18 +275,19 @@ impl Mpc {
         let dir = direction(&state.vel, horizon);
         self.program
             .update(&free, &self.last, &dir, dir.dot(&state.vel));
-        let (max_iter, tol) = (self.config.max_iter, self.config.tolerance);
         let mut source = Source::Fallback;
         let mut iters = 0;
         if self.config.solver == SolverKind::Ipm {
+            let unconstrained = self.k.as_ref() * e;
             match self
                 .ipm
-                .solve(&self.h, &self.program, &lin, &mut self.du, max_iter, tol)
+                .solve(&self.h, &self.program, &lin, &unconstrained, &mut self.du)
             {
                 Ok(()) => source = Source::Ipm,
                 Err(_) => self.stats.ipm_failures += 1,
             }
             iters += self.ipm.last_iterations;
+            self.stats.unconstrained += u64::from(self.ipm.last_unconstrained);
         }
         if source == Source::Fallback
             && self
@@ -322,14 +326,10 @@ impl Mpc {
         self.program
             .update(&free, &self.last, &dir, dir.dot(&state.vel));
         let (mut a, mut b) = (Increments::zeros(), Increments::zeros());
-        let ipm = self.ipm.solve(
-            &self.h,
-            &self.program,
-            &lin,
-            &mut a,
-            self.config.max_iter,
-            self.config.tolerance,
-        );
+        let unconstrained = self.k.as_ref() * e;
+        let ipm = self
+            .ipm
+            .solve(&self.h, &self.program, &lin, &unconstrained, &mut a);
         let cla = self.clarabel.solve(&self.program, &lin, &mut b);
         (
             ipm.ok().map(|_| self.last + a.fixed_rows::<3>(0)),

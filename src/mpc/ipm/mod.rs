@@ -30,10 +30,14 @@ pub enum IpmFailure {
 }
 
 /// The solver: keeps the last solution, shifted one step, as the next solve's start.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct Ipm {
-    /// Iterations of the last solve.
+    /// Iterations of the last solve (0 when the unconstrained optimum was taken).
     pub last_iterations: u32,
+    /// Whether the last solve took the unconstrained optimum (no constraint active).
+    pub last_unconstrained: bool,
+    max_iter: u32,
+    tol: f64,
     warm: Option<(Increments, Rows)>,
     work: Work,
 }
@@ -177,9 +181,39 @@ impl Direction {
 }
 
 impl Ipm {
+    /// A solver that stops after `max_iter` iterations, or when the duality gap and both
+    /// residuals are within `tol` (relative to the cost and the data).
+    pub fn new(max_iter: u32, tol: f64) -> Self {
+        Ipm {
+            last_iterations: 0,
+            last_unconstrained: false,
+            max_iter,
+            tol,
+            warm: None,
+            work: Work::default(),
+        }
+    }
+
     /// Forgets the last solution (the next solve starts cold).
     pub fn forget(&mut self) {
         self.warm = None;
+    }
+
+    /// Takes `x`, the cost's unconstrained minimiser, as the solution when it satisfies every
+    /// constraint: the program is convex, so with no constraint active it is the exact
+    /// optimum (every multiplier zero), found without a Newton step. It is then the next
+    /// solve's warm start; false (and nothing kept) when some constraint is violated.
+    fn accept_unconstrained(&mut self, prog: &Program, x: &Increments) -> bool {
+        let s = &mut self.work.rz;
+        prog.g_mul_into(x, s);
+        for i in 0..M {
+            s[i] = prog.h[i] - s[i];
+        }
+        if !(min_eig(s) >= 0.0 && x.iter().all(|v| v.is_finite())) {
+            return false;
+        }
+        self.warm = Some((*x, Rows::zeros()));
+        true
     }
 
     /// The starting point: warm from the last solution, else cold.
@@ -223,16 +257,23 @@ impl Ipm {
         })
     }
 
-    /// Minimises `½ xᵀ H x + lin·x` subject to `prog`; writes x to `out`.
+    /// Minimises `½ xᵀ H x + lin·x` subject to `prog`; writes x to `out`. `unconstrained` is
+    /// the cost's minimiser `-H⁻¹ lin`, the answer whenever it meets every constraint.
     pub fn solve(
         &mut self,
         hess: &SMatrix<f64, NDU, NDU>,
         prog: &Program,
         lin: &Increments,
+        unconstrained: &Increments,
         out: &mut Increments,
-        max_iter: u32,
-        tol: f64,
     ) -> Result<(), IpmFailure> {
+        self.last_iterations = 0;
+        self.last_unconstrained = self.accept_unconstrained(prog, unconstrained);
+        if self.last_unconstrained {
+            *out = *unconstrained;
+            return Ok(());
+        }
+        let (max_iter, tol) = (self.max_iter, self.tol);
         let h = &prog.h;
         let (mut x, mut s, mut z) = self.start(hess, prog, lin)?;
         let degree = (NL + NSOC) as f64;
@@ -310,5 +351,88 @@ impl Ipm {
             z.axpy(alpha, rc, 1.0);
         }
         Err(IpmFailure::MaxIterations)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Vec3;
+    use crate::mpc::condensed::{Condensed, Stacked};
+    use crate::mpc::program::Limits;
+
+    /// A fixed-wing's program around a steady 20 m/s flight along x, and an SPD Hessian.
+    fn problem() -> (SMatrix<f64, NDU, NDU>, Program) {
+        let limits = Limits {
+            a_max: 4.9,
+            v_max: 35.7,
+            v_min: 17.8,
+            du_max: 4.9,
+        };
+        let c = Condensed::new(0.1);
+        let mut prog = Program::new(&c, limits);
+        let free = Stacked::from_fn(|i, _| if i % 6 == 3 { 20.0 } else { 0.0 });
+        prog.update(&free, &Vec3::new(0.5, 0.0, 0.0), &Vec3::x(), 20.0);
+        let hess = SMatrix::<f64, NDU, NDU>::from_fn(|i, j| {
+            if i == j {
+                2.0
+            } else {
+                0.2 / (1.0 + (i + j) as f64)
+            }
+        });
+        (hess, prog)
+    }
+
+    /// The cost's minimiser for linear term `lin`.
+    fn minimiser(hess: &SMatrix<f64, NDU, NDU>, lin: &Increments) -> Increments {
+        -hess
+            .cholesky()
+            .map_or(Increments::zeros(), |c| c.solve(lin))
+    }
+
+    /// How far `x` is outside the program's cone (0 inside).
+    fn violation(prog: &Program, x: &Increments) -> f64 {
+        let mut gx = Rows::zeros();
+        prog.g_mul_into(x, &mut gx);
+        (-min_eig(&(prog.h - gx))).max(0.0)
+    }
+
+    #[test]
+    fn a_feasible_unconstrained_optimum_is_the_answer_without_an_iteration() {
+        let (hess, prog) = problem();
+        let lin = Increments::from_fn(|i, _| 0.3 * ((i as f64) * 0.7).sin());
+        let best = minimiser(&hess, &lin);
+        assert!(
+            violation(&prog, &best) == 0.0,
+            "the test needs a feasible optimum"
+        );
+        let mut ipm = Ipm::new(40, 1e-8);
+        let mut out = Increments::zeros();
+        assert!(ipm.solve(&hess, &prog, &lin, &best, &mut out).is_ok());
+        assert!(ipm.last_unconstrained && ipm.last_iterations == 0);
+        assert_eq!(out, best);
+        // The Newton iterations, given a candidate that meets no constraint, find it too.
+        let far = Increments::from_element(1e3);
+        let mut newton = Increments::zeros();
+        let mut cold = Ipm::new(40, 1e-8);
+        assert!(cold.solve(&hess, &prog, &lin, &far, &mut newton).is_ok());
+        assert!(!cold.last_unconstrained && cold.last_iterations > 0);
+        assert!((newton - best).amax() < 1e-4, "{}", (newton - best).amax());
+    }
+
+    #[test]
+    fn an_infeasible_unconstrained_optimum_is_not_taken() {
+        let (hess, prog) = problem();
+        // A pull of tens of m/s² along y: the minimiser breaks the acceleration cones.
+        let lin = Increments::from_fn(|i, _| if i % 3 == 1 { -40.0 } else { 0.0 });
+        let best = minimiser(&hess, &lin);
+        assert!(violation(&prog, &best) > 1.0);
+        let mut ipm = Ipm::new(40, 1e-8);
+        let mut out = Increments::zeros();
+        assert!(ipm.solve(&hess, &prog, &lin, &best, &mut out).is_ok());
+        assert!(!ipm.last_unconstrained && ipm.last_iterations > 0);
+        assert!(violation(&prog, &out) < 1e-6, "{}", violation(&prog, &out));
+        let cost = |x: &Increments| 0.5 * x.dot(&(hess * x)) + lin.dot(x);
+        assert!(cost(&out) > cost(&best));
     }
 }
