@@ -135,17 +135,23 @@ fn simulation_is_bit_for_bit_deterministic() {
 
 #[test]
 fn a_solver_that_always_fails_falls_back_to_safe_commands() {
-    // One interior-point iteration never converges: every tick takes the fallback.
+    // One interior-point iteration never converges: every tick that needs the solver takes
+    // the fallback (a tick whose unconstrained optimum meets every limit needs none). A stiff
+    // position weight makes the unconstrained optimum break the limits often.
     let mpc = MpcConfig {
         max_iter: 1,
+        q_pos: 100.0,
         ..MpcConfig::default()
     };
     let sc = paper_scenario();
     for profile in [Profile::multicopter(), Profile::fixed_wing()] {
         let plan = prepare(&sc, profile, &PlannerConfig::default()).unwrap();
         let flight = simulate(plan, &sc, &mpc).unwrap();
+        let s = &flight.summary;
+        assert!(s.solver_failures > 0, "{:?}", profile.kind);
         assert_eq!(
-            flight.summary.solver_failures, flight.summary.ticks,
+            s.solver_failures + s.unconstrained_ticks,
+            s.ticks,
             "{:?}",
             profile.kind
         );

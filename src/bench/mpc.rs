@@ -48,29 +48,29 @@ pub fn mpc_ticks(
         vel: plan.initial_velocity,
     };
     let mut horizon = Horizon::default();
-    let (mut full, mut unc, mut rebuild) = (Vec::new(), Vec::new(), Vec::new());
-    // Every tenth tick is kept for the rebuild baseline, timed after the flight: a fresh
-    // solver between two ticks would evict the flight's working set from the cache and
-    // charge that to the next tick.
-    let mut kept = Vec::new();
-    let mut flown = Vec::with_capacity(ticks);
-    for k in 0..ticks {
+    // Between two timed ticks the flight only records the tick (into memory written before
+    // the flight) and steps the vehicle. Everything else is timed after the flight: a fresh
+    // solver (the rebuild baseline, every tenth tick) or a first touch of fresh pages between
+    // two ticks evicts the flight's working set and charges that to the next tick (measured:
+    // recording into untouched pages made the median tick 18 % slower).
+    let mut full = Vec::with_capacity(ticks);
+    let mut flown = vec![(state, horizon, Vec3::zeros()); ticks];
+    for slot in flown.iter_mut() {
         let t0 = Instant::now();
         reference.horizon(&state, cfg.dt, &mut horizon);
         let cmd = mpc.control(&state, &horizon);
         full.push(t0.elapsed().as_secs_f64() * 1e6);
-        let t1 = Instant::now();
-        std::hint::black_box(mpc.unconstrained(&state, &horizon));
-        unc.push(t1.elapsed().as_secs_f64() * 1e6);
-        if k % 10 == 0 {
-            kept.push((state, horizon, cmd.acc));
-        }
-        if replays > 0 {
-            flown.push((state, horizon));
-        }
+        *slot = (state, horizon, cmd.acc);
         state = state.step(&cmd.acc, cfg.dt);
     }
-    for (state, horizon, acc) in &kept {
+    let mut unc = Vec::with_capacity(ticks);
+    for (state, horizon, _) in &flown {
+        let t1 = Instant::now();
+        std::hint::black_box(mpc.unconstrained(state, horizon));
+        unc.push(t1.elapsed().as_secs_f64() * 1e6);
+    }
+    let mut rebuild = Vec::new();
+    for (state, horizon, acc) in flown.iter().step_by(10) {
         let t2 = Instant::now();
         if let Ok(mut fresh) = Mpc::new(profile, cfg.clone()) {
             fresh.reset(*acc);
@@ -79,12 +79,12 @@ pub fn mpc_ticks(
         rebuild.push(t2.elapsed().as_secs_f64() * 1e6);
         std::hint::black_box(naive.stats());
     }
-    let mut best = vec![f64::INFINITY; flown.len()];
+    let mut best = vec![f64::INFINITY; if replays > 0 { flown.len() } else { 0 }];
     for _ in 0..replays {
         let Ok(mut again) = Mpc::new(profile, cfg.clone()) else {
             break;
         };
-        for ((state, horizon), b) in flown.iter().zip(best.iter_mut()) {
+        for ((state, horizon, _), b) in flown.iter().zip(best.iter_mut()) {
             let t = Instant::now();
             std::hint::black_box(again.control(state, horizon));
             *b = b.min(t.elapsed().as_secs_f64() * 1e6);

@@ -33,6 +33,8 @@ pub struct Summary {
     pub solver_failures: u64,
     /// Control ticks.
     pub ticks: u64,
+    /// Ticks whose unconstrained optimum met every limit (exact without a solver iteration).
+    pub unconstrained_ticks: u64,
     /// Mean solver iterations per tick.
     pub mean_iterations: f64,
     /// A sample-to-sample segment entered a raw building or went below ground.
@@ -145,6 +147,7 @@ fn summarize(
         min_speed_after_5s: f64::INFINITY,
         solver_failures: stats.fallbacks,
         ticks: stats.ticks,
+        unconstrained_ticks: stats.unconstrained,
         mean_iterations: stats.iterations as f64 / stats.ticks.max(1) as f64,
         collision: false,
         planning_buffer_m: plan.buffer,
