@@ -137,6 +137,8 @@ pub struct MpcStats {
     pub max_iterations: u32,
     /// Ticks whose unconstrained optimum met every limit (solved without an iteration).
     pub unconstrained: u64,
+    /// Ticks settled on the last tick's active set (no interior-point iteration).
+    pub active_set: u64,
 }
 
 /// The controller: prediction matrices, cost, the conic program and the fallback gain.
@@ -199,7 +201,7 @@ impl Mpc {
             time_limit: config.time_limit_ms * 1e-3,
         };
         let clarabel = ClarabelQp::new(&program, &h, profile.v_min > 0.0, bounds)?;
-        let ipm = Ipm::new(config.max_iter, config.tolerance);
+        let ipm = Ipm::new(&h, config.max_iter, config.tolerance);
         Ok(Mpc {
             profile,
             config,
@@ -288,6 +290,7 @@ impl Mpc {
             }
             iters += self.ipm.last_iterations;
             self.stats.unconstrained += u64::from(self.ipm.last_unconstrained);
+            self.stats.active_set += u64::from(self.ipm.last_active_set);
         }
         if source == Source::Fallback
             && self

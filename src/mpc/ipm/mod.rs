@@ -10,6 +10,7 @@
 //! right-hand side is then `-λ` itself, and both step lengths are measured from λ, so only
 //! the final step is mapped back to s and z.
 
+mod active;
 mod cone;
 mod normal;
 
@@ -36,8 +37,12 @@ pub struct Ipm {
     pub last_iterations: u32,
     /// Whether the last solve took the unconstrained optimum (no constraint active).
     pub last_unconstrained: bool,
+    /// Whether the last solve was settled on the last one's active set ([`active`]).
+    pub last_active_set: bool,
     max_iter: u32,
     tol: f64,
+    /// One axis' Hessian, when the cost's is `H̄ ⊗ I₃` (the active-set shortcut needs it).
+    axis: Option<active::AxisMatrix>,
     warm: Option<(Increments, Rows)>,
     work: Work,
 }
@@ -125,6 +130,16 @@ fn shift_duals(z: &Rows) -> Rows {
     out
 }
 
+/// Where a solve starts: a point to iterate from, or a solution already settled.
+#[allow(
+    clippy::large_enum_variant,
+    reason = "built once per tick on the stack; boxing it would allocate in the fast loop"
+)]
+enum Start {
+    Point(Increments, Rows, Rows),
+    Solved(Increments, Rows),
+}
+
 /// The work vectors of one Newton direction, reused across iterations.
 #[derive(Debug)]
 struct Direction {
@@ -181,12 +196,15 @@ impl Direction {
 }
 
 impl Ipm {
-    /// A solver that stops after `max_iter` iterations, or when the duality gap and both
-    /// residuals are within `tol` (relative to the cost and the data).
-    pub fn new(max_iter: u32, tol: f64) -> Self {
+    /// A solver for programs with cost Hessian `hess` that stops after `max_iter`
+    /// iterations, or when the duality gap and both residuals are within `tol` (relative to
+    /// the cost and the data).
+    pub fn new(hess: &SMatrix<f64, NDU, NDU>, max_iter: u32, tol: f64) -> Self {
         Ipm {
+            axis: active::axis_hessian(hess),
             last_iterations: 0,
             last_unconstrained: false,
+            last_active_set: false,
             max_iter,
             tol,
             warm: None,
@@ -216,13 +234,14 @@ impl Ipm {
         true
     }
 
-    /// The starting point: warm from the last solution, else cold.
+    /// The starting point: warm from the last solution, else cold. A warm start is first
+    /// tried on the last solution's active set ([`active`]); what that settles is the answer.
     fn start(
         &mut self,
         hess: &SMatrix<f64, NDU, NDU>,
         prog: &Program,
         lin: &Increments,
-    ) -> Result<(Increments, Rows, Rows), IpmFailure> {
+    ) -> Result<Start, IpmFailure> {
         let h = &prog.h;
         let mut gx = Rows::zeros();
         Ok(match self.warm.take() {
@@ -232,8 +251,19 @@ impl Ipm {
                 prog.g_mul_into(&x, &mut gx);
                 let mut s = h - gx;
                 let mut z = shift_duals(&z0);
+                if let Some(axis) = &self.axis {
+                    let cost = active::Cost {
+                        hess,
+                        axis,
+                        lin,
+                        tol: self.tol,
+                    };
+                    if let Some((xa, za)) = active::solve(&cost, prog, (&x, &s, &z)) {
+                        return Ok(Start::Solved(xa, za));
+                    }
+                }
                 push_inside(&mut s, &mut z, WARM_MU, WARM_LOW, WARM_HIGH);
-                (x, s, z)
+                Start::Point(x, s, z)
             }
             // Cold: the least-squares point of [H Gᵀ; G -I], pushed into the cone.
             None => {
@@ -252,7 +282,7 @@ impl Ipm {
                         add_identity(v, 1.0 + a);
                     }
                 }
-                (x, s, z)
+                Start::Point(x, s, z)
             }
         })
     }
@@ -268,6 +298,7 @@ impl Ipm {
         out: &mut Increments,
     ) -> Result<(), IpmFailure> {
         self.last_iterations = 0;
+        self.last_active_set = false;
         self.last_unconstrained = self.accept_unconstrained(prog, unconstrained);
         if self.last_unconstrained {
             *out = *unconstrained;
@@ -275,7 +306,15 @@ impl Ipm {
         }
         let (max_iter, tol) = (self.max_iter, self.tol);
         let h = &prog.h;
-        let (mut x, mut s, mut z) = self.start(hess, prog, lin)?;
+        let (mut x, mut s, mut z) = match self.start(hess, prog, lin)? {
+            Start::Point(x, s, z) => (x, s, z),
+            Start::Solved(x, z) => {
+                self.last_active_set = true;
+                *out = x;
+                self.warm = Some((x, z));
+                return Ok(());
+            }
+        };
         let degree = (NL + NSOC) as f64;
         let (hn, qn) = (h.amax().max(1.0), lin.amax().max(1.0));
         let Work {
@@ -373,12 +412,11 @@ mod tests {
         let mut prog = Program::new(&c, limits);
         let free = Stacked::from_fn(|i, _| if i % 6 == 3 { 20.0 } else { 0.0 });
         prog.update(&free, &Vec3::new(0.5, 0.0, 0.0), &Vec3::x(), 20.0);
-        let hess = SMatrix::<f64, NDU, NDU>::from_fn(|i, j| {
-            if i == j {
-                2.0
-            } else {
-                0.2 / (1.0 + (i + j) as f64)
-            }
+        // Axes alike and uncoupled, as the controller's cost is (H = H̄ ⊗ I₃).
+        let hess = SMatrix::<f64, NDU, NDU>::from_fn(|i, j| match (i % 3 == j % 3, i == j) {
+            (_, true) => 2.0,
+            (true, false) => 0.2 / (1.0 + (i / 3 + j / 3) as f64),
+            _ => 0.0,
         });
         (hess, prog)
     }
@@ -406,7 +444,7 @@ mod tests {
             violation(&prog, &best) == 0.0,
             "the test needs a feasible optimum"
         );
-        let mut ipm = Ipm::new(40, 1e-8);
+        let mut ipm = Ipm::new(&hess, 40, 1e-8);
         let mut out = Increments::zeros();
         assert!(ipm.solve(&hess, &prog, &lin, &best, &mut out).is_ok());
         assert!(ipm.last_unconstrained && ipm.last_iterations == 0);
@@ -414,7 +452,7 @@ mod tests {
         // The Newton iterations, given a candidate that meets no constraint, find it too.
         let far = Increments::from_element(1e3);
         let mut newton = Increments::zeros();
-        let mut cold = Ipm::new(40, 1e-8);
+        let mut cold = Ipm::new(&hess, 40, 1e-8);
         assert!(cold.solve(&hess, &prog, &lin, &far, &mut newton).is_ok());
         assert!(!cold.last_unconstrained && cold.last_iterations > 0);
         assert!((newton - best).amax() < 1e-4, "{}", (newton - best).amax());
@@ -427,12 +465,33 @@ mod tests {
         let lin = Increments::from_fn(|i, _| if i % 3 == 1 { -40.0 } else { 0.0 });
         let best = minimiser(&hess, &lin);
         assert!(violation(&prog, &best) > 1.0);
-        let mut ipm = Ipm::new(40, 1e-8);
+        let mut ipm = Ipm::new(&hess, 40, 1e-8);
         let mut out = Increments::zeros();
         assert!(ipm.solve(&hess, &prog, &lin, &best, &mut out).is_ok());
         assert!(!ipm.last_unconstrained && ipm.last_iterations > 0);
         assert!(violation(&prog, &out) < 1e-6, "{}", violation(&prog, &out));
         let cost = |x: &Increments| 0.5 * x.dot(&(hess * x)) + lin.dot(x);
         assert!(cost(&out) > cost(&best));
+    }
+
+    #[test]
+    fn a_tick_on_the_last_ones_active_set_is_settled_without_interior_point_iterations() {
+        let (hess, prog) = problem();
+        let lin = Increments::from_fn(|i, _| if i % 3 == 1 { -40.0 } else { 0.0 });
+        let best = minimiser(&hess, &lin);
+        let mut ipm = Ipm::new(&hess, 40, 1e-8);
+        let mut first = Increments::zeros();
+        assert!(ipm.solve(&hess, &prog, &lin, &best, &mut first).is_ok());
+        assert!(!ipm.last_active_set && ipm.last_iterations > 0);
+        // The same program again: the warm start is the first solution shifted a step.
+        let mut again = Increments::zeros();
+        assert!(ipm.solve(&hess, &prog, &lin, &best, &mut again).is_ok());
+        assert!(ipm.last_active_set && ipm.last_iterations == 0);
+        assert!((again - first).amax() < 1e-5, "{}", (again - first).amax());
+        assert!(
+            violation(&prog, &again) < 1e-6,
+            "{}",
+            violation(&prog, &again)
+        );
     }
 }
