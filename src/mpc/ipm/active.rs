@@ -115,8 +115,9 @@ enum Active {
     Cone(usize),
 }
 
-/// The constraints active at `(s, z)`: a block whose multiplier is larger than its slack.
-/// `None` if none is, or more than [`MAX_ACTIVE`].
+/// The constraints active at `(s, z)`: a block whose multiplier is larger than its slack
+/// (none after an unconstrained tick: then the constraints join one by one). `None` if more
+/// than [`MAX_ACTIVE`] are.
 fn active_set(s: &Rows, z: &Rows) -> Option<([Active; MAX_ACTIVE], usize)> {
     let mut set = [Active::Row(0); MAX_ACTIVE];
     let mut n = 0;
@@ -138,7 +139,7 @@ fn active_set(s: &Rows, z: &Rows) -> Option<([Active; MAX_ACTIVE], usize)> {
             add(Active::Cone(k));
         }
     }
-    (n > 0 && n <= MAX_ACTIVE).then_some((set, n))
+    (n <= MAX_ACTIVE).then_some((set, n))
 }
 
 /// The conic multipliers of the active set: `z_i = μ` on a row, `ν (h₀, -s̃)` on a cone.
@@ -371,7 +372,7 @@ mod tests {
         for k in 0..NSOC {
             s[NL + 4 * k] = 5.0;
         }
-        assert!(active_set(&s, &z).is_none(), "nothing active");
+        assert_eq!(active_set(&s, &z).map(|a| a.1), Some(0), "nothing active");
         (s[3], z[3]) = (1e-9, 2.0);
         let r = NL + 4 * (HU - 1);
         (s[r], s[r + 1], s[r + 2], s[r + 3]) = (4.9, 4.9, 0.0, 0.0);
