@@ -135,9 +135,10 @@ fn simulation_is_bit_for_bit_deterministic() {
 
 #[test]
 fn a_solver_that_always_fails_falls_back_to_safe_commands() {
-    // One interior-point iteration never converges: every tick that needs the solver takes
-    // the fallback (a tick whose unconstrained optimum meets every limit needs none). A stiff
-    // position weight makes the unconstrained optimum break the limits often.
+    // One interior-point iteration never converges: every tick that needs the iterations
+    // takes the fallback (a tick whose unconstrained optimum meets every limit, or that
+    // settles on the last one's active set, needs none). A stiff position weight makes the
+    // unconstrained optimum break the limits often.
     let mpc = MpcConfig {
         max_iter: 1,
         q_pos: 100.0,
@@ -150,7 +151,7 @@ fn a_solver_that_always_fails_falls_back_to_safe_commands() {
         let s = &flight.summary;
         assert!(s.solver_failures > 0, "{:?}", profile.kind);
         assert_eq!(
-            s.solver_failures + s.unconstrained_ticks,
+            s.solver_failures + s.unconstrained_ticks + s.active_set_ticks,
             s.ticks,
             "{:?}",
             profile.kind

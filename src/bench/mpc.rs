@@ -98,8 +98,8 @@ pub fn mpc_ticks(
         "fallbacks": stats.fallbacks,
         "mean_iterations": stats.iterations as f64 / stats.ticks.max(1) as f64,
         "unconstrained_ticks": stats.unconstrained,
-        "mean_iterations_constrained": stats.iterations as f64
-            / stats.ticks.saturating_sub(stats.unconstrained).max(1) as f64,
+        "active_set_ticks": stats.active_set,
+        "interior_point_ticks": stats.ticks.saturating_sub(stats.unconstrained + stats.active_set),
         "max_iterations": stats.max_iterations,
     });
     if replays > 0 {

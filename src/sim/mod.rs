@@ -35,6 +35,8 @@ pub struct Summary {
     pub ticks: u64,
     /// Ticks whose unconstrained optimum met every limit (exact without a solver iteration).
     pub unconstrained_ticks: u64,
+    /// Ticks settled on the last tick's active set (no interior-point iteration).
+    pub active_set_ticks: u64,
     /// Mean solver iterations per tick.
     pub mean_iterations: f64,
     /// A sample-to-sample segment entered a raw building or went below ground.
@@ -148,6 +150,7 @@ fn summarize(
         solver_failures: stats.fallbacks,
         ticks: stats.ticks,
         unconstrained_ticks: stats.unconstrained,
+        active_set_ticks: stats.active_set,
         mean_iterations: stats.iterations as f64 / stats.ticks.max(1) as f64,
         collision: false,
         planning_buffer_m: plan.buffer,

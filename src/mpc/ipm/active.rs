@@ -20,7 +20,7 @@ use nalgebra::SMatrix;
 
 use super::super::condensed::{HU, Increments, NDU};
 use super::super::program::{M, NL, NSOC, Program};
-use super::cone::{Rows, min_eig};
+use super::cone::{Rows, cone_eig, min_eig, soc0, tail_norm};
 
 /// The most active constraints the shortcut handles (more go to the interior-point method).
 pub const MAX_ACTIVE: usize = 8;
@@ -133,27 +133,27 @@ fn active_set(s: &Rows, z: &Rows) -> Option<([Active; MAX_ACTIVE], usize)> {
         }
     }
     for k in 0..NSOC {
-        let r = NL + 4 * k;
-        let tail = (s[r + 1] * s[r + 1] + s[r + 2] * s[r + 2] + s[r + 3] * s[r + 3]).sqrt();
-        if z[r] > s[r] - tail {
+        if z[soc0(k)] > cone_eig(s, k) {
             add(Active::Cone(k));
         }
     }
     (n <= MAX_ACTIVE).then_some((set, n))
 }
 
-/// The conic multipliers of the active set: `z_i = μ` on a row, `ν (h₀, -s̃)` on a cone.
+/// The conic multipliers of the active set: `z_i = μ` on a row, `(max(ν h₀, |ν s̃|), -ν s̃)` on
+/// a cone: in the dual cone even where `s̃` is a rounding outside `h₀` (row 0 of a cone's G is
+/// zero, so `z₀` does not enter `Gᵀz`).
 fn duals(set: &[Active], mult: &[f64], s: &Rows, out: &mut Rows) {
     out.fill(0.0);
     for (a, &m) in set.iter().zip(mult) {
         match *a {
             Active::Row(i) => out[i] = m,
             Active::Cone(k) => {
-                let r = NL + 4 * k;
-                out[r] = m * s[r];
+                let r = soc0(k);
                 for j in 1..4 {
                     out[r + j] = -m * s[r + j];
                 }
+                out[r] = (m * s[r]).max(tail_norm(out, k));
             }
         }
     }
@@ -189,7 +189,9 @@ pub fn solve(
     for (a, m) in set[..n].iter().zip(mult.iter_mut()) {
         *m = match *a {
             Active::Row(i) => z0[i],
-            Active::Cone(k) => z0[NL + 4 * k] / h[NL + 4 * k],
+            // A cone of radius 0 has no boundary to settle on.
+            Active::Cone(k) if h[soc0(k)] > 0.0 => z0[soc0(k)] / h[soc0(k)],
+            Active::Cone(_) => return None,
         };
     }
     let mut budget = MAX_STEPS;
@@ -234,9 +236,7 @@ fn most_violated(s: &Rows, set: &[Active], slack: f64) -> Option<Active> {
         consider(Active::Row(i), s[i]);
     }
     for k in 0..NSOC {
-        let r = NL + 4 * k;
-        let tail = (s[r + 1] * s[r + 1] + s[r + 2] * s[r + 2] + s[r + 3] * s[r + 3]).sqrt();
-        consider(Active::Cone(k), s[r] - tail);
+        consider(Active::Cone(k), cone_eig(s, k));
     }
     worst
 }
@@ -272,7 +272,7 @@ fn settle(
             let (v, bound, share) = match *act {
                 Active::Row(i) => (s[i], 0.1 * tol * hn, 1.0),
                 Active::Cone(k) => {
-                    let r = NL + 4 * k;
+                    let r = soc0(k);
                     let t2 = s[r + 1] * s[r + 1] + s[r + 2] * s[r + 2] + s[r + 3] * s[r + 3];
                     (0.5 * (s[r] * s[r] - t2), 0.1 * tol * hn * s[r], 2.0)
                 }
@@ -295,7 +295,7 @@ fn settle(
             match *act {
                 Active::Row(i) => a[col] = steps(&prog.g.row(i).transpose()),
                 Active::Cone(k) => {
-                    let r = NL + 4 * k;
+                    let r = soc0(k);
                     let coeff = &prog.soc_coeff[k];
                     for j in 0..prog.soc_len[k] {
                         for d in 0..3 {
@@ -315,8 +315,8 @@ fn settle(
         }
         let mut wg = steps(&grad);
         chol_solve(&l, HU, &mut wg);
-        // Schur complement S = Aᵀ W⁻¹ A, padded to full size with the identity.
-        let mut schur = SMatrix::<f64, MAX_ACTIVE, MAX_ACTIVE>::identity();
+        // The Schur complement S = Aᵀ W⁻¹ A in the leading n x n block (the rest unread).
+        let mut schur = SMatrix::<f64, MAX_ACTIVE, MAX_ACTIVE>::zeros();
         let mut rhs = SMatrix::<f64, MAX_ACTIVE, 1>::zeros();
         for p in 0..n {
             for q in 0..n {
@@ -339,8 +339,8 @@ fn settle(
 }
 
 /// The interior-point method's stopping test on the whole program, plus what it takes for
-/// granted inside the cone: `s` in its cone and every multiplier nonnegative (so `z` is in
-/// its cone), within the tolerance.
+/// granted inside the cone: `s` in its cone (within the tolerance), `z` in its cone and every
+/// multiplier nonnegative. False on a NaN anywhere.
 fn certified(
     cost: &Cost,
     prog: &Program,
@@ -357,6 +357,7 @@ fn certified(
     let rx = hx + cost.lin + prog.gt_mul(z);
     mult.iter().all(|&m| m >= 0.0)
         && min_eig(s) >= -tol * hn
+        && min_eig(z) >= 0.0
         && gap.abs() <= tol * pcost.abs().max(1.0)
         && rx.iter().all(|v| v.abs() <= tol * qn)
         && x.iter().all(|v| v.is_finite())

@@ -11,7 +11,7 @@ use super::super::program::{M, NL, NSOC};
 pub type Rows = SVector<f64, M>;
 
 /// First row of second-order cone `k`.
-const fn soc0(k: usize) -> usize {
+pub const fn soc0(k: usize) -> usize {
     NL + 4 * k
 }
 
@@ -250,15 +250,32 @@ pub fn push_inside(s: &mut Rows, z: &mut Rows, mu: f64, low: f64, high: f64) {
     }
 }
 
-/// Smallest "eigenvalue" of v over all cones (v is inside iff it is > 0).
+/// The smallest "eigenvalue" of second-order cone `k`'s block of `v`: `v₀ - |ṽ|` (the
+/// block is inside its cone iff it is > 0).
+pub fn cone_eig(v: &Rows, k: usize) -> f64 {
+    v[soc0(k)] - tail_norm(v, k)
+}
+
+/// `|ṽ|`, the norm of the tail of second-order cone `k`'s block of `v`.
+pub fn tail_norm(v: &Rows, k: usize) -> f64 {
+    let x = block(v, k);
+    tail_dot(&x, &x).sqrt()
+}
+
+/// Smallest "eigenvalue" of v over all cones (v is inside iff it is > 0); NaN if any entry
+/// is NaN, so that no test of the form `min_eig(v) >= bound` passes on one.
 pub fn min_eig(v: &Rows) -> f64 {
     let mut m = f64::INFINITY;
+    let mut low = |x: f64| {
+        if x < m || x.is_nan() {
+            m = x;
+        }
+    };
     for i in 0..NL {
-        m = m.min(v[i]);
+        low(v[i]);
     }
     for k in 0..NSOC {
-        let x = block(v, k);
-        m = m.min(x[0] - tail_dot(&x, &x).sqrt());
+        low(cone_eig(v, k));
     }
     m
 }
@@ -400,6 +417,19 @@ pub(super) mod tests {
             assert!(min_eig(&(v + d * (a * 0.999))) > 0.0, "cone {k}");
             assert!(min_eig(&(v + d * (a * 1.001))) < 0.0, "cone {k}");
         }
+    }
+
+    #[test]
+    fn the_smallest_eigenvalue_is_nan_on_a_nan_entry() {
+        let mut v = inside(1.0);
+        assert!(min_eig(&v) > 0.0);
+        for r in [3, soc0(2) + 1] {
+            let mut w = v;
+            w[r] = f64::NAN;
+            assert!(min_eig(&w).is_nan(), "row {r}");
+        }
+        v[0] = -1.0;
+        assert_eq!(min_eig(&v), -1.0);
     }
 
     #[test]

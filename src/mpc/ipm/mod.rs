@@ -221,13 +221,21 @@ impl Ipm {
     /// constraint: the program is convex, so with no constraint active it is the exact
     /// optimum (every multiplier zero), found without a Newton step. It is then the next
     /// solve's warm start; false (and nothing kept) when some constraint is violated.
-    fn accept_unconstrained(&mut self, prog: &Program, x: &Increments) -> bool {
+    fn accept_unconstrained(
+        &mut self,
+        hess: &SMatrix<f64, NDU, NDU>,
+        prog: &Program,
+        lin: &Increments,
+        x: &Increments,
+    ) -> bool {
         let s = &mut self.work.rz;
         prog.g_mul_into(x, s);
         for i in 0..M {
             s[i] = prog.h[i] - s[i];
         }
-        if !(min_eig(s) >= 0.0 && x.iter().all(|v| v.is_finite())) {
+        // In the cone (false on a NaN), and stationary as the stopping test asks.
+        let qn = lin.amax().max(1.0);
+        if !(min_eig(s) >= 0.0 && within((hess * x + lin).as_slice(), self.tol * qn)) {
             return false;
         }
         self.warm = Some((*x, Rows::zeros()));
@@ -287,8 +295,9 @@ impl Ipm {
         })
     }
 
-    /// Minimises `½ xᵀ H x + lin·x` subject to `prog`; writes x to `out`. `unconstrained` is
-    /// the cost's minimiser `-H⁻¹ lin`, the answer whenever it meets every constraint.
+    /// Minimises `½ xᵀ H x + lin·x` subject to `prog`; writes x to `out`. `hess` is the
+    /// Hessian given to [`Ipm::new`]; `unconstrained` is the cost's minimiser `-H⁻¹ lin`, the
+    /// answer whenever it meets every constraint.
     pub fn solve(
         &mut self,
         hess: &SMatrix<f64, NDU, NDU>,
@@ -299,7 +308,11 @@ impl Ipm {
     ) -> Result<(), IpmFailure> {
         self.last_iterations = 0;
         self.last_active_set = false;
-        self.last_unconstrained = self.accept_unconstrained(prog, unconstrained);
+        debug_assert!(
+            self.axis.is_none() || active::axis_hessian(hess) == self.axis,
+            "solve's Hessian is the one the solver was built for"
+        );
+        self.last_unconstrained = self.accept_unconstrained(hess, prog, lin, unconstrained);
         if self.last_unconstrained {
             *out = *unconstrained;
             return Ok(());
