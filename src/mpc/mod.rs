@@ -6,11 +6,12 @@ pub mod clarabel;
 pub mod condensed;
 pub mod fillet;
 pub mod ipm;
+pub mod per_axis;
 pub mod program;
 pub mod reference;
 pub mod safety;
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::Vec3;
@@ -18,6 +19,7 @@ use crate::vehicle::{Profile, State};
 use clarabel::{Bounds, ClarabelQp};
 use condensed::{Condensed, HU, HZ, Increments, NDU, NZ, Stacked};
 use ipm::Ipm;
+use per_axis::{PerAxis, Terms};
 use program::{Limits, Program};
 
 /// Which solver runs first each tick.
@@ -145,11 +147,9 @@ pub struct MpcStats {
 pub struct Mpc {
     profile: Profile,
     config: MpcConfig,
-    cond: Condensed,
-    /// ΘᵀQ: maps the tracking error to the negative linear cost.
-    g: Box<SMatrix<f64, NDU, NZ>>,
-    /// H⁻¹ΘᵀQ: the unconstrained optimum's gain.
-    k: Box<SMatrix<f64, NDU, NZ>>,
+    /// ΘᵀQ (the tracking error to the negative linear cost) and H⁻¹ΘᵀQ (the unconstrained
+    /// optimum's gain), with Ψ and Γ, one axis at a time.
+    axis: PerAxis,
     h: Box<SMatrix<f64, NDU, NDU>>,
     program: Program,
     ipm: Ipm,
@@ -205,9 +205,7 @@ impl Mpc {
         Ok(Mpc {
             profile,
             config,
-            cond,
-            g,
-            k,
+            axis: PerAxis::new(&cond, &g, &k),
             h: Box::new(h),
             program,
             ipm,
@@ -243,44 +241,26 @@ impl Mpc {
         };
     }
 
-    /// The tracking error `W - Ψx - Γu_prev`, positions relative to the vehicle, and the free
-    /// response `Ψx + Γu_prev`.
-    fn error(&self, state: &State, horizon: &Horizon) -> (Stacked, Stacked) {
-        // The boxed matrices are multiplied through `as_ref`: `*box * v` would copy the whole
-        // matrix (Ψ 5.8 KB, Γ 2.9 KB, the gains 14.4 KB) before the product, every tick.
-        let mut x = SVector::<f64, 6>::zeros();
-        x.fixed_rows_mut::<3>(3).copy_from(&state.vel);
-        let free = self.cond.psi.as_ref() * x + self.cond.gamma.as_ref() * self.last;
-        let mut e = Stacked::zeros();
-        for i in 0..HZ {
-            let p = horizon.pos[i] - state.pos;
-            for a in 0..3 {
-                e[6 * i + a] = p[a] - free[6 * i + a];
-                e[6 * i + 3 + a] = horizon.vel[i][a] - free[6 * i + 3 + a];
-            }
-        }
-        (e, free)
-    }
-
     /// The unconstrained optimum's first acceleration, not limited.
     pub fn unconstrained(&self, state: &State, horizon: &Horizon) -> Vec3 {
-        let (e, _) = self.error(state, horizon);
-        let du = self.k.as_ref() * e;
-        self.last + du.fixed_rows::<3>(0)
+        let t = self.axis.terms(state, &self.last, horizon);
+        self.last + t.unconstrained.fixed_rows::<3>(0)
     }
 
     /// One control tick: the acceleration to apply now.
     pub fn control(&mut self, state: &State, horizon: &Horizon) -> Command {
         self.stats.ticks += 1;
-        let (e, free) = self.error(state, horizon);
-        let lin = -(self.g.as_ref() * e);
+        let Terms {
+            free,
+            lin,
+            unconstrained,
+        } = self.axis.terms(state, &self.last, horizon);
         let dir = direction(&state.vel, horizon);
         self.program
             .update(&free, &self.last, &dir, dir.dot(&state.vel));
         let mut source = Source::Fallback;
         let mut iters = 0;
         if self.config.solver == SolverKind::Ipm {
-            let unconstrained = self.k.as_ref() * e;
             match self
                 .ipm
                 .solve(&self.h, &self.program, &lin, &unconstrained, &mut self.du)
@@ -307,7 +287,7 @@ impl Mpc {
         self.stats.max_iterations = self.stats.max_iterations.max(iters);
         let raw = if source == Source::Fallback {
             self.stats.fallbacks += 1;
-            self.last + (self.k.as_ref() * e).fixed_rows::<3>(0)
+            self.last + unconstrained.fixed_rows::<3>(0)
         } else {
             self.last + self.du.fixed_rows::<3>(0)
         };
@@ -323,13 +303,15 @@ impl Mpc {
         state: &State,
         horizon: &Horizon,
     ) -> (Option<Vec3>, Option<Vec3>) {
-        let (e, free) = self.error(state, horizon);
-        let lin = -(self.g.as_ref() * e);
+        let Terms {
+            free,
+            lin,
+            unconstrained,
+        } = self.axis.terms(state, &self.last, horizon);
         let dir = direction(&state.vel, horizon);
         self.program
             .update(&free, &self.last, &dir, dir.dot(&state.vel));
         let (mut a, mut b) = (Increments::zeros(), Increments::zeros());
-        let unconstrained = self.k.as_ref() * e;
         let ipm = self
             .ipm
             .solve(&self.h, &self.program, &lin, &unconstrained, &mut a);
