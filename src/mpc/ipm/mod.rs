@@ -6,6 +6,10 @@
 //! shifted a step and pushed inside the cone (a warm start; cold after a failure or
 //! [`Ipm::forget`]).
 //!
+//! Two exact shortcuts come first: the unconstrained optimum when it meets every constraint,
+//! and the last solution's active set settled by Newton's method ([`active`]), taken only
+//! when it passes this solver's own stopping test. Most ticks need no iteration.
+//!
 //! The Newton directions are kept in the scaled space of λ = W z = W⁻¹ s: the predictor's
 //! right-hand side is then `-λ` itself, and both step lengths are measured from λ, so only
 //! the final step is mapped back to s and z.
@@ -13,13 +17,15 @@
 mod active;
 mod cone;
 mod normal;
+mod warm;
 
 use nalgebra::SMatrix;
 
-use super::condensed::{HU, Increments, NDU};
+use super::condensed::{Increments, NDU};
 use super::program::{M, NL, NSOC, Program};
 use cone::{Rows, Scaling, StepBase, add_identity, jdiv, jprod, min_eig, push_inside, sum_rows};
 use normal::{Factor, assemble};
+use warm::{WARM_HIGH, WARM_LOW, WARM_MU, shift, shift_duals};
 
 /// Why the solver gave up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,54 +86,6 @@ impl Default for Work {
 /// first that is not.
 fn within(v: &[f64], bound: f64) -> bool {
     v.iter().all(|x| x.abs() <= bound)
-}
-
-/// How far inside the cone a warm start is pushed ([`push_inside`]): each block to `WARM_MU`
-/// over its partner's size, within [`WARM_LOW`, `WARM_HIGH`]. Measured on the default city
-/// flight's 2,000 fixed-wing ticks: 38 ticks at 5 or more iterations, 10 at 6 or more (p99 5,
-/// mean 3.10), where a uniform margin of 0.2 on every block (CVXOPT's rule) gave 101 and 43
-/// (p99 6, mean 3.16), 0.1 a p99 of 7; `WARM_MU` 0.7 or 2 gave 42 and 45 at 5 or more,
-/// `WARM_HIGH` 0.2, 42; `WARM_LOW` binds only above 5e-4 (0.005: 65).
-const WARM_MU: f64 = 1.0;
-/// The least a block is pushed to (a guard against a huge partner; it does not bind here).
-const WARM_LOW: f64 = 1e-4;
-/// The most a block is pushed to (a block whose partner is about zero).
-const WARM_HIGH: f64 = 0.3;
-
-/// `v` with its per-step blocks moved one step earlier (the last kept): the previous tick's
-/// solution as a guess for this one, whose first step is the previous second.
-fn shift(x: &Increments) -> Increments {
-    let mut out = *x;
-    for i in 0..NDU - 3 {
-        out[i] = x[i + 3];
-    }
-    for i in NDU - 3..NDU {
-        out[i] = 0.0;
-    }
-    out
-}
-
-/// The duals' blocks shifted like [`shift`]: box rows by an increment, the minimum-speed
-/// rows, speed cones and acceleration cones of steps 1..HU-1 by a step. The step-HU blocks
-/// keep their own, as their successors are the held tail's (the step-HZ speed limit, the
-/// control held from step HU on), whose multipliers sum over up to HZ-HU+1 steps: handed to a
-/// single step they made the start's dual residual 13x larger on the climb. Measured on the
-/// bench flight: ticks at 6 or more iterations 81 -> 43 of 2,000.
-fn shift_duals(z: &Rows) -> Rows {
-    let mut out = *z;
-    for i in 0..NDU - 3 {
-        out[i] = z[i + 3];
-        out[NDU + i] = z[NDU + i + 3];
-    }
-    for r in 0..HU - 1 {
-        out[2 * NDU + r] = z[2 * NDU + r + 1];
-    }
-    for k in (0..HU - 2).chain(HU..2 * HU - 2) {
-        for d in 0..4 {
-            out[NL + 4 * k + d] = z[NL + 4 * (k + 1) + d];
-        }
-    }
-    out
 }
 
 /// Where a solve starts: a point to iterate from, or a solution already settled.
