@@ -465,4 +465,30 @@ mod tests {
             violation(&prog, &again)
         );
     }
+
+    #[test]
+    fn a_changed_active_set_is_found_by_dropping_and_adding_constraints() {
+        let (hess, prog) = problem();
+        let mut ipm = Ipm::new(&hess, 40, 1e-8);
+        let mut out = Increments::zeros();
+        for pull in [-40.0, -12.0, -25.0, 30.0] {
+            let lin = Increments::from_fn(|i, _| if i % 3 == 1 { pull } else { 0.0 });
+            let best = minimiser(&hess, &lin);
+            assert!(ipm.solve(&hess, &prog, &lin, &best, &mut out).is_ok());
+            let mut cold = Ipm::new(&hess, 40, 1e-8);
+            let mut reference = Increments::zeros();
+            let far = Increments::from_element(1e3);
+            assert!(cold.solve(&hess, &prog, &lin, &far, &mut reference).is_ok());
+            let e = (out - reference).amax();
+            assert!(e < 1e-4, "pull {pull}: {e}");
+            // The first needs the iterations (cold); the reversal changes every cone at once,
+            // more than the shortcut tries, and is left to them; the others settle.
+            if pull == -12.0 || pull == -25.0 {
+                assert!(
+                    ipm.last_active_set,
+                    "pull {pull}: settled by the iterations"
+                );
+            }
+        }
+    }
 }
