@@ -170,20 +170,40 @@ impl Weights {
                     continue;
                 }
                 let span = self.first[i]..self.first[i + 1];
-                let lateral: f64 = self.w[span.clone()]
-                    .iter()
-                    .zip(&self.to[span])
-                    .map(|(w, &j)| w * x[j as usize])
-                    .sum();
-                let s = e[i] + lateral;
+                let s = e[i] + lateral(&self.w[span.clone()], &self.to[span], x);
                 let new = p.b * s / (p.a + s);
                 let change = (new - x[i]).abs() / new.max(f64::MIN_POSITIVE);
-                residual = residual.max(change);
+                // `residual.max(change)`: `residual` is never NaN and a NaN `change` leaves
+                // it, as `max` would, with one comparison instead of a NaN-aware sequence.
+                if change > residual {
+                    residual = change;
+                }
                 x[i] = new;
             }
         }
         (iterations, residual)
     }
+}
+
+/// `Σ_k w[k] x[to[k]]`, added left to right from `-0.0` exactly as `Iterator::sum` does (so
+/// bit for bit the same), four terms per step: the unrolled loop spends fewer instructions on
+/// looping per term (the profile's hottest loop, about a quarter of a plan).
+#[inline(always)]
+fn lateral(w: &[f64], to: &[u32], x: &[f64]) -> f64 {
+    let mut sum = -0.0;
+    let (w4, t4) = (w.chunks_exact(4), to.chunks_exact(4));
+    let (w_rest, t_rest) = (w4.remainder(), t4.remainder());
+    for (w, t) in w4.zip(t4) {
+        sum = sum
+            + w[0] * x[t[0] as usize]
+            + w[1] * x[t[1] as usize]
+            + w[2] * x[t[2] as usize]
+            + w[3] * x[t[3] as usize];
+    }
+    for (w, &j) in w_rest.iter().zip(t_rest) {
+        sum += w * x[j as usize];
+    }
+    sum
 }
 
 /// `S_i = E_i + Σ_j w_ij x_j`.

@@ -51,14 +51,30 @@ impl Segment {
 
 /// One axis of the slab test: narrows `t` to where `a + s d` is strictly between `lo` and `hi`;
 /// false when nothing is left (or, for `d = 0`, when `a` is not strictly between them).
+///
+/// `t` is never NaN (it starts at `(0, 1)` and `f64::max`/`min` keep the non-NaN side), so
+/// when neither `ta` nor `tb` is NaN, plain comparisons give the same numbers as
+/// `f64::max`/`min` (up to the sign of a zero, which no comparison sees) in one instruction
+/// each instead of a NaN-aware sequence; a NaN (`inv` infinite for a subnormal `d`, or
+/// non-finite coordinates) takes the `f64::max`/`min` path.
 #[inline(always)]
 fn slab(a: f64, d: f64, inv: f64, lo: f64, hi: f64, t: &mut (f64, f64)) -> bool {
     if d == 0.0 {
         return !(a <= lo || a >= hi);
     }
     let (ta, tb) = ((lo - a) * inv, (hi - a) * inv);
-    t.0 = t.0.max(ta.min(tb));
-    t.1 = t.1.min(ta.max(tb));
+    if ta.is_nan() || tb.is_nan() {
+        t.0 = t.0.max(ta.min(tb));
+        t.1 = t.1.min(ta.max(tb));
+    } else {
+        let (near, far) = if ta < tb { (ta, tb) } else { (tb, ta) };
+        if near > t.0 {
+            t.0 = near;
+        }
+        if far < t.1 {
+            t.1 = far;
+        }
+    }
     t.0 < t.1
 }
 
@@ -198,5 +214,60 @@ mod tests {
     fn ground_test_uses_the_endpoints() {
         assert!(!segment_below_ground(&v(0.0, 0.0, 0.0), &v(1.0, 1.0, 5.0)));
         assert!(segment_below_ground(&v(0.0, 0.0, -0.1), &v(1.0, 1.0, 5.0)));
+    }
+
+    #[test]
+    fn the_slab_shortcut_answers_as_the_nan_aware_min_and_max() {
+        // The slab test as it was, with `f64::max`/`min` throughout.
+        let reference = |a: &Vec3, b: &Vec3, bx: &Aabb| {
+            let d = b - a;
+            let inv = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+            let mut t = (0.0f64, 1.0f64);
+            for k in 0..3 {
+                let (lo, hi) = (bx.min[k] + TOL, bx.max[k] - TOL);
+                if d[k] == 0.0 {
+                    if a[k] <= lo || a[k] >= hi {
+                        return false;
+                    }
+                    continue;
+                }
+                let (ta, tb) = ((lo - a[k]) * inv[k], (hi - a[k]) * inv[k]);
+                t.0 = t.0.max(ta.min(tb));
+                t.1 = t.1.min(ta.max(tb));
+                if t.0 >= t.1 {
+                    return false;
+                }
+            }
+            d == Vec3::zeros() || t.0 < t.1
+        };
+        // Ordinary, on-face, subnormal-direction (infinite inverse) and non-finite values.
+        let vals = [
+            -5.0,
+            0.0,
+            1e-310,
+            2e-310,
+            5.0,
+            10.0,
+            15.0,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        let bx = cube();
+        let mut n = 0;
+        for &x0 in &vals {
+            for &x1 in &vals {
+                for &y in &[5.0, 1e-310, 10.0] {
+                    for (a, b) in [
+                        (v(x0, y, 5.0), v(x1, 5.0, 5.0)),
+                        (v(5.0, x0, y), v(y, x1, 5.0)),
+                        (v(y, 5.0, x0), v(5.0, 1e-310, x1)),
+                    ] {
+                        assert_eq!(segment_hits_box(&a, &b, &bx), reference(&a, &b, &bx));
+                        n += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(n, 729);
     }
 }
