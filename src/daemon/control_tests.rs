@@ -164,6 +164,20 @@ async fn setpoints_and_watchdog_kicks_stop_at_stale_after_s_and_resume_on_fresh_
     task.await.unwrap();
 }
 
+/// Samples `steps` of a 50 Hz simulation in lockstep: the clock set, then a fresh position.
+async fn fly_in_lockstep(
+    sim: &skylane_model::sim_clock::SimClock,
+    tel: &watch::Sender<Telemetry>,
+    steps: std::ops::RangeInclusive<u32>,
+) {
+    for k in steps {
+        let now = f64::from(k) * 0.02;
+        sim.set(now);
+        fresh(tel, now);
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
 #[tokio::test(start_paused = true)]
 async fn in_lockstep_a_paused_simulation_gets_no_extra_ticks_and_no_staleness() {
     let sim = skylane_model::sim_clock::SimClock::new();
@@ -176,12 +190,7 @@ async fn in_lockstep_a_paused_simulation_gets_no_extra_ticks_and_no_staleness() 
         ..
     } = start(&shared);
     // One simulated second at 50 Hz: 20 Hz of setpoints.
-    for k in 1..=50 {
-        let now = f64::from(k) * 0.02;
-        sim.set(now);
-        fresh(&tel_tx, now);
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
+    fly_in_lockstep(&sim, &tel_tx, 1..=50).await;
     let running = setpoint_times(&mut out_rx).len();
     assert!((15..=25).contains(&running), "{running} setpoints");
     // The simulation pauses for ten wall seconds: on a wall-time backstop that would be 100
@@ -190,12 +199,7 @@ async fn in_lockstep_a_paused_simulation_gets_no_extra_ticks_and_no_staleness() 
     assert!(setpoint_times(&mut out_rx).is_empty());
     assert_eq!(shared.counters.stale.load(Ordering::Relaxed), 0);
     // It goes on: setpoints again, at the same rate.
-    for k in 51..=100 {
-        let now = f64::from(k) * 0.02;
-        sim.set(now);
-        fresh(&tel_tx, now);
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
+    fly_in_lockstep(&sim, &tel_tx, 51..=100).await;
     let again = setpoint_times(&mut out_rx).len();
     assert!((15..=25).contains(&again), "{again} setpoints");
     assert_eq!(shared.counters.stale.load(Ordering::Relaxed), 0);

@@ -196,10 +196,11 @@ pub fn solve(
     }
     let mut budget = MAX_STEPS;
     for _ in 0..=MAX_CHANGES {
-        let (s, z) = settle(cost, prog, &set[..n], &mut x, &mut mult[..n], &mut budget)?;
-        if certified(cost, prog, &x, &s, &z, &mult[..n]) {
-            return Some((x, z));
+        let at = settle(cost, prog, &set[..n], &mut x, &mut mult[..n], &mut budget)?;
+        if certified(cost, prog, &x, &at, &mult[..n]) {
+            return Some((x, at.z));
         }
+        let s = at.s;
         let (p, least) = (0..n)
             .map(|p| (p, mult[p]))
             .fold((0, 0.0), |b, c| if c.1 < b.1 { c } else { b });
@@ -241,9 +242,17 @@ fn most_violated(s: &Rows, set: &[Active], slack: f64) -> Option<Active> {
     worst
 }
 
+/// A settled point's slacks, multipliers, cost gradient `Hx + q + Gᵀz` and cost.
+struct Settled {
+    s: Rows,
+    z: Rows,
+    grad: Increments,
+    pcost: f64,
+}
+
 /// Newton's method on the conditions of `set` from `(x, mult)`, at most `budget` steps (what
-/// is left is written back). Returns `s` and `z` at the settled point; `None` if it does not
-/// settle or a factorisation breaks down.
+/// is left is written back). Returns the settled point; `None` if it does not settle or a
+/// factorisation breaks down.
 fn settle(
     cost: &Cost,
     prog: &Program,
@@ -251,7 +260,7 @@ fn settle(
     x: &mut Increments,
     mult: &mut [f64],
     budget: &mut usize,
-) -> Option<(Rows, Rows)> {
+) -> Option<Settled> {
     let (h, tol, n) = (&prog.h, cost.tol, set.len());
     let (hn, qn) = (h.amax().max(1.0), cost.lin.amax().max(1.0));
     let (mut s, mut z) = (Rows::zeros(), Rows::zeros());
@@ -282,7 +291,7 @@ fn settle(
             settled &= v.abs() <= bound;
         }
         if settled && gap <= 0.1 * tol * pcost.abs().max(1.0) {
-            return Some((s, z));
+            return Some(Settled { s, z, grad, pcost });
         }
         if *budget == 0 {
             return None;
@@ -341,25 +350,16 @@ fn settle(
 /// The interior-point method's stopping test on the whole program, plus what it takes for
 /// granted inside the cone: `s` in its cone (within the tolerance), `z` in its cone and every
 /// multiplier nonnegative. False on a NaN anywhere.
-fn certified(
-    cost: &Cost,
-    prog: &Program,
-    x: &Increments,
-    s: &Rows,
-    z: &Rows,
-    mult: &[f64],
-) -> bool {
+fn certified(cost: &Cost, prog: &Program, x: &Increments, at: &Settled, mult: &[f64]) -> bool {
     let tol = cost.tol;
     let (hn, qn) = (prog.h.amax().max(1.0), cost.lin.amax().max(1.0));
-    let hx = cost.hess * x;
-    let pcost = 0.5 * x.dot(&hx) + cost.lin.dot(x);
+    let (s, z) = (&at.s, &at.z);
     let gap: f64 = (0..M).map(|i| s[i] * z[i]).sum();
-    let rx = hx + cost.lin + prog.gt_mul(z);
     mult.iter().all(|&m| m >= 0.0)
         && min_eig(s) >= -tol * hn
         && min_eig(z) >= 0.0
-        && gap.abs() <= tol * pcost.abs().max(1.0)
-        && rx.iter().all(|v| v.abs() <= tol * qn)
+        && gap.abs() <= tol * at.pcost.abs().max(1.0)
+        && at.grad.iter().all(|v| v.abs() <= tol * qn)
         && x.iter().all(|v| v.is_finite())
 }
 
