@@ -122,8 +122,9 @@ pub fn settle_into(map: &Roadmap, p: &NetworkParams, uav: &Vec3, x: &mut [f64]) 
 }
 
 /// The lateral weights `w_ij = mu / max(d_ij, d_per_min)` of one roadmap in flat arrays, in
-/// the roadmap's edge order: computed once for all the settles of a walk, each sweep then
-/// multiplies and adds the same numbers in the same order as [`total_input`].
+/// the roadmap's edge order, computed once for all the settles of a walk. Each node's list is
+/// padded with zero weights on the start (whose activity is 0) to a whole number of
+/// [`LANES`], so that a sweep's sums run in lanes without a remainder loop.
 #[derive(Debug, Clone)]
 pub struct Weights {
     /// Node i's edges are `first[i]..first[i + 1]`.
@@ -132,18 +133,27 @@ pub struct Weights {
     w: Vec<f64>,
 }
 
+/// Terms summed side by side in a node's lateral input (see [`lateral`]).
+const LANES: usize = 4;
+
 impl Weights {
     /// The weights of `map` under `p`.
     pub fn new(map: &Roadmap, p: &NetworkParams) -> Self {
         let n = map.points().len();
         let mut first = Vec::with_capacity(n + 1);
-        let m = (0..n).map(|i| map.neighbours(i).len()).sum();
+        let m = (0..n)
+            .map(|i| map.neighbours(i).len().next_multiple_of(LANES))
+            .sum();
         let (mut to, mut w) = (Vec::with_capacity(m), Vec::with_capacity(m));
         first.push(0);
         for i in 0..n {
             for edge in map.neighbours(i) {
                 to.push(edge.to);
                 w.push(p.mu / edge.len.max(p.d_per_min));
+            }
+            while to.len() % LANES != 0 {
+                to.push(START as u32);
+                w.push(0.0);
             }
             first.push(to.len());
         }
@@ -162,6 +172,9 @@ impl Weights {
         let mut residual = f64::INFINITY;
         let mut iterations = 0;
         let n = e.len().min(x.len()).min(self.first.len().saturating_sub(1));
+        if let Some(start) = x.get_mut(START) {
+            *start = 0.0; // no neuron; the padding's terms read it
+        }
         while iterations < p.max_iterations && residual > p.tolerance {
             iterations += 1;
             residual = 0.0;
@@ -185,25 +198,19 @@ impl Weights {
     }
 }
 
-/// `Σ_k w[k] x[to[k]]`, added left to right from `-0.0` exactly as `Iterator::sum` does (so
-/// bit for bit the same), four terms per step: the unrolled loop spends fewer instructions on
-/// looping per term (the profile's hottest loop, about a quarter of a plan).
+/// `Σ_k w[k] x[to[k]]` over whole [`LANES`] (the lists are padded), in four running sums
+/// added at the end: one sum would chain every addition on the one before (four cycles
+/// each, most of a sweep's time). The order differs from [`total_input`]'s left-to-right
+/// sum only by rounding, a few units in the last place.
 #[inline(always)]
 fn lateral(w: &[f64], to: &[u32], x: &[f64]) -> f64 {
-    let mut sum = -0.0;
-    let (w4, t4) = (w.chunks_exact(4), to.chunks_exact(4));
-    let (w_rest, t_rest) = (w4.remainder(), t4.remainder());
-    for (w, t) in w4.zip(t4) {
-        sum = sum
-            + w[0] * x[t[0] as usize]
-            + w[1] * x[t[1] as usize]
-            + w[2] * x[t[2] as usize]
-            + w[3] * x[t[3] as usize];
+    let mut sum = [0.0f64; LANES];
+    for (w, t) in w.chunks_exact(LANES).zip(to.chunks_exact(LANES)) {
+        for k in 0..LANES {
+            sum[k] += w[k] * x[t[k] as usize];
+        }
     }
-    for (w, &j) in w_rest.iter().zip(t_rest) {
-        sum += w * x[j as usize];
-    }
-    sum
+    (sum[0] + sum[1]) + (sum[2] + sum[3])
 }
 
 /// `S_i = E_i + Σ_j w_ij x_j`.
@@ -276,7 +283,7 @@ mod tests {
     }
 
     #[test]
-    fn the_flat_weights_settle_bit_for_bit_like_the_plain_sweep() {
+    fn the_flat_weights_settle_like_the_plain_sweep() {
         let map = city_map();
         let p = NetworkParams::default();
         // The plain Gauss-Seidel sweep over the roadmap's own edge lists.
@@ -299,8 +306,13 @@ mod tests {
         let (mut a, mut b) = (vec![0.0; map.points().len()], vec![0.0; map.points().len()]);
         // From rest, then warm-started from elsewhere, as the receding walk does.
         for uav in [map.points()[START], map.points()[map.points().len() / 2]] {
-            assert_eq!(w.settle_into(&map, &p, &uav, &mut a), plain(&uav, &mut b));
-            assert_eq!(a, b);
+            let ((it_a, r_a), (it_b, r_b)) =
+                (w.settle_into(&map, &p, &uav, &mut a), plain(&uav, &mut b));
+            assert!(it_a.abs_diff(it_b) <= 1, "sweeps {it_a} vs {it_b}");
+            assert!(r_a <= p.tolerance && r_b <= p.tolerance);
+            for (xa, xb) in a.iter().zip(&b) {
+                assert!((xa - xb).abs() <= 1e-11 * xb, "{xa} vs {xb}");
+            }
         }
     }
 

@@ -8,7 +8,7 @@
 //! [`segment_hits_box`] plus the ground and ceiling tests would; the grid only skips boxes
 //! that cannot hit.
 
-use crate::geometry::{Aabb, Segment, TOL, Vec3, segment_below_ground};
+use crate::geometry::{Aabb, Interior, Segment, TOL, Vec3, segment_below_ground};
 
 /// Why a segment is not free.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -23,6 +23,8 @@ pub enum Blocker {
 #[derive(Debug, Clone)]
 pub struct BoxIndex {
     boxes: Vec<Aabb>,
+    /// Each box's [`Interior`], in the same order: what the segment tests read.
+    interiors: Vec<Interior>,
     origin: (f64, f64),
     cell: f64,
     nx: usize,
@@ -42,6 +44,7 @@ impl BoxIndex {
     pub fn new(boxes: Vec<Aabb>) -> Self {
         let mut idx = BoxIndex {
             boxes: Vec::new(),
+            interiors: Vec::new(),
             origin: (0.0, 0.0),
             cell: 1.0,
             nx: 1,
@@ -102,6 +105,7 @@ impl BoxIndex {
     pub fn insert(&mut self, b: Aabb) -> usize {
         let id = self.boxes.len();
         self.boxes.push(b);
+        self.interiors.push(Interior::of(&b));
         let (i0, j0) = self.cell_of(b.min.x, b.min.y);
         let (i1, j1) = self.cell_of(b.max.x, b.max.y);
         for j in j0..=j1 {
@@ -155,7 +159,7 @@ impl BoxIndex {
             found = ids
                 .iter()
                 .copied()
-                .find(|&k| !tried.contains(&k) && seg.hits(&self.boxes[k as usize]));
+                .find(|&k| !tried.contains(&k) && seg.enters(&self.interiors[k as usize]));
             found.is_none()
         });
         found.map(Blocker::Box)
@@ -164,7 +168,9 @@ impl BoxIndex {
     /// Whether `seg` passes through the interior of box `id` (false for an unknown id).
     #[inline(always)]
     pub fn hits_box(&self, seg: &Segment, id: u32) -> bool {
-        self.boxes.get(id as usize).is_some_and(|b| seg.hits(b))
+        self.interiors
+            .get(id as usize)
+            .is_some_and(|inside| seg.enters(inside))
     }
 
     fn cell_of(&self, x: f64, y: f64) -> (usize, usize) {

@@ -9,7 +9,34 @@ use super::{Aabb, TOL, Vec3};
 /// True when the segment `a`–`b` passes through the interior of `bx` (see the module invariant).
 /// A zero-length segment is blocked only when its point is inside.
 pub fn segment_hits_box(a: &Vec3, b: &Vec3, bx: &Aabb) -> bool {
-    Segment::new(a, b).hits(bx)
+    Segment::new(a, b).enters(&Interior::of(bx))
+}
+
+/// The open interior of a box: the box shrunk by [`TOL`] on every face, made once for the
+/// many segments tested against it. A box thinner than `2 TOL` on some axis has none: its
+/// bounds are NaN, which every test reads as empty.
+#[derive(Debug, Clone, Copy)]
+pub struct Interior {
+    lo: Vec3,
+    hi: Vec3,
+}
+
+impl Interior {
+    /// The interior of `bx`.
+    pub fn of(bx: &Aabb) -> Self {
+        let (lo, hi) = (bx.min.add_scalar(TOL), bx.max.add_scalar(-TOL));
+        if (0..3).all(|k| lo[k] < hi[k]) {
+            Interior { lo, hi }
+        } else {
+            let nan = Vec3::repeat(f64::NAN);
+            Interior { lo: nan, hi: nan }
+        }
+    }
+
+    /// Whether there is no interior.
+    fn is_empty(&self) -> bool {
+        self.lo.x.is_nan()
+    }
 }
 
 /// A segment prepared for many box tests (its direction's inverse computed once).
@@ -18,6 +45,9 @@ pub struct Segment {
     a: Vec3,
     d: Vec3,
     inv: Vec3,
+    /// Every coordinate of `a` and `d` is finite: [`Segment::enters`] may take the
+    /// branch-free test (see [`Segment::enters_finite`]).
+    finite: bool,
 }
 
 impl Segment {
@@ -29,21 +59,61 @@ impl Segment {
             a: *a,
             d,
             inv: Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z),
+            // `c * 0` is 0 for a finite c and NaN otherwise, and `d` is finite only when
+            // both ends are (an infinite or NaN coordinate makes that of `d` one too).
+            finite: d.x * 0.0 + d.y * 0.0 + d.z * 0.0 == 0.0,
         }
     }
 
-    /// See [`segment_hits_box`]. The slabs x, y, z in turn, each narrowing the parameter
-    /// interval `(t0, t1)` from `(0, 1)`. Always inlined: the planner calls it millions of
-    /// times from its grid walk, whose loop then keeps its floating-point state in registers,
-    /// where a call (which may clobber every vector register) made it spill and reload that
-    /// state around each box test (5.6 % of a plan's instructions).
+    /// See [`segment_hits_box`]; `inside` is the box's [`Interior`]. Always inlined: the
+    /// planner calls it millions of times from its grid walk, whose loop then keeps its
+    /// floating-point state in registers, where a call (which may clobber every vector
+    /// register) made it spill and reload that state around each box test.
     #[inline(always)]
-    pub fn hits(&self, bx: &Aabb) -> bool {
+    pub fn enters(&self, inside: &Interior) -> bool {
+        if self.finite {
+            self.enters_finite(inside)
+        } else {
+            self.enters_by_slabs(inside)
+        }
+    }
+
+    /// [`Segment::enters`] for a finite segment, without a data-dependent branch: the three
+    /// slabs' intervals are all computed and intersected with `(0, 1)` by `min`/`max`
+    /// selections, so the outcome costs no mispredicted jump (the early exits of
+    /// [`Segment::enters_by_slabs`] cost about a third of a plan's time in mispredictions).
+    ///
+    /// The same answer: with finite coordinates a product is NaN only as `0 * inf`, on an
+    /// axis where `d` is zero (or subnormal) and the point lies on the shrunk face, which is
+    /// not strictly inside, so NaN answers false as the slab-by-slab test does (and NaN
+    /// bounds, an empty interior, do the same). A zero `d` axis otherwise gives
+    /// `(-inf, inf)` when the point is strictly between the bounds and an empty interval
+    /// when it is not: the strict test of that axis.
+    #[inline(always)]
+    fn enters_finite(&self, inside: &Interior) -> bool {
+        let (a, inv) = (&self.a, &self.inv);
+        let (mut t0, mut t1, mut nan) = (0.0f64, 1.0f64, false);
+        for k in 0..3 {
+            let ta = (inside.lo[k] - a[k]) * inv[k];
+            let tb = (inside.hi[k] - a[k]) * inv[k];
+            nan |= ta.is_nan() | tb.is_nan();
+            let (near, far) = if ta < tb { (ta, tb) } else { (tb, ta) };
+            t0 = if near > t0 { near } else { t0 };
+            t1 = if far < t1 { far } else { t1 };
+        }
+        !nan & (t0 < t1)
+    }
+
+    /// The slab test one axis at a time with early exits; any coordinates.
+    #[inline(always)]
+    fn enters_by_slabs(&self, inside: &Interior) -> bool {
         let (a, d, inv) = (&self.a, &self.d, &self.inv);
+        let (lo, hi) = (&inside.lo, &inside.hi);
         let mut t = (0.0f64, 1.0f64);
-        slab(a.x, d.x, inv.x, bx.min.x + TOL, bx.max.x - TOL, &mut t)
-            && slab(a.y, d.y, inv.y, bx.min.y + TOL, bx.max.y - TOL, &mut t)
-            && slab(a.z, d.z, inv.z, bx.min.z + TOL, bx.max.z - TOL, &mut t)
+        !inside.is_empty()
+            && slab(a.x, d.x, inv.x, lo.x, hi.x, &mut t)
+            && slab(a.y, d.y, inv.y, lo.y, hi.y, &mut t)
+            && slab(a.z, d.z, inv.z, lo.z, hi.z, &mut t)
             // A zero-length segment got here only with its point inside on every axis.
             && (*d == Vec3::zeros() || t.0 < t.1)
     }
@@ -240,10 +310,13 @@ mod tests {
             }
             d == Vec3::zeros() || t.0 < t.1
         };
-        // Ordinary, on-face, subnormal-direction (infinite inverse) and non-finite values.
+        // Ordinary, on-face (of the box and of the box shrunk by TOL), subnormal-direction
+        // (infinite inverse) and non-finite values: the finite ones take the branch-free test.
         let vals = [
             -5.0,
             0.0,
+            TOL,
+            10.0 - TOL,
             1e-310,
             2e-310,
             5.0,
@@ -268,6 +341,21 @@ mod tests {
                 }
             }
         }
-        assert_eq!(n, 729);
+        assert_eq!(n, 1089);
+    }
+
+    #[test]
+    fn a_box_thinner_than_twice_the_tolerance_has_no_interior() {
+        let sliver = Aabb::from_row([0.0, 0.0, 0.0, 10.0, 1e-6, 10.0]);
+        assert!(!segment_hits_box(
+            &v(5.0, -5.0, 5.0),
+            &v(5.0, 5.0, 5.0),
+            &sliver
+        ));
+        assert!(!segment_hits_box(
+            &v(-5.0, 5e-7, 5.0),
+            &v(15.0, 5e-7, 5.0),
+            &sliver
+        ));
     }
 }
