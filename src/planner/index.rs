@@ -27,6 +27,8 @@ pub struct BoxIndex {
     interiors: Vec<Interior>,
     origin: (f64, f64),
     cell: f64,
+    /// `1 / cell`: a cell index is a product, not a division.
+    per_cell: f64,
     nx: usize,
     ny: usize,
     cells: Vec<Vec<u32>>,
@@ -47,6 +49,7 @@ impl BoxIndex {
             interiors: Vec::new(),
             origin: (0.0, 0.0),
             cell: 1.0,
+            per_cell: 1.0,
             nx: 1,
             ny: 1,
             cells: vec![Vec::new()],
@@ -74,6 +77,7 @@ impl BoxIndex {
             .max(w.max(h) / MAX_CELLS_PER_AXIS as f64);
         idx.origin = (lo.x, lo.y);
         idx.cell = cell;
+        idx.per_cell = 1.0 / cell;
         idx.nx = ((w / cell).ceil() as usize).max(1);
         idx.ny = ((h / cell).ceil() as usize).max(1);
         idx.cells = vec![Vec::new(); idx.nx * idx.ny];
@@ -155,7 +159,7 @@ impl BoxIndex {
             return Some(Blocker::Bounds);
         }
         let mut found = None;
-        self.walk(a, b, |ids| {
+        self.walk(a, b, seg, |ids| {
             found = ids
                 .iter()
                 .copied()
@@ -177,11 +181,15 @@ impl BoxIndex {
         // Truncation is the floor for q >= 0; below 0 (or NaN) it is cell 0, as the floor
         // would clamp it (and `floor` is a libm call on baseline x86-64). Clamping before the
         // truncation gives the same cell (n - 1 is a whole number), and a u32 (n <= 513) is
-        // cheaper to convert to and from than a usize.
+        // cheaper to convert to and from than a usize. The product by `1 / cell` may round
+        // differently from the quotient by a few units in the last place: for coordinates
+        // within `MAX_COORD` that moves a cell boundary by far less than `TOL`, and a box's
+        // interior (shrunk by `TOL`) never reaches a cell it is not listed in.
         let f = |v: f64, o: f64, n: usize| -> usize {
-            let q = (v - o) / self.cell;
+            let q = (v - o) * self.per_cell;
+            let last = f64::from(n as u32 - 1);
             if q >= 0.0 {
-                q.min(f64::from(n as u32 - 1)) as u32 as usize
+                (if q < last { q } else { last }) as u32 as usize
             } else {
                 0
             }
@@ -189,38 +197,35 @@ impl BoxIndex {
         (f(x, self.origin.0, self.nx), f(y, self.origin.1, self.ny))
     }
 
-    /// Calls `visit` with the box ids of each cell the segment's footprint crosses, skipping
-    /// cells whose tallest box is below the segment there; stops when `visit` returns false.
-    fn walk(&self, a: &Vec3, b: &Vec3, mut visit: impl FnMut(&[u32]) -> bool) {
-        let d = b - a;
+    /// Calls `visit` with the box ids of each cell the footprint of `seg` (from `a` to `b`)
+    /// crosses, skipping cells whose tallest box is below the segment there; stops when
+    /// `visit` returns false.
+    fn walk(&self, a: &Vec3, b: &Vec3, seg: &Segment, mut visit: impl FnMut(&[u32]) -> bool) {
+        let (d, inv) = (seg.direction(), seg.inverse_direction());
         let (mut i, mut j) = self.cell_of(a.x, a.y);
         let (ie, je) = self.cell_of(b.x, b.y);
         let step = |dv: f64| if dv > 0.0 { 1i64 } else { -1 };
         let (si, sj) = (step(d.x), step(d.y));
-        // Parameter t at which the walk crosses the next vertical cell boundary in x and in y.
-        let next_t = |pos: f64, dir: f64, idx: usize, o: f64| -> f64 {
+        // Parameter t at which the walk crosses the next vertical cell boundary in x and in y
+        // (not before 0; a NaN, which `f64::max` would also drop, is 0).
+        let next_t = |pos: f64, dir: f64, inv: f64, idx: usize, o: f64| -> f64 {
             if dir == 0.0 {
                 return f64::INFINITY;
             }
             let idx = f64::from(idx as u32);
             let edge = o + (idx + if dir > 0.0 { 1.0 } else { 0.0 }) * self.cell;
-            ((edge - pos) / dir).max(0.0)
+            let t = (edge - pos) * inv;
+            if t > 0.0 { t } else { 0.0 }
         };
-        let mut tx = next_t(a.x, d.x, i, self.origin.0);
-        let mut ty = next_t(a.y, d.y, j, self.origin.1);
-        let dtx = if d.x == 0.0 {
-            f64::INFINITY
-        } else {
-            self.cell / d.x.abs()
-        };
-        let dty = if d.y == 0.0 {
-            f64::INFINITY
-        } else {
-            self.cell / d.y.abs()
-        };
+        let mut tx = next_t(a.x, d.x, inv.x, i, self.origin.0);
+        let mut ty = next_t(a.y, d.y, inv.y, j, self.origin.1);
+        // `inv` is infinite where `d` is zero, and so is the step.
+        let (dtx, dty) = (self.cell * inv.x.abs(), self.cell * inv.y.abs());
         let mut t_in = 0.0f64;
         loop {
-            let t_out = tx.min(ty).min(1.0);
+            // Neither is NaN: plain comparisons instead of the NaN-aware `min`.
+            let t_out = if tx < ty { tx } else { ty };
+            let t_out = if t_out < 1.0 { t_out } else { 1.0 };
             let c = j * self.nx + i;
             // The segment's lowest point over the cell is below the tallest top: the same test
             // as `min(z_in, z_out) < top - TOL`, NaN included (`min` returns the other one).

@@ -65,6 +65,16 @@ impl Segment {
         }
     }
 
+    /// `b - a`.
+    pub fn direction(&self) -> &Vec3 {
+        &self.d
+    }
+
+    /// `1 / (b - a)` per axis (infinite where the segment does not move).
+    pub fn inverse_direction(&self) -> &Vec3 {
+        &self.inv
+    }
+
     /// See [`segment_hits_box`]; `inside` is the box's [`Interior`]. Always inlined: the
     /// planner calls it millions of times from its grid walk, whose loop then keeps its
     /// floating-point state in registers, where a call (which may clobber every vector
