@@ -172,9 +172,14 @@ impl Weights {
         let mut residual = f64::INFINITY;
         let mut iterations = 0;
         let n = e.len().min(x.len()).min(self.first.len().saturating_sub(1));
-        if let Some(start) = x.get_mut(START) {
-            *start = 0.0; // no neuron; the padding's terms read it
-        }
+        // The activities in a power-of-two array, read at `to & mask`: an index that is
+        // provably in bounds, so the sweep's reads need no bounds check (a quarter of its
+        // instructions). Every `to` is below `n`, so the mask changes none.
+        let mask = n.next_power_of_two().max(1) - 1;
+        let mut act = vec![0.0; mask + 1];
+        act[..n].copy_from_slice(&x[..n]);
+        act[START] = 0.0; // no neuron; the padding's terms read it
+        let act = &mut act[..=mask];
         while iterations < p.max_iterations && residual > p.tolerance {
             iterations += 1;
             residual = 0.0;
@@ -183,17 +188,18 @@ impl Weights {
                     continue;
                 }
                 let span = self.first[i]..self.first[i + 1];
-                let s = e[i] + lateral(&self.w[span.clone()], &self.to[span], x);
+                let s = e[i] + lateral(&self.w[span.clone()], &self.to[span], act, mask);
                 let new = p.b * s / (p.a + s);
-                let change = (new - x[i]).abs() / new.max(f64::MIN_POSITIVE);
+                let change = (new - act[i]).abs() / new.max(f64::MIN_POSITIVE);
                 // `residual.max(change)`: `residual` is never NaN and a NaN `change` leaves
                 // it, as `max` would, with one comparison instead of a NaN-aware sequence.
                 if change > residual {
                     residual = change;
                 }
-                x[i] = new;
+                act[i] = new;
             }
         }
+        x[..n].copy_from_slice(&act[..n]);
         (iterations, residual)
     }
 }
@@ -203,11 +209,12 @@ impl Weights {
 /// each, most of a sweep's time). The order differs from [`total_input`]'s left-to-right
 /// sum only by rounding, a few units in the last place.
 #[inline(always)]
-fn lateral(w: &[f64], to: &[u32], x: &[f64]) -> f64 {
+fn lateral(w: &[f64], to: &[u32], x: &[f64], mask: usize) -> f64 {
+    let x = &x[..=mask];
     let mut sum = [0.0f64; LANES];
     for (w, t) in w.chunks_exact(LANES).zip(to.chunks_exact(LANES)) {
         for k in 0..LANES {
-            sum[k] += w[k] * x[t[k] as usize];
+            sum[k] += w[k] * x[t[k] as usize & mask];
         }
     }
     (sum[0] + sum[1]) + (sum[2] + sum[3])
