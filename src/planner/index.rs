@@ -23,7 +23,8 @@ pub enum Blocker {
 #[derive(Debug, Clone)]
 pub struct BoxIndex {
     boxes: Vec<Aabb>,
-    /// Each box's [`Interior`], in the same order: what the segment tests read.
+    /// Each box's [`Interior`], in the same order (what the segment tests read), then an
+    /// empty one that ids past the end (such as [`NO_BOX`]) read.
     interiors: Vec<Interior>,
     origin: (f64, f64),
     cell: f64,
@@ -46,7 +47,7 @@ impl BoxIndex {
     pub fn new(boxes: Vec<Aabb>) -> Self {
         let mut idx = BoxIndex {
             boxes: Vec::new(),
-            interiors: Vec::new(),
+            interiors: vec![Interior::empty()],
             origin: (0.0, 0.0),
             cell: 1.0,
             per_cell: 1.0,
@@ -109,7 +110,7 @@ impl BoxIndex {
     pub fn insert(&mut self, b: Aabb) -> usize {
         let id = self.boxes.len();
         self.boxes.push(b);
-        self.interiors.push(Interior::of(&b));
+        self.interiors.insert(id, Interior::of(&b));
         let (i0, j0) = self.cell_of(b.min.x, b.min.y);
         let (i1, j1) = self.cell_of(b.max.x, b.max.y);
         for j in j0..=j1 {
@@ -169,11 +170,13 @@ impl BoxIndex {
         found.map(Blocker::Box)
     }
 
-    /// Whether `seg` passes through the interior of box `id` (false for an unknown id).
+    /// Whether `seg` passes through the interior of box `id` (false for an unknown id, such
+    /// as [`NO_BOX`], without a jump: it reads the trailing empty interior).
     #[inline(always)]
     pub fn hits_box(&self, seg: &Segment, id: u32) -> bool {
+        let last = self.interiors.len().saturating_sub(1);
         self.interiors
-            .get(id as usize)
+            .get((id as usize).min(last))
             .is_some_and(|inside| seg.enters(inside))
     }
 

@@ -170,7 +170,7 @@ impl Roadmap {
         let (a, b) = (self.points[i], self.points[j]);
         let seg = Segment::new(&a, &b);
         let ([i0, i1], [j0, j1]) = (self.blocker[i], self.blocker[j]);
-        let blocked = |k: u32| k != NO_BOX && index.hits_box(&seg, k);
+        let blocked = |k: u32| index.hits_box(&seg, k);
         if blocked(i0) || blocked(j0) || blocked(i1) || blocked(j1) {
             return None;
         }

@@ -28,9 +28,14 @@ impl Interior {
         if (0..3).all(|k| lo[k] < hi[k]) {
             Interior { lo, hi }
         } else {
-            let nan = Vec3::repeat(f64::NAN);
-            Interior { lo: nan, hi: nan }
+            Interior::empty()
         }
+    }
+
+    /// No interior at all: no segment enters it.
+    pub fn empty() -> Self {
+        let nan = Vec3::repeat(f64::NAN);
+        Interior { lo: nan, hi: nan }
     }
 
     /// Whether there is no interior.
