@@ -69,9 +69,13 @@ impl Roadmap {
         // come out as pushing pair by pair made them (ascending `to`), without regrowing.
         let n = r.points.len();
         let mut free = Vec::new();
-        for i in 0..n {
-            for j in (i + 1)..n {
-                if let Some(len) = r.try_edge(index, i, j) {
+        for (i, a) in r.points.iter().enumerate() {
+            // Node i's cache and those after it, borrowed apart: the inner loop walks slices
+            // without an index check per pair.
+            let (head, tail) = r.blocker.split_at_mut(i + 1);
+            let cache_a = &mut head[i];
+            for ((b, cache_b), j) in r.points[i + 1..].iter().zip(tail).zip(i + 1..) {
+                if let Some(len) = edge_between(index, a, b, cache_a, cache_b) {
                     free.push((i as u32, j as u32, len));
                 }
             }
@@ -161,33 +165,14 @@ impl Roadmap {
         }
     }
 
-    /// The length of the edge `i`–`j` when its segment is free (the caller adds it with
-    /// [`Roadmap::link`]). A box that blocked an earlier segment of `i` or `j` is tried first:
-    /// if it blocks this one too the answer is the same as the index's (which tests every box
-    /// that could), only sooner.
-    #[inline(always)]
+    /// The length of the edge `i`–`j` when its segment is free (see [`edge_between`]; the
+    /// caller adds it with [`Roadmap::link`]).
     fn try_edge(&mut self, index: &BoxIndex, i: usize, j: usize) -> Option<f64> {
         let (a, b) = (self.points[i], self.points[j]);
-        let seg = Segment::new(&a, &b);
-        let ([i0, i1], [j0, j1]) = (self.blocker[i], self.blocker[j]);
-        let blocked = |k: u32| index.hits_box(&seg, k);
-        if blocked(i0) || blocked(j0) || blocked(i1) || blocked(j1) {
-            return None;
-        }
-        let tried = [i0, j0, i1, j1];
-        match index.blocker_besides(&a, &b, &seg, &tried) {
-            None => return Some((a - b).norm()),
-            Some(Blocker::Box(k)) => {
-                for m in [i, j] {
-                    let slots = &mut self.blocker[m];
-                    if slots[0] != k {
-                        *slots = [k, slots[0]];
-                    }
-                }
-            }
-            Some(Blocker::Bounds) => {}
-        }
-        None
+        let [mut cache_a, mut cache_b] = [self.blocker[i], self.blocker[j]];
+        let len = edge_between(index, &a, &b, &mut cache_a, &mut cache_b);
+        (self.blocker[i], self.blocker[j]) = (cache_a, cache_b);
+        len
     }
 
     /// Adds the edge `i`–`j` of length `len` to both nodes' lists.
@@ -202,6 +187,38 @@ impl Roadmap {
             self.adj[e.to as usize].retain(|x| x.to as usize != i);
         }
     }
+}
+
+/// The length of the segment `a`–`b` when it is free. A box that blocked an earlier segment of
+/// `a` or `b` (their caches, the last two each) is tried first: if it blocks this one too the
+/// answer is the same as the index's (which tests every box that could), only sooner; a box
+/// the index finds joins both caches.
+#[inline(always)]
+fn edge_between(
+    index: &BoxIndex,
+    a: &Vec3,
+    b: &Vec3,
+    cache_a: &mut [u32; 2],
+    cache_b: &mut [u32; 2],
+) -> Option<f64> {
+    let seg = Segment::new(a, b);
+    let ([a0, a1], [b0, b1]) = (*cache_a, *cache_b);
+    let blocked = |k: u32| index.hits_box(&seg, k);
+    if blocked(a0) || blocked(b0) || blocked(a1) || blocked(b1) {
+        return None;
+    }
+    match index.blocker_besides(a, b, &seg, &[a0, b0, a1, b1]) {
+        None => return Some((a - b).norm()),
+        Some(Blocker::Box(k)) => {
+            for slots in [cache_a, cache_b] {
+                if slots[0] != k {
+                    *slots = [k, slots[0]];
+                }
+            }
+        }
+        Some(Blocker::Bounds) => {}
+    }
+    None
 }
 
 #[cfg(test)]
