@@ -37,7 +37,7 @@ pub struct BoxIndex {
     ceiling: f64,
 }
 
-/// No box: a `tried` slot of [`BoxIndex::blocker_besides`] that names nothing.
+/// No box: an id that names nothing ([`BoxIndex::hits_box`] answers false).
 pub const NO_BOX: u32 = u32::MAX;
 
 const MAX_CELLS_PER_AXIS: usize = 512;
@@ -143,19 +143,6 @@ impl BoxIndex {
     /// What blocks the segment `a`–`b` (`seg` is the same segment, prepared): `None` exactly
     /// when [`BoxIndex::segment_free`] is true, else the bounds or the first box found.
     pub fn blocker(&self, a: &Vec3, b: &Vec3, seg: &Segment) -> Option<Blocker> {
-        self.blocker_besides(a, b, seg, &[NO_BOX; 4])
-    }
-
-    /// [`BoxIndex::blocker`] for a caller that has already tested the boxes `tried` against
-    /// `seg` and found them clear ([`NO_BOX`] fills unused slots): the walk does not test them
-    /// again. The answer is `blocker`'s, since only boxes known not to hit are left out.
-    pub fn blocker_besides(
-        &self,
-        a: &Vec3,
-        b: &Vec3,
-        seg: &Segment,
-        tried: &[u32; 4],
-    ) -> Option<Blocker> {
         if segment_below_ground(a, b) || self.above_ceiling(a) || self.above_ceiling(b) {
             return Some(Blocker::Bounds);
         }
@@ -164,7 +151,7 @@ impl BoxIndex {
             found = ids
                 .iter()
                 .copied()
-                .find(|&k| !tried.contains(&k) && seg.enters(&self.interiors[k as usize]));
+                .find(|&k| seg.enters(&self.interiors[k as usize]));
             found.is_none()
         });
         found.map(Blocker::Box)

@@ -207,7 +207,9 @@ fn edge_between(
     if blocked(a0) || blocked(b0) || blocked(a1) || blocked(b1) {
         return None;
     }
-    match index.blocker_besides(a, b, &seg, &[a0, b0, a1, b1]) {
+    // The index tests the cached boxes again where the walk meets them: fewer instructions
+    // and jumps than leaving them out by comparing ids.
+    match index.blocker(a, b, &seg) {
         None => return Some((a - b).norm()),
         Some(Blocker::Box(k)) => {
             for slots in [cache_a, cache_b] {
