@@ -227,32 +227,31 @@ impl BoxIndex {
             if (i, j) == (ie, je) || t_out >= 1.0 {
                 return;
             }
-            // Clamped border cells: stop stepping once the walk would leave the grid.
-            if tx < ty {
-                let ni = i as i64 + si;
-                if ni < 0 || ni >= self.nx as i64 {
-                    tx = f64::INFINITY;
-                    if ty.is_infinite() {
-                        return;
-                    }
-                    continue;
-                }
-                i = ni as usize;
-                t_in = tx;
-                tx += dtx;
+            // One step in x or in y, chosen by selections rather than a jump: which axis comes
+            // next is data that the branch predictor cannot learn.
+            let step_x = tx < ty;
+            let (ni, nj) = if step_x {
+                (i as i64 + si, j as i64)
             } else {
-                let nj = j as i64 + sj;
-                if nj < 0 || nj >= self.ny as i64 {
+                (i as i64, j as i64 + sj)
+            };
+            // Clamped border cells: stop stepping along an axis once the walk would leave
+            // the grid that way, and stop when neither axis is left.
+            if ni < 0 || ni >= self.nx as i64 || nj < 0 || nj >= self.ny as i64 {
+                if step_x {
+                    tx = f64::INFINITY;
+                } else {
                     ty = f64::INFINITY;
-                    if tx.is_infinite() {
-                        return;
-                    }
-                    continue;
                 }
-                j = nj as usize;
-                t_in = ty;
-                ty += dty;
+                if tx.is_infinite() && ty.is_infinite() {
+                    return;
+                }
+                continue;
             }
+            (i, j) = (ni as usize, nj as usize);
+            t_in = if step_x { tx } else { ty };
+            tx = if step_x { tx + dtx } else { tx };
+            ty = if step_x { ty } else { ty + dty };
         }
     }
 }
