@@ -214,8 +214,8 @@ impl BoxIndex {
         let mut t_in = 0.0f64;
         loop {
             // Neither is NaN: plain comparisons instead of the NaN-aware `min`.
-            let t_out = if tx < ty { tx } else { ty };
-            let t_out = if t_out < 1.0 { t_out } else { 1.0 };
+            let t_next = if tx < ty { tx } else { ty };
+            let t_out = if t_next < 1.0 { t_next } else { 1.0 };
             let c = j * self.nx + i;
             // The segment's lowest point over the cell is below the tallest top: the same test
             // as `min(z_in, z_out) < top - TOL`, NaN included (`min` returns the other one).
@@ -230,11 +230,10 @@ impl BoxIndex {
             // One step in x or in y, chosen by selections rather than a jump: which axis comes
             // next is data that the branch predictor cannot learn.
             let step_x = tx < ty;
-            let (ni, nj) = if step_x {
-                (i as i64 + si, j as i64)
-            } else {
-                (i as i64, j as i64 + sj)
-            };
+            let (ni, nj) = (
+                i as i64 + if step_x { si } else { 0 },
+                j as i64 + if step_x { 0 } else { sj },
+            );
             // Clamped border cells: stop stepping along an axis once the walk would leave
             // the grid that way, and stop when neither axis is left.
             if ni < 0 || ni >= self.nx as i64 || nj < 0 || nj >= self.ny as i64 {
@@ -249,9 +248,12 @@ impl BoxIndex {
                 continue;
             }
             (i, j) = (ni as usize, nj as usize);
-            t_in = if step_x { tx } else { ty };
-            tx = if step_x { tx + dtx } else { tx };
-            ty = if step_x { ty } else { ty + dty };
+            t_in = t_next;
+            // The step added to the axis taken and +0 to the other, by masking the bits (a
+            // float selection here compiled to a jump).
+            let take_x = u64::from(step_x).wrapping_neg();
+            tx += f64::from_bits(dtx.to_bits() & take_x);
+            ty += f64::from_bits(dty.to_bits() & !take_x);
         }
     }
 }
