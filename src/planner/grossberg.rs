@@ -131,6 +131,9 @@ pub struct Weights {
     first: Vec<usize>,
     to: Vec<u32>,
     w: Vec<f64>,
+    /// Per node, whether its activity stays below the goal's whatever the other activities
+    /// (see [`Weights::below_goal`]).
+    below_goal: Vec<bool>,
 }
 
 /// Terms summed side by side in a node's lateral input (see [`lateral`]).
@@ -157,7 +160,27 @@ impl Weights {
             }
             first.push(to.len());
         }
-        Weights { first, to, w }
+        // x_i = B S_i / (A + S_i) grows with S_i, and S_i = E_i + Σ w_ij x_j is at most
+        // D / d_per_min + B Σ w_ij (every x_j < B), while the goal's S is at least E2.
+        let e1_max = p.d / p.d_per_min;
+        let below_goal = (0..n)
+            .map(|i| {
+                let sum: f64 = w[first[i]..first[i + 1]].iter().sum();
+                i != GOAL && e1_max + p.b * sum < p.e2 * (1.0 - 1e-9)
+            })
+            .collect();
+        Weights {
+            first,
+            to,
+            w,
+            below_goal,
+        }
+    }
+
+    /// Whether node `i`'s settled activity is below the goal's however the network settles:
+    /// its largest possible input is below the goal's smallest (with a margin for rounding).
+    pub fn below_goal(&self, i: usize) -> bool {
+        self.below_goal.get(i).copied().unwrap_or(false)
     }
 
     /// [`settle_into`] with these weights (made from `map` and `p`).

@@ -21,13 +21,22 @@ pub struct Walk {
 /// activity, and repeat until the goal. With `receding`, the activities are regenerated at each
 /// vertex with E1 measured from the line through the UAV's new position and the goal (the
 /// paper: "activities are generated every instant"), warm-started from the previous state;
-/// without it the network settles once, for the start.
+/// without it the network settles once, for the start. A vertex that sees the goal, where every
+/// other neighbour's activity is below the goal's however the network settles, moves to the
+/// goal whatever the new activities: it skips the settle.
 pub fn network_walk(map: &Roadmap, p: &NetworkParams, receding: bool, progress: bool) -> Walk {
     let mut x = vec![0.0; map.points().len()];
     let weights = Weights::new(map, p);
     let (mut iterations, mut residual) = weights.settle_into(map, p, &map.points()[START], &mut x);
+    let goal_next = |at: usize| {
+        map.has_edge(at, GOAL)
+            && map
+                .neighbours(at)
+                .iter()
+                .all(|e| e.to as usize == GOAL || weights.below_goal(e.to as usize))
+    };
     let seq = greedy_walk(map, &x, progress, |at, x| {
-        if receding {
+        if receding && !goal_next(at) {
             let (it, r) = weights.settle_into(map, p, &map.points()[at], x);
             iterations += it;
             residual = residual.max(r);
@@ -144,5 +153,44 @@ mod tests {
             Vec3::new(100., 0., 10.),
         ];
         assert_eq!(shortcut(&p, &idx), p.to_vec());
+    }
+
+    #[test]
+    fn skipping_the_settle_before_the_goal_walks_as_settling_always_does() {
+        use crate::planner::VertexMode;
+        use crate::planner::visibility::VertexSpec;
+        use crate::world::{RandomCity, random_city};
+        let p = NetworkParams::default();
+        let spec = VertexSpec {
+            mode: VertexMode::Sections,
+            spacing: 0.0,
+            bound: f64::INFINITY,
+        };
+        let (mut skipped, mut moves) = (0, 0);
+        for seed in 0..6 {
+            let w = random_city(seed, &RandomCity::with_density(60));
+            let idx = BoxIndex::new(w.buffered());
+            let (s, t) = (
+                Vec3::new(-30.0, -30.0, 20.0),
+                Vec3::new(1250.0, 1200.0, 25.0),
+            );
+            let map = Roadmap::build(&idx, s, t, spec);
+            // The walk with a settle after every move.
+            let weights = Weights::new(&map, &p);
+            let mut x = vec![0.0; map.points().len()];
+            let mut sweeps = weights.settle_into(&map, &p, &s, &mut x).0;
+            let always = greedy_walk(&map, &x, true, |at, x| {
+                sweeps += weights.settle_into(&map, &p, &map.points()[at], x).0;
+            });
+            let walk = network_walk(&map, &p, true, true);
+            assert_eq!(walk.seq, always, "seed {seed}");
+            assert!(walk.iterations <= sweeps);
+            skipped += usize::from(walk.iterations < sweeps);
+            moves += always.map_or(0, |q| q.len());
+        }
+        assert!(
+            moves > 12 && skipped > 0,
+            "{skipped} skipped in {moves} moves"
+        );
     }
 }
