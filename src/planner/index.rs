@@ -32,8 +32,7 @@ pub struct BoxIndex {
     per_cell: f64,
     nx: usize,
     ny: usize,
-    cells: Vec<Vec<u32>>,
-    top: Vec<f64>,
+    cells: Vec<Cell>,
     ceiling: f64,
 }
 
@@ -53,8 +52,7 @@ impl BoxIndex {
             per_cell: 1.0,
             nx: 1,
             ny: 1,
-            cells: vec![Vec::new()],
-            top: vec![f64::NEG_INFINITY],
+            cells: vec![Cell::default()],
             ceiling: f64::INFINITY,
         };
         if boxes.is_empty() {
@@ -81,8 +79,7 @@ impl BoxIndex {
         idx.per_cell = 1.0 / cell;
         idx.nx = ((w / cell).ceil() as usize).max(1);
         idx.ny = ((h / cell).ceil() as usize).max(1);
-        idx.cells = vec![Vec::new(); idx.nx * idx.ny];
-        idx.top = vec![f64::NEG_INFINITY; idx.nx * idx.ny];
+        idx.cells = vec![Cell::default(); idx.nx * idx.ny];
         for b in boxes {
             idx.insert(b);
         }
@@ -115,9 +112,10 @@ impl BoxIndex {
         let (i1, j1) = self.cell_of(b.max.x, b.max.y);
         for j in j0..=j1 {
             for i in i0..=i1 {
-                let c = j * self.nx + i;
-                self.cells[c].push(id as u32);
-                self.top[c] = self.top[c].max(b.max.z);
+                let cell = &mut self.cells[j * self.nx + i];
+                cell.ids.push(id as u32);
+                cell.inside.push(self.interiors[id]);
+                cell.top = cell.top.max(b.max.z);
             }
         }
         id
@@ -130,6 +128,7 @@ impl BoxIndex {
         }
         let (i, j) = self.cell_of(p.x, p.y);
         self.cells[j * self.nx + i]
+            .ids
             .iter()
             .any(|&k| self.boxes[k as usize].contains_interior(p))
     }
@@ -147,11 +146,13 @@ impl BoxIndex {
             return Some(Blocker::Bounds);
         }
         let mut found = None;
-        self.walk(a, b, seg, |ids| {
-            found = ids
+        self.walk(a, b, seg, |cell| {
+            found = cell
+                .ids
                 .iter()
-                .copied()
-                .find(|&k| seg.enters(&self.interiors[k as usize]));
+                .zip(&cell.inside)
+                .find(|(_, inside)| seg.enters(inside))
+                .map(|(&k, _)| k);
             found.is_none()
         });
         found.map(Blocker::Box)
@@ -190,7 +191,7 @@ impl BoxIndex {
     /// Calls `visit` with the box ids of each cell the footprint of `seg` (from `a` to `b`)
     /// crosses, skipping cells whose tallest box is below the segment there; stops when
     /// `visit` returns false.
-    fn walk(&self, a: &Vec3, b: &Vec3, seg: &Segment, mut visit: impl FnMut(&[u32]) -> bool) {
+    fn walk(&self, a: &Vec3, b: &Vec3, seg: &Segment, mut visit: impl FnMut(&Cell) -> bool) {
         let (d, inv) = (seg.direction(), seg.inverse_direction());
         let (mut i, mut j) = self.cell_of(a.x, a.y);
         let (ie, je) = self.cell_of(b.x, b.y);
@@ -216,12 +217,14 @@ impl BoxIndex {
             // Neither is NaN: plain comparisons instead of the NaN-aware `min`.
             let t_next = if tx < ty { tx } else { ty };
             let t_out = if t_next < 1.0 { t_next } else { 1.0 };
-            let c = j * self.nx + i;
+            let Some(cell) = self.cells.get(j * self.nx + i) else {
+                return;
+            };
             // The segment's lowest point over the cell is below the tallest top: the same test
             // as `min(z_in, z_out) < top - TOL`, NaN included (`min` returns the other one).
-            let below = self.top[c] - TOL;
+            let below = cell.top - TOL;
             let under = (a.z + d.z * t_in < below) | (a.z + d.z * t_out < below);
-            if under && !self.cells[c].is_empty() && !visit(&self.cells[c]) {
+            if under && !cell.ids.is_empty() && !visit(cell) {
                 return;
             }
             if (i, j) == (ie, je) || t_out >= 1.0 {
@@ -254,6 +257,25 @@ impl BoxIndex {
             let take_x = u64::from(step_x).wrapping_neg();
             tx += f64::from_bits(dtx.to_bits() & take_x);
             ty += f64::from_bits(dty.to_bits() & !take_x);
+        }
+    }
+}
+
+/// One grid cell: its boxes' ids and interiors (copies side by side, read without an index
+/// into the box list) and the highest top among them.
+#[derive(Debug, Clone)]
+struct Cell {
+    ids: Vec<u32>,
+    inside: Vec<Interior>,
+    top: f64,
+}
+
+impl Default for Cell {
+    fn default() -> Self {
+        Cell {
+            ids: Vec::new(),
+            inside: Vec::new(),
+            top: f64::NEG_INFINITY,
         }
     }
 }
