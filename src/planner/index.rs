@@ -348,6 +348,18 @@ mod tests {
     }
 
     #[test]
+    fn an_unknown_id_never_hits() {
+        let mut idx = BoxIndex::new(vec![Aabb::from_row([0., 0., 0., 10., 10., 10.])]);
+        let seg = Segment::new(&Vec3::new(-5., 5., 5.), &Vec3::new(15., 5., 5.));
+        assert!(idx.hits_box(&seg, 0));
+        assert!(!idx.hits_box(&seg, 1) && !idx.hits_box(&seg, NO_BOX));
+        idx.insert(Aabb::from_row([20., 0., 0., 30., 10., 10.]));
+        let seg = Segment::new(&Vec3::new(15., 5., 5.), &Vec3::new(35., 5., 5.));
+        assert!(idx.hits_box(&seg, 1));
+        assert!(!idx.hits_box(&seg, 0) && !idx.hits_box(&seg, 2) && !idx.hits_box(&seg, NO_BOX));
+    }
+
+    #[test]
     fn inserted_boxes_are_found() {
         let mut idx = BoxIndex::new(vec![Aabb::from_row([0., 0., 0., 10., 10., 10.])]);
         let (a, b) = (Vec3::new(40., -5., 5.), Vec3::new(40., 60., 5.));
