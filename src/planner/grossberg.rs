@@ -116,7 +116,8 @@ pub fn settle(map: &Roadmap, p: &NetworkParams) -> Activity {
 }
 
 /// Runs the network to steady state for the UAV at `uav`, starting from the activities in `x`
-/// (a warm start after a move); returns the sweeps done and the last relative change.
+/// (a warm start after a move); returns the sweeps done and the last relative change. The
+/// start has no neuron: its activity comes back 0.
 pub fn settle_into(map: &Roadmap, p: &NetworkParams, uav: &Vec3, x: &mut [f64]) -> (usize, f64) {
     Weights::new(map, p).settle_into(map, p, uav, x)
 }
@@ -161,12 +162,17 @@ impl Weights {
             first.push(to.len());
         }
         // x_i = B S_i / (A + S_i) grows with S_i, and S_i = E_i + Σ w_ij x_j is at most
-        // D / d_per_min + B Σ w_ij (every x_j < B), while the goal's S is at least E2.
+        // D / d_per_min + B Σ w_ij (every x_j < B), while the goal's S is at least E2. The
+        // margin is on the activities, which the walk compares: with A far below E2 both
+        // round to B, and no node counts as below (the rounding of S and of x is some
+        // 1e-14 at most, far inside the margin).
+        let activity = |s: f64| p.b * s / (p.a + s);
+        let goal_least = activity(p.e2) * (1.0 - 1e-9);
         let e1_max = p.d / p.d_per_min;
         let below_goal = (0..n)
             .map(|i| {
                 let sum: f64 = w[first[i]..first[i + 1]].iter().sum();
-                i != GOAL && e1_max + p.b * sum < p.e2 * (1.0 - 1e-9)
+                i != GOAL && activity(e1_max + p.b * sum) < goal_least
             })
             .collect();
         Weights {
@@ -178,7 +184,8 @@ impl Weights {
     }
 
     /// Whether node `i`'s settled activity is below the goal's however the network settles:
-    /// its largest possible input is below the goal's smallest (with a margin for rounding).
+    /// the activity of its largest possible input is below that of the goal's smallest, by a
+    /// relative margin of 1e-9 (far above the rounding of either).
     pub fn below_goal(&self, i: usize) -> bool {
         self.below_goal.get(i).copied().unwrap_or(false)
     }
@@ -197,8 +204,9 @@ impl Weights {
         let n = e.len().min(x.len()).min(self.first.len().saturating_sub(1));
         // The activities in a power-of-two array, read at `to & mask`: an index that is
         // provably in bounds, so the sweep's reads need no bounds check (a quarter of its
-        // instructions). Every `to` is below `n`, so the mask changes none.
-        let mask = n.next_power_of_two().max(1) - 1;
+        // instructions). The array covers every roadmap node (a `to` is below the roadmap's
+        // size), so the mask changes no index; nodes past a shorter `x` read 0.
+        let mask = e.len().max(n).next_power_of_two().max(1) - 1;
         let mut act = vec![0.0; mask + 1];
         act[..n].copy_from_slice(&x[..n]);
         act[START] = 0.0; // no neuron; the padding's terms read it

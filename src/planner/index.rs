@@ -216,7 +216,10 @@ impl BoxIndex {
         loop {
             // Neither is NaN: plain comparisons instead of the NaN-aware `min`.
             let t_next = if tx < ty { tx } else { ty };
-            let t_out = if t_next < 1.0 { t_next } else { 1.0 };
+            // The end's cell holds the rest of the segment: all of it when the end lies
+            // outside the grid, clamped into a border cell with the boxes out there.
+            let last = (i, j) == (ie, je);
+            let t_out = if t_next < 1.0 && !last { t_next } else { 1.0 };
             let Some(cell) = self.cells.get(j * self.nx + i) else {
                 return;
             };
@@ -227,7 +230,7 @@ impl BoxIndex {
             if under && !cell.ids.is_empty() && !visit(cell) {
                 return;
             }
-            if (i, j) == (ie, je) || t_out >= 1.0 {
+            if last || t_out >= 1.0 {
                 return;
             }
             // One step in x or in y, chosen by selections rather than a jump: which axis comes
@@ -238,15 +241,14 @@ impl BoxIndex {
                 j as i64 + if step_x { 0 } else { sj },
             );
             // Clamped border cells: stop stepping along an axis once the walk would leave
-            // the grid that way, and stop when neither axis is left.
+            // the grid that way, and visit the same cell again for the stretch beyond (it
+            // holds the boxes clamped into it); with neither axis left that stretch runs to
+            // the segment's end (t_out = 1), and the walk stops after it.
             if ni < 0 || ni >= self.nx as i64 || nj < 0 || nj >= self.ny as i64 {
                 if step_x {
                     tx = f64::INFINITY;
                 } else {
                     ty = f64::INFINITY;
-                }
-                if tx.is_infinite() && ty.is_infinite() {
-                    return;
                 }
                 continue;
             }
@@ -338,6 +340,34 @@ mod tests {
             }
         }
         assert_eq!(disagreements, 0);
+        // Boxes added later outside the grid's area (clamped into its border cells), with
+        // segments that leave the grid on one side or both.
+        let (mut idx, mut boxes) = (idx, boxes);
+        for k in 0..12 {
+            let (x, y) = match k % 3 {
+                0 => (rng.gen_range(1700.0..2100.0), rng.gen_range(-400.0..1900.0)),
+                1 => (rng.gen_range(-400.0..1900.0), rng.gen_range(-500.0..-150.0)),
+                _ => (rng.gen_range(-500.0..-150.0), rng.gen_range(1700.0..2100.0)),
+            };
+            let b = Aabb::from_row([x, y, 0.0, x + 100.0, y + 100.0, rng.gen_range(5.0..120.0)]);
+            idx.insert(b);
+            boxes.push(b);
+        }
+        for _ in 0..20_000 {
+            let mut p = || {
+                Vec3::new(
+                    rng.gen_range(-600.0..2300.0),
+                    rng.gen_range(-600.0..2300.0),
+                    rng.gen_range(0.0..250.0),
+                )
+            };
+            let (a, b) = (p(), p());
+            assert_eq!(
+                idx.segment_free(&a, &b),
+                brute(&boxes, &a, &b),
+                "{a:?} {b:?}"
+            );
+        }
     }
 
     #[test]
@@ -345,6 +375,22 @@ mod tests {
         let idx = BoxIndex::new(Vec::new());
         assert!(idx.segment_free(&Vec3::new(0., 0., 1.), &Vec3::new(5., 5., 1.)));
         assert!(!idx.segment_free(&Vec3::new(0., 0., -1.), &Vec3::new(5., 5., 1.)));
+    }
+
+    #[test]
+    fn a_box_clamped_into_a_border_cell_blocks_beyond_the_grid() {
+        // One cell; the second box lies outside it, clamped into it. The segment is above
+        // the cell's tallest top until well past the grid's edge, where it is low enough.
+        let mut idx = BoxIndex::new(vec![Aabb::from_row([0., 0., 0., 100., 100., 10.])]);
+        idx.insert(Aabb::from_row([200., 0., 0., 300., 100., 50.]));
+        let (a, b) = (Vec3::new(50., 50., 100.), Vec3::new(250., 50., 0.));
+        assert!(segment_hits_box(&a, &b, &idx.boxes()[1]));
+        assert!(!idx.segment_free(&a, &b));
+        assert!(!idx.segment_free(&b, &a));
+        // Diagonally out of the grid too, past both edges.
+        idx.insert(Aabb::from_row([200., 200., 0., 300., 300., 50.]));
+        let b = Vec3::new(250., 250., 0.);
+        assert!(!idx.segment_free(&a, &b));
     }
 
     #[test]

@@ -167,7 +167,13 @@ mod tests {
             bound: f64::INFINITY,
         };
         let (mut skipped, mut moves) = (0, 0);
-        for seed in 0..6 {
+        // The paper's parameters on six cities, and a decay so small that the goal's and
+        // other activities round to the same B (the skip must then not happen).
+        let tiny = NetworkParams {
+            a: 1.778279410038923e-18,
+            ..p
+        };
+        for (seed, p) in (0..6).map(|s| (s, p)).chain([(1, tiny)]) {
             let w = random_city(seed, &RandomCity::with_density(60));
             let idx = BoxIndex::new(w.buffered());
             let (s, t) = (
