@@ -289,6 +289,15 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
+    /// A random point over `xy` in x and y, 0-250 m up.
+    fn random_point(rng: &mut ChaCha8Rng, xy: std::ops::Range<f64>) -> Vec3 {
+        Vec3::new(
+            rng.gen_range(xy.clone()),
+            rng.gen_range(xy),
+            rng.gen_range(0.0..250.0),
+        )
+    }
+
     fn brute(boxes: &[Aabb], a: &Vec3, b: &Vec3) -> bool {
         !segment_below_ground(a, b) && !boxes.iter().any(|x| segment_hits_box(a, b, x))
     }
@@ -311,19 +320,12 @@ mod tests {
         let idx = BoxIndex::new(boxes.clone());
         let mut disagreements = 0;
         for n in 0..20_000 {
-            let mut p = || {
-                Vec3::new(
-                    rng.gen_range(-300.0..1800.0),
-                    rng.gen_range(-300.0..1800.0),
-                    rng.gen_range(0.0..250.0),
-                )
-            };
-            let a = p();
+            let a = random_point(&mut rng, -300.0..1800.0);
             // Some axis-parallel and vertical segments too.
             let b = match n % 4 {
                 0 => Vec3::new(a.x, rng.gen_range(-300.0..1800.0), a.z),
                 1 => Vec3::new(a.x, a.y, rng.gen_range(0.0..250.0)),
-                _ => p(),
+                _ => random_point(&mut rng, -300.0..1800.0),
             };
             let free = brute(&boxes, &a, &b);
             if idx.segment_free(&a, &b) != free {
@@ -354,14 +356,10 @@ mod tests {
             boxes.push(b);
         }
         for _ in 0..20_000 {
-            let mut p = || {
-                Vec3::new(
-                    rng.gen_range(-600.0..2300.0),
-                    rng.gen_range(-600.0..2300.0),
-                    rng.gen_range(0.0..250.0),
-                )
-            };
-            let (a, b) = (p(), p());
+            let (a, b) = (
+                random_point(&mut rng, -600.0..2300.0),
+                random_point(&mut rng, -600.0..2300.0),
+            );
             assert_eq!(
                 idx.segment_free(&a, &b),
                 brute(&boxes, &a, &b),
