@@ -1,20 +1,24 @@
 //! skylane's shared model, used by the daemon and by the SITL: 3-D geometry, the world file
 //! (buildings and no-fly zones), the double-integrator vehicle and its profiles, the surveillance
 //! fixed-wing with its camera, the comma-separated number parser of the command lines and PX4's
-//! custom-mode encoding, the MAVLink framing of byte streams, the geodesy of local frames
+//! custom-mode encoding, the links' transport layer (`transport`: serial lines, the MAVLink
+//! framing of byte streams, peer tables, reconnect backoff), the geodesy of local frames
 //! (`geo`) and the simulated clock a SITL shares with a daemon in one process. A crate of its
 //! own so that the simulator can depend on it and the `skylane` binary on the simulator.
 
 pub mod fixed_wing;
-pub mod framing;
 pub mod geo;
 pub mod geometry;
 pub mod parse;
 pub mod px4;
 pub mod show;
 pub mod sim_clock;
+pub mod transport;
 pub mod vehicle;
 pub mod world;
+
+/// The frame cutter's old path, kept for callers that name it.
+pub use transport::framing;
 
 /// The one range of time scales (simulated seconds per wall second) of every command that has
 /// one: `skylane demo --time-scale`, `control.time_scale` (and `skylane run`), and

@@ -1,5 +1,5 @@
 //! MAVLink framing of a byte stream (TCP, serial), shared by the daemon's and the SITL's
-//! stream links. A datagram holds whole frames; a stream does not: a frame may arrive in
+//! stream links (through [`super::stream::Cutter`]). A datagram holds whole frames; a stream does not: a frame may arrive in
 //! pieces, two may arrive in one read, and a serial line adds noise. [`Framer`] keeps the
 //! bytes of one connection and hands out only complete frames whose CRC is right.
 //!
@@ -10,7 +10,7 @@
 //! CRC and 13 signature bytes if `incompat_flags & 0x01`. A candidate whose CRC fails, or that
 //! sets an incompatibility flag other than "signed", is retried from its second byte, so a
 //! magic byte inside garbage never swallows the real frame behind it. The buffer never holds
-//! more than one frame's worth of bytes after a push.
+//! more than one frame's worth of bytes after a push. Imports nothing.
 
 /// The first byte of a MAVLink 2 frame.
 pub const MAGIC_V2: u8 = 0xFD;
@@ -146,6 +146,29 @@ fn candidate(rest: &[u8], extra_crc: fn(u32) -> u8) -> Candidate {
     }
 }
 
+/// A MAVLink 2 HEARTBEAT frame from system 1, component 1, with sequence `seq` (a ground
+/// station's, no autopilot, MAVLink 3): the frame the link tests of the daemon and the SITL
+/// send, valid in every dialect (HEARTBEAT is message 0 with CRC_EXTRA 50 in all).
+pub fn heartbeat(seq: u8) -> Vec<u8> {
+    v2_frame(seq, 0, &[0, 0, 0, 0, 6, 8, 0, 0, 3], 50, false)
+}
+
+/// A MAVLink 2 frame of message `id` with `payload`, sequence `seq`, from system 1 component
+/// 1, its CRC made with `extra` (signed: 13 signature bytes appended).
+fn v2_frame(seq: u8, id: u32, payload: &[u8], extra: u8, signed: bool) -> Vec<u8> {
+    let flags = if signed { FLAG_SIGNED } else { 0 };
+    let [a, b, c, _] = id.to_le_bytes();
+    let len = u8::try_from(payload.len()).unwrap_or(u8::MAX);
+    let mut f = vec![MAGIC_V2, len, flags, 0, seq, 1, 1, a, b, c];
+    f.extend_from_slice(&payload[..usize::from(len)]);
+    let c = crc(&f[1..], extra);
+    f.extend_from_slice(&c.to_le_bytes());
+    if signed {
+        f.extend_from_slice(&[9; SIGNATURE_LEN]);
+    }
+    f
+}
+
 /// MAVLink's checksum (CRC-16/MCRF4XX, X.25 accumulation) of `data` and then `extra`.
 pub fn crc(data: &[u8], extra: u8) -> u16 {
     let mut crc: u16 = 0xFFFF;
@@ -169,16 +192,7 @@ mod tests {
 
     /// A hand-made MAVLink 2 frame of message `id` with `payload` (signed: 13 bytes appended).
     fn v2(id: u32, payload: &[u8], signed: bool) -> Vec<u8> {
-        let flags = if signed { FLAG_SIGNED } else { 0 };
-        let [a, b, c, _] = id.to_le_bytes();
-        let mut f = vec![MAGIC_V2, payload.len() as u8, flags, 0, 7, 1, 1, a, b, c];
-        f.extend_from_slice(payload);
-        let c = crc(&f[1..], extra(id));
-        f.extend_from_slice(&c.to_le_bytes());
-        if signed {
-            f.extend_from_slice(&[9; SIGNATURE_LEN]);
-        }
-        f
+        v2_frame(7, id, payload, extra(id), signed)
     }
 
     fn push_all(reads: &[&[u8]]) -> (Vec<u8>, Pushed, usize) {
@@ -192,6 +206,23 @@ mod tests {
             sum.resyncs += p.resyncs;
         }
         (out, sum, f.pending())
+    }
+
+    #[test]
+    fn the_test_heartbeat_is_one_whole_frame() {
+        let f = heartbeat(9);
+        assert_eq!((f.len(), f[4]), (10 + 9 + 2, 9));
+        assert_eq!(
+            push_all(&[&f]),
+            (
+                f,
+                Pushed {
+                    frames: 1,
+                    ..Pushed::default()
+                },
+                0
+            )
+        );
     }
 
     #[test]
