@@ -36,7 +36,7 @@ impl Sitl {
         let stats = Arc::new(LinkStats::default());
         let mut links: Vec<Link> = Vec::new();
         for (i, url) in cfg.links.iter().enumerate() {
-            links.push(Link::open(i, url, tx.clone(), stats.clone())?);
+            links.push(Link::open(i, url, tx.clone(), stats.clone()).map_err(|e| e.to_string())?);
         }
         Ok(Sitl { cfg, links, rx })
     }

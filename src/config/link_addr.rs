@@ -14,10 +14,7 @@ use std::str::FromStr;
 
 /// The baud rates a `serial:` link may ask for: the standard termios rates from 9600 up
 /// (1500000 and above where the platform defines them; Linux does).
-pub const SERIAL_BAUDS: &[u32] = &[
-    9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600, 1000000, 1152000,
-    1500000, 2000000, 2500000, 3000000,
-];
+pub const SERIAL_BAUDS: &[u32] = skylane_model::transport::serial::BAUDS;
 
 /// Which way a network link is set up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -215,7 +215,9 @@ impl Daemon {
         let mut tasks = tokio::task::JoinSet::new();
         let mut links = Vec::new();
         for addr in config.links() {
-            let link = Link::open(addr, &mut tasks, &cancel).await?;
+            let link = Link::open(addr, &mut tasks, &cancel)
+                .await
+                .map_err(|e| e.to_string())?;
             match link.local_addr() {
                 Some(local) => tracing::info!("link up: {addr} (local {local})"),
                 None => tracing::info!("link up: {addr}"),

@@ -3,9 +3,16 @@
 //! heard, each at its own address), `tcpin:HOST:PORT` (listen; every client connected is a
 //! peer), `tcpout:HOST:PORT` (connect, and reconnect when refused or dropped) and
 //! `serial:PATH:BAUD` (a raw tty, reopened if it goes away). Threads per link feed one bounded
-//! channel; stream links send only whole frames ([`skylane_model::framing`]), so the core
-//! decodes every [`Inbound`] alike.
+//! channel; stream links send only whole frames ([`skylane_model::transport::stream`]), so
+//! the core decodes every [`Inbound`] alike.
+//!
+//! The bytes on the wire (termios, framing, peer tables, backoff) are the transport layer's,
+//! `skylane_model::transport`, shared with the daemon; this folder holds the thread adapters
+//! over it, the URL forms and the link errors ([`LinkError`]). What the SITL answers (its
+//! reading of the firmware) is not here. It may import the transport layer, `std` and
+//! `mavlink` (the common dialect's CRC_EXTRA), nothing else of the SITL.
 
+mod error;
 mod serial;
 mod stream;
 mod tcp;
@@ -16,7 +23,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 
-pub use serial::{BAUDS, SERIAL_PEER};
+pub use error::LinkError;
+pub use skylane_model::transport::peers::SERIAL_PEER;
+pub use skylane_model::transport::serial::BAUDS;
 use stream::Conns;
 use udp::UdpLink;
 
@@ -84,20 +93,24 @@ pub struct LinkStats {
 }
 
 /// Resolves `HOST:PORT` of `url`.
-fn resolve(url: &str, rest: &str) -> Result<SocketAddr, String> {
+fn resolve(url: &str, rest: &str) -> Result<SocketAddr, LinkError> {
     rest.to_socket_addrs()
-        .map_err(|e| format!("link '{url}': bad address '{rest}': {e}"))?
+        .map_err(|source| LinkError::Address {
+            url: url.to_owned(),
+            addr: rest.to_owned(),
+            source,
+        })?
         .next()
-        .ok_or_else(|| format!("link '{url}': address '{rest}' resolves to nothing"))
+        .ok_or_else(|| LinkError::NoAddress {
+            url: url.to_owned(),
+            addr: rest.to_owned(),
+        })
 }
 
 /// Parses a link URL (resolving its host).
-pub fn parse_url(url: &str) -> Result<LinkUrl, String> {
-    let (kind, rest) = url.split_once(':').ok_or_else(|| {
-        format!(
-            "link '{url}': expected udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT, \
-             tcpout:HOST:PORT or serial:PATH:BAUD"
-        )
+pub fn parse_url(url: &str) -> Result<LinkUrl, LinkError> {
+    let (kind, rest) = url.split_once(':').ok_or_else(|| LinkError::Syntax {
+        url: url.to_owned(),
     })?;
     Ok(match kind {
         "udpin" => LinkUrl::Udp {
@@ -120,13 +133,16 @@ pub fn parse_url(url: &str) -> Result<LinkUrl, String> {
             let (path, baud) = rest
                 .rsplit_once(':')
                 .filter(|(p, _)| !p.is_empty())
-                .ok_or_else(|| format!("link '{url}': expected serial:PATH:BAUD"))?;
+                .ok_or_else(|| LinkError::SerialSyntax {
+                    url: url.to_owned(),
+                })?;
             let baud = baud
                 .parse::<u32>()
                 .ok()
                 .filter(|b| BAUDS.contains(b))
-                .ok_or_else(|| {
-                    format!("link '{url}': baud '{baud}' is not a standard rate {BAUDS:?}")
+                .ok_or_else(|| LinkError::Baud {
+                    url: url.to_owned(),
+                    baud: baud.to_owned(),
                 })?;
             LinkUrl::Serial {
                 path: path.to_owned(),
@@ -134,10 +150,10 @@ pub fn parse_url(url: &str) -> Result<LinkUrl, String> {
             }
         }
         other => {
-            return Err(format!(
-                "link '{url}': unsupported kind '{other}' (the SITL speaks udpin, udpout, \
-                 tcpin, tcpout and serial)"
-            ));
+            return Err(LinkError::Kind {
+                url: url.to_owned(),
+                kind: other.to_owned(),
+            });
         }
     })
 }
@@ -149,7 +165,7 @@ impl Link {
         url: &str,
         tx: SyncSender<Inbound>,
         stats: Arc<LinkStats>,
-    ) -> Result<Link, String> {
+    ) -> Result<Link, LinkError> {
         let (io, local) = match parse_url(url)? {
             LinkUrl::Udp { inbound, addr } => {
                 let udp = UdpLink::open(index, url, inbound, addr, tx, stats)?;

@@ -1,40 +1,34 @@
 //! What the SITL's byte-stream links (TCP, serial) share: the open connections of a link,
-//! each read by its own thread through a [`Framer`] (only whole, CRC-valid frames go to the
+//! each read by its own thread through a [`Cutter`] (only whole, CRC-valid frames go to the
 //! main loop, one [`Inbound`] per read that held any) and written by its own thread from a
 //! bounded queue, so that a stalled peer never blocks the physics loop: a full queue drops the
 //! frame (counted in [`LinkStats::overflow`]). A connection that ends, on either side, stops
 //! being a peer at once.
+//!
+//! Owns only the threads and queues; the connection table ([`peers::Conns`]) and the frame
+//! cutting ([`Cutter`]) are the transport layer's. Imports the transport layer, `std` and
+//! `mavlink` (the common dialect's CRC_EXTRA).
 
 use std::io::{ErrorKind, Read, Write};
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
-use std::sync::{Arc, Mutex};
 
 use mavlink::Message;
 use mavlink::dialects::common::MavMessage;
-use skylane_model::framing::Framer;
+use skylane_model::transport::peers;
+use skylane_model::transport::stream::Cutter;
 
 use super::{Inbound, LinkStats};
 
 /// Frames queued for one connection before it drops more.
 const SEND_QUEUE: usize = 256;
-/// Bytes asked for per read.
-const READ_SIZE: usize = 4096;
-
-/// One open connection.
-#[derive(Debug)]
-struct Conn {
-    id: u64,
-    peer: SocketAddr,
-    out: SyncSender<Arc<[u8]>>,
-}
 
 /// The connections of one stream link, and whether the link was closed (the SITL stopped).
 #[derive(Debug, Default)]
 pub(super) struct Conns {
-    list: Mutex<Vec<Conn>>,
-    next_id: AtomicU64,
+    table: peers::Conns<SyncSender<Arc<[u8]>>>,
     /// Set when the link is dropped: every thread of the link ends at its next wake-up.
     pub(super) closed: AtomicBool,
 }
@@ -51,47 +45,31 @@ pub(super) enum End {
 impl Conns {
     /// The peers connected now.
     pub(super) fn peers(&self) -> Vec<SocketAddr> {
-        self.list
-            .lock()
-            .map(|l| l.iter().map(|c| c.peer).collect())
-            .unwrap_or_default()
+        self.table.peers()
     }
 
     /// How many connections are open.
     pub(super) fn len(&self) -> usize {
-        self.list.lock().map(|l| l.len()).unwrap_or(0)
-    }
-
-    fn is_open(&self, id: u64) -> bool {
-        self.list
-            .lock()
-            .map(|l| l.iter().any(|c| c.id == id))
-            .unwrap_or(false)
-    }
-
-    fn remove(&self, id: u64) {
-        if let Ok(mut l) = self.list.lock() {
-            l.retain(|c| c.id != id);
-        }
+        self.table.len()
     }
 
     /// Queues `bytes` for the newest connection to `to`; false if there is none or its queue
     /// is full.
     pub(super) fn send_to(&self, bytes: &[u8], to: SocketAddr) -> bool {
-        let out = match self.list.lock() {
-            Ok(l) => l.iter().rev().find(|c| c.peer == to).map(|c| c.out.clone()),
-            Err(_) => None,
-        };
+        let out = self.table.sender_to(to);
         out.is_some_and(|o| o.try_send(Arc::from(bytes)).is_ok())
     }
 
     /// Queues `bytes` for every connection; returns how many refused it (queue full).
     pub(super) fn broadcast(&self, bytes: &[u8]) -> u64 {
         let frame: Arc<[u8]> = Arc::from(bytes);
-        let Ok(l) = self.list.lock() else { return 0 };
-        l.iter()
-            .filter(|c| matches!(c.out.try_send(frame.clone()), Err(TrySendError::Full(_))))
-            .count() as u64
+        let mut refused = 0;
+        self.table.each_sender(|o| {
+            if matches!(o.try_send(frame.clone()), Err(TrySendError::Full(_))) {
+                refused += 1;
+            }
+        });
+        refused
     }
 
     /// Serves one connection on the calling thread until it ends: `writer` gets a thread of
@@ -110,10 +88,7 @@ impl Conns {
         gone: impl Fn() -> bool,
     ) -> End {
         let (out, queue) = sync_channel::<Arc<[u8]>>(SEND_QUEUE);
-        let id = self.next_id.fetch_add(1, Ordering::Relaxed);
-        if let Ok(mut l) = self.list.lock() {
-            l.push(Conn { id, peer, out });
-        }
+        let id = self.table.add(peer, out);
         let conns = self.clone();
         let spawned = std::thread::Builder::new()
             .name(format!("sitl-tx-{link}"))
@@ -123,38 +98,36 @@ impl Conns {
                         break;
                     }
                 }
-                conns.remove(id);
+                conns.table.remove(id);
             });
         if spawned.is_err() {
-            self.remove(id);
+            self.table.remove(id);
             return End::Gone;
         }
-        let mut framer = Framer::new(MavMessage::extra_crc);
-        let mut buf = vec![0u8; READ_SIZE];
+        let mut cutter = Cutter::new(MavMessage::extra_crc);
         let end = loop {
             if self.closed.load(Ordering::Relaxed) {
                 break End::Closed;
             }
-            if !self.is_open(id) {
+            if !self.table.is_open(id) {
                 break End::Gone;
             }
-            let n = match reader.read(&mut buf) {
+            let n = match reader.read(cutter.buf()) {
                 Ok(0) if gone() => break End::Gone,
                 Ok(n) => n,
                 Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => 0,
                 Err(e) if e.kind() == ErrorKind::Interrupted => 0,
                 Err(_) => break End::Gone,
             };
-            let mut frames = Vec::new();
-            let p = framer.push(&buf[..n], &mut frames);
-            stats.resyncs.fetch_add(p.resyncs, Ordering::Relaxed);
-            if p.frames == 0 {
+            let cut = cutter.cut(n);
+            stats.resyncs.fetch_add(cut.resyncs, Ordering::Relaxed);
+            if cut.count == 0 {
                 continue;
             }
             let pkt = Inbound {
                 link,
                 from: peer,
-                bytes: frames,
+                bytes: cut.frames,
             };
             match tx.try_send(pkt) {
                 Ok(()) => {}
@@ -164,11 +137,11 @@ impl Conns {
                 Err(TrySendError::Disconnected(_)) => break End::Closed,
             }
         };
-        if framer.pending() > 0 {
+        if cutter.cut_short() {
             stats.resyncs.fetch_add(1, Ordering::Relaxed);
         }
         // Dropping the queue's sender ends the writer thread.
-        self.remove(id);
+        self.table.remove(id);
         end
     }
 }

@@ -1,6 +1,10 @@
-//! `tcpin:HOST:PORT` (listen; every client is a peer while connected, at most 16) and
-//! `tcpout:HOST:PORT` (connect to one server; refused or dropped: try again after 100 ms,
-//! doubling to 5 s, until the SITL stops). Threads only, like the UDP links.
+//! `tcpin:HOST:PORT` (listen; every client is a peer while connected, at most
+//! [`MAX_CLIENTS`]) and `tcpout:HOST:PORT` (connect to one server; refused or dropped: try
+//! again with the shared [`Backoff`], 100 ms doubling to 5 s, until the SITL stops). Threads
+//! only, like the UDP links.
+//!
+//! Owns only the accepting and connecting threads and the tick they wait in; imports the
+//! transport layer and its siblings.
 
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
 use std::sync::Arc;
@@ -8,17 +12,14 @@ use std::sync::atomic::Ordering;
 use std::sync::mpsc::SyncSender;
 use std::time::Duration;
 
-use super::stream::{Conns, End};
-use super::{Inbound, LinkStats};
+use skylane_model::transport::backoff::{Backoff, CONNECT_TIMEOUT};
+use skylane_model::transport::peers::MAX_CLIENTS;
 
-/// Clients a `tcpin` link serves at once; one more is closed at once.
-const MAX_CLIENTS: usize = 16;
+use super::stream::{Conns, End};
+use super::{Inbound, LinkError, LinkStats};
+
 /// How often a waiting thread looks whether the link was closed.
 pub(super) const TICK: Duration = Duration::from_millis(50);
-/// The first wait before reconnecting.
-pub(super) const BACKOFF_MIN: Duration = Duration::from_millis(100);
-/// The longest wait between two attempts.
-pub(super) const BACKOFF_MAX: Duration = Duration::from_secs(5);
 
 /// Sleeps `d` in ticks; false if the link was closed meanwhile.
 pub(super) fn pause(conns: &Conns, d: Duration) -> bool {
@@ -65,15 +66,16 @@ pub(super) fn listen(
     conns: Arc<Conns>,
     tx: SyncSender<Inbound>,
     stats: Arc<LinkStats>,
-) -> Result<SocketAddr, String> {
-    let listener =
-        TcpListener::bind(at).map_err(|e| format!("link '{url}': cannot listen on {at}: {e}"))?;
-    let local = listener
-        .local_addr()
-        .map_err(|e| format!("link '{url}': {e}"))?;
+) -> Result<SocketAddr, LinkError> {
+    let listener = TcpListener::bind(at).map_err(|source| LinkError::Listen {
+        url: url.to_owned(),
+        addr: at,
+        source,
+    })?;
+    let local = listener.local_addr().map_err(LinkError::socket(url))?;
     listener
         .set_nonblocking(true)
-        .map_err(|e| format!("link '{url}': {e}"))?;
+        .map_err(LinkError::socket(url))?;
     std::thread::Builder::new()
         .name(format!("sitl-accept-{link}"))
         .spawn(move || {
@@ -94,7 +96,7 @@ pub(super) fn listen(
                     .spawn(move || serve(&c, link, stream, &t, &s));
             }
         })
-        .map_err(|e| format!("link '{url}': cannot start its listener: {e}"))?;
+        .map_err(LinkError::thread(url, "listener"))?;
     Ok(local)
 }
 
@@ -106,24 +108,25 @@ pub(super) fn connect(
     conns: Arc<Conns>,
     tx: SyncSender<Inbound>,
     stats: Arc<LinkStats>,
-) -> Result<(), String> {
+) -> Result<(), LinkError> {
     std::thread::Builder::new()
         .name(format!("sitl-rx-{link}"))
         .spawn(move || {
-            let mut wait = BACKOFF_MIN;
+            let mut backoff = Backoff::new();
             loop {
-                if let Ok(stream) = TcpStream::connect_timeout(&server, BACKOFF_MAX) {
+                if let Ok(stream) = TcpStream::connect_timeout(&server, CONNECT_TIMEOUT) {
                     if serve(&conns, link, stream, &tx, &stats) == End::Closed {
                         return;
                     }
-                    wait = BACKOFF_MIN;
+                    backoff.reset();
                 }
-                if !pause(&conns, wait) {
+                if !pause(&conns, backoff.wait()) {
                     return;
                 }
-                wait = (wait * 2).min(BACKOFF_MAX);
+                // An attempt that fails again waits twice as long; one that connects resets it.
+                backoff.failed();
             }
         })
         .map(|_| ())
-        .map_err(|e| format!("link '{url}': cannot start its connector: {e}"))
+        .map_err(LinkError::thread(url, "connector"))
 }

@@ -4,23 +4,12 @@ use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::time::Duration;
 
-use mavlink::MavHeader;
-use mavlink::dialects::common::{HEARTBEAT_DATA, MavMessage};
+use skylane_model::transport::framing::heartbeat;
 
 use super::*;
-use crate::codec::encode;
 
 /// A guard against a hang, never a measured time.
 const GUARD: Duration = Duration::from_secs(20);
-
-fn heartbeat(seq: u8) -> Vec<u8> {
-    let h = MavHeader {
-        system_id: 1,
-        component_id: 1,
-        sequence: seq,
-    };
-    encode(h, &MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()))
-}
 
 /// Receives until `want` bytes of frames have come on `rx`.
 fn frames(rx: &Receiver<Inbound>, want: usize) -> (SocketAddr, Vec<u8>) {
@@ -101,12 +90,16 @@ fn parses_the_address_forms() {
         ),
         ("serial:/dev/ttyUSB0:fast", "baud 'fast'"),
     ] {
-        let e = parse_url(url).unwrap_err();
+        let e = parse_url(url).unwrap_err().to_string();
         assert!(e.contains(want) && e.contains(url), "{url}: {e}");
     }
     let (tx, _rx) = channel();
     let e = Link::open(0, "serial:/dev/no-such-tty:57600", tx, Arc::default()).unwrap_err();
-    assert!(e.contains("cannot open /dev/no-such-tty"), "{e}");
+    let e = e.to_string();
+    assert!(
+        e.starts_with("link 'serial:/dev/no-such-tty:57600': cannot open /dev/no-such-tty: "),
+        "{e}"
+    );
 }
 
 #[test]

@@ -1,23 +1,24 @@
 //! `udpout:HOST:PORT` (send to one peer, hear its replies) and `udpin:HOST:PORT` (bind, and
 //! talk to every peer that has been heard, each at its own address, at most 16). A receiver
 //! thread per link; a datagram holds whole frames and goes on as it came.
+//!
+//! Owns only the socket and its receiver thread; the peer table and the bind address are the
+//! transport layer's ([`UdpPeers`], [`udp_bind_addr`]), shared with the daemon.
 
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::sync::mpsc::{SyncSender, TrySendError};
 
-use super::{Inbound, LinkStats};
+use skylane_model::transport::peers::{UdpPeers, udp_bind_addr};
 
-/// Peers an `udpin` link remembers (the oldest is forgotten first).
-const MAX_PEERS: usize = 16;
+use super::{Inbound, LinkError, LinkStats};
 
 /// One UDP link.
 #[derive(Debug)]
 pub(super) struct UdpLink {
     socket: UdpSocket,
-    peers: Vec<SocketAddr>,
-    fixed: bool,
+    peers: UdpPeers,
 }
 
 impl UdpLink {
@@ -30,21 +31,16 @@ impl UdpLink {
         addr: SocketAddr,
         tx: SyncSender<Inbound>,
         stats: Arc<LinkStats>,
-    ) -> Result<UdpLink, String> {
-        let socket = if inbound {
-            UdpSocket::bind(addr).map_err(|e| format!("link '{url}': cannot bind {addr}: {e}"))?
-        } else {
-            let any: SocketAddr = if addr.is_ipv4() {
-                ([0, 0, 0, 0], 0).into()
+    ) -> Result<UdpLink, LinkError> {
+        let socket = UdpSocket::bind(udp_bind_addr(addr, inbound)).map_err(|source| {
+            let url = url.to_owned();
+            if inbound {
+                LinkError::Bind { url, addr, source }
             } else {
-                ([0u16; 8], 0).into()
-            };
-            UdpSocket::bind(any)
-                .map_err(|e| format!("link '{url}': cannot bind a local port: {e}"))?
-        };
-        let reader = socket
-            .try_clone()
-            .map_err(|e| format!("link '{url}': {e}"))?;
+                LinkError::BindLocal { url, source }
+            }
+        })?;
+        let reader = socket.try_clone().map_err(LinkError::socket(url))?;
         std::thread::Builder::new()
             .name(format!("sitl-rx-{index}"))
             .spawn(move || {
@@ -64,11 +60,10 @@ impl UdpLink {
                     }
                 }
             })
-            .map_err(|e| format!("link '{url}': cannot start its receiver: {e}"))?;
+            .map_err(LinkError::thread(url, "receiver"))?;
         Ok(UdpLink {
             socket,
-            peers: if inbound { Vec::new() } else { vec![addr] },
-            fixed: !inbound,
+            peers: UdpPeers::new((!inbound).then_some(addr)),
         })
     }
 
@@ -79,18 +74,12 @@ impl UdpLink {
 
     /// Remembers `from` as a peer of an `udpin` link.
     pub(super) fn heard(&mut self, from: SocketAddr) {
-        if self.fixed || self.peers.contains(&from) {
-            return;
-        }
-        if self.peers.len() >= MAX_PEERS {
-            self.peers.remove(0);
-        }
-        self.peers.push(from);
+        self.peers.heard(from);
     }
 
     /// The peers.
     pub(super) fn peers(&self) -> &[SocketAddr] {
-        &self.peers
+        self.peers.as_slice()
     }
 
     /// Sends one datagram.

@@ -4,12 +4,19 @@
 //! (which would send setpoints to a ground station), and its TCP and serial connections are
 //! blocking and neither reconnect nor tell which client a frame came from. So the daemon keeps
 //! its own per-peer addressing over tokio: a UDP datagram holds whole frames; a byte stream is
-//! cut into frames by [`skylane_model::framing::Framer`], one buffer per connection
+//! cut into frames by [`skylane_model::transport::stream::Cutter`], one per connection
 //! ([`stream`]). Every link hands the router the same thing: bytes of whole frames and the
 //! peer they came from (a TCP client's address; [`SERIAL_PEER`] on a serial line), so that a
 //! reply (`Dest::Peer`) goes back the way the command came. The addresses come parsed from the
 //! config; their host names are resolved only here, when a link opens.
+//!
+//! The bytes on the wire (termios, framing, peer tables, backoff) are the transport layer's,
+//! `skylane_model::transport`, shared with the SITL; this folder holds the tokio adapters over
+//! it, the MAVLink codec of the ardupilotmega dialect and the link errors ([`LinkError`]). It
+//! may import the transport layer, tokio, `mavlink`, the config's [`LinkAddr`] and the
+//! daemon's signing ([`Auth`]).
 
+mod error;
 mod serial;
 mod stream;
 mod tcp;
@@ -28,7 +35,8 @@ use tokio_util::sync::CancellationToken;
 
 use super::signing::Auth;
 use crate::config::{Direction, LinkAddr, Transport};
-pub use serial::SERIAL_PEER;
+pub use error::LinkError;
+pub use skylane_model::transport::peers::SERIAL_PEER;
 use stream::Streams;
 use udp::UdpLink;
 
@@ -61,12 +69,19 @@ pub struct Received {
 }
 
 /// Resolves `host:port` (an error names the URL).
-async fn resolve(url: &str, host: &str, port: u16) -> Result<SocketAddr, String> {
+async fn resolve(url: &str, host: &str, port: u16) -> Result<SocketAddr, LinkError> {
     tokio::net::lookup_host((host, port))
         .await
-        .map_err(|e| format!("'{url}': cannot resolve '{host}': {e}"))?
+        .map_err(|source| LinkError::Resolve {
+            url: url.to_owned(),
+            host: host.to_owned(),
+            source,
+        })?
         .next()
-        .ok_or_else(|| format!("'{url}': '{host}' resolves to nothing"))
+        .ok_or_else(|| LinkError::NoAddress {
+            url: url.to_owned(),
+            host: host.to_owned(),
+        })
 }
 
 impl Link {
@@ -79,7 +94,7 @@ impl Link {
         addr: &LinkAddr,
         tasks: &mut JoinSet<()>,
         cancel: &CancellationToken,
-    ) -> Result<Link, String> {
+    ) -> Result<Link, LinkError> {
         let url = addr.to_string();
         match addr {
             LinkAddr::Net {

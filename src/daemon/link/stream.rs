@@ -1,21 +1,24 @@
-//! What the byte-stream links (TCP, serial) share: the open connections of a link, each with
-//! its own receive buffer ([`Framer`]) and its own bounded send queue, and one bounded channel
-//! of complete frames to the link's receive task.
+//! What the daemon's byte-stream links (TCP, serial) share: the open connections of a link
+//! (the transport layer's [`Conns`]), each with its own receive buffer ([`Cutter`]) and its
+//! own bounded send queue, and one bounded channel of complete frames to the link's receive
+//! task.
 //!
 //! Invariants: a connection's frames reach the router whole and in order; a slow or dead
 //! connection never blocks the send task (its queue is tried, a full one refuses the frame,
 //! which the caller counts) nor any other connection; a connection that ends (end of stream,
 //! a read or write error, shutdown) is dropped from the link at once, so its address is no
 //! longer a peer.
+//!
+//! Owns only the tokio tasks and queues; imports the transport layer, tokio and `mavlink`
+//! (the dialect's CRC_EXTRA).
 
 use std::net::SocketAddr;
 use std::sync::Arc;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use mavlink::Message;
 use mavlink::dialects::ardupilotmega::MavMessage;
-use skylane_model::framing::Framer;
+use skylane_model::transport::peers::Conns;
+use skylane_model::transport::stream::Cutter;
 use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
 use tokio::sync::mpsc;
 use tokio_util::sync::CancellationToken;
@@ -25,9 +28,6 @@ use tokio_util::sync::CancellationToken;
 const SEND_QUEUE: usize = 64;
 /// Chunks of frames queued for the receive task, per link.
 const RECV_QUEUE: usize = 256;
-/// Bytes asked for per read (well below the router's 64 KiB buffer, which a chunk fills at
-/// most: one read plus one unfinished frame).
-const READ_SIZE: usize = 4096;
 
 /// Complete frames cut from one read of one connection.
 #[derive(Debug)]
@@ -40,19 +40,10 @@ pub(super) struct Chunk {
     pub(super) resyncs: u64,
 }
 
-/// One open connection: its peer and its send queue.
-#[derive(Debug)]
-struct Conn {
-    id: u64,
-    peer: SocketAddr,
-    out: mpsc::Sender<Arc<[u8]>>,
-}
-
 /// The connections of one stream link.
 #[derive(Debug)]
 pub(super) struct Streams {
-    conns: Mutex<Vec<Conn>>,
-    next_id: AtomicU64,
+    conns: Conns<mpsc::Sender<Arc<[u8]>>>,
     tx: mpsc::Sender<Chunk>,
     rx: tokio::sync::Mutex<mpsc::Receiver<Chunk>>,
 }
@@ -62,8 +53,7 @@ impl Streams {
     pub(super) fn new() -> Arc<Streams> {
         let (tx, rx) = mpsc::channel(RECV_QUEUE);
         Arc::new(Streams {
-            conns: Mutex::new(Vec::new()),
-            next_id: AtomicU64::new(0),
+            conns: Conns::default(),
             tx,
             rx: tokio::sync::Mutex::new(rx),
         })
@@ -71,30 +61,23 @@ impl Streams {
 
     /// The peers connected now.
     pub(super) fn peers(&self) -> Vec<SocketAddr> {
-        let mut out = Vec::new();
-        self.each_peer(|p| out.push(p));
-        out
+        self.conns.peers()
     }
 
     /// Calls `f` with each peer connected now (allocates nothing).
     pub(super) fn each_peer(&self, f: impl FnMut(SocketAddr)) {
-        if let Ok(c) = self.conns.lock() {
-            c.iter().map(|c| c.peer).for_each(f);
-        }
+        self.conns.each_peer(f);
     }
 
     /// How many connections are open.
     pub(super) fn len(&self) -> usize {
-        self.conns.lock().map(|c| c.len()).unwrap_or(0)
+        self.conns.len()
     }
 
     /// Queues `bytes` for the newest connection to `to`; false if there is none or its queue
     /// is full.
     pub(super) fn send_to(&self, bytes: &[u8], to: SocketAddr) -> bool {
-        let out = match self.conns.lock() {
-            Ok(c) => c.iter().rev().find(|c| c.peer == to).map(|c| c.out.clone()),
-            Err(_) => None,
-        };
+        let out = self.conns.sender_to(to);
         out.is_some_and(|o| o.try_send(Arc::from(bytes)).is_ok())
     }
 
@@ -124,32 +107,27 @@ impl Streams {
         W: AsyncWrite + Unpin,
     {
         let (out, mut queue) = mpsc::channel::<Arc<[u8]>>(SEND_QUEUE);
-        let id = self.next_id.fetch_add(1, Ordering::Relaxed);
-        if let Ok(mut c) = self.conns.lock() {
-            c.push(Conn { id, peer, out });
-        }
+        let id = self.conns.add(peer, out);
         let read = async {
-            let mut framer = Framer::new(MavMessage::extra_crc);
-            let mut buf = vec![0u8; READ_SIZE];
+            let mut cutter = Cutter::new(MavMessage::extra_crc);
             loop {
-                let n = match reader.read(&mut buf).await {
+                let n = match reader.read(cutter.buf()).await {
                     Ok(0) | Err(_) => break,
                     Ok(n) => n,
                 };
-                let mut frames = Vec::new();
-                let p = framer.push(&buf[..n], &mut frames);
-                if p.frames + p.resyncs > 0 {
+                let cut = cutter.cut(n);
+                if cut.count + cut.resyncs > 0 {
                     let chunk = Chunk {
                         from: peer,
-                        frames,
-                        resyncs: p.resyncs,
+                        frames: cut.frames,
+                        resyncs: cut.resyncs,
                     };
                     if self.tx.send(chunk).await.is_err() {
                         return;
                     }
                 }
             }
-            if framer.pending() > 0 {
+            if cutter.cut_short() {
                 // The stream ended inside a frame: one bad frame.
                 let cut = Chunk {
                     from: peer,
@@ -171,27 +149,14 @@ impl Streams {
             _ = read => {}
             _ = write => {}
         }
-        if let Ok(mut c) = self.conns.lock() {
-            c.retain(|c| c.id != id);
-        }
+        self.conns.remove(id);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::daemon::link::encode;
-    use mavlink::MavHeader;
-    use mavlink::dialects::ardupilotmega::HEARTBEAT_DATA;
-
-    fn heartbeat(seq: u8) -> Vec<u8> {
-        let h = MavHeader {
-            system_id: 1,
-            component_id: 1,
-            sequence: seq,
-        };
-        encode(h, &MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()))
-    }
+    use skylane_model::transport::framing::heartbeat;
 
     #[tokio::test]
     async fn a_connection_is_a_peer_while_it_lasts_and_its_frames_arrive_whole() {

@@ -1,38 +1,33 @@
-//! `tcpin:HOST:PORT` (listen; every client is a peer while it is connected, at most 16) and
-//! `tcpout:HOST:PORT` (connect to one server; when the connection is refused or drops, try
-//! again with a backoff from 100 ms doubling to 5 s, for ever: the daemon never exits because
-//! an autopilot or a router restarted). Each connection is served by [`Streams::serve`].
+//! `tcpin:HOST:PORT` (listen; every client is a peer while it is connected, at most
+//! [`MAX_CLIENTS`]) and `tcpout:HOST:PORT` (connect to one server; when the connection is
+//! refused or drops, try again with the shared [`Backoff`], 100 ms doubling to 5 s, for ever:
+//! the daemon never exits because an autopilot or a router restarted). Each connection is
+//! served by [`Streams::serve`].
+//!
+//! Owns only the tokio accept and connect tasks and their logging; imports the transport
+//! layer, tokio, and [`Streams`] from its sibling.
 
 use std::net::SocketAddr;
 use std::sync::Arc;
-use std::time::Duration;
 
+use skylane_model::transport::backoff::{Backoff, CONNECT_TIMEOUT};
+use skylane_model::transport::peers::MAX_CLIENTS;
 use tokio::net::{TcpListener, TcpStream};
 use tokio::task::JoinSet;
 use tokio_util::sync::CancellationToken;
 
+use super::LinkError;
 use super::stream::Streams;
 
-/// Clients a `tcpin` link serves at once; one more is refused (closed at once).
-const MAX_CLIENTS: usize = 16;
-/// The first wait before reconnecting, and the wait after a connection that was up.
-const BACKOFF_MIN: Duration = Duration::from_millis(100);
-/// The longest wait between two connection attempts.
-const BACKOFF_MAX: Duration = Duration::from_secs(5);
-/// How long one connection attempt may take (a peer that drops SYNs would otherwise hold it
-/// for the kernel's two minutes).
-const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
-
-/// The next wait after `now` failed.
-pub(super) fn backoff(now: Duration) -> Duration {
-    (now * 2).min(BACKOFF_MAX)
-}
-
 /// Binds the listening socket of a `tcpin` link (an error names the URL).
-pub(super) async fn listen(url: &str, at: SocketAddr) -> Result<TcpListener, String> {
+pub(super) async fn listen(url: &str, at: SocketAddr) -> Result<TcpListener, LinkError> {
     TcpListener::bind(at)
         .await
-        .map_err(|e| format!("'{url}': cannot listen on {at}: {e}"))
+        .map_err(|source| LinkError::Listen {
+            url: url.to_owned(),
+            addr: at,
+            source,
+        })
 }
 
 /// Accepts clients until `cancel`, serving each; waits for them to end before it returns.
@@ -54,7 +49,7 @@ pub(super) async fn accept(
                     tracing::debug!("'{url}': accept failed: {e}");
                     tokio::select! {
                         _ = cancel.cancelled() => break,
-                        _ = tokio::time::sleep(BACKOFF_MIN) => continue,
+                        _ = tokio::time::sleep(Backoff::MIN) => continue,
                     }
                 }
             },
@@ -84,7 +79,7 @@ pub(super) async fn connect(
     streams: Arc<Streams>,
     cancel: CancellationToken,
 ) {
-    let mut wait = BACKOFF_MIN;
+    let mut backoff = Backoff::new();
     let mut down_logged = false;
     loop {
         let attempt = tokio::time::timeout(CONNECT_TIMEOUT, TcpStream::connect(server));
@@ -102,7 +97,7 @@ pub(super) async fn connect(
                     return;
                 }
                 tracing::warn!("'{url}': connection to {server} lost; reconnecting");
-                wait = BACKOFF_MIN;
+                backoff.reset();
                 down_logged = true;
             }
             Ok(Err(e)) => {
@@ -120,26 +115,9 @@ pub(super) async fn connect(
         }
         tokio::select! {
             _ = cancel.cancelled() => return,
-            _ = tokio::time::sleep(wait) => {}
+            _ = tokio::time::sleep(backoff.wait()) => {}
         }
-        wait = backoff(wait);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_backoff_doubles_up_to_its_cap() {
-        let mut w = BACKOFF_MIN;
-        let mut seen = vec![w];
-        for _ in 0..10 {
-            w = backoff(w);
-            seen.push(w);
-        }
-        assert_eq!(seen[1], Duration::from_millis(200));
-        assert_eq!(seen[5], Duration::from_millis(3200));
-        assert!(seen[6..].iter().all(|&w| w == BACKOFF_MAX), "{seen:?}");
+        // An attempt that fails again waits twice as long; one that connects resets the wait.
+        backoff.failed();
     }
 }

@@ -4,21 +4,12 @@ use super::*;
 
 use std::time::Duration;
 
-use mavlink::dialects::ardupilotmega::HEARTBEAT_DATA;
+use skylane_model::transport::framing::heartbeat;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
 
 /// A guard against a hang, never a measured time: every wait below ends long before.
 const GUARD: Duration = Duration::from_secs(20);
-
-fn heartbeat(seq: u8) -> Vec<u8> {
-    let h = MavHeader {
-        system_id: 1,
-        component_id: 1,
-        sequence: seq,
-    };
-    encode(h, &MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()))
-}
 
 async fn open(url: &str, tasks: &mut JoinSet<()>, cancel: &CancellationToken) -> Link {
     Link::open(&url.parse().unwrap(), tasks, cancel)
@@ -68,20 +59,26 @@ async fn opens_an_inbound_link_and_names_the_url_when_a_host_does_not_resolve() 
     ] {
         let e = Link::open(&url.parse().unwrap(), &mut tasks, &cancel)
             .await
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains(&format!("'{url}'")) && e.contains("resolve"),
             "{e}"
         );
     }
-    let e = Link::open(
-        &"serial:/dev/no-such-tty:921600".parse().unwrap(),
-        &mut tasks,
-        &cancel,
-    )
-    .await
-    .unwrap_err();
-    assert!(e.contains("'serial:/dev/no-such-tty:921600'"), "{e}");
+    for (url, want) in [
+        (
+            "serial:/dev/no-such-tty:921600",
+            "cannot open /dev/no-such-tty: ",
+        ),
+        ("serial:/dev/null:57600", "/dev/null is not a usable tty: "),
+    ] {
+        let e = Link::open(&url.parse().unwrap(), &mut tasks, &cancel)
+            .await
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with(&format!("'{url}': {want}")), "{e}");
+    }
 }
 
 #[tokio::test]

@@ -1,40 +1,43 @@
 //! `udpin:HOST:PORT` (bind; every peer heard is answered at its own address, at most 16) and
 //! `udpout:HOST:PORT` (one fixed peer) over a plain tokio socket. A datagram holds whole
 //! frames, so it is decoded as it comes: no framing.
+//!
+//! Owns only the tokio socket; the peer table and the bind address are the transport layer's
+//! ([`UdpPeers`], [`udp_bind_addr`]), shared with the SITL.
 
 use std::net::SocketAddr;
 use std::sync::Mutex;
 
+use skylane_model::transport::peers::{UdpPeers, udp_bind_addr};
 use tokio::net::UdpSocket;
 
-/// Peers an `udpin` link remembers (the oldest is forgotten first).
-const MAX_PEERS: usize = 16;
+use super::LinkError;
 
 /// One UDP link.
 #[derive(Debug)]
 pub(super) struct UdpLink {
     socket: UdpSocket,
-    fixed: Option<SocketAddr>,
-    peers: Mutex<Vec<SocketAddr>>,
+    peers: Mutex<UdpPeers>,
 }
 
 impl UdpLink {
     /// Binds `peer` itself (`udpin`) or any port of its family (`udpout`, talking to `peer`).
-    pub(super) async fn open(url: &str, peer: SocketAddr, inbound: bool) -> Result<Self, String> {
-        let bind: SocketAddr = if inbound {
-            peer
-        } else if peer.is_ipv4() {
-            ([0, 0, 0, 0], 0).into()
-        } else {
-            ([0u16; 8], 0).into()
-        };
+    pub(super) async fn open(
+        url: &str,
+        peer: SocketAddr,
+        inbound: bool,
+    ) -> Result<Self, LinkError> {
+        let bind = udp_bind_addr(peer, inbound);
         let socket = UdpSocket::bind(bind)
             .await
-            .map_err(|e| format!("'{url}': cannot bind {bind}: {e}"))?;
+            .map_err(|source| LinkError::Bind {
+                url: url.to_owned(),
+                addr: bind,
+                source,
+            })?;
         Ok(UdpLink {
             socket,
-            fixed: (!inbound).then_some(peer),
-            peers: Mutex::new(Vec::new()),
+            peers: Mutex::new(UdpPeers::new((!inbound).then_some(peer))),
         })
     }
 
@@ -45,16 +48,8 @@ impl UdpLink {
 
     /// Remembers a peer of an `udpin` link.
     pub(super) fn heard(&self, from: SocketAddr) {
-        if self.fixed.is_some() {
-            return;
-        }
         if let Ok(mut p) = self.peers.lock() {
-            if !p.contains(&from) {
-                if p.len() >= MAX_PEERS {
-                    p.remove(0);
-                }
-                p.push(from);
-            }
+            p.heard(from);
         }
     }
 
@@ -66,14 +61,9 @@ impl UdpLink {
     }
 
     /// Calls `f` with the fixed peer, or every peer heard (allocates nothing).
-    pub(super) fn each_peer(&self, mut f: impl FnMut(SocketAddr)) {
-        match self.fixed {
-            Some(a) => f(a),
-            None => {
-                if let Ok(p) = self.peers.lock() {
-                    p.iter().copied().for_each(f);
-                }
-            }
+    pub(super) fn each_peer(&self, f: impl FnMut(SocketAddr)) {
+        if let Ok(p) = self.peers.lock() {
+            p.as_slice().iter().copied().for_each(f);
         }
     }
 
