@@ -3,7 +3,7 @@
 
 use mavlink::dialects::ardupilotmega::{MavCmd, MavMessage};
 
-use super::Count;
+use super::effects::Count;
 use crate::config::{MavlinkConfig, SigningConfig};
 use crate::daemon::signing::Auth;
 

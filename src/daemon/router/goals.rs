@@ -10,8 +10,8 @@ use mavlink::dialects::ardupilotmega::{
 
 use super::admission::{for_us, for_us_only};
 use super::commands::goal_verdict;
+use super::effects::{Context, Count, Effects, Reply};
 use super::place::{self, Place, Unplaceable};
-use super::route::{Context, Count, Effects, Reply};
 use crate::config::MavlinkConfig;
 use crate::control::dialect::Stack;
 use crate::daemon::fence::{FenceItem, FenceNews};

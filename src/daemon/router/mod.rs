@@ -24,13 +24,16 @@ use crate::world::World;
 
 mod admission;
 mod commands;
+mod effects;
 mod goals;
 mod place;
+mod reports;
 mod route;
 mod surveil;
 
 pub use admission::is_telemetry;
-pub use route::{Context, Count, Effects, Reply, Report, Slot, route};
+pub use effects::{Context, Count, Effects, Reply, Report, Slot};
+pub use route::route;
 
 /// The channels a receive task feeds.
 pub struct Channels {

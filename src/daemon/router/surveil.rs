@@ -7,10 +7,9 @@ use skylane_model::geo::GeoPoint;
 
 use super::admission::for_us;
 use super::commands::target_verdict;
+use super::effects::{Context, Count, Effects, Reply, Report, Slot};
 use super::place::{self, Place, Unplaceable};
-use super::route::{
-    Context, Count, Effects, MAX_ROLL, Reply, Report, Slot, global, heartbeat, located, position,
-};
+use super::reports::{MAX_ROLL, autopilot_says, global, heartbeat, located, position};
 use crate::daemon::anchor::Anchor;
 use crate::daemon::surveil::TargetFix;
 
@@ -74,7 +73,7 @@ pub(super) fn surveil_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage
             let place = place::from_long(c.param5, c.param6, c.param7);
             answer_target(ctx, msg, c.command, Ok(place))
         }
-        _ if slot.is_some() => super::route::autopilot_says(msg),
+        _ if slot.is_some() => autopilot_says(msg),
         _ => Effects::default(),
     }
 }

@@ -3,7 +3,8 @@
 //! fence is DENIED with the reason.
 
 use mavlink::dialects::ardupilotmega::{
-    MISSION_COUNT_DATA, MISSION_ITEM_INT_DATA, MavFrame, MavMissionResult,
+    MISSION_COUNT_DATA, MISSION_ITEM_INT_DATA, MavCmd, MavFrame, MavMessage, MavMissionResult,
+    MavResult,
 };
 
 use super::global_tests::{
@@ -11,7 +12,10 @@ use super::global_tests::{
 };
 use super::tests::{acks, decide_with, from, goto_config};
 use super::*;
+use crate::daemon::Telemetry;
 use crate::daemon::fence::{Fence, FenceNews};
+use crate::daemon::router::effects::{Context, Reply};
+use crate::daemon::surveil::FleetTelemetry;
 
 #[test]
 fn the_autopilots_fence_download_answers_go_to_the_fence_task() {

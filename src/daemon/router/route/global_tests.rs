@@ -3,12 +3,17 @@
 
 use mavlink::dialects::ardupilotmega::{
     COMMAND_INT_DATA, COMMAND_LONG_DATA, GPS_GLOBAL_ORIGIN_DATA, MISSION_COUNT_DATA,
-    MISSION_ITEM_INT_DATA, MavFrame, MavMissionResult,
+    MISSION_ITEM_INT_DATA, MavCmd, MavFrame, MavMessage, MavMissionResult, MavResult,
 };
 use skylane_model::geo::{GeoFrame, GeoPoint, Plane};
 
 use super::tests::{acks, decide_with, from, goto_config, surveil_config, world};
 use super::*;
+use crate::daemon::Telemetry;
+use crate::daemon::router::effects::{Count, Effects, Reply, Report, Slot};
+use crate::daemon::surveil::FleetTelemetry;
+use crate::geometry::Vec3;
+use crate::world::World;
 
 pub(super) const ORIGIN: GeoPoint = GeoPoint {
     lat: 47.397742,

@@ -1,12 +1,19 @@
 //! Every command path of the router, without sockets.
 
 use mavlink::dialects::ardupilotmega::{
-    ATTITUDE_DATA, COMMAND_INT_DATA, COMMAND_LONG_DATA, HEARTBEAT_DATA, MavFrame, MavModeFlag,
+    ATTITUDE_DATA, COMMAND_INT_DATA, COMMAND_LONG_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA,
+    MavAutopilot, MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, MavSeverity, MavType,
 };
 
 use super::*;
+use crate::config::Config;
 use crate::config::{RawConfig, SigningConfig};
+use crate::daemon::Telemetry;
+use crate::daemon::router::effects::{Context, Count, Effects, Reply, Report, Slot};
+use crate::daemon::surveil::{FleetTelemetry, TargetFix};
 use crate::geometry::Aabb;
+use crate::geometry::Vec3;
+use crate::world::World;
 
 pub(super) fn goto_config() -> Config {
     RawConfig::default().validate().unwrap()

@@ -1,0 +1,126 @@
+//! Telemetry checked into [`Report`]s, pure: positions, global positions, origins and home,
+//! heartbeats, each dropped and counted when a number is non-finite or implausible; and what
+//! the autopilot says that the journal should show. Imports only [`super::effects`].
+
+use mavlink::dialects::ardupilotmega::{
+    GLOBAL_POSITION_INT_DATA, LOCAL_POSITION_NED_DATA, MavCmd, MavMessage, MavModeFlag, MavResult,
+    MavSeverity,
+};
+use skylane_model::geo::GeoPoint;
+
+use super::effects::{Count, Effects, Report, Slot};
+use crate::geometry::Vec3;
+use crate::vehicle::State;
+
+/// Largest plausible position magnitude (m) and speed (m/s) in telemetry.
+const MAX_POS: f64 = 1.0e6;
+const MAX_SPEED: f64 = 300.0;
+
+/// Largest plausible bank or pitch in ATTITUDE, radians.
+pub(super) const MAX_ROLL: f64 = std::f64::consts::FRAC_PI_2;
+
+/// What the autopilot tells us that the journal should show: a COMMAND_ACK refusing one of
+/// our commands (arm, mode, stream rate), with the stack's result, and a STATUSTEXT of
+/// WARNING or worse (PX4's "Arming denied: ...", ArduPilot's "PreArm: ..." come as CRITICAL).
+pub(super) fn autopilot_says(msg: &MavMessage) -> Effects {
+    let warn = match msg {
+        MavMessage::COMMAND_ACK(a)
+            if matches!(
+                a.command,
+                MavCmd::MAV_CMD_DO_SET_MODE
+                    | MavCmd::MAV_CMD_COMPONENT_ARM_DISARM
+                    | MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL
+            ) && !matches!(
+                a.result,
+                MavResult::MAV_RESULT_ACCEPTED | MavResult::MAV_RESULT_IN_PROGRESS
+            ) =>
+        {
+            Some(format!(
+                "autopilot answered {:?} with {:?}",
+                a.command, a.result
+            ))
+        }
+        MavMessage::STATUSTEXT(t)
+            if (t.severity as u32) <= MavSeverity::MAV_SEVERITY_WARNING as u32 =>
+        {
+            let text = String::from_utf8_lossy(t.text.as_ref());
+            Some(format!("autopilot says: {}", text.trim_end_matches('\0')))
+        }
+        _ => None,
+    };
+    Effects {
+        warn,
+        ..Effects::default()
+    }
+}
+
+/// A position for `slot`, if every number is finite and plausible.
+pub(super) fn position(slot: Slot, p: &LOCAL_POSITION_NED_DATA) -> Effects {
+    let state = State {
+        pos: Vec3::new(f64::from(p.x), f64::from(p.y), -f64::from(p.z)),
+        vel: Vec3::new(f64::from(p.vx), f64::from(p.vy), -f64::from(p.vz)),
+    };
+    if state.is_finite() && state.pos.norm() <= MAX_POS && state.vel.norm() <= MAX_SPEED {
+        Effects {
+            report: Some((slot, Report::Position(state))),
+            ..Effects::default()
+        }
+    } else {
+        Effects::counted(Count::BadTelemetry)
+    }
+}
+
+/// A global position for `slot`, if it is on the Earth (a 0, 0 fix means none yet).
+pub(super) fn global(slot: Slot, g: &GLOBAL_POSITION_INT_DATA) -> Effects {
+    let (lat, lon, alt) = (
+        f64::from(g.lat) * 1e-7,
+        f64::from(g.lon) * 1e-7,
+        f64::from(g.alt) * 1e-3,
+    );
+    let none = g.lat == 0 && g.lon == 0;
+    if lat.abs() <= 89.0 && lon.abs() <= 180.0 && alt.abs() <= 20_000.0 && !none {
+        Effects {
+            report: Some((slot, Report::Global { lat, lon, alt })),
+            ..Effects::default()
+        }
+    } else {
+        Effects::counted(Count::BadTelemetry)
+    }
+}
+
+/// A position on the Earth (degrees × 1e7, millimetres AMSL) as `report`, if it is on the
+/// Earth and not the 0, 0 of "none yet".
+pub(super) fn located(
+    slot: Slot,
+    lat: i32,
+    lon: i32,
+    alt_mm: i32,
+    report: fn(GeoPoint) -> Report,
+) -> Effects {
+    let p = GeoPoint {
+        lat: f64::from(lat) * 1e-7,
+        lon: f64::from(lon) * 1e-7,
+        alt: f64::from(alt_mm) * 1e-3,
+    };
+    let none = lat == 0 && lon == 0;
+    if p.is_valid() && p.lat.abs() <= 89.0 && p.alt.abs() <= 20_000.0 && !none {
+        Effects {
+            report: Some((slot, report(p))),
+            ..Effects::default()
+        }
+    } else {
+        Effects::counted(Count::BadTelemetry)
+    }
+}
+
+/// HEARTBEAT's armed flag and custom mode.
+pub(super) fn heartbeat(hb: &mavlink::dialects::ardupilotmega::HEARTBEAT_DATA) -> Report {
+    Report::Heartbeat {
+        armed: hb
+            .base_mode
+            .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+        custom_mode: hb.custom_mode,
+        mav_type: hb.mavtype,
+        autopilot: hb.autopilot,
+    }
+}
