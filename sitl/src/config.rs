@@ -1,7 +1,10 @@
 //! What the SITL is started with ([`SitlConfig`]) and its one validation step: every rule on
-//! the config lives in [`SitlConfig::validate`], which [`crate::run`] calls first, so the library
-//! refuses a bad config with an error naming the field instead of panicking. The binary only
-//! turns arguments into a config.
+//! the config lives in [`SitlConfig::validate`], which the run loop (`run`) calls first, so the
+//! library refuses a bad config with an error naming the field instead of panicking. The
+//! binary only turns arguments into a config.
+//!
+//! May import the modules the config names (`earth`, `faults`, `fence`, `fixed_wing`,
+//! `params`, `stack`, `telemetry`); never `core` or `run`, which read it.
 
 use std::path::PathBuf;
 
@@ -17,8 +20,8 @@ use crate::faults::FaultConfig;
 use crate::fence::{Fence, FenceItem};
 use crate::fixed_wing::FwStart;
 use crate::params::Params;
+use crate::stack::Stack;
 use crate::telemetry::Home;
-use crate::vehicle::Stack;
 
 /// Largest `faults.latency`, seconds.
 pub const MAX_LATENCY_S: f64 = 10.0;
@@ -258,7 +261,8 @@ impl SitlConfig {
                 ),
             )?;
         }
-        let earth = Earth::new(self.home, self.ekf_origin, self.autopilot, after);
+        let plane = self.autopilot.personality().plane();
+        let earth = Earth::new(self.home, self.ekf_origin, plane, after);
         if let Err(e) = Fence::new(self.fence.clone(), &earth) {
             refuse("fence", format!("item {}: {}", e.seq, e.why))?;
         }
@@ -282,7 +286,7 @@ impl SitlConfig {
         let earth = Earth::new(
             self.home,
             self.ekf_origin,
-            self.autopilot,
+            self.autopilot.personality().plane(),
             self.ekf_origin_after,
         );
         Fence::new(self.fence.clone(), &earth).unwrap_or_default()

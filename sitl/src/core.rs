@@ -1,10 +1,14 @@
 //! The SITL's deterministic core: fixed-rate physics, inbound datagrams through the fault line
-//! into the PX4 logic, telemetry at PX4's rates out through the fault line. No sockets and no
-//! clock: step k is at k/250 s, so the same inputs at the same steps give the same trajectory.
+//! into the stack's personality ([`crate::stack`]: PX4 or ArduPilot), telemetry at PX4's
+//! rates out through the fault line. No sockets and no clock: step k is at k/250 s
+//! ([`crate::clock`]), so the same inputs at the same steps give the same trajectory.
 //! Telemetry: LOCAL_POSITION_NED (and ATTITUDE for a fixed-wing) at 50 Hz, GLOBAL_POSITION_INT
 //! at 10 Hz, HEARTBEAT, SYS_STATUS, EXTENDED_SYS_STATE and MISSION_CURRENT (with the fence
 //! id) at 1 Hz. Each vehicle holds a geofence ([`crate::fence`], served by
-//! [`crate::mission`]); the core judges its breaches as it judges collisions.
+//! [`crate::mission`]); the core judges its breaches as it judges collisions. Whatever
+//! differs between stacks the core asks the [`Personality`]; it names no stack itself.
+//!
+//! May import every library module but `run` (the I/O shell above it).
 
 use std::net::SocketAddr;
 
@@ -15,7 +19,7 @@ use mavlink::dialects::common::{
 };
 use skylane_model::geometry::Aabb;
 
-use crate::ardupilot;
+use crate::clock::PHYSICS_HZ;
 use crate::codec::{DecodeStats, decode, encode};
 use crate::config::{LinkMode, SitlConfig, VehicleModel};
 use crate::earth::Earth;
@@ -24,14 +28,11 @@ use crate::link::Inbound;
 use crate::mission::FenceServer;
 use crate::pace::PaceStats;
 use crate::params::Params;
-use crate::px4::{SetpointRefusal, setpoint};
+use crate::stack::{Personality, SetpointRefusal};
 use crate::telemetry;
-use crate::vehicle::{Event, Setpoint, SimVehicle, Stack};
+use crate::vehicle::{Event, Setpoint, SimVehicle};
 
 mod commands;
-
-/// Physics rate, Hz.
-pub const PHYSICS_HZ: u32 = 250;
 
 /// Counters printed at exit.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
@@ -53,7 +54,7 @@ pub struct Counters {
     /// Geofence breaches judged: entries into an exclusion shape or out of the inclusion
     /// shapes, not steps spent there.
     pub fence_breaches: u64,
-    /// How the wall-clock pacing went (filled in by the I/O shell, [`crate::run`]).
+    /// How the wall-clock pacing went (filled in by the I/O shell, `run`).
     pub pace: PaceStats,
 }
 
@@ -97,6 +98,7 @@ fn mission_current(fence_id: u32) -> MavMessage {
 
 /// The simulation without I/O.
 pub struct Core {
+    personality: &'static dyn Personality,
     vehicles: Vec<SimVehicle>,
     seqs: Vec<u8>,
     buildings: Vec<Aabb>,
@@ -125,6 +127,7 @@ impl Core {
             .as_ref()
             .map(|w| w.obstacles.iter().map(|o| o.bounds).collect())
             .unwrap_or_default();
+        let personality = cfg.autopilot.personality();
         let vehicles: Vec<SimVehicle> = cfg
             .starts
             .iter()
@@ -132,18 +135,10 @@ impl Core {
             .map(|(i, s)| {
                 let id = u8::try_from(usize::from(cfg.first_sysid) + i).unwrap_or(u8::MAX);
                 let mut v = match cfg.model {
-                    VehicleModel::DoubleIntegrator => {
-                        SimVehicle::new_on(cfg.autopilot, id, *s, cfg.profile)
-                    }
-                    VehicleModel::FixedWing(fw) => {
-                        let mut v = SimVehicle::new_fixed_wing(id, *s, fw);
-                        v.behave_as(cfg.autopilot);
-                        v
-                    }
+                    VehicleModel::DoubleIntegrator => SimVehicle::new(id, *s, cfg.profile),
+                    VehicleModel::FixedWing(fw) => SimVehicle::new_fixed_wing(id, *s, fw),
                 };
-                if cfg.link_mode == LinkMode::Normal && v.stack == Stack::Px4 {
-                    v.position_every = Some(u64::from(PHYSICS_HZ));
-                }
+                personality.fit(&mut v, cfg.link_mode == LinkMode::Normal);
                 v
             })
             .collect();
@@ -153,11 +148,12 @@ impl Core {
             .start_params()
             .unwrap_or_else(|_| Params::new(cfg.autopilot, plane));
         Core {
+            personality,
             params: vec![params; vehicles.len()],
             seqs: vec![0; vehicles.len()],
             fences: vehicles
                 .iter()
-                .map(|v| FenceServer::new(fence.clone(), v.stack))
+                .map(|_| FenceServer::new(fence.clone(), personality.stack()))
                 .collect(),
             breaching: vec![false; vehicles.len()],
             replies: Vec::new(),
@@ -166,7 +162,7 @@ impl Core {
             earth: Earth::new(
                 cfg.home,
                 cfg.ekf_origin,
-                cfg.autopilot,
+                personality.plane(),
                 cfg.ekf_origin_after,
             ),
             origin_told: cfg.ekf_origin_after <= 0.0,
@@ -312,13 +308,18 @@ impl Core {
                 }
             }
             // ArduPilot sends only HEARTBEAT on a port nobody asked streams of.
-            let streams = v.stack == Stack::Px4 || v.position_every.is_some();
+            let streams = self.personality.streams(v);
             if step % 25 == 0 && streams {
                 self.out
                     .push(all(telemetry::global_position(v, ms, &self.earth)));
             }
             if step % u64::from(PHYSICS_HZ) == 0 {
-                self.out.push(all(telemetry::heartbeat(v)));
+                let p = self.personality;
+                self.out.push(all(telemetry::heartbeat(
+                    v,
+                    p.autopilot(),
+                    p.custom_mode(v),
+                )));
                 if streams {
                     self.out.push(all(telemetry::sys_status()));
                     self.out.push(all(telemetry::extended_sys_state(v)));
@@ -358,20 +359,15 @@ impl Core {
                     self.counters.other_targets += 1;
                     return;
                 }
-                let plane_refuses = |v: &SimVehicle, sp: &Setpoint| {
-                    // ArduPlane takes only an altitude offset (LOCAL_OFFSET_NED) from it.
-                    v.fixed_wing.is_some()
-                        && (v.stack == Stack::ArduPilot || !matches!(sp, Setpoint::Position(..)))
-                };
+                let p = self.personality;
                 // A position setpoint is in the autopilot's local frame.
                 let earth = self.earth;
                 let in_world = |sp| match sp {
                     Setpoint::Position(p, v, a) => Setpoint::Position(earth.to_world(&p), v, a),
                     other => other,
                 };
-                match setpoint(&d).map(in_world) {
-                    Ok(sp) if hit.iter().any(|&i| plane_refuses(&self.vehicles[i], &sp)) => {
-                        // PX4's fixed-wing flies no velocity- or acceleration-only setpoint.
+                match p.setpoint(&d).map(in_world) {
+                    Ok(sp) if hit.iter().any(|&i| p.refuses(&self.vehicles[i], &sp)) => {
                         self.counters.setpoints_refused += 1;
                         if self.counters.setpoints_refused % 50 == 1 {
                             let text = "Offboard: fixed-wing needs a position setpoint";
@@ -472,10 +468,9 @@ impl Core {
             MavMessage::REQUEST_DATA_STREAM(d) => {
                 for i in self.targets(d.target_system) {
                     let v = &mut self.vehicles[i];
-                    if v.stack == Stack::ArduPilot {
-                        let start = d.start_stop == 1;
-                        ardupilot::data_stream(v, d.req_stream_id, d.req_message_rate, start);
-                    }
+                    let start = d.start_stop == 1;
+                    let p = self.personality;
+                    p.data_stream(v, d.req_stream_id, d.req_message_rate, start);
                 }
             }
             MavMessage::MISSION_COUNT(_)

@@ -6,11 +6,11 @@
 //! before: the world is the autopilot's local frame. An EKF origin can be set late
 //! (`--ekf-origin-after`): until then there is no local position (ArduPilot sends none
 //! without an origin) and a request for GPS_GLOBAL_ORIGIN gets nothing.
+//!
+//! A leaf: it imports nothing of the crate (the stack's projection comes in as a [`Plane`]).
 
 use skylane_model::geo::{GeoFrame, GeoPoint, Plane};
 use skylane_model::geometry::Vec3;
-
-use crate::vehicle::Stack;
 
 /// The two frames.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,18 +24,14 @@ pub struct Earth {
 
 impl Earth {
     /// The world around `origin`, the autopilot's frame around `ekf_origin` (`None`: the
-    /// world's) projected as `stack`'s. An origin off the globe (which the config's
+    /// world's) projected on the stack's `plane`. An origin off the globe (which the config's
     /// validation refuses) leaves that frame out: the world is then the local frame.
     pub fn new(
         origin: GeoPoint,
         ekf_origin: Option<GeoPoint>,
-        stack: Stack,
+        plane: Plane,
         origin_after: f64,
     ) -> Earth {
-        let plane = match stack {
-            Stack::Px4 => Plane::Px4,
-            Stack::ArduPilot => Plane::ArduPilot,
-        };
         Earth {
             world: GeoFrame::new(origin, Plane::World),
             ekf: ekf_origin.and_then(|o| GeoFrame::new(o, plane)),
@@ -92,7 +88,7 @@ mod tests {
 
     #[test]
     fn without_an_ekf_origin_the_world_is_the_local_frame() {
-        let e = Earth::new(ZURICH, None, Stack::Px4, 0.0);
+        let e = Earth::new(ZURICH, None, Plane::Px4, 0.0);
         let p = Vec3::new(1234.0, -567.0, 89.0);
         assert_eq!((e.to_local(&p), e.to_world(&p)), (p, p));
         assert_eq!(e.ekf_origin(), Some(ZURICH));
@@ -102,7 +98,7 @@ mod tests {
     fn an_ekf_origin_50_m_north_moves_the_local_frame_50_m() {
         let w = GeoFrame::new(ZURICH, Plane::World).unwrap();
         let ekf = w.to_global(&Vec3::new(50.0, 0.0, 0.0)).unwrap();
-        for stack in [Stack::Px4, Stack::ArduPilot] {
+        for stack in [Plane::Px4, Plane::ArduPilot] {
             let e = Earth::new(ZURICH, Some(ekf), stack, 0.0);
             let l = e.to_local(&Vec3::new(300.0, 20.0, 30.0));
             assert!(

@@ -8,8 +8,8 @@ use mavlink::dialects::common::{MavCmd, MavFrame, MavMissionResult};
 use skylane_model::geometry::Vec3;
 
 use crate::earth::Earth;
+use crate::stack::Stack;
 use crate::telemetry::Home;
-use crate::vehicle::Stack;
 
 pub mod file;
 

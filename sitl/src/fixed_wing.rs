@@ -22,7 +22,7 @@ use skylane_model::fixed_wing::{FwControl, FwLimits, FwState, G, angle_diff};
 use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::State;
 
-use crate::vehicle::Setpoint;
+use crate::setpoint::Setpoint;
 
 /// Bank of the Hold loiter circle, degrees (right wing down: clockwise from above).
 pub const HOLD_BANK_DEG: f64 = 15.0;

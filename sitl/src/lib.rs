@@ -4,7 +4,7 @@
 //! the raw buildings of a world file. It shares only the vehicle models and world types with
 //! skylane.
 
-pub mod ardupilot;
+pub mod clock;
 pub mod codec;
 pub mod config;
 pub mod core;
@@ -16,9 +16,10 @@ pub mod link;
 pub mod mission;
 pub mod pace;
 pub mod params;
-pub mod px4;
 pub mod record;
 pub mod run;
+pub mod setpoint;
+pub mod stack;
 pub mod telemetry;
 pub mod vehicle;
 

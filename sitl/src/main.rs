@@ -13,8 +13,8 @@ use skylane_model::world::World;
 use skylane_sitl::config::LinkMode;
 use skylane_sitl::faults::FaultConfig;
 use skylane_sitl::fixed_wing::FwStart;
+use skylane_sitl::stack::Stack;
 use skylane_sitl::telemetry::Home;
-use skylane_sitl::vehicle::Stack;
 use skylane_sitl::{SitlConfig, VehicleModel, run};
 
 /// Start height of a fixed-wing when no --start is given, metres.

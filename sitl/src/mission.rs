@@ -17,8 +17,8 @@ use mavlink::dialects::common::{
 
 use crate::earth::Earth;
 use crate::fence::{Fence, FenceItem, check_item};
+use crate::stack::Stack;
 use crate::telemetry::statustext;
-use crate::vehicle::Stack;
 
 /// How a stack's upload waits for an item: it asks again every `retry_s` and drops the
 /// upload `timeout_s` after the last item it took, then tells the peer (or not).

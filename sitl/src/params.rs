@@ -14,7 +14,7 @@
 
 use mavlink::dialects::common::{MavMessage, MavParamType, PARAM_VALUE_DATA};
 
-use crate::vehicle::Stack;
+use crate::stack::Stack;
 
 /// One parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -6,8 +6,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Receiver;
 
+use crate::clock::PHYSICS_HZ;
 use crate::config::{SitlConfig, VehicleModel};
-use crate::core::{Core, Counters, PHYSICS_HZ, Target};
+use crate::core::{Core, Counters, Target};
 use crate::link::{Inbound, Link, LinkStats, channel};
 use crate::pace::Pace;
 use crate::record::Recorder;

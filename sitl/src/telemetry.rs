@@ -1,18 +1,20 @@
-//! The messages the SITL sends, built from a vehicle's state as a healthy PX4 would fill them.
+//! The messages the SITL sends, built from a vehicle's state as a healthy PX4 would fill them;
+//! what differs between stacks (the heartbeat's autopilot and mode) comes in from the caller.
+//!
+//! May import: `earth`, `vehicle`. Never the personalities (`stack`), which may build on it.
 
 use mavlink::dialects::common::*;
 use skylane_model::fixed_wing::angle_diff;
 use skylane_model::vehicle::ProfileKind;
 
 use crate::earth::Earth;
-use crate::px4::custom_mode;
-use crate::vehicle::{SimVehicle, Stack};
+use crate::vehicle::SimVehicle;
 
 /// A place on the Earth (degrees, metres AMSL): the world's origin, home, the EKF origin.
 pub type Home = skylane_model::geo::GeoPoint;
 
-/// HEARTBEAT.
-pub fn heartbeat(v: &SimVehicle) -> MavMessage {
+/// HEARTBEAT of `v` flying `autopilot` in `custom_mode`.
+pub fn heartbeat(v: &SimVehicle, autopilot: MavAutopilot, custom_mode: u32) -> MavMessage {
     let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
     if v.armed {
         base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
@@ -25,18 +27,12 @@ pub fn heartbeat(v: &SimVehicle) -> MavMessage {
         MavState::MAV_STATE_STANDBY
     };
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: match v.stack {
-            Stack::Px4 => custom_mode(v.mode),
-            Stack::ArduPilot => crate::ardupilot::custom_mode(v),
-        },
+        custom_mode,
         mavtype: match (v.fixed_wing.is_some(), v.profile.kind) {
             (true, _) | (_, ProfileKind::FixedWing) => MavType::MAV_TYPE_FIXED_WING,
             (false, ProfileKind::Multicopter) => MavType::MAV_TYPE_QUADROTOR,
         },
-        autopilot: match v.stack {
-            Stack::Px4 => MavAutopilot::MAV_AUTOPILOT_PX4,
-            Stack::ArduPilot => MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-        },
+        autopilot,
         base_mode: base,
         system_status: status,
         mavlink_version: 3,

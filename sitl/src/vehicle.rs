@@ -1,29 +1,64 @@
 //! One simulated vehicle: the double integrator or the fixed-wing ([`crate::fixed_wing`])
-//! stepped at the internal rate, PX4's offboard and hold behaviour or ArduCopter's GUIDED
-//! (setpoints do nothing while landed, `MAV_CMD_NAV_TAKEOFF` climbs, a setpoint ends the
-//! take-off, `GUID_TIMEOUT` stops it in the mode, `DISARM_DELAY`), and the collision judge
+//! stepped at the internal rate, flying by the [`Rules`] its stack's personality gives it:
+//! an offboard stream that falls back to hold when lost (PX4, the default), or a GUIDED mode
+//! (ArduCopter: setpoints do nothing while landed, `MAV_CMD_NAV_TAKEOFF` climbs, a setpoint
+//! ends the take-off, a timeout stops it in the mode, an auto-disarm delay). The vehicle owns
+//! these mechanisms; the personality owns the choice and the numbers. Also the collision judge
 //! against the raw buildings and the ground. Disarmed, a double integrator stays where it is
 //! (the model is an autopilot-held point, no gravity); a fixed-wing starts armed and flying,
 //! and one disarmed in the air (only a forced disarm can) falls: a ground collision below it.
+//!
+//! May import: `fixed_wing`, `setpoint`. Never the personalities (`stack`), which build on
+//! it, nor the core.
 
 use skylane_model::geometry::{Aabb, Vec3};
 use skylane_model::vehicle::{Profile, State};
 
-use crate::ardupilot::{DISARM_DELAY_S, GUIDED_TIMEOUT_S, LOITER_RADIUS_M, TAKEOFF_CLIMB_MPS};
 use crate::fixed_wing::{FixedWing, FwStart};
+pub use crate::setpoint::Setpoint;
 
-/// The flight stack the SITL behaves as.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Stack {
-    /// PX4: OFFBOARD needs a stream, is lost after [`OFFBOARD_LOSS_S`] into Hold.
-    #[default]
-    Px4,
-    /// ArduCopter: GUIDED, take-off by command, streams only on request.
-    ArduPilot,
+/// PX4's offboard loss timeout `COM_OF_LOSS_T`, seconds: the offboard rule a new vehicle
+/// flies by ([`Rules::default`]) until a personality fits it.
+pub const OFFBOARD_LOSS_S: f64 = 1.0;
+
+/// How the vehicle's offboard mode ([`Mode::Offboard`]) behaves: chosen, with its numbers,
+/// by the stack's personality.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Rules {
+    /// PX4's OFFBOARD: follows the setpoint stream; `loss_s` seconds without a setpoint, it
+    /// switches to [`Mode::Hold`] ([`Event::OffboardLost`]).
+    Offboard {
+        /// The loss timeout, seconds.
+        loss_s: f64,
+    },
+    /// ArduPilot's GUIDED.
+    Guided(Guided),
 }
 
-/// PX4's offboard loss timeout `COM_OF_LOSS_T`, seconds.
-pub const OFFBOARD_LOSS_S: f64 = 1.0;
+impl Default for Rules {
+    /// PX4's OFFBOARD with [`OFFBOARD_LOSS_S`].
+    fn default() -> Self {
+        Rules::Offboard {
+            loss_s: OFFBOARD_LOSS_S,
+        }
+    }
+}
+
+/// ArduPilot's GUIDED: a copter ignores setpoints while landed, climbs on a take-off command
+/// (a setpoint ends the take-off), stops when the setpoints stop and disarms itself when left
+/// landed; a plane flies to its guided point and circles it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Guided {
+    /// `GUID_TIMEOUT`: GUIDED stops after this long (seconds) without a setpoint.
+    pub timeout_s: f64,
+    /// `DISARM_DELAY`: landed and armed this long (seconds) without a take-off, it disarms
+    /// ([`Event::AutoDisarmed`]), in any mode.
+    pub disarm_delay_s: f64,
+    /// `WPNAV_SPEED_UP`: the take-off climb rate, m/s.
+    pub takeoff_climb_mps: f64,
+    /// `WP_LOITER_RAD`: a plane circles its guided point at this radius, metres.
+    pub loiter_radius_m: f64,
+}
 
 /// Flight mode (the subset of the stack's modes the SITL flies).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,21 +72,10 @@ pub enum Mode {
     Brake,
 }
 
-/// The latest setpoint, in the local frame (z up).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Setpoint {
-    /// Acceleration.
-    Accel(Vec3),
-    /// Velocity, with an optional acceleration feed-forward.
-    Velocity(Vec3, Vec3),
-    /// Position, with velocity and acceleration feed-forward.
-    Position(Vec3, Vec3, Vec3),
-}
-
 /// Something the vehicle reports.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Event {
-    /// No setpoint for `OFFBOARD_LOSS_S`: switched to hold.
+    /// No setpoint for the offboard loss timeout: switched to hold.
     OffboardLost,
     /// ArduCopter: landed and armed for `DISARM_DELAY` without a take-off: disarmed.
     AutoDisarmed,
@@ -90,8 +114,8 @@ pub struct SimVehicle {
     pub position_every: Option<u64>,
     /// ATTITUDE's period in physics steps (`None`: not sent).
     pub attitude_every: Option<u64>,
-    /// The stack it behaves as.
-    pub stack: Stack,
+    /// The rules its offboard mode flies by.
+    pub rules: Rules,
     /// ArduCopter: the altitude a take-off climbs to.
     pub takeoff_to: Option<f64>,
     /// When it was last armed (sim seconds).
@@ -102,29 +126,9 @@ pub struct SimVehicle {
 }
 
 impl SimVehicle {
-    /// A disarmed PX4 vehicle in hold at `start`.
+    /// A disarmed vehicle in hold at `start`, with the default [`Rules`] (PX4's) and
+    /// LOCAL_POSITION_NED and ATTITUDE every 5th step, until a personality fits it.
     pub fn new(sysid: u8, start: Vec3, profile: Profile) -> Self {
-        Self::new_on(Stack::Px4, sysid, start, profile)
-    }
-
-    /// A disarmed vehicle of `stack` in hold (LOITER) at `start`; an ArduPilot one sends no
-    /// telemetry streams until asked.
-    pub fn new_on(stack: Stack, sysid: u8, start: Vec3, profile: Profile) -> Self {
-        let mut v = Self::new_px4(sysid, start, profile);
-        v.behave_as(stack);
-        v
-    }
-
-    /// Behaves as `stack` from now on: an ArduPilot port sends no streams until asked.
-    pub fn behave_as(&mut self, stack: Stack) {
-        self.stack = stack;
-        if stack == Stack::ArduPilot {
-            self.position_every = None;
-            self.attitude_every = None;
-        }
-    }
-
-    fn new_px4(sysid: u8, start: Vec3, profile: Profile) -> Self {
         let every = Some(5);
         SimVehicle {
             sysid,
@@ -142,7 +146,7 @@ impl SimVehicle {
             fixed_wing: None,
             position_every: every,
             attitude_every: every,
-            stack: Stack::Px4,
+            rules: Rules::default(),
             takeoff_to: None,
             armed_at: f64::NEG_INFINITY,
             guided_wp: None,
@@ -167,12 +171,12 @@ impl SimVehicle {
         t - self.last_setpoint <= OFFBOARD_LOSS_S
     }
 
-    /// Accepts a (checked, finite) setpoint at time `t` (ArduCopter: one in GUIDED ends a
-    /// take-off, as the submode changes).
+    /// Accepts a (checked, finite) setpoint at time `t` (GUIDED: one in the mode ends a
+    /// take-off, as ArduCopter's submode changes).
     pub fn set_setpoint(&mut self, sp: Setpoint, t: f64) {
         self.setpoint = Some(sp);
         self.last_setpoint = t;
-        if self.stack == Stack::ArduPilot && self.mode == Mode::Offboard {
+        if matches!(self.rules, Rules::Guided(_)) && self.mode == Mode::Offboard {
             self.takeoff_to = None;
         }
     }
@@ -201,15 +205,17 @@ impl SimVehicle {
             }
             return;
         }
-        match self.stack {
-            Stack::Px4 if self.mode == Mode::Offboard && !self.setpoints_fresh(t) => {
+        match self.rules {
+            Rules::Offboard { loss_s }
+                if self.mode == Mode::Offboard && t - self.last_setpoint > loss_s =>
+            {
                 self.set_mode(Mode::Hold);
                 events.push(Event::OffboardLost);
             }
-            Stack::ArduPilot
+            Rules::Guided(g)
                 if self.landed()
                     && self.takeoff_to.is_none()
-                    && t - self.armed_at >= DISARM_DELAY_S =>
+                    && t - self.armed_at >= g.disarm_delay_s =>
             {
                 self.armed = false;
                 events.push(Event::AutoDisarmed);
@@ -235,21 +241,26 @@ impl SimVehicle {
 
     fn fly_double_integrator(&mut self, t: f64, dt: f64, events: &mut Vec<Event>) {
         let s = self.state;
-        let guided = self.stack == Stack::ArduPilot && self.mode == Mode::Offboard;
+        let guided = match self.rules {
+            Rules::Guided(g) if self.mode == Mode::Offboard => Some(g),
+            _ => None,
+        };
         // GUIDED stops after GUID_TIMEOUT (and holds where it stopped), does nothing landed.
-        if guided && t - self.last_setpoint > GUIDED_TIMEOUT_S && self.setpoint.take().is_some() {
+        if guided.is_some_and(|g| t - self.last_setpoint > g.timeout_s)
+            && self.setpoint.take().is_some()
+        {
             self.hold_at = None;
         }
-        let setpoint = if guided && self.landed() {
+        let setpoint = if guided.is_some() && self.landed() {
             None
         } else {
             self.setpoint
         };
-        let wanted = match (self.mode, setpoint) {
-            _ if guided && self.takeoff_to.is_some() => self.takeoff_accel(events),
-            (Mode::Offboard, Some(Setpoint::Accel(a))) => a,
-            (Mode::Offboard, Some(Setpoint::Velocity(v, ff))) => (v - s.vel) * 2.0 + ff,
-            (Mode::Offboard, Some(Setpoint::Position(p, v, ff))) => {
+        let wanted = match (self.mode, setpoint, guided) {
+            (_, _, Some(g)) if self.takeoff_to.is_some() => self.takeoff_accel(g, events),
+            (Mode::Offboard, Some(Setpoint::Accel(a)), _) => a,
+            (Mode::Offboard, Some(Setpoint::Velocity(v, ff)), _) => (v - s.vel) * 2.0 + ff,
+            (Mode::Offboard, Some(Setpoint::Position(p, v, ff)), _) => {
                 (p - s.pos) * 1.0 + (v - s.vel) * 2.0 + ff
             }
             _ => self.hold_accel(),
@@ -274,16 +285,14 @@ impl SimVehicle {
 
     /// Flies the setpoint in offboard, the loiter otherwise; `acc` is the velocity change.
     fn fly_fixed_wing(&mut self, dt: f64) {
-        let (mode, setpoint, stack) = (self.mode, self.setpoint, self.stack);
+        let (mode, setpoint, rules) = (self.mode, self.setpoint, self.rules);
         let wp = self.guided_wp.unwrap_or(self.state.pos);
         let Some(plane) = self.fixed_wing.as_mut() else {
             return;
         };
-        let control = match (mode, setpoint) {
-            (Mode::Offboard, _) if stack == Stack::ArduPilot => {
-                plane.guided_control(wp, LOITER_RADIUS_M)
-            }
-            (Mode::Offboard, Some(sp)) => plane.control(sp),
+        let control = match (mode, setpoint, rules) {
+            (Mode::Offboard, _, Rules::Guided(g)) => plane.guided_control(wp, g.loiter_radius_m),
+            (Mode::Offboard, Some(sp), _) => plane.control(sp),
             _ => plane.hold_control(),
         };
         plane.step(control, dt);
@@ -294,8 +303,9 @@ impl SimVehicle {
         self.state = next;
     }
 
-    /// ArduCopter's GUIDED take-off: straight up at [`TAKEOFF_CLIMB_MPS`], then hold there.
-    fn takeoff_accel(&mut self, events: &mut Vec<Event>) -> Vec3 {
+    /// ArduCopter's GUIDED take-off: straight up at [`Guided::takeoff_climb_mps`], then hold
+    /// there.
+    fn takeoff_accel(&mut self, g: Guided, events: &mut Vec<Event>) -> Vec3 {
         let Some(to) = self.takeoff_to else {
             return self.hold_accel();
         };
@@ -307,7 +317,7 @@ impl SimVehicle {
             events.push(Event::TakeoffDone);
             return self.hold_accel();
         }
-        let climb = TAKEOFF_CLIMB_MPS.min(0.8 * left);
+        let climb = g.takeoff_climb_mps.min(0.8 * left);
         let mut a = -s.vel * 2.0;
         a.z = (climb - s.vel.z) * 2.0;
         a
@@ -340,6 +350,8 @@ fn clamp(a: Vec3, max: f64) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stack::Stack;
+    use crate::stack::ardupilot::TAKEOFF_CLIMB_MPS;
 
     fn armed() -> SimVehicle {
         let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 20.0), Profile::multicopter());
@@ -411,7 +423,8 @@ mod tests {
     }
 
     fn arducopter_on_the_ground() -> SimVehicle {
-        let mut v = SimVehicle::new_on(Stack::ArduPilot, 1, Vec3::zeros(), Profile::multicopter());
+        let mut v = SimVehicle::new(1, Vec3::zeros(), Profile::multicopter());
+        Stack::ArduPilot.personality().fit(&mut v, false);
         v.set_mode(Mode::Offboard);
         v.armed = true;
         v.armed_at = 0.0;

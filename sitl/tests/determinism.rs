@@ -44,7 +44,7 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
         ekf_origin_after: 0.0,
         duration: None,
         link_mode: skylane_sitl::config::LinkMode::Onboard,
-        autopilot: skylane_sitl::vehicle::Stack::Px4,
+        autopilot: skylane_sitl::stack::Stack::Px4,
         fence: Vec::new(),
         params: Vec::new(),
     }

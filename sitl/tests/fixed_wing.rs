@@ -15,7 +15,7 @@ use skylane_sitl::codec::{decode, encode};
 use skylane_sitl::core::Core;
 use skylane_sitl::fixed_wing::{FwStart, HOLD_BANK_DEG};
 use skylane_sitl::link::Inbound;
-use skylane_sitl::px4::{FORCE_DISARM, command, custom_mode};
+use skylane_sitl::stack::px4::{FORCE_DISARM, command, custom_mode};
 use skylane_sitl::vehicle::{Event, Mode, Setpoint, SimVehicle};
 use skylane_sitl::{SitlConfig, VehicleModel};
 

@@ -2,34 +2,15 @@
 //! (answered to the sender as PX4 or ArduPilot would, with the message a request asks for),
 //! the fence server's messages, the parameter messages, the fence breach judge (shapes and the
 //! stack's altitude and distance limits around home), the EKF origin announced once set,
-//! STATUSTEXTs, and which vehicles a message concerns.
+//! STATUSTEXTs, and which vehicles a message concerns. The answers themselves are the
+//! personality's ([`crate::stack::Personality::answer`]).
 
 use mavlink::Message;
 use mavlink::dialects::common::{MavCmd, MavMessage, MavResult, MavSeverity};
 
 use super::{Core, Out, Target};
-use crate::ardupilot;
-use crate::px4::{self, Reply};
+use crate::stack::Reply;
 use crate::telemetry;
-use crate::vehicle::Stack;
-
-/// GPS_GLOBAL_ORIGIN's message id.
-const ORIGIN_ID: u32 = 49;
-
-/// MAV_CMD_REQUEST_MESSAGE for GPS_GLOBAL_ORIGIN: sent once the EKF has an origin. Before it,
-/// PX4 answers DENIED (`MavlinkReceiver` acks whether the stream sent) and ArduPilot
-/// ACCEPTED with nothing sent.
-fn origin_request(stack: Stack, known: bool) -> px4::Outcome {
-    match (known, stack) {
-        (true, _) => px4::Outcome {
-            result: MavResult::MAV_RESULT_ACCEPTED,
-            text: None,
-            reply: Some(Reply::Origin),
-        },
-        (false, Stack::Px4) => px4::outcome(MavResult::MAV_RESULT_DENIED, None),
-        (false, Stack::ArduPilot) => px4::outcome(MavResult::MAV_RESULT_ACCEPTED, None),
-    }
-}
 
 impl Core {
     /// A parameter message (PARAM_REQUEST_READ, PARAM_REQUEST_LIST, PARAM_SET) for the vehicles
@@ -55,7 +36,9 @@ impl Core {
         let p = v.state.pos;
         let home = self.earth.to_world(&skylane_model::geometry::Vec3::zeros());
         let (ceiling, radius) = self.params[i].limits();
-        self.fences[i].fence().breached(&p, v.stack)
+        self.fences[i]
+            .fence()
+            .breached(&p, self.personality.stack())
             || ceiling.is_some_and(|c| p.z - home.z > c)
             || radius.is_some_and(|r| (p.x - home.x).hypot(p.y - home.y) > r)
     }
@@ -98,13 +81,7 @@ impl Core {
         for i in hit {
             self.counters.commands += 1;
             let v = &mut self.vehicles[i];
-            let o = match v.stack {
-                _ if cmd == MavCmd::MAV_CMD_REQUEST_MESSAGE && p[0] as u32 == ORIGIN_ID => {
-                    origin_request(v.stack, known)
-                }
-                Stack::Px4 => px4::command(v, cmd, [p[0], p[1], p[2]], t),
-                Stack::ArduPilot => ardupilot::command(v, cmd, p, t),
-            };
+            let o = self.personality.answer(v, cmd, p, t, known);
             let sysid = v.sysid;
             self.out.push(Out {
                 dest: sender,

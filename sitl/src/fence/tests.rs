@@ -1,4 +1,5 @@
 use mavlink::dialects::common::{MavCmd, MavFrame, MavMissionResult};
+use skylane_model::geo::Plane;
 use skylane_model::geometry::Vec3;
 
 use super::file::{Problem, parse};
@@ -11,7 +12,7 @@ const ZURICH: Home = Home {
 };
 
 pub(crate) fn earth() -> Earth {
-    Earth::new(ZURICH, None, Stack::Px4, 0.0)
+    Earth::new(ZURICH, None, Plane::Px4, 0.0)
 }
 
 /// An item of `command` with `param1` at world point (north, east).

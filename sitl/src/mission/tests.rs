@@ -2,7 +2,7 @@ use mavlink::dialects::common::*;
 
 use super::*;
 use crate::fence::tests::{earth, square};
-use crate::vehicle::Stack;
+use crate::stack::Stack;
 
 const GCS: (u8, u8) = (245, 190);
 const EXCL: MavCmd = MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION;

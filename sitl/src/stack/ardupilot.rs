@@ -6,17 +6,85 @@
 //! `GCS_MAVLINK_Copter::handle_MAV_CMD_NAV_TAKEOFF` and `Mode::do_user_takeoff` (armed,
 //! landed, GUIDED, above the vehicle, else FAILED); `ModeGuided::allows_arming` (a GCS may
 //! arm in GUIDED); `Copter::auto_disarm_check` (`DISARM_DELAY` 10 s landed); GUIDED's
-//! setpoint rules and `GUID_TIMEOUT` live in [`crate::vehicle`]. Streams: a port whose
-//! `SRn_*` rates are 0 sends only HEARTBEAT until `REQUEST_DATA_STREAM` or
-//! `SET_MESSAGE_INTERVAL` asks (`GCS_MAVLINK::handle_request_data_stream`).
+//! setpoint rules are the vehicle's GUIDED ([`Rules::Guided`]), flown with the numbers here
+//! ([`GUIDED_RULES`]). Streams: a port whose `SRn_*` rates are 0 sends only HEARTBEAT until
+//! `REQUEST_DATA_STREAM` or `SET_MESSAGE_INTERVAL` asks
+//! (`GCS_MAVLINK::handle_request_data_stream`). Setpoint messages are read as PX4 reads them
+//! ([`px4::setpoint`]), message requests answered as PX4 answers them.
+//!
+//! May import: the interface (`super`) and its other personalities, `clock`, `setpoint`,
+//! `vehicle` (see [`super`]).
 
 #[allow(deprecated)] // ArduPilot still serves REQUEST_DATA_STREAM
 use mavlink::dialects::common::MavDataStream;
-use mavlink::dialects::common::{MavCmd, MavResult};
+use mavlink::dialects::common::{
+    MavAutopilot, MavCmd, MavResult, SET_POSITION_TARGET_LOCAL_NED_DATA,
+};
+use skylane_model::geo::Plane;
 
-use crate::core::PHYSICS_HZ;
-use crate::px4::{Outcome, message_interval, outcome};
-use crate::vehicle::{Mode, SimVehicle};
+use super::{Outcome, Personality, SetpointRefusal, Stack, message_interval, outcome, px4};
+use crate::clock::PHYSICS_HZ;
+use crate::vehicle::{Guided, Mode, Rules, Setpoint, SimVehicle};
+
+/// ArduCopter and ArduPlane.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ArduPilot;
+
+impl Personality for ArduPilot {
+    fn stack(&self) -> Stack {
+        Stack::ArduPilot
+    }
+
+    fn autopilot(&self) -> MavAutopilot {
+        MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA
+    }
+
+    fn plane(&self) -> Plane {
+        Plane::ArduPilot
+    }
+
+    /// GUIDED with [`GUIDED_RULES`]; no streams until asked, on any link.
+    fn fit(&self, v: &mut SimVehicle, _normal_link: bool) {
+        v.rules = Rules::Guided(GUIDED_RULES);
+        v.position_every = None;
+        v.attitude_every = None;
+    }
+
+    fn custom_mode(&self, v: &SimVehicle) -> u32 {
+        custom_mode(v)
+    }
+
+    fn command(&self, v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome {
+        command(v, cmd, p, t)
+    }
+
+    /// ACCEPTED, with nothing sent.
+    fn origin_unknown(&self) -> MavResult {
+        MavResult::MAV_RESULT_ACCEPTED
+    }
+
+    fn setpoint(
+        &self,
+        d: &SET_POSITION_TARGET_LOCAL_NED_DATA,
+    ) -> Result<Setpoint, SetpointRefusal> {
+        px4::setpoint(d)
+    }
+
+    /// ArduPlane takes only an altitude offset (LOCAL_OFFSET_NED) from it.
+    fn refuses(&self, v: &SimVehicle, _: &Setpoint) -> bool {
+        v.fixed_wing.is_some()
+    }
+
+    #[allow(deprecated)]
+    fn data_stream(&self, v: &mut SimVehicle, stream: MavDataStream, rate_hz: u16, start: bool) {
+        data_stream(v, stream, rate_hz, start);
+    }
+
+    /// Only once a stream was asked for.
+    fn streams(&self, v: &SimVehicle) -> bool {
+        v.position_every.is_some()
+    }
+}
 
 /// ArduCopter's GUIDED.
 pub const GUIDED: u32 = 4;
@@ -24,6 +92,13 @@ pub const GUIDED: u32 = 4;
 pub const LOITER: u32 = 5;
 /// ArduCopter's BRAKE (MAVSDK v4's Hold for a copter).
 pub const BRAKE: u32 = 17;
+/// The rules ArduPilot's GUIDED flies by.
+pub const GUIDED_RULES: Guided = Guided {
+    timeout_s: GUIDED_TIMEOUT_S,
+    disarm_delay_s: DISARM_DELAY_S,
+    takeoff_climb_mps: TAKEOFF_CLIMB_MPS,
+    loiter_radius_m: LOITER_RADIUS_M,
+};
 /// `GUID_TIMEOUT`: GUIDED stops after this long (seconds) without a setpoint.
 pub const GUIDED_TIMEOUT_S: f64 = 3.0;
 /// `DISARM_DELAY`: landed and armed this long (seconds) without a take-off, it disarms.
@@ -165,7 +240,7 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome 
         // The common protocol's message requests, answered as PX4 does.
         #[allow(deprecated)]
         MavCmd::MAV_CMD_REQUEST_MESSAGE | MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
-            crate::px4::command(v, cmd, [p[0], p[1], p[2]], t)
+            px4::command(v, cmd, [p[0], p[1], p[2]], t)
         }
         _ => outcome(MavResult::MAV_RESULT_UNSUPPORTED, None),
     }
@@ -194,15 +269,10 @@ mod tests {
     use skylane_model::geometry::Vec3;
     use skylane_model::vehicle::Profile;
 
-    use crate::vehicle::Stack;
-
     fn landed() -> SimVehicle {
-        SimVehicle::new_on(
-            Stack::ArduPilot,
-            1,
-            Vec3::new(0.0, 0.0, 0.0),
-            Profile::multicopter(),
-        )
+        let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 0.0), Profile::multicopter());
+        ArduPilot.fit(&mut v, false);
+        v
     }
 
     fn send(v: &mut SimVehicle, cmd: MavCmd, p1: f32, p2: f32, p7: f32) -> MavResult {

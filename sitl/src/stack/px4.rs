@@ -3,15 +3,87 @@
 //! SET_POSITION_TARGET_LOCAL_NED. The mode numbers are the SITL's own reading of PX4's
 //! `px4_custom_mode.h` (union `px4_custom_mode`: a reserved `uint16_t`, then the main and the
 //! sub mode byte), not the daemon's table: the SITL judges the daemon, so a wrong number on
-//! either side shows as a refused mode.
+//! either side shows as a refused mode. The vehicle flies PX4's OFFBOARD rule
+//! ([`Rules::Offboard`] with `COM_OF_LOSS_T`).
+//!
+//! May import: the interface (`super`), `clock`, `setpoint`, `vehicle` (see [`super`]).
 
+#[allow(deprecated)] // ArduPilot still serves REQUEST_DATA_STREAM
+use mavlink::dialects::common::MavDataStream;
 use mavlink::dialects::common::{
-    MavCmd, MavFrame, MavResult, PositionTargetTypemask, SET_POSITION_TARGET_LOCAL_NED_DATA,
+    MavAutopilot, MavCmd, MavFrame, MavResult, PositionTargetTypemask,
+    SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
+use skylane_model::geo::Plane;
 use skylane_model::geometry::Vec3;
 
-use crate::core::PHYSICS_HZ;
-use crate::vehicle::{Mode, Setpoint, SimVehicle};
+use super::{
+    AUTOPILOT_VERSION_ID, HOME_POSITION_ID, Outcome, Personality, Reply, SetpointRefusal, Stack,
+    message_interval, outcome,
+};
+use crate::clock::PHYSICS_HZ;
+use crate::vehicle::{Mode, OFFBOARD_LOSS_S, Rules, Setpoint, SimVehicle};
+
+/// PX4.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Px4;
+
+impl Personality for Px4 {
+    fn stack(&self) -> Stack {
+        Stack::Px4
+    }
+
+    fn autopilot(&self) -> MavAutopilot {
+        MavAutopilot::MAV_AUTOPILOT_PX4
+    }
+
+    fn plane(&self) -> Plane {
+        Plane::Px4
+    }
+
+    /// OFFBOARD with `COM_OF_LOSS_T`; a `Normal` link also gets LOCAL_POSITION_NED at 1 Hz.
+    fn fit(&self, v: &mut SimVehicle, normal_link: bool) {
+        v.rules = Rules::Offboard {
+            loss_s: OFFBOARD_LOSS_S,
+        };
+        if normal_link {
+            v.position_every = Some(u64::from(PHYSICS_HZ));
+        }
+    }
+
+    fn custom_mode(&self, v: &SimVehicle) -> u32 {
+        custom_mode(v.mode)
+    }
+
+    fn command(&self, v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome {
+        command(v, cmd, [p[0], p[1], p[2]], t)
+    }
+
+    /// DENIED: `MavlinkReceiver` acks whether the stream sent.
+    fn origin_unknown(&self) -> MavResult {
+        MavResult::MAV_RESULT_DENIED
+    }
+
+    fn setpoint(
+        &self,
+        d: &SET_POSITION_TARGET_LOCAL_NED_DATA,
+    ) -> Result<Setpoint, SetpointRefusal> {
+        setpoint(d)
+    }
+
+    /// PX4's fixed-wing flies no velocity- or acceleration-only setpoint.
+    fn refuses(&self, v: &SimVehicle, sp: &Setpoint) -> bool {
+        v.fixed_wing.is_some() && !matches!(sp, Setpoint::Position(..))
+    }
+
+    /// PX4 does not serve REQUEST_DATA_STREAM.
+    #[allow(deprecated)]
+    fn data_stream(&self, _: &mut SimVehicle, _: MavDataStream, _: u16, _: bool) {}
+
+    fn streams(&self, _: &SimVehicle) -> bool {
+        true
+    }
+}
 
 /// PX4's main mode AUTO (`PX4_CUSTOM_MAIN_MODE_AUTO`).
 const MAIN_AUTO: u8 = 4;
@@ -26,51 +98,12 @@ const HOLD: u32 = ((MAIN_AUTO as u32) << 16) | ((SUB_AUTO_LOITER as u32) << 24);
 
 /// The magic param2 that forces a disarm in the air.
 pub const FORCE_DISARM: f32 = 21196.0;
-/// Message id of HOME_POSITION.
-pub const HOME_POSITION_ID: u32 = 242;
-/// Message id of AUTOPILOT_VERSION.
-pub const AUTOPILOT_VERSION_ID: u32 = 148;
-/// Message id of LOCAL_POSITION_NED.
-pub const LOCAL_POSITION_NED_ID: u32 = 32;
-/// Message id of ATTITUDE.
-pub const ATTITUDE_ID: u32 = 30;
 
 /// `custom_mode` of a heartbeat for `mode`.
 pub fn custom_mode(mode: Mode) -> u32 {
     match mode {
         Mode::Offboard => OFFBOARD,
         Mode::Hold | Mode::Brake => HOLD,
-    }
-}
-
-/// A message the command asks the vehicle to send.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Reply {
-    /// HOME_POSITION.
-    Home,
-    /// GPS_GLOBAL_ORIGIN.
-    Origin,
-    /// AUTOPILOT_VERSION.
-    Version,
-}
-
-/// The outcome of a command: the ACK result, an optional STATUSTEXT and message to send.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Outcome {
-    /// COMMAND_ACK result.
-    pub result: MavResult,
-    /// Why, for a STATUSTEXT (denials and events).
-    pub text: Option<String>,
-    /// A message to send back.
-    pub reply: Option<Reply>,
-}
-
-/// An outcome without a reply.
-pub fn outcome(result: MavResult, text: Option<String>) -> Outcome {
-    Outcome {
-        result,
-        text,
-        reply: None,
     }
 }
 
@@ -151,38 +184,6 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 3], t: f64) -> Outcome 
     }
 }
 
-/// MAV_CMD_SET_MESSAGE_INTERVAL (both stacks): param1 the message id, param2 the interval in
-/// µs (-1 stop, 0 default).
-pub fn message_interval(v: &mut SimVehicle, p: [f32; 3]) -> Outcome {
-    let every = match p[1] {
-        -1.0 => None,
-        0.0 => Some(5),
-        i if i.is_finite() && i > 0.0 => {
-            let steps = (f64::from(i) * 1e-6 * f64::from(PHYSICS_HZ)).round();
-            Some(steps.clamp(1.0, 60.0 * f64::from(PHYSICS_HZ)) as u64)
-        }
-        _ => return outcome(MavResult::MAV_RESULT_DENIED, None),
-    };
-    match p[0] as u32 {
-        LOCAL_POSITION_NED_ID => v.position_every = every,
-        ATTITUDE_ID => v.attitude_every = every,
-        // Other streams are not modelled; MAVSDK asks for many.
-        _ => {}
-    }
-    outcome(MavResult::MAV_RESULT_ACCEPTED, None)
-}
-
-/// Why a setpoint was not taken.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SetpointRefusal {
-    /// Not MAV_FRAME_LOCAL_NED.
-    Frame(MavFrame),
-    /// NaN, infinity or absurd magnitude in a used field.
-    Invalid,
-    /// The mask ignores everything.
-    Empty,
-}
-
 /// Turns a SET_POSITION_TARGET_LOCAL_NED into a setpoint in the z-up local frame, honouring
 /// the type mask as PX4 does (position, else velocity, else acceleration).
 pub fn setpoint(d: &SET_POSITION_TARGET_LOCAL_NED_DATA) -> Result<Setpoint, SetpointRefusal> {
@@ -243,6 +244,7 @@ pub fn setpoint(d: &SET_POSITION_TARGET_LOCAL_NED_DATA) -> Result<Setpoint, Setp
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stack::{ATTITUDE_ID, LOCAL_POSITION_NED_ID};
     use skylane_model::vehicle::Profile;
 
     fn accel_sp(ax: f32) -> SET_POSITION_TARGET_LOCAL_NED_DATA {

@@ -1,0 +1,218 @@
+//! The SITL's personalities: how it behaves as a given flight stack. One interface,
+//! [`Personality`], holds every choice that differs between stacks and that the core asks
+//! about: the heartbeat's autopilot and `custom_mode`, the answers to commands, which
+//! setpoints an airframe refuses and how a setpoint message is read, the data-stream
+//! requests, which streams a port sends unasked, the local frame's projection, and the rules
+//! and timeouts the vehicle flies by ([`Personality::fit`]). One file per stack implements it:
+//! [`px4`] and [`ardupilot`]. [`Stack`] names them (the config's and the CLI's value) and is
+//! the registration: [`Stack::personality`].
+//!
+//! Adding a personality (a third stack, a rover): a file here implementing [`Personality`],
+//! a [`Stack`] variant and its arm in [`Stack::personality`]. The mission server, a no-GPS
+//! start or weather and airframe responses belong in this interface too, as methods.
+//!
+//! May import: `clock`, `setpoint`, `fixed_wing`, `vehicle`, `earth`, `telemetry`, `codec`
+//! (the vehicle and the messages). Never the core, the run loop, the config or the links:
+//! they call in here, not the other way round.
+
+#[allow(deprecated)] // ArduPilot still serves REQUEST_DATA_STREAM
+use mavlink::dialects::common::MavDataStream;
+use mavlink::dialects::common::{
+    MavAutopilot, MavCmd, MavFrame, MavResult, SET_POSITION_TARGET_LOCAL_NED_DATA,
+};
+use skylane_model::geo::Plane;
+
+use crate::clock::PHYSICS_HZ;
+use crate::setpoint::Setpoint;
+use crate::vehicle::SimVehicle;
+
+pub mod ardupilot;
+pub mod px4;
+
+/// The flight stack the SITL behaves as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Stack {
+    /// PX4: OFFBOARD needs a stream, is lost after `COM_OF_LOSS_T` into Hold.
+    #[default]
+    Px4,
+    /// ArduCopter or ArduPlane: GUIDED, take-off by command, streams only on request.
+    ArduPilot,
+}
+
+impl Stack {
+    /// The personality that behaves as this stack.
+    pub fn personality(self) -> &'static dyn Personality {
+        match self {
+            Stack::Px4 => &px4::Px4,
+            Stack::ArduPilot => &ardupilot::ArduPilot,
+        }
+    }
+}
+
+/// How the SITL behaves as one flight stack: everything the core asks a stack.
+pub trait Personality: std::fmt::Debug + Send + Sync {
+    /// Which stack this is.
+    fn stack(&self) -> Stack;
+
+    /// HEARTBEAT's `autopilot`.
+    fn autopilot(&self) -> MavAutopilot;
+
+    /// How the stack projects its local frame around the EKF origin.
+    fn plane(&self) -> Plane;
+
+    /// Fits a new vehicle (after [`SimVehicle::new`] or [`SimVehicle::new_fixed_wing`]):
+    /// the rules its offboard mode flies by and the streams it sends from the start;
+    /// `normal_link`: the link is a ground station's (MAVLink's `Normal` mode), not an
+    /// onboard one.
+    fn fit(&self, v: &mut SimVehicle, normal_link: bool);
+
+    /// HEARTBEAT's `custom_mode` for `v`'s mode.
+    fn custom_mode(&self, v: &SimVehicle) -> u32;
+
+    /// Applies a command (COMMAND_LONG or COMMAND_INT, params 1-7; a COMMAND_INT's point
+    /// already in params 5-7 in the local frame) to `v` at time `t`.
+    fn command(&self, v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome;
+
+    /// The answer to a request for GPS_GLOBAL_ORIGIN before the EKF has its origin.
+    fn origin_unknown(&self) -> MavResult;
+
+    /// Reads a SET_POSITION_TARGET_LOCAL_NED as a setpoint in the z-up local frame.
+    fn setpoint(&self, d: &SET_POSITION_TARGET_LOCAL_NED_DATA)
+    -> Result<Setpoint, SetpointRefusal>;
+
+    /// Whether `v`'s airframe refuses a (valid) setpoint the stack cannot fly.
+    fn refuses(&self, v: &SimVehicle, sp: &Setpoint) -> bool;
+
+    /// REQUEST_DATA_STREAM for `v`: `rate_hz` 0 or `start` false stops the stream.
+    #[allow(deprecated)] // ArduPilot still serves REQUEST_DATA_STREAM
+    fn data_stream(&self, v: &mut SimVehicle, stream: MavDataStream, rate_hz: u16, start: bool);
+
+    /// Whether `v` sends GLOBAL_POSITION_INT, SYS_STATUS, EXTENDED_SYS_STATE and
+    /// MISSION_CURRENT (else only HEARTBEAT and the streams asked for).
+    fn streams(&self, v: &SimVehicle) -> bool;
+
+    /// A command as the core meets it: a request for GPS_GLOBAL_ORIGIN is answered from
+    /// whether the EKF has its origin (`origin_known`), any other by [`Personality::command`].
+    fn answer(
+        &self,
+        v: &mut SimVehicle,
+        cmd: MavCmd,
+        p: [f32; 7],
+        t: f64,
+        origin_known: bool,
+    ) -> Outcome {
+        if cmd == MavCmd::MAV_CMD_REQUEST_MESSAGE && p[0] as u32 == GPS_GLOBAL_ORIGIN_ID {
+            return if origin_known {
+                Outcome {
+                    result: MavResult::MAV_RESULT_ACCEPTED,
+                    text: None,
+                    reply: Some(Reply::Origin),
+                }
+            } else {
+                outcome(self.origin_unknown(), None)
+            };
+        }
+        self.command(v, cmd, p, t)
+    }
+}
+
+/// Message id of GPS_GLOBAL_ORIGIN.
+pub const GPS_GLOBAL_ORIGIN_ID: u32 = 49;
+/// Message id of HOME_POSITION.
+pub const HOME_POSITION_ID: u32 = 242;
+/// Message id of AUTOPILOT_VERSION.
+pub const AUTOPILOT_VERSION_ID: u32 = 148;
+/// Message id of LOCAL_POSITION_NED.
+pub const LOCAL_POSITION_NED_ID: u32 = 32;
+/// Message id of ATTITUDE.
+pub const ATTITUDE_ID: u32 = 30;
+
+/// A message the command asks the vehicle to send.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reply {
+    /// HOME_POSITION.
+    Home,
+    /// GPS_GLOBAL_ORIGIN.
+    Origin,
+    /// AUTOPILOT_VERSION.
+    Version,
+}
+
+/// The outcome of a command: the ACK result, an optional STATUSTEXT and message to send.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// COMMAND_ACK result.
+    pub result: MavResult,
+    /// Why, for a STATUSTEXT (denials and events).
+    pub text: Option<String>,
+    /// A message to send back.
+    pub reply: Option<Reply>,
+}
+
+/// An outcome without a reply.
+pub fn outcome(result: MavResult, text: Option<String>) -> Outcome {
+    Outcome {
+        result,
+        text,
+        reply: None,
+    }
+}
+
+/// Why a setpoint was not taken.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SetpointRefusal {
+    /// Not MAV_FRAME_LOCAL_NED.
+    Frame(MavFrame),
+    /// NaN, infinity or absurd magnitude in a used field.
+    Invalid,
+    /// The mask ignores everything.
+    Empty,
+}
+
+/// MAV_CMD_SET_MESSAGE_INTERVAL (both stacks): param1 the message id, param2 the interval in
+/// µs (-1 stop, 0 default).
+pub fn message_interval(v: &mut SimVehicle, p: [f32; 3]) -> Outcome {
+    let every = match p[1] {
+        -1.0 => None,
+        0.0 => Some(5),
+        i if i.is_finite() && i > 0.0 => {
+            let steps = (f64::from(i) * 1e-6 * f64::from(PHYSICS_HZ)).round();
+            Some(steps.clamp(1.0, 60.0 * f64::from(PHYSICS_HZ)) as u64)
+        }
+        _ => return outcome(MavResult::MAV_RESULT_DENIED, None),
+    };
+    match p[0] as u32 {
+        LOCAL_POSITION_NED_ID => v.position_every = every,
+        ATTITUDE_ID => v.attitude_every = every,
+        // Other streams are not modelled; MAVSDK asks for many.
+        _ => {}
+    }
+    outcome(MavResult::MAV_RESULT_ACCEPTED, None)
+}
+
+#[cfg(test)]
+mod tests {
+    use mavlink::dialects::common::{MavCmd, MavResult};
+    use skylane_model::geometry::Vec3;
+    use skylane_model::vehicle::Profile;
+
+    use super::*;
+
+    #[test]
+    fn an_origin_request_before_the_origin_is_denied_by_px4_and_accepted_by_ardupilot() {
+        let mut v = SimVehicle::new(1, Vec3::zeros(), Profile::multicopter());
+        let ask = [GPS_GLOBAL_ORIGIN_ID as f32, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let cmd = MavCmd::MAV_CMD_REQUEST_MESSAGE;
+        for (stack, unknown) in [
+            (Stack::Px4, MavResult::MAV_RESULT_DENIED),
+            (Stack::ArduPilot, MavResult::MAV_RESULT_ACCEPTED),
+        ] {
+            let p = stack.personality();
+            assert_eq!(p.stack(), stack);
+            let o = p.answer(&mut v, cmd, ask, 0.0, false);
+            assert_eq!((o.result, o.reply), (unknown, None), "{stack:?}");
+            let o = p.answer(&mut v, cmd, ask, 0.0, true);
+            assert_eq!(o.reply, Some(Reply::Origin), "{stack:?}");
+        }
+    }
+}
