@@ -275,7 +275,7 @@ impl SitlConfig {
         let mut p = Params::new(self.autopilot, plane);
         for (name, value) in &self.params {
             if let Err(why) = p.set(name, *value) {
-                refuse("params", why)?;
+                refuse("params", why.to_string())?;
             }
         }
         Ok(p)

@@ -11,10 +11,49 @@
 //!   altitude limit with `FENCE_TYPE` bit 0, the circle with bit 1, each only with the fence
 //!   on (`AC_Fence::check_fence_alt_max`, `AC_Fence::check_fence_circle`). Integers go out cast
 //!   to float, as ArduPilot sends them.
+//!
+//! May import: `stack` (whose names and defaults these are).
 
 use mavlink::dialects::common::{MavMessage, MavParamType, PARAM_VALUE_DATA};
 
 use crate::stack::Stack;
+
+/// A parameter value refused by [`Params::set`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// The stack holds no parameter of that name.
+    #[error("{name} is not held (known: {})", known.join(", "))]
+    Unknown {
+        /// The name asked for.
+        name: String,
+        /// The names the stack holds.
+        known: Vec<&'static str>,
+    },
+    /// Not a finite number, or not an integer for an integer parameter.
+    #[error("{name} = {value} is not a valid value")]
+    Invalid {
+        /// The parameter.
+        name: &'static str,
+        /// The value refused.
+        value: f32,
+    },
+}
+
+/// A `--param` argument that is not `NAME=VALUE` with a number for the value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AssignmentError {
+    /// No `=`.
+    #[error("{0:?} is not NAME=VALUE")]
+    NotAnAssignment(String),
+    /// The value is not a number.
+    #[error("{input:?}: {value:?} is not a number")]
+    NotANumber {
+        /// The whole argument.
+        input: String,
+        /// The part after `=`.
+        value: String,
+    },
+}
 
 /// One parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,15 +95,21 @@ impl Params {
 
     /// Sets `name` to `value`; an unknown name or a value that is not a finite number (or not
     /// an integer for an integer parameter) is refused with the reason.
-    pub fn set(&mut self, name: &str, value: f32) -> Result<(), String> {
-        let known: Vec<&str> = self.table.iter().map(|p| p.name).collect();
+    pub fn set(&mut self, name: &str, value: f32) -> Result<(), ParamError> {
+        let known: Vec<&'static str> = self.table.iter().map(|p| p.name).collect();
         let p = self
             .table
             .iter_mut()
             .find(|p| p.name == name)
-            .ok_or_else(|| format!("{name} is not held (known: {})", known.join(", ")))?;
+            .ok_or_else(|| ParamError::Unknown {
+                name: name.to_string(),
+                known,
+            })?;
         if !value.is_finite() || (p.kind == INT8 && (value.fract() != 0.0 || value.abs() > 127.0)) {
-            return Err(format!("{name} = {value} is not a valid value"));
+            return Err(ParamError::Invalid {
+                name: p.name,
+                value,
+            });
         }
         p.value = value;
         Ok(())
@@ -139,14 +184,17 @@ impl Params {
 }
 
 /// `NAME=VALUE` (the `--param` flag) split and parsed.
-pub fn parse_assignment(s: &str) -> Result<(String, f32), String> {
+pub fn parse_assignment(s: &str) -> Result<(String, f32), AssignmentError> {
     let (name, value) = s
         .split_once('=')
-        .ok_or_else(|| format!("{s:?} is not NAME=VALUE"))?;
+        .ok_or_else(|| AssignmentError::NotAnAssignment(s.to_string()))?;
     let value: f32 = value
         .trim()
         .parse()
-        .map_err(|_| format!("{s:?}: {value:?} is not a number"))?;
+        .map_err(|_| AssignmentError::NotANumber {
+            input: s.to_string(),
+            value: value.to_string(),
+        })?;
     Ok((name.trim().to_string(), value))
 }
 
@@ -194,7 +242,12 @@ mod tests {
         let plane = Params::new(Stack::ArduPilot, true);
         assert_eq!(plane.limits(), (None, None));
         assert!(p.set("FENCE_TYPE", 2.5).is_err());
-        assert!(p.set("NOPE", 1.0).unwrap_err().contains("known"));
+        assert!(
+            p.set("NOPE", 1.0)
+                .unwrap_err()
+                .to_string()
+                .contains("known")
+        );
         assert!(p.set("FENCE_ALT_MAX", f32::NAN).is_err());
     }
 

@@ -1,21 +1,47 @@
 //! The SITL's I/O shell: opens the links (UDP, TCP, serial), paces the deterministic [`Core`]
 //! against the wall clock (`time_scale` simulated seconds per second), sends its datagrams to
 //! the links' peers, and records the ground truth.
+//!
+//! May import every library module: it is the top of the library (the binary is above it).
 
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Receiver;
 
 use crate::clock::PHYSICS_HZ;
-use crate::config::{SitlConfig, VehicleModel};
+use crate::config::{SitlConfig, SitlConfigError, VehicleModel};
 use crate::core::{Core, Counters, Target};
 use crate::link::{Inbound, Link, LinkStats, channel};
 use crate::pace::Pace;
 use crate::record::Recorder;
 
+/// Why a SITL could not start or stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The config breaks a rule of [`SitlConfig::validate`].
+    #[error(transparent)]
+    Config(#[from] SitlConfigError),
+    /// A link could not be opened (the link's own message, naming the URL).
+    #[error("{0}")]
+    Link(String),
+    /// The `--record` file could not be created.
+    #[error("--record {}", path.display())]
+    RecordCreate {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A row of the `--record` file could not be written.
+    #[error("--record")]
+    RecordWrite(#[source] std::io::Error),
+}
+
 /// Runs until `stop` is set or `duration` has passed; returns the counters. A config that
 /// [`SitlConfig::validate`] refuses is an error before any socket is opened.
-pub fn run(cfg: SitlConfig, stop: Arc<AtomicBool>) -> Result<Counters, String> {
+pub fn run(cfg: SitlConfig, stop: Arc<AtomicBool>) -> Result<Counters, RunError> {
     Sitl::open(cfg)?.run(stop)
 }
 
@@ -31,13 +57,13 @@ pub struct Sitl {
 
 impl Sitl {
     /// Validates `cfg` and opens its links.
-    pub fn open(cfg: SitlConfig) -> Result<Sitl, String> {
-        cfg.validate().map_err(|e| e.to_string())?;
+    pub fn open(cfg: SitlConfig) -> Result<Sitl, RunError> {
+        cfg.validate()?;
         let (tx, rx) = channel();
         let stats = Arc::new(LinkStats::default());
         let mut links: Vec<Link> = Vec::new();
         for (i, url) in cfg.links.iter().enumerate() {
-            links.push(Link::open(i, url, tx.clone(), stats.clone())?);
+            links.push(Link::open(i, url, tx.clone(), stats.clone()).map_err(RunError::Link)?);
         }
         Ok(Sitl { cfg, links, rx })
     }
@@ -48,7 +74,7 @@ impl Sitl {
     }
 
     /// Runs until `stop` is set or `duration` has passed; returns the counters.
-    pub fn run(self, stop: Arc<AtomicBool>) -> Result<Counters, String> {
+    pub fn run(self, stop: Arc<AtomicBool>) -> Result<Counters, RunError> {
         let Sitl { cfg, mut links, rx } = self;
         fly(&cfg, &mut links, &rx, &stop)
     }
@@ -60,11 +86,15 @@ fn fly(
     links: &mut [Link],
     rx: &Receiver<Inbound>,
     stop: &AtomicBool,
-) -> Result<Counters, String> {
+) -> Result<Counters, RunError> {
     let mut recorder = match &cfg.record {
         Some(p) => Some(
-            Recorder::create(p, matches!(cfg.model, VehicleModel::FixedWing(_)))
-                .map_err(|e| format!("--record {}: {e}", p.display()))?,
+            Recorder::create(p, matches!(cfg.model, VehicleModel::FixedWing(_))).map_err(
+                |source| RunError::RecordCreate {
+                    path: p.clone(),
+                    source,
+                },
+            )?,
         ),
         None => None,
     };
@@ -112,16 +142,16 @@ fn fly(
         if let Some(r) = recorder.as_mut() {
             if step % 5 == 0 {
                 for v in core.vehicles() {
-                    r.row(t, v).map_err(|e| format!("--record: {e}"))?;
+                    r.row(t, v).map_err(RunError::RecordWrite)?;
                 }
             }
             if step % u64::from(PHYSICS_HZ) == 0 {
-                r.flush().map_err(|e| format!("--record: {e}"))?;
+                r.flush().map_err(RunError::RecordWrite)?;
             }
         }
     }
     if let Some(r) = recorder.as_mut() {
-        r.flush().map_err(|e| format!("--record: {e}"))?;
+        r.flush().map_err(RunError::RecordWrite)?;
     }
     Ok(Counters {
         pace: pace.stats(),
@@ -151,7 +181,7 @@ mod tests {
             ..quiet()
         };
         let err = run(cfg, Arc::new(AtomicBool::new(false))).unwrap_err();
-        assert_eq!(err, "time_scale 0 must be in 1..=50");
+        assert_eq!(err.to_string(), "time_scale 0 must be in 1..=50");
     }
 
     #[test]
