@@ -1,4 +1,6 @@
 //! MAVLink 2 framing: datagrams to messages (counting what is refused) and messages to bytes.
+//!
+//! A leaf: it imports nothing of the crate.
 
 use mavlink::dialects::common::MavMessage;
 use mavlink::error::MessageReadError;

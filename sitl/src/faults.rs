@@ -1,6 +1,8 @@
 //! Seeded link faults for tests: loss, latency, duplication and reordering, applied to every
 //! datagram in both directions. Times are simulated seconds, so faults scale with
 //! `--time-scale` like everything else.
+//!
+//! A leaf: it imports nothing of the crate.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

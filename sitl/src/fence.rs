@@ -3,12 +3,15 @@
 //! world plane (x north, y east). Fences here stand from the ground up: only x and y count.
 //! Pure: no I/O, no clock. Invariant: a [`Fence`] holds only items [`Fence::new`] accepted,
 //! and its [`Fence::id`] is 0 exactly when it holds none.
+//!
+//! May import: `earth`, `telemetry` (its `Home`), `stack` (whose inclusion rule it judges
+//! by). Never `mission`, `config` or `core`, which hold fences.
 
 use mavlink::dialects::common::{MavCmd, MavFrame, MavMissionResult};
 use skylane_model::geometry::Vec3;
 
 use crate::earth::Earth;
-use crate::stack::Stack;
+use crate::stack::{Inclusions, Stack};
 use crate::telemetry::Home;
 
 pub mod file;
@@ -248,9 +251,8 @@ impl Fence {
     }
 
     /// Whether world point `p` (at any height) breaches the fence: inside an exclusion
-    /// shape, or outside the inclusion shapes. PX4 (`Geofence::isInsidePolygonOrCircle`)
-    /// needs the vehicle inside at least one inclusion shape; ArduPilot
-    /// (`AC_PolyFence_loader::breached`) inside every one.
+    /// shape, or outside the inclusion shapes as `stack` judges them (PX4: inside at least
+    /// one, ArduPilot: every one; [`Inclusions`]).
     pub fn breached(&self, p: &Vec3, stack: Stack) -> bool {
         let q = [p.x, p.y];
         let mut inclusions = 0;
@@ -276,10 +278,10 @@ impl Fence {
                 }
             }
         }
-        match stack {
+        match stack.personality().inclusions() {
             _ if inclusions == 0 => false,
-            Stack::Px4 => inside_inclusions == 0,
-            Stack::ArduPilot => inside_inclusions < inclusions,
+            Inclusions::Any => inside_inclusions == 0,
+            Inclusions::Every => inside_inclusions < inclusions,
         }
     }
 }

@@ -17,6 +17,8 @@
 //! Both controls are then clamped to [`FwLimits`] and the bank is rate-limited by
 //! [`FwState::step`]. Hold is PX4's fixed-wing loiter: a steady clockwise (seen from above,
 //! right wing down) circle at [`HOLD_BANK_DEG`], speed held.
+//!
+//! May import: `setpoint`. Never `vehicle`, which carries it.
 
 use skylane_model::fixed_wing::{FwControl, FwLimits, FwState, G, angle_diff};
 use skylane_model::geometry::Vec3;

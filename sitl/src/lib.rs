@@ -3,6 +3,17 @@
 //! rules and messages over MAVLink 2 on UDP, and the independent judge of collisions against
 //! the raw buildings of a world file. It shares only the vehicle models and world types with
 //! skylane.
+//!
+//! The modules form layers, each importing only those below it (no import circle; every
+//! module's opening comment says what it may import):
+//!
+//! 1. leaves: `clock`, `codec`, `earth`, `faults`, `setpoint`, `link`;
+//! 2. the airframes: `fixed_wing`, then `vehicle`; the messages: `telemetry`;
+//! 3. the personalities: `stack` (PX4, ArduPilot behind one `Personality` interface);
+//! 4. what a stack holds: `params`, `fence`, then `mission`; the pacing and the recording:
+//!    `pace`, `record`;
+//! 5. what the SITL is started with: `config`;
+//! 6. `core` (the deterministic simulation), then `run` (its I/O shell).
 
 pub mod clock;
 pub mod codec;
@@ -24,4 +35,4 @@ pub mod telemetry;
 pub mod vehicle;
 
 pub use config::{SitlConfig, SitlConfigError, VehicleModel};
-pub use run::{Sitl, run};
+pub use run::{RunError, Sitl, run};

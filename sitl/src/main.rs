@@ -1,4 +1,6 @@
 //! The `skylane-sitl` binary: parse arguments, load the world, run until Ctrl-C or --duration.
+//! The CLI edge: errors are `anyhow` here, typed in the library; it may use any public
+//! library item.
 
 use std::path::PathBuf;
 use std::sync::Arc;

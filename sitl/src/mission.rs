@@ -3,10 +3,12 @@
 //! fence id), download (MISSION_REQUEST_LIST, MISSION_REQUEST_INT or the deprecated
 //! MISSION_REQUEST, answered with MISSION_ITEM_INT) and MISSION_CLEAR_ALL. One transfer at a
 //! time: a new MISSION_COUNT restarts it. An upload whose next item does not come asks for it
-//! again, and gives up after a while, as each stack does (see [`Protocol`]). Other mission
+//! again, and gives up after a while, as each stack does (see [`MissionProtocol`]). Other mission
 //! types are not served (no reply):
 //! the SITL flies no missions. Pure: time is passed in, replies are appended with the peer
 //! they go to. The stored fence changes only when a whole upload is accepted.
+//!
+//! May import: `earth`, `fence`, `telemetry`, `stack`. Never `core`, which serves it.
 
 #[allow(deprecated)]
 use mavlink::dialects::common::MISSION_REQUEST_DATA;
@@ -17,47 +19,8 @@ use mavlink::dialects::common::{
 
 use crate::earth::Earth;
 use crate::fence::{Fence, FenceItem, check_item};
-use crate::stack::Stack;
+use crate::stack::{MissionProtocol, Stack};
 use crate::telemetry::statustext;
-
-/// How a stack's upload waits for an item: it asks again every `retry_s` and drops the
-/// upload `timeout_s` after the last item it took, then tells the peer (or not).
-///
-/// - PX4 (`src/modules/mavlink/mavlink_mission.cpp`, `MavlinkMissionManager::send`): the
-///   request for the same seq again every `MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT` (250 ms),
-///   idle after `MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT` (5 s) with the STATUSTEXT
-///   "Operation timeout" and no MISSION_ACK.
-/// - ArduPilot (`libraries/GCS_MAVLink/MissionItemProtocol.cpp`, `MissionItemProtocol::update`):
-///   the request again after `wp_recv_timeout_ms` (1 s on an unthrottled link), as the
-///   deprecated MISSION_REQUEST; after `upload_timeout_ms` (8 s) MISSION_ACK
-///   MAV_MISSION_OPERATION_CANCELLED.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Protocol {
-    /// Simulated seconds without the next item before the request is sent again.
-    pub retry_s: f64,
-    /// Simulated seconds after the last item taken before the upload is dropped.
-    pub timeout_s: f64,
-    /// ArduPilot: the retries are MISSION_REQUEST, the drop is acknowledged as cancelled.
-    pub ardupilot: bool,
-}
-
-impl Protocol {
-    /// The protocol of `stack`.
-    pub fn of(stack: Stack) -> Self {
-        match stack {
-            Stack::Px4 => Protocol {
-                retry_s: 0.25,
-                timeout_s: 5.0,
-                ardupilot: false,
-            },
-            Stack::ArduPilot => Protocol {
-                retry_s: 1.0,
-                timeout_s: 8.0,
-                ardupilot: true,
-            },
-        }
-    }
-}
 
 const FENCE: MavMissionType = MavMissionType::MAV_MISSION_TYPE_FENCE;
 
@@ -76,7 +39,7 @@ pub struct FenceServer<P> {
     upload: Option<Upload<P>>,
     /// Whether the stack reports fence ids (PX4 does; ArduPilot has none: 0).
     ids: bool,
-    protocol: Protocol,
+    protocol: MissionProtocol,
 }
 
 impl<P: Copy> FenceServer<P> {
@@ -85,8 +48,8 @@ impl<P: Copy> FenceServer<P> {
         FenceServer {
             fence,
             upload: None,
-            ids: stack == Stack::Px4,
-            protocol: Protocol::of(stack),
+            ids: stack.personality().fence_ids(),
+            protocol: stack.personality().mission_protocol(),
         }
     }
 
@@ -178,8 +141,8 @@ impl<P: Copy> FenceServer<P> {
     }
 
     /// At time `t`: asks again for the item an upload waits for (every
-    /// [`Protocol::retry_s`]), or drops an upload that took no item for
-    /// [`Protocol::timeout_s`], telling its peer as the stack does.
+    /// [`MissionProtocol::retry_s`]), or drops an upload that took no item for
+    /// [`MissionProtocol::timeout_s`], telling its peer as the stack does.
     pub fn tick(&mut self, t: f64, out: &mut Vec<(P, MavMessage)>) {
         let p = self.protocol;
         let Some(u) = self.upload.as_mut() else {

@@ -3,6 +3,8 @@
 //! (a starved SITL slips: the world waits, as a simulator's real-time factor drops), and, in
 //! lockstep, never far ahead of a companion whose setpoints stream (a starved companion is
 //! waited for, a bounded time per gap, as PX4's lockstep simulation waits for the autopilot).
+//!
+//! May import: `link` (the inbound datagrams it waits for), `vehicle`. Never `core` or `run`.
 
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};

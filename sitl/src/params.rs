@@ -1,22 +1,14 @@
 //! The autopilot parameters the SITL holds: the geofence's altitude and distance limits,
 //! served over the parameter protocol (PARAM_REQUEST_READ by name or index,
-//! PARAM_REQUEST_LIST, PARAM_SET, each answered with PARAM_VALUE), with each stack's names and
-//! defaults as its source has them:
-//!
-//! - PX4 (`src/modules/navigator/geofence_params.c`): `GF_MAX_VER_DIST` 0 and `GF_MAX_HOR_DIST`
-//!   0, metres above and from home, off at 0 (`Geofence::isBelowMaxAltitude`,
-//!   `Geofence::isCloserThanMaxDistToHome`).
-//! - ArduPilot (`libraries/AC_Fence/AC_Fence.cpp`): `FENCE_ENABLE` 0, `FENCE_AUTOENABLE` 0,
-//!   `FENCE_TYPE` 7 (ArduPlane 4: polygons only), `FENCE_ALT_MAX` 100, `FENCE_RADIUS` 300; the
-//!   altitude limit with `FENCE_TYPE` bit 0, the circle with bit 1, each only with the fence
-//!   on (`AC_Fence::check_fence_alt_max`, `AC_Fence::check_fence_circle`). Integers go out cast
-//!   to float, as ArduPilot sends them.
+//! PARAM_REQUEST_LIST, PARAM_SET, each answered with PARAM_VALUE). Each stack's names,
+//! defaults and the limits they set are its personality's (`stack`: PX4's `GF_MAX_*`,
+//! ArduPilot's `FENCE_*`); this module stores and serves them.
 //!
 //! May import: `stack` (whose names and defaults these are).
 
 use mavlink::dialects::common::{MavMessage, MavParamType, PARAM_VALUE_DATA};
 
-use crate::stack::Stack;
+use crate::stack::{Param, Stack};
 
 /// A parameter value refused by [`Params::set`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -55,14 +47,6 @@ pub enum AssignmentError {
     },
 }
 
-/// One parameter.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Param {
-    name: &'static str,
-    value: f32,
-    kind: MavParamType,
-}
-
 /// A vehicle's parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
@@ -70,26 +54,12 @@ pub struct Params {
     table: Vec<Param>,
 }
 
-const REAL: MavParamType = MavParamType::MAV_PARAM_TYPE_REAL32;
 const INT8: MavParamType = MavParamType::MAV_PARAM_TYPE_INT8;
 
 impl Params {
     /// `stack`'s defaults (`plane`: ArduPlane's fence type).
     pub fn new(stack: Stack, plane: bool) -> Self {
-        let p = |name, value, kind| Param { name, value, kind };
-        let table = match stack {
-            Stack::Px4 => vec![
-                p("GF_MAX_VER_DIST", 0.0, REAL),
-                p("GF_MAX_HOR_DIST", 0.0, REAL),
-            ],
-            Stack::ArduPilot => vec![
-                p("FENCE_ENABLE", 0.0, INT8),
-                p("FENCE_AUTOENABLE", 0.0, INT8),
-                p("FENCE_TYPE", if plane { 4.0 } else { 7.0 }, INT8),
-                p("FENCE_ALT_MAX", 100.0, REAL),
-                p("FENCE_RADIUS", 300.0, REAL),
-            ],
-        };
+        let table = stack.personality().params(plane);
         Params { stack, table }
     }
 
@@ -151,19 +121,7 @@ impl Params {
                 .find(|p| p.name == name)
                 .map_or(0.0, |p| f64::from(p.value))
         };
-        let positive = |name: &str| Some(get(name)).filter(|&v| v > 0.0);
-        match self.stack {
-            Stack::Px4 => (positive("GF_MAX_VER_DIST"), positive("GF_MAX_HOR_DIST")),
-            Stack::ArduPilot => {
-                let on = get("FENCE_ENABLE") != 0.0 || get("FENCE_AUTOENABLE") != 0.0;
-                let kinds = get("FENCE_TYPE") as u32;
-                let with = |bit: u32, name: &str| (on && kinds & bit != 0).then(|| positive(name));
-                (
-                    with(1, "FENCE_ALT_MAX").flatten(),
-                    with(2, "FENCE_RADIUS").flatten(),
-                )
-            }
-        }
+        self.stack.personality().fence_limits(&get)
     }
 
     fn index_of(&self, name: &str) -> Option<usize> {
@@ -202,6 +160,8 @@ pub fn parse_assignment(s: &str) -> Result<(String, f32), AssignmentError> {
 mod tests {
     use super::*;
     use mavlink::dialects::common::{PARAM_REQUEST_READ_DATA, PARAM_SET_DATA};
+
+    const REAL: MavParamType = MavParamType::MAV_PARAM_TYPE_REAL32;
 
     fn read(name: &str) -> MavMessage {
         MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {

@@ -2,6 +2,8 @@
 //! run appends two columns: `heading` (radians from north toward east, in (-pi, pi]) and `bank`
 //! (radians, right wing down positive); `ax,ay,az` are then the velocity change per second
 //! (along-track plus centripetal acceleration).
+//!
+//! May import: `vehicle`. Never `core` or `run`, which feed it.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};

@@ -4,6 +4,7 @@
 //! stack's altitude and distance limits around home), the EKF origin announced once set,
 //! STATUSTEXTs, and which vehicles a message concerns. The answers themselves are the
 //! personality's ([`crate::stack::Personality::answer`]).
+//! Part of `core`: imports as the core does.
 
 use mavlink::Message;
 use mavlink::dialects::common::{MavCmd, MavMessage, MavResult, MavSeverity};

@@ -11,6 +11,7 @@
 //! ```
 //!
 //! serde_yaml stays behind this file.
+//! It imports only its parent, `fence`.
 
 use std::path::{Path, PathBuf};
 

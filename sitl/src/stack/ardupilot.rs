@@ -18,11 +18,14 @@
 #[allow(deprecated)] // ArduPilot still serves REQUEST_DATA_STREAM
 use mavlink::dialects::common::MavDataStream;
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavResult, SET_POSITION_TARGET_LOCAL_NED_DATA,
+    MavAutopilot, MavCmd, MavParamType, MavResult, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use skylane_model::geo::Plane;
 
-use super::{Outcome, Personality, SetpointRefusal, Stack, message_interval, outcome, px4};
+use super::{
+    Inclusions, MissionProtocol, Outcome, Param, Personality, SetpointRefusal, Stack,
+    message_interval, outcome, px4,
+};
 use crate::clock::PHYSICS_HZ;
 use crate::vehicle::{Guided, Mode, Rules, Setpoint, SimVehicle};
 
@@ -83,6 +86,59 @@ impl Personality for ArduPilot {
     /// Only once a stream was asked for.
     fn streams(&self, v: &SimVehicle) -> bool {
         v.position_every.is_some()
+    }
+
+    /// `libraries/AC_Fence/AC_Fence.cpp`: `FENCE_ENABLE` 0, `FENCE_AUTOENABLE` 0, `FENCE_TYPE`
+    /// 7 (ArduPlane 4: polygons only), `FENCE_ALT_MAX` 100, `FENCE_RADIUS` 300. Integers go
+    /// out cast to float, as ArduPilot sends them.
+    fn params(&self, plane: bool) -> Vec<Param> {
+        let p = |name, value, kind| Param { name, value, kind };
+        let (real, int8) = (
+            MavParamType::MAV_PARAM_TYPE_REAL32,
+            MavParamType::MAV_PARAM_TYPE_INT8,
+        );
+        vec![
+            p("FENCE_ENABLE", 0.0, int8),
+            p("FENCE_AUTOENABLE", 0.0, int8),
+            p("FENCE_TYPE", if plane { 4.0 } else { 7.0 }, int8),
+            p("FENCE_ALT_MAX", 100.0, real),
+            p("FENCE_RADIUS", 300.0, real),
+        ]
+    }
+
+    /// The altitude limit with `FENCE_TYPE` bit 0, the circle with bit 1, each only with the
+    /// fence on (`AC_Fence::check_fence_alt_max`, `AC_Fence::check_fence_circle`).
+    fn fence_limits(&self, value: &dyn Fn(&str) -> f64) -> (Option<f64>, Option<f64>) {
+        let positive = |name: &str| Some(value(name)).filter(|&v| v > 0.0);
+        let on = value("FENCE_ENABLE") != 0.0 || value("FENCE_AUTOENABLE") != 0.0;
+        let kinds = value("FENCE_TYPE") as u32;
+        let with = |bit: u32, name: &str| (on && kinds & bit != 0).then(|| positive(name));
+        (
+            with(1, "FENCE_ALT_MAX").flatten(),
+            with(2, "FENCE_RADIUS").flatten(),
+        )
+    }
+
+    /// `AC_PolyFence_loader::breached`: inside every one.
+    fn inclusions(&self) -> Inclusions {
+        Inclusions::Every
+    }
+
+    /// ArduPilot has no fence ids.
+    fn fence_ids(&self) -> bool {
+        false
+    }
+
+    /// `libraries/GCS_MAVLink/MissionItemProtocol.cpp`, `MissionItemProtocol::update`: the
+    /// request again after `wp_recv_timeout_ms` (1 s on an unthrottled link), as the
+    /// deprecated MISSION_REQUEST; after `upload_timeout_ms` (8 s) MISSION_ACK
+    /// MAV_MISSION_OPERATION_CANCELLED.
+    fn mission_protocol(&self) -> MissionProtocol {
+        MissionProtocol {
+            retry_s: 1.0,
+            timeout_s: 8.0,
+            ardupilot: true,
+        }
     }
 }
 

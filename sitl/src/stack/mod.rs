@@ -2,8 +2,10 @@
 //! [`Personality`], holds every choice that differs between stacks and that the core asks
 //! about: the heartbeat's autopilot and `custom_mode`, the answers to commands, which
 //! setpoints an airframe refuses and how a setpoint message is read, the data-stream
-//! requests, which streams a port sends unasked, the local frame's projection, and the rules
-//! and timeouts the vehicle flies by ([`Personality::fit`]). One file per stack implements it:
+//! requests, which streams a port sends unasked, the local frame's projection, the rules
+//! and timeouts the vehicle flies by ([`Personality::fit`]), and what the stack holds for a
+//! vehicle: its parameters and the fence limits they set, how it judges inclusion shapes, and
+//! its mission protocol's timing. One file per stack implements it:
 //! [`px4`] and [`ardupilot`]. [`Stack`] names them (the config's and the CLI's value) and is
 //! the registration: [`Stack::personality`].
 //!
@@ -18,7 +20,7 @@
 #[allow(deprecated)] // ArduPilot still serves REQUEST_DATA_STREAM
 use mavlink::dialects::common::MavDataStream;
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavFrame, MavResult, SET_POSITION_TARGET_LOCAL_NED_DATA,
+    MavAutopilot, MavCmd, MavFrame, MavParamType, MavResult, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use skylane_model::geo::Plane;
 
@@ -91,6 +93,22 @@ pub trait Personality: std::fmt::Debug + Send + Sync {
     /// MISSION_CURRENT (else only HEARTBEAT and the streams asked for).
     fn streams(&self, v: &SimVehicle) -> bool;
 
+    /// The parameters the stack holds, with their defaults (`plane`: a fixed-wing's).
+    fn params(&self, plane: bool) -> Vec<Param>;
+
+    /// The altitude limit above home and the distance limit from home in force, metres,
+    /// given the parameters' values (`value`: by name, 0 for one not held).
+    fn fence_limits(&self, value: &dyn Fn(&str) -> f64) -> (Option<f64>, Option<f64>);
+
+    /// Which of a fence's inclusion shapes a vehicle must be inside.
+    fn inclusions(&self) -> Inclusions;
+
+    /// Whether the stack reports fence ids (MISSION_CURRENT.fence_id, opaque_id); else 0.
+    fn fence_ids(&self) -> bool;
+
+    /// How the mission protocol's upload waits for an item.
+    fn mission_protocol(&self) -> MissionProtocol;
+
     /// A command as the core meets it: a request for GPS_GLOBAL_ORIGIN is answered from
     /// whether the EKF has its origin (`origin_known`), any other by [`Personality::command`].
     fn answer(
@@ -114,6 +132,38 @@ pub trait Personality: std::fmt::Debug + Send + Sync {
         }
         self.command(v, cmd, p, t)
     }
+}
+
+/// A parameter the stack holds: its name, default value and type.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Param {
+    /// The name, as the stack spells it.
+    pub name: &'static str,
+    /// The value (the default until set).
+    pub value: f32,
+    /// The type it is sent as.
+    pub kind: MavParamType,
+}
+
+/// Which inclusion shapes of a fence a vehicle must be inside (with none, it is never out).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Inclusions {
+    /// At least one (PX4).
+    Any,
+    /// Every one (ArduPilot).
+    Every,
+}
+
+/// How a stack's upload waits for an item: it asks again every `retry_s` and drops the
+/// upload `timeout_s` after the last item it took, then tells the peer (or not).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionProtocol {
+    /// Simulated seconds without the next item before the request is sent again.
+    pub retry_s: f64,
+    /// Simulated seconds after the last item taken before the upload is dropped.
+    pub timeout_s: f64,
+    /// ArduPilot: the retries are MISSION_REQUEST, the drop is acknowledged as cancelled.
+    pub ardupilot: bool,
 }
 
 /// Message id of GPS_GLOBAL_ORIGIN.

@@ -11,15 +11,15 @@
 #[allow(deprecated)] // ArduPilot still serves REQUEST_DATA_STREAM
 use mavlink::dialects::common::MavDataStream;
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavFrame, MavResult, PositionTargetTypemask,
+    MavAutopilot, MavCmd, MavFrame, MavParamType, MavResult, PositionTargetTypemask,
     SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use skylane_model::geo::Plane;
 use skylane_model::geometry::Vec3;
 
 use super::{
-    AUTOPILOT_VERSION_ID, HOME_POSITION_ID, Outcome, Personality, Reply, SetpointRefusal, Stack,
-    message_interval, outcome,
+    AUTOPILOT_VERSION_ID, HOME_POSITION_ID, Inclusions, MissionProtocol, Outcome, Param,
+    Personality, Reply, SetpointRefusal, Stack, message_interval, outcome,
 };
 use crate::clock::PHYSICS_HZ;
 use crate::vehicle::{Mode, OFFBOARD_LOSS_S, Rules, Setpoint, SimVehicle};
@@ -82,6 +82,51 @@ impl Personality for Px4 {
 
     fn streams(&self, _: &SimVehicle) -> bool {
         true
+    }
+
+    /// `src/modules/navigator/geofence_params.c`: `GF_MAX_VER_DIST` 0 and `GF_MAX_HOR_DIST` 0.
+    fn params(&self, _plane: bool) -> Vec<Param> {
+        let real = MavParamType::MAV_PARAM_TYPE_REAL32;
+        vec![
+            Param {
+                name: "GF_MAX_VER_DIST",
+                value: 0.0,
+                kind: real,
+            },
+            Param {
+                name: "GF_MAX_HOR_DIST",
+                value: 0.0,
+                kind: real,
+            },
+        ]
+    }
+
+    /// Metres above and from home, off at 0 (`Geofence::isBelowMaxAltitude`,
+    /// `Geofence::isCloserThanMaxDistToHome`).
+    fn fence_limits(&self, value: &dyn Fn(&str) -> f64) -> (Option<f64>, Option<f64>) {
+        let positive = |name: &str| Some(value(name)).filter(|&v| v > 0.0);
+        (positive("GF_MAX_VER_DIST"), positive("GF_MAX_HOR_DIST"))
+    }
+
+    /// `Geofence::isInsidePolygonOrCircle`: inside at least one.
+    fn inclusions(&self) -> Inclusions {
+        Inclusions::Any
+    }
+
+    fn fence_ids(&self) -> bool {
+        true
+    }
+
+    /// `src/modules/mavlink/mavlink_mission.cpp`, `MavlinkMissionManager::send`: the request
+    /// for the same seq again every `MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT` (250 ms), idle
+    /// after `MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT` (5 s) with the STATUSTEXT "Operation
+    /// timeout" and no MISSION_ACK.
+    fn mission_protocol(&self) -> MissionProtocol {
+        MissionProtocol {
+            retry_s: 0.25,
+            timeout_s: 5.0,
+            ardupilot: false,
+        }
     }
 }
 
