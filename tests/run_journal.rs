@@ -38,7 +38,7 @@ fn sitl(
     link: &str,
     start: Vec3,
     stop: &Arc<AtomicBool>,
-) -> std::thread::JoinHandle<Result<skylane_sitl::core::Counters, String>> {
+) -> std::thread::JoinHandle<Result<skylane_sitl::core::Counters, skylane_sitl::RunError>> {
     let cfg = skylane_sitl::SitlConfig {
         time_scale: SCALE,
         ..skylane_sitl::SitlConfig::new(vec![link.to_string()], vec![start], Profile::multicopter())
