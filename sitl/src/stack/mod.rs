@@ -10,7 +10,9 @@
 //! the registration: [`Stack::personality`].
 //!
 //! Adding a personality (a third stack, a rover): a file here implementing [`Personality`],
-//! a [`Stack`] variant and its arm in [`Stack::personality`]. The mission server, a no-GPS
+//! a [`Stack`] variant and its arm in [`Stack::personality`] (and the binary's `--autopilot`
+//! value). A stack whose vehicle needs a new mechanism adds it to `vehicle::Rules`, which the
+//! personality chooses in [`Personality::fit`]. The mission server, a no-GPS
 //! start or weather and airframe responses belong in this interface too, as methods.
 //!
 //! May import: `clock`, `setpoint`, `fixed_wing`, `vehicle`, `earth`, `telemetry`, `codec`
