@@ -17,12 +17,14 @@
 //! Both controls are then clamped to [`FwLimits`] and the bank is rate-limited by
 //! [`FwState::step`]. Hold is PX4's fixed-wing loiter: a steady clockwise (seen from above,
 //! right wing down) circle at [`HOLD_BANK_DEG`], speed held.
+//!
+//! May import: `setpoint`. Never `vehicle`, which carries it.
 
 use skylane_model::fixed_wing::{FwControl, FwLimits, FwState, G, angle_diff};
 use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::State;
 
-use crate::vehicle::Setpoint;
+use crate::setpoint::Setpoint;
 
 /// Bank of the Hold loiter circle, degrees (right wing down: clockwise from above).
 pub const HOLD_BANK_DEG: f64 = 15.0;
