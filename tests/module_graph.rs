@@ -304,8 +304,8 @@ fn cycle(graph: &Graph) -> Option<Vec<String>> {
     None
 }
 
-/// Panics with the cycle, and the graph, if the tree at `dir` has one.
-fn assert_acyclic(dir: &str, tree: &[&str]) {
+/// The module graph of the tree at `dir` (module path `tree` in its crate).
+fn graph_at(dir: &str, tree: &[&str]) -> Graph {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
     let files = tree_files(&root, tree);
     assert!(
@@ -313,7 +313,12 @@ fn assert_acyclic(dir: &str, tree: &[&str]) {
         "{dir}: too few files read ({})",
         files.len()
     );
-    let graph = graph_of(tree, &files);
+    graph_of(tree, &files)
+}
+
+/// Panics with the cycle, and the graph, if the tree at `dir` has one.
+fn assert_acyclic(dir: &str, tree: &[&str]) {
+    let graph = graph_at(dir, tree);
     if let Some(c) = cycle(&graph) {
         let edges: Vec<String> = graph
             .iter()
@@ -335,6 +340,22 @@ fn assert_acyclic(dir: &str, tree: &[&str]) {
 #[test]
 fn sitl_library_has_no_import_cycle() {
     assert_acyclic("sitl/src", &[]);
+}
+
+#[test]
+fn sitl_personalities_build_on_the_vehicle_and_never_on_the_core() {
+    let graph = graph_at("sitl/src", &[]);
+    let stack = &graph["stack"];
+    for above in [
+        "core", "run", "config", "link", "mission", "fence", "params",
+    ] {
+        assert!(!stack.contains(above), "stack imports {above}: {stack:?}");
+    }
+    let vehicle = &graph["vehicle"];
+    assert!(
+        !vehicle.contains("stack"),
+        "vehicle imports stack: {vehicle:?}"
+    );
 }
 
 #[test]
