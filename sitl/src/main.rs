@@ -1,4 +1,6 @@
 //! The `skylane-sitl` binary: parse arguments, load the world, run until Ctrl-C or --duration.
+//! The CLI edge: errors are `anyhow` here, typed in the library; it may use any public
+//! library item.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -13,8 +15,8 @@ use skylane_model::world::World;
 use skylane_sitl::config::LinkMode;
 use skylane_sitl::faults::FaultConfig;
 use skylane_sitl::fixed_wing::FwStart;
+use skylane_sitl::stack::Stack;
 use skylane_sitl::telemetry::Home;
-use skylane_sitl::vehicle::Stack;
 use skylane_sitl::{SitlConfig, VehicleModel, run};
 
 /// Start height of a fixed-wing when no --start is given, metres.
@@ -182,14 +184,14 @@ enum LinkModeArg {
 }
 
 /// Parses `--start X,Y,Z`.
-fn parse_point(s: &str) -> Result<Vec3, String> {
-    let [x, y, z] = skylane_model::parse::numbers::<3>(s, "X,Y,Z")?;
+fn parse_point(s: &str) -> anyhow::Result<Vec3> {
+    let [x, y, z] = skylane_model::parse::numbers::<3>(s, "X,Y,Z").map_err(anyhow::Error::msg)?;
     Ok(Vec3::new(x, y, z))
 }
 
 /// Parses `--origin LAT,LON,ALT` (and `--ekf-origin`).
-fn parse_home(s: &str) -> Result<[f64; 3], String> {
-    skylane_model::parse::numbers::<3>(s, "LAT,LON,ALT")
+fn parse_home(s: &str) -> anyhow::Result<[f64; 3]> {
+    skylane_model::parse::numbers::<3>(s, "LAT,LON,ALT").map_err(anyhow::Error::msg)
 }
 
 /// The model and the profile named by --model, --profile, --heading and --speed (the
@@ -351,7 +353,7 @@ fn main() {
             std::process::exit(1);
         }
     }
-    let result = config(args).and_then(|cfg| run(cfg, stop).map_err(anyhow::Error::msg));
+    let result = config(args).and_then(|cfg| Ok(run(cfg, stop)?));
     match result {
         Ok(c) => eprintln!(
             "skylane-sitl: {} messages, {} setpoints ({} refused), {} commands, {} MAVLink 1 frames and {} undecodable refused, {} for other systems, {} dropped by fault injection, {} collisions, {} fence breaches",

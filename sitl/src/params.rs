@@ -1,27 +1,50 @@
 //! The autopilot parameters the SITL holds: the geofence's altitude and distance limits,
 //! served over the parameter protocol (PARAM_REQUEST_READ by name or index,
-//! PARAM_REQUEST_LIST, PARAM_SET, each answered with PARAM_VALUE), with each stack's names and
-//! defaults as its source has them:
+//! PARAM_REQUEST_LIST, PARAM_SET, each answered with PARAM_VALUE). Each stack's names,
+//! defaults and the limits they set are its personality's (`stack`: PX4's `GF_MAX_*`,
+//! ArduPilot's `FENCE_*`); this module stores and serves them.
 //!
-//! - PX4 (`src/modules/navigator/geofence_params.c`): `GF_MAX_VER_DIST` 0 and `GF_MAX_HOR_DIST`
-//!   0, metres above and from home, off at 0 (`Geofence::isBelowMaxAltitude`,
-//!   `Geofence::isCloserThanMaxDistToHome`).
-//! - ArduPilot (`libraries/AC_Fence/AC_Fence.cpp`): `FENCE_ENABLE` 0, `FENCE_AUTOENABLE` 0,
-//!   `FENCE_TYPE` 7 (ArduPlane 4: polygons only), `FENCE_ALT_MAX` 100, `FENCE_RADIUS` 300; the
-//!   altitude limit with `FENCE_TYPE` bit 0, the circle with bit 1, each only with the fence
-//!   on (`AC_Fence::check_fence_alt_max`, `AC_Fence::check_fence_circle`). Integers go out cast
-//!   to float, as ArduPilot sends them.
+//! May import: `stack` (whose names and defaults these are).
 
 use mavlink::dialects::common::{MavMessage, MavParamType, PARAM_VALUE_DATA};
 
-use crate::vehicle::Stack;
+use crate::stack::{Param, Stack};
 
-/// One parameter.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Param {
-    name: &'static str,
-    value: f32,
-    kind: MavParamType,
+/// A parameter value refused by [`Params::set`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// The stack holds no parameter of that name.
+    #[error("{name} is not held (known: {})", known.join(", "))]
+    Unknown {
+        /// The name asked for.
+        name: String,
+        /// The names the stack holds.
+        known: Vec<&'static str>,
+    },
+    /// Not a finite number, or not an integer for an integer parameter.
+    #[error("{name} = {value} is not a valid value")]
+    Invalid {
+        /// The parameter.
+        name: &'static str,
+        /// The value refused.
+        value: f32,
+    },
+}
+
+/// A `--param` argument that is not `NAME=VALUE` with a number for the value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AssignmentError {
+    /// No `=`.
+    #[error("{0:?} is not NAME=VALUE")]
+    NotAnAssignment(String),
+    /// The value is not a number.
+    #[error("{input:?}: {value:?} is not a number")]
+    NotANumber {
+        /// The whole argument.
+        input: String,
+        /// The part after `=`.
+        value: String,
+    },
 }
 
 /// A vehicle's parameters.
@@ -31,40 +54,32 @@ pub struct Params {
     table: Vec<Param>,
 }
 
-const REAL: MavParamType = MavParamType::MAV_PARAM_TYPE_REAL32;
 const INT8: MavParamType = MavParamType::MAV_PARAM_TYPE_INT8;
 
 impl Params {
     /// `stack`'s defaults (`plane`: ArduPlane's fence type).
     pub fn new(stack: Stack, plane: bool) -> Self {
-        let p = |name, value, kind| Param { name, value, kind };
-        let table = match stack {
-            Stack::Px4 => vec![
-                p("GF_MAX_VER_DIST", 0.0, REAL),
-                p("GF_MAX_HOR_DIST", 0.0, REAL),
-            ],
-            Stack::ArduPilot => vec![
-                p("FENCE_ENABLE", 0.0, INT8),
-                p("FENCE_AUTOENABLE", 0.0, INT8),
-                p("FENCE_TYPE", if plane { 4.0 } else { 7.0 }, INT8),
-                p("FENCE_ALT_MAX", 100.0, REAL),
-                p("FENCE_RADIUS", 300.0, REAL),
-            ],
-        };
+        let table = stack.personality().params(plane);
         Params { stack, table }
     }
 
     /// Sets `name` to `value`; an unknown name or a value that is not a finite number (or not
     /// an integer for an integer parameter) is refused with the reason.
-    pub fn set(&mut self, name: &str, value: f32) -> Result<(), String> {
-        let known: Vec<&str> = self.table.iter().map(|p| p.name).collect();
+    pub fn set(&mut self, name: &str, value: f32) -> Result<(), ParamError> {
+        let known: Vec<&'static str> = self.table.iter().map(|p| p.name).collect();
         let p = self
             .table
             .iter_mut()
             .find(|p| p.name == name)
-            .ok_or_else(|| format!("{name} is not held (known: {})", known.join(", ")))?;
+            .ok_or_else(|| ParamError::Unknown {
+                name: name.to_string(),
+                known,
+            })?;
         if !value.is_finite() || (p.kind == INT8 && (value.fract() != 0.0 || value.abs() > 127.0)) {
-            return Err(format!("{name} = {value} is not a valid value"));
+            return Err(ParamError::Invalid {
+                name: p.name,
+                value,
+            });
         }
         p.value = value;
         Ok(())
@@ -106,19 +121,7 @@ impl Params {
                 .find(|p| p.name == name)
                 .map_or(0.0, |p| f64::from(p.value))
         };
-        let positive = |name: &str| Some(get(name)).filter(|&v| v > 0.0);
-        match self.stack {
-            Stack::Px4 => (positive("GF_MAX_VER_DIST"), positive("GF_MAX_HOR_DIST")),
-            Stack::ArduPilot => {
-                let on = get("FENCE_ENABLE") != 0.0 || get("FENCE_AUTOENABLE") != 0.0;
-                let kinds = get("FENCE_TYPE") as u32;
-                let with = |bit: u32, name: &str| (on && kinds & bit != 0).then(|| positive(name));
-                (
-                    with(1, "FENCE_ALT_MAX").flatten(),
-                    with(2, "FENCE_RADIUS").flatten(),
-                )
-            }
-        }
+        self.stack.personality().fence_limits(&get)
     }
 
     fn index_of(&self, name: &str) -> Option<usize> {
@@ -139,14 +142,17 @@ impl Params {
 }
 
 /// `NAME=VALUE` (the `--param` flag) split and parsed.
-pub fn parse_assignment(s: &str) -> Result<(String, f32), String> {
+pub fn parse_assignment(s: &str) -> Result<(String, f32), AssignmentError> {
     let (name, value) = s
         .split_once('=')
-        .ok_or_else(|| format!("{s:?} is not NAME=VALUE"))?;
+        .ok_or_else(|| AssignmentError::NotAnAssignment(s.to_string()))?;
     let value: f32 = value
         .trim()
         .parse()
-        .map_err(|_| format!("{s:?}: {value:?} is not a number"))?;
+        .map_err(|_| AssignmentError::NotANumber {
+            input: s.to_string(),
+            value: value.to_string(),
+        })?;
     Ok((name.trim().to_string(), value))
 }
 
@@ -154,6 +160,8 @@ pub fn parse_assignment(s: &str) -> Result<(String, f32), String> {
 mod tests {
     use super::*;
     use mavlink::dialects::common::{PARAM_REQUEST_READ_DATA, PARAM_SET_DATA};
+
+    const REAL: MavParamType = MavParamType::MAV_PARAM_TYPE_REAL32;
 
     fn read(name: &str) -> MavMessage {
         MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
@@ -194,7 +202,12 @@ mod tests {
         let plane = Params::new(Stack::ArduPilot, true);
         assert_eq!(plane.limits(), (None, None));
         assert!(p.set("FENCE_TYPE", 2.5).is_err());
-        assert!(p.set("NOPE", 1.0).unwrap_err().contains("known"));
+        assert!(
+            p.set("NOPE", 1.0)
+                .unwrap_err()
+                .to_string()
+                .contains("known")
+        );
         assert!(p.set("FENCE_ALT_MAX", f32::NAN).is_err());
     }
 
