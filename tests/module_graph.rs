@@ -1,5 +1,6 @@
-//! The module graphs of the SITL library (`sitl/src`) and the daemon's router
-//! (`src/daemon/router`) have no cycle: read from the source's `crate::`, `super::` and
+//! The module graphs of the SITL library (`sitl/src`), the daemon's router
+//! (`src/daemon/router`) and the top-level modules of `skylane` and `skylane-model` have no
+//! cycle: read from the source's `crate::`, `super::` and
 //! `self::` paths (in `use` lines and in code), each resolved to the module it names. A node
 //! is one top-level module of the tree (a file `x.rs` with its folder `x/`) or the tree's root
 //! file (`lib.rs`, `mod.rs`) for the items it defines itself. Comments and test code (files
@@ -356,6 +357,12 @@ fn sitl_personalities_build_on_the_vehicle_and_never_on_the_core() {
         !vehicle.contains("stack"),
         "vehicle imports stack: {vehicle:?}"
     );
+}
+
+#[test]
+fn the_crates_top_level_modules_import_no_cycle() {
+    assert_acyclic("src", &[]);
+    assert_acyclic("model/src", &[]);
 }
 
 #[test]

@@ -1,6 +1,9 @@
 //! Benchmarks behind `skylane bench`: planning time and path quality on seeded random cities
 //! (`planner`), MPC tick times in a closed-loop flight (`mpc`). Wall-clock measurement lives
 //! here, at the edge, never in the pure cores or in tests.
+//!
+//! May import: `config`, `daemon`, `mpc`, `planner`, `sim` and the model crate (it measures
+//! them); only the CLI imports it.
 
 mod daemon;
 mod mpc;

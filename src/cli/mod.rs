@@ -1,5 +1,7 @@
 //! The command line (DESIGN.md's CLI contract). Arguments are parsed and checked here, then
 //! handed to the library's pure cores; `main.rs` only sets up logging and reports errors.
+//!
+//! The edge: may import every module of the library; nothing in the library imports it.
 
 mod bench;
 mod demo;

@@ -3,6 +3,9 @@
 //! the command line applies its overrides to; [`RawConfig::validate`] checks it once into a
 //! [`Config`], the only thing the daemon takes. An error names the file, the key path and the
 //! allowed range. serde_yaml stays behind this module and world/file.rs.
+//!
+//! May import: the config structs of `control`, `mpc`, `planner`, `surveil`, and the model crate;
+//! never the daemon or the CLI, which read it.
 
 use std::path::{Path, PathBuf};
 

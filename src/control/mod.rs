@@ -16,6 +16,9 @@
 //!
 //! The goto loop (a fleet of one), the surveillance loop (one core per vehicle) and the
 //! offline closed loop (`sim::simulate`) all run this one tick.
+//!
+//! May import: `flight`, `mpc`, `surveil` (the airframe split) and the model crate; never the
+//! daemon, whose tasks adapt it.
 
 pub mod dialect;
 mod engage;

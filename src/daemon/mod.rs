@@ -11,6 +11,9 @@
 //! `mission.kind: surveil` runs [`surveil`]'s planner and control loop instead (a fleet,
 //! one MPC per vehicle); the link, router, send and heartbeat tasks are shared. With
 //! `mavlink.signing` the send task signs every frame and the router verifies ([`signing`]).
+//!
+//! May import: `config`, `control`, `flight`, `mpc`, `planner`, `surveil`, `tlog` and the model
+//! crate (the cores it runs); never the CLI or the benchmarks.
 
 pub mod anchor;
 pub mod clock;

@@ -2,6 +2,8 @@
 //! [`prepare`]), and when a vehicle has arrived ([`arrived`]). Pure: no clock, no I/O. The
 //! offline closed loop (`sim`), the daemon's planner task and the vehicle-control core all take
 //! their plans and their arrival rule from here.
+//!
+//! May import: `mpc` (the reference), `planner` and the model crate.
 
 mod plan;
 

@@ -5,6 +5,8 @@
 //! projection cost is measured in the [`Report`]. The input is untrusted: the file size is
 //! capped, every field is checked and a feature that cannot be a building is skipped with its
 //! reason; the result satisfies the world loader's invariants (checked by a round trip).
+//!
+//! May import: the model crate (geometry, world, geodesy) only.
 
 mod geojson;
 mod height;

@@ -1,6 +1,8 @@
 //! The lower layer: a condensed linear MPC (the paper's section II.B, eq. 7-10) on the double
 //! integrator, solved as a conic program by Clarabel, with a safe fallback. Pure: time is the
 //! tick count; nothing here allocates per tick except what Clarabel does inside `solve`.
+//!
+//! May import: the model crate (geometry, vehicle) only; its own solvers live in this folder.
 
 pub mod clarabel;
 pub mod condensed;

@@ -1,6 +1,8 @@
 //! The upper layer: obstacle-free 3-D paths through a city of buffered boxes, by the
 //! Grossberg network on a visibility graph (the paper's section II.A), with A*/Dijkstra on the
 //! same graph as the reference and fallback. Pure: no I/O, no clock.
+//!
+//! May import: the model crate (geometry, world) only.
 
 pub mod grossberg;
 pub mod index;

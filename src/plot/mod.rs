@@ -1,4 +1,6 @@
 //! SVG figures (plotters' SVG backend).
+//!
+//! May import: `surveil` (the fleet's figure) and the model crate.
 
 mod common;
 pub mod plan_svg;

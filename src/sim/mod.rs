@@ -1,6 +1,8 @@
 //! Closed loop without MAVLink: the plan, the daemon's own vehicle-control core
 //! ([`crate::control`]) and the exact double integrator. Time is the tick count, so runs are
 //! bit-reproducible.
+//!
+//! May import: `control`, `flight`, `mpc` and the model crate.
 
 pub use crate::flight::{FlightError, FlightPlan, Scenario, prepare};
 

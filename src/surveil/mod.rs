@@ -2,6 +2,8 @@
 //! ground target in view, taking turns, avoiding no-fly zones. A receding-horizon optimiser
 //! whose segment dynamics and in-view objective are small neural networks plans the controls;
 //! an orbit-following law is the baseline; the closed loop judges both with the exact model.
+//!
+//! May import: `mpc` and the model crate; never the daemon, whose surveil task adapts it.
 
 mod activation;
 pub mod airframe;

@@ -7,6 +7,8 @@
 //!
 //! The plan the daemon flies is not a MAVLink message; [`writer`] keeps it in a JSON Lines
 //! sidecar next to the log ([`sidecar_path`]), read back by [`report`].
+//!
+//! May import: the model crate only (it reads and writes bytes and the plan's points).
 
 pub mod report;
 pub mod writer;

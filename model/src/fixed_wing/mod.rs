@@ -4,6 +4,8 @@
 //! `x' = V cos psi`, `y' = V sin psi`, `V' = u_a`, `psi' = g tan(phi) / V`; the bank follows
 //! its command at a limited rate. Controls and states are clamped to the limits here, so
 //! nothing outside them can come out of `step`.
+//!
+//! May import: nothing else of the crate (nalgebra only).
 
 mod camera;
 

@@ -3,6 +3,8 @@
 //! of three plane projections: the world file's ([`equirect`], what `import-geojson` draws
 //! with), PX4's local frame ([`px4`], azimuthal equidistant) and ArduPilot's ([`ardupilot`],
 //! `Location` offsets). Heights are metres above the origin's altitude (AMSL) in all three.
+//!
+//! May import: `geometry` only.
 
 pub mod ardupilot;
 pub mod equirect;

@@ -1,5 +1,7 @@
 //! Pure 3-D geometry: points, axis-aligned boxes and the one segment-versus-box test that the
 //! whole planner relies on. Frame: x north, y east, z up (metres); the ground is z = 0.
+//!
+//! May import: nothing else of the crate (the bottom layer).
 
 mod aabb;
 mod segment;

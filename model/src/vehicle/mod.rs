@@ -1,6 +1,8 @@
 //! Vehicle models shared by the controller, the closed-loop simulator and the SITL: the
 //! double integrator of the paper (eq. 4) with its exact zero-order-hold discretisation, and
 //! the vehicle profiles (speed and acceleration limits).
+//!
+//! May import: `geometry`, `show`.
 
 use serde::{Deserialize, Serialize};
 

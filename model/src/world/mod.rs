@@ -1,6 +1,8 @@
 //! The world: buildings (the paper's `E` rows) and no-fly zones, loaded from the YAML world file
 //! (DESIGN.md contract) and validated. Every number is finite, every box has `min < max` on each
 //! axis and `zmin >= 0`, and the buffer is non-negative; nothing unchecked leaves this module.
+//!
+//! May import: `geo`, `geometry`, `show`.
 
 mod file;
 mod random;

@@ -7,6 +7,9 @@
 //! ([`limits`]) and placed once home is known. The router judges goals against the [`Fence`]
 //! itself. A fence that cannot be read keeps the last good one and is said (journal,
 //! STATUSTEXT).
+//!
+//! May import: the daemon's shared state (`daemon/mod.rs`), `anchor`, `messages` and the
+//! library's cores; the router reads its [`Fence`].
 
 pub mod download;
 pub mod limits;

@@ -7,6 +7,11 @@
 //! `mavlink.signing` a frame must carry a valid, fresh signature (unsigned telemetry by
 //! policy); goals, targets and mode/arm commands to us are taken only from
 //! `mavlink.gcs_systems` (others: DENIED and a STATUSTEXT).
+//!
+//! May import: the daemon's shared state, `anchor`, `fence`, `link`, `messages`, `signing`,
+//! `surveil`, `tasks`. Inside, `route.rs` is the top: it imports `goals` and `surveil`, which
+//! import only `effects`, `reports`, `admission`, `commands` and `place` (`tests/module_graph.rs`
+//! checks there is no circle).
 
 use std::net::SocketAddr;
 use std::sync::Arc;

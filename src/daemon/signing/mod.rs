@@ -14,6 +14,8 @@
 //! stream, and a new stream no more than a minute older than our clock. The streams' newest
 //! timestamps are saved in the state directory too, before any command is acted on, so a
 //! command seen before a restart is a replay after it.
+//!
+//! May import: `clock` (the signing calendar) and `state_file`; nothing else of the daemon.
 
 mod signer;
 mod verifier;

@@ -11,6 +11,9 @@
 //! flies the guidance law forward on the airframe model ([`rollout`]) and publishes one
 //! reference per vehicle; the control loop tracks each with the same MPC as a goto mission,
 //! limits the command to the airframe and sends it to that vehicle's system id.
+//!
+//! May import: the daemon's shared state, `anchor`, `control`, `messages`, `telemetry` and the
+//! library's `surveil` core.
 
 pub mod control;
 pub mod planner;

@@ -13,6 +13,8 @@
 //! The Newton directions are kept in the scaled space of λ = W z = W⁻¹ s: the predictor's
 //! right-hand side is then `-λ` itself, and both step lengths are measured from λ, so only
 //! the final step is mapped back to s and z.
+//!
+//! May import: `mpc`'s `program` and `condensed` only.
 
 mod active;
 mod cone;
