@@ -6,8 +6,8 @@
 //! threads are thin adapters over it (`src/daemon/link/`, `sitl/src/link/`) and keep their own
 //! I/O, queues, logging and error wording.
 //!
-//! May import `std` and `libc` (termios) only: no `mavlink` (a caller passes its dialect's
-//! `extra_crc`), no tokio, nothing of the daemon or the SITL.
+//! May import: `std` and `libc` (termios) only; no other model module, no `mavlink` (a caller
+//! passes its dialect's `extra_crc`), no tokio, nothing of the daemon or the SITL.
 
 pub mod backoff;
 pub mod framing;

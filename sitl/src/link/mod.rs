@@ -9,8 +9,10 @@
 //! The bytes on the wire (termios, framing, peer tables, backoff) are the transport layer's,
 //! `skylane_model::transport`, shared with the daemon; this folder holds the thread adapters
 //! over it, the URL forms and the link errors ([`LinkError`]). What the SITL answers (its
-//! reading of the firmware) is not here. It may import the transport layer, `std` and
-//! `mavlink` (the common dialect's CRC_EXTRA), nothing else of the SITL.
+//! reading of the firmware) is not here.
+//!
+//! May import: the model's `transport`, `std` and `mavlink` (the common dialect's CRC_EXTRA);
+//! nothing else of the SITL.
 
 mod error;
 mod serial;

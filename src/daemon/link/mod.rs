@@ -12,9 +12,10 @@
 //!
 //! The bytes on the wire (termios, framing, peer tables, backoff) are the transport layer's,
 //! `skylane_model::transport`, shared with the SITL; this folder holds the tokio adapters over
-//! it, the MAVLink codec of the ardupilotmega dialect and the link errors ([`LinkError`]). It
-//! may import the transport layer, tokio, `mavlink`, the config's [`LinkAddr`] and the
-//! daemon's signing ([`Auth`]).
+//! it, the MAVLink codec of the ardupilotmega dialect and the link errors ([`LinkError`]).
+//!
+//! May import: the model's `transport`, tokio, `mavlink`, the config's [`LinkAddr`] and the
+//! daemon's signing ([`Auth`]); nothing else of the daemon.
 
 mod error;
 mod serial;
