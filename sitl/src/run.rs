@@ -12,7 +12,7 @@ use std::sync::mpsc::Receiver;
 use crate::clock::PHYSICS_HZ;
 use crate::config::{SitlConfig, SitlConfigError, VehicleModel};
 use crate::core::{Core, Counters, Target};
-use crate::link::{Inbound, Link, LinkStats, channel};
+use crate::link::{Inbound, Link, LinkError, LinkStats, channel};
 use crate::pace::Pace;
 use crate::record::Recorder;
 
@@ -23,20 +23,19 @@ pub enum RunError {
     #[error(transparent)]
     Config(#[from] SitlConfigError),
     /// A link could not be opened (the link's own message, naming the URL).
-    #[error("{0}")]
-    Link(String),
+    #[error(transparent)]
+    Link(#[from] LinkError),
     /// The `--record` file could not be created.
-    #[error("--record {}", path.display())]
+    #[error("--record {}: {cause}", path.display())]
     RecordCreate {
         /// The file.
         path: PathBuf,
-        /// Why.
-        #[source]
-        source: std::io::Error,
+        /// The OS error.
+        cause: std::io::Error,
     },
     /// A row of the `--record` file could not be written.
-    #[error("--record")]
-    RecordWrite(#[source] std::io::Error),
+    #[error("--record: {0}")]
+    RecordWrite(std::io::Error),
 }
 
 /// Runs until `stop` is set or `duration` has passed; returns the counters. A config that
@@ -64,7 +63,7 @@ impl Sitl {
         let mut links: Vec<Link> = Vec::new();
         for (i, url) in cfg.links.iter().enumerate() {
             let link = Link::open(i, url, tx.clone(), stats.clone());
-            links.push(link.map_err(|e| RunError::Link(e.to_string()))?);
+            links.push(link?);
         }
         Ok(Sitl { cfg, links, rx })
     }
@@ -91,9 +90,9 @@ fn fly(
     let mut recorder = match &cfg.record {
         Some(p) => Some(
             Recorder::create(p, matches!(cfg.model, VehicleModel::FixedWing(_))).map_err(
-                |source| RunError::RecordCreate {
+                |cause| RunError::RecordCreate {
                     path: p.clone(),
-                    source,
+                    cause,
                 },
             )?,
         ),

@@ -39,22 +39,20 @@ pub enum SerialError {
         baud: u32,
     },
     /// The device did not open.
-    #[error("cannot open {path}: {source}")]
+    #[error("cannot open {path}: {cause}")]
     Open {
         /// The device.
         path: String,
         /// What `open(2)` said.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
     /// The device opened but termios refused it (not a tty, or the speed).
-    #[error("{path} is not a usable tty: {source}")]
+    #[error("{path} is not a usable tty: {cause}")]
     NotTty {
         /// The device.
         path: String,
         /// What termios said.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
 }
 
@@ -103,13 +101,13 @@ pub fn open(path: &str, baud: u32, reads: Reads) -> Result<File, SerialError> {
         .write(true)
         .custom_flags(flags)
         .open(path)
-        .map_err(|source| SerialError::Open {
+        .map_err(|cause| SerialError::Open {
             path: path.to_owned(),
-            source,
+            cause,
         })?;
-    set_raw(file.as_raw_fd(), speed, reads).map_err(|source| SerialError::NotTty {
+    set_raw(file.as_raw_fd(), speed, reads).map_err(|cause| SerialError::NotTty {
         path: path.to_owned(),
-        source,
+        cause,
     })?;
     Ok(file)
 }

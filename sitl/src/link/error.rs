@@ -1,6 +1,8 @@
 //! Why a SITL link URL was refused or its link did not open. Every message names the link
 //! first (`link '{url}': …`), the wording `skylane-sitl` prints. Imports only `std` and the
 //! transport layer's [`SerialError`] and [`BAUDS`].
+//! An OS cause is a `cause` field in the message, not also a `source()`: a printed chain shows
+//! it once (ARCHITECTURE, "Errors").
 
 use std::io;
 use std::net::SocketAddr;
@@ -31,15 +33,14 @@ pub enum LinkError {
         kind: String,
     },
     /// `HOST:PORT` did not parse or resolve.
-    #[error("link '{url}': bad address '{addr}': {source}")]
+    #[error("link '{url}': bad address '{addr}': {cause}")]
     Address {
         /// The URL.
         url: String,
         /// The `HOST:PORT` part.
         addr: String,
         /// What the resolver said.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
     /// `HOST:PORT` resolved to no address.
     #[error("link '{url}': address '{addr}' resolves to nothing")]
@@ -64,73 +65,67 @@ pub enum LinkError {
         baud: String,
     },
     /// An `udpin` socket did not bind its address.
-    #[error("link '{url}': cannot bind {addr}: {source}")]
+    #[error("link '{url}': cannot bind {addr}: {cause}")]
     Bind {
         /// The URL.
         url: String,
         /// The address.
         addr: SocketAddr,
         /// What `bind(2)` said.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
     /// An `udpout` socket did not bind any local port.
-    #[error("link '{url}': cannot bind a local port: {source}")]
+    #[error("link '{url}': cannot bind a local port: {cause}")]
     BindLocal {
         /// The URL.
         url: String,
         /// What `bind(2)` said.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
     /// A `tcpin` socket did not listen.
-    #[error("link '{url}': cannot listen on {addr}: {source}")]
+    #[error("link '{url}': cannot listen on {addr}: {cause}")]
     Listen {
         /// The URL.
         url: String,
         /// The address.
         addr: SocketAddr,
         /// What `bind(2)`/`listen(2)` said.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
     /// A socket call on an open link failed (clone, local address, non-blocking mode).
-    #[error("link '{url}': {source}")]
+    #[error("link '{url}': {cause}")]
     Socket {
         /// The URL.
         url: String,
         /// What failed.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
     /// The serial device did not open as a raw tty.
-    #[error("link '{url}': {source}")]
+    #[error("link '{url}': {cause}")]
     Serial {
         /// The URL.
         url: String,
         /// What failed.
-        #[source]
-        source: SerialError,
+        cause: SerialError,
     },
     /// A link thread did not start.
-    #[error("link '{url}': cannot start its {role}: {source}")]
+    #[error("link '{url}': cannot start its {role}: {cause}")]
     Thread {
         /// The URL.
         url: String,
         /// Which thread (`receiver`, `listener`, `connector`).
         role: &'static str,
         /// What the OS said.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
 }
 
 impl LinkError {
     /// [`LinkError::Socket`] for `url`, as a `map_err` closure.
     pub(super) fn socket(url: &str) -> impl FnOnce(io::Error) -> LinkError + '_ {
-        move |source| LinkError::Socket {
+        move |cause| LinkError::Socket {
             url: url.to_owned(),
-            source,
+            cause,
         }
     }
 
@@ -139,10 +134,10 @@ impl LinkError {
         url: &'a str,
         role: &'static str,
     ) -> impl FnOnce(io::Error) -> LinkError + 'a {
-        move |source| LinkError::Thread {
+        move |cause| LinkError::Thread {
             url: url.to_owned(),
             role,
-            source,
+            cause,
         }
     }
 }

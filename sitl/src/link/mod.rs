@@ -97,10 +97,10 @@ pub struct LinkStats {
 /// Resolves `HOST:PORT` of `url`.
 fn resolve(url: &str, rest: &str) -> Result<SocketAddr, LinkError> {
     rest.to_socket_addrs()
-        .map_err(|source| LinkError::Address {
+        .map_err(|cause| LinkError::Address {
             url: url.to_owned(),
             addr: rest.to_owned(),
-            source,
+            cause,
         })?
         .next()
         .ok_or_else(|| LinkError::NoAddress {

@@ -21,9 +21,9 @@ use super::{Inbound, LinkError, LinkStats, SERIAL_PEER};
 
 /// Opens `path` as a raw tty at `baud` (an error names the URL and what failed).
 pub(super) fn open(url: &str, path: &str, baud: u32) -> Result<File, LinkError> {
-    serial::open(path, baud, Reads::Tick).map_err(|source| LinkError::Serial {
+    serial::open(path, baud, Reads::Tick).map_err(|cause| LinkError::Serial {
         url: url.to_owned(),
-        source,
+        cause,
     })
 }
 

@@ -67,10 +67,10 @@ pub(super) fn listen(
     tx: SyncSender<Inbound>,
     stats: Arc<LinkStats>,
 ) -> Result<SocketAddr, LinkError> {
-    let listener = TcpListener::bind(at).map_err(|source| LinkError::Listen {
+    let listener = TcpListener::bind(at).map_err(|cause| LinkError::Listen {
         url: url.to_owned(),
         addr: at,
-        source,
+        cause,
     })?;
     let local = listener.local_addr().map_err(LinkError::socket(url))?;
     listener

@@ -32,12 +32,12 @@ impl UdpLink {
         tx: SyncSender<Inbound>,
         stats: Arc<LinkStats>,
     ) -> Result<UdpLink, LinkError> {
-        let socket = UdpSocket::bind(udp_bind_addr(addr, inbound)).map_err(|source| {
+        let socket = UdpSocket::bind(udp_bind_addr(addr, inbound)).map_err(|cause| {
             let url = url.to_owned();
             if inbound {
-                LinkError::Bind { url, addr, source }
+                LinkError::Bind { url, addr, cause }
             } else {
-                LinkError::BindLocal { url, source }
+                LinkError::BindLocal { url, cause }
             }
         })?;
         let reader = socket.try_clone().map_err(LinkError::socket(url))?;

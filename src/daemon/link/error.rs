@@ -1,6 +1,8 @@
 //! Why a daemon link did not open. Every message names the link's URL first (`'{url}': …`),
 //! the wording `skylane check-config` and `skylane run` print. Imports only `std` and the
 //! transport layer's [`SerialError`].
+//! An OS cause is a `cause` field in the message, not also a `source()`: a printed chain shows
+//! it once (ARCHITECTURE, "Errors").
 
 use std::io;
 use std::net::SocketAddr;
@@ -11,15 +13,14 @@ use skylane_model::transport::serial::SerialError;
 #[derive(Debug, thiserror::Error)]
 pub enum LinkError {
     /// The host name did not resolve.
-    #[error("'{url}': cannot resolve '{host}': {source}")]
+    #[error("'{url}': cannot resolve '{host}': {cause}")]
     Resolve {
         /// The link's URL.
         url: String,
         /// The host asked for.
         host: String,
         /// What the resolver said.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
     /// The host name resolved to no address.
     #[error("'{url}': '{host}' resolves to nothing")]
@@ -30,45 +31,41 @@ pub enum LinkError {
         host: String,
     },
     /// A UDP socket did not bind.
-    #[error("'{url}': cannot bind {addr}: {source}")]
+    #[error("'{url}': cannot bind {addr}: {cause}")]
     Bind {
         /// The link's URL.
         url: String,
         /// The local address tried.
         addr: SocketAddr,
         /// What `bind(2)` said.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
     /// A `tcpin` socket did not listen.
-    #[error("'{url}': cannot listen on {addr}: {source}")]
+    #[error("'{url}': cannot listen on {addr}: {cause}")]
     Listen {
         /// The link's URL.
         url: String,
         /// The local address tried.
         addr: SocketAddr,
         /// What `bind(2)`/`listen(2)` said.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
     /// The serial device did not open as a raw tty.
-    #[error("'{url}': {source}")]
+    #[error("'{url}': {cause}")]
     Serial {
         /// The link's URL.
         url: String,
         /// What failed.
-        #[source]
-        source: SerialError,
+        cause: SerialError,
     },
     /// tokio's reactor refused the tty.
-    #[error("'{url}': cannot poll {path}: {source}")]
+    #[error("'{url}': cannot poll {path}: {cause}")]
     Poll {
         /// The link's URL.
         url: String,
         /// The device.
         path: String,
         /// What epoll said.
-        #[source]
-        source: io::Error,
+        cause: io::Error,
     },
 }

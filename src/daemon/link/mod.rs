@@ -73,10 +73,10 @@ pub struct Received {
 async fn resolve(url: &str, host: &str, port: u16) -> Result<SocketAddr, LinkError> {
     tokio::net::lookup_host((host, port))
         .await
-        .map_err(|source| LinkError::Resolve {
+        .map_err(|cause| LinkError::Resolve {
             url: url.to_owned(),
             host: host.to_owned(),
-            source,
+            cause,
         })?
         .next()
         .ok_or_else(|| LinkError::NoAddress {

@@ -31,15 +31,14 @@ pub(super) struct Tty(AsyncFd<File>);
 
 /// Opens `path` as a raw tty at `baud` (an error names the URL and what failed).
 pub(super) fn open(url: &str, path: &str, baud: u32) -> Result<Tty, LinkError> {
-    let file =
-        serial::open(path, baud, Reads::NonBlocking).map_err(|source| LinkError::Serial {
-            url: url.to_owned(),
-            source,
-        })?;
-    let fd = register(file).map_err(|source| LinkError::Poll {
+    let file = serial::open(path, baud, Reads::NonBlocking).map_err(|cause| LinkError::Serial {
+        url: url.to_owned(),
+        cause,
+    })?;
+    let fd = register(file).map_err(|cause| LinkError::Poll {
         url: url.to_owned(),
         path: path.to_owned(),
-        source,
+        cause,
     })?;
     Ok(Tty(fd))
 }

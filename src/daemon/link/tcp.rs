@@ -23,10 +23,10 @@ use super::stream::Streams;
 pub(super) async fn listen(url: &str, at: SocketAddr) -> Result<TcpListener, LinkError> {
     TcpListener::bind(at)
         .await
-        .map_err(|source| LinkError::Listen {
+        .map_err(|cause| LinkError::Listen {
             url: url.to_owned(),
             addr: at,
-            source,
+            cause,
         })
 }
 

@@ -30,10 +30,10 @@ impl UdpLink {
         let bind = udp_bind_addr(peer, inbound);
         let socket = UdpSocket::bind(bind)
             .await
-            .map_err(|source| LinkError::Bind {
+            .map_err(|cause| LinkError::Bind {
                 url: url.to_owned(),
                 addr: bind,
-                source,
+                cause,
             })?;
         Ok(UdpLink {
             socket,
