@@ -24,17 +24,20 @@ pub mod world;
 /// offboard timeout would be 20 ms of wall time, which two cores no longer keep reliably.
 pub const TIME_SCALES: std::ops::RangeInclusive<f64> = 1.0..=50.0;
 
-/// `Ok` for a time scale in [`TIME_SCALES`], else the problem (`"100 must be in 1..=50"`).
-pub fn check_time_scale(v: f64) -> Result<f64, String> {
+/// A time scale outside [`TIME_SCALES`] (or not a number): `100 must be in 1..=50`.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("{} must be in {}..={}", show::num(*.value), TIME_SCALES.start(), TIME_SCALES.end())]
+pub struct TimeScaleError {
+    /// The refused scale.
+    pub value: f64,
+}
+
+/// `Ok` for a time scale in [`TIME_SCALES`], else a [`TimeScaleError`].
+pub fn check_time_scale(v: f64) -> Result<f64, TimeScaleError> {
     if v.is_finite() && TIME_SCALES.contains(&v) {
         Ok(v)
     } else {
-        Err(format!(
-            "{} must be in {}..={}",
-            show::num(v),
-            TIME_SCALES.start(),
-            TIME_SCALES.end()
-        ))
+        Err(TimeScaleError { value: v })
     }
 }
 
@@ -50,7 +53,7 @@ mod tests {
             assert!(check_time_scale(bad).is_err(), "{bad}");
         }
         assert_eq!(
-            check_time_scale(100.0).unwrap_err(),
+            check_time_scale(100.0).unwrap_err().to_string(),
             "100 must be in 1..=50"
         );
     }

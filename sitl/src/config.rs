@@ -189,7 +189,7 @@ impl SitlConfig {
     /// - `fence` a fence [`Fence::new`] accepts on the world around `home`.
     pub fn validate(&self) -> Result<(), SitlConfigError> {
         if let Err(e) = skylane_model::check_time_scale(self.time_scale) {
-            refuse("time_scale", e)?;
+            refuse("time_scale", e.to_string())?;
         }
         if let Some(d) = self.duration {
             if !(d.is_finite() && d > 0.0) {

@@ -89,6 +89,55 @@ pub struct Profile {
     pub cruise: f64,
 }
 
+/// Why [`Profile::validate`] refused a profile; the message names the `vehicle.` key.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ProfileError {
+    /// A limit that is NaN or infinite.
+    #[error("vehicle.{key} is {}; it must be a finite number", crate::show::num(*.value))]
+    NotFinite {
+        /// The key: `v_min`, `v_max`, `a_max` or `cruise`.
+        key: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// `v_min` outside 0..=100 m/s.
+    #[error("vehicle.v_min is {value}; allowed 0..=100 m/s")]
+    VMin {
+        /// The value.
+        value: f64,
+    },
+    /// `v_max` outside (0, 150] m/s.
+    #[error("vehicle.v_max is {value}; allowed (0, 150] m/s")]
+    VMax {
+        /// The value.
+        value: f64,
+    },
+    /// `a_max` outside (0, 50] m/s².
+    #[error("vehicle.a_max is {value}; allowed (0, 50] m/s²")]
+    AMax {
+        /// The value.
+        value: f64,
+    },
+    /// `cruise` not in (v_min, v_max].
+    #[error(
+        "vehicle.cruise is {cruise}; it must be above v_min ({v_min}) and at most v_max ({v_max})"
+    )]
+    Cruise {
+        /// The cruise speed.
+        cruise: f64,
+        /// The minimum speed.
+        v_min: f64,
+        /// The maximum speed.
+        v_max: f64,
+    },
+    /// A multicopter whose `v_min` is not 0.
+    #[error("vehicle.v_min must be 0 for a multicopter")]
+    MulticopterVMin,
+    /// A fixed-wing whose `v_min` is not above 0.
+    #[error("vehicle.v_min must be > 0 for a fixed-wing")]
+    FixedWingVMin,
+}
+
 impl Profile {
     /// Multicopter: 0-15 m/s, |a| <= 5 m/s², cruise 8 m/s.
     pub fn multicopter() -> Self {
@@ -122,50 +171,39 @@ impl Profile {
 
     /// Checks `0 <= v_min < cruise <= v_max`, `a_max > 0`, all finite and plausible; names the
     /// first key that is wrong.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ProfileError> {
         let finite = [
             ("v_min", self.v_min),
             ("v_max", self.v_max),
             ("a_max", self.a_max),
             ("cruise", self.cruise),
         ];
-        for (k, v) in finite {
-            if !v.is_finite() {
-                return Err(format!(
-                    "vehicle.{k} is {}; it must be a finite number",
-                    crate::show::num(v)
-                ));
+        for (key, value) in finite {
+            if !value.is_finite() {
+                return Err(ProfileError::NotFinite { key, value });
             }
         }
         if !(0.0..=100.0).contains(&self.v_min) {
-            return Err(format!(
-                "vehicle.v_min is {}; allowed 0..=100 m/s",
-                self.v_min
-            ));
+            return Err(ProfileError::VMin { value: self.v_min });
         }
         if !(self.v_max > 0.0 && self.v_max <= 150.0) {
-            return Err(format!(
-                "vehicle.v_max is {}; allowed (0, 150] m/s",
-                self.v_max
-            ));
+            return Err(ProfileError::VMax { value: self.v_max });
         }
         if !(self.a_max > 0.0 && self.a_max <= 50.0) {
-            return Err(format!(
-                "vehicle.a_max is {}; allowed (0, 50] m/s²",
-                self.a_max
-            ));
+            return Err(ProfileError::AMax { value: self.a_max });
         }
         if !(self.cruise > self.v_min && self.cruise <= self.v_max) {
-            return Err(format!(
-                "vehicle.cruise is {}; it must be above v_min ({}) and at most v_max ({})",
-                self.cruise, self.v_min, self.v_max
-            ));
+            return Err(ProfileError::Cruise {
+                cruise: self.cruise,
+                v_min: self.v_min,
+                v_max: self.v_max,
+            });
         }
         if self.kind == ProfileKind::Multicopter && self.v_min != 0.0 {
-            return Err("vehicle.v_min must be 0 for a multicopter".into());
+            return Err(ProfileError::MulticopterVMin);
         }
         if self.kind == ProfileKind::FixedWing && self.v_min <= 0.0 {
-            return Err("vehicle.v_min must be > 0 for a fixed-wing".into());
+            return Err(ProfileError::FixedWingVMin);
         }
         Ok(())
     }
@@ -203,10 +241,16 @@ mod tests {
         assert!(Profile::fixed_wing().validate().is_ok());
         let mut p = Profile::fixed_wing();
         p.cruise = 40.0;
-        assert!(p.validate().unwrap_err().contains("vehicle.cruise"));
+        assert!(matches!(
+            p.validate(),
+            Err(ProfileError::Cruise { cruise: 40.0, .. })
+        ));
         p = Profile::multicopter();
         p.a_max = f64::NAN;
-        assert!(p.validate().unwrap_err().contains("vehicle.a_max"));
+        assert!(matches!(
+            p.validate(),
+            Err(ProfileError::NotFinite { key: "a_max", .. })
+        ));
     }
 
     #[test]

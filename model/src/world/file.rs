@@ -42,6 +42,73 @@ pub enum WorldError {
         /// What is wrong and what is allowed.
         message: String,
     },
+    /// An obstacle or no-fly-zone row that is malformed or out of range.
+    #[error("world file '{path}': {key}: {cause}")]
+    Row {
+        /// The file.
+        path: String,
+        /// The row's key path, e.g. `obstacles[3]`.
+        key: String,
+        /// What is wrong with the row; in the message, not a `source()`, so that a chain
+        /// prints it once.
+        cause: RowError,
+    },
+}
+
+/// What is wrong with one row of `obstacles` or `no_fly_zones`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RowError {
+    /// `name` is not a string.
+    #[error("name must be a string")]
+    NameNotString,
+    /// A mapping key other than `name` and `box`, as the user wrote it (`'extra'`).
+    #[error("unknown key {key} (allowed: name, box); expected {}", ROW_FORM)]
+    UnknownKey {
+        /// The key.
+        key: String,
+    },
+    /// A mapping without `box`.
+    #[error("missing 'box'; expected {}", ROW_FORM)]
+    MissingBox,
+    /// Neither a sequence nor a mapping (or a `box` that is not a sequence).
+    #[error("expected {}", ROW_FORM)]
+    NotARow,
+    /// A box without exactly six values.
+    #[error("expected 6 numbers {}, got {got}", ROW_FORM)]
+    WrongCount {
+        /// How many values the box has.
+        got: usize,
+    },
+    /// A value that is not a number (1-based `index`).
+    #[error("value {index} is not a number")]
+    NotANumber {
+        /// Its position, from 1.
+        index: usize,
+    },
+    /// A value not finite or beyond [`MAX_COORD`].
+    #[error("value {index} is {}; coordinates must be finite and within ±{} m", num(*.value), MAX_COORD)]
+    OutOfRange {
+        /// Its position, from 1.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A minimum not below its maximum.
+    #[error("{axis}min {} is not less than {axis}max {}", num(*.min), num(*.max))]
+    Inverted {
+        /// `x`, `y` or `z`.
+        axis: &'static str,
+        /// The minimum.
+        min: f64,
+        /// The maximum.
+        max: f64,
+    },
+    /// A box whose bottom is below the ground.
+    #[error("zmin {} is below the ground (z >= 0)", num(*.zmin))]
+    BelowGround {
+        /// The bottom.
+        zmin: f64,
+    },
 }
 
 #[derive(Deserialize)]
@@ -98,7 +165,13 @@ impl World {
         let rows = |list: &[Value], key: &str| -> Result<Vec<Obstacle>, WorldError> {
             list.iter()
                 .enumerate()
-                .map(|(i, v)| parse_row(v).map_err(|m| invalid(format!("{key}[{i}]"), m)))
+                .map(|(i, v)| {
+                    parse_row(v).map_err(|cause| WorldError::Row {
+                        path: source.to_string(),
+                        key: format!("{key}[{i}]"),
+                        cause,
+                    })
+                })
                 .collect()
         };
         let origin = match raw.origin {
@@ -166,7 +239,7 @@ impl World {
 
 const ROW_FORM: &str = "[xmin, ymin, zmin, xmax, ymax, zmax] or {name, box: [...]}";
 
-fn parse_row(v: &Value) -> Result<Obstacle, String> {
+fn parse_row(v: &Value) -> Result<Obstacle, RowError> {
     match v {
         Value::Sequence(_) => Ok(Obstacle {
             name: None,
@@ -179,21 +252,18 @@ fn parse_row(v: &Value) -> Result<Obstacle, String> {
                 match k.as_str() {
                     Some("name") => match val.as_str() {
                         Some(s) => name = Some(s.to_string()),
-                        None => return Err("name must be a string".into()),
+                        None => return Err(RowError::NameNotString),
                     },
                     Some("box") => bounds = Some(parse_box(val)?),
                     _ => {
-                        return Err(format!(
-                            "unknown key {} (allowed: name, box); expected {ROW_FORM}",
-                            key_name(k)
-                        ));
+                        return Err(RowError::UnknownKey { key: key_name(k) });
                     }
                 }
             }
-            let bounds = bounds.ok_or_else(|| format!("missing 'box'; expected {ROW_FORM}"))?;
+            let bounds = bounds.ok_or(RowError::MissingBox)?;
             Ok(Obstacle { name, bounds })
         }
-        _ => Err(format!("expected {ROW_FORM}")),
+        _ => Err(RowError::NotARow),
     }
 }
 
@@ -207,39 +277,35 @@ fn key_name(k: &Value) -> String {
     }
 }
 
-fn parse_box(v: &Value) -> Result<Aabb, String> {
+fn parse_box(v: &Value) -> Result<Aabb, RowError> {
     let Some(seq) = v.as_sequence() else {
-        return Err(format!("expected {ROW_FORM}"));
+        return Err(RowError::NotARow);
     };
     if seq.len() != 6 {
-        return Err(format!("expected 6 numbers {ROW_FORM}, got {}", seq.len()));
+        return Err(RowError::WrongCount { got: seq.len() });
     }
     let mut r = [0.0; 6];
     for (k, x) in seq.iter().enumerate() {
-        r[k] = x
-            .as_f64()
-            .ok_or_else(|| format!("value {} is not a number", k + 1))?;
+        r[k] = x.as_f64().ok_or(RowError::NotANumber { index: k + 1 })?;
         if !r[k].is_finite() || r[k].abs() > MAX_COORD {
-            return Err(format!(
-                "value {} is {}; coordinates must be finite and within ±{MAX_COORD} m",
-                k + 1,
-                num(r[k])
-            ));
+            return Err(RowError::OutOfRange {
+                index: k + 1,
+                value: r[k],
+            });
         }
     }
     const AXES: [&str; 3] = ["x", "y", "z"];
     for k in 0..3 {
         if r[k] >= r[k + 3] {
-            return Err(format!(
-                "{a}min {} is not less than {a}max {}",
-                num(r[k]),
-                num(r[k + 3]),
-                a = AXES[k]
-            ));
+            return Err(RowError::Inverted {
+                axis: AXES[k],
+                min: r[k],
+                max: r[k + 3],
+            });
         }
     }
     if r[2] < 0.0 {
-        return Err(format!("zmin {} is below the ground (z >= 0)", num(r[2])));
+        return Err(RowError::BelowGround { zmin: r[2] });
     }
     Ok(Aabb::from_row(r))
 }

@@ -5,7 +5,7 @@
 mod file;
 mod random;
 
-pub use file::{MAX_ORIGIN_ALT, WorldError};
+pub use file::{MAX_ORIGIN_ALT, RowError, WorldError};
 pub use random::{RandomCity, random_city};
 
 use crate::geometry::{Aabb, Vec3};
