@@ -12,12 +12,29 @@ use mavlink::dialects::ardupilotmega::*;
 use tokio_util::sync::CancellationToken;
 
 use super::summarize;
-use crate::config::RawConfig;
-use crate::daemon::Daemon;
+use crate::config::{KeyError, RawConfig};
 use crate::daemon::link::{decode, encode};
+use crate::daemon::{Daemon, DaemonError};
 use crate::geometry::Vec3;
 use crate::vehicle::State;
 use crate::world::{RandomCity, random_city};
+
+/// Why the daemon benchmark could not run (reported in its figures as `error`).
+#[derive(Debug, thiserror::Error)]
+pub enum BenchDaemonError {
+    /// The autopilot's socket cannot be bound.
+    #[error("{0}")]
+    Socket(std::io::Error),
+    /// The benchmark's config does not validate (a bug).
+    #[error(transparent)]
+    Config(#[from] KeyError),
+    /// The daemon did not start.
+    #[error(transparent)]
+    Daemon(#[from] DaemonError),
+    /// The daemon's link reports no local address to send to.
+    #[error("the daemon's link has no local address")]
+    NoLocalAddr,
+}
 
 /// Runs the daemon at `rate_hz` for `seconds` and returns the figures.
 pub fn daemon_figures(rate_hz: f64, seconds: f64) -> serde_json::Value {
@@ -28,22 +45,22 @@ pub fn daemon_figures(rate_hz: f64, seconds: f64) -> serde_json::Value {
     rt.block_on(async move {
         run(rate_hz, seconds)
             .await
-            .unwrap_or_else(|e| serde_json::json!({"error": e}))
+            .unwrap_or_else(|e| serde_json::json!({"error": e.to_string()}))
     })
 }
 
-async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, String> {
+async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, BenchDaemonError> {
     let spec = RandomCity::with_density(100);
     let world = random_city(5, &spec);
     let ap = tokio::net::UdpSocket::bind("127.0.0.1:0")
         .await
-        .map_err(|e| e.to_string())?;
+        .map_err(BenchDaemonError::Socket)?;
     let mut cfg = RawConfig::default();
     // The daemon binds a port the OS picks; the autopilot sends to the bound address.
     cfg.mavlink.links = vec!["udpin:127.0.0.1:0".to_string()];
     cfg.mission.goal = Some([spec.extent - 30.0, spec.extent - 30.0, 200.0]);
     cfg.control.rate_hz = rate_hz;
-    let cfg = cfg.validate().map_err(|e| e.to_string())?;
+    let cfg = cfg.validate()?;
     let cancel = CancellationToken::new();
     let ticks = (rate_hz * seconds * 1.5) as usize + 16;
     let clock = crate::daemon::Clock::start(cfg.control.time_scale);
@@ -53,7 +70,7 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, String> {
         .links
         .first()
         .and_then(|l| l.local_addr())
-        .ok_or("the daemon's link has no local address")?;
+        .ok_or(BenchDaemonError::NoLocalAddr)?;
     let (cpu0, wall0) = (cpu_seconds(), Instant::now());
     let mut state = State {
         pos: Vec3::new(5.0, 5.0, 200.0),

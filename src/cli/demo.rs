@@ -23,10 +23,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     skylane_model::check_time_scale(args.time_scale).map_err(|e| anyhow!("--time-scale {e}"))?;
     // A start or goal inside a building could never fly: say so now, not after the timeout.
     let file = args.world.as_deref();
-    super::preflight::check_point(&world, file, "start", args.from)
-        .map_err(|e| anyhow!("--from: {e}"))?;
-    super::preflight::check_point(&world, file, "goal", args.to)
-        .map_err(|e| anyhow!("--to: {e}"))?;
+    super::preflight::check_point(&world, file, "start", args.from).context("--from")?;
+    super::preflight::check_point(&world, file, "goal", args.to).context("--to")?;
     let mut cfg = RawConfig::default();
     cfg.vehicle.profile = args.profile;
     // The daemon binds a port the OS picks and the SITL is pointed at the bound address, so no
@@ -53,9 +51,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         // One simulated clock for both: a busy machine slows the flight down, never changes it.
         let sim = skylane_model::sim_clock::SimClock::new();
         let clock = Clock::lockstep(args.time_scale, sim.clone());
-        let daemon = Daemon::start_with(cfg, world.clone(), cancel.clone(), true, 0, clock)
-            .await
-            .map_err(|e| anyhow!(e))?;
+        let daemon = Daemon::start_with(cfg, world.clone(), cancel.clone(), true, 0, clock).await?;
         let daemon_addr = daemon.shared.links[0]
             .local_addr()
             .context("the daemon's link has no local address")?;

@@ -31,45 +31,41 @@ pub struct ImportGeojsonArgs {
     pub out: Option<PathBuf>,
 }
 
-fn parse_origin(s: &str) -> Result<Projection, String> {
+fn parse_origin(s: &str) -> anyhow::Result<Projection> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let [lat, lon] = parts.as_slice() else {
-        return Err(format!(
-            "'{s}' is not LAT,LON (two comma-separated degrees)"
-        ));
+        anyhow::bail!("'{s}' is not LAT,LON (two comma-separated degrees)");
     };
     let num = |p: &str| {
         p.parse::<f64>()
-            .map_err(|_| format!("'{p}' in '{s}' is not a number"))
+            .map_err(|_| anyhow::anyhow!("'{p}' in '{s}' is not a number"))
     };
     let (lat, lon) = (num(lat)?, num(lon)?);
     Projection::new(lat, lon).ok_or_else(|| {
-        format!(
+        anyhow::anyhow!(
             "'{s}' is not an origin: latitude within ±{MAX_ORIGIN_LAT}°, longitude within ±180°"
         )
     })
 }
 
-fn parse_origin_alt(s: &str) -> Result<f64, String> {
+fn parse_origin_alt(s: &str) -> anyhow::Result<f64> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v.abs() <= MAX_ORIGIN_ALT => Ok(v),
-        _ => Err(format!(
-            "'{s}' is not an altitude within ±{MAX_ORIGIN_ALT} m AMSL"
-        )),
+        _ => anyhow::bail!("'{s}' is not an altitude within ±{MAX_ORIGIN_ALT} m AMSL"),
     }
 }
 
-fn parse_height(s: &str) -> Result<f64, String> {
+fn parse_height(s: &str) -> anyhow::Result<f64> {
     match s.parse::<f64>() {
         Ok(v) if v > 0.0 && v <= MAX_HEIGHT_M => Ok(v),
-        _ => Err(format!("'{s}' is not a height in (0, {MAX_HEIGHT_M}] m")),
+        _ => anyhow::bail!("'{s}' is not a height in (0, {MAX_HEIGHT_M}] m"),
     }
 }
 
-fn parse_buffer(s: &str) -> Result<f64, String> {
+fn parse_buffer(s: &str) -> anyhow::Result<f64> {
     match s.parse::<f64>() {
         Ok(v) if (0.0..=1000.0).contains(&v) => Ok(v),
-        _ => Err(format!("'{s}' is not a buffer in [0, 1000] m")),
+        _ => anyhow::bail!("'{s}' is not a buffer in [0, 1000] m"),
     }
 }
 

@@ -341,7 +341,7 @@ impl From<VerticesArg> for VertexMode {
 }
 
 /// Parses `X,Y,Z` (three finite numbers, metres).
-pub fn parse_point(s: &str) -> Result<Vec3, String> {
+pub fn parse_point(s: &str) -> anyhow::Result<Vec3> {
     let [x, y, z] = skylane_model::parse::numbers::<3>(s, "X,Y,Z")?;
     Ok(Vec3::new(x, y, z))
 }
@@ -417,10 +417,25 @@ mod tests {
     #[test]
     fn parses_points() {
         assert_eq!(parse_point("1,-2.5, 3").unwrap(), Vec3::new(1.0, -2.5, 3.0));
-        assert!(parse_point("1,2").unwrap_err().contains("X,Y,Z"));
-        assert!(parse_point("1,2,nan").unwrap_err().contains("finite"));
+        assert!(
+            parse_point("1,2")
+                .unwrap_err()
+                .to_string()
+                .contains("X,Y,Z")
+        );
+        assert!(
+            parse_point("1,2,nan")
+                .unwrap_err()
+                .to_string()
+                .contains("finite")
+        );
         assert!(parse_point("1,2,inf").is_err());
-        assert!(parse_point("1,b,3").unwrap_err().contains("'b'"));
+        assert!(
+            parse_point("1,b,3")
+                .unwrap_err()
+                .to_string()
+                .contains("'b'")
+        );
     }
 
     #[test]

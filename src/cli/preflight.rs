@@ -7,7 +7,7 @@ use std::fs::OpenOptions;
 use std::io::ErrorKind;
 use std::path::Path;
 
-use anyhow::anyhow;
+use anyhow::{Context, anyhow};
 
 use crate::config::{Config, Mission};
 use crate::geometry::Vec3;
@@ -25,15 +25,15 @@ pub fn load_world(cfg: &Config) -> anyhow::Result<Option<World>> {
 pub fn check(cfg: &Config, world: Option<&World>, goal_from: &str) -> anyhow::Result<()> {
     if let (Mission::Goto { goal: Some(goal) }, Some(world)) = (cfg.mission(), world) {
         check_point(world, cfg.world.as_deref(), "goal", *goal)
-            .map_err(|e| anyhow!("{goal_from}: {e}"))?;
+            .with_context(|| goal_from.to_string())?;
     }
     if let Some(path) = &cfg.log.tlog {
-        check_writable(path, "tlog").map_err(anyhow::Error::msg)?;
+        check_writable(path, "tlog")?;
         let side = crate::tlog::sidecar_path(path);
-        check_writable(&side, "tlog sidecar").map_err(anyhow::Error::msg)?;
+        check_writable(&side, "tlog sidecar")?;
     }
     if let Some(sc) = &cfg.mavlink.signing {
-        crate::daemon::signing::Key::load(&sc.key_file).map_err(anyhow::Error::msg)?;
+        crate::daemon::signing::Key::load(&sc.key_file)?;
     }
     Ok(())
 }
@@ -45,28 +45,26 @@ pub fn check_point(
     file: Option<&Path>,
     what: &'static str,
     p: Vec3,
-) -> Result<(), String> {
+) -> anyhow::Result<()> {
     let planner = Planner::new(world.clone(), PlannerConfig::default());
     planner.check_point(what, &p).map_err(|e| match file {
-        Some(f) => format!("{e} in world file '{}'", f.display()),
-        None => e.to_string(),
+        Some(f) => anyhow!("{e} in world file '{}'", f.display()),
+        None => e.into(),
     })
 }
 
 /// Checks that the log writer could open `path` (`what` names it in the error, as the
 /// writer's own error does): an existing file is opened for append and left as it was; a
 /// new one is created and removed again.
-pub fn check_writable(path: &Path, what: &str) -> Result<(), String> {
-    let fail = |e: std::io::Error| format!("cannot create {what} '{}': {e}", path.display());
-    match OpenOptions::new().write(true).create_new(true).open(path) {
-        Ok(_) => std::fs::remove_file(path).map_err(fail),
-        Err(e) if e.kind() == ErrorKind::AlreadyExists => OpenOptions::new()
-            .append(true)
-            .open(path)
-            .map(|_| ())
-            .map_err(fail),
-        Err(e) => Err(fail(e)),
-    }
+pub fn check_writable(path: &Path, what: &str) -> anyhow::Result<()> {
+    let opened = match OpenOptions::new().write(true).create_new(true).open(path) {
+        Ok(_) => std::fs::remove_file(path),
+        Err(e) if e.kind() == ErrorKind::AlreadyExists => {
+            OpenOptions::new().append(true).open(path).map(|_| ())
+        }
+        Err(e) => Err(e),
+    };
+    opened.with_context(|| format!("cannot create {what} '{}'", path.display()))
 }
 
 #[cfg(test)]
@@ -92,9 +90,8 @@ mod tests {
     #[test]
     fn refuses_a_goal_inside_a_building_naming_both() {
         let w = one_block();
-        let e = check(&goto([300.0, 0.0, 30.0], None), Some(&w), "--goal")
-            .unwrap_err()
-            .to_string();
+        let e = check(&goto([300.0, 0.0, 30.0], None), Some(&w), "--goal").unwrap_err();
+        let e = format!("{e:#}");
         assert!(
             e.starts_with(
                 "--goal: goal [300, 0, 30] is inside the buffer zone of obstacles[0] (block)"
@@ -118,6 +115,7 @@ mod tests {
         check(&goto([0.0, 0.0, 30.0], Some(&new)), None, "").unwrap();
         assert!(!new.exists());
         let e = check_writable(&dir.path().join("no/such.tlog"), "tlog").unwrap_err();
+        let e = format!("{e:#}");
         assert!(
             e.starts_with("cannot create tlog '") && e.contains("no/such.tlog"),
             "{e}"

@@ -101,7 +101,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let rt = crate::daemon::runtime().context("tokio runtime")?;
     rt.block_on(async move {
         let cancel = CancellationToken::new();
-        let daemon = Daemon::start(cfg, world, cancel.clone(), false).await.map_err(|e| anyhow!(e))?;
+        let daemon = Daemon::start(cfg, world, cancel.clone(), false).await?;
         tracing::info!("skylane running");
         daemon.say(MavSeverity::MAV_SEVERITY_INFO, "skylane: started").await;
         let mut term = signal(SignalKind::terminate()).context("SIGTERM handler")?;

@@ -61,21 +61,19 @@ pub enum BaselineKind {
     Orbit,
 }
 
-fn parse_pair(s: &str) -> Result<[f64; 2], String> {
+fn parse_pair(s: &str) -> anyhow::Result<[f64; 2]> {
     let [a, b] = skylane_model::parse::numbers::<2>(s, "X,Y")?;
     if a.abs() <= 1e6 && b.abs() <= 1e6 {
         Ok([a, b])
     } else {
-        Err(format!(
-            "'{s}' must be two finite numbers \"X,Y\" within 1e6"
-        ))
+        anyhow::bail!("'{s}' must be two finite numbers \"X,Y\" within 1e6")
     }
 }
 
-fn parse_duration(s: &str) -> Result<f64, String> {
+fn parse_duration(s: &str) -> anyhow::Result<f64> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && (1.0..=7200.0).contains(&v) => Ok(v),
-        _ => Err(format!("'{s}' is not a duration in [1, 7200] seconds")),
+        _ => anyhow::bail!("'{s}' is not a duration in [1, 7200] seconds"),
     }
 }
 
@@ -169,11 +167,12 @@ mod tests {
 
     #[test]
     fn pairs_are_two_finite_numbers_within_1e6() {
-        assert_eq!(parse_pair(" 4.6, 0"), Ok([4.6, 0.0]));
-        assert!(parse_pair("1,2,3").unwrap_err().contains("not X,Y"));
-        assert!(parse_pair("1,x").unwrap_err().contains("'x'"));
-        assert!(parse_pair("1,inf").unwrap_err().contains("finite"));
-        assert!(parse_pair("2e6,0").unwrap_err().contains("within 1e6"));
+        assert_eq!(parse_pair(" 4.6, 0").unwrap(), [4.6, 0.0]);
+        let e = |s: &str| parse_pair(s).unwrap_err().to_string();
+        assert!(e("1,2,3").contains("not X,Y"));
+        assert!(e("1,x").contains("'x'"));
+        assert!(e("1,inf").contains("finite"));
+        assert!(e("2e6,0").contains("within 1e6"));
     }
 
     #[test]

@@ -27,12 +27,10 @@ pub struct TrainArgs {
     pub segment: f64,
 }
 
-fn parse_segment(s: &str) -> Result<f64, String> {
+fn parse_segment(s: &str) -> anyhow::Result<f64> {
     match s.parse::<f64>() {
         Ok(v) if (0.25..=10.0).contains(&v) => Ok(v),
-        _ => Err(format!(
-            "'{s}' is not a segment length in [0.25, 10] seconds"
-        )),
+        _ => anyhow::bail!("'{s}' is not a segment length in [0.25, 10] seconds"),
     }
 }
 

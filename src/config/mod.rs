@@ -170,8 +170,8 @@ impl Default for ControlConfig {
 }
 
 impl ControlConfig {
-    /// Checks the section; the message starts with the key (`control.rate_hz is 0; ...`).
-    fn validate(&self) -> Result<(), String> {
+    /// Checks the section; the error names the key (`control.rate_hz is 0; ...`).
+    fn validate(&self) -> Result<(), KeyError> {
         let checks = [
             ("control.rate_hz", self.rate_hz, 1.0, 100.0),
             ("control.stale_after_s", self.stale_after_s, 0.1, 5.0),
@@ -191,9 +191,9 @@ impl ControlConfig {
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(format!(
-                    "{key} is {}; allowed {lo}..={hi}",
-                    skylane_model::show::num(v)
+                return Err(KeyError::new(
+                    key,
+                    format!("is {}; allowed {lo}..={hi}", skylane_model::show::num(v)),
                 ));
             }
         }

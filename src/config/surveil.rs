@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::KeyError;
+
 /// The guidance law that flies a surveillance fleet.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -55,54 +57,62 @@ pub const MAX_TARGET_SPEED: f64 = 15.0;
 
 impl SurveilConfig {
     /// Checks the section (`used`: the mission kind is `surveil`, so the fleet must be given).
-    pub fn validate(&self, used: bool) -> Result<(), String> {
+    pub fn validate(&self, used: bool) -> Result<(), KeyError> {
         if used && self.fleet.is_empty() {
-            return Err(
-                "surveil.fleet is empty; give the system ids of 1..=8 fixed-wings, e.g. [1, 2]"
-                    .into(),
-            );
+            return Err(KeyError::new(
+                "surveil.fleet",
+                "is empty; give the system ids of 1..=8 fixed-wings, e.g. [1, 2]",
+            ));
         }
         if self.fleet.len() > MAX_FLEET {
-            return Err(format!(
-                "surveil.fleet has {} vehicles; allowed 1..={MAX_FLEET}",
-                self.fleet.len()
+            return Err(KeyError::new(
+                "surveil.fleet",
+                format!("has {} vehicles; allowed 1..={MAX_FLEET}", self.fleet.len()),
             ));
         }
         for (i, &id) in self.fleet.iter().enumerate() {
             if id == 0 {
-                return Err(format!(
-                    "surveil.fleet[{i}] is 0; system ids are 1..=255 (0 is broadcast)"
+                return Err(KeyError::new(
+                    format!("surveil.fleet[{i}]"),
+                    "is 0; system ids are 1..=255 (0 is broadcast)",
                 ));
             }
             if self.fleet[..i].contains(&id) {
-                return Err(format!(
-                    "surveil.fleet[{i}] repeats system id {id}; ids must be distinct"
+                return Err(KeyError::new(
+                    format!("surveil.fleet[{i}]"),
+                    format!("repeats system id {id}; ids must be distinct"),
                 ));
             }
         }
         if let Some(t) = self.target {
             if !t.iter().all(|c| c.is_finite() && c.abs() <= MAX_TARGET) {
-                return Err(format!(
-                    "surveil.target {t:?} must be finite and within ±{MAX_TARGET} m"
+                return Err(KeyError::new(
+                    "surveil.target",
+                    format!("{t:?} must be finite and within ±{MAX_TARGET} m"),
                 ));
             }
         }
         let [vn, ve] = self.target_velocity;
         if !(vn.is_finite() && ve.is_finite() && vn.hypot(ve) <= MAX_TARGET_SPEED) {
-            return Err(format!(
-                "surveil.target_velocity {:?} must be finite with a speed of at most \
-                 {MAX_TARGET_SPEED} m/s",
-                self.target_velocity
+            return Err(KeyError::new(
+                "surveil.target_velocity",
+                format!(
+                    "{:?} must be finite with a speed of at most {MAX_TARGET_SPEED} m/s",
+                    self.target_velocity
+                ),
             ));
         }
         if self.guidance == GuidanceKind::Optimizer
             && (self.altitude - crate::surveil::DEFAULT_ALTITUDE).abs() > 1e-9
         {
-            return Err(format!(
-                "surveil.altitude is {}; the optimizer's view network is trained for {} m \
-                 (retrain with `skylane train`, or use guidance: orbit)",
-                skylane_model::show::num(self.altitude),
-                crate::surveil::DEFAULT_ALTITUDE
+            return Err(KeyError::new(
+                "surveil.altitude",
+                format!(
+                    "is {}; the optimizer's view network is trained for {} m \
+                     (retrain with `skylane train`, or use guidance: orbit)",
+                    skylane_model::show::num(self.altitude),
+                    crate::surveil::DEFAULT_ALTITUDE
+                ),
             ));
         }
         let checks = [
@@ -111,9 +121,9 @@ impl SurveilConfig {
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(format!(
-                    "{key} is {}; allowed {lo}..={hi}",
-                    skylane_model::show::num(v)
+                return Err(KeyError::new(
+                    key,
+                    format!("is {}; allowed {lo}..={hi}", skylane_model::show::num(v)),
                 ));
             }
         }

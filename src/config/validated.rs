@@ -125,18 +125,13 @@ impl RawConfig {
             crate::surveil::airframe_profile(&FwLimits::default())
         } else {
             let p = self.vehicle.resolve();
-            p.validate().map_err(|e| KeyError::from_message("", &e))?;
+            p.validate()
+                .map_err(|e| KeyError::from_message("", &e.to_string()))?;
             p
         };
-        self.planner
-            .validate()
-            .map_err(|e| KeyError::from_message("planner.", &e))?;
-        self.mpc
-            .validate()
-            .map_err(|e| KeyError::from_message("", &e))?;
-        self.control
-            .validate()
-            .map_err(|e| KeyError::from_message("", &e))?;
+        self.planner.validate().map_err(|e| e.under("planner."))?;
+        self.mpc.validate()?;
+        self.control.validate()?;
         let links = self.parse_links()?;
         if let Some(i) = self.mavlink.gcs_systems.iter().position(|&s| s == 0) {
             return Err(KeyError::new(
@@ -166,9 +161,7 @@ impl RawConfig {
                 "is for mission.kind goto; a surveil mission flies around surveil.target",
             ));
         }
-        self.surveil
-            .validate(surveil)
-            .map_err(|e| KeyError::from_message("", &e))?;
+        self.surveil.validate(surveil)?;
         let mission = if surveil {
             let s = &self.surveil;
             Mission::Surveil {

@@ -29,7 +29,7 @@ use skylane_model::fixed_wing::FwLimits;
 
 use crate::geometry::Vec3;
 use crate::mpc::reference::PathReference;
-use crate::mpc::{Horizon, Mpc, MpcConfig, MpcStats, Source, safety};
+use crate::mpc::{Horizon, Mpc, MpcConfig, MpcError, MpcStats, Source, safety};
 use crate::surveil::{Reference, airframe_limit};
 use crate::vehicle::{Profile, ProfileKind, State};
 
@@ -217,7 +217,7 @@ impl std::fmt::Debug for VehicleControl {
 
 impl VehicleControl {
     /// A controller for `settings` (errors: invalid profile or MPC settings).
-    pub fn new(settings: ControlSettings) -> Result<Self, String> {
+    pub fn new(settings: ControlSettings) -> Result<Self, MpcError> {
         let mpc = Mpc::new(settings.profile, settings.mpc.clone())?;
         let mut engage = Engage::default();
         if settings.auto_engage {

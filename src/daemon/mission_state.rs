@@ -6,7 +6,7 @@
 //! starting value: an operator who edits the config and restarts gets the config, a daemon
 //! that crashed mid-flight gets the mission it was flying.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -55,19 +55,48 @@ impl MissionState {
     }
 }
 
+/// Why the saved mission state was not taken back; every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum MissionStateError {
+    /// The file exists but cannot be read.
+    #[error("cannot read '{}': {cause}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error; in the message, not a `source()`, so that a chain prints it once.
+        cause: std::io::Error,
+    },
+    /// Not the state's JSON.
+    #[error("'{}' is not a mission state: {cause}", path.display())]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// What serde_json said.
+        cause: serde_json::Error,
+    },
+    /// Well-formed, but a coordinate is not finite, beyond 1e6 m or a goal below the ground.
+    #[error("'{}' holds out-of-range values", path.display())]
+    OutOfRange {
+        /// The file.
+        path: PathBuf,
+    },
+}
+
 /// Reads the saved state: `Ok(None)` when there is none, an error naming the file when it is
 /// unreadable, malformed or out of range.
-pub fn load(dir: &Path) -> Result<Option<MissionState>, String> {
+pub fn load(dir: &Path) -> Result<Option<MissionState>, MissionStateError> {
     let path = dir.join(FILE);
     let text = match std::fs::read_to_string(&path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(format!("cannot read '{}': {e}", path.display())),
+        Err(cause) => return Err(MissionStateError::Io { path, cause }),
     };
-    let state: MissionState = serde_json::from_str(&text)
-        .map_err(|e| format!("'{}' is not a mission state: {e}", path.display()))?;
+    let state: MissionState = match serde_json::from_str(&text) {
+        Ok(s) => s,
+        Err(cause) => return Err(MissionStateError::Syntax { path, cause }),
+    };
     if !state.is_valid() {
-        return Err(format!("'{}' holds out-of-range values", path.display()));
+        return Err(MissionStateError::OutOfRange { path });
     }
     Ok(Some(state))
 }
@@ -131,9 +160,12 @@ mod tests {
     fn rejects_garbage_and_out_of_range_files() {
         let d = dir("bad");
         std::fs::write(d.join(FILE), "{not json").unwrap();
-        assert!(load(&d).unwrap_err().contains("not a mission state"));
+        assert!(matches!(load(&d), Err(MissionStateError::Syntax { .. })));
         std::fs::write(d.join(FILE), r#"{"goal":[1e300,0,0]}"#).unwrap();
-        assert!(load(&d).unwrap_err().contains("out-of-range"));
+        assert!(matches!(
+            load(&d),
+            Err(MissionStateError::OutOfRange { .. })
+        ));
         std::fs::write(d.join(FILE), r#"{"goal":[0,0,-5]}"#).unwrap();
         assert!(load(&d).is_err());
         std::fs::write(d.join(FILE), r#"{"goal":[0,0,5],"extra":1}"#).unwrap();

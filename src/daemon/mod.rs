@@ -18,6 +18,7 @@ pub mod control;
 #[cfg(test)]
 mod control_tests;
 mod counters;
+mod error;
 pub mod fence;
 pub mod link;
 pub mod messages;
@@ -48,6 +49,7 @@ use crate::vehicle::Sample;
 use crate::world::World;
 pub use clock::Clock;
 pub use counters::{CounterSnapshot, Counters};
+pub use error::DaemonError;
 use link::Link;
 pub use tasks::STATS_EVERY_S;
 use tasks::{heartbeat, keep_signing_streams, log_plans, persist_mission, send, tlog_header};
@@ -182,7 +184,7 @@ impl Daemon {
         world: World,
         cancel: CancellationToken,
         record: bool,
-    ) -> Result<Daemon, String> {
+    ) -> Result<Daemon, DaemonError> {
         let clock = Clock::start(config.control.time_scale);
         Daemon::start_with(config, world, cancel, record, 0, clock).await
     }
@@ -196,14 +198,11 @@ impl Daemon {
         record: bool,
         ticks: usize,
         clock: Clock,
-    ) -> Result<Daemon, String> {
+    ) -> Result<Daemon, DaemonError> {
         let (verifier, signer) = match &config.mavlink.signing {
             Some(sc) => {
                 let key = signing::Key::load(&sc.key_file)?;
-                let dir = config.state_directory().ok_or(
-                    "signing needs a state directory to keep its timestamp in: set state_dir \
-                     (or run under systemd with StateDirectory=)",
-                )?;
+                let dir = config.state_directory().ok_or(DaemonError::NoStateDir)?;
                 let signer =
                     signing::Signer::open(key.clone(), sc.link_id, Some(&dir), signing::now())?;
                 let verifier = signing::StreamsFile::open(key, Some(&dir))?;
@@ -215,7 +214,9 @@ impl Daemon {
         let mut tasks = tokio::task::JoinSet::new();
         let mut links = Vec::new();
         for addr in config.links() {
-            let link = Link::open(addr, &mut tasks, &cancel).await?;
+            let link = Link::open(addr, &mut tasks, &cancel)
+                .await
+                .map_err(|e| DaemonError::Link(e.into()))?;
             match link.local_addr() {
                 Some(local) => tracing::info!("link up: {addr} (local {local})"),
                 None => tracing::info!("link up: {addr}"),
@@ -277,8 +278,7 @@ impl Daemon {
             verifier,
         });
         let shared = if ticks > 0 {
-            let mut s =
-                Arc::try_unwrap(shared).map_err(|_| "daemon state shared too early".to_string())?;
+            let mut s = Arc::try_unwrap(shared).map_err(|_| DaemonError::SharedTooEarly)?;
             s.tick_us = Some(Mutex::new(Vec::with_capacity(ticks)));
             Arc::new(s)
         } else {

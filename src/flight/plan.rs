@@ -4,10 +4,11 @@
 
 use super::Scenario;
 use crate::geometry::Vec3;
+use crate::mpc::MpcError;
 use crate::mpc::fillet::{TRACKING_MARGIN, TurnTooSharp, cut, min_radius};
 use crate::mpc::reference::{Loiter, PathReference};
 use crate::planner::{Plan, PlanError, Planner, PlannerConfig};
-use crate::vehicle::{Profile, ProfileKind};
+use crate::vehicle::{Profile, ProfileError, ProfileKind};
 
 /// Why a scenario cannot be flown.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -63,9 +64,12 @@ pub enum FlightError {
         /// Loiter radius.
         radius_m: f64,
     },
-    /// Bad settings.
-    #[error("{0}")]
-    Config(String),
+    /// The vehicle profile is out of range.
+    #[error(transparent)]
+    Profile(#[from] ProfileError),
+    /// The controller cannot be built from the settings.
+    #[error(transparent)]
+    Mpc(#[from] MpcError),
 }
 
 /// A plan ready to fly.
@@ -108,7 +112,7 @@ pub fn prepare(
     profile: Profile,
     planner: &PlannerConfig,
 ) -> Result<FlightPlan, FlightError> {
-    profile.validate().map_err(FlightError::Config)?;
+    profile.validate()?;
     let fixed_wing = profile.kind == ProfileKind::FixedWing;
     let mut world = scenario.world.clone();
     if fixed_wing {

@@ -8,6 +8,7 @@ use clarabel::solver::{
 };
 use nalgebra::SMatrix;
 
+use super::MpcError;
 use super::condensed::{Increments, NDU};
 use super::program::{M, NL, NSOC, Program};
 
@@ -42,7 +43,7 @@ impl ClarabelQp {
         h: &SMatrix<f64, NDU, NDU>,
         varying_a: bool,
         bounds: Bounds,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, MpcError> {
         let (mut colptr, mut rowval, mut nzval, mut slots) =
             (vec![0usize], Vec::new(), Vec::new(), Vec::new());
         for col in 0..NDU {
@@ -77,11 +78,11 @@ impl ClarabelQp {
             .tol_gap_rel(bounds.tolerance)
             .tol_feas(bounds.tolerance)
             .build()
-            .map_err(|e| format!("clarabel settings: {e}"))?;
+            .map_err(|e| MpcError::ClarabelSettings(e.to_string()))?;
         let q = vec![0.0; NDU];
         let b: Vec<f64> = prog.h.iter().copied().collect();
         let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-            .map_err(|e| format!("clarabel setup: {e}"))?;
+            .map_err(|e| MpcError::ClarabelSetup(e.to_string()))?;
         Ok(ClarabelQp {
             solver,
             q,

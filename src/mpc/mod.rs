@@ -4,6 +4,7 @@
 
 pub mod clarabel;
 pub mod condensed;
+mod error;
 pub mod fillet;
 pub mod ipm;
 pub mod per_axis;
@@ -14,10 +15,12 @@ pub mod safety;
 use nalgebra::SMatrix;
 use serde::{Deserialize, Serialize};
 
+use crate::config::KeyError;
 use crate::geometry::Vec3;
 use crate::vehicle::{Profile, State};
 use clarabel::{Bounds, ClarabelQp};
 use condensed::{Condensed, HU, HZ, Increments, NDU, NZ, Stacked};
+pub use error::MpcError;
 use ipm::Ipm;
 use per_axis::{PerAxis, Terms};
 use program::{Limits, Program};
@@ -76,7 +79,7 @@ impl Default for MpcConfig {
 
 impl MpcConfig {
     /// Checks every key's range; names the first that is wrong.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), KeyError> {
         let checks: [(&str, f64, f64, f64); 7] = [
             ("mpc.dt", self.dt, 0.01, 0.5),
             ("mpc.q_pos", self.q_pos, 1e-6, 1e6),
@@ -88,16 +91,16 @@ impl MpcConfig {
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(format!(
-                    "{key} is {}; allowed {lo}..={hi}",
-                    skylane_model::show::num(v)
+                return Err(KeyError::new(
+                    key,
+                    format!("is {}; allowed {lo}..={hi}", skylane_model::show::num(v)),
                 ));
             }
         }
         if !(1..=1000).contains(&self.max_iter) {
-            return Err(format!(
-                "mpc.max_iter is {}; allowed 1..=1000",
-                self.max_iter
+            return Err(KeyError::new(
+                "mpc.max_iter",
+                format!("is {}; allowed 1..=1000", self.max_iter),
             ));
         }
         Ok(())
@@ -161,7 +164,7 @@ pub struct Mpc {
 
 impl Mpc {
     /// Builds the controller (validated profile and config).
-    pub fn new(profile: Profile, config: MpcConfig) -> Result<Self, String> {
+    pub fn new(profile: Profile, config: MpcConfig) -> Result<Self, MpcError> {
         profile.validate()?;
         config.validate()?;
         let cond = Condensed::new(config.dt);
@@ -179,9 +182,7 @@ impl Mpc {
         for i in 0..NDU {
             h[(i, i)] += config.r_du;
         }
-        let chol = h
-            .cholesky()
-            .ok_or("mpc: the cost Hessian is not positive definite")?;
+        let chol = h.cholesky().ok_or(MpcError::NotPositiveDefinite)?;
         let k = Box::new(chol.solve(&*g));
         let du_max = if config.du_max > 0.0 {
             config.du_max

@@ -11,6 +11,7 @@
 //! limits, so nothing underflows however many hops the goal is away.
 
 use super::visibility::{GOAL, Roadmap, START};
+use crate::config::KeyError;
 use crate::geometry::Vec3;
 
 /// Network parameters; the defaults are the paper's.
@@ -52,7 +53,7 @@ impl Default for NetworkParams {
 
 impl NetworkParams {
     /// Checks that every parameter is finite and in its range; names the first that is not.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), KeyError> {
         let positive = [
             ("a", self.a),
             ("b", self.b),
@@ -64,14 +65,20 @@ impl NetworkParams {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!(
-                    "network.{name} is {}; it must be a finite number > 0",
-                    skylane_model::show::num(v)
+                return Err(KeyError::new(
+                    format!("network.{name}"),
+                    format!(
+                        "is {}; it must be a finite number > 0",
+                        skylane_model::show::num(v)
+                    ),
                 ));
             }
         }
         if self.max_iterations == 0 || self.max_iterations > 100_000 {
-            return Err("network.max_iterations must be in 1..=100000".into());
+            return Err(KeyError::new(
+                "network.max_iterations",
+                "must be in 1..=100000",
+            ));
         }
         Ok(())
     }
@@ -371,7 +378,7 @@ mod tests {
             mu: f64::NAN,
             ..Default::default()
         };
-        assert!(p.validate().unwrap_err().contains("network.mu"));
+        assert_eq!(p.validate().unwrap_err().key, "network.mu");
         assert!(NetworkParams::default().validate().is_ok());
     }
 

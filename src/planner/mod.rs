@@ -79,13 +79,16 @@ impl Default for PlannerConfig {
 }
 
 impl PlannerConfig {
-    /// Checks the ranges; the message names the key.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the ranges; the error names the key (within the `planner` section).
+    pub fn validate(&self) -> Result<(), crate::config::KeyError> {
         let s = self.corner_spacing;
         if !s.is_finite() || !(s == 0.0 || (1.0..=10_000.0).contains(&s)) {
-            return Err(format!(
-                "corner_spacing is {}; it must be 0 or in 1..=10000 m",
-                skylane_model::show::num(s)
+            return Err(crate::config::KeyError::new(
+                "corner_spacing",
+                format!(
+                    "is {}; it must be 0 or in 1..=10000 m",
+                    skylane_model::show::num(s)
+                ),
             ));
         }
         self.network.validate()

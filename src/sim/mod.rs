@@ -65,7 +65,7 @@ pub fn simulate(
     let profile = plan.profile;
     // Telemetry is exact and fresh every tick; nothing engages.
     let settings = ControlSettings::goto(profile, mpc_config.clone(), 1.0, false);
-    let mut core = VehicleControl::new(settings).map_err(FlightError::Config)?;
+    let mut core = VehicleControl::new(settings)?;
     let dt = core.dt();
     let mut reference = plan.reference();
     let mut state = State {

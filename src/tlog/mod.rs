@@ -18,7 +18,7 @@ use mavlink::dialects::ardupilotmega::MavMessage;
 use mavlink::{MAVLinkMessageRaw, MavHeader, MavlinkReader, MavlinkVersion, Message};
 use serde::{Deserialize, Serialize};
 
-pub use writer::{TlogStats, TlogWriter};
+pub use writer::{TlogError, TlogStats, TlogWriter};
 
 /// Longest MAVLink frame (MAVLink 2, 255-byte payload, signed).
 pub const MAX_FRAME: usize = 280;

@@ -46,6 +46,41 @@ enum Msg {
     Stop,
 }
 
+/// Why a log could not be opened; every variant but the thread's names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum TlogError {
+    /// The log file cannot be created.
+    #[error("cannot create tlog '{}': {cause}", path.display())]
+    CreateLog {
+        /// The log.
+        path: PathBuf,
+        /// The OS error; in the message, not a `source()`, so that a chain prints it once.
+        cause: std::io::Error,
+    },
+    /// The sidecar cannot be created.
+    #[error("cannot create tlog sidecar '{}': {cause}", path.display())]
+    CreateSidecar {
+        /// The sidecar.
+        path: PathBuf,
+        /// The OS error.
+        cause: std::io::Error,
+    },
+    /// The header does not serialise (the cause in the message, not a `source()`).
+    #[error("tlog sidecar header: {0}")]
+    Header(serde_json::Error),
+    /// The header cannot be written to the sidecar.
+    #[error("cannot write tlog sidecar '{}': {cause}", path.display())]
+    WriteSidecar {
+        /// The sidecar.
+        path: PathBuf,
+        /// The OS error.
+        cause: std::io::Error,
+    },
+    /// The writer thread cannot be spawned (the OS error in the message).
+    #[error("cannot start the tlog writer: {0}")]
+    Thread(std::io::Error),
+}
+
 /// An open log (the writer thread runs until [`TlogWriter::close`] or drop).
 pub struct TlogWriter {
     tx: SyncSender<Msg>,
@@ -67,16 +102,22 @@ impl TlogWriter {
         path: &Path,
         header: &SidecarHeader,
         stats: Arc<TlogStats>,
-    ) -> Result<TlogWriter, String> {
-        let log = File::create(path)
-            .map_err(|e| format!("cannot create tlog '{}': {e}", path.display()))?;
+    ) -> Result<TlogWriter, TlogError> {
+        let log = File::create(path).map_err(|cause| TlogError::CreateLog {
+            path: path.to_path_buf(),
+            cause,
+        })?;
         let side_path = sidecar_path(path);
-        let mut side = File::create(&side_path)
-            .map_err(|e| format!("cannot create tlog sidecar '{}': {e}", side_path.display()))?;
+        let mut side = File::create(&side_path).map_err(|cause| TlogError::CreateSidecar {
+            path: side_path.clone(),
+            cause,
+        })?;
         let line = serde_json::to_string(&SidecarLine::Header(header.clone()))
-            .map_err(|e| format!("tlog sidecar header: {e}"))?;
-        writeln!(side, "{line}")
-            .map_err(|e| format!("cannot write tlog sidecar '{}': {e}", side_path.display()))?;
+            .map_err(TlogError::Header)?;
+        writeln!(side, "{line}").map_err(|cause| TlogError::WriteSidecar {
+            path: side_path.clone(),
+            cause,
+        })?;
         Self::start(log, side, path, stats)
     }
 
@@ -86,14 +127,14 @@ impl TlogWriter {
         side: File,
         path: &Path,
         stats: Arc<TlogStats>,
-    ) -> Result<TlogWriter, String> {
+    ) -> Result<TlogWriter, TlogError> {
         let (tx, rx) = sync_channel(CAPACITY);
         let st = stats.clone();
         let name = path.display().to_string();
         let thread = std::thread::Builder::new()
             .name("tlog".into())
             .spawn(move || write_loop(rx, BufWriter::new(log), side, &st, &name))
-            .map_err(|e| format!("cannot start the tlog writer: {e}"))?;
+            .map_err(TlogError::Thread)?;
         Ok(TlogWriter {
             tx,
             stats,
@@ -297,8 +338,10 @@ mod tests {
         let p = Path::new("/nonexistent-dir/x.tlog");
         let e = TlogWriter::create(p, &header(), Arc::default()).unwrap_err();
         assert!(
-            e.contains("cannot create tlog '/nonexistent-dir/x.tlog'"),
+            e.to_string()
+                .starts_with("cannot create tlog '/nonexistent-dir/x.tlog': "),
             "{e}"
         );
+        assert!(matches!(e, TlogError::CreateLog { .. }));
     }
 }

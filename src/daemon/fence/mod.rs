@@ -22,7 +22,7 @@ use tokio_util::sync::CancellationToken;
 pub use download::FenceItem;
 use download::{Ask, Download, Step};
 use limits::{LimitReader, Limits};
-pub use volumes::Fence;
+pub use volumes::{Fence, FenceError};
 
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
 use crate::control::dialect::stack_of;
@@ -196,7 +196,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
 }
 
 /// The fence of `items` with the stack's `limits` around home, placed by `t`'s anchor.
-fn place(items: &[FenceItem], limits: Option<Limits>, t: &Telemetry) -> Result<Fence, String> {
+fn place(items: &[FenceItem], limits: Option<Limits>, t: &Telemetry) -> Result<Fence, FenceError> {
     let fence = Fence::from_items(items, &t.anchor)?;
     let Some(limits) = limits.filter(|l| *l != Limits::default()) else {
         return Ok(fence);

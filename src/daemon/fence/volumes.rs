@@ -89,18 +89,64 @@ impl Shape {
     }
 }
 
+/// Why a list of fence items is not a fence (`item` is its index in the list).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum FenceError {
+    /// A point that cannot be put on the world plane.
+    #[error("a fence point cannot be placed (no origin known, or off the Earth)")]
+    Unplaced,
+    /// A polygon whose vertex count is not a whole number of at least 3.
+    #[error("fence item {item}: a polygon of {vertices} vertices")]
+    BadVertexCount {
+        /// The polygon's first item.
+        item: usize,
+        /// Its `param1`.
+        vertices: f32,
+    },
+    /// A polygon with more vertices than items remain.
+    #[error("fence item {item}: a polygon of {vertices} vertices with {left} left")]
+    ShortPolygon {
+        /// The polygon's first item.
+        item: usize,
+        /// Its vertex count.
+        vertices: usize,
+        /// The items from it to the end.
+        left: usize,
+    },
+    /// A polygon whose vertices are not all of its command.
+    #[error("fence item {item}: a polygon's vertices disagree")]
+    MixedPolygon {
+        /// The polygon's first item.
+        item: usize,
+    },
+    /// A circle whose radius is not in (0, 10 × [`FENCE_TOP_M`]] m.
+    #[error("fence item {item}: a circle of radius {radius} m")]
+    BadRadius {
+        /// The circle's item.
+        item: usize,
+        /// Its radius, metres.
+        radius: f64,
+    },
+    /// A command that is not a fence item.
+    #[error("fence item {item}: command {command} is not a fence")]
+    NotAFence {
+        /// The item.
+        item: usize,
+        /// Its MAV_CMD.
+        command: u16,
+    },
+}
+
 impl Fence {
     /// The shapes of `items`, placed by `anchor`; or what is wrong with them.
-    pub fn from_items(items: &[FenceItem], anchor: &Anchor) -> Result<Fence, String> {
-        let place = |it: &FenceItem| -> Result<[f64; 2], String> {
+    pub fn from_items(items: &[FenceItem], anchor: &Anchor) -> Result<Fence, FenceError> {
+        let place = |it: &FenceItem| -> Result<[f64; 2], FenceError> {
             let g = GeoPoint {
                 lat: f64::from(it.x) * 1e-7,
                 lon: f64::from(it.y) * 1e-7,
                 alt: 0.0,
             };
-            let w = anchor
-                .global_to_world(&g)
-                .ok_or("a fence point cannot be placed (no origin known, or off the Earth)")?;
+            let w = anchor.global_to_world(&g).ok_or(FenceError::Unplaced)?;
             Ok([w.x, w.y])
         };
         let mut fence = Fence::default();
@@ -111,18 +157,21 @@ impl Fence {
                 POLYGON_INCLUSION | POLYGON_EXCLUSION => {
                     let n = it.param1;
                     if !(n.is_finite() && n >= 3.0 && n.fract() == 0.0) {
-                        return Err(format!("fence item {i}: a polygon of {n} vertices"));
+                        return Err(FenceError::BadVertexCount {
+                            item: i,
+                            vertices: n,
+                        });
                     }
                     let n = n as usize;
-                    let run = i
-                        .checked_add(n)
-                        .and_then(|end| items.get(i..end))
-                        .ok_or(format!(
-                            "fence item {i}: a polygon of {n} vertices with {} left",
-                            items.len() - i
-                        ))?;
+                    let run = i.checked_add(n).and_then(|end| items.get(i..end)).ok_or(
+                        FenceError::ShortPolygon {
+                            item: i,
+                            vertices: n,
+                            left: items.len() - i,
+                        },
+                    )?;
                     if run.iter().any(|v| v.command != it.command) {
-                        return Err(format!("fence item {i}: a polygon's vertices disagree"));
+                        return Err(FenceError::MixedPolygon { item: i });
                     }
                     let v = run.iter().map(place).collect::<Result<Vec<_>, _>>()?;
                     let shape = Shape::Polygon(v);
@@ -135,7 +184,7 @@ impl Fence {
                 CIRCLE_INCLUSION | CIRCLE_EXCLUSION => {
                     let r = f64::from(it.param1);
                     if !(r.is_finite() && r > 0.0 && r <= FENCE_TOP_M * 10.0) {
-                        return Err(format!("fence item {i}: a circle of radius {r} m"));
+                        return Err(FenceError::BadRadius { item: i, radius: r });
                     }
                     let shape = Shape::Circle(place(it)?, r);
                     match it.command {
@@ -145,7 +194,7 @@ impl Fence {
                     i += 1;
                 }
                 RETURN_POINT => i += 1,
-                other => return Err(format!("fence item {i}: command {other} is not a fence")),
+                command => return Err(FenceError::NotAFence { item: i, command }),
             }
         }
         Ok(fence)
@@ -286,10 +335,13 @@ mod tests {
             at(POLYGON_EXCLUSION, 3.0, 0.0, 0.0),
             at(POLYGON_EXCLUSION, 3.0, 1.0, 0.0),
         ];
-        assert!(
-            Fence::from_items(&short, &anchor)
-                .unwrap_err()
-                .contains("left")
+        assert_eq!(
+            Fence::from_items(&short, &anchor),
+            Err(FenceError::ShortPolygon {
+                item: 0,
+                vertices: 3,
+                left: 2
+            })
         );
         let two = [
             at(POLYGON_EXCLUSION, 2.0, 0.0, 0.0),
@@ -299,13 +351,18 @@ mod tests {
         let bad_r = [at(CIRCLE_EXCLUSION, f32::NAN, 0.0, 0.0)];
         assert!(Fence::from_items(&bad_r, &anchor).is_err());
         let wp = [at(16, 0.0, 0.0, 0.0)];
-        assert!(
-            Fence::from_items(&wp, &anchor)
-                .unwrap_err()
-                .contains("not a fence")
+        assert_eq!(
+            Fence::from_items(&wp, &anchor),
+            Err(FenceError::NotAFence {
+                item: 0,
+                command: 16
+            })
         );
         let unplaced = [at(CIRCLE_EXCLUSION, 5.0, 0.0, 0.0)];
-        assert!(Fence::from_items(&unplaced, &Anchor::new(None)).is_err());
+        assert_eq!(
+            Fence::from_items(&unplaced, &Anchor::new(None)),
+            Err(FenceError::Unplaced)
+        );
     }
 
     #[test]

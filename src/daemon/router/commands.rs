@@ -4,17 +4,22 @@ use mavlink::dialects::ardupilotmega::{MavCmd, MavResult};
 
 use crate::config::MAX_TARGET;
 use crate::geometry::Vec3;
-use crate::planner::{Planner, PlannerConfig};
+use crate::planner::{PlanError, Planner, PlannerConfig};
 use crate::world::World;
+
+/// A goal a GCS sent that the planner cannot fly to: `goal refused: ` and the planner's reason.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("goal refused: {0}")]
+pub struct GoalRefused(pub PlanError);
 
 /// A goal from a GCS, in world coordinates: reachable in `world` (not inside a building, not
 /// below ground), or the reason to refuse it.
-pub fn goal_verdict(p: Vec3, world: &World) -> Result<Vec3, String> {
+pub fn goal_verdict(p: Vec3, world: &World) -> Result<Vec3, GoalRefused> {
     let planner = Planner::new(world.clone(), PlannerConfig::default());
     planner
         .check_point("goal", &p)
         .map(|()| p)
-        .map_err(|e| format!("goal refused: {e}"))
+        .map_err(GoalRefused)
 }
 
 /// True for the commands that give a goto mission its goal.
@@ -94,6 +99,6 @@ mod tests {
         );
         assert!(goal_verdict(Vec3::new(50.0, 0.0, 5.0), &w).is_ok());
         let e = goal_verdict(Vec3::new(5.0, 5.0, 5.0), &w).unwrap_err();
-        assert!(e.starts_with("goal refused"), "{e}");
+        assert!(e.to_string().starts_with("goal refused: "), "{e}");
     }
 }

@@ -119,11 +119,12 @@ pub(super) fn goal(
     let (result, why) = match place {
         Ok(p) => {
             let v = ctx.vehicle;
-            let w = place::to_world(p, &v.anchor, v.home).map_err(denied)?;
+            let w = place::to_world(p, &v.anchor, v.home).map_err(|e| denied(e.to_string()))?;
             if let Some(why) = ctx.fence.breach(&w) {
                 return Err(denied(why));
             }
-            return goal_verdict(w, ctx.world).map_err(|e| (MavResult::MAV_RESULT_DENIED, e));
+            return goal_verdict(w, ctx.world)
+                .map_err(|e| (MavResult::MAV_RESULT_DENIED, e.to_string()));
         }
         Err(e) => e,
     };

@@ -89,17 +89,44 @@ pub fn from_long(param5: f32, param6: f32, param7: f32) -> Place {
     })
 }
 
+/// Why a place cannot be put in world coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum PlaceError {
+    /// A local place while the world has an origin and the EKF's is not known.
+    #[error("the autopilot's EKF origin is not known yet")]
+    NoEkfOrigin,
+    /// A height above home before any HOME_POSITION.
+    #[error("home is not known yet (no HOME_POSITION heard)")]
+    NoHome,
+    /// Not a latitude and longitude (NaN, beyond ±90 or ±180).
+    #[error(
+        "{}, {} is not a latitude and longitude",
+        skylane_model::show::num(*.lat),
+        skylane_model::show::num(*.lon)
+    )]
+    NotLatLon {
+        /// The latitude, degrees.
+        lat: f64,
+        /// The longitude, degrees.
+        lon: f64,
+    },
+    /// A global place with neither a world origin nor an EKF origin.
+    #[error(
+        "no origin to place a latitude and longitude: the world has none and the EKF origin is \
+         not known yet"
+    )]
+    NoOrigin,
+}
+
 /// `place` in world coordinates, through `anchor` and `home`; or why it cannot be placed.
-pub fn to_world(place: Place, anchor: &Anchor, home: Option<GeoPoint>) -> Result<Vec3, String> {
+pub fn to_world(place: Place, anchor: &Anchor, home: Option<GeoPoint>) -> Result<Vec3, PlaceError> {
     let global = match place {
         Place::Local(p) => {
-            return anchor
-                .to_world(&p)
-                .ok_or_else(|| "the autopilot's EKF origin is not known yet".into());
+            return anchor.to_world(&p).ok_or(PlaceError::NoEkfOrigin);
         }
         Place::Global(g) => g,
         Place::AboveHome { lat, lon, up } => {
-            let home = home.ok_or("home is not known yet (no HOME_POSITION heard)")?;
+            let home = home.ok_or(PlaceError::NoHome)?;
             GeoPoint {
                 lat,
                 lon,
@@ -108,17 +135,12 @@ pub fn to_world(place: Place, anchor: &Anchor, home: Option<GeoPoint>) -> Result
         }
     };
     if !global.is_valid() {
-        return Err(format!(
-            "{}, {} is not a latitude and longitude",
-            skylane_model::show::num(global.lat),
-            skylane_model::show::num(global.lon)
-        ));
+        return Err(PlaceError::NotLatLon {
+            lat: global.lat,
+            lon: global.lon,
+        });
     }
-    anchor.global_to_world(&global).ok_or_else(|| {
-        "no origin to place a latitude and longitude: the world has none and the EKF origin is \
-         not known yet"
-            .into()
-    })
+    anchor.global_to_world(&global).ok_or(PlaceError::NoOrigin)
 }
 
 #[cfg(test)]
@@ -149,8 +171,7 @@ mod tests {
             assert!((w - Vec3::new(250.0, -120.0, 30.0)).norm() < 0.02, "{w:?}");
         }
         let rel = from_int(MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, x, y, 25.0).unwrap();
-        let e = to_world(rel, &anchor, None).unwrap_err();
-        assert!(e.contains("home is not known"), "{e}");
+        assert_eq!(to_world(rel, &anchor, None), Err(PlaceError::NoHome));
         let home = GeoPoint {
             alt: 493.0,
             ..ORIGIN
@@ -179,10 +200,14 @@ mod tests {
             to_world(p, &Anchor::new(None), None),
             Ok(Vec3::new(100.0, -5.0, 20.0))
         );
-        let e = to_world(p, &Anchor::new(Some(ORIGIN)), None).unwrap_err();
-        assert!(e.contains("EKF origin"), "{e}");
-        let e = to_world(from_long(47.4, 8.5, 0.0), &Anchor::new(None), None).unwrap_err();
-        assert!(e.contains("no origin"), "{e}");
+        assert_eq!(
+            to_world(p, &Anchor::new(Some(ORIGIN)), None),
+            Err(PlaceError::NoEkfOrigin)
+        );
+        assert_eq!(
+            to_world(from_long(47.4, 8.5, 0.0), &Anchor::new(None), None),
+            Err(PlaceError::NoOrigin)
+        );
     }
 
     #[test]

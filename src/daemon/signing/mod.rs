@@ -15,9 +15,11 @@
 //! timestamps are saved in the state directory too, before any command is acted on, so a
 //! command seen before a restart is a replay after it.
 
+mod error;
 mod signer;
 mod verifier;
 
+pub use error::{KeyAccessError, KeyContentError, SigningError, StreamsError};
 pub use signer::Signer;
 pub use verifier::{StreamsFile, Verifier};
 
@@ -67,63 +69,66 @@ impl Key {
     /// The key of a key file's contents: exactly 32 bytes are the raw key; 64 hex digits
     /// (surrounding whitespace ignored) the key in hex; anything else, trimmed of trailing
     /// newlines, a passphrase whose SHA-256 is the key (MAVProxy's `signing setup PASSPHRASE`).
-    pub fn parse(bytes: &[u8]) -> Result<Key, String> {
+    pub fn parse(bytes: &[u8]) -> Result<Key, KeyContentError> {
         if bytes.len() == 32 {
             let mut k = [0u8; 32];
             k.copy_from_slice(bytes);
             return Ok(Key(k));
         }
-        let text = std::str::from_utf8(bytes).map_err(|_| {
-            "is neither 32 raw bytes, 64 hex digits nor a UTF-8 passphrase".to_string()
-        })?;
+        let text = std::str::from_utf8(bytes).map_err(|_| KeyContentError::NotAKey)?;
         let t = text.trim();
         if t.len() == 64 && t.bytes().all(|b| b.is_ascii_hexdigit()) {
             let mut k = [0u8; 32];
             for (i, b) in k.iter_mut().enumerate() {
                 *b = u8::from_str_radix(&t[2 * i..2 * i + 2], 16)
-                    .map_err(|_| "bad hex digit".to_string())?;
+                    .map_err(|_| KeyContentError::BadHex)?;
             }
             return Ok(Key(k));
         }
         let pass = text.trim_end_matches(['\n', '\r']);
         if pass.is_empty() {
-            return Err("is empty".into());
+            return Err(KeyContentError::Empty);
         }
         Ok(Key(Sha256::digest(pass.as_bytes()).into()))
     }
 
     /// Reads a key file, refusing one that others may read or that another user owns.
-    pub fn load(path: &Path) -> Result<Key, String> {
-        let name = path.display();
-        let meta = std::fs::metadata(path)
-            .map_err(|e| format!("mavlink.signing.key_file '{name}': {e}"))?;
+    pub fn load(path: &Path) -> Result<Key, SigningError> {
+        let name = || path.display().to_string();
+        let io = |cause| SigningError::KeyFileIo {
+            path: name(),
+            cause,
+        };
+        let meta = std::fs::metadata(path).map_err(io)?;
         // SAFETY: geteuid has no preconditions, touches no memory of ours and cannot fail.
         #[expect(unsafe_code, reason = "libc FFI; std has no safe geteuid")]
         let euid = unsafe { libc::geteuid() };
-        check_private(&meta, euid)
-            .map_err(|e| format!("mavlink.signing.key_file '{name}': {e}"))?;
-        let bytes =
-            std::fs::read(path).map_err(|e| format!("mavlink.signing.key_file '{name}': {e}"))?;
-        Key::parse(&bytes).map_err(|e| format!("mavlink.signing.key_file '{name}' {e}"))
+        check_private(&meta, euid).map_err(|problem| SigningError::KeyFileAccess {
+            path: name(),
+            problem,
+        })?;
+        let bytes = std::fs::read(path).map_err(io)?;
+        Key::parse(&bytes).map_err(|problem| SigningError::KeyFileContent {
+            path: name(),
+            problem,
+        })
     }
 }
 
 /// A key file must be a regular file of ours with no group or other permission bits.
-pub fn check_private(meta: &std::fs::Metadata, euid: u32) -> Result<(), String> {
+pub fn check_private(meta: &std::fs::Metadata, euid: u32) -> Result<(), KeyAccessError> {
     if !meta.is_file() {
-        return Err("is not a regular file".into());
+        return Err(KeyAccessError::NotAFile);
     }
     let mode = meta.mode() & 0o7777;
     if mode & 0o077 != 0 {
-        return Err(format!(
-            "has mode {mode:04o}; a signing key must be 0600 or stricter (chmod 600)"
-        ));
+        return Err(KeyAccessError::Open { mode });
     }
     if meta.uid() != euid {
-        return Err(format!(
-            "is owned by uid {}, not by the running user (uid {euid})",
-            meta.uid()
-        ));
+        return Err(KeyAccessError::NotOurs {
+            owner: meta.uid(),
+            euid,
+        });
     }
     Ok(())
 }
@@ -244,21 +249,30 @@ mod tests {
         let p = dir.path().join("key");
         std::fs::write(&p, "09".repeat(32)).unwrap();
         std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o644)).unwrap();
-        let e = Key::load(&p).unwrap_err();
+        let e = Key::load(&p).unwrap_err().to_string();
         assert!(
             e.contains("mode 0644") && e.contains(&p.display().to_string()),
             "{e}"
         );
         std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o640)).unwrap();
-        assert!(Key::load(&p).unwrap_err().contains("mode 0640"));
+        assert!(matches!(
+            Key::load(&p),
+            Err(SigningError::KeyFileAccess {
+                problem: KeyAccessError::Open { mode: 0o640 },
+                ..
+            })
+        ));
         std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600)).unwrap();
         assert_eq!(Key::load(&p).unwrap(), Key([9; 32]));
         std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o400)).unwrap();
         assert!(Key::load(&p).is_ok());
         let meta = std::fs::metadata(&p).unwrap();
         let e = check_private(&meta, meta.uid() + 1).unwrap_err();
-        assert!(e.contains("owned by uid"), "{e}");
+        assert!(matches!(e, KeyAccessError::NotOurs { .. }), "{e}");
         let e = Key::load(&dir.path().join("missing")).unwrap_err();
-        assert!(e.contains("missing"), "{e}");
+        assert!(
+            matches!(&e, SigningError::KeyFileIo { path, .. } if path.ends_with("missing")),
+            "{e}"
+        );
     }
 }

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{Key, RESERVE, STATE_FILE, sign_frame};
+use super::{Key, RESERVE, STATE_FILE, SigningError, sign_frame};
 use crate::daemon::state_file::write_atomic;
 
 /// Signs outgoing frames with strictly increasing timestamps that survive restarts.
@@ -23,7 +23,7 @@ impl Signer {
         link_id: u8,
         state_dir: Option<&Path>,
         now: u64,
-    ) -> Result<Signer, String> {
+    ) -> Result<Signer, SigningError> {
         let state = state_dir.map(|d| d.join(STATE_FILE));
         let mark = match &state {
             Some(p) => read_mark(p)?,
@@ -47,7 +47,7 @@ impl Signer {
     }
 
     /// Makes sure the persisted mark covers `ts`, moving it `RESERVE` ahead when it does not.
-    fn reserve(&mut self, ts: u64) -> Result<(), String> {
+    fn reserve(&mut self, ts: u64) -> Result<(), SigningError> {
         if ts <= self.reserved && self.state.is_some() {
             return Ok(());
         }
@@ -63,7 +63,7 @@ impl Signer {
 
     /// Signs `frame` at `now`. A failure to persist the mark is returned after signing (the
     /// frame is still good; a restart might then reuse timestamps, so the caller reports it).
-    pub fn sign(&mut self, frame: &mut Vec<u8>, now: u64) -> Result<(), String> {
+    pub fn sign(&mut self, frame: &mut Vec<u8>, now: u64) -> Result<(), SigningError> {
         let ts = self.next(now);
         let persisted = self.reserve(ts);
         sign_frame(frame, &self.key, self.link_id, ts);
@@ -71,25 +71,26 @@ impl Signer {
     }
 }
 
-fn read_mark(path: &Path) -> Result<u64, String> {
+fn read_mark(path: &Path) -> Result<u64, SigningError> {
     match std::fs::read_to_string(path) {
-        Ok(t) => t.trim().parse::<u64>().map_err(|_| {
-            format!(
-                "signing state '{}' holds {:?}, not a timestamp; remove it only if no frame \
-                 was signed in the last minute",
-                path.display(),
-                t.trim()
-            )
+        Ok(t) => t.trim().parse::<u64>().map_err(|_| SigningError::BadMark {
+            path: path.display().to_string(),
+            content: t.trim().to_string(),
         }),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(0),
-        Err(e) => Err(format!("signing state '{}': {e}", path.display())),
+        Err(cause) => Err(SigningError::StateIo {
+            path: path.display().to_string(),
+            cause,
+        }),
     }
 }
 
 /// Writes the mark atomically.
-fn write_mark(path: &Path, mark: u64) -> Result<(), String> {
-    write_atomic(path, format!("{mark}\n").as_bytes())
-        .map_err(|e| format!("signing state '{}': {e}", path.display()))
+fn write_mark(path: &Path, mark: u64) -> Result<(), SigningError> {
+    write_atomic(path, format!("{mark}\n").as_bytes()).map_err(|cause| SigningError::StateIo {
+        path: path.display().to_string(),
+        cause,
+    })
 }
 
 #[cfg(test)]
@@ -127,6 +128,9 @@ mod tests {
         assert!(!dir.path().join("signing-timestamp.tmp").exists());
         std::fs::write(dir.path().join(STATE_FILE), "junk").unwrap();
         let e = Signer::open(key(), 0, Some(dir.path()), 0).unwrap_err();
-        assert!(e.contains("signing-timestamp"), "{e}");
+        assert!(
+            matches!(&e, SigningError::BadMark { path, content } if path.ends_with("signing-timestamp") && content == "junk"),
+            "{e}"
+        );
     }
 }

@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use super::{
-    Auth, HEADER, IFLAG_SIGNED, Key, ONE_MINUTE, SIGNATURE_BLOCK, STREAMS_FILE, signature,
+    Auth, HEADER, IFLAG_SIGNED, Key, ONE_MINUTE, SIGNATURE_BLOCK, STREAMS_FILE, SigningError,
+    StreamsError, signature,
 };
 use crate::daemon::state_file::{write_atomic, write_atomic_lazy};
 
@@ -85,22 +86,22 @@ impl Verifier {
     }
 
     /// Takes back the streams of [`Verifier::take_changes`]'s text.
-    fn restore(&mut self, text: &str) -> Result<(), String> {
-        for (i, line) in text.lines().enumerate() {
-            let f: Vec<u64> = line
+    fn restore(&mut self, text: &str) -> Result<(), StreamsError> {
+        for (i, row) in text.lines().enumerate() {
+            let line = i + 1;
+            let f: Vec<u64> = row
                 .split_whitespace()
                 .map(|w| w.parse::<u64>())
                 .collect::<Result<_, _>>()
-                .map_err(|_| format!("line {} is not numbers", i + 1))?;
-            let id = |v: u64| u8::try_from(v).map_err(|_| format!("line {}: {v} > 255", i + 1));
+                .map_err(|_| StreamsError::NotNumbers { line })?;
+            let id = |value: u64| {
+                u8::try_from(value).map_err(|_| StreamsError::IdTooLarge { line, value })
+            };
             let [l, s, c, t] = f[..] else {
-                return Err(format!(
-                    "line {} is not `link system component timestamp`",
-                    i + 1
-                ));
+                return Err(StreamsError::WrongShape { line });
             };
             if self.streams.len() >= MAX_STREAMS {
-                return Err(format!("more than {MAX_STREAMS} streams"));
+                return Err(StreamsError::TooMany);
             }
             self.streams.insert((id(l)?, id(s)?, id(c)?), t);
             self.newest = self.newest.max(t);
@@ -122,16 +123,21 @@ impl StreamsFile {
     /// A verifier with the streams saved in `state_dir` (`None`: not persisted, tests only).
     /// A file that does not parse (a power cut before the write-back of a periodic save) is
     /// logged and ignored: new streams then get the one-minute rule, as on a first start.
-    pub fn open(key: Key, state_dir: Option<&Path>) -> Result<StreamsFile, String> {
+    pub fn open(key: Key, state_dir: Option<&Path>) -> Result<StreamsFile, SigningError> {
         let path = state_dir.map(|d| d.join(STREAMS_FILE));
         let mut verifier = Verifier::new(key.clone());
         if let Some(p) = &path {
             let restored = match std::fs::read(p) {
                 Ok(bytes) => std::str::from_utf8(&bytes)
-                    .map_err(|_| "is not text".to_string())
+                    .map_err(|_| StreamsError::NotText)
                     .and_then(|t| verifier.restore(t)),
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-                Err(e) => return Err(format!("signing state '{}': {e}", p.display())),
+                Err(cause) => {
+                    return Err(SigningError::StateIo {
+                        path: p.display().to_string(),
+                        cause,
+                    });
+                }
             };
             if let Err(e) = restored {
                 tracing::warn!(
@@ -161,14 +167,14 @@ impl StreamsFile {
     /// disk (at shutdown), otherwise they survive a killed process but not a power cut before
     /// the kernel's write-back (no flash write of its own, no fsync stall). Blocks on file I/O. Saves are
     /// taken one at a time, so the file never goes back to older timestamps.
-    pub fn save(&self, durable: bool) -> Result<(), String> {
+    pub fn save(&self, durable: bool) -> Result<(), SigningError> {
         let Some(path) = &self.path else {
             return Ok(());
         };
-        let _one_at_a_time = self.saving.lock().map_err(|_| "poisoned".to_string())?;
+        let _one_at_a_time = self.saving.lock().map_err(|_| SigningError::Poisoned)?;
         let text = match self.verifier.lock() {
             Ok(mut v) => v.take_changes(),
-            Err(_) => return Err("poisoned".into()),
+            Err(_) => return Err(SigningError::Poisoned),
         };
         match text {
             Some(t) => if durable {
@@ -176,7 +182,10 @@ impl StreamsFile {
             } else {
                 write_atomic_lazy(path, t.as_bytes())
             }
-            .map_err(|e| format!("signing state '{}': {e}", path.display())),
+            .map_err(|cause| SigningError::StateIo {
+                path: path.display().to_string(),
+                cause,
+            }),
             None => Ok(()),
         }
     }
@@ -267,7 +276,7 @@ mod tests {
         let mut bad = Verifier::new(key());
         for junk in ["2 1 191", "2 1 300 5", "a b c d"] {
             let e = bad.restore(junk).unwrap_err();
-            assert!(e.contains("line 1"), "{e}");
+            assert!(e.to_string().starts_with("line 1"), "{e}");
         }
     }
 
@@ -282,6 +291,6 @@ mod tests {
         let mut f = frame(); // system 1, component 191: a new stream
         sign_frame(&mut f, &key(), 200, now);
         assert_eq!(v.verify(&f, now), Auth::Replayed);
-        assert!(v.restore("0 0 1 5\n").is_err());
+        assert_eq!(v.restore("0 0 1 5\n"), Err(StreamsError::TooMany));
     }
 }

@@ -1,0 +1,29 @@
+//! [`DaemonError`]: what stops [`super::Daemon::start`] (the machine's part: links, the
+//! signing key and state, the tlog; the config was checked before).
+
+use super::signing::SigningError;
+use crate::tlog::TlogError;
+
+/// Why the daemon could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    /// The signing key file or the signing state.
+    #[error(transparent)]
+    Signing(#[from] SigningError),
+    /// Signing is configured but there is no state directory to keep its timestamps in.
+    #[error(
+        "signing needs a state directory to keep its timestamp in: set state_dir (or run under \
+         systemd with StateDirectory=)"
+    )]
+    NoStateDir,
+    /// A link that cannot be opened (a host that does not resolve, a port taken, a device).
+    /// Boxed so that it takes the link module's error as it is, whatever its type.
+    #[error(transparent)]
+    Link(Box<dyn std::error::Error + Send + Sync>),
+    /// The tlog or its sidecar.
+    #[error(transparent)]
+    Tlog(#[from] TlogError),
+    /// The shared state was cloned before the benchmark's timing could be added (a bug).
+    #[error("daemon state shared too early")]
+    SharedTooEarly,
+}
