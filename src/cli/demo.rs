@@ -203,7 +203,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 profile: &profile,
                 title: &title,
             };
-            write_trajectory_svg(&args.svg, &fig).map_err(anyhow::Error::msg)?;
+            write_trajectory_svg(&args.svg, &fig)?;
             println!("  figure             {}", args.svg.display());
         }
         if clearance <= 0.0 {

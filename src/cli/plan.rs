@@ -82,9 +82,7 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
             raw_path: &plan.raw_path,
             title: &title,
         };
-        write_plan_svg(svg, &fig)
-            .map_err(anyhow::Error::msg)
-            .with_context(|| format!("--svg {}", svg.display()))?;
+        write_plan_svg(svg, &fig).with_context(|| format!("--svg {}", svg.display()))?;
     }
     Ok(())
 }

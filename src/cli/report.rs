@@ -165,7 +165,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         profile: &f.profile,
         title: &title,
     };
-    write_trajectory_svg(&args.svg, &fig).map_err(anyhow::Error::msg)?;
+    write_trajectory_svg(&args.svg, &fig)?;
     Ok(())
 }
 

@@ -101,7 +101,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             profile: &profile,
             title: &title,
         };
-        write_trajectory_svg(svg, &fig).map_err(anyhow::Error::msg)?;
+        write_trajectory_svg(svg, &fig)?;
     }
     if s.arrival_time_s.is_none() || s.collision {
         return Err(anyhow!(

@@ -128,7 +128,7 @@ pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
     std::fs::write(&a.json, text)
         .with_context(|| format!("cannot write '{}'", a.json.display()))?;
     if let Some(svg) = &a.svg {
-        write_surveil_svg(svg, &run, &scenario.zones).map_err(anyhow::Error::msg)?;
+        write_surveil_svg(svg, &run, &scenario.zones)?;
     }
     let s = &run.summary;
     println!(

@@ -96,24 +96,115 @@ pub struct LinkAddrError {
     /// The text given.
     pub url: String,
     /// What is wrong with it.
-    pub problem: String,
+    pub problem: LinkAddrProblem,
+}
+
+/// What is wrong with a link URL (the parts quoted as given).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LinkAddrProblem {
+    /// No `KIND:` prefix.
+    #[error("expected {}", FORMS)]
+    NoKind,
+    /// A kind that is not a link.
+    #[error("link kind '{kind}' is not supported (udpin, udpout, tcpin, tcpout, serial)")]
+    UnknownKind {
+        /// The kind.
+        kind: String,
+    },
+    /// A port that is not a decimal number in 0..=65535.
+    #[error("port '{port}' is not a number in 0..=65535")]
+    BadPort {
+        /// The port.
+        port: String,
+    },
+    /// A serial link without `PATH:BAUD`.
+    #[error("expected serial:PATH:BAUD (e.g. serial:/dev/ttyTHS1:921600), got 'serial:{rest}'")]
+    SerialForm {
+        /// What followed `serial:`.
+        rest: String,
+    },
+    /// An empty device path.
+    #[error("the device path is empty; give e.g. serial:/dev/ttyTHS1:921600")]
+    EmptyDevice,
+    /// A device path that is not absolute.
+    #[error("the device path '{path}' is not absolute (e.g. /dev/ttyTHS1)")]
+    RelativeDevice {
+        /// The path.
+        path: String,
+    },
+    /// A baud that is not a decimal number.
+    #[error("baud '{baud}' is not a number (one of {})", rates())]
+    BadBaud {
+        /// The baud.
+        baud: String,
+    },
+    /// A baud not in [`SERIAL_BAUDS`].
+    #[error("baud {baud} is not a standard rate (one of {})", rates())]
+    NonStandardBaud {
+        /// The baud.
+        baud: u32,
+    },
+    /// `[` without `]:PORT`.
+    #[error("expected [IPV6]:PORT after the kind, got '{rest}'")]
+    Ipv6Form {
+        /// What followed the kind.
+        rest: String,
+    },
+    /// Brackets around something that is not an IPv6 address.
+    #[error("'[{host}]' is not an IPv6 address")]
+    BadIpv6 {
+        /// What was in the brackets.
+        host: String,
+    },
+    /// No `:PORT`.
+    #[error("expected HOST:PORT after the kind, got '{rest}'")]
+    HostPortForm {
+        /// What followed the kind.
+        rest: String,
+    },
+    /// An empty host.
+    #[error("the host is empty; give an IP address or a host name")]
+    EmptyHost,
+    /// An IPv6 address without brackets.
+    #[error("'{host}': an IPv6 address goes in brackets, e.g. [::1]:{port}")]
+    BareIpv6 {
+        /// The host.
+        host: String,
+        /// The port.
+        port: String,
+    },
+    /// A host with characters no address or name has.
+    #[error("'{host}' is not an IP address or a host name")]
+    BadHost {
+        /// The host.
+        host: String,
+    },
 }
 
 /// The forms, for error messages.
 const FORMS: &str = "udpin:HOST:PORT, udpout:HOST:PORT, tcpin:HOST:PORT, tcpout:HOST:PORT or \
                      serial:PATH:BAUD";
 
+/// The standard bauds, for error messages.
+fn rates() -> String {
+    SERIAL_BAUDS
+        .iter()
+        .map(u32::to_string)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 impl FromStr for LinkAddr {
     type Err = LinkAddrError;
 
     fn from_str(url: &str) -> Result<LinkAddr, LinkAddrError> {
-        let fail = |problem: String| LinkAddrError {
+        let fail = |problem: LinkAddrProblem| LinkAddrError {
             url: url.to_owned(),
             problem,
         };
         let (kind, rest) = url
             .split_once(':')
-            .ok_or_else(|| fail(format!("expected {FORMS}")))?;
+            .ok_or_else(|| fail(LinkAddrProblem::NoKind))?;
         let (transport, direction) = match kind {
             "udpin" => (Transport::Udp, Direction::Inbound),
             "udpout" => (Transport::Udp, Direction::Outbound),
@@ -121,9 +212,7 @@ impl FromStr for LinkAddr {
             "tcpout" => (Transport::Tcp, Direction::Outbound),
             "serial" => return parse_serial(rest).map_err(fail),
             other => {
-                return Err(fail(format!(
-                    "link kind '{other}' is not supported (udpin, udpout, tcpin, tcpout, serial)"
-                )));
+                return Err(fail(LinkAddrProblem::UnknownKind { kind: other.into() }));
             }
         };
         let (host, port) = split_host_port(rest).map_err(fail)?;
@@ -131,7 +220,7 @@ impl FromStr for LinkAddr {
             true => port.parse::<u16>().ok(),
             false => None,
         }
-        .ok_or_else(|| fail(format!("port '{port}' is not a number in 0..=65535")))?;
+        .ok_or_else(|| fail(LinkAddrProblem::BadPort { port: port.into() }))?;
         Ok(LinkAddr::Net {
             transport,
             direction,
@@ -142,35 +231,23 @@ impl FromStr for LinkAddr {
 }
 
 /// Parses `PATH:BAUD` (the device path may itself hold colons: the baud is after the last).
-fn parse_serial(rest: &str) -> Result<LinkAddr, String> {
-    let (path, baud) = rest.rsplit_once(':').ok_or_else(|| {
-        format!("expected serial:PATH:BAUD (e.g. serial:/dev/ttyTHS1:921600), got 'serial:{rest}'")
-    })?;
+fn parse_serial(rest: &str) -> Result<LinkAddr, LinkAddrProblem> {
+    let (path, baud) = rest
+        .rsplit_once(':')
+        .ok_or_else(|| LinkAddrProblem::SerialForm { rest: rest.into() })?;
     if path.is_empty() {
-        return Err("the device path is empty; give e.g. serial:/dev/ttyTHS1:921600".into());
+        return Err(LinkAddrProblem::EmptyDevice);
     }
     if !path.starts_with('/') {
-        return Err(format!(
-            "the device path '{path}' is not absolute (e.g. /dev/ttyTHS1)"
-        ));
+        return Err(LinkAddrProblem::RelativeDevice { path: path.into() });
     }
-    let rates = || {
-        SERIAL_BAUDS
-            .iter()
-            .map(u32::to_string)
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     let baud = match baud.bytes().all(|b| b.is_ascii_digit()) {
         true => baud.parse::<u32>().ok(),
         false => None,
     }
-    .ok_or_else(|| format!("baud '{baud}' is not a number (one of {})", rates()))?;
+    .ok_or_else(|| LinkAddrProblem::BadBaud { baud: baud.into() })?;
     if !SERIAL_BAUDS.contains(&baud) {
-        return Err(format!(
-            "baud {baud} is not a standard rate (one of {})",
-            rates()
-        ));
+        return Err(LinkAddrProblem::NonStandardBaud { baud });
     }
     Ok(LinkAddr::Serial {
         path: path.to_owned(),
@@ -179,29 +256,30 @@ fn parse_serial(rest: &str) -> Result<LinkAddr, String> {
 }
 
 /// Splits `HOST:PORT` or `[IPV6]:PORT`, checking the host's syntax.
-fn split_host_port(rest: &str) -> Result<(&str, &str), String> {
+fn split_host_port(rest: &str) -> Result<(&str, &str), LinkAddrProblem> {
     if let Some(inner) = rest.strip_prefix('[') {
         let (host, port) = inner
             .split_once("]:")
-            .ok_or_else(|| format!("expected [IPV6]:PORT after the kind, got '{rest}'"))?;
+            .ok_or_else(|| LinkAddrProblem::Ipv6Form { rest: rest.into() })?;
         host.parse::<Ipv6Addr>()
-            .map_err(|_| format!("'[{host}]' is not an IPv6 address"))?;
+            .map_err(|_| LinkAddrProblem::BadIpv6 { host: host.into() })?;
         return Ok((host, port));
     }
     let (host, port) = rest
         .rsplit_once(':')
-        .ok_or_else(|| format!("expected HOST:PORT after the kind, got '{rest}'"))?;
+        .ok_or_else(|| LinkAddrProblem::HostPortForm { rest: rest.into() })?;
     if host.is_empty() {
-        return Err("the host is empty; give an IP address or a host name".into());
+        return Err(LinkAddrProblem::EmptyHost);
     }
     if host.contains(':') {
-        return Err(format!(
-            "'{host}': an IPv6 address goes in brackets, e.g. [::1]:{port}"
-        ));
+        return Err(LinkAddrProblem::BareIpv6 {
+            host: host.into(),
+            port: port.into(),
+        });
     }
     let name_char = |c: char| c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_');
     if !host.chars().all(name_char) {
-        return Err(format!("'{host}' is not an IP address or a host name"));
+        return Err(LinkAddrProblem::BadHost { host: host.into() });
     }
     Ok((host, port))
 }
@@ -223,8 +301,8 @@ impl fmt::Display for LinkAddr {
 mod tests {
     use super::*;
 
-    fn parse(url: &str) -> Result<LinkAddr, String> {
-        url.parse::<LinkAddr>().map_err(|e| e.to_string())
+    fn parse(url: &str) -> Result<LinkAddr, LinkAddrError> {
+        url.parse::<LinkAddr>()
     }
 
     fn net(transport: Transport, direction: Direction, host: &str, port: u16) -> LinkAddr {
@@ -333,7 +411,7 @@ mod tests {
             ("udpin:0.0.0.0:", "port ''"),
             ("tcpin:0.0.0.0:http", "port 'http'"),
         ] {
-            let e = parse(url).unwrap_err();
+            let e = parse(url).unwrap_err().to_string();
             assert!(e.contains(want) && e.contains(url), "{url}: {e}");
         }
     }
@@ -358,10 +436,11 @@ mod tests {
             ),
             ("serial:/dev/ttyUSB0:99999999999", "baud '99999999999'"),
         ] {
-            let e = parse(url).unwrap_err();
+            let e = parse(url).unwrap_err().to_string();
             assert!(e.contains(want) && e.contains(url), "{url}: {e}");
         }
         let e = parse("serial:/dev/ttyUSB0:12345").unwrap_err();
-        assert!(e.contains("921600"), "lists the rates: {e}");
+        assert_eq!(e.problem, LinkAddrProblem::NonStandardBaud { baud: 12345 });
+        assert!(e.to_string().contains("921600"), "lists the rates: {e}");
     }
 }

@@ -17,7 +17,7 @@ mod link_addr;
 mod surveil;
 mod validated;
 pub use error::{ConfigError, KeyError};
-pub use link_addr::{Direction, LinkAddr, LinkAddrError, SERIAL_BAUDS, Transport};
+pub use link_addr::{Direction, LinkAddr, LinkAddrError, LinkAddrProblem, SERIAL_BAUDS, Transport};
 pub use surveil::{GuidanceKind, MAX_FLEET, MAX_TARGET, MAX_TARGET_SPEED, SurveilConfig};
 pub use validated::{Config, Mission};
 

@@ -68,19 +68,31 @@ pub struct Footprint<'a> {
     pub id: Option<String>,
 }
 
+/// Why a document is not a FeatureCollection.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CollectionError {
+    /// A FeatureCollection without a `features` array.
+    #[error("'features' is missing or not an array")]
+    NoFeatures,
+    /// Another GeoJSON type.
+    #[error("top level is a GeoJSON {kind}, expected a FeatureCollection")]
+    WrongType {
+        /// The document's `type`.
+        kind: String,
+    },
+    /// Not an object with a string `type`.
+    #[error("top level is not a GeoJSON object with a \"type\"; expected a FeatureCollection")]
+    NoType,
+}
+
 /// The features of a FeatureCollection, or what the top level is instead.
-pub fn features(doc: &Value) -> Result<&Vec<Value>, String> {
+pub fn features(doc: &Value) -> Result<&Vec<Value>, CollectionError> {
     let kind = doc.get("type").and_then(Value::as_str);
     match (kind, doc.get("features")) {
         (Some("FeatureCollection"), Some(Value::Array(list))) => Ok(list),
-        (Some("FeatureCollection"), _) => Err("'features' is missing or not an array".into()),
-        (Some(other), _) => Err(format!(
-            "top level is a GeoJSON {other}, expected a FeatureCollection"
-        )),
-        (None, _) => Err(
-            "top level is not a GeoJSON object with a \"type\"; expected a FeatureCollection"
-                .into(),
-        ),
+        (Some("FeatureCollection"), _) => Err(CollectionError::NoFeatures),
+        (Some(other), _) => Err(CollectionError::WrongType { kind: other.into() }),
+        (None, _) => Err(CollectionError::NoType),
     }
 }
 
@@ -266,20 +278,22 @@ mod tests {
     #[test]
     fn top_level_must_be_a_feature_collection() {
         assert!(features(&json!({"type": "FeatureCollection", "features": []})).is_ok());
+        assert_eq!(
+            features(&json!({"type": "Feature"})),
+            Err(CollectionError::WrongType {
+                kind: "Feature".into()
+            })
+        );
         assert!(
             features(&json!({"type": "Feature"}))
                 .unwrap_err()
+                .to_string()
                 .contains("GeoJSON Feature")
         );
-        assert!(
-            features(&json!({"type": "FeatureCollection"}))
-                .unwrap_err()
-                .contains("features")
+        assert_eq!(
+            features(&json!({"type": "FeatureCollection"})),
+            Err(CollectionError::NoFeatures)
         );
-        assert!(
-            features(&json!([1]))
-                .unwrap_err()
-                .contains("FeatureCollection")
-        );
+        assert_eq!(features(&json!([1])), Err(CollectionError::NoType));
     }
 }

@@ -36,9 +36,28 @@ pub struct Heights {
     pub unreadable: usize,
 }
 
+/// Why a building's heights are absurd.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum HeightError {
+    /// A top at or below the ground, or above [`MAX_HEIGHT_M`].
+    #[error("height {zmax} m is not in (0, {}] m", MAX_HEIGHT_M)]
+    Top {
+        /// The top, metres.
+        zmax: f64,
+    },
+    /// A bottom below the ground or not below the top.
+    #[error("bottom {zmin} m is not in [0, height {zmax} m)")]
+    Bottom {
+        /// The bottom, metres.
+        zmin: f64,
+        /// The top, metres.
+        zmax: f64,
+    },
+}
+
 /// The heights of a feature with these properties (`None` = no properties), or why they are
 /// absurd (negative, zero-thickness, taller than [`MAX_HEIGHT_M`]).
-pub fn heights(props: Option<&Map<String, Value>>, default_m: f64) -> Result<Heights, String> {
+pub fn heights(props: Option<&Map<String, Value>>, default_m: f64) -> Result<Heights, HeightError> {
     let mut unreadable = 0;
     let mut read = |key: &str, levels: bool| -> Option<f64> {
         let v = props?.get(key)?;
@@ -63,10 +82,10 @@ pub fn heights(props: Option<&Map<String, Value>>, default_m: f64) -> Result<Hei
         (None, None) => 0.0,
     };
     if !(zmax > 0.0 && zmax <= MAX_HEIGHT_M) {
-        return Err(format!("height {zmax} m is not in (0, {MAX_HEIGHT_M}] m"));
+        return Err(HeightError::Top { zmax });
     }
     if !(zmin >= 0.0 && zmin < zmax) {
-        return Err(format!("bottom {zmin} m is not in [0, height {zmax} m)"));
+        return Err(HeightError::Bottom { zmin, zmax });
     }
     Ok(Heights {
         zmin,
@@ -120,7 +139,7 @@ mod tests {
     use super::*;
     use serde_json::json;
 
-    fn h(props: Value) -> Result<Heights, String> {
+    fn h(props: Value) -> Result<Heights, HeightError> {
         heights(props.as_object(), 10.0)
     }
 
@@ -173,13 +192,21 @@ mod tests {
 
     #[test]
     fn rejects_absurd_heights() {
-        assert!(h(json!({"height": 0})).unwrap_err().contains("height 0"));
+        assert_eq!(
+            h(json!({"height": 0})).unwrap_err().to_string(),
+            "height 0 m is not in (0, 1000] m"
+        );
         assert!(h(json!({"height": -4})).is_err());
-        assert!(h(json!({"height": 5000})).unwrap_err().contains("1000"));
-        assert!(
-            h(json!({"height": 10, "min_height": 10}))
-                .unwrap_err()
-                .contains("bottom")
+        assert_eq!(
+            h(json!({"height": 5000})),
+            Err(HeightError::Top { zmax: 5000.0 })
+        );
+        assert_eq!(
+            h(json!({"height": 10, "min_height": 10})),
+            Err(HeightError::Bottom {
+                zmin: 10.0,
+                zmax: 10.0
+            })
         );
         assert!(h(json!({"height": 10, "min_height": -1})).is_err());
     }

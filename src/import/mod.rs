@@ -110,7 +110,7 @@ pub fn import_str(text: &str, source: &str, opts: &ImportOptions) -> Result<Impo
     };
     let doc: serde_json::Value =
         serde_json::from_str(text).map_err(|e| syntax(format!("not valid JSON: {e}")))?;
-    let features = geojson::features(&doc).map_err(syntax)?;
+    let features = geojson::features(&doc).map_err(|e| syntax(e.to_string()))?;
     let mut report = Report {
         features: features.len(),
         ..Report::default()
@@ -165,7 +165,7 @@ fn building(
     let fp = geojson::footprint(f).map_err(|s| (s, geojson::feature_id(f)))?;
     let fail = |s: Skip| (s, fp.id.clone());
     let h = height::heights(fp.properties, opts.default_height)
-        .map_err(|m| fail(Skip::AbsurdHeight(m)))?;
+        .map_err(|e| fail(Skip::AbsurdHeight(e.to_string())))?;
     let p = &opts.projection;
     let parts = fp.polygons.len();
     let mut boxes = Vec::with_capacity(parts);

@@ -6,6 +6,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
+use super::PlotError;
 use crate::geometry::{Aabb, Vec3};
 use crate::world::World;
 
@@ -25,8 +26,19 @@ pub(super) type Drawn = Result<(), DrawErr>;
 
 /// Writes a drawn figure to `out`: "cannot write figure 'out': <the OS error>" if it cannot (a
 /// missing directory, no permission), rather than plotters' "Drawing backend error".
-pub(super) fn write_figure(out: &std::path::Path, svg: &str) -> Result<(), String> {
-    std::fs::write(out, svg).map_err(|e| format!("cannot write figure '{}': {e}", out.display()))
+pub(super) fn write_figure(out: &std::path::Path, svg: &str) -> Result<(), PlotError> {
+    std::fs::write(out, svg).map_err(|cause| PlotError::Write {
+        path: out.to_path_buf(),
+        cause,
+    })
+}
+
+/// The error of drawing the figure of `out`.
+pub(super) fn draw_error(out: &std::path::Path) -> impl Fn(DrawErr) -> PlotError + Copy + '_ {
+    |cause| PlotError::Draw {
+        path: out.to_path_buf(),
+        cause,
+    }
 }
 
 /// True when every coordinate of the point is finite.

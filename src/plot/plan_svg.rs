@@ -6,9 +6,10 @@ use std::path::Path;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
+use super::PlotError;
 use super::common::{
-    Area, BUFFER, DrawErr, Drawn, PATH, box_key, boxes, buildings, chart, finish, finite, line_key,
-    map_chart, mesh, span, write_figure,
+    Area, BUFFER, Drawn, PATH, box_key, boxes, buildings, chart, draw_error, finish, finite,
+    line_key, map_chart, mesh, span, write_figure,
 };
 use crate::geometry::{Aabb, Vec3};
 use crate::world::World;
@@ -34,7 +35,7 @@ pub struct PlanFigure<'a> {
 
 /// Writes the top and side views of `fig` to `out` as one SVG. Non-finite points and boxes are
 /// skipped; empty inputs give empty (but labelled) panels.
-pub fn write_plan_svg(out: &Path, fig: &PlanFigure) -> Result<(), String> {
+pub fn write_plan_svg(out: &Path, fig: &PlanFigure) -> Result<(), PlotError> {
     let mut text = String::new();
     draw_plan(
         out,
@@ -45,8 +46,8 @@ pub fn write_plan_svg(out: &Path, fig: &PlanFigure) -> Result<(), String> {
 }
 
 /// Draws the figure on `root` (in memory: only [`write_figure`] touches the file system).
-fn draw_plan(out: &Path, fig: &PlanFigure, root: Area<'_>) -> Result<(), String> {
-    let err = |e: DrawErr| format!("cannot draw figure '{}': {e}", out.display());
+fn draw_plan(out: &Path, fig: &PlanFigure, root: Area<'_>) -> Result<(), PlotError> {
+    let err = draw_error(out);
     root.fill(&WHITE).map_err(err)?;
     let body = root.titled(fig.title, ("sans-serif", 24)).map_err(err)?;
     let (left, right) = body.split_horizontally(SIZE.0 / 2);
@@ -217,6 +218,8 @@ mod tests {
         let world = World::from_boxes(0.0, []);
         let out = std::env::temp_dir().join("skylane_no_such_dir_4c1f/fig.svg");
         let e = write_plan_svg(&out, &figure(&world, &[], "x")).unwrap_err();
+        assert!(matches!(e, PlotError::Write { .. }), "{e}");
+        let e = e.to_string();
         assert!(
             e.contains("cannot write figure") && e.contains("os error"),
             "{e}"

@@ -8,8 +8,9 @@ use std::path::Path;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
+use super::PlotError;
 use super::common::{
-    Area, DrawErr, Drawn, chart, legend, line_key, map_chart, mesh, quiet_corner, span,
+    Area, Drawn, chart, draw_error, legend, line_key, map_chart, mesh, quiet_corner, span,
     write_figure,
 };
 use crate::surveil::{RECORD_DT, Run, Zone};
@@ -40,7 +41,7 @@ fn color(i: usize) -> RGBColor {
 /// Writes the figure of `run` (with the no-fly `zones`) to `path` as one SVG: the ground tracks
 /// at equal scale (thicker where that UAV sees the target) above the coverage timeline.
 /// Non-finite positions are skipped; an empty run gives empty (but labelled) panels.
-pub fn write_surveil_svg(path: &Path, run: &Run, zones: &[Zone]) -> Result<(), String> {
+pub fn write_surveil_svg(path: &Path, run: &Run, zones: &[Zone]) -> Result<(), PlotError> {
     let mut text = String::new();
     draw_surveil(
         path,
@@ -52,8 +53,8 @@ pub fn write_surveil_svg(path: &Path, run: &Run, zones: &[Zone]) -> Result<(), S
 }
 
 /// Draws the figure on `root` (in memory: only [`write_figure`] touches the file system).
-fn draw_surveil(path: &Path, run: &Run, zones: &[Zone], root: Area<'_>) -> Result<(), String> {
-    let err = |e: DrawErr| format!("cannot draw figure '{}': {e}", path.display());
+fn draw_surveil(path: &Path, run: &Run, zones: &[Zone], root: Area<'_>) -> Result<(), PlotError> {
+    let err = draw_error(path);
     root.fill(&WHITE).map_err(err)?;
     let s = &run.summary;
     let m = run.trajectory.first().map_or(0, |s| s.vehicles.len());

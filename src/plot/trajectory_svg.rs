@@ -8,9 +8,10 @@ use std::path::Path;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
+use super::PlotError;
 use super::common::{
-    Area, BUFFER, Chart, DrawErr, Drawn, PATH, boxes, buildings, chart, end_keys, finish, finite,
-    legend, line_key, map_chart, mesh, quiet_corner, span, write_figure,
+    Area, BUFFER, Chart, Drawn, PATH, boxes, buildings, chart, draw_error, end_keys, finish,
+    finite, legend, line_key, map_chart, mesh, quiet_corner, span, write_figure,
 };
 use crate::geometry::{Aabb, Vec3};
 use crate::vehicle::{Profile, Sample};
@@ -55,7 +56,7 @@ pub struct TrajectoryFigure<'a> {
 /// Writes the flight figure of `fig` to `out` as one SVG: top view, side view, position,
 /// speed, acceleration and distance to the plan. Non-finite values are skipped, flights of
 /// more than 5000 samples are thinned, and empty inputs give empty (but labelled) panels.
-pub fn write_trajectory_svg(out: &Path, fig: &TrajectoryFigure) -> Result<(), String> {
+pub fn write_trajectory_svg(out: &Path, fig: &TrajectoryFigure) -> Result<(), PlotError> {
     let mut text = String::new();
     draw_trajectory(
         out,
@@ -66,13 +67,15 @@ pub fn write_trajectory_svg(out: &Path, fig: &TrajectoryFigure) -> Result<(), St
 }
 
 /// Draws the figure on `root` (in memory: only [`write_figure`] touches the file system).
-fn draw_trajectory(out: &Path, fig: &TrajectoryFigure, root: Area<'_>) -> Result<(), String> {
-    let err = |e: DrawErr| format!("cannot draw figure '{}': {e}", out.display());
+fn draw_trajectory(out: &Path, fig: &TrajectoryFigure, root: Area<'_>) -> Result<(), PlotError> {
+    let err = draw_error(out);
     root.fill(&WHITE).map_err(err)?;
     let body = root.titled(fig.title, ("sans-serif", 24)).map_err(err)?;
     let panels = body.split_evenly((2, 3));
     let [top, side, pos, speed, acc, off] = &panels[..] else {
-        return Err(format!("cannot lay out svg '{}'", out.display()));
+        return Err(PlotError::Layout {
+            path: out.to_path_buf(),
+        });
     };
     let (fl, p) = (Flight::new(fig), fig.profile);
     top_view(top, &fl, &boxes(fig.world)).map_err(err)?;
@@ -420,6 +423,8 @@ mod tests {
             title,
         };
         let e = write_trajectory_svg(&out, &fig).unwrap_err();
+        assert!(matches!(e, PlotError::Write { .. }), "{e}");
+        let e = e.to_string();
         assert!(
             e.contains("cannot write figure") && e.contains("os error"),
             "{e}"
