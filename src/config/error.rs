@@ -31,12 +31,6 @@ impl KeyError {
         KeyError::new(format!("{prefix}{key}"), problem)
     }
 
-    /// This error with `prefix` before its key (`planner.` for the planner's own
-    /// `corner_spacing`).
-    pub fn under(self, prefix: &str) -> KeyError {
-        KeyError::new(format!("{prefix}{}", self.key), self.problem)
-    }
-
     /// This error in the config file `path`.
     pub fn in_file(self, path: impl Into<String>) -> ConfigError {
         ConfigError::Invalid {

@@ -129,8 +129,12 @@ impl RawConfig {
                 .map_err(|e| KeyError::from_message("", &e.to_string()))?;
             p
         };
-        self.planner.validate().map_err(|e| e.under("planner."))?;
-        self.mpc.validate()?;
+        self.planner
+            .validate()
+            .map_err(|e| KeyError::from_message("planner.", &e.to_string()))?;
+        self.mpc
+            .validate()
+            .map_err(|e| KeyError::from_message("", &e.to_string()))?;
         self.control.validate()?;
         let links = self.parse_links()?;
         if let Some(i) = self.mavlink.gcs_systems.iter().position(|&s| s == 0) {

@@ -15,12 +15,11 @@ pub mod safety;
 use nalgebra::SMatrix;
 use serde::{Deserialize, Serialize};
 
-use crate::config::KeyError;
 use crate::geometry::Vec3;
 use crate::vehicle::{Profile, State};
 use clarabel::{Bounds, ClarabelQp};
 use condensed::{Condensed, HU, HZ, Increments, NDU, NZ, Stacked};
-pub use error::MpcError;
+pub use error::{MpcConfigError, MpcError};
 use ipm::Ipm;
 use per_axis::{PerAxis, Terms};
 use program::{Limits, Program};
@@ -79,8 +78,8 @@ impl Default for MpcConfig {
 
 impl MpcConfig {
     /// Checks every key's range; names the first that is wrong.
-    pub fn validate(&self) -> Result<(), KeyError> {
-        let checks: [(&str, f64, f64, f64); 7] = [
+    pub fn validate(&self) -> Result<(), MpcConfigError> {
+        let checks: [(&'static str, f64, f64, f64); 7] = [
             ("mpc.dt", self.dt, 0.01, 0.5),
             ("mpc.q_pos", self.q_pos, 1e-6, 1e6),
             ("mpc.q_vel", self.q_vel, 0.0, 1e6),
@@ -91,17 +90,18 @@ impl MpcConfig {
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(KeyError::new(
+                return Err(MpcConfigError::OutOfRange {
                     key,
-                    format!("is {}; allowed {lo}..={hi}", skylane_model::show::num(v)),
-                ));
+                    value: v,
+                    lo,
+                    hi,
+                });
             }
         }
         if !(1..=1000).contains(&self.max_iter) {
-            return Err(KeyError::new(
-                "mpc.max_iter",
-                format!("is {}; allowed 1..=1000", self.max_iter),
-            ));
+            return Err(MpcConfigError::MaxIter {
+                value: self.max_iter,
+            });
         }
         Ok(())
     }

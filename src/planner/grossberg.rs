@@ -11,7 +11,6 @@
 //! limits, so nothing underflows however many hops the goal is away.
 
 use super::visibility::{GOAL, Roadmap, START};
-use crate::config::KeyError;
 use crate::geometry::Vec3;
 
 /// Network parameters; the defaults are the paper's.
@@ -51,9 +50,25 @@ impl Default for NetworkParams {
     }
 }
 
+/// A network parameter out of its range; the message starts with the key (`network.mu is ...`).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum NetworkParamsError {
+    /// A parameter that must be finite and above 0.
+    #[error("network.{name} is {}; it must be a finite number > 0", skylane_model::show::num(*.value))]
+    NotPositive {
+        /// The parameter, e.g. `mu`.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// `max_iterations` outside 1..=100000.
+    #[error("network.max_iterations must be in 1..=100000")]
+    MaxIterations,
+}
+
 impl NetworkParams {
     /// Checks that every parameter is finite and in its range; names the first that is not.
-    pub fn validate(&self) -> Result<(), KeyError> {
+    pub fn validate(&self) -> Result<(), NetworkParamsError> {
         let positive = [
             ("a", self.a),
             ("b", self.b),
@@ -65,20 +80,11 @@ impl NetworkParams {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(KeyError::new(
-                    format!("network.{name}"),
-                    format!(
-                        "is {}; it must be a finite number > 0",
-                        skylane_model::show::num(v)
-                    ),
-                ));
+                return Err(NetworkParamsError::NotPositive { name, value: v });
             }
         }
         if self.max_iterations == 0 || self.max_iterations > 100_000 {
-            return Err(KeyError::new(
-                "network.max_iterations",
-                "must be in 1..=100000",
-            ));
+            return Err(NetworkParamsError::MaxIterations);
         }
         Ok(())
     }
@@ -378,7 +384,10 @@ mod tests {
             mu: f64::NAN,
             ..Default::default()
         };
-        assert_eq!(p.validate().unwrap_err().key, "network.mu");
+        assert!(matches!(
+            p.validate(),
+            Err(NetworkParamsError::NotPositive { name: "mu", .. })
+        ));
         assert!(NetworkParams::default().validate().is_ok());
     }
 

@@ -79,20 +79,32 @@ impl Default for PlannerConfig {
 }
 
 impl PlannerConfig {
-    /// Checks the ranges; the error names the key (within the `planner` section).
-    pub fn validate(&self) -> Result<(), crate::config::KeyError> {
+    /// Checks the ranges; the message starts with the key (within the `planner` section).
+    pub fn validate(&self) -> Result<(), PlannerConfigError> {
         let s = self.corner_spacing;
         if !s.is_finite() || !(s == 0.0 || (1.0..=10_000.0).contains(&s)) {
-            return Err(crate::config::KeyError::new(
-                "corner_spacing",
-                format!(
-                    "is {}; it must be 0 or in 1..=10000 m",
-                    skylane_model::show::num(s)
-                ),
-            ));
+            return Err(PlannerConfigError::CornerSpacing { value: s });
         }
-        self.network.validate()
+        Ok(self.network.validate()?)
     }
+}
+
+/// A planner setting out of its range; the message starts with the key within the `planner`
+/// section (`corner_spacing is 0.5; ...`, `network.mu is -1; ...`).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum PlannerConfigError {
+    /// `corner_spacing` neither 0 nor in 1..=10000 m.
+    #[error(
+        "corner_spacing is {}; it must be 0 or in 1..=10000 m",
+        skylane_model::show::num(*.value)
+    )]
+    CornerSpacing {
+        /// The value.
+        value: f64,
+    },
+    /// A network parameter.
+    #[error(transparent)]
+    Network(#[from] grossberg::NetworkParamsError),
 }
 
 /// Why no plan was made.
