@@ -182,14 +182,14 @@ enum LinkModeArg {
 }
 
 /// Parses `--start X,Y,Z`.
-fn parse_point(s: &str) -> Result<Vec3, String> {
-    let [x, y, z] = skylane_model::parse::numbers::<3>(s, "X,Y,Z").map_err(|e| e.to_string())?;
+fn parse_point(s: &str) -> anyhow::Result<Vec3> {
+    let [x, y, z] = skylane_model::parse::numbers::<3>(s, "X,Y,Z").map_err(anyhow::Error::msg)?;
     Ok(Vec3::new(x, y, z))
 }
 
 /// Parses `--origin LAT,LON,ALT` (and `--ekf-origin`).
-fn parse_home(s: &str) -> Result<[f64; 3], String> {
-    skylane_model::parse::numbers::<3>(s, "LAT,LON,ALT").map_err(|e| e.to_string())
+fn parse_home(s: &str) -> anyhow::Result<[f64; 3]> {
+    skylane_model::parse::numbers::<3>(s, "LAT,LON,ALT").map_err(anyhow::Error::msg)
 }
 
 /// The model and the profile named by --model, --profile, --heading and --speed (the
