@@ -20,7 +20,7 @@ mod link_addr;
 mod surveil;
 mod validated;
 pub use error::{ConfigError, KeyError};
-pub use link_addr::{Direction, LinkAddr, LinkAddrError, SERIAL_BAUDS, Transport};
+pub use link_addr::{Direction, LinkAddr, LinkAddrError, LinkAddrProblem, SERIAL_BAUDS, Transport};
 pub use surveil::{GuidanceKind, MAX_FLEET, MAX_TARGET, MAX_TARGET_SPEED, SurveilConfig};
 pub use validated::{Config, Mission};
 
@@ -173,8 +173,8 @@ impl Default for ControlConfig {
 }
 
 impl ControlConfig {
-    /// Checks the section; the message starts with the key (`control.rate_hz is 0; ...`).
-    fn validate(&self) -> Result<(), String> {
+    /// Checks the section; the error names the key (`control.rate_hz is 0; ...`).
+    fn validate(&self) -> Result<(), KeyError> {
         let checks = [
             ("control.rate_hz", self.rate_hz, 1.0, 100.0),
             ("control.stale_after_s", self.stale_after_s, 0.1, 5.0),
@@ -194,9 +194,9 @@ impl ControlConfig {
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(format!(
-                    "{key} is {}; allowed {lo}..={hi}",
-                    skylane_model::show::num(v)
+                return Err(KeyError::new(
+                    key,
+                    format!("is {}; allowed {lo}..={hi}", skylane_model::show::num(v)),
                 ));
             }
         }

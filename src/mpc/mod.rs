@@ -6,6 +6,7 @@
 
 pub mod clarabel;
 pub mod condensed;
+mod error;
 pub mod fillet;
 pub mod ipm;
 pub mod per_axis;
@@ -20,6 +21,7 @@ use crate::geometry::Vec3;
 use crate::vehicle::{Profile, State};
 use clarabel::{Bounds, ClarabelQp};
 use condensed::{Condensed, HU, HZ, Increments, NDU, NZ, Stacked};
+pub use error::{MpcConfigError, MpcError};
 use ipm::Ipm;
 use per_axis::{PerAxis, Terms};
 use program::{Limits, Program};
@@ -78,8 +80,8 @@ impl Default for MpcConfig {
 
 impl MpcConfig {
     /// Checks every key's range; names the first that is wrong.
-    pub fn validate(&self) -> Result<(), String> {
-        let checks: [(&str, f64, f64, f64); 7] = [
+    pub fn validate(&self) -> Result<(), MpcConfigError> {
+        let checks: [(&'static str, f64, f64, f64); 7] = [
             ("mpc.dt", self.dt, 0.01, 0.5),
             ("mpc.q_pos", self.q_pos, 1e-6, 1e6),
             ("mpc.q_vel", self.q_vel, 0.0, 1e6),
@@ -90,17 +92,18 @@ impl MpcConfig {
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(format!(
-                    "{key} is {}; allowed {lo}..={hi}",
-                    skylane_model::show::num(v)
-                ));
+                return Err(MpcConfigError::OutOfRange {
+                    key,
+                    value: v,
+                    lo,
+                    hi,
+                });
             }
         }
         if !(1..=1000).contains(&self.max_iter) {
-            return Err(format!(
-                "mpc.max_iter is {}; allowed 1..=1000",
-                self.max_iter
-            ));
+            return Err(MpcConfigError::MaxIter {
+                value: self.max_iter,
+            });
         }
         Ok(())
     }
@@ -163,7 +166,7 @@ pub struct Mpc {
 
 impl Mpc {
     /// Builds the controller (validated profile and config).
-    pub fn new(profile: Profile, config: MpcConfig) -> Result<Self, String> {
+    pub fn new(profile: Profile, config: MpcConfig) -> Result<Self, MpcError> {
         profile.validate()?;
         config.validate()?;
         let cond = Condensed::new(config.dt);
@@ -181,9 +184,7 @@ impl Mpc {
         for i in 0..NDU {
             h[(i, i)] += config.r_du;
         }
-        let chol = h
-            .cholesky()
-            .ok_or("mpc: the cost Hessian is not positive definite")?;
+        let chol = h.cholesky().ok_or(MpcError::NotPositiveDefinite)?;
         let k = Box::new(chol.solve(&*g));
         let du_max = if config.du_max > 0.0 {
             config.du_max
