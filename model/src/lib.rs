@@ -6,6 +6,7 @@
 //! (`geo`) and the simulated clock a SITL shares with a daemon in one process. A crate of its
 //! own so that the simulator can depend on it and the `skylane` binary on the simulator.
 
+pub mod files;
 pub mod fixed_wing;
 pub mod geo;
 pub mod geometry;

@@ -22,6 +22,21 @@ pub fn point(p: &crate::geometry::Vec3) -> String {
     format!("[{}, {}, {}]", num(p.x), num(p.y), num(p.z))
 }
 
+/// A size in bytes for people: `512 bytes`, `2.0 KiB`, `64.0 MiB`, `1.5 GiB`.
+pub fn bytes(n: u64) -> String {
+    const UNITS: [&str; 4] = ["KiB", "MiB", "GiB", "TiB"];
+    if n < 1024 {
+        return format!("{n} bytes");
+    }
+    let mut v = n as f64 / 1024.0;
+    let mut unit = 0;
+    while v >= 1024.0 && unit + 1 < UNITS.len() {
+        v /= 1024.0;
+        unit += 1;
+    }
+    format!("{v:.1} {}", UNITS[unit])
+}
+
 /// A serde message with Rust type names put in a user's words: `expected f64` → `expected a
 /// number`, `expected u32` → `expected a whole number`, `expected struct Foo` → `expected a
 /// mapping`, `expected enum Foo` → `expected one of the names`.
@@ -126,7 +141,17 @@ fn trim(s: &str) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::num;
+    use super::{bytes, num};
+
+    #[test]
+    fn sizes_read_in_binary_units() {
+        assert_eq!(bytes(0), "0 bytes");
+        assert_eq!(bytes(1023), "1023 bytes");
+        assert_eq!(bytes(2048), "2.0 KiB");
+        assert_eq!(bytes(64 << 20), "64.0 MiB");
+        assert_eq!(bytes(3 << 29), "1.5 GiB");
+        assert_eq!(bytes(u64::MAX), "16777216.0 TiB");
+    }
 
     #[test]
     fn huge_values_are_not_309_digits() {

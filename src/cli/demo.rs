@@ -16,6 +16,10 @@ use crate::plot::{TrajectoryFigure, write_trajectory_svg};
 use crate::world::World;
 
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
+    super::outputs::refuse_writing_onto_inputs(
+        &[("--svg", Some(&args.svg))],
+        &[("the world file it flies in", args.world.as_deref())],
+    )?;
     let world = match &args.world {
         Some(p) => World::load(p)?,
         None => World::from_yaml(crate::DEFAULT_CITY, "config/worlds/city.yaml (embedded)")?,

@@ -71,6 +71,10 @@ fn parse_buffer(s: &str) -> anyhow::Result<f64> {
 
 /// Runs `skylane import-geojson`: the world to `--out` (or stdout), the report to stderr.
 pub fn run(a: &ImportGeojsonArgs) -> anyhow::Result<()> {
+    super::outputs::refuse_writing_onto_inputs(
+        &[("--out", a.out.as_deref())],
+        &[("the GeoJSON file it imports", Some(&a.file))],
+    )?;
     let opts = ImportOptions {
         projection: a.origin,
         default_height: a.default_height,

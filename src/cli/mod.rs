@@ -6,6 +6,7 @@
 mod bench;
 mod demo;
 mod import;
+mod outputs;
 mod plan;
 pub mod preflight;
 mod report;

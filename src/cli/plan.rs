@@ -12,6 +12,10 @@ use crate::plot::{PlanFigure, write_plan_svg};
 use crate::world::World;
 
 pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
+    super::outputs::refuse_writing_onto_inputs(
+        &[("--svg", args.svg.as_deref())],
+        &[("the world file it plans in", Some(&args.world))],
+    )?;
     let world = World::load(&args.world)?;
     let config = PlannerConfig {
         algorithm: args.algorithm.into(),

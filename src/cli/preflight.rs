@@ -7,7 +7,7 @@ use std::fs::OpenOptions;
 use std::io::ErrorKind;
 use std::path::Path;
 
-use anyhow::{Context, anyhow};
+use anyhow::{Context, anyhow, bail};
 
 use crate::config::{Config, Mission};
 use crate::geometry::Vec3;
@@ -27,9 +27,31 @@ pub fn check(cfg: &Config, world: Option<&World>, goal_from: &str) -> anyhow::Re
         check_point(world, cfg.world.as_deref(), "goal", *goal)
             .with_context(|| goal_from.to_string())?;
     }
-    if let Some(path) = &cfg.log.tlog {
-        check_writable(path, "tlog")?;
-        let side = crate::tlog::sidecar_path(path);
+    if let Some(asked) = &cfg.log.tlog {
+        let inputs = [
+            ("the config's world file", cfg.world.as_deref()),
+            (
+                "the signing key",
+                cfg.mavlink.signing.as_ref().map(|s| s.key_file.as_path()),
+            ),
+        ];
+        for (what, input) in inputs {
+            if input.is_some_and(|i| super::outputs::same_file(asked, i)) {
+                bail!(
+                    "log.tlog '{}' is {what}: skylane never writes onto its own input",
+                    asked.display()
+                );
+            }
+        }
+        // An existing log is kept; the run logs to the first free numbered name beside it.
+        let path = crate::tlog::free_path(asked).ok_or_else(|| {
+            anyhow!(
+                "tlog '{}' and its numbered names beside it are all taken",
+                asked.display()
+            )
+        })?;
+        check_writable(&path, "tlog")?;
+        let side = crate::tlog::sidecar_path(&path);
         check_writable(&side, "tlog sidecar")?;
     }
     if let Some(sc) = &cfg.mavlink.signing {

@@ -4,6 +4,7 @@
 
 use anyhow::{Context, anyhow};
 use serde_json::json;
+use skylane_model::files::{read_bytes, read_text};
 
 use super::ReportArgs;
 use crate::plot::{TrajectoryFigure, write_trajectory_svg};
@@ -12,13 +13,33 @@ use crate::tlog::sidecar_path;
 use crate::vehicle::Profile;
 use crate::world::World;
 
+/// The largest tlog `report` reads: 1 GiB (about a day of one vehicle's telemetry).
+pub const MAX_TLOG_BYTES: u64 = 1 << 30;
+/// The largest plan sidecar `report` reads: 256 MiB.
+pub const MAX_SIDECAR_BYTES: u64 = 256 << 20;
+
 pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
-    let data = std::fs::read(&args.log)
-        .with_context(|| format!("cannot read tlog '{}'", args.log.display()))?;
     let side_path = sidecar_path(&args.log);
-    let side = match std::fs::read_to_string(&side_path) {
+    super::outputs::refuse_writing_onto_inputs(
+        &[("--svg", Some(&args.svg)), ("--json", args.json.as_deref())],
+        &[
+            ("the tlog it reads", Some(&args.log)),
+            ("the tlog's plan sidecar", Some(&side_path)),
+            ("the world file it reads", args.world.as_deref()),
+        ],
+    )?;
+    let data = read_bytes(&args.log, MAX_TLOG_BYTES)
+        .with_context(|| format!("cannot read tlog '{}'", args.log.display()))?;
+    let side = match read_text(&side_path, MAX_SIDECAR_BYTES) {
         Ok(text) => Sidecar::parse(&text),
-        Err(_) => Sidecar::default(),
+        Err(e) if e.io_kind() == Some(std::io::ErrorKind::NotFound) => Sidecar::default(),
+        Err(e) => {
+            eprintln!(
+                "warning: tlog sidecar '{}' not read ({e}); reporting without the plan",
+                side_path.display()
+            );
+            Sidecar::default()
+        }
     };
     if let Some((line, e)) = &side.first_bad {
         eprintln!(

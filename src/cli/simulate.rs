@@ -11,6 +11,16 @@ use crate::sim::{Scenario, prepare, simulate};
 use crate::world::World;
 
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
+    super::outputs::refuse_writing_onto_inputs(
+        &[
+            ("--json", args.json.as_deref()),
+            ("--svg", args.svg.as_deref()),
+        ],
+        &[
+            ("the world file it flies in", args.world.as_deref()),
+            ("the config file it reads", args.config.as_deref()),
+        ],
+    )?;
     let mut config = match &args.config {
         Some(path) => RawConfig::load(path)?,
         None => RawConfig::default(),

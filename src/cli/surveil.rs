@@ -92,6 +92,10 @@ fn check_target_velocity([vn, ve]: [f64; 2]) -> anyhow::Result<()> {
 
 /// Runs `skylane surveil`.
 pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
+    super::outputs::refuse_writing_onto_inputs(
+        &[("--json", Some(&a.json)), ("--svg", a.svg.as_deref())],
+        &[("the world file it flies in", a.world.as_deref())],
+    )?;
     check_target_velocity(a.target_velocity)?;
     let world = match &a.world {
         Some(p) => World::load(p)?,

@@ -49,8 +49,9 @@ pub enum ConfigError {
     Io {
         /// The file.
         path: String,
-        /// OS error; in the message, not a `source()`, so that a chain prints it once.
-        cause: std::io::Error,
+        /// Why: the OS error, not a regular file, or over [`super::MAX_CONFIG_BYTES`]; in
+        /// the message, not a `source()`, so that a chain prints it once.
+        cause: skylane_model::files::ReadError,
     },
     /// Not YAML or not the config's shape (serde_yaml names the key path, line and column).
     #[error("config file '{path}': {message}")]

@@ -7,6 +7,7 @@
 //! May import: the config structs of `control`, `mpc`, `planner`, `surveil`, and the model crate;
 //! never the daemon or the CLI, which read it.
 
+use skylane_model::files::{MIB, read_text};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -253,13 +254,16 @@ pub struct LogConfig {
     pub tlog: Option<PathBuf>,
 }
 
+/// The largest config file read: 1 MiB (the documented `config/skylane.yaml` is 10 KiB).
+pub const MAX_CONFIG_BYTES: u64 = MIB;
+
 impl RawConfig {
     /// Reads and parses a config file (no validation: [`Config::load`] does both); relative
     /// `world`, `mavlink.signing.key_file`, `log.tlog` and `state_dir` are resolved against the
     /// file's directory.
     pub fn load(path: &Path) -> Result<RawConfig, ConfigError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|cause| ConfigError::Io {
+        let text = read_text(path, MAX_CONFIG_BYTES).map_err(|cause| ConfigError::Io {
             path: name.clone(),
             cause,
         })?;

@@ -63,8 +63,9 @@ pub enum MissionStateError {
     Io {
         /// The file.
         path: PathBuf,
-        /// The OS error; in the message, not a `source()`, so that a chain prints it once.
-        cause: std::io::Error,
+        /// The OS error, not a regular file, or over [`MAX_STATE_BYTES`]; in the message,
+        /// not a `source()`, so that a chain prints it once.
+        cause: skylane_model::files::ReadError,
     },
     /// Not the state's JSON.
     #[error("'{}' is not a mission state: {cause}", path.display())]
@@ -82,13 +83,16 @@ pub enum MissionStateError {
     },
 }
 
+/// The largest saved mission state read: 64 KiB (it is one goal and a few numbers).
+pub const MAX_STATE_BYTES: u64 = 64 * 1024;
+
 /// Reads the saved state: `Ok(None)` when there is none, an error naming the file when it is
 /// unreadable, malformed or out of range.
 pub fn load(dir: &Path) -> Result<Option<MissionState>, MissionStateError> {
     let path = dir.join(FILE);
-    let text = match std::fs::read_to_string(&path) {
+    let text = match skylane_model::files::read_text(&path, MAX_STATE_BYTES) {
         Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) if e.io_kind() == Some(std::io::ErrorKind::NotFound) => return Ok(None),
         Err(cause) => return Err(MissionStateError::Io { path, cause }),
     };
     let state: MissionState = match serde_json::from_str(&text) {

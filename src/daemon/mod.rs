@@ -256,11 +256,21 @@ impl Daemon {
         });
         let counters = Counters::default();
         let tlog = match &config.log.tlog {
-            Some(path) => Some(crate::tlog::TlogWriter::create(
-                path,
-                &tlog_header(&config),
-                counters.tlog.clone(),
-            )?),
+            Some(path) => {
+                let w = crate::tlog::TlogWriter::create(
+                    path,
+                    &tlog_header(&config),
+                    counters.tlog.clone(),
+                )?;
+                if w.path() != path.as_path() {
+                    tracing::warn!(
+                        "tlog '{}' exists and is kept: this run logs to '{}'",
+                        path.display(),
+                        w.path().display()
+                    );
+                }
+                Some(w)
+            }
             None => None,
         };
         let shared = Arc::new(Shared {

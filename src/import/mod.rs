@@ -17,7 +17,7 @@ pub use height::{HeightSource, LEVEL_HEIGHT_M, MAX_HEIGHT_M};
 pub use report::Report;
 pub use skylane_model::geo::equirect::{EARTH_RADIUS_M, Equirect as Projection, MAX_ORIGIN_LAT};
 
-use std::io::Read;
+use skylane_model::files::{ReadError, read_text};
 use std::path::Path;
 
 use crate::geometry::Aabb;
@@ -38,8 +38,9 @@ pub enum ImportError {
     Io {
         /// The file.
         path: String,
-        /// The OS error; in the message, not a `source()`, so that a chain prints it once.
-        cause: std::io::Error,
+        /// The OS error or not a regular file; in the message, not a `source()`, so that a
+        /// chain prints it once.
+        cause: ReadError,
     },
     /// Larger than [`MAX_FILE_BYTES`].
     #[error("GeoJSON file '{path}' is larger than {max} MiB; crop or split it", max = MAX_FILE_BYTES >> 20)]
@@ -88,19 +89,13 @@ pub struct Imported {
 /// Reads and imports a GeoJSON file (at most [`MAX_FILE_BYTES`]).
 pub fn import_file(path: &Path, opts: &ImportOptions) -> Result<Imported, ImportError> {
     let name = path.display().to_string();
-    let io = |cause| ImportError::Io {
-        path: name.clone(),
-        cause,
-    };
-    let mut text = String::new();
-    std::fs::File::open(path)
-        .map_err(io)?
-        .take(MAX_FILE_BYTES + 1)
-        .read_to_string(&mut text)
-        .map_err(io)?;
-    if text.len() as u64 > MAX_FILE_BYTES {
-        return Err(ImportError::TooLarge { path: name });
-    }
+    let text = read_text(path, MAX_FILE_BYTES).map_err(|cause| match cause {
+        ReadError::TooLarge { .. } => ImportError::TooLarge { path: name.clone() },
+        cause => ImportError::Io {
+            path: name.clone(),
+            cause,
+        },
+    })?;
     import_str(&text, &name, opts)
 }
 

@@ -47,6 +47,31 @@ pub fn sidecar_path(tlog: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
+/// The most numbered names [`free_path`] tries beside a taken log.
+pub const MAX_LOG_NUMBER: u32 = 9999;
+
+/// Where a new log asked for at `path` goes without touching an earlier one: `path` itself
+/// when neither it nor its sidecar exists, else the first free `NAME.N.EXT` beside it
+/// (`flight.tlog` → `flight.1.tlog`, `flight.2.tlog`, ...; MAVProxy and PX4 number or date
+/// their logs rather than replace them). `None` when all [`MAX_LOG_NUMBER`] are taken.
+pub fn free_path(path: &Path) -> Option<PathBuf> {
+    let free = |p: &Path| !p.exists() && !sidecar_path(p).exists();
+    if free(path) {
+        return Some(path.to_path_buf());
+    }
+    let stem = path.file_stem()?.to_string_lossy().to_string();
+    let ext = path.extension().map(|e| e.to_string_lossy().to_string());
+    (1..=MAX_LOG_NUMBER)
+        .map(|n| {
+            let name = match &ext {
+                Some(ext) => format!("{stem}.{n}.{ext}"),
+                None => format!("{stem}.{n}"),
+            };
+            path.with_file_name(name)
+        })
+        .find(|p| free(p))
+}
+
 /// One line of the sidecar.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]

@@ -4,7 +4,7 @@
 //! and counted, and the daemon flies on. The log is flushed every second and when the writer
 //! is closed (the daemon's shutdown) or dropped.
 
-use std::fs::File;
+use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -12,7 +12,9 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError, sync
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use super::{MAX_FRAME, SidecarHeader, SidecarLine, now_us, sidecar_path};
+use super::{
+    MAX_FRAME, MAX_LOG_NUMBER, SidecarHeader, SidecarLine, free_path, now_us, sidecar_path,
+};
 use crate::geometry::Vec3;
 
 /// Records the channel holds before it drops (about 20 s of the daemon's traffic).
@@ -76,6 +78,16 @@ pub enum TlogError {
         /// The OS error.
         cause: std::io::Error,
     },
+    /// Every numbered name beside the log is taken.
+    #[error(
+        "tlog '{}' and its {MAX_LOG_NUMBER} numbered names beside it are all taken; move the old \
+         logs away",
+        path.display()
+    )]
+    AllTaken {
+        /// The log asked for.
+        path: PathBuf,
+    },
     /// The writer thread cannot be spawned (the OS error in the message).
     #[error("cannot start the tlog writer: {0}")]
     Thread(std::io::Error),
@@ -96,19 +108,26 @@ impl std::fmt::Debug for TlogWriter {
 }
 
 impl TlogWriter {
-    /// Creates (truncates) the log at `path` and its sidecar with `header`, and starts the
-    /// writer thread. Errors name the file.
+    /// Creates a new log for `path` and its sidecar with `header`, and starts the writer
+    /// thread. An existing log is never truncated: the new one goes to [`free_path`]'s name
+    /// beside it ([`TlogWriter::path`] tells which), created only if it does not exist yet.
+    /// Errors name the file.
     pub fn create(
-        path: &Path,
+        asked: &Path,
         header: &SidecarHeader,
         stats: Arc<TlogStats>,
     ) -> Result<TlogWriter, TlogError> {
-        let log = File::create(path).map_err(|cause| TlogError::CreateLog {
-            path: path.to_path_buf(),
+        let taken = || TlogError::AllTaken {
+            path: asked.to_path_buf(),
+        };
+        let path = free_path(asked).ok_or_else(taken)?;
+        let new = |p: &Path| OpenOptions::new().write(true).create_new(true).open(p);
+        let log = new(&path).map_err(|cause| TlogError::CreateLog {
+            path: path.clone(),
             cause,
         })?;
-        let side_path = sidecar_path(path);
-        let mut side = File::create(&side_path).map_err(|cause| TlogError::CreateSidecar {
+        let side_path = sidecar_path(&path);
+        let mut side = new(&side_path).map_err(|cause| TlogError::CreateSidecar {
             path: side_path.clone(),
             cause,
         })?;
@@ -118,7 +137,7 @@ impl TlogWriter {
             path: side_path.clone(),
             cause,
         })?;
-        Self::start(log, side, path, stats)
+        Self::start(log, side, &path, stats)
     }
 
     /// Starts the writer thread on open files.
@@ -267,6 +286,29 @@ mod tests {
             autopilot_component: 1,
             component: 191,
         }
+    }
+
+    #[test]
+    fn an_existing_tlog_is_never_truncated_the_new_log_goes_beside_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("flight.tlog");
+        std::fs::write(&path, vec![7u8; 100_000]).unwrap();
+        let first = TlogWriter::create(&path, &header(), Arc::default()).unwrap();
+        assert_eq!(first.path(), dir.path().join("flight.1.tlog"));
+        first.close();
+        // A second restart: the first two logs stay, the third is numbered 2.
+        let second = TlogWriter::create(&path, &header(), Arc::default()).unwrap();
+        assert_eq!(second.path(), dir.path().join("flight.2.tlog"));
+        second.close();
+        assert_eq!(std::fs::read(&path).unwrap(), vec![7u8; 100_000]);
+        assert!(sidecar_path(&dir.path().join("flight.1.tlog")).exists());
+        // A sidecar left without its log also keeps the name taken.
+        let lone = dir.path().join("lone.tlog");
+        std::fs::write(sidecar_path(&lone), b"{}").unwrap();
+        assert_eq!(free_path(&lone), Some(dir.path().join("lone.1.tlog")));
+        let bare = dir.path().join("bare");
+        std::fs::write(&bare, b"x").unwrap();
+        assert_eq!(free_path(&bare), Some(dir.path().join("bare.1")));
     }
 
     #[test]

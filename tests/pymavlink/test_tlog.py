@@ -96,3 +96,25 @@ def test_the_daemons_tlog_is_read_by_mavlogdump_and_reported_within_limits(tmp_p
                             capture_output=True, text=True, check=True)
     r = json.loads(out.read_text())["summary"]["read"]
     assert r["corrupt"] >= 1 and r["truncated_bytes"] > 0 and r["records"] >= len(rows) - 3, r
+
+
+def dump_kinds(tlog):
+    """The message types mavlogdump.py reads from `tlog`."""
+    dump = subprocess.run([sys.executable, str(MAVLOGDUMP), "--format", "json", str(tlog)],
+                          capture_output=True, text=True, check=True)
+    return {json.loads(line)["meta"]["type"] for line in dump.stdout.splitlines() if line.startswith("{")}
+
+
+def test_a_second_run_with_the_same_tlog_keeps_the_first_flights_log(tmp_path):
+    """Issue 25 item 4: `run --tlog` (or `log.tlog` and a restart) never truncates an
+    earlier log; the second flight logs to `flight.1.tlog` beside it."""
+    tlog = tmp_path / "flight.tlog"
+    fly(tmp_path, tlog)
+    first = tlog.read_bytes()
+    fly(tmp_path, tlog)
+    second = tmp_path / "flight.1.tlog"
+    assert tlog.read_bytes() == first, "the first flight's log was changed"
+    assert second.exists() and (tmp_path / "flight.1.tlog.plan.jsonl").exists()
+    for log in (tlog, second):
+        kinds = dump_kinds(log)
+        assert {"HEARTBEAT", "LOCAL_POSITION_NED", "SET_POSITION_TARGET_LOCAL_NED"} <= kinds, (log, kinds)

@@ -1,6 +1,7 @@
 //! Reading and validating world files. serde_yaml stays behind this file (it is archived
 //! upstream; swapping it is a change to this file only).
 
+use crate::files::{MIB, ReadError, read_text};
 use std::path::Path;
 
 use serde::Deserialize;
@@ -13,6 +14,9 @@ pub const MAX_ORIGIN_ALT: f64 = 10_000.0;
 use crate::geometry::Aabb;
 use crate::show::{num, serde_message};
 
+/// The largest world file read: 64 MiB, twenty times a 32,000-building city's YAML.
+pub const MAX_WORLD_BYTES: u64 = 64 * MIB;
+
 /// What can be wrong with a world file; every variant names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum WorldError {
@@ -21,8 +25,9 @@ pub enum WorldError {
     Io {
         /// The file.
         path: String,
-        /// The OS error; in the message, not a `source()`, so that a chain prints it once.
-        cause: std::io::Error,
+        /// Why: the OS error, not a regular file, or over [`MAX_WORLD_BYTES`]; in the
+        /// message, not a `source()`, so that a chain prints it once.
+        cause: ReadError,
     },
     /// Not YAML, or not the world file's shape (unknown key, wrong type).
     #[error("world file '{path}': {message}")]
@@ -138,7 +143,7 @@ impl World {
     /// Loads and validates a world file.
     pub fn load(path: &Path) -> Result<World, WorldError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|cause| WorldError::Io {
+        let text = read_text(path, MAX_WORLD_BYTES).map_err(|cause| WorldError::Io {
             path: name.clone(),
             cause,
         })?;

@@ -13,6 +13,7 @@
 //! serde_yaml stays behind this file.
 //! It imports only its parent, `fence`.
 
+use skylane_model::files::{MIB, ReadError, read_text};
 use std::path::{Path, PathBuf};
 
 use mavlink::dialects::common::{MavCmd, MavFrame};
@@ -24,12 +25,13 @@ use super::FenceItem;
 #[derive(Debug, thiserror::Error)]
 pub enum FenceFileError {
     /// The file could not be read.
-    #[error("cannot read fence file {}: {source}", path.display())]
+    #[error("cannot read fence file {}: {cause}", path.display())]
     Read {
         /// The file.
         path: PathBuf,
-        /// Why.
-        source: std::io::Error,
+        /// Why: the OS error, not a regular file, or over [`MAX_FENCE_FILE_BYTES`] (in the
+        /// message, not a `source()`: printed once).
+        cause: ReadError,
     },
     /// Not YAML of the expected shape.
     #[error("fence file {}: {message}", path.display())]
@@ -69,11 +71,15 @@ struct FenceFile {
     return_point: Option<[f64; 2]>,
 }
 
+/// The largest fence file read: 16 MiB (the mission protocol's 65,535 items are about 4 MiB
+/// of YAML).
+pub const MAX_FENCE_FILE_BYTES: u64 = 16 * MIB;
+
 /// Reads and checks the fence file at `path`.
 pub fn load(path: &Path) -> Result<Vec<FenceItem>, FenceFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| FenceFileError::Read {
+    let text = read_text(path, MAX_FENCE_FILE_BYTES).map_err(|cause| FenceFileError::Read {
         path: path.to_path_buf(),
-        source,
+        cause,
     })?;
     parse(&text).map_err(|e| match e {
         Problem::Syntax(message) => FenceFileError::Syntax {

@@ -230,3 +230,12 @@ fn a_missing_fence_file_is_named() {
             .starts_with("cannot read fence file /nonexistent/fence.yaml: ")
     );
 }
+
+#[test]
+fn a_fence_file_of_dev_zero_is_refused_not_read_until_memory_runs_out() {
+    let e = super::file::load(std::path::Path::new("/dev/zero")).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "cannot read fence file /dev/zero: not a regular file but a character device"
+    );
+}

@@ -12,8 +12,9 @@ pub enum SigningError {
     KeyFileIo {
         /// The key file.
         path: String,
-        /// The OS error; in the message, not a `source()`, so that a chain prints it once.
-        cause: std::io::Error,
+        /// The OS error, or larger than [`super::MAX_KEY_FILE_BYTES`]; in the message, not a
+        /// `source()`, so that a chain prints it once.
+        cause: skylane_model::files::ReadError,
     },
     /// The key file may be read by others or is not ours.
     #[error("mavlink.signing.key_file '{path}': {problem}")]
@@ -41,6 +42,15 @@ pub enum SigningError {
         path: String,
         /// What it holds, trimmed.
         content: String,
+    },
+    /// A state file exists but cannot be read: the OS error, not a regular file, or over
+    /// [`super::MAX_STATE_FILE_BYTES`].
+    #[error("signing state '{path}': {cause}")]
+    StateRead {
+        /// The state file.
+        path: String,
+        /// Why; in the message, not a `source()`, so that a chain prints it once.
+        cause: skylane_model::files::ReadError,
     },
     /// A state file cannot be read or written.
     #[error("signing state '{path}': {cause}")]
@@ -89,6 +99,26 @@ pub enum KeyContentError {
     /// An empty passphrase.
     #[error("is empty")]
     Empty,
+    /// Read as a passphrase (not 32 bytes, not 64 hex digits), it is longer than one.
+    #[error(
+        "is {len} bytes of text, read as a passphrase (it is not 32 raw bytes nor 64 hex \
+         digits), but a passphrase is at most {max} bytes: is this the right file?"
+    )]
+    LongPassphrase {
+        /// Its length, bytes (trailing newlines trimmed).
+        len: usize,
+        /// [`super::MAX_PASSPHRASE_BYTES`].
+        max: usize,
+    },
+    /// Read as a passphrase, it holds more than one line.
+    #[error(
+        "holds {lines} lines of text, read as a passphrase (it is not 32 raw bytes nor 64 hex \
+         digits), but a passphrase is one line: is this the right file?"
+    )]
+    ManyLines {
+        /// Its number of lines.
+        lines: usize,
+    },
 }
 
 /// Why a saved streams file was ignored (1-based `line`s).

@@ -57,6 +57,16 @@ pub fn now() -> u64 {
     (us.saturating_sub(u128::from(EPOCH_2015) * 1_000_000) / 10) as u64
 }
 
+/// The largest key file read: 4 KiB (a key is 32 bytes, 64 hex digits or one short line).
+pub const MAX_KEY_FILE_BYTES: u64 = 4096;
+
+/// The largest signing state file read (the high-water mark, the saved streams): 1 MiB.
+pub const MAX_STATE_FILE_BYTES: u64 = 1 << 20;
+
+/// The longest passphrase a key file may hold, bytes (MAVProxy's `signing setup` takes one
+/// typed line).
+pub const MAX_PASSPHRASE_BYTES: usize = 256;
+
 /// The 32-byte secret key.
 #[derive(Clone, PartialEq, Eq)]
 pub struct Key(pub [u8; 32]);
@@ -70,7 +80,8 @@ impl std::fmt::Debug for Key {
 impl Key {
     /// The key of a key file's contents: exactly 32 bytes are the raw key; 64 hex digits
     /// (surrounding whitespace ignored) the key in hex; anything else, trimmed of trailing
-    /// newlines, a passphrase whose SHA-256 is the key (MAVProxy's `signing setup PASSPHRASE`).
+    /// newlines, a passphrase whose SHA-256 is the key (MAVProxy's `signing setup PASSPHRASE`):
+    /// one line of at most [`MAX_PASSPHRASE_BYTES`], so a wrong file is not taken as a key.
     pub fn parse(bytes: &[u8]) -> Result<Key, KeyContentError> {
         if bytes.len() == 32 {
             let mut k = [0u8; 32];
@@ -91,6 +102,16 @@ impl Key {
         if pass.is_empty() {
             return Err(KeyContentError::Empty);
         }
+        if pass.len() > MAX_PASSPHRASE_BYTES {
+            return Err(KeyContentError::LongPassphrase {
+                len: pass.len(),
+                max: MAX_PASSPHRASE_BYTES,
+            });
+        }
+        let lines = pass.lines().count();
+        if lines > 1 {
+            return Err(KeyContentError::ManyLines { lines });
+        }
         Ok(Key(Sha256::digest(pass.as_bytes()).into()))
     }
 
@@ -101,7 +122,8 @@ impl Key {
             path: name(),
             cause,
         };
-        let meta = std::fs::metadata(path).map_err(io)?;
+        let meta =
+            std::fs::metadata(path).map_err(|e| io(skylane_model::files::ReadError::Io(e)))?;
         // SAFETY: geteuid has no preconditions, touches no memory of ours and cannot fail.
         #[expect(unsafe_code, reason = "libc FFI; std has no safe geteuid")]
         let euid = unsafe { libc::geteuid() };
@@ -109,7 +131,7 @@ impl Key {
             path: name(),
             problem,
         })?;
-        let bytes = std::fs::read(path).map_err(io)?;
+        let bytes = skylane_model::files::read_bytes(path, MAX_KEY_FILE_BYTES).map_err(io)?;
         Key::parse(&bytes).map_err(|problem| SigningError::KeyFileContent {
             path: name(),
             problem,
@@ -242,6 +264,35 @@ mod tests {
         let k = Key::parse(b"secret\n").unwrap();
         assert_eq!(k, Key(Sha256::digest(b"secret").into()));
         assert!(Key::parse(b"\n").is_err());
+    }
+
+    #[test]
+    fn a_100_mb_key_file_is_refused_not_taken_as_a_passphrase() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("key");
+        let f = std::fs::File::create(&p).unwrap();
+        f.set_len(100 << 20).unwrap();
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600)).unwrap();
+        let e = Key::load(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("100.0 MiB is more than the limit of 4.0 KiB"),
+            "{e}"
+        );
+        // Under the file cap, text that is no key is refused saying how it was read.
+        let long = "word ".repeat(100);
+        let e = Key::parse(long.as_bytes()).unwrap_err().to_string();
+        assert!(
+            e.contains("is 500 bytes of text, read as a passphrase"),
+            "{e}"
+        );
+        let e = Key::parse(b"line one\nline two\n").unwrap_err().to_string();
+        assert!(
+            e.contains("holds 2 lines of text, read as a passphrase"),
+            "{e}"
+        );
+        let e = Key::load(Path::new("/dev/zero")).unwrap_err().to_string();
+        assert!(e.contains("not a regular file"), "{e}");
     }
 
     #[test]

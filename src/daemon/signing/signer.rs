@@ -72,13 +72,13 @@ impl Signer {
 }
 
 fn read_mark(path: &Path) -> Result<u64, SigningError> {
-    match std::fs::read_to_string(path) {
+    match skylane_model::files::read_text(path, super::MAX_STATE_FILE_BYTES) {
         Ok(t) => t.trim().parse::<u64>().map_err(|_| SigningError::BadMark {
             path: path.display().to_string(),
-            content: t.trim().to_string(),
+            content: t.trim().chars().take(64).collect(),
         }),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(0),
-        Err(cause) => Err(SigningError::StateIo {
+        Err(e) if e.io_kind() == Some(std::io::ErrorKind::NotFound) => Ok(0),
+        Err(cause) => Err(SigningError::StateRead {
             path: path.display().to_string(),
             cause,
         }),

@@ -127,13 +127,13 @@ impl StreamsFile {
         let path = state_dir.map(|d| d.join(STREAMS_FILE));
         let mut verifier = Verifier::new(key.clone());
         if let Some(p) = &path {
-            let restored = match std::fs::read(p) {
+            let restored = match skylane_model::files::read_bytes(p, super::MAX_STATE_FILE_BYTES) {
                 Ok(bytes) => std::str::from_utf8(&bytes)
                     .map_err(|_| StreamsError::NotText)
                     .and_then(|t| verifier.restore(t)),
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+                Err(e) if e.io_kind() == Some(std::io::ErrorKind::NotFound) => Ok(()),
                 Err(cause) => {
-                    return Err(SigningError::StateIo {
+                    return Err(SigningError::StateRead {
                         path: p.display().to_string(),
                         cause,
                     });
