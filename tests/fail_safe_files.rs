@@ -113,3 +113,22 @@ fn a_world_file_over_its_cap_is_refused_with_the_sizes() {
     ]);
     refused(&o, "65.0 MiB is more than the limit of 64.0 MiB");
 }
+
+#[test]
+fn a_world_origin_above_85_degrees_is_refused_at_the_door_not_ignored_in_flight() {
+    let dir = tempfile::tempdir().unwrap();
+    let world = dir.path().join("north.yaml");
+    std::fs::write(
+        &world,
+        "buffer: 5\norigin: {lat: 86, lon: 8.5, alt: 10}\nobstacles: []\n",
+    )
+    .unwrap();
+    let w = world.to_str().unwrap();
+    for args in [
+        vec!["plan", "--world", w, "--from", "0,0,10", "--to", "5,0,10"],
+        vec!["run", "--world", w, "--mavlink", "udpin:127.0.0.1:0"],
+    ] {
+        let o = skylane(&args);
+        refused(&o, "origin.lat: 86 is not a latitude within ±85 degrees");
+    }
+}

@@ -6,6 +6,7 @@
 //! May import the modules the config names (`earth`, `faults`, `fence`, `fixed_wing`,
 //! `params`, `stack`, `telemetry`); never `core` or `run`, which read it.
 
+use skylane_model::geo::origin::check_origin;
 use std::path::PathBuf;
 
 use skylane_model::fixed_wing::FwLimits;
@@ -143,29 +144,12 @@ pub struct SitlConfigError {
     pub problem: String,
 }
 
-/// A place on the Earth a local frame can be drawn around: |latitude| at most 85 degrees
-/// (the east scale vanishes at the poles), |longitude| at most 180, a finite altitude.
+/// A place on the Earth a local frame can be drawn around: the model's one origin rule
+/// ([`check_origin`]: |latitude| at most 85 degrees, |longitude| at most 180, altitude within
+/// 10 km of sea level), the same as the world file's and `import-geojson`'s.
 fn check_place(field: &str, h: Home) -> Result<(), SitlConfigError> {
-    let max = skylane_model::geo::equirect::MAX_ORIGIN_LAT;
-    if !(h.lat.is_finite() && h.lat.abs() <= max) {
-        refuse(
-            format!("{field}.lat"),
-            format!("{} must be in [-{max}, {max}] degrees", num(h.lat)),
-        )?;
-    }
-    if !(-180.0..=180.0).contains(&h.lon) {
-        refuse(
-            format!("{field}.lon"),
-            format!("{} must be in [-180, 180] degrees", num(h.lon)),
-        )?;
-    }
-    if !h.alt.is_finite() {
-        refuse(
-            format!("{field}.alt"),
-            format!("{} must be a finite number of metres", num(h.alt)),
-        )?;
-    }
-    Ok(())
+    check_origin(h.lat, h.lon, h.alt)
+        .or_else(|p| refuse(format!("{field}.{}", p.key()), p.to_string()))
 }
 
 fn refuse(field: impl Into<String>, problem: String) -> Result<(), SitlConfigError> {

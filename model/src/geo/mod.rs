@@ -4,10 +4,11 @@
 //! with), PX4's local frame ([`px4`], azimuthal equidistant) and ArduPilot's ([`ardupilot`],
 //! `Location` offsets). Heights are metres above the origin's altitude (AMSL) in all three.
 //!
-//! May import: `geometry` only.
+//! May import: `geometry` and `show` only.
 
 pub mod ardupilot;
 pub mod equirect;
+pub mod origin;
 pub mod px4;
 
 use crate::geometry::Vec3;

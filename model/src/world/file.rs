@@ -9,8 +9,8 @@ use serde_yaml::Value;
 
 use super::{GeoOrigin, MAX_COORD, Obstacle, World};
 
-/// Largest `origin.alt` magnitude, metres (above Everest, below the deepest dry land).
-pub const MAX_ORIGIN_ALT: f64 = 10_000.0;
+pub use crate::geo::origin::MAX_ORIGIN_ALT;
+use crate::geo::origin::check_origin;
 use crate::geometry::Aabb;
 use crate::show::{num, serde_message};
 
@@ -182,21 +182,8 @@ impl World {
         let origin = match raw.origin {
             None => None,
             Some(o) => {
-                let bad = |key: &str, v: f64, range: &str| {
-                    invalid(
-                        format!("origin.{key}"),
-                        format!("{} is not {range}", num(v)),
-                    )
-                };
-                if !(-90.0..=90.0).contains(&o.lat) {
-                    return Err(bad("lat", o.lat, "a latitude in [-90, 90] degrees"));
-                }
-                if !(-180.0..=180.0).contains(&o.lon) {
-                    return Err(bad("lon", o.lon, "a longitude in [-180, 180] degrees"));
-                }
-                if !(o.alt.is_finite() && o.alt.abs() <= MAX_ORIGIN_ALT) {
-                    return Err(bad("alt", o.alt, "an altitude within ±10000 m AMSL"));
-                }
+                check_origin(o.lat, o.lon, o.alt)
+                    .map_err(|p| invalid(format!("origin.{}", p.key()), p.to_string()))?;
                 Some(GeoOrigin {
                     lat: o.lat,
                     lon: o.lon,
