@@ -56,8 +56,28 @@ pub fn check(cfg: &Config, world: Option<&World>, goal_from: &str) -> anyhow::Re
     }
     if let Some(sc) = &cfg.mavlink.signing {
         crate::daemon::signing::Key::load(&sc.key_file)?;
+        if cfg.state_directory().is_none() {
+            return Err(crate::daemon::DaemonError::NoStateDir.into());
+        }
+    }
+    if let Some(dir) = cfg.state_directory() {
+        check_state_dir(&dir)?;
     }
     Ok(())
+}
+
+/// The state directory must be an existing directory: the daemon keeps its signing
+/// timestamps and the mission it flies there, and does not create it (systemd's
+/// `StateDirectory=` does).
+pub fn check_state_dir(dir: &Path) -> anyhow::Result<()> {
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => bail!("state_dir '{}' is not a directory", dir.display()),
+        Err(e) => bail!(
+            "state_dir '{}': {e}; create it (under systemd, StateDirectory= does)",
+            dir.display()
+        ),
+    }
 }
 
 /// Checks that `p` (`what`: `goal`, `start`) is a point the planner can plan to or from in
@@ -142,5 +162,29 @@ mod tests {
             e.starts_with("cannot create tlog '") && e.contains("no/such.tlog"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn check_config_refuses_a_state_dir_that_is_a_file_or_missing() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("f");
+        std::fs::write(&file, b"x").unwrap();
+        for (state_dir, want) in [
+            (file.clone(), "is not a directory"),
+            (dir.path().join("missing"), "No such file or directory"),
+        ] {
+            let raw = crate::config::RawConfig {
+                state_dir: Some(state_dir),
+                ..Default::default()
+            };
+            let e = check(&raw.validate().unwrap(), None, "").unwrap_err();
+            let e = format!("{e:#}");
+            assert!(e.starts_with("state_dir '") && e.contains(want), "{e}");
+        }
+        let raw = crate::config::RawConfig {
+            state_dir: Some(dir.path().to_path_buf()),
+            ..Default::default()
+        };
+        assert!(check(&raw.validate().unwrap(), None, "").is_ok());
     }
 }

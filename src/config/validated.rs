@@ -137,6 +137,7 @@ impl RawConfig {
             .map_err(|e| KeyError::from_message("", &e.to_string()))?;
         self.control.validate()?;
         let links = self.parse_links()?;
+        self.check_ids()?;
         if let Some(i) = self.mavlink.gcs_systems.iter().position(|&s| s == 0) {
             return Err(KeyError::new(
                 format!("mavlink.gcs_systems[{i}]"),
@@ -205,7 +206,57 @@ impl RawConfig {
                 )
             })
         };
-        self.mavlink.links.iter().enumerate().map(parse).collect()
+        let links: Vec<LinkAddr> = self
+            .mavlink
+            .links
+            .iter()
+            .enumerate()
+            .map(parse)
+            .collect::<Result<_, _>>()?;
+        for (i, l) in links.iter().enumerate() {
+            if let Some(j) = links[..i].iter().position(|earlier| earlier == l) {
+                return Err(KeyError::new(
+                    format!("mavlink.links[{i}]"),
+                    format!(
+                        "is '{}', the same link as mavlink.links[{j}]; give each link once",
+                        self.mavlink.links[i]
+                    ),
+                ));
+            }
+        }
+        Ok(links)
+    }
+
+    /// The MAVLink ids: none may be 0 (the broadcast id), and ours may not be the
+    /// autopilot's component (1, MAV_COMP_ID_AUTOPILOT1) nor the autopilot's configured one.
+    fn check_ids(&self) -> Result<(), KeyError> {
+        let m = &self.mavlink;
+        let broadcast = |key: &str| {
+            KeyError::new(
+                format!("mavlink.{key}"),
+                "is 0, the broadcast id; give the id itself (1..=255)",
+            )
+        };
+        if m.autopilot_system == 0 {
+            return Err(broadcast("autopilot_system"));
+        }
+        if m.autopilot_component == 0 {
+            return Err(broadcast("autopilot_component"));
+        }
+        if m.component == 0 {
+            return Err(broadcast("component"));
+        }
+        if m.component == 1 || m.component == m.autopilot_component {
+            return Err(KeyError::new(
+                "mavlink.component",
+                format!(
+                    "is {}, an autopilot's component id; skylane's must be its own (191, \
+                     MAV_COMP_ID_ONBOARD_COMPUTER, by default)",
+                    m.component
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 

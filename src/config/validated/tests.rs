@@ -313,3 +313,34 @@ fn rejects_bad_signing_and_gcs_values_with_the_key() {
         assert!(e.contains(want), "{text}: {e}");
     }
 }
+
+#[test]
+fn check_config_refuses_ids_outside_their_ranges_and_a_link_given_twice() {
+    let cases = [
+        (
+            "mavlink:\n  autopilot_system: 0\n",
+            "mavlink.autopilot_system is 0, the broadcast id",
+        ),
+        (
+            "mavlink:\n  autopilot_component: 0\n",
+            "mavlink.autopilot_component is 0, the broadcast id",
+        ),
+        (
+            "mavlink:\n  component: 0\n",
+            "mavlink.component is 0, the broadcast id",
+        ),
+        (
+            "mavlink:\n  component: 1\n",
+            "mavlink.component is 1, an autopilot's component id",
+        ),
+        (
+            "mavlink:\n  links: ['udpin:0.0.0.0:14540', 'udpout:127.0.0.1:14550', 'udpin:0.0.0.0:14540']\n",
+            "mavlink.links[2] is 'udpin:0.0.0.0:14540', the same link as mavlink.links[0]",
+        ),
+    ];
+    for (text, want) in cases {
+        let e = err(text);
+        assert!(e.contains(want), "{text}: {e}");
+    }
+    assert!(Config::from_yaml("mavlink:\n  component: 190\n", "c.yaml").is_ok());
+}
