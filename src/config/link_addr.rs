@@ -170,6 +170,22 @@ pub enum LinkAddrProblem {
         /// The port.
         port: String,
     },
+    /// An outbound link to port 0: it would send to no one.
+    #[error(
+        "port 0 is no peer's port: {kind} sends to one peer; give its port (udpin and tcpin take 0 for any free port)"
+    )]
+    OutboundPortZero {
+        /// `udpout` or `tcpout`.
+        kind: &'static str,
+    },
+    /// An outbound link to the unspecified or the broadcast address.
+    #[error("'{host}' is no peer's address: {kind} sends to one peer; give its address")]
+    OutboundNoPeer {
+        /// `udpout` or `tcpout`.
+        kind: &'static str,
+        /// The host.
+        host: String,
+    },
     /// A host with characters no address or name has.
     #[error("'{host}' is not an IP address or a host name")]
     BadHost {
@@ -218,6 +234,26 @@ impl FromStr for LinkAddr {
             false => None,
         }
         .ok_or_else(|| fail(LinkAddrProblem::BadPort { port: port.into() }))?;
+        if direction == Direction::Outbound {
+            let kind = if transport == Transport::Udp {
+                "udpout"
+            } else {
+                "tcpout"
+            };
+            if port == 0 {
+                return Err(fail(LinkAddrProblem::OutboundPortZero { kind }));
+            }
+            let no_peer = match host.parse::<std::net::IpAddr>() {
+                Ok(ip) => ip.is_unspecified() || ip == std::net::Ipv4Addr::BROADCAST,
+                Err(_) => false,
+            };
+            if no_peer {
+                return Err(fail(LinkAddrProblem::OutboundNoPeer {
+                    kind,
+                    host: host.to_owned(),
+                }));
+            }
+        }
         Ok(LinkAddr::Net {
             transport,
             direction,
@@ -323,7 +359,7 @@ mod tests {
             ),
             ("udpin:127.0.0.1:0", net(Udp, Inbound, "127.0.0.1", 0)),
             ("udpin:[::1]:14540", net(Udp, Inbound, "::1", 14540)),
-            ("udpout:[::]:65535", net(Udp, Outbound, "::", 65535)),
+            ("udpout:[fe80::2]:65535", net(Udp, Outbound, "fe80::2", 65535)),
             (
                 "udpout:gcs.example.org:14550",
                 net(Udp, Outbound, "gcs.example.org", 14550),

@@ -22,6 +22,8 @@ pub(super) async fn send(
     // Reused for every message: the send path allocates nothing per setpoint over UDP.
     let mut bytes: Vec<u8> = Vec::with_capacity(MAX_FRAME);
     let mut targets: Vec<(usize, SocketAddr)> = Vec::with_capacity(MAX_TARGETS);
+    // Whether each link's first send failure was journalled (later ones are only counted).
+    let mut failure_said = vec![false; shared.links.len()];
     let id = &shared.config.mavlink;
     loop {
         let o = tokio::select! {
@@ -74,6 +76,16 @@ pub(super) async fn send(
             if let Some(link) = shared.links.get(l) {
                 if !link.send_to(&bytes, addr).await {
                     shared.counters.send_errors.fetch_add(1, Ordering::Relaxed);
+                    if let Some(said) = failure_said.get_mut(l).filter(|s| !**s) {
+                        *said = true;
+                        let url = shared.config.links().get(l).map(ToString::to_string);
+                        tracing::warn!(
+                            "link {}: a frame to {addr} could not be sent (the socket refused \
+                             it, or the connection is gone or full); further failures on this \
+                             link are only counted in send_errors",
+                            url.unwrap_or_default()
+                        );
+                    }
                 }
             }
         }

@@ -344,3 +344,30 @@ fn check_config_refuses_ids_outside_their_ranges_and_a_link_given_twice() {
     }
     assert!(Config::from_yaml("mavlink:\n  component: 190\n", "c.yaml").is_ok());
 }
+
+#[test]
+fn check_config_refuses_links_that_can_never_send() {
+    for (url, want) in [
+        (
+            "udpout:127.0.0.1:0",
+            "port 0 is no peer's port: udpout sends to one peer",
+        ),
+        (
+            "tcpout:127.0.0.1:0",
+            "port 0 is no peer's port: tcpout sends to one peer",
+        ),
+        (
+            "udpout:255.255.255.255:14550",
+            "'255.255.255.255' is no peer's address",
+        ),
+        ("udpout:0.0.0.0:14550", "'0.0.0.0' is no peer's address"),
+        ("udpout:[::]:14550", "'::' is no peer's address"),
+    ] {
+        let e = err(&format!("mavlink:\n  links: ['{url}']\n"));
+        assert!(
+            e.contains(&format!("mavlink.links[0] is '{url}': {want}")),
+            "{url}: {e}"
+        );
+    }
+    assert!(Config::from_yaml("mavlink:\n  links: ['udpin:0.0.0.0:0']\n", "c.yaml").is_ok());
+}
