@@ -359,7 +359,10 @@ mod tests {
             ),
             ("udpin:127.0.0.1:0", net(Udp, Inbound, "127.0.0.1", 0)),
             ("udpin:[::1]:14540", net(Udp, Inbound, "::1", 14540)),
-            ("udpout:[fe80::2]:65535", net(Udp, Outbound, "fe80::2", 65535)),
+            (
+                "udpout:[fe80::2]:65535",
+                net(Udp, Outbound, "fe80::2", 65535),
+            ),
             (
                 "udpout:gcs.example.org:14550",
                 net(Udp, Outbound, "gcs.example.org", 14550),

@@ -100,7 +100,7 @@ pub(super) fn tlog_header(config: &Config) -> crate::tlog::SidecarHeader {
         .as_ref()
         .map(|w| std::fs::canonicalize(w).unwrap_or_else(|_| w.clone()));
     crate::tlog::SidecarHeader {
-        version: 1,
+        version: crate::tlog::SIDECAR_VERSION,
         mission: match config.mission.kind {
             MissionKind::Goto => "goto".into(),
             MissionKind::Surveil => "surveil".into(),

@@ -110,6 +110,34 @@ pub struct SidecarHeader {
     pub component: u8,
 }
 
+/// The sidecar format this skylane writes and reads.
+pub const SIDECAR_VERSION: u32 = 1;
+
+/// Why a sidecar header is not taken.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HeaderProblem {
+    /// Another format version.
+    #[error("header version {0} is not {SIDECAR_VERSION}, the one this skylane reads")]
+    Version(u32),
+    /// A time scale outside the one range.
+    #[error("header time_scale {}", skylane_model::check_time_scale(*.0).err().map_or_else(String::new, |e| e.to_string()))]
+    TimeScale(f64),
+}
+
+impl SidecarHeader {
+    /// `Ok` for a header `report` can use: this version, a time scale in
+    /// [`skylane_model::TIME_SCALES`].
+    pub fn check(&self) -> Result<(), HeaderProblem> {
+        if self.version != SIDECAR_VERSION {
+            return Err(HeaderProblem::Version(self.version));
+        }
+        if skylane_model::check_time_scale(self.time_scale).is_err() {
+            return Err(HeaderProblem::TimeScale(self.time_scale));
+        }
+        Ok(())
+    }
+}
+
 /// One record of a log.
 #[derive(Debug, Clone)]
 pub struct Record<'a> {

@@ -35,7 +35,13 @@ impl Sidecar {
         let lines = text.lines().enumerate();
         for (n, line) in lines.filter(|(_, l)| !l.trim().is_empty()) {
             match serde_json::from_str::<SidecarLine>(line) {
-                Ok(SidecarLine::Header(h)) => s.header = Some(h),
+                Ok(SidecarLine::Header(h)) => match h.check() {
+                    Ok(()) => s.header = Some(h),
+                    Err(e) => {
+                        s.bad_lines += 1;
+                        s.first_bad.get_or_insert((n + 1, e.to_string()));
+                    }
+                },
                 Ok(SidecarLine::Plan { t_us, waypoints }) => {
                     let w = waypoints.iter().map(|p| Vec3::new(p[0], p[1], p[2]));
                     s.plans.push((t_us, w.collect()));
@@ -321,6 +327,37 @@ mod tests {
         assert_eq!(f.samples[1].acc, Vec3::new(3.0, 4.0, 0.0));
         assert_eq!(f.samples[1].pos.z, 10.0, "z up");
         assert!((f.samples[1].t - 0.1).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_sidecar_header_of_another_version_or_time_scale_is_not_taken() {
+        let header = |version: u32, time_scale: f64| {
+            let h = crate::tlog::SidecarHeader {
+                version,
+                mission: "goto".into(),
+                profile: Profile::multicopter(),
+                world: None,
+                goal: None,
+                time_scale,
+                autopilot_system: 1,
+                autopilot_component: 1,
+                component: 191,
+            };
+            serde_json::to_string(&SidecarLine::Header(h)).unwrap()
+        };
+        for (line, want) in [
+            (
+                header(99, 1.0),
+                "header version 99 is not 1, the one this skylane reads",
+            ),
+            (header(1, 0.0), "header time_scale 0 must be in 1..=50"),
+            (header(1, -8.0), "header time_scale -8 must be in 1..=50"),
+        ] {
+            let side = Sidecar::parse(&line);
+            assert!(side.header.is_none(), "{want}");
+            assert_eq!(side.first_bad, Some((1, want.to_string())));
+        }
+        assert!(Sidecar::parse(&header(1, 8.0)).header.is_some());
     }
 
     #[test]
