@@ -411,3 +411,36 @@ fn cli_values_are_checked_whichever_way_they_are_written() {
     assert!(!err.contains("backend"), "{err}");
     for_people(&err);
 }
+
+/// Issue 25, item 3: a fixed-wing goal below its ground clearance, refused by `simulate`,
+/// was taken by `run` (which then held, planless) and passed by `check-config`.
+#[test]
+fn a_fixed_wing_goal_below_its_ground_clearance_is_refused_by_run_and_check_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.yaml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "world: {}\nvehicle: {{profile: fixed-wing}}\nmission:\n  goal: [0, 200, 10]\n",
+            world_abs()
+        ),
+    )
+    .unwrap();
+    let why = "is below its ground clearance of 41.9 m";
+    let err = refused(&["check-config", cfg.to_str().unwrap()]);
+    assert!(err.contains("mission.goal") && err.contains(why), "{err}");
+    let err = refused(&[
+        "run",
+        "--world",
+        WORLD,
+        "--mavlink",
+        "udpin:127.0.0.1:0",
+        "--profile",
+        "fixed-wing",
+        "--auto-engage",
+        "--goal",
+        "0,200,10",
+    ]);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("--goal") && err.contains(why), "{err}");
+}

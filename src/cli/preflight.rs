@@ -103,6 +103,33 @@ mod tests {
         assert!(check(&goto([300.0, 0.0, 30.0], None), None, "--goal").is_ok());
     }
 
+    /// Issue 25, item 3: `simulate` refused a fixed-wing goal below its ground clearance and
+    /// `run` took it (and then held, planless, for ever); `check-config` passed it.
+    #[test]
+    fn a_fixed_wing_goal_below_its_ground_clearance_is_refused_by_run_and_check_config() {
+        let fixed_wing = |z: f64| {
+            let mut raw = crate::config::RawConfig::default();
+            raw.mission.goal = Some([0.0, 200.0, z]);
+            raw.vehicle.profile = crate::vehicle::ProfileKind::FixedWing;
+            raw.world = Some("w.yaml".into());
+            raw.validate().unwrap()
+        };
+        let w = one_block();
+        for world in [Some(&w), None] {
+            let e = check(&fixed_wing(10.0), world, "--goal").unwrap_err();
+            let e = format!("{e:#}");
+            assert!(
+                e.starts_with(
+                    "--goal: fixed-wing goal at 10.0 m is below its ground clearance of 41.9 m"
+                ),
+                "{e}"
+            );
+            assert!(check(&fixed_wing(60.0), world, "--goal").is_ok());
+        }
+        // A multicopter may fly there.
+        assert!(check(&goto([0.0, 200.0, 10.0], None), Some(&w), "--goal").is_ok());
+    }
+
     #[test]
     fn a_tlog_check_leaves_an_existing_log_alone_and_no_new_file_behind() {
         let dir = tempfile::tempdir().unwrap();

@@ -488,3 +488,85 @@ fn an_arducopter_on_the_ground_is_armed_taken_off_and_only_then_given_setpoints(
     );
     assert!(t.setpoint.is_some() && !t.events.taking_off);
 }
+
+/// Issue 25, item 3: with `auto_engage` and no plan (no goal yet, or the plan failed) a PX4
+/// was switched to OFFBOARD and armed, an ArduPilot to GUIDED. No mode, arm or take-off
+/// command on any stack until there is a guide; then engaging goes on as before.
+#[test]
+fn auto_engage_sends_no_mode_or_arm_without_a_plan() {
+    use mavlink::dialects::ardupilotmega::MavType;
+    let copter = ardupilot(MavType::MAV_TYPE_QUADROTOR);
+    for (identity, mode) in [(PX4_QUAD, 0), (copter, 5)] {
+        let mut c = VehicleControl::new(settings(true)).unwrap();
+        let obs = |at: f64| Observation {
+            identity: Some(identity),
+            custom_mode: mode,
+            ..hovering(at)
+        };
+        for k in 0..400 {
+            let now = k as f64 * DT;
+            let t = c.tick(now, &obs(now), Guide::None);
+            assert!(t.setpoint.is_some(), "the hold streams");
+            assert_eq!(t.command, None, "{identity:?} at {now}");
+        }
+        // The plan arrives: the mode command at once (a second of streaming is behind us).
+        let p = plan(Vec3::new(200.0, 0.0, 20.0));
+        let (mut reference, goal) = (p.reference(), p.plan.path[p.plan.path.len() - 1]);
+        let t = c.tick(20.0, &obs(20.0), Guide::Path(&mut reference, goal));
+        assert_eq!(
+            t.command.map(|c| c.0),
+            Some(mavlink::dialects::ardupilotmega::MavCmd::MAV_CMD_DO_SET_MODE),
+            "{identity:?}"
+        );
+    }
+    // An ArduPlane flying in LOITER: no GUIDED without a plan.
+    let fw = ControlSettings::goto(Profile::fixed_wing(), MpcConfig::default(), 0.5, true);
+    let mut c = VehicleControl::new(fw).unwrap();
+    let state = State {
+        pos: Vec3::new(0.0, 0.0, 100.0),
+        vel: Vec3::new(22.0, 0.0, 0.0),
+    };
+    let obs = |at: f64| Observation {
+        state,
+        at: Some(at),
+        armed: true,
+        custom_mode: 12,
+        identity: Some(ardupilot(MavType::MAV_TYPE_FIXED_WING)),
+        position_rate_hz: Some(50.0),
+        ..Observation::default()
+    };
+    for k in 0..400 {
+        let now = k as f64 * DT;
+        assert_eq!(c.tick(now, &obs(now), Guide::None).command, None, "{now}");
+    }
+    assert_eq!(
+        c.engage_phase(),
+        Phase::Engaging,
+        "still waiting for a plan"
+    );
+}
+
+/// A plan lost after engaging (the goal moved somewhere it cannot be planned to) holds as
+/// before: no command, no disarm, still engaged.
+#[test]
+fn a_plan_failing_after_engaging_holds_without_a_command() {
+    let mut c = VehicleControl::new(settings(true)).unwrap();
+    let p = plan(Vec3::new(200.0, 0.0, 20.0));
+    let (mut reference, goal) = (p.reference(), p.plan.path[p.plan.path.len() - 1]);
+    let engaged = |at: f64| Observation {
+        armed: true,
+        custom_mode: PX4_OFFBOARD,
+        ..hovering(at)
+    };
+    for k in 0..=30 {
+        let now = k as f64 * DT;
+        c.tick(now, &engaged(now), Guide::Path(&mut reference, goal));
+    }
+    assert_eq!(c.engage_phase(), Phase::Engaged);
+    for k in 31..400 {
+        let now = k as f64 * DT;
+        let t = c.tick(now, &engaged(now), Guide::None);
+        assert!(t.setpoint.is_some() && t.command.is_none(), "{now}: {t:?}");
+    }
+    assert_eq!(c.engage_phase(), Phase::Engaged);
+}

@@ -232,6 +232,45 @@ fn a_local_goal_is_accepted_and_anything_unflyable_denied() {
     assert_eq!(decide(&cfg, gcs, other, Auth::Unsigned), Effects::default());
 }
 
+/// Issue 25, item 3: a fixed-wing goal below its ground clearance (which `simulate` refuses)
+/// was ACCEPTED from a GCS, then never planned: it is DENIED with the reason.
+#[test]
+fn a_fixed_wing_goal_below_its_ground_clearance_is_denied_from_a_gcs() {
+    let mut raw = RawConfig::default();
+    raw.vehicle.profile = crate::vehicle::ProfileKind::FixedWing;
+    let cfg = raw.validate().unwrap();
+    let (gcs, local) = (from(255, 190), MavFrame::MAV_FRAME_LOCAL_NED);
+    let fx = decide(
+        &cfg,
+        gcs,
+        waypoint_int(local, 300.0, -20.0, 10.0),
+        Auth::Unsigned,
+    );
+    assert_eq!(fx.goal, None);
+    assert_eq!(fx.count, Some(Count::GoalsDenied));
+    assert_eq!(acks(&fx), vec![MavResult::MAV_RESULT_DENIED]);
+    assert!(
+        matches!(&fx.replies[1], Reply::Text(MavSeverity::MAV_SEVERITY_WARNING, t)
+            if t.starts_with("goal refused: fixed-wing goal at 10.0 m is below its ground clearance")),
+        "{fx:?}"
+    );
+    let fx = decide(
+        &cfg,
+        gcs,
+        waypoint_int(local, 300.0, -20.0, 60.0),
+        Auth::Unsigned,
+    );
+    assert_eq!(acks(&fx), vec![MavResult::MAV_RESULT_ACCEPTED]);
+    // A multicopter may fly there.
+    let fx = decide(
+        &goto_config(),
+        gcs,
+        waypoint_int(local, 300.0, -20.0, 10.0),
+        Auth::Unsigned,
+    );
+    assert_eq!(acks(&fx), vec![MavResult::MAV_RESULT_ACCEPTED]);
+}
+
 #[test]
 fn a_target_in_a_goto_mission_is_unsupported() {
     let cfg = goto_config();
