@@ -1,6 +1,7 @@
 //! What `skylane run` checks at start, before it opens a link, and `skylane check-config`
 //! checks too (the one place both call): the world file loads, a goal given at start can be
-//! planned to (finite, above ground, outside every building's buffer), the tlog and its sidecar
+//! planned to (finite, above ground, outside every building's buffer) and flown by the profile
+//! (a fixed-wing's above its ground clearance, [`crate::flight::check_goal`]), the tlog and its sidecar
 //! can be written (an existing log is neither truncated nor changed), the signing key loads.
 
 use std::fs::OpenOptions;
@@ -23,8 +24,14 @@ pub fn load_world(cfg: &Config) -> anyhow::Result<Option<World>> {
 /// config names none). `goal_from` names where the goal came from (`--goal`, or
 /// `config file 'F': mission.goal`) and starts the error.
 pub fn check(cfg: &Config, world: Option<&World>, goal_from: &str) -> anyhow::Result<()> {
-    if let (Mission::Goto { goal: Some(goal) }, Some(world)) = (cfg.mission(), world) {
-        check_point(world, cfg.world.as_deref(), "goal", *goal)
+    if let Mission::Goto { goal: Some(goal) } = cfg.mission() {
+        if let Some(world) = world {
+            check_point(world, cfg.world.as_deref(), "goal", *goal)
+                .with_context(|| goal_from.to_string())?;
+        }
+        // The rule `simulate` applies (no world: the profile's own clearance).
+        let buffer = world.map_or(0.0, |w| w.buffer);
+        crate::flight::check_goal(&cfg.profile(), buffer, goal)
             .with_context(|| goal_from.to_string())?;
     }
     if let Some(path) = &cfg.log.tlog {

@@ -1,5 +1,6 @@
-//! Engaging the companion's control, once per request, and never against the pilot. A request
-//! (`--auto-engage` at start, or a new goal or target) starts [`Phase::Engaging`]: the
+//! Engaging the companion's control, once per request, never against the pilot and never
+//! without a plan. A request (`--auto-engage` at start, or a new goal or target) starts
+//! [`Phase::Engaging`], which waits (no command on any stack) until there is a plan; then the
 //! stack's control mode (PX4 OFFBOARD, ArduPilot GUIDED), then arm, then (ArduCopter, when
 //! skylane armed it on the ground) `MAV_CMD_NAV_TAKEOFF` to the plan's first altitude, each
 //! retried with a doubling backoff (1, 2, 4, 8, 8 ... s) until the heartbeat (and, for the
@@ -130,15 +131,17 @@ impl Engage {
 
     /// Notes what the vehicle said at `now`; returns the command due, if any, and what
     /// changed. `dialect`: `None` before the first heartbeat (wait), `Err` for a vehicle
-    /// skylane does not fly (a request is dropped, once, with the reason). `takeoff_alt`: the
-    /// plan's first altitude (local z), if there is a plan; an ArduCopter on the ground is
-    /// armed only once there is one, as it disarms itself if no take-off follows.
+    /// skylane does not fly (a request is dropped, once, with the reason). `plan_alt`: the
+    /// plan's first altitude (local z, an ArduCopter's take-off), if there is a plan; without
+    /// one no mode, arm or take-off command is sent (the request waits: an armed vehicle with
+    /// nothing to fly would spin its motors until the autopilot disarms it, and that disarm
+    /// would latch an override).
     pub fn step(
         &mut self,
         now: f64,
         dialect: Option<Result<Dialect, Refusal>>,
         heard: Heard,
-        takeoff_alt: Option<f64>,
+        plan_alt: Option<f64>,
     ) -> (Option<EngageCommand>, Change) {
         let Heard {
             armed,
@@ -183,11 +186,13 @@ impl Engage {
             Phase::Engaging if disarmed || (mode_changed && !ours) => {
                 (None, overridden(&mut self.phase, &mut self.takeoff))
             }
-            Phase::Engaging if armed && ours => self.climb(now, altitude, climb_rate, takeoff_alt),
+            Phase::Engaging if armed && ours => self.climb(now, altitude, climb_rate, plan_alt),
             Phase::Engaging if !armed && d.must_be_flying() => {
                 self.phase = Phase::Idle;
                 (None, Change::Refused(Refusal::NotFlying(d)))
             }
+            // No plan: nothing to fly, so no command; the request waits for one.
+            Phase::Engaging if plan_alt.is_none() => (None, Change::None),
             Phase::Engaging if now < self.next_try => (None, Change::None),
             Phase::Engaging if !ours => {
                 self.backoff(now);
@@ -195,9 +200,6 @@ impl Engage {
             }
             Phase::Engaging => {
                 if d.takes_off_by_command() {
-                    if takeoff_alt.is_none() {
-                        return (None, Change::None);
-                    }
                     self.takeoff = Takeoff::Due;
                 }
                 self.backoff(now);

@@ -12,7 +12,8 @@
 //! - **last check**: a command that is not finite or exceeds `a_max` never leaves;
 //! - **arrival** ([`crate::flight::arrived`]) once the path is finished;
 //! - **engage** ([`Engage`]) after a second of streaming, once per request when `auto_engage`
-//!   is on, in the stack's own terms ([`dialect`]), handing over to the pilot on an override.
+//!   is on and only with a guide (no plan: no mode, arm or take-off command), in the stack's
+//!   own terms ([`dialect`]), handing over to the pilot on an override.
 //!
 //! The goto loop (a fleet of one), the surveillance loop (one core per vehicle) and the
 //! offline closed loop (`sim::simulate`) all run this one tick.
@@ -77,7 +78,8 @@ pub struct ControlSettings {
     pub mpc: MpcConfig,
     /// Telemetry older than this (simulated seconds) stops the setpoints.
     pub stale_after_s: f64,
-    /// Switch to the stack's control mode and arm by ourselves, once per request.
+    /// Switch to the stack's control mode and arm by ourselves, once per request, once there
+    /// is a guide.
     pub auto_engage: bool,
     /// Which stack's rules to follow (`mavlink.autopilot`).
     pub autopilot: AutopilotChoice,

@@ -27,6 +27,13 @@ fn plan(goal: Vec3) -> crate::flight::FlightPlan {
     prepare(&sc, Profile::multicopter(), &PlannerConfig::default()).unwrap()
 }
 
+/// A plan from where [`hovering`] is (a guide: nothing is engaged without one).
+pub(super) fn ahead() -> (PathReference, Vec3) {
+    let r = plan(Vec3::new(200.0, 0.0, 20.0)).reference();
+    let goal = r.goal();
+    (r, goal)
+}
+
 pub(super) fn hovering(at: f64) -> Observation {
     Observation {
         state: State {
@@ -96,11 +103,12 @@ fn never_heard_is_not_stale_and_sends_nothing() {
 
 #[test]
 fn engage_starts_after_a_second_of_streaming_and_backs_off() {
+    let (mut r, g) = ahead();
     let mut c = VehicleControl::new(settings(true)).unwrap();
     let mut sent = Vec::new();
     for k in 0..200 {
         let now = 3.0 + k as f64 * DT;
-        let t = c.tick(now, &hovering(now), Guide::None);
+        let t = c.tick(now, &hovering(now), Guide::Path(&mut r, g));
         assert!(t.setpoint.is_some());
         if let Some((cmd, _)) = t.command {
             sent.push((now, cmd));
@@ -118,34 +126,47 @@ fn engage_starts_after_a_second_of_streaming_and_backs_off() {
     );
     // Stale telemetry restarts the second of streaming before any command.
     let mut c = VehicleControl::new(settings(true)).unwrap();
-    c.tick(0.0, &hovering(0.0), Guide::None);
-    assert!(c.tick(0.9, &hovering(0.9), Guide::None).command.is_none());
+    c.tick(0.0, &hovering(0.0), Guide::Path(&mut r, g));
     assert!(
-        c.tick(1.5, &hovering(0.9), Guide::None).setpoint.is_none(),
+        c.tick(0.9, &hovering(0.9), Guide::Path(&mut r, g))
+            .command
+            .is_none()
+    );
+    assert!(
+        c.tick(1.5, &hovering(0.9), Guide::Path(&mut r, g))
+            .setpoint
+            .is_none(),
         "stale"
     );
     assert!(
-        c.tick(1.6, &hovering(1.6), Guide::None).command.is_none(),
+        c.tick(1.6, &hovering(1.6), Guide::Path(&mut r, g))
+            .command
+            .is_none(),
         "stream restarted"
     );
-    assert!(c.tick(2.6, &hovering(2.6), Guide::None).command.is_some());
+    assert!(
+        c.tick(2.6, &hovering(2.6), Guide::Path(&mut r, g))
+            .command
+            .is_some()
+    );
     // Armed and in OFFBOARD: nothing more to send, reported once.
     let mut engaged = Observation {
         armed: true,
         custom_mode: PX4_OFFBOARD,
         ..hovering(2.7)
     };
-    let t = c.tick(2.7, &engaged, Guide::None);
+    let t = c.tick(2.7, &engaged, Guide::Path(&mut r, g));
     assert!(t.events.engage == Change::Engaged && t.command.is_none());
     engaged.at = Some(2.8);
     assert_eq!(
-        c.tick(2.8, &engaged, Guide::None).events.engage,
+        c.tick(2.8, &engaged, Guide::Path(&mut r, g)).events.engage,
         Change::None
     );
 }
 
 #[test]
 fn an_override_stops_every_command_until_a_new_goal_requests_engage_again() {
+    let (mut r, g) = ahead();
     let mut c = VehicleControl::new(settings(true)).unwrap();
     let posctl = skylane_model::px4::custom_mode(skylane_model::px4::MAIN_POSCTL, 0);
     let obs = |at: f64, armed: bool, custom_mode: u32| Observation {
@@ -155,19 +176,19 @@ fn an_override_stops_every_command_until_a_new_goal_requests_engage_again() {
     };
     for k in 0..=30 {
         let now = k as f64 * DT;
-        c.tick(now, &obs(now, true, PX4_OFFBOARD), Guide::None);
+        c.tick(now, &obs(now, true, PX4_OFFBOARD), Guide::Path(&mut r, g));
     }
     assert_eq!(c.engage_phase(), Phase::Engaged);
-    let t = c.tick(1.6, &obs(1.6, true, posctl), Guide::None);
+    let t = c.tick(1.6, &obs(1.6, true, posctl), Guide::Path(&mut r, g));
     assert_eq!(t.events.engage, Change::ModeOverride(PX4_OFFBOARD, posctl));
     // The stream goes on (PX4 needs it for the pilot to re-select OFFBOARD), commands do not.
     for k in 33..400 {
         let now = k as f64 * DT;
-        let t = c.tick(now, &obs(now, true, posctl), Guide::None);
+        let t = c.tick(now, &obs(now, true, posctl), Guide::Path(&mut r, g));
         assert!(t.setpoint.is_some() && t.command.is_none(), "{now}: {t:?}");
     }
     c.request_engage();
-    let t = c.tick(20.0, &obs(20.0, true, posctl), Guide::None);
+    let t = c.tick(20.0, &obs(20.0, true, posctl), Guide::Path(&mut r, g));
     let cmd = t.command.map(|c| c.0);
     assert_eq!(
         cmd,
@@ -319,6 +340,7 @@ fn the_airframe_split_limits_what_a_surveillance_vehicle_is_sent() {
 
 #[test]
 fn a_slow_position_stream_is_asked_up_and_never_engaged_on() {
+    let (mut r, g) = ahead();
     let mut c = VehicleControl::new(settings(true)).unwrap();
     let slow = |at: f64| Observation {
         position_rate_hz: Some(1.0),
@@ -327,7 +349,7 @@ fn a_slow_position_stream_is_asked_up_and_never_engaged_on() {
     let (mut asked, mut low) = (Vec::new(), 0);
     for k in 0..200 {
         let now = k as f64 * DT;
-        let t = c.tick(now, &slow(now), Guide::None);
+        let t = c.tick(now, &slow(now), Guide::Path(&mut r, g));
         assert!(t.command.is_none(), "engaged on 1 Hz at {now}");
         if t.streams.is_some() {
             asked.push(now);
@@ -348,7 +370,7 @@ fn a_slow_position_stream_is_asked_up_and_never_engaged_on() {
     );
     assert_eq!(low, 1, "said once");
     // The rate arrives: no more asking, and engaging starts.
-    let t = c.tick(10.0, &hovering(10.0), Guide::None);
+    let t = c.tick(10.0, &hovering(10.0), Guide::Path(&mut r, g));
     assert!(t.streams.is_none() && t.command.is_some(), "{t:?}");
 }
 

@@ -1,17 +1,18 @@
 //! The core's tick in simulated time, beside the engage sequence: a held engage, and the
 //! measured state carried to the tick.
 
-use super::tests::{DT, hovering, settings};
+use super::tests::{DT, ahead, hovering, settings};
 use super::*;
 
 #[test]
 fn a_held_engage_streams_setpoints_but_commands_nothing_until_released() {
+    let (mut r, g) = ahead();
     let mut c = VehicleControl::new(settings(true)).unwrap();
     c.hold_engage(true);
     let (mut setpoints, mut commands) = (0, 0);
     for k in 0..100 {
         let now = k as f64 * DT;
-        let t = c.tick(now, &hovering(now), Guide::None);
+        let t = c.tick(now, &hovering(now), Guide::Path(&mut r, g));
         setpoints += usize::from(t.setpoint.is_some());
         commands += usize::from(t.command.is_some());
     }
@@ -20,7 +21,9 @@ fn a_held_engage_streams_setpoints_but_commands_nothing_until_released() {
     c.hold_engage(false);
     let first = (100..200).find(|&k| {
         let now = k as f64 * DT;
-        c.tick(now, &hovering(now), Guide::None).command.is_some()
+        c.tick(now, &hovering(now), Guide::Path(&mut r, g))
+            .command
+            .is_some()
     });
     assert!(first.is_some(), "an engage command once released");
 }

@@ -7,7 +7,7 @@
 
 mod plan;
 
-pub use plan::{FlightError, FlightPlan, fixed_wing_clearance, prepare};
+pub use plan::{FlightError, FlightPlan, check_goal, fixed_wing_clearance, prepare};
 
 use crate::geometry::Vec3;
 use crate::vehicle::{ProfileKind, State};

@@ -106,6 +106,24 @@ pub fn fixed_wing_clearance(profile: &Profile) -> f64 {
     cut(min_radius(profile), std::f64::consts::FRAC_PI_2) + TRACKING_MARGIN
 }
 
+/// The one rule for a goal `profile` can never fly, whatever the path to it, in a world whose
+/// buffer is `world_buffer`: a fixed-wing goal below its ground clearance (the larger of the
+/// buffer and [`fixed_wing_clearance`]). [`prepare`] (so `simulate` and the planner task),
+/// the preflight of `run` and `check-config`, and a ground station's goal all apply it.
+pub fn check_goal(profile: &Profile, world_buffer: f64, goal: &Vec3) -> Result<(), FlightError> {
+    if profile.kind != ProfileKind::FixedWing {
+        return Ok(());
+    }
+    let clearance = world_buffer.max(fixed_wing_clearance(profile));
+    if goal.z < clearance {
+        return Err(FlightError::GoalTooLow {
+            z: goal.z,
+            clearance,
+        });
+    }
+    Ok(())
+}
+
 /// Plans `scenario` for `profile`.
 pub fn prepare(
     scenario: &Scenario,
@@ -119,12 +137,7 @@ pub fn prepare(
         world.buffer = world.buffer.max(fixed_wing_clearance(&profile));
     }
     let buffer = world.buffer;
-    if fixed_wing && scenario.goal.z < buffer {
-        return Err(FlightError::GoalTooLow {
-            z: scenario.goal.z,
-            clearance: buffer,
-        });
-    }
+    check_goal(&profile, scenario.world.buffer, &scenario.goal)?;
     let planner = Planner::new(world, planner.clone());
     let plan = planner.plan(scenario.start, scenario.goal).map_err(|e| {
         if fixed_wing && buffer > scenario.world.buffer {

@@ -31,6 +31,9 @@ fn h(armed: bool, mode: u32) -> Heard {
     }
 }
 
+/// A plan's first altitude: without one nothing is commanded.
+const PLAN: Option<f64> = Some(30.0);
+
 const POSCTL: u32 = px4::custom_mode(px4::MAIN_POSCTL, 0);
 
 #[test]
@@ -38,47 +41,47 @@ fn mode_first_then_arm_with_a_doubling_backoff() {
     let d = px4();
     let mut e = Engage::default();
     assert_eq!(
-        e.step(0.0, d, h(false, POSCTL), None),
+        e.step(0.0, d, h(false, POSCTL), PLAN),
         (None, Change::None),
         "idle"
     );
     e.request();
     let cmd = |r: (Option<EngageCommand>, Change)| r.0.map(|c| c.0);
     assert_eq!(
-        e.step(10.0, d, h(false, POSCTL), None).0,
+        e.step(10.0, d, h(false, POSCTL), PLAN).0,
         Some((MODE, [1.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
     );
-    assert_eq!(cmd(e.step(10.9, d, h(false, POSCTL), None)), None);
+    assert_eq!(cmd(e.step(10.9, d, h(false, POSCTL), PLAN)), None);
     assert_eq!(
-        cmd(e.step(11.0, d, h(false, POSCTL), None)),
+        cmd(e.step(11.0, d, h(false, POSCTL), PLAN)),
         Some(MODE),
         "after 1 s"
     );
-    assert_eq!(cmd(e.step(12.9, d, h(false, px4::OFFBOARD), None)), None);
+    assert_eq!(cmd(e.step(12.9, d, h(false, px4::OFFBOARD), PLAN)), None);
     assert_eq!(
-        cmd(e.step(13.0, d, h(false, px4::OFFBOARD), None)),
+        cmd(e.step(13.0, d, h(false, px4::OFFBOARD), PLAN)),
         Some(ARM),
         "after 2 s"
     );
     let mut t = 13.0;
     for wait in [4.0, 8.0, 8.0] {
         assert_eq!(
-            cmd(e.step(t + wait - 0.01, d, h(false, px4::OFFBOARD), None)),
+            cmd(e.step(t + wait - 0.01, d, h(false, px4::OFFBOARD), PLAN)),
             None
         );
         t += wait;
         assert_eq!(
-            cmd(e.step(t, d, h(false, px4::OFFBOARD), None)),
+            cmd(e.step(t, d, h(false, px4::OFFBOARD), PLAN)),
             Some(ARM),
             "{wait} s"
         );
     }
     assert_eq!(
-        e.step(t + 0.1, d, h(true, px4::OFFBOARD), None),
+        e.step(t + 0.1, d, h(true, px4::OFFBOARD), PLAN),
         (None, Change::Engaged)
     );
     assert_eq!(
-        e.step(t + 100.0, d, h(true, px4::OFFBOARD), None),
+        e.step(t + 100.0, d, h(true, px4::OFFBOARD), PLAN),
         (None, Change::None)
     );
     assert_eq!(e.phase(), Phase::Engaged);
@@ -89,34 +92,34 @@ fn a_pilots_mode_change_or_disarm_is_never_fought() {
     let d = px4();
     let mut e = Engage::default();
     e.request();
-    e.step(0.0, d, h(true, px4::OFFBOARD), None);
+    e.step(0.0, d, h(true, px4::OFFBOARD), PLAN);
     assert_eq!(e.phase(), Phase::Engaged);
     // The pilot switches to Position mode: override, and no command for ever after.
-    let r = e.step(1.0, d, h(true, POSCTL), None);
+    let r = e.step(1.0, d, h(true, POSCTL), PLAN);
     assert_eq!(r, (None, Change::ModeOverride(px4::OFFBOARD, POSCTL)));
     for t in 2..200 {
-        assert_eq!(e.step(f64::from(t), d, h(true, POSCTL), None).0, None);
+        assert_eq!(e.step(f64::from(t), d, h(true, POSCTL), PLAN).0, None);
     }
     // The pilot selects OFFBOARD again: ours again, without a command.
     assert_eq!(
-        e.step(201.0, d, h(true, px4::OFFBOARD), None),
+        e.step(201.0, d, h(true, px4::OFFBOARD), PLAN),
         (None, Change::Resumed)
     );
     // A disarm: override; a disarmed vehicle is never re-armed.
     assert_eq!(
-        e.step(202.0, d, h(false, px4::OFFBOARD), None),
+        e.step(202.0, d, h(false, px4::OFFBOARD), PLAN),
         (None, Change::Disarmed)
     );
     for t in 203..300 {
         assert_eq!(
-            e.step(f64::from(t), d, h(false, px4::OFFBOARD), None).0,
+            e.step(f64::from(t), d, h(false, px4::OFFBOARD), PLAN).0,
             None
         );
     }
     // Only a new request engages again.
     e.request();
     assert_eq!(
-        e.step(301.0, d, h(false, px4::OFFBOARD), None)
+        e.step(301.0, d, h(false, px4::OFFBOARD), PLAN)
             .0
             .map(|c| c.0),
         Some(ARM)
@@ -128,13 +131,13 @@ fn a_mode_change_while_engaging_is_an_override_too() {
     let d = px4();
     let mut e = Engage::default();
     e.request();
-    assert!(e.step(0.0, d, h(false, POSCTL), None).0.is_some());
+    assert!(e.step(0.0, d, h(false, POSCTL), PLAN).0.is_some());
     let hold = px4::HOLD;
     assert_eq!(
-        e.step(0.5, d, h(false, hold), None),
+        e.step(0.5, d, h(false, hold), PLAN),
         (None, Change::ModeOverride(POSCTL, hold))
     );
-    assert_eq!(e.step(9.0, d, h(false, hold), None).0, None);
+    assert_eq!(e.step(9.0, d, h(false, hold), PLAN).0, None);
 }
 
 #[test]
@@ -147,7 +150,7 @@ fn ardupilot_gets_guided_never_a_px4_number() {
     e.request();
     let loiter = 5;
     assert_eq!(
-        e.step(0.0, copter, h(false, loiter), None).0,
+        e.step(0.0, copter, h(false, loiter), PLAN).0,
         Some((MODE, [1.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
     );
     assert_eq!(
@@ -162,7 +165,7 @@ fn ardupilot_gets_guided_never_a_px4_number() {
     );
     // RTL (6) is not GUIDED: an override, not ours.
     assert_eq!(
-        e.step(2.0, copter, h(true, 6), None).1,
+        e.step(2.0, copter, h(true, 6), PLAN).1,
         Change::ModeOverride(4, 6)
     );
 }
@@ -172,7 +175,7 @@ fn an_unknown_vehicle_or_a_plane_on_the_ground_is_not_engaged() {
     let mut e = Engage::default();
     e.request();
     assert_eq!(
-        e.step(0.0, None, h(false, 12), None),
+        e.step(0.0, None, h(false, 12), PLAN),
         (None, Change::None),
         "no heartbeat yet"
     );
@@ -181,16 +184,16 @@ fn an_unknown_vehicle_or_a_plane_on_the_ground_is_not_engaged() {
         MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
         MavType::MAV_TYPE_FIXED_WING,
     );
-    let (cmd, change) = e.step(1.0, plane, h(false, 12), None);
+    let (cmd, change) = e.step(1.0, plane, h(false, 12), PLAN);
     assert!(cmd.is_none() && matches!(change, Change::Refused(Refusal::NotFlying(_))));
     assert_eq!(e.phase(), Phase::Idle, "said once, then nothing");
-    assert_eq!(e.step(2.0, plane, h(false, 12), None), (None, Change::None));
+    assert_eq!(e.step(2.0, plane, h(false, 12), PLAN), (None, Change::None));
     // Flying (armed) in LOITER: GUIDED, never an arm; engaged once in GUIDED.
     e.request();
     let guided = (MODE, [1.0, 15.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
-    assert_eq!(e.step(3.0, plane, h(true, 12), None).0, Some(guided));
+    assert_eq!(e.step(3.0, plane, h(true, 12), PLAN).0, Some(guided));
     assert_eq!(
-        e.step(3.5, plane, h(true, 15), None),
+        e.step(3.5, plane, h(true, 15), PLAN),
         (None, Change::Engaged)
     );
     let rover = dialect(
@@ -198,7 +201,7 @@ fn an_unknown_vehicle_or_a_plane_on_the_ground_is_not_engaged() {
         MavType::MAV_TYPE_GROUND_ROVER,
     );
     e.request();
-    let (cmd, change) = e.step(4.0, rover, h(true, 0), None);
+    let (cmd, change) = e.step(4.0, rover, h(true, 0), PLAN);
     assert!(cmd.is_none() && matches!(change, Change::Refused(Refusal::Airframe(..))));
 }
 
@@ -301,4 +304,42 @@ fn arducopter_armed_on_the_ground_takes_off_before_it_is_engaged() {
         (None, Change::Disarmed)
     );
     assert!(!e.taking_off());
+}
+
+/// Issue 25, item 3: a request without a plan commanded the mode and arm anyway. It waits,
+/// on every stack, and goes on as before once the plan is there.
+#[test]
+fn a_request_waits_for_a_plan_on_every_stack() {
+    let copter = dialect(
+        MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        MavType::MAV_TYPE_QUADROTOR,
+    );
+    let plane = dialect(
+        MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        MavType::MAV_TYPE_FIXED_WING,
+    );
+    let px4_plane = dialect(
+        MavAutopilot::MAV_AUTOPILOT_PX4,
+        MavType::MAV_TYPE_FIXED_WING,
+    );
+    // (stack, what it heard, the first command once planned)
+    let cases = [
+        (px4(), h(false, POSCTL), MODE),
+        (px4(), h(false, px4::OFFBOARD), ARM),
+        (px4_plane, h(true, POSCTL), MODE),
+        (copter, h(false, 5), MODE),
+        (copter, h(false, 4), ARM),
+        (plane, h(true, 12), MODE),
+    ];
+    for (d, heard, first) in cases {
+        let mut e = Engage::default();
+        e.request();
+        for t in 0..100 {
+            let r = e.step(f64::from(t), d, heard, None);
+            assert_eq!(r, (None, Change::None), "{d:?} {heard:?} at {t}");
+        }
+        assert_eq!(e.phase(), Phase::Engaging, "{d:?}");
+        let r = e.step(100.0, d, heard, PLAN);
+        assert_eq!(r.0.map(|c| c.0), Some(first), "{d:?} {heard:?}");
+    }
 }

@@ -3,21 +3,27 @@
 use mavlink::dialects::ardupilotmega::{MavCmd, MavResult};
 
 use crate::config::MAX_TARGET;
+use crate::flight::{FlightError, check_goal};
 use crate::geometry::Vec3;
-use crate::planner::{PlanError, Planner, PlannerConfig};
+use crate::planner::{Planner, PlannerConfig};
+use crate::vehicle::Profile;
 use crate::world::World;
 
-/// A goal a GCS sent that the planner cannot fly to: `goal refused: ` and the planner's reason.
+/// A goal a GCS sent that cannot be flown to: `goal refused: ` and the reason (the planner's,
+/// or the profile's: a fixed-wing goal below its ground clearance).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("goal refused: {0}")]
-pub struct GoalRefused(pub PlanError);
+pub struct GoalRefused(pub FlightError);
 
 /// A goal from a GCS, in world coordinates: reachable in `world` (not inside a building, not
-/// below ground), or the reason to refuse it.
-pub fn goal_verdict(p: Vec3, world: &World) -> Result<Vec3, GoalRefused> {
+/// below ground) and one `profile` can fly ([`check_goal`], the rule `simulate` and `run`
+/// apply), or the reason to refuse it.
+pub fn goal_verdict(p: Vec3, world: &World, profile: &Profile) -> Result<Vec3, GoalRefused> {
     let planner = Planner::new(world.clone(), PlannerConfig::default());
     planner
         .check_point("goal", &p)
+        .map_err(FlightError::from)
+        .and_then(|()| check_goal(profile, world.buffer, &p))
         .map(|()| p)
         .map_err(GoalRefused)
 }
@@ -97,8 +103,9 @@ mod tests {
                 0.0, 0.0, 0.0, 10.0, 10.0, 10.0,
             ])],
         );
-        assert!(goal_verdict(Vec3::new(50.0, 0.0, 5.0), &w).is_ok());
-        let e = goal_verdict(Vec3::new(5.0, 5.0, 5.0), &w).unwrap_err();
+        let mc = Profile::multicopter();
+        assert!(goal_verdict(Vec3::new(50.0, 0.0, 5.0), &w, &mc).is_ok());
+        let e = goal_verdict(Vec3::new(5.0, 5.0, 5.0), &w, &mc).unwrap_err();
         assert!(e.to_string().starts_with("goal refused: "), "{e}");
     }
 }

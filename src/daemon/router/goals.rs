@@ -123,7 +123,7 @@ pub(super) fn goal(
             if let Some(why) = ctx.fence.breach(&w) {
                 return Err(denied(why));
             }
-            return goal_verdict(w, ctx.world)
+            return goal_verdict(w, ctx.world, &ctx.config.profile())
                 .map_err(|e| (MavResult::MAV_RESULT_DENIED, e.to_string()));
         }
         Err(e) => e,
