@@ -1,6 +1,7 @@
 //! What `skylane run` checks at start, before it opens a link, and `skylane check-config`
 //! checks too (the one place both call): the world file loads, a goal given at start can be
-//! planned to (finite, above ground, outside every building's buffer), the tlog and its sidecar
+//! planned to (finite, above ground, outside every building's buffer) and flown by the profile
+//! (a fixed-wing's above its ground clearance, [`crate::flight::check_goal`]), the tlog and its sidecar
 //! can be written (an existing log is neither truncated nor changed), the signing key loads.
 
 use std::fs::OpenOptions;
@@ -23,8 +24,14 @@ pub fn load_world(cfg: &Config) -> anyhow::Result<Option<World>> {
 /// config names none). `goal_from` names where the goal came from (`--goal`, or
 /// `config file 'F': mission.goal`) and starts the error.
 pub fn check(cfg: &Config, world: Option<&World>, goal_from: &str) -> anyhow::Result<()> {
-    if let (Mission::Goto { goal: Some(goal) }, Some(world)) = (cfg.mission(), world) {
-        check_point(world, cfg.world.as_deref(), "goal", *goal)
+    if let Mission::Goto { goal: Some(goal) } = cfg.mission() {
+        if let Some(world) = world {
+            check_point(world, cfg.world.as_deref(), "goal", *goal)
+                .with_context(|| goal_from.to_string())?;
+        }
+        // The rule `simulate` applies (no world: the profile's own clearance).
+        let buffer = world.map_or(0.0, |w| w.buffer);
+        crate::flight::check_goal(&cfg.profile(), buffer, goal)
             .with_context(|| goal_from.to_string())?;
     }
     if let Some(asked) = &cfg.log.tlog {
@@ -143,6 +150,33 @@ mod tests {
         assert!(check(&goto([0.0, 0.0, 30.0], None), Some(&w), "--goal").is_ok());
         // No world yet (check-config of a file without one): nothing to check the goal in.
         assert!(check(&goto([300.0, 0.0, 30.0], None), None, "--goal").is_ok());
+    }
+
+    /// Issue 25, item 3: `simulate` refused a fixed-wing goal below its ground clearance and
+    /// `run` took it (and then held, planless, for ever); `check-config` passed it.
+    #[test]
+    fn a_fixed_wing_goal_below_its_ground_clearance_is_refused_by_run_and_check_config() {
+        let fixed_wing = |z: f64| {
+            let mut raw = crate::config::RawConfig::default();
+            raw.mission.goal = Some([0.0, 200.0, z]);
+            raw.vehicle.profile = crate::vehicle::ProfileKind::FixedWing;
+            raw.world = Some("w.yaml".into());
+            raw.validate().unwrap()
+        };
+        let w = one_block();
+        for world in [Some(&w), None] {
+            let e = check(&fixed_wing(10.0), world, "--goal").unwrap_err();
+            let e = format!("{e:#}");
+            assert!(
+                e.starts_with(
+                    "--goal: fixed-wing goal at 10.0 m is below its ground clearance of 41.9 m"
+                ),
+                "{e}"
+            );
+            assert!(check(&fixed_wing(60.0), world, "--goal").is_ok());
+        }
+        // A multicopter may fly there.
+        assert!(check(&goto([0.0, 200.0, 10.0], None), Some(&w), "--goal").is_ok());
     }
 
     #[test]
