@@ -74,6 +74,10 @@ mavlink:
                             # any other is not engaged) | px4 | ardupilot. The control mode,
                             # its number and the mode names follow the stack (PX4 OFFBOARD,
                             # ArduCopter GUIDED 4); ArduPlane is refused (README "Autopilots")
+  fence: strict             # an autopilot fence item skylane cannot read (an unknown command):
+                            # strict = the fence is not understood: do not engage, and hold if
+                            # engaged, saying why every 10 s | ignore_unknown = fly the zones it
+                            # read (the item journalled). Never taken as "no fence"
 
 mission:
   kind: goto                # goto: one vehicle to `goal` through the world's buildings |

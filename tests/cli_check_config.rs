@@ -13,7 +13,13 @@ fn check_config_refuses_a_signing_key_that_is_too_open() {
     let key = dir.path().join("signing.key");
     std::fs::write(&key, "00".repeat(32) + "\n").unwrap();
     let cfg = dir.path().join("c.yaml");
-    std::fs::write(&cfg, "mavlink:\n  signing: {key_file: signing.key}\n").unwrap();
+    // Signing keeps its timestamps in the state directory: check-config refuses it without.
+    std::fs::create_dir(dir.path().join("state")).unwrap();
+    std::fs::write(
+        &cfg,
+        "state_dir: state\nmavlink:\n  signing: {key_file: signing.key}\n",
+    )
+    .unwrap();
     let run = || {
         Command::new(env!("CARGO_BIN_EXE_skylane"))
             .arg("check-config")

@@ -86,6 +86,21 @@ pub struct MavlinkConfig {
     pub signing: Option<SigningConfig>,
     /// Whose rules to follow: `auto` (from the autopilot's HEARTBEAT), `px4`, `ardupilot`.
     pub autopilot: crate::control::AutopilotChoice,
+    /// What to do with an autopilot fence item skylane cannot interpret: `strict` (the
+    /// default: the fence is not understood, so the daemon does not engage and, engaged,
+    /// holds) or `ignore_unknown` (fly the zones it read, the item journalled).
+    pub fence: FencePolicy,
+}
+
+/// `mavlink.fence`: a fence that is not fully understood is never taken as no fence.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FencePolicy {
+    /// Hold (never engage) until every item is understood.
+    #[default]
+    Strict,
+    /// Fly the zones understood; the other items are journalled and left out.
+    IgnoreUnknown,
 }
 
 /// `mavlink.signing`: sign every frame we send, and refuse unsigned or wrongly signed ones.
@@ -118,6 +133,7 @@ impl Default for MavlinkConfig {
             gcs_systems: vec![255],
             signing: None,
             autopilot: crate::control::AutopilotChoice::Auto,
+            fence: FencePolicy::Strict,
         }
     }
 }

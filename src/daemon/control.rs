@@ -67,12 +67,15 @@ pub async fn run(
         if requests.changed(&shared) {
             core.request_engage();
         }
+        // A fence not understood: no plan is flown (a multicopter brakes and holds) and
+        // nothing engages, until it is read (the fence task says why every 10 s).
+        let blocked = shared.fence_blocked.load(Ordering::Relaxed);
         let guide = match (reference.as_mut(), *goal.borrow()) {
-            (Some(r), Some(g)) => Guide::Path(r, g),
+            (Some(r), Some(g)) if !blocked => Guide::Path(r, g),
             _ => Guide::None,
         };
         let obs = t.observation(now);
-        let settled = shared.fence_settled.load(Ordering::Relaxed);
+        let settled = shared.fence_settled.load(Ordering::Relaxed) && !blocked;
         if !settled && !fence_said && obs.at.is_some() {
             fence_said = true;
             tracing::info!("not engaging yet: waiting for the autopilot's geofence");

@@ -36,6 +36,7 @@ fn shared_on(sim: Option<skylane_model::sim_clock::SimClock>) -> Arc<Shared> {
         healthy: AtomicBool::new(true),
         goal_reached: AtomicBool::new(false),
         fence_settled: AtomicBool::new(true),
+        fence_blocked: AtomicBool::new(false),
         engage_requests: std::sync::atomic::AtomicU64::new(0),
         flight: None,
         tick_us: None,

@@ -99,6 +99,10 @@ pub struct Shared {
     /// The autopilot's geofence is known (downloaded, its limits read) or went unanswered: a
     /// goto mission may engage.
     pub fence_settled: AtomicBool,
+    /// The autopilot's fence is not understood (an item skylane cannot read under
+    /// `mavlink.fence: strict`, or a fence that does not place): the goto mission does not
+    /// engage and, engaged, holds. Never taken as "no fence".
+    pub fence_blocked: AtomicBool,
     /// Requests to engage from the ground: goals and targets accepted (the control loops
     /// engage once per request, clearing an override).
     pub engage_requests: AtomicU64,
@@ -282,6 +286,7 @@ impl Daemon {
             healthy: AtomicBool::new(true),
             goal_reached: AtomicBool::new(false),
             fence_settled: AtomicBool::new(false),
+            fence_blocked: AtomicBool::new(false),
             engage_requests: AtomicU64::new(0),
             flight: record.then(|| Mutex::new(Vec::new())),
             tick_us: None,

@@ -28,6 +28,7 @@ use limits::{LimitReader, Limits};
 pub use volumes::{Fence, FenceError};
 
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
+use crate::config::FencePolicy;
 use crate::control::dialect::stack_of;
 use crate::world::World;
 
@@ -37,6 +38,8 @@ pub const REFRESH_S: f64 = 30.0;
 pub const BACKSTOP_S: f64 = 300.0;
 /// Seconds between looks at the download's timeouts.
 const TICK_S: f64 = 0.25;
+/// Seconds between the journal lines and STATUSTEXTs of a fence not understood.
+pub const SAY_EVERY_S: f64 = 10.0;
 
 /// What the router hears about the fence from the autopilot.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,6 +85,10 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
     let (mut seen_id, mut asked_for) = (false, None);
     let mut reader: Option<LimitReader> = None;
     let (mut gave_up, mut settled) = (false, false);
+    // Why the fence is not understood (the daemon holds), and when that was last said.
+    let mut blocked: Option<String> = None;
+    let mut said_at = f64::NEG_INFINITY;
+    let policy = shared.config.mavlink.fence;
     let (mut placed, mut version) = (None, 0u64);
     let mut next_refresh = 0.0;
     let mut tick = tokio::time::interval(shared.wall(TICK_S));
@@ -171,40 +178,85 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
         }
         let t = *ch.tel.borrow();
         let limits = reader.as_ref().and_then(LimitReader::limits);
-        if !settled && (items.is_some() || gave_up) && limits.is_some() {
-            // Known, or unanswered: the goto mission may engage (`Shared::fence_settled`).
-            settled = true;
-            shared.fence_settled.store(true, Ordering::Relaxed);
-        }
         let key = Some((t.anchor.epoch(), t.home, limits, version));
         if placed != key && (items.is_some() || limits.is_some_and(|l| l != Limits::default())) {
             placed = key;
             let list = items.as_ref().map_or(&[][..], |(list, _)| &list[..]);
             match place(list, limits, &t) {
                 // The same fence again (home heard again, say): nothing new to fly or say.
-                Ok(f) if f == fence && settled => {}
+                Ok(f) if f == fence && settled && blocked.is_none() => {}
                 Ok(f) => {
                     announce(&shared, &ch, &f, list.len());
+                    blocked = not_understood(&f, policy);
                     fence = f;
                     publish(&ch, &fence);
                 }
                 Err(e) => {
+                    // Never "no fence": the zones of the last good fence stay, and the
+                    // daemon holds until this one is read.
                     tracing::warn!("geofence not taken, keeping the last one: {e}");
-                    let text = "skylane: geofence unreadable, see log";
-                    shared.say(&ch.out, MavSeverity::MAV_SEVERITY_WARNING, text);
+                    blocked = Some(format!("geofence unreadable: {e}"));
                 }
             }
+            said_at = f64::NEG_INFINITY;
+        }
+        shared
+            .fence_blocked
+            .store(blocked.is_some(), Ordering::Relaxed);
+        if let Some(why) = &blocked {
+            if now - said_at >= SAY_EVERY_S {
+                said_at = now;
+                tracing::warn!("not flying: {why}");
+                let text = format!("skylane: holding, {why}");
+                shared.say(&ch.out, MavSeverity::MAV_SEVERITY_CRITICAL, &text);
+            }
+        }
+        let known = items.is_some() && blocked.is_none();
+        if !settled && (known || gave_up) && limits.is_some() {
+            // Known and understood, or unanswered: the goto mission may engage
+            // (`Shared::fence_settled`).
+            settled = true;
+            shared.fence_settled.store(true, Ordering::Relaxed);
         }
     }
 }
 
+/// Why `f` is not understood under `policy`, journalling each item skylane cannot read;
+/// `None` when every item was read (or the rest may be ignored).
+fn not_understood(f: &Fence, policy: FencePolicy) -> Option<String> {
+    for u in &f.unread {
+        tracing::warn!(
+            "geofence item {}: command {} is not one skylane can interpret{}",
+            u.item,
+            u.command,
+            match policy {
+                FencePolicy::Strict => "; the fence is not understood (mavlink.fence: strict)",
+                FencePolicy::IgnoreUnknown => "; left out (mavlink.fence: ignore_unknown)",
+            }
+        );
+    }
+    let first = f.unread.first()?;
+    (policy == FencePolicy::Strict).then(|| {
+        format!(
+            "fence item {} (command {}) not understood{}",
+            first.item,
+            first.command,
+            match f.unread.len() {
+                1 => String::new(),
+                n => format!(" and {} more", n - 1),
+            }
+        )
+    })
+}
+
 /// The fence of `items` with the stack's `limits` around home, placed by `t`'s anchor.
 fn place(items: &[FenceItem], limits: Option<Limits>, t: &Telemetry) -> Result<Fence, FenceError> {
-    let fence = Fence::from_items(items, &t.anchor)?;
+    let home = t.home.and_then(|h| t.anchor.global_to_world(&h));
+    let fence = Fence::from_items(items, &t.anchor, home)?;
     let Some(limits) = limits.filter(|l| *l != Limits::default()) else {
         return Ok(fence);
     };
-    match t.home.and_then(|h| t.anchor.global_to_world(&h)) {
+    match home {
         Some(home) => Ok(fence.with_limits(limits, home)),
         None => {
             tracing::info!("geofence limits ({limits:?}) wait for the autopilot's home");
@@ -246,4 +298,31 @@ fn publish(ch: &FenceChannels, fence: &Fence) {
     world.ceiling = fence.ceiling;
     ch.fence.send_replace(Arc::new(fence.clone()));
     ch.flown.send_replace(Arc::new(world));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::volumes::Unread;
+    use super::*;
+
+    #[test]
+    fn a_fence_with_an_item_skylane_cannot_read_is_not_understood_unless_ignored() {
+        let mut f = Fence::default();
+        assert_eq!(not_understood(&f, FencePolicy::Strict), None);
+        f.unread = vec![
+            Unread {
+                item: 3,
+                command: 5999,
+            },
+            Unread {
+                item: 7,
+                command: 16,
+            },
+        ];
+        assert_eq!(
+            not_understood(&f, FencePolicy::Strict).as_deref(),
+            Some("fence item 3 (command 5999) not understood and 1 more")
+        );
+        assert_eq!(not_understood(&f, FencePolicy::IgnoreUnknown), None);
+    }
 }

@@ -29,6 +29,9 @@ const POLYGON_INCLUSION: u16 = 5001;
 const POLYGON_EXCLUSION: u16 = 5002;
 const CIRCLE_INCLUSION: u16 = 5003;
 const CIRCLE_EXCLUSION: u16 = 5004;
+/// ArduPilot's `MAV_CMD_NAV_FENCE_HOME_CIRCLE_INCLUSION`: an inclusion circle of radius param1
+/// around the autopilot's home, wherever home is (`AC_PolyFence_loader`; x, y, z unused).
+const HOME_CIRCLE_INCLUSION: u16 = 5005;
 
 /// A fence shape on the world plane (x north, y east, metres).
 #[derive(Debug, Clone, PartialEq)]
@@ -50,6 +53,19 @@ pub struct Fence {
     pub ceiling: Option<f64>,
     /// The circle around home not to be left (the distance limit), on the world plane.
     pub home_circle: Option<Shape>,
+    /// Items skylane cannot interpret (their index and command), left out of the shapes:
+    /// a fence with any is not understood, and the daemon holds on it
+    /// (`mavlink.fence: ignore_unknown` flies the shapes it read).
+    pub unread: Vec<Unread>,
+}
+
+/// A fence item skylane cannot interpret.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Unread {
+    /// Its index in the fence (the mission protocol's `seq`).
+    pub item: usize,
+    /// Its MAV_CMD, as a number.
+    pub command: u16,
 }
 
 impl Shape {
@@ -127,19 +143,23 @@ pub enum FenceError {
         /// Its radius, metres.
         radius: f64,
     },
-    /// A command that is not a fence item.
-    #[error("fence item {item}: command {command} is not a fence")]
-    NotAFence {
+    /// A circle around home (5005) while the autopilot's home is not known yet.
+    #[error("fence item {item}: a circle around home, and the autopilot's home is not known yet")]
+    NoHome {
         /// The item.
         item: usize,
-        /// Its MAV_CMD.
-        command: u16,
     },
 }
 
 impl Fence {
-    /// The shapes of `items`, placed by `anchor`; or what is wrong with them.
-    pub fn from_items(items: &[FenceItem], anchor: &Anchor) -> Result<Fence, FenceError> {
+    /// The shapes of `items`, placed by `anchor` (a home circle around `home`, world
+    /// coordinates); or what is wrong with them. An item of a command skylane does not know
+    /// is kept in [`Fence::unread`], every shape it knows still taken.
+    pub fn from_items(
+        items: &[FenceItem],
+        anchor: &Anchor,
+        home: Option<Vec3>,
+    ) -> Result<Fence, FenceError> {
         let place = |it: &FenceItem| -> Result<[f64; 2], FenceError> {
             let g = GeoPoint {
                 lat: f64::from(it.x) * 1e-7,
@@ -193,8 +213,20 @@ impl Fence {
                     }
                     i += 1;
                 }
+                HOME_CIRCLE_INCLUSION => {
+                    let r = f64::from(it.param1);
+                    if !(r.is_finite() && r > 0.0 && r <= FENCE_TOP_M * 10.0) {
+                        return Err(FenceError::BadRadius { item: i, radius: r });
+                    }
+                    let home = home.ok_or(FenceError::NoHome { item: i })?;
+                    fence.inclusions.push(Shape::Circle([home.x, home.y], r));
+                    i += 1;
+                }
                 RETURN_POINT => i += 1,
-                command => return Err(FenceError::NotAFence { item: i, command }),
+                command => {
+                    fence.unread.push(Unread { item: i, command });
+                    i += 1;
+                }
             }
         }
         Ok(fence)
@@ -301,7 +333,7 @@ mod tests {
             at(POLYGON_EXCLUSION, 3.0, 150.0, 60.0),
             at(RETURN_POINT, 0.0, 0.0, 0.0),
         ];
-        let f = Fence::from_items(&items, &Anchor::new(Some(ORIGIN))).unwrap();
+        let f = Fence::from_items(&items, &Anchor::new(Some(ORIGIN)), None).unwrap();
         assert_eq!(f.exclusions.len(), 1);
         let b = f.obstacles()[0].bounds;
         assert!(
@@ -321,11 +353,53 @@ mod tests {
     #[test]
     fn an_inclusion_circle_is_walled_in_and_leaving_it_is_a_breach() {
         let items = [at(CIRCLE_INCLUSION, 500.0, 0.0, 0.0)];
-        let f = Fence::from_items(&items, &Anchor::new(Some(ORIGIN))).unwrap();
+        let f = Fence::from_items(&items, &Anchor::new(Some(ORIGIN)), None).unwrap();
         assert_eq!(f.obstacles().len(), 4);
         assert!(f.breach(&Vec3::new(100.0, 100.0, 0.0)).is_none());
         let why = f.breach(&Vec3::new(600.0, 0.0, 0.0)).unwrap();
         assert!(why.contains("outside"), "{why}");
+    }
+
+    #[test]
+    fn one_unknown_fence_item_no_longer_drops_the_whole_fence() {
+        // Before: `NotAFence` refused the whole fence, which was then flown as none.
+        let items = [
+            at(POLYGON_EXCLUSION, 3.0, 100.0, -50.0),
+            at(POLYGON_EXCLUSION, 3.0, 200.0, -50.0),
+            at(POLYGON_EXCLUSION, 3.0, 150.0, 60.0),
+            at(5999, 1.0, 0.0, 0.0),
+            at(CIRCLE_INCLUSION, 500.0, 0.0, 0.0),
+            at(16, 0.0, 0.0, 0.0),
+        ];
+        let f = Fence::from_items(&items, &Anchor::new(Some(ORIGIN)), None).unwrap();
+        assert_eq!((f.exclusions.len(), f.inclusions.len()), (1, 1));
+        let unread = [
+            Unread {
+                item: 3,
+                command: 5999,
+            },
+            Unread {
+                item: 5,
+                command: 16,
+            },
+        ];
+        assert_eq!(f.unread, unread);
+    }
+
+    #[test]
+    fn a_home_circle_5005_is_an_inclusion_around_home_and_waits_for_home() {
+        let items = [at(HOME_CIRCLE_INCLUSION, 300.0, 0.0, 0.0)];
+        let anchor = Anchor::new(Some(ORIGIN));
+        assert_eq!(
+            Fence::from_items(&items, &anchor, None),
+            Err(FenceError::NoHome { item: 0 })
+        );
+        let home = Vec3::new(1000.0, 500.0, 0.0);
+        let f = Fence::from_items(&items, &anchor, Some(home)).unwrap();
+        assert_eq!(f.inclusions, [Shape::Circle([1000.0, 500.0], 300.0)]);
+        assert!(f.breach(&Vec3::new(1100.0, 500.0, 20.0)).is_none());
+        assert!(f.breach(&Vec3::new(1400.0, 500.0, 20.0)).is_some());
+        assert!(f.unread.is_empty());
     }
 
     #[test]
@@ -336,7 +410,7 @@ mod tests {
             at(POLYGON_EXCLUSION, 3.0, 1.0, 0.0),
         ];
         assert_eq!(
-            Fence::from_items(&short, &anchor),
+            Fence::from_items(&short, &anchor, None),
             Err(FenceError::ShortPolygon {
                 item: 0,
                 vertices: 3,
@@ -347,20 +421,12 @@ mod tests {
             at(POLYGON_EXCLUSION, 2.0, 0.0, 0.0),
             at(POLYGON_EXCLUSION, 2.0, 1.0, 0.0),
         ];
-        assert!(Fence::from_items(&two, &anchor).is_err());
+        assert!(Fence::from_items(&two, &anchor, None).is_err());
         let bad_r = [at(CIRCLE_EXCLUSION, f32::NAN, 0.0, 0.0)];
-        assert!(Fence::from_items(&bad_r, &anchor).is_err());
-        let wp = [at(16, 0.0, 0.0, 0.0)];
-        assert_eq!(
-            Fence::from_items(&wp, &anchor),
-            Err(FenceError::NotAFence {
-                item: 0,
-                command: 16
-            })
-        );
+        assert!(Fence::from_items(&bad_r, &anchor, None).is_err());
         let unplaced = [at(CIRCLE_EXCLUSION, 5.0, 0.0, 0.0)];
         assert_eq!(
-            Fence::from_items(&unplaced, &Anchor::new(None)),
+            Fence::from_items(&unplaced, &Anchor::new(None), None),
             Err(FenceError::Unplaced)
         );
     }

@@ -18,6 +18,7 @@
 //! daemon's signing ([`Auth`]); nothing else of the daemon.
 
 mod error;
+pub mod raw_item;
 mod serial;
 mod stream;
 mod tcp;
@@ -37,6 +38,7 @@ use tokio_util::sync::CancellationToken;
 use super::signing::Auth;
 use crate::config::{Direction, LinkAddr, Transport};
 pub use error::LinkError;
+pub use raw_item::RawMissionItem;
 pub use skylane_model::transport::peers::SERIAL_PEER;
 use stream::Streams;
 use udp::UdpLink;
@@ -216,22 +218,39 @@ pub struct Decoded {
     pub mavlink1: u64,
     /// Frames that did not decode.
     pub bad: u64,
+    /// MISSION_ITEM_INTs the dialect could not decode, kept by their numbers.
+    pub raw_items: u64,
+}
+
+/// What a datagram held besides the messages the dialect decodes.
+#[derive(Debug, Default)]
+pub struct Undecoded {
+    /// MISSION_ITEM_INTs of a command or frame the dialect does not know ([`raw_item`]),
+    /// each with its header and what the check said of its frame.
+    pub items: Vec<(MavHeader, RawMissionItem, Auth)>,
 }
 
 /// Decodes the MAVLink 2 messages of a datagram into `out`.
 pub fn decode(datagram: &[u8], out: &mut Vec<(MavHeader, MavMessage)>) -> Decoded {
     let mut all = Vec::new();
-    let d = decode_with(datagram, |_| Auth::Unsigned, &mut all);
+    let d = decode_with(
+        datagram,
+        |_| Auth::Unsigned,
+        &mut all,
+        &mut Undecoded::default(),
+    );
     out.extend(all.into_iter().map(|(h, m, _)| (h, m)));
     d
 }
 
 /// Decodes the MAVLink 2 messages of a datagram into `out`, each with what `check` says of
-/// its whole frame (the signature).
+/// its whole frame (the signature); a MISSION_ITEM_INT the dialect cannot decode goes to
+/// `undecoded` with its numbers (counted in `raw_items`, not `bad`).
 pub fn decode_with(
     datagram: &[u8],
     mut check: impl FnMut(&[u8]) -> Auth,
     out: &mut Vec<(MavHeader, MavMessage, Auth)>,
+    undecoded: &mut Undecoded,
 ) -> Decoded {
     let mut d = Decoded::default();
     let mut reader = MavlinkReader::new(datagram);
@@ -239,16 +258,23 @@ pub fn decode_with(
         match reader.read_any_raw_message::<MavMessage>() {
             Ok(MAVLinkMessageRaw::V1(_)) => d.mavlink1 += 1,
             Ok(MAVLinkMessageRaw::V2(raw)) => {
+                let header = MavHeader {
+                    system_id: raw.system_id(),
+                    component_id: raw.component_id(),
+                    sequence: raw.sequence(),
+                };
                 match MavMessage::parse(MavlinkVersion::V2, raw.message_id(), raw.payload()) {
-                    Ok(msg) => out.push((
-                        MavHeader {
-                            system_id: raw.system_id(),
-                            component_id: raw.component_id(),
-                            sequence: raw.sequence(),
-                        },
-                        msg,
-                        check(raw.raw_bytes()),
-                    )),
+                    Ok(msg) => out.push((header, msg, check(raw.raw_bytes()))),
+                    Err(_) if raw.message_id() == raw_item::MISSION_ITEM_INT_ID => {
+                        match raw_item::parse(raw.payload()) {
+                            Some(item) => {
+                                d.raw_items += 1;
+                                let auth = check(raw.raw_bytes());
+                                undecoded.items.push((header, item, auth));
+                            }
+                            None => d.bad += 1,
+                        }
+                    }
                     Err(_) => d.bad += 1,
                 }
             }

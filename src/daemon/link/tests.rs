@@ -172,7 +172,62 @@ fn ardupilots_own_messages_decode_and_a_mavlink1_frame_is_counted() {
     mavlink::write_v1_msg(&mut v1, h, &msg).unwrap();
     datagram.extend(v1);
     let mut out = Vec::new();
-    let d = decode_with(&datagram, |_| Auth::Unsigned, &mut out);
+    let d = decode_with(
+        &datagram,
+        |_| Auth::Unsigned,
+        &mut out,
+        &mut Undecoded::default(),
+    );
     assert_eq!((out.len(), d.bad, d.mavlink1), (2, 0, 1), "{out:?}");
     assert!(matches!(out[0].1, MavMessage::EKF_STATUS_REPORT(_)));
+}
+
+/// A MISSION_ITEM_INT frame (CRC good) whose command is `command`, built by hand as ArduPilot
+/// sends a home circle: the dialect has no `MavCmd` for 5005.
+pub(crate) fn fence_item_frame(seq: u16, command: u16, radius: f32) -> Vec<u8> {
+    use mavlink::Message;
+    use mavlink::dialects::ardupilotmega::{MISSION_ITEM_INT_DATA, MavCmd, MavMissionType};
+    let d = MISSION_ITEM_INT_DATA {
+        param1: radius,
+        seq,
+        command: MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+        target_system: 1,
+        target_component: 191,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE,
+        ..Default::default()
+    };
+    let mut payload = [0u8; 255];
+    let n = MavMessage::MISSION_ITEM_INT(d).ser(mavlink::MavlinkVersion::V2, &mut payload);
+    payload[30..32].copy_from_slice(&command.to_le_bytes());
+    let mut frame = vec![0xFD, n as u8, 0, 0, 0, 1, 1, 73, 0, 0];
+    frame.extend_from_slice(&payload[..n]);
+    let extra = MavMessage::extra_crc(73);
+    let crc = skylane_model::transport::framing::crc(&frame[1..], extra);
+    frame.extend_from_slice(&crc.to_le_bytes());
+    frame
+}
+
+#[test]
+fn a_fence_item_of_a_command_the_dialect_lacks_is_kept_not_counted_bad() {
+    let mut datagram = fence_item_frame(0, 5005, 300.0);
+    datagram.extend(fence_item_frame(1, 5999, 1.0));
+    let (mut out, mut undecoded) = (Vec::new(), Undecoded::default());
+    let d = decode_with(&datagram, |_| Auth::Unsigned, &mut out, &mut undecoded);
+    assert_eq!((out.len(), d.bad, d.raw_items), (0, 0, 2));
+    let (h, item, _) = undecoded.items[0];
+    assert_eq!((h.system_id, h.component_id), (1, 1));
+    assert_eq!((item.seq, item.command, item.params[0]), (0, 5005, 300.0));
+    assert_eq!(
+        (undecoded.items[1].1.seq, undecoded.items[1].1.command),
+        (1, 5999)
+    );
+    // A known command still decodes as a message.
+    let mut out = Vec::new();
+    decode_with(
+        &fence_item_frame(0, 5003, 50.0),
+        |_| Auth::Unsigned,
+        &mut out,
+        &mut undecoded,
+    );
+    assert_eq!(out.len(), 1);
 }

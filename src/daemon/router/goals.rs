@@ -8,13 +8,15 @@ use mavlink::dialects::ardupilotmega::{
     MavResult, MavSeverity,
 };
 
-use super::admission::{for_us, for_us_only};
+use super::admission::{admit, for_us, for_us_only};
 use super::commands::goal_verdict;
 use super::effects::{Context, Count, Effects, Reply};
 use super::place::{self, Place, Unplaceable};
 use crate::config::MavlinkConfig;
 use crate::control::dialect::Stack;
 use crate::daemon::fence::{FenceItem, FenceNews};
+use crate::daemon::link::RawMissionItem;
+use crate::daemon::signing::Auth;
 use crate::geometry::Vec3;
 
 /// A goal command for us: DO_REPOSITION, which the autopilot would act on too, only to our
@@ -71,6 +73,43 @@ pub(super) fn fence_news(
         }
         _ => None,
     }
+}
+
+/// A fence item the dialect could not decode (a command or frame it does not know, e.g.
+/// ArduPilot's home circle 5005), from the autopilot to us in our fence download: its numbers
+/// as fence news, so the fence task reads it or says it cannot, and holds. `None` for any
+/// other such item (from someone else, another mission type, refused by the signing policy):
+/// the caller counts it as a bad frame, as before.
+pub(super) fn raw_fence_item(
+    ctx: &Context<'_>,
+    system: u32,
+    component: u8,
+    item: &RawMissionItem,
+    auth: Auth,
+) -> Option<Effects> {
+    let id = &ctx.config.mavlink;
+    let from_autopilot =
+        system == u32::from(id.autopilot_system) && component == id.autopilot_component;
+    let fence = MavMissionType::MAV_MISSION_TYPE_FENCE as u8;
+    let ours = for_us_only(id, item.target_system, item.target_component);
+    if !(from_autopilot && ours && item.mission_type == fence) {
+        return None;
+    }
+    admit(id.signing.as_ref(), true, auth).ok()?;
+    Some(Effects {
+        fence: Some(FenceNews::Item(
+            item.seq,
+            FenceItem {
+                command: item.command,
+                frame: item.frame,
+                param1: item.params[0],
+                x: item.x,
+                y: item.y,
+                z: item.z,
+            },
+        )),
+        ..Effects::default()
+    })
 }
 
 /// A PARAM_VALUE's number: a float as sent; an integer as `stack` packs it, PX4 its bytes in the

@@ -64,6 +64,7 @@ pub struct Channels {
 pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: CancellationToken) {
     let mut buf = vec![0u8; 65536];
     let mut msgs = Vec::new();
+    let mut undecoded = link::Undecoded::default();
     loop {
         let got = tokio::select! {
             _ = cancel.cancelled() => break,
@@ -85,31 +86,48 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
                 }
             },
             &mut msgs,
+            &mut undecoded,
         );
         shared
             .counters
             .bad_frames
             .fetch_add(d.mavlink1 + d.bad + got.resyncs, Ordering::Relaxed);
+        for (h, item, auth) in undecoded.items.drain(..) {
+            let fx = decide(&shared, &ch, |ctx| {
+                goals::raw_fence_item(ctx, h.system_id, h.component_id, &item, auth)
+            });
+            match fx {
+                Some(fx) => {
+                    let requester = (u8::try_from(h.system_id).unwrap_or(0), h.component_id);
+                    apply(&shared, &ch, (index, from), requester, fx).await;
+                }
+                None => {
+                    shared.counters.bad_frames.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        }
         for (h, msg, auth) in msgs.drain(..) {
-            let fx = {
-                let world = ch.world.borrow().clone();
-                let fleet = *ch.fleet.borrow();
-                let vehicle = *ch.tel.borrow();
-                let fence = ch.fence.borrow().clone();
-                let ctx = Context {
-                    config: &shared.config,
-                    world: &world,
-                    fleet: &fleet,
-                    vehicle: &vehicle,
-                    fence: &fence,
-                    now: shared.now(),
-                };
-                route(&ctx, &h, &msg, auth)
-            };
+            let fx = decide(&shared, &ch, |ctx| route(ctx, &h, &msg, auth));
             let requester = (u8::try_from(h.system_id).unwrap_or(0), h.component_id);
             apply(&shared, &ch, (index, from), requester, fx).await;
         }
     }
+}
+
+/// `f`'s decision in the router's [`Context`]: the daemon's state as it is now.
+fn decide<R>(shared: &Shared, ch: &Channels, f: impl FnOnce(&Context<'_>) -> R) -> R {
+    let world = ch.world.borrow().clone();
+    let fleet = *ch.fleet.borrow();
+    let vehicle = *ch.tel.borrow();
+    let fence = ch.fence.borrow().clone();
+    f(&Context {
+        config: &shared.config,
+        world: &world,
+        fleet: &fleet,
+        vehicle: &vehicle,
+        fence: &fence,
+        now: shared.now(),
+    })
 }
 
 /// Carries out what the router decided.
