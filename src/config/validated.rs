@@ -213,8 +213,11 @@ impl RawConfig {
             .enumerate()
             .map(parse)
             .collect::<Result<_, _>>()?;
+        // Port 0 binds a free port each time, so two such links are two links.
+        let any_port = |l: &LinkAddr| l.host_port().is_some_and(|(_, port)| port == 0);
         for (i, l) in links.iter().enumerate() {
-            if let Some(j) = links[..i].iter().position(|earlier| earlier == l) {
+            let earlier = links[..i].iter().position(|e| e == l && !any_port(l));
+            if let Some(j) = earlier {
                 return Err(KeyError::new(
                     format!("mavlink.links[{i}]"),
                     format!(

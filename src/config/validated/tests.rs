@@ -343,6 +343,9 @@ fn check_config_refuses_ids_outside_their_ranges_and_a_link_given_twice() {
         assert!(e.contains(want), "{text}: {e}");
     }
     assert!(Config::from_yaml("mavlink:\n  component: 190\n", "c.yaml").is_ok());
+    // Port 0 is any free port: two such links bind two sockets.
+    let two = "mavlink:\n  links: ['udpin:127.0.0.1:0', 'udpin:127.0.0.1:0']\n";
+    assert!(Config::from_yaml(two, "c.yaml").is_ok());
 }
 
 #[test]
