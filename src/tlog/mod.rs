@@ -52,8 +52,9 @@ pub const MAX_LOG_NUMBER: u32 = 9999;
 
 /// Where a new log asked for at `path` goes without touching an earlier one: `path` itself
 /// when neither it nor its sidecar exists, else the first free `NAME.N.EXT` beside it
-/// (`flight.tlog` → `flight.1.tlog`, `flight.2.tlog`, ...; MAVProxy and PX4 number or date
-/// their logs rather than replace them). `None` when all [`MAX_LOG_NUMBER`] are taken.
+/// (`flight.tlog` → `flight.1.tlog`, `flight.2.tlog`, ...; PX4's logger and ArduPilot's
+/// `AP_Logger` likewise take the first free number rather than replace a log). `None` when
+/// all [`MAX_LOG_NUMBER`] are taken.
 pub fn free_path(path: &Path) -> Option<PathBuf> {
     let free = |p: &Path| !p.exists() && !sidecar_path(p).exists();
     if free(path) {
