@@ -458,6 +458,8 @@ impl VehicleControl {
 }
 
 #[cfg(test)]
+mod stack_tests;
+#[cfg(test)]
 mod tests;
 #[cfg(test)]
 mod tick_tests;

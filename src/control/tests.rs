@@ -17,7 +17,7 @@ pub(super) fn settings(auto_engage: bool) -> ControlSettings {
     )
 }
 
-fn plan(goal: Vec3) -> crate::flight::FlightPlan {
+pub(super) fn plan(goal: Vec3) -> crate::flight::FlightPlan {
     let sc = Scenario {
         world: World::from_boxes(0.0, []),
         start: Vec3::new(0.0, 0.0, 20.0),
@@ -48,12 +48,12 @@ pub(super) fn hovering(at: f64) -> Observation {
 }
 
 /// A PX4 quadrotor's HEARTBEAT identity.
-const PX4_QUAD: Identity = Identity {
+pub(super) const PX4_QUAD: Identity = Identity {
     autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_PX4,
     mav_type: mavlink::dialects::ardupilotmega::MavType::MAV_TYPE_QUADROTOR,
 };
 
-const PX4_OFFBOARD: u32 = skylane_model::px4::OFFBOARD;
+pub(super) const PX4_OFFBOARD: u32 = skylane_model::px4::OFFBOARD;
 
 #[test]
 fn setpoints_stop_within_stale_after_s_of_the_last_telemetry_and_resume_on_the_first_fresh_sample()
@@ -372,223 +372,4 @@ fn a_slow_position_stream_is_asked_up_and_never_engaged_on() {
     // The rate arrives: no more asking, and engaging starts.
     let t = c.tick(10.0, &hovering(10.0), Guide::Path(&mut r, g));
     assert!(t.streams.is_none() && t.command.is_some(), "{t:?}");
-}
-
-/// An ArduPilot identity of `mav_type`.
-fn ardupilot(mav_type: mavlink::dialects::ardupilotmega::MavType) -> Identity {
-    Identity {
-        autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-        mav_type,
-    }
-}
-
-#[test]
-fn a_px4_plane_gets_position_and_velocity_an_arduplane_a_carrot_only_in_guided() {
-    use mavlink::dialects::ardupilotmega::MavType;
-    let fw = ControlSettings::goto(Profile::fixed_wing(), MpcConfig::default(), 0.5, false);
-    let mut c = VehicleControl::new(fw).unwrap();
-    let samples = (0..60)
-        .map(|j| State {
-            pos: Vec3::new(22.0 * j as f64 * 0.1, 0.0, 100.0),
-            vel: Vec3::new(22.0, 0.0, 0.0),
-        })
-        .collect();
-    let r = Reference {
-        t0: 0.0,
-        dt: 0.1,
-        samples,
-    };
-    let state = State {
-        pos: Vec3::new(0.0, 0.0, 100.0),
-        vel: Vec3::new(22.0, 0.0, 0.0),
-    };
-    let px4_plane = Identity {
-        mav_type: MavType::MAV_TYPE_FIXED_WING,
-        ..PX4_QUAD
-    };
-    let obs = |identity, custom_mode, at| Observation {
-        state,
-        at: Some(at),
-        armed: true,
-        custom_mode,
-        identity: Some(identity),
-        position_rate_hz: Some(50.0),
-        ..Observation::default()
-    };
-    let t = c.tick(0.0, &obs(px4_plane, 0, 0.0), Guide::Rollout(&r));
-    let (acc, track) = (t.setpoint.unwrap(), t.track.unwrap());
-    let dt = c.dt();
-    assert!((track.pos - (state.pos + state.vel * dt + acc * (0.5 * dt * dt))).norm() < 1e-9);
-    assert!((track.vel - (state.vel + acc * dt)).norm() < 1e-9 && t.carrot.is_none());
-
-    let plane = ardupilot(MavType::MAV_TYPE_FIXED_WING);
-    let t = c.tick(0.05, &obs(plane, 12, 0.05), Guide::Rollout(&r));
-    assert!(t.setpoint.is_none() && t.carrot.is_none(), "LOITER: {t:?}");
-    let t = c.tick(0.1, &obs(plane, 15, 0.1), Guide::Rollout(&r));
-    let carrot = t.carrot.unwrap();
-    assert!(t.setpoint.is_none());
-    let ahead = (carrot - state.pos).norm();
-    let want = (22.0 * CARROT_AHEAD_S).max(CARROT_MIN_M);
-    assert!((ahead - want).abs() < 5.0, "{ahead}");
-    assert!(
-        c.tick(0.2, &obs(plane, 15, 0.2), Guide::Rollout(&r))
-            .carrot
-            .is_none()
-    );
-    assert!(
-        c.tick(0.35, &obs(plane, 15, 0.35), Guide::Rollout(&r))
-            .carrot
-            .is_some()
-    );
-    // A multicopter under a fixed-wing profile is not engaged.
-    let wrong = c.dialect(&obs(PX4_QUAD, 0, 0.3));
-    assert!(
-        matches!(wrong, Some(Err(Refusal::Profile(_, true)))),
-        "{wrong:?}"
-    );
-    let t = c.tick(0.4, &obs(PX4_QUAD, 0, 0.4), Guide::Rollout(&r));
-    assert!(
-        t.setpoint.is_none() && t.track.is_none(),
-        "nothing it could fly: {t:?}"
-    );
-}
-
-#[test]
-fn an_arducopter_on_the_ground_is_armed_taken_off_and_only_then_given_setpoints() {
-    use mavlink::dialects::ardupilotmega::{MavCmd, MavType};
-    let mut c = VehicleControl::new(settings(true)).unwrap();
-    let p = plan(Vec3::new(200.0, 0.0, 30.0));
-    let mut reference = p.reference();
-    let goal = reference.goal();
-    let mut obs = Observation {
-        state: State::default(),
-        identity: Some(ardupilot(MavType::MAV_TYPE_QUADROTOR)),
-        custom_mode: 4,
-        position_rate_hz: Some(50.0),
-        ..Observation::default()
-    };
-    let mut sent = Vec::new();
-    let mut held = 0;
-    for k in 0..2000 {
-        let now = k as f64 * DT;
-        obs.at = Some(now);
-        let t = c.tick(now, &obs, Guide::Path(&mut reference, goal));
-        if let Some((cmd, params)) = t.command {
-            sent.push((cmd, params[6]));
-            match cmd {
-                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => obs.armed = true,
-                MavCmd::MAV_CMD_NAV_TAKEOFF => {}
-                other => panic!("{other:?}"),
-            }
-        }
-        if t.events.taking_off {
-            assert!(t.setpoint.is_none(), "a setpoint would end the take-off");
-            held += 1;
-            obs.state.vel.z = 2.5; // ArduCopter climbs
-            obs.state.pos.z += 2.5 * DT;
-        }
-        if t.events.engage == Change::Engaged {
-            break;
-        }
-    }
-    let first = reference.first_altitude().max(MIN_TAKEOFF_M);
-    assert_eq!(sent[0].0, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM);
-    assert_eq!(
-        sent[1],
-        (MavCmd::MAV_CMD_NAV_TAKEOFF, first as f32),
-        "{sent:?}"
-    );
-    assert_eq!(sent.len(), 2, "{sent:?}");
-    assert!(held > 10 && c.engage_phase() == Phase::Engaged);
-    let t = c.tick(
-        200.0,
-        &Observation {
-            at: Some(200.0),
-            ..obs
-        },
-        Guide::Path(&mut reference, goal),
-    );
-    assert!(t.setpoint.is_some() && !t.events.taking_off);
-}
-
-/// Issue 25, item 3: with `auto_engage` and no plan (no goal yet, or the plan failed) a PX4
-/// was switched to OFFBOARD and armed, an ArduPilot to GUIDED. No mode, arm or take-off
-/// command on any stack until there is a guide; then engaging goes on as before.
-#[test]
-fn auto_engage_sends_no_mode_or_arm_without_a_plan() {
-    use mavlink::dialects::ardupilotmega::MavType;
-    let copter = ardupilot(MavType::MAV_TYPE_QUADROTOR);
-    for (identity, mode) in [(PX4_QUAD, 0), (copter, 5)] {
-        let mut c = VehicleControl::new(settings(true)).unwrap();
-        let obs = |at: f64| Observation {
-            identity: Some(identity),
-            custom_mode: mode,
-            ..hovering(at)
-        };
-        for k in 0..400 {
-            let now = k as f64 * DT;
-            let t = c.tick(now, &obs(now), Guide::None);
-            assert!(t.setpoint.is_some(), "the hold streams");
-            assert_eq!(t.command, None, "{identity:?} at {now}");
-        }
-        // The plan arrives: the mode command at once (a second of streaming is behind us).
-        let p = plan(Vec3::new(200.0, 0.0, 20.0));
-        let (mut reference, goal) = (p.reference(), p.plan.path[p.plan.path.len() - 1]);
-        let t = c.tick(20.0, &obs(20.0), Guide::Path(&mut reference, goal));
-        assert_eq!(
-            t.command.map(|c| c.0),
-            Some(mavlink::dialects::ardupilotmega::MavCmd::MAV_CMD_DO_SET_MODE),
-            "{identity:?}"
-        );
-    }
-    // An ArduPlane flying in LOITER: no GUIDED without a plan.
-    let fw = ControlSettings::goto(Profile::fixed_wing(), MpcConfig::default(), 0.5, true);
-    let mut c = VehicleControl::new(fw).unwrap();
-    let state = State {
-        pos: Vec3::new(0.0, 0.0, 100.0),
-        vel: Vec3::new(22.0, 0.0, 0.0),
-    };
-    let obs = |at: f64| Observation {
-        state,
-        at: Some(at),
-        armed: true,
-        custom_mode: 12,
-        identity: Some(ardupilot(MavType::MAV_TYPE_FIXED_WING)),
-        position_rate_hz: Some(50.0),
-        ..Observation::default()
-    };
-    for k in 0..400 {
-        let now = k as f64 * DT;
-        assert_eq!(c.tick(now, &obs(now), Guide::None).command, None, "{now}");
-    }
-    assert_eq!(
-        c.engage_phase(),
-        Phase::Engaging,
-        "still waiting for a plan"
-    );
-}
-
-/// A plan lost after engaging (the goal moved somewhere it cannot be planned to) holds as
-/// before: no command, no disarm, still engaged.
-#[test]
-fn a_plan_failing_after_engaging_holds_without_a_command() {
-    let mut c = VehicleControl::new(settings(true)).unwrap();
-    let p = plan(Vec3::new(200.0, 0.0, 20.0));
-    let (mut reference, goal) = (p.reference(), p.plan.path[p.plan.path.len() - 1]);
-    let engaged = |at: f64| Observation {
-        armed: true,
-        custom_mode: PX4_OFFBOARD,
-        ..hovering(at)
-    };
-    for k in 0..=30 {
-        let now = k as f64 * DT;
-        c.tick(now, &engaged(now), Guide::Path(&mut reference, goal));
-    }
-    assert_eq!(c.engage_phase(), Phase::Engaged);
-    for k in 31..400 {
-        let now = k as f64 * DT;
-        let t = c.tick(now, &engaged(now), Guide::None);
-        assert!(t.setpoint.is_some() && t.command.is_none(), "{now}: {t:?}");
-    }
-    assert_eq!(c.engage_phase(), Phase::Engaged);
 }
