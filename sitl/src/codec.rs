@@ -1,12 +1,115 @@
-//! MAVLink 2 framing: datagrams to messages (counting what is refused) and messages to bytes.
+//! MAVLink 2 framing: datagrams to messages (counting what is refused) and messages to bytes,
+//! including a MISSION_ITEM_INT whose command the dialect lacks ([`RawMissionItem`]: ArduPilot's
+//! `MAV_CMD_NAV_FENCE_HOME_CIRCLE_INCLUSION`, 5005, is only in development.xml, and the
+//! crate's `MISSION_ITEM_INT_DATA` holds `command` as an enum), written by the message's wire
+//! layout and framed here.
 //!
 //! A leaf: it imports nothing of the crate.
 
-use mavlink::dialects::common::MavMessage;
+use mavlink::dialects::common::{MISSION_ITEM_INT_DATA, MavCmd, MavMessage};
 use mavlink::error::MessageReadError;
 use mavlink::{
     MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader, MavlinkReader, MavlinkVersion, Message,
+    MessageData,
 };
+use skylane_model::framing::{MAGIC_V2, crc};
+
+/// MISSION_ITEM_INT's message id.
+pub const MISSION_ITEM_INT_ID: u32 = 73;
+/// MISSION_ITEM_INT's payload length with its `mission_type` extension.
+const MISSION_ITEM_INT_LEN: usize = 38;
+
+/// A message to send: one the dialect holds, or a MISSION_ITEM_INT of a command it lacks.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Wire {
+    /// A message of the dialect.
+    Msg(MavMessage),
+    /// A MISSION_ITEM_INT written by its wire layout.
+    MissionItem(RawMissionItem),
+}
+
+impl From<MavMessage> for Wire {
+    fn from(m: MavMessage) -> Wire {
+        Wire::Msg(m)
+    }
+}
+
+/// A MISSION_ITEM_INT's numbers, whatever its command (the layout of
+/// `src/daemon/link/raw_item.rs`, which reads them back).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RawMissionItem {
+    /// param1 to param4.
+    pub params: [f32; 4],
+    /// Latitude, degE7.
+    pub x: i32,
+    /// Longitude, degE7.
+    pub y: i32,
+    /// Altitude.
+    pub z: f32,
+    /// The item's number.
+    pub seq: u16,
+    /// The MAV_CMD, as a number.
+    pub command: u16,
+    /// Addressed to this system.
+    pub target_system: u8,
+    /// Addressed to this component.
+    pub target_component: u8,
+    /// The MAV_FRAME, as a number.
+    pub frame: u8,
+    /// MAV_MISSION_TYPE (1: fence).
+    pub mission_type: u8,
+}
+
+impl RawMissionItem {
+    /// The payload by MISSION_ITEM_INT's wire layout (fields by size: params, x, y, z, seq,
+    /// command, targets, frame, current 0, autocontinue 0, then the `mission_type` extension).
+    pub fn payload(&self) -> [u8; MISSION_ITEM_INT_LEN] {
+        let mut p = [0u8; MISSION_ITEM_INT_LEN];
+        for (k, v) in self.params.iter().enumerate() {
+            p[4 * k..4 * k + 4].copy_from_slice(&v.to_le_bytes());
+        }
+        p[16..20].copy_from_slice(&self.x.to_le_bytes());
+        p[20..24].copy_from_slice(&self.y.to_le_bytes());
+        p[24..28].copy_from_slice(&self.z.to_le_bytes());
+        p[28..30].copy_from_slice(&self.seq.to_le_bytes());
+        p[30..32].copy_from_slice(&self.command.to_le_bytes());
+        p[32] = self.target_system;
+        p[33] = self.target_component;
+        p[34] = self.frame;
+        p[37] = self.mission_type;
+        p
+    }
+
+    /// The item as the dialect's message, if the dialect knows its command and frame.
+    pub fn decoded(&self) -> Option<MavMessage> {
+        MavMessage::parse(MavlinkVersion::V2, MISSION_ITEM_INT_ID, &self.payload()).ok()
+    }
+}
+
+/// The dialect's MAV_CMD numbered `command`, if it has one.
+pub fn mav_cmd(command: u16) -> Option<MavCmd> {
+    let probe = RawMissionItem {
+        params: [0.0; 4],
+        x: 0,
+        y: 0,
+        z: 0.0,
+        seq: 0,
+        command,
+        target_system: 0,
+        target_component: 0,
+        frame: 0,
+        mission_type: 1,
+    };
+    match probe.decoded() {
+        Some(MavMessage::MISSION_ITEM_INT(d)) => Some(d.command),
+        _ => None,
+    }
+}
+
+/// Whether the dialect knows MAV_CMD `command` (a MISSION_ITEM_INT of it would decode).
+pub fn dialect_knows(command: u16) -> bool {
+    mav_cmd(command).is_some()
+}
 
 /// What happened to the frames of one datagram.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
@@ -56,6 +159,45 @@ pub fn encode(header: MavHeader, msg: &MavMessage) -> Vec<u8> {
     raw.raw_bytes().to_vec()
 }
 
+/// Serialises `w` as one MAVLink 2 frame.
+pub fn encode_wire(header: MavHeader, w: &Wire) -> Vec<u8> {
+    match w {
+        Wire::Msg(m) => encode(header, m),
+        Wire::MissionItem(it) => frame_v2(
+            header,
+            MISSION_ITEM_INT_ID,
+            &it.payload(),
+            MISSION_ITEM_INT_DATA::EXTRA_CRC,
+        ),
+    }
+}
+
+/// An unsigned MAVLink 2 frame of message `id` with `payload` (trailing zeros cut, at least
+/// one byte kept, as MAVLink 2 sends it), its CRC made with `extra`.
+fn frame_v2(header: MavHeader, id: u32, payload: &[u8], extra: u8) -> Vec<u8> {
+    let used = payload.iter().rposition(|&b| b != 0).map_or(1, |i| i + 1);
+    let payload = &payload[..used.min(payload.len())];
+    let [a, b, c, _] = id.to_le_bytes();
+    let len = u8::try_from(payload.len()).unwrap_or(u8::MAX);
+    let sysid = u8::try_from(header.system_id).unwrap_or(u8::MAX);
+    let mut f = vec![
+        MAGIC_V2,
+        len,
+        0,
+        0,
+        header.sequence,
+        sysid,
+        header.component_id,
+        a,
+        b,
+        c,
+    ];
+    f.extend_from_slice(&payload[..usize::from(len)]);
+    let sum = crc(&f[1..], extra);
+    f.extend_from_slice(&sum.to_le_bytes());
+    f
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,6 +229,47 @@ mod tests {
         assert_eq!(s.decoded, 1);
         assert_eq!(out[0].0.system_id, 1);
         assert_eq!(out[0].1, heartbeat());
+    }
+
+    fn raw(command: u16) -> RawMissionItem {
+        RawMissionItem {
+            params: [150.0, 0.0, 0.0, 0.0],
+            x: 473_977_420,
+            y: 85_455_940,
+            z: 0.0,
+            seq: 3,
+            command,
+            target_system: 245,
+            target_component: 191,
+            frame: 0,
+            mission_type: 1,
+        }
+    }
+
+    #[test]
+    fn a_raw_mission_item_frames_as_the_dialect_frames_it() {
+        let h = MavHeader {
+            system_id: 1,
+            component_id: 1,
+            sequence: 9,
+        };
+        let it = raw(5003);
+        let msg = it.decoded().expect("5003 is in the dialect");
+        assert_eq!(
+            encode_wire(h, &Wire::MissionItem(it)),
+            encode(h, &msg),
+            "same bytes as the crate's own framing"
+        );
+        // A command the dialect lacks frames all the same, and decodes as undecodable.
+        let home = raw(5005);
+        assert!(home.decoded().is_none() && !dialect_knows(5005) && dialect_knows(5003));
+        let mut out = Vec::new();
+        let s = decode(&encode_wire(h, &Wire::MissionItem(home)), &mut out);
+        assert_eq!(
+            (s.decoded, s.undecodable),
+            (0, 1),
+            "a valid CRC, an unknown enum"
+        );
     }
 
     #[test]

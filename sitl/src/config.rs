@@ -250,6 +250,9 @@ impl SitlConfig {
         if let Err(e) = Fence::new(self.fence.clone(), &earth) {
             refuse("fence", format!("item {}: {}", e.seq, e.why))?;
         }
+        if let Some(why) = crate::fence::refused_by(&self.fence, self.autopilot) {
+            refuse("fence", why)?;
+        }
         self.start_params().map(|_| ())
     }
 

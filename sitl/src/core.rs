@@ -20,7 +20,7 @@ use mavlink::dialects::common::{
 use skylane_model::geometry::Aabb;
 
 use crate::clock::PHYSICS_HZ;
-use crate::codec::{DecodeStats, decode, encode};
+use crate::codec::{DecodeStats, Wire, decode, encode_wire};
 use crate::config::{LinkMode, SitlConfig, VehicleModel};
 use crate::earth::Earth;
 use crate::faults::Faults;
@@ -79,7 +79,7 @@ pub struct Outgoing {
 struct Out {
     dest: Target,
     sysid: u8,
-    msg: MavMessage,
+    msg: Wire,
 }
 
 /// MISSION_CURRENT of a SITL without missions: seq 0 of 0, and the fence id (PX4's
@@ -108,7 +108,7 @@ pub struct Core {
     params: Vec<Params>,
     /// Whether each vehicle is in breach of its fence now.
     breaching: Vec<bool>,
-    replies: Vec<(Target, MavMessage)>,
+    replies: Vec<(Target, Wire)>,
     inbound: Faults<Inbound>,
     outbound: Faults<Outgoing>,
     counters: Counters,
@@ -240,7 +240,8 @@ impl Core {
                     msg: telemetry::statustext(
                         MavSeverity::MAV_SEVERITY_CRITICAL,
                         "Geofence breach",
-                    ),
+                    )
+                    .into(),
                 });
             }
             self.breaching[i] = breach;
@@ -284,17 +285,17 @@ impl Core {
                 self.out.push(Out {
                     dest: Target::All,
                     sysid: v.sysid,
-                    msg: telemetry::statustext(sev, &text),
+                    msg: telemetry::statustext(sev, &text).into(),
                 });
             }
         }
         self.tell_origin(t);
         let ms = (t * 1000.0).round() as u32;
         for (i, v) in self.vehicles.iter().enumerate() {
-            let all = |msg| Out {
+            let all = |msg: MavMessage| Out {
                 dest: Target::All,
                 sysid: v.sysid,
-                msg,
+                msg: msg.into(),
             };
             let due = |every: Option<u64>| every.is_some_and(|n| step % n == 0);
             // No local position without an EKF origin (ArduPilot's `send_local_position`).
@@ -342,7 +343,7 @@ impl Core {
                 t,
                 Outgoing {
                     target: o.dest,
-                    bytes: encode(header, &o.msg),
+                    bytes: encode_wire(header, &o.msg),
                 },
             );
         }

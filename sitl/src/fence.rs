@@ -2,26 +2,49 @@
 //! (`mission_type` FENCE), checked as an upload is checked, and the shapes they make on the
 //! world plane (x north, y east). Fences here stand from the ground up: only x and y count.
 //! Pure: no I/O, no clock. Invariant: a [`Fence`] holds only items [`Fence::new`] accepted,
-//! and its [`Fence::id`] is 0 exactly when it holds none.
+//! at most 65,535 of them (mission counts are u16), and its [`Fence::id`] is 0 exactly when
+//! it holds none.
 //!
-//! May import: `earth`, `telemetry` (its `Home`), `stack` (whose inclusion rule it judges
-//! by). Never `mission`, `config` or `core`, which hold fences.
+//! Commands are numbers, not the dialect's enum: ArduPilot's home circle
+//! ([`HOME_CIRCLE_INCLUSION`], 5005) is not in the crate's common dialect, and a command the
+//! dialect lacks at all is kept as it came (only a fence file's `unknown_items`, a test aid,
+//! can give one: an upload's items are decoded by the dialect). The home circle is a circle
+//! around home, the EKF origin (the SITL's home never moves), as `AC_PolyFence_loader::breached`
+//! centres it on the AHRS home; an unknown item makes no shape.
+//!
+//! May import: `codec` (which commands the dialect knows), `earth`, `telemetry` (its `Home`),
+//! `stack` (whose inclusion rule it judges by). Never `mission`, `config` or `core`, which
+//! hold fences.
 
 use mavlink::dialects::common::{MavCmd, MavFrame, MavMissionResult};
 use skylane_model::geometry::Vec3;
 
+use crate::codec::dialect_knows;
 use crate::earth::Earth;
 use crate::stack::{Inclusions, Stack};
 use crate::telemetry::Home;
 
 pub mod file;
 
+/// `MAV_CMD_NAV_FENCE_HOME_CIRCLE_INCLUSION` (development.xml; ArduPilot's
+/// `MissionItemProtocol_Fence`): an inclusion circle of radius param1 around home, x = y = 0.
+pub const HOME_CIRCLE_INCLUSION: u16 = 5005;
+
+/// The most items a fence can have: MISSION_COUNT's `count` is a u16.
+pub const MAX_ITEMS: usize = u16::MAX as usize;
+
+/// The MAV_CMD number of `c`.
+pub fn cmd(c: MavCmd) -> u16 {
+    c as u16
+}
+
 /// One fence item as MISSION_ITEM_INT carries it (`param1`: a polygon's vertex count or a
 /// circle's radius, metres; `x`/`y`: latitude/longitude, degE7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FenceItem {
-    /// MAV_CMD_NAV_FENCE_*.
-    pub command: MavCmd,
+    /// MAV_CMD_NAV_FENCE_* (or [`HOME_CIRCLE_INCLUSION`], or a number the dialect lacks), as
+    /// a number.
+    pub command: u16,
     /// A global frame ([`frame_ok`]).
     pub frame: MavFrame,
     /// Vertex count (polygon vertex) or radius, metres (circle).
@@ -81,12 +104,36 @@ pub fn frame_ok(frame: MavFrame) -> bool {
     )
 }
 
-fn is_polygon(c: MavCmd) -> bool {
-    matches!(
-        c,
-        MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
-            | MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
-    )
+fn is_polygon(c: u16) -> bool {
+    c == cmd(MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION)
+        || c == cmd(MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
+}
+
+fn is_circle(c: u16) -> bool {
+    c == cmd(MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION)
+        || c == cmd(MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION)
+        || c == HOME_CIRCLE_INCLUSION
+}
+
+/// Whether `c` is a command no client of the dialect can read: neither in the dialect nor
+/// the home circle.
+pub fn unknown_command(c: u16) -> bool {
+    c != HOME_CIRCLE_INCLUSION && !dialect_knows(c)
+}
+
+/// Whether `items` hold an item `stack` refuses on upload: PX4's
+/// `MavlinkMissionManager::parse_mavlink_mission_item` has no case for the home circle
+/// (5005) and answers MAV_MISSION_UNSUPPORTED. The refusal's words, if so.
+pub fn refused_by(items: &[FenceItem], stack: Stack) -> Option<String> {
+    let k = items
+        .iter()
+        .position(|it| it.command == HOME_CIRCLE_INCLUSION)?;
+    (stack == Stack::Px4).then(|| {
+        format!(
+            "item {k}: a home circle (command 5005) is ArduPilot's; PX4 refuses it on upload \
+             (MAV_MISSION_UNSUPPORTED): use --autopilot ardupilot or an inclusion circle"
+        )
+    })
 }
 
 fn refuse<T>(seq: usize, result: MavMissionResult, why: String) -> Result<T, FenceError> {
@@ -94,9 +141,9 @@ fn refuse<T>(seq: usize, result: MavMissionResult, why: String) -> Result<T, Fen
 }
 
 /// The checks one item passes on its own, as it arrives (PX4's
-/// `MavlinkMissionManager::parse_mavlink_mission_item`): a fence command, a global frame,
-/// latitude/longitude on the globe, a polygon of at least 3 vertices, a circle radius finite
-/// above 0.
+/// `MavlinkMissionManager::parse_mavlink_mission_item`): a fence command (or one the dialect
+/// lacks, kept as it is), a global frame, latitude/longitude on the globe, a polygon of at
+/// least 3 vertices, a circle radius (the home circle's too) finite above 0.
 pub fn check_item(seq: usize, it: &FenceItem) -> Result<(), FenceError> {
     use MavMissionResult::*;
     if !frame_ok(it.frame) {
@@ -111,15 +158,16 @@ pub fn check_item(seq: usize, it: &FenceItem) -> Result<(), FenceError> {
                 return refuse(seq, MAV_MISSION_INVALID_PARAM1, why);
             }
         }
-        MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION | MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION => {
+        c if is_circle(c) => {
             if !(it.param1.is_finite() && it.param1 > 0.0) {
                 let why = format!("circle radius {} must be finite and above 0 m", it.param1);
                 return refuse(seq, MAV_MISSION_INVALID_PARAM1, why);
             }
         }
-        MavCmd::MAV_CMD_NAV_FENCE_RETURN_POINT => {}
+        c if c == cmd(MavCmd::MAV_CMD_NAV_FENCE_RETURN_POINT) => {}
+        c if !dialect_knows(c) => {}
         c => {
-            let why = format!("command {} is not a fence item", c as u32);
+            let why = format!("command {c} is not a fence item");
             return refuse(seq, MAV_MISSION_UNSUPPORTED, why);
         }
     }
@@ -156,6 +204,14 @@ impl Fence {
     /// same `param1` (PX4's and ArduPilot's polygon encoding).
     pub fn new(items: Vec<FenceItem>, earth: &Earth) -> Result<Fence, FenceError> {
         use MavMissionResult::*;
+        if items.len() > MAX_ITEMS {
+            let why = format!(
+                "{} items are more than the mission protocol's {MAX_ITEMS}",
+                items.len()
+            );
+            return refuse(MAX_ITEMS, MAV_MISSION_NO_SPACE, why);
+        }
+        let home = earth.to_world(&Vec3::zeros());
         let mut shapes = Vec::new();
         let mut k = 0;
         while k < items.len() {
@@ -176,11 +232,9 @@ impl Fence {
                     ),
                 }
             };
-            let inclusion = matches!(
-                it.command,
-                MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
-                    | MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION
-            );
+            let inclusion = it.command == cmd(MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION)
+                || it.command == cmd(MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION)
+                || it.command == HOME_CIRCLE_INCLUSION;
             if is_polygon(it.command) {
                 let n = it.param1 as usize;
                 let mut corners = Vec::with_capacity(n);
@@ -196,7 +250,7 @@ impl Fence {
                             "vertex {} of the {n}-vertex polygon from item {k} is a \
                              different item (command {}, count {})",
                             j - k,
-                            v.command as u32,
+                            v.command,
                             v.param1
                         );
                         return refuse(j, MAV_MISSION_INVALID_PARAM1, why);
@@ -206,7 +260,13 @@ impl Fence {
                 shapes.push(Shape::Polygon { inclusion, corners });
                 k += n;
             } else {
-                if it.command != MavCmd::MAV_CMD_NAV_FENCE_RETURN_POINT {
+                if it.command == HOME_CIRCLE_INCLUSION {
+                    shapes.push(Shape::Circle {
+                        inclusion,
+                        centre: [home.x, home.y],
+                        radius: f64::from(it.param1),
+                    });
+                } else if is_circle(it.command) {
                     shapes.push(Shape::Circle {
                         inclusion,
                         centre: world(k, &it)?,
@@ -221,7 +281,7 @@ impl Fence {
         } else {
             let crc = items.iter().fold(0, |crc, it| {
                 let mut b = Vec::with_capacity(24);
-                b.extend_from_slice(&(it.command as u32).to_le_bytes());
+                b.extend_from_slice(&u32::from(it.command).to_le_bytes());
                 b.extend_from_slice(&(it.frame as u32).to_le_bytes());
                 b.extend_from_slice(&it.param1.to_le_bytes());
                 b.extend_from_slice(&it.x.to_le_bytes());

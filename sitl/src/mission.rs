@@ -8,7 +8,10 @@
 //! the SITL flies no missions. Pure: time is passed in, replies are appended with the peer
 //! they go to. The stored fence changes only when a whole upload is accepted.
 //!
-//! May import: `earth`, `fence`, `telemetry`, `stack`. Never `core`, which serves it.
+//! An item whose command the dialect lacks (ArduPilot's home circle, 5005) is served as a
+//! MISSION_ITEM_INT written by its wire layout ([`Wire::MissionItem`]).
+//!
+//! May import: `codec`, `earth`, `fence`, `telemetry`, `stack`. Never `core`, which serves it.
 
 #[allow(deprecated)]
 use mavlink::dialects::common::MISSION_REQUEST_DATA;
@@ -17,8 +20,9 @@ use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MavMissionType, MavSeverity,
 };
 
+use crate::codec::{RawMissionItem, Wire};
 use crate::earth::Earth;
-use crate::fence::{Fence, FenceItem, check_item};
+use crate::fence::{Fence, FenceItem, check_item, cmd};
 use crate::stack::{MissionProtocol, Stack};
 use crate::telemetry::statustext;
 
@@ -79,7 +83,7 @@ impl<P: Copy> FenceServer<P> {
         peer: P,
         requester: (u8, u8),
         earth: &Earth,
-        out: &mut Vec<(P, MavMessage)>,
+        out: &mut Vec<(P, Wire)>,
     ) -> bool {
         match msg {
             MavMessage::MISSION_COUNT(d) if d.mission_type == FENCE => {
@@ -114,7 +118,8 @@ impl<P: Copy> FenceServer<P> {
                         target_component: requester.1,
                         mission_type: FENCE,
                         opaque_id: self.fence_id(),
-                    }),
+                    })
+                    .into(),
                 ));
             }
             MavMessage::MISSION_REQUEST_INT(d) if d.mission_type == FENCE => {
@@ -143,7 +148,7 @@ impl<P: Copy> FenceServer<P> {
     /// At time `t`: asks again for the item an upload waits for (every
     /// [`MissionProtocol::retry_s`]), or drops an upload that took no item for
     /// [`MissionProtocol::timeout_s`], telling its peer as the stack does.
-    pub fn tick(&mut self, t: f64, out: &mut Vec<(P, MavMessage)>) {
+    pub fn tick(&mut self, t: f64, out: &mut Vec<(P, Wire)>) {
         let p = self.protocol;
         let Some(u) = self.upload.as_mut() else {
             return;
@@ -154,7 +159,7 @@ impl<P: Copy> FenceServer<P> {
             let said = if p.ardupilot {
                 self.ack(requester, MavMissionResult::MAV_MISSION_OPERATION_CANCELLED)
             } else {
-                statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Operation timeout")
+                statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Operation timeout").into()
             };
             out.push((peer, said));
         } else if t - u.asked > p.retry_s {
@@ -176,10 +181,10 @@ impl<P: Copy> FenceServer<P> {
         peer: P,
         requester: (u8, u8),
         earth: &Earth,
-        out: &mut Vec<(P, MavMessage)>,
+        out: &mut Vec<(P, Wire)>,
     ) -> bool {
         let it = FenceItem {
-            command: d.command,
+            command: cmd(d.command),
             frame: d.frame,
             param1: d.param1,
             x: d.x,
@@ -237,15 +242,14 @@ impl<P: Copy> FenceServer<P> {
         }
     }
 
-    fn item_for(&self, seq: u16, requester: (u8, u8)) -> MavMessage {
+    fn item_for(&self, seq: u16, requester: (u8, u8)) -> Wire {
         let Some(it) = self.fence.items().get(usize::from(seq)) else {
-            return self.ack(requester, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE);
+            return self
+                .ack(requester, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)
+                .into();
         };
-        MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
-            param1: it.param1,
-            param2: 0.0,
-            param3: 0.0,
-            param4: 0.0,
+        let raw = RawMissionItem {
+            params: [it.param1, 0.0, 0.0, 0.0],
             x: it.x,
             y: it.y,
             z: it.z,
@@ -253,15 +257,17 @@ impl<P: Copy> FenceServer<P> {
             command: it.command,
             target_system: requester.0,
             target_component: requester.1,
-            frame: it.frame,
-            current: 0,
-            autocontinue: 0,
-            mission_type: FENCE,
-        })
+            frame: it.frame as u8,
+            mission_type: FENCE as u8,
+        };
+        match raw.decoded() {
+            Some(msg) => msg.into(),
+            None => Wire::MissionItem(raw),
+        }
     }
 
-    fn ack(&self, requester: (u8, u8), result: MavMissionResult) -> MavMessage {
-        MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+    fn ack(&self, requester: (u8, u8), result: MavMissionResult) -> Wire {
+        Wire::Msg(MavMessage::MISSION_ACK(MISSION_ACK_DATA {
             target_system: requester.0,
             target_component: requester.1,
             mavtype: result,
@@ -271,28 +277,28 @@ impl<P: Copy> FenceServer<P> {
             } else {
                 0
             },
-        })
+        }))
     }
 }
 
 /// MISSION_REQUEST, deprecated for MISSION_REQUEST_INT but what ArduPilot's retries send.
 #[allow(deprecated)]
-fn request_deprecated(seq: u16, requester: (u8, u8)) -> MavMessage {
-    MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
+fn request_deprecated(seq: u16, requester: (u8, u8)) -> Wire {
+    Wire::Msg(MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
         seq,
         target_system: requester.0,
         target_component: requester.1,
         mission_type: FENCE,
-    })
+    }))
 }
 
-fn request(seq: u16, requester: (u8, u8)) -> MavMessage {
-    MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+fn request(seq: u16, requester: (u8, u8)) -> Wire {
+    Wire::Msg(MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
         seq,
         target_system: requester.0,
         target_component: requester.1,
         mission_type: FENCE,
-    })
+    }))
 }
 
 #[cfg(test)]

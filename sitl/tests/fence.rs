@@ -172,7 +172,8 @@ fn an_upload_is_answered_to_its_sender_and_changes_mission_current() {
                             x: it.x,
                             y: it.y,
                             seq: r.seq,
-                            command: it.command,
+                            command: skylane_sitl::codec::mav_cmd(it.command)
+                                .expect("a fence command"),
                             target_system: 1,
                             target_component: 1,
                             frame: it.frame,

@@ -207,3 +207,84 @@ async fn in_lockstep_a_paused_simulation_gets_no_extra_ticks_and_no_staleness() 
     cancel.cancel();
     task.await.unwrap();
 }
+
+/// The `afx` (north acceleration) of the setpoints queued so far.
+fn north_accelerations(rx: &mut mpsc::Receiver<Outgoing>) -> Vec<f32> {
+    let mut a = Vec::new();
+    while let Ok(o) = rx.try_recv() {
+        if let MavMessage::SET_POSITION_TARGET_LOCAL_NED(d) = o.msg {
+            a.push(d.afx);
+        }
+    }
+    a
+}
+
+#[tokio::test(start_paused = true)]
+async fn an_unread_fence_item_holds_an_engaged_vehicle() {
+    use crate::flight::{Scenario, prepare};
+    use crate::planner::PlannerConfig;
+    use crate::vehicle::Profile;
+    use crate::world::World;
+    let shared = shared();
+    // The fence task found an item it cannot read (mavlink.fence: strict).
+    shared.fence_blocked.store(true, Ordering::Relaxed);
+    let (tel, tel_rx) = watch::channel(Telemetry::default());
+    let goal = Vec3::new(200.0, 0.0, 20.0);
+    let scenario = Scenario {
+        world: World::from_boxes(0.0, []),
+        start: Vec3::new(0.0, 0.0, 20.0),
+        goal,
+        initial_velocity: None,
+    };
+    let flight = prepare(&scenario, Profile::multicopter(), &PlannerConfig::default()).unwrap();
+    let (plan_tx, plan_rx) = watch::channel(None);
+    let (_goal, goal_rx) = watch::channel(Some(goal));
+    let (out_tx, mut out) = mpsc::channel(4096);
+    let cancel = CancellationToken::new();
+    let task = tokio::spawn(control::run(
+        shared.clone(),
+        tel_rx,
+        plan_rx,
+        goal_rx,
+        out_tx,
+        cancel.clone(),
+    ));
+    // The plan comes once the task runs, as the planner task sends it.
+    plan_tx.send_replace(Some(Arc::new(flight)));
+    // Engaged: armed, in OFFBOARD, at rest at the plan's start.
+    let engaged = |tx: &watch::Sender<Telemetry>, now: f64| {
+        fresh(tx, now);
+        tx.send_modify(|t| {
+            t.armed = true;
+            t.custom_mode = skylane_model::px4::OFFBOARD;
+        });
+    };
+    let fly_for = |s: f64| {
+        let tel = &tel;
+        let shared = &shared;
+        async move {
+            let end = shared.now() + s;
+            while shared.now() < end {
+                engaged(tel, shared.now());
+                tokio::time::sleep(Duration::from_millis(20)).await;
+            }
+        }
+    };
+    fly_for(1.0).await;
+    let held = north_accelerations(&mut out);
+    assert!(held.len() >= 15, "{} setpoints in 1 s", held.len());
+    assert!(
+        held.iter().all(|a| a.abs() < 0.05),
+        "a blocked vehicle is not flown toward the goal: {held:?}"
+    );
+    // The fence is read: the plan is flown.
+    shared.fence_blocked.store(false, Ordering::Relaxed);
+    fly_for(1.0).await;
+    let flown = north_accelerations(&mut out);
+    assert!(
+        flown.iter().any(|a| *a > 0.5),
+        "flown toward the goal once the fence is read: {flown:?}"
+    );
+    cancel.cancel();
+    task.await.unwrap();
+}

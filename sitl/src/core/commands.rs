@@ -24,6 +24,7 @@ impl Core {
             let dest = if to_all { Target::All } else { sender };
             let sysid = self.vehicles[i].sysid;
             for msg in values {
+                let msg = msg.into();
                 self.out.push(Out { dest, sysid, msg });
             }
         }
@@ -87,7 +88,7 @@ impl Core {
             self.out.push(Out {
                 dest: sender,
                 sysid,
-                msg: telemetry::command_ack(cmd, o.result, requester),
+                msg: telemetry::command_ack(cmd, o.result, requester).into(),
             });
             if let Some(text) = o.text {
                 let sev = if o.result == MavResult::MAV_RESULT_ACCEPTED {
@@ -98,7 +99,7 @@ impl Core {
                 self.out.push(Out {
                     dest: Target::All,
                     sysid,
-                    msg: telemetry::statustext(sev, &text),
+                    msg: telemetry::statustext(sev, &text).into(),
                 });
             }
             // Home and the EKF origin exist once the EKF has its origin.
@@ -107,17 +108,17 @@ impl Core {
                 (Some(Reply::Home), Some(home)) => self.out.push(Out {
                     dest: sender,
                     sysid,
-                    msg: telemetry::home_position(&home),
+                    msg: telemetry::home_position(&home).into(),
                 }),
                 (Some(Reply::Origin), Some(origin)) => self.out.push(Out {
                     dest: sender,
                     sysid,
-                    msg: telemetry::gps_global_origin(&origin),
+                    msg: telemetry::gps_global_origin(&origin).into(),
                 }),
                 (Some(Reply::Version), _) => self.out.push(Out {
                     dest: sender,
                     sysid,
-                    msg: telemetry::autopilot_version(sysid),
+                    msg: telemetry::autopilot_version(sysid).into(),
                 }),
                 _ => {}
             }
@@ -143,7 +144,7 @@ impl Core {
                 self.out.push(Out {
                     dest: Target::All,
                     sysid: v.sysid,
-                    msg,
+                    msg: msg.into(),
                 });
             }
         }
@@ -156,7 +157,7 @@ impl Core {
             self.out.push(Out {
                 dest: Target::All,
                 sysid,
-                msg: telemetry::statustext(severity, text),
+                msg: telemetry::statustext(severity, text).into(),
             });
         }
     }

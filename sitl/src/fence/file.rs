@@ -8,7 +8,18 @@
 //! exclusion_circles: [{lat: 47.3990, lon: 8.5450, radius: 20}]
 //! inclusion_circles: []
 //! return_point: [47.3977, 8.5456]   # optional, stored, unused
+//! home_circle: {radius: 150}          # optional, ArduPilot only (see below)
+//! unknown_items: [{command: 5999}]    # a test aid (see below)
 //! ```
+//!
+//! `home_circle` is ArduPilot's `MAV_CMD_NAV_FENCE_HOME_CIRCLE_INCLUSION` (5005): an inclusion
+//! circle of that radius around home, served as current ArduPilot's
+//! `MissionItemProtocol_Fence::get_item_as_mission_item` serves it (param1 the radius,
+//! x = y = 0, z = 0); PX4 refuses it (`--autopilot px4` refuses such a file). `unknown_items`
+//! is a test aid, not a firmware's behaviour: items of a command the MAVLink dialect lacks
+//! (param1 and x, y, z 0), served as they are, to show how a client takes a fence it cannot
+//! read; a command the dialect knows is refused. A file of more than 65,535 items (mission
+//! counts are u16) is refused.
 //!
 //! serde_yaml stays behind this file.
 //! It imports only its parent, `fence`.
@@ -19,7 +30,7 @@ use std::path::{Path, PathBuf};
 use mavlink::dialects::common::{MavCmd, MavFrame};
 use serde::Deserialize;
 
-use super::FenceItem;
+use super::{FenceItem, HOME_CIRCLE_INCLUSION, MAX_ITEMS, cmd, unknown_command};
 
 /// A fence file that cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -61,9 +72,23 @@ struct Circle {
     radius: f64,
 }
 
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HomeCircle {
+    radius: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Unknown {
+    command: u16,
+}
+
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 struct FenceFile {
+    home_circle: Option<HomeCircle>,
+    unknown_items: Vec<Unknown>,
     exclusion_polygons: Vec<Vec<[f64; 2]>>,
     inclusion_polygons: Vec<Vec<[f64; 2]>>,
     exclusion_circles: Vec<Circle>,
@@ -129,8 +154,8 @@ fn place(item: &str, [lat, lon]: [f64; 2]) -> Result<(i32, i32), Problem> {
 pub fn parse(text: &str) -> Result<Vec<FenceItem>, Problem> {
     let f: FenceFile = serde_yaml::from_str(text).map_err(|e| Problem::Syntax(e.to_string()))?;
     let mut items = Vec::new();
-    let item = |command, param1, (x, y)| FenceItem {
-        command,
+    let item = |command: MavCmd, param1, (x, y)| FenceItem {
+        command: cmd(command),
         frame: MavFrame::MAV_FRAME_GLOBAL,
         param1,
         x,
@@ -176,22 +201,58 @@ pub fn parse(text: &str) -> Result<Vec<FenceItem>, Problem> {
     ] {
         for (i, c) in circles.iter().enumerate() {
             let name = format!("{key}[{i}]");
-            let r = c.radius as f32;
-            if !(c.radius.is_finite() && r.is_finite() && r > 0.0) {
-                return Err(Problem::Item(
-                    name,
-                    format!(
-                        "radius {} must be a finite number of metres above 0",
-                        c.radius
-                    ),
-                ));
-            }
+            let r = radius(&name, c.radius)?;
             items.push(item(command, r, place(&name, [c.lat, c.lon])?));
         }
+    }
+    let numbered = |command, param1| FenceItem {
+        command,
+        frame: MavFrame::MAV_FRAME_GLOBAL,
+        param1,
+        x: 0,
+        y: 0,
+        z: 0.0,
+    };
+    if let Some(c) = &f.home_circle {
+        let r = radius("home_circle", c.radius)?;
+        items.push(numbered(HOME_CIRCLE_INCLUSION, r));
+    }
+    for (i, u) in f.unknown_items.iter().enumerate() {
+        if !unknown_command(u.command) {
+            return Err(Problem::Item(
+                format!("unknown_items[{i}]"),
+                format!(
+                    "command {} is one the dialect knows; a test item needs one it lacks",
+                    u.command
+                ),
+            ));
+        }
+        items.push(numbered(u.command, 0.0));
     }
     if let Some(p) = f.return_point {
         let p = place("return_point", p)?;
         items.push(item(MavCmd::MAV_CMD_NAV_FENCE_RETURN_POINT, 0.0, p));
     }
+    if items.len() > MAX_ITEMS {
+        return Err(Problem::Item(
+            "file".into(),
+            format!(
+                "has {} items; the mission protocol counts at most {MAX_ITEMS}",
+                items.len()
+            ),
+        ));
+    }
     Ok(items)
+}
+
+/// A circle's radius in metres, finite above 0 as an f32.
+fn radius(name: &str, r: f64) -> Result<f32, Problem> {
+    let f = r as f32;
+    if r.is_finite() && f.is_finite() && f > 0.0 {
+        return Ok(f);
+    }
+    Err(Problem::Item(
+        name.into(),
+        format!("radius {r} must be a finite number of metres above 0"),
+    ))
 }

@@ -21,7 +21,7 @@ pub(crate) fn at(command: MavCmd, param1: f32, north: f64, east: f64) -> FenceIt
         .global_of(&Vec3::new(north, east, 0.0))
         .expect("on the globe");
     FenceItem {
-        command,
+        command: cmd(command),
         frame: MavFrame::MAV_FRAME_GLOBAL,
         param1,
         x: (g.lat * 1e7).round() as i32,
@@ -135,7 +135,7 @@ fn rejects_bad_items_with_the_mission_result() {
         (2, MavMissionResult::MAV_MISSION_INVALID_PARAM1)
     );
     let mut mixed = sq.clone();
-    mixed[3].command = INCL;
+    mixed[3].command = cmd(INCL);
     assert_eq!(result(mixed), MavMissionResult::MAV_MISSION_INVALID_PARAM1);
     let mut local = sq.clone();
     local[1].frame = MavFrame::MAV_FRAME_LOCAL_NED;
@@ -181,14 +181,20 @@ fn a_fence_file_becomes_mission_items() {
                 return_point: [47.3977, 8.5456]\n";
     let items = parse(text).unwrap();
     assert_eq!(items.len(), 5);
-    assert_eq!(items[0].command, EXCL);
+    assert_eq!(items[0].command, cmd(EXCL));
     assert_eq!(
         (items[0].param1, items[0].x, items[0].y),
         (3.0, 473_980_000, 85_460_000)
     );
-    assert_eq!(items[3].command, MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION);
+    assert_eq!(
+        items[3].command,
+        cmd(MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION)
+    );
     assert_eq!(items[3].param1, 500.0);
-    assert_eq!(items[4].command, MavCmd::MAV_CMD_NAV_FENCE_RETURN_POINT);
+    assert_eq!(
+        items[4].command,
+        cmd(MavCmd::MAV_CMD_NAV_FENCE_RETURN_POINT)
+    );
     assert!(Fence::new(items, &earth()).is_ok());
     assert_eq!(parse("").unwrap(), Vec::new());
 }
@@ -238,4 +244,120 @@ fn a_fence_file_of_dev_zero_is_refused_not_read_until_memory_runs_out() {
         e.to_string(),
         "cannot read fence file /dev/zero: not a regular file but a character device"
     );
+}
+
+#[test]
+fn a_home_circle_is_served_as_ardupilot_serves_it_and_judged_around_home() {
+    let items = parse("home_circle: {radius: 150}").unwrap();
+    assert_eq!(items.len(), 1);
+    let it = items[0];
+    // MissionItemProtocol_Fence::get_item_as_mission_item: p1 = radius, x = y = 0, z = 0.
+    assert_eq!(
+        (it.command, it.param1, it.x, it.y, it.z),
+        (HOME_CIRCLE_INCLUSION, 150.0, 0, 0, 0.0)
+    );
+    // Home (the EKF origin) 50 m north of the world's origin: the circle is around home.
+    let north = Home {
+        lat: ZURICH.lat + (50.0f64 / 6_371_008.8).to_degrees(),
+        ..ZURICH
+    };
+    let e = Earth::new(ZURICH, Some(north), Plane::ArduPilot, 0.0);
+    let home = e.to_world(&Vec3::zeros());
+    let f = Fence::new(items.clone(), &e).unwrap();
+    assert!(!f.breached(&p(home.x + 140.0, home.y), Stack::ArduPilot));
+    assert!(f.breached(&p(home.x - 170.0, home.y), Stack::ArduPilot));
+    assert!(
+        f.breached(&p(-130.0, 0.0), Stack::ArduPilot),
+        "130 m from the world's origin is 180 m from home"
+    );
+    assert!(parse("home_circle: {radius: 0}").is_err());
+    // Served as MISSION_ITEM_INT by its wire layout: the common dialect lacks 5005.
+    let mut server = crate::mission::FenceServer::new(f, Stack::ArduPilot);
+    let ask = mavlink::dialects::common::MavMessage::MISSION_REQUEST_INT(
+        mavlink::dialects::common::MISSION_REQUEST_INT_DATA {
+            seq: 0,
+            target_system: 1,
+            target_component: 1,
+            mission_type: mavlink::dialects::common::MavMissionType::MAV_MISSION_TYPE_FENCE,
+        },
+    );
+    let mut out = Vec::new();
+    server.handle(&ask, 0.0, 0u8, (245, 191), &e, &mut out);
+    match &out[..] {
+        [(_, crate::codec::Wire::MissionItem(raw))] => {
+            assert_eq!(
+                (raw.command, raw.params, raw.x, raw.y, raw.z),
+                (5005, [150.0, 0.0, 0.0, 0.0], 0, 0, 0.0)
+            );
+            assert_eq!((raw.seq, raw.frame, raw.mission_type), (0, 0, 1));
+            assert_eq!((raw.target_system, raw.target_component), (245, 191));
+        }
+        other => panic!("not a raw item: {other:?}"),
+    }
+}
+
+#[test]
+fn a_home_circle_is_refused_at_the_door_under_px4() {
+    let items = parse("home_circle: {radius: 150}").unwrap();
+    let why = refused_by(&items, Stack::Px4).expect("PX4 has no 5005");
+    assert!(
+        why.starts_with("item 0: a home circle (command 5005) is ArduPilot's"),
+        "{why}"
+    );
+    assert_eq!(refused_by(&items, Stack::ArduPilot), None);
+}
+
+#[test]
+fn an_item_of_a_command_the_dialect_lacks_is_kept_as_it_came() {
+    let items = parse(
+        "unknown_items: [{command: 5999}]\n\
+                       exclusion_circles: [{lat: 47.3977, lon: 8.5456, radius: 20}]",
+    )
+    .unwrap();
+    assert_eq!(items.len(), 2);
+    assert_eq!(
+        (items[1].command, items[1].param1, items[1].x),
+        (5999, 0.0, 0)
+    );
+    let f = Fence::new(items, &earth()).unwrap();
+    assert_eq!(f.items().len(), 2, "stored and served");
+    assert!(
+        f.breached(&p(0.0, 0.0), Stack::ArduPilot),
+        "the circle still counts"
+    );
+    assert!(
+        !f.breached(&p(100.0, 0.0), Stack::ArduPilot),
+        "the unknown item makes no shape"
+    );
+    // A command the dialect knows is no test of an unknown one.
+    match parse("unknown_items: [{command: 16}]").unwrap_err() {
+        Problem::Item(item, problem) => {
+            assert_eq!(item, "unknown_items[0]");
+            assert!(
+                problem.starts_with("command 16 is one the dialect knows"),
+                "{problem}"
+            );
+        }
+        Problem::Syntax(s) => panic!("syntax: {s}"),
+    }
+}
+
+#[test]
+fn a_fence_of_more_than_65535_items_is_refused_at_the_door() {
+    let one = "{command: 5999}, ";
+    let text = format!("unknown_items: [{}]", one.repeat(MAX_ITEMS + 1));
+    match parse(&text).unwrap_err() {
+        Problem::Item(item, problem) => {
+            assert_eq!(item, "file");
+            assert_eq!(
+                problem,
+                "has 65536 items; the mission protocol counts at most 65535"
+            );
+        }
+        Problem::Syntax(s) => panic!("syntax: {s}"),
+    }
+    let rp = at(MavCmd::MAV_CMD_NAV_FENCE_RETURN_POINT, 0.0, 0.0, 0.0);
+    let e = Fence::new(vec![rp; MAX_ITEMS + 1], &earth()).unwrap_err();
+    assert_eq!(e.result, MavMissionResult::MAV_MISSION_NO_SPACE);
+    assert!(Fence::new(vec![rp; MAX_ITEMS], &earth()).is_ok());
 }

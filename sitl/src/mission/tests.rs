@@ -24,7 +24,7 @@ fn item_msg(seq: u16, it: &FenceItem) -> MavMessage {
         y: it.y,
         z: it.z,
         seq,
-        command: it.command,
+        command: crate::codec::mav_cmd(it.command).expect("a command of the dialect"),
         target_system: 1,
         target_component: 1,
         frame: it.frame,
@@ -33,9 +33,17 @@ fn item_msg(seq: u16, it: &FenceItem) -> MavMessage {
     })
 }
 
+/// A reply of the dialect (every reply but an item of a command it lacks).
+fn dialect_msg(w: Wire) -> MavMessage {
+    match w {
+        Wire::Msg(m) => m,
+        Wire::MissionItem(it) => panic!("an item the dialect cannot express: {it:?}"),
+    }
+}
+
 struct Gcs {
     server: FenceServer<u8>,
-    out: Vec<(u8, MavMessage)>,
+    out: Vec<(u8, Wire)>,
     t: f64,
 }
 
@@ -55,7 +63,7 @@ impl Gcs {
         self.server
             .handle(&msg, self.t, 7, GCS, &earth(), &mut self.out);
         assert!(self.out.iter().all(|(p, _)| *p == 7));
-        self.out.drain(..).map(|(_, m)| m).collect()
+        self.out.drain(..).map(|(_, m)| dialect_msg(m)).collect()
     }
 }
 
@@ -175,7 +183,7 @@ fn stalled(stack: Stack) -> (Gcs, Vec<FenceItem>, Fence, f64) {
 fn tick(g: &mut Gcs, t: f64) -> Vec<MavMessage> {
     let mut out = Vec::new();
     g.server.tick(t, &mut out);
-    out.into_iter().map(|(_, m)| m).collect()
+    out.into_iter().map(|(_, m)| dialect_msg(m)).collect()
 }
 
 #[test]

@@ -1,0 +1,158 @@
+"""Fence items skylane could once not read (issue 25 item 1), served by an ArduPilot-personality
+SITL from `--fence FILE` as current ArduPilot serves them: a home circle (5005,
+MAV_CMD_NAV_FENCE_HOME_CIRCLE_INCLUSION: param1 the radius, x = y = 0) which the `mavlink`
+crate's dialects lack, and an item of a command no dialect has (the SITL's `unknown_items`, a
+test aid). An ArduCopter on the ground; skylane with `--auto-engage` and a goal beyond an
+exclusion polygon lying across the way. The judges: the vehicle's true positions as a ground
+station on the SITL's second link hears them (GLOBAL_POSITION_INT, projected by test_anchor's
+reading of the world plane), its HEARTBEATs (armed? GUIDED?), and the STATUSTEXTs skylane sends
+its peers on a command link."""
+
+import math
+import os
+import subprocess
+import time
+
+from pymavlink import mavutil
+
+from city import stop
+from conftest import ARDU_GUIDED, SITL, free_port
+from test_anchor import ORIGIN, SKYLANE, to_earth, to_world
+from test_fence import inside, join
+
+M = mavutil.mavlink
+SCALE = 8  # simulated seconds per wall second, both processes
+# An exclusion block across the line from the start to the goal, inside a home circle.
+ZONE = [(90.0, -80.0), (130.0, -80.0), (130.0, 80.0), (90.0, 80.0)]
+RADIUS = 250.0  # the home circle's, around home (the world's origin: no --ekf-origin)
+START, GOAL = (0.0, 0.0, 0.0), (200.0, 0.0, 20.0)
+SAY_EVERY_S = 10.0  # daemon/fence/mod.rs: simulated seconds between "holding" texts
+
+
+def fence_file(path, unknown):
+    """The SITL's fence: the polygon, the home circle and, if `unknown`, an item of command 5999."""
+    corners = ", ".join(f"[{lat:.7f}, {lon:.7f}]" for lat, lon, _ in (to_earth(x, y, 0.0) for x, y in ZONE))
+    text = f"exclusion_polygons: [[{corners}]]\nhome_circle: {{radius: {RADIUS}}}\n"
+    if unknown:
+        text += "unknown_items: [{command: 5999}]\n"
+    path.write_text(text)
+    return path
+
+
+def launch(tmp_path, unknown, policy=None):
+    world = tmp_path / "open.yaml"
+    world.write_text(f"buffer: 5.0\nobstacles: []\norigin: {{lat: {ORIGIN[0]}, lon: {ORIGIN[1]}, alt: {ORIGIN[2]}}}\n")
+    fence = fence_file(tmp_path / "fence.yaml", unknown)
+    daemon_port, gcs_port, cmd_port = free_port(), free_port(), free_port()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
+    sitl = subprocess.Popen(
+        [str(SITL), "--world", str(world), "--start", ",".join(map(str, START)), "--time-scale", str(SCALE),
+         "--autopilot", "ardupilot", "--fence", str(fence),
+         "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
+        stderr=subprocess.PIPE, text=True)
+    argv = [str(SKYLANE), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
+            "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--goal", ",".join(map(str, GOAL)),
+            "--auto-engage", "--time-scale", str(SCALE)]
+    if policy is not None:
+        cfg = tmp_path / "skylane.yaml"
+        cfg.write_text(f"mavlink:\n  fence: {policy}\n")
+        argv += ["--config", str(cfg)]
+    daemon = subprocess.Popen(argv, stderr=subprocess.PIPE, text=True, env={**os.environ, "RUST_LOG": "info"})
+    cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255)
+    return gcs, cmd, sitl, daemon
+
+
+def fly(gcs, cmd):
+    """Flies until at the goal (or 60 s): every true position, whether GUIDED and armed was
+    seen, and skylane's texts on the command link."""
+    track, engaged, texts = [], False, []
+    closest, deadline, beat = math.inf, time.monotonic() + 60, 0.0
+    while time.monotonic() < deadline:
+        if time.monotonic() - beat > 0.5:
+            beat = time.monotonic()
+            cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        t = cmd.recv_match(type="STATUSTEXT", blocking=False)
+        if t is not None:
+            texts.append(t.text)
+        m = gcs.recv_match(type=["GLOBAL_POSITION_INT", "HEARTBEAT"], blocking=True, timeout=0.2)
+        if m is None:
+            continue
+        if m.get_type() == "HEARTBEAT":
+            engaged |= m.get_srcSystem() == 1 and m.custom_mode == ARDU_GUIDED and bool(m.base_mode & 128)
+            continue
+        p = to_world(m.lat * 1e-7, m.lon * 1e-7, m.alt * 1e-3)
+        track.append(p)
+        closest = min(closest, math.dist(p, GOAL))
+        if closest < 1.5 and math.hypot(m.vx, m.vy, m.vz) < 30:
+            break
+    return track, engaged, texts, closest
+
+
+def judge_flight(track, engaged, texts, closest):
+    assert engaged, "skylane never engaged GUIDED and armed"
+    assert not [p for p in track if inside(p, ZONE)], "flew through the exclusion polygon"
+    # Home is the world's origin here (the SITL's EKF origin defaults to it).
+    outside = [p for p in track if math.hypot(p[0], p[1]) > RADIUS]
+    assert not outside, f"left the home circle: {outside[:3]}"
+    assert closest < 1.5, f"goal not reached (closest {closest:.1f} m)"
+
+
+def test_a_home_circle_and_an_exclusion_polygon_are_both_read_and_flown(tmp_path):
+    gcs, cmd, sitl, daemon = launch(tmp_path, unknown=False)
+    try:
+        join(gcs, cmd)
+        judge_flight(*fly(gcs, cmd))
+    finally:
+        sitl_err = stop(daemon, sitl)
+    journal = daemon.stderr.read()
+    assert "geofence from the autopilot: 1 exclusion and 1 inclusion zones" in journal, journal[-800:]
+    assert ", 0 collisions" in sitl_err, sitl_err[-500:]
+    assert ", 0 fence breaches" in sitl_err, sitl_err[-500:]
+
+
+def test_a_fence_item_of_an_unknown_command_holds_and_says_why_every_10_s(tmp_path):
+    gcs, cmd, sitl, daemon = launch(tmp_path, unknown=True)
+    try:
+        join(gcs, cmd)
+        said, armed, modes = [], False, set()
+        # Three "holding" texts are 20 s simulated: 2.5 s of wall time at 8x.
+        deadline, beat = time.monotonic() + 20, 0.0
+        while time.monotonic() < deadline and len(said) < 3:
+            if time.monotonic() - beat > 0.5:
+                beat = time.monotonic()
+                cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            t = cmd.recv_match(type="STATUSTEXT", blocking=False)
+            if t is not None and t.text.startswith("skylane: holding"):
+                said.append((time.monotonic(), t.text, t.severity))
+            m = gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=0.1)
+            if m is not None and m.get_srcSystem() == 1:
+                armed |= bool(m.base_mode & 128)
+                modes.add(m.custom_mode)
+        assert len(said) >= 2, f"said why {len(said)} times: {said}"
+        # 50 characters: "skylane: holding, fence item 5 (command 5999) not "
+        assert "fence item 5 (command 5999)" in said[0][1], said[0]
+        assert all(s[2] == M.MAV_SEVERITY_CRITICAL for s in said), said
+        gaps = [b[0] - a[0] for a, b in zip(said, said[1:])]
+        wall = SAY_EVERY_S / SCALE
+        assert all(0.5 * wall < g < 2.5 * wall for g in gaps), (gaps, wall)
+        assert not armed, "the vehicle was armed"
+        assert ARDU_GUIDED not in modes, f"the vehicle was switched to GUIDED: {modes}"
+    finally:
+        sitl_err = stop(daemon, sitl)
+    journal = daemon.stderr.read()
+    assert "not flying: fence item 5 (command 5999) not understood" in journal, journal[-800:]
+    assert "engaged:" not in journal, journal[-800:]
+    assert ", 0 collisions" in sitl_err, sitl_err[-500:]
+
+
+def test_with_ignore_unknown_the_zones_read_are_flown(tmp_path):
+    gcs, cmd, sitl, daemon = launch(tmp_path, unknown=True, policy="ignore_unknown")
+    try:
+        join(gcs, cmd)
+        judge_flight(*fly(gcs, cmd))
+    finally:
+        sitl_err = stop(daemon, sitl)
+    journal = daemon.stderr.read()
+    assert "geofence from the autopilot: 1 exclusion and 1 inclusion zones" in journal, journal[-800:]
+    assert ", 0 collisions" in sitl_err, sitl_err[-500:]
+    assert ", 0 fence breaches" in sitl_err, sitl_err[-500:]
