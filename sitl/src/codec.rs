@@ -21,6 +21,10 @@ const MISSION_ITEM_INT_LEN: usize = 38;
 
 /// A message to send: one the dialect holds, or a MISSION_ITEM_INT of a command it lacks.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "almost every message is a dialect one: boxing would allocate for each"
+)]
 pub enum Wire {
     /// A message of the dialect.
     Msg(MavMessage),

@@ -24,6 +24,7 @@ use crate::codec::{DecodeStats, Wire, decode, encode_wire};
 use crate::config::{LinkMode, SitlConfig, VehicleModel};
 use crate::earth::Earth;
 use crate::faults::Faults;
+use crate::fence::switch::FenceSwitch;
 use crate::link::Inbound;
 use crate::mission::FenceServer;
 use crate::pace::PaceStats;
@@ -108,6 +109,8 @@ pub struct Core {
     params: Vec<Params>,
     /// Whether each vehicle is in breach of its fence now.
     breaching: Vec<bool>,
+    /// Each vehicle's run-time fence switch (ArduPilot's; PX4 has none).
+    switches: Vec<FenceSwitch>,
     replies: Vec<(Target, Wire)>,
     inbound: Faults<Inbound>,
     outbound: Faults<Outgoing>,
@@ -156,6 +159,7 @@ impl Core {
                 .map(|_| FenceServer::new(fence.clone(), personality.stack()))
                 .collect(),
             breaching: vec![false; vehicles.len()],
+            switches: vec![FenceSwitch::default(); vehicles.len()],
             replies: Vec::new(),
             vehicles,
             buildings,
@@ -230,10 +234,12 @@ impl Core {
         self.due_in = due;
         for i in 0..self.vehicles.len() {
             self.vehicles[i].step(t, dt, &self.buildings, &mut self.events);
+            self.follow_fence_params(i);
             let breach = self.breached(i);
             let v = &self.vehicles[i];
             if breach && !self.breaching[i] {
                 self.counters.fence_breaches += 1;
+                self.switches[i].note_breach((t * 1000.0).round() as u32);
                 self.out.push(Out {
                     dest: Target::All,
                     sysid: v.sysid,
@@ -322,7 +328,9 @@ impl Core {
                     p.custom_mode(v),
                 )));
                 if streams {
-                    self.out.push(all(telemetry::sys_status()));
+                    for m in self.fence_reports(i) {
+                        self.out.push(all(m));
+                    }
                     self.out.push(all(telemetry::extended_sys_state(v)));
                     self.out
                         .push(all(mission_current(self.fences[i].fence_id())));

@@ -25,6 +25,7 @@ use crate::stack::{Inclusions, Stack};
 use crate::telemetry::Home;
 
 pub mod file;
+pub mod switch;
 
 /// `MAV_CMD_NAV_FENCE_HOME_CIRCLE_INCLUSION` (development.xml; ArduPilot's
 /// `MissionItemProtocol_Fence`): an inclusion circle of radius param1 around home, x = y = 0.

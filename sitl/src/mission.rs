@@ -244,9 +244,7 @@ impl<P: Copy> FenceServer<P> {
 
     fn item_for(&self, seq: u16, requester: (u8, u8)) -> Wire {
         let Some(it) = self.fence.items().get(usize::from(seq)) else {
-            return self
-                .ack(requester, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)
-                .into();
+            return self.ack(requester, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE);
         };
         let raw = RawMissionItem {
             params: [it.param1, 0.0, 0.0, 0.0],

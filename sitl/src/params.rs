@@ -115,13 +115,17 @@ impl Params {
 
     /// The altitude limit above home and the distance limit from home in force, metres.
     pub fn limits(&self) -> (Option<f64>, Option<f64>) {
-        let get = |name: &str| {
-            self.table
-                .iter()
-                .find(|p| p.name == name)
-                .map_or(0.0, |p| f64::from(p.value))
-        };
-        self.stack.personality().fence_limits(&get)
+        self.stack
+            .personality()
+            .fence_limits(&|name| self.get(name))
+    }
+
+    /// The value of `name`, 0 for a name not held.
+    pub fn get(&self, name: &str) -> f64 {
+        self.table
+            .iter()
+            .find(|p| p.name == name)
+            .map_or(0.0, |p| f64::from(p.value))
     }
 
     fn index_of(&self, name: &str) -> Option<usize> {

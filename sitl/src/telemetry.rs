@@ -103,7 +103,35 @@ pub fn global_position(v: &SimVehicle, time_boot_ms: u32, earth: &Earth) -> MavM
 }
 
 /// SYS_STATUS with the sensor bits a healthy PX4 multicopter sets.
-pub fn sys_status() -> MavMessage {
+/// What SYS_STATUS says of the geofence (`MAV_SYS_STATUS_GEOFENCE` in each field).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SysStatusFence {
+    /// `onboard_control_sensors_present`.
+    pub present: bool,
+    /// `onboard_control_sensors_enabled`.
+    pub enabled: bool,
+    /// `onboard_control_sensors_health`.
+    pub healthy: bool,
+}
+
+/// FENCE_STATUS, as ArduPilot's `GCS_MAVLINK::send_fence_status` fills it (`breached` now,
+/// `count` and `time_ms` of the breaches; the SITL models no AC_Avoid: mitigation UNKNOWN).
+pub fn fence_status(breached: bool, count: u16, time_ms: u32) -> MavMessage {
+    MavMessage::FENCE_STATUS(FENCE_STATUS_DATA {
+        breach_time: time_ms,
+        breach_count: count,
+        breach_status: u8::from(breached),
+        breach_type: if breached {
+            FenceBreach::FENCE_BREACH_BOUNDARY
+        } else {
+            FenceBreach::FENCE_BREACH_NONE
+        },
+        breach_mitigation: FenceMitigate::FENCE_MITIGATE_UNKNOWN,
+    })
+}
+
+/// SYS_STATUS, with the geofence bits of a stack that publishes them (`None`: none set).
+pub fn sys_status(geofence: Option<SysStatusFence>) -> MavMessage {
     let sensors = MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_GYRO
         | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_ACCEL
         | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_MAG
@@ -118,10 +146,23 @@ pub fn sys_status() -> MavMessage {
         | MavSysStatusSensor::MAV_SYS_STATUS_AHRS
         | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_BATTERY
         | MavSysStatusSensor::MAV_SYS_STATUS_PREARM_CHECK;
+    let fence = MavSysStatusSensor::MAV_SYS_STATUS_GEOFENCE;
+    let bit = |on: bool| {
+        if on {
+            fence
+        } else {
+            MavSysStatusSensor::empty()
+        }
+    };
+    let g = geofence.unwrap_or(SysStatusFence {
+        present: false,
+        enabled: false,
+        healthy: false,
+    });
     MavMessage::SYS_STATUS(SYS_STATUS_DATA {
-        onboard_control_sensors_present: sensors,
-        onboard_control_sensors_enabled: sensors,
-        onboard_control_sensors_health: sensors,
+        onboard_control_sensors_present: sensors | bit(g.present),
+        onboard_control_sensors_enabled: sensors | bit(g.enabled),
+        onboard_control_sensors_health: sensors | bit(g.healthy),
         load: 100,
         voltage_battery: 16_200,
         current_battery: 500,

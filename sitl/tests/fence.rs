@@ -199,3 +199,96 @@ fn an_upload_is_answered_to_its_sender_and_changes_mission_current() {
     assert_eq!(ids.last(), Some(&ack.opaque_id));
     assert_eq!(core.counters().fence_breaches, 0);
 }
+
+/// One second of an ArduPilot core's steps, offering `msg` first: what it sent.
+fn second_of(core: &mut Core, msg: Option<MavMessage>) -> Vec<MavMessage> {
+    if let Some(m) = msg {
+        core.offer(packet(&m));
+    }
+    let mut out = Vec::new();
+    let mut all = Vec::new();
+    for _ in 0..250 {
+        out.clear();
+        core.step(&mut |_, _| {}, &mut out);
+        all.extend(decoded(&out).into_iter().map(|(_, m)| m));
+    }
+    all
+}
+
+fn fence_enable(p1: f32) -> MavMessage {
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        target_system: 1,
+        target_component: 1,
+        command: MavCmd::MAV_CMD_DO_FENCE_ENABLE,
+        param1: p1,
+        ..Default::default()
+    })
+}
+
+/// The SYS_STATUS geofence bits (present, enabled, healthy) and whether FENCE_STATUS came.
+fn published(msgs: &[MavMessage]) -> ((bool, bool, bool), bool) {
+    let g = MavSysStatusSensor::MAV_SYS_STATUS_GEOFENCE;
+    let bits = msgs
+        .iter()
+        .rev()
+        .find_map(|m| match m {
+            MavMessage::SYS_STATUS(s) => Some((
+                s.onboard_control_sensors_present.contains(g),
+                s.onboard_control_sensors_enabled.contains(g),
+                s.onboard_control_sensors_health.contains(g),
+            )),
+            _ => None,
+        })
+        .expect("a SYS_STATUS a second");
+    let status = msgs
+        .iter()
+        .any(|m| matches!(m, MavMessage::FENCE_STATUS(_)));
+    (bits, status)
+}
+
+#[test]
+fn ardupilot_publishes_a_fence_enabled_at_run_time_and_judges_its_limits() {
+    let cfg = SitlConfig {
+        autopilot: skylane_sitl::stack::Stack::ArduPilot,
+        // 100 m up (FENCE_ALT_MAX 100 is the default): over the ceiling once it is on.
+        ..SitlConfig::new(
+            Vec::new(),
+            vec![Vec3::new(0.0, 0.0, 110.0)],
+            Profile::multicopter(),
+        )
+    };
+    let mut core = Core::new(&cfg);
+    #[allow(deprecated)] // ArduPilot still serves it
+    let streams = MavMessage::REQUEST_DATA_STREAM(REQUEST_DATA_STREAM_DATA {
+        target_system: 1,
+        target_component: 1,
+        req_stream_id: MavDataStream::MAV_DATA_STREAM_ALL,
+        req_message_rate: 10,
+        start_stop: 1,
+    });
+    let off = second_of(&mut core, Some(streams));
+    assert_eq!(
+        published(&off),
+        ((true, false, true), false),
+        "FENCE_ENABLE 0"
+    );
+    assert_eq!(core.counters().fence_breaches, 0, "no limit while off");
+    let on = second_of(&mut core, Some(fence_enable(1.0)));
+    assert!(on.iter().any(|m| matches!(m, MavMessage::COMMAND_ACK(a)
+        if a.command == MavCmd::MAV_CMD_DO_FENCE_ENABLE && a.result == MavResult::MAV_RESULT_ACCEPTED)));
+    let on = second_of(&mut core, None);
+    assert_eq!(
+        published(&on),
+        ((true, true, false), true),
+        "on, and breached"
+    );
+    assert_eq!(
+        core.counters().fence_breaches,
+        1,
+        "FENCE_ALT_MAX judged once on"
+    );
+    second_of(&mut core, Some(fence_enable(0.0)));
+    let off = second_of(&mut core, None);
+    assert!(!published(&off).1, "no FENCE_STATUS while off");
+    assert!(!published(&off).0.1);
+}

@@ -18,7 +18,7 @@ from pymavlink import mavutil
 from city import stop
 from conftest import ARDU_GUIDED, SITL, free_port
 from test_anchor import ORIGIN, SKYLANE, to_earth, to_world
-from test_fence import inside, join
+from test_fence import inside, join, reposition
 
 M = mavutil.mavlink
 SCALE = 8  # simulated seconds per wall second, both processes
@@ -156,3 +156,60 @@ def test_with_ignore_unknown_the_zones_read_are_flown(tmp_path):
     assert "geofence from the autopilot: 1 exclusion and 1 inclusion zones" in journal, journal[-800:]
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
     assert ", 0 fence breaches" in sitl_err, sitl_err[-500:]
+
+
+def goal_answer(cmd, p, want, seconds=15):
+    """DO_REPOSITION `p` to skylane every 0.5 s until it is answered `want` (or `seconds`
+    pass); the last answer."""
+    deadline, ack = time.monotonic() + seconds, None
+    while time.monotonic() < deadline:
+        ack = reposition(cmd, p)
+        if ack is not None and ack.result == want:
+            return ack
+        time.sleep(0.5)
+    return ack
+
+
+def fence_enable(gcs, on):
+    """MAV_CMD_DO_FENCE_ENABLE from the ground station to the autopilot, until acknowledged."""
+    for _ in range(10):
+        gcs.mav.command_long_send(1, 1, M.MAV_CMD_DO_FENCE_ENABLE, 0, 1 if on else 0, 0, 0, 0, 0, 0, 0)
+        ack = gcs.recv_match(type="COMMAND_ACK", blocking=True, timeout=1,
+                             condition=f"COMMAND_ACK.command=={M.MAV_CMD_DO_FENCE_ENABLE}")
+        if ack is not None:
+            return ack
+    raise AssertionError("DO_FENCE_ENABLE never acknowledged")
+
+
+def test_a_fence_enabled_at_run_time_applies_its_radius_and_disabled_drops_it(tmp_path):
+    """ArduPilot's FENCE_ENABLE stays 0; a ground station switches the fence on with
+    MAV_CMD_DO_FENCE_ENABLE (as an RC switch would). A goal 400 m out, beyond the default
+    FENCE_RADIUS 300, is ACCEPTED before, DENIED once the autopilot publishes the fence as on
+    (SYS_STATUS), and ACCEPTED again after it is switched off."""
+    world = tmp_path / "open.yaml"
+    world.write_text(f"buffer: 5.0\nobstacles: []\norigin: {{lat: {ORIGIN[0]}, lon: {ORIGIN[1]}, alt: {ORIGIN[2]}}}\n")
+    daemon_port, gcs_port, cmd_port = free_port(), free_port(), free_port()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
+    sitl = subprocess.Popen(
+        [str(SITL), "--world", str(world), "--start", "0,0,0", "--time-scale", str(SCALE), "--autopilot", "ardupilot",
+         "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
+        stderr=subprocess.PIPE, text=True)
+    daemon = subprocess.Popen(
+        [str(SKYLANE), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
+         "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--time-scale", str(SCALE)],
+        stderr=subprocess.PIPE, text=True, env={**os.environ, "RUST_LOG": "info"})
+    cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255)
+    far = (400.0, 0.0, 20.0)
+    try:
+        join(gcs, cmd)
+        time.sleep(2.0)  # 16 s simulated: the fence parameters read
+        ack = goal_answer(cmd, far, M.MAV_RESULT_ACCEPTED)
+        assert ack is not None and ack.result == M.MAV_RESULT_ACCEPTED, ack
+        assert fence_enable(gcs, True).result == M.MAV_RESULT_ACCEPTED
+        ack = goal_answer(cmd, far, M.MAV_RESULT_DENIED)
+        assert ack is not None and ack.result == M.MAV_RESULT_DENIED, ack
+        assert fence_enable(gcs, False).result == M.MAV_RESULT_ACCEPTED
+        ack = goal_answer(cmd, far, M.MAV_RESULT_ACCEPTED)
+        assert ack is not None and ack.result == M.MAV_RESULT_ACCEPTED, ack
+    finally:
+        stop(daemon, sitl)

@@ -10,7 +10,8 @@ use mavlink::Message;
 use mavlink::dialects::common::{MavCmd, MavMessage, MavResult, MavSeverity};
 
 use super::{Core, Out, Target};
-use crate::stack::Reply;
+use crate::fence::switch::{ALT_MAX, CIRCLE, FenceParams};
+use crate::stack::{Reply, Stack};
 use crate::telemetry;
 
 impl Core {
@@ -30,14 +31,70 @@ impl Core {
         }
     }
 
+    /// Vehicle `i`'s fence parameters, as ArduPilot's switch reads them.
+    pub(super) fn fence_params(&self, i: usize) -> FenceParams {
+        FenceParams::from_values(&|name| self.params[i].get(name))
+    }
+
+    /// The altitude and distance limits in force for vehicle `i`: PX4's parameters; for
+    /// ArduPilot those its run-time switch has on (`AC_Fence::get_enabled_fences`), judged by
+    /// the same rule as the parameters (`FENCE_ALT_MAX` with `ALT_MAX`, `FENCE_RADIUS` with
+    /// `CIRCLE`).
+    fn limits(&self, i: usize) -> (Option<f64>, Option<f64>) {
+        if self.personality.stack() != Stack::ArduPilot {
+            return self.params[i].limits();
+        }
+        let items = !self.fences[i].fence().is_empty();
+        let on = self.switches[i].enabled_fences(self.fence_params(i), items);
+        let value = |name: &str| match name {
+            "FENCE_ENABLE" => f64::from(u8::from(on & (ALT_MAX | CIRCLE) != 0)),
+            "FENCE_AUTOENABLE" => 0.0,
+            "FENCE_TYPE" => f64::from(on),
+            other => self.params[i].get(other),
+        };
+        self.personality.fence_limits(&value)
+    }
+
+    /// Vehicle `i`'s fence switch follows its parameters (`AC_Fence::update`).
+    pub(super) fn follow_fence_params(&mut self, i: usize) {
+        let fp = self.fence_params(i);
+        self.switches[i].follow(fp);
+    }
+
+    /// SYS_STATUS (with ArduPilot's geofence bits from its switch) and, only while that
+    /// switch has a fence on, FENCE_STATUS (`GCS_MAVLINK::send_fence_status`).
+    pub(super) fn fence_reports(&self, i: usize) -> Vec<MavMessage> {
+        if self.personality.stack() != Stack::ArduPilot {
+            return vec![telemetry::sys_status(None)];
+        }
+        let (sw, fp) = (self.switches[i], self.fence_params(i));
+        let items = !self.fences[i].fence().is_empty();
+        let bits = sw.sys_status(fp, items, self.breaching[i]);
+        let mut out = vec![telemetry::sys_status(Some(bits))];
+        if sw.enabled() {
+            let (n, at) = (sw.breach_count, sw.breach_time);
+            out.push(telemetry::fence_status(self.breaching[i], n, at));
+        }
+        out
+    }
+
+    /// ArduPilot's `MAV_CMD_DO_FENCE_ENABLE` (COMMAND_LONG or COMMAND_INT) for vehicle `i`:
+    /// its run-time switch ([`crate::fence::switch::FenceSwitch::command`]).
+    fn fence_enable(&mut self, i: usize, p: [f32; 7]) -> MavResult {
+        let fp = self.fence_params(i);
+        let items = !self.fences[i].fence().is_empty();
+        self.switches[i].command(p[0], p[1], fp, items)
+    }
+
     /// Whether vehicle `i` is in breach of its fence now: a shape, or its stack's altitude or
     /// distance limit around home (the EKF origin: the SITL's home). No failsafe follows: the
-    /// fence action (PX4's GF_ACTION, ArduPilot's FENCE_ACTION) is not modelled.
+    /// fence action (PX4's GF_ACTION, ArduPilot's FENCE_ACTION) is not modelled. The shapes
+    /// are judged whatever ArduPilot's switch says: the judge is the tests' referee.
     pub(super) fn breached(&self, i: usize) -> bool {
         let v = &self.vehicles[i];
         let p = v.state.pos;
         let home = self.earth.to_world(&skylane_model::geometry::Vec3::zeros());
-        let (ceiling, radius) = self.params[i].limits();
+        let (ceiling, radius) = self.limits(i);
         self.fences[i]
             .fence()
             .breached(&p, self.personality.stack())
@@ -82,6 +139,17 @@ impl Core {
         let known = self.earth.has_origin(t);
         for i in hit {
             self.counters.commands += 1;
+            if cmd == MavCmd::MAV_CMD_DO_FENCE_ENABLE
+                && self.personality.stack() == Stack::ArduPilot
+            {
+                let result = self.fence_enable(i, p);
+                self.out.push(Out {
+                    dest: sender,
+                    sysid: self.vehicles[i].sysid,
+                    msg: telemetry::command_ack(cmd, result, requester).into(),
+                });
+                continue;
+            }
             let v = &mut self.vehicles[i];
             let o = self.personality.answer(v, cmd, p, t, known);
             let sysid = v.sysid;

@@ -103,6 +103,9 @@ impl Personality for ArduPilot {
             p("FENCE_TYPE", if plane { 4.0 } else { 7.0 }, int8),
             p("FENCE_ALT_MAX", 100.0, real),
             p("FENCE_RADIUS", 300.0, real),
+            // `AC_Fence.cpp`: ACTION 1 (RTL or land); 0, report only, clears SYS_STATUS's
+            // geofence `enabled` bit (`AC_Fence::sys_status_enabled`).
+            p("FENCE_ACTION", 1.0, int8),
         ]
     }
 

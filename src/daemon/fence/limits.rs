@@ -4,9 +4,17 @@
 //! - PX4: `GF_MAX_VER_DIST` (metres above home) and `GF_MAX_HOR_DIST` (metres from home), each
 //!   off at 0 (`Geofence::isBelowMaxAltitude`, `Geofence::isCloserThanMaxDistToHome`).
 //! - ArduPilot: `FENCE_ALT_MAX` (above home) when `FENCE_TYPE` has bit 0, `FENCE_RADIUS` (from
-//!   home) when it has bit 1, both only with the fence on: `FENCE_ENABLE`, or
-//!   `FENCE_AUTOENABLE` (it turns itself on in flight) (`AC_Fence::check_fence_alt_max`,
-//!   `AC_Fence::check_fence_circle`).
+//!   home) when it has bit 1, both only with the fence on (`AC_Fence::check_fence_alt_max`,
+//!   `AC_Fence::check_fence_circle`). On is what the parameters say (`FENCE_ENABLE`, or
+//!   `FENCE_AUTOENABLE`: it turns itself on in flight) **or** what the stack publishes of its
+//!   run-time switch, which `MAV_CMD_DO_FENCE_ENABLE` and an RC switch change without touching
+//!   the parameters (`AC_Fence::enable`): SYS_STATUS's `MAV_SYS_STATUS_GEOFENCE` enabled bit
+//!   (`AC_Fence::sys_status_enabled`), or a FENCE_STATUS heard in the last
+//!   [`FENCE_STATUS_FRESH_S`] (`GCS_MAVLINK::send_fence_status` sends it only while the fence
+//!   is on, also under `FENCE_ACTION` 0, report only, when the SYS_STATUS bit stays clear).
+//!   Any one of the three is enough: the fail-safe side is to keep a limit that may be off,
+//!   never to drop one that may be on. Neither message says which fences are on, so a fence
+//!   on at run time counts every configured kind (`FENCE_TYPE`).
 //!
 //! Each name is asked with PARAM_REQUEST_READ until its PARAM_VALUE comes, again after
 //! [`TIMEOUT_S`], at most [`RETRIES`] times; a name never answered is taken as absent (an older
@@ -22,6 +30,9 @@ pub const TIMEOUT_S: f64 = 1.5;
 pub const RETRIES: u32 = 5;
 /// Seconds between readings of every name.
 pub const REREAD_S: f64 = 30.0;
+/// Seconds a FENCE_STATUS says the fence is on (ArduPilot streams it with EXTENDED_STATUS,
+/// at 1 to 4 Hz as ground stations ask: five seconds is several reports lost).
+pub const FENCE_STATUS_FRESH_S: f64 = 5.0;
 
 const PX4: [&str; 2] = ["GF_MAX_VER_DIST", "GF_MAX_HOR_DIST"];
 const ARDUPILOT: [&str; 5] = [
@@ -59,6 +70,10 @@ pub struct LimitReader {
     stack: Stack,
     slots: Vec<Slot>,
     next_reread: f64,
+    /// SYS_STATUS's geofence `enabled` bit, last heard.
+    sys_enabled: bool,
+    /// When a FENCE_STATUS was last heard.
+    status_at: f64,
 }
 
 impl LimitReader {
@@ -82,6 +97,8 @@ impl LimitReader {
             stack,
             slots,
             next_reread: REREAD_S,
+            sys_enabled: false,
+            status_at: f64::NEG_INFINITY,
         }
     }
 
@@ -128,8 +145,24 @@ impl LimitReader {
         changed
     }
 
-    /// The limits, once every name is answered or absent (`None` before).
-    pub fn limits(&self) -> Option<Limits> {
+    /// Takes SYS_STATUS's geofence `enabled` bit (`MAV_SYS_STATUS_GEOFENCE` in
+    /// `onboard_control_sensors_enabled`).
+    pub fn on_sys_status(&mut self, geofence_enabled: bool) {
+        self.sys_enabled = geofence_enabled;
+    }
+
+    /// Takes a FENCE_STATUS heard at `now` (sent only while the fence is on).
+    pub fn on_fence_status(&mut self, now: f64) {
+        self.status_at = now;
+    }
+
+    /// Whether the stack publishes its fence as on at `now` (ArduPilot's run-time switch).
+    fn switched_on(&self, now: f64) -> bool {
+        self.sys_enabled || now - self.status_at <= FENCE_STATUS_FRESH_S
+    }
+
+    /// The limits at `now`, once every name is answered or absent (`None` before).
+    pub fn limits(&self, now: f64) -> Option<Limits> {
         if self.slots.iter().any(|s| s.value.is_none() && !s.absent) {
             return None;
         }
@@ -149,7 +182,8 @@ impl LimitReader {
             Stack::ArduPilot => {
                 let on = [get("FENCE_ENABLE"), get("FENCE_AUTOENABLE")]
                     .iter()
-                    .any(|v| v.is_some_and(|v| v != 0.0));
+                    .any(|v| v.is_some_and(|v| v != 0.0))
+                    || self.switched_on(now);
                 let kinds = get("FENCE_TYPE").map_or(0, |t| t.clamp(0.0, 255.0) as u32);
                 let with = |bit: u32, name: &str| {
                     (on && kinds & bit != 0).then(|| positive(name)).flatten()
@@ -177,12 +211,12 @@ mod tests {
     fn px4_limits_are_its_two_distances_off_at_zero() {
         let mut r = LimitReader::new(Stack::Px4);
         assert_eq!(r.due(0.0), PX4.to_vec());
-        assert_eq!(r.limits(), None, "nothing answered yet");
+        assert_eq!(r.limits(0.0), None, "nothing answered yet");
         answer(
             &mut r,
             &[("GF_MAX_VER_DIST", 120.0), ("GF_MAX_HOR_DIST", 0.0)],
         );
-        let l = r.limits().unwrap();
+        let l = r.limits(0.0).unwrap();
         assert_eq!((l.ceiling, l.radius), (Some(120.0), None));
         assert!(r.due(1.0).is_empty() && r.due(10.0).is_empty(), "answered");
     }
@@ -199,16 +233,86 @@ mod tests {
             ("FENCE_RADIUS", 300.0),
         ];
         answer(&mut r, &all);
-        assert_eq!(r.limits(), Some(Limits::default()), "fence off");
+        assert_eq!(r.limits(0.0), Some(Limits::default()), "fence off");
         all[0].1 = 1.0;
         answer(&mut r, &all);
-        let l = r.limits().unwrap();
+        let l = r.limits(0.0).unwrap();
         assert_eq!((l.ceiling, l.radius), (Some(100.0), Some(300.0)));
         answer(&mut r, &[("FENCE_TYPE", 4.0)]);
-        assert_eq!(r.limits(), Some(Limits::default()), "polygons only");
+        assert_eq!(r.limits(0.0), Some(Limits::default()), "polygons only");
         answer(&mut r, &[("FENCE_ENABLE", 0.0), ("FENCE_AUTOENABLE", 1.0)]);
         answer(&mut r, &[("FENCE_TYPE", 1.0)]);
-        assert_eq!(r.limits().unwrap().ceiling, Some(100.0), "auto-enabled");
+        assert_eq!(r.limits(0.0).unwrap().ceiling, Some(100.0), "auto-enabled");
+    }
+
+    const ARDUPILOT_OFF: [(&str, f64); 5] = [
+        ("FENCE_ENABLE", 0.0),
+        ("FENCE_AUTOENABLE", 0.0),
+        ("FENCE_TYPE", 7.0),
+        ("FENCE_ALT_MAX", 100.0),
+        ("FENCE_RADIUS", 300.0),
+    ];
+
+    #[test]
+    fn a_fence_enabled_at_run_time_is_treated_as_on() {
+        let mut r = LimitReader::new(Stack::ArduPilot);
+        r.due(0.0);
+        answer(&mut r, &ARDUPILOT_OFF);
+        assert_eq!(
+            r.limits(1.0),
+            Some(Limits::default()),
+            "off by its parameters"
+        );
+        // MAV_CMD_DO_FENCE_ENABLE from a ground station: SYS_STATUS says enabled.
+        r.on_sys_status(true);
+        let l = r.limits(2.0).unwrap();
+        assert_eq!((l.ceiling, l.radius), (Some(100.0), Some(300.0)));
+        // Switched off again: the bit clears and no FENCE_STATUS comes; the limits drop.
+        r.on_sys_status(false);
+        assert_eq!(r.limits(3.0), Some(Limits::default()));
+    }
+
+    #[test]
+    fn a_report_only_fence_is_on_while_its_fence_status_comes() {
+        // FENCE_ACTION 0: SYS_STATUS's enabled bit stays clear; FENCE_STATUS still comes.
+        let mut r = LimitReader::new(Stack::ArduPilot);
+        r.due(0.0);
+        answer(&mut r, &ARDUPILOT_OFF);
+        r.on_sys_status(false);
+        r.on_fence_status(10.0);
+        assert_eq!(
+            r.limits(10.0 + FENCE_STATUS_FRESH_S).unwrap().radius,
+            Some(300.0)
+        );
+        assert_eq!(
+            r.limits(10.1 + FENCE_STATUS_FRESH_S),
+            Some(Limits::default()),
+            "no FENCE_STATUS for 5 s: off"
+        );
+    }
+
+    #[test]
+    fn a_fence_on_by_its_parameters_stays_on_whatever_is_published() {
+        let mut r = LimitReader::new(Stack::ArduPilot);
+        r.due(0.0);
+        let mut on = ARDUPILOT_OFF;
+        on[0].1 = 1.0;
+        answer(&mut r, &on);
+        r.on_sys_status(false);
+        assert_eq!(
+            r.limits(100.0).unwrap().ceiling,
+            Some(100.0),
+            "fail safe: kept"
+        );
+        // PX4 has no run-time switch: its parameters alone.
+        let mut p = LimitReader::new(Stack::Px4);
+        p.due(0.0);
+        answer(
+            &mut p,
+            &[("GF_MAX_VER_DIST", 0.0), ("GF_MAX_HOR_DIST", 0.0)],
+        );
+        p.on_sys_status(true);
+        assert_eq!(p.limits(1.0), Some(Limits::default()));
     }
 
     #[test]
@@ -224,7 +328,7 @@ mod tests {
             t += 0.25;
         }
         assert_eq!(asks, RETRIES as usize);
-        let l = r.limits().unwrap();
+        let l = r.limits(0.0).unwrap();
         assert_eq!((l.ceiling, l.radius), (Some(50.0), None));
     }
 
@@ -242,10 +346,10 @@ mod tests {
         );
         assert!(!r.on_value("GF_MAX_VER_DIST", 40.0), "the same again");
         assert!(!r.on_value("MPC_XY_VEL_MAX", 12.0), "not ours");
-        assert_eq!(r.limits().unwrap().ceiling, Some(40.0));
+        assert_eq!(r.limits(0.0).unwrap().ceiling, Some(40.0));
         assert_eq!(r.due(REREAD_S).len(), 2);
         assert_eq!(
-            r.limits().unwrap().ceiling,
+            r.limits(0.0).unwrap().ceiling,
             Some(40.0),
             "kept while re-read"
         );

@@ -54,6 +54,10 @@ pub enum FenceNews {
     Current(u32),
     /// A PARAM_VALUE: the name's bytes and the number.
     Param([u8; 16], f64),
+    /// SYS_STATUS: whether its `MAV_SYS_STATUS_GEOFENCE` enabled bit is set.
+    SysStatus(bool),
+    /// A FENCE_STATUS (ArduPilot sends it only while its fence is on).
+    FenceStatus,
 }
 
 /// The channels the task uses.
@@ -104,6 +108,18 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
                 Some(FenceNews::Param(name, value)) => {
                     if let (Some(r), Ok(name)) = (reader.as_mut(), std::str::from_utf8(&name)) {
                         r.on_value(name.trim_end_matches('\0'), value);
+                    }
+                    Step::default()
+                }
+                Some(FenceNews::SysStatus(enabled)) => {
+                    if let Some(r) = reader.as_mut() {
+                        r.on_sys_status(enabled);
+                    }
+                    Step::default()
+                }
+                Some(FenceNews::FenceStatus) => {
+                    if let Some(r) = reader.as_mut() {
+                        r.on_fence_status(now);
                     }
                     Step::default()
                 }
@@ -177,7 +193,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
             }
         }
         let t = *ch.tel.borrow();
-        let limits = reader.as_ref().and_then(LimitReader::limits);
+        let limits = reader.as_ref().and_then(|r| r.limits(now));
         let key = Some((t.anchor.epoch(), t.home, limits, version));
         if placed != key && (items.is_some() || limits.is_some_and(|l| l != Limits::default())) {
             placed = key;

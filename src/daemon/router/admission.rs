@@ -18,6 +18,7 @@ pub fn is_telemetry(msg: &MavMessage) -> bool {
             | MavMessage::ATTITUDE(_)
             | MavMessage::GLOBAL_POSITION_INT(_)
             | MavMessage::SYS_STATUS(_)
+            | MavMessage::FENCE_STATUS(_)
             | MavMessage::EXTENDED_SYS_STATE(_)
             | MavMessage::HOME_POSITION(_)
             | MavMessage::GPS_GLOBAL_ORIGIN(_)

@@ -5,7 +5,7 @@
 
 use mavlink::dialects::ardupilotmega::{
     MISSION_ITEM_INT_DATA, MavCmd, MavMessage, MavMissionResult, MavMissionType, MavParamType,
-    MavResult, MavSeverity,
+    MavResult, MavSeverity, MavSysStatusSensor,
 };
 
 use super::admission::{admit, for_us, for_us_only};
@@ -29,8 +29,9 @@ pub(super) fn goal_for_us(id: &MavlinkConfig, cmd: MavCmd, system: u8, component
 }
 
 /// The autopilot's answers to our geofence download (mission type FENCE, addressed to us:
-/// not its answers to a ground station), MISSION_CURRENT's fence id and its parameter values
-/// (read as `stack` encodes them; none before the stack is known).
+/// not its answers to a ground station), MISSION_CURRENT's fence id, its parameter values
+/// (read as `stack` encodes them; none before the stack is known), and what it publishes of
+/// its run-time fence switch (SYS_STATUS's geofence `enabled` bit, FENCE_STATUS).
 pub(super) fn fence_news(
     id: &MavlinkConfig,
     msg: &MavMessage,
@@ -67,6 +68,11 @@ pub(super) fn fence_news(
             Some(FenceNews::Refused)
         }
         MavMessage::MISSION_CURRENT(m) => Some(FenceNews::Current(m.fence_id)),
+        MavMessage::SYS_STATUS(m) => Some(FenceNews::SysStatus(
+            m.onboard_control_sensors_enabled
+                .contains(MavSysStatusSensor::MAV_SYS_STATUS_GEOFENCE),
+        )),
+        MavMessage::FENCE_STATUS(_) => Some(FenceNews::FenceStatus),
         MavMessage::PARAM_VALUE(m) => {
             let value = param_number(m.param_value, m.param_type, stack?)?;
             Some(FenceNews::Param(m.param_id.into(), value))
