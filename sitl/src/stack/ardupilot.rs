@@ -106,6 +106,9 @@ impl Personality for ArduPilot {
             // `AC_Fence.cpp`: ACTION 1 (RTL or land); 0, report only, clears SYS_STATUS's
             // geofence `enabled` bit (`AC_Fence::sys_status_enabled`).
             p("FENCE_ACTION", 1.0, int8),
+            // `AC_FENCE_OPTIONS_DEFAULT`: ArduPlane DISABLE_MODE_CHANGE (bit 0), else 0; bit 1
+            // (the union of inclusion zones) is not judged by the SITL.
+            p("FENCE_OPTIONS", if plane { 1.0 } else { 0.0 }, int8),
         ]
     }
 

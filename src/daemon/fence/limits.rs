@@ -16,6 +16,9 @@
 //!   never to drop one that may be on. Neither message says which fences are on, so a fence
 //!   on at run time counts every configured kind (`FENCE_TYPE`).
 //!
+//! - ArduPilot's `FENCE_OPTIONS` bit 1 (`INCLUSION_UNION`): inside any inclusion zone is
+//!   enough (`AC_PolyFence_loader::breached`); absent on firmware without it (intersection).
+//!
 //! Each name is asked with PARAM_REQUEST_READ until its PARAM_VALUE comes, again after
 //! [`TIMEOUT_S`], at most [`RETRIES`] times; a name never answered is taken as absent (an older
 //! firmware without it). A PARAM_VALUE heard at any time counts (both stacks send one to every
@@ -35,13 +38,16 @@ pub const REREAD_S: f64 = 30.0;
 pub const FENCE_STATUS_FRESH_S: f64 = 5.0;
 
 const PX4: [&str; 2] = ["GF_MAX_VER_DIST", "GF_MAX_HOR_DIST"];
-const ARDUPILOT: [&str; 5] = [
+const ARDUPILOT: [&str; 6] = [
     "FENCE_ENABLE",
     "FENCE_AUTOENABLE",
     "FENCE_TYPE",
     "FENCE_ALT_MAX",
     "FENCE_RADIUS",
+    "FENCE_OPTIONS",
 ];
+/// ArduPilot's FENCE_OPTIONS bit 1, `INCLUSION_UNION`.
+const OPTION_INCLUSION_UNION: u32 = 2;
 /// ArduPilot's FENCE_TYPE bits.
 const TYPE_ALT_MAX: u32 = 1;
 const TYPE_CIRCLE: u32 = 2;
@@ -53,6 +59,9 @@ pub struct Limits {
     pub ceiling: Option<f64>,
     /// Farthest horizontal distance from home, metres.
     pub radius: Option<f64>,
+    /// Whether being inside any one inclusion zone is enough (ArduPilot's `FENCE_OPTIONS`
+    /// bit 1); else inside every one ([`super::volumes`] says whose rule is which).
+    pub inclusion_union: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -178,6 +187,7 @@ impl LimitReader {
             Stack::Px4 => Limits {
                 ceiling: positive("GF_MAX_VER_DIST"),
                 radius: positive("GF_MAX_HOR_DIST"),
+                inclusion_union: false,
             },
             Stack::ArduPilot => {
                 let on = [get("FENCE_ENABLE"), get("FENCE_AUTOENABLE")]
@@ -188,9 +198,11 @@ impl LimitReader {
                 let with = |bit: u32, name: &str| {
                     (on && kinds & bit != 0).then(|| positive(name)).flatten()
                 };
+                let options = get("FENCE_OPTIONS").map_or(0, |o| o.clamp(0.0, 65535.0) as u32);
                 Limits {
                     ceiling: with(TYPE_ALT_MAX, "FENCE_ALT_MAX"),
                     radius: with(TYPE_CIRCLE, "FENCE_RADIUS"),
+                    inclusion_union: options & OPTION_INCLUSION_UNION != 0,
                 }
             }
         })
@@ -225,13 +237,7 @@ mod tests {
     fn ardupilot_limits_need_the_fence_on_and_their_type_bit() {
         let mut r = LimitReader::new(Stack::ArduPilot);
         r.due(0.0);
-        let mut all = vec![
-            ("FENCE_ENABLE", 0.0),
-            ("FENCE_AUTOENABLE", 0.0),
-            ("FENCE_TYPE", 7.0),
-            ("FENCE_ALT_MAX", 100.0),
-            ("FENCE_RADIUS", 300.0),
-        ];
+        let mut all = ARDUPILOT_OFF.to_vec();
         answer(&mut r, &all);
         assert_eq!(r.limits(0.0), Some(Limits::default()), "fence off");
         all[0].1 = 1.0;
@@ -245,13 +251,32 @@ mod tests {
         assert_eq!(r.limits(0.0).unwrap().ceiling, Some(100.0), "auto-enabled");
     }
 
-    const ARDUPILOT_OFF: [(&str, f64); 5] = [
+    const ARDUPILOT_OFF: [(&str, f64); 6] = [
         ("FENCE_ENABLE", 0.0),
         ("FENCE_AUTOENABLE", 0.0),
         ("FENCE_TYPE", 7.0),
         ("FENCE_ALT_MAX", 100.0),
         ("FENCE_RADIUS", 300.0),
+        ("FENCE_OPTIONS", 0.0),
     ];
+
+    #[test]
+    fn ardupilot_fence_options_bit_1_is_the_union_of_inclusion_zones() {
+        let mut r = LimitReader::new(Stack::ArduPilot);
+        r.due(0.0);
+        answer(&mut r, &ARDUPILOT_OFF);
+        assert!(
+            !r.limits(0.0).unwrap().inclusion_union,
+            "default: intersection"
+        );
+        answer(&mut r, &[("FENCE_OPTIONS", 3.0)]);
+        assert!(r.limits(0.0).unwrap().inclusion_union);
+        answer(&mut r, &[("FENCE_OPTIONS", 1.0)]);
+        assert!(
+            !r.limits(0.0).unwrap().inclusion_union,
+            "ArduPlane's default, bit 0"
+        );
+    }
 
     #[test]
     fn a_fence_enabled_at_run_time_is_treated_as_on() {

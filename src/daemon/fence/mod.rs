@@ -322,6 +322,40 @@ mod tests {
     use super::*;
 
     #[test]
+    fn inclusion_zones_follow_the_stacks_rule_every_one_unless_fence_options_bit_1() {
+        use crate::geometry::Vec3;
+        // Two overlapping squares: A is x 0..100, B is x 50..150 (y 0..100 both).
+        let square = |x0: f64| {
+            volumes::Shape::Polygon(vec![
+                [x0, 0.0],
+                [x0 + 100.0, 0.0],
+                [x0 + 100.0, 100.0],
+                [x0, 100.0],
+            ])
+        };
+        let f = Fence {
+            inclusions: vec![square(0.0), square(50.0)],
+            ..Fence::default()
+        };
+        let only_a = Vec3::new(20.0, 50.0, 10.0);
+        let both = Vec3::new(75.0, 50.0, 10.0);
+        let neither = Vec3::new(200.0, 50.0, 10.0);
+        // PX4 (Geofence::isInsidePolygonOrCircle) and ArduPilot by default: every one.
+        assert!(f.breach(&only_a).unwrap().contains("inclusion zone 2"));
+        assert_eq!(f.breach(&both), None);
+        // ArduPilot with FENCE_OPTIONS bit 1 (AC_PolyFence_loader::breached): any one.
+        let limits = Limits {
+            inclusion_union: true,
+            ..Limits::default()
+        };
+        let u = f.with_limits(limits, Vec3::zeros());
+        assert_eq!(u.breach(&only_a), None);
+        assert_eq!(u.breach(&both), None);
+        let why = u.breach(&neither).unwrap();
+        assert_eq!(why, "outside every one of the geofence's inclusion zones");
+    }
+
+    #[test]
     fn a_fence_with_an_item_skylane_cannot_read_is_not_understood_unless_ignored() {
         let mut f = Fence::default();
         assert_eq!(not_understood(&f, FencePolicy::Strict), None);

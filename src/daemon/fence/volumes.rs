@@ -10,6 +10,20 @@
 //! limits are parameters ([`super::limits`]), placed by [`Fence::with_limits`]: a ceiling the
 //! planner keeps the buffer below (the world's `ceiling`, not a box) and a circle around home
 //! walled in like an inclusion circle.
+//!
+//! Several inclusion zones: each stack's rule. ArduPilot: inside **every** one by default, inside
+//! **any** one with `FENCE_OPTIONS` bit 1 (`AC_PolyFence_loader::breached`, ArduPilot
+//! `libraries/AC_Fence/AC_PolyFence_loader.cpp`: `num_inclusion_outside > 0` is a breach, or
+//! with `AC_Fence::option_enabled(OPTIONS::INCLUSION_UNION)` only
+//! `num_inclusion == num_inclusion_outside`; the bit from PR #24379, 2023, read by
+//! [`super::limits`]). PX4: inside **every** one (`Geofence::isInsidePolygonOrCircle` ANDs
+//! `checkPointAgainstPolygonCircle` over the zones, `src/modules/navigator/geofence.cpp`, since
+//! PR #22394, Nov 2023); older PX4 took the union ("inside any inclusion and outside every
+//! exclusion", PR #7238), and skylane applies the intersection to every PX4: it may DENY a goal
+//! an older PX4 would allow, never the reverse (the release that first shipped #22394 is not
+//! established, `docs/research-issue-25.md` Q3). Under the union the goals are judged by it;
+//! the planner still walls each inclusion zone's box, so a path from one zone into another
+//! may not be found (the plan fails and the vehicle holds), which is the safe side.
 
 use skylane_model::geo::GeoPoint;
 
@@ -47,12 +61,15 @@ pub enum Shape {
 pub struct Fence {
     /// Exclusion shapes.
     pub exclusions: Vec<Shape>,
-    /// Inclusion shapes (inside every one, if any).
+    /// Inclusion shapes (inside every one, or any one under [`Fence::inclusion_union`]).
     pub inclusions: Vec<Shape>,
     /// Highest world z (the altitude limit above home).
     pub ceiling: Option<f64>,
     /// The circle around home not to be left (the distance limit), on the world plane.
     pub home_circle: Option<Shape>,
+    /// Inside any one inclusion shape is enough (ArduPilot's `FENCE_OPTIONS` bit 1), not
+    /// every one.
+    pub inclusion_union: bool,
     /// Items skylane cannot interpret (their index and command), left out of the shapes:
     /// a fence with any is not understood, and the daemon holds on it
     /// (`mavlink.fence: ignore_unknown` flies the shapes it read).
@@ -236,6 +253,7 @@ impl Fence {
     pub fn with_limits(mut self, limits: Limits, home: Vec3) -> Fence {
         self.ceiling = limits.ceiling.map(|c| home.z + c);
         self.home_circle = limits.radius.map(|r| Shape::Circle([home.x, home.y], r));
+        self.inclusion_union = limits.inclusion_union;
         self
     }
 
@@ -253,7 +271,11 @@ impl Fence {
         if let Some(k) = self.exclusions.iter().position(|s| s.contains(q)) {
             return Some(format!("inside the geofence's exclusion zone {}", k + 1));
         }
-        if let Some(k) = self.inclusions.iter().position(|s| !s.contains(q)) {
+        if self.inclusion_union {
+            if !self.inclusions.is_empty() && !self.inclusions.iter().any(|s| s.contains(q)) {
+                return Some("outside every one of the geofence's inclusion zones".into());
+            }
+        } else if let Some(k) = self.inclusions.iter().position(|s| !s.contains(q)) {
             return Some(format!("outside the geofence's inclusion zone {}", k + 1));
         }
         if let Some(c) = self.ceiling.filter(|&c| p.z > c) {
@@ -436,6 +458,7 @@ mod tests {
         let limits = Limits {
             ceiling: Some(30.0),
             radius: Some(400.0),
+            inclusion_union: false,
         };
         let f = Fence::default().with_limits(limits, Vec3::new(10.0, 0.0, 3.0));
         assert_eq!(f.ceiling, Some(33.0));
