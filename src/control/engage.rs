@@ -40,6 +40,9 @@ pub struct Heard {
     pub altitude: f64,
     /// Climb rate (z up), m/s.
     pub climb_rate: f64,
+    /// The autopilot's home (HOME_POSITION) in the same frame as `altitude`, z up (`None`:
+    /// not heard). ArduCopter measures a take-off's param7 above it.
+    pub home_z: Option<f64>,
 }
 
 /// An ArduCopter take-off of ours.
@@ -148,6 +151,7 @@ impl Engage {
             mode,
             altitude,
             climb_rate,
+            home_z,
         } = heard;
         let seen = self.seen.replace((armed, mode));
         let mode_changed = seen.is_some_and(|(_, m)| m != mode);
@@ -186,7 +190,9 @@ impl Engage {
             Phase::Engaging if disarmed || (mode_changed && !ours) => {
                 (None, overridden(&mut self.phase, &mut self.takeoff))
             }
-            Phase::Engaging if armed && ours => self.climb(now, altitude, climb_rate, plan_alt),
+            Phase::Engaging if armed && ours => {
+                self.climb(now, (altitude, climb_rate, home_z), plan_alt)
+            }
             Phase::Engaging if !armed && d.must_be_flying() => {
                 self.phase = Phase::Idle;
                 (None, Change::Refused(Refusal::NotFlying(d)))
@@ -214,13 +220,12 @@ impl Engage {
 
     /// Armed in the control mode while engaging: engaged, unless our take-off is due or
     /// still climbing. The climb is over near its altitude, or once the vehicle has lifted
-    /// and stopped climbing (the autopilot ended its take-off where it saw fit: its home is
-    /// not our origin).
+    /// and stopped climbing (the autopilot ended its take-off where it saw fit). `heard`:
+    /// altitude, climb rate and home's altitude (as [`Heard`]).
     fn climb(
         &mut self,
         now: f64,
-        altitude: f64,
-        climb_rate: f64,
+        (altitude, climb_rate, home_z): (f64, f64, Option<f64>),
         takeoff_alt: Option<f64>,
     ) -> (Option<EngageCommand>, Change) {
         match self.takeoff {
@@ -246,8 +251,12 @@ impl Engage {
             Some(to) if retry => {
                 self.takeoff = Takeoff::Climbing { from: altitude, to };
                 self.backoff(now);
-                // param7 is metres above home, which ArduCopter sets where it armed: here.
-                let above_home = (to - altitude) as f32;
+                // param7 is metres above home (`Mode::do_user_takeoff_U_m` compares it with
+                // `current_loc.alt`, above home; GUIDED's target is ABOVE_HOME), and home is
+                // where the autopilot says it is: `AP_Arming_Copter::arm` moves it to the
+                // arming point only when it is not locked (DO_SET_HOME locks it). Without a
+                // HOME_POSITION yet, the arming point (where an unset home is put).
+                let above_home = (to - home_z.unwrap_or(altitude)) as f32;
                 let cmd = (
                     MavCmd::MAV_CMD_NAV_TAKEOFF,
                     [0., 0., 0., 0., 0., 0., above_home],

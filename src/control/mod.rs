@@ -126,6 +126,9 @@ pub struct Observation {
     pub identity: Option<Identity>,
     /// LOCAL_POSITION_NED's rate now, Hz (`None`: not measured yet).
     pub position_rate_hz: Option<f64>,
+    /// The autopilot's home (HOME_POSITION), z up in the frame of `state` (`None`: not
+    /// heard, or not placed): an ArduCopter take-off is measured above it.
+    pub home_z: Option<f64>,
 }
 
 /// What the vehicle follows this tick.
@@ -183,6 +186,9 @@ pub struct Tick {
     /// Instead of a setpoint, for a [`SetpointKind::Carrot`] stack in its control mode: the
     /// point ahead on the reference (z up) to fly to.
     pub carrot: Option<Vec3>,
+    /// With the carrot: the horizon's last point, on the plan itself (nearer than the
+    /// carrot), to fly instead when the carrot is outside the geofence.
+    pub carrot_on_plan: Option<Vec3>,
     /// An engage command to send, if one is due.
     pub command: Option<EngageCommand>,
     /// Telemetry to ask the autopilot for, if due.
@@ -205,6 +211,7 @@ pub struct VehicleControl {
     stale: bool,
     streaming_since: Option<f64>,
     carrot_at: f64,
+    carrots_held: bool,
     engage_held: bool,
     /// The acceleration last sent (what the autopilot flies between two ticks).
     sent: Vec3,
@@ -238,6 +245,7 @@ impl VehicleControl {
             stale: false,
             streaming_since: None,
             carrot_at: f64::NEG_INFINITY,
+            carrots_held: false,
             engage_held: false,
             sent: Vec3::zeros(),
         })
@@ -264,8 +272,23 @@ impl VehicleControl {
         &self.settings
     }
 
-    /// A new goal or target: engage again (clearing an override) if `auto_engage` is on.
+    /// The autopilot refused a carrot (ArduPlane's DENIED for a point outside its fence,
+    /// FAILED outside GUIDED, or a frame it does not take): no more carrots, so the plane
+    /// circles the last one it took, until a new goal or the pilot hands control back. True
+    /// if this refusal started the hold (say it once per burst, not once per carrot).
+    pub fn carrot_refused(&mut self) -> bool {
+        !std::mem::replace(&mut self.carrots_held, true)
+    }
+
+    /// True while carrots are held after a refusal ([`VehicleControl::carrot_refused`]).
+    pub fn carrots_held(&self) -> bool {
+        self.carrots_held
+    }
+
+    /// A new goal or target: engage again (clearing an override) if `auto_engage` is on;
+    /// carrots held after a refusal flow again.
     pub fn request_engage(&mut self) {
+        self.carrots_held = false;
         if self.settings.auto_engage {
             self.engage.request();
             self.low_rate_said = false;
@@ -385,9 +408,14 @@ impl VehicleControl {
                 mode: obs.custom_mode,
                 altitude: state.pos.z,
                 climb_rate: state.vel.z,
+                home_z: obs.home_z.filter(|z| z.is_finite()),
             };
             let takeoff_alt = first_altitude.map(|z| z.max(state.pos.z + MIN_TAKEOFF_M));
             let (command, change) = self.engage.step(now, dialect, heard, takeoff_alt);
+            if matches!(change, Change::Engaged | Change::Resumed) {
+                // Control handed (back) to us: the carrots flow again.
+                self.carrots_held = false;
+            }
             tick.command = command;
             tick.events.engage = change;
         }
@@ -409,9 +437,12 @@ impl VehicleControl {
         if kind == SetpointKind::Carrot {
             // Only in GUIDED: elsewhere ArduPlane fails a DO_REPOSITION.
             let guided = matches!(&dialect, Some(Ok(d)) if d.in_control(obs.custom_mode));
-            let ahead = ahead.filter(|p| p.iter().all(|c| c.is_finite()));
-            if guided && obs.armed && now - self.carrot_at >= CARROT_PERIOD_S {
+            let finite = |p: &Vec3| p.iter().all(|c| c.is_finite());
+            let ahead = ahead.filter(finite);
+            let due = now - self.carrot_at >= CARROT_PERIOD_S;
+            if guided && obs.armed && !self.carrots_held && due && ahead.is_some() {
                 tick.carrot = ahead;
+                tick.carrot_on_plan = self.horizon.pos.last().copied().filter(finite);
                 self.carrot_at = now;
             }
             return tick;
@@ -457,6 +488,8 @@ impl VehicleControl {
     }
 }
 
+#[cfg(test)]
+mod carrot_tests;
 #[cfg(test)]
 mod stack_tests;
 #[cfg(test)]

@@ -14,6 +14,8 @@ use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
 use super::anchor::OriginRequests;
+use super::carrot::{self, CarrotCheck, CarrotJournal};
+use super::fence::Fence;
 use super::pacer::Pacer;
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
 use crate::control::{
@@ -30,6 +32,7 @@ pub async fn run(
     mut tel: watch::Receiver<Telemetry>,
     mut plan: watch::Receiver<Option<Arc<FlightPlan>>>,
     goal: watch::Receiver<Option<Vec3>>,
+    fence: watch::Receiver<Arc<Fence>>,
     out: mpsc::Sender<Outgoing>,
     cancel: CancellationToken,
 ) {
@@ -56,6 +59,7 @@ pub async fn run(
     let mut origin = OriginRequests::default();
     let mut reference: Option<PathReference> = None;
     let mut fence_said = false;
+    let mut carrots = CarrotJournal::default();
     while let Some(started) = pacer.next(&shared, &mut tel, &cancel).await {
         let t = *tel.borrow();
         if plan.has_changed().unwrap_or(false) {
@@ -67,6 +71,7 @@ pub async fn run(
         if requests.changed(&shared) {
             core.request_engage();
         }
+        carrot_refusal(&shared, &out, core);
         // A fence not understood: no plan is flown (a multicopter brakes and holds) and
         // nothing engages, until it is read (the fence task says why every 10 s).
         let blocked = shared.fence_blocked.load(Ordering::Relaxed);
@@ -81,7 +86,21 @@ pub async fn run(
             tracing::info!("not engaging yet: waiting for the autopilot's geofence");
         }
         core.hold_engage(!settled);
-        let decided = core.tick(now, &obs, guide);
+        let mut decided = core.tick(now, &obs, guide);
+        if let Some(c) = decided.carrot {
+            let checked = carrot::check(&fence.borrow(), c, decided.carrot_on_plan);
+            if let Some(line) = carrots.say(&checked) {
+                tracing::warn!("{line}");
+                if !matches!(checked, CarrotCheck::Inside(_)) {
+                    let text = "skylane: carrot outside fence, not sent";
+                    shared.say(&out, MavSeverity::MAV_SEVERITY_WARNING, text);
+                }
+            }
+            decided.carrot = match checked {
+                CarrotCheck::Inside(p) | CarrotCheck::Nearer(p, _) => Some(p),
+                CarrotCheck::Held(_) => None,
+            };
+        }
         let ev = &decided.events;
         report(&shared, &out, ev, core.dialect(&obs), None);
         if ev.went_stale || ev.resumed {
@@ -109,6 +128,24 @@ pub async fn run(
             record(&shared, &t, acc, started);
         }
         pacer.done(&shared, started);
+    }
+}
+
+/// The autopilot's newest refusal of a carrot (the router's), acted on: the carrots hold
+/// until a new goal or the pilot hands control back, said once per burst (journal and
+/// STATUSTEXT), never streamed on regardless.
+fn carrot_refusal(shared: &Shared, out: &mpsc::Sender<Outgoing>, core: &mut VehicleControl) {
+    let refused = shared.carrot_refused.lock().ok().and_then(|mut r| r.take());
+    if let Some(result) = refused {
+        if core.carrot_refused() {
+            tracing::warn!(
+                "autopilot refused MAV_CMD_DO_REPOSITION with {result:?}: holding, no more \
+                 carrots until a new goal or control is handed back (ArduPlane circles the \
+                 last point it took)"
+            );
+            let text = "skylane: carrot refused, holding";
+            shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, text);
+        }
     }
 }
 

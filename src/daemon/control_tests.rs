@@ -37,6 +37,7 @@ fn shared_on(sim: Option<skylane_model::sim_clock::SimClock>) -> Arc<Shared> {
         goal_reached: AtomicBool::new(false),
         fence_settled: AtomicBool::new(true),
         fence_blocked: AtomicBool::new(false),
+        carrot_refused: Mutex::new(None),
         engage_requests: std::sync::atomic::AtomicU64::new(0),
         flight: None,
         tick_us: None,
@@ -79,6 +80,7 @@ fn start(shared: &Arc<Shared>) -> Running {
         tel_rx,
         plan_rx,
         goal_rx,
+        watch::channel(Arc::new(super::fence::Fence::default())).1,
         out_tx,
         cancel.clone(),
     ));

@@ -62,7 +62,10 @@ pub fn setpoint(
 
 /// `MAV_CMD_DO_REPOSITION` as COMMAND_INT (ArduPilot takes it only so) to latitude and
 /// longitude (degrees) at altitude AMSL (metres): default speed, no mode change, the
-/// default loiter radius.
+/// default loiter radius. In `MAV_FRAME_GLOBAL_INT` (AMSL, as `MAV_FRAME_GLOBAL`): older
+/// ArduPlane's `mavlink_coordinate_frame_to_location_alt_frame` knows only the `_INT` global
+/// frames and DENIES the float ones; current ArduPlane takes both.
+#[allow(deprecated)] // GLOBAL_INT: the frame every ArduPlane takes (common.xml prefers GLOBAL)
 pub fn reposition(lat: f64, lon: f64, alt: f64, target: (u8, u8)) -> MavMessage {
     MavMessage::COMMAND_INT(COMMAND_INT_DATA {
         param1: -1.0,
@@ -75,7 +78,7 @@ pub fn reposition(lat: f64, lon: f64, alt: f64, target: (u8, u8)) -> MavMessage 
         command: MavCmd::MAV_CMD_DO_REPOSITION,
         target_system: target.0,
         target_component: target.1,
-        frame: MavFrame::MAV_FRAME_GLOBAL,
+        frame: MavFrame::MAV_FRAME_GLOBAL_INT,
         current: 0,
         autocontinue: 0,
     })
@@ -225,4 +228,35 @@ pub fn param_request_read(name: &str, target: (u8, u8)) -> MavMessage {
         target_component: target.1,
         param_id: name.into(),
     })
+}
+
+/// The commands skylane sends to an autopilot (COMMAND_LONG or COMMAND_INT), each of whose
+/// COMMAND_ACK the router reads: a refusal is journalled with the command and its result.
+/// (REQUEST_DATA_STREAM, PARAM_REQUEST_READ and the mission protocol are not commands: they
+/// have no COMMAND_ACK.)
+pub const SENT_COMMANDS: [MavCmd; 6] = [
+    MavCmd::MAV_CMD_DO_SET_MODE,
+    MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+    MavCmd::MAV_CMD_NAV_TAKEOFF,
+    MavCmd::MAV_CMD_DO_REPOSITION,
+    MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+    MavCmd::MAV_CMD_REQUEST_MESSAGE,
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_carrot_frame_is_global_int() {
+        let MavMessage::COMMAND_INT(c) = reposition(47.4, 8.5, 520.0, (1, 1)) else {
+            panic!("a reposition is a COMMAND_INT");
+        };
+        assert_eq!(c.frame, MavFrame::MAV_FRAME_GLOBAL_INT);
+        assert_eq!(
+            (c.x, c.y, c.z),
+            (474_000_000, 85_000_000, 520.0),
+            "AMSL, as GLOBAL"
+        );
+    }
 }

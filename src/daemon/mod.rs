@@ -16,6 +16,7 @@
 //! crate (the cores it runs); never the CLI or the benchmarks.
 
 pub mod anchor;
+pub mod carrot;
 pub mod clock;
 pub mod control;
 #[cfg(test)]
@@ -42,7 +43,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use mavlink::MavHeader;
-use mavlink::dialects::ardupilotmega::{MavMessage, MavSeverity};
+use mavlink::dialects::ardupilotmega::{MavMessage, MavResult, MavSeverity};
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
@@ -106,6 +107,9 @@ pub struct Shared {
     /// Requests to engage from the ground: goals and targets accepted (the control loops
     /// engage once per request, clearing an override).
     pub engage_requests: AtomicU64,
+    /// The autopilot's newest refusal of a carrot (`DO_REPOSITION`'s COMMAND_ACK), set by the
+    /// router, taken by the goto control loop (which says it once and holds).
+    pub carrot_refused: Mutex<Option<MavResult>>,
     /// The flight as the daemon saw it (demo only: telemetry and commanded acceleration).
     pub flight: Option<Mutex<Vec<Sample>>>,
     /// Benchmarks only: per-tick time from reading the telemetry to the setpoint queued, µs
@@ -287,6 +291,7 @@ impl Daemon {
             goal_reached: AtomicBool::new(false),
             fence_settled: AtomicBool::new(false),
             fence_blocked: AtomicBool::new(false),
+            carrot_refused: Mutex::new(None),
             engage_requests: AtomicU64::new(0),
             flight: record.then(|| Mutex::new(Vec::new())),
             tick_us: None,
@@ -368,6 +373,7 @@ impl Daemon {
                     tel_rx.clone(),
                     plan_rx.clone(),
                     goal_rx.clone(),
+                    fence_rx.clone(),
                     out_tx.clone(),
                     cancel.clone(),
                 ));

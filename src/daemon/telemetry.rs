@@ -133,6 +133,10 @@ impl Telemetry {
             armed: self.armed,
             custom_mode: self.custom_mode,
             identity: self.identity,
+            home_z: self
+                .home
+                .and_then(|h| self.anchor.global_to_world(&h))
+                .map(|p| p.z),
         }
     }
 

@@ -28,6 +28,7 @@ fn h(armed: bool, mode: u32) -> Heard {
         mode,
         altitude: 10.0,
         climb_rate: 0.0,
+        home_z: None,
     }
 }
 
@@ -217,6 +218,7 @@ fn arducopter_armed_on_the_ground_takes_off_before_it_is_engaged() {
         mode: GUIDED,
         altitude,
         climb_rate: 2.5,
+        home_z: None,
     };
     let mut e = Engage::default();
     e.request();
@@ -342,4 +344,37 @@ fn a_request_waits_for_a_plan_on_every_stack() {
         let r = e.step(100.0, d, heard, PLAN);
         assert_eq!(r.0.map(|c| c.0), Some(first), "{d:?} {heard:?}");
     }
+}
+
+#[test]
+fn param7_is_measured_from_home_position_not_the_arming_point() {
+    let copter = dialect(
+        MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        MavType::MAV_TYPE_QUADROTOR,
+    );
+    const GUIDED: u32 = 4;
+    // Home locked 12 m below where the copter stands (DO_SET_HOME in the valley, armed on a
+    // roof): arming leaves it there, and ArduCopter climbs to param7 above it.
+    let at = |armed| Heard {
+        armed,
+        mode: GUIDED,
+        altitude: 0.0,
+        climb_rate: 0.0,
+        home_z: Some(-12.0),
+    };
+    let mut e = Engage::default();
+    e.request();
+    assert_eq!(
+        e.step(0.0, copter, at(false), Some(30.0)).0.map(|c| c.0),
+        Some(ARM)
+    );
+    let (cmd, _) = e.step(0.5, copter, at(true), Some(30.0));
+    assert_eq!(
+        cmd,
+        Some((
+            MavCmd::MAV_CMD_NAV_TAKEOFF,
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 42.0]
+        )),
+        "30 m is 42 m above home"
+    );
 }

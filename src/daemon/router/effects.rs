@@ -115,6 +115,9 @@ pub struct Effects {
     pub warn: Option<String>,
     /// News of the autopilot's geofence (goto).
     pub fence: Option<FenceNews>,
+    /// The autopilot refused one of our commands (its COMMAND_ACK): the command and result,
+    /// for the control loop to act on (a refused carrot holds).
+    pub refused: Option<(MavCmd, MavResult)>,
 }
 
 impl Effects {

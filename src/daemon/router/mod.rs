@@ -24,8 +24,10 @@ use super::fence::{Fence, FenceNews};
 use super::surveil::{FleetTelemetry, TargetFix};
 use super::tasks::save_signing_streams;
 use super::{Dest, Outgoing, Shared, Telemetry, link, messages, signing};
+use crate::config::MissionKind;
 use crate::geometry::Vec3;
 use crate::world::World;
+use mavlink::dialects::ardupilotmega::MavCmd;
 
 mod admission;
 mod commands;
@@ -179,6 +181,13 @@ async fn apply(
         }
         if let Some(n) = news {
             tracing::info!("{n}");
+        }
+    }
+    if let Some((MavCmd::MAV_CMD_DO_REPOSITION, result)) = fx.refused {
+        if shared.config.mission.kind == MissionKind::Goto {
+            if let Ok(mut r) = shared.carrot_refused.lock() {
+                *r = Some(result);
+            }
         }
     }
     if let Some(n) = fx.fence {

@@ -9,6 +9,8 @@ use mavlink::dialects::ardupilotmega::{
 use skylane_model::geo::GeoPoint;
 
 use super::effects::{Count, Effects, Report, Slot};
+use crate::config::MavlinkConfig;
+use crate::daemon::messages::SENT_COMMANDS;
 use crate::geometry::Vec3;
 use crate::vehicle::State;
 
@@ -20,25 +22,27 @@ const MAX_SPEED: f64 = 300.0;
 pub(super) const MAX_ROLL: f64 = std::f64::consts::FRAC_PI_2;
 
 /// What the autopilot tells us that the journal should show: a COMMAND_ACK refusing one of
-/// our commands (arm, mode, stream rate), with the stack's result, and a STATUSTEXT of
-/// WARNING or worse (PX4's "Arming denied: ...", ArduPilot's "PreArm: ..." come as CRITICAL).
-pub(super) fn autopilot_says(msg: &MavMessage) -> Effects {
+/// our commands (any of [`SENT_COMMANDS`], addressed to us or to nobody in particular), with
+/// the command and the stack's result, and a STATUSTEXT of WARNING or worse (PX4's "Arming
+/// denied: ...", ArduPilot's "PreArm: ..." come as CRITICAL). A refused carrot
+/// (`DO_REPOSITION`, sent five times a second) is not journalled here but handed on as
+/// [`Effects::refused`]: the goto control loop says it once per burst and holds (`goto`; a
+/// surveil fleet's refused carrot is journalled here, each one).
+pub(super) fn autopilot_says(id: &MavlinkConfig, msg: &MavMessage, goto: bool) -> Effects {
+    let mut refused = None;
     let warn = match msg {
         MavMessage::COMMAND_ACK(a)
-            if matches!(
-                a.command,
-                MavCmd::MAV_CMD_DO_SET_MODE
-                    | MavCmd::MAV_CMD_COMPONENT_ARM_DISARM
-                    | MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL
-            ) && !matches!(
-                a.result,
-                MavResult::MAV_RESULT_ACCEPTED | MavResult::MAV_RESULT_IN_PROGRESS
-            ) =>
+            if SENT_COMMANDS.contains(&a.command)
+                && (a.target_system == 0 || a.target_system == id.autopilot_system)
+                && (a.target_component == 0 || a.target_component == id.component)
+                && !matches!(
+                    a.result,
+                    MavResult::MAV_RESULT_ACCEPTED | MavResult::MAV_RESULT_IN_PROGRESS
+                ) =>
         {
-            Some(format!(
-                "autopilot answered {:?} with {:?}",
-                a.command, a.result
-            ))
+            refused = Some((a.command, a.result));
+            (!goto || a.command != MavCmd::MAV_CMD_DO_REPOSITION)
+                .then(|| format!("autopilot refused {:?} with {:?}", a.command, a.result))
         }
         MavMessage::STATUSTEXT(t)
             if (t.severity as u32) <= MavSeverity::MAV_SEVERITY_WARNING as u32 =>
@@ -50,6 +54,7 @@ pub(super) fn autopilot_says(msg: &MavMessage) -> Effects {
     };
     Effects {
         warn,
+        refused,
         ..Effects::default()
     }
 }

@@ -135,7 +135,7 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             let why = "surveil targets need mission.kind surveil";
             Effects::refusal(None, *command, MavResult::MAV_RESULT_UNSUPPORTED, why)
         }
-        _ if from_autopilot => autopilot_says(msg),
+        _ if from_autopilot => autopilot_says(id, msg, true),
         MavMessage::LOCAL_POSITION_NED(_) | MavMessage::HEARTBEAT(_) => {
             Effects::counted(Count::Foreign)
         }
@@ -143,6 +143,8 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
     }
 }
 
+#[cfg(test)]
+mod ack_tests;
 #[cfg(test)]
 mod fence_tests;
 #[cfg(test)]

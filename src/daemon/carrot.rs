@@ -1,0 +1,128 @@
+//! ArduPlane's carrots against the geofence skylane holds, before one is sent, pure. Current
+//! ArduPlane DENIES a `DO_REPOSITION` outside its fence
+//! (`GCS_MAVLINK_Plane::handle_command_int_do_reposition`, `AC_Fence::check_destination_within_fence`:
+//! the altitude limit, the circle, the polygons), so a carrot that skylane knows breaks the
+//! fence is never sent: the plan's own point (the MPC horizon's end, which the planner kept
+//! inside) is flown instead, and when that too is outside nothing is sent (the plane circles
+//! the last carrot it took). Each such burst is said once ([`CarrotJournal`]).
+
+use crate::daemon::fence::Fence;
+use crate::geometry::Vec3;
+
+/// A carrot checked against the fence.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CarrotCheck {
+    /// Inside: sent.
+    Inside(Vec3),
+    /// Outside (why): the plan's own point, inside, is sent instead.
+    Nearer(Vec3, String),
+    /// Outside, and so is the plan's point, or there is none (why): nothing is sent.
+    Held(String),
+}
+
+/// `carrot` (world point) against `fence`, with the plan's point `on_plan` as the fallback.
+pub fn check(fence: &Fence, carrot: Vec3, on_plan: Option<Vec3>) -> CarrotCheck {
+    let Some(why) = fence.breach(&carrot) else {
+        return CarrotCheck::Inside(carrot);
+    };
+    match on_plan.filter(|p| fence.breach(p).is_none()) {
+        Some(p) => CarrotCheck::Nearer(p, why),
+        None => CarrotCheck::Held(why),
+    }
+}
+
+/// Says a fenced carrot once per burst: a line when the carrots leave the fence (or go from
+/// the plan's point to none), none while they stay so, one when they are inside again.
+#[derive(Debug, Default)]
+pub struct CarrotJournal {
+    /// 0 inside, 1 the plan's point flown, 2 held.
+    state: u8,
+}
+
+impl CarrotJournal {
+    /// The journal line `c` calls for, if any (`None` while nothing changed).
+    pub fn say(&mut self, c: &CarrotCheck) -> Option<String> {
+        let (state, line) = match c {
+            CarrotCheck::Inside(_) => (0, "carrots inside the geofence again".to_string()),
+            CarrotCheck::Nearer(_, why) => (
+                1,
+                format!(
+                    "a carrot {why} was not sent (ArduPlane would deny it): flying the plan's \
+                     own point instead"
+                ),
+            ),
+            CarrotCheck::Held(why) => (
+                2,
+                format!(
+                    "a carrot {why} was not sent (ArduPlane would deny it), nor is the plan's \
+                     point inside: holding (the plane circles the last point it took)"
+                ),
+            ),
+        };
+        (std::mem::replace(&mut self.state, state) != state).then_some(line)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::daemon::fence::volumes::Shape;
+
+    /// An inclusion square 0..1000 m with an exclusion square 400..600 m in it.
+    fn fence() -> Fence {
+        let square =
+            |lo: f64, hi: f64| Shape::Polygon(vec![[lo, lo], [hi, lo], [hi, hi], [lo, hi]]);
+        Fence {
+            inclusions: vec![square(0.0, 1000.0)],
+            exclusions: vec![square(400.0, 600.0)],
+            ..Fence::default()
+        }
+    }
+
+    #[test]
+    fn a_carrot_outside_the_fence_is_not_sent() {
+        let f = fence();
+        let inside = Vec3::new(100.0, 100.0, 80.0);
+        assert_eq!(check(&f, inside, None), CarrotCheck::Inside(inside));
+        // Past the inclusion's edge: the plan's point instead.
+        let out = Vec3::new(1100.0, 100.0, 80.0);
+        let near = Vec3::new(950.0, 100.0, 80.0);
+        assert!(matches!(check(&f, out, Some(near)), CarrotCheck::Nearer(p, _) if p == near));
+        // Into the exclusion, and the plan's point there too: nothing.
+        let excluded = Vec3::new(500.0, 500.0, 80.0);
+        let CarrotCheck::Held(why) = check(&f, excluded, Some(Vec3::new(450.0, 450.0, 80.0)))
+        else {
+            panic!("held");
+        };
+        assert!(why.contains("exclusion"), "{why}");
+        assert!(matches!(check(&f, out, None), CarrotCheck::Held(_)));
+        // Above the ceiling (the altitude limit) is outside too.
+        let capped = Fence {
+            ceiling: Some(100.0),
+            ..fence()
+        };
+        assert!(matches!(
+            check(&capped, Vec3::new(100.0, 100.0, 150.0), None),
+            CarrotCheck::Held(_)
+        ));
+    }
+
+    #[test]
+    fn a_fenced_carrot_is_said_once_per_burst() {
+        let f = fence();
+        let mut j = CarrotJournal::default();
+        let out = |p| check(&f, Vec3::new(1100.0, 100.0, 80.0), p);
+        let inside = check(&f, Vec3::new(100.0, 100.0, 80.0), None);
+        assert_eq!(
+            j.say(&inside),
+            None,
+            "inside from the start: nothing to say"
+        );
+        let near = Some(Vec3::new(950.0, 100.0, 80.0));
+        assert!(j.say(&out(near)).is_some());
+        assert_eq!(j.say(&out(near)), None);
+        assert!(j.say(&out(None)).unwrap().contains("holding"));
+        assert_eq!(j.say(&out(None)), None);
+        assert!(j.say(&inside).unwrap().contains("again"));
+    }
+}
