@@ -416,7 +416,7 @@ impl Core {
                 let p = [param1, param2, param3, param4, param5, param6, param7];
                 self.command(
                     cmd,
-                    p,
+                    (p, None),
                     t,
                     (target_system, target_component),
                     sender,
@@ -457,7 +457,7 @@ impl Core {
                 }
                 self.command(
                     cmd,
-                    p,
+                    (p, Some(frame)),
                     t,
                     (target_system, target_component),
                     sender,

@@ -124,6 +124,11 @@ impl Params {
         self.stack.personality().fence_limits(&get)
     }
 
+    /// The value of `name`, if the stack holds it.
+    pub fn get(&self, name: &str) -> Option<f32> {
+        self.table.iter().find(|p| p.name == name).map(|p| p.value)
+    }
+
     fn index_of(&self, name: &str) -> Option<usize> {
         let name = name.trim_end_matches('\0');
         self.table.iter().position(|p| p.name == name)

@@ -7,10 +7,10 @@
 //! Part of `core`: imports as the core does.
 
 use mavlink::Message;
-use mavlink::dialects::common::{MavCmd, MavMessage, MavResult, MavSeverity};
+use mavlink::dialects::common::{MavCmd, MavFrame, MavMessage, MavResult, MavSeverity};
 
 use super::{Core, Out, Target};
-use crate::stack::Reply;
+use crate::stack::{Outcome, Reply, Stack, ardupilot};
 use crate::telemetry;
 
 impl Core {
@@ -33,8 +33,12 @@ impl Core {
     /// distance limit around home (the EKF origin: the SITL's home). No failsafe follows: the
     /// fence action (PX4's GF_ACTION, ArduPilot's FENCE_ACTION) is not modelled.
     pub(super) fn breached(&self, i: usize) -> bool {
-        let v = &self.vehicles[i];
-        let p = v.state.pos;
+        self.breached_at(i, &self.vehicles[i].state.pos)
+    }
+
+    /// Whether point `p` (world) is outside vehicle `i`'s fence, as [`Core::breached`] judges.
+    fn breached_at(&self, i: usize, p: &skylane_model::geometry::Vec3) -> bool {
+        let p = *p;
         let home = self.earth.to_world(&skylane_model::geometry::Vec3::zeros());
         let (ceiling, radius) = self.params[i].limits();
         self.fences[i]
@@ -62,11 +66,12 @@ impl Core {
         }
     }
 
-    /// A COMMAND_LONG or COMMAND_INT for `target` (system, component), answered to `sender`.
+    /// A COMMAND_LONG or COMMAND_INT for `target` (system, component), answered to `sender`:
+    /// params 1-7 (a COMMAND_INT's point in params 5-7, world) and a COMMAND_INT's frame.
     pub(super) fn command(
         &mut self,
         cmd: MavCmd,
-        p: [f32; 7],
+        (p, frame): ([f32; 7], Option<MavFrame>),
         t: f64,
         target: (u8, u8),
         sender: Target,
@@ -81,8 +86,12 @@ impl Core {
         let known = self.earth.has_origin(t);
         for i in hit {
             self.counters.commands += 1;
+            let refused = self.reposition_refusal(i, cmd, p, frame);
             let v = &mut self.vehicles[i];
-            let o = self.personality.answer(v, cmd, p, t, known);
+            let o = match refused {
+                Some(o) => o,
+                None => self.personality.answer(v, cmd, p, t, known),
+            };
             let sysid = v.sysid;
             self.out.push(Out {
                 dest: sender,
@@ -122,6 +131,31 @@ impl Core {
                 _ => {}
             }
         }
+    }
+
+    /// ArduPlane's refusal of a `DO_REPOSITION` to vehicle `i` before its mode is looked at
+    /// ([`ardupilot::reposition_refusal`]): its frame (`SIM_REPOS_FRAMES` 1: an older
+    /// ArduPlane's `_INT` frames only) and its point against the fence. `None`: no refusal
+    /// here (another stack, a copter, another command).
+    fn reposition_refusal(
+        &self,
+        i: usize,
+        cmd: MavCmd,
+        p: [f32; 7],
+        frame: Option<MavFrame>,
+    ) -> Option<Outcome> {
+        let v = &self.vehicles[i];
+        let arduplane = self.personality.stack() == Stack::ArduPilot && v.fixed_wing.is_some();
+        if cmd != MavCmd::MAV_CMD_DO_REPOSITION || !arduplane {
+            return None;
+        }
+        let to = [p[4], p[5], p[6]].map(f64::from);
+        let point = skylane_model::geometry::Vec3::new(to[0], to[1], to[2]);
+        let old_frames = self.params[i]
+            .get(ardupilot::REPOSITION_FRAMES)
+            .is_some_and(|v| v == 1.0);
+        let outside = to.iter().all(|c| c.is_finite()) && self.breached_at(i, &point);
+        ardupilot::reposition_refusal(frame, old_frames, outside)
     }
 
     /// The EKF origin set late (`--ekf-origin-after`): told to every peer as it is set, as

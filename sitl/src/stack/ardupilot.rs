@@ -18,7 +18,7 @@
 #[allow(deprecated)] // ArduPilot still serves REQUEST_DATA_STREAM
 use mavlink::dialects::common::MavDataStream;
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavParamType, MavResult, SET_POSITION_TARGET_LOCAL_NED_DATA,
+    MavAutopilot, MavCmd, MavFrame, MavParamType, MavResult, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use skylane_model::geo::Plane;
 
@@ -103,6 +103,8 @@ impl Personality for ArduPilot {
             p("FENCE_TYPE", if plane { 4.0 } else { 7.0 }, int8),
             p("FENCE_ALT_MAX", 100.0, real),
             p("FENCE_RADIUS", 300.0, real),
+            // The SITL's own: which DO_REPOSITION frames ArduPlane takes.
+            p(REPOSITION_FRAMES, 0.0, int8),
         ]
     }
 
@@ -222,6 +224,47 @@ fn plane_command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7]) -> Option<Outcome
         ),
         _ => return None,
     })
+}
+
+/// The SITL's parameter for which `DO_REPOSITION` frames ArduPlane takes: 0 (default) every
+/// global frame, float or `_INT` (current `GCS_MAVLINK::mavlink_coordinate_frame_to_location_alt_frame`);
+/// 1 only `GLOBAL_INT`, `GLOBAL_RELATIVE_ALT_INT` and `GLOBAL_TERRAIN_ALT_INT`, as older
+/// ArduPlane.
+pub const REPOSITION_FRAMES: &str = "SIM_REPOS_FRAMES";
+
+/// ArduPlane's refusals of a `DO_REPOSITION` (COMMAND_INT of `frame`; `None`: a COMMAND_LONG)
+/// that come before its mode is looked at, in `GCS_MAVLINK_Plane::handle_command_int_do_reposition`'s
+/// order: not a COMMAND_INT (`try_command_long_as_command_int`: COMMAND_INT_ONLY, as
+/// `mav_frame_for_command_long` has no frame for it); a frame
+/// `mavlink_coordinate_frame_to_location_alt_frame` does not know (DENIED; `old_frames`: the
+/// older function, `_INT` frames only); a point outside the fence
+/// (`AC_Fence::check_destination_within_fence`, DENIED, logged as `DEST_OUTSIDE_FENCE`
+/// with no STATUSTEXT). `None`: none of these.
+#[allow(deprecated)] // the _INT frames: what older ArduPlane takes
+pub fn reposition_refusal(
+    frame: Option<MavFrame>,
+    old_frames: bool,
+    outside_fence: bool,
+) -> Option<Outcome> {
+    use MavFrame::*;
+    let Some(frame) = frame else {
+        return Some(outcome(MavResult::MAV_RESULT_COMMAND_INT_ONLY, None));
+    };
+    let ints = [
+        MAV_FRAME_GLOBAL_INT,
+        MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+    ];
+    let floats = [
+        MAV_FRAME_GLOBAL,
+        MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    ];
+    let known = ints.contains(&frame) || (!old_frames && floats.contains(&frame));
+    if !known {
+        return Some(outcome(MavResult::MAV_RESULT_DENIED, None));
+    }
+    outside_fence.then(|| outcome(MavResult::MAV_RESULT_DENIED, None))
 }
 
 /// Applies a command (COMMAND_LONG or COMMAND_INT, params 1-7) to `v` at time `t`.
