@@ -151,7 +151,10 @@ fn a_reposition_outside_the_fence_is_denied_as_current_arduplane_does() {
         [MavResult::MAV_RESULT_DENIED]
     );
     let wp = core.vehicles()[0].guided_wp.unwrap();
-    assert!((wp.x - 300.0).abs() < 2.0, "the denied point is not flown: {wp:?}");
+    assert!(
+        (wp.x - 300.0).abs() < 2.0,
+        "the denied point is not flown: {wp:?}"
+    );
     // A COMMAND_LONG is not executed (`try_command_long_as_command_int`).
     let long = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
         command: cmd,
@@ -175,12 +178,21 @@ fn older_arduplane_denies_a_reposition_in_a_float_global_frame() {
     // Current ArduPlane: both global frames; never a local one.
     let mut now = arduplane(&[]);
     acks_after(&mut now, &guided(), MavCmd::MAV_CMD_DO_SET_MODE);
-    assert_eq!(acks_after(&mut now, &global, cmd), [MavResult::MAV_RESULT_ACCEPTED]);
-    assert_eq!(acks_after(&mut now, &local, cmd), [MavResult::MAV_RESULT_DENIED]);
+    assert_eq!(
+        acks_after(&mut now, &global, cmd),
+        [MavResult::MAV_RESULT_ACCEPTED]
+    );
+    assert_eq!(
+        acks_after(&mut now, &local, cmd),
+        [MavResult::MAV_RESULT_DENIED]
+    );
     // Older ArduPlane: the _INT frames only.
     let mut old = arduplane(&[("SIM_REPOS_FRAMES", 1.0)]);
     acks_after(&mut old, &guided(), MavCmd::MAV_CMD_DO_SET_MODE);
-    assert_eq!(acks_after(&mut old, &global, cmd), [MavResult::MAV_RESULT_DENIED]);
+    assert_eq!(
+        acks_after(&mut old, &global, cmd),
+        [MavResult::MAV_RESULT_DENIED]
+    );
     assert_eq!(
         acks_after(&mut old, &global_int, cmd),
         [MavResult::MAV_RESULT_ACCEPTED]

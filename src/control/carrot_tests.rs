@@ -61,6 +61,11 @@ fn a_refused_carrot_holds_the_carrots_until_a_new_goal() {
     c.request_engage();
     assert!(!c.carrots_held());
     assert!(c.tick(5.0, &obs(5.0), Guide::Rollout(&r)).carrot.is_some());
+    // Refused again: held, said again (a new burst); a new plan tries again.
+    assert!(c.carrot_refused());
+    assert!(c.tick(5.5, &obs(5.5), Guide::Rollout(&r)).carrot.is_none());
+    c.resume_carrots();
+    assert!(c.tick(6.0, &obs(6.0), Guide::Rollout(&r)).carrot.is_some());
 }
 
 #[test]

@@ -21,10 +21,12 @@
 //! May import: `flight`, `mpc`, `surveil` (the airframe split) and the model crate; never the
 //! daemon, whose tasks adapt it.
 
+mod carrot;
 pub mod dialect;
 mod engage;
 pub mod streams;
 
+pub use carrot::{CARROT_AHEAD_S, CARROT_MIN_M, CARROT_PERIOD_S};
 pub use dialect::{Airframe, AutopilotChoice, Dialect, Identity, Refusal, SetpointKind};
 pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
 pub use streams::{MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
@@ -46,17 +48,6 @@ pub const ENGAGE_AFTER_S: f64 = 1.0;
 
 /// An ArduCopter take-off climbs at least this far (metres) above where it is.
 pub const MIN_TAKEOFF_M: f64 = 2.0;
-
-/// An ArduPlane carrot is this far ahead on the reference, seconds: further than the plane
-/// covers between two carrots, so it never arrives and starts circling.
-pub const CARROT_AHEAD_S: f64 = 4.0;
-
-/// ... and at least this far ahead, metres: twice ArduPlane's default `WP_LOITER_RAD` (60 m),
-/// as its navigation turns onto the loiter circle before it reaches a point.
-pub const CARROT_MIN_M: f64 = 120.0;
-
-/// The shortest time between two carrots, seconds (each restarts ArduPlane's altitude slope).
-pub const CARROT_PERIOD_S: f64 = 0.2;
 
 /// What to send while there is no guide.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -274,10 +265,17 @@ impl VehicleControl {
 
     /// The autopilot refused a carrot (ArduPlane's DENIED for a point outside its fence,
     /// FAILED outside GUIDED, or a frame it does not take): no more carrots, so the plane
-    /// circles the last one it took, until a new goal or the pilot hands control back. True
-    /// if this refusal started the hold (say it once per burst, not once per carrot).
+    /// circles the last one it took, until a new plan ([`VehicleControl::resume_carrots`]),
+    /// a new goal or the pilot hands control back. True if this refusal started the hold
+    /// (say it once per burst, not once per carrot).
     pub fn carrot_refused(&mut self) -> bool {
         !std::mem::replace(&mut self.carrots_held, true)
+    }
+
+    /// A new plan (the planner replanned: a new world, a stray from the plan): carrots held
+    /// after a refusal are tried again on it.
+    pub fn resume_carrots(&mut self) {
+        self.carrots_held = false;
     }
 
     /// True while carrots are held after a refusal ([`VehicleControl::carrot_refused`]).
@@ -366,13 +364,13 @@ impl VehicleControl {
                 ev.at_goal =
                     reference.finished() && crate::flight::arrived(profile.kind, state, &goal);
                 first_altitude = Some(reference.first_altitude());
-                ahead = Some(self.carrot(dt));
+                ahead = carrot::ahead(&self.horizon, dt);
                 acc
             }
             Guide::Rollout(r) if r.end() - now >= MIN_REFERENCE_AHEAD_S => {
                 r.horizon(now, dt, &mut self.horizon);
                 first_altitude = self.horizon.pos.last().map(|p| p.z);
-                ahead = Some(self.carrot(dt));
+                ahead = carrot::ahead(&self.horizon, dt);
                 self.track(state, obs.heading, ev)
             }
             Guide::Rollout(_) | Guide::None => match self.settings.hold {
@@ -456,20 +454,6 @@ impl VehicleControl {
             });
         }
         tick
-    }
-
-    /// The carrot: the horizon's last point, carried on along its velocity to
-    /// [`CARROT_AHEAD_S`] or [`CARROT_MIN_M`], whichever is further.
-    fn carrot(&self, dt: f64) -> Vec3 {
-        let n = self.horizon.pos.len();
-        let (end, vel) = (self.horizon.pos[n - 1], self.horizon.vel[n - 1]);
-        let speed = vel.norm();
-        let ahead_s = if speed > 1.0 {
-            CARROT_AHEAD_S.max(CARROT_MIN_M / speed)
-        } else {
-            CARROT_AHEAD_S
-        };
-        end + vel * (ahead_s - n as f64 * dt).max(0.0)
     }
 
     /// The MPC on the horizon already filled in, then the airframe split (if any).

@@ -62,11 +62,16 @@ pub async fn run(
     let mut carrots = CarrotJournal::default();
     while let Some(started) = pacer.next(&shared, &mut tel, &cancel).await {
         let t = *tel.borrow();
-        if plan.has_changed().unwrap_or(false) {
+        let replanned = plan.has_changed().unwrap_or(false);
+        if replanned {
             reference = plan.borrow_and_update().as_ref().map(|p| p.reference());
         }
         let now = shared.now();
         let Some(core) = cores.first_mut() else { break };
+        if replanned {
+            // A refused carrot holds until a new plan: it is tried on the new one.
+            core.resume_carrots();
+        }
         // A goal from the ground is a new request to engage (and clears an override).
         if requests.changed(&shared) {
             core.request_engage();
@@ -132,7 +137,7 @@ pub async fn run(
 }
 
 /// The autopilot's newest refusal of a carrot (the router's), acted on: the carrots hold
-/// until a new goal or the pilot hands control back, said once per burst (journal and
+/// until a new plan, a new goal or the pilot hands control back, said once per burst (journal and
 /// STATUSTEXT), never streamed on regardless.
 fn carrot_refusal(shared: &Shared, out: &mpsc::Sender<Outgoing>, core: &mut VehicleControl) {
     let refused = shared.carrot_refused.lock().ok().and_then(|mut r| r.take());
@@ -140,8 +145,8 @@ fn carrot_refusal(shared: &Shared, out: &mpsc::Sender<Outgoing>, core: &mut Vehi
         if core.carrot_refused() {
             tracing::warn!(
                 "autopilot refused MAV_CMD_DO_REPOSITION with {result:?}: holding, no more \
-                 carrots until a new goal or control is handed back (ArduPlane circles the \
-                 last point it took)"
+                 carrots until a new plan, a new goal or control handed back (ArduPlane \
+                 circles the last point it took)"
             );
             let text = "skylane: carrot refused, holding";
             shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, text);

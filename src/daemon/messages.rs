@@ -248,6 +248,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[allow(deprecated)] // GLOBAL_INT: what older ArduPlane takes
     fn the_carrot_frame_is_global_int() {
         let MavMessage::COMMAND_INT(c) = reposition(47.4, 8.5, 520.0, (1, 1)) else {
             panic!("a reposition is a COMMAND_INT");

@@ -27,7 +27,7 @@ use super::{Dest, Outgoing, Shared, Telemetry, link, messages, signing};
 use crate::config::MissionKind;
 use crate::geometry::Vec3;
 use crate::world::World;
-use mavlink::dialects::ardupilotmega::MavCmd;
+use mavlink::dialects::ardupilotmega::{MavCmd, MavResult};
 
 mod admission;
 mod commands;
@@ -67,6 +67,7 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
     let mut buf = vec![0u8; 65536];
     let mut msgs = Vec::new();
     let mut undecoded = link::Undecoded::default();
+    let mut refusals = Refusals::default();
     loop {
         let got = tokio::select! {
             _ = cancel.cancelled() => break,
@@ -101,7 +102,7 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
             match fx {
                 Some(fx) => {
                     let requester = (u8::try_from(h.system_id).unwrap_or(0), h.component_id);
-                    apply(&shared, &ch, (index, from), requester, fx).await;
+                    apply(&shared, &ch, (index, from), requester, fx, &mut refusals).await;
                 }
                 None => {
                     shared.counters.bad_frames.fetch_add(1, Ordering::Relaxed);
@@ -111,7 +112,7 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
         for (h, msg, auth) in msgs.drain(..) {
             let fx = decide(&shared, &ch, |ctx| route(ctx, &h, &msg, auth));
             let requester = (u8::try_from(h.system_id).unwrap_or(0), h.component_id);
-            apply(&shared, &ch, (index, from), requester, fx).await;
+            apply(&shared, &ch, (index, from), requester, fx, &mut refusals).await;
         }
     }
 }
@@ -139,6 +140,7 @@ async fn apply(
     sender: (usize, SocketAddr),
     requester: (u8, u8),
     fx: Effects,
+    refusals: &mut Refusals,
 ) {
     if fx.save_streams {
         // To the page cache: an fsync here could stall this link's telemetry for seconds.
@@ -147,7 +149,10 @@ async fn apply(
     if let Some(c) = fx.count {
         counter(shared, c).fetch_add(1, Ordering::Relaxed);
     }
-    if let Some(w) = &fx.warn {
+    let repeated = fx
+        .refused
+        .is_some_and(|(cmd, result)| !refusals.say(cmd, result, shared.now()));
+    if let Some(w) = fx.warn.as_ref().filter(|_| !repeated) {
         tracing::warn!("{w}");
     }
     if let Some((slot, report)) = fx.report {
@@ -221,6 +226,32 @@ async fn apply(
     }
 }
 
+/// Seconds between two journal lines of the same refusal (command and result).
+const REFUSAL_SAID_EVERY_S: f64 = 10.0;
+
+/// The refusals of our commands a link has journalled: the same command refused with the same
+/// result is said once per [`REFUSAL_SAID_EVERY_S`] (a PX4 asked for its EKF origin before it
+/// has one DENIES every ask); a new result is said at once.
+#[derive(Debug, Default)]
+struct Refusals(Vec<(MavCmd, MavResult, f64)>);
+
+impl Refusals {
+    /// True if the refusal of `cmd` with `result` at `now` is to be said.
+    fn say(&mut self, cmd: MavCmd, result: MavResult, now: f64) -> bool {
+        match self.0.iter_mut().find(|(c, _, _)| *c == cmd) {
+            Some((_, r, at)) if *r == result && now - *at < REFUSAL_SAID_EVERY_S => false,
+            Some(said) => {
+                *said = (cmd, result, now);
+                true
+            }
+            None => {
+                self.0.push((cmd, result, now));
+                true
+            }
+        }
+    }
+}
+
 /// The counter a [`Count`] goes to.
 fn counter(shared: &Shared, c: Count) -> &std::sync::atomic::AtomicU64 {
     let k = &shared.counters;
@@ -233,5 +264,26 @@ fn counter(shared: &Shared, c: Count) -> &std::sync::atomic::AtomicU64 {
         Count::CommandsRefused => &k.commands_refused,
         Count::GoalsAccepted => &k.goals_accepted,
         Count::GoalsDenied => &k.goals_denied,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_repeated_refusal_is_said_once_per_ten_seconds_a_new_result_at_once() {
+        let mut r = Refusals::default();
+        let ask = MavCmd::MAV_CMD_REQUEST_MESSAGE;
+        let (denied, failed) = (MavResult::MAV_RESULT_DENIED, MavResult::MAV_RESULT_FAILED);
+        assert!(r.say(ask, denied, 0.0));
+        assert!(!r.say(ask, denied, 2.0));
+        assert!(
+            r.say(MavCmd::MAV_CMD_NAV_TAKEOFF, denied, 2.0),
+            "another command"
+        );
+        assert!(r.say(ask, failed, 3.0), "another result");
+        assert!(!r.say(ask, failed, 12.9));
+        assert!(r.say(ask, failed, 13.0));
     }
 }
