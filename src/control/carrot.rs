@@ -15,6 +15,10 @@ pub const CARROT_MIN_M: f64 = 120.0;
 /// The shortest time between two carrots, seconds (each restarts ArduPlane's altitude slope).
 pub const CARROT_PERIOD_S: f64 = 0.2;
 
+/// A refused carrot's hold is said at most this often, seconds (a replan tries the carrots
+/// again, and the autopilot may refuse them again).
+pub const CARROT_REFUSAL_SAID_S: f64 = 10.0;
+
 /// The carrot of `horizon` (model step `dt`): its last point, carried on along its velocity
 /// to [`CARROT_AHEAD_S`] or [`CARROT_MIN_M`], whichever is further (`None`: an empty one).
 pub fn ahead(horizon: &Horizon, dt: f64) -> Option<Vec3> {

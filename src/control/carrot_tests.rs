@@ -46,11 +46,8 @@ fn a_refused_carrot_holds_the_carrots_until_a_new_goal() {
     let (mut c, r, obs) = plane();
     assert!(c.tick(0.0, &obs(0.0), Guide::Rollout(&r)).carrot.is_some());
     // The DENIED answer: said once, however many carrots of the burst it answers.
-    assert!(c.carrot_refused(), "the first refusal starts the hold");
-    assert!(
-        !c.carrot_refused(),
-        "the rest of the burst is not said again"
-    );
+    assert!(c.carrot_refused(0.1), "the first refusal starts the hold");
+    assert!(!c.carrot_refused(0.2), "the rest of the burst is not said");
     assert!(c.carrots_held());
     for k in 1..20 {
         let t = 0.25 * f64::from(k);
@@ -61,11 +58,14 @@ fn a_refused_carrot_holds_the_carrots_until_a_new_goal() {
     c.request_engage();
     assert!(!c.carrots_held());
     assert!(c.tick(5.0, &obs(5.0), Guide::Rollout(&r)).carrot.is_some());
-    // Refused again: held, said again (a new burst); a new plan tries again.
-    assert!(c.carrot_refused());
+    // Refused again 5 s on: held, not said again so soon; a new plan tries again.
+    assert!(!c.carrot_refused(5.1));
     assert!(c.tick(5.5, &obs(5.5), Guide::Rollout(&r)).carrot.is_none());
     c.resume_carrots();
     assert!(c.tick(6.0, &obs(6.0), Guide::Rollout(&r)).carrot.is_some());
+    // A new burst 10 s after the last line is said.
+    assert!(c.carrot_refused(10.2));
+    assert!(c.carrots_held());
 }
 
 #[test]

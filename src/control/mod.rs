@@ -26,7 +26,7 @@ pub mod dialect;
 mod engage;
 pub mod streams;
 
-pub use carrot::{CARROT_AHEAD_S, CARROT_MIN_M, CARROT_PERIOD_S};
+pub use carrot::{CARROT_AHEAD_S, CARROT_MIN_M, CARROT_PERIOD_S, CARROT_REFUSAL_SAID_S};
 pub use dialect::{Airframe, AutopilotChoice, Dialect, Identity, Refusal, SetpointKind};
 pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
 pub use streams::{MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
@@ -203,6 +203,7 @@ pub struct VehicleControl {
     streaming_since: Option<f64>,
     carrot_at: f64,
     carrots_held: bool,
+    carrot_refusal_said: Option<f64>,
     engage_held: bool,
     /// The acceleration last sent (what the autopilot flies between two ticks).
     sent: Vec3,
@@ -237,6 +238,7 @@ impl VehicleControl {
             streaming_since: None,
             carrot_at: f64::NEG_INFINITY,
             carrots_held: false,
+            carrot_refusal_said: None,
             engage_held: false,
             sent: Vec3::zeros(),
         })
@@ -266,10 +268,18 @@ impl VehicleControl {
     /// The autopilot refused a carrot (ArduPlane's DENIED for a point outside its fence,
     /// FAILED outside GUIDED, or a frame it does not take): no more carrots, so the plane
     /// circles the last one it took, until a new plan ([`VehicleControl::resume_carrots`]),
-    /// a new goal or the pilot hands control back. True if this refusal started the hold
-    /// (say it once per burst, not once per carrot).
-    pub fn carrot_refused(&mut self) -> bool {
-        !std::mem::replace(&mut self.carrots_held, true)
+    /// a new goal or the pilot hands control back. True (say it) if this refusal at `now`
+    /// started the hold and none was said in the last [`CARROT_REFUSAL_SAID_S`]: once per
+    /// burst, not once per carrot, nor once per replan.
+    pub fn carrot_refused(&mut self, now: f64) -> bool {
+        let new = !std::mem::replace(&mut self.carrots_held, true);
+        let due = self
+            .carrot_refusal_said
+            .is_none_or(|at| now - at >= CARROT_REFUSAL_SAID_S);
+        if new && due {
+            self.carrot_refusal_said = Some(now);
+        }
+        new && due
     }
 
     /// A new plan (the planner replanned: a new world, a stray from the plan): carrots held

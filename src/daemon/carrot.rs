@@ -31,35 +31,57 @@ pub fn check(fence: &Fence, carrot: Vec3, on_plan: Option<Vec3>) -> CarrotCheck 
     }
 }
 
+/// Seconds between two journal lines of carrots kept back (a plan along the fence's edge
+/// would otherwise flicker in and out at the carrots' 5 Hz).
+pub const SAY_EVERY_S: f64 = 10.0;
+
 /// Says a fenced carrot once per burst: a line when the carrots leave the fence (or go from
-/// the plan's point to none), none while they stay so, one when they are inside again.
+/// the plan's point to none), at most once per [`SAY_EVERY_S`] unless it got worse, none while
+/// they stay so, and one when they are inside again after a line was said.
 #[derive(Debug, Default)]
 pub struct CarrotJournal {
     /// 0 inside, 1 the plan's point flown, 2 held.
     state: u8,
+    /// When an outside line was last said, and of which state.
+    said: Option<(f64, u8)>,
+    /// An outside line was said since the carrots were last inside.
+    owed_inside: bool,
 }
 
 impl CarrotJournal {
-    /// The journal line `c` calls for, if any (`None` while nothing changed).
-    pub fn say(&mut self, c: &CarrotCheck) -> Option<String> {
-        let (state, line) = match c {
-            CarrotCheck::Inside(_) => (0, "carrots inside the geofence again".to_string()),
-            CarrotCheck::Nearer(_, why) => (
-                1,
-                format!(
-                    "a carrot {why} was not sent (ArduPlane would deny it): flying the plan's \
-                     own point instead"
-                ),
+    /// The journal line `c` at simulated time `now` calls for, if any.
+    pub fn say(&mut self, c: &CarrotCheck, now: f64) -> Option<String> {
+        let state = match c {
+            CarrotCheck::Inside(_) => 0,
+            CarrotCheck::Nearer(..) => 1,
+            CarrotCheck::Held(_) => 2,
+        };
+        if std::mem::replace(&mut self.state, state) == state {
+            return None;
+        }
+        let line = match c {
+            CarrotCheck::Inside(_) => {
+                return std::mem::take(&mut self.owed_inside)
+                    .then(|| "carrots inside the geofence again".to_string());
+            }
+            CarrotCheck::Nearer(_, why) => format!(
+                "a carrot {why} was not sent (ArduPlane would deny it): flying the plan's own \
+                 point instead"
             ),
-            CarrotCheck::Held(why) => (
-                2,
-                format!(
-                    "a carrot {why} was not sent (ArduPlane would deny it), nor is the plan's \
-                     point inside: holding (the plane circles the last point it took)"
-                ),
+            CarrotCheck::Held(why) => format!(
+                "a carrot {why} was not sent (ArduPlane would deny it), nor is the plan's point \
+                 inside: holding (the plane circles the last point it took)"
             ),
         };
-        (std::mem::replace(&mut self.state, state) != state).then_some(line)
+        let due = self
+            .said
+            .is_none_or(|(at, worst)| now - at >= SAY_EVERY_S || state > worst);
+        if !due {
+            return None;
+        }
+        self.said = Some((now, state));
+        self.owed_inside = true;
+        Some(line)
     }
 }
 
@@ -113,16 +135,26 @@ mod tests {
         let mut j = CarrotJournal::default();
         let out = |p| check(&f, Vec3::new(1100.0, 100.0, 80.0), p);
         let inside = check(&f, Vec3::new(100.0, 100.0, 80.0), None);
-        assert_eq!(
-            j.say(&inside),
-            None,
-            "inside from the start: nothing to say"
-        );
+        assert_eq!(j.say(&inside, 0.0), None, "inside from the start");
         let near = Some(Vec3::new(950.0, 100.0, 80.0));
-        assert!(j.say(&out(near)).is_some());
-        assert_eq!(j.say(&out(near)), None);
-        assert!(j.say(&out(None)).unwrap().contains("holding"));
-        assert_eq!(j.say(&out(None)), None);
-        assert!(j.say(&inside).unwrap().contains("again"));
+        assert!(j.say(&out(near), 1.0).is_some());
+        assert_eq!(j.say(&out(near), 1.2), None);
+        assert!(
+            j.say(&out(None), 1.4).unwrap().contains("holding"),
+            "worse: said"
+        );
+        assert_eq!(j.say(&out(None), 1.6), None);
+        assert!(j.say(&inside, 1.8).unwrap().contains("again"));
+        // Flickering along the edge: not said again within 10 s.
+        for k in 0..20 {
+            let t = 2.0 + 0.2 * f64::from(k);
+            let c = if k % 2 == 0 {
+                out(near)
+            } else {
+                inside.clone()
+            };
+            assert_eq!(j.say(&c, t), None, "{t}");
+        }
+        assert!(j.say(&out(near), 12.0).is_some(), "a new burst, 10 s on");
     }
 }

@@ -76,7 +76,7 @@ pub async fn run(
         if requests.changed(&shared) {
             core.request_engage();
         }
-        carrot_refusal(&shared, &out, core);
+        carrot_refusal(&shared, &out, core, now);
         // A fence not understood: no plan is flown (a multicopter brakes and holds) and
         // nothing engages, until it is read (the fence task says why every 10 s).
         let blocked = shared.fence_blocked.load(Ordering::Relaxed);
@@ -94,7 +94,7 @@ pub async fn run(
         let mut decided = core.tick(now, &obs, guide);
         if let Some(c) = decided.carrot {
             let checked = carrot::check(&fence.borrow(), c, decided.carrot_on_plan);
-            if let Some(line) = carrots.say(&checked) {
+            if let Some(line) = carrots.say(&checked, now) {
                 tracing::warn!("{line}");
                 if !matches!(checked, CarrotCheck::Inside(_)) {
                     let text = "skylane: carrot outside fence, not sent";
@@ -139,10 +139,15 @@ pub async fn run(
 /// The autopilot's newest refusal of a carrot (the router's), acted on: the carrots hold
 /// until a new plan, a new goal or the pilot hands control back, said once per burst (journal and
 /// STATUSTEXT), never streamed on regardless.
-fn carrot_refusal(shared: &Shared, out: &mpsc::Sender<Outgoing>, core: &mut VehicleControl) {
+fn carrot_refusal(
+    shared: &Shared,
+    out: &mpsc::Sender<Outgoing>,
+    core: &mut VehicleControl,
+    now: f64,
+) {
     let refused = shared.carrot_refused.lock().ok().and_then(|mut r| r.take());
     if let Some(result) = refused {
-        if core.carrot_refused() {
+        if core.carrot_refused(now) {
             tracing::warn!(
                 "autopilot refused MAV_CMD_DO_REPOSITION with {result:?}: holding, no more \
                  carrots until a new plan, a new goal or control handed back (ArduPlane \
