@@ -102,3 +102,30 @@ fn a_refusal_addressed_to_a_ground_station_is_not_ours() {
     ));
     assert_eq!((fx.refused, fx.warn), (None, None));
 }
+
+#[test]
+fn the_take_off_is_measured_from_the_home_position_heard_not_the_arming_point() {
+    use mavlink::dialects::ardupilotmega::HOME_POSITION_DATA;
+
+    use super::global_tests::{on_earth, vehicle};
+    use crate::daemon::router::effects::Report;
+    // Home 5 m up (where the copter booted), then reported down at world z 0 (DO_SET_HOME
+    // there, locked): the take-off's param7 is measured from what HOME_POSITION says.
+    let mut t = vehicle();
+    let before = t.observation(0.5).home_z.expect("home placed in the world");
+    assert!((before - 5.0).abs() < 0.01, "{before}");
+    let (lat, lon, alt) = on_earth(0.0, 0.0, 0.0);
+    let msg = MavMessage::HOME_POSITION(HOME_POSITION_DATA {
+        latitude: lat,
+        longitude: lon,
+        altitude: (alt * 1000.0).round() as i32,
+        ..Default::default()
+    });
+    let fx = super::global_tests::hear_anchored(from(1, 1), msg);
+    let Some((_, report @ Report::Home(_))) = fx.report else {
+        panic!("HOME_POSITION is a report: {fx:?}");
+    };
+    t.apply(&report, 1.0);
+    let home_z = t.observation(1.0).home_z.expect("home placed in the world");
+    assert!(home_z.abs() < 0.01, "{home_z}");
+}
