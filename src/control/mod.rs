@@ -21,10 +21,12 @@
 //! May import: `flight`, `mpc`, `surveil` (the airframe split) and the model crate; never the
 //! daemon, whose tasks adapt it.
 
+mod carrot;
 pub mod dialect;
 mod engage;
 pub mod streams;
 
+pub use carrot::{CARROT_AHEAD_S, CARROT_MIN_M, CARROT_PERIOD_S, CARROT_REFUSAL_SAID_S};
 pub use dialect::{Airframe, AutopilotChoice, Dialect, Identity, Refusal, SetpointKind};
 pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
 pub use streams::{MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
@@ -46,17 +48,6 @@ pub const ENGAGE_AFTER_S: f64 = 1.0;
 
 /// An ArduCopter take-off climbs at least this far (metres) above where it is.
 pub const MIN_TAKEOFF_M: f64 = 2.0;
-
-/// An ArduPlane carrot is this far ahead on the reference, seconds: further than the plane
-/// covers between two carrots, so it never arrives and starts circling.
-pub const CARROT_AHEAD_S: f64 = 4.0;
-
-/// ... and at least this far ahead, metres: twice ArduPlane's default `WP_LOITER_RAD` (60 m),
-/// as its navigation turns onto the loiter circle before it reaches a point.
-pub const CARROT_MIN_M: f64 = 120.0;
-
-/// The shortest time between two carrots, seconds (each restarts ArduPlane's altitude slope).
-pub const CARROT_PERIOD_S: f64 = 0.2;
 
 /// What to send while there is no guide.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -126,6 +117,9 @@ pub struct Observation {
     pub identity: Option<Identity>,
     /// LOCAL_POSITION_NED's rate now, Hz (`None`: not measured yet).
     pub position_rate_hz: Option<f64>,
+    /// The autopilot's home (HOME_POSITION), z up in the frame of `state` (`None`: not
+    /// heard, or not placed): an ArduCopter take-off is measured above it.
+    pub home_z: Option<f64>,
 }
 
 /// What the vehicle follows this tick.
@@ -183,6 +177,9 @@ pub struct Tick {
     /// Instead of a setpoint, for a [`SetpointKind::Carrot`] stack in its control mode: the
     /// point ahead on the reference (z up) to fly to.
     pub carrot: Option<Vec3>,
+    /// With the carrot: the horizon's last point, on the plan itself (nearer than the
+    /// carrot), to fly instead when the carrot is outside the geofence.
+    pub carrot_on_plan: Option<Vec3>,
     /// An engage command to send, if one is due.
     pub command: Option<EngageCommand>,
     /// Telemetry to ask the autopilot for, if due.
@@ -205,6 +202,8 @@ pub struct VehicleControl {
     stale: bool,
     streaming_since: Option<f64>,
     carrot_at: f64,
+    carrots_held: bool,
+    carrot_refusal_said: Option<f64>,
     engage_held: bool,
     /// The acceleration last sent (what the autopilot flies between two ticks).
     sent: Vec3,
@@ -238,6 +237,8 @@ impl VehicleControl {
             stale: false,
             streaming_since: None,
             carrot_at: f64::NEG_INFINITY,
+            carrots_held: false,
+            carrot_refusal_said: None,
             engage_held: false,
             sent: Vec3::zeros(),
         })
@@ -264,8 +265,38 @@ impl VehicleControl {
         &self.settings
     }
 
-    /// A new goal or target: engage again (clearing an override) if `auto_engage` is on.
+    /// The autopilot refused a carrot (ArduPlane's DENIED for a point outside its fence,
+    /// FAILED outside GUIDED, or a frame it does not take): no more carrots, so the plane
+    /// circles the last one it took, until a new plan ([`VehicleControl::resume_carrots`]),
+    /// a new goal or the pilot hands control back. True (say it) if this refusal at `now`
+    /// started the hold and none was said in the last [`CARROT_REFUSAL_SAID_S`]: once per
+    /// burst, not once per carrot, nor once per replan.
+    pub fn carrot_refused(&mut self, now: f64) -> bool {
+        let new = !std::mem::replace(&mut self.carrots_held, true);
+        let due = self
+            .carrot_refusal_said
+            .is_none_or(|at| now - at >= CARROT_REFUSAL_SAID_S);
+        if new && due {
+            self.carrot_refusal_said = Some(now);
+        }
+        new && due
+    }
+
+    /// A new plan (the planner replanned: a new world, a stray from the plan): carrots held
+    /// after a refusal are tried again on it.
+    pub fn resume_carrots(&mut self) {
+        self.carrots_held = false;
+    }
+
+    /// True while carrots are held after a refusal ([`VehicleControl::carrot_refused`]).
+    pub fn carrots_held(&self) -> bool {
+        self.carrots_held
+    }
+
+    /// A new goal or target: engage again (clearing an override) if `auto_engage` is on;
+    /// carrots held after a refusal flow again.
     pub fn request_engage(&mut self) {
+        self.carrots_held = false;
         if self.settings.auto_engage {
             self.engage.request();
             self.low_rate_said = false;
@@ -343,13 +374,13 @@ impl VehicleControl {
                 ev.at_goal =
                     reference.finished() && crate::flight::arrived(profile.kind, state, &goal);
                 first_altitude = Some(reference.first_altitude());
-                ahead = Some(self.carrot(dt));
+                ahead = carrot::ahead(&self.horizon, dt);
                 acc
             }
             Guide::Rollout(r) if r.end() - now >= MIN_REFERENCE_AHEAD_S => {
                 r.horizon(now, dt, &mut self.horizon);
                 first_altitude = self.horizon.pos.last().map(|p| p.z);
-                ahead = Some(self.carrot(dt));
+                ahead = carrot::ahead(&self.horizon, dt);
                 self.track(state, obs.heading, ev)
             }
             Guide::Rollout(_) | Guide::None => match self.settings.hold {
@@ -385,9 +416,14 @@ impl VehicleControl {
                 mode: obs.custom_mode,
                 altitude: state.pos.z,
                 climb_rate: state.vel.z,
+                home_z: obs.home_z.filter(|z| z.is_finite()),
             };
             let takeoff_alt = first_altitude.map(|z| z.max(state.pos.z + MIN_TAKEOFF_M));
             let (command, change) = self.engage.step(now, dialect, heard, takeoff_alt);
+            if matches!(change, Change::Engaged | Change::Resumed) {
+                // Control handed (back) to us: the carrots flow again.
+                self.carrots_held = false;
+            }
             tick.command = command;
             tick.events.engage = change;
         }
@@ -409,9 +445,12 @@ impl VehicleControl {
         if kind == SetpointKind::Carrot {
             // Only in GUIDED: elsewhere ArduPlane fails a DO_REPOSITION.
             let guided = matches!(&dialect, Some(Ok(d)) if d.in_control(obs.custom_mode));
-            let ahead = ahead.filter(|p| p.iter().all(|c| c.is_finite()));
-            if guided && obs.armed && now - self.carrot_at >= CARROT_PERIOD_S {
+            let finite = |p: &Vec3| p.iter().all(|c| c.is_finite());
+            let ahead = ahead.filter(finite);
+            let due = now - self.carrot_at >= CARROT_PERIOD_S;
+            if guided && obs.armed && !self.carrots_held && due && ahead.is_some() {
                 tick.carrot = ahead;
+                tick.carrot_on_plan = self.horizon.pos.last().copied().filter(finite);
                 self.carrot_at = now;
             }
             return tick;
@@ -425,20 +464,6 @@ impl VehicleControl {
             });
         }
         tick
-    }
-
-    /// The carrot: the horizon's last point, carried on along its velocity to
-    /// [`CARROT_AHEAD_S`] or [`CARROT_MIN_M`], whichever is further.
-    fn carrot(&self, dt: f64) -> Vec3 {
-        let n = self.horizon.pos.len();
-        let (end, vel) = (self.horizon.pos[n - 1], self.horizon.vel[n - 1]);
-        let speed = vel.norm();
-        let ahead_s = if speed > 1.0 {
-            CARROT_AHEAD_S.max(CARROT_MIN_M / speed)
-        } else {
-            CARROT_AHEAD_S
-        };
-        end + vel * (ahead_s - n as f64 * dt).max(0.0)
     }
 
     /// The MPC on the horizon already filled in, then the airframe split (if any).
@@ -457,6 +482,8 @@ impl VehicleControl {
     }
 }
 
+#[cfg(test)]
+mod carrot_tests;
 #[cfg(test)]
 mod stack_tests;
 #[cfg(test)]

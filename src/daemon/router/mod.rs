@@ -24,8 +24,10 @@ use super::fence::{Fence, FenceNews};
 use super::surveil::{FleetTelemetry, TargetFix};
 use super::tasks::save_signing_streams;
 use super::{Dest, Outgoing, Shared, Telemetry, link, messages, signing};
+use crate::config::MissionKind;
 use crate::geometry::Vec3;
 use crate::world::World;
+use mavlink::dialects::ardupilotmega::{MavCmd, MavResult};
 
 mod admission;
 mod commands;
@@ -65,6 +67,7 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
     let mut buf = vec![0u8; 65536];
     let mut msgs = Vec::new();
     let mut undecoded = link::Undecoded::default();
+    let mut refusals = Refusals::default();
     loop {
         let got = tokio::select! {
             _ = cancel.cancelled() => break,
@@ -99,7 +102,7 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
             match fx {
                 Some(fx) => {
                     let requester = (u8::try_from(h.system_id).unwrap_or(0), h.component_id);
-                    apply(&shared, &ch, (index, from), requester, fx).await;
+                    apply(&shared, &ch, (index, from), requester, fx, &mut refusals).await;
                 }
                 None => {
                     shared.counters.bad_frames.fetch_add(1, Ordering::Relaxed);
@@ -109,7 +112,7 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
         for (h, msg, auth) in msgs.drain(..) {
             let fx = decide(&shared, &ch, |ctx| route(ctx, &h, &msg, auth));
             let requester = (u8::try_from(h.system_id).unwrap_or(0), h.component_id);
-            apply(&shared, &ch, (index, from), requester, fx).await;
+            apply(&shared, &ch, (index, from), requester, fx, &mut refusals).await;
         }
     }
 }
@@ -137,6 +140,7 @@ async fn apply(
     sender: (usize, SocketAddr),
     requester: (u8, u8),
     fx: Effects,
+    refusals: &mut Refusals,
 ) {
     if fx.save_streams {
         // To the page cache: an fsync here could stall this link's telemetry for seconds.
@@ -145,7 +149,10 @@ async fn apply(
     if let Some(c) = fx.count {
         counter(shared, c).fetch_add(1, Ordering::Relaxed);
     }
-    if let Some(w) = &fx.warn {
+    let repeated = fx
+        .refused
+        .is_some_and(|(cmd, result)| !refusals.say(cmd, result, shared.now()));
+    if let Some(w) = fx.warn.as_ref().filter(|_| !repeated) {
         tracing::warn!("{w}");
     }
     if let Some((slot, report)) = fx.report {
@@ -181,6 +188,13 @@ async fn apply(
             tracing::info!("{n}");
         }
     }
+    if let Some((MavCmd::MAV_CMD_DO_REPOSITION, result)) = fx.refused {
+        if shared.config.mission.kind == MissionKind::Goto {
+            if let Ok(mut r) = shared.carrot_refused.lock() {
+                *r = Some(result);
+            }
+        }
+    }
     if let Some(n) = fx.fence {
         // The fence task is slow to matter: a full queue drops the news (a retry follows).
         let _ = ch.fence_news.try_send(n);
@@ -212,6 +226,32 @@ async fn apply(
     }
 }
 
+/// Seconds between two journal lines of the same refusal (command and result).
+const REFUSAL_SAID_EVERY_S: f64 = 10.0;
+
+/// The refusals of our commands a link has journalled: the same command refused with the same
+/// result is said once per [`REFUSAL_SAID_EVERY_S`] (a PX4 asked for its EKF origin before it
+/// has one DENIES every ask); a new result is said at once.
+#[derive(Debug, Default)]
+struct Refusals(Vec<(MavCmd, MavResult, f64)>);
+
+impl Refusals {
+    /// True if the refusal of `cmd` with `result` at `now` is to be said.
+    fn say(&mut self, cmd: MavCmd, result: MavResult, now: f64) -> bool {
+        match self.0.iter_mut().find(|(c, _, _)| *c == cmd) {
+            Some((_, r, at)) if *r == result && now - *at < REFUSAL_SAID_EVERY_S => false,
+            Some(said) => {
+                *said = (cmd, result, now);
+                true
+            }
+            None => {
+                self.0.push((cmd, result, now));
+                true
+            }
+        }
+    }
+}
+
 /// The counter a [`Count`] goes to.
 fn counter(shared: &Shared, c: Count) -> &std::sync::atomic::AtomicU64 {
     let k = &shared.counters;
@@ -224,5 +264,26 @@ fn counter(shared: &Shared, c: Count) -> &std::sync::atomic::AtomicU64 {
         Count::CommandsRefused => &k.commands_refused,
         Count::GoalsAccepted => &k.goals_accepted,
         Count::GoalsDenied => &k.goals_denied,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_repeated_refusal_is_said_once_per_ten_seconds_a_new_result_at_once() {
+        let mut r = Refusals::default();
+        let ask = MavCmd::MAV_CMD_REQUEST_MESSAGE;
+        let (denied, failed) = (MavResult::MAV_RESULT_DENIED, MavResult::MAV_RESULT_FAILED);
+        assert!(r.say(ask, denied, 0.0));
+        assert!(!r.say(ask, denied, 2.0));
+        assert!(
+            r.say(MavCmd::MAV_CMD_NAV_TAKEOFF, denied, 2.0),
+            "another command"
+        );
+        assert!(r.say(ask, failed, 3.0), "another result");
+        assert!(!r.say(ask, failed, 12.9));
+        assert!(r.say(ask, failed, 13.0));
     }
 }
