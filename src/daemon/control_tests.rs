@@ -248,6 +248,7 @@ async fn an_unread_fence_item_holds_an_engaged_vehicle() {
         tel_rx,
         plan_rx,
         goal_rx,
+        watch::channel(Arc::new(super::fence::Fence::default())).1,
         out_tx,
         cancel.clone(),
     ));
