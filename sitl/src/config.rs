@@ -6,6 +6,7 @@
 //! May import the modules the config names (`earth`, `faults`, `fence`, `fixed_wing`,
 //! `params`, `stack`, `telemetry`); never `core` or `run`, which read it.
 
+use mavlink::dialects::common::MavVtolState;
 use skylane_model::geo::origin::check_origin;
 use std::path::PathBuf;
 
@@ -87,6 +88,9 @@ pub struct SitlConfig {
     pub fence: Vec<FenceItem>,
     /// Parameters set at the start (`--param NAME=VALUE`), over the stack's defaults.
     pub params: Vec<(String, f32)>,
+    /// A PX4 VTOL held in this `vtol_state` (`None`: not a VTOL; PX4 and the double
+    /// integrator only).
+    pub vtol: Option<MavVtolState>,
 }
 
 /// The mode of PX4's MAVLink instance (`MAV_n_MODE`), which sets its default stream rates
@@ -129,6 +133,7 @@ impl SitlConfig {
             autopilot: Stack::Px4,
             fence: Vec::new(),
             params: Vec::new(),
+            vtol: None,
         }
     }
 }
@@ -229,6 +234,16 @@ impl SitlConfig {
                     ),
                 )?;
             }
+        }
+        let vtol_ok = self.autopilot == Stack::Px4 && self.model == VehicleModel::DoubleIntegrator;
+        if self
+            .vtol
+            .is_some_and(|s| s == MavVtolState::MAV_VTOL_STATE_UNDEFINED || !vtol_ok)
+        {
+            refuse(
+                "vtol",
+                "is a PX4 VTOL's state (mc, fw, to-fw, to-mc) on the double integrator".into(),
+            )?;
         }
         self.validate_faults()?;
         check_place("home", self.home)?;

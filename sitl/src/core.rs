@@ -139,6 +139,7 @@ impl Core {
                     VehicleModel::FixedWing(fw) => SimVehicle::new_fixed_wing(id, *s, fw),
                 };
                 personality.fit(&mut v, cfg.link_mode == LinkMode::Normal);
+                v.vtol = cfg.vtol;
                 v
             })
             .collect();

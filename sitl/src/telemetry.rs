@@ -29,6 +29,8 @@ pub fn heartbeat(v: &SimVehicle, autopilot: MavAutopilot, custom_mode: u32) -> M
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
         custom_mode,
         mavtype: match (v.fixed_wing.is_some(), v.profile.kind) {
+            // PX4's standard VTOL (`MAV_TYPE` 22).
+            _ if v.vtol.is_some() => MavType::MAV_TYPE_VTOL_FIXEDROTOR,
             (true, _) | (_, ProfileKind::FixedWing) => MavType::MAV_TYPE_FIXED_WING,
             (false, ProfileKind::Multicopter) => MavType::MAV_TYPE_QUADROTOR,
         },
@@ -136,10 +138,11 @@ pub fn sys_status() -> MavMessage {
     })
 }
 
-/// EXTENDED_SYS_STATE (landed state).
+/// EXTENDED_SYS_STATE (landed state; a VTOL's state, else UNDEFINED as PX4's
+/// `MavlinkStreamExtendedSysState::send` leaves it for a vehicle that is not a VTOL).
 pub fn extended_sys_state(v: &SimVehicle) -> MavMessage {
     MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
-        vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
+        vtol_state: v.vtol.unwrap_or(MavVtolState::MAV_VTOL_STATE_UNDEFINED),
         landed_state: if v.landed() || !v.armed && v.state.pos.z <= 0.05 {
             MavLandedState::MAV_LANDED_STATE_ON_GROUND
         } else {

@@ -122,6 +122,8 @@ pub struct SimVehicle {
     pub armed_at: f64,
     /// ArduPlane: the point GUIDED flies to and circles.
     pub guided_wp: Option<Vec3>,
+    /// A PX4 VTOL's `vtol_state` (`None`: not a VTOL).
+    pub vtol: Option<mavlink::dialects::common::MavVtolState>,
     hold_at: Option<Vec3>,
 }
 
@@ -150,6 +152,7 @@ impl SimVehicle {
             takeoff_to: None,
             armed_at: f64::NEG_INFINITY,
             guided_wp: None,
+            vtol: None,
             hold_at: Some(start),
         }
     }

@@ -47,6 +47,7 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
         autopilot: skylane_sitl::stack::Stack::Px4,
         fence: Vec::new(),
         params: Vec::new(),
+        vtol: None,
     }
 }
 

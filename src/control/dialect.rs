@@ -59,8 +59,8 @@ pub enum Stack {
 /// The controller class of the airframe, from HEARTBEAT `type`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Airframe {
-    /// Multirotors, helicopters and VTOLs (PX4 flies a VTOL's offboard setpoints as a
-    /// multicopter in hover).
+    /// Multirotors and helicopters (and a PX4 VTOL until the profile says which way it is
+    /// flown: see [`Dialect::vtol`]).
     Copter,
     /// Fixed-wing aeroplanes.
     Plane,
@@ -73,6 +73,9 @@ pub struct Dialect {
     pub stack: Stack,
     /// The airframe.
     pub airframe: Airframe,
+    /// A PX4 VTOL: flown as the profile's airframe, and only in the `vtol_state` that airframe
+    /// flies in ([`super::vtol`]).
+    pub vtol: bool,
 }
 
 /// What a setpoint carries.
@@ -172,20 +175,30 @@ pub fn detect(choice: AutopilotChoice, id: Identity) -> Result<Dialect, Refusal>
         | MAV_TYPE_DODECAROTOR
         | MAV_TYPE_DECAROTOR
         | MAV_TYPE_GENERIC_MULTIROTOR => Airframe::Copter,
-        MAV_TYPE_VTOL_TAILSITTER_DUOROTOR
-        | MAV_TYPE_VTOL_TAILSITTER_QUADROTOR
-        | MAV_TYPE_VTOL_TILTROTOR
-        | MAV_TYPE_VTOL_FIXEDROTOR
-        | MAV_TYPE_VTOL_TAILSITTER
-        | MAV_TYPE_VTOL_TILTWING
-            if stack == Stack::Px4 =>
-        {
-            Airframe::Copter
-        }
+        t if stack == Stack::Px4 && is_vtol(t) => Airframe::Copter,
         MAV_TYPE_FIXED_WING => Airframe::Plane,
         other => return Err(Refusal::Airframe(stack, other)),
     };
-    Ok(Dialect { stack, airframe })
+    let vtol = stack == Stack::Px4 && is_vtol(id.mav_type);
+    Ok(Dialect {
+        stack,
+        airframe,
+        vtol,
+    })
+}
+
+/// True for HEARTBEAT types of a VTOL.
+pub fn is_vtol(t: MavType) -> bool {
+    use MavType::*;
+    matches!(
+        t,
+        MAV_TYPE_VTOL_TAILSITTER_DUOROTOR
+            | MAV_TYPE_VTOL_TAILSITTER_QUADROTOR
+            | MAV_TYPE_VTOL_TILTROTOR
+            | MAV_TYPE_VTOL_FIXEDROTOR
+            | MAV_TYPE_VTOL_TAILSITTER
+            | MAV_TYPE_VTOL_TILTWING
+    )
 }
 
 /// The stack `choice` names, or that HEARTBEAT `autopilot` says (`None`: neither PX4 nor
@@ -214,6 +227,9 @@ impl Dialect {
     /// The name users know it by: `PX4 multicopter`, `PX4 fixed-wing`, `ArduCopter`,
     /// `ArduPlane`.
     pub fn name(&self) -> &'static str {
+        if self.vtol {
+            return "PX4 VTOL";
+        }
         match (self.stack, self.airframe) {
             (Stack::Px4, Airframe::Copter) => "PX4 multicopter",
             (Stack::Px4, Airframe::Plane) => "PX4 fixed-wing",
@@ -387,10 +403,7 @@ mod tests {
         assert_eq!(d(AP, MavType::MAV_TYPE_HEXAROTOR), Ok("ArduCopter"));
         assert_eq!(d(AP, MavType::MAV_TYPE_HELICOPTER), Ok("ArduCopter"));
         assert_eq!(d(AP, plane), Ok("ArduPlane"));
-        assert_eq!(
-            d(PX4, MavType::MAV_TYPE_VTOL_TILTROTOR),
-            Ok("PX4 multicopter")
-        );
+        assert_eq!(d(PX4, MavType::MAV_TYPE_VTOL_TILTROTOR), Ok("PX4 VTOL"));
         // An ArduPilot VTOL is ArduPlane firmware (QuadPlane): not a copter.
         assert!(d(AP, MavType::MAV_TYPE_VTOL_TILTROTOR).is_err());
         let e = d(MavAutopilot::MAV_AUTOPILOT_GENERIC, quad).unwrap_err();

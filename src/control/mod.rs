@@ -24,10 +24,12 @@
 pub mod dialect;
 mod engage;
 pub mod streams;
+pub mod vtol;
 
 pub use dialect::{Airframe, AutopilotChoice, Dialect, Identity, Refusal, SetpointKind};
 pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
 pub use streams::{MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
+pub use vtol::{VtolState, Withheld, WithheldChange};
 
 use skylane_model::fixed_wing::FwLimits;
 
@@ -126,6 +128,8 @@ pub struct Observation {
     pub identity: Option<Identity>,
     /// LOCAL_POSITION_NED's rate now, Hz (`None`: not measured yet).
     pub position_rate_hz: Option<f64>,
+    /// A VTOL's fresh `EXTENDED_SYS_STATE.vtol_state` (`None`: none, or too old).
+    pub vtol_state: Option<VtolState>,
 }
 
 /// What the vehicle follows this tick.
@@ -160,6 +164,8 @@ pub struct Events {
     pub engage: Change,
     /// The autopilot flies our take-off: no setpoint is sent (a state).
     pub taking_off: bool,
+    /// A VTOL's setpoints just stopped (why) or started again ([`vtol`]).
+    pub withheld: WithheldChange,
 }
 
 /// Where a setpoint puts the vehicle one model step ahead on the MPC's trajectory, for a
@@ -206,6 +212,7 @@ pub struct VehicleControl {
     streaming_since: Option<f64>,
     carrot_at: f64,
     engage_held: bool,
+    withheld: Option<Withheld>,
     /// The acceleration last sent (what the autopilot flies between two ticks).
     sent: Vec3,
 }
@@ -239,6 +246,7 @@ impl VehicleControl {
             streaming_since: None,
             carrot_at: f64::NEG_INFINITY,
             engage_held: false,
+            withheld: None,
             sent: Vec3::zeros(),
         })
     }
@@ -278,7 +286,8 @@ impl VehicleControl {
     }
 
     /// The vehicle's dialect as the settings read its heartbeat (`None`: none heard yet).
-    /// A vehicle that is not the profile's airframe is refused.
+    /// A vehicle that is not the profile's airframe is refused; a PX4 VTOL is flown as the
+    /// profile's airframe (in the `vtol_state` that airframe flies in: [`vtol`]).
     pub fn dialect(&self, obs: &Observation) -> Option<Result<Dialect, Refusal>> {
         let fixed_wing = self.settings.profile.kind == ProfileKind::FixedWing;
         let airframe = if fixed_wing {
@@ -288,7 +297,9 @@ impl VehicleControl {
         };
         obs.identity.map(|id| {
             dialect::detect(self.settings.autopilot, id).and_then(|d| {
-                if d.airframe == airframe {
+                if d.vtol {
+                    Ok(Dialect { airframe, ..d })
+                } else if d.airframe == airframe {
                     Ok(d)
                 } else {
                     Err(Refusal::Profile(d, fixed_wing))
@@ -321,6 +332,21 @@ impl VehicleControl {
             self.stale = false;
             ev.resumed = true;
             self.mpc.reset(Vec3::zeros());
+        }
+        // A VTOL in a state whose controller does not fly this profile's setpoints: nothing.
+        let fixed_wing = self.settings.profile.kind == ProfileKind::FixedWing;
+        let withheld = match &dialect {
+            Some(Ok(d)) if d.vtol => vtol::withheld(obs.vtol_state, fixed_wing),
+            _ => None,
+        };
+        if withheld != self.withheld {
+            self.withheld = withheld;
+            ev.withheld = withheld.map_or(WithheldChange::Ended, WithheldChange::Started);
+        }
+        if withheld.is_some() {
+            self.streaming_since = None;
+            self.mpc.reset(Vec3::zeros());
+            return tick;
         }
         // From the instant it was measured to now, under the acceleration last sent: the MPC
         // starts where the vehicle is when the setpoint leaves.

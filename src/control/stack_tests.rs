@@ -222,3 +222,130 @@ fn a_plan_failing_after_engaging_holds_without_a_command() {
     }
     assert_eq!(c.engage_phase(), Phase::Engaged);
 }
+
+/// A PX4 VTOL (HEARTBEAT type `VTOL_FIXEDROTOR`, PX4's standard VTOL).
+const PX4_VTOL: Identity = Identity {
+    mav_type: mavlink::dialects::ardupilotmega::MavType::MAV_TYPE_VTOL_FIXEDROTOR,
+    ..PX4_QUAD
+};
+
+/// Issue 25, item 8: every PX4 VTOL was flown as a copter, with acceleration-only setpoints,
+/// whatever its `vtol_state`; in forward flight PX4's `FixedwingPositionControl` ignores them.
+#[test]
+fn a_px4_vtol_in_forward_flight_gets_no_acceleration_only_setpoints() {
+    let mut c = VehicleControl::new(settings(false)).unwrap();
+    let (mut reference, goal) = super::tests::ahead();
+    let obs = |at: f64, vtol_state| Observation {
+        identity: Some(PX4_VTOL),
+        vtol_state,
+        ..hovering(at)
+    };
+    let t = c.tick(
+        0.0,
+        &obs(0.0, Some(VtolState::Multicopter)),
+        Guide::Path(&mut reference, goal),
+    );
+    assert!(
+        t.setpoint.is_some() && t.track.is_none(),
+        "MC: acceleration"
+    );
+    assert_eq!(t.events.withheld, WithheldChange::None);
+    for (k, s) in [VtolState::ToFixedWing, VtolState::FixedWing]
+        .into_iter()
+        .enumerate()
+    {
+        let now = DT * (k + 1) as f64;
+        let t = c.tick(now, &obs(now, Some(s)), Guide::Path(&mut reference, goal));
+        assert!(
+            t.setpoint.is_none() && t.track.is_none() && t.command.is_none(),
+            "{s:?}: {t:?}"
+        );
+        assert_eq!(
+            t.events.withheld,
+            WithheldChange::Started(Withheld::State(s, false))
+        );
+    }
+    let now = 3.0 * DT;
+    let t = c.tick(
+        now,
+        &obs(now, Some(VtolState::FixedWing)),
+        Guide::Path(&mut reference, goal),
+    );
+    assert_eq!(t.events.withheld, WithheldChange::None, "said once");
+    // The back transition and MC: the multicopter controller flies again.
+    let now = 4.0 * DT;
+    let back = obs(now, Some(VtolState::ToMulticopter));
+    let t = c.tick(now, &back, Guide::Path(&mut reference, goal));
+    assert!(t.setpoint.is_some(), "{t:?}");
+    assert_eq!(t.events.withheld, WithheldChange::Ended);
+}
+
+/// Issue 25, item 8: a VTOL that has not said its state was flown as a copter.
+#[test]
+fn a_px4_vtol_whose_vtol_state_is_unknown_gets_no_setpoints_and_no_engage() {
+    let mut c = VehicleControl::new(settings(true)).unwrap();
+    let (mut reference, goal) = super::tests::ahead();
+    let obs = |at: f64| Observation {
+        identity: Some(PX4_VTOL),
+        ..hovering(at)
+    };
+    for k in 0..100 {
+        let now = k as f64 * DT;
+        let t = c.tick(now, &obs(now), Guide::Path(&mut reference, goal));
+        assert!(t.setpoint.is_none() && t.command.is_none(), "{now}: {t:?}");
+    }
+}
+
+/// Issue 25, item 8: a fixed-wing profile flies a PX4 VTOL in forward flight with the
+/// fixed-wing setpoints (position and velocity), and in MC not at all; engaging waits.
+#[test]
+fn a_px4_vtol_in_forward_flight_under_a_fixed_wing_profile_gets_the_fixed_wing_setpoints() {
+    let fw = ControlSettings::goto(Profile::fixed_wing(), MpcConfig::default(), 0.5, true);
+    let mut c = VehicleControl::new(fw).unwrap();
+    let samples = (0..60)
+        .map(|j| State {
+            pos: Vec3::new(22.0 * j as f64 * 0.1, 0.0, 100.0),
+            vel: Vec3::new(22.0, 0.0, 0.0),
+        })
+        .collect();
+    let r = Reference {
+        t0: 0.0,
+        dt: 0.1,
+        samples,
+    };
+    let obs = |at: f64, vtol_state| Observation {
+        state: State {
+            pos: Vec3::new(0.0, 0.0, 100.0),
+            vel: Vec3::new(22.0, 0.0, 0.0),
+        },
+        at: Some(at),
+        armed: true,
+        identity: Some(PX4_VTOL),
+        position_rate_hz: Some(50.0),
+        vtol_state,
+        ..Observation::default()
+    };
+    assert!(matches!(c.dialect(&obs(0.0, None)), Some(Ok(d)) if d.vtol));
+    for k in 0..40 {
+        let now = k as f64 * DT;
+        let t = c.tick(
+            now,
+            &obs(now, Some(VtolState::Multicopter)),
+            Guide::Rollout(&r),
+        );
+        assert!(
+            t.setpoint.is_none() && t.command.is_none(),
+            "MC, fixed-wing profile: {t:?}"
+        );
+    }
+    let t = c.tick(
+        2.0,
+        &obs(2.0, Some(VtolState::FixedWing)),
+        Guide::Rollout(&r),
+    );
+    assert!(
+        t.setpoint.is_some() && t.track.is_some(),
+        "FW: position and velocity: {t:?}"
+    );
+    assert_eq!(t.events.withheld, WithheldChange::Ended);
+}

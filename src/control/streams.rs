@@ -112,6 +112,7 @@ mod tests {
         let px4 = Dialect {
             stack: Stack::Px4,
             airframe: Airframe::Copter,
+            vtol: false,
         };
         let mut r = StreamRequests::default();
         let want = Some(StreamRequest {
@@ -125,6 +126,7 @@ mod tests {
         let plane = Dialect {
             stack: Stack::ArduPilot,
             airframe: Airframe::Plane,
+            vtol: false,
         };
         let asked = StreamRequests::default().due(0.0, &plane, Some(0.0));
         assert_eq!(

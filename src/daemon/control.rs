@@ -18,6 +18,7 @@ use super::pacer::Pacer;
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
 use crate::control::{
     Change, ControlSettings, Dialect, Events, Guide, Refusal, Tick, Track, VehicleControl,
+    WithheldChange,
 };
 use crate::flight::FlightPlan;
 use crate::geometry::Vec3;
@@ -215,6 +216,26 @@ pub(super) fn report(
             text,
             "back, setpoints resume",
         );
+    }
+    match ev.withheld {
+        WithheldChange::None => {}
+        WithheldChange::Started(why) => {
+            tracing::warn!("{who}setpoints stopped: {why}");
+            say(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                why.text(),
+                "VTOL state, no setpoints",
+            );
+        }
+        WithheldChange::Ended => {
+            tracing::info!("{who}the VTOL is in a state skylane flies: setpoints resume");
+            let text = "skylane: VTOL state ok, setpoints resume";
+            say(
+                MavSeverity::MAV_SEVERITY_NOTICE,
+                text,
+                "VTOL state ok, setpoints",
+            );
+        }
     }
     if ev.fallback {
         c.solver_fallbacks.fetch_add(1, Ordering::Relaxed);

@@ -1,5 +1,5 @@
 //! What the router hears from a vehicle ([`Telemetry`]: LOCAL_POSITION_NED, ATTITUDE,
-//! HEARTBEAT, GPS_GLOBAL_ORIGIN and HOME_POSITION, with the simulated time each arrived) and
+//! HEARTBEAT, EXTENDED_SYS_STATE's `vtol_state`, GPS_GLOBAL_ORIGIN and HOME_POSITION, with the simulated time each arrived) and
 //! the fleet's telemetry, one slot per `surveil.fleet` entry. A goto mission's vehicle is one
 //! [`Telemetry`]. Positions are kept in world coordinates ([`Anchor`]): with a world origin,
 //! none counts as heard until the EKF origin is known. Fixed-size, so the fast loop copies
@@ -9,7 +9,8 @@ use mavlink::dialects::ardupilotmega::MavAutopilot;
 use skylane_model::geo::{GeoPoint, Plane};
 
 use crate::config::MAX_FLEET;
-use crate::control::{AutopilotChoice, Identity, Observation, RateMeter, dialect};
+use crate::control::vtol::VTOL_STATE_MAX_AGE_S;
+use crate::control::{AutopilotChoice, Identity, Observation, RateMeter, VtolState, dialect};
 use crate::daemon::anchor::{Anchor, Anchored};
 use crate::daemon::router::Report;
 use crate::geometry::Vec3;
@@ -53,6 +54,10 @@ pub struct Telemetry {
     /// The newest GLOBAL_POSITION_INT with the local position of that moment (`None`: none,
     /// or no local position yet).
     pub global: Option<GlobalAnchor>,
+    /// The newest EXTENDED_SYS_STATE `vtol_state` (`None`: UNDEFINED, or never heard).
+    pub vtol_state: Option<VtolState>,
+    /// When it arrived, simulated seconds (`None`: never).
+    pub vtol_at: Option<f64>,
 }
 
 /// Where the vehicle was on the Earth and in the local frame at one moment: turns a nearby
@@ -133,6 +138,10 @@ impl Telemetry {
             armed: self.armed,
             custom_mode: self.custom_mode,
             identity: self.identity,
+            vtol_state: self.vtol_state.filter(|_| {
+                self.vtol_at
+                    .is_some_and(|at| now - at <= VTOL_STATE_MAX_AGE_S)
+            }),
         }
     }
 
@@ -156,6 +165,10 @@ impl Telemetry {
                 }
             }
             Report::Home(home) => self.home = Some(home),
+            Report::Vtol(s) => {
+                self.vtol_state = VtolState::from_mav(s);
+                self.vtol_at = Some(now);
+            }
             Report::Global { lat, lon, alt } => {
                 if self.at.is_some() {
                     self.global = Some(GlobalAnchor {
@@ -201,6 +214,22 @@ impl Telemetry {
     pub fn news(&self, report: &Report, choice: AutopilotChoice) -> Option<String> {
         if let Report::Origin(o) = *report {
             return self.origin_news(o);
+        }
+        if let Report::Vtol(s) = *report {
+            let (was, now) = (self.vtol_state, VtolState::from_mav(s));
+            let name = |s: Option<VtolState>| s.map_or("UNDEFINED", VtolState::name);
+            let id = self.sysid;
+            return match (self.vtol_at, now) {
+                // A vehicle that is not a VTOL says UNDEFINED: nothing to tell.
+                (None, None) => None,
+                (None, Some(s)) => Some(format!("system {id}: VTOL state {}", s.name())),
+                _ if was == now => None,
+                _ => Some(format!(
+                    "system {id}: VTOL state {} -> {}",
+                    name(was),
+                    name(now)
+                )),
+            };
         }
         let Report::Heartbeat {
             armed,
@@ -332,113 +361,5 @@ impl FleetTelemetry {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use mavlink::dialects::ardupilotmega::{MavAutopilot, MavType};
-    use skylane_model::px4;
-
-    const AUTO: AutopilotChoice = AutopilotChoice::Auto;
-
-    #[test]
-    fn the_journal_hears_the_first_heartbeat_mode_changes_and_arming() {
-        let hb = |armed, custom_mode| Report::Heartbeat {
-            armed,
-            custom_mode,
-            mav_type: MavType::MAV_TYPE_QUADROTOR,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
-        };
-        let mut t = Telemetry {
-            sysid: 1,
-            ..Telemetry::default()
-        };
-        let first = t.news(&hb(false, px4::HOLD), AUTO).unwrap();
-        assert!(
-            first.contains("autopilot heard: system 1") && first.contains("PX4"),
-            "{first}"
-        );
-        t.apply(&hb(false, px4::HOLD), 1.0);
-        assert_eq!(t.news(&hb(false, px4::HOLD), AUTO), None, "nothing new");
-        assert_eq!(
-            t.news(&hb(true, px4::HOLD), AUTO).unwrap(),
-            "system 1 armed"
-        );
-        t.apply(&hb(true, px4::OFFBOARD), 2.0);
-        let left = t.news(&hb(true, px4::HOLD), AUTO).unwrap();
-        assert!(
-            left.contains("OFFBOARD -> HOLD") && left.contains("override"),
-            "{left}"
-        );
-    }
-
-    #[test]
-    fn ardupilot_modes_are_named_from_its_own_table() {
-        let hb = |custom_mode, autopilot| Report::Heartbeat {
-            armed: false,
-            custom_mode,
-            mav_type: MavType::MAV_TYPE_QUADROTOR,
-            autopilot,
-        };
-        let ap = MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA;
-        let mut t = Telemetry::default();
-        let first = t.news(&hb(5, ap), AUTO).unwrap();
-        assert!(first.contains("ArduCopter; mode LOITER"), "{first}");
-        t.apply(&hb(4, ap), 1.0);
-        let rtl = t.news(&hb(6, ap), AUTO).unwrap();
-        assert!(
-            rtl.contains("GUIDED -> RTL") && rtl.contains("override"),
-            "{rtl}"
-        );
-        let generic = MavAutopilot::MAV_AUTOPILOT_GENERIC;
-        let unknown = Telemetry::default().news(&hb(0, generic), AUTO).unwrap();
-        assert!(
-            unknown.contains("will not engage: autopilot 0"),
-            "{unknown}"
-        );
-        let forced = Telemetry::default().news(&hb(4, generic), AutopilotChoice::Ardupilot);
-        assert!(forced.unwrap().contains("ArduCopter; mode GUIDED"));
-    }
-
-    #[test]
-    fn fleet_slots_follow_the_fleet_order() {
-        let mut f = FleetTelemetry::new(&[7, 3], None);
-        assert_eq!(f.vehicles().len(), 2);
-        assert_eq!(
-            (f.index_of(3), f.index_of(7), f.index_of(1)),
-            (Some(1), Some(0), None)
-        );
-        f.get_mut(1).unwrap().armed = true;
-        assert!(f.vehicles()[1].armed && !f.vehicles()[0].armed);
-        assert!(f.get_mut(2).is_none());
-    }
-
-    #[test]
-    fn a_global_fix_anchors_the_local_frame_on_the_earth() {
-        let mut t = Telemetry::default();
-        let global = Report::Global {
-            lat: 47.0,
-            lon: 8.0,
-            alt: 500.0,
-        };
-        t.apply(&global, 0.0);
-        assert!(t.global.is_none(), "no local position to pair it with yet");
-        let here = State {
-            pos: Vec3::new(10.0, 20.0, 30.0),
-            vel: Vec3::zeros(),
-        };
-        t.apply(&Report::Position(here), 0.1);
-        t.apply(&global, 0.1);
-        let a = t.global.unwrap();
-        let (lat, lon, alt) = a
-            .to_global(&Vec3::new(10.0 + 1000.0, 20.0 + 1000.0, 40.0))
-            .unwrap();
-        // 1 km north is 1/111.19 of a degree; east, divided by cos 47°.
-        assert!((lat - 47.0 - 1000.0 / 111_194.9).abs() < 1e-6, "{lat}");
-        let east = 1000.0 / (111_194.9 * 47.0_f64.to_radians().cos());
-        assert!((lon - 8.0 - east).abs() < 1e-6, "{lon}");
-        assert!((alt - 510.0).abs() < 1e-9);
-        assert_eq!(a.to_global(&Vec3::new(f64::NAN, 0.0, 0.0)), None);
-        let east_edge = GlobalAnchor { lon: 179.9999, ..a };
-        let (_, lon, _) = east_edge.to_global(&Vec3::new(10.0, 1000.0, 0.0)).unwrap();
-        assert!(lon < -179.98, "wraps: {lon}");
-    }
-}
+#[path = "telemetry_tests.rs"]
+mod tests;

@@ -11,7 +11,7 @@
 #[allow(deprecated)] // ArduPilot still serves REQUEST_DATA_STREAM
 use mavlink::dialects::common::MavDataStream;
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavFrame, MavParamType, MavResult, PositionTargetTypemask,
+    MavAutopilot, MavCmd, MavFrame, MavParamType, MavResult, MavVtolState, PositionTargetTypemask,
     SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use skylane_model::geo::Plane;
@@ -27,6 +27,15 @@ use crate::vehicle::{Mode, OFFBOARD_LOSS_S, Rules, Setpoint, SimVehicle};
 /// PX4.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Px4;
+
+/// A VTOL's state in which `FixedwingPositionControl` flies it: FW and the front transition
+/// (`set_control_mode_current` is skipped only while rotary-wing and not transitioning).
+pub fn forward(s: MavVtolState) -> bool {
+    matches!(
+        s,
+        MavVtolState::MAV_VTOL_STATE_FW | MavVtolState::MAV_VTOL_STATE_TRANSITION_TO_FW
+    )
+}
 
 impl Personality for Px4 {
     fn stack(&self) -> Stack {
@@ -71,9 +80,11 @@ impl Personality for Px4 {
         setpoint(d)
     }
 
-    /// PX4's fixed-wing flies no velocity- or acceleration-only setpoint.
+    /// PX4's fixed-wing, and a VTOL in forward flight or the front transition (where
+    /// `FixedwingPositionControl` flies), fly no velocity- or acceleration-only setpoint.
     fn refuses(&self, v: &SimVehicle, sp: &Setpoint) -> bool {
-        v.fixed_wing.is_some() && !matches!(sp, Setpoint::Position(..))
+        (v.fixed_wing.is_some() || v.vtol.is_some_and(forward))
+            && !matches!(sp, Setpoint::Position(..))
     }
 
     /// PX4 does not serve REQUEST_DATA_STREAM.
@@ -299,6 +310,37 @@ mod tests {
             type_mask: PositionTargetTypemask::from_bits_retain(3135),
             coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
             ..Default::default()
+        }
+    }
+
+    /// Issue 25, item 8: the SITL could not present a VTOL, so no test could show what a PX4
+    /// VTOL in forward flight does with skylane's setpoints.
+    #[test]
+    fn a_px4_vtol_says_its_vtol_state_and_in_forward_flight_flies_only_position_setpoints() {
+        use crate::telemetry::{extended_sys_state, heartbeat};
+        use mavlink::dialects::common::{MavMessage, MavType};
+        let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 30.0), Profile::multicopter());
+        let accel = setpoint(&accel_sp(1.0)).unwrap();
+        let position = Setpoint::Position(Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+        assert!(!Px4.refuses(&v, &accel), "a quadrotor flies acceleration");
+        use MavVtolState::*;
+        for (state, fw) in [
+            (MAV_VTOL_STATE_MC, false),
+            (MAV_VTOL_STATE_TRANSITION_TO_MC, false),
+            (MAV_VTOL_STATE_TRANSITION_TO_FW, true),
+            (MAV_VTOL_STATE_FW, true),
+        ] {
+            v.vtol = Some(state);
+            assert_eq!(Px4.refuses(&v, &accel), fw, "{state:?}");
+            assert!(!Px4.refuses(&v, &position), "{state:?}");
+            let MavMessage::EXTENDED_SYS_STATE(e) = extended_sys_state(&v) else {
+                panic!()
+            };
+            assert_eq!(e.vtol_state, state);
+            let MavMessage::HEARTBEAT(h) = heartbeat(&v, Px4.autopilot(), 0) else {
+                panic!()
+            };
+            assert_eq!(h.mavtype, MavType::MAV_TYPE_VTOL_FIXEDROTOR);
         }
     }
 

@@ -4,7 +4,7 @@
 //! imports none of them (only the daemon's state types).
 
 use mavlink::dialects::ardupilotmega::{
-    MavAutopilot, MavCmd, MavMissionResult, MavResult, MavSeverity, MavType,
+    MavAutopilot, MavCmd, MavMissionResult, MavResult, MavSeverity, MavType, MavVtolState,
 };
 use skylane_model::geo::GeoPoint;
 
@@ -83,6 +83,8 @@ pub enum Report {
         /// MAV_AUTOPILOT.
         autopilot: MavAutopilot,
     },
+    /// EXTENDED_SYS_STATE's `vtol_state`.
+    Vtol(MavVtolState),
 }
 
 /// A message to send back.

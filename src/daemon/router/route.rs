@@ -90,6 +90,10 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             report: Some((Slot::Autopilot, heartbeat(hb))),
             ..Effects::default()
         },
+        MavMessage::EXTENDED_SYS_STATE(e) if from_autopilot => Effects {
+            report: Some((Slot::Autopilot, Report::Vtol(e.vtol_state))),
+            ..Effects::default()
+        },
         _ if from_autopilot && fence_news(id, msg, stack).is_some() => Effects {
             fence: fence_news(id, msg, stack),
             ..Effects::default()

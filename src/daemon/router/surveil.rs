@@ -65,6 +65,10 @@ pub(super) fn surveil_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage
             },
             None => counted(Count::Foreign),
         },
+        MavMessage::EXTENDED_SYS_STATE(e) => Effects {
+            report: slot.map(|s| (s, Report::Vtol(e.vtol_state))),
+            ..Effects::default()
+        },
         MavMessage::COMMAND_INT(c) if for_us(id, c.target_system, c.target_component) => {
             let place = place::from_int(c.frame, c.x, c.y, c.z);
             answer_target(ctx, msg, c.command, place)

@@ -1,0 +1,136 @@
+//! The binary's argument tests (beside `main.rs`, kept apart for its length).
+
+use super::*;
+
+fn parse(args: &[&str]) -> anyhow::Result<SitlConfig> {
+    let mut all = vec!["skylane-sitl"];
+    all.extend_from_slice(args);
+    config(Args::try_parse_from(all)?)
+}
+
+#[test]
+fn the_double_integrator_stays_the_default() {
+    let c = parse(&[]).unwrap();
+    assert_eq!(c.model, VehicleModel::DoubleIntegrator);
+    assert_eq!(c.profile, Profile::multicopter());
+    assert_eq!(c.starts, vec![Vec3::zeros()]);
+    assert_eq!(c.first_sysid, 1);
+    assert!(parse(&["--heading", "90"]).is_err());
+    assert!(parse(&["--model", "glider"]).is_err());
+}
+
+#[test]
+fn profile_args_are_spelled_like_the_model() {
+    let names: Vec<String> = ProfileArg::value_variants()
+        .iter()
+        .filter_map(|p| p.to_possible_value().map(|v| v.get_name().to_owned()))
+        .collect();
+    let model: Vec<&str> = ProfileKind::ALL.iter().map(|k| k.name()).collect();
+    assert_eq!(names, model);
+    let c = parse(&["--profile", "fixed-wing"]).unwrap();
+    assert_eq!(c.profile, Profile::fixed_wing());
+    assert!(parse(&["--profile", "glider"]).is_err());
+}
+
+#[test]
+fn start_and_home_are_comma_separated_numbers() {
+    let c = parse(&["--start", "-5, 2,10", "--origin", "-33.9,151.2,3"]).unwrap();
+    assert_eq!(c.starts, vec![Vec3::new(-5.0, 2.0, 10.0)]);
+    assert_eq!((c.home.lat, c.home.lon, c.home.alt), (-33.9, 151.2, 3.0));
+    let err = |args: &[&str]| parse(args).unwrap_err().to_string();
+    assert!(err(&["--start", "1,2"]).contains("not X,Y,Z"));
+    assert!(err(&["--start", "1,2,nan"]).contains("finite"));
+    assert!(err(&["--origin", "47,8"]).contains("not LAT,LON,ALT"));
+    assert!(err(&["--ekf-origin", "47,x,0"]).contains("'x'"));
+    let c = parse(&["--home", "1,2,3", "--ekf-origin", "1.001,2,5"]).unwrap();
+    assert_eq!((c.home.lat, c.ekf_origin.map(|o| o.alt)), (1.0, Some(5.0)));
+}
+
+#[test]
+fn values_are_checked_by_the_library_with_the_field_named() {
+    let err = |args: &[&str]| parse(args).unwrap_err().to_string();
+    assert_eq!(
+        err(&["--time-scale", "0"]),
+        "--time-scale 0 must be in 1..=50"
+    );
+    assert!(err(&["--duration", "0"]).starts_with("--duration 0 "));
+    assert!(err(&["--duration=-3"]).starts_with("--duration -3 "));
+    assert!(err(&["--duration", "-3"]).starts_with("--duration -3 "));
+    assert!(err(&["--loss", "2"]).starts_with("--loss 2 "));
+    assert!(err(&["--latency-ms", "20000"]).starts_with("--latency-ms 20 s"));
+    assert!(err(&["--start", "0,0,-1"]).starts_with("--start (vehicle 1) "));
+    assert!(err(&["--origin", "95,8,0"]).starts_with("--origin 95 "));
+    assert!(err(&["--ekf-origin", "47,200,0"]).starts_with("--ekf-origin 200 "));
+    assert!(err(&["--ekf-origin-after", "-1"]).starts_with("--ekf-origin-after -1 "));
+    assert!(parse(&["--duration", "0.5", "--time-scale", "50"]).is_ok());
+    assert!(err(&["--time-scale", "1000"]).starts_with("--time-scale 1000 "));
+    assert!(parse(&["--vehicles", "2", "--start", "0,0,0", "--start", "1,0,0"]).is_ok());
+    assert!(
+        err(&["--vehicles", "3", "--start", "0,0,0", "--start", "1,0,0"])
+            .contains("--start given 2 times")
+    );
+}
+
+#[test]
+fn sysid_names_the_first_vehicle() {
+    let c = parse(&["--sysid", "11", "--vehicles", "3"]).unwrap();
+    assert_eq!(c.first_sysid, 11);
+    let ids: Vec<u8> = skylane_sitl::core::Core::new(&c)
+        .vehicles()
+        .iter()
+        .map(|v| v.sysid)
+        .collect();
+    assert_eq!(ids, vec![11, 12, 13]);
+    assert!(parse(&["--sysid", "255"]).is_ok());
+    assert!(parse(&["--sysid", "254", "--vehicles", "3"]).is_err());
+    assert!(parse(&["--sysid", "0"]).is_err());
+}
+
+#[test]
+fn fixed_wing_options() {
+    let c = parse(&["--model", "fixed-wing"]).unwrap();
+    assert_eq!(c.model, VehicleModel::FixedWing(FwStart::default()));
+    assert_eq!(c.starts, vec![Vec3::new(0.0, 0.0, FIXED_WING_DEFAULT_Z)]);
+    let c = parse(&[
+        "--model",
+        "fixed-wing",
+        "--heading",
+        "-90",
+        "--speed",
+        "25",
+        "--vehicles",
+        "2",
+        "--start",
+        "5,5,80",
+    ])
+    .unwrap();
+    let VehicleModel::FixedWing(s) = c.model else {
+        panic!("{:?}", c.model)
+    };
+    assert!((s.heading + std::f64::consts::FRAC_PI_2).abs() < 1e-12 && s.speed == 25.0);
+    assert_eq!(c.starts.len(), 2);
+    for bad in [
+        &["--model", "fixed-wing", "--speed", "30"][..],
+        &["--model", "fixed-wing", "--speed", "NaN"],
+        &["--model", "fixed-wing", "--heading", "inf"],
+        &["--model", "fixed-wing", "--start", "0,0,0"],
+        &["--model", "fixed-wing", "--profile", "multicopter"],
+    ] {
+        assert!(parse(bad).is_err(), "{bad:?}");
+    }
+}
+
+#[test]
+fn vtol_is_a_px4_double_integrator_state() {
+    let c = parse(&["--vtol", "fw"]).unwrap();
+    assert_eq!(c.vtol, Some(MavVtolState::MAV_VTOL_STATE_FW));
+    assert!(
+        skylane_sitl::core::Core::new(&c).vehicles()[0]
+            .vtol
+            .is_some()
+    );
+    let err = |args: &[&str]| parse(args).unwrap_err().to_string();
+    assert!(err(&["--vtol", "mc", "--autopilot", "ardupilot"]).starts_with("--vtol "));
+    assert!(err(&["--vtol", "mc", "--model", "fixed-wing"]).starts_with("--vtol "));
+    assert!(parse(&["--vtol", "hover"]).is_err());
+}
