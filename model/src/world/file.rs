@@ -17,6 +17,14 @@ use crate::show::{num, serde_message};
 /// The largest world file read: 64 MiB, twenty times a 32,000-building city's YAML.
 pub const MAX_WORLD_BYTES: u64 = 64 * MIB;
 
+/// The thinnest a box may be on any axis once buffered (its extent plus twice `buffer`),
+/// metres. The planner's one collision test ([`crate::geometry::TOL`]) blocks a segment only
+/// where it runs strictly inside the box shrunk by 1 µm on every face: a wall 2 µm thin (a
+/// zero-thickness footprint with `buffer: 0`) blocks nothing and would be flown through.
+/// Refused, not thickened: such a box is a mistake in the data, and guessing its thickness
+/// would put a wall where the map does not say.
+pub const MIN_BOX_M: f64 = 0.01;
+
 /// What can be wrong with a world file; every variant names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum WorldError {
@@ -191,10 +199,30 @@ impl World {
                 })
             }
         };
+        let obstacles = rows(&raw.obstacles, "obstacles")?;
+        let no_fly_zones = rows(&raw.no_fly_zones, "no_fly_zones")?;
+        for (key, list) in [("obstacles", &obstacles), ("no_fly_zones", &no_fly_zones)] {
+            for (i, o) in list.iter().enumerate() {
+                let (lo, hi) = (o.bounds.min, o.bounds.max);
+                if let Some(k) = (0..3).find(|&k| hi[k] - lo[k] + 2.0 * raw.buffer < MIN_BOX_M) {
+                    return Err(invalid(
+                        format!("{key}[{i}]"),
+                        format!(
+                            "is {} m thick along {} with buffer {} m: a box must be at least \
+                             {MIN_BOX_M} m thick on every axis once buffered, or the planner \
+                             flies through it",
+                            num(hi[k] - lo[k]),
+                            ["x", "y", "z"][k],
+                            num(raw.buffer)
+                        ),
+                    ));
+                }
+            }
+        }
         Ok(World {
             buffer: raw.buffer,
-            obstacles: rows(&raw.obstacles, "obstacles")?,
-            no_fly_zones: rows(&raw.no_fly_zones, "no_fly_zones")?,
+            obstacles,
+            no_fly_zones,
             origin,
             ceiling: None,
         })
@@ -373,6 +401,29 @@ mod tests {
         assert!(e.contains("xmin 5 is not less than xmax 1"), "{e}");
         let e = err("buffer: 1\nobstacles:\n  - [0, 0, -3, 1, 1, 1]\n");
         assert!(e.contains("below the ground"), "{e}");
+    }
+
+    /// Issue 25, item 9: with `buffer: 0` a wall thinner than the planner's tolerance was
+    /// loaded, then flown through.
+    #[test]
+    fn a_wall_thinner_than_the_tolerance_with_buffer_0_is_refused() {
+        let e = err("buffer: 0\nobstacles:\n  - [0, 0, 0, 100, 0.000001, 50]\n");
+        assert!(
+            e.contains("obstacles[0]") && e.contains("thick along y") && e.contains("buffer 0 m"),
+            "{e}"
+        );
+        let e = err("buffer: 0\nno_fly_zones:\n  - [0, 0, 0, 100, 100, 0.000002]\n");
+        assert!(
+            e.contains("no_fly_zones[0]") && e.contains("along z"),
+            "{e}"
+        );
+        // The buffer makes it a wall: flown around, not refused.
+        assert!(
+            World::from_yaml("buffer: 1\nobstacles:\n  - [0, 0, 0, 100, 0.000001, 50]\n", "w").is_ok()
+        );
+        assert!(
+            World::from_yaml("buffer: 0\nobstacles:\n  - [0, 0, 0, 100, 0.01, 50]\n", "w").is_ok()
+        );
     }
 
     #[test]
