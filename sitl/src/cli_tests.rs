@@ -134,3 +134,23 @@ fn vtol_is_a_px4_double_integrator_state() {
     assert!(err(&["--vtol", "mc", "--model", "fixed-wing"]).starts_with("--vtol "));
     assert!(parse(&["--vtol", "hover"]).is_err());
 }
+
+/// Issue 25, item 9: `--param` values outside the firmware's ranges, and `--origin` /
+/// `--ekf-origin` altitudes off the Earth, are refused naming the flag.
+#[test]
+fn origin_altitudes_and_params_outside_the_firmware_ranges_are_refused_naming_the_flag() {
+    let err = |args: &[&str]| parse(args).unwrap_err().to_string();
+    assert!(err(&["--origin", "47,8,1e9"]).starts_with("--origin 1e9 "));
+    assert!(err(&["--ekf-origin", "47,8,-20000"]).starts_with("--ekf-origin -20000 "));
+    let e = err(&["--param", "GF_MAX_VER_DIST=-5"]);
+    assert!(
+        e.starts_with("--param GF_MAX_VER_DIST = -5 is outside 0..=10000"),
+        "{e}"
+    );
+    let e = err(&["--autopilot", "ardupilot", "--param", "FENCE_RADIUS=1"]);
+    assert!(
+        e.starts_with("--param FENCE_RADIUS = 1 is outside 30..=10000"),
+        "{e}"
+    );
+    assert!(parse(&["--autopilot", "ardupilot", "--param", "FENCE_RADIUS=30"]).is_ok());
+}

@@ -178,7 +178,10 @@ impl SitlConfig {
     /// - `faults`: probabilities in [0, 1], latency in [0, [`MAX_LATENCY_S`]] s;
     /// - `home` and `ekf_origin` a latitude in [-85, 85], a longitude in [-180, 180] and a
     ///   finite altitude; `ekf_origin_after` finite, 0 or more;
-    /// - `fence` a fence [`Fence::new`] accepts on the world around `home`.
+    /// - `fence` a fence [`Fence::new`] accepts on the world around `home`;
+    /// - `vtol` only on PX4's double integrator;
+    /// - `params` held by the stack, each within its firmware range
+    ///   ([`crate::params::firmware_range`]).
     pub fn validate(&self) -> Result<(), SitlConfigError> {
         if let Err(e) = skylane_model::check_time_scale(self.time_scale) {
             refuse("time_scale", e.to_string())?;
@@ -273,7 +276,7 @@ impl SitlConfig {
         let plane = matches!(self.model, VehicleModel::FixedWing(_));
         let mut p = Params::new(self.autopilot, plane);
         for (name, value) in &self.params {
-            if let Err(why) = p.set(name, *value) {
+            if let Err(why) = p.set_checked(name, *value) {
                 refuse("params", why.to_string())?;
             }
         }

@@ -22,13 +22,51 @@ pub enum ParamError {
         known: Vec<&'static str>,
     },
     /// Not a finite number, or not an integer for an integer parameter.
-    #[error("{name} = {value} is not a valid value")]
+    #[error("{name} = {} is not a valid value", skylane_model::show::num(f64::from(*value)))]
     Invalid {
         /// The parameter.
         name: &'static str,
         /// The value refused.
         value: f32,
     },
+    /// Outside the range the firmware's parameter metadata gives (the SITL's start only: the
+    /// firmware itself takes a PARAM_SET outside it, its ground stations warn).
+    #[error(
+        "{name} = {} is outside {min}..={max}, the range of {written}",
+        skylane_model::show::num(f64::from(*value))
+    )]
+    OutOfRange {
+        /// The parameter.
+        name: &'static str,
+        /// The value refused.
+        value: f32,
+        /// The least value.
+        min: f32,
+        /// The greatest value.
+        max: f32,
+        /// Where the range is written.
+        written: &'static str,
+    },
+}
+
+/// The range the firmware's parameter metadata gives each parameter the SITL holds: PX4's
+/// `@min`/`@max` (`src/modules/navigator/geofence_params.c`), ArduPilot's `@Range` or
+/// `@Values`/`@Bitmask` (`libraries/AC_Fence/AC_Fence.cpp`, `AC_Fence::var_info`).
+pub fn firmware_range(name: &str) -> Option<(f32, f32, &'static str)> {
+    const PX4: &str = "PX4's geofence_params.c";
+    const AP: &str = "ArduPilot's AC_Fence::var_info";
+    Some(match name {
+        "GF_MAX_VER_DIST" | "GF_MAX_HOR_DIST" => (0.0, 10_000.0, PX4),
+        // @Values 0:Disabled,1:Enabled.
+        "FENCE_ENABLE" => (0.0, 1.0, AP),
+        // @Values 0 off, 1 on take-off, 2 disable the floor on landing, 3 only when armed.
+        "FENCE_AUTOENABLE" => (0.0, 3.0, AP),
+        // @Bitmask 0:Max altitude,1:Circle,2:Polygon,3:Min altitude.
+        "FENCE_TYPE" => (0.0, 15.0, AP),
+        "FENCE_ALT_MAX" => (10.0, 1000.0, AP),
+        "FENCE_RADIUS" => (30.0, 10_000.0, AP),
+        _ => return None,
+    })
 }
 
 /// A `--param` argument that is not `NAME=VALUE` with a number for the value.
@@ -83,6 +121,27 @@ impl Params {
         }
         p.value = value;
         Ok(())
+    }
+
+    /// [`Params::set`] at the start (`--param`), also refusing a value outside the range of the
+    /// firmware's metadata ([`firmware_range`]).
+    pub fn set_checked(&mut self, name: &str, value: f32) -> Result<(), ParamError> {
+        self.set(name, value)?;
+        match (
+            self.table.iter().find(|p| p.name == name),
+            firmware_range(name),
+        ) {
+            (Some(p), Some((min, max, written))) if !(min..=max).contains(&value) => {
+                Err(ParamError::OutOfRange {
+                    name: p.name,
+                    value,
+                    min,
+                    max,
+                    written,
+                })
+            }
+            _ => Ok(()),
+        }
     }
 
     /// The answer to a parameter message: PARAM_VALUEs, and whether they go to every peer (a
@@ -209,6 +268,47 @@ mod tests {
                 .contains("known")
         );
         assert!(p.set("FENCE_ALT_MAX", f32::NAN).is_err());
+    }
+
+    /// Issue 25, item 9: `--param` took values no firmware takes (a negative fence radius, an
+    /// `FENCE_ENABLE` of 7, a 1e30 m ceiling).
+    #[test]
+    fn a_start_param_outside_the_firmware_range_is_refused() {
+        let mut px4 = Params::new(Stack::Px4, false);
+        for bad in [-5.0, 1e30, 10_000.5] {
+            let e = px4
+                .set_checked("GF_MAX_VER_DIST", bad)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("outside 0..=10000") && e.contains("geofence_params.c"),
+                "{e}"
+            );
+        }
+        assert!(px4.set_checked("GF_MAX_HOR_DIST", 500.0).is_ok());
+        let mut ap = Params::new(Stack::ArduPilot, false);
+        for (name, bad) in [
+            ("FENCE_RADIUS", -1.0),
+            ("FENCE_ENABLE", 7.0),
+            ("FENCE_AUTOENABLE", 9.0),
+            ("FENCE_TYPE", 16.0),
+            ("FENCE_ALT_MAX", 5000.0),
+        ] {
+            let e = ap.set_checked(name, bad).unwrap_err().to_string();
+            assert!(e.starts_with(name) && e.contains("AC_Fence"), "{e}");
+        }
+        for (name, ok) in [
+            ("FENCE_ENABLE", 1.0),
+            ("FENCE_ALT_MAX", 10.0),
+            ("FENCE_TYPE", 15.0),
+        ] {
+            assert!(ap.set_checked(name, ok).is_ok(), "{name}");
+        }
+        let e = ap
+            .set_checked("FENCE_ALT_MAX", 1e30)
+            .unwrap_err()
+            .to_string();
+        assert!(!e.contains("000000000"), "a bounded number: {e}");
     }
 
     #[test]

@@ -419,7 +419,11 @@ mod tests {
         );
         // The buffer makes it a wall: flown around, not refused.
         assert!(
-            World::from_yaml("buffer: 1\nobstacles:\n  - [0, 0, 0, 100, 0.000001, 50]\n", "w").is_ok()
+            World::from_yaml(
+                "buffer: 1\nobstacles:\n  - [0, 0, 0, 100, 0.000001, 50]\n",
+                "w"
+            )
+            .is_ok()
         );
         assert!(
             World::from_yaml("buffer: 0\nobstacles:\n  - [0, 0, 0, 100, 0.01, 50]\n", "w").is_ok()
