@@ -17,6 +17,17 @@ pub fn num(x: f64) -> String {
     if s == "-0" { "0".into() } else { s }
 }
 
+/// Degrees of latitude or longitude: to seven decimals (a centimetre), trailing zeros
+/// dropped, for a value within ±1000; [`num`] otherwise (`1e308` stays short).
+pub fn degrees(x: f64) -> String {
+    if x.is_finite() && x.abs() <= 1000.0 {
+        let s = trim(&format!("{x:.7}"));
+        if s == "-0" { "0".into() } else { s }
+    } else {
+        num(x)
+    }
+}
+
 /// A point as `[x, y, z]`, each coordinate as [`num`] writes it.
 pub fn point(p: &crate::geometry::Vec3) -> String {
     format!("[{}, {}, {}]", num(p.x), num(p.y), num(p.z))

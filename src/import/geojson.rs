@@ -24,6 +24,10 @@ pub enum Skip {
     Malformed(String),
     /// A position off the globe, or projected beyond the world file's ±1e6 m.
     OutOfRange(String),
+    /// A position farther than [`super::MAX_DISTANCE_M`] from the origin.
+    TooFar(String),
+    /// A ring whose last position is not its first (RFC 7946 §3.1.6 requires it).
+    Unclosed(String),
     /// A ring with fewer than 4 positions, or a footprint with (nearly) no area or extent.
     Degenerate(String),
     /// Heights that cannot be a building.
@@ -39,6 +43,8 @@ impl Skip {
             Skip::NonPolygon(_) => "non-polygon geometry",
             Skip::Malformed(_) => "malformed coordinates",
             Skip::OutOfRange(_) => "non-finite or out-of-range coordinates",
+            Skip::TooFar(_) => "farther than 50 km from the origin (is --origin right?)",
+            Skip::Unclosed(_) => "unclosed ring (RFC 7946: the last position repeats the first)",
             Skip::Degenerate(_) => "degenerate footprint",
             Skip::AbsurdHeight(_) => "absurd height",
         }
@@ -51,6 +57,8 @@ impl Skip {
             Skip::NonPolygon(s)
             | Skip::Malformed(s)
             | Skip::OutOfRange(s)
+            | Skip::TooFar(s)
+            | Skip::Unclosed(s)
             | Skip::Degenerate(s)
             | Skip::AbsurdHeight(s) => s,
         }
@@ -158,6 +166,12 @@ fn polygon(v: &Value) -> Result<Polygon, Skip> {
     rings.iter().map(ring).collect()
 }
 
+/// `[lon, lat]` with bounded, readable numbers.
+pub fn position(p: [f64; 2]) -> String {
+    use skylane_model::show::degrees;
+    format!("[{}, {}]", degrees(p[0]), degrees(p[1]))
+}
+
 fn ring(v: &Value) -> Result<Ring, Skip> {
     let Some(points) = v.as_array() else {
         return Err(Skip::Malformed(
@@ -170,7 +184,7 @@ fn ring(v: &Value) -> Result<Ring, Skip> {
             points.len()
         )));
     }
-    points
+    let r: Ring = points
         .iter()
         .map(|p| match p.as_array().map(Vec::as_slice) {
             Some([lon, lat, ..]) => match (lon.as_f64(), lat.as_f64()) {
@@ -181,7 +195,15 @@ fn ring(v: &Value) -> Result<Ring, Skip> {
                 "a position is not an array [lon, lat]".into(),
             )),
         })
-        .collect()
+        .collect::<Result<_, _>>()?;
+    match (r.first(), r.last()) {
+        (Some(&first), Some(&last)) if first != last => Err(Skip::Unclosed(format!(
+            "a ring starts at {} and ends at {}",
+            position(first),
+            position(last)
+        ))),
+        _ => Ok(r),
+    }
 }
 
 /// An id usable as a world-file name: a string or number, kept to `[A-Za-z0-9_./:@#-]`

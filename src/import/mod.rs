@@ -26,6 +26,11 @@ use crate::world::{MAX_COORD, Obstacle, World};
 /// Largest GeoJSON file read (bytes): parsed, a file takes several times its size in memory.
 pub const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
 
+/// Farthest a footprint's vertex may be from the origin, metres: a world is a city around the
+/// autopilot's home, and a building hundreds of km away means a wrong `--origin` or a wrong
+/// file. Such a feature is skipped, counted and named in the report.
+pub const MAX_DISTANCE_M: f64 = 50_000.0;
+
 /// Smallest footprint extent (m) and area (m²) taken as a building.
 const MIN_EXTENT_M: f64 = 0.01;
 const MIN_AREA_M2: f64 = 0.01;
@@ -105,6 +110,8 @@ pub fn import_str(text: &str, source: &str, opts: &ImportOptions) -> Result<Impo
         path: source.to_string(),
         message,
     };
+    // RFC 8259 §8.1: a parser MAY ignore a byte order mark (editors on Windows write one).
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let doc: serde_json::Value =
         serde_json::from_str(text).map_err(|e| syntax(format!("not valid JSON: {e}")))?;
     let features = geojson::features(&doc).map_err(|e| syntax(e.to_string()))?;
@@ -175,14 +182,15 @@ fn building(
             for &[lon, lat] in ring {
                 let (x, y) = p.project(lon, lat).ok_or_else(|| {
                     fail(Skip::OutOfRange(format!(
-                        "position [{lon}, {lat}] is not on the globe"
+                        "position {} is not on the globe",
+                        geojson::position([lon, lat])
                     )))
                 })?;
-                if x.abs() > MAX_COORD || y.abs() > MAX_COORD {
-                    return Err(fail(Skip::OutOfRange(format!(
-                        "position [{lon}, {lat}] is {:.0} km from the origin (world files stop at {:.0} km)",
-                        x.hypot(y) / 1000.0,
-                        MAX_COORD / 1000.0
+                if x.abs() > MAX_COORD || y.abs() > MAX_COORD || x.hypot(y) > MAX_DISTANCE_M {
+                    return Err(fail(Skip::TooFar(format!(
+                        "position {} is {} km from the origin",
+                        geojson::position([lon, lat]),
+                        skylane_model::show::num((x.hypot(y) / 1000.0).round())
                     ))));
                 }
                 dist = dist.max(x.hypot(y));
@@ -315,10 +323,12 @@ mod tests {
 
     #[test]
     fn boxes_round_outwards_and_cover_the_footprint() {
-        let f = SQUARE.replace(
-            "11.575, 48.137], [11.576",
-            "11.5750003, 48.1370003], [11.576",
-        );
+        let f = SQUARE
+            .replace(
+                "11.575, 48.137], [11.576",
+                "11.5750003, 48.1370003], [11.576",
+            )
+            .replace("[11.575, 48.137]]]", "[11.5750003, 48.1370003]]]");
         let r = import_str(&collection(&f), "t", &opts()).unwrap();
         let b = r.world.obstacles[0].bounds.to_row();
         assert_eq!([b[0], b[1]], [0.0, 0.0], "{b:?}");
@@ -355,7 +365,7 @@ mod tests {
         assert_eq!(r.report.skipped_total(), 3);
         assert_eq!(r.report.skipped["non-polygon geometry"].0, 1);
         assert_eq!(r.report.skipped["not a feature"].0, 1);
-        let (n, ex) = &r.report.skipped["non-finite or out-of-range coordinates"];
+        let (n, ex) = &r.report.skipped[Skip::TooFar(String::new()).kind()];
         assert!(
             *n == 1 && ex[0].contains("way/7") && ex[0].contains("km"),
             "{ex:?}"
@@ -365,6 +375,57 @@ mod tests {
                 .to_string()
                 .contains("skipped 1: non-polygon geometry")
         );
+    }
+
+    /// Issue 25, item 9: a building 333 km from the origin was imported without a word.
+    #[test]
+    fn buildings_hundreds_of_km_from_the_origin_are_skipped_counted_and_named() {
+        let far = SQUARE
+            .replace("48.137]", "51.137]")
+            .replace("48.138]", "51.138]")
+            .replace("way/7", "way/9");
+        let r = import_str(&collection(&format!("{SQUARE}, {far}")), "t", &opts()).unwrap();
+        assert_eq!((r.report.buildings, r.report.skipped_total()), (1, 1));
+        let text = r.report.to_string();
+        assert!(
+            text.contains("skipped 1: farther than 50 km from the origin")
+                && text.contains("way/9")
+                && text.contains("334 km from the origin"),
+            "{text}"
+        );
+        // 40 km out is still a city's edge.
+        let near = SQUARE
+            .replace("48.137]", "48.497]")
+            .replace("48.138]", "48.498]");
+        assert!(import_str(&collection(&near), "t", &opts()).is_ok());
+    }
+
+    /// Issue 25, item 9: a ring whose last position is not its first was imported.
+    #[test]
+    fn an_unclosed_ring_is_skipped_naming_the_feature() {
+        let open = SQUARE.replace(", [11.575, 48.137]]]", "]]");
+        assert_ne!(open, SQUARE);
+        let open = open.replace(
+            "[11.575, 48.138]]]",
+            "[11.575, 48.138], [11.5751, 48.1371]]]",
+        );
+        let e = import_str(&collection(&open), "t", &opts())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unclosed ring")
+                && e.contains("features[0] (way/7)")
+                && e.contains("ends at [11.5751, 48.1371]"),
+            "{e}"
+        );
+    }
+
+    /// Issue 25, item 9: a file starting with a UTF-8 byte order mark (RFC 8259 §8.1: a
+    /// parser MAY ignore it) was refused as "not valid JSON" at line 1, column 1.
+    #[test]
+    fn a_utf8_byte_order_mark_is_ignored() {
+        let r = import_str(&format!("\u{feff}{}", collection(SQUARE)), "t", &opts()).unwrap();
+        assert_eq!(r.report.buildings, 1);
     }
 
     #[test]
