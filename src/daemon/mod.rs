@@ -252,7 +252,8 @@ impl Daemon {
             tracing::warn!(?goal_start, ?target_start, "resuming the saved mission");
         }
         let goal0 = goal_start.map(|g| Vec3::new(g[0], g[1], g[2]));
-        let fleet0 = FleetTelemetry::new(&config.surveil.fleet, world.origin);
+        let fleet0 = FleetTelemetry::new(&config.surveil.fleet, world.origin)
+            .forced(config.mavlink.autopilot);
         let target0 = target_start.map(|pos| surveil::TargetFix {
             pos,
             vel: config.surveil.target_velocity,
@@ -303,10 +304,10 @@ impl Daemon {
             shared
         };
         let (out_tx, out_rx) = mpsc::channel::<Outgoing>(256);
-        let (tel_tx, tel_rx) = watch::channel(Telemetry::new(
-            shared.config.mavlink.autopilot_system,
-            world.origin,
-        ));
+        let (tel_tx, tel_rx) = watch::channel(
+            Telemetry::new(shared.config.mavlink.autopilot_system, world.origin)
+                .forced(shared.config.mavlink.autopilot),
+        );
         let (goal_tx, goal_rx) = watch::channel(goal0);
         let (world_tx, base_rx) = watch::channel(Arc::new(world));
         // A goto mission flies the world file with the autopilot's geofence (the fence task

@@ -9,6 +9,7 @@ use mavlink::dialects::ardupilotmega::MavAutopilot;
 use skylane_model::geo::{GeoPoint, Plane};
 
 use crate::config::MAX_FLEET;
+use crate::control::dialect::Stack;
 use crate::control::vtol::VTOL_STATE_MAX_AGE_S;
 use crate::control::{AutopilotChoice, Identity, Observation, RateMeter, VtolState, dialect};
 use crate::daemon::anchor::{Anchor, Anchored};
@@ -58,6 +59,8 @@ pub struct Telemetry {
     pub vtol_state: Option<VtolState>,
     /// When it arrived, simulated seconds (`None`: never).
     pub vtol_at: Option<f64>,
+    /// The stack `mavlink.autopilot` forces (with its projection), or `Auto`.
+    pub choice: AutopilotChoice,
 }
 
 /// Where the vehicle was on the Earth and in the local frame at one moment: turns a nearby
@@ -102,13 +105,21 @@ impl Telemetry {
         }
     }
 
-    /// The plane projection of this vehicle's stack (PX4's until a heartbeat says ArduPilot).
+    /// The same, with the stack `choice` forces (`mavlink.autopilot`): its projection too, from
+    /// the start.
+    pub fn forced(self, choice: AutopilotChoice) -> Self {
+        Telemetry { choice, ..self }
+    }
+
+    /// The plane projection of this vehicle's stack: the forced stack's, else the heartbeat's
+    /// (PX4's until a heartbeat says ArduPilot).
     pub fn plane(&self) -> Plane {
-        match self.identity {
-            Some(id) if id.autopilot == MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA => {
-                Plane::ArduPilot
-            }
-            _ => Plane::Px4,
+        let heard = self
+            .identity
+            .map_or(MavAutopilot::MAV_AUTOPILOT_PX4, |id| id.autopilot);
+        match dialect::stack_of(self.choice, heard) {
+            Some(Stack::ArduPilot) => Plane::ArduPilot,
+            Some(Stack::Px4) | None => Plane::Px4,
         }
     }
 
@@ -333,6 +344,14 @@ pub struct FleetTelemetry {
 }
 
 impl FleetTelemetry {
+    /// The same, every vehicle with the stack `choice` forces ([`Telemetry::forced`]).
+    pub fn forced(mut self, choice: AutopilotChoice) -> Self {
+        for s in &mut self.slots {
+            s.choice = choice;
+        }
+        self
+    }
+
     /// Empty slots for the system ids of `fleet` (at most [`MAX_FLEET`]; more are ignored), in
     /// a world drawn around `origin`.
     pub fn new(fleet: &[u8], origin: Option<GeoPoint>) -> Self {

@@ -94,6 +94,40 @@ fn extended_sys_state_vtol_state_is_read_and_goes_stale() {
     assert_eq!(t.observation(3.0).vtol_state, None);
 }
 
+/// Issue 25, item 9: `mavlink.autopilot: ardupilot` forced the stack (modes, commands) but the
+/// local frame was still projected as PX4's until a heartbeat said ArduPilot, and never when
+/// the heartbeat said something else.
+#[test]
+fn a_forced_stack_brings_its_projection() {
+    let hb = |autopilot| Report::Heartbeat {
+        armed: false,
+        custom_mode: 4,
+        mav_type: MavType::MAV_TYPE_QUADROTOR,
+        autopilot,
+    };
+    let generic = hb(MavAutopilot::MAV_AUTOPILOT_GENERIC);
+    let ardupilot = hb(MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA);
+    let mut t = Telemetry::new(1, None).forced(AutopilotChoice::Ardupilot);
+    assert_eq!(t.plane(), Plane::ArduPilot, "before any heartbeat");
+    t.apply(&generic, 1.0);
+    assert_eq!(t.plane(), Plane::ArduPilot);
+    let mut px4 = Telemetry::new(1, None).forced(AutopilotChoice::Px4);
+    px4.apply(&ardupilot, 1.0);
+    assert_eq!(px4.plane(), Plane::Px4);
+    let fleet = FleetTelemetry::new(&[2, 3], None).forced(AutopilotChoice::Ardupilot);
+    assert!(
+        fleet
+            .vehicles()
+            .iter()
+            .all(|v| v.plane() == Plane::ArduPilot)
+    );
+    // Auto follows the heartbeat.
+    let mut auto = Telemetry::new(1, None);
+    assert_eq!(auto.plane(), Plane::Px4);
+    auto.apply(&ardupilot, 1.0);
+    assert_eq!(auto.plane(), Plane::ArduPilot);
+}
+
 #[test]
 fn fleet_slots_follow_the_fleet_order() {
     let mut f = FleetTelemetry::new(&[7, 3], None);
