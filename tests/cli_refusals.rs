@@ -444,3 +444,35 @@ fn a_fixed_wing_goal_below_its_ground_clearance_is_refused_by_run_and_check_conf
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("--goal") && err.contains(why), "{err}");
 }
+
+/// Issue 25, item 9: config messages printed a Rust float's Debug form (`15000000000.0`,
+/// `0.30000000000000004`), `inf`, a Rust `u128`, and "a whole number >= 0" for a field of
+/// 0..=255. Each kind now reads as a person would write it.
+#[test]
+fn config_messages_print_bounded_readable_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.yaml");
+    let check = |text: &str| {
+        std::fs::write(&cfg, text).unwrap();
+        let out = skylane(&["check-config", cfg.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(1));
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let e = check("mission:\n  goal: [1.5e10, 0.30000000000000004, 0]\n");
+    assert!(
+        e.contains("mission.goal [1.5e10, 0.3, 0] must be finite"),
+        "{e}"
+    );
+    let e = check("surveil:\n  target_velocity: [1e20, 0.1]\n");
+    assert!(
+        e.contains("[1e20, 0.1]") && !e.contains("100000000000000000000"),
+        "{e}"
+    );
+    let e = check("control:\n  rate_hz: .inf\n");
+    assert!(e.contains("control.rate_hz is infinity; allowed"), "{e}");
+    let e = check("mavlink:\n  autopilot_system: 99999999999999999999999999\n");
+    assert!(
+        !e.contains("u128") && e.contains("expected a whole number in 0..=255"),
+        "{e}"
+    );
+}

@@ -2,10 +2,14 @@
 //! `1e308` reads `1e308` and not 309 digits, and `0.30000000000000004` reads `0.3`.
 
 /// `x` compactly: at most three decimals (trailing zeros dropped) between 0.001 and 1e6,
-/// scientific notation outside (`1e308`, `-2.5e7`, `1e-9`), `NaN`, `inf` and `-inf` as such.
+/// scientific notation outside (`1e308`, `-2.5e7`, `1e-9`), `NaN` as such, the infinities as
+/// `infinity` and `-infinity` (what YAML's `.inf` or an overflowed `1e400` is, in words).
 pub fn num(x: f64) -> String {
-    if !x.is_finite() {
-        return format!("{x}");
+    if x.is_nan() {
+        return "NaN".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "infinity" } else { "-infinity" }.into();
     }
     let a = x.abs();
     if a >= 1e6 || (a != 0.0 && a < 1e-3) {
@@ -26,6 +30,12 @@ pub fn degrees(x: f64) -> String {
     } else {
         num(x)
     }
+}
+
+/// Numbers as `[a, b, ...]`, each as [`num`] writes it.
+pub fn nums(xs: &[f64]) -> String {
+    let parts: Vec<String> = xs.iter().map(|&x| num(x)).collect();
+    format!("[{}]", parts.join(", "))
 }
 
 /// A point as `[x, y, z]`, each coordinate as [`num`] writes it.
@@ -65,7 +75,10 @@ pub fn serde_message(msg: &str) -> String {
         let (word, after) = tail.split_at(w);
         let replaced = match word {
             "f32" | "f64" => Some("a number"),
-            "u8" | "u16" | "u32" | "u64" | "u128" | "usize" => Some("a whole number >= 0"),
+            "u8" => Some("a whole number in 0..=255"),
+            "u16" => Some("a whole number in 0..=65535"),
+            "u32" => Some("a whole number in 0..=4294967295"),
+            "u64" | "u128" | "usize" => Some("a whole number >= 0"),
             "i8" | "i16" | "i32" | "i64" | "i128" | "isize" => Some("a whole number"),
             "char" => Some("one character"),
             _ => None,
@@ -90,6 +103,8 @@ pub fn serde_message(msg: &str) -> String {
         }
     }
     out.push_str(rest);
+    // serde_yaml reads an integer beyond u64 as a u128 and says so: the type is not the user's.
+    let out = out.replace("` as u128,", "`,").replace("` as i128,", "`,");
     elide_quotes(&compact_ticked_numbers(&out), 40)
 }
 
@@ -215,7 +230,7 @@ mod tests {
             m("invalid type: sequence, expected struct WorldFile"),
             "invalid type: sequence, expected a mapping"
         );
-        assert_eq!(m("expected u32"), "expected a whole number >= 0");
+        assert_eq!(m("expected u64"), "expected a whole number >= 0");
         assert_eq!(
             m("unknown field `x`, expected one of `a`, `b`"),
             "unknown field `x`, expected one of `a`, `b`"
@@ -232,6 +247,26 @@ mod tests {
         assert_eq!(num(0.0), "0");
         assert_eq!(num(-0.0001), "-1e-4");
         assert_eq!(num(f64::NAN), "NaN");
-        assert_eq!(num(f64::NEG_INFINITY), "-inf");
+        assert_eq!(num(f64::NEG_INFINITY), "-infinity");
+    }
+
+    /// Issue 25, item 9: messages printed `inf`, a Rust `u128`, and "a whole number >= 0" for
+    /// a field that takes 0..=255.
+    #[test]
+    fn messages_say_infinity_whole_number_ranges_and_no_rust_types() {
+        use super::serde_message as m;
+        assert_eq!(num(f64::INFINITY), "infinity");
+        assert_eq!(
+            m("invalid type: integer `1e26` as u128, expected u8 at line 56 column 21"),
+            "invalid type: integer `1e26`, expected a whole number in 0..=255 at line 56 column 21"
+        );
+        assert_eq!(
+            m("invalid value: integer `256`, expected u8"),
+            "invalid value: integer `256`, expected a whole number in 0..=255"
+        );
+        assert_eq!(m("expected u16"), "expected a whole number in 0..=65535");
+        assert_eq!(super::nums(&[1e308, 0.1 + 0.2, -0.0]), "[1e308, 0.3, 0]");
+        assert_eq!(super::degrees(11.57500031), "11.5750003");
+        assert_eq!(super::degrees(1e308), "1e308");
     }
 }

@@ -88,7 +88,10 @@ impl SurveilConfig {
             if !t.iter().all(|c| c.is_finite() && c.abs() <= MAX_TARGET) {
                 return Err(KeyError::new(
                     "surveil.target",
-                    format!("{t:?} must be finite and within ±{MAX_TARGET} m"),
+                    format!(
+                        "{} must be finite and within ±{MAX_TARGET} m",
+                        skylane_model::show::nums(&t)
+                    ),
                 ));
             }
         }
@@ -97,8 +100,8 @@ impl SurveilConfig {
             return Err(KeyError::new(
                 "surveil.target_velocity",
                 format!(
-                    "{:?} must be finite with a speed of at most {MAX_TARGET_SPEED} m/s",
-                    self.target_velocity
+                    "{} must be finite with a speed of at most {MAX_TARGET_SPEED} m/s",
+                    skylane_model::show::nums(&self.target_velocity)
                 ),
             ));
         }

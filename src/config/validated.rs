@@ -156,7 +156,10 @@ impl RawConfig {
             if !g.iter().all(|c| c.is_finite() && c.abs() <= 1e6) || g[2] < 0.0 {
                 return Err(KeyError::new(
                     "mission.goal",
-                    format!("{g:?} must be finite with z >= 0"),
+                    format!(
+                        "{} must be finite, within ±1e6 m, with z >= 0",
+                        skylane_model::show::nums(&g)
+                    ),
                 ));
             }
         }

@@ -299,6 +299,17 @@ impl Dialect {
         }
     }
 
+    /// [`Dialect::mode_name`], or for a mode not in the table its number as the stack writes
+    /// it: PX4's in hex (`0x03040000`, `px4_custom_mode.h`'s main and sub mode bytes),
+    /// ArduPilot's in decimal (`mode.h`'s numbers).
+    pub fn mode_label(&self, custom_mode: u32) -> String {
+        match (self.mode_name(custom_mode), self.stack) {
+            ("-", Stack::Px4) => format!("{custom_mode:#010x}"),
+            ("-", Stack::ArduPilot) => format!("{custom_mode}"),
+            (name, _) => name.to_string(),
+        }
+    }
+
     /// The name the stack's ground stations show for `custom_mode`; `-` for one not in its
     /// table.
     pub fn mode_name(&self, custom_mode: u32) -> &'static str {
@@ -449,6 +460,10 @@ mod tests {
             ("BRAKE", "LOITER")
         );
         assert_eq!(copter.mode_name(8), "-");
+        // Issue 25, item 9: a mode not in the table is its number as the stack writes it.
+        assert_eq!(copter.mode_label(8), "8");
+        assert_eq!(px4.mode_label(0x0908_0000), "0x09080000");
+        assert_eq!(px4.mode_label(px4::OFFBOARD), "OFFBOARD");
         assert!(copter.takes_off_by_command() && !copter.must_be_flying());
     }
 }

@@ -245,7 +245,7 @@ pub(super) fn report(
     }
     let d = dialect.and_then(Result::ok);
     let control = d.map_or("OFFBOARD", |d| d.control_mode_name());
-    let name = |mode: u32| d.map_or("-", |d| d.mode_name(mode));
+    let name = |mode: u32| d.map_or_else(|| format!("{mode}"), |d| d.mode_label(mode));
     match ev.engage {
         Change::None => {}
         Change::Engaged => {

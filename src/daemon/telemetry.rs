@@ -267,7 +267,7 @@ impl Telemetry {
             },
         )
         .ok();
-        let name = |mode: u32| d.map_or("-", |d| d.mode_name(mode));
+        let name = |mode: u32| d.map_or_else(|| format!("{mode}"), |d| d.mode_label(mode));
         if self.heartbeat_at.is_none() {
             let who = match (&flyable, d) {
                 (Ok(d), _) => d.name().to_string(),

@@ -113,7 +113,10 @@ pub enum PlannerConfigError {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
     /// A coordinate is NaN or infinite, or absurdly large.
-    #[error("{what} {p:?} is not a finite position within ±1e6 m")]
+    #[error(
+        "{what} {} is not a finite position within ±1e6 m",
+        skylane_model::show::nums(p)
+    )]
     NotFinite {
         /// "start" or "goal".
         what: &'static str,

@@ -189,7 +189,10 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 3], t: f64) -> Outcome 
             } else {
                 outcome(
                     MavResult::MAV_RESULT_DENIED,
-                    Some(format!("Arm/disarm: param1 {} is not 0 or 1", p[0])),
+                    Some(format!(
+                        "Arm/disarm: param1 {} is not 0 or 1",
+                        skylane_model::show::num(f64::from(p[0]))
+                    )),
                 )
             }
         }

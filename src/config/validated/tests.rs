@@ -306,7 +306,7 @@ fn rejects_bad_signing_and_gcs_values_with_the_key() {
         ("mavlink:\n  signing: {}\n", "missing field `key_file`"),
         (
             "mission:\n  goal: [0, 0, -1]\n",
-            "mission.goal [0.0, 0.0, -1.0] must be finite",
+            "mission.goal [0, 0, -1] must be finite",
         ),
     ] {
         let e = err(text);
