@@ -71,6 +71,18 @@ fn telemetry(s: &UdpSocket, to: u16, sysid: u8, x: f32, y: f32) {
             yawspeed: 0.0,
         }),
     );
+    // Who it is: the daemon sends no setpoint to a vehicle it has not heard a heartbeat from.
+    send(
+        s,
+        to,
+        sysid,
+        1,
+        &MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            mavtype: MavType::MAV_TYPE_FIXED_WING,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+            ..HEARTBEAT_DATA::default()
+        }),
+    );
 }
 
 fn roi(frame: MavFrame, x: i32, y: i32) -> MavMessage {

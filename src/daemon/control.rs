@@ -98,8 +98,9 @@ pub async fn run(
             );
         }
         // Alive while setpoints flow, and while fresh telemetry asks for none (our take-off,
-        // ArduPlane between carrots, a refused vehicle).
-        let quiet = ev.fresh && decided.setpoint.is_none() && decided.carrot.is_none();
+        // ArduPlane between carrots, a refused or withheld vehicle, no heartbeat yet).
+        let quiet = ev.fresh
+            && (t.identity.is_none() || decided.setpoint.is_none() && decided.carrot.is_none());
         let queued = send(&shared, &out, Dest::Autopilot, target, now, &decided, &t);
         let to = (Dest::Autopilot, target);
         ask_origin(&shared, &out, to, &t, &mut origin, now, None);
@@ -388,7 +389,9 @@ pub(super) fn send(
         }
         None => {}
     }
-    if let Some(acc) = decided.setpoint {
+    // None before the first heartbeat: who flies (a PX4 VTOL in forward flight ignores an
+    // acceleration) is not known yet.
+    if let Some(acc) = decided.setpoint.filter(|_| t.identity.is_some()) {
         // A track's position goes to the autopilot in its own frame (velocity: the same axes).
         match decided
             .track

@@ -69,7 +69,14 @@ struct Running {
 }
 
 fn start(shared: &Arc<Shared>) -> Running {
-    let (tel, tel_rx) = watch::channel(Telemetry::default());
+    // A PX4 quadrotor's heartbeat heard: nothing is sent before one.
+    let (tel, tel_rx) = watch::channel(Telemetry {
+        identity: Some(crate::control::Identity {
+            autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_PX4,
+            mav_type: mavlink::dialects::ardupilotmega::MavType::MAV_TYPE_QUADROTOR,
+        }),
+        ..Telemetry::default()
+    });
     let (plan, plan_rx) = watch::channel(None);
     let (goal, goal_rx) = watch::channel(None::<Vec3>);
     let (out_tx, out) = mpsc::channel(4096);
