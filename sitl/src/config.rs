@@ -6,6 +6,7 @@
 //! May import the modules the config names (`earth`, `faults`, `fence`, `fixed_wing`,
 //! `params`, `stack`, `telemetry`); never `core` or `run`, which read it.
 
+use mavlink::dialects::common::MavVtolState;
 use skylane_model::geo::origin::check_origin;
 use std::path::PathBuf;
 
@@ -87,6 +88,9 @@ pub struct SitlConfig {
     pub fence: Vec<FenceItem>,
     /// Parameters set at the start (`--param NAME=VALUE`), over the stack's defaults.
     pub params: Vec<(String, f32)>,
+    /// A PX4 VTOL held in this `vtol_state` (`None`: not a VTOL; PX4 and the double
+    /// integrator only).
+    pub vtol: Option<MavVtolState>,
 }
 
 /// The mode of PX4's MAVLink instance (`MAV_n_MODE`), which sets its default stream rates
@@ -129,6 +133,7 @@ impl SitlConfig {
             autopilot: Stack::Px4,
             fence: Vec::new(),
             params: Vec::new(),
+            vtol: None,
         }
     }
 }
@@ -173,7 +178,10 @@ impl SitlConfig {
     /// - `faults`: probabilities in [0, 1], latency in [0, [`MAX_LATENCY_S`]] s;
     /// - `home` and `ekf_origin` a latitude in [-85, 85], a longitude in [-180, 180] and a
     ///   finite altitude; `ekf_origin_after` finite, 0 or more;
-    /// - `fence` a fence [`Fence::new`] accepts on the world around `home`.
+    /// - `fence` a fence [`Fence::new`] accepts on the world around `home`;
+    /// - `vtol` only on PX4's double integrator;
+    /// - `params` held by the stack, each within its firmware range
+    ///   ([`crate::params::firmware_range`]).
     pub fn validate(&self) -> Result<(), SitlConfigError> {
         if let Err(e) = skylane_model::check_time_scale(self.time_scale) {
             refuse("time_scale", e.to_string())?;
@@ -230,6 +238,16 @@ impl SitlConfig {
                 )?;
             }
         }
+        let vtol_ok = self.autopilot == Stack::Px4 && self.model == VehicleModel::DoubleIntegrator;
+        if self
+            .vtol
+            .is_some_and(|s| s == MavVtolState::MAV_VTOL_STATE_UNDEFINED || !vtol_ok)
+        {
+            refuse(
+                "vtol",
+                "is a PX4 VTOL's state (mc, fw, to-fw, to-mc) on the double integrator".into(),
+            )?;
+        }
         self.validate_faults()?;
         check_place("home", self.home)?;
         if let Some(o) = self.ekf_origin {
@@ -261,7 +279,7 @@ impl SitlConfig {
         let plane = matches!(self.model, VehicleModel::FixedWing(_));
         let mut p = Params::new(self.autopilot, plane);
         for (name, value) in &self.params {
-            if let Err(why) = p.set(name, *value) {
+            if let Err(why) = p.set_checked(name, *value) {
                 refuse("params", why.to_string())?;
             }
         }

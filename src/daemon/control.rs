@@ -20,6 +20,7 @@ use super::pacer::Pacer;
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
 use crate::control::{
     Change, ControlSettings, Dialect, Events, Guide, Refusal, Tick, Track, VehicleControl,
+    WithheldChange,
 };
 use crate::flight::FlightPlan;
 use crate::geometry::Vec3;
@@ -121,8 +122,9 @@ pub async fn run(
             );
         }
         // Alive while setpoints flow, and while fresh telemetry asks for none (our take-off,
-        // ArduPlane between carrots, a refused vehicle).
-        let quiet = ev.fresh && decided.setpoint.is_none() && decided.carrot.is_none();
+        // ArduPlane between carrots, a refused or withheld vehicle, no heartbeat yet).
+        let quiet = ev.fresh
+            && (t.identity.is_none() || decided.setpoint.is_none() && decided.carrot.is_none());
         let queued = send(&shared, &out, Dest::Autopilot, target, now, &decided, &t);
         let to = (Dest::Autopilot, target);
         ask_origin(&shared, &out, to, &t, &mut origin, now, None);
@@ -263,6 +265,26 @@ pub(super) fn report(
             "back, setpoints resume",
         );
     }
+    match ev.withheld {
+        WithheldChange::None => {}
+        WithheldChange::Started(why) => {
+            tracing::warn!("{who}setpoints stopped: {why}");
+            say(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                why.text(),
+                "VTOL state, no setpoints",
+            );
+        }
+        WithheldChange::Ended => {
+            tracing::info!("{who}the VTOL is in a state skylane flies: setpoints resume");
+            let text = "skylane: VTOL state ok, setpoints resume";
+            say(
+                MavSeverity::MAV_SEVERITY_NOTICE,
+                text,
+                "VTOL state ok, setpoints",
+            );
+        }
+    }
     if ev.fallback {
         c.solver_fallbacks.fetch_add(1, Ordering::Relaxed);
     }
@@ -271,7 +293,7 @@ pub(super) fn report(
     }
     let d = dialect.and_then(Result::ok);
     let control = d.map_or("OFFBOARD", |d| d.control_mode_name());
-    let name = |mode: u32| d.map_or("-", |d| d.mode_name(mode));
+    let name = |mode: u32| d.map_or_else(|| format!("{mode}"), |d| d.mode_label(mode));
     match ev.engage {
         Change::None => {}
         Change::Engaged => {
@@ -414,7 +436,9 @@ pub(super) fn send(
         }
         None => {}
     }
-    if let Some(acc) = decided.setpoint {
+    // None before the first heartbeat: who flies (a PX4 VTOL in forward flight ignores an
+    // acceleration) is not known yet.
+    if let Some(acc) = decided.setpoint.filter(|_| t.identity.is_some()) {
         // A track's position goes to the autopilot in its own frame (velocity: the same axes).
         match decided
             .track
