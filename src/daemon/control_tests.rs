@@ -237,7 +237,14 @@ async fn an_unread_fence_item_holds_an_engaged_vehicle() {
     let shared = shared();
     // The fence task found an item it cannot read (mavlink.fence: strict).
     shared.fence_blocked.store(true, Ordering::Relaxed);
-    let (tel, tel_rx) = watch::channel(Telemetry::default());
+    // A PX4 quadrotor's heartbeat heard: nothing is sent before one.
+    let (tel, tel_rx) = watch::channel(Telemetry {
+        identity: Some(crate::control::Identity {
+            autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_PX4,
+            mav_type: mavlink::dialects::ardupilotmega::MavType::MAV_TYPE_QUADROTOR,
+        }),
+        ..Telemetry::default()
+    });
     let goal = Vec3::new(200.0, 0.0, 20.0);
     let scenario = Scenario {
         world: World::from_boxes(0.0, []),
