@@ -4,6 +4,7 @@
 use mavlink::dialects::ardupilotmega::{MavAutopilot, MavType};
 
 use super::*;
+use crate::surveil::Reference;
 
 const PLANE_GUIDED: u32 = 15;
 

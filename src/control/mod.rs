@@ -25,20 +25,21 @@ mod carrot;
 pub mod dialect;
 mod engage;
 pub mod streams;
+mod tick_io;
 pub mod vtol;
 
 pub use carrot::{CARROT_AHEAD_S, CARROT_MIN_M, CARROT_PERIOD_S, CARROT_REFUSAL_SAID_S};
 pub use dialect::{Airframe, AutopilotChoice, Dialect, Identity, Refusal, SetpointKind};
 pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
 pub use streams::{MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
+pub use tick_io::{Events, Guide, Observation, Tick, Track};
 pub use vtol::{VtolState, Withheld, WithheldChange};
 
 use skylane_model::fixed_wing::FwLimits;
 
 use crate::geometry::Vec3;
-use crate::mpc::reference::PathReference;
 use crate::mpc::{Horizon, Mpc, MpcConfig, MpcError, MpcStats, Source, safety};
-use crate::surveil::{Reference, airframe_limit};
+use crate::surveil::airframe_limit;
 use crate::vehicle::{Profile, ProfileKind, State};
 
 /// A rollout reference is flown only while it reaches this far (seconds) past now: a shorter
@@ -100,98 +101,6 @@ impl ControlSettings {
             airframe: None,
         }
     }
-}
-
-/// The newest telemetry of the vehicle, as the core needs it.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Observation {
-    /// Position and velocity, z up.
-    pub state: State,
-    /// When it was measured, simulated seconds (`None`: never).
-    pub at: Option<f64>,
-    /// Heading (radians from north), for the airframe split when too slow for a track.
-    pub heading: f64,
-    /// Armed, from the heartbeat.
-    pub armed: bool,
-    /// The autopilot's custom mode, from the heartbeat.
-    pub custom_mode: u32,
-    /// Who the autopilot is, from the heartbeat (`None`: none heard yet).
-    pub identity: Option<Identity>,
-    /// LOCAL_POSITION_NED's rate now, Hz (`None`: not measured yet).
-    pub position_rate_hz: Option<f64>,
-    /// The autopilot's home (HOME_POSITION), z up in the frame of `state` (`None`: not
-    /// heard, or not placed): an ArduCopter take-off is measured above it.
-    pub home_z: Option<f64>,
-    /// A VTOL's fresh `EXTENDED_SYS_STATE.vtol_state` (`None`: none, or too old).
-    pub vtol_state: Option<VtolState>,
-}
-
-/// What the vehicle follows this tick.
-#[derive(Debug)]
-pub enum Guide<'a> {
-    /// Nothing: hold ([`Hold`]).
-    None,
-    /// A goto plan's path reference and its goal.
-    Path(&'a mut PathReference, Vec3),
-    /// A surveillance rollout (time-indexed).
-    Rollout(&'a Reference),
-}
-
-/// What happened in a tick (each true at most on the tick it happened, except `fresh` and
-/// `at_goal`, which are states).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Events {
-    /// Telemetry was fresh this tick.
-    pub fresh: bool,
-    /// Telemetry just went stale: setpoints stop.
-    pub went_stale: bool,
-    /// Telemetry just came back: setpoints resume.
-    pub resumed: bool,
-    /// The MPC fell back to the unconstrained optimum projected on the limits.
-    pub fallback: bool,
-    /// A command failed the last check (not finite, or beyond `a_max`) and was not sent.
-    pub refused: bool,
-    /// The path is finished and the vehicle is at its goal ([`crate::flight::arrived`]).
-    pub at_goal: bool,
-    /// What engaging found this tick (engaged, an override, the pilot handing back, a
-    /// refusal).
-    pub engage: Change,
-    /// The autopilot flies our take-off: no setpoint is sent (a state).
-    pub taking_off: bool,
-    /// A VTOL's setpoints just stopped (why) or started again ([`vtol`]).
-    pub withheld: WithheldChange,
-}
-
-/// Where a setpoint puts the vehicle one model step ahead on the MPC's trajectory, for a
-/// stack that flies a position and velocity ([`SetpointKind::Track`]); z up.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Track {
-    /// Position, metres.
-    pub pos: Vec3,
-    /// Velocity, m/s.
-    pub vel: Vec3,
-}
-
-/// One tick's outcome.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Tick {
-    /// The acceleration setpoint to send (finite, `|a| <= a_max`), if any.
-    pub setpoint: Option<Vec3>,
-    /// With the setpoint, for a [`SetpointKind::Track`] stack: the position and velocity it
-    /// leads to.
-    pub track: Option<Track>,
-    /// Instead of a setpoint, for a [`SetpointKind::Carrot`] stack in its control mode: the
-    /// point ahead on the reference (z up) to fly to.
-    pub carrot: Option<Vec3>,
-    /// With the carrot: the horizon's last point, on the plan itself (nearer than the
-    /// carrot), to fly instead when the carrot is outside the geofence.
-    pub carrot_on_plan: Option<Vec3>,
-    /// An engage command to send, if one is due.
-    pub command: Option<EngageCommand>,
-    /// Telemetry to ask the autopilot for, if due.
-    pub streams: Option<StreamRequest>,
-    /// What happened.
-    pub events: Events,
 }
 
 /// Longest gap, seconds, over which a measured state is carried forward to the tick.

@@ -3,6 +3,7 @@
 
 use super::tests::{DT, PX4_OFFBOARD, PX4_QUAD, hovering, plan, settings};
 use super::*;
+use crate::surveil::Reference;
 
 /// An ArduPilot identity of `mav_type`.
 fn ardupilot(mav_type: mavlink::dialects::ardupilotmega::MavType) -> Identity {

@@ -3,7 +3,9 @@
 
 use super::*;
 use crate::flight::{Scenario, prepare};
+use crate::mpc::reference::PathReference;
 use crate::planner::PlannerConfig;
+use crate::surveil::Reference;
 use crate::world::World;
 
 pub(super) const DT: f64 = 0.05;
