@@ -153,7 +153,7 @@ pub enum FenceError {
         item: usize,
     },
     /// A circle whose radius is not in (0, 10 × [`FENCE_TOP_M`]] m.
-    #[error("fence item {item}: a circle of radius {radius} m")]
+    #[error("fence item {item}: a circle of radius {} m", skylane_model::show::num(*.radius))]
     BadRadius {
         /// The circle's item.
         item: usize,
@@ -325,6 +325,16 @@ impl Fence {
 mod tests {
     use super::*;
     use skylane_model::geo::{GeoFrame, Plane};
+
+    /// Issue 25, item 9: a circle's radius printed as `{}` of a float (309 digits for 1e308).
+    #[test]
+    fn a_bad_circle_radius_prints_a_bounded_readable_number() {
+        let e = FenceError::BadRadius {
+            item: 3,
+            radius: 1e308,
+        };
+        assert_eq!(e.to_string(), "fence item 3: a circle of radius 1e308 m");
+    }
 
     const ORIGIN: GeoPoint = GeoPoint {
         lat: 47.397742,

@@ -57,7 +57,10 @@ pub fn target_verdict(
             if !p.iter().all(|c| c.is_finite() && c.abs() <= MAX_TARGET) {
                 return Err((
                     MavResult::MAV_RESULT_DENIED,
-                    format!("target refused: {:?} not within ±{MAX_TARGET} m", p),
+                    format!(
+                        "target refused: {} not within ±{MAX_TARGET} m",
+                        skylane_model::show::nums(&p)
+                    ),
                 ));
             }
             Ok(Some(p))
@@ -93,6 +96,17 @@ mod tests {
         }
         let (r, _) = target_verdict(MavCmd::MAV_CMD_NAV_WAYPOINT, Ok([0.0, 0.0])).unwrap_err();
         assert_eq!(r, MavResult::MAV_RESULT_UNSUPPORTED);
+    }
+
+    /// Issue 25, item 9: the refusal printed the target as Rust's `{:?}` of floats
+    /// (`[2000000.0, inf]`, 309 digits for `1e308`).
+    #[test]
+    fn a_refused_target_prints_bounded_readable_numbers() {
+        let roi = MavCmd::MAV_CMD_DO_SET_ROI_LOCATION;
+        let (_, why) = target_verdict(roi, Ok([1e308, f64::INFINITY])).unwrap_err();
+        assert!(why.contains("[1e308, infinity]"), "{why}");
+        let (_, why) = target_verdict(roi, Ok([2e6, 0.1 + 0.2])).unwrap_err();
+        assert!(why.contains("[2e6, 0.3]"), "{why}");
     }
 
     #[test]
