@@ -11,7 +11,9 @@ its peers on a command link."""
 import math
 import os
 import subprocess
+import threading
 import time
+from datetime import datetime
 
 from pymavlink import mavutil
 
@@ -27,6 +29,47 @@ ZONE = [(90.0, -80.0), (130.0, -80.0), (130.0, 80.0), (90.0, 80.0)]
 RADIUS = 250.0  # the home circle's, around home (the world's origin: no --ekf-origin)
 START, GOAL = (0.0, 0.0, 0.0), (200.0, 0.0, 20.0)
 SAY_EVERY_S = 10.0  # daemon/fence/mod.rs: simulated seconds between "holding" texts
+
+
+class Journal:
+    """The daemon's journal (its stderr), read as it comes by a thread, so that a test can wait
+    for a line instead of sleeping."""
+
+    def __init__(self, daemon):
+        self.lines, self.cond = [], threading.Condition()
+        self.thread = threading.Thread(target=self._read, args=(daemon.stderr,), daemon=True)
+        self.thread.start()
+
+    def _read(self, f):
+        for line in f:
+            with self.cond:
+                self.lines.append(line)
+                self.cond.notify_all()
+
+    def wait_for(self, text, seconds):
+        """Waits (at most `seconds`) for a line containing `text`; whether one came."""
+        deadline = time.monotonic() + seconds
+        with self.cond:
+            while not any(text in line for line in self.lines):
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                self.cond.wait(left)
+        return True
+
+    def text(self):
+        """Everything, once the daemon has exited (its stderr closed)."""
+        self.thread.join(timeout=10)
+        with self.cond:
+            return "".join(self.lines)
+
+    def simulated_times(self, text):
+        """The daemon's simulated time (s) of each line containing `text`: its timestamp (the
+        daemon's wall clock, RFC 3339) times SCALE, which is the daemon's own clock
+        (`Clock::now`), not the test's reading of when the line arrived."""
+        with self.cond:
+            stamps = [line.split()[0] for line in self.lines if text in line]
+        return [datetime.fromisoformat(s).timestamp() * SCALE for s in stamps]
 
 
 def fence_file(path, unknown):
@@ -58,6 +101,7 @@ def launch(tmp_path, unknown, policy=None):
         cfg.write_text(f"mavlink:\n  fence: {policy}\n")
         argv += ["--config", str(cfg)]
     daemon = subprocess.Popen(argv, stderr=subprocess.PIPE, text=True, env={**os.environ, "RUST_LOG": "info"})
+    daemon.journal = Journal(daemon)
     cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255)
     return gcs, cmd, sitl, daemon
 
@@ -104,7 +148,7 @@ def test_a_home_circle_and_an_exclusion_polygon_are_both_read_and_flown(tmp_path
         judge_flight(*fly(gcs, cmd))
     finally:
         sitl_err = stop(daemon, sitl)
-    journal = daemon.stderr.read()
+    journal = daemon.journal.text()
     assert "geofence from the autopilot: 1 exclusion and 1 inclusion zones" in journal, journal[-800:]
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
     assert ", 0 fence breaches" in sitl_err, sitl_err[-500:]
@@ -115,31 +159,34 @@ def test_a_fence_item_of_an_unknown_command_holds_and_says_why_every_10_s(tmp_pa
     try:
         join(gcs, cmd)
         said, armed, modes = [], False, set()
-        # Three "holding" texts are 20 s simulated: 2.5 s of wall time at 8x.
-        deadline, beat = time.monotonic() + 20, 0.0
+        # Three "holding" texts are 20 s simulated; the deadline is generous (a busy machine).
+        deadline, beat = time.monotonic() + 30, 0.0
         while time.monotonic() < deadline and len(said) < 3:
             if time.monotonic() - beat > 0.5:
                 beat = time.monotonic()
                 cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
             t = cmd.recv_match(type="STATUSTEXT", blocking=False)
             if t is not None and t.text.startswith("skylane: holding"):
-                said.append((time.monotonic(), t.text, t.severity))
+                said.append((t.text, t.severity))
             m = gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=0.1)
             if m is not None and m.get_srcSystem() == 1:
                 armed |= bool(m.base_mode & 128)
                 modes.add(m.custom_mode)
-        assert len(said) >= 2, f"said why {len(said)} times: {said}"
+        assert len(said) >= 3, f"said why {len(said)} times: {said}"
         # 50 characters: "skylane: holding, fence item 5 (command 5999) not "
-        assert "fence item 5 (command 5999)" in said[0][1], said[0]
-        assert all(s[2] == M.MAV_SEVERITY_CRITICAL for s in said), said
-        gaps = [b[0] - a[0] for a, b in zip(said, said[1:])]
-        wall = SAY_EVERY_S / SCALE
-        assert all(0.5 * wall < g < 2.5 * wall for g in gaps), (gaps, wall)
+        assert "fence item 5 (command 5999)" in said[0][0], said[0]
+        assert all(s[1] == M.MAV_SEVERITY_CRITICAL for s in said), said
+        # Every 10 s by the daemon's clock (its journal's times, simulated): never more often,
+        # and not skipped (a generous upper bound: the journal's times are the daemon's own).
+        times = daemon.journal.simulated_times("not flying: fence item 5 (command 5999)")
+        assert len(times) >= 3, times
+        gaps = [b - a for a, b in zip(times, times[1:])]
+        assert all(SAY_EVERY_S - 0.5 <= g < 3 * SAY_EVERY_S for g in gaps), (gaps, SAY_EVERY_S)
         assert not armed, "the vehicle was armed"
         assert ARDU_GUIDED not in modes, f"the vehicle was switched to GUIDED: {modes}"
     finally:
         sitl_err = stop(daemon, sitl)
-    journal = daemon.stderr.read()
+    journal = daemon.journal.text()
     assert "not flying: fence item 5 (command 5999) not understood" in journal, journal[-800:]
     assert "engaged:" not in journal, journal[-800:]
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
@@ -152,7 +199,7 @@ def test_with_ignore_unknown_the_zones_read_are_flown(tmp_path):
         judge_flight(*fly(gcs, cmd))
     finally:
         sitl_err = stop(daemon, sitl)
-    journal = daemon.stderr.read()
+    journal = daemon.journal.text()
     assert "geofence from the autopilot: 1 exclusion and 1 inclusion zones" in journal, journal[-800:]
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
     assert ", 0 fence breaches" in sitl_err, sitl_err[-500:]
@@ -198,11 +245,13 @@ def test_a_fence_enabled_at_run_time_applies_its_radius_and_disabled_drops_it(tm
         [str(SKYLANE), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
          "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--time-scale", str(SCALE)],
         stderr=subprocess.PIPE, text=True, env={**os.environ, "RUST_LOG": "info"})
+    journal = Journal(daemon)
     cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255)
     far = (400.0, 0.0, 20.0)
     try:
         join(gcs, cmd)
-        time.sleep(2.0)  # 16 s simulated: the fence parameters read
+        # Before the fence parameters are read, an ACCEPTED would prove nothing.
+        assert journal.wait_for("geofence limits read: ceiling none", 60), journal.lines[-10:]
         ack = goal_answer(cmd, far, M.MAV_RESULT_ACCEPTED)
         assert ack is not None and ack.result == M.MAV_RESULT_ACCEPTED, ack
         assert fence_enable(gcs, True).result == M.MAV_RESULT_ACCEPTED

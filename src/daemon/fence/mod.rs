@@ -94,6 +94,8 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
     let mut said_at = f64::NEG_INFINITY;
     let policy = shared.config.mavlink.fence;
     let (mut placed, mut version) = (None, 0u64);
+    // The limits last journalled (said when first read and on every change).
+    let mut said_limits: Option<Limits> = None;
     let mut next_refresh = 0.0;
     let mut tick = tokio::time::interval(shared.wall(TICK_S));
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
@@ -194,6 +196,10 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
         }
         let t = *ch.tel.borrow();
         let limits = reader.as_ref().and_then(|r| r.limits(now));
+        if let Some(l) = limits.filter(|l| said_limits != Some(*l)) {
+            said_limits = Some(l);
+            tracing::info!("geofence limits read: {}", describe(&l));
+        }
         let key = Some((t.anchor.epoch(), t.home, limits, version));
         if placed != key && (items.is_some() || limits.is_some_and(|l| l != Limits::default())) {
             placed = key;
@@ -279,6 +285,17 @@ fn place(items: &[FenceItem], limits: Option<Limits>, t: &Telemetry) -> Result<F
             Ok(fence)
         }
     }
+}
+
+/// The limits in words, for the journal.
+fn describe(l: &Limits) -> String {
+    let metres = |v: Option<f64>| v.map_or_else(|| "none".to_string(), |v| format!("{v:.0} m"));
+    format!(
+        "ceiling {} above home, radius {} from home, inclusion zones: {}",
+        metres(l.ceiling),
+        metres(l.radius),
+        if l.inclusion_union { "any one" } else { "every one" }
+    )
 }
 
 /// Says what fence is flown (journal; STATUSTEXT unless empty).
