@@ -166,7 +166,9 @@ def test_a_fence_item_of_an_unknown_command_holds_and_says_why_every_10_s(tmp_pa
                 beat = time.monotonic()
                 cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
             t = cmd.recv_match(type="STATUSTEXT", blocking=False)
-            if t is not None and t.text.startswith("skylane: holding"):
+            # Before home is heard the reason may be another ("geofence unreadable: ... home
+            # is not known yet"); the one judged is the item's.
+            if t is not None and t.text.startswith("skylane: holding, fence item"):
                 said.append((t.text, t.severity))
             m = gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=0.1)
             if m is not None and m.get_srcSystem() == 1:
