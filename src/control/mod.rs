@@ -253,7 +253,9 @@ impl VehicleControl {
         let mut tick = Tick::default();
         let dialect = self.dialect(obs);
         if let Some(Ok(d)) = &dialect {
-            tick.streams = self.streams.due(now, d, obs.position_rate_hz);
+            tick.streams = self
+                .streams
+                .due(now, d, obs.position_rate_hz, obs.vtol_state.is_some());
         }
         let ev = &mut tick.events;
         let fresh = obs

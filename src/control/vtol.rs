@@ -16,8 +16,11 @@
 
 use mavlink::dialects::ardupilotmega::MavVtolState;
 
-/// A `vtol_state` older than this (seconds) is not known any more: PX4 streams
-/// EXTENDED_SYS_STATE at 1 Hz on every MAVLink instance (`Mavlink::configure_streams_to_default`).
+/// A `vtol_state` older than this (seconds) is not known any more. PX4's default rate of
+/// EXTENDED_SYS_STATE depends on the MAVLink instance's mode (1 Hz in NORMAL, 5 Hz in
+/// ONBOARD, 0.1 Hz in MINIMAL, none in CUSTOM or MAGIC: `Mavlink::configure_streams_to_default`
+/// in `mavlink_main.cpp`), so skylane asks a VTOL for it at
+/// [`super::streams::VTOL_STATE_RATE_HZ`] ([`super::streams`]).
 pub const VTOL_STATE_MAX_AGE_S: f64 = 3.0;
 
 /// Where a VTOL stands, from `EXTENDED_SYS_STATE.vtol_state`.

@@ -3,7 +3,7 @@
 use mavlink::dialects::ardupilotmega::*;
 
 use crate::control::dialect::Stack;
-use crate::control::streams::WANTED_RATE_HZ;
+use crate::control::streams::{VTOL_STATE_RATE_HZ, WANTED_RATE_HZ};
 use crate::control::{StreamRequest, Track};
 use crate::geometry::Vec3;
 
@@ -126,19 +126,21 @@ pub fn mission_ack(result: MavMissionResult, requester: (u8, u8)) -> MavMessage 
 /// REQUEST_DATA_STREAM for the POSITION (and EXTRA1) group too, for firmware that ignores the
 /// interval or a link with `MAVn_OPTIONS` stream overrides. At most four messages, no heap.
 /// (REQUEST_DATA_STREAM is deprecated in common.xml, but ArduPilot's `SRn_*` groups are still
-/// set by it: `GCS_MAVLINK::handle_request_data_stream`.)
+/// set by it: `GCS_MAVLINK::handle_request_data_stream`.) A VTOL's request adds
+/// EXTENDED_SYS_STATE at [`VTOL_STATE_RATE_HZ`] (five messages at most).
 #[allow(deprecated)]
 pub fn stream_requests(req: StreamRequest, target: (u8, u8)) -> impl Iterator<Item = MavMessage> {
     const LOCAL_POSITION_NED: f32 = 32.0;
     const ATTITUDE: f32 = 30.0;
-    let interval_us = (1e6 / WANTED_RATE_HZ) as f32;
-    let interval = |id: f32| {
+    const EXTENDED_SYS_STATE: f32 = 245.0;
+    let every = |id: f32, hz: f64| {
         command(
             MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
-            [id, interval_us, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [id, (1e6 / hz) as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
             target,
         )
     };
+    let interval = |id: f32| every(id, WANTED_RATE_HZ);
     let stream = |id: MavDataStream| {
         MavMessage::REQUEST_DATA_STREAM(REQUEST_DATA_STREAM_DATA {
             req_message_rate: WANTED_RATE_HZ as u16,
@@ -154,6 +156,8 @@ pub fn stream_requests(req: StreamRequest, target: (u8, u8)) -> impl Iterator<It
         req.attitude.then(|| interval(ATTITUDE)),
         ardupilot.then(|| stream(MavDataStream::MAV_DATA_STREAM_POSITION)),
         (ardupilot && req.attitude).then(|| stream(MavDataStream::MAV_DATA_STREAM_EXTRA1)),
+        req.vtol_state
+            .then(|| every(EXTENDED_SYS_STATE, VTOL_STATE_RATE_HZ)),
     ]
     .into_iter()
     .flatten()
@@ -246,6 +250,27 @@ pub const SENT_COMMANDS: [MavCmd; 6] = [
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_vtols_stream_request_asks_for_extended_sys_state_at_2_hz() {
+        let req = StreamRequest {
+            stack: Stack::Px4,
+            attitude: false,
+            vtol_state: true,
+        };
+        let asked: Vec<_> = stream_requests(req, (1, 1))
+            .filter_map(|m| match m {
+                MavMessage::COMMAND_LONG(c) => Some((c.param1, c.param2)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(asked, vec![(32.0, 20_000.0), (245.0, 500_000.0)]);
+        let plain = StreamRequest {
+            vtol_state: false,
+            ..req
+        };
+        assert_eq!(stream_requests(plain, (1, 1)).count(), 1);
+    }
 
     #[test]
     #[allow(deprecated)] // GLOBAL_INT: what older ArduPlane takes
