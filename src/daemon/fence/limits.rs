@@ -10,8 +10,11 @@
 //!   run-time switch, which `MAV_CMD_DO_FENCE_ENABLE` and an RC switch change without touching
 //!   the parameters (`AC_Fence::enable`): SYS_STATUS's `MAV_SYS_STATUS_GEOFENCE` enabled bit
 //!   (`AC_Fence::sys_status_enabled`), or a FENCE_STATUS heard in the last
-//!   [`FENCE_STATUS_FRESH_S`] (`GCS_MAVLINK::send_fence_status` sends it only while the fence
-//!   is on, also under `FENCE_ACTION` 0, report only, when the SYS_STATUS bit stays clear).
+//!   [`FENCE_STATUS_QUIET_S`] (`GCS_MAVLINK::send_fence_status` sends it only while the fence
+//!   is on, also under `FENCE_ACTION` 0, report only, when the SYS_STATUS bit stays clear):
+//!   on at once, off only after a quiet time of three [`FENCE_STATUS_FRESH_S`] windows, so
+//!   reports coming with gaps near one window do not flip the limits (each flip re-places,
+//!   announces and replans the fence).
 //!   Any one of the three is enough: the fail-safe side is to keep a limit that may be off,
 //!   never to drop one that may be on. Neither message says which fences are on, so a fence
 //!   on at run time counts every configured kind (`FENCE_TYPE`).
@@ -36,6 +39,9 @@ pub const REREAD_S: f64 = 30.0;
 /// Seconds a FENCE_STATUS says the fence is on (ArduPilot streams it with EXTENDED_STATUS,
 /// at 1 to 4 Hz as ground stations ask: five seconds is several reports lost).
 pub const FENCE_STATUS_FRESH_S: f64 = 5.0;
+/// Seconds without a FENCE_STATUS before the fence counts as off again (hysteresis: on at
+/// once with the first report, off only after three [`FENCE_STATUS_FRESH_S`] windows).
+pub const FENCE_STATUS_QUIET_S: f64 = 3.0 * FENCE_STATUS_FRESH_S;
 
 const PX4: [&str; 2] = ["GF_MAX_VER_DIST", "GF_MAX_HOR_DIST"];
 const ARDUPILOT: [&str; 6] = [
@@ -167,7 +173,7 @@ impl LimitReader {
 
     /// Whether the stack publishes its fence as on at `now` (ArduPilot's run-time switch).
     fn switched_on(&self, now: f64) -> bool {
-        self.sys_enabled || now - self.status_at <= FENCE_STATUS_FRESH_S
+        self.sys_enabled || now - self.status_at <= FENCE_STATUS_QUIET_S
     }
 
     /// The limits at `now`, once every name is answered or absent (`None` before).
@@ -306,14 +312,37 @@ mod tests {
         r.on_sys_status(false);
         r.on_fence_status(10.0);
         assert_eq!(
-            r.limits(10.0 + FENCE_STATUS_FRESH_S).unwrap().radius,
+            r.limits(10.0 + FENCE_STATUS_QUIET_S).unwrap().radius,
             Some(300.0)
         );
         assert_eq!(
-            r.limits(10.1 + FENCE_STATUS_FRESH_S),
+            r.limits(10.1 + FENCE_STATUS_QUIET_S),
             Some(Limits::default()),
-            "no FENCE_STATUS for 5 s: off"
+            "no FENCE_STATUS for 15 s: off"
         );
+    }
+
+    #[test]
+    fn fence_status_gaps_near_the_window_do_not_flip_the_limits() {
+        let mut r = LimitReader::new(Stack::ArduPilot);
+        r.due(0.0);
+        answer(&mut r, &ARDUPILOT_OFF);
+        // Reports a little more than one window apart (lost or slow EXTENDED_STATUS).
+        let gap = FENCE_STATUS_FRESH_S + 0.5;
+        let mut next = 0.0;
+        let mut t = 0.0;
+        while t < 60.0 {
+            if t >= next {
+                r.on_fence_status(t);
+                next += gap;
+            }
+            assert_eq!(r.limits(t).unwrap().radius, Some(300.0), "flipped off at {t}");
+            t += 0.25;
+        }
+        // The reports stop: off only after the quiet time.
+        let last = next - gap;
+        assert_eq!(r.limits(last + FENCE_STATUS_QUIET_S).unwrap().radius, Some(300.0));
+        assert_eq!(r.limits(last + FENCE_STATUS_QUIET_S + 0.1), Some(Limits::default()));
     }
 
     #[test]
