@@ -160,7 +160,11 @@ fn a_px4_vtol_in_forward_flight_is_sent_no_setpoint_and_in_mc_is_flown() {
     assert!(fw.heard, "FW: no heartbeat heard");
     assert_eq!(fw.vtol_state, Some(VtolState::FixedWing));
     assert!(fw.journal.contains(WITHHELD_FW), "{}", fw.journal);
-    assert_eq!((fw.sent, fw.taken, fw.refused), (0, 0, 0), "FW: nothing streamed");
+    assert_eq!(
+        (fw.sent, fw.taken, fw.refused),
+        (0, 0, 0),
+        "FW: nothing streamed"
+    );
     assert!(!fw.engaged, "FW: engaged: {}", fw.journal);
     // MC: engaged and 200 setpoints sent, however long that takes the machine.
     let mc = fly(MavVtolState::MAV_VTOL_STATE_MC, |sent, j| {

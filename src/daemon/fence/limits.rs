@@ -336,13 +336,23 @@ mod tests {
                 r.on_fence_status(t);
                 next += gap;
             }
-            assert_eq!(r.limits(t).unwrap().radius, Some(300.0), "flipped off at {t}");
+            assert_eq!(
+                r.limits(t).unwrap().radius,
+                Some(300.0),
+                "flipped off at {t}"
+            );
             t += 0.25;
         }
         // The reports stop: off only after the quiet time.
         let last = next - gap;
-        assert_eq!(r.limits(last + FENCE_STATUS_QUIET_S).unwrap().radius, Some(300.0));
-        assert_eq!(r.limits(last + FENCE_STATUS_QUIET_S + 0.1), Some(Limits::default()));
+        assert_eq!(
+            r.limits(last + FENCE_STATUS_QUIET_S).unwrap().radius,
+            Some(300.0)
+        );
+        assert_eq!(
+            r.limits(last + FENCE_STATUS_QUIET_S + 0.1),
+            Some(Limits::default())
+        );
     }
 
     #[test]

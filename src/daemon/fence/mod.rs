@@ -294,7 +294,11 @@ fn describe(l: &Limits) -> String {
         "ceiling {} above home, radius {} from home, inclusion zones: {}",
         metres(l.ceiling),
         metres(l.radius),
-        if l.inclusion_union { "any one" } else { "every one" }
+        if l.inclusion_union {
+            "any one"
+        } else {
+            "every one"
+        }
     )
 }
 
