@@ -3,6 +3,7 @@
 
 use crate::geometry::Vec3;
 use crate::mpc::Horizon;
+use crate::vehicle::Profile;
 
 /// An ArduPlane carrot is this far ahead on the reference, seconds: further than the plane
 /// covers between two carrots, so it never arrives and starts circling.
@@ -11,6 +12,23 @@ pub const CARROT_AHEAD_S: f64 = 4.0;
 /// ... and at least this far ahead, metres: twice ArduPlane's default `WP_LOITER_RAD` (60 m),
 /// as its navigation turns onto the loiter circle before it reaches a point.
 pub const CARROT_MIN_M: f64 = 120.0;
+
+/// ArduPlane's default `WP_LOITER_RAD`, metres: GUIDED circles the point it was sent at this
+/// radius (`Plane::update_loiter`, `AP_L1_Control::update_loiter`).
+pub const LOITER_RADIUS_M: f64 = 60.0;
+
+/// Room kept between a carrot's loiter circle and the fence, metres (the plane's overshoot as
+/// it turns onto the circle).
+pub const CARROT_EDGE_BUFFER_M: f64 = 15.0;
+
+/// How far inside the fence a carrot must be, metres: the loiter circle the plane flies
+/// around it (ArduPlane's default radius, or the profile's tightest turn at cruise if wider),
+/// and [`CARROT_EDGE_BUFFER_M`].
+pub fn carrot_margin(profile: &Profile) -> f64 {
+    let turn = profile.turn_radius(profile.cruise, 1.0);
+    let turn = if turn.is_finite() { turn } else { 0.0 };
+    LOITER_RADIUS_M.max(turn) + CARROT_EDGE_BUFFER_M
+}
 
 /// The shortest time between two carrots, seconds (each restarts ArduPlane's altitude slope).
 pub const CARROT_PERIOD_S: f64 = 0.2;

@@ -28,7 +28,10 @@ pub mod streams;
 mod tick_io;
 pub mod vtol;
 
-pub use carrot::{CARROT_AHEAD_S, CARROT_MIN_M, CARROT_PERIOD_S, CARROT_REFUSAL_SAID_S};
+pub use carrot::{
+    CARROT_AHEAD_S, CARROT_EDGE_BUFFER_M, CARROT_MIN_M, CARROT_PERIOD_S, CARROT_REFUSAL_SAID_S,
+    LOITER_RADIUS_M, carrot_margin,
+};
 pub use dialect::{Airframe, AutopilotChoice, Dialect, Identity, Refusal, SetpointKind};
 pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
 pub use streams::{MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};

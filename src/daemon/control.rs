@@ -14,7 +14,7 @@ use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
 use super::anchor::OriginRequests;
-use super::carrot::{self, CarrotCheck, CarrotJournal};
+use super::carrot::CarrotJournal;
 use super::fence::Fence;
 use super::pacer::Pacer;
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
@@ -61,6 +61,7 @@ pub async fn run(
     let mut reference: Option<PathReference> = None;
     let mut fence_said = false;
     let mut carrots = CarrotJournal::default();
+    let margin = crate::control::carrot_margin(&settings.profile);
     while let Some(started) = pacer.next(&shared, &mut tel, &cancel).await {
         let t = *tel.borrow();
         let replanned = plan.has_changed().unwrap_or(false);
@@ -94,18 +95,17 @@ pub async fn run(
         core.hold_engage(!settled);
         let mut decided = core.tick(now, &obs, guide);
         if let Some(c) = decided.carrot {
-            let checked = carrot::check(&fence.borrow(), c, decided.carrot_on_plan);
-            if let Some(line) = carrots.say(&checked, now) {
+            let on_plan = decided.carrot_on_plan;
+            let f = &fence.borrow();
+            let (send, line) = carrots.judge(f, obs.state.pos, c, on_plan, margin, now);
+            if let Some((line, outside)) = line {
                 tracing::warn!("{line}");
-                if !matches!(checked, CarrotCheck::Inside(_)) {
+                if outside {
                     let text = "skylane: carrot outside fence, not sent";
                     shared.say(&out, MavSeverity::MAV_SEVERITY_WARNING, text);
                 }
             }
-            decided.carrot = match checked {
-                CarrotCheck::Inside(p) | CarrotCheck::Nearer(p, _) => Some(p),
-                CarrotCheck::Held(_) => None,
-            };
+            decided.carrot = send;
         }
         let ev = &decided.events;
         report(&shared, &out, ev, core.dialect(&obs), None);

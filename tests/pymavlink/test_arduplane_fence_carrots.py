@@ -1,9 +1,11 @@
 """ArduPlane's carrots and its fence, as on a real vehicle: the ArduPilot-personality SITL holds
-an inclusion square whose north edge is 100 m past the goal and, like current ArduPlane
+an inclusion square whose north edge is 250 m past the goal and, like current ArduPlane
 (`handle_command_int_do_reposition`, `check_destination_within_fence`), DENIES a DO_REPOSITION
-outside it. skylane reads the fence from the autopilot and never sends a carrot outside it
-(its carrot runs at least 120 m ahead of the plan, past the edge as the goal nears): it flies
-the plan's own point instead and says so once. The judges: skylane's journal (the carrot kept
+outside it. skylane reads the fence from the autopilot and never sends a carrot whose loiter
+circle (ArduPlane circles a guided point at WP_LOITER_RAD, and no tighter than the airframe
+turns: skylane's margin is 199 m for the fixed-wing profile) or straight line leaves it (its
+carrot runs at least 120 m ahead of the plan, into the margin as the goal nears): it flies the
+plan's own point instead and says so once. The judges: skylane's journal (the carrot kept
 back, no DO_REPOSITION refused), the GCS's reading of the plane's position (GUIDED, the pass by
 the goal, never outside the square) and the SITL's own fence-breach count."""
 
@@ -21,9 +23,11 @@ SKYLANE = ROOT / "target" / "release" / "skylane"
 LAT0, LON0 = 47.397742, 8.545594  # the SITL's default world origin
 R_EARTH = 6371000.0
 START, GOAL = (0.0, 0.0, 60.0), (600.0, 0.0, 60.0)
-# The north edge 50 m past the goal (the fixed-wing's planning clearance is 41.9 m): the carrot,
-# 4 s and at least 120 m ahead of the plan, crosses it in the last seconds before the goal.
-SOUTH, NORTH, HALF_WIDTH = -300.0, 650.0, 400.0
+# The north edge 250 m past the goal: a plane circling the goal (the plan's point as it ends)
+# stays inside by skylane's carrot margin (max(WP_LOITER_RAD 60 m, the profile's 184 m turn at
+# cruise) + 15 m = 199 m); the carrot, 4 s and at least 120 m ahead of the plan, comes within
+# that margin of the edge in the last seconds before the goal, and is kept back.
+SOUTH, NORTH, HALF_WIDTH = -300.0, 850.0, 400.0
 
 
 def latlon(north, east):
@@ -73,6 +77,6 @@ def test_arduplane_carrots_stay_inside_its_fence_and_none_is_denied(tmp_path):
     assert ", 0 collisions, 0 fence breaches" in sitl_err, sitl_err[-500:]
     assert "was not sent (ArduPlane would deny it)" in journal, journal[-2000:]
     # Said once per burst, not once per carrot (five a second).
-    bursts = journal.count("outside the geofence's inclusion zone 1 was not sent")
+    bursts = journal.count("of the edge of the geofence's inclusion zone 1 (the loiter circle) was not sent")
     assert 1 <= bursts <= journal.count("carrots inside the geofence again") + 1, journal[-2000:]
     assert "refused MAV_CMD_DO_REPOSITION" not in journal, journal[-2000:]

@@ -33,6 +33,9 @@ use crate::daemon::anchor::Anchor;
 use crate::geometry::{Aabb, Vec3};
 use crate::world::Obstacle;
 
+mod breach;
+pub use breach::Breach;
+
 /// Top of a fence volume, metres (the fences are from the ground up).
 pub const FENCE_TOP_M: f64 = 10_000.0;
 /// Thickness of an inclusion fence's walls, metres.
@@ -265,26 +268,10 @@ impl Fence {
             && self.home_circle.is_none()
     }
 
-    /// Why world point `p` breaks the fence (inside an exclusion, outside an inclusion).
+    /// Why world point `p` breaks the fence (inside an exclusion, outside an inclusion), said
+    /// (formatting allocates: the fast loop uses [`Fence::breach_at`]).
     pub fn breach(&self, p: &Vec3) -> Option<String> {
-        let q = [p.x, p.y];
-        if let Some(k) = self.exclusions.iter().position(|s| s.contains(q)) {
-            return Some(format!("inside the geofence's exclusion zone {}", k + 1));
-        }
-        if self.inclusion_union {
-            if !self.inclusions.is_empty() && !self.inclusions.iter().any(|s| s.contains(q)) {
-                return Some("outside every one of the geofence's inclusion zones".into());
-            }
-        } else if let Some(k) = self.inclusions.iter().position(|s| !s.contains(q)) {
-            return Some(format!("outside the geofence's inclusion zone {}", k + 1));
-        }
-        if let Some(c) = self.ceiling.filter(|&c| p.z > c) {
-            return Some(format!("above the geofence's ceiling (z {c:.1})"));
-        }
-        if let Some(Shape::Circle(_, r)) = self.home_circle.as_ref().filter(|s| !s.contains(q)) {
-            return Some(format!("farther than the geofence's {r:.0} m from home"));
-        }
-        None
+        self.breach_at(p).map(|b| b.to_string())
     }
 
     /// The boxes the planner avoids.
