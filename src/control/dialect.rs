@@ -121,6 +121,10 @@ pub enum Refusal {
     /// The vehicle is not the airframe the profile describes (`true`: the profile is a
     /// fixed-wing).
     Profile(Dialect, bool),
+    /// An ArduCopter take-off that would not climb [`super::MIN_TAKEOFF_M`] above where the
+    /// vehicle is, measured above the autopilot's home (home locked above it, or a plan's
+    /// altitude at or below it): `Mode::do_user_takeoff` would refuse it.
+    TakeoffTooLow,
 }
 
 impl std::fmt::Display for Refusal {
@@ -145,6 +149,13 @@ impl std::fmt::Display for Refusal {
                 "the {} is not flying (disarmed); take off in TAKEOFF or AUTO first, skylane \
                  does not take off a fixed-wing",
                 d.name()
+            ),
+            Refusal::TakeoffTooLow => write!(
+                f,
+                "the take-off would not climb {} m above where the copter is, measured above \
+                 the autopilot's home (ArduCopter refuses a take-off downwards: is home locked \
+                 above it?)",
+                super::MIN_TAKEOFF_M
             ),
             Refusal::Profile(d, fixed_wing) => write!(
                 f,

@@ -249,6 +249,16 @@ impl Engage {
         };
         match takeoff_alt {
             Some(to) if retry => {
+                // ArduCopter takes off only upwards (`Mode::do_user_takeoff`: param7 above
+                // its current altitude above home): anything less is refused here, with a
+                // reason, rather than retried until the autopilot disarms it.
+                let home = home_z.unwrap_or(altitude);
+                let climb = (to - home) - (altitude - home);
+                if !(climb.is_finite() && climb >= super::MIN_TAKEOFF_M - 1e-6) {
+                    self.phase = Phase::Idle;
+                    self.takeoff = Takeoff::None;
+                    return (None, Change::Refused(Refusal::TakeoffTooLow));
+                }
                 self.takeoff = Takeoff::Climbing { from: altitude, to };
                 self.backoff(now);
                 // param7 is metres above home (`Mode::do_user_takeoff_U_m` compares it with

@@ -158,10 +158,19 @@ fn ardupilot_gets_guided_never_a_px4_number() {
         e.step(1.0, copter, h(false, 4), Some(30.0)).0.map(|c| c.0),
         Some(ARM)
     );
-    let takeoff = e.step(1.5, copter, h(true, 4), Some(10.2)).0;
+    let takeoff = e.step(1.5, copter, h(true, 4), Some(12.2)).0;
     assert_eq!(takeoff.map(|c| c.0), Some(MavCmd::MAV_CMD_NAV_TAKEOFF));
     assert_eq!(
-        e.step(1.6, copter, h(true, 4), Some(10.2)).1,
+        e.step(
+            1.6,
+            copter,
+            Heard {
+                altitude: 12.0,
+                ..h(true, 4)
+            },
+            Some(12.2)
+        )
+        .1,
         Change::Engaged
     );
     // RTL (6) is not GUIDED: an override, not ours.
@@ -377,4 +386,39 @@ fn param7_is_measured_from_home_position_not_the_arming_point() {
         )),
         "30 m is 42 m above home"
     );
+}
+
+#[test]
+fn a_takeoff_arducopter_would_refuse_as_downwards_is_refused_with_a_reason() {
+    let copter = dialect(
+        MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        MavType::MAV_TYPE_QUADROTOR,
+    );
+    const GUIDED: u32 = 4;
+    // Armed on the ground 20 m below a locked home, asked for 1 m above where it stands (or
+    // a height that is not a number): ArduCopter would answer FAILED, again and again.
+    let at = |armed| Heard {
+        armed,
+        mode: GUIDED,
+        altitude: 0.0,
+        climb_rate: 0.0,
+        home_z: Some(20.0),
+    };
+    for to in [1.0, -5.0, f64::NAN] {
+        let mut e = Engage::default();
+        e.request();
+        assert_eq!(
+            e.step(0.0, copter, at(false), Some(to)).0.map(|c| c.0),
+            Some(ARM)
+        );
+        let (cmd, change) = e.step(0.5, copter, at(true), Some(to));
+        assert_eq!(cmd, None, "no NAV_TAKEOFF for {to}");
+        assert_eq!(change, Change::Refused(Refusal::TakeoffTooLow), "{to}");
+        assert_eq!(
+            e.phase(),
+            Phase::Idle,
+            "the request is dropped, not retried"
+        );
+        assert!(Refusal::TakeoffTooLow.to_string().contains("home"));
+    }
 }
