@@ -8,17 +8,18 @@
 //! by the loiter circle's margin and along the straight line to the point ([`check`]).
 
 use crate::daemon::fence::Fence;
+use crate::daemon::fence::volumes::Breach;
 use crate::geometry::Vec3;
 
 /// A carrot checked against the fence.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CarrotCheck {
     /// Inside by the margin, and so is the line to it: sent.
     Inside(Vec3),
     /// Outside (why): the plan's own point, inside by the margin, is sent instead.
-    Nearer(Vec3, String),
+    Nearer(Vec3, Breach),
     /// Outside, and so is the plan's point, or there is none (why): nothing is sent.
-    Held(String),
+    Held(Breach),
 }
 
 /// `carrot` (world point) against `fence`, with the plan's point `on_plan` as the fallback,
@@ -37,7 +38,6 @@ pub fn check(
     let Some(why) = fence.breach_circled(&from, &carrot, margin) else {
         return CarrotCheck::Inside(carrot);
     };
-    let why = why.to_string();
     match on_plan.filter(|p| fence.breach_circled(&from, p, margin).is_none()) {
         Some(p) => CarrotCheck::Nearer(p, why),
         None => CarrotCheck::Held(why),
@@ -112,6 +112,7 @@ impl CarrotJournal {
         now: f64,
     ) -> (Option<Vec3>, Option<(String, bool)>) {
         let checked = check(fence, from, carrot, on_plan, margin);
+        // Judged without allocating: a line is formatted only when it is said.
         let outside = !matches!(checked, CarrotCheck::Inside(_));
         let line = self.say(&checked, now).map(|l| (l, outside));
         let send = match checked {
@@ -159,7 +160,7 @@ mod tests {
         else {
             panic!("held");
         };
-        assert!(why.contains("exclusion"), "{why}");
+        assert!(why.to_string().contains("exclusion"), "{why}");
         assert!(matches!(check(&f, O, out, None, 0.0), CarrotCheck::Held(_)));
         // Above the ceiling (the altitude limit) is outside too.
         let capped = Fence {
@@ -191,11 +192,7 @@ mod tests {
         // Flickering along the edge: not said again within 10 s.
         for k in 0..20 {
             let t = 2.0 + 0.2 * f64::from(k);
-            let c = if k % 2 == 0 {
-                out(near)
-            } else {
-                inside.clone()
-            };
+            let c = if k % 2 == 0 { out(near) } else { inside };
             assert_eq!(j.say(&c, t), None, "{t}");
         }
         assert!(j.say(&out(near), 12.0).is_some(), "a new burst, 10 s on");
@@ -216,7 +213,7 @@ mod tests {
             panic!("held: the plan's point is as near the edge");
         };
         assert!(
-            why.contains("within") && why.contains("inclusion zone 1"),
+            why.to_string().contains("within") && why.to_string().contains("inclusion zone 1"),
             "{why}"
         );
         // The plan's point, far enough inside, is flown instead.
@@ -232,7 +229,7 @@ mod tests {
             panic!("held: the line crosses the exclusion");
         };
         assert!(
-            why.contains("line") && why.contains("exclusion zone 1"),
+            why.to_string().contains("line") && why.to_string().contains("exclusion zone 1"),
             "{why}"
         );
         // Far from every edge, with a clear line: sent.
@@ -241,5 +238,16 @@ mod tests {
             check(&f, Vec3::new(200.0, 150.0, 80.0), clear, None, margin),
             CarrotCheck::Inside(clear)
         );
+    }
+
+    #[test]
+    fn a_fenced_carrot_is_judged_without_allocating() {
+        // Nothing in a judged carrot owns the heap (the reason is a small enum, formatted
+        // only when a journal line is due), and the judging itself builds no string.
+        assert!(!std::mem::needs_drop::<CarrotCheck>());
+        assert!(!std::mem::needs_drop::<Breach>());
+        let f = fence();
+        let c = check(&f, O, Vec3::new(1100.0, 100.0, 80.0), None, 70.0);
+        assert_eq!(c, CarrotCheck::Held(Breach::Inclusion(0)));
     }
 }

@@ -147,11 +147,11 @@ fn carrot_refusal(
     core: &mut VehicleControl,
     now: f64,
 ) {
-    let refused = shared.carrot_refused.lock().ok().and_then(|mut r| r.take());
-    if let Some(result) = refused {
+    let refused = shared.carrot_refused.swap(0, Ordering::Relaxed);
+    if let Some(result) = refused.checked_sub(1) {
         if core.carrot_refused(now) {
             tracing::warn!(
-                "autopilot refused MAV_CMD_DO_REPOSITION with {result:?}: holding, no more \
+                "autopilot refused MAV_CMD_DO_REPOSITION with MAV_RESULT {result}: holding, no more \
                  carrots until a new plan, a new goal or control handed back (ArduPlane \
                  circles the last point it took)"
             );

@@ -38,12 +38,12 @@ mod tasks;
 pub mod telemetry;
 
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use mavlink::MavHeader;
-use mavlink::dialects::ardupilotmega::{MavMessage, MavResult, MavSeverity};
+use mavlink::dialects::ardupilotmega::{MavMessage, MavSeverity};
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
@@ -108,8 +108,9 @@ pub struct Shared {
     /// engage once per request, clearing an override).
     pub engage_requests: AtomicU64,
     /// The autopilot's newest refusal of a carrot (`DO_REPOSITION`'s COMMAND_ACK), set by the
-    /// router, taken by the goto control loop (which says it once and holds).
-    pub carrot_refused: Mutex<Option<MavResult>>,
+    /// router, taken by the goto control loop (which says it once and holds): the
+    /// MAV_RESULT's number plus one, 0 for none (an atomic: the fast loop takes no lock).
+    pub carrot_refused: AtomicU32,
     /// The flight as the daemon saw it (demo only: telemetry and commanded acceleration).
     pub flight: Option<Mutex<Vec<Sample>>>,
     /// Benchmarks only: per-tick time from reading the telemetry to the setpoint queued, µs
@@ -292,7 +293,7 @@ impl Daemon {
             goal_reached: AtomicBool::new(false),
             fence_settled: AtomicBool::new(false),
             fence_blocked: AtomicBool::new(false),
-            carrot_refused: Mutex::new(None),
+            carrot_refused: AtomicU32::new(0),
             engage_requests: AtomicU64::new(0),
             flight: record.then(|| Mutex::new(Vec::new())),
             tick_us: None,

@@ -190,9 +190,8 @@ async fn apply(
     }
     if let Some((MavCmd::MAV_CMD_DO_REPOSITION, result)) = fx.refused {
         if shared.config.mission.kind == MissionKind::Goto {
-            if let Ok(mut r) = shared.carrot_refused.lock() {
-                *r = Some(result);
-            }
+            let n = (result as u32).saturating_add(1);
+            shared.carrot_refused.store(n, Ordering::Relaxed);
         }
     }
     if let Some(n) = fx.fence {
