@@ -72,6 +72,13 @@ impl CarrotJournal {
         if std::mem::replace(&mut self.state, state) == state {
             return None;
         }
+        // A line of carrots kept back is formatted only when it is due.
+        let due = self
+            .said
+            .is_none_or(|(at, worst)| now - at >= SAY_EVERY_S || state > worst);
+        if !due && !matches!(c, CarrotCheck::Inside(_)) {
+            return None;
+        }
         let line = match c {
             CarrotCheck::Inside(_) => {
                 return std::mem::take(&mut self.owed_inside)
@@ -86,12 +93,6 @@ impl CarrotJournal {
                  inside: holding (the plane circles the last point it took)"
             ),
         };
-        let due = self
-            .said
-            .is_none_or(|(at, worst)| now - at >= SAY_EVERY_S || state > worst);
-        if !due {
-            return None;
-        }
         self.said = Some((now, state));
         self.owed_inside = true;
         Some(line)
