@@ -38,6 +38,7 @@ fn shared_on(sim: Option<skylane_model::sim_clock::SimClock>) -> Arc<Shared> {
         fence_settled: AtomicBool::new(true),
         fence_blocked: AtomicBool::new(false),
         carrot_refused: std::sync::atomic::AtomicU32::new(0),
+        fleet_carrots_refused: std::sync::atomic::AtomicU32::new(0),
         engage_requests: std::sync::atomic::AtomicU64::new(0),
         flight: None,
         tick_us: None,

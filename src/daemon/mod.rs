@@ -111,6 +111,9 @@ pub struct Shared {
     /// router, taken by the goto control loop (which says it once and holds): the
     /// MAV_RESULT's number plus one, 0 for none (an atomic: the fast loop takes no lock).
     pub carrot_refused: AtomicU32,
+    /// The fleet slots whose autopilot refused a carrot (bit i for slot i), set by the
+    /// router, taken by the surveil control loop (which holds that slot's carrots).
+    pub fleet_carrots_refused: AtomicU32,
     /// The flight as the daemon saw it (demo only: telemetry and commanded acceleration).
     pub flight: Option<Mutex<Vec<Sample>>>,
     /// Benchmarks only: per-tick time from reading the telemetry to the setpoint queued, µs
@@ -294,6 +297,7 @@ impl Daemon {
             fence_settled: AtomicBool::new(false),
             fence_blocked: AtomicBool::new(false),
             carrot_refused: AtomicU32::new(0),
+            fleet_carrots_refused: AtomicU32::new(0),
             engage_requests: AtomicU64::new(0),
             flight: record.then(|| Mutex::new(Vec::new())),
             tick_us: None,

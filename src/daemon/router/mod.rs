@@ -151,7 +151,7 @@ async fn apply(
     }
     let repeated = fx
         .refused
-        .is_some_and(|(cmd, result)| !refusals.say(cmd, result, shared.now()));
+        .is_some_and(|(cmd, result)| !refusals.say(requester.0, cmd, result, shared.now()));
     if let Some(w) = fx.warn.as_ref().filter(|_| !repeated) {
         tracing::warn!("{w}");
     }
@@ -192,6 +192,14 @@ async fn apply(
         if shared.config.mission.kind == MissionKind::Goto {
             let n = (result as u32).saturating_add(1);
             shared.carrot_refused.store(n, Ordering::Relaxed);
+        } else if let Some(i) = ch.fleet.borrow().index_of(requester.0) {
+            // The fleet loop holds that slot's carrots (bit i: at most MAX_FLEET, 8, slots).
+            let bit = 1u32
+                .checked_shl(u32::try_from(i).unwrap_or(u32::MAX))
+                .unwrap_or(0);
+            shared
+                .fleet_carrots_refused
+                .fetch_or(bit, Ordering::Relaxed);
         }
     }
     if let Some(n) = fx.fence {
@@ -228,23 +236,28 @@ async fn apply(
 /// Seconds between two journal lines of the same refusal (command and result).
 const REFUSAL_SAID_EVERY_S: f64 = 10.0;
 
-/// The refusals of our commands a link has journalled: the same command refused with the same
-/// result is said once per [`REFUSAL_SAID_EVERY_S`] (a PX4 asked for its EKF origin before it
-/// has one DENIES every ask); a new result is said at once.
+/// The refusals of our commands a link has journalled, per vehicle (system id): the same
+/// vehicle refusing the same command with the same result is said once per
+/// [`REFUSAL_SAID_EVERY_S`] (a PX4 asked for its EKF origin before it has one DENIES every
+/// ask); a new result, or another vehicle on a shared link, is said at once.
 #[derive(Debug, Default)]
-struct Refusals(Vec<(MavCmd, MavResult, f64)>);
+struct Refusals(Vec<(u8, MavCmd, MavResult, f64)>);
 
 impl Refusals {
-    /// True if the refusal of `cmd` with `result` at `now` is to be said.
-    fn say(&mut self, cmd: MavCmd, result: MavResult, now: f64) -> bool {
-        match self.0.iter_mut().find(|(c, _, _)| *c == cmd) {
-            Some((_, r, at)) if *r == result && now - *at < REFUSAL_SAID_EVERY_S => false,
+    /// True if `sysid`'s refusal of `cmd` with `result` at `now` is to be said.
+    fn say(&mut self, sysid: u8, cmd: MavCmd, result: MavResult, now: f64) -> bool {
+        match self
+            .0
+            .iter_mut()
+            .find(|(s, c, _, _)| *s == sysid && *c == cmd)
+        {
+            Some((_, _, r, at)) if *r == result && now - *at < REFUSAL_SAID_EVERY_S => false,
             Some(said) => {
-                *said = (cmd, result, now);
+                *said = (sysid, cmd, result, now);
                 true
             }
             None => {
-                self.0.push((cmd, result, now));
+                self.0.push((sysid, cmd, result, now));
                 true
             }
         }
@@ -275,14 +288,44 @@ mod tests {
         let mut r = Refusals::default();
         let ask = MavCmd::MAV_CMD_REQUEST_MESSAGE;
         let (denied, failed) = (MavResult::MAV_RESULT_DENIED, MavResult::MAV_RESULT_FAILED);
-        assert!(r.say(ask, denied, 0.0));
-        assert!(!r.say(ask, denied, 2.0));
+        assert!(r.say(1, ask, denied, 0.0));
+        assert!(!r.say(1, ask, denied, 2.0));
         assert!(
-            r.say(MavCmd::MAV_CMD_NAV_TAKEOFF, denied, 2.0),
+            r.say(1, MavCmd::MAV_CMD_NAV_TAKEOFF, denied, 2.0),
             "another command"
         );
-        assert!(r.say(ask, failed, 3.0), "another result");
-        assert!(!r.say(ask, failed, 12.9));
-        assert!(r.say(ask, failed, 13.0));
+        assert!(r.say(1, ask, failed, 3.0), "another result");
+        assert!(!r.say(1, ask, failed, 12.9));
+        assert!(r.say(1, ask, failed, 13.0));
+    }
+
+    #[test]
+    fn one_vehicles_refusal_does_not_hide_anothers_and_names_its_system() {
+        let mut r = Refusals::default();
+        let carrot = MavCmd::MAV_CMD_DO_REPOSITION;
+        let denied = MavResult::MAV_RESULT_DENIED;
+        assert!(r.say(1, carrot, denied, 0.0));
+        assert!(
+            r.say(2, carrot, denied, 1.0),
+            "vehicle 2 on the same link: said"
+        );
+        assert!(!r.say(1, carrot, denied, 2.0));
+        assert!(!r.say(2, carrot, denied, 3.0));
+        // The line names the system that refused.
+        let cfg = crate::config::MavlinkConfig::default();
+        let ack = mavlink::dialects::ardupilotmega::MavMessage::COMMAND_ACK(
+            mavlink::dialects::ardupilotmega::COMMAND_ACK_DATA {
+                command: carrot,
+                result: denied,
+                ..Default::default()
+            },
+        );
+        let warn = reports::autopilot_says(&cfg, &ack, false, 2)
+            .warn
+            .unwrap_or_default();
+        assert!(
+            warn.contains("(system 2) refused MAV_CMD_DO_REPOSITION"),
+            "{warn}"
+        );
     }
 }

@@ -27,8 +27,14 @@ pub(super) const MAX_ROLL: f64 = std::f64::consts::FRAC_PI_2;
 /// denied: ...", ArduPilot's "PreArm: ..." come as CRITICAL). A refused carrot
 /// (`DO_REPOSITION`, sent five times a second) is not journalled here but handed on as
 /// [`Effects::refused`]: the goto control loop says it once per burst and holds (`goto`; a
-/// surveil fleet's refused carrot is journalled here, each one).
-pub(super) fn autopilot_says(id: &MavlinkConfig, msg: &MavMessage, goto: bool) -> Effects {
+/// surveil fleet's refused carrot is journalled here, as the router's refusals are, and its
+/// slot's carrots held by the fleet loop). `sysid` is the sender's system id, named in the line.
+pub(super) fn autopilot_says(
+    id: &MavlinkConfig,
+    msg: &MavMessage,
+    goto: bool,
+    sysid: u32,
+) -> Effects {
     let mut refused = None;
     let warn = match msg {
         MavMessage::COMMAND_ACK(a)
@@ -41,8 +47,12 @@ pub(super) fn autopilot_says(id: &MavlinkConfig, msg: &MavMessage, goto: bool) -
                 ) =>
         {
             refused = Some((a.command, a.result));
-            (!goto || a.command != MavCmd::MAV_CMD_DO_REPOSITION)
-                .then(|| format!("autopilot refused {:?} with {:?}", a.command, a.result))
+            (!goto || a.command != MavCmd::MAV_CMD_DO_REPOSITION).then(|| {
+                format!(
+                    "autopilot (system {sysid}) refused {:?} with {:?}",
+                    a.command, a.result
+                )
+            })
         }
         MavMessage::STATUSTEXT(t)
             if (t.severity as u32) <= MavSeverity::MAV_SEVERITY_WARNING as u32 =>

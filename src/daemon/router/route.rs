@@ -139,7 +139,7 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             let why = "surveil targets need mission.kind surveil";
             Effects::refusal(None, *command, MavResult::MAV_RESULT_UNSUPPORTED, why)
         }
-        _ if from_autopilot => autopilot_says(id, msg, true),
+        _ if from_autopilot => autopilot_says(id, msg, true, h.system_id),
         MavMessage::LOCAL_POSITION_NED(_) | MavMessage::HEARTBEAT(_) => {
             Effects::counted(Count::Foreign)
         }

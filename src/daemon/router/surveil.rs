@@ -77,7 +77,7 @@ pub(super) fn surveil_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage
             let place = place::from_long(c.param5, c.param6, c.param7);
             answer_target(ctx, msg, c.command, Ok(place))
         }
-        _ if slot.is_some() => autopilot_says(id, msg, false),
+        _ if slot.is_some() => autopilot_says(id, msg, false, h.system_id),
         _ => Effects::default(),
     }
 }

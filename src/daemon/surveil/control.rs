@@ -8,6 +8,7 @@
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 
+use mavlink::dialects::ardupilotmega::MavSeverity;
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
@@ -50,7 +51,19 @@ pub async fn run(
             cores.iter_mut().for_each(VehicleControl::request_engage);
         }
         let (mut any_fresh, mut any_stale) = (false, false);
+        let refused = shared.fleet_carrots_refused.swap(0, Ordering::Relaxed);
         for (i, (v, core)) in snapshot.vehicles().iter().zip(cores.iter_mut()).enumerate() {
+            let bit = 1u32.checked_shl(u32::try_from(i).unwrap_or(u32::MAX));
+            if bit.is_some_and(|b| refused & b != 0) && core.carrot_refused(now) {
+                // Held until a new target or control handed back (said once per burst).
+                tracing::warn!(
+                    "vehicle {}: autopilot refused MAV_CMD_DO_REPOSITION: holding its carrots \
+                     (ArduPlane circles the last point it took)",
+                    v.sysid
+                );
+                let text = format!("skylane: vehicle {} carrot refused, holding", v.sysid);
+                shared.say(&out, MavSeverity::MAV_SEVERITY_WARNING, &text);
+            }
             let reference = current
                 .as_ref()
                 .and_then(|p| p.refs.get(i))
