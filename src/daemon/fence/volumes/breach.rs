@@ -200,3 +200,38 @@ impl std::fmt::Display for Breach {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_line_through_a_circle_or_out_of_an_inclusion_breaks_the_fence() {
+        let f = Fence {
+            inclusions: vec![Shape::Circle([0.0, 0.0], 1000.0)],
+            exclusions: vec![Shape::Circle([0.0, 500.0], 100.0)],
+            ..Fence::default()
+        };
+        let at = |x: f64, y: f64| Vec3::new(x, y, 50.0);
+        // Both ends clear of the exclusion circle, the line through it.
+        assert_eq!(
+            f.breach_circled(&at(0.0, 300.0), &at(0.0, 700.0), 10.0),
+            Some(Breach::LineExclusion(0))
+        );
+        // Passing beside it: clear.
+        assert_eq!(
+            f.breach_circled(&at(200.0, 300.0), &at(200.0, 700.0), 10.0),
+            None
+        );
+        // From outside the inclusion (a plane already out) to inside: the line leaves it.
+        assert_eq!(
+            f.breach_circled(&at(1100.0, 0.0), &at(600.0, 0.0), 10.0),
+            Some(Breach::LineInclusion(Some(0)))
+        );
+        // Near the inclusion's edge, by the margin.
+        assert_eq!(
+            f.breach_circled(&at(0.0, 0.0), &at(-950.0, 0.0), 60.0),
+            Some(Breach::NearInclusion(Some(0), 60.0))
+        );
+    }
+}
