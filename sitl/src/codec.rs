@@ -13,11 +13,7 @@ use mavlink::{
     MessageData,
 };
 use skylane_model::framing::{MAGIC_V2, crc};
-
-/// MISSION_ITEM_INT's message id.
-pub const MISSION_ITEM_INT_ID: u32 = 73;
-/// MISSION_ITEM_INT's payload length with its `mission_type` extension.
-const MISSION_ITEM_INT_LEN: usize = 38;
+pub use skylane_model::transport::mission_item::{MISSION_ITEM_INT_ID, RawMissionItem};
 
 /// A message to send: one the dialect holds, or a MISSION_ITEM_INT of a command it lacks.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,56 +34,9 @@ impl From<MavMessage> for Wire {
     }
 }
 
-/// A MISSION_ITEM_INT's numbers, whatever its command (the layout of
-/// `src/daemon/link/raw_item.rs`, which reads them back).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RawMissionItem {
-    /// param1 to param4.
-    pub params: [f32; 4],
-    /// Latitude, degE7.
-    pub x: i32,
-    /// Longitude, degE7.
-    pub y: i32,
-    /// Altitude.
-    pub z: f32,
-    /// The item's number.
-    pub seq: u16,
-    /// The MAV_CMD, as a number.
-    pub command: u16,
-    /// Addressed to this system.
-    pub target_system: u8,
-    /// Addressed to this component.
-    pub target_component: u8,
-    /// The MAV_FRAME, as a number.
-    pub frame: u8,
-    /// MAV_MISSION_TYPE (1: fence).
-    pub mission_type: u8,
-}
-
-impl RawMissionItem {
-    /// The payload by MISSION_ITEM_INT's wire layout (fields by size: params, x, y, z, seq,
-    /// command, targets, frame, current 0, autocontinue 0, then the `mission_type` extension).
-    pub fn payload(&self) -> [u8; MISSION_ITEM_INT_LEN] {
-        let mut p = [0u8; MISSION_ITEM_INT_LEN];
-        for (k, v) in self.params.iter().enumerate() {
-            p[4 * k..4 * k + 4].copy_from_slice(&v.to_le_bytes());
-        }
-        p[16..20].copy_from_slice(&self.x.to_le_bytes());
-        p[20..24].copy_from_slice(&self.y.to_le_bytes());
-        p[24..28].copy_from_slice(&self.z.to_le_bytes());
-        p[28..30].copy_from_slice(&self.seq.to_le_bytes());
-        p[30..32].copy_from_slice(&self.command.to_le_bytes());
-        p[32] = self.target_system;
-        p[33] = self.target_component;
-        p[34] = self.frame;
-        p[37] = self.mission_type;
-        p
-    }
-
-    /// The item as the dialect's message, if the dialect knows its command and frame.
-    pub fn decoded(&self) -> Option<MavMessage> {
-        MavMessage::parse(MavlinkVersion::V2, MISSION_ITEM_INT_ID, &self.payload()).ok()
-    }
+/// Item `it` as the dialect's message, if the dialect knows its command and frame.
+pub fn dialect_message(it: &RawMissionItem) -> Option<MavMessage> {
+    MavMessage::parse(MavlinkVersion::V2, MISSION_ITEM_INT_ID, &it.payload()).ok()
 }
 
 /// The dialect's MAV_CMD numbered `command`, if it has one.
@@ -104,7 +53,7 @@ pub fn mav_cmd(command: u16) -> Option<MavCmd> {
         frame: 0,
         mission_type: 1,
     };
-    match probe.decoded() {
+    match dialect_message(&probe) {
         Some(MavMessage::MISSION_ITEM_INT(d)) => Some(d.command),
         _ => None,
     }
@@ -258,7 +207,7 @@ mod tests {
             sequence: 9,
         };
         let it = raw(5003);
-        let msg = it.decoded().expect("5003 is in the dialect");
+        let msg = dialect_message(&it).expect("5003 is in the dialect");
         assert_eq!(
             encode_wire(h, &Wire::MissionItem(it)),
             encode(h, &msg),
@@ -266,7 +215,7 @@ mod tests {
         );
         // A command the dialect lacks frames all the same, and decodes as undecodable.
         let home = raw(5005);
-        assert!(home.decoded().is_none() && !dialect_knows(5005) && dialect_knows(5003));
+        assert!(dialect_message(&home).is_none() && !dialect_knows(5005) && dialect_knows(5003));
         let mut out = Vec::new();
         let s = decode(&encode_wire(h, &Wire::MissionItem(home)), &mut out);
         assert_eq!(

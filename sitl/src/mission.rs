@@ -258,7 +258,7 @@ impl<P: Copy> FenceServer<P> {
             frame: it.frame as u8,
             mission_type: FENCE as u8,
         };
-        match raw.decoded() {
+        match crate::codec::dialect_message(&raw) {
             Some(msg) => msg.into(),
             None => Wire::MissionItem(raw),
         }

@@ -18,7 +18,6 @@
 //! daemon's signing ([`Auth`]); nothing else of the daemon.
 
 mod error;
-pub mod raw_item;
 mod serial;
 mod stream;
 mod tcp;
@@ -38,7 +37,7 @@ use tokio_util::sync::CancellationToken;
 use super::signing::Auth;
 use crate::config::{Direction, LinkAddr, Transport};
 pub use error::LinkError;
-pub use raw_item::RawMissionItem;
+pub use skylane_model::transport::mission_item::{MISSION_ITEM_INT_ID, RawMissionItem};
 pub use skylane_model::transport::peers::SERIAL_PEER;
 use stream::Streams;
 use udp::UdpLink;
@@ -225,7 +224,7 @@ pub struct Decoded {
 /// What a datagram held besides the messages the dialect decodes.
 #[derive(Debug, Default)]
 pub struct Undecoded {
-    /// MISSION_ITEM_INTs of a command or frame the dialect does not know ([`raw_item`]),
+    /// MISSION_ITEM_INTs of a command or frame the dialect does not know ([`RawMissionItem`]),
     /// each with its header and what the check said of its frame.
     pub items: Vec<(MavHeader, RawMissionItem, Auth)>,
 }
@@ -265,8 +264,8 @@ pub fn decode_with(
                 };
                 match MavMessage::parse(MavlinkVersion::V2, raw.message_id(), raw.payload()) {
                     Ok(msg) => out.push((header, msg, check(raw.raw_bytes()))),
-                    Err(_) if raw.message_id() == raw_item::MISSION_ITEM_INT_ID => {
-                        match raw_item::parse(raw.payload()) {
+                    Err(_) if raw.message_id() == MISSION_ITEM_INT_ID => {
+                        match RawMissionItem::parse(raw.payload()) {
                             Some(item) => {
                                 d.raw_items += 1;
                                 let auth = check(raw.raw_bytes());

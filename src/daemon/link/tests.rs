@@ -231,3 +231,36 @@ fn a_fence_item_of_a_command_the_dialect_lacks_is_kept_not_counted_bad() {
     );
     assert_eq!(out.len(), 1);
 }
+
+/// The model's MISSION_ITEM_INT layout reads back what this dialect writes.
+#[test]
+fn the_layout_reads_back_what_the_dialect_writes() {
+    use mavlink::dialects::ardupilotmega::{
+        MISSION_ITEM_INT_DATA, MavCmd, MavFrame, MavMessage, MavMissionType,
+    };
+    let d = MISSION_ITEM_INT_DATA {
+        param1: 150.0,
+        param2: 2.0,
+        param3: 3.0,
+        param4: 4.0,
+        x: 473_977_420,
+        y: 85_455_940,
+        z: 12.5,
+        seq: 7,
+        command: MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+        target_system: 1,
+        target_component: 191,
+        frame: MavFrame::MAV_FRAME_GLOBAL,
+        current: 0,
+        autocontinue: 1,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE,
+    };
+    let mut buf = [0u8; 255];
+    let n = MavMessage::MISSION_ITEM_INT(d.clone()).ser(mavlink::MavlinkVersion::V2, &mut buf);
+    let r = RawMissionItem::parse(&buf[..n]).unwrap();
+    assert_eq!(r.params, [150.0, 2.0, 3.0, 4.0]);
+    assert_eq!((r.x, r.y, r.z, r.seq), (473_977_420, 85_455_940, 12.5, 7));
+    assert_eq!((r.command, r.frame, r.mission_type), (5003, 0, 1));
+    assert_eq!((r.target_system, r.target_component), (1, 191));
+    assert_eq!(RawMissionItem::parse(&[0u8; 39]), None);
+}
