@@ -34,6 +34,12 @@ pub enum BenchDaemonError {
     /// The daemon's link reports no local address to send to.
     #[error("the daemon's link has no local address")]
     NoLocalAddr,
+    /// Not one setpoint came back: the figures would measure nothing.
+    #[error("the daemon sent no setpoint in {seconds} s: nothing was measured")]
+    NoSetpoints {
+        /// How long the run was, seconds.
+        seconds: f64,
+    },
 }
 
 /// Runs the daemon at `rate_hz` for `seconds` and returns the figures.
@@ -94,6 +100,11 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, BenchDaemo
                     x: state.pos.x as f32, y: state.pos.y as f32, z: -state.pos.z as f32,
                     vx: state.vel.x as f32, vy: state.vel.y as f32, vz: -state.vel.z as f32,
                 });
+                // A PX4 quadrotor's heartbeat at 1 Hz, first before any position: the daemon
+                // sends no setpoint to a vehicle it has not heard.
+                if k % 50 == 0 {
+                    let _ = ap.send_to(&encode(h, &heartbeat()), &daemon_addr).await;
+                }
                 let _ = ap.send_to(&encode(h, &lpn), &daemon_addr).await;
                 last_sent = Some(Instant::now());
                 k += 1;
@@ -114,6 +125,11 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, BenchDaemo
                 }
             }
         }
+    }
+    if arrivals.is_empty() {
+        cancel.cancel();
+        let _ = tokio::time::timeout(Duration::from_secs(3), daemon.join()).await;
+        return Err(BenchDaemonError::NoSetpoints { seconds });
     }
     let cpu = (cpu_seconds() - cpu0) / wall0.elapsed().as_secs_f64();
     let rss_mb = rss_kb() / 1024.0;
@@ -152,6 +168,18 @@ async fn run(rate_hz: f64, seconds: f64) -> Result<serde_json::Value, BenchDaemo
     }))
 }
 
+/// The test autopilot's heartbeat: a PX4 quadrotor, standby.
+fn heartbeat() -> MavMessage {
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_QUADROTOR,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+        base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+        system_status: MavState::MAV_STATE_STANDBY,
+        mavlink_version: 3,
+    })
+}
+
 /// User + system CPU seconds of this process (Linux /proc; 0 elsewhere).
 fn cpu_seconds() -> f64 {
     let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
@@ -174,4 +202,19 @@ fn rss_kb() -> f64 {
                 .and_then(|v| v.parse().ok())
         })
         .unwrap_or(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bench's autopilot sent no heartbeat, so once the daemon waited for one the bench
+    /// measured nothing (0 setpoints) and still printed figures.
+    #[test]
+    fn the_daemon_bench_gets_setpoints_or_says_it_measured_nothing() {
+        let figures = daemon_figures(20.0, 2.0);
+        assert!(figures.get("error").is_none(), "{figures}");
+        let received = figures["setpoints_received"].as_u64().unwrap_or(0);
+        assert!(received > 0, "{figures}");
+    }
 }
