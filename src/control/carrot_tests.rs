@@ -13,17 +13,7 @@ const PLANE_GUIDED: u32 = 15;
 fn plane() -> (VehicleControl, Reference, impl Fn(f64) -> Observation) {
     let fw = ControlSettings::goto(Profile::fixed_wing(), MpcConfig::default(), 0.5, false);
     let c = VehicleControl::new(fw).unwrap();
-    let samples = (0..200)
-        .map(|j| State {
-            pos: Vec3::new(22.0 * j as f64 * 0.1, 0.0, 100.0),
-            vel: Vec3::new(22.0, 0.0, 0.0),
-        })
-        .collect();
-    let r = Reference {
-        t0: 0.0,
-        dt: 0.1,
-        samples,
-    };
+    let r = super::stack_tests::north_at_22_m_s(200);
     let obs = |at: f64| Observation {
         state: State {
             pos: Vec3::new(22.0 * at, 0.0, 100.0),

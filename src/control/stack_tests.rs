@@ -18,17 +18,7 @@ fn a_px4_plane_gets_position_and_velocity_an_arduplane_a_carrot_only_in_guided()
     use mavlink::dialects::ardupilotmega::MavType;
     let fw = ControlSettings::goto(Profile::fixed_wing(), MpcConfig::default(), 0.5, false);
     let mut c = VehicleControl::new(fw).unwrap();
-    let samples = (0..60)
-        .map(|j| State {
-            pos: Vec3::new(22.0 * j as f64 * 0.1, 0.0, 100.0),
-            vel: Vec3::new(22.0, 0.0, 0.0),
-        })
-        .collect();
-    let r = Reference {
-        t0: 0.0,
-        dt: 0.1,
-        samples,
-    };
+    let r = north_at_22_m_s(60);
     let state = State {
         pos: Vec3::new(0.0, 0.0, 100.0),
         vel: Vec3::new(22.0, 0.0, 0.0),
@@ -303,17 +293,7 @@ fn a_px4_vtol_whose_vtol_state_is_unknown_gets_no_setpoints_and_no_engage() {
 fn a_px4_vtol_in_forward_flight_under_a_fixed_wing_profile_gets_the_fixed_wing_setpoints() {
     let fw = ControlSettings::goto(Profile::fixed_wing(), MpcConfig::default(), 0.5, true);
     let mut c = VehicleControl::new(fw).unwrap();
-    let samples = (0..60)
-        .map(|j| State {
-            pos: Vec3::new(22.0 * j as f64 * 0.1, 0.0, 100.0),
-            vel: Vec3::new(22.0, 0.0, 0.0),
-        })
-        .collect();
-    let r = Reference {
-        t0: 0.0,
-        dt: 0.1,
-        samples,
-    };
+    let r = north_at_22_m_s(60);
     let obs = |at: f64, vtol_state| Observation {
         state: State {
             pos: Vec3::new(0.0, 0.0, 100.0),
@@ -349,4 +329,19 @@ fn a_px4_vtol_in_forward_flight_under_a_fixed_wing_profile_gets_the_fixed_wing_s
         "FW: position and velocity: {t:?}"
     );
     assert_eq!(t.events.withheld, WithheldChange::Ended);
+}
+
+/// A rollout of `n` samples 0.1 s apart: north at 22 m/s, 100 m up, from the origin.
+pub(super) fn north_at_22_m_s(n: usize) -> Reference {
+    let samples = (0..n)
+        .map(|j| State {
+            pos: Vec3::new(22.0 * j as f64 * 0.1, 0.0, 100.0),
+            vel: Vec3::new(22.0, 0.0, 0.0),
+        })
+        .collect();
+    Reference {
+        t0: 0.0,
+        dt: 0.1,
+        samples,
+    }
 }

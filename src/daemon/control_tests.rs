@@ -70,15 +70,20 @@ struct Running {
     _goal: watch::Sender<Option<Vec3>>,
 }
 
-fn start(shared: &Arc<Shared>) -> Running {
-    // A PX4 quadrotor's heartbeat heard: nothing is sent before one.
-    let (tel, tel_rx) = watch::channel(Telemetry {
+/// No telemetry yet but a PX4 quadrotor's heartbeat: nothing is sent before one.
+fn px4_quadrotor_heard() -> Telemetry {
+    Telemetry {
         identity: Some(crate::control::Identity {
             autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_PX4,
             mav_type: mavlink::dialects::ardupilotmega::MavType::MAV_TYPE_QUADROTOR,
         }),
         ..Telemetry::default()
-    });
+    }
+}
+
+fn start(shared: &Arc<Shared>) -> Running {
+    // A PX4 quadrotor's heartbeat heard: nothing is sent before one.
+    let (tel, tel_rx) = watch::channel(px4_quadrotor_heard());
     let (plan, plan_rx) = watch::channel(None);
     let (goal, goal_rx) = watch::channel(None::<Vec3>);
     let (out_tx, out) = mpsc::channel(4096);
@@ -239,13 +244,7 @@ async fn an_unread_fence_item_holds_an_engaged_vehicle() {
     // The fence task found an item it cannot read (mavlink.fence: strict).
     shared.fence_blocked.store(true, Ordering::Relaxed);
     // A PX4 quadrotor's heartbeat heard: nothing is sent before one.
-    let (tel, tel_rx) = watch::channel(Telemetry {
-        identity: Some(crate::control::Identity {
-            autopilot: mavlink::dialects::ardupilotmega::MavAutopilot::MAV_AUTOPILOT_PX4,
-            mav_type: mavlink::dialects::ardupilotmega::MavType::MAV_TYPE_QUADROTOR,
-        }),
-        ..Telemetry::default()
-    });
+    let (tel, tel_rx) = watch::channel(px4_quadrotor_heard());
     let goal = Vec3::new(200.0, 0.0, 20.0);
     let scenario = Scenario {
         world: World::from_boxes(0.0, []),
