@@ -10,6 +10,7 @@ pub mod control;
 pub mod daemon;
 pub mod flight;
 pub mod import;
+pub mod mission;
 pub mod mpc;
 pub mod planner;
 pub mod plot;
