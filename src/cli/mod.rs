@@ -163,6 +163,10 @@ pub struct RunArgs {
     /// ourselves, once per request (at start and on each new goal).
     #[arg(long)]
     pub auto_engage: bool,
+    /// Where the goals come from: `autopilot` flies the mission the autopilot holds (uploaded
+    /// from QGroundControl or Mission Planner), item by item (config `mission.source`).
+    #[arg(long, value_enum)]
+    pub mission: Option<MissionSourceArg>,
     /// Whose rules to follow: auto (from the HEARTBEAT), px4 or ardupilot.
     #[arg(long, value_enum)]
     pub autopilot: Option<AutopilotArg>,
@@ -494,5 +498,23 @@ mod tests {
     fn cli_definition_is_consistent() {
         use clap::CommandFactory;
         Cli::command().debug_assert();
+    }
+}
+
+/// `skylane run --mission`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MissionSourceArg {
+    /// The goal from `--goal`, `mission.goal` or a ground station (the default).
+    Goal,
+    /// The autopilot's own mission.
+    Autopilot,
+}
+
+impl From<MissionSourceArg> for crate::config::MissionSource {
+    fn from(a: MissionSourceArg) -> Self {
+        match a {
+            MissionSourceArg::Goal => crate::config::MissionSource::Goal,
+            MissionSourceArg::Autopilot => crate::config::MissionSource::Autopilot,
+        }
     }
 }

@@ -40,6 +40,10 @@ pub fn resolve(args: &RunArgs) -> anyhow::Result<Config> {
     if args.auto_engage {
         cfg.mission.auto_engage = true;
     }
+    if let Some(m) = args.mission {
+        cfg.mission.source = m.into();
+        flags.push(("mission.source", "--mission"));
+    }
     if let Some(a) = args.autopilot {
         cfg.mavlink.autopilot = a.into();
     }

@@ -159,6 +159,21 @@ pub struct MissionConfig {
     pub goal: Option<[f64; 3]>,
     /// Arm and switch to OFFBOARD by ourselves (SITL and tests); off = leave it to the pilot.
     pub auto_engage: bool,
+    /// Where the goals come from: `goal` (default: `mission.goal`, `--goal` and ground
+    /// stations' goals) or `autopilot` (fly the autopilot's own mission, downloaded from it).
+    pub source: MissionSource,
+}
+
+/// Where a goto mission's goals come from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MissionSource {
+    /// `mission.goal` and goals from a ground station.
+    #[default]
+    Goal,
+    /// The mission the autopilot holds (uploaded by a ground station), item by item; a goal
+    /// from a ground station pauses it.
+    Autopilot,
 }
 
 /// Daemon timing section.

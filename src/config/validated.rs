@@ -163,6 +163,15 @@ impl RawConfig {
                 ));
             }
         }
+        if self.mission.source == super::MissionSource::Autopilot
+            && (surveil || self.mission.goal.is_some())
+        {
+            return Err(KeyError::new(
+                "mission.source",
+                "is autopilot: the goals are the autopilot's mission items, so it needs \
+                 mission.kind goto and no mission.goal (--goal)",
+            ));
+        }
         if surveil && self.mission.goal.is_some() {
             return Err(KeyError::new(
                 "mission.goal",

@@ -40,6 +40,7 @@ fn shared_on(sim: Option<skylane_model::sim_clock::SimClock>) -> Arc<Shared> {
         carrot_refused: std::sync::atomic::AtomicU32::new(0),
         fleet_carrots_refused: std::sync::atomic::AtomicU32::new(0),
         engage_requests: std::sync::atomic::AtomicU64::new(0),
+        cruise: std::sync::atomic::AtomicU64::new(0),
         flight: None,
         tick_us: None,
         notify: Notifier::silent_with_watchdog(Duration::from_millis(200)),

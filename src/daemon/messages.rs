@@ -196,31 +196,62 @@ pub fn origin_requests(target: (u8, u8)) -> [MavMessage; 2] {
 
 /// MISSION_REQUEST_LIST for the geofence.
 pub fn fence_request_list(target: (u8, u8)) -> MavMessage {
-    MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
-        target_system: target.0,
-        target_component: target.1,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE,
-    })
+    request_list(MavMissionType::MAV_MISSION_TYPE_FENCE, target)
 }
 
 /// MISSION_REQUEST_INT for geofence item `seq`.
 pub fn fence_request_item(seq: u16, target: (u8, u8)) -> MavMessage {
-    MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-        seq,
-        target_system: target.0,
-        target_component: target.1,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE,
-    })
+    request_item(MavMissionType::MAV_MISSION_TYPE_FENCE, seq, target)
 }
 
 /// MISSION_ACK (accepted) closing a geofence download.
 pub fn fence_ack(target: (u8, u8)) -> MavMessage {
+    download_ack(MavMissionType::MAV_MISSION_TYPE_FENCE, target)
+}
+
+/// MISSION_REQUEST_LIST of mission type `ty` (a download's first request).
+pub fn request_list(ty: MavMissionType, target: (u8, u8)) -> MavMessage {
+    MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+        target_system: target.0,
+        target_component: target.1,
+        mission_type: ty,
+    })
+}
+
+/// MISSION_REQUEST_INT for item `seq` of mission type `ty`.
+pub fn request_item(ty: MavMissionType, seq: u16, target: (u8, u8)) -> MavMessage {
+    MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+        seq,
+        target_system: target.0,
+        target_component: target.1,
+        mission_type: ty,
+    })
+}
+
+/// MISSION_ACK (accepted) closing a download of mission type `ty`.
+pub fn download_ack(ty: MavMissionType, target: (u8, u8)) -> MavMessage {
     MavMessage::MISSION_ACK(MISSION_ACK_DATA {
         target_system: target.0,
         target_component: target.1,
         mavtype: MavMissionResult::MAV_MISSION_ACCEPTED,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE,
+        mission_type: ty,
         ..Default::default()
+    })
+}
+
+/// MISSION_ITEM_REACHED: item `seq` of the autopilot's mission was reached (broadcast, as
+/// the autopilots send it).
+pub fn item_reached(seq: u16) -> MavMessage {
+    MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq })
+}
+
+/// MISSION_SET_CURRENT: the autopilot's current mission item becomes `seq`.
+#[allow(deprecated)] // superseded by MAV_CMD_DO_SET_MISSION_CURRENT; both stacks still take it
+pub fn set_current(seq: u16, target: (u8, u8)) -> MavMessage {
+    MavMessage::MISSION_SET_CURRENT(MISSION_SET_CURRENT_DATA {
+        seq,
+        target_system: target.0,
+        target_component: target.1,
     })
 }
 

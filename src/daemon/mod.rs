@@ -16,6 +16,7 @@
 //! crate (the cores it runs); never the CLI or the benchmarks.
 
 pub mod anchor;
+pub mod autopilot_mission;
 pub mod carrot;
 pub mod clock;
 pub mod control;
@@ -47,7 +48,7 @@ use mavlink::dialects::ardupilotmega::{MavMessage, MavSeverity};
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
-use crate::config::{Config, MissionKind};
+use crate::config::{Config, MissionKind, MissionSource};
 use crate::geometry::Vec3;
 use crate::vehicle::Sample;
 use crate::world::World;
@@ -111,6 +112,9 @@ pub struct Shared {
     /// router, taken by the goto control loop (which says it once and holds): the
     /// MAV_RESULT's number plus one, 0 for none (an atomic: the fast loop takes no lock).
     pub carrot_refused: AtomicU32,
+    /// The cruise speed a mission's DO_CHANGE_SPEED set, m/s as `f64` bits (0: the
+    /// profile's), read by the planner.
+    pub cruise: AtomicU64,
     /// The fleet slots whose autopilot refused a carrot (bit i for slot i), set by the
     /// router, taken by the surveil control loop (which holds that slot's carrots).
     pub fleet_carrots_refused: AtomicU32,
@@ -259,7 +263,10 @@ impl Daemon {
         {
             tracing::warn!(?goal_start, ?target_start, "resuming the saved mission");
         }
-        let goal0 = goal_start.map(|g| Vec3::new(g[0], g[1], g[2]));
+        // The autopilot's mission is downloaded again: a saved goal is not flown.
+        let goal0 = goal_start
+            .filter(|_| config.mission.source == MissionSource::Goal)
+            .map(|g| Vec3::new(g[0], g[1], g[2]));
         let fleet0 = FleetTelemetry::new(&config.surveil.fleet, world.origin)
             .forced(config.mavlink.autopilot);
         let target0 = target_start.map(|pos| surveil::TargetFix {
@@ -299,6 +306,7 @@ impl Daemon {
             carrot_refused: AtomicU32::new(0),
             fleet_carrots_refused: AtomicU32::new(0),
             engage_requests: AtomicU64::new(0),
+            cruise: AtomicU64::new(0),
             flight: record.then(|| Mutex::new(Vec::new())),
             tick_us: None,
             clock,
@@ -329,6 +337,7 @@ impl Daemon {
         };
         let (fence_tx, fence_rx) = watch::channel(Arc::new(fence::Fence::default()));
         let (news_tx, news_rx) = mpsc::channel(64);
+        let (mission_tx, mission_rx) = mpsc::channel(64);
         let (plan_tx, plan_rx) = watch::channel(None);
         let (fleet_tx, fleet_rx) = watch::channel(fleet0);
         let (target_tx, target_rx) = watch::channel(target0);
@@ -340,6 +349,7 @@ impl Daemon {
                 world: world_rx.clone(),
                 fence: fence_rx.clone(),
                 fence_news: news_tx.clone(),
+                mission_news: mission_tx.clone(),
                 fleet: fleet_tx.clone(),
                 target: target_tx.clone(),
                 out: out_tx.clone(),
@@ -371,6 +381,17 @@ impl Daemon {
                     out: out_tx.clone(),
                 };
                 tasks.spawn(fence::run(shared.clone(), ch, cancel.clone()));
+                if shared.config.mission.source == MissionSource::Autopilot {
+                    let ch = autopilot_mission::MissionChannels {
+                        tel: tel_rx.clone(),
+                        world: world_rx.clone(),
+                        fence: fence_rx.clone(),
+                        news: mission_rx,
+                        goal: goal_tx.clone(),
+                        out: out_tx.clone(),
+                    };
+                    tasks.spawn(autopilot_mission::run(shared.clone(), ch, cancel.clone()));
+                }
                 if shared.tlog.is_some() {
                     tasks.spawn(log_plans(shared.clone(), plan_rx.clone(), cancel.clone()));
                 }

@@ -76,6 +76,7 @@ pub fn spawn(
         let mut rule = Replan::new(cfg.control.replan_interval_s);
         let mut last_error: Option<String> = None;
         let mut anchor_epoch = None;
+        let mut cruise_bits = 0u64;
         while !cancel.is_cancelled() {
             shared.clock.sleep_until(shared.now() + POLL_S, &cancel);
             let now = shared.now();
@@ -86,7 +87,10 @@ pub fn spawn(
             }
             // A new EKF origin moves the world under the vehicle: plan again from where it is.
             let reanchored = anchor_epoch.replace(t.anchor.epoch()) != Some(t.anchor.epoch());
-            let world_changed = world.has_changed().unwrap_or(false) || reanchored;
+            // A mission's DO_CHANGE_SPEED: the same goal planned again at the new cruise.
+            let bits = shared.cruise.load(Ordering::Relaxed);
+            let new_cruise = std::mem::replace(&mut cruise_bits, bits) != bits;
+            let world_changed = world.has_changed().unwrap_or(false) || reanchored || new_cruise;
             let strayed = plan.borrow().as_ref().is_some_and(|p| {
                 distance_to_path(&p.plan.path, &t.state.pos) > cfg.control.stray_m
             });
@@ -104,7 +108,7 @@ pub fn spawn(
             };
             let started = shared.clock.elapsed();
             let made = catch_unwind(AssertUnwindSafe(|| {
-                prepare(&scenario, profile, &cfg.planner).map_err(|e| e.to_string())
+                prepare(&scenario, cruised(profile, bits), &cfg.planner).map_err(|e| e.to_string())
             }))
             .unwrap_or_else(|_| Err("the planner failed (internal error)".into()));
             rule.done(now, g, made.is_err());
@@ -145,6 +149,16 @@ pub fn spawn(
             }
         }
     })
+}
+
+/// `profile` at the cruise a mission set (`f64` bits; 0 or out of range: the profile's own),
+/// kept within its limits.
+fn cruised(mut profile: crate::vehicle::Profile, bits: u64) -> crate::vehicle::Profile {
+    let v = f64::from_bits(bits);
+    if v.is_finite() && v > profile.v_min && v > 0.0 {
+        profile.cruise = v.min(profile.v_max);
+    }
+    profile
 }
 
 /// Distance from `p` to the polyline.

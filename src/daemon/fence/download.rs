@@ -1,5 +1,6 @@
-//! The geofence download, pure: the mission protocol's client side for
-//! `mission_type = FENCE` (MISSION_REQUEST_LIST, MISSION_COUNT, MISSION_REQUEST_INT per item,
+//! A mission-protocol download, pure: the client side for any `mission_type` (FENCE for the
+//! geofence, MISSION for the autopilot's mission; the items are the caller's type `T`)
+//! (MISSION_REQUEST_LIST, MISSION_COUNT, MISSION_REQUEST_INT per item,
 //! MISSION_ITEM_INT, a closing MISSION_ACK). Each request is re-sent after [`TIMEOUT_S`] without
 //! its answer, at most [`RETRIES`] times (the protocol's five), then the download is abandoned
 //! and tried again after [`RETRY_AFTER_S`]. Time is the daemon's clock, passed in.
@@ -10,8 +11,10 @@ pub const TIMEOUT_S: f64 = 1.5;
 pub const RETRIES: u32 = 5;
 /// After giving up, seconds before the whole download is tried again.
 pub const RETRY_AFTER_S: f64 = 10.0;
-/// Most fence items taken (PX4 keeps at most a few hundred; more is not a fence).
+/// Most items taken (PX4 keeps at most a few hundred fence items; more is not a fence).
 pub const MAX_ITEMS: u16 = 1024;
+/// Most mission items taken (ArduPilot keeps up to a few thousand on an SD card).
+pub const MAX_MISSION_ITEMS: u16 = 4096;
 
 /// One fence item as the autopilot holds it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,14 +45,24 @@ pub enum Ask {
 }
 
 /// The outcome of one event.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Step {
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step<T = FenceItem> {
     /// A message to send.
     pub ask: Option<Ask>,
-    /// The whole fence, when it has arrived, with the autopilot's fence id.
-    pub done: Option<(Vec<FenceItem>, u32)>,
+    /// The whole list, when it has arrived, with the autopilot's id for it (`opaque_id`).
+    pub done: Option<(Vec<T>, u32)>,
     /// The download was given up (no answer after every retry).
     pub gave_up: bool,
+}
+
+impl<T> Default for Step<T> {
+    fn default() -> Self {
+        Step {
+            ask: None,
+            done: None,
+            gave_up: false,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,19 +72,27 @@ enum Phase {
     Fetching { count: u16, next: u16 },
 }
 
-/// The download's state.
+/// The download's state (of fence items unless said otherwise).
 #[derive(Debug, Clone)]
-pub struct Download {
+pub struct Download<T = FenceItem> {
     phase: Phase,
-    items: Vec<FenceItem>,
+    items: Vec<T>,
     id: u32,
     asked_at: f64,
     retries: u32,
     not_before: f64,
+    max_items: u16,
 }
 
-impl Default for Download {
+impl<T> Default for Download<T> {
     fn default() -> Self {
+        Download::with_limit(MAX_ITEMS)
+    }
+}
+
+impl<T> Download<T> {
+    /// A download that takes at most `max_items` items (more: given up).
+    pub fn with_limit(max_items: u16) -> Self {
         Download {
             phase: Phase::Idle,
             items: Vec::new(),
@@ -79,18 +100,17 @@ impl Default for Download {
             asked_at: 0.0,
             retries: 0,
             not_before: 0.0,
+            max_items,
         }
     }
-}
 
-impl Download {
     /// True while a download is under way.
     pub fn busy(&self) -> bool {
         self.phase != Phase::Idle
     }
 
     /// Starts a download at `now` (unless one is under way or a given-up one waits).
-    pub fn start(&mut self, now: f64) -> Step {
+    pub fn start(&mut self, now: f64) -> Step<T> {
         if self.busy() || now < self.not_before {
             return Step::default();
         }
@@ -108,14 +128,14 @@ impl Download {
         self.retries = 0;
     }
 
-    /// MISSION_COUNT (fence) arrived.
-    pub fn on_count(&mut self, count: u16, id: u32, now: f64) -> Step {
+    /// MISSION_COUNT (of this download's type) arrived.
+    pub fn on_count(&mut self, count: u16, id: u32, now: f64) -> Step<T> {
         if self.phase != Phase::Listing {
             return Step::default();
         }
         self.id = id;
-        if count > MAX_ITEMS {
-            // Too many to be a fence: the last one is kept.
+        if count > self.max_items {
+            // Too many: the last list is kept.
             return self.give_up(now);
         }
         if count == 0 {
@@ -134,8 +154,8 @@ impl Download {
         }
     }
 
-    /// MISSION_ITEM_INT (fence) number `seq` arrived.
-    pub fn on_item(&mut self, seq: u16, item: FenceItem, now: f64) -> Step {
+    /// MISSION_ITEM_INT (of this download's type) number `seq` arrived.
+    pub fn on_item(&mut self, seq: u16, item: T, now: f64) -> Step<T> {
         let Phase::Fetching { count, next } = self.phase else {
             return Step::default();
         };
@@ -165,14 +185,14 @@ impl Download {
 
     /// The autopilot refused the transfer (a MISSION_ACK that is not ACCEPTED, e.g. no fence
     /// support): given up until [`RETRY_AFTER_S`].
-    pub fn on_refusal(&mut self, now: f64) -> Step {
+    pub fn on_refusal(&mut self, now: f64) -> Step<T> {
         if !self.busy() {
             return Step::default();
         }
         self.give_up(now)
     }
 
-    fn give_up(&mut self, now: f64) -> Step {
+    fn give_up(&mut self, now: f64) -> Step<T> {
         self.phase = Phase::Idle;
         self.not_before = now + RETRY_AFTER_S;
         Step {
@@ -182,7 +202,7 @@ impl Download {
     }
 
     /// The re-send due at `now`, if the last request went unanswered.
-    pub fn tick(&mut self, now: f64) -> Step {
+    pub fn tick(&mut self, now: f64) -> Step<T> {
         let ask = match self.phase {
             Phase::Idle => return Step::default(),
             Phase::Listing => Ask::List,
@@ -239,7 +259,7 @@ mod tests {
 
     #[test]
     fn no_fence_is_an_empty_one() {
-        let mut d = Download::default();
+        let mut d: Download = Download::default();
         let _ = d.start(0.0);
         let s = d.on_count(0, 0, 0.1);
         assert_eq!((s.ask, s.done), (Some(Ask::Ack), Some((Vec::new(), 0))));
@@ -247,7 +267,7 @@ mod tests {
 
     #[test]
     fn an_unanswered_request_is_sent_again_five_times_then_given_up() {
-        let mut d = Download::default();
+        let mut d: Download = Download::default();
         let _ = d.start(0.0);
         let _ = d.on_count(2, 1, 0.0);
         assert_eq!(d.tick(1.0), Step::default(), "not yet");
@@ -259,6 +279,27 @@ mod tests {
         assert!(s.gave_up && !d.busy());
         assert_eq!(d.start(10.0), Step::default(), "waits before trying again");
         assert_eq!(d.start(20.0).ask, Some(Ask::List));
+    }
+
+    #[test]
+    fn the_same_client_downloads_another_item_type_with_its_own_limit() {
+        let mut d: Download<u32> = Download::with_limit(MAX_MISSION_ITEMS);
+        let _ = d.start(0.0);
+        assert_eq!(
+            d.on_count(2000, 9, 0.1).ask,
+            Some(Ask::Item(0)),
+            "2000 mission items"
+        );
+        let mut d: Download<u32> = Download::default();
+        let _ = d.start(0.0);
+        assert!(
+            d.on_count(2000, 9, 0.1).gave_up,
+            "a fence of 2000 is not one"
+        );
+        let mut d: Download<u32> = Download::with_limit(MAX_MISSION_ITEMS);
+        let _ = d.start(0.0);
+        let _ = d.on_count(1, 5, 0.1);
+        assert_eq!(d.on_item(0, 42, 0.2).done, Some((vec![42], 5)));
     }
 
     #[test]

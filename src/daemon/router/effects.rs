@@ -10,6 +10,7 @@ use skylane_model::geo::GeoPoint;
 
 use crate::config::Config;
 use crate::daemon::Telemetry;
+use crate::daemon::autopilot_mission::MissionNews;
 use crate::daemon::fence::{Fence, FenceNews};
 use crate::daemon::surveil::{FleetTelemetry, TargetFix};
 use crate::geometry::Vec3;
@@ -117,6 +118,8 @@ pub struct Effects {
     pub warn: Option<String>,
     /// News of the autopilot's geofence (goto).
     pub fence: Option<FenceNews>,
+    /// News of the autopilot's mission (goto, `mission.source: autopilot`).
+    pub mission: Option<MissionNews>,
     /// The autopilot refused one of our commands (its COMMAND_ACK): the command and result,
     /// for the control loop to act on (a refused carrot holds).
     pub refused: Option<(MavCmd, MavResult)>,

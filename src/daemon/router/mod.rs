@@ -8,10 +8,10 @@
 //! policy); goals, targets and mode/arm commands to us are taken only from
 //! `mavlink.gcs_systems` (others: DENIED and a STATUSTEXT).
 //!
-//! May import: the daemon's shared state, `anchor`, `fence`, `link`, `messages`, `signing`,
-//! `surveil`, `tasks`. Inside, `route.rs` is the top: it imports `goals` and `surveil`, which
-//! import only `effects`, `reports`, `admission`, `commands` and `place` (`tests/module_graph.rs`
-//! checks there is no circle).
+//! May import: the daemon's shared state, `anchor`, `autopilot_mission` (its news type),
+//! `fence`, `link`, `messages`, `signing`, `surveil`, `tasks`. Inside, `route.rs` is the top: it
+//! imports `goals`, `mission` and `surveil`, which import only `effects`, `reports`,
+//! `admission`, `commands` and `place` (`tests/module_graph.rs` checks there is no circle).
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -20,6 +20,7 @@ use std::sync::atomic::Ordering;
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
+use super::autopilot_mission::MissionNews;
 use super::fence::{Fence, FenceNews};
 use super::surveil::{FleetTelemetry, TargetFix};
 use super::tasks::save_signing_streams;
@@ -33,6 +34,7 @@ mod admission;
 mod commands;
 mod effects;
 mod goals;
+mod mission;
 mod place;
 mod reports;
 mod route;
@@ -54,6 +56,8 @@ pub struct Channels {
     pub fence: watch::Receiver<Arc<Fence>>,
     /// Geofence news for the fence task.
     pub fence_news: mpsc::Sender<FenceNews>,
+    /// Mission news for the mission task (`mission.source: autopilot`).
+    pub mission_news: mpsc::Sender<MissionNews>,
     /// Telemetry of the fleet (surveil).
     pub fleet: watch::Sender<FleetTelemetry>,
     /// The surveillance target (surveil).
@@ -98,6 +102,7 @@ pub async fn receive(shared: Arc<Shared>, index: usize, ch: Channels, cancel: Ca
         for (h, item, auth) in undecoded.items.drain(..) {
             let fx = decide(&shared, &ch, |ctx| {
                 goals::raw_fence_item(ctx, h.system_id, h.component_id, &item, auth)
+                    .or_else(|| mission::raw_item(ctx, h.system_id, h.component_id, &item, auth))
             });
             match fx {
                 Some(fx) => {
@@ -205,6 +210,10 @@ async fn apply(
     if let Some(n) = fx.fence {
         // The fence task is slow to matter: a full queue drops the news (a retry follows).
         let _ = ch.fence_news.try_send(n);
+    }
+    if let Some(n) = fx.mission {
+        // Likewise (a download re-asks what it missed); no mission task: dropped.
+        let _ = ch.mission_news.try_send(n);
     }
     if let Some(g) = fx.goal {
         shared.goal_reached.store(false, Ordering::Relaxed);

@@ -18,6 +18,7 @@ use super::effects::{Context, Count, Effects, Report, Slot};
 use super::goals::{
     command_answer, fence_news, goal, goal_for_us, guided_item, mission_refusal, unsupported,
 };
+use super::mission;
 use super::place;
 use super::reports::{autopilot_says, global, heartbeat, located, position};
 use super::surveil::surveil_message;
@@ -94,10 +95,16 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             report: Some((Slot::Autopilot, Report::Vtol(e.vtol_state))),
             ..Effects::default()
         },
-        _ if from_autopilot && fence_news(id, msg, stack).is_some() => Effects {
-            fence: fence_news(id, msg, stack),
-            ..Effects::default()
-        },
+        // Before the goal paths: the autopilot's answers to our downloads are not goals.
+        _ if from_autopilot
+            && (fence_news(id, msg, stack).is_some() || mission::news(ctx, msg).is_some()) =>
+        {
+            Effects {
+                fence: fence_news(id, msg, stack),
+                mission: mission::news(ctx, msg),
+                ..Effects::default()
+            }
+        }
         MavMessage::COMMAND_INT(c)
             if is_goal(c.command)
                 && goal_for_us(id, c.command, c.target_system, c.target_component) =>

@@ -1,0 +1,152 @@
+use super::*;
+use crate::mission::{Mission, Step};
+
+fn wp(seq: u16, x: f64, hold_s: f64) -> Step {
+    Step {
+        seq,
+        action: Action::Waypoint {
+            to: Vec3::new(x, 0.0, 20.0),
+            hold_s,
+            accept_m: None,
+        },
+    }
+}
+
+fn mission() -> Mission {
+    Mission {
+        items: 6,
+        steps: vec![
+            Step {
+                seq: 1,
+                action: Action::TakeOff { z: 20.0 },
+            },
+            wp(2, 50.0, 0.0),
+            Step {
+                seq: 3,
+                action: Action::Speed { m_s: 4.0 },
+            },
+            wp(4, 100.0, 5.0),
+            Step {
+                seq: 5,
+                action: Action::ReturnHome {
+                    to: Vec3::new(0.0, 0.0, 20.0),
+                },
+            },
+        ],
+        not_performed: vec![],
+    }
+}
+
+fn input(now: f64, reached: bool, in_control: bool) -> Input {
+    Input {
+        now,
+        pos: Vec3::new(1.0, 2.0, 0.0),
+        reached,
+        in_control,
+        current: Some(0),
+    }
+}
+
+#[test]
+fn flies_each_step_in_order_holds_and_lands_after_rtl() {
+    let mut s = Sequencer::new(mission());
+    let o = s.tick(&input(0.0, false, false));
+    assert_eq!(
+        o.goal,
+        Some(Vec3::new(1.0, 2.0, 20.0)),
+        "take-off where it is"
+    );
+    assert_eq!(
+        s.tick(&input(0.1, true, false)),
+        Output::default(),
+        "not in control"
+    );
+    let o = s.tick(&input(1.0, true, true));
+    assert_eq!(o.reached, vec![(1, "take-off done".to_string())]);
+    assert_eq!(
+        (o.goal, o.set_current),
+        (Some(Vec3::new(50.0, 0.0, 20.0)), Some(2))
+    );
+    let o = s.tick(&input(2.0, true, true));
+    assert_eq!(o.reached[0], (2, "waypoint 1/2 reached".to_string()));
+    assert_eq!(o.reached[1].0, 3, "the speed change is done at once");
+    assert_eq!(o.speed, Some(4.0));
+    assert_eq!(o.goal, Some(Vec3::new(100.0, 0.0, 20.0)));
+    let o = s.tick(&input(3.0, true, true));
+    assert!(o.reached.is_empty(), "holds 5 s: {o:?}");
+    assert!(s.tick(&input(7.9, true, true)).reached.is_empty());
+    let o = s.tick(&input(8.0, true, true));
+    assert_eq!(o.reached, vec![(4, "waypoint 2/2 reached".to_string())]);
+    assert_eq!(o.goal, Some(Vec3::new(0.0, 0.0, 20.0)));
+    let o = s.tick(&input(9.0, true, true));
+    assert!(o.land && o.reached == vec![(5, "home reached, landing".to_string())]);
+    assert!(s.done());
+    assert_eq!(
+        s.tick(&input(10.0, false, false)),
+        Output::default(),
+        "done"
+    );
+}
+
+#[test]
+fn starts_at_the_autopilots_current_item() {
+    let mut s = Sequencer::new(mission());
+    let o = s.tick(&Input {
+        current: Some(4),
+        ..input(0.0, false, false)
+    });
+    assert_eq!(o.goal, Some(Vec3::new(100.0, 0.0, 20.0)));
+    assert_eq!(s.item(), Some(4));
+}
+
+#[test]
+fn an_override_pauses_and_selecting_the_mode_again_resumes_the_same_item() {
+    let mut s = Sequencer::new(mission());
+    s.tick(&input(0.0, false, true));
+    s.tick(&input(1.0, true, true)); // take-off done, flying to item 2
+    let o = s.tick(&input(2.0, false, false));
+    assert_eq!(s.paused(), Some(Pause::Override));
+    assert!(o.news.unwrap().contains("paused at item 2"));
+    assert!(s.tick(&input(3.0, true, false)).reached.is_empty());
+    let o = s.tick(&input(4.0, false, true));
+    assert_eq!(s.paused(), None);
+    assert_eq!(
+        o.goal,
+        Some(Vec3::new(50.0, 0.0, 20.0)),
+        "the same item again"
+    );
+    assert!(o.news.unwrap().contains("resumed at item 2"));
+}
+
+#[test]
+fn a_ground_stations_goal_pauses_until_control_is_handed_back() {
+    let mut s = Sequencer::new(mission());
+    s.tick(&input(0.0, false, true));
+    assert!(s.ground_goal().is_some());
+    assert_eq!(s.ground_goal(), None, "said once");
+    assert!(s.tick(&input(1.0, true, true)).reached.is_empty(), "paused");
+    s.tick(&input(2.0, false, false));
+    let o = s.tick(&input(3.0, false, true));
+    assert_eq!(
+        o.goal,
+        Some(Vec3::new(1.0, 2.0, 20.0)),
+        "the take-off again"
+    );
+}
+
+#[test]
+fn a_land_here_item_lands_at_once_and_an_empty_mission_is_complete() {
+    let mut m = mission();
+    m.steps = vec![Step {
+        seq: 1,
+        action: Action::Land { over: None },
+    }];
+    let mut s = Sequencer::new(m.clone());
+    assert!(s.tick(&input(0.0, false, true)).land);
+    m.steps.clear();
+    let mut s = Sequencer::new(m);
+    assert_eq!(
+        s.tick(&input(0.0, false, true)).news.as_deref(),
+        Some("mission complete")
+    );
+}
