@@ -3,8 +3,8 @@
 //! library refuses a bad config with an error naming the field instead of panicking. The
 //! binary only turns arguments into a config.
 //!
-//! May import the modules the config names (`earth`, `faults`, `fence`, `fixed_wing`,
-//! `params`, `stack`, `telemetry`); never `core` or `run`, which read it.
+//! May import the modules the config names (`codec`, `earth`, `faults`, `fence`, `fixed_wing`,
+//! `mission`, `params`, `stack`, `telemetry`); never `core` or `run`, which read it.
 
 use mavlink::dialects::common::MavVtolState;
 use skylane_model::geo::origin::check_origin;
@@ -21,6 +21,7 @@ use crate::earth::Earth;
 use crate::faults::FaultConfig;
 use crate::fence::{Fence, FenceItem};
 use crate::fixed_wing::FwStart;
+use crate::mission::Plan;
 use crate::params::Params;
 use crate::stack::Stack;
 use crate::telemetry::Home;
@@ -86,6 +87,9 @@ pub struct SitlConfig {
     /// The geofence every vehicle holds at the start (`--fence`), in the mission encoding;
     /// empty: none (a GCS may upload one).
     pub fence: Vec<FenceItem>,
+    /// The mission every vehicle holds at the start (`--mission`), by MISSION_ITEM_INT's
+    /// numbers; empty: none (a GCS may upload one).
+    pub mission: Vec<crate::codec::RawMissionItem>,
     /// Parameters set at the start (`--param NAME=VALUE`), over the stack's defaults.
     pub params: Vec<(String, f32)>,
     /// A PX4 VTOL held in this `vtol_state` (`None`: not a VTOL; PX4 and the double
@@ -132,6 +136,7 @@ impl SitlConfig {
             link_mode: LinkMode::Onboard,
             autopilot: Stack::Px4,
             fence: Vec::new(),
+            mission: Vec::new(),
             params: Vec::new(),
             vtol: None,
         }
@@ -271,6 +276,10 @@ impl SitlConfig {
         if let Some(why) = crate::fence::refused_by(&self.fence, self.autopilot) {
             refuse("fence", why)?;
         }
+        if let Err((seq, result)) = Plan::with_items(self.autopilot, self.mission.clone()) {
+            let why = format!("item {seq}: {result:?}, as the autopilot refuses it at upload");
+            refuse("mission", why)?;
+        }
         self.start_params().map(|_| ())
     }
 
@@ -295,6 +304,12 @@ impl SitlConfig {
             self.ekf_origin_after,
         );
         Fence::new(self.fence.clone(), &earth).unwrap_or_default()
+    }
+
+    /// The mission the vehicles start with (empty if [`SitlConfig::validate`] would refuse it).
+    pub fn start_plan(&self) -> Plan {
+        Plan::with_items(self.autopilot, self.mission.clone())
+            .unwrap_or_else(|_| Plan::new(self.autopilot))
     }
 
     fn validate_starts(&self) -> Result<(), SitlConfigError> {

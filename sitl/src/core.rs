@@ -3,9 +3,9 @@
 //! rates out through the fault line. No sockets and no clock: step k is at k/250 s
 //! ([`crate::clock`]), so the same inputs at the same steps give the same trajectory.
 //! Telemetry: LOCAL_POSITION_NED (and ATTITUDE for a fixed-wing) at 50 Hz, GLOBAL_POSITION_INT
-//! at 10 Hz, HEARTBEAT, SYS_STATUS, EXTENDED_SYS_STATE and MISSION_CURRENT (with the fence
-//! id) at 1 Hz. Each vehicle holds a geofence ([`crate::fence`], served by
-//! [`crate::mission`]); the core judges its breaches as it judges collisions. Whatever
+//! at 10 Hz, HEARTBEAT, SYS_STATUS, EXTENDED_SYS_STATE and MISSION_CURRENT (as the stack fills
+//! it) at 1 Hz. Each vehicle holds a geofence ([`crate::fence`]) and a mission, both served by
+//! [`crate::mission`]; the core judges the fence's breaches as it judges collisions. Whatever
 //! differs between stacks the core asks the [`Personality`]; it names no stack itself.
 //!
 //! May import every library module but `run` (the I/O shell above it).
@@ -14,8 +14,7 @@ use std::net::SocketAddr;
 
 use mavlink::MavHeader;
 use mavlink::dialects::common::{
-    COMMAND_INT_DATA, COMMAND_LONG_DATA, MISSION_CURRENT_DATA, MavCmd, MavFrame, MavMessage,
-    MavSeverity, MissionState,
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavCmd, MavFrame, MavMessage, MavSeverity,
 };
 use skylane_model::geometry::Aabb;
 
@@ -26,7 +25,7 @@ use crate::earth::Earth;
 use crate::faults::Faults;
 use crate::fence::switch::FenceSwitch;
 use crate::link::Inbound;
-use crate::mission::FenceServer;
+use crate::mission::{FenceServer, MissionServer};
 use crate::pace::PaceStats;
 use crate::params::Params;
 use crate::stack::{Personality, SetpointRefusal};
@@ -83,20 +82,6 @@ struct Out {
     msg: Wire,
 }
 
-/// MISSION_CURRENT of a SITL without missions: seq 0 of 0, and the fence id (PX4's
-/// `MavlinkMissionManager` sends its fence CRC there; 0: no fence, or ArduPilot).
-fn mission_current(fence_id: u32) -> MavMessage {
-    MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
-        seq: 0,
-        total: 0,
-        mission_state: MissionState::MISSION_STATE_NO_MISSION,
-        mission_mode: 0,
-        mission_id: 0,
-        fence_id,
-        rally_points_id: 0,
-    })
-}
-
 /// The simulation without I/O.
 pub struct Core {
     personality: &'static dyn Personality,
@@ -106,6 +91,8 @@ pub struct Core {
     earth: Earth,
     origin_told: bool,
     fences: Vec<FenceServer<Target>>,
+    /// Each vehicle's mission (`mission_type` MISSION).
+    missions: Vec<MissionServer<Target>>,
     params: Vec<Params>,
     /// Whether each vehicle is in breach of its fence now.
     breaching: Vec<bool>,
@@ -158,6 +145,10 @@ impl Core {
             fences: vehicles
                 .iter()
                 .map(|_| FenceServer::new(fence.clone(), personality.stack()))
+                .collect(),
+            missions: vehicles
+                .iter()
+                .map(|_| MissionServer::new(cfg.start_plan()))
                 .collect(),
             breaching: vec![false; vehicles.len()],
             switches: vec![FenceSwitch::default(); vehicles.len()],
@@ -253,6 +244,7 @@ impl Core {
             }
             self.breaching[i] = breach;
             self.fences[i].tick(t, &mut self.replies);
+            self.missions[i].tick(t, &mut self.replies);
             for (dest, msg) in self.replies.drain(..) {
                 self.out.push(Out {
                     dest,
@@ -333,8 +325,9 @@ impl Core {
                         self.out.push(all(m));
                     }
                     self.out.push(all(telemetry::extended_sys_state(v)));
-                    self.out
-                        .push(all(mission_current(self.fences[i].fence_id())));
+                    let fence_id = self.fences[i].fence_id();
+                    let current = self.missions[i].plan().mission_current(fence_id);
+                    self.out.push(all(current));
                 }
             }
         }
@@ -489,8 +482,10 @@ impl Core {
             | MavMessage::MISSION_REQUEST_INT(_)
             | MavMessage::MISSION_CLEAR_ALL(_)
             | MavMessage::MISSION_ACK(_) => self.mission(&msg, t, sender, requester),
-            #[allow(deprecated)] // PX4 still answers it
-            MavMessage::MISSION_REQUEST(_) => self.mission(&msg, t, sender, requester),
+            #[allow(deprecated)] // PX4 and ArduPilot still answer them
+            MavMessage::MISSION_REQUEST(_) | MavMessage::MISSION_SET_CURRENT(_) => {
+                self.mission(&msg, t, sender, requester)
+            }
             MavMessage::PARAM_REQUEST_READ(_)
             | MavMessage::PARAM_REQUEST_LIST(_)
             | MavMessage::PARAM_SET(_) => self.param(&msg, sender),

@@ -314,6 +314,7 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
             AutopilotArg::Ardupilot => Stack::ArduPilot,
         },
         fence,
+        mission: Vec::new(),
         params: a.params.clone(),
         vtol: a.vtol.map(|v| match v {
             VtolArg::Mc => MavVtolState::MAV_VTOL_STATE_MC,

@@ -1,12 +1,14 @@
-//! The mission protocol's server for `mission_type` FENCE, one per vehicle: upload
-//! (MISSION_COUNT, then MISSION_REQUEST_INT for each item in turn, MISSION_ACK with the new
-//! fence id), download (MISSION_REQUEST_LIST, MISSION_REQUEST_INT or the deprecated
-//! MISSION_REQUEST, answered with MISSION_ITEM_INT) and MISSION_CLEAR_ALL. One transfer at a
-//! time: a new MISSION_COUNT restarts it. An upload whose next item does not come asks for it
-//! again, and gives up after a while, as each stack does (see [`MissionProtocol`]). Other mission
-//! types are not served (no reply):
-//! the SITL flies no missions. Pure: time is passed in, replies are appended with the peer
-//! they go to. The stored fence changes only when a whole upload is accepted.
+//! The mission protocol's server, one per vehicle and mission type: [`FenceServer`] for
+//! `mission_type` FENCE, [`MissionServer`] for MISSION, one [`Server`] over what each type
+//! stores ([`Store`]: [`FenceStore`], [`Plan`]). Upload (MISSION_COUNT, then
+//! MISSION_REQUEST_INT for each item in turn, MISSION_ACK with the new id), download
+//! (MISSION_REQUEST_LIST, MISSION_REQUEST_INT or the deprecated MISSION_REQUEST, answered with
+//! MISSION_ITEM_INT) and MISSION_CLEAR_ALL. One transfer at a time per type: a new
+//! MISSION_COUNT restarts it. A count above the store's bound is refused with
+//! MAV_MISSION_NO_SPACE. An upload whose next item does not come asks for it again, and gives up
+//! after a while, as each stack does (see [`MissionProtocol`]). Rally points are not served (no
+//! reply). Pure: time is passed in, replies are appended with the peer they go to. What is
+//! stored changes only when a whole upload is accepted.
 //!
 //! An item whose command the dialect lacks (ArduPilot's home circle, 5005) is served as a
 //! MISSION_ITEM_INT written by its wire layout ([`Wire::MissionItem`]).
@@ -22,50 +24,57 @@ use mavlink::dialects::common::{
 
 use crate::codec::{RawMissionItem, Wire};
 use crate::earth::Earth;
-use crate::fence::{Fence, FenceItem, check_item, cmd};
-use crate::stack::{MissionProtocol, Stack};
+use crate::stack::MissionProtocol;
 use crate::telemetry::statustext;
 
-const FENCE: MavMissionType = MavMissionType::MAV_MISSION_TYPE_FENCE;
+mod plan;
+mod store;
 
-struct Upload<P> {
+pub use plan::Plan;
+pub use store::{FenceStore, Store};
+
+/// The fence and its transfer (`mission_type` FENCE).
+pub type FenceServer<P> = Server<P, FenceStore>;
+
+/// The mission and its transfer (`mission_type` MISSION).
+pub type MissionServer<P> = Server<P, Plan>;
+
+struct Upload<P, I> {
     peer: P,
     requester: (u8, u8),
     count: u16,
-    items: Vec<FenceItem>,
+    items: Vec<I>,
+    /// The item flagged `current`, if any.
+    current: Option<u16>,
     heard: f64,
     asked: f64,
 }
 
-/// The fence and its transfer.
-pub struct FenceServer<P> {
-    fence: Fence,
-    upload: Option<Upload<P>>,
-    /// Whether the stack reports fence ids (PX4 does; ArduPilot has none: 0).
-    ids: bool,
+/// The server of one mission type: what is stored, and the upload in progress.
+pub struct Server<P, S: Store> {
+    store: S,
+    upload: Option<Upload<P, S::Item>>,
     protocol: MissionProtocol,
 }
 
-impl<P: Copy> FenceServer<P> {
-    /// A server holding `fence`, behaving as `stack` (PX4 reports fence ids, ArduPilot none).
-    pub fn new(fence: Fence, stack: Stack) -> Self {
-        FenceServer {
-            fence,
+impl<P: Copy, S: Store> Server<P, S> {
+    /// A server holding `store`, its uploads waiting as `protocol` says.
+    pub fn with_store(store: S, protocol: MissionProtocol) -> Self {
+        Server {
+            store,
             upload: None,
-            ids: stack.personality().fence_ids(),
-            protocol: stack.personality().mission_protocol(),
+            protocol,
         }
     }
 
-    /// The stored fence.
-    pub fn fence(&self) -> &Fence {
-        &self.fence
+    /// What is stored.
+    pub fn store(&self) -> &S {
+        &self.store
     }
 
-    /// The fence id as reported (MISSION_CURRENT.fence_id, opaque_id): 0 without a fence or
-    /// for a stack without fence ids.
-    pub fn fence_id(&self) -> u32 {
-        if self.ids { self.fence.id() } else { 0 }
+    /// What is stored, to change outside the protocol (a set-current).
+    pub fn store_mut(&mut self) -> &mut S {
+        &mut self.store
     }
 
     /// Whether an upload is in progress.
@@ -74,7 +83,7 @@ impl<P: Copy> FenceServer<P> {
     }
 
     /// Handles `msg` from `peer` (system, component `requester`) at time `t`; replies go to
-    /// `out`. Returns whether the stored fence changed. Messages of other mission types and
+    /// `out`. Returns whether what is stored changed. Messages of other mission types and
     /// other messages are ignored.
     pub fn handle(
         &mut self,
@@ -85,11 +94,23 @@ impl<P: Copy> FenceServer<P> {
         earth: &Earth,
         out: &mut Vec<(P, Wire)>,
     ) -> bool {
+        let ty = S::TYPE;
         match msg {
-            MavMessage::MISSION_COUNT(d) if d.mission_type == FENCE => {
+            MavMessage::MISSION_COUNT(d) if d.mission_type == ty => {
+                self.upload = None;
+                if d.count > self.store.max_items() {
+                    out.push((
+                        peer,
+                        self.ack(requester, MavMissionResult::MAV_MISSION_NO_SPACE),
+                    ));
+                    if let Some(text) = self.store.too_many_text() {
+                        let text = statustext(MavSeverity::MAV_SEVERITY_WARNING, &text);
+                        out.push((peer, text.into()));
+                    }
+                    return false;
+                }
                 if d.count == 0 {
-                    self.upload = None;
-                    self.fence = Fence::default();
+                    self.store.clear();
                     out.push((
                         peer,
                         self.ack(requester, MavMissionResult::MAV_MISSION_ACCEPTED),
@@ -100,39 +121,29 @@ impl<P: Copy> FenceServer<P> {
                     peer,
                     requester,
                     count: d.count,
-                    items: Vec::with_capacity(usize::from(d.count)),
+                    items: Vec::with_capacity(usize::from(d.count.min(256))),
+                    current: None,
                     heard: t,
                     asked: t,
                 });
-                out.push((peer, request(0, requester)));
+                out.push((peer, request(0, requester, ty)));
             }
-            MavMessage::MISSION_ITEM_INT(d) if d.mission_type == FENCE => {
+            MavMessage::MISSION_ITEM_INT(d) if d.mission_type == ty => {
                 return self.item(d, t, peer, requester, earth, out);
             }
-            MavMessage::MISSION_REQUEST_LIST(d) if d.mission_type == FENCE => {
-                out.push((
-                    peer,
-                    MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-                        count: u16::try_from(self.fence.items().len()).unwrap_or(u16::MAX),
-                        target_system: requester.0,
-                        target_component: requester.1,
-                        mission_type: FENCE,
-                        opaque_id: self.fence_id(),
-                    })
-                    .into(),
-                ));
+            MavMessage::MISSION_REQUEST_LIST(d) if d.mission_type == ty => {
+                out.push((peer, self.count_msg(requester)));
             }
-            MavMessage::MISSION_REQUEST_INT(d) if d.mission_type == FENCE => {
-                out.push((peer, self.item_for(d.seq, requester)));
+            MavMessage::MISSION_REQUEST_INT(d) if d.mission_type == ty => {
+                self.item_for(d.seq, requester, earth, peer, out);
             }
             #[allow(deprecated)] // PX4 still answers it, with MISSION_ITEM_INT
-            MavMessage::MISSION_REQUEST(d) if d.mission_type == FENCE => {
-                out.push((peer, self.item_for(d.seq, requester)));
+            MavMessage::MISSION_REQUEST(d) if d.mission_type == ty => {
+                self.item_for(d.seq, requester, earth, peer, out);
             }
-            MavMessage::MISSION_CLEAR_ALL(d) if d.mission_type == FENCE => {
+            MavMessage::MISSION_CLEAR_ALL(d) if d.mission_type == ty => {
                 self.upload = None;
-                let had = !self.fence.is_empty();
-                self.fence = Fence::default();
+                let had = self.store.clear();
                 out.push((
                     peer,
                     self.ack(requester, MavMissionResult::MAV_MISSION_ACCEPTED),
@@ -166,9 +177,9 @@ impl<P: Copy> FenceServer<P> {
             u.asked = t;
             let seq = u.items.len() as u16;
             let again = if p.ardupilot {
-                request_deprecated(seq, u.requester)
+                request_deprecated(seq, u.requester, S::TYPE)
             } else {
-                request(seq, u.requester)
+                request(seq, u.requester, S::TYPE)
             };
             out.push((u.peer, again));
         }
@@ -183,18 +194,10 @@ impl<P: Copy> FenceServer<P> {
         earth: &Earth,
         out: &mut Vec<(P, Wire)>,
     ) -> bool {
-        let it = FenceItem {
-            command: cmd(d.command),
-            frame: d.frame,
-            param1: d.param1,
-            x: d.x,
-            y: d.y,
-            z: d.z,
-        };
+        let raw = raw_item(d);
         let Some(u) = self.upload.as_mut() else {
             // The last item again: our ACK was lost; say it again.
-            let n = self.fence.items().len();
-            if n > 0 && usize::from(d.seq) == n - 1 && self.fence.items()[n - 1] == it {
+            if self.store.is_last(&raw) {
                 out.push((
                     peer,
                     self.ack(requester, MavMissionResult::MAV_MISSION_ACCEPTED),
@@ -207,61 +210,90 @@ impl<P: Copy> FenceServer<P> {
             // A duplicate or an item out of turn: ask again for the one we need.
             u.heard = t;
             u.asked = t;
-            out.push((u.peer, request(expected as u16, u.requester)));
+            out.push((u.peer, request(expected as u16, u.requester, S::TYPE)));
             return false;
         }
-        if let Err(e) = check_item(expected, &it) {
-            let requester = u.requester;
-            self.upload = None;
-            out.push((peer, self.ack(requester, e.result)));
-            return false;
-        }
+        let it = match self.store.check(expected, &raw) {
+            Ok(it) => it,
+            Err(result) => {
+                let requester = u.requester;
+                self.upload = None;
+                out.push((peer, self.ack(requester, result)));
+                return false;
+            }
+        };
         u.items.push(it);
+        if d.current != 0 {
+            u.current = Some(d.seq);
+        }
         u.heard = t;
         u.asked = t;
         if u.items.len() < usize::from(u.count) {
-            out.push((u.peer, request(u.items.len() as u16, u.requester)));
+            out.push((u.peer, request(u.items.len() as u16, u.requester, S::TYPE)));
             return false;
         }
         let Some(u) = self.upload.take() else {
             return false;
         };
-        match Fence::new(u.items, earth) {
-            Ok(f) => {
-                self.fence = f;
+        match self.store.commit(u.items, u.current, earth) {
+            Ok(()) => {
                 out.push((
                     peer,
                     self.ack(u.requester, MavMissionResult::MAV_MISSION_ACCEPTED),
                 ));
+                if let Some(text) = self.store.accepted_text() {
+                    out.push((
+                        peer,
+                        statustext(MavSeverity::MAV_SEVERITY_INFO, text).into(),
+                    ));
+                }
                 true
             }
-            Err(e) => {
-                out.push((peer, self.ack(u.requester, e.result)));
+            Err(result) => {
+                out.push((peer, self.ack(u.requester, result)));
                 false
             }
         }
     }
 
-    fn item_for(&self, seq: u16, requester: (u8, u8)) -> Wire {
-        let Some(it) = self.fence.items().get(usize::from(seq)) else {
-            return self.ack(requester, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE);
-        };
-        let raw = RawMissionItem {
-            params: [it.param1, 0.0, 0.0, 0.0],
-            x: it.x,
-            y: it.y,
-            z: it.z,
-            seq,
-            command: it.command,
+    fn count_msg(&self, requester: (u8, u8)) -> Wire {
+        Wire::Msg(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+            count: u16::try_from(self.store.len()).unwrap_or(u16::MAX),
             target_system: requester.0,
             target_component: requester.1,
-            frame: it.frame as u8,
-            mission_type: FENCE as u8,
+            mission_type: S::TYPE,
+            opaque_id: self.store.id(),
+        }))
+    }
+
+    fn item_for(
+        &self,
+        seq: u16,
+        requester: (u8, u8),
+        earth: &Earth,
+        peer: P,
+        out: &mut Vec<(P, Wire)>,
+    ) {
+        let Some(it) = self.store.item(seq, earth) else {
+            let (result, recount) = self.store.missing();
+            if recount {
+                out.push((peer, self.count_msg(requester)));
+            }
+            out.push((peer, self.ack(requester, result)));
+            return;
         };
-        match crate::codec::dialect_message(&raw) {
+        let raw = RawMissionItem {
+            seq,
+            target_system: requester.0,
+            target_component: requester.1,
+            mission_type: S::TYPE as u8,
+            ..it
+        };
+        let msg = match crate::codec::dialect_message(&raw) {
             Some(msg) => msg.into(),
             None => Wire::MissionItem(raw),
-        }
+        };
+        out.push((peer, msg));
     }
 
     fn ack(&self, requester: (u8, u8), result: MavMissionResult) -> Wire {
@@ -269,9 +301,9 @@ impl<P: Copy> FenceServer<P> {
             target_system: requester.0,
             target_component: requester.1,
             mavtype: result,
-            mission_type: FENCE,
+            mission_type: S::TYPE,
             opaque_id: if result == MavMissionResult::MAV_MISSION_ACCEPTED {
-                self.fence_id()
+                self.store.id()
             } else {
                 0
             },
@@ -279,25 +311,43 @@ impl<P: Copy> FenceServer<P> {
     }
 }
 
+/// The numbers of an uploaded item.
+fn raw_item(d: &MISSION_ITEM_INT_DATA) -> RawMissionItem {
+    RawMissionItem {
+        params: [d.param1, d.param2, d.param3, d.param4],
+        x: d.x,
+        y: d.y,
+        z: d.z,
+        seq: d.seq,
+        command: d.command as u16,
+        target_system: d.target_system,
+        target_component: d.target_component,
+        frame: d.frame as u8,
+        mission_type: d.mission_type as u8,
+    }
+}
+
 /// MISSION_REQUEST, deprecated for MISSION_REQUEST_INT but what ArduPilot's retries send.
 #[allow(deprecated)]
-fn request_deprecated(seq: u16, requester: (u8, u8)) -> Wire {
+fn request_deprecated(seq: u16, requester: (u8, u8), ty: MavMissionType) -> Wire {
     Wire::Msg(MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
         seq,
         target_system: requester.0,
         target_component: requester.1,
-        mission_type: FENCE,
+        mission_type: ty,
     }))
 }
 
-fn request(seq: u16, requester: (u8, u8)) -> Wire {
+fn request(seq: u16, requester: (u8, u8), ty: MavMissionType) -> Wire {
     Wire::Msg(MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
         seq,
         target_system: requester.0,
         target_component: requester.1,
-        mission_type: FENCE,
+        mission_type: ty,
     }))
 }
 
+#[cfg(test)]
+mod plan_tests;
 #[cfg(test)]
 mod tests;

@@ -46,6 +46,7 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
         link_mode: skylane_sitl::config::LinkMode::Onboard,
         autopilot: skylane_sitl::stack::Stack::Px4,
         fence: Vec::new(),
+        mission: Vec::new(),
         params: Vec::new(),
         vtol: None,
     }

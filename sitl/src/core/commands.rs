@@ -1,6 +1,7 @@
 //! The SITL core's commands and mission messages: COMMAND_LONG / COMMAND_INT for a target
 //! (answered to the sender as PX4 or ArduPilot would, with the message a request asks for),
-//! the fence server's messages, the parameter messages, the fence breach judge (shapes and the
+//! the fence and mission servers' messages, the set-currents (MISSION_SET_CURRENT,
+//! MAV_CMD_DO_SET_MISSION_CURRENT), the parameter messages, the fence breach judge (shapes and the
 //! stack's altitude and distance limits around home), the EKF origin announced once set,
 //! STATUSTEXTs, and which vehicles a message concerns. The answers themselves are the
 //! personality's ([`crate::stack::Personality::answer`]).
@@ -11,7 +12,7 @@ use mavlink::dialects::common::{MavCmd, MavFrame, MavMessage, MavResult, MavSeve
 
 use super::{Core, Out, Target};
 use crate::fence::switch::{ALT_MAX, CIRCLE, FenceParams};
-use crate::stack::{Outcome, Reply, Stack, ardupilot};
+use crate::stack::{Outcome, Reply, SetCurrent, Stack, ardupilot};
 use crate::telemetry;
 
 impl Core {
@@ -106,7 +107,8 @@ impl Core {
             || radius.is_some_and(|r| (p.x - home.x).hypot(p.y - home.y) > r)
     }
 
-    /// A mission-protocol message, for the fence server of each vehicle it targets.
+    /// A mission-protocol message, for the fence and mission servers of each vehicle it
+    /// targets; MISSION_SET_CURRENT for its mission.
     pub(super) fn mission(
         &mut self,
         msg: &MavMessage,
@@ -116,7 +118,13 @@ impl Core {
     ) {
         for i in self.autopilots_addressed(msg) {
             let earth = self.earth;
+            #[allow(deprecated)] // MISSION_SET_CURRENT: both stacks still answer it
+            if let MavMessage::MISSION_SET_CURRENT(d) = msg {
+                self.set_current(i, SetCurrent::Message(d.seq));
+                continue;
+            }
             self.fences[i].handle(msg, t, sender, requester, &earth, &mut self.replies);
+            self.missions[i].handle(msg, t, sender, requester, &earth, &mut self.replies);
             let sysid = self.vehicles[i].sysid;
             for (dest, msg) in self.replies.drain(..) {
                 self.out.push(Out { dest, sysid, msg });
@@ -148,6 +156,15 @@ impl Core {
                 && self.personality.stack() == Stack::ArduPilot
             {
                 let result = self.fence_enable(i, p);
+                self.out.push(Out {
+                    dest: sender,
+                    sysid: self.vehicles[i].sysid,
+                    msg: telemetry::command_ack(cmd, result, requester).into(),
+                });
+                continue;
+            }
+            if cmd == MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT {
+                let result = self.set_current(i, SetCurrent::Command(p[0], p[1]));
                 self.out.push(Out {
                     dest: sender,
                     sysid: self.vehicles[i].sysid,
@@ -200,6 +217,29 @@ impl Core {
                 _ => {}
             }
         }
+    }
+
+    /// A set-current for vehicle `i`'s mission, answered as its stack does: MISSION_CURRENT
+    /// to every peer and a STATUSTEXT as the stack sends them; the COMMAND_ACK result.
+    fn set_current(&mut self, i: usize, req: SetCurrent) -> MavResult {
+        let a = self.missions[i].store_mut().set_current(req);
+        let sysid = self.vehicles[i].sysid;
+        if let Some(seq) = a.report {
+            let fence_id = self.fences[i].fence_id();
+            let msg = self.missions[i].plan().mission_current_at(seq, fence_id);
+            let dest = Target::All;
+            self.out.push(Out {
+                dest,
+                sysid,
+                msg: msg.into(),
+            });
+        }
+        if let Some((sev, text)) = a.text {
+            let msg = telemetry::statustext(sev, text).into();
+            let dest = Target::All;
+            self.out.push(Out { dest, sysid, msg });
+        }
+        a.result
     }
 
     /// ArduPlane's refusal of a `DO_REPOSITION` to vehicle `i` before its mode is looked at

@@ -2,9 +2,11 @@ use mavlink::dialects::common::*;
 
 use super::*;
 use crate::fence::tests::{earth, square};
+use crate::fence::{Fence, FenceItem};
 use crate::stack::Stack;
 
 const GCS: (u8, u8) = (245, 190);
+const FENCE: MavMissionType = MavMissionType::MAV_MISSION_TYPE_FENCE;
 const EXCL: MavCmd = MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION;
 
 fn count(n: u16) -> MavMessage {
@@ -327,7 +329,7 @@ fn a_download_returns_the_items_as_stored() {
 }
 
 #[test]
-fn missions_of_type_mission_are_not_served() {
+fn the_fence_server_does_not_answer_mission_type_mission() {
     let mut g = Gcs::new(Stack::Px4);
     let m = MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
         count: 3,

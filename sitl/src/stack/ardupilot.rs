@@ -23,11 +23,13 @@ use mavlink::dialects::common::{
 use skylane_model::geo::Plane;
 
 use super::{
-    Inclusions, MissionProtocol, Outcome, Param, Personality, SetpointRefusal, Stack,
-    message_interval, outcome, px4,
+    CurrentAnswer, Inclusions, MissionProtocol, MissionRules, MissionStatus, Outcome, Param,
+    Personality, SetCurrent, SetpointRefusal, Stack, message_interval, outcome, px4,
 };
 use crate::clock::PHYSICS_HZ;
+use crate::codec::RawMissionItem;
 use crate::vehicle::{Guided, Mode, Rules, Setpoint, SimVehicle};
+use mavlink::dialects::common::{MavMessage, MavMissionResult};
 
 /// ArduCopter and ArduPlane.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -147,6 +149,27 @@ impl Personality for ArduPilot {
             timeout_s: 8.0,
             ardupilot: true,
         }
+    }
+
+    fn mission_rules(&self) -> MissionRules {
+        mission::rules()
+    }
+
+    fn check_mission_item(&self, it: &RawMissionItem) -> Result<(), MavMissionResult> {
+        mission::check_item(it)
+    }
+
+    fn mission_current(&self, m: &MissionStatus) -> MavMessage {
+        mission::mission_current(m)
+    }
+
+    fn set_current(
+        &self,
+        req: SetCurrent,
+        items: &[RawMissionItem],
+        current: u16,
+    ) -> CurrentAnswer {
+        mission::set_current(req, items, current)
     }
 }
 
@@ -368,80 +391,7 @@ pub fn data_stream(v: &mut SimVehicle, stream: MavDataStream, rate_hz: u16, star
     }
 }
 
+pub mod mission;
+
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use skylane_model::geometry::Vec3;
-    use skylane_model::vehicle::Profile;
-
-    fn landed() -> SimVehicle {
-        let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 0.0), Profile::multicopter());
-        ArduPilot.fit(&mut v, false);
-        v
-    }
-
-    fn send(v: &mut SimVehicle, cmd: MavCmd, p1: f32, p2: f32, p7: f32) -> MavResult {
-        command(v, cmd, [p1, p2, 0.0, 0.0, 0.0, 0.0, p7], 0.0).result
-    }
-
-    #[test]
-    fn guided_then_arm_then_takeoff_as_arducopter_wants() {
-        let mut v = landed();
-        assert!(
-            v.position_every.is_none(),
-            "SRn rates 0: nothing but HEARTBEAT"
-        );
-        let takeoff = MavCmd::MAV_CMD_NAV_TAKEOFF;
-        assert_eq!(
-            send(&mut v, takeoff, 0.0, 0.0, 20.0),
-            MavResult::MAV_RESULT_FAILED
-        );
-        assert_eq!(
-            send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 4.0, 0.0),
-            MavResult::MAV_RESULT_ACCEPTED
-        );
-        assert_eq!(custom_mode(&v), GUIDED);
-        assert_eq!(
-            send(&mut v, takeoff, 0.0, 0.0, 20.0),
-            MavResult::MAV_RESULT_FAILED,
-            "disarmed"
-        );
-        let arm = MavCmd::MAV_CMD_COMPONENT_ARM_DISARM;
-        assert_eq!(
-            send(&mut v, arm, 1.0, 0.0, 0.0),
-            MavResult::MAV_RESULT_ACCEPTED
-        );
-        assert_eq!(
-            send(&mut v, takeoff, 0.0, 0.0, -5.0),
-            MavResult::MAV_RESULT_FAILED
-        );
-        assert_eq!(
-            send(&mut v, takeoff, 0.0, 0.0, 20.0),
-            MavResult::MAV_RESULT_ACCEPTED
-        );
-        assert_eq!(v.takeoff_to, Some(20.0));
-        assert_eq!(
-            send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 6.0, 0.0),
-            MavResult::MAV_RESULT_UNSUPPORTED,
-            "RTL is not modelled"
-        );
-        assert_eq!(
-            send(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, 1.0, 5.0, 0.0),
-            MavResult::MAV_RESULT_ACCEPTED
-        );
-        assert_eq!(custom_mode(&v), LOITER);
-        assert_eq!(v.takeoff_to, None, "LOITER ends the take-off");
-    }
-
-    #[test]
-    #[allow(deprecated)]
-    fn data_streams_set_the_rates() {
-        let mut v = landed();
-        data_stream(&mut v, MavDataStream::MAV_DATA_STREAM_POSITION, 50, true);
-        assert_eq!(v.position_every, Some(5));
-        data_stream(&mut v, MavDataStream::MAV_DATA_STREAM_EXTRA1, 10, true);
-        assert_eq!(v.attitude_every, Some(25));
-        data_stream(&mut v, MavDataStream::MAV_DATA_STREAM_ALL, 0, true);
-        assert_eq!((v.position_every, v.attitude_every), (None, None));
-    }
-}
+mod tests;

@@ -5,7 +5,10 @@
 //! requests, which streams a port sends unasked, the local frame's projection, the rules
 //! and timeouts the vehicle flies by ([`Personality::fit`]), and what the stack holds for a
 //! vehicle: its parameters and the fence limits they set, how it judges inclusion shapes, and
-//! its mission protocol's timing. One file per stack implements it:
+//! its mission protocol's timing; the mission (`mission_type` MISSION): the items it takes at
+//! upload, its bounds, MISSION_CURRENT and the answers to a set-current. One file per stack
+//! implements it (with its mission facts in a file beside it, `px4/mission.rs`,
+//! `ardupilot/mission.rs`):
 //! [`px4`] and [`ardupilot`]. [`Stack`] names them (the config's and the CLI's value) and is
 //! the registration: [`Stack::personality`].
 //!
@@ -22,11 +25,13 @@
 #[allow(deprecated)] // ArduPilot still serves REQUEST_DATA_STREAM
 use mavlink::dialects::common::MavDataStream;
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavFrame, MavParamType, MavResult, SET_POSITION_TARGET_LOCAL_NED_DATA,
+    MavAutopilot, MavCmd, MavFrame, MavMessage, MavMissionResult, MavParamType, MavResult,
+    MavSeverity, SET_POSITION_TARGET_LOCAL_NED_DATA,
 };
 use skylane_model::geo::Plane;
 
 use crate::clock::PHYSICS_HZ;
+use crate::codec::RawMissionItem;
 use crate::setpoint::Setpoint;
 use crate::vehicle::SimVehicle;
 
@@ -111,6 +116,21 @@ pub trait Personality: std::fmt::Debug + Send + Sync {
     /// How the mission protocol's upload waits for an item.
     fn mission_protocol(&self) -> MissionProtocol;
 
+    /// What the stack's mission (`mission_type` MISSION) holds to.
+    fn mission_rules(&self) -> MissionRules;
+
+    /// Checks one uploaded mission item as the stack does at upload: `Err` is the
+    /// MISSION_ACK result that ends the upload.
+    fn check_mission_item(&self, it: &RawMissionItem) -> Result<(), MavMissionResult>;
+
+    /// MISSION_CURRENT as the stack fills it for mission `m`.
+    fn mission_current(&self, m: &MissionStatus) -> MavMessage;
+
+    /// The answer to a request to make another item current, for mission `items` whose
+    /// current item is `current`.
+    fn set_current(&self, req: SetCurrent, items: &[RawMissionItem], current: u16)
+    -> CurrentAnswer;
+
     /// A command as the core meets it: a request for GPS_GLOBAL_ORIGIN is answered from
     /// whether the EKF has its origin (`origin_known`), any other by [`Personality::command`].
     fn answer(
@@ -166,6 +186,58 @@ pub struct MissionProtocol {
     pub timeout_s: f64,
     /// ArduPilot: the retries are MISSION_REQUEST, the drop is acknowledged as cancelled.
     pub ardupilot: bool,
+}
+
+/// What a stack's mission (`mission_type` MISSION) holds to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MissionRules {
+    /// The most items an upload may have: a larger MISSION_COUNT is refused with
+    /// MAV_MISSION_NO_SPACE.
+    pub max_items: u16,
+    /// ArduPilot: item 0 is home. It is uploaded and stored like any item, but served as
+    /// home (a NAV_WAYPOINT at home, frame GLOBAL) whatever was uploaded there.
+    pub home_item: bool,
+    /// PX4: the mission has an id (a CRC-32 of its items) in MISSION_CURRENT, MISSION_COUNT
+    /// and the upload's MISSION_ACK; else 0 there.
+    pub ids: bool,
+    /// ArduPilot's STATUSTEXTs: "Flight plan received" after an upload, "Only N items are
+    /// supported" with a refused count.
+    pub texts: bool,
+}
+
+/// What MISSION_CURRENT reports, as the mission server knows it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MissionStatus {
+    /// The current item.
+    pub seq: u16,
+    /// The items stored (ArduPilot's include home, item 0).
+    pub count: u16,
+    /// The mission's id (0 for a stack without ids, or without a mission).
+    pub mission_id: u32,
+    /// The fence's id (0 for a stack without ids, or without a fence).
+    pub fence_id: u32,
+}
+
+/// A request to make another mission item current.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SetCurrent {
+    /// MISSION_SET_CURRENT (deprecated; no acknowledgement).
+    Message(u16),
+    /// MAV_CMD_DO_SET_MISSION_CURRENT: param1 the item, param2 reset (a MAV_BOOL).
+    Command(f32, f32),
+}
+
+/// A stack's answer to a [`SetCurrent`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurrentAnswer {
+    /// The new current item (`None`: unchanged).
+    pub current: Option<u16>,
+    /// The `seq` of a MISSION_CURRENT to send now (`None`: none now).
+    pub report: Option<u16>,
+    /// The COMMAND_ACK result (for the command).
+    pub result: MavResult,
+    /// A STATUSTEXT to send.
+    pub text: Option<(MavSeverity, &'static str)>,
 }
 
 /// Message id of GPS_GLOBAL_ORIGIN.
