@@ -256,31 +256,7 @@ impl Core {
                 if matches!(e, Event::Collision(..)) {
                     self.counters.collisions += 1;
                 }
-                let (sev, text) = match e {
-                    Event::OffboardLost => (
-                        MavSeverity::MAV_SEVERITY_WARNING,
-                        "Failsafe: offboard lost, switching to Hold".to_string(),
-                    ),
-                    Event::AutoDisarmed => (
-                        MavSeverity::MAV_SEVERITY_INFO,
-                        "Disarming motors: landed, no takeoff (DISARM_DELAY)".to_string(),
-                    ),
-                    Event::TakeoffDone => (
-                        MavSeverity::MAV_SEVERITY_INFO,
-                        "Takeoff complete".to_string(),
-                    ),
-                    Event::Collision(Some(i), p) => (
-                        MavSeverity::MAV_SEVERITY_CRITICAL,
-                        format!(
-                            "collision: building {i} at {:.1},{:.1},{:.1}",
-                            p.x, p.y, p.z
-                        ),
-                    ),
-                    Event::Collision(None, p) => (
-                        MavSeverity::MAV_SEVERITY_CRITICAL,
-                        format!("collision: ground at {:.1},{:.1}", p.x, p.y),
-                    ),
-                };
+                let (sev, text) = commands::event_text(&e);
                 self.out.push(Out {
                     dest: Target::All,
                     sysid: v.sysid,
@@ -463,6 +439,22 @@ impl Core {
                     (p, Some(frame)),
                     t,
                     (target_system, target_component),
+                    sender,
+                    requester,
+                );
+            }
+            // SET_MODE is DO_SET_MODE as each stack reads it (acknowledged as DO_SET_MODE).
+            #[allow(deprecated)] // ground stations and pymavlink still send it
+            MavMessage::SET_MODE(d) => {
+                let p = self
+                    .personality
+                    .set_mode_params(d.base_mode.bits(), d.custom_mode);
+                let target = (d.target_system, 0);
+                self.command(
+                    MavCmd::MAV_CMD_DO_SET_MODE,
+                    (p, None),
+                    t,
+                    target,
                     sender,
                     requester,
                 );

@@ -34,6 +34,7 @@ impl Recorder {
         let mode = match v.mode {
             Mode::Hold | Mode::Brake => "hold",
             Mode::Offboard => "offboard",
+            Mode::Land => "land",
         };
         write!(
             self.out,

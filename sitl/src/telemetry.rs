@@ -179,13 +179,17 @@ pub fn sys_status(geofence: Option<SysStatusFence>) -> MavMessage {
     })
 }
 
-/// EXTENDED_SYS_STATE (landed state; a VTOL's state, else UNDEFINED as PX4's
+/// EXTENDED_SYS_STATE (landed state, LANDING in LAND; a VTOL's state, else UNDEFINED as PX4's
 /// `MavlinkStreamExtendedSysState::send` leaves it for a vehicle that is not a VTOL).
 pub fn extended_sys_state(v: &SimVehicle) -> MavMessage {
     MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
         vtol_state: v.vtol.unwrap_or(MavVtolState::MAV_VTOL_STATE_UNDEFINED),
         landed_state: if v.landed() || !v.armed && v.state.pos.z <= 0.05 {
             MavLandedState::MAV_LANDED_STATE_ON_GROUND
+        } else if v.mode == crate::vehicle::Mode::Land {
+            // Both stacks: LANDING while their land setpoint or mode runs in the air (PX4
+            // `MavlinkStreamExtendedSysState`, ArduCopter `GCS_MAVLINK_Copter::landed_state`).
+            MavLandedState::MAV_LANDED_STATE_LANDING
         } else {
             MavLandedState::MAV_LANDED_STATE_IN_AIR
         },

@@ -2,8 +2,10 @@
 //! stepped at the internal rate, flying by the [`Rules`] its stack's personality gives it:
 //! an offboard stream that falls back to hold when lost (PX4, the default), or a GUIDED mode
 //! (ArduCopter: setpoints do nothing while landed, `MAV_CMD_NAV_TAKEOFF` climbs, a setpoint
-//! ends the take-off, a timeout stops it in the mode, an auto-disarm delay). The vehicle owns
-//! these mechanisms; the personality owns the choice and the numbers. Also the collision judge
+//! ends the take-off, a timeout stops it in the mode, an auto-disarm delay), and the stack's
+//! LAND ([`Mode::Land`]: down where it is at the stack's land speeds, [`Landing`], setpoints
+//! ignored, disarmed once landed). The vehicle owns these mechanisms; the personality owns the
+//! choice and the numbers. Also the collision judge
 //! against the raw buildings and the ground. Disarmed, a double integrator stays where it is
 //! (the model is an autopilot-held point, no gravity); a fixed-wing starts armed and flying,
 //! and one disarmed in the air (only a forced disarm can) falls: a ground collision below it.
@@ -70,6 +72,56 @@ pub enum Mode {
     Offboard,
     /// ArduCopter BRAKE (MAVSDK's Hold): as [`Mode::Hold`].
     Brake,
+    /// PX4 AUTO.LAND, ArduCopter LAND: hold the place where it began and descend at the
+    /// stack's land speeds ([`Landing`]) to the ground, then disarm; setpoints are ignored.
+    Land,
+}
+
+/// How the stack's LAND descends and ends: the descent speed goes from `fast_mps` above
+/// `fast_above_m` to `slow_mps` below `slow_below_m`, linearly between (PX4's `math::gradual` in
+/// `FlightTaskAuto::_prepareLandSetpoints`; ArduCopter's `land_run_vertical_control`, its
+/// `sqrt_controller` taken as its linear part), height above the ground (z = 0); landed for
+/// `disarm_after_s`, it disarms ([`Event::LandDisarmed`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Landing {
+    /// The final descent speed (PX4 `MPC_LAND_SPEED`, ArduCopter `LAND_SPEED`), m/s.
+    pub slow_mps: f64,
+    /// The descent speed high up (PX4 `MPC_Z_V_AUTO_DN`, ArduCopter `WPNAV_SPEED_DN`), m/s.
+    pub fast_mps: f64,
+    /// Below this height, the final speed (PX4 `MPC_LAND_ALT2`, ArduCopter `LAND_ALT_LOW`), m.
+    pub slow_below_m: f64,
+    /// Above this height, the fast speed (PX4 `MPC_LAND_ALT1`), m.
+    pub fast_above_m: f64,
+    /// Landed this long, it disarms (PX4 `COM_DISARM_LAND`, ArduCopter's land detector
+    /// `LAND_DETECTOR_TRIGGER_SEC`), s.
+    pub disarm_after_s: f64,
+}
+
+impl Default for Landing {
+    /// PX4's defaults (`mc_pos_control_params.c`, `commander_params.c`).
+    fn default() -> Self {
+        Landing {
+            slow_mps: 0.7,
+            fast_mps: 1.5,
+            slow_below_m: 5.0,
+            fast_above_m: 10.0,
+            disarm_after_s: 2.0,
+        }
+    }
+}
+
+impl Landing {
+    /// The descent speed at `height` above the ground, m/s (positive down).
+    pub fn descent(&self, height: f64) -> f64 {
+        let (lo, hi) = (self.slow_below_m, self.fast_above_m.max(self.slow_below_m));
+        if height <= lo || hi <= lo {
+            self.slow_mps
+        } else if height >= hi {
+            self.fast_mps
+        } else {
+            self.slow_mps + (self.fast_mps - self.slow_mps) * (height - lo) / (hi - lo)
+        }
+    }
 }
 
 /// Something the vehicle reports.
@@ -81,6 +133,8 @@ pub enum Event {
     AutoDisarmed,
     /// ArduCopter: the take-off reached its altitude.
     TakeoffDone,
+    /// LAND touched down and the vehicle disarmed itself.
+    LandDisarmed,
     /// Touched a raw building (index) or the ground (`None`) at a position.
     Collision(Option<usize>, Vec3),
 }
@@ -124,7 +178,13 @@ pub struct SimVehicle {
     pub guided_wp: Option<Vec3>,
     /// A PX4 VTOL's `vtol_state` (`None`: not a VTOL).
     pub vtol: Option<mavlink::dialects::common::MavVtolState>,
+    /// How its LAND descends (the personality's numbers).
+    pub landing: Landing,
     hold_at: Option<Vec3>,
+    /// LAND: where it began (it descends there).
+    land_at: Option<Vec3>,
+    /// LAND: when it touched down.
+    landed_since: Option<f64>,
 }
 
 impl SimVehicle {
@@ -153,7 +213,10 @@ impl SimVehicle {
             armed_at: f64::NEG_INFINITY,
             guided_wp: None,
             vtol: None,
+            landing: Landing::default(),
             hold_at: Some(start),
+            land_at: None,
+            landed_since: None,
         }
     }
 
@@ -184,10 +247,20 @@ impl SimVehicle {
         }
     }
 
-    /// Switches mode (hold restarts its brake-then-hold).
+    /// Switches mode (hold restarts its brake-then-hold whenever it is entered from another
+    /// mode; LAND begins where the vehicle is).
     pub fn set_mode(&mut self, mode: Mode) {
-        if mode != Mode::Offboard && self.mode == Mode::Offboard {
-            self.hold_at = None;
+        if mode != self.mode {
+            match mode {
+                Mode::Hold | Mode::Brake if self.mode != Mode::Hold && self.mode != Mode::Brake => {
+                    self.hold_at = None;
+                }
+                Mode::Land => {
+                    self.land_at = Some(self.state.pos);
+                    self.landed_since = None;
+                }
+                _ => {}
+            }
         }
         self.mode = mode;
     }
@@ -208,6 +281,13 @@ impl SimVehicle {
             }
             return;
         }
+        if self.mode == Mode::Land {
+            if self.land_disarms(t, events) {
+                return;
+            }
+        } else {
+            self.landed_since = None;
+        }
         match self.rules {
             Rules::Offboard { loss_s }
                 if self.mode == Mode::Offboard && t - self.last_setpoint > loss_s =>
@@ -217,6 +297,7 @@ impl SimVehicle {
             }
             Rules::Guided(g)
                 if self.landed()
+                    && self.mode != Mode::Land
                     && self.takeoff_to.is_none()
                     && t - self.armed_at >= g.disarm_delay_s =>
             {
@@ -260,6 +341,7 @@ impl SimVehicle {
             self.setpoint
         };
         let wanted = match (self.mode, setpoint, guided) {
+            (Mode::Land, _, _) => self.land_accel(),
             (_, _, Some(g)) if self.takeoff_to.is_some() => self.takeoff_accel(g, events),
             (Mode::Offboard, Some(Setpoint::Accel(a)), _) => a,
             (Mode::Offboard, Some(Setpoint::Velocity(v, ff)), _) => (v - s.vel) * 2.0 + ff,
@@ -326,6 +408,34 @@ impl SimVehicle {
         a
     }
 
+    /// LAND: hold the place it began, descend at the stack's speed for the height.
+    fn land_accel(&mut self) -> Vec3 {
+        let s = self.state;
+        let at = *self.land_at.get_or_insert(s.pos);
+        let down = self.landing.descent(s.pos.z.max(0.0));
+        let mut a = (at - s.pos) * 1.0 - s.vel * 2.0;
+        a.z = (-down - s.vel.z) * 2.0;
+        a
+    }
+
+    /// LAND on the ground: disarmed after [`Landing::disarm_after_s`] (whether it did).
+    fn land_disarms(&mut self, t: f64, events: &mut Vec<Event>) -> bool {
+        if !self.landed() {
+            self.landed_since = None;
+            return false;
+        }
+        let since = *self.landed_since.get_or_insert(t);
+        if t - since < self.landing.disarm_after_s {
+            return false;
+        }
+        self.armed = false;
+        self.landed_since = None;
+        self.acc = Vec3::zeros();
+        self.state.vel = Vec3::zeros();
+        events.push(Event::LandDisarmed);
+        true
+    }
+
     fn hold_accel(&mut self) -> Vec3 {
         let s = self.state;
         if self.hold_at.is_none() && s.vel.norm() < 0.3 {
@@ -351,139 +461,4 @@ fn clamp(a: Vec3, max: f64) -> Vec3 {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::stack::Stack;
-    use crate::stack::ardupilot::TAKEOFF_CLIMB_MPS;
-
-    fn armed() -> SimVehicle {
-        let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 20.0), Profile::multicopter());
-        v.armed = true;
-        v
-    }
-
-    #[test]
-    fn one_metre_per_second_squared_for_two_seconds_adds_two_metres_per_second() {
-        let mut v = armed();
-        let mut ev = Vec::new();
-        for k in 0..500 {
-            let t = k as f64 / 250.0;
-            v.set_setpoint(Setpoint::Accel(Vec3::new(1.0, 0.0, 0.0)), t);
-            v.set_mode(Mode::Offboard);
-            v.step(t, 1.0 / 250.0, &[], &mut ev);
-        }
-        assert!((v.state.vel.x - 2.0).abs() < 1e-9, "{}", v.state.vel.x);
-        assert!(ev.is_empty());
-    }
-
-    #[test]
-    fn setpoint_loss_drops_to_hold_and_stops() {
-        let mut v = armed();
-        v.state.vel = Vec3::new(5.0, 0.0, 0.0);
-        v.set_setpoint(Setpoint::Accel(Vec3::zeros()), 0.0);
-        v.set_mode(Mode::Offboard);
-        let mut ev = Vec::new();
-        for k in 0..2500 {
-            v.step(k as f64 / 250.0, 1.0 / 250.0, &[], &mut ev);
-        }
-        assert_eq!(ev, vec![Event::OffboardLost]);
-        assert_eq!(v.mode, Mode::Hold);
-        assert!(v.state.vel.norm() < 0.05);
-    }
-
-    #[test]
-    fn flying_into_a_building_is_a_collision() {
-        let mut v = armed();
-        let wall = Aabb::from_row([10.0, -50.0, 0.0, 12.0, 50.0, 100.0]);
-        let mut ev = Vec::new();
-        for k in 0..2500 {
-            let t = k as f64 / 250.0;
-            v.set_setpoint(
-                Setpoint::Velocity(Vec3::new(5.0, 0.0, 0.0), Vec3::zeros()),
-                t,
-            );
-            v.set_mode(Mode::Offboard);
-            v.step(t, 1.0 / 250.0, &[wall], &mut ev);
-        }
-        assert!(v.crashed);
-        assert!(
-            matches!(ev.as_slice(), [Event::Collision(Some(0), p)] if p.x > 10.0 && p.x < 10.1)
-        );
-    }
-
-    #[test]
-    fn acceleration_is_saturated_and_speed_limited() {
-        let mut v = armed();
-        let mut ev = Vec::new();
-        for k in 0..5000 {
-            let t = k as f64 / 250.0;
-            v.set_setpoint(Setpoint::Accel(Vec3::new(0.0, 1e6, 0.0)), t);
-            v.set_mode(Mode::Offboard);
-            v.step(t, 1.0 / 250.0, &[], &mut ev);
-            assert!(v.acc.norm() <= 5.0 + 1e-9);
-        }
-        assert!((v.state.vel.norm() - 15.0).abs() < 1e-9);
-    }
-
-    fn arducopter_on_the_ground() -> SimVehicle {
-        let mut v = SimVehicle::new(1, Vec3::zeros(), Profile::multicopter());
-        Stack::ArduPilot.personality().fit(&mut v, false);
-        v.set_mode(Mode::Offboard);
-        v.armed = true;
-        v.armed_at = 0.0;
-        v
-    }
-
-    #[test]
-    fn arducopter_ignores_setpoints_landed_and_takes_off_by_command() {
-        let mut v = arducopter_on_the_ground();
-        let mut ev = Vec::new();
-        let dt = 1.0 / 250.0;
-        for k in 0..500 {
-            let t = f64::from(k) * dt;
-            v.set_setpoint(Setpoint::Accel(Vec3::new(1.0, 0.0, 3.0)), t);
-            v.step(t, dt, &[], &mut ev);
-        }
-        assert_eq!(
-            v.state.pos,
-            Vec3::zeros(),
-            "GUIDED does nothing on the ground"
-        );
-        v.takeoff_to = Some(10.0);
-        let mut top = 0.0f64;
-        let mut t = 2.0;
-        while v.takeoff_to.is_some() && t < 30.0 {
-            v.step(t, dt, &[], &mut ev);
-            top = top.max(v.state.vel.z);
-            t += dt;
-        }
-        assert!((v.state.pos.z - 10.0).abs() < 0.1, "{}", v.state.pos.z);
-        assert!(top <= TAKEOFF_CLIMB_MPS + 1e-9 && top > 2.0, "{top}");
-        assert_eq!(ev, vec![Event::TakeoffDone]);
-        // Airborne, a setpoint flies; after GUID_TIMEOUT without one it stops, still GUIDED.
-        for _ in 0..250 {
-            v.set_setpoint(Setpoint::Accel(Vec3::new(2.0, 0.0, 0.0)), t);
-            v.step(t, dt, &[], &mut ev);
-            t += dt;
-        }
-        assert!(v.state.vel.x > 1.9);
-        for _ in 0..(250 * 8) {
-            v.step(t, dt, &[], &mut ev);
-            t += dt;
-        }
-        assert!(v.state.vel.norm() < 0.05 && v.mode == Mode::Offboard);
-        assert_eq!(ev.len(), 1, "no failsafe, no mode change: {ev:?}");
-    }
-
-    #[test]
-    fn arducopter_disarms_itself_when_no_takeoff_follows() {
-        let mut v = arducopter_on_the_ground();
-        let mut ev = Vec::new();
-        let dt = 1.0 / 250.0;
-        for k in 0..(250 * 11) {
-            v.step(f64::from(k) * dt, dt, &[], &mut ev);
-        }
-        assert!(!v.armed);
-        assert_eq!(ev, vec![Event::AutoDisarmed]);
-    }
-}
+mod tests;

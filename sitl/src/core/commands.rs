@@ -14,6 +14,7 @@ use super::{Core, Out, Target};
 use crate::fence::switch::{ALT_MAX, CIRCLE, FenceParams};
 use crate::stack::{Outcome, Reply, SetCurrent, Stack, ardupilot};
 use crate::telemetry;
+use crate::vehicle::Event;
 
 impl Core {
     /// A parameter message (PARAM_REQUEST_READ, PARAM_REQUEST_LIST, PARAM_SET) for the vehicles
@@ -322,5 +323,35 @@ impl Core {
             .filter(|(_, v)| target == 0 || v.sysid == target)
             .map(|(i, _)| i)
             .collect()
+    }
+}
+
+/// The STATUSTEXT a vehicle's event is told with.
+pub(super) fn event_text(e: &Event) -> (MavSeverity, String) {
+    let info = MavSeverity::MAV_SEVERITY_INFO;
+    let critical = MavSeverity::MAV_SEVERITY_CRITICAL;
+    match e {
+        Event::OffboardLost => (
+            MavSeverity::MAV_SEVERITY_WARNING,
+            "Failsafe: offboard lost, switching to Hold".to_string(),
+        ),
+        Event::AutoDisarmed => (
+            info,
+            "Disarming motors: landed, no takeoff (DISARM_DELAY)".to_string(),
+        ),
+        Event::TakeoffDone => (info, "Takeoff complete".to_string()),
+        // The SITL's own words: neither stack's text was read.
+        Event::LandDisarmed => (info, "Landed: disarmed".to_string()),
+        Event::Collision(Some(i), p) => (
+            critical,
+            format!(
+                "collision: building {i} at {:.1},{:.1},{:.1}",
+                p.x, p.y, p.z
+            ),
+        ),
+        Event::Collision(None, p) => (
+            critical,
+            format!("collision: ground at {:.1},{:.1}", p.x, p.y),
+        ),
     }
 }

@@ -28,7 +28,7 @@ use super::{
 };
 use crate::clock::PHYSICS_HZ;
 use crate::codec::RawMissionItem;
-use crate::vehicle::{Guided, Mode, Rules, Setpoint, SimVehicle};
+use crate::vehicle::{Guided, Landing, Mode, Rules, Setpoint, SimVehicle};
 use mavlink::dialects::common::{MavMessage, MavMissionResult};
 
 /// ArduCopter and ArduPlane.
@@ -51,6 +51,7 @@ impl Personality for ArduPilot {
     /// GUIDED with [`GUIDED_RULES`]; no streams until asked, on any link.
     fn fit(&self, v: &mut SimVehicle, _normal_link: bool) {
         v.rules = Rules::Guided(GUIDED_RULES);
+        v.landing = LANDING;
         v.position_every = None;
         v.attitude_every = None;
     }
@@ -151,6 +152,18 @@ impl Personality for ArduPilot {
         }
     }
 
+    fn set_mode_params(&self, base_mode: u8, custom_mode: u32) -> [f32; 7] {
+        [
+            f32::from(base_mode),
+            custom_mode as f32,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ]
+    }
+
     fn mission_rules(&self) -> MissionRules {
         mission::rules()
     }
@@ -179,6 +192,19 @@ pub const GUIDED: u32 = 4;
 pub const LOITER: u32 = 5;
 /// ArduCopter's BRAKE (MAVSDK v4's Hold for a copter).
 pub const BRAKE: u32 = 17;
+/// ArduCopter's LAND.
+pub const LAND: u32 = 9;
+/// ArduCopter's LAND (`Mode::land_run_vertical_control`: from `WPNAV_SPEED_DN` 1.5 m/s, as
+/// `LAND_SPEED_HIGH` is 0, to `LAND_SPEED` 0.5 m/s below `LAND_ALT_LOW` 10 m, its
+/// `sqrt_controller` taken as its linear part with `PSC_POSZ_P` 1: fast from 1 m above), disarmed
+/// once the land detector says landed (`ModeLand::gps_run`, `LAND_DETECTOR_TRIGGER_SEC` 1 s).
+pub const LANDING: Landing = Landing {
+    slow_mps: 0.5,
+    fast_mps: 1.5,
+    slow_below_m: 10.0,
+    fast_above_m: 11.0,
+    disarm_after_s: 1.0,
+};
 /// The rules ArduPilot's GUIDED flies by.
 pub const GUIDED_RULES: Guided = Guided {
     timeout_s: GUIDED_TIMEOUT_S,
@@ -210,6 +236,7 @@ pub fn custom_mode(v: &SimVehicle) -> u32 {
         (false, Mode::Offboard) => GUIDED,
         (false, Mode::Hold) => LOITER,
         (false, Mode::Brake) => BRAKE,
+        (false, Mode::Land) => LAND,
     }
 }
 
@@ -250,6 +277,10 @@ fn plane_command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7]) -> Option<Outcome
         MavCmd::MAV_CMD_NAV_TAKEOFF => outcome(
             MavResult::MAV_RESULT_UNSUPPORTED,
             Some("Takeoff: a plane takes off in TAKEOFF or AUTO".into()),
+        ),
+        MavCmd::MAV_CMD_NAV_LAND => outcome(
+            MavResult::MAV_RESULT_UNSUPPORTED,
+            Some("Land: ArduPlane's landing is not modelled by the SITL".into()),
         ),
         _ => return None,
     })
@@ -332,6 +363,11 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome 
                 v.set_mode(Mode::Offboard);
                 outcome(MavResult::MAV_RESULT_ACCEPTED, None)
             }
+            LAND => {
+                v.takeoff_to = None;
+                v.set_mode(Mode::Land);
+                outcome(MavResult::MAV_RESULT_ACCEPTED, None)
+            }
             LOITER | BRAKE => {
                 v.takeoff_to = None;
                 v.set_mode(if p[1] as u32 == LOITER {
@@ -344,7 +380,7 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome 
             m => outcome(
                 MavResult::MAV_RESULT_UNSUPPORTED,
                 Some(format!(
-                    "Mode {m} not modelled by the SITL (GUIDED 4, LOITER 5, BRAKE 17)"
+                    "Mode {m} not modelled by the SITL (GUIDED 4, LOITER 5, LAND 9, BRAKE 17)"
                 )),
             ),
         },
@@ -365,6 +401,13 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome 
             }
         }
         MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => message_interval(v, [p[0], p[1], p[2]]),
+        // `GCS_MAVLINK_Copter::handle_command_int_packet` (a COMMAND_LONG goes through it):
+        // LAND, whose `set_mode` a copter always takes.
+        MavCmd::MAV_CMD_NAV_LAND => {
+            v.takeoff_to = None;
+            v.set_mode(Mode::Land);
+            outcome(MavResult::MAV_RESULT_ACCEPTED, None)
+        }
         // The common protocol's message requests, answered as PX4 does.
         #[allow(deprecated)]
         MavCmd::MAV_CMD_REQUEST_MESSAGE | MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {

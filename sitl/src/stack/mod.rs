@@ -116,6 +116,11 @@ pub trait Personality: std::fmt::Debug + Send + Sync {
     /// How the mission protocol's upload waits for an item.
     fn mission_protocol(&self) -> MissionProtocol;
 
+    /// The DO_SET_MODE params 1-7 a SET_MODE message of `base_mode` and `custom_mode` stands
+    /// for (PX4 `MavlinkReceiver::handle_message_set_mode`: main and sub mode from the custom
+    /// mode's bytes; ArduPilot `GCS_MAVLINK::handle_set_mode`: the custom mode itself).
+    fn set_mode_params(&self, base_mode: u8, custom_mode: u32) -> [f32; 7];
+
     /// What the stack's mission (`mission_type` MISSION) holds to.
     fn mission_rules(&self) -> MissionRules;
 

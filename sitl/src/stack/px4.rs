@@ -24,7 +24,7 @@ use super::{
 };
 use crate::clock::PHYSICS_HZ;
 use crate::codec::RawMissionItem;
-use crate::vehicle::{Mode, OFFBOARD_LOSS_S, Rules, Setpoint, SimVehicle};
+use crate::vehicle::{Landing, Mode, OFFBOARD_LOSS_S, Rules, Setpoint, SimVehicle};
 use mavlink::dialects::common::{MavMessage, MavMissionResult};
 
 /// PX4.
@@ -58,6 +58,7 @@ impl Personality for Px4 {
         v.rules = Rules::Offboard {
             loss_s: OFFBOARD_LOSS_S,
         };
+        v.landing = LANDING;
         if normal_link {
             v.position_every = Some(u64::from(PHYSICS_HZ));
         }
@@ -143,6 +144,20 @@ impl Personality for Px4 {
         }
     }
 
+    fn set_mode_params(&self, base_mode: u8, custom_mode: u32) -> [f32; 7] {
+        let main = (custom_mode >> 16) & 0xff;
+        let sub = custom_mode >> 24;
+        [
+            f32::from(base_mode),
+            main as f32,
+            sub as f32,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ]
+    }
+
     fn mission_rules(&self) -> MissionRules {
         mission::rules()
     }
@@ -175,6 +190,35 @@ const SUB_AUTO_LOITER: u8 = 3;
 const OFFBOARD: u32 = (MAIN_OFFBOARD as u32) << 16;
 /// HOLD's `custom_mode`: AUTO in the third byte, LOITER in the fourth.
 const HOLD: u32 = ((MAIN_AUTO as u32) << 16) | ((SUB_AUTO_LOITER as u32) << 24);
+/// AUTO's sub mode LAND (`PX4_CUSTOM_SUB_MODE_AUTO_LAND`).
+const SUB_AUTO_LAND: u8 = 6;
+/// LAND's `custom_mode`: AUTO in the third byte, LAND in the fourth.
+const LAND: u32 = ((MAIN_AUTO as u32) << 16) | ((SUB_AUTO_LAND as u32) << 24);
+
+/// PX4's LAND (`FlightTaskAuto::_prepareLandSetpoints`: `math::gradual` from `MPC_Z_V_AUTO_DN`
+/// 1.5 m/s above `MPC_LAND_ALT1` 10 m to `MPC_LAND_SPEED` 0.7 m/s below `MPC_LAND_ALT2` 5 m,
+/// `mc_pos_control_params.c`), disarmed `COM_DISARM_LAND` 2 s after the land detector says
+/// landed (`commander_params.c`).
+pub const LANDING: Landing = Landing {
+    slow_mps: 0.7,
+    fast_mps: 1.5,
+    slow_below_m: 5.0,
+    fast_above_m: 10.0,
+    disarm_after_s: 2.0,
+};
+
+/// AUTO.LAND for `v` (`Commander`: DO_SET_MODE AUTO/LAND or NAV_LAND, "Landing at current
+/// position"); a fixed-wing's landing is not modelled.
+fn land(v: &mut SimVehicle, text: Option<&str>) -> Outcome {
+    if v.fixed_wing.is_some() {
+        return outcome(
+            MavResult::MAV_RESULT_UNSUPPORTED,
+            Some("Land: a fixed-wing's landing is not modelled by the SITL".into()),
+        );
+    }
+    v.set_mode(Mode::Land);
+    outcome(MavResult::MAV_RESULT_ACCEPTED, text.map(str::to_string))
+}
 
 /// The magic param2 that forces a disarm in the air.
 pub const FORCE_DISARM: f32 = 21196.0;
@@ -184,6 +228,7 @@ pub fn custom_mode(mode: Mode) -> u32 {
     match mode {
         Mode::Offboard => OFFBOARD,
         Mode::Hold | Mode::Brake => HOLD,
+        Mode::Land => LAND,
     }
 }
 
@@ -237,6 +282,9 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 3], t: f64) -> Outcome 
                     v.set_mode(Mode::Hold);
                     outcome(MavResult::MAV_RESULT_ACCEPTED, None)
                 }
+                (m, s) if m == u32::from(MAIN_AUTO) && s == u32::from(SUB_AUTO_LAND) => {
+                    land(v, None)
+                }
                 _ => outcome(
                     MavResult::MAV_RESULT_UNSUPPORTED,
                     Some(format!("Mode {main}/{sub} not supported by the SITL")),
@@ -263,6 +311,7 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 3], t: f64) -> Outcome 
             reply: Some(Reply::Version),
         },
         MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => message_interval(v, p),
+        MavCmd::MAV_CMD_NAV_LAND => land(v, Some("Landing at current position")),
         _ => outcome(MavResult::MAV_RESULT_UNSUPPORTED, None),
     }
 }

@@ -73,3 +73,23 @@ fn data_streams_set_the_rates() {
     data_stream(&mut v, MavDataStream::MAV_DATA_STREAM_ALL, 0, true);
     assert_eq!((v.position_every, v.attitude_every), (None, None));
 }
+
+#[test]
+fn arducopter_lands_by_mode_9_or_nav_land() {
+    let mut v = landed();
+    v.state.pos.z = 10.0;
+    assert_eq!(v.landing, LANDING);
+    let land = MavCmd::MAV_CMD_DO_SET_MODE;
+    assert_eq!(
+        send(&mut v, land, 1.0, 9.0, 0.0),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    assert_eq!((v.mode, custom_mode(&v)), (Mode::Land, LAND));
+    v.set_mode(Mode::Offboard);
+    assert_eq!(
+        send(&mut v, MavCmd::MAV_CMD_NAV_LAND, 0.0, 0.0, 0.0),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    assert_eq!(v.mode, Mode::Land);
+    assert_eq!(ArduPilot.set_mode_params(1, 9)[1], 9.0);
+}

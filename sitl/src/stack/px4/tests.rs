@@ -177,3 +177,26 @@ fn arming_and_disarming_rules() {
     );
     assert!(!v.armed);
 }
+
+#[test]
+fn px4_lands_by_do_set_mode_auto_land_or_nav_land_and_says_so_in_its_heartbeat() {
+    let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 10.0), Profile::multicopter());
+    Px4.fit(&mut v, false);
+    assert_eq!(v.landing, LANDING);
+    let o = command(&mut v, MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 4.0, 6.0], 0.0);
+    assert_eq!(
+        (o.result, v.mode),
+        (MavResult::MAV_RESULT_ACCEPTED, Mode::Land)
+    );
+    assert_eq!(
+        custom_mode(Mode::Land),
+        0x0604_0000,
+        "AUTO in byte 3, LAND in byte 4"
+    );
+    v.set_mode(Mode::Hold);
+    let o = command(&mut v, MavCmd::MAV_CMD_NAV_LAND, [0.0; 3], 0.0);
+    assert_eq!(o.result, MavResult::MAV_RESULT_ACCEPTED);
+    assert_eq!(o.text.as_deref(), Some("Landing at current position"));
+    assert_eq!(v.mode, Mode::Land);
+    assert_eq!(Px4.set_mode_params(1, 0x0604_0000)[1..3], [4.0, 6.0]);
+}
