@@ -11,6 +11,7 @@ pub mod fixed_wing;
 pub mod geo;
 pub mod geometry;
 pub mod parse;
+pub mod plan_file;
 pub mod px4;
 pub mod show;
 pub mod sim_clock;
