@@ -8,6 +8,7 @@ pub mod cli;
 pub mod config;
 pub mod control;
 pub mod daemon;
+pub mod export;
 pub mod flight;
 pub mod import;
 pub mod mpc;

@@ -16,6 +16,7 @@ mod surveil;
 mod train;
 
 pub use import::ImportGeojsonArgs;
+pub use plan::PlanArgs;
 pub use surveil::SurveilArgs;
 pub use train::TrainArgs;
 
@@ -103,41 +104,6 @@ pub struct RandomCityArgs {
     /// Output file (YAML); standard output when absent.
     #[arg(long)]
     pub out: Option<PathBuf>,
-}
-
-/// `skylane plan` arguments.
-#[derive(Debug, clap::Args)]
-pub struct PlanArgs {
-    /// World file (YAML).
-    #[arg(long)]
-    pub world: PathBuf,
-    /// Start X,Y,Z in metres (x north, y east, z up).
-    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
-    pub from: Vec3,
-    /// Goal X,Y,Z in metres (x north, y east, z up).
-    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
-    pub to: Vec3,
-    /// Path algorithm.
-    #[arg(long, value_enum, default_value = "grossberg")]
-    pub algorithm: AlgorithmArg,
-    /// Vertex generation mode.
-    #[arg(long, value_enum, default_value = "sections")]
-    pub vertices: VerticesArg,
-    /// Spacing of edge points in `corners` mode (metres; 0 = corners only).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 50.0)]
-    pub corner_spacing: f64,
-    /// Keep the algorithm's raw path (no shortcut pass).
-    #[arg(long)]
-    pub no_shortcut: bool,
-    /// Settle the network once, for the start, instead of again at every vertex of the walk.
-    #[arg(long)]
-    pub no_receding: bool,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    pub json: bool,
-    /// Also write a top and side view as SVG.
-    #[arg(long)]
-    pub svg: Option<PathBuf>,
 }
 
 /// `skylane run` arguments (each overrides the config file's key).
