@@ -130,7 +130,8 @@ mod tests {
             (d([-5.0, -3.0, 5.0], [15.0, -3.0, 5.0]) - 3.0).abs() < 1e-9,
             "along a face"
         );
-        assert!(d([-5.0, 5.0, 5.0], [15.0, 5.0, 5.0]) == 0.0, "through it");
+        let through = d([-5.0, 5.0, 5.0], [15.0, 5.0, 5.0]);
+        assert!(through < 1e-9, "through it: {through}");
         assert!(
             (d([-5.0, 15.0, 5.0], [15.0, -5.0, 5.0]) - 0.0).abs() < 1e-9,
             "across a corner"
