@@ -154,3 +154,63 @@ fn origin_altitudes_and_params_outside_the_firmware_ranges_are_refused_naming_th
     );
     assert!(parse(&["--autopilot", "ardupilot", "--param", "FENCE_RADIUS=30"]).is_ok());
 }
+
+/// A file in the temporary directory with `text`, unique to this test process.
+fn temp_file(name: &str, text: &str) -> PathBuf {
+    let path = std::env::temp_dir().join(format!("skylane-sitl-{}-{name}", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+const PLAN: &str = r#"{"fileType":"Plan","groundStation":"QGroundControl","version":1,
+  "geoFence":{"circles":[],"polygons":[],"version":2},"rallyPoints":{"points":[],"version":2},
+  "mission":{"version":2,"firmwareType":12,"vehicleType":2,"plannedHomePosition":[47.397742,8.545594,488],
+    "items":[
+      {"type":"SimpleItem","command":22,"frame":3,"autoContinue":true,"doJumpId":1,"params":[0,0,0,null,47.397742,8.545594,15]},
+      {"type":"SimpleItem","command":16,"frame":3,"autoContinue":true,"doJumpId":2,"params":[0,0,0,null,47.3982,8.5456,20]},
+      {"type":"SimpleItem","command":20,"frame":2,"autoContinue":true,"doJumpId":3,"params":[0,0,0,0,0,0,0]}
+    ]}}"#;
+
+#[test]
+fn mission_loads_a_plan_file_at_the_start_with_ardupilots_home_as_item_0() {
+    let path = temp_file("start.plan", PLAN);
+    let p = path.to_str().unwrap();
+    let c = parse(&["--mission", p]).unwrap();
+    assert_eq!(
+        c.mission.iter().map(|it| it.command).collect::<Vec<_>>(),
+        [22, 16, 20]
+    );
+    assert_eq!(c.start_plan().items().len(), 3, "PX4 takes it");
+    let c = parse(&["--mission", p, "--autopilot", "ardupilot"]).unwrap();
+    assert_eq!(
+        c.mission.iter().map(|it| it.command).collect::<Vec<_>>(),
+        [16, 22, 16, 20],
+        "the planned home first"
+    );
+    let wpl = temp_file(
+        "start.waypoints",
+        "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n1\t0\t3\t22\t0\t0\t0\t0\t47.397742\t8.545594\t15\t1\n",
+    );
+    let c = parse(&["--mission", wpl.to_str().unwrap()]).unwrap();
+    assert_eq!(c.mission.len(), 1);
+    let _ = std::fs::remove_file(path);
+    let _ = std::fs::remove_file(wpl);
+}
+
+#[test]
+fn a_mission_file_the_stack_would_refuse_is_refused_naming_the_flag_and_the_item() {
+    // RTL with a position frame: PX4's parse_mavlink_mission_item has no case for it.
+    let path = temp_file(
+        "bad.plan",
+        &PLAN.replace(r#""command":20,"frame":2"#, r#""command":20,"frame":3"#),
+    );
+    let err = parse(&["--mission", path.to_str().unwrap()])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("--mission") && err.contains("item 2"), "{err}");
+    let missing = parse(&["--mission", "/nonexistent/none.plan"])
+        .unwrap_err()
+        .to_string();
+    assert!(missing.contains("none.plan"), "{missing}");
+    let _ = std::fs::remove_file(path);
+}

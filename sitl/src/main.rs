@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use anyhow::bail;
+use anyhow::{Context, bail};
 use clap::builder::{EnumValueParser, TypedValueParser};
 use clap::{Parser, ValueEnum};
 use mavlink::dialects::common::MavVtolState;
@@ -159,6 +159,11 @@ struct Args {
     /// `inclusion_circles` ({lat, lon, radius}) and an optional `return_point`.
     #[arg(long)]
     fence: Option<PathBuf>,
+    /// Mission every vehicle holds from the start, as if a ground station had uploaded it: a
+    /// QGroundControl `.plan` or a QGC WPL 110 `.waypoints` file (ArduPilot: its planned home
+    /// is item 0), checked as the stack checks an upload.
+    #[arg(long)]
+    mission: Option<PathBuf>,
     /// Set an autopilot parameter at the start (repeatable): the fence limits PX4's
     /// GF_MAX_VER_DIST / GF_MAX_HOR_DIST, ArduPilot's FENCE_ENABLE, FENCE_AUTOENABLE,
     /// FENCE_TYPE, FENCE_ALT_MAX, FENCE_RADIUS (a GCS may also set them with PARAM_SET).
@@ -249,6 +254,15 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
         Some(p) => skylane_sitl::fence::file::load(p)?,
         None => Vec::new(),
     };
+    let mission = match &a.mission {
+        Some(p) => {
+            let plan = skylane_model::plan_file::read(p)?;
+            let home_item = matches!(a.autopilot, AutopilotArg::Ardupilot);
+            plan.mission_raw(home_item)
+                .with_context(|| format!("--mission {}", p.display()))?
+        }
+        None => Vec::new(),
+    };
     let n = usize::from(a.vehicles);
     let starts = match a.starts.as_slice() {
         [] => {
@@ -314,7 +328,7 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
             AutopilotArg::Ardupilot => Stack::ArduPilot,
         },
         fence,
-        mission: Vec::new(),
+        mission,
         params: a.params.clone(),
         vtol: a.vtol.map(|v| match v {
             VtolArg::Mc => MavVtolState::MAV_VTOL_STATE_MC,
@@ -355,6 +369,7 @@ fn flag_of(field: &str) -> String {
         f if f.starts_with("ekf_origin.") => "--ekf-origin",
         "ekf_origin_after" => "--ekf-origin-after",
         "fence" => "--fence",
+        "mission" => "--mission",
         "params" => "--param",
         "vtol" => "--vtol",
         f => return f.to_string(),

@@ -108,3 +108,23 @@ def test_nav_land_or_set_mode_lands_and_disarms(sitl, stack):
     s.recv("EXTENDED_SYS_STATE", timeout=20, cond=lambda m: m.landed_state == M.MAV_LANDED_STATE_ON_GROUND)
     s.recv("HEARTBEAT", timeout=10, cond=lambda m: not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
     assert any(text.startswith("Landed: disarmed") for _, text in s.texts), s.texts
+
+
+PLAN = """{"fileType":"Plan","groundStation":"QGroundControl","version":1,
+  "geoFence":{"circles":[],"polygons":[],"version":2},"rallyPoints":{"points":[],"version":2},
+  "mission":{"version":2,"firmwareType":12,"vehicleType":2,"plannedHomePosition":[47.397742,8.545594,488],
+    "items":[
+      {"type":"SimpleItem","command":22,"frame":3,"autoContinue":true,"doJumpId":1,"params":[0,0,0,null,47.397742,8.545594,15]},
+      {"type":"SimpleItem","command":16,"frame":3,"autoContinue":true,"doJumpId":2,"params":[0,0,0,null,47.3982,8.5456,20]},
+      {"type":"SimpleItem","command":20,"frame":2,"autoContinue":true,"doJumpId":3,"params":[0,0,0,0,0,0,0]}
+    ]}}"""
+
+
+def test_a_mission_file_given_at_the_start_is_served(sitl, tmp_path):
+    path = tmp_path / "start.plan"
+    path.write_text(PLAN)
+    s = start(sitl, "px4", "--mission", str(path))
+    back = download(s)
+    assert [m.command for m in back] == [22, 16, 20]
+    assert (back[1].x, back[1].y, back[1].frame) == (473982000, 85456000, 3)
+    s.recv("MISSION_CURRENT", cond=lambda m: m.total == 3 and mission_id(m) != 0)
