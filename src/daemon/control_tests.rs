@@ -37,6 +37,8 @@ fn shared_on(sim: Option<skylane_model::sim_clock::SimClock>) -> Arc<Shared> {
         goal_reached: AtomicBool::new(false),
         fence_settled: AtomicBool::new(true),
         fence_blocked: AtomicBool::new(false),
+        fence_stage: std::sync::atomic::AtomicU8::new(0),
+        local_frame: AtomicBool::new(false),
         carrot_refused: std::sync::atomic::AtomicU32::new(0),
         fleet_carrots_refused: std::sync::atomic::AtomicU32::new(0),
         engage_requests: std::sync::atomic::AtomicU64::new(0),

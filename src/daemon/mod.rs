@@ -36,9 +36,10 @@ pub mod state_file;
 pub mod surveil;
 mod tasks;
 pub mod telemetry;
+pub mod waits;
 
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU32, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -104,6 +105,13 @@ pub struct Shared {
     /// `mavlink.fence: strict`, or a fence that does not place): the goto mission does not
     /// engage and, engaged, holds. Never taken as "no fence".
     pub fence_blocked: AtomicBool,
+    /// What the fence task is at while the fence is not settled ([`waits::FenceStage`]), for
+    /// the control loop's wait reporter.
+    pub fence_stage: AtomicU8,
+    /// The world has no origin and the autopilot gave no EKF origin within
+    /// `mavlink.origin_wait_s` (no GPS): the local frame is flown without the autopilot's
+    /// geofence (set by the fence task; an EKF origin heard later places it all the same).
+    pub local_frame: AtomicBool,
     /// Requests to engage from the ground: goals and targets accepted (the control loops
     /// engage once per request, clearing an override).
     pub engage_requests: AtomicU64,
@@ -163,6 +171,21 @@ impl Shared {
     /// Queues a STATUSTEXT to every peer (see [`Shared::queue`]).
     pub fn say(&self, out: &mpsc::Sender<Outgoing>, severity: MavSeverity, text: &str) {
         self.queue(out, Dest::All, messages::statustext(severity, text));
+    }
+
+    /// Says a wait's moment ([`waits::Waits::next`]): the journal and a STATUSTEXT to every
+    /// peer; `vehicle` names a fleet vehicle.
+    pub fn tell(&self, out: &mpsc::Sender<Outgoing>, saying: &waits::Saying, vehicle: Option<u8>) {
+        let who = vehicle.map_or_else(String::new, |id| format!("vehicle {id}: "));
+        let line = saying.journal(&who);
+        let severity = if saying.moment == waits::Moment::Ended {
+            tracing::info!("{line}");
+            MavSeverity::MAV_SEVERITY_INFO
+        } else {
+            tracing::warn!("{line}");
+            MavSeverity::MAV_SEVERITY_WARNING
+        };
+        self.say(out, severity, &saying.text(vehicle));
     }
 }
 
@@ -296,6 +319,8 @@ impl Daemon {
             goal_reached: AtomicBool::new(false),
             fence_settled: AtomicBool::new(false),
             fence_blocked: AtomicBool::new(false),
+            fence_stage: AtomicU8::new(0),
+            local_frame: AtomicBool::new(false),
             carrot_refused: AtomicU32::new(0),
             fleet_carrots_refused: AtomicU32::new(0),
             engage_requests: AtomicU64::new(0),
