@@ -78,6 +78,11 @@ mavlink:
                             # strict = the fence is not understood: do not engage, and hold if
                             # engaged, saying why every 10 s | ignore_unknown = fly the zones it
                             # read (the item journalled). Never taken as "no fence"
+  origin_wait_s: 10         # a world without `origin` and an autopilot that gives no EKF origin
+                            # (no GPS: motion capture, optical flow): after this many seconds
+                            # (0..3600) fly its local frame without its geofence, which holds
+                            # latitudes and longitudes (README "Indoors, without GPS"). A world
+                            # with an origin waits for the EKF origin, saying so every 10 s
 
 mission:
   kind: goto                # goto: one vehicle to `goal` through the world's buildings |

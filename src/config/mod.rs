@@ -90,7 +90,14 @@ pub struct MavlinkConfig {
     /// default: the fence is not understood, so the daemon does not engage and, engaged,
     /// holds) or `ignore_unknown` (fly the zones it read, the item journalled).
     pub fence: FencePolicy,
+    /// A world without `origin`: how long (simulated seconds, 0 to 3600) to wait for the
+    /// autopilot's EKF origin before flying its local frame without its geofence (a vehicle
+    /// without GPS never gives one). A world with an origin waits for as long as it takes.
+    pub origin_wait_s: f64,
 }
+
+/// `mavlink.origin_wait_s`'s default, seconds.
+pub const ORIGIN_WAIT_S: f64 = 10.0;
 
 /// `mavlink.fence`: a fence that is not fully understood is never taken as no fence.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -134,6 +141,7 @@ impl Default for MavlinkConfig {
             signing: None,
             autopilot: crate::control::AutopilotChoice::Auto,
             fence: FencePolicy::Strict,
+            origin_wait_s: ORIGIN_WAIT_S,
         }
     }
 }

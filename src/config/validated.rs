@@ -144,6 +144,13 @@ impl RawConfig {
                 "is 0, the broadcast id; a system id is 1..=255",
             ));
         }
+        let wait = self.mavlink.origin_wait_s;
+        if !(wait.is_finite() && (0.0..=3600.0).contains(&wait)) {
+            return Err(KeyError::new(
+                "mavlink.origin_wait_s",
+                format!("is {wait}; give seconds from 0 to 3600"),
+            ));
+        }
         if let Some(s) = &self.mavlink.signing {
             if s.key_file.as_os_str().is_empty() {
                 return Err(KeyError::new(

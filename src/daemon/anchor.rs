@@ -5,7 +5,10 @@
 //! azimuthal equidistant or ArduPilot's `Location` offsets), so the daemon plans and flies in
 //! world coordinates while the autopilot hears its own. A world without an origin is taken to
 //! be in the local frame, as it is. [`OriginRequests`] asks for the EKF origin and home until
-//! they are known (and now and then after, to hear a reset) and says so while it waits.
+//! they are known (and now and then after, to hear a reset) and counts the requests left
+//! unanswered (the wait reporter says them, `super::waits`). [`OriginWait`] bounds the wait of
+//! a world without origin: a vehicle without GPS never reports an EKF origin, and after
+//! `mavlink.origin_wait_s` its local frame is flown as it is.
 
 use skylane_model::geo::{GeoFrame, GeoPoint, Plane};
 
@@ -15,8 +18,6 @@ use crate::geometry::Vec3;
 pub const ASK_EVERY_S: f64 = 2.0;
 /// Once known, ask again this often (an origin reset, a new home at arming), seconds.
 pub const REASK_EVERY_S: f64 = 10.0;
-/// While waiting for the origin, say so this often, seconds.
-pub const SAY_EVERY_S: f64 = 10.0;
 
 /// The world's frame and the autopilot's.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -122,11 +123,11 @@ impl Anchor {
     }
 }
 
-/// When to ask for `GPS_GLOBAL_ORIGIN` and `HOME_POSITION`, and when to say we wait.
+/// When to ask for `GPS_GLOBAL_ORIGIN` and `HOME_POSITION`, and how many asks went unanswered.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct OriginRequests {
     next_ask: f64,
-    next_say: f64,
+    unanswered: u32,
 }
 
 /// What is due this tick.
@@ -134,13 +135,14 @@ pub struct OriginRequests {
 pub struct OriginDue {
     /// Send `MAV_CMD_REQUEST_MESSAGE` for the origin and home.
     pub ask: bool,
-    /// Say (STATUSTEXT, journal) that nothing is flown until the origin is known.
-    pub say_waiting: bool,
 }
 
 impl OriginRequests {
     /// What is due at `now` for a vehicle heard (`heard`: a heartbeat) with `anchor`.
     pub fn due(&mut self, now: f64, heard: bool, anchor: &Anchor) -> OriginDue {
+        if anchor.has_origin() {
+            self.unanswered = 0;
+        }
         if !heard {
             return OriginDue::default();
         }
@@ -150,15 +152,63 @@ impl OriginRequests {
             let every = if anchor.has_origin() {
                 REASK_EVERY_S
             } else {
+                self.unanswered = self.unanswered.saturating_add(1);
                 ASK_EVERY_S
             };
             self.next_ask = now + every;
         }
-        if anchor.waiting() && now >= self.next_say {
-            due.say_waiting = true;
-            self.next_say = now + SAY_EVERY_S;
-        }
         due
+    }
+
+    /// Requests for the EKF origin sent since it was last known, none answered.
+    pub fn unanswered(&self) -> u32 {
+        self.unanswered
+    }
+}
+
+/// Where the bounded wait of a world without origin stands ([`OriginWait::at`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LocalFrame {
+    /// Nothing to wait for: the EKF origin is known, the world has an origin (it waits for
+    /// as long as it takes), or the vehicle is not heard yet.
+    NotWaiting,
+    /// Waiting for the EKF origin; the local frame is flown in this many seconds.
+    In(f64),
+    /// No EKF origin came in time: the local frame is flown, without the autopilot's
+    /// geofence (its latitudes and longitudes cannot be placed).
+    Flown,
+}
+
+/// The bounded wait for the EKF origin of a world without origin (`mavlink.origin_wait_s`),
+/// from the first time the vehicle is heard. Once flown, the local frame stays flown until
+/// an EKF origin arrives (which places everything as usual).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OriginWait {
+    wait_s: f64,
+    heard_at: Option<f64>,
+}
+
+impl OriginWait {
+    /// A wait of `wait_s` seconds.
+    pub fn new(wait_s: f64) -> Self {
+        OriginWait {
+            wait_s,
+            heard_at: None,
+        }
+    }
+
+    /// Where it stands at `now` for a vehicle `heard` (a heartbeat) with `anchor`.
+    pub fn at(&mut self, now: f64, heard: bool, anchor: &Anchor) -> LocalFrame {
+        if !heard || anchor.world.is_some() || anchor.has_origin() {
+            return LocalFrame::NotWaiting;
+        }
+        let since = *self.heard_at.get_or_insert(now);
+        let left = since + self.wait_s - now;
+        if left > 0.0 {
+            LocalFrame::In(left)
+        } else {
+            LocalFrame::Flown
+        }
     }
 }
 
@@ -247,23 +297,48 @@ mod tests {
     }
 
     #[test]
-    fn asks_until_known_then_now_and_then_and_says_it_waits() {
+    fn asks_until_known_then_now_and_then_and_counts_the_unanswered() {
         let mut r = OriginRequests::default();
         let mut a = Anchor::new(Some(WORLD));
         assert_eq!(r.due(0.0, false, &a), OriginDue::default(), "nobody heard");
-        assert_eq!(
-            r.due(0.0, true, &a),
-            OriginDue {
-                ask: true,
-                say_waiting: true
-            }
-        );
+        assert_eq!(r.due(0.0, true, &a), OriginDue { ask: true });
         assert_eq!(r.due(1.0, true, &a), OriginDue::default());
         assert!(r.due(2.0, true, &a).ask);
+        assert_eq!(r.unanswered(), 2);
         let _ = a.set_origin(ekf(), Plane::Px4);
         assert!(r.due(4.0, true, &a).ask);
+        assert_eq!(r.unanswered(), 0, "answered");
         assert!(!r.due(10.0, true, &a).ask, "known: every 10 s");
         assert!(r.due(14.0, true, &a).ask);
-        assert!(!r.due(30.0, true, &a).say_waiting);
+        assert_eq!(r.unanswered(), 0);
+    }
+
+    #[test]
+    fn a_world_without_origin_flies_the_local_frame_after_the_bounded_wait() {
+        let mut w = OriginWait::new(10.0);
+        let mut a = Anchor::new(None);
+        assert_eq!(w.at(0.0, false, &a), LocalFrame::NotWaiting, "not heard");
+        assert_eq!(w.at(3.0, true, &a), LocalFrame::In(10.0));
+        assert_eq!(w.at(8.0, true, &a), LocalFrame::In(5.0));
+        assert_eq!(w.at(13.0, true, &a), LocalFrame::Flown);
+        assert_eq!(w.at(60.0, true, &a), LocalFrame::Flown);
+        // An EKF origin that comes later is taken: nothing is waited for any more.
+        let _ = a.set_origin(WORLD, Plane::ArduPilot);
+        assert_eq!(w.at(61.0, true, &a), LocalFrame::NotWaiting);
+        assert!(a.can_place());
+    }
+
+    #[test]
+    fn a_world_with_an_origin_keeps_waiting_for_the_ekf_origin() {
+        let mut w = OriginWait::new(10.0);
+        let a = Anchor::new(Some(WORLD));
+        for t in [0.0, 10.0, 100.0, 10_000.0] {
+            assert_eq!(
+                w.at(t, true, &a),
+                LocalFrame::NotWaiting,
+                "never flown at {t}"
+            );
+        }
+        assert!(a.waiting(), "still waiting");
     }
 }

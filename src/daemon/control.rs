@@ -16,6 +16,7 @@ use tokio_util::sync::CancellationToken;
 use super::anchor::OriginRequests;
 use super::carrot::CarrotJournal;
 use super::fence::Fence;
+use super::loop_waits::{GotoSeen, LoopWaits};
 use super::pacer::Pacer;
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
 use crate::control::{
@@ -59,7 +60,7 @@ pub async fn run(
     let mut requests = Requests::default();
     let mut origin = OriginRequests::default();
     let mut reference: Option<PathReference> = None;
-    let mut fence_said = false;
+    let mut waits = LoopWaits::new(cfg.mavlink.origin_wait_s, None);
     let mut carrots = CarrotJournal::default();
     let margin = crate::control::carrot_margin(&settings.profile);
     while let Some(started) = pacer.next(&shared, &mut tel, &cancel).await {
@@ -88,10 +89,6 @@ pub async fn run(
         };
         let obs = t.observation(now);
         let settled = shared.fence_settled.load(Ordering::Relaxed) && !blocked;
-        if !settled && !fence_said && obs.at.is_some() {
-            fence_said = true;
-            tracing::info!("not engaging yet: waiting for the autopilot's geofence");
-        }
         core.hold_engage(!settled);
         let mut decided = core.tick(now, &obs, guide);
         if let Some(c) = decided.carrot {
@@ -127,7 +124,16 @@ pub async fn run(
             && (t.identity.is_none() || decided.setpoint.is_none() && decided.carrot.is_none());
         let queued = send(&shared, &out, Dest::Autopilot, target, now, &decided, &t);
         let to = (Dest::Autopilot, target);
-        ask_origin(&shared, &out, to, &t, &mut origin, now, None);
+        ask_origin(&shared, &out, to, &t, &mut origin, now);
+        let goto = GotoSeen {
+            settled,
+            blocked,
+            replanned,
+            planned: reference.is_some(),
+            goal: goal.borrow().is_some(),
+        };
+        let fresh = ev.fresh;
+        waits.tick(&shared, &out, (core, &t, &origin), fresh, now, Some(goto));
         if queued || quiet {
             shared.notify.watchdog(shared.clock.elapsed());
         }
@@ -340,12 +346,7 @@ pub(super) fn report(
                 crate::control::MIN_ENGAGE_RATE_HZ,
                 crate::control::streams::WANTED_RATE_HZ
             );
-            let text = format!("skylane: position at {hz:.0} Hz, waiting for 10");
-            say(
-                MavSeverity::MAV_SEVERITY_WARNING,
-                &text,
-                "position rate low, waiting",
-            );
+            // Said every 10 s while it holds by the loop's waits (`super::waits`).
         }
         Change::Refused(why) => {
             tracing::warn!("{who}will not engage: {why}");
@@ -362,8 +363,8 @@ pub(super) fn report(
     }
 }
 
-/// Asks `t`'s autopilot for its EKF origin and home when due, and says (journal, STATUSTEXT)
-/// while nothing can be flown for want of the origin; `vehicle` names a fleet vehicle.
+/// Asks `t`'s autopilot for its EKF origin and home when due (the wait is said by the loop's
+/// [`Waits`], from `requests`' count of the unanswered).
 pub(super) fn ask_origin(
     shared: &Shared,
     out: &mpsc::Sender<Outgoing>,
@@ -371,25 +372,11 @@ pub(super) fn ask_origin(
     t: &Telemetry,
     requests: &mut OriginRequests,
     now: f64,
-    vehicle: Option<u8>,
 ) {
-    let due = requests.due(now, t.heartbeat_at.is_some(), &t.anchor);
-    if due.ask {
+    if requests.due(now, t.heartbeat_at.is_some(), &t.anchor).ask {
         for msg in messages::origin_requests(target) {
             shared.queue(out, dest, msg);
         }
-    }
-    if due.say_waiting {
-        let who = vehicle.map_or_else(String::new, |id| format!("vehicle {id}: "));
-        tracing::warn!(
-            "{who}not flying yet: the world has an origin and the autopilot's EKF origin is not \
-             known (asking for GPS_GLOBAL_ORIGIN); no plan, no setpoint, no engage until it is"
-        );
-        let text = match vehicle {
-            None => "skylane: waiting for EKF origin".to_string(),
-            Some(id) => format!("skylane: vehicle {id} waiting for EKF origin"),
-        };
-        shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
     }
 }
 

@@ -307,3 +307,78 @@ async fn an_unread_fence_item_holds_an_engaged_vehicle() {
     cancel.cancel();
     task.await.unwrap();
 }
+
+/// The STATUSTEXTs queued so far.
+fn texts(rx: &mut mpsc::Receiver<Outgoing>) -> Vec<String> {
+    let mut t = Vec::new();
+    while let Ok(o) = rx.try_recv() {
+        if let MavMessage::STATUSTEXT(d) = o.msg {
+            let s = String::from_utf8_lossy(d.text.as_ref()).into_owned();
+            t.push(s.trim_end_matches('\0').to_string());
+        }
+    }
+    t
+}
+
+/// Fresh telemetry every 20 ms for `s` simulated seconds; each STATUSTEXT with when it was
+/// seen (to half a second).
+async fn stream_for(
+    shared: &Shared,
+    tel: &watch::Sender<Telemetry>,
+    out: &mut mpsc::Receiver<Outgoing>,
+    s: f64,
+) -> Vec<(f64, String)> {
+    let end = shared.now() + s;
+    let mut seen = Vec::new();
+    let mut look = shared.now() + 0.5;
+    while shared.now() < end {
+        fresh(tel, shared.now());
+        tokio::time::sleep(Duration::from_millis(20)).await;
+        if shared.now() >= look {
+            look += 0.5;
+            seen.extend(texts(out).into_iter().map(|t| (shared.now(), t)));
+        }
+    }
+    seen.extend(texts(out).into_iter().map(|t| (shared.now(), t)));
+    seen
+}
+
+#[tokio::test(start_paused = true)]
+async fn the_wait_for_the_autopilots_geofence_is_said_every_10_s_not_once() {
+    // The defect (issue 26): "not engaging yet: waiting for the autopilot's geofence" was
+    // journalled once, and then nothing for as long as the fence did not come.
+    let shared = shared();
+    shared.fence_settled.store(false, Ordering::Relaxed);
+    let mut r = start(&shared);
+    // The EKF origin is known: the fence is all it waits for.
+    let origin = skylane_model::geo::GeoPoint {
+        lat: 47.4,
+        lon: 8.5,
+        alt: 500.0,
+    };
+    r.tel.send_modify(|t| {
+        let _ = t.anchor.set_origin(origin, skylane_model::geo::Plane::Px4);
+    });
+    let said = stream_for(&shared, &r.tel, &mut r.out, 35.0).await;
+    let fence: Vec<&(f64, String)> = said
+        .iter()
+        .filter(|(_, t)| t.contains("geofence"))
+        .collect();
+    assert!(fence.len() >= 4, "said at 0, 10, 20, 30 s: {said:?}");
+    for pair in fence.windows(2) {
+        let gap = pair[1].0 - pair[0].0;
+        assert!((9.0..=11.0).contains(&gap), "gap {gap:.1} s: {fence:?}");
+    }
+    assert!(fence[2].1.contains("waiting 21 s for geofence"), "{fence:?}");
+    // The fence is read: said once that the wait is over, then nothing more of it.
+    shared.fence_settled.store(true, Ordering::Relaxed);
+    let after = stream_for(&shared, &r.tel, &mut r.out, 25.0).await;
+    let fence: Vec<_> = after
+        .iter()
+        .filter(|(_, t)| t.contains("geofence"))
+        .collect();
+    assert_eq!(fence.len(), 1, "{after:?}");
+    assert!(fence[0].1.contains("over"), "{fence:?}");
+    r.cancel.cancel();
+    r.task.await.unwrap();
+}

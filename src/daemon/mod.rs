@@ -25,6 +25,7 @@ mod counters;
 mod error;
 pub mod fence;
 pub mod link;
+pub mod loop_waits;
 pub mod messages;
 pub mod mission_state;
 pub mod notify;

@@ -11,6 +11,8 @@
 //! Adding a wait (the mission's, say): one [`Wait`] variant with its slot and words below, and
 //! one place that raises it.
 
+/// A wait is first said once it has held this long, seconds.
+pub const ENTER_AFTER_S: f64 = 1.0;
 /// While a wait holds, it is said again this often, seconds.
 pub const SAY_EVERY_S: f64 = 10.0;
 /// At most one saying per this many seconds (journal and STATUSTEXT), per reporter.
@@ -138,8 +140,8 @@ impl Wait {
                 local_in: None,
             } => format!(
                 "for the autopilot's EKF origin (GPS_GLOBAL_ORIGIN), {unanswered} requests \
-                 unanswered: the world has an origin, so nothing is planned, sent or engaged \
-                 until it is known"
+                 unanswered: not flying yet: the world has an origin, so nothing is planned, \
+                 sent or engaged until it is known"
             ),
             Wait::EkfOrigin {
                 unanswered,
@@ -272,7 +274,7 @@ impl Waits {
                 raised: true,
                 said: false,
                 ended_at: None,
-                next_say: now,
+                next_say: now + ENTER_AFTER_S,
             };
             return;
         }
@@ -319,13 +321,17 @@ impl Waits {
                 since: s.since,
                 waited: at - s.since,
             };
-            if moment == Moment::Ended {
-                *s = Slot::default();
-            } else {
-                s.said = true;
-                // Every 10 s from its entry (not from when a busy reporter got to it).
-                while s.next_say <= now {
-                    s.next_say += SAY_EVERY_S;
+            match moment {
+                Moment::Ended => *s = Slot::default(),
+                Moment::Entered => {
+                    s.said = true;
+                    s.next_say = now + SAY_EVERY_S;
+                }
+                Moment::Still => {
+                    // Every 10 s from its entry, not from when a busy reporter got to it.
+                    while s.next_say <= now {
+                        s.next_say += SAY_EVERY_S;
+                    }
                 }
             }
             Some(saying)
@@ -339,6 +345,55 @@ impl Waits {
         self.slots
             .get(slot)
             .is_some_and(|s| s.wait.is_some() && s.ended_at.is_none())
+    }
+}
+
+/// What a vehicle's control loop sees at one tick, as its waits read it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Seen {
+    /// A HEARTBEAT has been heard.
+    pub heard: bool,
+    /// The EKF origin is awaited: requests unanswered, and seconds before a world without
+    /// origin flies the local frame (`None`: a world with an origin); `None` if not awaited.
+    pub origin: Option<(u32, Option<f64>)>,
+    /// The geofence is not settled: the stage the fence task is at.
+    pub fence: Option<FenceStage>,
+    /// Engaging is held for a LOCAL_POSITION_NED rate this low (Hz).
+    pub low_rate: Option<f64>,
+    /// Overridden: hands off until this control mode is selected again.
+    pub overridden: Option<&'static str>,
+    /// No plan is flown, and why (`None`: a plan is flown).
+    pub no_plan: Option<NoPlan>,
+}
+
+impl Waits {
+    /// Raises what `seen` waits on at `now`: nothing but the autopilot until it is heard, and
+    /// no plan is waited on while the EKF origin is (nothing is planned without it).
+    pub fn raise_seen(&mut self, seen: &Seen, now: f64) {
+        if !seen.heard {
+            self.raise(Wait::Autopilot, now);
+            return;
+        }
+        if let Some((unanswered, local_in)) = seen.origin {
+            let wait = Wait::EkfOrigin {
+                unanswered,
+                local_in,
+            };
+            self.raise(wait, now);
+        }
+        if let (Some(stage), None) = (seen.fence, seen.origin) {
+            // The fence is downloaded once its points can be placed: the origin comes first.
+            self.raise(Wait::Fence(stage), now);
+        }
+        if let Some(hz) = seen.low_rate {
+            self.raise(Wait::TelemetryRate(hz), now);
+        }
+        if let Some(mode) = seen.overridden {
+            self.raise(Wait::Override(mode), now);
+        }
+        if let (Some(why), None) = (seen.no_plan, seen.origin) {
+            self.raise(Wait::NoPlan(why), now);
+        }
     }
 }
 

@@ -374,3 +374,16 @@ fn check_config_refuses_links_that_can_never_send() {
     }
     assert!(Config::from_yaml("mavlink:\n  links: ['udpin:0.0.0.0:0']\n", "c.yaml").is_ok());
 }
+
+#[test]
+fn origin_wait_s_defaults_to_10_and_is_refused_outside_0_to_3600() {
+    let c = Config::from_yaml("", "c.yaml").unwrap();
+    assert_eq!(c.mavlink.origin_wait_s, 10.0);
+    let c = Config::from_yaml("mavlink:\n  origin_wait_s: 0\n", "c.yaml").unwrap();
+    assert_eq!(c.mavlink.origin_wait_s, 0.0);
+    for bad in ["-1", "3601", ".nan", ".inf"] {
+        let e = err(&format!("mavlink:\n  origin_wait_s: {bad}\n"));
+        assert!(e.contains("mavlink.origin_wait_s is"), "{bad}: {e}");
+        assert!(e.contains("0 to 3600"), "{e}");
+    }
+}

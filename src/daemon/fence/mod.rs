@@ -1,5 +1,7 @@
 //! The geofence task (goto missions): downloads the autopilot's fence with the mission
-//! protocol ([`download`]) once the autopilot is heard and its points can be placed, again when
+//! protocol ([`download`]) once the autopilot is heard and its points can be placed (or, a
+//! world without origin and no EKF origin within `mavlink.origin_wait_s`, once the local frame
+//! is flown: [`super::anchor::OriginWait`]), again when
 //! the autopilot reports a new fence (PX4: MISSION_CURRENT's `fence_id`; then every
 //! [`BACKSTOP_S`]) and, without a fence id (ArduPilot), every [`REFRESH_S`], turns it into volumes ([`volumes`]) and
 //! publishes the world the daemon flies: the world file's buildings and the fence's boxes.
@@ -8,8 +10,12 @@
 //! itself. A fence that cannot be read keeps the last good one and is said (journal,
 //! STATUSTEXT).
 //!
-//! May import: the daemon's shared state (`daemon/mod.rs`), `anchor`, `messages` and the
-//! library's cores; the router reads its [`Fence`].
+//! Without an origin to place them by (no GPS), the fence's latitudes and longitudes are not
+//! placed: said (journal, STATUSTEXT), the local frame flown without them, and placed as soon as
+//! an EKF origin arrives.
+//!
+//! May import: the daemon's shared state (`daemon/mod.rs`), `anchor`, `messages`, `waits` and
+//! the library's cores; the router reads its [`Fence`].
 
 pub mod download;
 pub mod limits;
@@ -27,6 +33,8 @@ use download::{Ask, Download, Step};
 use limits::{LimitReader, Limits};
 pub use volumes::{Fence, FenceError};
 
+use super::anchor::{LocalFrame, OriginWait};
+use super::waits::FenceStage;
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
 use crate::config::FencePolicy;
 use crate::control::dialect::stack_of;
@@ -97,6 +105,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
     // The limits last journalled (said when first read and on every change).
     let mut said_limits: Option<Limits> = None;
     let mut next_refresh = 0.0;
+    let mut bounded = OriginWait::new(shared.config.mavlink.origin_wait_s);
     let mut tick = tokio::time::interval(shared.wall(TICK_S));
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     loop {
@@ -129,7 +138,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
                     // PX4 names its fence: download when the name changes, once per name.
                     seen_id |= id != 0;
                     let known = items.as_ref().map(|(_, k)| *k);
-                    let placeable = ch.tel.borrow().anchor.can_place();
+                    let placeable = placeable(&shared, &ch.tel.borrow());
                     if id != 0 && known != Some(id) && asked_for != Some(id) && placeable {
                         asked_for = Some(id);
                         dl.start(now)
@@ -153,7 +162,8 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
                         shared.queue(&ch.out, Dest::Autopilot, msg);
                     }
                 }
-                if t.heartbeat_at.is_some() && t.anchor.can_place() && now >= next_refresh && !dl.busy() {
+                local_frame(&shared, &ch, bounded.at(now, t.heartbeat_at.is_some(), &t.anchor));
+                if t.heartbeat_at.is_some() && placeable(&shared, &t) && now >= next_refresh && !dl.busy() {
                     // Polling is for stacks without a fence id (ArduPilot); with one, a slow
                     // backstop (PX4 serves one transfer at a time: a poll could make a ground
                     // station's upload wait).
@@ -205,6 +215,11 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
             placed = key;
             let list = items.as_ref().map_or(&[][..], |(list, _)| &list[..]);
             match place(list, limits, &t) {
+                // No GPS: its latitudes and longitudes cannot be placed; flown without it.
+                Err(FenceError::Unplaced) if !t.anchor.can_place() => {
+                    unplaced(&shared, &ch, list.len());
+                    blocked = None;
+                }
                 // The same fence again (home heard again, say): nothing new to fly or say.
                 Ok(f) if f == fence && settled && blocked.is_none() => {}
                 Ok(f) => {
@@ -225,6 +240,12 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
         shared
             .fence_blocked
             .store(blocked.is_some(), Ordering::Relaxed);
+        let stage = if items.is_some() || gave_up {
+            FenceStage::Limits
+        } else {
+            FenceStage::Download
+        };
+        shared.fence_stage.store(stage.to_u8(), Ordering::Relaxed);
         if let Some(why) = &blocked {
             if now - said_at >= SAY_EVERY_S {
                 said_at = now;
@@ -241,6 +262,45 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
             shared.fence_settled.store(true, Ordering::Relaxed);
         }
     }
+}
+
+/// Whether the fence's points can be placed for `t`: an origin is known, or the local frame is
+/// flown without one (no GPS: an empty fence places, any other is said and left out).
+fn placeable(shared: &Shared, t: &Telemetry) -> bool {
+    t.anchor.can_place() || shared.local_frame.load(Ordering::Relaxed)
+}
+
+/// Starts flying the local frame (`Shared::local_frame`) once the bounded wait for the EKF
+/// origin is over, said once; an EKF origin that comes later ends it (the fence is placed).
+fn local_frame(shared: &Shared, ch: &FenceChannels, at: LocalFrame) {
+    let flown = at == LocalFrame::Flown;
+    if shared.local_frame.swap(flown, Ordering::Relaxed) == flown {
+        return;
+    }
+    if flown {
+        tracing::warn!(
+            "no EKF origin from the autopilot after mavlink.origin_wait_s ({} s; no GPS?): the \
+             world has no origin, so it is flown in the autopilot's local frame as it is; the \
+             autopilot's geofence cannot be placed without a global position",
+            shared.config.mavlink.origin_wait_s
+        );
+        let text = "skylane: no EKF origin, flying local frame";
+        shared.say(&ch.out, MavSeverity::MAV_SEVERITY_WARNING, text);
+    } else {
+        tracing::info!("EKF origin heard: the autopilot's geofence is placed and flown");
+    }
+}
+
+/// Says that the autopilot's fence of `items` items is not used: no global position.
+fn unplaced(shared: &Shared, ch: &FenceChannels, items: usize) {
+    tracing::warn!(
+        "geofence not used: the autopilot's fence ({items} items) holds latitudes and \
+         longitudes, and without an EKF origin (no GPS) they cannot be placed in the local \
+         frame; the autopilot itself cannot enforce it without a global position either. \
+         Flying the local frame without it; it is placed once an EKF origin arrives"
+    );
+    let text = "skylane: no GPS, geofence not used";
+    shared.say(&ch.out, MavSeverity::MAV_SEVERITY_WARNING, text);
 }
 
 /// Why `f` is not understood under `policy`, journalling each item skylane cannot read;

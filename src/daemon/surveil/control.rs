@@ -16,6 +16,7 @@ use super::{FleetTelemetry, SharedPlan, fleet_settings};
 use crate::control::{ControlSettings, Guide, VehicleControl};
 use crate::daemon::anchor::OriginRequests;
 use crate::daemon::control::{Requests, Ticker, ask_origin, cores, report, send};
+use crate::daemon::loop_waits::LoopWaits;
 use crate::daemon::{Dest, Outgoing, Shared};
 
 /// Runs until cancelled.
@@ -39,6 +40,9 @@ pub async fn run(
     let mut requests = Requests::default();
     let mut current: SharedPlan = None;
     let mut origin = vec![OriginRequests::default(); n];
+    let mut waits: Vec<LoopWaits> = (fleet.borrow().vehicles().iter())
+        .map(|v| LoopWaits::new(cfg.mavlink.origin_wait_s, Some(v.sysid)))
+        .collect();
     let component = cfg.mavlink.autopilot_component;
     while let Some(started) = ticker.next(&shared, &cancel).await {
         let snapshot = *fleet.borrow();
@@ -83,15 +87,10 @@ pub async fn run(
             let target = (v.sysid, component);
             send(&shared, &out, Dest::Vehicle(i), target, now, &decided, v);
             if let Some(r) = origin.get_mut(i) {
-                ask_origin(
-                    &shared,
-                    &out,
-                    (Dest::Vehicle(i), target),
-                    v,
-                    r,
-                    now,
-                    Some(v.sysid),
-                );
+                ask_origin(&shared, &out, (Dest::Vehicle(i), target), v, r, now);
+                if let Some(w) = waits.get_mut(i) {
+                    w.tick(&shared, &out, (core, v, r), decided.events.fresh, now, None);
+                }
             }
         }
         shared

@@ -31,17 +31,17 @@ fn a_wait_is_said_on_entry_every_10_s_and_once_when_it_ends() {
     assert_eq!(
         moments,
         [
-            (Moment::Entered, 0.0),
-            (Moment::Still, 10.0),
-            (Moment::Still, 20.0),
-            (Moment::Still, 30.0),
+            (Moment::Entered, 1.0),
+            (Moment::Still, 11.0),
+            (Moment::Still, 21.0),
+            (Moment::Still, 31.0),
             (Moment::Ended, 35.0),
         ]
     );
     assert!(said.iter().all(|s| (s.since - 5.0).abs() < 1e-9));
     assert_eq!(
         said[1].text(None),
-        "skylane: waiting 10 s for EKF origin, asked 3x"
+        "skylane: waiting 11 s for EKF origin, asked 3x"
     );
     assert!(
         said[1].journal("").contains("3 requests unanswered"),
@@ -58,32 +58,86 @@ fn a_wait_is_said_on_entry_every_10_s_and_once_when_it_ends() {
 #[test]
 fn a_wait_over_before_it_was_said_is_not_said_and_one_saying_leaves_per_gap() {
     let mut w = Waits::default();
-    w.raise(Wait::Autopilot, 0.0);
-    w.raise(Wait::Fence(FenceStage::Download), 0.0);
-    let first = w.next(0.0).map(|s| s.wait);
-    assert_eq!(first, Some(Wait::Autopilot));
-    // The fence's entry waits its turn: the fence is read in the meantime.
-    w.raise(Wait::Autopilot, 0.5);
-    assert_eq!(w.next(0.5), None, "one saying per TEXT_GAP_S");
-    w.raise(Wait::Autopilot, 1.0);
-    assert_eq!(w.next(1.0), None, "the fence ended unsaid: nothing");
+    // A plan that comes at once is not news.
+    w.raise(Wait::NoPlan(NoPlan::Planning), 0.0);
+    assert_eq!(w.next(0.0), None);
+    assert_eq!(w.next(0.5), None, "over after 0.5 s, never said");
+    assert_eq!(w.next(5.0), None);
+    // Two at once: the second waits its turn.
+    w.raise(Wait::Autopilot, 10.0);
+    w.raise(Wait::Fence(FenceStage::Download), 10.0);
+    assert_eq!(w.next(10.0), None, "not before ENTER_AFTER_S");
+    w.raise(Wait::Autopilot, 11.0);
+    w.raise(Wait::Fence(FenceStage::Download), 11.0);
+    assert_eq!(w.next(11.0).map(|s| s.wait), Some(Wait::Autopilot));
+    w.raise(Wait::Autopilot, 11.5);
+    w.raise(Wait::Fence(FenceStage::Download), 11.5);
+    assert_eq!(w.next(11.5), None, "one saying per TEXT_GAP_S");
+    // The fence is read before its turn: nothing is said of it.
+    w.raise(Wait::Autopilot, 12.0);
+    assert_eq!(w.next(12.0), None, "the fence ended unsaid");
     // Raised again before its end is said: the same wait, from when it began.
     let mut w = Waits::default();
     w.raise(Wait::NoPlan(NoPlan::Planning), 0.0);
-    assert_eq!(w.next(0.0).map(|s| s.moment), Some(Moment::Entered));
-    w.raise(Wait::Autopilot, 0.2);
-    assert_eq!(w.next(0.2), None, "the plan's end waits for the gap");
-    w.raise(Wait::NoPlan(NoPlan::Failed), 1.0);
-    w.raise(Wait::Autopilot, 1.0);
-    let s = w.next(1.0).unwrap();
-    assert_eq!((s.wait, s.moment), (Wait::Autopilot, Moment::Entered));
-    w.raise(Wait::NoPlan(NoPlan::Failed), 10.0);
-    w.raise(Wait::Autopilot, 10.0);
-    let s = w.next(10.0).unwrap();
+    w.raise(Wait::NoPlan(NoPlan::Planning), 1.0);
+    assert_eq!(w.next(1.0).map(|s| s.moment), Some(Moment::Entered));
+    w.raise(Wait::Autopilot, 1.2);
+    assert_eq!(w.next(1.2), None, "the plan's end waits for the gap");
+    w.raise(Wait::NoPlan(NoPlan::Failed), 1.5);
+    w.raise(Wait::Autopilot, 1.5);
+    assert_eq!(w.next(1.5), None);
+    w.raise(Wait::NoPlan(NoPlan::Failed), 2.2);
+    w.raise(Wait::Autopilot, 2.2);
+    assert_eq!(w.next(2.2).map(|s| s.wait), Some(Wait::Autopilot));
+    w.raise(Wait::NoPlan(NoPlan::Failed), 11.0);
+    w.raise(Wait::Autopilot, 11.0);
+    let s = w.next(11.0).unwrap();
     assert_eq!(
         (s.wait, s.moment, s.since),
-        (Wait::NoPlan(NoPlan::Failed), Moment::Still, 0.0)
+        (Wait::NoPlan(NoPlan::Failed), Moment::Still, 0.0),
+        "said again 10 s after its entry, with its new detail"
     );
+}
+
+#[test]
+fn what_a_loop_sees_raises_the_root_cause_only() {
+    let mut w = Waits::default();
+    let seen = Seen {
+        heard: true,
+        origin: Some((4, None)),
+        fence: Some(FenceStage::Download),
+        no_plan: Some(NoPlan::NoGoal),
+        ..Seen::default()
+    };
+    w.raise_seen(&seen, 0.0);
+    w.raise_seen(&seen, 1.0);
+    let s = w.next(1.0).unwrap();
+    assert!(
+        matches!(s.wait, Wait::EkfOrigin { unanswered: 4, .. }),
+        "{s:?}"
+    );
+    assert!(
+        !w.waiting(Wait::Fence(FenceStage::Download).slot()),
+        "no fence before the origin"
+    );
+    assert!(
+        !w.waiting(Wait::NoPlan(NoPlan::NoGoal).slot()),
+        "no plan before the origin"
+    );
+    let mut w = Waits::default();
+    w.raise_seen(&Seen::default(), 0.0);
+    assert!(w.waiting(Wait::Autopilot.slot()));
+    let seen = Seen {
+        heard: true,
+        fence: Some(FenceStage::Limits),
+        overridden: Some("GUIDED"),
+        ..Seen::default()
+    };
+    w.raise_seen(&seen, 0.5);
+    assert_eq!(w.next(0.5), None);
+    assert!(w.waiting(Wait::Fence(FenceStage::Limits).slot()));
+    assert!(w.waiting(Wait::Override("GUIDED").slot()));
+    assert!(!w.waiting(Wait::Autopilot.slot()));
 }
 
 #[test]
