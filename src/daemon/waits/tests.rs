@@ -126,6 +126,7 @@ fn what_a_loop_sees_raises_the_root_cause_only() {
     );
     let mut w = Waits::default();
     w.raise_seen(&Seen::default(), 0.0);
+    assert_eq!(w.next(0.0), None);
     assert!(w.waiting(Wait::Autopilot.slot()));
     let seen = Seen {
         heard: true,
