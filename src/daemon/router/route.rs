@@ -38,7 +38,9 @@ pub fn route(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage, auth: Auth) -> 
     }
     // Before acting on it: after a restart this frame must be a replay.
     let save_streams = auth == Auth::Valid && !telemetry;
-    let mut fx = if refused_item(&cfg.mavlink, h.system_id, msg) {
+    // The autopilot's items in our own mission download are not a ground station's goals.
+    let our_download = from_autopilot && mission::news(ctx, msg).is_some();
+    let mut fx = if refused_item(&cfg.mavlink, h.system_id, msg) && !our_download {
         let why = format!("mission item from system {} refused", h.system_id);
         let mut fx = mission_refusal(MavMissionResult::MAV_MISSION_DENIED, &why);
         fx.count = Some(Count::CommandsRefused);
@@ -160,5 +162,7 @@ mod ack_tests;
 mod fence_tests;
 #[cfg(test)]
 mod global_tests;
+#[cfg(test)]
+mod mission_tests;
 #[cfg(test)]
 mod tests;
