@@ -8,7 +8,7 @@ use std::sync::atomic::Ordering;
 use tokio::sync::mpsc;
 
 use super::anchor::{LocalFrame, OriginRequests, OriginWait};
-use super::waits::{FenceStage, NoPlan, Seen, Waits};
+use super::waits::{FenceStage, MissionWait, NoPlan, Seen, Waits};
 use super::{Outgoing, Shared, Telemetry};
 use crate::control::{ENGAGE_AFTER_S, MIN_ENGAGE_RATE_HZ, Phase, VehicleControl};
 
@@ -66,6 +66,7 @@ impl LoopWaits {
             seen.fence = (!g.settled && !g.blocked)
                 .then(|| FenceStage::from_u8(shared.fence_stage.load(Ordering::Relaxed)));
             seen.no_plan = self.no_plan(shared, g).filter(|_| !g.blocked);
+            seen.mission = MissionWait::from_u32(shared.mission_wait.load(Ordering::Relaxed));
         }
         self.waits.raise_seen(&seen, now);
         if let Some(saying) = self.waits.next(now) {

@@ -121,6 +121,9 @@ pub struct Shared {
     /// router, taken by the goto control loop (which says it once and holds): the
     /// MAV_RESULT's number plus one, 0 for none (an atomic: the fast loop takes no lock).
     pub carrot_refused: AtomicU32,
+    /// What the autopilot's mission waits for ([`waits::MissionWait::to_u32`]; 0: nothing),
+    /// set by the mission task, said by the goto loop's waits.
+    pub mission_wait: AtomicU32,
     /// The cruise speed a mission's DO_CHANGE_SPEED set, m/s as `f64` bits (0: the
     /// profile's), read by the planner.
     pub cruise: AtomicU64,
@@ -333,6 +336,7 @@ impl Daemon {
             fleet_carrots_refused: AtomicU32::new(0),
             engage_requests: AtomicU64::new(0),
             cruise: AtomicU64::new(0),
+            mission_wait: AtomicU32::new(0),
             flight: record.then(|| Mutex::new(Vec::new())),
             tick_us: None,
             clock,

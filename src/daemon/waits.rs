@@ -60,6 +60,40 @@ impl FenceStage {
     }
 }
 
+/// What a flown autopilot mission (`mission.source: autopilot`) waits for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MissionWait {
+    /// Its download (not done yet).
+    Download,
+    /// A mission skylane can fly: this item refused the one it holds (why: journalled).
+    Refused(u16),
+    /// Paused by an override or a ground station's goal, at this item.
+    Paused(u16),
+}
+
+impl MissionWait {
+    /// The wait as stored in `Shared::mission_wait` (0: none).
+    pub fn to_u32(w: Option<MissionWait>) -> u32 {
+        match w {
+            None => 0,
+            Some(MissionWait::Download) => 1,
+            Some(MissionWait::Refused(n)) => 0x1_0000 | u32::from(n),
+            Some(MissionWait::Paused(n)) => 0x2_0000 | u32::from(n),
+        }
+    }
+
+    /// The wait of a stored number.
+    pub fn from_u32(n: u32) -> Option<MissionWait> {
+        let item = (n & 0xffff) as u16;
+        match n >> 16 {
+            0 if n == 1 => Some(MissionWait::Download),
+            1 => Some(MissionWait::Refused(item)),
+            2 => Some(MissionWait::Paused(item)),
+            _ => None,
+        }
+    }
+}
+
 /// One state the daemon waits in, with what it waits for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Wait {
@@ -83,10 +117,12 @@ pub enum Wait {
     /// The pilot (or a failsafe, or a ground station) took the vehicle out of the control
     /// mode named here: hands off until it is selected again.
     Override(&'static str),
+    /// The autopilot's mission (`mission.source: autopilot`): its download, a refusal, a pause.
+    Mission(MissionWait),
 }
 
 /// How many waits there are (one slot each).
-pub const SLOTS: usize = 6;
+pub const SLOTS: usize = 7;
 
 impl Wait {
     /// This wait's slot: one per kind, whatever its detail.
@@ -98,6 +134,7 @@ impl Wait {
             Wait::Fence(_) => 3,
             Wait::NoPlan(_) => 4,
             Wait::Override(_) => 5,
+            Wait::Mission(_) => 6,
         }
     }
 
@@ -114,6 +151,9 @@ impl Wait {
             Wait::NoPlan(NoPlan::Planning) => "a plan",
             Wait::NoPlan(NoPlan::Failed) => "a plan (failed)",
             Wait::Override(mode) => mode,
+            Wait::Mission(MissionWait::Download) => "the mission",
+            Wait::Mission(MissionWait::Refused(_)) => "mission",
+            Wait::Mission(MissionWait::Paused(_)) => "resume",
         }
     }
 
@@ -123,6 +163,8 @@ impl Wait {
             Wait::TelemetryRate(hz) => format!(", at {:.0}", hz.clamp(0.0, 999.0)),
             Wait::EkfOrigin { unanswered, .. } => format!(", asked {}x", unanswered.min(9999)),
             Wait::Override(_) => " (override)".into(),
+            Wait::Mission(MissionWait::Refused(n)) => format!(", item {n} refused"),
+            Wait::Mission(MissionWait::Paused(n)) => format!(", item {n}"),
             _ => String::new(),
         }
     }
@@ -168,6 +210,16 @@ impl Wait {
             Wait::Override(mode) => format!(
                 "after an override: hands off until {mode} is selected again or a new goal \
                  arrives"
+            ),
+            Wait::Mission(MissionWait::Download) => {
+                "for the autopilot's mission: downloading it; nothing flown".into()
+            }
+            Wait::Mission(MissionWait::Refused(n)) => format!(
+                "for a mission skylane can fly: item {n} refused the one the autopilot holds \
+                 (why: above); nothing flown; upload a new one"
+            ),
+            Wait::Mission(MissionWait::Paused(n)) => format!(
+                "with the mission paused at item {n}: select the control mode again to resume"
             ),
         }
     }
@@ -364,6 +416,8 @@ pub struct Seen {
     pub overridden: Option<&'static str>,
     /// No plan is flown, and why (`None`: a plan is flown).
     pub no_plan: Option<NoPlan>,
+    /// The autopilot's mission waits (`mission.source: autopilot`).
+    pub mission: Option<MissionWait>,
 }
 
 impl Waits {
@@ -391,7 +445,12 @@ impl Waits {
         if let Some(mode) = seen.overridden {
             self.raise(Wait::Override(mode), now);
         }
-        if let (Some(why), None) = (seen.no_plan, seen.origin) {
+        if let (Some(w), None) = (seen.mission, seen.origin) {
+            self.raise(Wait::Mission(w), now);
+        }
+        // A mission's wait says why there is no goal.
+        let no_goal = seen.mission.is_some() && seen.no_plan == Some(NoPlan::NoGoal);
+        if let (Some(why), None, false) = (seen.no_plan, seen.origin, no_goal) {
             self.raise(Wait::NoPlan(why), now);
         }
     }

@@ -245,6 +245,21 @@ pub enum MissionError {
     TooMany(usize),
 }
 
+impl MissionError {
+    /// The item refused (`None`: the whole list, too long).
+    pub fn item(&self) -> Option<u16> {
+        match self {
+            MissionError::NotFlown { seq, .. }
+            | MissionError::Terrain { seq, .. }
+            | MissionError::Frame { seq, .. }
+            | MissionError::Unplaceable { seq, .. }
+            | MissionError::Blocked { seq, .. }
+            | MissionError::BadNumber { seq, .. } => Some(*seq),
+            MissionError::TooMany(_) => None,
+        }
+    }
+}
+
 impl Mission {
     /// The NAV_WAYPOINT steps: how many.
     pub fn waypoints(&self) -> usize {

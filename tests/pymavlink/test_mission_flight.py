@@ -221,8 +221,9 @@ def test_a_mission_with_a_waypoint_inside_a_building_is_refused_at_download_and_
     try:
         upload(f.gcs, mission(stack, inside))
         f.run_daemon()
-        said = f"skylane: mission refused: item {bad} in a building"
-        assert f.pump(lambda f: said in f.texts, 20), f.texts
+        # Said at the refusal, then by the waits reporter every 10 s.
+        said = (f"skylane: mission refused: item {bad} in a building", f"item {bad} refused")
+        assert f.pump(lambda f: any(s in t for t in f.texts for s in said), 20), f.texts
         f.pump(lambda f: False, 1.0)
     finally:
         err = f.close()

@@ -5,8 +5,8 @@
 //! time: PX4 serves one), and again when it changes (PX4: MISSION_CURRENT's `mission_id`;
 //! ArduPilot sends none: when MISSION_CURRENT's `total` changes, and every [`REFRESH_S`]);
 //! reads it ([`crate::mission::read`]) against the flown world and the fence, says what it
-//! holds or why it is refused (journal, STATUSTEXT, again every [`SAY_EVERY_S`] while refused
-//! or not downloaded), and flies it step by step ([`sequencer`]) by handing each step's point
+//! holds or why it is refused (journal, STATUSTEXT; the waits reporter says the download, the
+//! refusal and a pause on entry and every 10 s: `Shared::mission_wait`), and flies it step by step ([`sequencer`]) by handing each step's point
 //! to the goal watch, as a goal from a ground station is: the planner, the fence checks, the
 //! replans and the carrots work unchanged. Each item done: MISSION_ITEM_REACHED, a
 //! STATUSTEXT, and MISSION_SET_CURRENT to the next item (the ground station highlights it,
@@ -28,6 +28,7 @@ use tokio_util::sync::CancellationToken;
 
 use super::fence::Fence;
 use super::fence::download::{Ask, Download, MAX_MISSION_ITEMS};
+use super::waits::MissionWait;
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
 use crate::control::dialect::{self, Stack};
 use crate::geometry::Vec3;
@@ -39,8 +40,6 @@ use sequencer::{Input, Sequencer};
 pub const REFRESH_S: f64 = 30.0;
 /// With a mission id (PX4), seconds between downloads all the same.
 pub const BACKSTOP_S: f64 = 300.0;
-/// Seconds between the lines of a wait (not downloaded, refused).
-pub const SAY_EVERY_S: f64 = 10.0;
 /// Seconds between looks.
 const TICK_S: f64 = 0.1;
 
@@ -141,25 +140,12 @@ pub fn refusal_text(e: &MissionError) -> String {
     format!("skylane: mission refused: item {seq} {what}")
 }
 
-/// The waits the task says (journal, STATUSTEXT) on entry and every [`SAY_EVERY_S`].
-#[derive(Debug, Default)]
-struct Waits {
-    said: Option<(String, f64)>,
-}
-
-impl Waits {
-    fn say(&mut self, shared: &Shared, out: &mpsc::Sender<Outgoing>, line: &str, text: &str) {
-        let now = shared.now();
-        let due = match &self.said {
-            Some((l, at)) => l != line || now - at >= SAY_EVERY_S,
-            None => true,
-        };
-        if due {
-            tracing::warn!("{line}");
-            shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, text);
-            self.said = Some((line.to_string(), now));
-        }
-    }
+/// Stores what the mission waits for, for the goto loop's waits reporter to say (on entry,
+/// every 10 s, at the end).
+fn wait(shared: &Shared, w: Option<MissionWait>) {
+    shared
+        .mission_wait
+        .store(MissionWait::to_u32(w), Ordering::Relaxed);
 }
 
 /// Runs until cancelled.
@@ -180,7 +166,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
     let mut refused: Option<MissionError> = None;
     let mut flying: Option<Sequencer> = None;
     let mut handed: Option<Vec3> = None;
-    let mut waits = Waits::default();
+    wait(&shared, Some(MissionWait::Download));
     let mut tick = tokio::time::interval(shared.wall(TICK_S));
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     loop {
@@ -243,10 +229,6 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
             }
         }
         let (Some(list), Some(stack)) = (items.as_ref(), stack) else {
-            if t.heartbeat_at.is_some() {
-                let line = "not flying yet: waiting for the autopilot's mission (downloading it)";
-                waits.say(&shared, &ch.out, line, "skylane: waiting for the mission");
-            }
             continue;
         };
         // Read again when the mission, the anchor, home or the flown world changes.
@@ -283,13 +265,18 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
                         ch.goal.send_replace(None);
                         handed = None;
                     }
-                    waits.said = None;
+                    tracing::warn!("{e}");
+                    shared.say(
+                        &ch.out,
+                        MavSeverity::MAV_SEVERITY_WARNING,
+                        &refusal_text(&e),
+                    );
                     refused = Some(e);
                 }
             }
         }
         if let Some(e) = &refused {
-            waits.say(&shared, &ch.out, &e.to_string(), &refusal_text(e));
+            wait(&shared, Some(MissionWait::Refused(e.item().unwrap_or(0))));
             continue;
         }
         let Some(seq) = flying.as_mut() else { continue };
@@ -315,6 +302,10 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
             current,
         });
         act(&shared, &ch, target, &o, &mut handed);
+        let paused = seq
+            .paused()
+            .map(|_| MissionWait::Paused(seq.item().unwrap_or(0)));
+        wait(&shared, paused);
     }
 }
 

@@ -190,3 +190,35 @@ fn every_wait_has_its_own_slot_and_every_text_fits_a_statustext() {
     };
     assert_eq!(long.text(Some(200)).len(), TEXT_MAX, "cut, not overflowed");
 }
+
+#[test]
+fn the_missions_waits_are_said_and_replace_waiting_for_a_goal() {
+    for w in [
+        MissionWait::Download,
+        MissionWait::Refused(4),
+        MissionWait::Paused(3),
+    ] {
+        assert_eq!(MissionWait::from_u32(MissionWait::to_u32(Some(w))), Some(w));
+    }
+    assert_eq!(MissionWait::from_u32(0), None);
+    let mut w = Waits::default();
+    let seen = Seen {
+        heard: true,
+        no_plan: Some(NoPlan::NoGoal),
+        mission: Some(MissionWait::Refused(4)),
+        ..Seen::default()
+    };
+    w.raise_seen(&seen, 0.0);
+    w.raise_seen(&seen, 1.5);
+    let s = w.next(1.5).expect("said on entry");
+    assert_eq!(s.wait, Wait::Mission(MissionWait::Refused(4)));
+    assert!(
+        s.journal("").contains("item 4 refused"),
+        "{}",
+        s.journal("")
+    );
+    assert!(
+        !w.waiting(Wait::NoPlan(NoPlan::NoGoal).slot()),
+        "no 'waiting for a goal'"
+    );
+}

@@ -22,9 +22,17 @@ fn autopilot_source() -> Config {
 
 fn hear(cfg: &Config, h: MavHeader, msg: MavMessage) -> Effects {
     let fleet = FleetTelemetry::new(&[], None);
-    decide_with(cfg, &world(), (&fleet, &Telemetry::default()), h, msg, Auth::Unsigned)
+    decide_with(
+        cfg,
+        &world(),
+        (&fleet, &Telemetry::default()),
+        h,
+        msg,
+        Auth::Unsigned,
+    )
 }
 
+#[allow(deprecated)] // the _INT frame ground stations send
 fn item() -> MavMessage {
     MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
         seq: 3,
@@ -48,7 +56,10 @@ fn the_autopilots_mission_items_in_our_download_are_mission_news_not_a_refused_g
     let Some(MissionNews::Item(it)) = fx.mission else {
         panic!("{fx:?}")
     };
-    assert_eq!((it.seq, it.command, it.frame, it.params[0]), (3, 16, 6, 2.0));
+    assert_eq!(
+        (it.seq, it.command, it.frame, it.params[0]),
+        (3, 16, 6, 2.0)
+    );
     assert!(fx.replies.is_empty() && fx.count.is_none(), "{fx:?}");
     let count = MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
         count: 7,
@@ -77,7 +88,10 @@ fn the_autopilots_mission_items_in_our_download_are_mission_news_not_a_refused_g
             id: 77
         })
     );
-    assert!(fx.fence.is_some(), "the fence id still goes to the fence task");
+    assert!(
+        fx.fence.is_some(),
+        "the fence id still goes to the fence task"
+    );
     // From a ground station: as before (a guided goal or a refused upload), no news.
     assert_eq!(hear(&cfg, from(255, 190), count).mission, None);
     // Without mission.source autopilot: as before.
