@@ -77,6 +77,10 @@ pub struct SitlConfig {
     pub ekf_origin: Option<Home>,
     /// Simulated second the EKF origin is set (0: from the start).
     pub ekf_origin_after: f64,
+    /// No GPS (`--no-gps`: motion capture, optical flow): local positions only, never a
+    /// GPS_GLOBAL_ORIGIN nor HOME_POSITION; GLOBAL_POSITION_INT as the stack sends it
+    /// without a fix ([`crate::stack::Personality::without_gps`]).
+    pub no_gps: bool,
     /// Stop after this many simulated seconds.
     pub duration: Option<f64>,
     /// The PX4 MAVLink instance mode: which telemetry rates it starts with.
@@ -128,6 +132,7 @@ impl SitlConfig {
             },
             ekf_origin: None,
             ekf_origin_after: 0.0,
+            no_gps: false,
             duration: None,
             link_mode: LinkMode::Onboard,
             autopilot: Stack::Px4,

@@ -164,12 +164,15 @@ impl Core {
             replies: Vec::new(),
             vehicles,
             buildings,
-            earth: Earth::new(
-                cfg.home,
-                cfg.ekf_origin,
-                personality.plane(),
-                cfg.ekf_origin_after,
-            ),
+            earth: {
+                let e = Earth::new(
+                    cfg.home,
+                    cfg.ekf_origin,
+                    personality.plane(),
+                    cfg.ekf_origin_after,
+                );
+                if cfg.no_gps { e.without_gps() } else { e }
+            },
             origin_told: cfg.ekf_origin_after <= 0.0,
             inbound: Faults::new(cfg.faults, cfg.seed),
             outbound: Faults::new(cfg.faults, cfg.seed ^ 0x9e37_79b9),
@@ -318,8 +321,13 @@ impl Core {
             // ArduPilot sends only HEARTBEAT on a port nobody asked streams of.
             let streams = self.personality.streams(v);
             if step % 25 == 0 && streams {
-                self.out
-                    .push(all(telemetry::global_position(v, ms, &self.earth)));
+                if self.earth.gps() {
+                    self.out
+                        .push(all(telemetry::global_position(v, ms, &self.earth)));
+                } else if self.personality.without_gps().global_position_zeroed {
+                    self.out
+                        .push(all(telemetry::global_position_without_fix(v, ms)));
+                }
             }
             if step % u64::from(PHYSICS_HZ) == 0 {
                 let p = self.personality;

@@ -5,7 +5,9 @@
 //! `Location` offsets). Without an EKF origin of its own the two frames are one, exactly, as
 //! before: the world is the autopilot's local frame. An EKF origin can be set late
 //! (`--ekf-origin-after`): until then there is no local position (ArduPilot sends none
-//! without an origin) and a request for GPS_GLOBAL_ORIGIN gets nothing.
+//! without an origin) and a request for GPS_GLOBAL_ORIGIN gets nothing. Without GPS
+//! (`--no-gps`: motion capture, optical flow) the local frame exists but is on no place on the
+//! Earth: [`Earth::has_global_origin`] stays false.
 //!
 //! A leaf: it imports nothing of the crate (the stack's projection comes in as a [`Plane`]).
 
@@ -20,6 +22,8 @@ pub struct Earth {
     ekf: Option<GeoFrame>,
     /// Simulated second the EKF origin is set.
     pub origin_after: f64,
+    /// The autopilot has a global position (GPS); without, its origin is never global.
+    gps: bool,
 }
 
 impl Earth {
@@ -36,7 +40,23 @@ impl Earth {
             world: GeoFrame::new(origin, Plane::World),
             ekf: ekf_origin.and_then(|o| GeoFrame::new(o, plane)),
             origin_after,
+            gps: true,
         }
+    }
+
+    /// The same frames for an autopilot without GPS: a local frame only.
+    pub fn without_gps(self) -> Earth {
+        Earth { gps: false, ..self }
+    }
+
+    /// Whether the autopilot has a global position (GPS).
+    pub fn gps(&self) -> bool {
+        self.gps
+    }
+
+    /// Whether the EKF's origin is a place on the Earth at `t` (a GPS_GLOBAL_ORIGIN to send).
+    pub fn has_global_origin(&self, t: f64) -> bool {
+        self.gps && self.has_origin(t)
     }
 
     /// The EKF origin on the Earth (`None` only for an origin off the globe).
@@ -44,7 +64,7 @@ impl Earth {
         self.ekf.or(self.world).map(|f| f.origin())
     }
 
-    /// Whether the EKF has its origin at simulated time `t`.
+    /// Whether the EKF has its origin at simulated time `t` (local positions flow).
     pub fn has_origin(&self, t: f64) -> bool {
         t >= self.origin_after
     }

@@ -142,6 +142,11 @@ struct Args {
     /// GPS_GLOBAL_ORIGIN until then.
     #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     ekf_origin_after: f64,
+    /// No GPS (motion capture, optical flow): LOCAL_POSITION_NED only; never
+    /// GPS_GLOBAL_ORIGIN (not even on request) nor HOME_POSITION; GLOBAL_POSITION_INT as the
+    /// stack sends it without a fix (PX4: none; ArduPilot: latitude and longitude 0).
+    #[arg(long)]
+    no_gps: bool,
     /// Stop after this many simulated seconds.
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
@@ -304,6 +309,7 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
         home,
         ekf_origin: a.ekf_origin.map(place),
         ekf_origin_after: a.ekf_origin_after,
+        no_gps: a.no_gps,
         duration: a.duration,
         link_mode: match a.link_mode {
             LinkModeArg::Onboard => LinkMode::Onboard,

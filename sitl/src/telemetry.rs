@@ -104,6 +104,23 @@ pub fn global_position(v: &SimVehicle, time_boot_ms: u32, earth: &Earth) -> MavM
     })
 }
 
+/// GLOBAL_POSITION_INT of a vehicle without a global position, as ArduPilot sends it (its
+/// never-set Location: latitude, longitude and altitudes 0; the velocity its EKF has).
+pub fn global_position_without_fix(v: &SimVehicle, time_boot_ms: u32) -> MavMessage {
+    let s = v.state;
+    MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+        time_boot_ms,
+        lat: 0,
+        lon: 0,
+        alt: 0,
+        relative_alt: 0,
+        vx: (s.vel.x * 100.0).round() as i16,
+        vy: (s.vel.y * 100.0).round() as i16,
+        vz: (-s.vel.z * 100.0).round() as i16,
+        hdg: u16::MAX,
+    })
+}
+
 /// SYS_STATUS with the sensor bits a healthy PX4 multicopter sets.
 /// What SYS_STATUS says of the geofence (`MAV_SYS_STATUS_GEOFENCE` in each field).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

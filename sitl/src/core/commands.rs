@@ -141,7 +141,7 @@ impl Core {
             self.counters.other_targets += 1;
             return;
         }
-        let known = self.earth.has_origin(t);
+        let known = self.earth.has_global_origin(t);
         for i in hit {
             self.counters.commands += 1;
             if cmd == MavCmd::MAV_CMD_DO_FENCE_ENABLE
@@ -157,10 +157,14 @@ impl Core {
             }
             let refused = self.reposition_refusal(i, cmd, p, frame);
             let v = &mut self.vehicles[i];
-            let o = match refused {
+            let mut o = match refused {
                 Some(o) => o,
                 None => self.personality.answer(v, cmd, p, t, known),
             };
+            if o.reply == Some(Reply::Home) && !self.earth.gps() {
+                // No GPS, no home: the stack's answer, and nothing sent.
+                o.result = self.personality.without_gps().home_unknown;
+            }
             let sysid = v.sysid;
             self.out.push(Out {
                 dest: sender,
@@ -229,7 +233,7 @@ impl Core {
     /// PX4 streams GPS_GLOBAL_ORIGIN on a change and ArduPilot's `AP_AHRS::set_home` sends
     /// it with HOME_POSITION.
     pub(super) fn tell_origin(&mut self, t: f64) {
-        if self.origin_told || !self.earth.has_origin(t) {
+        if self.origin_told || !self.earth.has_global_origin(t) {
             return;
         }
         self.origin_told = true;

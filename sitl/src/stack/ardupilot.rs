@@ -23,7 +23,7 @@ use mavlink::dialects::common::{
 use skylane_model::geo::Plane;
 
 use super::{
-    Inclusions, MissionProtocol, Outcome, Param, Personality, SetpointRefusal, Stack,
+    Inclusions, MissionProtocol, Outcome, Param, Personality, SetpointRefusal, Stack, WithoutGps,
     message_interval, outcome, px4,
 };
 use crate::clock::PHYSICS_HZ;
@@ -141,6 +141,16 @@ impl Personality for ArduPilot {
     /// request again after `wp_recv_timeout_ms` (1 s on an unthrottled link), as the
     /// deprecated MISSION_REQUEST; after `upload_timeout_ms` (8 s) MISSION_ACK
     /// MAV_MISSION_OPERATION_CANCELLED.
+    fn without_gps(&self) -> WithoutGps {
+        // `GCS_MAVLINK::send_global_position_int` ignores `get_location`'s result ("we send
+        // stale data": a never-set Location is 0, 0); `send_home_position` returns without
+        // `home_is_set()`, and `handle_command_request_message` ACCEPTS all the same.
+        WithoutGps {
+            global_position_zeroed: true,
+            home_unknown: MavResult::MAV_RESULT_ACCEPTED,
+        }
+    }
+
     fn mission_protocol(&self) -> MissionProtocol {
         MissionProtocol {
             retry_s: 1.0,

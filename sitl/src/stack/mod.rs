@@ -111,6 +111,9 @@ pub trait Personality: std::fmt::Debug + Send + Sync {
     /// How the mission protocol's upload waits for an item.
     fn mission_protocol(&self) -> MissionProtocol;
 
+    /// What the stack sends without a global position (`--no-gps`).
+    fn without_gps(&self) -> WithoutGps;
+
     /// A command as the core meets it: a request for GPS_GLOBAL_ORIGIN is answered from
     /// whether the EKF has its origin (`origin_known`), any other by [`Personality::command`].
     fn answer(
@@ -166,6 +169,18 @@ pub struct MissionProtocol {
     pub timeout_s: f64,
     /// ArduPilot: the retries are MISSION_REQUEST, the drop is acknowledged as cancelled.
     pub ardupilot: bool,
+}
+
+/// What a stack sends without a global position (no GPS: motion capture, optical flow): never
+/// GPS_GLOBAL_ORIGIN (PX4 DENIES the request, ArduPilot ACCEPTS it and sends nothing:
+/// [`Personality::origin_unknown`]) nor HOME_POSITION (no home without a position fix).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WithoutGps {
+    /// GLOBAL_POSITION_INT is sent all the same, its latitude and longitude 0 (ArduPilot);
+    /// `false`: not sent (PX4).
+    pub global_position_zeroed: bool,
+    /// The answer to `MAV_CMD_REQUEST_MESSAGE` for HOME_POSITION while there is no home.
+    pub home_unknown: MavResult,
 }
 
 /// Message id of GPS_GLOBAL_ORIGIN.

@@ -19,7 +19,7 @@ use skylane_model::geometry::Vec3;
 
 use super::{
     AUTOPILOT_VERSION_ID, HOME_POSITION_ID, Inclusions, MissionProtocol, Outcome, Param,
-    Personality, Reply, SetpointRefusal, Stack, message_interval, outcome,
+    Personality, Reply, SetpointRefusal, Stack, WithoutGps, message_interval, outcome,
 };
 use crate::clock::PHYSICS_HZ;
 use crate::vehicle::{Mode, OFFBOARD_LOSS_S, Rules, Setpoint, SimVehicle};
@@ -132,6 +132,16 @@ impl Personality for Px4 {
     /// for the same seq again every `MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT` (250 ms), idle
     /// after `MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT` (5 s) with the STATUSTEXT "Operation
     /// timeout" and no MISSION_ACK.
+    fn without_gps(&self) -> WithoutGps {
+        // `streams/GLOBAL_POSITION_INT.hpp` sends only on a `vehicle_global_position` update;
+        // `streams/HOME_POSITION.hpp` only with `home.valid_hpos`, and a request whose
+        // stream sends nothing is DENIED (`handle_request_message_command`).
+        WithoutGps {
+            global_position_zeroed: false,
+            home_unknown: MavResult::MAV_RESULT_DENIED,
+        }
+    }
+
     fn mission_protocol(&self) -> MissionProtocol {
         MissionProtocol {
             retry_s: 0.25,
