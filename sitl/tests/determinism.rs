@@ -42,6 +42,7 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
         },
         ekf_origin: None,
         ekf_origin_after: 0.0,
+        no_gps: false,
         duration: None,
         link_mode: skylane_sitl::config::LinkMode::Onboard,
         autopilot: skylane_sitl::stack::Stack::Px4,
