@@ -385,3 +385,60 @@ async fn the_wait_for_the_autopilots_geofence_is_said_every_10_s_not_once() {
     r.cancel.cancel();
     r.task.await.unwrap();
 }
+
+#[tokio::test(start_paused = true)]
+async fn a_world_with_an_origin_keeps_waiting_for_the_ekf_origin_and_says_so_every_10_s() {
+    let shared = shared();
+    let mut r = start(&shared);
+    let origin = skylane_model::geo::GeoPoint {
+        lat: 47.4,
+        lon: 8.5,
+        alt: 500.0,
+    };
+    // Heard, a world drawn on the Earth, no EKF origin ever (no GPS): nothing is flown.
+    r.tel.send_modify(|t| {
+        t.anchor = super::anchor::Anchor::new(Some(origin));
+        t.heartbeat_at = Some(0.0);
+    });
+    let mut said = Vec::new();
+    while shared.now() < 35.0 {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        r.tel.send_modify(|t| t.heartbeat_at = Some(shared.now()));
+        for o in std::iter::from_fn(|| r.out.try_recv().ok()) {
+            match o.msg {
+                MavMessage::STATUSTEXT(d) => {
+                    let s = String::from_utf8_lossy(d.text.as_ref()).into_owned();
+                    said.push((shared.now(), s.trim_end_matches('\0').to_string()));
+                }
+                MavMessage::SET_POSITION_TARGET_LOCAL_NED(_) => panic!("a setpoint"),
+                MavMessage::COMMAND_LONG(c) => {
+                    use mavlink::dialects::ardupilotmega::MavCmd as C;
+                    let engaging = [
+                        C::MAV_CMD_DO_SET_MODE,
+                        C::MAV_CMD_COMPONENT_ARM_DISARM,
+                        C::MAV_CMD_NAV_TAKEOFF,
+                    ];
+                    assert!(!engaging.contains(&c.command), "{:?}", c.command);
+                }
+                _ => {}
+            }
+        }
+    }
+    let origin: Vec<_> = said
+        .iter()
+        .filter(|(_, t)| t.contains("EKF origin"))
+        .collect();
+    assert!(origin.len() >= 4, "{said:?}");
+    for pair in origin.windows(2) {
+        assert!(
+            (9.5..=10.5).contains(&(pair[1].0 - pair[0].0)),
+            "{origin:?}"
+        );
+    }
+    assert!(
+        origin[3].1.contains("asked 1"),
+        "asked every 2 s: {origin:?}"
+    );
+    r.cancel.cancel();
+    r.task.await.unwrap();
+}

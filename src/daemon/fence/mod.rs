@@ -398,6 +398,8 @@ fn publish(ch: &FenceChannels, fence: &Fence) {
 }
 
 #[cfg(test)]
+mod local_tests;
+#[cfg(test)]
 mod tests {
     use super::volumes::Unread;
     use super::*;
