@@ -106,6 +106,8 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
     let mut said_limits: Option<Limits> = None;
     let mut next_refresh = 0.0;
     let mut bounded = OriginWait::new(shared.config.mavlink.origin_wait_s);
+    // The fence version last said to be unused (no GPS): said once per fence.
+    let mut unplaced_said: Option<u64> = None;
     let mut tick = tokio::time::interval(shared.wall(TICK_S));
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     loop {
@@ -217,7 +219,9 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
             match place(list, limits, &t) {
                 // No GPS: its latitudes and longitudes cannot be placed; flown without it.
                 Err(FenceError::Unplaced) if !t.anchor.can_place() => {
-                    unplaced(&shared, &ch, list.len());
+                    if unplaced_said.replace(version) != Some(version) {
+                        unplaced(&shared, &ch, list.len());
+                    }
                     blocked = None;
                 }
                 // The same fence again (home heard again, say): nothing new to fly or say.
