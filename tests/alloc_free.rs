@@ -250,3 +250,27 @@ fn the_send_path_allocates_nothing_per_setpoint() {
         assert_eq!(&buf[..got], &bytes[..], "the frame arrived as encoded");
     });
 }
+
+#[test]
+fn the_wait_reporter_allocates_nothing_between_its_sayings() {
+    use skylane::daemon::waits::{FenceStage, NoPlan, Seen, Waits};
+    let mut w = Waits::default();
+    let seen = Seen {
+        heard: true,
+        fence: Some(FenceStage::Download),
+        no_plan: Some(NoPlan::Planning),
+        overridden: Some("OFFBOARD"),
+        ..Seen::default()
+    };
+    // Entered and said (a Saying is a copy; words are made only by the one who says it).
+    let (mut t, mut said) = (0.0, 0);
+    let n = allocations_in(|| {
+        while t < 60.0 {
+            w.raise_seen(&seen, t);
+            said += usize::from(w.next(t).is_some());
+            t += 0.02;
+        }
+    });
+    assert_eq!(n, 0, "{n} allocations in 3000 rounds");
+    assert!(said >= 3 * 6, "{said} sayings in 60 s");
+}

@@ -141,7 +141,7 @@ impl Wait {
             } => format!(
                 "for the autopilot's EKF origin (GPS_GLOBAL_ORIGIN), {unanswered} requests \
                  unanswered: not flying yet: the world has an origin, so nothing is planned, \
-                 sent or engaged until it is known"
+                 sent, nor does it engage, until it is known"
             ),
             Wait::EkfOrigin {
                 unanswered,
@@ -157,7 +157,7 @@ impl Wait {
             Wait::Fence(FenceStage::Limits) => {
                 "to engage: reading the autopilot's altitude and distance limits".into()
             }
-            Wait::NoPlan(NoPlan::NoGoal) => "for a goal: no plan, nothing engaged".into(),
+            Wait::NoPlan(NoPlan::NoGoal) => "for a goal: no plan, no engaging".into(),
             Wait::NoPlan(NoPlan::GoalRefused) => {
                 "for a goal: the last goal sent was refused (see above); no plan".into()
             }
