@@ -230,3 +230,17 @@ fn a_set_current_moves_mission_current_or_is_refused_as_each_stack_does() {
         );
     }
 }
+
+/// Before issue 26 the SITL sent PX4's MISSION_CURRENT without a mission as `total` 0 and
+/// `MISSION_STATE_NO_MISSION`; PX4's `send_mission_current` sends `UINT16_MAX` and, with no
+/// mission result, `get_mission_state` gives UNKNOWN.
+#[test]
+fn px4_mission_current_without_a_mission_says_total_65535_and_state_unknown() {
+    let mut core = core(Stack::Px4);
+    let seen = currents(&run(&mut core, 300, &[]));
+    assert!(!seen.is_empty());
+    for c in seen {
+        assert_eq!((c.seq, c.total, c.mission_id), (0, u16::MAX, 0));
+        assert_eq!(c.mission_state, MissionState::MISSION_STATE_UNKNOWN);
+    }
+}
