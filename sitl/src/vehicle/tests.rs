@@ -272,3 +272,37 @@ fn hold_entered_mid_flight_from_offboard_or_land_stops_where_it_is_and_offboard_
         v.state.pos
     );
 }
+
+#[test]
+fn arducopter_loiter_mid_flight_holds_and_guided_again_follows_the_setpoints() {
+    let mut v = arducopter_on_the_ground();
+    v.state.pos.z = 20.0;
+    let dt = 1.0 / 250.0;
+    let mut ev = Vec::new();
+    let mut t = 0.0;
+    let north = Setpoint::Velocity(Vec3::new(4.0, 0.0, 0.0), Vec3::zeros());
+    let mut fly = |v: &mut SimVehicle, secs: f64, t: &mut f64| {
+        for _ in 0..(secs * 250.0) as u32 {
+            // The companion streams all the while, as skylane does.
+            v.set_setpoint(north, *t);
+            v.step(*t, dt, &[], &mut ev);
+            *t += dt;
+        }
+    };
+    fly(&mut v, 3.0, &mut t);
+    assert!(v.state.vel.x > 3.9, "GUIDED follows");
+    v.set_mode(Mode::Hold);
+    fly(&mut v, 5.0, &mut t);
+    assert!(
+        v.state.vel.norm() < 0.05,
+        "LOITER holds whatever is streamed"
+    );
+    let held = v.state.pos;
+    v.set_mode(Mode::Offboard);
+    fly(&mut v, 3.0, &mut t);
+    assert!(
+        v.state.vel.x > 3.9 && v.state.pos.x > held.x + 5.0,
+        "GUIDED again follows"
+    );
+    assert!(v.armed && ev.is_empty(), "{ev:?}");
+}
