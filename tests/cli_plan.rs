@@ -281,3 +281,189 @@ fn simulate_rejects_a_bad_config_with_one_line() {
     assert!(err.contains("mpc.dt is 3; allowed 0.01..=0.5"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The paper's city placed on the Earth (Zurich), in a temporary directory.
+fn world_with_origin(dir: &std::path::Path) -> String {
+    let text = std::fs::read_to_string("config/worlds/paper.yaml").unwrap();
+    let path = dir.join("paper_geo.yaml");
+    std::fs::write(
+        &path,
+        format!("{text}\norigin: {{lat: 47.397742, lon: 8.545594, alt: 488.0}}\n"),
+    )
+    .unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn plan_out_refuses_a_world_without_an_origin_and_an_unknown_extension() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.plan").display().to_string();
+    let world = "config/worlds/paper.yaml";
+    let base = [
+        "plan",
+        "--world",
+        world,
+        "--from",
+        "0,0,60",
+        "--to",
+        "1000,1000,100",
+    ];
+    let err = one_error_line(&[&base[..], &["--out", &out]].concat());
+    assert!(
+        err.contains("has no `origin` (origin: {lat, lon, alt})"),
+        "{err}"
+    );
+    let gpx = dir.path().join("p.gpx").display().to_string();
+    let err = one_error_line(&[&base[..], &["--out", &gpx]].concat());
+    assert!(
+        err.contains("write one of .plan, .waypoints, .geojson, .kml"),
+        "{err}"
+    );
+    assert!(!std::path::Path::new(&out).exists());
+}
+
+#[test]
+fn plan_out_writes_the_path_in_the_four_formats() {
+    use skylane_model::plan_file;
+    let dir = tempfile::tempdir().unwrap();
+    let world = world_with_origin(dir.path());
+    let out = |ext: &str| dir.path().join(format!("p.{ext}")).display().to_string();
+    let path = plan_json(&world, "0,0,60", "1000,1000,100", &["--out", &out("plan")]);
+    let n = path["path"].as_array().unwrap().len();
+    for ext in ["waypoints", "geojson", "kml"] {
+        plan_json(&world, "0,0,60", "1000,1000,100", &["--out", &out(ext)]);
+    }
+    let qgc = plan_file::read(std::path::Path::new(&out("plan"))).unwrap();
+    let wpl = plan_file::read(std::path::Path::new(&out("waypoints"))).unwrap();
+    assert_eq!((qgc.items.len(), wpl.items.len()), (n, n));
+    for (a, b) in qgc.items.iter().zip(&wpl.items) {
+        assert_eq!((a.command, a.frame, b.command, b.frame), (16, 3, 16, 3));
+        for k in 4..7 {
+            assert!((a.params[k] - b.params[k]).abs() < 1e-6, "{a:?} {b:?}");
+        }
+    }
+    assert_eq!(qgc.home.unwrap().alt, 488.0);
+    let geo: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out("geojson")).unwrap()).unwrap();
+    let features = geo["features"].as_array().unwrap();
+    assert_eq!(features.len(), 1 + 4, "the path and the four buildings");
+    assert_eq!(features[0]["geometry"]["type"], "LineString");
+    assert_eq!(features[1]["properties"]["height"], 140.0);
+    let kml = std::fs::read_to_string(out("kml")).unwrap();
+    assert!(kml.contains("<altitudeMode>relativeToGround</altitudeMode>"));
+    assert_eq!(kml.matches("<Placemark>").count(), 5);
+}
+
+/// A QGroundControl plan across the paper's city whose straight legs cross buildings, with
+/// non-navigation items between them and an exclusion circle.
+fn crossing_plan(dir: &std::path::Path, extra_item: Option<serde_json::Value>) -> String {
+    let (lat0, lon0) = (47.397742_f64, 8.545594_f64);
+    let ll = |x: f64, y: f64| {
+        let r = 6_371_000.0_f64;
+        [
+            lat0 + (x / r).to_degrees(),
+            lon0 + (y / (r * lat0.to_radians().cos())).to_degrees(),
+        ]
+    };
+    let wp = |cmd: u16, x: f64, y: f64, z: f64| {
+        let [la, lo] = ll(x, y);
+        serde_json::json!({"type": "SimpleItem", "command": cmd, "frame": 3, "autoContinue": true,
+            "params": [0, 0, 0, null, la, lo, z]})
+    };
+    let other = |cmd: u16, p: [f64; 7]| serde_json::json!({"type": "SimpleItem", "command": cmd, "frame": 2, "autoContinue": true, "params": p});
+    let mut items = vec![
+        wp(22, 0.0, 0.0, 30.0),
+        wp(16, 20.0, 20.0, 60.0),
+        other(178, [1.0, 8.0, -1.0, 0.0, 0.0, 0.0, 0.0]),
+        wp(16, 1000.0, 1000.0, 100.0),
+        other(206, [25.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0]),
+        wp(16, 450.0, 0.0, 80.0),
+        other(20, [0.0; 7]),
+    ];
+    items.extend(extra_item);
+    let plan = serde_json::json!({"fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
+        "mission": {"version": 2, "firmwareType": 12, "vehicleType": 2,
+            "plannedHomePosition": [lat0, lon0, 488.0], "items": items},
+        "geoFence": {"version": 2, "polygons": [],
+            "circles": [{"inclusion": false, "circle": {"center": ll(900.0, 300.0), "radius": 40.0}, "version": 1}]},
+        "rallyPoints": {"version": 2, "points": []}});
+    let path = dir.join("in.plan");
+    std::fs::write(&path, plan.to_string()).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn plan_mission_plans_every_crossing_leg_and_keeps_the_operators_items_in_order() {
+    use skylane_model::plan_file;
+    let dir = tempfile::tempdir().unwrap();
+    let world = world_with_origin(dir.path());
+    let input = crossing_plan(dir.path(), None);
+    for ext in ["plan", "waypoints"] {
+        let out = dir.path().join(format!("out.{ext}")).display().to_string();
+        let o = skylane(&[
+            "plan",
+            "--world",
+            &world,
+            "--mission",
+            &input,
+            "--out",
+            &out,
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(report["added"].as_u64().unwrap() >= 2, "{report}");
+        assert!(
+            report["min_clearance_m"].as_f64().unwrap() >= 20.0,
+            "{report}"
+        );
+        let inp = plan_file::read(std::path::Path::new(&input)).unwrap();
+        let written = plan_file::read(std::path::Path::new(&out)).unwrap();
+        // The operator's items, in order, with their numbers; only waypoints were added.
+        let mut k = 0;
+        for it in &written.items {
+            if k < inp.items.len()
+                && it.command == inp.items[k].command
+                && it.frame == inp.items[k].frame
+                && (it.params[4] - inp.items[k].params[4]).abs() < 1e-8
+            {
+                k += 1;
+            } else {
+                assert_eq!((it.command, it.frame), (16, 3), "only waypoints are added");
+            }
+        }
+        assert_eq!(k, inp.items.len(), "every operator item kept in order");
+    }
+}
+
+#[test]
+fn plan_mission_refuses_an_item_inside_a_building_or_the_geofence_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let world = world_with_origin(dir.path());
+    let out = dir.path().join("out.plan").display().to_string();
+    let (lat0, lon0) = (47.397742_f64, 8.545594_f64);
+    let at = |x: f64, y: f64, z: f64| {
+        let r = 6_371_000.0_f64;
+        serde_json::json!({"type": "SimpleItem", "command": 16, "frame": 3, "autoContinue": true,
+            "params": [0, 0, 0, null, lat0 + (x / r).to_degrees(),
+                lon0 + (y / (r * lat0.to_radians().cos())).to_degrees(), z]})
+    };
+    for (item, want) in [
+        (at(220.0, 200.0, 50.0), "item 8 (MAV_CMD 16): its position"),
+        (at(900.0, 300.0, 50.0), "exclusion zone 1"),
+    ] {
+        let input = crossing_plan(dir.path(), Some(item));
+        let err = one_error_line(&[
+            "plan",
+            "--world",
+            &world,
+            "--mission",
+            &input,
+            "--out",
+            &out,
+        ]);
+        assert!(err.contains(want), "{err}");
+        assert!(err.contains("nothing written"), "{err}");
+    }
+    assert!(!std::path::Path::new(&out).exists());
+}

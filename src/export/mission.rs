@@ -249,12 +249,12 @@ fn make_safe(
             continue;
         }
         let p = item_point(frame, it).ok_or_else(|| refuse(i, ItemFault::Unplaced))?;
-        checker
-            .check_point("its position", &p)
-            .map_err(|e| refuse(i, ItemFault::Point(e)))?;
         if let Some(b) = fence.breach(&p) {
             return Err(refuse(i, ItemFault::Fence(b)));
         }
+        checker
+            .check_point("its position", &p)
+            .map_err(|e| refuse(i, ItemFault::Point(e)))?;
         points[i] = Some(p);
     }
     // A take-off without a position climbs above home: the first leg starts up there.

@@ -180,3 +180,6 @@ pub fn write_path(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests;
