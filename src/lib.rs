@@ -11,6 +11,7 @@ pub mod daemon;
 pub mod export;
 pub mod flight;
 pub mod import;
+pub mod mission;
 pub mod mpc;
 pub mod planner;
 pub mod plot;

@@ -90,7 +90,14 @@ pub struct MavlinkConfig {
     /// default: the fence is not understood, so the daemon does not engage and, engaged,
     /// holds) or `ignore_unknown` (fly the zones it read, the item journalled).
     pub fence: FencePolicy,
+    /// A world without `origin`: how long (simulated seconds, 0 to 3600) to wait for the
+    /// autopilot's EKF origin before flying its local frame without its geofence (a vehicle
+    /// without GPS never gives one). A world with an origin waits for as long as it takes.
+    pub origin_wait_s: f64,
 }
+
+/// `mavlink.origin_wait_s`'s default, seconds.
+pub const ORIGIN_WAIT_S: f64 = 10.0;
 
 /// `mavlink.fence`: a fence that is not fully understood is never taken as no fence.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -134,6 +141,7 @@ impl Default for MavlinkConfig {
             signing: None,
             autopilot: crate::control::AutopilotChoice::Auto,
             fence: FencePolicy::Strict,
+            origin_wait_s: ORIGIN_WAIT_S,
         }
     }
 }
@@ -159,6 +167,21 @@ pub struct MissionConfig {
     pub goal: Option<[f64; 3]>,
     /// Arm and switch to OFFBOARD by ourselves (SITL and tests); off = leave it to the pilot.
     pub auto_engage: bool,
+    /// Where the goals come from: `goal` (default: `mission.goal`, `--goal` and ground
+    /// stations' goals) or `autopilot` (fly the autopilot's own mission, downloaded from it).
+    pub source: MissionSource,
+}
+
+/// Where a goto mission's goals come from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MissionSource {
+    /// `mission.goal` and goals from a ground station.
+    #[default]
+    Goal,
+    /// The mission the autopilot holds (uploaded by a ground station), item by item; a goal
+    /// from a ground station pauses it.
+    Autopilot,
 }
 
 /// Daemon timing section.

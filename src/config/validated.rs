@@ -144,6 +144,13 @@ impl RawConfig {
                 "is 0, the broadcast id; a system id is 1..=255",
             ));
         }
+        let wait = self.mavlink.origin_wait_s;
+        if !(wait.is_finite() && (0.0..=3600.0).contains(&wait)) {
+            return Err(KeyError::new(
+                "mavlink.origin_wait_s",
+                format!("is {wait}; give seconds from 0 to 3600"),
+            ));
+        }
         if let Some(s) = &self.mavlink.signing {
             if s.key_file.as_os_str().is_empty() {
                 return Err(KeyError::new(
@@ -162,6 +169,15 @@ impl RawConfig {
                     ),
                 ));
             }
+        }
+        if self.mission.source == super::MissionSource::Autopilot
+            && (surveil || self.mission.goal.is_some())
+        {
+            return Err(KeyError::new(
+                "mission.source",
+                "is autopilot: the goals are the autopilot's mission items, so it needs \
+                 mission.kind goto and no mission.goal (--goal)",
+            ));
         }
         if surveil && self.mission.goal.is_some() {
             return Err(KeyError::new(

@@ -16,6 +16,7 @@
 //! crate (the cores it runs); never the CLI or the benchmarks.
 
 pub mod anchor;
+pub mod autopilot_mission;
 pub mod carrot;
 pub mod clock;
 pub mod control;
@@ -25,6 +26,7 @@ mod counters;
 mod error;
 pub mod fence;
 pub mod link;
+pub mod loop_waits;
 pub mod messages;
 pub mod mission_state;
 pub mod notify;
@@ -36,9 +38,10 @@ pub mod state_file;
 pub mod surveil;
 mod tasks;
 pub mod telemetry;
+pub mod waits;
 
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU32, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -47,7 +50,7 @@ use mavlink::dialects::ardupilotmega::{MavMessage, MavSeverity};
 use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
-use crate::config::{Config, MissionKind};
+use crate::config::{Config, MissionKind, MissionSource};
 use crate::geometry::Vec3;
 use crate::vehicle::Sample;
 use crate::world::World;
@@ -104,6 +107,13 @@ pub struct Shared {
     /// `mavlink.fence: strict`, or a fence that does not place): the goto mission does not
     /// engage and, engaged, holds. Never taken as "no fence".
     pub fence_blocked: AtomicBool,
+    /// What the fence task is at while the fence is not settled ([`waits::FenceStage`]), for
+    /// the control loop's wait reporter.
+    pub fence_stage: AtomicU8,
+    /// The world has no origin and the autopilot gave no EKF origin within
+    /// `mavlink.origin_wait_s` (no GPS): the local frame is flown without the autopilot's
+    /// geofence (set by the fence task; an EKF origin heard later places it all the same).
+    pub local_frame: AtomicBool,
     /// Requests to engage from the ground: goals and targets accepted (the control loops
     /// engage once per request, clearing an override).
     pub engage_requests: AtomicU64,
@@ -111,6 +121,9 @@ pub struct Shared {
     /// router, taken by the goto control loop (which says it once and holds): the
     /// MAV_RESULT's number plus one, 0 for none (an atomic: the fast loop takes no lock).
     pub carrot_refused: AtomicU32,
+    /// The cruise speed a mission's DO_CHANGE_SPEED set, m/s as `f64` bits (0: the
+    /// profile's), read by the planner.
+    pub cruise: AtomicU64,
     /// The fleet slots whose autopilot refused a carrot (bit i for slot i), set by the
     /// router, taken by the surveil control loop (which holds that slot's carrots).
     pub fleet_carrots_refused: AtomicU32,
@@ -163,6 +176,21 @@ impl Shared {
     /// Queues a STATUSTEXT to every peer (see [`Shared::queue`]).
     pub fn say(&self, out: &mpsc::Sender<Outgoing>, severity: MavSeverity, text: &str) {
         self.queue(out, Dest::All, messages::statustext(severity, text));
+    }
+
+    /// Says a wait's moment ([`waits::Waits::next`]): the journal and a STATUSTEXT to every
+    /// peer; `vehicle` names a fleet vehicle.
+    pub fn tell(&self, out: &mpsc::Sender<Outgoing>, saying: &waits::Saying, vehicle: Option<u8>) {
+        let who = vehicle.map_or_else(String::new, |id| format!("vehicle {id}: "));
+        let line = saying.journal(&who);
+        let severity = if saying.moment == waits::Moment::Ended {
+            tracing::info!("{line}");
+            MavSeverity::MAV_SEVERITY_INFO
+        } else {
+            tracing::warn!("{line}");
+            MavSeverity::MAV_SEVERITY_WARNING
+        };
+        self.say(out, severity, &saying.text(vehicle));
     }
 }
 
@@ -259,7 +287,10 @@ impl Daemon {
         {
             tracing::warn!(?goal_start, ?target_start, "resuming the saved mission");
         }
-        let goal0 = goal_start.map(|g| Vec3::new(g[0], g[1], g[2]));
+        // The autopilot's mission is downloaded again: a saved goal is not flown.
+        let goal0 = goal_start
+            .filter(|_| config.mission.source == MissionSource::Goal)
+            .map(|g| Vec3::new(g[0], g[1], g[2]));
         let fleet0 = FleetTelemetry::new(&config.surveil.fleet, world.origin)
             .forced(config.mavlink.autopilot);
         let target0 = target_start.map(|pos| surveil::TargetFix {
@@ -296,9 +327,12 @@ impl Daemon {
             goal_reached: AtomicBool::new(false),
             fence_settled: AtomicBool::new(false),
             fence_blocked: AtomicBool::new(false),
+            fence_stage: AtomicU8::new(0),
+            local_frame: AtomicBool::new(false),
             carrot_refused: AtomicU32::new(0),
             fleet_carrots_refused: AtomicU32::new(0),
             engage_requests: AtomicU64::new(0),
+            cruise: AtomicU64::new(0),
             flight: record.then(|| Mutex::new(Vec::new())),
             tick_us: None,
             clock,
@@ -329,6 +363,7 @@ impl Daemon {
         };
         let (fence_tx, fence_rx) = watch::channel(Arc::new(fence::Fence::default()));
         let (news_tx, news_rx) = mpsc::channel(64);
+        let (mission_tx, mission_rx) = mpsc::channel(64);
         let (plan_tx, plan_rx) = watch::channel(None);
         let (fleet_tx, fleet_rx) = watch::channel(fleet0);
         let (target_tx, target_rx) = watch::channel(target0);
@@ -340,6 +375,7 @@ impl Daemon {
                 world: world_rx.clone(),
                 fence: fence_rx.clone(),
                 fence_news: news_tx.clone(),
+                mission_news: mission_tx.clone(),
                 fleet: fleet_tx.clone(),
                 target: target_tx.clone(),
                 out: out_tx.clone(),
@@ -371,6 +407,17 @@ impl Daemon {
                     out: out_tx.clone(),
                 };
                 tasks.spawn(fence::run(shared.clone(), ch, cancel.clone()));
+                if shared.config.mission.source == MissionSource::Autopilot {
+                    let ch = autopilot_mission::MissionChannels {
+                        tel: tel_rx.clone(),
+                        world: world_rx.clone(),
+                        fence: fence_rx.clone(),
+                        news: mission_rx,
+                        goal: goal_tx.clone(),
+                        out: out_tx.clone(),
+                    };
+                    tasks.spawn(autopilot_mission::run(shared.clone(), ch, cancel.clone()));
+                }
                 if shared.tlog.is_some() {
                     tasks.spawn(log_plans(shared.clone(), plan_rx.clone(), cancel.clone()));
                 }
