@@ -449,8 +449,8 @@ fn plan_mission_refuses_an_item_inside_a_building_or_the_geofence_naming_it() {
                 lon0 + (y / (r * lat0.to_radians().cos())).to_degrees(), z]})
     };
     for (item, want) in [
-        (at(220.0, 200.0, 50.0), "item 8 (MAV_CMD 16): its position"),
-        (at(900.0, 300.0, 50.0), "exclusion zone 1"),
+        (at(220.0, 200.0, 50.0), "item 8 waypoint"),
+        (at(900.0, 300.0, 50.0), "(fence exclusion 1)"),
     ] {
         let input = crossing_plan(dir.path(), Some(item));
         let err = one_error_line(&[

@@ -370,7 +370,10 @@ async fn the_wait_for_the_autopilots_geofence_is_said_every_10_s_not_once() {
         let gap = pair[1].0 - pair[0].0;
         assert!((9.0..=11.0).contains(&gap), "gap {gap:.1} s: {fence:?}");
     }
-    assert!(fence[2].1.contains("waiting 21 s for geofence"), "{fence:?}");
+    assert!(
+        fence[2].1.contains("waiting 21 s for geofence"),
+        "{fence:?}"
+    );
     // The fence is read: said once that the wait is over, then nothing more of it.
     shared.fence_settled.store(true, Ordering::Relaxed);
     let after = stream_for(&shared, &r.tel, &mut r.out, 25.0).await;

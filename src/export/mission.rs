@@ -1,47 +1,74 @@
-//! `skylane plan --mission IN --out OUT`: a ground station's mission made building-safe. Each
-//! leg between consecutive positioned items (navigation commands at a latitude and
-//! longitude) is judged as the autopilot flies it, straight; a leg that does not clear every
-//! building and the plan's own geofence by the buffer is planned through the city and its
-//! path's corners are written as NAV_WAYPOINTs (GLOBAL_RELATIVE_ALT) just before the leg's
-//! end item, after the non-navigation items that follow its start (those run when the start
-//! is reached, as before). Every operator item is kept, in order, with its numbers; DO_JUMP
-//! targets are renumbered. Refused whole, with the item's number (1-based, home is 0, as
-//! QGroundControl and Mission Planner number them) and why: an item inside a building's
-//! buffer, below the ground, in the geofence, in a terrain or local frame, or a leg that
-//! cannot be planned. The plan's geofence (polygons and circles, inclusion and exclusion) is
-//! read as the daemon reads the autopilot's ([`crate::daemon::fence::Fence`]) and planned
-//! around. Relative altitudes are taken above a home on the ground (z = 0) at the origin's
-//! altitude, as the mission's writer assumes for a flat city.
+//! `skylane plan --mission IN --out OUT`: a ground station's mission made building-safe. The
+//! items are read by the daemon's own mission model ([`crate::mission::read`]: the commands
+//! it knows, the frames, every point checked against the buildings' buffer, the ground and the
+//! plan's geofence), so a mission `plan --mission` accepts is one `skylane run --mission
+//! autopilot` would fly, with one addition: a DO_JUMP, performed by the autopilot, is kept and
+//! its straight leg back to its target judged. Each leg between consecutive points flown to
+//! (waypoints, loiters, a take-off's climb above home, RTL's point above home, a landing's
+//! approach) is judged as the autopilot flies it, straight; a leg that does not clear every
+//! building and the plan's geofence by the buffer is planned through the city and its path's
+//! corners are written as NAV_WAYPOINTs (GLOBAL_RELATIVE_ALT) just before the leg's end item,
+//! after the non-navigation items that follow its start (those run when the start is reached,
+//! as before). Every operator item is kept, in order, with its numbers; DO_JUMP targets are
+//! renumbered. Refused whole, with the item's number (1-based, home is 0, as QGroundControl
+//! and Mission Planner number them) and why. The plan's geofence (polygons and circles,
+//! inclusion and exclusion) is read as the daemon reads the autopilot's
+//! ([`crate::daemon::fence::Fence`]) and planned around. GLOBAL_RELATIVE_ALT heights are above
+//! the planned home's position on the ground (z = 0, the origin's altitude), as in a flat city;
+//! local frames are refused (the autopilot's local origin is not known offline).
 
 use std::fmt;
 use std::path::Path;
 
 use serde_json::json;
-use skylane_model::geo::GeoFrame;
+use skylane_model::geo::{GeoFrame, GeoPoint};
 use skylane_model::plan_file::{self, DO_JUMP, MissionFileItem, PlanFile};
 
-use super::clearance::{self, has_position, item_point, leg_clearance};
+use super::clearance::{self, leg_clearance};
 use super::path_mission::waypoint;
 use super::{ExportError, ExportFormat};
 use crate::daemon::anchor::Anchor;
 use crate::daemon::fence::{Fence, FenceError, FenceItem};
 use crate::geometry::Vec3;
+use crate::mission::{Action, Checks, ItemZero, WorldFrames};
 use crate::planner::{PlanError, Planner, PlannerConfig};
+use crate::vehicle::Profile;
 use crate::world::World;
 
-/// MAV_CMD_NAV_TAKEOFF.
-const NAV_TAKEOFF: u16 = 22;
+/// The local MAV_FRAMEs: LOCAL_NED, LOCAL_ENU, LOCAL_OFFSET_NED, BODY_NED, BODY_OFFSET_NED,
+/// BODY_FRD and LOCAL_FRD/FLU.
+const LOCAL_FRAMES: [u8; 9] = [1, 4, 7, 8, 9, 12, 20, 21, 22];
 
 /// Why a mission was not made building-safe.
 #[derive(Debug, thiserror::Error)]
-pub enum MissionError {
+pub enum MakeSafeError {
     /// `--out` is not a mission file.
     #[error("--out '{0}': plan --mission writes a mission, .plan or .waypoints")]
     OutFormat(String),
     /// The input could not be read.
     #[error(transparent)]
     File(#[from] plan_file::PlanFileError),
-    /// One item is refused.
+    /// An item the mission model refuses (its number and why).
+    #[error("mission '{file}': {refusal}; nothing written")]
+    Refused {
+        /// The mission file.
+        file: String,
+        /// The model's refusal.
+        refusal: crate::mission::MissionError,
+    },
+    /// A local-frame item: the autopilot's local origin is not known offline.
+    #[error(
+        "mission '{file}': item {item} uses a local frame ({frame}); plan --mission writes for the autopilot, whose local origin is not known offline; nothing written"
+    )]
+    LocalFrame {
+        /// The mission file.
+        file: String,
+        /// The item's number.
+        item: usize,
+        /// Its MAV_FRAME.
+        frame: u8,
+    },
+    /// One leg is refused.
     #[error("mission '{file}': item {item} (MAV_CMD {command}): {why}; nothing written")]
     Item {
         /// The mission file.
@@ -54,37 +81,31 @@ pub enum MissionError {
         why: ItemFault,
     },
     /// The plan's geofence cannot be read.
-    #[error("mission '{file}': its geofence: {source}")]
+    #[error("mission '{file}': its geofence: {why}")]
     Fence {
         /// The mission file.
         file: String,
         /// Why.
-        source: FenceError,
+        why: FenceError,
+    },
+    /// The plan's numbers do not fit MISSION_ITEM_INT.
+    #[error("mission '{file}': {why}")]
+    Raw {
+        /// The mission file.
+        file: String,
+        /// Why.
+        why: plan_file::raw::ToRawError,
     },
     /// Writing or the written check failed.
     #[error(transparent)]
     Export(#[from] ExportError),
 }
 
-/// Why one item is refused.
+/// Why one leg is refused.
 #[derive(Debug, thiserror::Error)]
 pub enum ItemFault {
-    /// In a frame skylane cannot place for the autopilot.
-    #[error(
-        "in MAV_FRAME {0}: only GLOBAL and GLOBAL_RELATIVE_ALT (and their _INT forms) are planned (terrain and local frames are refused)"
-    )]
-    Frame(u8),
-    /// Not on the world's plane.
-    #[error("cannot be placed from the world's origin")]
-    Unplaced,
-    /// A point the planner refuses (below ground, inside a building's buffer, over the ceiling).
-    #[error("{0}")]
-    Point(PlanError),
-    /// In the plan's geofence.
-    #[error("its position is {0}")]
-    Fence(String),
     /// The leg to it cannot be planned.
-    #[error("cannot be reached from the item before it: {0}")]
+    #[error("cannot be reached from the point before it: {0}")]
     Leg(PlanError),
     /// A DO_JUMP whose straight leg back to its target does not clear the buildings.
     #[error(
@@ -155,10 +176,10 @@ impl fmt::Display for MissionReport {
 }
 
 /// The plan's geofence as the daemon's [`Fence`] on the world plane.
-pub fn plan_fence(world: &World, plan: &PlanFile, file: &str) -> Result<Fence, MissionError> {
-    let raw = plan.fence_raw().map_err(|_| MissionError::Fence {
+pub fn plan_fence(world: &World, plan: &PlanFile, file: &str) -> Result<Fence, MakeSafeError> {
+    let raw = plan.fence_raw().map_err(|_| MakeSafeError::Fence {
         file: file.to_string(),
-        source: FenceError::Unplaced,
+        why: FenceError::Unplaced,
     })?;
     let items: Vec<FenceItem> = raw
         .iter()
@@ -171,10 +192,10 @@ pub fn plan_fence(world: &World, plan: &PlanFile, file: &str) -> Result<Fence, M
             z: r.z,
         })
         .collect();
-    Fence::from_items(&items, &Anchor::new(world.origin), None).map_err(|source| {
-        MissionError::Fence {
+    Fence::from_items(&items, &Anchor::new(world.origin), None).map_err(|why| {
+        MakeSafeError::Fence {
             file: file.to_string(),
-            source,
+            why,
         }
     })
 }
@@ -188,9 +209,9 @@ pub fn run(
     input: &Path,
     out: &Path,
     format: ExportFormat,
-) -> Result<MissionReport, MissionError> {
+) -> Result<MissionReport, MakeSafeError> {
     if !matches!(format, ExportFormat::Plan | ExportFormat::Waypoints) {
-        return Err(MissionError::OutFormat(out.display().to_string()));
+        return Err(MakeSafeError::OutFormat(out.display().to_string()));
     }
     let file = input.display().to_string();
     let plan = plan_file::read(input)?;
@@ -229,59 +250,85 @@ fn make_safe(
     fence: &Fence,
     format: ExportFormat,
     file: &str,
-) -> Result<(PlanFile, MissionReport), MissionError> {
-    let refuse = |i: usize, why: ItemFault| MissionError::Item {
+) -> Result<(PlanFile, MissionReport), MakeSafeError> {
+    let refuse = |i: usize, why: ItemFault| MakeSafeError::Item {
         file: file.to_string(),
         item: i + 1,
         command: plan.items[i].command,
         why,
     };
-    // Each positioned item's world point, checked.
+    // Item k of the plan is seq k + 1 (home is 0), as QGroundControl and ArduPilot number it.
+    if let Some((i, it)) = plan
+        .items
+        .iter()
+        .enumerate()
+        .find(|(_, it)| LOCAL_FRAMES.contains(&it.frame))
+    {
+        return Err(MakeSafeError::LocalFrame {
+            file: file.to_string(),
+            item: i + 1,
+            frame: it.frame,
+        });
+    }
+    let raw = plan.mission_raw(true).map_err(|why| MakeSafeError::Raw {
+        file: file.to_string(),
+        why,
+    })?;
+    // The autopilot performs DO_JUMP; the model (which flies without jumps) does not see it.
+    let read_items: Vec<_> = raw
+        .iter()
+        .filter(|r| r.command != DO_JUMP)
+        .copied()
+        .collect();
+    let home = plan.home.map(|h| GeoPoint {
+        alt: frame.origin().alt,
+        ..h
+    });
+    let frames = WorldFrames::new(Some(frame.origin()), home);
+    let profile = if plan.vehicle_type == 1 {
+        Profile::fixed_wing()
+    } else {
+        Profile::multicopter()
+    };
+    let breach = |p: &Vec3| fence.breach(p);
+    let checks = Checks {
+        world: checker.world(),
+        profile: &profile,
+        breach: Some(&breach),
+    };
+    let mission =
+        crate::mission::read(&read_items, ItemZero::Home, &frames, &checks).map_err(|refusal| {
+            MakeSafeError::Refused {
+                file: file.to_string(),
+                refusal,
+            }
+        })?;
+    // The points flown to, in order: (item index, point). A take-off climbs above home.
+    let home_w = home.and_then(|h| frame.to_local(&h));
+    let mut chain: Vec<(usize, Vec3)> = Vec::new();
+    for s in &mission.steps {
+        let i = usize::from(s.seq).saturating_sub(1);
+        match (s.action, s.action.point()) {
+            (_, Some(p)) => chain.push((i, p)),
+            (Action::TakeOff { z }, None) => {
+                if let Some(h) = home_w {
+                    chain.push((i, Vec3::new(h.x, h.y, z)));
+                }
+            }
+            _ => {}
+        }
+    }
     let mut points: Vec<Option<Vec3>> = vec![None; plan.items.len()];
-    for (i, it) in plan.items.iter().enumerate() {
-        let nav = (16..=95).contains(&it.command);
-        let frame_ok = it.frame == plan_file::FRAME_MISSION
-            || (plan_file::is_global_frame(it.frame) && !matches!(it.frame, 10 | 11));
-        if nav && !frame_ok {
-            return Err(refuse(i, ItemFault::Frame(it.frame)));
-        }
-        if !has_position(it) {
-            continue;
-        }
-        let p = item_point(frame, it).ok_or_else(|| refuse(i, ItemFault::Unplaced))?;
-        if let Some(b) = fence.breach(&p) {
-            return Err(refuse(i, ItemFault::Fence(b)));
-        }
-        checker
-            .check_point("its position", &p)
-            .map_err(|e| refuse(i, ItemFault::Point(e)))?;
-        points[i] = Some(p);
-    }
-    // A take-off without a position climbs above home: the first leg starts up there.
-    let mut chain: Vec<(Option<usize>, Vec3)> = Vec::new();
-    if let (Some(h), Some(first)) = (plan.home, points.iter().position(Option::is_some)) {
-        let takeoff = plan.items[..first]
-            .iter()
-            .rposition(|it| it.command == NAV_TAKEOFF);
-        if let Some(t) = takeoff {
-            let home = frame
-                .to_local(&h)
-                .ok_or_else(|| refuse(t, ItemFault::Unplaced))?;
-            chain.push((None, Vec3::new(home.x, home.y, plan.items[t].params[6])));
+    for &(i, p) in &chain {
+        if let Some(slot) = points.get_mut(i) {
+            *slot = Some(p);
         }
     }
-    chain.extend(
-        points
-            .iter()
-            .enumerate()
-            .filter_map(|(i, p)| p.map(|p| (Some(i), p))),
-    );
     // Waypoints to insert before item j.
     let mut before: Vec<Vec<MissionFileItem>> = vec![Vec::new(); plan.items.len()];
     let mut replanned = 0;
     for w in chain.windows(2) {
         let ((_, a), (j, b)) = (w[0], w[1]);
-        let Some(j) = j else { continue };
         if leg_clearance(checker.world(), &a, &b).0 >= checker.world().buffer
             && checker.segment_free(&a, &b)
         {
@@ -346,7 +393,7 @@ fn make_safe(
     let added = items.len() - plan.items.len();
     let report = MissionReport {
         items_in: plan.items.len(),
-        positioned: points.iter().flatten().count(),
+        positioned: chain.len(),
         legs: chain.len().saturating_sub(1),
         replanned,
         added,

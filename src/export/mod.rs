@@ -8,8 +8,8 @@
 //! precision the file and MISSION_ITEM_INT keep (1e-7 degrees), must clear every raw building
 //! by the world's buffer ([`clearance`]); a path that does not is refused, never written.
 //!
-//! May import: `planner` (the `plan --mission` legs), `daemon::fence` (the plan's geofence as
-//! volumes) and the model crate.
+//! May import: `planner` (the `plan --mission` legs), `mission` (its item model), `daemon`
+//! (the fence's volumes, the anchor) and the model crate.
 
 pub mod clearance;
 mod geojson;
