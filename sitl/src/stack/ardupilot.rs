@@ -23,7 +23,8 @@ use mavlink::dialects::common::{
 use skylane_model::geo::Plane;
 
 use super::{
-    CurrentAnswer, Inclusions, MissionProtocol, MissionRules, MissionStatus, Outcome, Param, Personality, SetCurrent, SetpointRefusal, Stack, message_interval, outcome, px4, WithoutGps,
+    CurrentAnswer, Inclusions, MissionProtocol, MissionRules, MissionStatus, Outcome, Param,
+    Personality, SetCurrent, SetpointRefusal, Stack, WithoutGps, message_interval, outcome, px4,
 };
 use crate::clock::PHYSICS_HZ;
 use crate::codec::RawMissionItem;

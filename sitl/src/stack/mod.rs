@@ -245,6 +245,8 @@ pub struct CurrentAnswer {
     pub result: MavResult,
     /// A STATUSTEXT to send.
     pub text: Option<(MavSeverity, &'static str)>,
+}
+
 /// What a stack sends without a global position (no GPS: motion capture, optical flow): never
 /// GPS_GLOBAL_ORIGIN (PX4 DENIES the request, ArduPilot ACCEPTS it and sends nothing:
 /// [`Personality::origin_unknown`]) nor HOME_POSITION (no home without a position fix).

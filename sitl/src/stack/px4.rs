@@ -18,7 +18,9 @@ use skylane_model::geo::Plane;
 use skylane_model::geometry::Vec3;
 
 use super::{
-    AUTOPILOT_VERSION_ID, CurrentAnswer, HOME_POSITION_ID, Inclusions, MissionProtocol, MissionRules, MissionStatus, Outcome, Param, Personality, Reply, SetCurrent, SetpointRefusal, Stack, message_interval, outcome, WithoutGps,
+    AUTOPILOT_VERSION_ID, CurrentAnswer, HOME_POSITION_ID, Inclusions, MissionProtocol,
+    MissionRules, MissionStatus, Outcome, Param, Personality, Reply, SetCurrent, SetpointRefusal,
+    Stack, WithoutGps, message_interval, outcome,
 };
 use crate::clock::PHYSICS_HZ;
 use crate::codec::RawMissionItem;
