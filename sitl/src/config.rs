@@ -293,13 +293,15 @@ impl SitlConfig {
 
     /// The fence the vehicles start with (empty if [`SitlConfig::validate`] would refuse it).
     pub fn start_fence(&self) -> Fence {
-        let earth = Earth::new(
-            self.home,
-            self.ekf_origin,
-            self.autopilot.personality().plane(),
-            self.ekf_origin_after,
-        );
-        Fence::new(self.fence.clone(), &earth).unwrap_or_default()
+        Fence::new(self.fence.clone(), &self.earth()).unwrap_or_default()
+    }
+
+    /// Where the world and the autopilot's frame are on the Earth (without GPS: no global
+    /// origin at all).
+    pub fn earth(&self) -> Earth {
+        let plane = self.autopilot.personality().plane();
+        let e = Earth::new(self.home, self.ekf_origin, plane, self.ekf_origin_after);
+        if self.no_gps { e.without_gps() } else { e }
     }
 
     fn validate_starts(&self) -> Result<(), SitlConfigError> {

@@ -164,15 +164,7 @@ impl Core {
             replies: Vec::new(),
             vehicles,
             buildings,
-            earth: {
-                let e = Earth::new(
-                    cfg.home,
-                    cfg.ekf_origin,
-                    personality.plane(),
-                    cfg.ekf_origin_after,
-                );
-                if cfg.no_gps { e.without_gps() } else { e }
-            },
+            earth: cfg.earth(),
             origin_told: cfg.ekf_origin_after <= 0.0,
             inbound: Faults::new(cfg.faults, cfg.seed),
             outbound: Faults::new(cfg.faults, cfg.seed ^ 0x9e37_79b9),
