@@ -19,7 +19,7 @@ use mavlink::dialects::common::{
 use skylane_model::geometry::Aabb;
 
 use crate::clock::PHYSICS_HZ;
-use crate::codec::{DecodeStats, Wire, decode, encode_wire};
+use crate::codec::{DecodeStats, Wire, decode_with_items, encode_wire};
 use crate::config::{LinkMode, SitlConfig, VehicleModel};
 use crate::earth::Earth;
 use crate::faults::Faults;
@@ -212,7 +212,8 @@ impl Core {
         for pkt in due.drain(..) {
             heard(pkt.link, pkt.from);
             self.decoded.clear();
-            let s = decode(&pkt.bytes, &mut self.decoded);
+            let mut items = Vec::new();
+            let s = decode_with_items(&pkt.bytes, &mut self.decoded, &mut items);
             self.counters.decode.decoded += s.decoded;
             self.counters.decode.mavlink1 += s.mavlink1;
             self.counters.decode.undecodable += s.undecodable;
@@ -222,6 +223,10 @@ impl Core {
                 self.handle(msg, t, (pkt.link, pkt.from), requester);
             }
             self.decoded = msgs;
+            for (h, it) in items {
+                let requester = (u8::try_from(h.system_id).unwrap_or(0), h.component_id);
+                self.raw_mission_item(&it, t, Target::Peer(pkt.link, pkt.from), requester);
+            }
         }
         self.due_in = due;
         for i in 0..self.vehicles.len() {
@@ -443,13 +448,16 @@ impl Core {
                     requester,
                 );
             }
-            // SET_MODE is DO_SET_MODE as each stack reads it (acknowledged as DO_SET_MODE).
+            // SET_MODE is DO_SET_MODE as each stack reads it (PX4 acknowledges it as
+            // DO_SET_MODE; ArduPilot `GCS_MAVLINK::handle_set_mode` as command 11, the
+            // message's id).
             #[allow(deprecated)] // ground stations and pymavlink still send it
             MavMessage::SET_MODE(d) => {
                 let p = self
                     .personality
                     .set_mode_params(d.base_mode.bits(), d.custom_mode);
                 let target = (d.target_system, 0);
+                let from = self.out.len();
                 self.command(
                     MavCmd::MAV_CMD_DO_SET_MODE,
                     (p, None),
@@ -458,6 +466,9 @@ impl Core {
                     sender,
                     requester,
                 );
+                if self.personality.stack() == crate::stack::Stack::ArduPilot {
+                    commands::ack_as_set_mode(&mut self.out[from..]);
+                }
             }
             #[allow(deprecated)] // ArduPilot still serves it
             MavMessage::REQUEST_DATA_STREAM(d) => {

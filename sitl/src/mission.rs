@@ -10,8 +10,12 @@
 //! reply). Pure: time is passed in, replies are appended with the peer they go to. What is
 //! stored changes only when a whole upload is accepted.
 //!
-//! An item whose command the dialect lacks (ArduPilot's home circle, 5005) is served as a
-//! MISSION_ITEM_INT written by its wire layout ([`Wire::MissionItem`]).
+//! A download sends each item as its stack re-encodes it ([`Store::item`]: PX4's and
+//! ArduPilot's own frames and params, their `current` and `autocontinue`). An item whose
+//! command the dialect lacks (ArduPilot's home circle, 5005) is served as a MISSION_ITEM_INT
+//! written by its wire layout ([`Wire::Raw`]); one uploaded is read by its wire layout too
+//! ([`Server::handle_item`]). An item with no upload in progress is answered as each stack
+//! answers it.
 //!
 //! May import: `codec`, `earth`, `fence`, `telemetry`, `stack`. Never `core`, which serves it.
 
@@ -22,7 +26,7 @@ use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MavMissionType, MavSeverity,
 };
 
-use crate::codec::{RawMissionItem, Wire};
+use crate::codec::{ItemIn, RawMissionItem, Wire, mission_item_wire};
 use crate::earth::Earth;
 use crate::stack::MissionProtocol;
 use crate::telemetry::statustext;
@@ -129,17 +133,17 @@ impl<P: Copy, S: Store> Server<P, S> {
                 out.push((peer, request(0, requester, ty)));
             }
             MavMessage::MISSION_ITEM_INT(d) if d.mission_type == ty => {
-                return self.item(d, t, peer, requester, earth, out);
+                return self.item(&item_in(d), t, peer, requester, earth, out);
             }
             MavMessage::MISSION_REQUEST_LIST(d) if d.mission_type == ty => {
                 out.push((peer, self.count_msg(requester)));
             }
             MavMessage::MISSION_REQUEST_INT(d) if d.mission_type == ty => {
-                self.item_for(d.seq, requester, earth, peer, out);
+                self.item_for(d.seq, t, requester, earth, peer, out);
             }
             #[allow(deprecated)] // PX4 still answers it, with MISSION_ITEM_INT
             MavMessage::MISSION_REQUEST(d) if d.mission_type == ty => {
-                self.item_for(d.seq, requester, earth, peer, out);
+                self.item_for(d.seq, t, requester, earth, peer, out);
             }
             MavMessage::MISSION_CLEAR_ALL(d) if d.mission_type == ty => {
                 self.upload = None;
@@ -185,35 +189,47 @@ impl<P: Copy, S: Store> Server<P, S> {
         }
     }
 
-    fn item(
+    /// A MISSION_ITEM_INT read by its wire layout (a command the dialect lacks), from `peer`
+    /// at time `t`: handled as [`Server::handle`] handles one the dialect decodes. Returns
+    /// whether what is stored changed; an item of another mission type is ignored.
+    pub fn handle_item(
         &mut self,
-        d: &MISSION_ITEM_INT_DATA,
+        it: &ItemIn,
         t: f64,
         peer: P,
         requester: (u8, u8),
         earth: &Earth,
         out: &mut Vec<(P, Wire)>,
     ) -> bool {
-        let raw = raw_item(d);
+        if it.raw.mission_type != S::TYPE as u8 {
+            return false;
+        }
+        self.item(it, t, peer, requester, earth, out)
+    }
+
+    fn item(
+        &mut self,
+        d: &ItemIn,
+        t: f64,
+        peer: P,
+        requester: (u8, u8),
+        earth: &Earth,
+        out: &mut Vec<(P, Wire)>,
+    ) -> bool {
+        let raw = d.raw;
         let Some(u) = self.upload.as_mut() else {
-            // The last item again: our ACK was lost; say it again.
-            if self.store.is_last(&raw) {
-                out.push((
-                    peer,
-                    self.ack(requester, MavMissionResult::MAV_MISSION_ACCEPTED),
-                ));
-            }
+            self.stray(&raw, peer, requester, out);
             return false;
         };
         let expected = u.items.len();
-        if usize::from(d.seq) != expected {
+        if usize::from(raw.seq) != expected {
             // A duplicate or an item out of turn: ask again for the one we need.
             u.heard = t;
             u.asked = t;
             out.push((u.peer, request(expected as u16, u.requester, S::TYPE)));
             return false;
         }
-        let it = match self.store.check(expected, &raw) {
+        let it = match self.store.check(expected, d) {
             Ok(it) => it,
             Err(result) => {
                 let requester = u.requester;
@@ -224,7 +240,7 @@ impl<P: Copy, S: Store> Server<P, S> {
         };
         u.items.push(it);
         if d.current != 0 {
-            u.current = Some(d.seq);
+            u.current = Some(raw.seq);
         }
         u.heard = t;
         u.asked = t;
@@ -256,6 +272,31 @@ impl<P: Copy, S: Store> Server<P, S> {
         }
     }
 
+    /// An item with no upload in progress. PX4 `handle_mission_item_both` in IDLE: the last
+    /// item again (our ACK was lost) is accepted again, any other gets "IGN MISSION_ITEM: No
+    /// transfer" and MAV_MISSION_ERROR. ArduPilot `GCS_MAVLINK::handle_mission_item`: not
+    /// `receiving`, MAV_MISSION_ERROR, whatever the item.
+    fn stray(&self, raw: &RawMissionItem, peer: P, requester: (u8, u8), out: &mut Vec<(P, Wire)>) {
+        if !self.protocol.ardupilot && self.store.is_last(raw) {
+            out.push((
+                peer,
+                self.ack(requester, MavMissionResult::MAV_MISSION_ACCEPTED),
+            ));
+            return;
+        }
+        if !self.protocol.ardupilot {
+            let text = statustext(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                "IGN MISSION_ITEM: No transfer",
+            );
+            out.push((peer, text.into()));
+        }
+        out.push((
+            peer,
+            self.ack(requester, MavMissionResult::MAV_MISSION_ERROR),
+        ));
+    }
+
     fn count_msg(&self, requester: (u8, u8)) -> Wire {
         Wire::Msg(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
             count: u16::try_from(self.store.len()).unwrap_or(u16::MAX),
@@ -269,12 +310,13 @@ impl<P: Copy, S: Store> Server<P, S> {
     fn item_for(
         &self,
         seq: u16,
+        t: f64,
         requester: (u8, u8),
         earth: &Earth,
         peer: P,
         out: &mut Vec<(P, Wire)>,
     ) {
-        let Some(it) = self.store.item(seq, earth) else {
+        let Some(it) = self.store.item(seq, t, earth) else {
             let (result, recount) = self.store.missing();
             if recount {
                 out.push((peer, self.count_msg(requester)));
@@ -287,13 +329,9 @@ impl<P: Copy, S: Store> Server<P, S> {
             target_system: requester.0,
             target_component: requester.1,
             mission_type: S::TYPE as u8,
-            ..it
+            ..it.raw
         };
-        let msg = match crate::codec::dialect_message(&raw) {
-            Some(msg) => msg.into(),
-            None => Wire::MissionItem(raw),
-        };
-        out.push((peer, msg));
+        out.push((peer, mission_item_wire(&raw, it.current, it.autocontinue)));
     }
 
     fn ack(&self, requester: (u8, u8), result: MavMissionResult) -> Wire {
@@ -311,9 +349,9 @@ impl<P: Copy, S: Store> Server<P, S> {
     }
 }
 
-/// The numbers of an uploaded item.
-fn raw_item(d: &MISSION_ITEM_INT_DATA) -> RawMissionItem {
-    RawMissionItem {
+/// The numbers and flags of an uploaded item.
+fn item_in(d: &MISSION_ITEM_INT_DATA) -> ItemIn {
+    let raw = RawMissionItem {
         params: [d.param1, d.param2, d.param3, d.param4],
         x: d.x,
         y: d.y,
@@ -324,6 +362,11 @@ fn raw_item(d: &MISSION_ITEM_INT_DATA) -> RawMissionItem {
         target_component: d.target_component,
         frame: d.frame as u8,
         mission_type: d.mission_type as u8,
+    };
+    ItemIn {
+        raw,
+        current: d.current,
+        autocontinue: d.autocontinue,
     }
 }
 
@@ -347,6 +390,8 @@ fn request(seq: u16, requester: (u8, u8), ty: MavMissionType) -> Wire {
     }))
 }
 
+#[cfg(test)]
+mod download_tests;
 #[cfg(test)]
 mod plan_tests;
 #[cfg(test)]

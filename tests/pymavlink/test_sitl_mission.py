@@ -1,7 +1,10 @@
 """skylane-sitl's mission server and LAND, driven by pymavlink as a ground station would: a
 mission built with mavwp is uploaded (mission_type MISSION) to each personality and downloads
-back equal (ArduPilot's item 0 is home), MISSION_CURRENT follows it (PX4's mission_id changes
-with a second upload), and MAV_CMD_NAV_LAND or SET_MODE lands and disarms."""
+back as that stack sends it (PX4 `format_mavlink_mission_item`: its int frames, `current` from
+its current item; ArduPilot `mission_cmd_to_mavlink_int`: frames 0/3, RTL without a location,
+autocontinue 1, item 0 home), a stray item is refused with MAV_MISSION_ERROR, MISSION_CURRENT
+follows the mission (PX4's mission_id changes with a second upload), and MAV_CMD_NAV_LAND or
+SET_MODE lands and disarms."""
 
 import pytest
 from pymavlink import mavutil, mavwp
@@ -58,6 +61,15 @@ def numbers(m):
     return (m.command, m.frame, m.x, m.y, round(m.z, 3), m.param1, m.param2, m.param3, m.param4)
 
 
+def as_sent(stack, m):
+    """Uploaded item `m` (params 0) as `stack` sends it back in a download."""
+    if stack == "px4":  # GLOBAL_RELATIVE_ALT_INT and MISSION frames come back as they went
+        return numbers(m)
+    if m.command == M.MAV_CMD_NAV_RETURN_TO_LAUNCH:  # not `stored_in_location`: frame 0, no point
+        return (m.command, M.MAV_FRAME_GLOBAL, 0, 0, 0.0, 0, 0, 0, 0)
+    return (m.command, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.x, m.y, round(m.z, 3), 0, 0, 0, 0)
+
+
 def start(sitl, stack, *args):
     s = sitl("--autopilot", stack, "--time-scale", "8", *args)
     if stack == "ardupilot":  # streams only once asked (SRn_ rates 0)
@@ -78,7 +90,14 @@ def test_a_gcs_uploads_a_mavwp_mission_downloads_it_back_and_sees_mission_curren
         home = back[0]
         assert (home.command, home.frame, home.x, home.y, home.z) == (M.MAV_CMD_NAV_WAYPOINT, 0, *HOME)
     for seq in range(first, wp.count()):
-        assert numbers(back[seq]) == numbers(wp.wp(seq)), seq
+        assert numbers(back[seq]) == as_sent(stack, wp.wp(seq)), seq
+    assert [m.autocontinue for m in back] == [1] * wp.count()
+    # PX4: `current` marks its current item (item 0, uploaded as current); ArduPilot: never.
+    assert [m.current for m in back] == ([1, 0, 0, 0] if stack == "px4" else [0] * wp.count())
+    # An item with no upload in progress: MAV_MISSION_ERROR.
+    s.mav.mav.send(M.MAVLink_mission_item_int_message(1, 1, 2, REL, M.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, 0, 0, 5, MISSION))
+    stray = s.recv("MISSION_ACK", cond=lambda m: m.mission_type == MISSION)
+    assert stray.type == M.MAV_MISSION_ERROR
     total = 4 if stack == "px4" else 3  # ArduPilot does not count home
     current = s.recv("MISSION_CURRENT", cond=lambda m: m.total == total)
     if stack == "px4":
@@ -126,5 +145,6 @@ def test_a_mission_file_given_at_the_start_is_served(sitl, tmp_path):
     s = start(sitl, "px4", "--mission", str(path))
     back = download(s)
     assert [m.command for m in back] == [22, 16, 20]
-    assert (back[1].x, back[1].y, back[1].frame) == (473982000, 85456000, 3)
+    # The file's frame 3 comes back as PX4 reports it in int mode: GLOBAL_RELATIVE_ALT_INT.
+    assert (back[1].x, back[1].y, back[1].frame) == (473982000, 85456000, REL)
     s.recv("MISSION_CURRENT", cond=lambda m: m.total == 3 and mission_id(m) != 0)

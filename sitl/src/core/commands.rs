@@ -11,6 +11,7 @@ use mavlink::Message;
 use mavlink::dialects::common::{MavCmd, MavFrame, MavMessage, MavResult, MavSeverity};
 
 use super::{Core, Out, Target};
+use crate::codec::{ItemIn, Wire, command_ack_raw};
 use crate::fence::switch::{ALT_MAX, CIRCLE, FenceParams};
 use crate::stack::{Outcome, Reply, SetCurrent, Stack, ardupilot};
 use crate::telemetry;
@@ -121,11 +122,45 @@ impl Core {
             let earth = self.earth;
             #[allow(deprecated)] // MISSION_SET_CURRENT: both stacks still answer it
             if let MavMessage::MISSION_SET_CURRENT(d) = msg {
+                let busy = self.fences[i].uploading() || self.missions[i].uploading();
+                if busy && self.personality.stack() == Stack::Px4 {
+                    // PX4 `handle_mission_set_current` outside MAVLINK_WPM_STATE_IDLE.
+                    let sysid = self.vehicles[i].sysid;
+                    let text = "WPM: IGN WP CURR CMD: Busy";
+                    let msg = telemetry::statustext(MavSeverity::MAV_SEVERITY_CRITICAL, text);
+                    let dest = Target::All;
+                    self.out.push(Out {
+                        dest,
+                        sysid,
+                        msg: msg.into(),
+                    });
+                    continue;
+                }
                 self.set_current(i, SetCurrent::Message(d.seq));
                 continue;
             }
             self.fences[i].handle(msg, t, sender, requester, &earth, &mut self.replies);
             self.missions[i].handle(msg, t, sender, requester, &earth, &mut self.replies);
+            let sysid = self.vehicles[i].sysid;
+            for (dest, msg) in self.replies.drain(..) {
+                self.out.push(Out { dest, sysid, msg });
+            }
+        }
+    }
+
+    /// A MISSION_ITEM_INT read by its wire layout (a command the dialect lacks), for the
+    /// fence and mission servers of each vehicle it targets.
+    pub(super) fn raw_mission_item(
+        &mut self,
+        it: &ItemIn,
+        t: f64,
+        sender: Target,
+        requester: (u8, u8),
+    ) {
+        for i in self.targets(it.raw.target_system) {
+            let earth = self.earth;
+            self.fences[i].handle_item(it, t, sender, requester, &earth, &mut self.replies);
+            self.missions[i].handle_item(it, t, sender, requester, &earth, &mut self.replies);
             let sysid = self.vehicles[i].sysid;
             for (dest, msg) in self.replies.drain(..) {
                 self.out.push(Out { dest, sysid, msg });
@@ -353,5 +388,18 @@ pub(super) fn event_text(e: &Event) -> (MavSeverity, String) {
             critical,
             format!("collision: ground at {:.1},{:.1}", p.x, p.y),
         ),
+    }
+}
+
+/// ArduPilot's acknowledgement of a SET_MODE message (`GCS_MAVLINK::handle_set_mode`):
+/// COMMAND_ACK with command 11 (`MAVLINK_MSG_ID_SET_MODE`, not a MAV_CMD; written by the wire
+/// layout) where the SITL's DO_SET_MODE answer in `out` says DO_SET_MODE.
+pub(super) fn ack_as_set_mode(out: &mut [Out]) {
+    for o in out {
+        if let Wire::Msg(MavMessage::COMMAND_ACK(d)) = &o.msg {
+            if d.command == MavCmd::MAV_CMD_DO_SET_MODE {
+                o.msg = command_ack_raw(11, d.result, (d.target_system, d.target_component));
+            }
+        }
     }
 }

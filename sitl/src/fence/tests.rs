@@ -284,7 +284,8 @@ fn a_home_circle_is_served_as_ardupilot_serves_it_and_judged_around_home() {
     let mut out = Vec::new();
     server.handle(&ask, 0.0, 0u8, (245, 191), &e, &mut out);
     match &out[..] {
-        [(_, crate::codec::Wire::MissionItem(raw))] => {
+        [(_, w @ crate::codec::Wire::Raw { .. })] => {
+            let (raw, _, _) = crate::codec::sent_mission_item(w).expect("an item");
             assert_eq!(
                 (raw.command, raw.params, raw.x, raw.y, raw.z),
                 (5005, [150.0, 0.0, 0.0, 0.0], 0, 0, 0.0)

@@ -10,7 +10,7 @@
 use mavlink::dialects::common::{MavMessage, MavMissionResult, MavMissionType};
 
 use super::store::Store;
-use crate::codec::RawMissionItem;
+use crate::codec::{ItemIn, RawMissionItem};
 use crate::earth::Earth;
 use crate::stack::{CurrentAnswer, MissionRules, MissionStatus, Personality, SetCurrent, Stack};
 
@@ -20,6 +20,8 @@ pub struct Plan {
     personality: &'static dyn Personality,
     rules: MissionRules,
     items: Vec<RawMissionItem>,
+    /// Each item's `autocontinue` as uploaded (beside the items: [`RawMissionItem`] has none).
+    autocontinue: Vec<u8>,
     current: u16,
     id: u32,
 }
@@ -32,6 +34,7 @@ impl Plan {
             personality,
             rules: personality.mission_rules(),
             items: Vec::new(),
+            autocontinue: Vec::new(),
             current: 0,
             id: 0,
         }
@@ -52,7 +55,8 @@ impl Plan {
                 .check_mission_item(it)
                 .map_err(|result| (k, result))?;
         }
-        plan.set_items(items, None);
+        let autocontinue = vec![1; items.len()];
+        plan.set_items(items, autocontinue, None);
         Ok(plan)
     }
 
@@ -99,9 +103,18 @@ impl Plan {
         a
     }
 
-    fn set_items(&mut self, items: Vec<RawMissionItem>, current: Option<u16>) {
-        let id = mission_crc(&items);
-        // PX4 takes a new id only when the CRC differs (`handle_mission_item_both`).
+    fn set_items(
+        &mut self,
+        items: Vec<RawMissionItem>,
+        autocontinue: Vec<u8>,
+        current: Option<u16>,
+    ) {
+        let id = mission_crc(&items, &autocontinue);
+        if self.rules.ids && !items.is_empty() && id == self.id {
+            // PX4 `handle_mission_item_both`: the same CRC, no `update_active_mission`: the
+            // stored mission and its current item stay.
+            return;
+        }
         self.id = id;
         self.current = if self.rules.home_item {
             // ArduPilot's stopped mission restarts after an upload: nothing is loaded yet.
@@ -112,6 +125,7 @@ impl Plan {
                 .unwrap_or(0)
         };
         self.items = items;
+        self.autocontinue = autocontinue;
     }
 }
 
@@ -131,15 +145,17 @@ fn crc32(mut crc: u32, bytes: &[u8]) -> u32 {
     !crc
 }
 
-/// PX4's mission id: a CRC-32 chained over each item's frame, command and params 1-7 (x and y
-/// by their bits), as `MavlinkMissionManager::crc32_for_mission_item` feeds them; 0 for no
-/// items. The byte layout of PX4's `CrcMissionItem_t` was not in the source read: the SITL's
-/// id changes when PX4's would, but need not equal it.
-pub fn mission_crc(items: &[RawMissionItem]) -> u32 {
-    items.iter().fold(0, |crc, it| {
-        let mut b = Vec::with_capacity(31);
+/// PX4's mission id: a CRC-32 chained over each item's frame, command, autocontinue
+/// (`autocontinue[k]`, 1 if missing) and params 1-7 (x and y by their bits), the fields
+/// `MavlinkMissionManager::crc32_for_mission_item` feeds; 0 for no items. The byte layout of
+/// PX4's `CrcMissionItem_t` was not in the source read: the SITL's id changes when PX4's
+/// would, but need not equal it.
+pub fn mission_crc(items: &[RawMissionItem], autocontinue: &[u8]) -> u32 {
+    items.iter().enumerate().fold(0, |crc, (k, it)| {
+        let mut b = Vec::with_capacity(32);
         b.push(it.frame);
         b.extend_from_slice(&it.command.to_le_bytes());
+        b.push(autocontinue.get(k).copied().unwrap_or(1));
         for p in it.params {
             b.extend_from_slice(&p.to_le_bytes());
         }
@@ -151,31 +167,33 @@ pub fn mission_crc(items: &[RawMissionItem]) -> u32 {
 }
 
 impl Store for Plan {
-    type Item = RawMissionItem;
+    type Item = ItemIn;
     const TYPE: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
     fn max_items(&self) -> u16 {
         self.rules.max_items
     }
 
-    fn check(&self, _seq: usize, it: &RawMissionItem) -> Result<RawMissionItem, MavMissionResult> {
-        self.personality.check_mission_item(it)?;
+    fn check(&self, _seq: usize, it: &ItemIn) -> Result<ItemIn, MavMissionResult> {
+        self.personality.check_mission_item(&it.raw)?;
         Ok(*it)
     }
 
     fn commit(
         &mut self,
-        items: Vec<RawMissionItem>,
+        items: Vec<ItemIn>,
         current: Option<u16>,
         _earth: &Earth,
     ) -> Result<(), MavMissionResult> {
-        self.set_items(items, current);
+        let autocontinue = items.iter().map(|it| it.autocontinue).collect();
+        let raw = items.into_iter().map(|it| it.raw).collect();
+        self.set_items(raw, autocontinue, current);
         Ok(())
     }
 
     fn clear(&mut self) -> bool {
         let had = !self.items.is_empty();
-        self.set_items(Vec::new(), None);
+        self.set_items(Vec::new(), Vec::new(), None);
         had
     }
 
@@ -183,11 +201,14 @@ impl Store for Plan {
         self.items.len()
     }
 
-    fn item(&self, seq: u16, earth: &Earth) -> Option<RawMissionItem> {
-        if self.rules.home_item && seq == 0 {
-            // `AP_Mission::read_cmd_from_storage`: index 0 is home, always readable.
-            let home = earth.ekf_origin();
-            return Some(RawMissionItem {
+    fn item(&self, seq: u16, t: f64, earth: &Earth) -> Option<ItemIn> {
+        let k = usize::from(seq);
+        let stored = if self.rules.home_item && seq == 0 {
+            // `AP_Mission::read_cmd_from_storage`: index 0 is home (`ahrs.get_home()`, all
+            // zeros until home is set), always readable, a NAV_WAYPOINT at an absolute
+            // altitude.
+            let home = earth.ekf_origin().filter(|_| earth.has_origin(t));
+            RawMissionItem {
                 params: [0.0; 4],
                 x: home.map_or(0, |h| (h.lat * 1e7).round() as i32),
                 y: home.map_or(0, |h| (h.lon * 1e7).round() as i32),
@@ -198,9 +219,15 @@ impl Store for Plan {
                 target_component: 0,
                 frame: 0,
                 mission_type: Self::TYPE as u8,
-            });
-        }
-        self.items.get(usize::from(seq)).copied()
+            }
+        } else {
+            *self.items.get(k)?
+        };
+        let autocontinue = self.autocontinue.get(k).copied().unwrap_or(1);
+        Some(
+            self.personality
+                .download_item(&stored, autocontinue, seq == self.current),
+        )
     }
 
     fn missing(&self) -> (MavMissionResult, bool) {

@@ -12,17 +12,17 @@ use super::*;
 use crate::fence::tests::earth;
 use crate::stack::{SetCurrent, Stack};
 
-const GCS: (u8, u8) = (245, 190);
+pub(super) const GCS: (u8, u8) = (245, 190);
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
 
-struct Gcs {
-    server: MissionServer<u8>,
-    out: Vec<(u8, Wire)>,
-    t: f64,
+pub(super) struct Gcs {
+    pub(super) server: MissionServer<u8>,
+    pub(super) out: Vec<(u8, Wire)>,
+    pub(super) t: f64,
 }
 
 impl Gcs {
-    fn new(stack: Stack) -> Self {
+    pub(super) fn new(stack: Stack) -> Self {
         Gcs {
             server: MissionServer::new(Plan::new(stack)),
             out: Vec::new(),
@@ -30,7 +30,7 @@ impl Gcs {
         }
     }
 
-    fn send(&mut self, msg: MavMessage) -> Vec<MavMessage> {
+    pub(super) fn send(&mut self, msg: MavMessage) -> Vec<MavMessage> {
         self.t += 0.1;
         self.out.clear();
         self.server
@@ -39,13 +39,13 @@ impl Gcs {
             .drain(..)
             .map(|(_, w)| match w {
                 Wire::Msg(m) => m,
-                Wire::MissionItem(it) => panic!("not a dialect item: {it:?}"),
+                w @ Wire::Raw { .. } => panic!("not a dialect item: {w:?}"),
             })
             .collect()
     }
 }
 
-fn wp(command: MavCmd, frame: MavFrame, north: i32, z: f32) -> MISSION_ITEM_INT_DATA {
+pub(super) fn wp(command: MavCmd, frame: MavFrame, north: i32, z: f32) -> MISSION_ITEM_INT_DATA {
     MISSION_ITEM_INT_DATA {
         param1: 0.0,
         x: 473_977_420 + north,
@@ -62,7 +62,7 @@ fn wp(command: MavCmd, frame: MavFrame, north: i32, z: f32) -> MISSION_ITEM_INT_
 }
 
 /// Take-off, two waypoints, RTL (in the frame PX4 takes it in): a QGC-style mission.
-fn mission(first_north: i32) -> Vec<MISSION_ITEM_INT_DATA> {
+pub(super) fn mission(first_north: i32) -> Vec<MISSION_ITEM_INT_DATA> {
     use MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT as REL;
     vec![
         wp(MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0, 20.0),
@@ -77,7 +77,7 @@ fn mission(first_north: i32) -> Vec<MISSION_ITEM_INT_DATA> {
     ]
 }
 
-fn count(n: u16) -> MavMessage {
+pub(super) fn count(n: u16) -> MavMessage {
     MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
         count: n,
         target_system: 1,
@@ -88,7 +88,7 @@ fn count(n: u16) -> MavMessage {
 }
 
 /// Uploads `items`; the replies to the last one.
-fn upload(g: &mut Gcs, items: &[MISSION_ITEM_INT_DATA]) -> Vec<MavMessage> {
+pub(super) fn upload(g: &mut Gcs, items: &[MISSION_ITEM_INT_DATA]) -> Vec<MavMessage> {
     let r = g.send(count(items.len() as u16));
     assert!(
         matches!(r.as_slice(), [MavMessage::MISSION_REQUEST_INT(q)] if q.seq == 0),
@@ -112,7 +112,7 @@ fn upload(g: &mut Gcs, items: &[MISSION_ITEM_INT_DATA]) -> Vec<MavMessage> {
     last
 }
 
-fn ack(r: &[MavMessage]) -> (MavMissionResult, u32) {
+pub(super) fn ack(r: &[MavMessage]) -> (MavMissionResult, u32) {
     match r.first() {
         Some(MavMessage::MISSION_ACK(a)) => {
             assert_eq!(a.mission_type, MISSION);
@@ -123,7 +123,7 @@ fn ack(r: &[MavMessage]) -> (MavMissionResult, u32) {
 }
 
 /// Downloads the mission: MISSION_COUNT's count and opaque id, and the items.
-fn download(g: &mut Gcs) -> (u32, Vec<MISSION_ITEM_INT_DATA>) {
+pub(super) fn download(g: &mut Gcs) -> (u32, Vec<MISSION_ITEM_INT_DATA>) {
     let r = g.send(MavMessage::MISSION_REQUEST_LIST(
         MISSION_REQUEST_LIST_DATA {
             target_system: 1,
@@ -187,7 +187,7 @@ fn a_mission_uploaded_to_px4_downloads_back_as_uploaded_with_its_id() {
 }
 
 #[test]
-fn ardupilot_serves_home_as_item_0_and_the_rest_as_uploaded() {
+fn ardupilot_serves_home_as_item_0_and_the_rest_as_it_stores_them() {
     let mut g = Gcs::new(Stack::ArduPilot);
     let m = mission(4_000);
     let r = upload(&mut g, &m);
@@ -215,8 +215,21 @@ fn ardupilot_serves_home_as_item_0_and_the_rest_as_uploaded() {
         "item 0 is home, not the take-off uploaded there"
     );
     assert_eq!(g.server.plan().items()[0].command, 22, "stored as uploaded");
+    // `mission_cmd_to_mavlink_int`: never an `_INT` frame; RTL has no location (frame 0).
     for (a, b) in m.iter().zip(&back).skip(1) {
-        assert!(same(a, b), "{a:?} came back as {b:?}");
+        let want = if a.command == MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH {
+            let frame = MavFrame::MAV_FRAME_GLOBAL;
+            MISSION_ITEM_INT_DATA {
+                frame,
+                x: 0,
+                y: 0,
+                ..a.clone()
+            }
+        } else {
+            let frame = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
+            MISSION_ITEM_INT_DATA { frame, ..a.clone() }
+        };
+        assert!(same(&want, b), "{a:?} came back as {b:?}");
     }
     let MavMessage::MISSION_CURRENT(c) = g.server.plan().mission_current(0) else {
         panic!()
@@ -377,7 +390,7 @@ fn a_mission_file_is_checked_as_an_upload_is() {
         .enumerate()
         .map(|(k, d)| RawMissionItem {
             seq: k as u16,
-            ..super::raw_item(d)
+            ..super::item_in(d).raw
         })
         .collect();
     let plan = Plan::with_items(Stack::Px4, items.clone()).expect("PX4 takes it");

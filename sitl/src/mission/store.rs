@@ -6,7 +6,7 @@
 
 use mavlink::dialects::common::{MavFrame, MavMissionResult, MavMissionType};
 
-use crate::codec::RawMissionItem;
+use crate::codec::{ItemIn, RawMissionItem};
 use crate::earth::Earth;
 use crate::fence::{Fence, FenceItem, check_item};
 use crate::stack::Stack;
@@ -23,7 +23,7 @@ pub trait Store {
     fn max_items(&self) -> u16;
 
     /// Item `seq` of an upload as it will be stored, or the MISSION_ACK result refusing it.
-    fn check(&self, seq: usize, it: &RawMissionItem) -> Result<Self::Item, MavMissionResult>;
+    fn check(&self, seq: usize, it: &ItemIn) -> Result<Self::Item, MavMissionResult>;
 
     /// Stores a whole accepted upload (`current`: the item flagged current), or refuses it.
     fn commit(
@@ -44,8 +44,10 @@ pub trait Store {
         self.len() == 0
     }
 
-    /// Item `seq` of a download (targets and type are the server's), if there is one.
-    fn item(&self, seq: u16, earth: &Earth) -> Option<RawMissionItem>;
+    /// Item `seq` of a download as the stack sends it back (targets and type are the
+    /// server's), if there is one.
+    /// `t`: the simulated time (ArduPilot's home exists once the EKF has its origin).
+    fn item(&self, seq: u16, t: f64, earth: &Earth) -> Option<ItemIn>;
 
     /// The result for a download's request of an item there is not, and whether MISSION_COUNT
     /// goes first (ArduPilot tells the ground station the size of its mission).
@@ -100,8 +102,8 @@ impl Store for FenceStore {
         u16::MAX
     }
 
-    fn check(&self, seq: usize, it: &RawMissionItem) -> Result<FenceItem, MavMissionResult> {
-        let item = fence_item(it).ok_or(MavMissionResult::MAV_MISSION_UNSUPPORTED)?;
+    fn check(&self, seq: usize, it: &ItemIn) -> Result<FenceItem, MavMissionResult> {
+        let item = fence_item(&it.raw).ok_or(MavMissionResult::MAV_MISSION_UNSUPPORTED)?;
         check_item(seq, &item).map_err(|e| e.result)?;
         Ok(item)
     }
@@ -126,9 +128,9 @@ impl Store for FenceStore {
         self.fence.items().len()
     }
 
-    fn item(&self, seq: u16, _earth: &Earth) -> Option<RawMissionItem> {
+    fn item(&self, seq: u16, _t: f64, _earth: &Earth) -> Option<ItemIn> {
         let it = self.fence.items().get(usize::from(seq))?;
-        Some(RawMissionItem {
+        let raw = RawMissionItem {
             params: [it.param1, 0.0, 0.0, 0.0],
             x: it.x,
             y: it.y,
@@ -139,6 +141,11 @@ impl Store for FenceStore {
             target_component: 0,
             frame: it.frame as u8,
             mission_type: Self::TYPE as u8,
+        };
+        Some(ItemIn {
+            raw,
+            current: 0,
+            autocontinue: 0,
         })
     }
 

@@ -39,7 +39,7 @@ fn item_msg(seq: u16, it: &FenceItem) -> MavMessage {
 fn dialect_msg(w: Wire) -> MavMessage {
     match w {
         Wire::Msg(m) => m,
-        Wire::MissionItem(it) => panic!("an item the dialect cannot express: {it:?}"),
+        w @ Wire::Raw { .. } => panic!("an item the dialect cannot express: {w:?}"),
     }
 }
 
@@ -206,8 +206,13 @@ fn px4_asks_again_every_250_ms_then_times_out_after_5_s_without_an_ack() {
     );
     assert!(!g.server.uploading());
     assert_eq!(g.server.fence(), &old);
-    // A late item is not taken.
-    assert!(g.send(item_msg(1, &sq[1])).is_empty());
+    // A late item is not taken: PX4 `handle_mission_item_both` in IDLE says so.
+    let late = g.send(item_msg(1, &sq[1]));
+    assert!(
+        matches!(&late[..], [MavMessage::STATUSTEXT(_), MavMessage::MISSION_ACK(a)] if a.mavtype == MavMissionResult::MAV_MISSION_ERROR),
+        "{late:?}"
+    );
+    assert_eq!(g.server.fence(), &old);
 }
 
 #[test]

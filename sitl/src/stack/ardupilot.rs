@@ -27,7 +27,7 @@ use super::{
     Personality, SetCurrent, SetpointRefusal, Stack, message_interval, outcome, px4,
 };
 use crate::clock::PHYSICS_HZ;
-use crate::codec::RawMissionItem;
+use crate::codec::{ItemIn, RawMissionItem};
 use crate::vehicle::{Guided, Landing, Mode, Rules, Setpoint, SimVehicle};
 use mavlink::dialects::common::{MavMessage, MavMissionResult};
 
@@ -174,6 +174,16 @@ impl Personality for ArduPilot {
 
     fn mission_current(&self, m: &MissionStatus) -> MavMessage {
         mission::mission_current(m)
+    }
+
+    fn download_item(&self, it: &RawMissionItem, autocontinue: u8, current: bool) -> ItemIn {
+        // `mission_cmd_to_mavlink_int`: `current` 0, `autocontinue` 1 whatever was uploaded.
+        let _ = (autocontinue, current);
+        ItemIn {
+            raw: mission::download_item(it),
+            current: 0,
+            autocontinue: 1,
+        }
     }
 
     fn set_current(

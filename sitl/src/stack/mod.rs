@@ -31,7 +31,7 @@ use mavlink::dialects::common::{
 use skylane_model::geo::Plane;
 
 use crate::clock::PHYSICS_HZ;
-use crate::codec::RawMissionItem;
+use crate::codec::{ItemIn, RawMissionItem};
 use crate::setpoint::Setpoint;
 use crate::vehicle::SimVehicle;
 
@@ -130,6 +130,11 @@ pub trait Personality: std::fmt::Debug + Send + Sync {
 
     /// MISSION_CURRENT as the stack fills it for mission `m`.
     fn mission_current(&self, m: &MissionStatus) -> MavMessage;
+
+    /// Stored item `it` (uploaded with `autocontinue`; `current`: it is the current item) as
+    /// the stack's download sends it back: PX4 `format_mavlink_mission_item`, ArduPilot
+    /// `AP_Mission::mission_cmd_to_mavlink_int` (see each stack's `mission.rs`).
+    fn download_item(&self, it: &RawMissionItem, autocontinue: u8, current: bool) -> ItemIn;
 
     /// The answer to a request to make another item current, for mission `items` whose
     /// current item is `current`.

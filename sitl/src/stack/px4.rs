@@ -23,7 +23,7 @@ use super::{
     Stack, message_interval, outcome,
 };
 use crate::clock::PHYSICS_HZ;
-use crate::codec::RawMissionItem;
+use crate::codec::{ItemIn, RawMissionItem};
 use crate::vehicle::{Landing, Mode, OFFBOARD_LOSS_S, Rules, Setpoint, SimVehicle};
 use mavlink::dialects::common::{MavMessage, MavMissionResult};
 
@@ -168,6 +168,15 @@ impl Personality for Px4 {
 
     fn mission_current(&self, m: &MissionStatus) -> MavMessage {
         mission::mission_current(m)
+    }
+
+    fn download_item(&self, it: &RawMissionItem, autocontinue: u8, current: bool) -> ItemIn {
+        ItemIn {
+            raw: mission::download_item(it),
+            // `send_mission_item`: `wp.current = (_current_seq == seq)`.
+            current: u8::from(current),
+            autocontinue,
+        }
     }
 
     fn set_current(

@@ -59,17 +59,93 @@ pub fn rules() -> MissionRules {
 
 /// The commands `mavlink_int_to_mission_cmd`'s switch takes (as in the stored source read,
 /// which may lag ArduPilot's newest).
-const KNOWN: [u16; 52] = [
-    16, 17, 18, 19, 20, 21, 22, 30, 31, 82, 92, 93, 112, 114, 115, 177, 178, 179, 181, 182, 183,
-    184, 189, 191, 201, 202, 203, 205, 206, 207, 218, 208, 210, 211, 222, 212, 83, 84, 85, 3000,
-    194, 223, 94, 213, 42600, 215, 216, 217, 42702, 42703, 193, 1000,
+/// 176 `MAV_CMD_DO_SET_MODE` is in the switch too (`cmd.p1 = packet.param1`). 83, 215-218,
+/// 42702 and 42703 are ardupilotmega commands the crate's common dialect lacks: their items are
+/// read by the wire layout (`codec::decode_with_items`) and taken all the same.
+const KNOWN: [u16; 53] = [
+    16, 17, 18, 19, 20, 21, 22, 30, 31, 82, 92, 93, 112, 114, 115, 176, 177, 178, 179, 181, 182,
+    183, 184, 189, 191, 201, 202, 203, 205, 206, 207, 218, 208, 210, 211, 222, 212, 83, 84, 85,
+    3000, 194, 223, 94, 213, 42600, 215, 216, 217, 42702, 42703, 193, 1000,
 ];
 
-/// Commands whose x, y, z and frame are checked as a location: the SITL's reading of which
-/// commands `AP_Mission::stored_in_location` names (that function was not in the source read).
-const WITH_LOCATION: [u16; 18] = [
-    16, 17, 18, 19, 20, 21, 22, 30, 31, 82, 92, 179, 189, 191, 201, 84, 85, 94,
+/// `AP_Mission::stored_in_location`: the commands whose x, y, z and frame are checked and
+/// stored as a location (NAV_RETURN_TO_LAUNCH, 20, is not one).
+const WITH_LOCATION: [u16; 17] = [
+    16, 17, 18, 19, 21, 22, 30, 31, 82, 92, 179, 189, 191, 201, 84, 85, 94,
 ];
+
+/// Commands whose `x`, `y` (and `z`) `mission_cmd_to_mavlink_int` writes from their content
+/// rather than a location: DIGICAM_CONFIGURE, DIGICAM_CONTROL, NAV_SCRIPT_TIME,
+/// NAV_ATTITUDE_TIME, GIMBAL_MANAGER_PITCHYAW (kept as uploaded).
+const XYZ_CONTENT: [u16; 5] = [202, 203, 42702, 42703, 1000];
+
+/// Commands stored with their param1 in `cmd.p1` (a uint16) and sent back as param1 alone.
+const P1_ONLY: [u16; 13] = [16, 22, 30, 82, 92, 176, 179, 201, 207, 208, 210, 212, 85];
+
+/// Item `it` as `MissionItemProtocol_Waypoints::get_item` sends it back:
+/// `AP_Mission::mission_cmd_to_mavlink_int` sets `autocontinue` 1 and `current` 0 (set by the
+/// caller), params 0 but those its command stores, and the frame 0 but for a command
+/// `stored_in_location`: GLOBAL_RELATIVE_ALT (3) for a relative altitude, GLOBAL_TERRAIN_ALT
+/// (10) above terrain, else GLOBAL (0), never an `_INT` frame; the altitude as stored, in
+/// centimetres (`packet.z * 100.0f` into an int32, then `* 0.01f`). A command without a
+/// location comes back with x, y, z 0 (frame 0). Copter's storage: NAV_WAYPOINT keeps its
+/// delay (param1) only. The content fields not named here keep the uploaded values (their
+/// storage types were not modelled).
+pub fn download_item(it: &RawMissionItem) -> RawMissionItem {
+    let p = it.params;
+    let u16_of = |v: f32| f32::from(v as u16);
+    let ccw = |v: f32| if v < 0.0 { -1.0 } else { 1.0 };
+    let flag = |v: f32| if v > 0.0 { 1.0 } else { 0.0 };
+    let params = match it.command {
+        c if P1_ONLY.contains(&c) => [u16_of(p[0]), 0.0, 0.0, 0.0],
+        17 => [0.0, 0.0, u16_of(p[2].abs()) * ccw(p[2]), 0.0],
+        18 => {
+            let r = p[2].abs();
+            let radius = if r <= 255.0 {
+                f32::from(r as u8)
+            } else {
+                f32::from((r * 0.1).min(255.0) as u8) * 10.0
+            };
+            [
+                f32::from(p[0].min(255.0) as u8),
+                0.0,
+                radius * ccw(p[2]),
+                flag(p[3]),
+            ]
+        }
+        19 => [u16_of(p[0]), 0.0, ccw(p[2]), flag(p[3])],
+        // `loiter_ccw = is_negative(param4)` unless NaN; sent as -1 or 1.
+        21 => [u16_of(p[0]), 0.0, 0.0, if p[3] < 0.0 { -1.0 } else { 1.0 }],
+        31 => [0.0, u16_of(p[1].abs()) * ccw(p[1]), 0.0, flag(p[3])],
+        20 | 84 | 189 | 191 => [0.0; 4],
+        112 | 114 => [p[0], 0.0, 0.0, 0.0],
+        177 | 181 | 183 => [p[0], p[1], 0.0, 0.0],
+        178 | 182 | 205 | 83 => [p[0], p[1], p[2], 0.0],
+        206 => [p[0], 0.0, p[2], 0.0],
+        _ => p,
+    };
+    let (x, y, z, frame) = if WITH_LOCATION.contains(&it.command) {
+        let cm = (it.z * 100.0) as i32;
+        let frame = match it.frame {
+            10 | 11 => 10,
+            3 | 6 => 3,
+            _ => 0,
+        };
+        (it.x, it.y, cm as f32 * 0.01, frame)
+    } else if XYZ_CONTENT.contains(&it.command) {
+        (it.x, it.y, it.z, 0)
+    } else {
+        (0, 0, 0.0, 0)
+    };
+    RawMissionItem {
+        params,
+        x,
+        y,
+        z,
+        frame,
+        ..*it
+    }
+}
 
 /// `mavlink_int_to_mission_cmd` for one item.
 pub fn check_item(it: &RawMissionItem) -> Result<(), MavMissionResult> {
@@ -227,6 +303,24 @@ mod tests {
             (item(178, 1), Ok(())),
         ] {
             assert_eq!(check_item(&it), want, "{it:?}");
+        }
+    }
+
+    #[test]
+    fn ardupilot_takes_do_set_mode_and_checks_no_location_of_an_rtl() {
+        assert_eq!(
+            check_item(&item(176, 2)),
+            Ok(()),
+            "DO_SET_MODE is in the switch"
+        );
+        // RTL is not `stored_in_location`: its x, y, z and frame are not looked at.
+        let mut rtl = item(20, 1);
+        rtl.x = 950_000_000;
+        rtl.z = f32::NAN;
+        assert_eq!(check_item(&rtl), Ok(()));
+        // The ardupilotmega-only commands are in the switch.
+        for c in [83, 215, 216, 217, 218, 42702, 42703] {
+            assert_eq!(check_item(&item(c, 2)), Ok(()), "{c}");
         }
     }
 

@@ -144,6 +144,71 @@ pub fn check_item(it: &RawMissionItem) -> Result<(), MavMissionResult> {
     Ok(())
 }
 
+/// Item `it` (uploaded with `autocontinue`) as `send_mission_item` sends it back in int mode
+/// after `parse_mavlink_mission_item` stored it and `format_mavlink_mission_item` wrote it:
+/// a global item's frame from `altitude_is_relative` (GLOBAL_RELATIVE_ALT_INT 6 or GLOBAL_INT
+/// 5, whichever global frame was uploaded), its params zero but those its command keeps
+/// (NAV_WAYPOINT 1, 2, 4; LOITER_UNLIM 3, 4; LOITER_TIME 1, 2 and 4 as flags, 3; LAND 2, 4;
+/// TAKEOFF and the VTOL ones 4; LOITER_TO_ALT 1 and 4 as flags, 2), a yaw (param4) through
+/// `wrap_2pi(radians())` and back to degrees; a MISSION-frame item's params, x, y, z as
+/// uploaded (DO_JUMP's 1 and 2 as the integers it keeps); NAV_ROI (80) stored and sent as
+/// DO_SET_ROI (201); autocontinue as uploaded. `current` is set by the caller.
+pub fn download_item(it: &RawMissionItem) -> RawMissionItem {
+    let command = if ROI.contains(&it.command) {
+        201
+    } else {
+        it.command
+    };
+    let p = it.params;
+    if it.frame == MISSION {
+        let mut params = p;
+        if it.command == 177 {
+            // `do_jump_mission_index` (int16) and `do_jump_repeat_count` (uint16).
+            params[0] = f32::from(p[0] as i16);
+            params[1] = f32::from(p[1] as u16);
+        }
+        return RawMissionItem {
+            params,
+            command,
+            ..*it
+        };
+    }
+    let relative = matches!(it.frame, GLOBAL_RELATIVE_ALT | GLOBAL_RELATIVE_ALT_INT);
+    let flag = |v: f32| if v > 0.0 { 1.0 } else { 0.0 };
+    let params = match it.command {
+        16 => [p[0], p[1], 0.0, yaw(p[3])],
+        17 => [0.0, 0.0, p[2], yaw(p[3])],
+        19 => [p[0], flag(p[1]), p[2], flag(p[3])],
+        21 => [0.0, p[1], 0.0, yaw(p[3])],
+        22 | 84 | 85 => [0.0, 0.0, 0.0, yaw(p[3])],
+        31 => [flag(p[0]), p[1], 0.0, flag(p[3])],
+        _ => [0.0; 4],
+    };
+    RawMissionItem {
+        params,
+        command,
+        frame: if relative {
+            GLOBAL_RELATIVE_ALT_INT
+        } else {
+            GLOBAL_INT
+        },
+        ..*it
+    }
+}
+
+/// A yaw in degrees as PX4 keeps it (`wrap_2pi(math::radians())`) and reports it
+/// (`math::degrees`): in [0, 360); a NaN stays NaN.
+fn yaw(deg: f32) -> f32 {
+    let two_pi = std::f32::consts::TAU;
+    let r = deg.to_radians();
+    let wrapped = if (0.0..two_pi).contains(&r) {
+        r
+    } else {
+        r - two_pi * (r / two_pi).floor()
+    };
+    wrapped.to_degrees()
+}
+
 /// MISSION_CURRENT as `send_mission_current` fills it.
 pub fn mission_current(m: &MissionStatus) -> MavMessage {
     let state = if m.count == 0 {
