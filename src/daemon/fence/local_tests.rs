@@ -37,6 +37,8 @@ fn shared() -> Arc<Shared> {
         carrot_refused: AtomicU32::new(0),
         fleet_carrots_refused: AtomicU32::new(0),
         engage_requests: AtomicU64::new(0),
+        cruise: AtomicU64::new(0),
+        mission_wait: AtomicU32::new(0),
         flight: None,
         tick_us: None,
         notify: Notifier::silent_with_watchdog(Duration::from_secs(1)),
