@@ -91,6 +91,8 @@ mission:
                             # (goto only; a surveil mission refuses it)
   auto_engage: false        # true = arm and switch to OFFBOARD ourselves (SITL and tests only);
                             # in surveil, each fleet vehicle once its setpoints stream
+  source: goal              # goal = mission.goal / --goal / a GCS's goals; autopilot = fly the
+                            # mission uploaded to the autopilot, item by item (--mission autopilot)
 
 # Fleet surveillance, read when mission.kind is surveil (checked always). The fleet is
 # fixed-wings flying the surveillance airframe (18-27 m/s, bank <= 30 deg at <= 45 deg/s,

@@ -12,7 +12,7 @@
 //! one MPC per vehicle); the link, router, send and heartbeat tasks are shared. With
 //! `mavlink.signing` the send task signs every frame and the router verifies ([`signing`]).
 //!
-//! May import: `config`, `control`, `flight`, `mpc`, `planner`, `surveil`, `tlog` and the model
+//! May import: `config`, `control`, `flight`, `mission`, `mpc`, `planner`, `surveil`, `tlog` and the model
 //! crate (the cores it runs); never the CLI or the benchmarks.
 
 pub mod anchor;
@@ -58,7 +58,7 @@ pub use clock::Clock;
 pub use counters::{CounterSnapshot, Counters};
 pub use error::DaemonError;
 use link::Link;
-pub use tasks::STATS_EVERY_S;
+pub use tasks::{STATS_EVERY_S, runtime};
 use tasks::{heartbeat, keep_signing_streams, log_plans, persist_mission, send, tlog_header};
 pub use telemetry::{FleetTelemetry, Telemetry};
 
@@ -477,48 +477,4 @@ impl Daemon {
             out: out_tx,
         })
     }
-
-    /// Sends a STATUSTEXT to every peer.
-    pub async fn say(&self, severity: MavSeverity, text: &str) {
-        let _ = self
-            .out
-            .send(Outgoing {
-                dest: Dest::All,
-                msg: messages::statustext(severity, text),
-            })
-            .await;
-    }
-
-    /// Waits for every task to finish (after the token is cancelled).
-    pub async fn join(mut self) -> CounterSnapshot {
-        while let Some(r) = self.tasks.join_next().await {
-            if let Err(e) = r {
-                tracing::error!("a daemon task failed: {e}");
-            }
-        }
-        if let Some(p) = self.planner.take() {
-            match tokio::task::spawn_blocking(move || p.join()).await {
-                Ok(Ok(())) => {}
-                Ok(Err(_)) => tracing::error!("the planner thread panicked"),
-                Err(e) => tracing::error!("joining the planner thread failed: {e}"),
-            }
-        }
-        let shared = self.shared.clone();
-        let _ = tokio::task::spawn_blocking(move || {
-            if let Some(t) = &shared.tlog {
-                t.close();
-            }
-        })
-        .await;
-        self.shared.counters.snapshot()
-    }
-}
-
-/// The runtime the daemon runs on: two workers (the companion computers it targets have few
-/// cores; the planner has a thread of its own).
-pub fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
-    tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
 }

@@ -1,6 +1,7 @@
 //! The daemon's background tasks besides the control loop and the planner: the send task
 //! (identity, signing, the tlog), the heartbeat and counters log, the plan sidecar, and the
-//! persistence of the mission and of the signing streams.
+//! persistence of the mission and of the signing streams; the [`Daemon`] handle's `say` and `join`, and
+//! the runtime.
 
 use super::*;
 
@@ -267,6 +268,52 @@ impl TelemetryRate {
             None => {}
         }
     }
+}
+
+impl Daemon {
+    /// Sends a STATUSTEXT to every peer.
+    pub async fn say(&self, severity: MavSeverity, text: &str) {
+        let _ = self
+            .out
+            .send(Outgoing {
+                dest: Dest::All,
+                msg: messages::statustext(severity, text),
+            })
+            .await;
+    }
+
+    /// Waits for every task to finish (after the token is cancelled).
+    pub async fn join(mut self) -> CounterSnapshot {
+        while let Some(r) = self.tasks.join_next().await {
+            if let Err(e) = r {
+                tracing::error!("a daemon task failed: {e}");
+            }
+        }
+        if let Some(p) = self.planner.take() {
+            match tokio::task::spawn_blocking(move || p.join()).await {
+                Ok(Ok(())) => {}
+                Ok(Err(_)) => tracing::error!("the planner thread panicked"),
+                Err(e) => tracing::error!("joining the planner thread failed: {e}"),
+            }
+        }
+        let shared = self.shared.clone();
+        let _ = tokio::task::spawn_blocking(move || {
+            if let Some(t) = &shared.tlog {
+                t.close();
+            }
+        })
+        .await;
+        self.shared.counters.snapshot()
+    }
+}
+
+/// The runtime the daemon runs on: two workers (the companion computers it targets have few
+/// cores; the planner has a thread of its own).
+pub fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
 }
 
 #[cfg(test)]

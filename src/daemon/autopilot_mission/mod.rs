@@ -14,7 +14,7 @@
 //! MAV_CMD_NAV_LAND to the autopilot.
 //!
 //! May import: the daemon's shared state (`daemon/mod.rs`), `anchor`, `fence`, `messages`,
-//! `telemetry` and the library's cores (`mission`, `control`).
+//! `telemetry`, `waits` and the library's cores (`mission`, `control`).
 
 pub mod sequencer;
 

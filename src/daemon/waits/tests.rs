@@ -157,6 +157,9 @@ fn every_wait_has_its_own_slot_and_every_text_fits_a_statustext() {
         Wait::NoPlan(NoPlan::Planning),
         Wait::NoPlan(NoPlan::Failed),
         Wait::Override("OFFBOARD"),
+        Wait::Mission(MissionWait::Download),
+        Wait::Mission(MissionWait::Refused(65535)),
+        Wait::Mission(MissionWait::Paused(65535)),
     ];
     let mut seen = [false; SLOTS];
     for w in all {
