@@ -1,19 +1,19 @@
 //! The straight legs of a written mission, judged as the autopilot will fly them: the file is
-//! read back from its text, every latitude and longitude rounded to MISSION_ITEM_INT's 1e-7
-//! degrees and every altitude to its f32, placed in the world, and each leg between
-//! consecutive positioned items measured against every raw building. The distance from a
+//! read back from its text, converted to MISSION_ITEM_INT (1e-7 degrees, f32 altitudes), its
+//! points read by the mission model ([`flown`]), and each leg between consecutive points (and
+//! each DO_JUMP's) measured against every raw building and fence box, and tested against the
+//! fence along it. The distance from a
 //! segment to a box is convex along the segment, so a golden-section search finds its
 //! minimum; this judge shares no code with the planner's visibility test.
 
-use skylane_model::geo::{GeoFrame, GeoPoint};
-use skylane_model::plan_file::{self, Format, MissionFileItem, PlanFile};
+use skylane_model::geo::GeoFrame;
+use skylane_model::plan_file::{self, Format, PlanFile};
 
-use super::{ExportError, ExportFormat};
+use super::{ExportError, ExportFormat, flown};
+use crate::daemon::fence::Fence;
 use crate::geometry::{Aabb, Vec3};
+use crate::mission::Checks;
 use crate::world::World;
-
-/// MAV_CMD_NAV_RETURN_TO_LAUNCH: a navigation command without a position of its own.
-const NAV_RTL: u16 = 20;
 
 /// The distance from segment `a`–`b` to box `bx` (0 when it touches or enters it).
 pub fn segment_box_distance(a: &Vec3, b: &Vec3, bx: &Aabb) -> f64 {
@@ -44,72 +44,119 @@ pub fn leg_clearance(world: &World, a: &Vec3, b: &Vec3) -> (f64, Option<usize>) 
     best
 }
 
-/// True for an item the autopilot flies to: a navigation command (MAV_CMD 16 to 95) but RTL,
-/// in a global frame, at a position (ArduPilot reads latitude and longitude 0 as "here").
-pub fn has_position(it: &MissionFileItem) -> bool {
-    (16..=95).contains(&it.command)
-        && it.command != NAV_RTL
-        && plan_file::is_global_frame(it.frame)
-        && it.params[4].is_finite()
-        && it.params[5].is_finite()
-        && !(it.params[4] == 0.0 && it.params[5] == 0.0)
+/// Why a leg is not clear.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LegFault {
+    /// Closer to building (or fence box) `building` than the buffer: its clearance, metres.
+    Close(f64, usize),
+    /// A point along it breaches the fence: why.
+    Fence(String),
 }
 
-/// The world point of item `it` as MISSION_ITEM_INT carries it; relative altitudes are above
-/// a home on the ground at the origin's altitude.
-pub fn item_point(frame: &GeoFrame, it: &MissionFileItem) -> Option<Vec3> {
-    let e7 = |v: f64| (v * 1e7).round() / 1e7;
-    let z = f64::from(it.params[6] as f32);
-    let alt = match it.frame {
-        0 | 5 => z,
-        3 | 6 => frame.origin().alt + z,
-        _ => return None,
-    };
-    frame.to_local(&GeoPoint {
-        lat: e7(it.params[4]),
-        lon: e7(it.params[5]),
-        alt,
-    })
+/// Metres between the fence tests along a leg (at most [`MAX_FENCE_SAMPLES`] of them).
+const FENCE_STEP_M: f64 = 1.0;
+/// Most fence tests along one leg.
+const MAX_FENCE_SAMPLES: usize = 100_000;
+
+/// Judges the straight leg `a`–`b` in `world` (raw buildings and fence boxes, at its buffer)
+/// and, point by point at [`FENCE_STEP_M`], against `fence`'s own test (inclusion zones too):
+/// its clearance, or why not.
+pub fn judge_leg(
+    world: &World,
+    fence: Option<&Fence>,
+    a: &Vec3,
+    b: &Vec3,
+) -> Result<f64, LegFault> {
+    let (d, nearest) = leg_clearance(world, a, b);
+    if let Some(k) = nearest {
+        if d < world.buffer {
+            return Err(LegFault::Close(d, k));
+        }
+    }
+    if let Some(f) = fence {
+        let n = ((b - a).norm() / FENCE_STEP_M)
+            .ceil()
+            .clamp(1.0, MAX_FENCE_SAMPLES as f64) as usize;
+        for k in 0..=n {
+            let p = a + (b - a) * (k as f64 / n as f64);
+            if let Some(why) = f.breach(&p) {
+                return Err(LegFault::Fence(why));
+            }
+        }
+    }
+    Ok(d)
 }
 
-/// The positioned items of a plan with their world points, in order: (item index, point).
-pub fn positioned(frame: &GeoFrame, plan: &PlanFile) -> Vec<(usize, Vec3)> {
-    plan.items
-        .iter()
-        .enumerate()
-        .filter(|(_, it)| has_position(it))
-        .filter_map(|(i, it)| item_point(frame, it).map(|p| (i, p)))
-        .collect()
-}
-
-/// Checks every straight leg of `plan` as `format` writes it (see the module comment).
+/// Checks every straight leg of `plan` as `format` writes it (see the module comment): the
+/// text read back, its flight read by the mission model ([`flown::flight`], the one reading
+/// of what is flown), each leg between consecutive points and each DO_JUMP leg judged by
+/// [`judge_leg`]. The smallest clearance, metres.
 pub fn check_written(
     world: &World,
     frame: &GeoFrame,
     plan: &PlanFile,
     format: ExportFormat,
-) -> Result<(), ExportError> {
+    fence: Option<&Fence>,
+) -> Result<f64, ExportError> {
     let f = match format {
         ExportFormat::Plan => Format::Qgc,
         _ => Format::Wpl,
     };
     let back = plan_file::parse(&plan_file::to_text(plan, f), f, "the written mission")?;
-    let points = positioned(frame, &back);
-    for w in points.windows(2) {
-        let ((i, a), (j, b)) = (w[0], w[1]);
-        let (d, nearest) = leg_clearance(world, &a, &b);
-        if let Some(k) = nearest {
-            if d < world.buffer {
+    let profile = flown::profile(&back);
+    let breach = |p: &Vec3| fence.and_then(|f| f.breach(p));
+    let checks = Checks {
+        world,
+        profile: &profile,
+        breach: Some(&breach),
+    };
+    let flight = flown::flight(&back, frame, &checks, "the written mission")?;
+    let legs = flight
+        .chain
+        .windows(2)
+        .map(|w| {
+            let leg = if w[0].climb {
+                format!(
+                    "the level leg from over home to item {} (no NAV_TAKEOFF)",
+                    w[1].item + 1
+                )
+            } else {
+                format!(
+                    "the leg from item {} to item {}",
+                    w[0].item + 1,
+                    w[1].item + 1
+                )
+            };
+            (leg, w[0].point, w[1].point)
+        })
+        .chain(flight.jumps.iter().map(|j| {
+            (
+                format!(
+                    "the DO_JUMP leg (item {}) from item {} to item {}",
+                    j.jump + 1,
+                    j.from + 1,
+                    j.target
+                ),
+                j.a,
+                j.b,
+            )
+        }));
+    let mut least = f64::INFINITY;
+    for (leg, a, b) in legs {
+        match judge_leg(world, fence, &a, &b) {
+            Ok(d) => least = least.min(d),
+            Err(LegFault::Close(clearance, k)) => {
                 return Err(ExportError::LegTooClose {
-                    leg: format!("the leg from item {} to item {}", i + 1, j + 1),
-                    clearance: d,
+                    leg,
+                    clearance,
                     building: world.label(k),
                     buffer: world.buffer,
                 });
             }
+            Err(LegFault::Fence(why)) => return Err(ExportError::LegInFence { leg, why }),
         }
     }
-    Ok(())
+    Ok(least)
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
 //! The path and the city as GeoJSON (RFC 7946): a FeatureCollection of one LineString (the
-//! path, positions [longitude, latitude, altitude AMSL]) and one Polygon per building and
+//! path, positions [longitude, latitude, altitude AMSL]; a Point for a one-point path) and one Polygon per building and
 //! no-fly zone (its footprint, counter-clockwise, with `height` and `min_height` metres above
 //! the ground, the keys QGIS' 2.5D renderer and geojson.io's tools read).
 
@@ -20,7 +20,7 @@ pub fn to_text(world: &World, frame: &GeoFrame, path: &[Vec3]) -> Result<String,
     let mut features = vec![json!({
         "type": "Feature",
         "properties": {"name": "skylane path", "kind": "path", "altitude": "metres above mean sea level"},
-        "geometry": {"type": "LineString", "coordinates": coords},
+        "geometry": path_geometry(coords),
     })];
     let zones = world
         .obstacles
@@ -51,6 +51,16 @@ pub fn to_text(world: &World, frame: &GeoFrame, path: &[Vec3]) -> Result<String,
     let mut text = serde_json::to_string_pretty(&doc).unwrap_or_default();
     text.push('\n');
     Ok(text)
+}
+
+/// The path's geometry: a LineString needs two positions or more (RFC 7946 3.1.4), so one is
+/// a Point and none is a null geometry (3.2).
+fn path_geometry(mut coords: Vec<Value>) -> Value {
+    match coords.len() {
+        0 => Value::Null,
+        1 => json!({"type": "Point", "coordinates": coords.remove(0)}),
+        _ => json!({"type": "LineString", "coordinates": coords}),
+    }
 }
 
 fn label(o: &Obstacle, list: &str, i: usize) -> String {

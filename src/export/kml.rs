@@ -48,11 +48,19 @@ pub fn to_text(
         "<Style id=\"building\"><LineStyle><color>ff555555</color></LineStyle>",
         "<PolyStyle><color>99aaaaaa</color></PolyStyle></Style>\n",
     ));
-    let _ = writeln!(
-        out,
-        "<Placemark><name>skylane path</name><styleUrl>#path</styleUrl><LineString><altitudeMode>{mode}</altitudeMode><coordinates>{}</coordinates></LineString></Placemark>",
-        coords.trim_end()
-    );
+    // A LineString needs two coordinate tuples or more (KML 2.2, 10.7): one point is a Point.
+    let shape = if path.len() == 1 {
+        "Point"
+    } else {
+        "LineString"
+    };
+    if !path.is_empty() {
+        let _ = writeln!(
+            out,
+            "<Placemark><name>skylane path</name><styleUrl>#path</styleUrl><{shape}><altitudeMode>{mode}</altitudeMode><coordinates>{}</coordinates></{shape}></Placemark>",
+            coords.trim_end()
+        );
+    }
     for (i, o) in world.obstacles.iter().enumerate() {
         let name = world.label(i);
         let ring = footprint_ring(frame, &o.bounds, &name)?;

@@ -21,23 +21,19 @@ use std::fmt;
 use std::path::Path;
 
 use serde_json::json;
-use skylane_model::geo::{GeoFrame, GeoPoint};
+use skylane_model::geo::GeoFrame;
 use skylane_model::plan_file::{self, DO_JUMP, MissionFileItem, PlanFile};
 
-use super::clearance::{self, leg_clearance};
+use super::clearance::{self, LegFault};
+use super::flown::{self, FlownError};
 use super::path_mission::waypoint;
 use super::{ExportError, ExportFormat};
 use crate::daemon::anchor::Anchor;
 use crate::daemon::fence::{Fence, FenceError, FenceItem};
 use crate::geometry::Vec3;
-use crate::mission::{Action, Checks, ItemZero, WorldFrames};
+use crate::mission::Checks;
 use crate::planner::{PlanError, Planner, PlannerConfig};
-use crate::vehicle::Profile;
 use crate::world::World;
-
-/// The local MAV_FRAMEs: LOCAL_NED, LOCAL_ENU, LOCAL_OFFSET_NED, BODY_NED, BODY_OFFSET_NED,
-/// BODY_FRD and LOCAL_FRD/FLU.
-const LOCAL_FRAMES: [u8; 9] = [1, 4, 7, 8, 9, 12, 20, 21, 22];
 
 /// Why a mission was not made building-safe.
 #[derive(Debug, thiserror::Error)]
@@ -48,26 +44,10 @@ pub enum MakeSafeError {
     /// The input could not be read.
     #[error(transparent)]
     File(#[from] plan_file::PlanFileError),
-    /// An item the mission model refuses (its number and why).
-    #[error("mission '{file}': {refusal}; nothing written")]
-    Refused {
-        /// The mission file.
-        file: String,
-        /// The model's refusal.
-        refusal: crate::mission::MissionError,
-    },
-    /// A local-frame item: the autopilot's local origin is not known offline.
-    #[error(
-        "mission '{file}': item {item} uses a local frame ({frame}); plan --mission writes for the autopilot, whose local origin is not known offline; nothing written"
-    )]
-    LocalFrame {
-        /// The mission file.
-        file: String,
-        /// The item's number.
-        item: usize,
-        /// Its MAV_FRAME.
-        frame: u8,
-    },
+    /// The items' flight cannot be read (the mission model's refusal, a local frame, the
+    /// home's altitude, a rally point).
+    #[error(transparent)]
+    Flown(#[from] FlownError),
     /// One leg is refused.
     #[error("mission '{file}': item {item} (MAV_CMD {command}): {why}; nothing written")]
     Item {
@@ -88,14 +68,6 @@ pub enum MakeSafeError {
         /// Why.
         why: FenceError,
     },
-    /// The plan's numbers do not fit MISSION_ITEM_INT.
-    #[error("mission '{file}': {why}")]
-    Raw {
-        /// The mission file.
-        file: String,
-        /// Why.
-        why: plan_file::raw::ToRawError,
-    },
     /// Writing or the written check failed.
     #[error(transparent)]
     Export(#[from] ExportError),
@@ -107,18 +79,62 @@ pub enum ItemFault {
     /// The leg to it cannot be planned.
     #[error("cannot be reached from the point before it: {0}")]
     Leg(PlanError),
-    /// A DO_JUMP whose straight leg back to its target does not clear the buildings.
+    /// A DO_JUMP whose straight leg back to its target does not clear the buildings and the
+    /// geofence.
     #[error(
-        "jumps to item {target}: the straight leg from item {from} to it passes {clearance:.1} m from a building or the geofence, less than the buffer (add waypoints before the jump target)"
+        "jumps to item {target}: the straight leg from item {from} to it {why} (add waypoints before the jump target)"
     )]
     JumpLeg {
         /// The target's number.
         target: usize,
         /// The positioned item flown from.
         from: usize,
-        /// The leg's clearance, metres.
-        clearance: f64,
+        /// How it fails.
+        why: LegWhy,
     },
+    /// The level leg from the climb over home (no NAV_TAKEOFF) to the first point.
+    #[error(
+        "the first point, flown to without a NAV_TAKEOFF (PX4 climbs over home to its height, then flies to it level): that leg {0}; add a NAV_TAKEOFF and a waypoint clear of the buildings"
+    )]
+    Climb(LegWhy),
+    /// An item that refers to the next waypoint before a replanned leg's added waypoints.
+    #[error(
+        "refers to the next waypoint ({name}), and the leg after it is planned through the city: the next waypoint would be an added one; move it after the leg or split the leg yourself"
+    )]
+    NextWaypoint {
+        /// The command's name.
+        name: &'static str,
+    },
+}
+
+/// How a straight leg fails the judge.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LegWhy {
+    /// Passes this close (metres) to a building or fence box.
+    Close(f64),
+    /// Leaves the geofence: the fence's words.
+    Fence(String),
+}
+
+impl fmt::Display for LegWhy {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LegWhy::Close(d) => write!(
+                f,
+                "passes {d:.1} m from a building or the geofence, less than the buffer"
+            ),
+            LegWhy::Fence(why) => write!(f, "breaches the geofence: {why}"),
+        }
+    }
+}
+
+impl From<LegFault> for LegWhy {
+    fn from(f: LegFault) -> Self {
+        match f {
+            LegFault::Close(d, _) => LegWhy::Close(d),
+            LegFault::Fence(why) => LegWhy::Fence(why),
+        }
+    }
 }
 
 /// What was done.
@@ -140,6 +156,8 @@ pub struct MissionReport {
     pub min_clearance: f64,
     /// The file written.
     pub out: String,
+    /// What was assumed or is not judged (an unknown home altitude; rally points' paths).
+    pub notes: Vec<String>,
 }
 
 impl MissionReport {
@@ -154,6 +172,7 @@ impl MissionReport {
             "items_out": self.items_out,
             "min_clearance_m": self.min_clearance,
             "out": self.out,
+            "notes": self.notes,
         })
     }
 }
@@ -171,7 +190,24 @@ impl fmt::Display for MissionReport {
             self.out,
             self.items_out,
             self.min_clearance
-        )
+        )?;
+        for n in &self.notes {
+            write!(f, "\nnote: {n}")?;
+        }
+        Ok(())
+    }
+}
+
+/// The name of an item that refers to the next waypoint: MAV_CMD 114 CONDITION_DISTANCE
+/// (the distance to the next waypoint), 196 DO_SET_ROI_WPNEXT_OFFSET (an ROI offset from it),
+/// and NAV_ROI (80) or DO_SET_ROI (201) in mode MAV_ROI_WPNEXT (param1 1).
+fn next_waypoint(it: &MissionFileItem) -> Option<&'static str> {
+    match it.command {
+        114 => Some("CONDITION_DISTANCE"),
+        196 => Some("DO_SET_ROI_WPNEXT_OFFSET"),
+        80 if it.params[0] == 1.0 => Some("NAV_ROI, MAV_ROI_WPNEXT"),
+        201 if it.params[0] == 1.0 => Some("DO_SET_ROI, MAV_ROI_WPNEXT"),
+        _ => None,
     }
 }
 
@@ -224,21 +260,13 @@ pub fn run(
     let planner = Planner::new(planning, config.clone());
     let checker = Planner::new(judged.clone(), config);
     let (written, report) = make_safe(&plan, frame, &planner, &checker, &fence, format, &file)?;
-    clearance::check_written(&judged, frame, &written, format)?;
+    let min_clearance = clearance::check_written(&judged, frame, &written, format, Some(&fence))?;
     plan_file::write(out, &written).map_err(ExportError::from)?;
     Ok(MissionReport {
         out: out.display().to_string(),
-        min_clearance: min_clearance(&judged, frame, &written),
+        min_clearance,
         ..report
     })
-}
-
-/// The smallest clearance of any leg of `plan` to a raw building (as written to the wire).
-fn min_clearance(world: &World, frame: &GeoFrame, plan: &PlanFile) -> f64 {
-    clearance::positioned(frame, plan)
-        .windows(2)
-        .map(|w| leg_clearance(world, &w[0].1, &w[1].1).0)
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// The mission with the added waypoints, and the counts.
@@ -257,85 +285,46 @@ fn make_safe(
         command: plan.items[i].command,
         why,
     };
-    // Item k of the plan is seq k + 1 (home is 0), as QGroundControl and ArduPilot number it.
-    if let Some((i, it)) = plan
-        .items
-        .iter()
-        .enumerate()
-        .find(|(_, it)| LOCAL_FRAMES.contains(&it.frame))
-    {
-        return Err(MakeSafeError::LocalFrame {
-            file: file.to_string(),
-            item: i + 1,
-            frame: it.frame,
-        });
-    }
-    let raw = plan.mission_raw(true).map_err(|why| MakeSafeError::Raw {
-        file: file.to_string(),
-        why,
-    })?;
-    // The autopilot performs DO_JUMP; the model (which flies without jumps) does not see it.
-    let read_items: Vec<_> = raw
-        .iter()
-        .filter(|r| r.command != DO_JUMP)
-        .copied()
-        .collect();
-    let home = plan.home.map(|h| GeoPoint {
-        alt: frame.origin().alt,
-        ..h
-    });
-    let frames = WorldFrames::new(Some(frame.origin()), home);
-    let profile = if plan.vehicle_type == 1 {
-        Profile::fixed_wing()
-    } else {
-        Profile::multicopter()
-    };
+    let profile = flown::profile(plan);
     let breach = |p: &Vec3| fence.breach(p);
     let checks = Checks {
         world: checker.world(),
         profile: &profile,
         breach: Some(&breach),
     };
-    let mission =
-        crate::mission::read(&read_items, ItemZero::Home, &frames, &checks).map_err(|refusal| {
-            MakeSafeError::Refused {
-                file: file.to_string(),
-                refusal,
+    let flight = flown::flight(plan, frame, &checks, file)?;
+    flown::check_rally(plan, frame, &checks, file)?;
+    let judge = |a: &Vec3, b: &Vec3| {
+        clearance::judge_leg(checker.world(), Some(fence), a, b).and_then(|d| {
+            if checker.segment_free(a, b) {
+                Ok(d)
+            } else {
+                Err(LegFault::Close(
+                    d.min(checker.world().buffer - f64::EPSILON),
+                    0,
+                ))
             }
-        })?;
-    // The points flown to, in order: (item index, point). A take-off climbs above home.
-    let home_w = home.and_then(|h| frame.to_local(&h));
-    let mut chain: Vec<(usize, Vec3)> = Vec::new();
-    for s in &mission.steps {
-        let i = usize::from(s.seq).saturating_sub(1);
-        match (s.action, s.action.point()) {
-            (_, Some(p)) => chain.push((i, p)),
-            (Action::TakeOff { z }, None) => {
-                if let Some(h) = home_w {
-                    chain.push((i, Vec3::new(h.x, h.y, z)));
-                }
-            }
-            _ => {}
-        }
-    }
-    let mut points: Vec<Option<Vec3>> = vec![None; plan.items.len()];
-    for &(i, p) in &chain {
-        if let Some(slot) = points.get_mut(i) {
-            *slot = Some(p);
-        }
-    }
+        })
+    };
     // Waypoints to insert before item j.
     let mut before: Vec<Vec<MissionFileItem>> = vec![Vec::new(); plan.items.len()];
     let mut replanned = 0;
-    for w in chain.windows(2) {
-        let ((_, a), (j, b)) = (w[0], w[1]);
-        if leg_clearance(checker.world(), &a, &b).0 >= checker.world().buffer
-            && checker.segment_free(&a, &b)
-        {
+    for w in flight.chain.windows(2) {
+        let (s, e) = (w[0], w[1]);
+        let Err(fault) = judge(&s.point, &e.point) else {
             continue;
+        };
+        if s.climb {
+            return Err(refuse(e.item, ItemFault::Climb(fault.into())));
         }
+        // Items between the leg's ends that refer to the next waypoint would get an added one.
+        let next = (s.item + 1..e.item).find_map(|k| next_waypoint(&plan.items[k]).map(|n| (k, n)));
+        if let Some((k, name)) = next {
+            return Err(refuse(k, ItemFault::NextWaypoint { name }));
+        }
+        let j = e.item;
         let path = planner
-            .plan(a, b)
+            .plan(s.point, e.point)
             .map_err(|e| refuse(j, ItemFault::Leg(e)))?;
         replanned += 1;
         let inner = path
@@ -349,31 +338,15 @@ fn make_safe(
             before[j].push(wp);
         }
     }
-    // A DO_JUMP flies straight from the last positioned item before it to its target.
-    for (d, it) in plan
-        .items
-        .iter()
-        .enumerate()
-        .filter(|(_, it)| it.command == DO_JUMP)
-    {
-        let t = it.params[0] as usize;
-        let from = points[..d].iter().rposition(Option::is_some);
-        let to = points
-            .get(t.saturating_sub(1)..)
-            .and_then(|r| r.iter().position(Option::is_some));
-        if let (Some(f), Some(k)) = (from, to) {
-            let (a, b) = (points[f], points[t - 1 + k]);
-            if let (Some(a), Some(b)) = (a, b) {
-                let d_m = leg_clearance(checker.world(), &a, &b).0;
-                if d_m < checker.world().buffer {
-                    let why = ItemFault::JumpLeg {
-                        target: t,
-                        from: f + 1,
-                        clearance: d_m,
-                    };
-                    return Err(refuse(d, why));
-                }
-            }
+    // A DO_JUMP flies straight from the last point before it to its target.
+    for j in &flight.jumps {
+        if let Err(fault) = judge(&j.a, &j.b) {
+            let why = ItemFault::JumpLeg {
+                target: j.target,
+                from: j.from + 1,
+                why: fault.into(),
+            };
+            return Err(refuse(j.jump, why));
         }
     }
     // Assemble, renumbering DO_JUMP targets (1-based places).
@@ -391,16 +364,25 @@ fn make_safe(
         }
     }
     let added = items.len() - plan.items.len();
+    let flown = flight.chain.iter().filter(|f| !f.climb).count();
     let report = MissionReport {
         items_in: plan.items.len(),
-        positioned: chain.len(),
-        legs: chain.len().saturating_sub(1),
+        positioned: flown,
+        legs: flown.saturating_sub(1),
+        notes: flight.notes.clone(),
         replanned,
         added,
         items_out: items.len(),
         min_clearance: f64::INFINITY,
         out: String::new(),
     };
+    let mut report = report;
+    if !plan.rally_points.is_empty() {
+        report.notes.push(format!(
+            "{} rally point(s) kept and checked as points (outside the buildings' buffer and the no-fly volumes); the autopilot's own RTL path to a rally point is not judged",
+            plan.rally_points.len()
+        ));
+    }
     Ok((
         PlanFile {
             items,

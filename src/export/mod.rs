@@ -12,6 +12,7 @@
 //! (the fence's volumes, the anchor) and the model crate.
 
 pub mod clearance;
+pub mod flown;
 mod geojson;
 mod kml;
 pub mod mission;
@@ -115,6 +116,17 @@ pub enum ExportError {
         /// The world's buffer.
         buffer: f64,
     },
+    /// A written leg that leaves the geofence.
+    #[error("{leg} as written breaches the geofence: {why}; nothing written")]
+    LegInFence {
+        /// Which leg.
+        leg: String,
+        /// The fence's words.
+        why: String,
+    },
+    /// The written mission's flight cannot be read back.
+    #[error(transparent)]
+    Flown(#[from] flown::FlownError),
     /// The plan file could not be written or read.
     #[error(transparent)]
     File(#[from] PlanFileError),
@@ -168,7 +180,7 @@ pub fn write_path(
     match ExportFormat::of(out)? {
         f @ (ExportFormat::Plan | ExportFormat::Waypoints) => {
             let plan = path_mission(frame, path, settings, f)?;
-            clearance::check_written(world, frame, &plan, f)?;
+            clearance::check_written(world, frame, &plan, f, None)?;
             plan_file::write(out, &plan)?;
         }
         ExportFormat::GeoJson => {
@@ -181,5 +193,7 @@ pub fn write_path(
     Ok(())
 }
 
+#[cfg(test)]
+mod flown_tests;
 #[cfg(test)]
 mod tests;

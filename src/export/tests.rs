@@ -42,7 +42,7 @@ fn a_written_leg_closer_to_a_building_than_the_buffer_is_refused() {
     ];
     for format in [ExportFormat::Plan, ExportFormat::Waypoints] {
         let plan = path_mission(&f, &path, &MissionSettings::default(), format).unwrap();
-        let e = clearance::check_written(&w, &f, &plan, format).unwrap_err();
+        let e = clearance::check_written(&w, &f, &plan, format, None).unwrap_err();
         assert!(
             e.to_string().starts_with("the leg from item 1 to item 2 as written passes 19.99 m from obstacles[0], less than the buffer 20 m"),
             "{e}"
@@ -63,12 +63,8 @@ fn a_path_planned_with_the_margin_clears_the_buffer_once_rounded() {
     assert!(path.len() > 2, "around or over the building: {path:?}");
     for format in [ExportFormat::Plan, ExportFormat::Waypoints] {
         let plan = path_mission(&f, &path, &MissionSettings::default(), format).unwrap();
-        clearance::check_written(&w, &f, &plan, format).unwrap();
-        let pts = clearance::positioned(&f, &plan);
-        for leg in pts.windows(2) {
-            let d = clearance::leg_clearance(&w, &leg[0].1, &leg[1].1).0;
-            assert!(d >= w.buffer, "{d}");
-        }
+        let d = clearance::check_written(&w, &f, &plan, format, None).unwrap();
+        assert!(d >= w.buffer, "{d}");
     }
 }
 

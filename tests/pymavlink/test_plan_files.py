@@ -25,7 +25,6 @@ BUILDINGS = [  # config/worlds/paper.yaml
     [600, 150, 0, 760, 330, 110],
     [680, 620, 0, 850, 820, 190],
 ]
-NAV = {16, 17, 19, 21, 22}
 
 
 def world(tmp_path):
@@ -69,15 +68,31 @@ def segment_box_distance(a, b, box):
     return min(f(0.0), f(1.0), f((lo + hi) / 2))
 
 
-def legs(items):
-    """The straight legs between consecutive positioned navigation items, as MISSION_ITEM_INT
-    carries them (1e-7 degrees), in world metres (relative altitudes above the ground)."""
-    pts = []
+def legs(items, home=(0.0, 0.0)):
+    """The straight legs flown, as MISSION_ITEM_INT carries the points (1e-7 degrees), in world
+    metres (relative altitudes above the ground at home), as PX4 and ArduPilot fly them: a
+    take-off climbs over home; waypoints and loiters (16, 17, 19) at their points; a landing
+    (21) flies level over its spot at the height flown, then descends; RTL (20) over home at
+    the height flown but at least 15 m (ArduCopter's RTL_ALT); ROI and DO items are not flown
+    to. DO_JUMP legs are not listed."""
+    pts, z = [], None
     for it in items:
         lat, lon, alt = it["params"][4:7]
-        if it["command"] in NAV and it["frame"] in (3, 6) and lat is not None and (lat, lon) != (0, 0):
-            x, y = to_world(round(lat * 1e7) / 1e7, round(lon * 1e7) / 1e7)
-            pts.append((x, y, alt))
+        cmd = it["command"]
+        placed = it["frame"] in (3, 6) and lat is not None and (lat, lon) != (0, 0)
+        xy = to_world(round(lat * 1e7) / 1e7, round(lon * 1e7) / 1e7) if placed else None
+        if cmd == 22:
+            p = (*home, alt)
+        elif cmd in (16, 17, 19) and placed:
+            p = (*xy, alt)
+        elif cmd == 21 and placed:
+            p = (*xy, z if z is not None else alt + 15)
+        elif cmd == 20:
+            p = (*home, max(z if z is not None else 0.0, 15.0))
+        else:
+            continue
+        z = p[2]
+        pts.append(p)
     return list(zip(pts, pts[1:]))
 
 

@@ -20,6 +20,14 @@ pub enum PlanFileError {
         /// The file.
         path: String,
     },
+    /// A `.mission` that is QGroundControl's old JSON mission file, not WPL text.
+    #[error(
+        "'{path}' is QGroundControl's old JSON .mission file, not QGC WPL 110 text: open it in QGroundControl and save it as a .plan"
+    )]
+    OldQgcMission {
+        /// The file.
+        path: String,
+    },
     /// Larger than [`super::MAX_FILE_BYTES`].
     #[error("'{path}' is larger than {limit} bytes, more than a plan file holds")]
     TooLarge {

@@ -177,7 +177,8 @@ impl Format {
 }
 
 /// Reads a plan file by its extension (`.plan`: QGroundControl JSON; `.waypoints`, `.txt`,
-/// `.mission`: QGC WPL 110), refusing more than [`MAX_FILE_BYTES`].
+/// `.mission`: QGC WPL 110), refusing more than [`MAX_FILE_BYTES`]; a WPL-named file whose
+/// text is JSON (QGroundControl's old `.mission`) is refused as such.
 pub fn read(path: &Path) -> Result<PlanFile, PlanFileError> {
     let name = path.display().to_string();
     let format = Format::of(path).ok_or_else(|| PlanFileError::Extension { path: name.clone() })?;
@@ -198,6 +199,10 @@ pub fn read(path: &Path) -> Result<PlanFile, PlanFileError> {
     }
     let text =
         String::from_utf8(bytes).map_err(|_| PlanFileError::NotUtf8 { path: name.clone() })?;
+    // `.mission` is WPL text for Mission Planner but QGroundControl's old JSON for QGC.
+    if format == Format::Wpl && text.trim_start().starts_with('{') {
+        return Err(PlanFileError::OldQgcMission { path: name });
+    }
     parse(&text, format, &name)
 }
 

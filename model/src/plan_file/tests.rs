@@ -90,7 +90,16 @@ fn a_plan_reads_back_what_was_written_in_both_formats() {
     let text = to_text(&plan, Format::Wpl);
     assert!(text.starts_with("QGC WPL 110\n0\t1\t0\t16\t"), "{text}");
     let back = parse(&text, Format::Wpl, "t.waypoints").unwrap();
-    same_items(&plan.items, &back.items, 1e-8);
+    // A WPL file writes NaN ("unset") as 0, as Mission Planner does.
+    let unset_as_0: Vec<MissionFileItem> = plan
+        .items
+        .iter()
+        .map(|it| MissionFileItem {
+            params: it.params.map(|v| if v.is_nan() { 0.0 } else { v }),
+            ..*it
+        })
+        .collect();
+    same_items(&unset_as_0, &back.items, 1e-8);
     let h = back.home.unwrap();
     assert!((h.lat - ZURICH.lat).abs() < 1e-8 && (h.alt - 488.0).abs() < 1e-6);
 }
@@ -281,4 +290,46 @@ fn items_go_to_the_wire_layout_scaled_as_qgroundcontrol_and_mavsdk_do() {
             .iter()
             .all(|f| f.mission_type == raw::MISSION_TYPE_FENCE)
     );
+}
+
+#[test]
+fn a_waypoints_file_writes_nan_params_as_0_as_mission_planner_does() {
+    let mut wp = MissionFileItem::waypoint(47.39, 8.54, 20.0);
+    wp.params[3] = f64::NAN;
+    let plan = PlanFile {
+        items: vec![wp],
+        ..PlanFile::default()
+    };
+    let text = to_text(&plan, Format::Wpl);
+    assert!(!text.to_ascii_lowercase().contains("nan"), "{text}");
+    let line = text.lines().nth(2).unwrap();
+    assert_eq!(line.split('\t').nth(7), Some("0.000000"), "{line}");
+    // `nan`, as mavwp writes it, is still read.
+    let mut fields: Vec<&str> = line.split('\t').collect();
+    fields[7] = "nan";
+    let mavwp = format!(
+        "{}{}\n",
+        text.strip_suffix(&format!("{line}\n")).unwrap(),
+        fields.join("\t")
+    );
+    let back = parse(&mavwp, Format::Wpl, "m.waypoints").unwrap();
+    assert!(back.items[0].params[3].is_nan(), "{mavwp}");
+}
+
+#[test]
+fn a_qgc_json_mission_file_is_refused_not_read_as_wpl() {
+    let dir = tempfile::tempdir().unwrap();
+    let old = dir.path().join("old.mission");
+    std::fs::write(
+        &old,
+        "{\n  \"MAV_AUTOPILOT\": 3,\n  \"items\": [],\n  \"version\": 2\n}\n",
+    )
+    .unwrap();
+    let e = read(&old).unwrap_err();
+    assert!(matches!(e, PlanFileError::OldQgcMission { .. }), "{e}");
+    assert!(e.to_string().contains("save it as a .plan"), "{e}");
+    // A WPL .mission (Mission Planner's) is read.
+    let wpl = dir.path().join("mp.mission");
+    std::fs::write(&wpl, to_text(&sample(), Format::Wpl)).unwrap();
+    assert_eq!(read(&wpl).unwrap().items.len(), sample().items.len());
 }

@@ -198,10 +198,11 @@ fn line(out: &mut String, seq: usize, current: bool, it: &MissionFileItem) {
 }
 
 /// `v` with `digits` decimals, or as many as it needs to read back the same f64 when that is
-/// more; NaN as `nan` (what pymavlink's `mavwp` writes and reads).
+/// more; NaN (a `.plan`'s "unset", null) as 0, as Mission Planner writes it (the reader still
+/// takes `nan`, which pymavlink's `mavwp` writes).
 fn number(v: f64, digits: usize) -> String {
     if v.is_nan() {
-        return "nan".to_string();
+        return number(0.0, digits);
     }
     let fixed = format!("{v:.digits$}");
     if fixed.parse::<f64>().ok() == Some(v) || digits >= 8 {
