@@ -83,6 +83,8 @@ pub async fn run(
         // A fence not understood: no plan is flown (a multicopter brakes and holds) and
         // nothing engages, until it is read (the fence task says why every 10 s).
         let blocked = shared.fence_blocked.load(Ordering::Relaxed);
+        // The goal's generation, read before the goal: a goal sent meanwhile is newer.
+        let began = shared.goal_tag.began();
         let guide = match (reference.as_mut(), *goal.borrow()) {
             (Some(r), Some(g)) if !blocked => Guide::Path(r, g),
             _ => Guide::None,
@@ -109,8 +111,12 @@ pub async fn run(
         if ev.went_stale || ev.resumed {
             shared.healthy.store(ev.resumed, Ordering::Relaxed);
         }
-        // The flag is the mission's: the router clears it when it accepts a new goal.
-        if ev.at_goal && !shared.goal_reached.swap(true, Ordering::Relaxed) {
+        // Only the goal this tick began on counts (the router or the mission may have handed
+        // out a new one meanwhile); the flag is said once, cleared with each new goal.
+        if ev.at_goal
+            && shared.goal_tag.reached_at(began)
+            && !shared.goal_reached.swap(true, Ordering::Relaxed)
+        {
             tracing::info!("goal reached");
             shared.say(
                 &out,

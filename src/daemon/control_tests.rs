@@ -35,6 +35,7 @@ fn shared_on(sim: Option<skylane_model::sim_clock::SimClock>) -> Arc<Shared> {
         counters: Counters::default(),
         healthy: AtomicBool::new(true),
         goal_reached: AtomicBool::new(false),
+        goal_tag: Default::default(),
         fence_settled: AtomicBool::new(true),
         fence_blocked: AtomicBool::new(false),
         fence_stage: std::sync::atomic::AtomicU8::new(0),

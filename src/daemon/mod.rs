@@ -25,6 +25,7 @@ mod control_tests;
 mod counters;
 mod error;
 pub mod fence;
+pub mod goal_tag;
 pub mod link;
 pub mod loop_waits;
 pub mod messages;
@@ -98,8 +99,10 @@ pub struct Shared {
     pub counters: Counters,
     /// Healthy (heartbeat ACTIVE) or not (CRITICAL).
     pub healthy: AtomicBool,
-    /// The goal reached.
+    /// The goal reached (said once per goal; the mission reads [`Shared::goal_tag`]).
     pub goal_reached: AtomicBool,
+    /// Which goal was reached: each goal's generation ([`goal_tag::GoalTag`]).
+    pub goal_tag: goal_tag::GoalTag,
     /// The autopilot's geofence is known (downloaded, its limits read) or went unanswered: a
     /// goto mission may engage.
     pub fence_settled: AtomicBool,
@@ -328,6 +331,7 @@ impl Daemon {
             counters,
             healthy: AtomicBool::new(true),
             goal_reached: AtomicBool::new(false),
+            goal_tag: goal_tag::GoalTag::default(),
             fence_settled: AtomicBool::new(false),
             fence_blocked: AtomicBool::new(false),
             fence_stage: AtomicU8::new(0),

@@ -27,14 +27,14 @@ use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
 use super::fence::Fence;
-use super::fence::download::{Ask, Download, MAX_MISSION_ITEMS};
+use super::fence::download::{Ask, Download, MAX_MISSION_ITEMS, RETRY_AFTER_S};
 use super::waits::MissionWait;
 use super::{Dest, Outgoing, Shared, Telemetry, messages};
 use crate::control::dialect::{self, Stack};
 use crate::geometry::Vec3;
 use crate::mission::{self, Checks, Frames, ItemZero, Mission, MissionError, RawMissionItem};
 use crate::world::World;
-use sequencer::{Input, Sequencer};
+use sequencer::{Input, Replaced, Sequencer};
 
 /// Seconds between downloads when nothing says the mission changed (ArduPilot).
 pub const REFRESH_S: f64 = 30.0;
@@ -42,6 +42,51 @@ pub const REFRESH_S: f64 = 30.0;
 pub const BACKSTOP_S: f64 = 300.0;
 /// Seconds between looks.
 const TICK_S: f64 = 0.1;
+/// Seconds before a command not seen taken (LAND, set-current) is sent again.
+const RESEND_S: f64 = 1.0;
+/// Times a command is sent again before giving up (and saying so).
+const RESENDS: u32 = 5;
+
+/// A command sent until the autopilot shows it taken, bounded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Resend<T> {
+    /// What was sent.
+    pub what: T,
+    /// When to send it again.
+    pub at: f64,
+    /// Sent again so many times.
+    pub tries: u32,
+}
+
+impl<T: Copy> Resend<T> {
+    /// `what` sent at `now`.
+    pub fn new(what: T, now: f64) -> Self {
+        Resend {
+            what,
+            at: now + RESEND_S,
+            tries: 0,
+        }
+    }
+
+    /// At `now`, not yet `taken`: `Ok(Some(what))` to send again, `Err(what)` when the
+    /// retries are spent (say so), `Ok(None)` otherwise.
+    pub fn due(&mut self, now: f64, taken: bool) -> Result<Option<T>, T> {
+        if taken || now < self.at {
+            return Ok(None);
+        }
+        if self.tries >= RESENDS {
+            return Err(self.what);
+        }
+        self.tries += 1;
+        self.at = now + RESEND_S;
+        Ok(Some(self.what))
+    }
+}
+
+/// MAV_CMD_NAV_LAND's params, PX4's and MAVSDK's convention (`ActionImpl::land_async`):
+/// params 1-3 zero (no abort altitude, no precision land), yaw (param4) NaN = keep the
+/// heading (0 would mean face north), latitude, longitude, altitude NaN = here.
+pub const LAND_PARAMS: [f32; 7] = [0.0, 0.0, 0.0, f32::NAN, f32::NAN, f32::NAN, f32::NAN];
 
 /// What the router hears about the autopilot's mission.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,6 +171,9 @@ pub fn refusal_text(e: &MissionError) -> String {
         MissionError::NotFlown { seq, name } => (*seq, name.clone()),
         MissionError::Terrain { seq, .. } => (*seq, "terrain frame".into()),
         MissionError::Frame { seq, frame } => (*seq, format!("frame {frame}")),
+        MissionError::Unplaceable { seq, why } if why.contains("no global position") => {
+            (*seq, "no global position".into())
+        }
         MissionError::Unplaceable { seq, .. } => (*seq, "not placed".into()),
         MissionError::Blocked { seq, why } if why.contains("buffer zone") => {
             (*seq, "in a building".into())
@@ -138,6 +186,17 @@ pub fn refusal_text(e: &MissionError) -> String {
         MissionError::TooMany(n) => return format!("skylane: mission refused, {n} items"),
     };
     format!("skylane: mission refused: item {seq} {what}")
+}
+
+/// In the local frame (no GPS) an item that does not place is a global one: says why.
+fn no_gps(e: MissionError, local: bool) -> MissionError {
+    match e {
+        MissionError::Unplaceable { seq, why } if local => MissionError::Unplaceable {
+            seq,
+            why: format!("no global position (no GPS: only LOCAL_NED items are flown; {why})"),
+        },
+        e => e,
+    }
 }
 
 /// Stores what the mission waits for, for the goto loop's waits reporter to say (on entry,
@@ -166,6 +225,13 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
     let mut refused: Option<MissionError> = None;
     let mut flying: Option<Sequencer> = None;
     let mut handed: Option<Vec3> = None;
+    // The generation of the goal handed out (`Shared::goal_tag`): only its reach counts.
+    let mut handed_gen = 0u64;
+    let mut landing: Option<Resend<()>> = None;
+    let mut setting: Option<Resend<u16>> = None;
+    let mut asked_at = f64::NEG_INFINITY;
+    // Where a mission changed mid-flight paused (the waits reporter says it).
+    let mut changed_at: Option<u16> = None;
     wait(&shared, Some(MissionWait::Download));
     let mut tick = tokio::time::interval(shared.wall(TICK_S));
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
@@ -175,8 +241,9 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
         let stack = t
             .identity
             .and_then(|i| dialect::stack_of(cfg.mavlink.autopilot, i.autopilot));
+        // No GPS (the local frame flown): LOCAL_NED items are flown, global ones refused.
         let ready = t.heartbeat_at.is_some()
-            && t.anchor.can_place()
+            && (t.anchor.can_place() || shared.local_frame.load(Ordering::Relaxed))
             && shared.fence_settled.load(Ordering::Relaxed);
         let step = tokio::select! {
             _ = cancel.cancelled() => break,
@@ -195,8 +262,9 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
                         total.is_some_and(|t| t != n)
                     };
                     total = Some(n);
-                    if changed && ready {
+                    if changed && ready && !dl.busy() {
                         asked_for = Some(id);
+                        asked_at = now;
                         dl.start(now)
                     } else {
                         Default::default()
@@ -205,6 +273,11 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
                 None => break,
             },
             _ = tick.tick() => {
+                // A download for a new mission id that failed: asked again after a while,
+                // not only at the backstop.
+                if asked_for.is_some() && !dl.busy() && now >= asked_at + RETRY_AFTER_S {
+                    asked_for = None;
+                }
                 if ready && now >= next_refresh && !dl.busy() {
                     next_refresh = now + if seen_id { BACKSTOP_S } else { REFRESH_S };
                     dl.start(now)
@@ -243,7 +316,8 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
         if read_key != Some(key) {
             read_key = Some(key);
             let fence = ch.fence.borrow().clone();
-            match read(&list.0, stack, &t, &world, &fence, &profile) {
+            let local = shared.local_frame.load(Ordering::Relaxed);
+            match read(&list.0, stack, &t, &world, &fence, &profile).map_err(|e| no_gps(e, local)) {
                 Ok(m) => {
                     let same = flying.as_ref().is_some_and(|f| *f.mission() == m);
                     if !same {
@@ -255,16 +329,50 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
                             m.steps.len()
                         );
                         shared.say(&ch.out, MavSeverity::MAV_SEVERITY_INFO, &text);
-                        flying = Some(Sequencer::new(m));
+                        let at = flying.as_ref().and_then(|f| f.item());
+                        let kept = match flying.as_mut() {
+                            Some(f) => f.replace(m, t.state.pos, cfg.mission.auto_engage),
+                            None => {
+                                flying = Some(Sequencer::new(m));
+                                Replaced::New
+                            }
+                        };
+                        match kept {
+                            Replaced::Kept(Some(g)) => {
+                                handed_gen = hand(&shared, &ch, &mut handed, Some(g));
+                            }
+                            Replaced::Kept(None) => {}
+                            Replaced::Changed(news) => {
+                                tracing::warn!("{news}");
+                                let n = at.unwrap_or(0);
+                                let text = if cfg.mission.auto_engage {
+                                    format!("skylane: mission changed at item {n}, flying new")
+                                } else {
+                                    changed_at = at;
+                                    format!("skylane: mission changed, paused at item {n}")
+                                };
+                                shared.say(&ch.out, MavSeverity::MAV_SEVERITY_WARNING, &text);
+                                shared.cruise.store(0, Ordering::Relaxed);
+                                handed_gen = hand(&shared, &ch, &mut handed, None);
+                                landing = None;
+                                setting = None;
+                            }
+                            Replaced::New => {
+                                // A new mission flies at the profile's cruise.
+                                shared.cruise.store(0, Ordering::Relaxed);
+                            }
+                        }
                     }
                     refused = None;
                 }
                 Err(e) => {
                     // Never half flown: the old mission stops too, the vehicle holds.
                     if flying.take().is_some() || handed.is_some() {
-                        ch.goal.send_replace(None);
-                        handed = None;
+                        handed_gen = hand(&shared, &ch, &mut handed, None);
                     }
+                    shared.cruise.store(0, Ordering::Relaxed);
+                    landing = None;
+                    setting = None;
                     tracing::warn!("{e}");
                     shared.say(
                         &ch.out,
@@ -284,6 +392,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
         let goal_now = *ch.goal.borrow();
         if goal_now.is_some() && goal_now != handed {
             handed = goal_now;
+            handed_gen = 0;
             if let Some(line) = seq.ground_goal() {
                 tracing::warn!("{line}");
                 let text = "skylane: mission paused, GCS goal";
@@ -297,26 +406,81 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
         let o = seq.tick(&Input {
             now,
             pos: t.state.pos,
-            reached: shared.goal_reached.load(Ordering::Relaxed),
+            reached: shared.goal_tag.is_reached(handed_gen),
             in_control,
             current,
         });
-        act(&shared, &ch, target, &o, &mut handed);
+        if let Some(g) = o.goal {
+            handed_gen = hand(&shared, &ch, &mut handed, Some(g));
+        }
+        if let Some(next) = o.set_current {
+            setting = Some(Resend::new(next, now));
+        }
+        if o.land {
+            landing = Some(Resend::new((), now));
+        }
+        act(&shared, &ch, target, &o);
+        // LAND again until the autopilot left the control mode (its LAND) or disarmed.
+        if let Some(l) = landing.as_mut() {
+            match l.due(now, !in_control) {
+                Ok(Some(())) => land(&shared, &ch, target),
+                Ok(None) => {}
+                Err(()) => {
+                    landing = None;
+                    let line = "mission: the autopilot did not take LAND (still in the \
+                                control mode after the retries): land it from the ground station";
+                    tracing::warn!("{line}");
+                    let text = "skylane: LAND not taken, land manually";
+                    shared.say(&ch.out, MavSeverity::MAV_SEVERITY_CRITICAL, text);
+                }
+            }
+        }
+        // The current item the autopilot echoes must be the one set (PX4 ignores a
+        // set-current during a transfer): set again, bounded, only with control.
+        if let Some(s) = setting.as_mut() {
+            let taken = current == Some(s.what);
+            match s.due(now, taken || !in_control) {
+                Ok(Some(next)) => {
+                    let msg = messages::set_current(next, target);
+                    shared.queue(&ch.out, Dest::Autopilot, msg);
+                }
+                Ok(None) if taken => setting = None,
+                Ok(None) => {}
+                Err(next) => {
+                    setting = None;
+                    tracing::warn!(
+                        "mission: the autopilot's current item stays {current:?}, not {next}"
+                    );
+                }
+            }
+        }
+        if seq.paused().is_none() {
+            changed_at = None;
+        }
         let paused = seq
             .paused()
-            .map(|_| MissionWait::Paused(seq.item().unwrap_or(0)));
+            .map(|_| MissionWait::Paused(seq.item().or(changed_at).unwrap_or(0)));
         wait(&shared, paused);
     }
 }
 
-/// Carries out one tick's output.
-fn act(
-    shared: &Shared,
-    ch: &MissionChannels,
-    target: (u8, u8),
-    o: &sequencer::Output,
-    handed: &mut Option<Vec3>,
-) {
+/// Hands goal `g` to the goal watch (`None`: hold): its generation.
+fn hand(shared: &Shared, ch: &MissionChannels, handed: &mut Option<Vec3>, g: Option<Vec3>) -> u64 {
+    shared.goal_reached.store(false, Ordering::Relaxed);
+    *handed = g;
+    ch.goal.send_replace(g);
+    shared.goal_tag.handed()
+}
+
+/// Commands the autopilot's LAND.
+fn land(shared: &Shared, ch: &MissionChannels, target: (u8, u8)) {
+    tracing::info!("mission: commanding the autopilot's LAND (MAV_CMD_NAV_LAND)");
+    let msg = messages::command(MavCmd::MAV_CMD_NAV_LAND, LAND_PARAMS, target);
+    shared.queue(&ch.out, Dest::Autopilot, msg);
+}
+
+/// Carries out one tick's output (the goal is handed out by the caller).
+fn act(shared: &Shared, ch: &MissionChannels, target: (u8, u8), o: &sequencer::Output) {
     for (seq, text) in &o.reached {
         tracing::info!("mission item {seq}: {text}");
         shared.queue(&ch.out, Dest::All, messages::item_reached(*seq));
@@ -328,7 +492,9 @@ fn act(
     }
     if let Some(n) = &o.news {
         tracing::info!("{n}");
-        let text = if n.starts_with("mission paused") {
+        let text = if n.starts_with("mission changed") {
+            "skylane: mission changed on the autopilot"
+        } else if n.starts_with("mission paused") {
             "skylane: mission paused (override)"
         } else if n.starts_with("mission resumed") {
             "skylane: mission resumed"
@@ -341,11 +507,6 @@ fn act(
         shared.cruise.store(v.to_bits(), Ordering::Relaxed);
         tracing::info!("mission: cruise speed {v:.1} m/s");
     }
-    if let Some(g) = o.goal {
-        shared.goal_reached.store(false, Ordering::Relaxed);
-        *handed = Some(g);
-        ch.goal.send_replace(Some(g));
-    }
     if let Some(next) = o.set_current {
         shared.queue(
             &ch.out,
@@ -354,8 +515,6 @@ fn act(
         );
     }
     if o.land {
-        tracing::info!("mission: commanding the autopilot's LAND (MAV_CMD_NAV_LAND)");
-        let msg = messages::command(MavCmd::MAV_CMD_NAV_LAND, [0.0; 7], target);
-        shared.queue(&ch.out, Dest::Autopilot, msg);
+        land(shared, ch, target);
     }
 }

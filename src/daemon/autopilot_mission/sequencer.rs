@@ -16,6 +16,22 @@ pub enum Pause {
     Override,
     /// A goal from a ground station is flown instead.
     GroundGoal,
+    /// The mission on the autopilot changed while it was flown.
+    Changed,
+}
+
+/// What a re-read mission did to the one flown ([`Sequencer::replace`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Replaced {
+    /// The same items (only home or the origin moved): the step flown is kept, its point
+    /// placed anew (a new goal if it is being flown to).
+    Kept(Option<Vec3>),
+    /// Other items while flying: paused (or, with `--auto-engage`, flown from the
+    /// autopilot's current item); what to say.
+    Changed(String),
+    /// Not flying yet (or done): the new mission is flown from the autopilot's current item,
+    /// a pause kept.
+    New,
 }
 
 /// What the sequencer sees each tick.
@@ -107,6 +123,53 @@ impl Sequencer {
         }
     }
 
+    /// The same items as `other` (numbers and commands): only their points may differ.
+    fn same_items(&self, other: &Mission) -> bool {
+        let a = &self.mission.steps;
+        let b = &other.steps;
+        a.len() == b.len()
+            && a.iter().zip(b).all(|(x, y)| {
+                x.seq == y.seq
+                    && std::mem::discriminant(&x.action) == std::mem::discriminant(&y.action)
+            })
+    }
+
+    /// A re-read `mission` replaces the one flown, from `pos`. Never restarts silently from a
+    /// possibly stale MISSION_CURRENT: the same items keep the step flown (and its timers);
+    /// other items mid-flight pause until the pilot selects the control mode again, or with
+    /// `auto_engage` are flown from the autopilot's current item (said first).
+    pub fn replace(&mut self, mission: Mission, pos: Vec3, auto_engage: bool) -> Replaced {
+        let flying = matches!(self.phase, Phase::Going(_) | Phase::Holding(_));
+        if self.same_items(&mission) {
+            self.mission = mission;
+            if let Phase::Going(_) = self.phase {
+                let g = self.goal_of(pos).unwrap_or(pos);
+                self.phase = Phase::Going(g);
+                return Replaced::Kept(Some(g));
+            }
+            return Replaced::Kept(None);
+        }
+        let item = self.item().unwrap_or(0);
+        self.mission = mission;
+        self.at = 0;
+        if !flying {
+            self.phase = Phase::Idle;
+            return Replaced::New;
+        }
+        self.phase = Phase::Idle;
+        if auto_engage {
+            Replaced::Changed(format!(
+                "mission changed on the autopilot at item {item}: flying the new mission from the autopilot's current item"
+            ))
+        } else {
+            self.paused = Some(Pause::Changed);
+            Replaced::Changed(format!(
+                "mission changed on the autopilot: paused at item {item}; select the control \
+                 mode again to fly the new mission from the autopilot's current item"
+            ))
+        }
+    }
+
     /// A goal not handed out by the sequencer is flown (a ground station's): paused.
     pub fn ground_goal(&mut self) -> Option<String> {
         if self.done() || self.paused.is_some() {
@@ -130,11 +193,28 @@ impl Sequencer {
         let back = !self.was_in_control && i.in_control;
         self.was_in_control = i.in_control;
         if self.phase == Phase::Idle {
+            if back && self.paused.is_some() {
+                self.paused = None;
+                out.news = Some("mission resumed".into());
+            }
+            if self.paused.is_some() {
+                return out;
+            }
             let from = i.current.unwrap_or(0);
-            self.at = self
+            let at = self
                 .mission
                 .resume_at(from)
                 .unwrap_or(self.mission.steps.len());
+            // Nothing is commanded without control: a LAND (after any speed changes) waits
+            // until skylane has control (the pilot's OFFBOARD/GUIDED, or the engage).
+            let lands = self.mission.steps[at.min(self.mission.steps.len())..]
+                .iter()
+                .find(|s| !matches!(s.action, Action::Speed { .. }))
+                .is_some_and(|s| s.action == Action::Land { over: None });
+            if lands && !i.in_control {
+                return out;
+            }
+            self.at = at;
             self.begin(i, &mut out);
             return out;
         }

@@ -150,3 +150,107 @@ fn a_land_here_item_lands_at_once_and_an_empty_mission_is_complete() {
         Some("mission complete")
     );
 }
+
+fn land_here() -> Mission {
+    let mut m = mission();
+    m.steps = vec![Step {
+        seq: 6,
+        action: Action::Land { over: None },
+    }];
+    m
+}
+
+#[test]
+fn a_new_sequencer_never_commands_land_without_control() {
+    let mut s = Sequencer::new(land_here());
+    // The pilot re-armed in LOITER, MISSION_CURRENT still at the LAND item.
+    let o = s.tick(&Input {
+        current: Some(6),
+        ..input(0.0, false, false)
+    });
+    assert!(!o.land, "LAND commanded without control: {o:?}");
+    assert!(o.set_current.is_none());
+    let o = s.tick(&Input {
+        current: Some(6),
+        ..input(1.0, false, true)
+    });
+    assert!(o.land, "with control it lands");
+}
+
+#[test]
+fn a_rebuilt_sequencer_keeps_the_pause() {
+    let mut s = Sequencer::new(mission());
+    s.tick(&input(0.0, false, true));
+    s.tick(&input(1.0, false, false)); // the pilot leaves: paused
+    assert_eq!(s.paused(), Some(Pause::Override));
+    // Home moved: the same items, re-placed.
+    let mut moved = mission();
+    moved.steps[0].action = Action::TakeOff { z: 25.0 };
+    assert_eq!(
+        s.replace(moved, Vec3::new(1.0, 2.0, 0.0), false),
+        Replaced::Kept(Some(Vec3::new(1.0, 2.0, 25.0)))
+    );
+    assert_eq!(s.paused(), Some(Pause::Override), "the pause survives");
+    assert!(s.tick(&input(2.0, true, false)).reached.is_empty());
+}
+
+#[test]
+fn a_re_read_mission_with_the_same_items_keeps_the_step_flown_and_its_timer() {
+    let mut s = Sequencer::new(mission());
+    s.tick(&input(0.0, false, true));
+    s.tick(&input(1.0, true, true)); // take-off done
+    s.tick(&input(2.0, true, true)); // item 2, speed, flying to item 4
+    s.tick(&input(3.0, true, true)); // at item 4: holding 5 s
+    let mut moved = mission();
+    moved.steps[3] = wp(4, 101.0, 5.0);
+    assert_eq!(s.replace(moved, Vec3::zeros(), false), Replaced::Kept(None));
+    assert_eq!(
+        s.item(),
+        Some(4),
+        "the same step, although MISSION_CURRENT says 0"
+    );
+    assert!(
+        s.tick(&input(7.9, true, true)).reached.is_empty(),
+        "the same timer"
+    );
+    let o = s.tick(&input(8.0, true, true));
+    assert_eq!(o.reached, vec![(4, "waypoint 2/2 reached".to_string())]);
+}
+
+#[test]
+fn a_mission_changed_mid_flight_pauses_until_the_mode_is_selected_again() {
+    let mut s = Sequencer::new(mission());
+    s.tick(&input(0.0, false, true));
+    s.tick(&input(1.0, true, true)); // flying to item 2
+    let mut other = mission();
+    other.steps.remove(2);
+    let Replaced::Changed(news) = s.replace(other.clone(), Vec3::zeros(), false) else {
+        panic!("not said")
+    };
+    assert!(news.contains("paused at item 2"), "{news}");
+    assert_eq!(s.paused(), Some(Pause::Changed));
+    let o = s.tick(&input(2.0, true, true));
+    assert_eq!(o, Output::default(), "held, nothing flown");
+    s.tick(&input(3.0, false, false));
+    let o = s.tick(&Input {
+        current: Some(4),
+        ..input(4.0, false, true)
+    });
+    assert_eq!(
+        o.goal,
+        Some(Vec3::new(100.0, 0.0, 20.0)),
+        "from MISSION_CURRENT"
+    );
+    // With --auto-engage: said, flown from the current item at once.
+    let mut s = Sequencer::new(mission());
+    s.tick(&input(0.0, false, true));
+    assert!(matches!(
+        s.replace(other, Vec3::zeros(), true),
+        Replaced::Changed(_)
+    ));
+    let o = s.tick(&Input {
+        current: Some(4),
+        ..input(1.0, false, true)
+    });
+    assert_eq!(o.goal, Some(Vec3::new(100.0, 0.0, 20.0)));
+}

@@ -30,6 +30,7 @@ fn shared() -> Arc<Shared> {
         counters: Counters::default(),
         healthy: AtomicBool::new(true),
         goal_reached: AtomicBool::new(false),
+        goal_tag: Default::default(),
         fence_settled: AtomicBool::new(false),
         fence_blocked: AtomicBool::new(false),
         fence_stage: AtomicU8::new(0),

@@ -218,6 +218,7 @@ async fn apply(
     if let Some(g) = fx.goal {
         shared.goal_reached.store(false, Ordering::Relaxed);
         ch.goal.send_replace(Some(g));
+        shared.goal_tag.handed();
         shared.engage_requests.fetch_add(1, Ordering::Relaxed);
     }
     if let Some(t) = fx.target {
