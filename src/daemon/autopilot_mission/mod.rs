@@ -188,6 +188,18 @@ pub fn refusal_text(e: &MissionError) -> String {
     format!("skylane: mission refused: item {seq} {what}")
 }
 
+/// A mission's points can be placed: through the anchor, or the local frame flown (no GPS:
+/// LOCAL_NED items; global ones are refused).
+fn placeable(t: &Telemetry, local_frame: bool) -> bool {
+    t.anchor.can_place() || local_frame
+}
+
+/// A download asked for a new mission id is over (done or failed) for [`RETRY_AFTER_S`]:
+/// the id may be asked for again (not only at the [`BACKSTOP_S`] backstop).
+fn ask_again(asked: bool, busy: bool, now: f64, asked_at: f64) -> bool {
+    asked && !busy && now >= asked_at + RETRY_AFTER_S
+}
+
 /// In the local frame (no GPS) an item that does not place is a global one: says why.
 fn no_gps(e: MissionError, local: bool) -> MissionError {
     match e {
@@ -243,7 +255,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
             .and_then(|i| dialect::stack_of(cfg.mavlink.autopilot, i.autopilot));
         // No GPS (the local frame flown): LOCAL_NED items are flown, global ones refused.
         let ready = t.heartbeat_at.is_some()
-            && (t.anchor.can_place() || shared.local_frame.load(Ordering::Relaxed))
+            && placeable(&t, shared.local_frame.load(Ordering::Relaxed))
             && shared.fence_settled.load(Ordering::Relaxed);
         let step = tokio::select! {
             _ = cancel.cancelled() => break,
@@ -275,7 +287,7 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
             _ = tick.tick() => {
                 // A download for a new mission id that failed: asked again after a while,
                 // not only at the backstop.
-                if asked_for.is_some() && !dl.busy() && now >= asked_at + RETRY_AFTER_S {
+                if ask_again(asked_for.is_some(), dl.busy(), now, asked_at) {
                     asked_for = None;
                 }
                 if ready && now >= next_refresh && !dl.busy() {
@@ -518,3 +530,7 @@ fn act(shared: &Shared, ch: &MissionChannels, target: (u8, u8), o: &sequencer::O
         land(shared, ch, target);
     }
 }
+
+#[cfg(test)]
+#[path = "mod_tests.rs"]
+mod tests;

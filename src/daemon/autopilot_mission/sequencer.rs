@@ -215,6 +215,14 @@ impl Sequencer {
                 return out;
             }
             self.at = at;
+            // Resumed mid-mission: the last speed change before the item applies.
+            out.speed = self.mission.steps[..at.min(self.mission.steps.len())]
+                .iter()
+                .rev()
+                .find_map(|s| match s.action {
+                    Action::Speed { m_s } => Some(m_s),
+                    _ => None,
+                });
             self.begin(i, &mut out);
             return out;
         }

@@ -254,3 +254,19 @@ fn a_mission_changed_mid_flight_pauses_until_the_mode_is_selected_again() {
     });
     assert_eq!(o.goal, Some(Vec3::new(100.0, 0.0, 20.0)));
 }
+
+#[test]
+fn a_resume_applies_the_last_speed_change_before_the_resume_item() {
+    let mut s = Sequencer::new(mission());
+    let o = s.tick(&Input {
+        current: Some(4),
+        ..input(0.0, false, true)
+    });
+    assert_eq!(o.speed, Some(4.0), "item 3's DO_CHANGE_SPEED");
+    let mut s = Sequencer::new(mission());
+    assert_eq!(
+        s.tick(&input(0.0, false, true)).speed,
+        None,
+        "from the start"
+    );
+}
