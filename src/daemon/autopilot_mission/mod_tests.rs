@@ -1,3 +1,4 @@
+use super::resend::{RESEND_S, RESENDS};
 use super::*;
 
 #[test]
