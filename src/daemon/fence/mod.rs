@@ -227,6 +227,12 @@ pub async fn run(shared: Arc<Shared>, mut ch: FenceChannels, cancel: Cancellatio
                 // The same fence again (home heard again, say): nothing new to fly or say.
                 Ok(f) if f == fence && settled && blocked.is_none() => {}
                 Ok(f) => {
+                    // No GPS: the altitude and radius limits around home are not flown.
+                    if limits_dropped(limits, &t) && unplaced_said.replace(version) != Some(version)
+                    {
+                        let text = "skylane: no GPS, geofence not used";
+                        shared.say(&ch.out, MavSeverity::MAV_SEVERITY_WARNING, text);
+                    }
                     announce(&shared, &ch, &f, list.len());
                     blocked = not_understood(&f, policy);
                     fence = f;
@@ -345,10 +351,20 @@ fn place(items: &[FenceItem], limits: Option<Limits>, t: &Telemetry) -> Result<F
     match home {
         Some(home) => Ok(fence.with_limits(limits, home)),
         None => {
-            tracing::info!("geofence limits ({limits:?}) wait for the autopilot's home");
+            tracing::warn!(
+                "geofence not used: its limits ({}) are around the autopilot's home, not known \
+                 (no GPS?); flown without them until home is heard",
+                describe(&limits)
+            );
             Ok(fence)
         }
     }
+}
+
+/// The stack's altitude/radius `limits` cannot be placed: no home in the world (no GPS).
+fn limits_dropped(limits: Option<Limits>, t: &Telemetry) -> bool {
+    limits.is_some_and(|l| l != Limits::default())
+        && t.home.and_then(|h| t.anchor.global_to_world(&h)).is_none()
 }
 
 /// The limits in words, for the journal.
@@ -407,6 +423,18 @@ mod local_tests;
 mod tests {
     use super::volumes::Unread;
     use super::*;
+
+    #[test]
+    fn fence_limits_dropped_without_gps_are_warned_as_geofence_not_used() {
+        let t = Telemetry::default();
+        let l = Limits {
+            ceiling: Some(100.0),
+            ..Limits::default()
+        };
+        assert!(limits_dropped(Some(l), &t), "no home placed: dropped, said");
+        assert!(!limits_dropped(None, &t));
+        assert!(!limits_dropped(Some(Limits::default()), &t));
+    }
 
     #[test]
     fn inclusion_zones_follow_the_stacks_rule_every_one_unless_fence_options_bit_1() {
