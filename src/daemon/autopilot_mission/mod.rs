@@ -313,15 +313,21 @@ pub async fn run(shared: Arc<Shared>, mut ch: MissionChannels, cancel: Cancellat
                             Replaced::Changed(news) => {
                                 tracing::warn!("{news}");
                                 let n = at.unwrap_or(0);
-                                let text = if cfg.mission.auto_engage {
-                                    format!("skylane: mission changed at item {n}, flying new")
-                                } else {
+                                let paused = flying.as_ref().is_some_and(|f| f.paused().is_some());
+                                let text = if paused {
                                     changed_at = at;
                                     format!("skylane: mission changed, paused at item {n}")
+                                } else {
+                                    format!("skylane: mission changed at item {n}, flying new")
                                 };
                                 shared.say(&ch.out, MavSeverity::MAV_SEVERITY_WARNING, &text);
                                 shared.cruise.store(0, Ordering::Relaxed);
-                                handed_gen = hand(&shared, &ch, &mut handed, None);
+                                // Holds (a ground station's goal stays flown).
+                                let gcs = flying.as_ref().and_then(|f| f.paused())
+                                    == Some(sequencer::Pause::GroundGoal);
+                                if !gcs {
+                                    handed_gen = hand(&shared, &ch, &mut handed, None);
+                                }
                                 landing = None;
                                 setting = None;
                             }

@@ -145,7 +145,10 @@ impl Sequencer {
             if let Phase::Going(_) = self.phase {
                 let g = self.goal_of(pos).unwrap_or(pos);
                 self.phase = Phase::Going(g);
-                return Replaced::Kept(Some(g));
+                // Paused: handed out at the resume (a ground station's goal stays flown).
+                if self.paused.is_none() {
+                    return Replaced::Kept(Some(g));
+                }
             }
             return Replaced::Kept(None);
         }
@@ -157,9 +160,17 @@ impl Sequencer {
             return Replaced::New;
         }
         self.phase = Phase::Idle;
-        if auto_engage {
+        if self.paused.is_some() {
+            // Already paused (the pilot's or a ground station's): it stays so, and resumes
+            // with the new mission from the autopilot's current item.
             Replaced::Changed(format!(
-                "mission changed on the autopilot at item {item}: flying the new mission from the autopilot's current item"
+                "mission changed on the autopilot: paused at item {item}; resumes with the new \
+                 mission from the autopilot's current item"
+            ))
+        } else if auto_engage {
+            Replaced::Changed(format!(
+                "mission changed on the autopilot at item {item}: flying the new mission from \
+                 the autopilot's current item"
             ))
         } else {
             self.paused = Some(Pause::Changed);

@@ -188,10 +188,17 @@ fn a_rebuilt_sequencer_keeps_the_pause() {
     moved.steps[0].action = Action::TakeOff { z: 25.0 };
     assert_eq!(
         s.replace(moved, Vec3::new(1.0, 2.0, 0.0), false),
-        Replaced::Kept(Some(Vec3::new(1.0, 2.0, 25.0)))
+        Replaced::Kept(None),
+        "paused: no goal handed out"
     );
     assert_eq!(s.paused(), Some(Pause::Override), "the pause survives");
     assert!(s.tick(&input(2.0, true, false)).reached.is_empty());
+    let o = s.tick(&input(3.0, false, true));
+    assert_eq!(
+        o.goal,
+        Some(Vec3::new(1.0, 2.0, 25.0)),
+        "re-placed at the resume"
+    );
 }
 
 #[test]
