@@ -66,7 +66,11 @@ fn plan(f: &GeoFrame, items: Vec<MissionFileItem>) -> PlanFile {
 }
 
 /// `plan --mission` on `p` in `w`, written as a `.plan`.
-fn run(w: &World, f: &GeoFrame, p: &PlanFile) -> Result<mission::MissionReport, String> {
+fn run(
+    w: &World,
+    f: &GeoFrame,
+    p: &PlanFile,
+) -> Result<mission::MissionReport, mission::MakeSafeError> {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("in.plan");
     plan_file::write(&input, p).unwrap();
@@ -79,7 +83,6 @@ fn run(w: &World, f: &GeoFrame, p: &PlanFile) -> Result<mission::MissionReport, 
         &out,
         ExportFormat::Plan,
     )
-    .map_err(|e| e.to_string())
 }
 
 #[test]
@@ -156,7 +159,7 @@ fn a_plan_home_altitude_unlike_the_world_ground_is_refused_naming_both() {
     let (w, f) = city();
     let mut p = plan(&f, vec![wp(&f, 50.0, -50.0, 50.0)]);
     p.home = p.home.map(|h| GeoPoint { alt: 520.0, ..h });
-    let e = run(&w, &f, &p).unwrap_err();
+    let e = run(&w, &f, &p).unwrap_err().to_string();
     assert!(
         e.contains(
             "planned home is at 520.0 m AMSL but the world's origin (its ground) at 488.0 m"
@@ -178,7 +181,7 @@ fn a_rally_point_inside_a_building_is_refused() {
     let mut p = plan(&f, vec![wp(&f, 50.0, -50.0, 50.0)]);
     let g = geo(&f, 150.0, 50.0);
     p.rally_points = vec![[g.lat, g.lon, 30.0]];
-    let e = run(&w, &f, &p).unwrap_err();
+    let e = run(&w, &f, &p).unwrap_err().to_string();
     assert!(e.contains("rally point 1"), "{e}");
     // Outside: kept, with the note that the autopilot's path to it is not judged.
     let g = geo(&f, 50.0, -60.0);
@@ -201,7 +204,7 @@ fn a_condition_distance_before_a_replanned_leg_is_refused_with_its_number() {
             &f,
             vec![wp(&f, 30.0, 50.0, 50.0), cmd, wp(&f, 250.0, 50.0, 50.0)],
         );
-        let e = run(&w, &f, &p).unwrap_err();
+        let e = run(&w, &f, &p).unwrap_err().to_string();
         assert!(e.contains("item 3 ("), "{e}");
         assert!(e.contains("refers to the next waypoint"), "{e}");
     }
@@ -214,7 +217,7 @@ fn without_a_take_off_the_climb_to_the_first_waypoint_is_judged() {
     // and flies level through it.
     let mut p = plan(&f, vec![wp(&f, 250.0, 50.0, 50.0)]);
     p.items.remove(0);
-    let e = run(&w, &f, &p).unwrap_err();
+    let e = run(&w, &f, &p).unwrap_err().to_string();
     assert!(e.contains("without a NAV_TAKEOFF"), "{e}");
     // Beside it: fine.
     let mut p = plan(&f, vec![wp(&f, 250.0, -50.0, 50.0)]);
@@ -267,7 +270,7 @@ fn a_do_jump_leg_is_checked_against_the_inclusion_fence_too() {
         inclusion: true,
         vertices,
     }];
-    let e = run(&w, &f, &p).unwrap_err();
+    let e = run(&w, &f, &p).unwrap_err().to_string();
     assert!(e.contains("item 5 (MAV_CMD 177): jumps to item 2"), "{e}");
 }
 
@@ -278,7 +281,7 @@ fn a_local_frame_item_is_refused_before_its_x_y_are_scaled() {
     p.items[1].frame = 1;
     p.items[1].params[4] = 50.0;
     p.items[1].params[5] = -50.0;
-    let e = run(&w, &f, &p).unwrap_err();
+    let e = run(&w, &f, &p).unwrap_err().to_string();
     assert!(e.contains("item 2 uses a local frame (1)"), "{e}");
 }
 
