@@ -23,6 +23,7 @@ planner:
   shortcut: true            # string-pull the path
   receding: true            # re-settle the network at every vertex of the walk
   progress: true            # walk prefers neighbours closer to the goal
+  corridor: true            # big cities: roadmap in a corridor that widens until a path fits
   network:                  # Grossberg network, eq. 2-3 (all > 0)
     a: 10.0                 # passive decay A
     b: 1.0                  # activity bound B

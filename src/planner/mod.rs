@@ -5,7 +5,7 @@
 //! May import: the model crate (geometry, world) only.
 
 pub mod grossberg;
-pub mod index;
+pub use crate::geometry::index;
 pub mod path;
 pub mod search;
 pub mod vertices;
@@ -62,6 +62,9 @@ pub struct PlannerConfig {
     /// Prefer neighbours closer to the goal than the current vertex in the walk (see
     /// [`path::greedy_walk`]); off = the bare highest-activity rule.
     pub progress: bool,
+    /// At city scale, build the roadmap in a corridor around the straight line that widens
+    /// until a path is found, instead of over the whole ellipsoid (see [`Planner::plan`]).
+    pub corridor: bool,
     /// Network parameters.
     pub network: NetworkParams,
 }
@@ -75,6 +78,7 @@ impl Default for PlannerConfig {
             shortcut: true,
             receding: true,
             progress: true,
+            corridor: true,
             network: NetworkParams::default(),
         }
     }
@@ -247,12 +251,7 @@ impl Planner {
                 ceiling,
             });
         }
-        if let Some(i) = self
-            .index
-            .boxes()
-            .iter()
-            .position(|b| b.contains_interior(p))
-        {
+        if let Some(i) = self.index.box_containing(p) {
             let building = self.world.label(i);
             return Err(PlanError::InsideBuilding {
                 what,

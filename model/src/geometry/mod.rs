@@ -4,9 +4,11 @@
 //! May import: nothing else of the crate (the bottom layer).
 
 mod aabb;
+pub mod index;
 mod segment;
 
 pub use aabb::Aabb;
+pub use index::BoxIndex;
 pub use segment::{Interior, Segment, segment_below_ground, segment_hits_box};
 
 /// A point or vector in the local frame (x north, y east, z up), metres.

@@ -6,9 +6,11 @@
 
 mod file;
 mod random;
+mod street_grid;
 
 pub use file::{MAX_ORIGIN_ALT, RowError, WorldError};
 pub use random::{RandomCity, random_city};
+pub use street_grid::{StreetGrid, street_grid};
 
 use crate::geometry::{Aabb, Vec3};
 

@@ -8,7 +8,7 @@
 //! [`segment_hits_box`] plus the ground and ceiling tests would; the grid only skips boxes
 //! that cannot hit.
 
-use crate::geometry::{Aabb, Interior, Segment, TOL, Vec3, segment_below_ground};
+use super::{Aabb, Interior, Segment, TOL, Vec3, segment_below_ground};
 
 /// Why a segment is not free.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -126,11 +126,18 @@ impl BoxIndex {
         if self.above_ceiling(p) {
             return true;
         }
+        self.box_containing(p).is_some()
+    }
+
+    /// The id of a box whose interior contains `p` (the first inserted when several do); the
+    /// ceiling is not looked at. Costs the boxes of one grid cell, not a scan of them all.
+    pub fn box_containing(&self, p: &Vec3) -> Option<usize> {
         let (i, j) = self.cell_of(p.x, p.y);
         self.cells[j * self.nx + i]
             .ids
             .iter()
-            .any(|&k| self.boxes[k as usize].contains_interior(p))
+            .find(|&&k| self.boxes[k as usize].contains_interior(p))
+            .map(|&k| k as usize)
     }
 
     /// True when the segment stays above ground, below the ceiling and outside every box
@@ -411,6 +418,11 @@ mod tests {
         idx.insert(Aabb::from_row([30., 20., 0., 50., 30., 20.]));
         assert!(!idx.segment_free(&a, &b));
         assert!(idx.point_blocked(&Vec3::new(40., 25., 5.)));
+        assert_eq!(idx.box_containing(&Vec3::new(40., 25., 5.)), Some(1));
+        assert_eq!(idx.box_containing(&Vec3::new(40., 35., 5.)), None);
+        // Outside the grid, a box clamped into a border cell is still found.
+        idx.insert(Aabb::from_row([500., 500., 0., 510., 510., 10.]));
+        assert_eq!(idx.box_containing(&Vec3::new(505., 505., 5.)), Some(2));
     }
 
     #[test]
