@@ -10,6 +10,8 @@
 //! With `D > 0` every activity is at least `B E_min / (A + E_min)`, far above f64's range
 //! limits, so nothing underflows however many hops the goal is away.
 
+use std::ops::Range;
+
 use super::visibility::{GOAL, Roadmap, START};
 use crate::geometry::Vec3;
 
@@ -211,15 +213,46 @@ impl Weights {
         uav: &Vec3,
         x: &mut [f64],
     ) -> (usize, f64) {
-        let e = excitation(map, p, uav);
+        self.settle_window(map, p, uav, x, 0..map.points().len())
+    }
+
+    /// [`Weights::settle_into`] over the goal's neuron and those of `nodes` only: the others
+    /// keep their activities in `x` (their input to the window's neurons is read as it is).
+    /// Over every node it is the whole network's settle.
+    pub fn settle_window(
+        &self,
+        map: &Roadmap,
+        p: &NetworkParams,
+        uav: &Vec3,
+        x: &mut [f64],
+        nodes: Range<usize>,
+    ) -> (usize, f64) {
+        let pts = map.points();
+        let t = pts[GOAL];
+        let n = pts
+            .len()
+            .min(x.len())
+            .min(self.first.len().saturating_sub(1));
+        // The goal first, then the window in order (the whole network's order: start, goal,
+        // the rest), each with its external input.
+        let lo = nodes.start.max(GOAL + 1);
+        let hi = nodes.end.min(n);
+        let live: Vec<(usize, f64)> = std::iter::once(GOAL)
+            .filter(|&g| g < n)
+            .chain(lo..hi.max(lo))
+            .filter(|&i| map.is_alive(i))
+            .map(|i| {
+                let e1 = p.d / distance_to_line(&pts[i], uav, &t).max(p.d_per_min);
+                (i, if i == GOAL { e1 + p.e2 } else { e1 })
+            })
+            .collect();
         let mut residual = f64::INFINITY;
         let mut iterations = 0;
-        let n = e.len().min(x.len()).min(self.first.len().saturating_sub(1));
         // The activities in a power-of-two array, read at `to & mask`: an index that is
         // provably in bounds, so the sweep's reads need no bounds check (a quarter of its
         // instructions). The array covers every roadmap node (a `to` is below the roadmap's
         // size), so the mask changes no index; nodes past a shorter `x` read 0.
-        let mask = e.len().max(n).next_power_of_two().max(1) - 1;
+        let mask = pts.len().max(n).next_power_of_two().max(1) - 1;
         let mut act = vec![0.0; mask + 1];
         act[..n].copy_from_slice(&x[..n]);
         act[START] = 0.0; // no neuron; the padding's terms read it
@@ -227,12 +260,9 @@ impl Weights {
         while iterations < p.max_iterations && residual > p.tolerance {
             iterations += 1;
             residual = 0.0;
-            for i in 0..n {
-                if i == START || !map.is_alive(i) {
-                    continue;
-                }
+            for &(i, e) in &live {
                 let span = self.first[i]..self.first[i + 1];
-                let s = e[i] + lateral(&self.w[span.clone()], &self.to[span], act, mask);
+                let s = e + lateral(&self.w[span.clone()], &self.to[span], act, mask);
                 let new = p.b * s / (p.a + s);
                 let change = (new - act[i]).abs() / new.max(f64::MIN_POSITIVE);
                 // `residual.max(change)`: `residual` is never NaN and a NaN `change` leaves
@@ -306,6 +336,7 @@ mod tests {
             mode: VertexMode::Corners,
             spacing: 0.0,
             bound: f64::INFINITY,
+            corridor: None,
         };
         Roadmap::build(
             &idx,

@@ -1,9 +1,11 @@
 //! The upper layer: obstacle-free 3-D paths through a city of buffered boxes, by the
 //! Grossberg network on a visibility graph (the paper's section II.A), with A*/Dijkstra on the
-//! same graph as the reference and fallback. Pure: no I/O, no clock.
+//! same graph as the reference and fallback; at city scale in a corridor around the straight
+//! line ([`corridor`]). Pure: no I/O, no clock.
 //!
 //! May import: the model crate (geometry, world) only.
 
+pub mod corridor;
 pub mod grossberg;
 pub use crate::geometry::index;
 pub mod path;
@@ -178,8 +180,10 @@ pub struct PlanStats {
     pub fallback: bool,
     /// `sections` vertices could not connect start and goal; `corners` were used.
     pub vertex_fallback: bool,
-    /// Roadmaps built (the ellipsoid bound grows until a path fits).
+    /// Roadmaps built (the ellipsoid bound or the corridor grows until a path fits).
     pub roadmaps: usize,
+    /// Half-width of the corridor the final roadmap was built in (metres; 0: none).
+    pub corridor: f64,
 }
 
 /// A planned path.
@@ -267,7 +271,11 @@ impl Planner {
         self.index.segment_free(a, b)
     }
 
-    /// Plans from `start` to `goal`.
+    /// Plans from `start` to `goal`. A flight across a big city (more than
+    /// [`corridor::CORRIDOR_MIN_BOXES`] buildings in its first ellipsoid, with
+    /// `corridor: true`) is planned in corridors around its straight line that widen until a
+    /// path is found ([`corridor`]); any other, or one no corridor holds a path for, on the
+    /// roadmap bounded by a growing ellipsoid.
     pub fn plan(&self, start: Vec3, goal: Vec3) -> Result<Plan, PlanError> {
         self.check_point("start", &start)?;
         self.check_point("goal", &goal)?;
@@ -314,11 +322,17 @@ impl Planner {
     ) -> Option<(Vec<Vec3>, Vec<Vec3>)> {
         let direct = (t - s).norm();
         let mut bound = direct + (0.1 * direct).max(4.0 * self.world.buffer + 100.0);
+        if self.config.corridor && self.city_scale(&s, &t, bound) {
+            if let Some(found) = self.plan_in_corridors(mode, s, t, stats) {
+                return Some(found);
+            }
+        }
         loop {
             let spec = VertexSpec {
                 mode,
                 spacing: self.config.corner_spacing,
                 bound,
+                corridor: None,
             };
             let map = Roadmap::build(&self.index, s, t, spec);
             stats.roadmaps += 1;
@@ -327,11 +341,8 @@ impl Planner {
             let exact = self.config.algorithm == Algorithm::Dijkstra;
             match self.pick(&map, stats) {
                 Some((seq, len)) if len <= bound || map.excluded == 0 || !exact => {
-                    stats.vertices = map.node_count();
-                    stats.edges = map.edge_count();
-                    let pts = map.points();
-                    let vertices = (2..pts.len()).filter(|&i| map.is_alive(i)).map(|i| pts[i]);
-                    return Some((seq.iter().map(|&i| pts[i]).collect(), vertices.collect()));
+                    stats.corridor = 0.0;
+                    return Some(Self::found(&map, &seq, stats));
                 }
                 // The path is longer than the bound: a better one may use left-out vertices,
                 // and every vertex of a path of length L lies inside the bound L.
@@ -345,8 +356,22 @@ impl Planner {
         }
     }
 
+    /// The path of node sequence `seq` on `map` and the roadmap's live vertices; the map's
+    /// size goes into `stats`.
+    pub(super) fn found(
+        map: &Roadmap,
+        seq: &[usize],
+        stats: &mut PlanStats,
+    ) -> (Vec<Vec3>, Vec<Vec3>) {
+        stats.vertices = map.node_count();
+        stats.edges = map.edge_count();
+        let pts = map.points();
+        let vertices = (2..pts.len()).filter(|&i| map.is_alive(i)).map(|i| pts[i]);
+        (seq.iter().map(|&i| pts[i]).collect(), vertices.collect())
+    }
+
     /// Runs the configured algorithm on one roadmap: the node sequence and its length.
-    fn pick(&self, map: &Roadmap, stats: &mut PlanStats) -> Option<(Vec<usize>, f64)> {
+    pub(super) fn pick(&self, map: &Roadmap, stats: &mut PlanStats) -> Option<(Vec<usize>, f64)> {
         match self.config.algorithm {
             Algorithm::Dijkstra => search::shortest_path(map),
             Algorithm::Grossberg => {
@@ -370,6 +395,8 @@ impl Planner {
     }
 }
 
+#[cfg(test)]
+mod corridor_tests;
 #[cfg(test)]
 mod tests {
     use super::*;

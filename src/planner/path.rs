@@ -6,6 +6,13 @@ use super::index::BoxIndex;
 use super::visibility::{GOAL, Roadmap, START};
 use crate::geometry::Vec3;
 
+/// In a corridor's roadmap, the receding settles run on the neurons within this many metres
+/// along the corridor of the vehicle's vertex (see [`Roadmap::window`]); the others keep
+/// their last activities. A neuron's input from one a hop away is scaled by about
+/// `B Σ w / A` (some 1e-3 in a city), so a few hops out their change is far below what the
+/// walk's comparisons can see.
+pub const SETTLE_WINDOW_M: f64 = 1500.0;
+
 /// Result of the network's walk.
 #[derive(Debug, Clone)]
 pub struct Walk {
@@ -37,7 +44,8 @@ pub fn network_walk(map: &Roadmap, p: &NetworkParams, receding: bool, progress: 
     };
     let seq = greedy_walk(map, &x, progress, |at, x| {
         if receding && !goal_next(at) {
-            let (it, r) = weights.settle_into(map, p, &map.points()[at], x);
+            let window = map.window(at, SETTLE_WINDOW_M);
+            let (it, r) = weights.settle_window(map, p, &map.points()[at], x, window);
             iterations += it;
             residual = residual.max(r);
         }
@@ -165,6 +173,7 @@ mod tests {
             mode: VertexMode::Sections,
             spacing: 0.0,
             bound: f64::INFINITY,
+            corridor: None,
         };
         let (mut skipped, mut moves) = (0, 0);
         // The paper's parameters on six cities, and a decay so small that the goal's and

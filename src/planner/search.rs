@@ -91,6 +91,7 @@ mod tests {
             mode: VertexMode::Corners,
             spacing: 0.0,
             bound: f64::INFINITY,
+            corridor: None,
         }
     }
 

@@ -6,6 +6,9 @@
 //! exactly those of the unlimited graph. Adding a building later updates only what it touches:
 //! its own vertices, the vertices it swallows and the edges it cuts.
 
+use std::ops::Range;
+
+use super::corridor::{Axis, Corridor};
 use super::index::{Blocker, BoxIndex, NO_BOX};
 use super::vertices::{SectionPlanes, VertexMode, box_vertices};
 use crate::geometry::{Aabb, Segment, Vec3, segment_hits_box};
@@ -33,6 +36,8 @@ pub struct VertexSpec {
     pub spacing: f64,
     /// Ellipsoid bound on `|S-v| + |v-T|` (metres; infinity = none).
     pub bound: f64,
+    /// Only vertices in this corridor, with bounded edges between them (`None`: everywhere).
+    pub corridor: Option<Corridor>,
 }
 
 /// The visibility graph for one start and goal.
@@ -46,6 +51,10 @@ pub struct Roadmap {
     blocker: Vec<[u32; 2]>,
     spec: VertexSpec,
     planes: SectionPlanes,
+    axis: Axis,
+    /// In a corridor's roadmap, each building vertex's distance along the axis, ascending
+    /// (the vertices are sorted so); empty otherwise or once a box was added.
+    along: Vec<f64>,
     /// Vertices that the bound left out (0 means the roadmap is complete).
     pub excluded: usize,
 }
@@ -60,27 +69,30 @@ impl Roadmap {
             blocker: vec![[NO_BOX; 2]; 2],
             spec,
             planes: SectionPlanes::new(&start, &goal),
+            axis: Axis::new(&start, &goal),
+            along: Vec::new(),
             excluded: 0,
         };
         for b in index.boxes() {
-            r.add_vertices_of(index, b);
-        }
-        // The free pairs in order first, then each node's list at its final size: the lists
-        // come out as pushing pair by pair made them (ascending `to`), without regrowing.
-        let n = r.points.len();
-        let mut free = Vec::new();
-        for (i, a) in r.points.iter().enumerate() {
-            // Node i's cache and those after it, borrowed apart: the inner loop walks slices
-            // without an index check per pair.
-            let (head, tail) = r.blocker.split_at_mut(i + 1);
-            let cache_a = &mut head[i];
-            for ((b, cache_b), j) in r.points[i + 1..].iter().zip(tail).zip(i + 1..) {
-                if let Some(len) = edge_between(index, a, b, cache_a, cache_b) {
-                    free.push((i as u32, j as u32, len));
-                }
+            if spec
+                .corridor
+                .is_none_or(|c| r.axis.box_distance(b) <= c.half_width)
+            {
+                r.add_vertices_of(index, b);
             }
         }
-        let mut degree = vec![0usize; n];
+        let free = match spec.corridor {
+            None => r.free_pairs(index),
+            Some(c) => {
+                let axis = r.axis;
+                r.points[2..].sort_by(|a, b| axis.along(a).total_cmp(&axis.along(b)));
+                r.along = r.points[2..].iter().map(|p| axis.along(p)).collect();
+                r.free_pairs_within(index, c.max_edge)
+            }
+        };
+        // The free pairs come in order (each node's list ascending in `to`); each node's list
+        // is made at its final size, without regrowing.
+        let mut degree = vec![0usize; r.points.len()];
         for &(i, j, _) in &free {
             degree[i as usize] += 1;
             degree[j as usize] += 1;
@@ -92,10 +104,57 @@ impl Roadmap {
         r
     }
 
+    /// Every free pair `(i, j, length)`, `i < j`, in order.
+    fn free_pairs(&mut self, index: &BoxIndex) -> Vec<(u32, u32, f64)> {
+        let mut free = Vec::new();
+        for (i, a) in self.points.iter().enumerate() {
+            // Node i's cache and those after it, borrowed apart: the inner loop walks slices
+            // without an index check per pair.
+            let (head, tail) = self.blocker.split_at_mut(i + 1);
+            let cache_a = &mut head[i];
+            for ((b, cache_b), j) in self.points[i + 1..].iter().zip(tail).zip(i + 1..) {
+                if let Some(len) = edge_between(index, a, b, cache_a, cache_b) {
+                    free.push((i as u32, j as u32, len));
+                }
+            }
+        }
+        free
+    }
+
+    /// The free pairs in order, as [`Roadmap::free_pairs`], but between two building vertices
+    /// only those at most `max_edge` apart. The building vertices were sorted along the
+    /// corridor's axis, so each one's partners are the next ones until `max_edge` along it.
+    fn free_pairs_within(&mut self, index: &BoxIndex, max_edge: f64) -> Vec<(u32, u32, f64)> {
+        let along: Vec<f64> = self.points.iter().map(|p| self.axis.along(p)).collect();
+        let n = self.points.len();
+        let mut free = Vec::new();
+        for i in 0..n {
+            let a = self.points[i];
+            let ends = i < 2;
+            for j in i + 1..n {
+                if !ends && j >= 2 && along[j] - along[i] > max_edge {
+                    break;
+                }
+                let b = self.points[j];
+                if !ends && (a - b).norm_squared() > max_edge * max_edge {
+                    continue;
+                }
+                let [mut ca, mut cb] = [self.blocker[i], self.blocker[j]];
+                let len = edge_between(index, &a, &b, &mut ca, &mut cb);
+                (self.blocker[i], self.blocker[j]) = (ca, cb);
+                if let Some(len) = len {
+                    free.push((i as u32, j as u32, len));
+                }
+            }
+        }
+        free
+    }
+
     /// Adds building `b` (buffered) to `index` and updates the roadmap in place: vertices it
     /// swallows die, edges through it go, its own vertices join with their edges.
     pub fn add_box(&mut self, index: &mut BoxIndex, b: Aabb) {
         index.insert(b);
+        self.along.clear();
         for i in 2..self.points.len() {
             if self.alive[i] && b.contains_interior(&self.points[i]) {
                 self.kill(i);
@@ -107,15 +166,34 @@ impl Roadmap {
         }
         let first_new = self.points.len();
         self.add_vertices_of(index, &b);
+        let max_edge = self.spec.corridor.map_or(f64::INFINITY, |c| c.max_edge);
         for i in first_new..self.points.len() {
             for j in 0..i {
-                if self.alive[j] {
+                let far = j >= 2 && (self.points[i] - self.points[j]).norm() > max_edge;
+                if self.alive[j] && !far {
                     if let Some(len) = self.try_edge(index, j, i) {
                         self.link(j, i, len);
                     }
                 }
             }
         }
+    }
+
+    /// The nodes on whose neurons (and the goal's) a settle for the vehicle at node `at` runs:
+    /// in a corridor's roadmap the building vertices within `half` metres along the axis of
+    /// `at` (a contiguous range: they are sorted along it), else every node.
+    pub fn window(&self, at: usize, half: f64) -> Range<usize> {
+        let n = self.points.len();
+        let (Some(_), Some(p)) = (self.spec.corridor, self.points.get(at)) else {
+            return 0..n;
+        };
+        if self.along.len() + 2 != n {
+            return 0..n;
+        }
+        let centre = self.axis.along(p);
+        let lo = self.along.partition_point(|&a| a < centre - half);
+        let hi = self.along.partition_point(|&a| a <= centre + half);
+        lo + 2..hi + 2
     }
 
     /// All node positions (dead ones included; see [`Roadmap::is_alive`]).
@@ -154,7 +232,11 @@ impl Roadmap {
             if index.point_blocked(&v) {
                 continue;
             }
-            if (s - v).norm() + (v - t).norm() > self.spec.bound {
+            let outside = self
+                .spec
+                .corridor
+                .is_some_and(|c| self.axis.distance(&v) > c.half_width);
+            if outside || (s - v).norm() + (v - t).norm() > self.spec.bound {
                 self.excluded += 1;
                 continue;
             }
@@ -233,6 +315,7 @@ mod tests {
             mode,
             spacing: 40.0,
             bound: f64::INFINITY,
+            corridor: None,
         }
     }
 
