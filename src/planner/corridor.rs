@@ -171,10 +171,12 @@ impl Planner {
     /// Whether a flight from `s` to `t` is planned in corridors: more than
     /// [`CORRIDOR_MIN_BOXES`] buildings' centres lie inside its first ellipsoid `bound`.
     pub(super) fn city_scale(&self, s: &Vec3, t: &Vec3, bound: f64) -> bool {
+        let (mid, r) = ((s + t) * 0.5, bound * 0.5);
+        let boxes = self.index.boxes();
         self.index
-            .boxes()
+            .ids_near((mid.x - r, mid.y - r), (mid.x + r, mid.y + r))
             .iter()
-            .map(|b| (b.min + b.max) * 0.5)
+            .map(|&k| (boxes[k as usize].min + boxes[k as usize].max) * 0.5)
             .filter(|c| (s - c).norm() + (c - t).norm() <= bound)
             .count()
             > CORRIDOR_MIN_BOXES

@@ -11,7 +11,7 @@ use crate::geometry::Vec3;
 /// their last activities. A neuron's input from one a hop away is scaled by about
 /// `B Σ w / A` (some 1e-3 in a city), so a few hops out their change is far below what the
 /// walk's comparisons can see.
-pub const SETTLE_WINDOW_M: f64 = 1500.0;
+pub const SETTLE_WINDOW_M: f64 = 1000.0;
 
 /// Result of the network's walk.
 #[derive(Debug, Clone)]

@@ -55,7 +55,7 @@ pub struct Roadmap {
     /// In a corridor's roadmap, each building vertex's distance along the axis, ascending
     /// (the vertices are sorted so); empty otherwise or once a box was added.
     along: Vec<f64>,
-    /// Vertices that the bound left out (0 means the roadmap is complete).
+    /// Vertices (and boxes) that the bounds left out (0 means the roadmap is complete).
     pub excluded: usize,
 }
 
@@ -73,7 +73,16 @@ impl Roadmap {
             along: Vec::new(),
             excluded: 0,
         };
-        for b in index.boxes() {
+        // Only the boxes near the region the bounds leave (every vertex of the others is left
+        // out; they count as left out too, so a bounded roadmap is never taken as complete).
+        let boxes = index.boxes();
+        let near = region(&start, &goal, &spec).map(|(lo, hi)| index.ids_near(lo, hi));
+        let ids: Box<dyn Iterator<Item = usize>> = match &near {
+            Some(ids) => Box::new(ids.iter().map(|&k| k as usize)),
+            None => Box::new(0..boxes.len()),
+        };
+        for k in ids {
+            let b = &boxes[k];
             if spec
                 .corridor
                 .is_none_or(|c| r.axis.box_distance(b) <= c.half_width)
@@ -81,6 +90,7 @@ impl Roadmap {
                 r.add_vertices_of(index, b);
             }
         }
+        r.excluded += near.map_or(0, |ids| boxes.len() - ids.len());
         let free = match spec.corridor {
             None => r.free_pairs(index),
             Some(c) => {
@@ -269,6 +279,36 @@ impl Roadmap {
             self.adj[e.to as usize].retain(|x| x.to as usize != i);
         }
     }
+}
+
+/// The footprint rectangle (with a 1 m margin over the vertices' push-out) outside which no
+/// vertex meets the bounds of `spec` for `s` and `t`; `None` when nothing bounds it. A vertex
+/// within the ellipsoid bound `L` is within `L / 2` of the midpoint; one in the corridor within
+/// its half-width of the segment's footprint.
+fn region(s: &Vec3, t: &Vec3, spec: &VertexSpec) -> Option<((f64, f64), (f64, f64))> {
+    let mut out: Option<((f64, f64), (f64, f64))> = None;
+    let mut meet = |lo: (f64, f64), hi: (f64, f64)| {
+        out = Some(match out {
+            None => (lo, hi),
+            Some((a, b)) => (
+                (a.0.max(lo.0), a.1.max(lo.1)),
+                (b.0.min(hi.0), b.1.min(hi.1)),
+            ),
+        });
+    };
+    if spec.bound.is_finite() {
+        let (mid, r) = ((s + t) * 0.5, spec.bound * 0.5 + 1.0);
+        meet((mid.x - r, mid.y - r), (mid.x + r, mid.y + r));
+    }
+    if let Some(c) = spec.corridor {
+        let r = c.half_width + 1.0;
+        meet(
+            (s.x.min(t.x) - r, s.y.min(t.y) - r),
+            (s.x.max(t.x) + r, s.y.max(t.y) + r),
+        );
+    }
+    // Coordinates planned through are within ±1e6 m; an empty rectangle is one cell.
+    out.map(|(lo, hi)| (lo, (hi.0.max(lo.0), hi.1.max(lo.1))))
 }
 
 /// The length of the segment `a`–`b` when it is free. A box that blocked an earlier segment of

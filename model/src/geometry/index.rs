@@ -140,6 +140,21 @@ impl BoxIndex {
             .map(|&k| k as usize)
     }
 
+    /// The ids, ascending, of the boxes listed in the grid cells that the rectangle from `lo`
+    /// to `hi` (x, y) covers: every box whose footprint meets the rectangle, and some near it.
+    pub fn ids_near(&self, lo: (f64, f64), hi: (f64, f64)) -> Vec<u32> {
+        let (i0, j0) = self.cell_of(lo.0, lo.1);
+        let (i1, j1) = self.cell_of(hi.0, hi.1);
+        let mut ids: Vec<u32> = (j0..=j1)
+            .flat_map(|j| (i0..=i1).map(move |i| j * self.nx + i))
+            .filter_map(|c| self.cells.get(c))
+            .flat_map(|c| c.ids.iter().copied())
+            .collect();
+        ids.sort_unstable();
+        ids.dedup();
+        ids
+    }
+
     /// True when the segment stays above ground, below the ceiling and outside every box
     /// interior.
     pub fn segment_free(&self, a: &Vec3, b: &Vec3) -> bool {
@@ -372,6 +387,37 @@ mod tests {
                 brute(&boxes, &a, &b),
                 "{a:?} {b:?}"
             );
+        }
+    }
+
+    #[test]
+    fn the_boxes_near_a_rectangle_include_every_box_meeting_it() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let boxes: Vec<Aabb> = (0..300)
+            .map(|_| {
+                let (x, y) = (rng.gen_range(0.0..2000.0), rng.gen_range(0.0..2000.0));
+                Aabb::from_row([x, y, 0.0, x + rng.gen_range(5.0..90.0), y + 30.0, 20.0])
+            })
+            .collect();
+        let mut idx = BoxIndex::new(boxes.clone());
+        // One outside the grid, clamped into a border cell.
+        idx.insert(Aabb::from_row([2500., 2500., 0., 2510., 2510., 5.]));
+        let all = idx.boxes().to_vec();
+        for _ in 0..200 {
+            let (x, y) = (rng.gen_range(-300.0..2600.0), rng.gen_range(-300.0..2600.0));
+            let (lo, hi) = (
+                (x, y),
+                (x + rng.gen_range(0.0..600.0), y + rng.gen_range(0.0..600.0)),
+            );
+            let near = idx.ids_near(lo, hi);
+            assert!(near.windows(2).all(|w| w[0] < w[1]));
+            for (k, b) in all.iter().enumerate() {
+                let meets =
+                    b.min.x <= hi.0 && b.max.x >= lo.0 && b.min.y <= hi.1 && b.max.y >= lo.1;
+                if meets {
+                    assert!(near.contains(&(k as u32)), "box {k} {b:?} in {lo:?}-{hi:?}");
+                }
+            }
         }
     }
 
