@@ -1,15 +1,26 @@
 //! Benchmarks behind `skylane bench`: planning time and path quality on seeded random cities
-//! (`planner`), MPC tick times in a closed-loop flight (`mpc`). Wall-clock measurement lives
-//! here, at the edge, never in the pure cores or in tests.
+//! (`planner`), MPC tick times in a closed-loop flight (`mpc`), street-grid cities of up to
+//! 32,000 buildings (`city`, `--city-scale`, with its tables in `city_table` and the heap
+//! meter the binary's allocator feeds in `meter`). Wall-clock measurement lives here, at the
+//! edge, never in the pure cores or in tests.
 //!
 //! May import: `config`, `daemon`, `mpc`, `planner`, `sim` and the model crate (it measures
 //! them); only the CLI imports it.
 
+mod city;
+mod city_table;
 mod daemon;
+mod meter;
 mod mpc;
 mod planner;
 
+pub use city::{
+    CITY_SIZES, CityRun, Flight, FlightKind, KindFigures, LoadFigures, NOT_AFFORDABLE,
+    REFERENCE_LIMIT, Reference, SizeFigures, flights, size_figures,
+};
+pub use city_table::{RandomFigure, city_table};
 pub use daemon::daemon_figures;
+pub use meter::{HEAP, HeapMeter, meter_cost_ns};
 pub use mpc::mpc_ticks;
 pub use planner::{Case, cases, plan_times, quality};
 

@@ -1,8 +1,77 @@
-//! `skylane bench`: the performance figures as one JSON object.
+//! `skylane bench`: the performance figures as one JSON object (stdout); with `--city-scale`
+//! also the street-grid cities' section and its tables (stderr, Markdown).
 
 use super::BenchArgs;
 use crate::bench;
 use crate::vehicle::Profile;
+
+/// `skylane bench` city-scale arguments.
+#[derive(Debug, clap::Args)]
+pub struct CityScaleArgs {
+    /// Also plan through street-grid cities (500 to 32,000 buildings): corner to corner at
+    /// 30 m, across at 60 m and short hops; adds `city_scale` to the JSON and prints its tables
+    /// on stderr. About 2-3 minutes.
+    #[arg(long, conflicts_with_all = ["mpc_only", "daemon_only"])]
+    pub city_scale: bool,
+    /// City sizes in buildings, comma-separated (20..=100000) [default: 500,2000,8000,32000].
+    #[arg(
+        long,
+        requires = "city_scale",
+        value_delimiter = ',',
+        value_parser = clap::value_parser!(u64).range(20..=100_000)
+    )]
+    pub city_sizes: Vec<u64>,
+}
+
+/// The `city_scale` section; prints its tables (with the random cities' `random` figures of the
+/// same run) on stderr.
+fn city_scale(
+    args: &BenchArgs,
+    random: &[bench::RandomFigure],
+) -> anyhow::Result<serde_json::Value> {
+    let run = bench::CityRun::new(args.seed, args.quick);
+    let sizes: Vec<usize> = if args.city.city_sizes.is_empty() {
+        bench::CITY_SIZES.to_vec()
+    } else {
+        args.city
+            .city_sizes
+            .iter()
+            .map(|&n| usize::try_from(n))
+            .collect::<Result<_, _>>()?
+    };
+    let figures: Vec<bench::SizeFigures> = sizes
+        .iter()
+        .map(|&n| {
+            let f = bench::size_figures(&run, n);
+            eprintln!(
+                "city scale: {} buildings measured ({:.1} s of plans)",
+                f.buildings,
+                f.kinds
+                    .iter()
+                    .map(|k| k.plan_ms.median * k.flights as f64 / 1e3)
+                    .sum::<f64>()
+            );
+            f
+        })
+        .collect();
+    eprintln!("\n{}", bench::city_table(&figures, random));
+    let meter = bench::HEAP.is_fed();
+    Ok(serde_json::json!({
+        "sizes": figures,
+        "heap_meter": if meter {
+            "bytes allocated at the plan's peak above what was live before it, counted by the skylane binary's global allocator (System wrapped with two relaxed atomics)"
+        } else {
+            "not counted: no counting allocator in this program"
+        },
+        "heap_meter_cost_ns": bench::meter_cost_ns(1_000_000),
+        "flights": format!(
+            "per size: {} corner to corner at 30 m (both diagonals, both ways, from 15-35 m outside the corners), {} across at 60 m (both axes, both ways, within a tenth of the side of the middle), {} hops of 200-500 m at 20-60 m; start and goal pass Planner::check_point; each kind stops after {} s of plans",
+            run.flights[0], run.flights[1], run.flights[2], run.budget_s
+        ),
+        "planner": "grossberg/sections (defaults, corridor on); plan_ms times Planner::plan with the index built once (world_load times it); full_roadmap: the same flights with corridor off, on the first flights of each kind",
+        "city": "skylane_model::world::street_grid(seed, StreetGrid::with_buildings(n)): ~100 m blocks, 15-30 m streets, 2x3 lots, heights 8-120 m, buffer 5 m",
+    }))
+}
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let secs = if args.quick { 3.0 } else { 20.0 };
@@ -51,16 +120,24 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         // routes mix flying over and around. "low": 5-15 m, below nearly every roof.
         let (mid, low) = ((10.0, 60.0), (5.0, 15.0));
         let s = args.seed;
-        out["plan_city100_us"] =
-            serde_json::json!(bench::plan_times(&bench::cases(s, 100, n100, mid)));
-        out["plan_city1000_us"] =
-            serde_json::json!(bench::plan_times(&bench::cases(s + 1, 1000, n1000, mid)));
-        out["plan_city1000_low_us"] =
-            serde_json::json!(bench::plan_times(&bench::cases(s + 4, 1000, n1000, low)));
+        let city100 = bench::plan_times(&bench::cases(s, 100, n100, mid));
+        let city1000 = bench::plan_times(&bench::cases(s + 1, 1000, n1000, mid));
+        let city1000_low = bench::plan_times(&bench::cases(s + 4, 1000, n1000, low));
+        out["plan_city100_us"] = serde_json::json!(city100);
+        out["plan_city1000_us"] = serde_json::json!(city1000);
+        out["plan_city1000_low_us"] = serde_json::json!(city1000_low);
         out["path_quality_city100"] = bench::quality(&bench::cases(s + 2, 100, nq, mid));
         out["path_quality_city100_low"] = bench::quality(&bench::cases(s + 3, 100, nq, low));
         out["planner"] =
             serde_json::json!("grossberg/sections (defaults), index build included, one thread");
+        if args.city.city_scale {
+            let random = [
+                ("100 buildings, 10-60 m", &city100, Some(3.0)),
+                ("1,000 buildings, 10-60 m", &city1000, Some(150.0)),
+                ("1,000 buildings, 5-15 m", &city1000_low, None),
+            ];
+            out["city_scale"] = city_scale(args, &random)?;
+        }
     }
     println!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())

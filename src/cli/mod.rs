@@ -15,6 +15,7 @@ mod simulate;
 mod surveil;
 mod train;
 
+pub use bench::CityScaleArgs;
 pub use import::ImportGeojsonArgs;
 pub use plan::PlanArgs;
 pub use surveil::SurveilArgs;
@@ -250,6 +251,9 @@ pub struct BenchArgs {
     /// Only the daemon figures (latency, jitter, CPU, memory at 20 and 100 Hz).
     #[arg(long)]
     pub daemon_only: bool,
+    /// The street-grid city bench (`--city-scale`, `--city-sizes`).
+    #[command(flatten)]
+    pub city: CityScaleArgs,
 }
 
 /// `--algorithm` values.
