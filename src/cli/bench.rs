@@ -142,3 +142,34 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     println!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use crate::cli::{Cli, Command};
+
+    fn bench(args: &[&str]) -> Result<super::CityScaleArgs, clap::Error> {
+        let cli = Cli::try_parse_from([&["skylane", "bench"], args].concat())?;
+        match cli.command {
+            Command::Bench(b) => Ok(b.city),
+            _ => unreachable!("bench parses as bench"),
+        }
+    }
+
+    #[test]
+    fn city_scale_flags_parse_and_refuse_what_they_must() {
+        let c = bench(&["--city-scale", "--city-sizes", "500,2000"]).unwrap();
+        assert!(c.city_scale);
+        assert_eq!(c.city_sizes, [500, 2000]);
+        let c = bench(&["--city-scale"]).unwrap();
+        assert!(c.city_scale && c.city_sizes.is_empty());
+        assert!(!bench(&[]).unwrap().city_scale);
+        // Sizes without the bench, out of range, or with a bench that skips the planner.
+        assert!(bench(&["--city-sizes", "500"]).is_err());
+        assert!(bench(&["--city-scale", "--city-sizes", "10"]).is_err());
+        assert!(bench(&["--city-scale", "--city-sizes", "500,x"]).is_err());
+        assert!(bench(&["--city-scale", "--mpc-only"]).is_err());
+        assert!(bench(&["--city-scale", "--daemon-only"]).is_err());
+    }
+}
