@@ -20,6 +20,36 @@ TRACK_MASK = 3072  # position, velocity and acceleration
 ARDU_GUIDED, ARDU_LOITER = 4, 5
 
 
+# Tests that judge wall-clock rates run alone, after the rest (tests/run: `-m "not serial"` on
+# several pytest-xdist workers, then `-m serial`): every other test waits on its lockstep clocks
+# (simulated seconds at a time scale), not on the CPU, and the whole suite keeps a fraction of one
+# core busy. (file, test function) pairs; a parametrised test is serial in every variant.
+SERIAL = {
+    # >= 30 setpoints in 3 wall s; the stream stops within 1.5 wall s of the telemetry.
+    ("test_daemon.py", "test_daemon_as_seen_by_an_autopilot_and_a_ground_station"),
+    # One setpoint per position of a 12.5 Hz wall-clock telemetry thread.
+    ("test_daemon.py", "test_setpoints_follow_the_telemetry_not_a_timer_of_their_own"),
+    # A 1 m/s² burst timed by our wall clock against MAVSDK's 20 Hz stream: 0.5 s of slack.
+    ("test_mavsdk.py", "test_mavsdk_discovers_arms_and_flies_offboard"),
+    # Closed loops through this process: each setpoint answers the newest position, so a
+    # starved test process flies on stale ones (roll within 0.5 degrees; MAVProxy relaying
+    # every message in Python within the flight's 120 wall s). Both failed once on 4 workers
+    # with the machine otherwise loaded.
+    ("test_sitl_fixed_wing.py", "test_a_cross_track_acceleration_stream_banks_and_turns_at_g_tan_phi_over_v"),
+    ("test_mavproxy.py", "test_flight_through_mavproxy"),
+}
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "serial: judges wall-clock rates; run without other tests")
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if (item.path.name, getattr(item, "originalname", item.name)) in SERIAL:
+            item.add_marker(pytest.mark.serial)
+
+
 def free_port():
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
