@@ -244,6 +244,22 @@ fn ten_thousand_osm_footprints_import_and_plan_across_the_city() {
         stderr.contains("features read: 10000; buildings imported: 10000; skipped: 0"),
         "{stderr}"
     );
+    // Every way of giving a height is met: `height`, `building:levels`, neither.
+    let counts: Vec<usize> = stderr
+        .lines()
+        .find_map(|l| l.split_once("heights from 'height': "))
+        .map(|(_, rest)| {
+            rest.split(", ")
+                .filter_map(|part| part.rsplit(": ").next()?.parse().ok())
+                .collect()
+        })
+        .unwrap_or_default();
+    assert!(
+        counts.len() == 3
+            && counts.iter().all(|&n| n > 0)
+            && counts.iter().sum::<usize>() == 10_000,
+        "{counts:?} in {stderr}"
+    );
     let world = World::load(&out).unwrap();
     assert!(world.obstacles.len() > 10_000, "MultiPolygons add boxes");
     // Every footprint vertex lies in its own box.
