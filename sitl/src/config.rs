@@ -11,7 +11,7 @@ use skylane_model::geo::origin::check_origin;
 use std::path::PathBuf;
 
 use skylane_model::fixed_wing::FwLimits;
-use skylane_model::geometry::Vec3;
+use skylane_model::geometry::{BoxIndex, Vec3};
 use skylane_model::show::{num, point};
 use skylane_model::sim_clock::SimClock;
 use skylane_model::vehicle::Profile;
@@ -327,6 +327,13 @@ impl SitlConfig {
             )?;
         }
         let fixed_wing = matches!(self.model, VehicleModel::FixedWing(_));
+        // Indexed once: up to 255 starts in a 32,000-building city, one grid cell each.
+        let buildings = BoxIndex::new(
+            self.world
+                .as_ref()
+                .map(|w| w.obstacles.iter().map(|o| o.bounds).collect())
+                .unwrap_or_default(),
+        );
         for (i, s) in self.starts.iter().enumerate() {
             let xyz = point(s);
             if !s.iter().all(|c| c.is_finite() && c.abs() <= MAX_START_M) || s.z < 0.0 {
@@ -348,10 +355,7 @@ impl SitlConfig {
                 )?;
             }
             let inside = self.world.as_ref().and_then(|w| {
-                let i = w
-                    .obstacles
-                    .iter()
-                    .position(|o| o.bounds.contains_interior(s))?;
+                let i = buildings.box_containing(s)?;
                 Some(w.label(i))
             });
             if let Some(building) = inside {

@@ -16,7 +16,7 @@ use mavlink::MavHeader;
 use mavlink::dialects::common::{
     COMMAND_INT_DATA, COMMAND_LONG_DATA, MavCmd, MavFrame, MavMessage, MavSeverity,
 };
-use skylane_model::geometry::Aabb;
+use skylane_model::geometry::BoxIndex;
 
 use crate::clock::PHYSICS_HZ;
 use crate::codec::{DecodeStats, Wire, decode_with_items, encode_wire};
@@ -87,7 +87,9 @@ pub struct Core {
     personality: &'static dyn Personality,
     vehicles: Vec<SimVehicle>,
     seqs: Vec<u8>,
-    buildings: Vec<Aabb>,
+    /// The world's raw buildings, indexed once: the collision judge looks up one grid cell
+    /// a step, never a scan of every box.
+    buildings: BoxIndex,
     earth: Earth,
     origin_told: bool,
     fences: Vec<FenceServer<Target>>,
@@ -112,11 +114,12 @@ pub struct Core {
 impl Core {
     /// A core for `cfg` (vehicle i has system id `cfg.first_sysid + i`, saturating at 255).
     pub fn new(cfg: &SitlConfig) -> Self {
-        let buildings = cfg
-            .world
-            .as_ref()
-            .map(|w| w.obstacles.iter().map(|o| o.bounds).collect())
-            .unwrap_or_default();
+        let buildings = BoxIndex::new(
+            cfg.world
+                .as_ref()
+                .map(|w| w.obstacles.iter().map(|o| o.bounds).collect())
+                .unwrap_or_default(),
+        );
         let personality = cfg.autopilot.personality();
         let vehicles: Vec<SimVehicle> = cfg
             .starts

@@ -403,19 +403,7 @@ fn main() {
     }
     let result = config(args).and_then(|cfg| Ok(run(cfg, stop)?));
     match result {
-        Ok(c) => eprintln!(
-            "skylane-sitl: {} messages, {} setpoints ({} refused), {} commands, {} MAVLink 1 frames and {} undecodable refused, {} for other systems, {} dropped by fault injection, {} collisions, {} fence breaches",
-            c.decode.decoded,
-            c.setpoints,
-            c.setpoints_refused,
-            c.commands,
-            c.decode.mavlink1,
-            c.decode.undecodable,
-            c.other_targets,
-            c.fault_drops,
-            c.collisions,
-            c.fence_breaches
-        ),
+        Ok(c) => eprintln!("{}", skylane_sitl::run::summary(&c)),
         Err(e) => {
             eprintln!("error: {e:#}");
             std::process::exit(1);

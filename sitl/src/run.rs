@@ -159,6 +159,26 @@ fn fly(
     })
 }
 
+/// The exit summary line (stderr), every counter a test judges a run by: collisions, fence
+/// breaches and the physics-rate slips (steps the SITL could not keep at `time_scale` and
+/// slipped; 0 means it kept its physics rate).
+pub fn summary(c: &Counters) -> String {
+    format!(
+        "skylane-sitl: {} messages, {} setpoints ({} refused), {} commands, {} MAVLink 1 frames and {} undecodable refused, {} for other systems, {} dropped by fault injection, {} collisions, {} fence breaches, {} physics-rate slips",
+        c.decode.decoded,
+        c.setpoints,
+        c.setpoints_refused,
+        c.commands,
+        c.decode.mavlink1,
+        c.decode.undecodable,
+        c.other_targets,
+        c.fault_drops,
+        c.collisions,
+        c.fence_breaches,
+        c.pace.slips
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use skylane_model::geometry::Vec3;
@@ -188,5 +208,19 @@ mod tests {
     fn a_valid_run_stops_after_its_duration() {
         let c = run(quiet(), Arc::new(AtomicBool::new(false))).unwrap();
         assert_eq!(c.collisions, 0);
+    }
+
+    /// Issue 27: the pace's slip counter was kept but never printed, so nothing could tell
+    /// whether the SITL kept its physics rate with a big world.
+    #[test]
+    fn the_exit_summary_reports_the_physics_rate_slips() {
+        let mut c = Counters::default();
+        c.pace.slips = 3;
+        c.collisions = 1;
+        let s = summary(&c);
+        assert!(
+            s.ends_with(", 1 collisions, 0 fence breaches, 3 physics-rate slips"),
+            "{s}"
+        );
     }
 }

@@ -13,7 +13,7 @@
 //! May import: `fixed_wing`, `setpoint`. Never the personalities (`stack`), which build on
 //! it, nor the core.
 
-use skylane_model::geometry::{Aabb, Vec3};
+use skylane_model::geometry::{BoxIndex, Vec3};
 use skylane_model::vehicle::{Profile, State};
 
 use crate::fixed_wing::{FixedWing, FwStart};
@@ -270,8 +270,9 @@ impl SimVehicle {
         self.state.pos.z <= 0.05 && self.state.vel.norm() < 0.5
     }
 
-    /// One physics step of `dt` at time `t` among the raw `buildings`.
-    pub fn step(&mut self, t: f64, dt: f64, buildings: &[Aabb], events: &mut Vec<Event>) {
+    /// One physics step of `dt` at time `t` among the raw `buildings` (indexed once, so that
+    /// the judge costs the boxes of one grid cell, not a scan of the whole city each step).
+    pub fn step(&mut self, t: f64, dt: f64, buildings: &BoxIndex, events: &mut Vec<Event>) {
         if self.crashed || !self.armed {
             self.acc = Vec3::zeros();
             self.state.vel = Vec3::zeros();
@@ -315,10 +316,7 @@ impl SimVehicle {
         if self.crashed {
             return;
         }
-        if let Some(i) = buildings
-            .iter()
-            .position(|b| b.contains_interior(&self.state.pos))
-        {
+        if let Some(i) = buildings.box_containing(&self.state.pos) {
             self.crash(Some(i), events);
         }
     }

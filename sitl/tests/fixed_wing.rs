@@ -9,7 +9,7 @@ use std::net::SocketAddr;
 use mavlink::MavHeader;
 use mavlink::dialects::common::*;
 use skylane_model::fixed_wing::G;
-use skylane_model::geometry::{Aabb, Vec3};
+use skylane_model::geometry::{Aabb, BoxIndex, Vec3};
 use skylane_model::vehicle::Profile;
 use skylane_sitl::codec::{decode, encode};
 use skylane_sitl::core::Core;
@@ -48,13 +48,14 @@ fn fly(
     sp: impl Fn(&SimVehicle) -> Option<Setpoint>,
 ) -> Vec<Vec3> {
     let mut out = Vec::new();
+    let buildings = BoxIndex::new(buildings.to_vec());
     for k in k0..k0 + steps {
         let t = k as f64 * DT;
         if let Some(s) = sp(v) {
             v.set_setpoint(s, t);
             v.set_mode(Mode::Offboard);
         }
-        v.step(t, DT, buildings, events);
+        v.step(t, DT, &buildings, events);
         out.push(v.state.pos);
     }
     out

@@ -2,6 +2,12 @@
 use super::*;
 use crate::stack::Stack;
 use crate::stack::ardupilot::TAKEOFF_CLIMB_MPS;
+use skylane_model::geometry::Aabb;
+
+/// No buildings.
+fn none() -> BoxIndex {
+    BoxIndex::new(Vec::new())
+}
 
 fn armed() -> SimVehicle {
     let mut v = SimVehicle::new(1, Vec3::new(0.0, 0.0, 20.0), Profile::multicopter());
@@ -17,7 +23,7 @@ fn one_metre_per_second_squared_for_two_seconds_adds_two_metres_per_second() {
         let t = k as f64 / 250.0;
         v.set_setpoint(Setpoint::Accel(Vec3::new(1.0, 0.0, 0.0)), t);
         v.set_mode(Mode::Offboard);
-        v.step(t, 1.0 / 250.0, &[], &mut ev);
+        v.step(t, 1.0 / 250.0, &none(), &mut ev);
     }
     assert!((v.state.vel.x - 2.0).abs() < 1e-9, "{}", v.state.vel.x);
     assert!(ev.is_empty());
@@ -31,7 +37,7 @@ fn setpoint_loss_drops_to_hold_and_stops() {
     v.set_mode(Mode::Offboard);
     let mut ev = Vec::new();
     for k in 0..2500 {
-        v.step(k as f64 / 250.0, 1.0 / 250.0, &[], &mut ev);
+        v.step(k as f64 / 250.0, 1.0 / 250.0, &none(), &mut ev);
     }
     assert_eq!(ev, vec![Event::OffboardLost]);
     assert_eq!(v.mode, Mode::Hold);
@@ -42,6 +48,7 @@ fn setpoint_loss_drops_to_hold_and_stops() {
 fn flying_into_a_building_is_a_collision() {
     let mut v = armed();
     let wall = Aabb::from_row([10.0, -50.0, 0.0, 12.0, 50.0, 100.0]);
+    let walls = BoxIndex::new(vec![wall]);
     let mut ev = Vec::new();
     for k in 0..2500 {
         let t = k as f64 / 250.0;
@@ -50,7 +57,7 @@ fn flying_into_a_building_is_a_collision() {
             t,
         );
         v.set_mode(Mode::Offboard);
-        v.step(t, 1.0 / 250.0, &[wall], &mut ev);
+        v.step(t, 1.0 / 250.0, &walls, &mut ev);
     }
     assert!(v.crashed);
     assert!(matches!(ev.as_slice(), [Event::Collision(Some(0), p)] if p.x > 10.0 && p.x < 10.1));
@@ -64,7 +71,7 @@ fn acceleration_is_saturated_and_speed_limited() {
         let t = k as f64 / 250.0;
         v.set_setpoint(Setpoint::Accel(Vec3::new(0.0, 1e6, 0.0)), t);
         v.set_mode(Mode::Offboard);
-        v.step(t, 1.0 / 250.0, &[], &mut ev);
+        v.step(t, 1.0 / 250.0, &none(), &mut ev);
         assert!(v.acc.norm() <= 5.0 + 1e-9);
     }
     assert!((v.state.vel.norm() - 15.0).abs() < 1e-9);
@@ -87,7 +94,7 @@ fn arducopter_ignores_setpoints_landed_and_takes_off_by_command() {
     for k in 0..500 {
         let t = f64::from(k) * dt;
         v.set_setpoint(Setpoint::Accel(Vec3::new(1.0, 0.0, 3.0)), t);
-        v.step(t, dt, &[], &mut ev);
+        v.step(t, dt, &none(), &mut ev);
     }
     assert_eq!(
         v.state.pos,
@@ -98,7 +105,7 @@ fn arducopter_ignores_setpoints_landed_and_takes_off_by_command() {
     let mut top = 0.0f64;
     let mut t = 2.0;
     while v.takeoff_to.is_some() && t < 30.0 {
-        v.step(t, dt, &[], &mut ev);
+        v.step(t, dt, &none(), &mut ev);
         top = top.max(v.state.vel.z);
         t += dt;
     }
@@ -108,12 +115,12 @@ fn arducopter_ignores_setpoints_landed_and_takes_off_by_command() {
     // Airborne, a setpoint flies; after GUID_TIMEOUT without one it stops, still GUIDED.
     for _ in 0..250 {
         v.set_setpoint(Setpoint::Accel(Vec3::new(2.0, 0.0, 0.0)), t);
-        v.step(t, dt, &[], &mut ev);
+        v.step(t, dt, &none(), &mut ev);
         t += dt;
     }
     assert!(v.state.vel.x > 1.9);
     for _ in 0..(250 * 8) {
-        v.step(t, dt, &[], &mut ev);
+        v.step(t, dt, &none(), &mut ev);
         t += dt;
     }
     assert!(v.state.vel.norm() < 0.05 && v.mode == Mode::Offboard);
@@ -126,7 +133,7 @@ fn arducopter_disarms_itself_when_no_takeoff_follows() {
     let mut ev = Vec::new();
     let dt = 1.0 / 250.0;
     for k in 0..(250 * 11) {
-        v.step(f64::from(k) * dt, dt, &[], &mut ev);
+        v.step(f64::from(k) * dt, dt, &none(), &mut ev);
     }
     assert!(!v.armed);
     assert_eq!(ev, vec![Event::AutoDisarmed]);
@@ -159,7 +166,7 @@ fn land_from_20_m(stack: Stack) -> (f64, f64, Option<f64>, SimVehicle, Vec<Event
             Setpoint::Velocity(Vec3::new(0.0, 5.0, 0.0), Vec3::zeros()),
             t,
         );
-        v.step(t, dt, &[], &mut ev);
+        v.step(t, dt, &none(), &mut ev);
         let down = -v.state.vel.z;
         if v.state.pos.z > 12.0 {
             high = high.max(down);
@@ -214,7 +221,7 @@ fn land_disarms_the_stacks_delay_after_touchdown() {
         let mut ev = Vec::new();
         for k in 0..(250 * 10) {
             let t = f64::from(k) * dt;
-            v.step(t, dt, &[], &mut ev);
+            v.step(t, dt, &none(), &mut ev);
             if touched.is_none() && v.landed() {
                 touched = Some(t);
             }
@@ -242,7 +249,7 @@ fn hold_entered_mid_flight_from_offboard_or_land_stops_where_it_is_and_offboard_
             if let Some(sp) = sp {
                 v.set_setpoint(sp, *t);
             }
-            v.step(*t, dt, &[], &mut ev);
+            v.step(*t, dt, &none(), &mut ev);
             *t += dt;
         }
     };
@@ -285,7 +292,7 @@ fn arducopter_loiter_mid_flight_holds_and_guided_again_follows_the_setpoints() {
         for _ in 0..(secs * 250.0) as u32 {
             // The companion streams all the while, as skylane does.
             v.set_setpoint(north, *t);
-            v.step(*t, dt, &[], &mut ev);
+            v.step(*t, dt, &none(), &mut ev);
             *t += dt;
         }
     };
@@ -305,4 +312,49 @@ fn arducopter_loiter_mid_flight_holds_and_guided_again_follows_the_setpoints() {
         "GUIDED again follows"
     );
     assert!(v.armed && ev.is_empty(), "{ev:?}");
+}
+
+/// Issue 27: the collision judge scanned every building at the physics rate (32,000 boxes,
+/// 250 times a second); with the index it names the building a scan would, on random points
+/// in a street-grid city, inside and outside buildings, on the ground and above the roofs.
+#[test]
+fn the_indexed_collision_judge_names_the_building_a_scan_of_every_box_would() {
+    use rand::{Rng, SeedableRng};
+    use skylane_model::world::{StreetGrid, street_grid};
+    let city = street_grid(3, &StreetGrid::with_buildings(600));
+    let raw: Vec<Aabb> = city.obstacles.iter().map(|o| o.bounds).collect();
+    let index = BoxIndex::new(raw.clone());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(27);
+    let (mut inside, mut outside) = (0, 0);
+    for _ in 0..5_000 {
+        let p = Vec3::new(
+            rng.gen_range(-100.0..1_500.0),
+            rng.gen_range(-100.0..1_500.0),
+            rng.gen_range(0.0..130.0),
+        );
+        let scan = raw.iter().position(|b| b.contains_interior(&p));
+        let mut v = armed();
+        v.state.pos = p;
+        let mut ev = Vec::new();
+        // dt = 0: the judge looks at the point itself.
+        v.step(0.0, 0.0, &index, &mut ev);
+        let judged = ev.iter().find_map(|e| match e {
+            Event::Collision(b, _) => Some(*b),
+            _ => None,
+        });
+        match scan {
+            Some(i) => {
+                inside += 1;
+                assert_eq!(judged, Some(Some(i)), "{p:?}");
+            }
+            None => {
+                outside += 1;
+                assert_eq!(judged, None, "{p:?}");
+            }
+        }
+    }
+    assert!(
+        inside > 500 && outside > 500,
+        "{inside} inside, {outside} outside"
+    );
 }
