@@ -25,6 +25,7 @@ mod control_tests;
 mod counters;
 mod error;
 pub mod fence;
+pub mod goal_index;
 pub mod goal_tag;
 pub mod link;
 pub mod loop_waits;
@@ -376,11 +377,13 @@ impl Daemon {
         let (fleet_tx, fleet_rx) = watch::channel(fleet0);
         let (target_tx, target_rx) = watch::channel(target0);
         let (fleet_plan_tx, fleet_plan_rx) = watch::channel(None);
+        let goals = Arc::new(goal_index::GoalIndex::default());
         for i in 0..shared.links.len() {
             let ch = router::Channels {
                 tel: tel_tx.clone(),
                 goal: goal_tx.clone(),
                 world: world_rx.clone(),
+                goals: goals.clone(),
                 fence: fence_rx.clone(),
                 fence_news: news_tx.clone(),
                 mission_news: mission_tx.clone(),

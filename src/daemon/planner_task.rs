@@ -14,8 +14,10 @@ use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
 use super::{Outgoing, Shared, Telemetry};
-use crate::flight::{FlightPlan, Scenario, prepare};
+use crate::flight::{FlightPlan, Prepared};
 use crate::geometry::Vec3;
+use crate::planner::PlannerConfig;
+use crate::vehicle::Profile;
 use crate::world::World;
 
 /// Seconds (simulated) between two looks at the goal, the world and the vehicle.
@@ -60,6 +62,51 @@ impl Replan {
     }
 }
 
+/// The world prepared for planning ([`Prepared`]: its spatial index over every buffered
+/// building), kept across replans: built again only when a new world is published (a new
+/// `Arc`: the world file reloaded, a fence's volumes added) or the planning buffer changes (a
+/// fixed-wing's clearance at a new cruise), never for a stray, a failure's retry, a new goal
+/// or a new EKF origin. The world's `Arc` is held, so a pointer match is the same world.
+#[derive(Debug, Default)]
+pub struct PreparedWorld {
+    made: Option<(Arc<World>, Prepared)>,
+    /// Preparations built (for tests and the journal).
+    builds: u64,
+}
+
+impl PreparedWorld {
+    /// The preparation of `world` for `profile` with `config`, built if it is not the one
+    /// held.
+    pub fn get(
+        &mut self,
+        world: &Arc<World>,
+        profile: &Profile,
+        config: &PlannerConfig,
+    ) -> &Prepared {
+        let fits = self
+            .made
+            .as_ref()
+            .is_some_and(|(w, p)| Arc::ptr_eq(w, world) && p.fits(profile, world.buffer, config));
+        if !fits {
+            // The old index goes first: two cities' indexes are never held at once.
+            self.made = None;
+            self.builds += 1;
+        }
+        let (_, p) = self.made.get_or_insert_with(|| {
+            (
+                world.clone(),
+                Prepared::new((**world).clone(), profile, config),
+            )
+        });
+        p
+    }
+
+    /// How many preparations were built.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+}
+
 /// Starts the planner thread.
 pub fn spawn(
     shared: Arc<Shared>,
@@ -77,6 +124,7 @@ pub fn spawn(
         let mut last_error: Option<String> = None;
         let mut anchor_epoch = None;
         let mut cruise_bits = 0u64;
+        let mut prepared = PreparedWorld::default();
         while !cancel.is_cancelled() {
             shared.clock.sleep_until(shared.now() + POLL_S, &cancel);
             let now = shared.now();
@@ -100,17 +148,21 @@ pub fn spawn(
             let w = world.borrow_and_update().clone();
             let mut start = t.state.pos;
             start.z = start.z.max(0.0);
-            let scenario = Scenario {
-                world: (*w).clone(),
-                start,
-                goal: g,
-                initial_velocity: Some(t.state.vel),
-            };
             let started = shared.clock.elapsed();
+            let profile = cruised(profile, bits);
             let made = catch_unwind(AssertUnwindSafe(|| {
-                prepare(&scenario, cruised(profile, bits), &cfg.planner).map_err(|e| e.to_string())
+                // Validated first, as `prepare` does: an invalid profile builds nothing.
+                profile.validate().map_err(|e| e.to_string())?;
+                prepared
+                    .get(&w, &profile, &cfg.planner)
+                    .fly(start, g, Some(t.state.vel), profile)
+                    .map_err(|e| e.to_string())
             }))
-            .unwrap_or_else(|_| Err("the planner failed (internal error)".into()));
+            .unwrap_or_else(|_| {
+                // A panic may have left the preparation half-made: build it again next time.
+                prepared = PreparedWorld::default();
+                Err("the planner failed (internal error)".into())
+            });
             rule.done(now, g, made.is_err());
             match made {
                 Ok(fp) => {
@@ -200,6 +252,51 @@ mod tests {
         );
         r.done(2.0, a, false);
         assert!(!r.due(10.0, a, false, false), "succeeded: no retry");
+    }
+
+    /// Issue 27: every replan built a new planner (cloning the world twice and indexing all
+    /// of its buildings), so a stray in a 32,000-building city rebuilt the city's index.
+    #[test]
+    fn a_stray_replan_reuses_the_prepared_planner_until_the_world_or_buffer_changes() {
+        use crate::geometry::Aabb;
+        let city = Arc::new(World::from_boxes(
+            5.0,
+            [Aabb::from_row([40.0, -20.0, 0.0, 60.0, 20.0, 50.0])],
+        ));
+        let cfg = PlannerConfig::default();
+        let mc = Profile::multicopter();
+        let mut p = PreparedWorld::default();
+        let (a, b) = (Vec3::new(0.0, 0.0, 20.0), Vec3::new(100.0, 0.0, 20.0));
+        let first = p.get(&city, &mc, &cfg).fly(a, b, None, mc).unwrap();
+        // A stray (another start), a new goal, a new cruise: the same preparation.
+        let strayed = p
+            .get(&city, &mc, &cfg)
+            .fly(Vec3::new(10.0, 5.0, 20.0), b, None, mc);
+        let mut fast = mc;
+        fast.cruise = mc.v_max;
+        p.get(&city, &fast, &cfg)
+            .fly(a, Vec3::new(100.0, 10.0, 25.0), None, fast)
+            .unwrap();
+        assert!(strayed.is_ok());
+        assert_eq!(p.builds(), 1);
+        // The same world published again (a new Arc): built again, and plans the same.
+        let again = Arc::new((*city).clone());
+        let second = p.get(&again, &mc, &cfg).fly(a, b, None, mc).unwrap();
+        assert_eq!(p.builds(), 2);
+        assert_eq!(first.plan.path, second.plan.path);
+        // A fixed-wing's larger clearance: built again at its buffer.
+        let fw = Profile::fixed_wing();
+        assert!(p.get(&again, &fw, &cfg).buffer() > 5.0);
+        assert_eq!(p.builds(), 3);
+        // And the daemon's plan equals `prepare`'s (what `simulate` and `demo` fly).
+        let scenario = crate::flight::Scenario {
+            world: (*city).clone(),
+            start: a,
+            goal: b,
+            initial_velocity: None,
+        };
+        let offline = crate::flight::prepare(&scenario, mc, &cfg).unwrap();
+        assert_eq!(offline.plan.path, first.plan.path);
     }
 
     #[test]

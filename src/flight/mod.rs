@@ -7,7 +7,9 @@
 
 mod plan;
 
-pub use plan::{FlightError, FlightPlan, check_goal, fixed_wing_clearance, prepare};
+pub use plan::{
+    FlightError, FlightPlan, Prepared, check_goal, fixed_wing_clearance, planning_buffer, prepare,
+};
 
 use crate::geometry::Vec3;
 use crate::vehicle::{ProfileKind, State};

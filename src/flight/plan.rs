@@ -9,6 +9,7 @@ use crate::mpc::fillet::{TRACKING_MARGIN, TurnTooSharp, cut, min_radius};
 use crate::mpc::reference::{Loiter, PathReference};
 use crate::planner::{Plan, PlanError, Planner, PlannerConfig};
 use crate::vehicle::{Profile, ProfileError, ProfileKind};
+use crate::world::World;
 
 /// Why a scenario cannot be flown.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -124,6 +125,66 @@ pub fn check_goal(profile: &Profile, world_buffer: f64, goal: &Vec3) -> Result<(
     Ok(())
 }
 
+/// The planning buffer `profile` flies with in a world whose buffer is `world_buffer`: the
+/// world's, or the larger fixed-wing clearance ([`fixed_wing_clearance`]).
+pub fn planning_buffer(profile: &Profile, world_buffer: f64) -> f64 {
+    if profile.kind == ProfileKind::FixedWing {
+        world_buffer.max(fixed_wing_clearance(profile))
+    } else {
+        world_buffer
+    }
+}
+
+/// A world prepared for planning at one buffer: the [`Planner`] (its spatial index over every
+/// buffered building) built once, and every plan made from it. The daemon's planner task keeps
+/// one across replans and builds a new one only when the world or the buffer changes; a stray
+/// replan in a 32,000-building city then costs the plan, not the city's index.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    planner: Planner,
+    /// The world file's buffer (the planner's may be the larger fixed-wing clearance).
+    world_buffer: f64,
+}
+
+impl Prepared {
+    /// Prepares `world` for `profile` (validated by the caller) with the planner settings.
+    pub fn new(mut world: World, profile: &Profile, planner: &PlannerConfig) -> Self {
+        let world_buffer = world.buffer;
+        world.buffer = planning_buffer(profile, world_buffer);
+        Prepared {
+            planner: Planner::new(world, planner.clone()),
+            world_buffer,
+        }
+    }
+
+    /// The buffer planned with.
+    pub fn buffer(&self) -> f64 {
+        self.planner.world().buffer
+    }
+
+    /// Whether this is the preparation `profile` needs with `config` in a world whose buffer
+    /// is `world_buffer` (the world itself is the caller's to compare).
+    pub fn fits(&self, profile: &Profile, world_buffer: f64, config: &PlannerConfig) -> bool {
+        self.world_buffer.to_bits() == world_buffer.to_bits()
+            && self.buffer().to_bits() == planning_buffer(profile, world_buffer).to_bits()
+            && self.planner.config() == config
+    }
+
+    /// Plans from `start` to `goal` for `profile` (which must be the one prepared for, or one
+    /// with the same [`planning_buffer`]); `initial_velocity` as [`Scenario`]'s.
+    pub fn fly(
+        &self,
+        start: Vec3,
+        goal: Vec3,
+        initial_velocity: Option<Vec3>,
+        profile: Profile,
+    ) -> Result<FlightPlan, FlightError> {
+        profile.validate()?;
+        check_goal(&profile, self.world_buffer, &goal)?;
+        fly(self, start, goal, initial_velocity, profile)
+    }
+}
+
 /// Plans `scenario` for `profile`.
 pub fn prepare(
     scenario: &Scenario,
@@ -131,16 +192,30 @@ pub fn prepare(
     planner: &PlannerConfig,
 ) -> Result<FlightPlan, FlightError> {
     profile.validate()?;
-    let fixed_wing = profile.kind == ProfileKind::FixedWing;
-    let mut world = scenario.world.clone();
-    if fixed_wing {
-        world.buffer = world.buffer.max(fixed_wing_clearance(&profile));
-    }
-    let buffer = world.buffer;
     check_goal(&profile, scenario.world.buffer, &scenario.goal)?;
-    let planner = Planner::new(world, planner.clone());
-    let plan = planner.plan(scenario.start, scenario.goal).map_err(|e| {
-        if fixed_wing && buffer > scenario.world.buffer {
+    let prepared = Prepared::new(scenario.world.clone(), &profile, planner);
+    fly(
+        &prepared,
+        scenario.start,
+        scenario.goal,
+        scenario.initial_velocity,
+        profile,
+    )
+}
+
+/// The plan, the loiter and the reference from a prepared world (profile and goal checked).
+fn fly(
+    prepared: &Prepared,
+    start: Vec3,
+    goal: Vec3,
+    initial_velocity: Option<Vec3>,
+    profile: Profile,
+) -> Result<FlightPlan, FlightError> {
+    let fixed_wing = profile.kind == ProfileKind::FixedWing;
+    let planner = &prepared.planner;
+    let buffer = prepared.buffer();
+    let plan = planner.plan(start, goal).map_err(|e| {
+        if fixed_wing && buffer > prepared.world_buffer {
             FlightError::FixedWingPlan {
                 clearance: buffer,
                 cause: e,
@@ -166,18 +241,18 @@ pub fn prepare(
             .flat_map(|deg| {
                 let (sn, cs) = deg.to_radians().sin_cos();
                 let t = Vec3::new(flat.x * cs - flat.y * sn, flat.x * sn + flat.y * cs, 0.0);
-                [1.0, -1.0].map(|side| Loiter::new(&profile, scenario.goal, t, side))
+                [1.0, -1.0].map(|side| Loiter::new(&profile, goal, t, side))
             })
             .find(|l| {
                 let ring = l.polygon(48);
                 ring.windows(2).all(|w| planner.segment_free(&w[0], &w[1]))
             });
         if loiter.is_none() {
-            let l = Loiter::new(&profile, scenario.goal, tangent, 1.0);
+            let l = Loiter::new(&profile, goal, tangent, 1.0);
             return Err(FlightError::NoLoiterRoom { radius_m: l.radius });
         }
     }
-    let initial_velocity = match (scenario.initial_velocity, fixed_wing) {
+    let initial_velocity = match (initial_velocity, fixed_wing) {
         (Some(v), _) => v,
         (None, false) => Vec3::zeros(),
         (None, true) => {

@@ -1,11 +1,13 @@
 //! Verdicts on what a ground station asks, pure: a goal (goto) or a target (surveil).
 
+use std::sync::Arc;
+
 use mavlink::dialects::ardupilotmega::{MavCmd, MavResult};
 
 use crate::config::MAX_TARGET;
+use crate::daemon::goal_index::GoalIndex;
 use crate::flight::{FlightError, check_goal};
 use crate::geometry::Vec3;
-use crate::planner::{Planner, PlannerConfig};
 use crate::vehicle::Profile;
 use crate::world::World;
 
@@ -17,10 +19,15 @@ pub struct GoalRefused(pub FlightError);
 
 /// A goal from a GCS, in world coordinates: reachable in `world` (not inside a building, not
 /// below ground) and one `profile` can fly ([`check_goal`], the rule `simulate` and `run`
-/// apply), or the reason to refuse it.
-pub fn goal_verdict(p: Vec3, world: &World, profile: &Profile) -> Result<Vec3, GoalRefused> {
-    let planner = Planner::new(world.clone(), PlannerConfig::default());
-    planner
+/// apply), or the reason to refuse it; the buildings are looked up in `index`.
+pub fn goal_verdict(
+    p: Vec3,
+    world: &Arc<World>,
+    index: &GoalIndex,
+    profile: &Profile,
+) -> Result<Vec3, GoalRefused> {
+    index
+        .planner(world)
         .check_point("goal", &p)
         .map_err(FlightError::from)
         .and_then(|()| check_goal(profile, world.buffer, &p))
@@ -117,9 +124,35 @@ mod tests {
                 0.0, 0.0, 0.0, 10.0, 10.0, 10.0,
             ])],
         );
+        let (w, index) = (Arc::new(w), GoalIndex::default());
         let mc = Profile::multicopter();
-        assert!(goal_verdict(Vec3::new(50.0, 0.0, 5.0), &w, &mc).is_ok());
-        let e = goal_verdict(Vec3::new(5.0, 5.0, 5.0), &w, &mc).unwrap_err();
+        assert!(goal_verdict(Vec3::new(50.0, 0.0, 5.0), &w, &index, &mc).is_ok());
+        let e = goal_verdict(Vec3::new(5.0, 5.0, 5.0), &w, &index, &mc).unwrap_err();
         assert!(e.to_string().starts_with("goal refused: "), "{e}");
+    }
+
+    /// Issue 27: every goal command copied the world and indexed all of its buildings
+    /// (`Planner::new` per command): in a 32,000-building city, milliseconds and megabytes
+    /// per goal. Now the index is built once per world published, and answers as before.
+    #[test]
+    fn a_goal_command_does_not_index_the_whole_world_again() {
+        use skylane_model::world::{StreetGrid, street_grid};
+        let city = Arc::new(street_grid(1, &StreetGrid::with_buildings(500)));
+        let (index, mc) = (GoalIndex::default(), Profile::multicopter());
+        let inside = city.obstacles[7].bounds.center();
+        let mut refused = 0;
+        for k in 0..50 {
+            let p = if k % 2 == 0 {
+                inside
+            } else {
+                Vec3::new(-50.0, -50.0, 20.0)
+            };
+            refused += usize::from(goal_verdict(p, &city, &index, &mc).is_err());
+        }
+        assert_eq!((refused, index.builds()), (25, 1));
+        // A new world published (the fence's volumes added, a reload): indexed again.
+        let again = Arc::new((*city).clone());
+        assert!(goal_verdict(inside, &again, &index, &mc).is_err());
+        assert_eq!(index.builds(), 2);
     }
 }

@@ -3,6 +3,8 @@
 //! [`Reply`]s, a goal or target, fence news). Every other router module builds these; this one
 //! imports none of them (only the daemon's state types).
 
+use std::sync::Arc;
+
 use mavlink::dialects::ardupilotmega::{
     MavAutopilot, MavCmd, MavMissionResult, MavResult, MavSeverity, MavType, MavVtolState,
 };
@@ -12,6 +14,7 @@ use crate::config::Config;
 use crate::daemon::Telemetry;
 use crate::daemon::autopilot_mission::MissionNews;
 use crate::daemon::fence::{Fence, FenceNews};
+use crate::daemon::goal_index::GoalIndex;
 use crate::daemon::surveil::{FleetTelemetry, TargetFix};
 use crate::geometry::Vec3;
 use crate::vehicle::State;
@@ -152,7 +155,9 @@ pub struct Context<'a> {
     /// The config.
     pub config: &'a Config,
     /// The world, to check goals.
-    pub world: &'a World,
+    pub world: &'a Arc<World>,
+    /// The world's buildings indexed for the goals' check (built once per world).
+    pub goals: &'a GoalIndex,
     /// The fleet's slots (surveil).
     pub fleet: &'a FleetTelemetry,
     /// The goto mission's vehicle (its anchor and home place a global goal).

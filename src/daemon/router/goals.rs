@@ -168,7 +168,7 @@ pub(super) fn goal(
             if let Some(why) = ctx.fence.breach(&w) {
                 return Err(denied(why));
             }
-            return goal_verdict(w, ctx.world, &ctx.config.profile())
+            return goal_verdict(w, ctx.world, ctx.goals, &ctx.config.profile())
                 .map_err(|e| (MavResult::MAV_RESULT_DENIED, e.to_string()));
         }
         Err(e) => e,

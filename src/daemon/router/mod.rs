@@ -22,6 +22,7 @@ use tokio_util::sync::CancellationToken;
 
 use super::autopilot_mission::MissionNews;
 use super::fence::{Fence, FenceNews};
+use super::goal_index::GoalIndex;
 use super::surveil::{FleetTelemetry, TargetFix};
 use super::tasks::save_signing_streams;
 use super::{Dest, Outgoing, Shared, Telemetry, link, messages, signing};
@@ -52,6 +53,8 @@ pub struct Channels {
     pub goal: watch::Sender<Option<Vec3>>,
     /// The world flown, to check goals.
     pub world: watch::Receiver<Arc<World>>,
+    /// The flown world's buildings indexed for the goals' check, shared by every link.
+    pub goals: Arc<GoalIndex>,
     /// The autopilot's geofence, to check goals.
     pub fence: watch::Receiver<Arc<Fence>>,
     /// Geofence news for the fence task.
@@ -131,6 +134,7 @@ fn decide<R>(shared: &Shared, ch: &Channels, f: impl FnOnce(&Context<'_>) -> R) 
     f(&Context {
         config: &shared.config,
         world: &world,
+        goals: &ch.goals,
         fleet: &fleet,
         vehicle: &vehicle,
         fence: &fence,

@@ -5,8 +5,11 @@ use mavlink::dialects::ardupilotmega::{COMMAND_ACK_DATA, MavCmd, MavMessage, Mav
 
 use super::tests::{from, goto_config};
 use super::*;
+use std::sync::Arc;
+
 use crate::daemon::Telemetry;
 use crate::daemon::fence::Fence;
+use crate::daemon::goal_index::GoalIndex;
 use crate::daemon::messages::SENT_COMMANDS;
 use crate::daemon::router::effects::{Context, Effects};
 use crate::daemon::surveil::FleetTelemetry;
@@ -31,9 +34,11 @@ fn hear(msg: MavMessage) -> Effects {
     let cfg = goto_config();
     let w = World::from_boxes(0.0, []);
     let fleet = FleetTelemetry::new(&[], None);
+    let (w, goals) = (Arc::new(w), GoalIndex::default());
     let ctx = Context {
         config: &cfg,
         world: &w,
+        goals: &goals,
         fleet: &fleet,
         vehicle: &Telemetry::default(),
         fence: &Fence::default(),

@@ -12,8 +12,11 @@ use super::global_tests::{
 };
 use super::tests::{acks, decide_with, from, goto_config};
 use super::*;
+use std::sync::Arc;
+
 use crate::daemon::Telemetry;
 use crate::daemon::fence::{Fence, FenceNews};
+use crate::daemon::goal_index::GoalIndex;
 use crate::daemon::router::effects::{Context, Reply};
 use crate::daemon::surveil::FleetTelemetry;
 
@@ -145,9 +148,11 @@ fn a_goal_inside_the_geofence_is_denied_with_the_reason() {
     let cfg = goto_config();
     let fleet = FleetTelemetry::new(&[], None);
     let (w, t) = (anchored_world(), vehicle());
+    let (w, goals) = (Arc::new(w), GoalIndex::default());
     let ctx = Context {
         config: &cfg,
         world: &w,
+        goals: &goals,
         fleet: &fleet,
         vehicle: &t,
         fence: &fence,

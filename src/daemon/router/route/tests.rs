@@ -8,7 +8,10 @@ use mavlink::dialects::ardupilotmega::{
 use super::*;
 use crate::config::Config;
 use crate::config::{RawConfig, SigningConfig};
+use std::sync::Arc;
+
 use crate::daemon::Telemetry;
+use crate::daemon::goal_index::GoalIndex;
 use crate::daemon::router::effects::{Context, Count, Effects, Reply, Report, Slot};
 use crate::daemon::surveil::{FleetTelemetry, TargetFix};
 use crate::geometry::Aabb;
@@ -58,9 +61,11 @@ pub(super) fn decide_with(
     auth: Auth,
 ) -> Effects {
     let fence = crate::daemon::fence::Fence::default();
+    let (w, goals) = (Arc::new(w.clone()), GoalIndex::default());
     let ctx = Context {
         config: cfg,
-        world: w,
+        world: &w,
+        goals: &goals,
         fleet,
         vehicle,
         fence: &fence,
