@@ -319,6 +319,17 @@ impl SitlConfig {
             .unwrap_or_else(|_| Plan::new(self.autopilot))
     }
 
+    /// The world's raw buildings (none without a world) in a spatial index: what the collision
+    /// judge and the start check look up, one grid cell a point, never a scan of every box.
+    pub fn building_index(&self) -> BoxIndex {
+        BoxIndex::new(
+            self.world
+                .as_ref()
+                .map(|w| w.obstacles.iter().map(|o| o.bounds).collect())
+                .unwrap_or_default(),
+        )
+    }
+
     fn validate_starts(&self) -> Result<(), SitlConfigError> {
         if self.starts.is_empty() {
             refuse(
@@ -328,12 +339,7 @@ impl SitlConfig {
         }
         let fixed_wing = matches!(self.model, VehicleModel::FixedWing(_));
         // Indexed once: up to 255 starts in a 32,000-building city, one grid cell each.
-        let buildings = BoxIndex::new(
-            self.world
-                .as_ref()
-                .map(|w| w.obstacles.iter().map(|o| o.bounds).collect())
-                .unwrap_or_default(),
-        );
+        let buildings = self.building_index();
         for (i, s) in self.starts.iter().enumerate() {
             let xyz = point(s);
             if !s.iter().all(|c| c.is_finite() && c.abs() <= MAX_START_M) || s.z < 0.0 {

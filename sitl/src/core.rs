@@ -87,8 +87,7 @@ pub struct Core {
     personality: &'static dyn Personality,
     vehicles: Vec<SimVehicle>,
     seqs: Vec<u8>,
-    /// The world's raw buildings, indexed once: the collision judge looks up one grid cell
-    /// a step, never a scan of every box.
+    /// The raw buildings, indexed once: the judge looks up one cell, never every box.
     buildings: BoxIndex,
     earth: Earth,
     origin_told: bool,
@@ -114,12 +113,7 @@ pub struct Core {
 impl Core {
     /// A core for `cfg` (vehicle i has system id `cfg.first_sysid + i`, saturating at 255).
     pub fn new(cfg: &SitlConfig) -> Self {
-        let buildings = BoxIndex::new(
-            cfg.world
-                .as_ref()
-                .map(|w| w.obstacles.iter().map(|o| o.bounds).collect())
-                .unwrap_or_default(),
-        );
+        let buildings = cfg.building_index();
         let personality = cfg.autopilot.personality();
         let vehicles: Vec<SimVehicle> = cfg
             .starts

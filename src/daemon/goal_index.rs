@@ -1,10 +1,15 @@
 //! The flown world's buildings indexed once for the goals' inside-a-building check (issue 27):
-//! shared by every link's receive task, built again only when a new world is published.
+//! shared by every link's receive task, built again only when a new world is published, and
+//! built ahead ([`keep`], on a blocking thread) so that a goal does not wait for it on a
+//! runtime worker.
 //!
 //! May import: `planner` and the model crate.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
+
+use tokio::sync::watch;
+use tokio_util::sync::CancellationToken;
 
 use crate::planner::{Planner, PlannerConfig};
 use crate::world::World;
@@ -41,6 +46,25 @@ impl GoalIndex {
     }
 }
 
+/// Keeps `index` built for the newest `world`, on a blocking thread (tens of ms at 32,000
+/// buildings), until cancelled. A goal that comes before it is done builds it itself.
+pub async fn keep(
+    index: Arc<GoalIndex>,
+    mut world: watch::Receiver<Arc<World>>,
+    cancel: CancellationToken,
+) {
+    loop {
+        let w = world.borrow_and_update().clone();
+        let i = index.clone();
+        // A panic in the build is the goal's to meet again (it builds on demand).
+        let _ = tokio::task::spawn_blocking(move || i.planner(&w)).await;
+        tokio::select! {
+            _ = cancel.cancelled() => break,
+            r = world.changed() => if r.is_err() { break },
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -55,5 +79,34 @@ mod tests {
         let other = Arc::new(World::from_boxes(0.0, []));
         assert!(!Arc::ptr_eq(&a, &index.planner(&other)));
         assert_eq!(index.builds(), 2);
+    }
+
+    #[tokio::test]
+    async fn a_published_world_is_indexed_ahead_of_any_goal() {
+        let w = Arc::new(World::from_boxes(0.0, []));
+        let (tx, rx) = watch::channel(w.clone());
+        let (index, cancel) = (Arc::new(GoalIndex::default()), CancellationToken::new());
+        let task = tokio::spawn(keep(index.clone(), rx, cancel.clone()));
+        let built = |n| {
+            let index = index.clone();
+            async move {
+                while index.builds() < n {
+                    tokio::time::sleep(std::time::Duration::from_millis(1)).await;
+                }
+            }
+        };
+        tokio::time::timeout(std::time::Duration::from_secs(5), built(1))
+            .await
+            .unwrap();
+        let next = Arc::new(World::from_boxes(1.0, []));
+        tx.send_replace(next.clone());
+        tokio::time::timeout(std::time::Duration::from_secs(5), built(2))
+            .await
+            .unwrap();
+        // The goal finds it built: no third build.
+        index.planner(&next);
+        assert_eq!(index.builds(), 2);
+        cancel.cancel();
+        task.await.unwrap();
     }
 }

@@ -432,6 +432,11 @@ impl Daemon {
                 if shared.tlog.is_some() {
                     tasks.spawn(log_plans(shared.clone(), plan_rx.clone(), cancel.clone()));
                 }
+                tasks.spawn(goal_index::keep(
+                    goals.clone(),
+                    world_rx.clone(),
+                    cancel.clone(),
+                ));
                 tasks.spawn(control::run(
                     shared.clone(),
                     tel_rx.clone(),

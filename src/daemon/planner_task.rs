@@ -72,6 +72,8 @@ pub struct PreparedWorld {
     made: Option<(Arc<World>, Prepared)>,
     /// Preparations built (for tests and the journal).
     builds: u64,
+    /// How long the newest build took, until the journal takes it.
+    built_in: Option<std::time::Duration>,
 }
 
 impl PreparedWorld {
@@ -90,15 +92,26 @@ impl PreparedWorld {
         if !fits {
             // The old index goes first: two cities' indexes are never held at once.
             self.made = None;
-            self.builds += 1;
         }
+        let (builds, built_in) = (&mut self.builds, &mut self.built_in);
         let (_, p) = self.made.get_or_insert_with(|| {
-            (
-                world.clone(),
-                Prepared::new((**world).clone(), profile, config),
-            )
+            *builds += 1;
+            let began = std::time::Instant::now();
+            let p = Prepared::new((**world).clone(), profile, config);
+            *built_in = Some(began.elapsed());
+            (world.clone(), p)
         });
         p
+    }
+
+    /// Drops the preparation held (after a panic, which may have left it half-made).
+    pub fn forget(&mut self) {
+        self.made = None;
+    }
+
+    /// How long the newest build took, once (`None` when nothing was built since).
+    pub fn take_built_in(&mut self) -> Option<std::time::Duration> {
+        self.built_in.take()
     }
 
     /// How many preparations were built.
@@ -129,6 +142,19 @@ pub fn spawn(
             shared.clock.sleep_until(shared.now() + POLL_S, &cancel);
             let now = shared.now();
             let t = *tel.borrow();
+            // Prepared ahead of the goal (a new world is indexed while none is flown), so the
+            // first plan does not wait for the city's index; the world is not marked seen.
+            let ahead = cruised(profile, shared.cruise.load(Ordering::Relaxed));
+            if ahead.validate().is_ok() {
+                let w = world.borrow().clone();
+                let got = catch_unwind(AssertUnwindSafe(|| {
+                    prepared.get(&w, &ahead, &cfg.planner);
+                }));
+                if got.is_err() {
+                    prepared.forget();
+                }
+                say_built(&mut prepared, &w);
+            }
             let Some(g) = *goal.borrow() else { continue };
             if t.at.is_none() {
                 continue;
@@ -160,10 +186,11 @@ pub fn spawn(
             }))
             .unwrap_or_else(|_| {
                 // A panic may have left the preparation half-made: build it again next time.
-                prepared = PreparedWorld::default();
+                prepared.forget();
                 Err("the planner failed (internal error)".into())
             });
             rule.done(now, g, made.is_err());
+            say_built(&mut prepared, &w);
             match made {
                 Ok(fp) => {
                     shared.counters.replans.fetch_add(1, Ordering::Relaxed);
@@ -201,6 +228,18 @@ pub fn spawn(
             }
         }
     })
+}
+
+/// Journals a preparation just built.
+fn say_built(prepared: &mut PreparedWorld, world: &World) {
+    if let Some(took) = prepared.take_built_in() {
+        tracing::info!(
+            "planner prepared the world: {} buildings indexed (build {}) in {:.0} ms",
+            world.obstacles.len(),
+            prepared.builds(),
+            took.as_secs_f64() * 1e3
+        );
+    }
 }
 
 /// `profile` at the cruise a mission set (`f64` bits; 0 or out of range: the profile's own),
@@ -268,6 +307,7 @@ mod tests {
         let mut p = PreparedWorld::default();
         let (a, b) = (Vec3::new(0.0, 0.0, 20.0), Vec3::new(100.0, 0.0, 20.0));
         let first = p.get(&city, &mc, &cfg).fly(a, b, None, mc).unwrap();
+        assert!(p.take_built_in().is_some(), "the first plan builds");
         // A stray (another start), a new goal, a new cruise: the same preparation.
         let strayed = p
             .get(&city, &mc, &cfg)
@@ -279,6 +319,7 @@ mod tests {
             .unwrap();
         assert!(strayed.is_ok());
         assert_eq!(p.builds(), 1);
+        assert!(p.take_built_in().is_none(), "nothing built since");
         // The same world published again (a new Arc): built again, and plans the same.
         let again = Arc::new((*city).clone());
         let second = p.get(&again, &mc, &cfg).fly(a, b, None, mc).unwrap();

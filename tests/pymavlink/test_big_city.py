@@ -6,9 +6,11 @@ counts 0 collisions, and the daemon's peak RSS (VmHWM) stays within 150 MB. Timi
 never asserted: the first plan's time from the journal, the SITL's physics-rate slips.
 
 Also a script: `python test_big_city.py OUT.yaml [BUILDINGS]` writes the city, and
-`python test_big_city.py --fly [TIME_SCALE] [BLOCKS]` flies it once and prints the figures."""
+`python test_big_city.py --fly [TIME_SCALE] [BX,BY]` flies it once, BX and BY blocks on
+(`BIG_CITY_BINS=DIR`: DIR's binaries), and prints the figures."""
 
 import math
+import os
 import random
 import re
 import subprocess
@@ -79,8 +81,14 @@ def vm_hwm_kb(pid):
     raise AssertionError("no VmHWM")
 
 
-def fly(tmp, time_scale=8, blocks=(3, 2), buildings=32000, wall_s=60):
-    """Flies the city once; a dict of what was seen."""
+def cpu_s(pid):
+    """User plus system CPU seconds of process `pid` so far."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def fly(tmp, time_scale=8, blocks=(3, 2), buildings=32000, wall_s=60, bins=(SITL, SKYLANE)):
+    """Flies the city once with the (SITL, daemon) binaries `bins`; a dict of what was seen."""
     text, xs, ys = street_grid(buildings)
     world = Path(tmp) / "big.yaml"
     world.write_text(text)
@@ -94,13 +102,13 @@ def fly(tmp, time_scale=8, blocks=(3, 2), buildings=32000, wall_s=60):
     cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255)
     began = time.monotonic()
     sitl = subprocess.Popen(
-        [str(SITL), "--world", str(world), "--start", ",".join(map(str, start)),
+        [str(bins[0]), "--world", str(world), "--start", ",".join(map(str, start)),
          "--time-scale", str(time_scale),
          "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
         stderr=subprocess.PIPE, text=True,
     )
     daemon = subprocess.Popen(
-        [str(SKYLANE), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
+        [str(bins[1]), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
          "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--auto-engage", "--time-scale", str(time_scale)],
         stderr=subprocess.PIPE, text=True,
     )
@@ -122,6 +130,7 @@ def fly(tmp, time_scale=8, blocks=(3, 2), buildings=32000, wall_s=60):
                 seen["texts"].append(m.text)
         seen["vm_hwm_kb"] = vm_hwm_kb(daemon.pid)
         seen["sitl_vm_hwm_kb"] = vm_hwm_kb(sitl.pid)
+        seen["sitl_cpu_s"] = cpu_s(sitl.pid)
     finally:
         seen["sitl_err"] = stop(daemon, sitl)
         seen["journal"] = daemon.stderr.read()
@@ -145,7 +154,7 @@ def report(seen):
           f"{seen['plan_ms'][0] if seen['plan_ms'] else None}); daemon VmHWM "
           f"{seen.get('vm_hwm_kb', 0) / 1024:.1f} MB, SITL VmHWM {seen.get('sitl_vm_hwm_kb', 0) / 1024:.1f} MB; "
           f"SITL slips {seen['slips']}, collisions {seen['collisions']}; closest {seen['closest']:.2f} m; "
-          f"wall {seen['wall_s']:.1f} s")
+          f"SITL CPU {seen.get('sitl_cpu_s', 0):.2f} s; wall {seen['wall_s']:.1f} s")
 
 
 def test_the_daemon_flies_a_32000_building_city_the_sitl_also_holds(tmp_path):
@@ -165,7 +174,10 @@ if __name__ == "__main__":
     if sys.argv[1:2] == ["--fly"]:
         scale = float(sys.argv[2]) if len(sys.argv) > 2 else 1
         blocks = tuple(int(b) for b in sys.argv[3].split(",")) if len(sys.argv) > 3 else (3, 2)
+        # BIG_CITY_BINS=DIR flies DIR's skylane-sitl and skylane (e.g. a build to compare).
+        d = os.environ.get("BIG_CITY_BINS")
+        bins = (Path(d) / "skylane-sitl", Path(d) / "skylane") if d else (SITL, SKYLANE)
         with tempfile.TemporaryDirectory() as d:
-            report(fly(d, time_scale=scale, blocks=blocks, wall_s=1200))
+            report(fly(d, time_scale=scale, blocks=blocks, wall_s=1200, bins=bins))
     else:
         Path(sys.argv[1]).write_text(street_grid(int(sys.argv[2]) if len(sys.argv) > 2 else 32000)[0])

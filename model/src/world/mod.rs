@@ -70,7 +70,9 @@ impl World {
     }
 
     /// Distance from `p` to the nearest raw building or the ground, and that building's index
-    /// (`None` when the ground is nearest).
+    /// (`None` when the ground is nearest). A scan of every building: for one-off questions
+    /// (nothing in the daemon or the SITL calls it per step or per message; their
+    /// inside-a-building checks go through a [`crate::geometry::BoxIndex`]).
     pub fn clearance(&self, p: &Vec3) -> (f64, Option<usize>) {
         let mut best = (p.z.max(0.0), None);
         for (i, o) in self.obstacles.iter().enumerate() {
