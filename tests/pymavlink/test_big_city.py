@@ -6,8 +6,9 @@ counts 0 collisions, and the daemon's peak RSS (VmHWM) stays within 150 MB. Timi
 never asserted: the first plan's time from the journal, the SITL's physics-rate slips.
 
 Also a script: `python test_big_city.py OUT.yaml [BUILDINGS]` writes the city, and
-`python test_big_city.py --fly [TIME_SCALE] [BX,BY]` flies it once, BX and BY blocks on
-(`BIG_CITY_BINS=DIR`: DIR's binaries), and prints the figures."""
+`python test_big_city.py --fly [TIME_SCALE] [BX,BY | corner]` flies it once, BX and BY blocks
+on from the middle or corner to corner (`BIG_CITY_BINS=DIR`: DIR's binaries), and prints the
+figures."""
 
 import math
 import os
@@ -95,6 +96,8 @@ def fly(tmp, time_scale=8, blocks=(3, 2), buildings=32000, wall_s=60, bins=(SITL
     # Start over a crossing near the middle, the goal a few blocks on, both at 30 m: below
     # most of the towers, so the plan goes round them.
     i, j = len(xs) // 2, len(ys) // 2
+    if blocks is None:  # corner to corner
+        i, j, blocks = 0, 0, (len(xs) - 2, len(ys) - 2)
     start = crossing(xs, ys, i, j, 30.0)
     goal = crossing(xs, ys, i + blocks[0], j + blocks[1], 30.0)
     daemon_port, gcs_port, cmd_port = free_port(), free_port(), free_port()
@@ -173,7 +176,8 @@ def test_the_daemon_flies_a_32000_building_city_the_sitl_also_holds(tmp_path):
 if __name__ == "__main__":
     if sys.argv[1:2] == ["--fly"]:
         scale = float(sys.argv[2]) if len(sys.argv) > 2 else 1
-        blocks = tuple(int(b) for b in sys.argv[3].split(",")) if len(sys.argv) > 3 else (3, 2)
+        blocks = sys.argv[3] if len(sys.argv) > 3 else "3,2"
+        blocks = None if blocks == "corner" else tuple(int(b) for b in blocks.split(","))
         # BIG_CITY_BINS=DIR flies DIR's skylane-sitl and skylane (e.g. a build to compare).
         d = os.environ.get("BIG_CITY_BINS")
         bins = (Path(d) / "skylane-sitl", Path(d) / "skylane") if d else (SITL, SKYLANE)
