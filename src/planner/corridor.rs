@@ -131,20 +131,8 @@ impl Planner {
         t: Vec3,
         stats: &mut PlanStats,
     ) -> Option<(Vec<Vec3>, Vec<Vec3>)> {
-        // A free straight line is the walk's first and only move: the goal's activity (E2)
-        // is above every other neuron's with the paper's parameters.
-        if self.index.segment_free(&s, &t) {
-            (stats.vertices, stats.edges, stats.corridor) = (2, 1, 0.0);
-            return Some((vec![s, t], Vec::new()));
-        }
-        let axis = Axis::new(&s, &t);
-        let widest = self
-            .index
-            .boxes()
-            .iter()
-            .map(|b| axis.box_distance(b))
-            .fold(0.0, f64::max);
         let mut half_width = CORRIDOR_HALF_WIDTH.max(10.0 * self.world.buffer);
+        let mut nodes = 0;
         loop {
             let spec = VertexSpec {
                 mode,
@@ -161,11 +149,30 @@ impl Planner {
                 stats.corridor = half_width;
                 return Some(Self::found(&map, &seq, stats));
             }
-            if half_width >= widest {
+            // Every vertex in, or none added by the last widening: a wider corridor would
+            // be the same graph.
+            if map.excluded == 0 || map.points().len() == nodes {
                 return None;
             }
+            nodes = map.points().len();
             half_width *= CORRIDOR_GROWTH;
         }
+    }
+
+    /// A free straight line is the walk's first and only move when the goal's activity (E2)
+    /// is above every other neuron's, as with the paper's parameters: with them (and only
+    /// then) the straight line is the plan, without a roadmap.
+    pub(super) fn straight_line(
+        &self,
+        s: Vec3,
+        t: Vec3,
+        stats: &mut PlanStats,
+    ) -> Option<(Vec<Vec3>, Vec<Vec3>)> {
+        let paper = self.config.network == super::NetworkParams::default();
+        (paper && self.index.segment_free(&s, &t)).then(|| {
+            (stats.vertices, stats.edges, stats.corridor) = (2, 1, 0.0);
+            (vec![s, t], Vec::new())
+        })
     }
 
     /// Whether a flight from `s` to `t` is planned in corridors: more than

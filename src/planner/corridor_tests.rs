@@ -62,6 +62,14 @@ fn a_flight_across_a_city_is_planned_in_a_corridor_no_longer_than_the_full_roadm
         plan.length,
         reference.length
     );
+    // Dijkstra, the exact reference, is never planned in a corridor.
+    let dijkstra = PlannerConfig {
+        algorithm: Algorithm::Dijkstra,
+        ..PlannerConfig::default()
+    };
+    let exact = Planner::new(world.clone(), dijkstra).plan(s, t).unwrap();
+    assert_eq!(exact.stats.corridor, 0.0);
+    assert!(exact.length <= plan.length + 1e-6);
     // Every vertex of the corridor's roadmap lies in it.
     let axis = corridor::Axis::new(&s, &t);
     assert!(
@@ -115,8 +123,12 @@ fn a_free_straight_line_across_a_city_is_the_plan() {
     let plan = Planner::new(world.clone(), PlannerConfig::default())
         .plan(s, t)
         .unwrap();
-    assert_eq!(plan.path, vec![s, t]);
-    assert_eq!(plan.path, full(&world).plan(s, t).unwrap().path);
+    assert_eq!(plan.raw_path, vec![s, t]);
+    assert_eq!(plan.stats.roadmaps, 0);
+    // The walk on the full roadmap goes straight to the goal too.
+    let reference = full(&world).plan(s, t).unwrap();
+    assert_eq!(reference.raw_path, vec![s, t]);
+    assert!(reference.stats.roadmaps > 0);
 }
 
 #[test]
@@ -186,6 +198,21 @@ fn a_corridors_edges_are_exactly_its_free_pairs_within_the_edge_bound() {
     let map = Roadmap::build(&index, s, t, spec);
     let pts = map.points();
     assert!(pts.len() > 100, "{}", pts.len());
+    // The vertices are exactly every box's that is free and in the corridor.
+    let planes = super::vertices::SectionPlanes::new(&s, &t);
+    let axis = corridor::Axis::new(&s, &t);
+    let key = |p: &Vec3| format!("{:.6},{:.6},{:.6}", p.x, p.y, p.z);
+    let mut want: Vec<String> = boxes
+        .iter()
+        .flat_map(|b| super::vertices::box_vertices(b, VertexMode::Sections, &planes, 0.0))
+        .filter(|v| !index.point_blocked(v) && axis.distance(v) <= corridor.half_width)
+        .map(|v| key(&v))
+        .collect();
+    let mut got: Vec<String> = pts[2..].iter().map(key).collect();
+    want.sort();
+    got.sort();
+    assert_eq!(got, want);
+    assert!(map.excluded > 0);
     for i in 0..pts.len() {
         for j in (i + 1)..pts.len() {
             let near = i < 2 || (pts[i] - pts[j]).norm() <= corridor.max_edge;

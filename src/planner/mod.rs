@@ -280,21 +280,36 @@ impl Planner {
         self.check_point("start", &start)?;
         self.check_point("goal", &goal)?;
         let mut stats = PlanStats::default();
-        let first = self.plan_with(self.config.vertices, start, goal, &mut stats);
-        let (seq, roadmap_vertices) = match first {
-            Some(found) => found,
-            None if self.config.vertices == VertexMode::Sections => {
-                stats.vertex_fallback = true;
-                self.plan_with(VertexMode::Corners, start, goal, &mut stats)
-                    .ok_or(PlanError::Unreachable {
-                        goal: [goal.x, goal.y, goal.z],
-                    })?
+        let modes: &[VertexMode] = match self.config.vertices {
+            VertexMode::Sections => &[VertexMode::Sections, VertexMode::Corners],
+            VertexMode::Corners => &[VertexMode::Corners],
+        };
+        // At city scale the corridors in every mode come before any full roadmap.
+        let corridors = self.config.corridor
+            && self.config.algorithm == Algorithm::Grossberg
+            && self.city_scale(&start, &goal, self.first_bound(&start, &goal));
+        let mut found = None;
+        if corridors {
+            found = self.straight_line(start, goal, &mut stats);
+            for &mode in modes {
+                if found.is_none() {
+                    found = self.plan_in_corridors(mode, start, goal, &mut stats);
+                    stats.vertex_fallback = mode != self.config.vertices;
+                }
             }
-            None => {
-                return Err(PlanError::Unreachable {
-                    goal: [goal.x, goal.y, goal.z],
-                });
+        }
+        // The corridors' roadmaps do not count towards the ellipsoid's bounded ones.
+        let corridor_roadmaps = stats.roadmaps;
+        for &mode in modes {
+            if found.is_none() {
+                found = self.plan_with(mode, start, goal, corridor_roadmaps, &mut stats);
+                stats.vertex_fallback = mode != self.config.vertices;
             }
+        }
+        let Some((seq, roadmap_vertices)) = found else {
+            return Err(PlanError::Unreachable {
+                goal: [goal.x, goal.y, goal.z],
+            });
         };
         let raw_path = seq;
         let path = if self.config.shortcut {
@@ -311,22 +326,24 @@ impl Planner {
         })
     }
 
+    /// The first roadmap's ellipsoid bound for a flight from `s` to `t`.
+    fn first_bound(&self, s: &Vec3, t: &Vec3) -> f64 {
+        let direct = (t - s).norm();
+        direct + (0.1 * direct).max(4.0 * self.world.buffer + 100.0)
+    }
+
     /// Plans on roadmaps of `mode` with a growing ellipsoid bound; `None` when even the full
-    /// roadmap has no path.
+    /// roadmap has no path. The `corridor_roadmaps` built before do not count towards
+    /// [`MAX_BOUNDED_ROADMAPS`].
     fn plan_with(
         &self,
         mode: VertexMode,
         s: Vec3,
         t: Vec3,
+        corridor_roadmaps: usize,
         stats: &mut PlanStats,
     ) -> Option<(Vec<Vec3>, Vec<Vec3>)> {
-        let direct = (t - s).norm();
-        let mut bound = direct + (0.1 * direct).max(4.0 * self.world.buffer + 100.0);
-        if self.config.corridor && self.city_scale(&s, &t, bound) {
-            if let Some(found) = self.plan_in_corridors(mode, s, t, stats) {
-                return Some(found);
-            }
-        }
+        let mut bound = self.first_bound(&s, &t);
         loop {
             let spec = VertexSpec {
                 mode,
@@ -350,7 +367,7 @@ impl Planner {
                 None if map.excluded == 0 => return None,
                 None => bound *= 2.0,
             }
-            if stats.roadmaps >= MAX_BOUNDED_ROADMAPS {
+            if stats.roadmaps - corridor_roadmaps >= MAX_BOUNDED_ROADMAPS {
                 bound = f64::INFINITY;
             }
         }

@@ -10,7 +10,7 @@ use std::ops::Range;
 
 use super::corridor::{Axis, Corridor};
 use super::index::{Blocker, BoxIndex, NO_BOX};
-use super::vertices::{SectionPlanes, VertexMode, box_vertices};
+use super::vertices::{PUSH_OUT, SectionPlanes, VertexMode, box_vertices};
 use crate::geometry::{Aabb, Segment, Vec3, segment_hits_box};
 
 /// Node index of the start.
@@ -83,10 +83,11 @@ impl Roadmap {
         };
         for k in ids {
             let b = &boxes[k];
-            if spec
-                .corridor
-                .is_none_or(|c| r.axis.box_distance(b) <= c.half_width)
-            {
+            // A box beyond the half-width (and the vertices' push-out) has no vertex in it.
+            let far = |c: Corridor| r.axis.box_distance(b) > c.half_width + 2.0 * PUSH_OUT;
+            if spec.corridor.is_some_and(far) {
+                r.excluded += 1;
+            } else {
                 r.add_vertices_of(index, b);
             }
         }
