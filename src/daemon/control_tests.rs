@@ -2,8 +2,8 @@
 //! setpoints and watchdog kicks stop exactly when telemetry goes stale and resume on the
 //! first fresh sample.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use mavlink::dialects::ardupilotmega::MavMessage;
@@ -11,7 +11,7 @@ use tokio::sync::{mpsc, watch};
 use tokio_util::sync::CancellationToken;
 
 use super::notify::Notifier;
-use super::{Clock, Counters, Outgoing, Shared, Telemetry, control};
+use super::{Clock, Outgoing, Shared, Telemetry, control};
 use crate::config::RawConfig;
 use crate::geometry::Vec3;
 
@@ -23,34 +23,14 @@ fn shared() -> Arc<Shared> {
 fn shared_on(sim: Option<skylane_model::sim_clock::SimClock>) -> Arc<Shared> {
     let config = RawConfig::default().validate().unwrap();
     let scale = config.control.time_scale;
-    Arc::new(Shared {
-        clock: match sim {
-            Some(sim) => Clock::lockstep(scale, sim),
-            None => Clock::start(scale),
-        },
-        config,
-        links: Vec::new(),
-        autopilot: Mutex::new(None),
-        vehicles: Mutex::new(Vec::new()),
-        counters: Counters::default(),
-        healthy: AtomicBool::new(true),
-        goal_reached: AtomicBool::new(false),
-        goal_tag: Default::default(),
-        fence_settled: AtomicBool::new(true),
-        fence_blocked: AtomicBool::new(false),
-        fence_stage: std::sync::atomic::AtomicU8::new(0),
-        local_frame: AtomicBool::new(false),
-        carrot_refused: std::sync::atomic::AtomicU32::new(0),
-        fleet_carrots_refused: std::sync::atomic::AtomicU32::new(0),
-        engage_requests: std::sync::atomic::AtomicU64::new(0),
-        cruise: std::sync::atomic::AtomicU64::new(0),
-        mission_wait: std::sync::atomic::AtomicU32::new(0),
-        flight: None,
-        tick_us: None,
-        notify: Notifier::silent_with_watchdog(Duration::from_millis(200)),
-        tlog: None,
-        verifier: None,
-    })
+    let clock = match sim {
+        Some(sim) => Clock::lockstep(scale, sim),
+        None => Clock::start(scale),
+    };
+    let notify = Notifier::silent_with_watchdog(Duration::from_millis(200));
+    let state = Shared::new(config, clock, notify);
+    state.fence_settled.store(true, Ordering::Relaxed);
+    Arc::new(state)
 }
 
 /// Simulated times (ms) of the setpoints queued so far.

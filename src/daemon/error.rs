@@ -25,7 +25,4 @@ pub enum DaemonError {
     /// The tlog or its sidecar.
     #[error(transparent)]
     Tlog(#[from] TlogError),
-    /// The shared state was cloned before the benchmark's timing could be added (a bug).
-    #[error("daemon state shared too early")]
-    SharedTooEarly,
 }

@@ -151,6 +151,36 @@ pub struct Shared {
 }
 
 impl Shared {
+    /// The state at start for `config` on `clock`: no link, vehicle, log or verifier yet,
+    /// healthy, no goal reached, the fence not settled, nothing recorded.
+    pub fn new(config: Config, clock: Clock, notify: notify::Notifier) -> Self {
+        Shared {
+            config,
+            links: Vec::new(),
+            autopilot: Mutex::new(None),
+            vehicles: Mutex::new(Vec::new()),
+            counters: Counters::default(),
+            healthy: AtomicBool::new(true),
+            goal_reached: AtomicBool::new(false),
+            goal_tag: goal_tag::GoalTag::default(),
+            fence_settled: AtomicBool::new(false),
+            fence_blocked: AtomicBool::new(false),
+            fence_stage: AtomicU8::new(0),
+            local_frame: AtomicBool::new(false),
+            carrot_refused: AtomicU32::new(0),
+            fleet_carrots_refused: AtomicU32::new(0),
+            engage_requests: AtomicU64::new(0),
+            cruise: AtomicU64::new(0),
+            mission_wait: AtomicU32::new(0),
+            flight: None,
+            tick_us: None,
+            clock,
+            notify,
+            tlog: None,
+            verifier: None,
+        }
+    }
+
     /// Simulated seconds since start (wall seconds times `time_scale`).
     pub fn now(&self) -> f64 {
         self.clock.now()
@@ -324,38 +354,16 @@ impl Daemon {
             }
             None => None,
         };
-        let shared = Arc::new(Shared {
-            vehicles: Mutex::new(vec![None; fleet0.vehicles().len()]),
-            config,
-            links,
-            autopilot: Mutex::new(None),
-            counters,
-            healthy: AtomicBool::new(true),
-            goal_reached: AtomicBool::new(false),
-            goal_tag: goal_tag::GoalTag::default(),
-            fence_settled: AtomicBool::new(false),
-            fence_blocked: AtomicBool::new(false),
-            fence_stage: AtomicU8::new(0),
-            local_frame: AtomicBool::new(false),
-            carrot_refused: AtomicU32::new(0),
-            fleet_carrots_refused: AtomicU32::new(0),
-            engage_requests: AtomicU64::new(0),
-            cruise: AtomicU64::new(0),
-            mission_wait: AtomicU32::new(0),
-            flight: record.then(|| Mutex::new(Vec::new())),
-            tick_us: None,
-            clock,
-            notify: notify::Notifier::from_env(),
-            tlog,
-            verifier,
-        });
-        let shared = if ticks > 0 {
-            let mut s = Arc::try_unwrap(shared).map_err(|_| DaemonError::SharedTooEarly)?;
-            s.tick_us = Some(Mutex::new(Vec::with_capacity(ticks)));
-            Arc::new(s)
-        } else {
-            shared
-        };
+        let vehicles = vec![None; fleet0.vehicles().len()];
+        let mut state = Shared::new(config, clock, notify::Notifier::from_env());
+        state.vehicles = Mutex::new(vehicles);
+        state.links = links;
+        state.counters = counters;
+        state.flight = record.then(|| Mutex::new(Vec::new()));
+        state.tick_us = (ticks > 0).then(|| Mutex::new(Vec::with_capacity(ticks)));
+        state.tlog = tlog;
+        state.verifier = verifier;
+        let shared = Arc::new(state);
         let (out_tx, out_rx) = mpsc::channel::<Outgoing>(256);
         let (tel_tx, tel_rx) = watch::channel(
             Telemetry::new(shared.config.mavlink.autopilot_system, world.origin)

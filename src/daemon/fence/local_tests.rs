@@ -4,8 +4,8 @@
 //! engage); a world with an origin places the fence by its own origin and never flies the
 //! local frame (nothing is flown there until the EKF origin: `Telemetry::at` stays unset).
 
-use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU32, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use mavlink::dialects::ardupilotmega::{MavAutopilot, MavMessage, MavType};
@@ -16,36 +16,14 @@ use tokio_util::sync::CancellationToken;
 use super::{FenceChannels, FenceItem, FenceNews, run};
 use crate::config::RawConfig;
 use crate::daemon::notify::Notifier;
-use crate::daemon::{Clock, Counters, Outgoing, Shared, Telemetry};
+use crate::daemon::{Clock, Outgoing, Shared, Telemetry};
 use crate::world::World;
 
 fn shared() -> Arc<Shared> {
     let config = RawConfig::default().validate().unwrap();
-    Arc::new(Shared {
-        clock: Clock::start(config.control.time_scale),
-        config,
-        links: Vec::new(),
-        autopilot: Mutex::new(None),
-        vehicles: Mutex::new(Vec::new()),
-        counters: Counters::default(),
-        healthy: AtomicBool::new(true),
-        goal_reached: AtomicBool::new(false),
-        goal_tag: Default::default(),
-        fence_settled: AtomicBool::new(false),
-        fence_blocked: AtomicBool::new(false),
-        fence_stage: AtomicU8::new(0),
-        local_frame: AtomicBool::new(false),
-        carrot_refused: AtomicU32::new(0),
-        fleet_carrots_refused: AtomicU32::new(0),
-        engage_requests: AtomicU64::new(0),
-        cruise: AtomicU64::new(0),
-        mission_wait: AtomicU32::new(0),
-        flight: None,
-        tick_us: None,
-        notify: Notifier::silent_with_watchdog(Duration::from_secs(1)),
-        tlog: None,
-        verifier: None,
-    })
+    let clock = Clock::start(config.control.time_scale);
+    let notify = Notifier::silent_with_watchdog(Duration::from_secs(1));
+    Arc::new(Shared::new(config, clock, notify))
 }
 
 /// A three-vertex exclusion polygon's vertex `seq`, in latitudes and longitudes.
