@@ -5,26 +5,9 @@ use skylane_model::plan_file::{
     self, DO_JUMP, FRAME_MISSION, FencePolygon, MissionFileItem, PlanFile,
 };
 
+use super::tests::{ZURICH, city};
 use super::*;
-use crate::geometry::Aabb;
 use crate::planner::PlannerConfig;
-
-const ZURICH: GeoPoint = GeoPoint {
-    lat: 47.397742,
-    lon: 8.545594,
-    alt: 488.0,
-};
-
-/// One 100 m cube at (100..200, 0..100), buffer 20, placed at Zurich.
-fn city() -> (World, GeoFrame) {
-    let mut w = World::from_boxes(
-        20.0,
-        [Aabb::from_row([100.0, 0.0, 0.0, 200.0, 100.0, 100.0])],
-    );
-    w.origin = Some(ZURICH);
-    let f = world_frame(&w, Path::new("city.yaml"), "the test").unwrap();
-    (w, f)
-}
 
 fn geo(f: &GeoFrame, x: f64, y: f64) -> GeoPoint {
     f.to_global(&Vec3::new(x, y, 0.0)).unwrap()

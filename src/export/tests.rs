@@ -4,14 +4,14 @@ use super::*;
 use crate::geometry::Aabb;
 use crate::planner::{Planner, PlannerConfig};
 
-const ZURICH: GeoPoint = GeoPoint {
+pub(super) const ZURICH: GeoPoint = GeoPoint {
     lat: 47.397742,
     lon: 8.545594,
     alt: 488.0,
 };
 
 /// One 100 m cube at (100..200, 0..100), buffer 20, placed at Zurich.
-fn city() -> (World, GeoFrame) {
+pub(super) fn city() -> (World, GeoFrame) {
     let mut w = World::from_boxes(
         20.0,
         [Aabb::from_row([100.0, 0.0, 0.0, 200.0, 100.0, 100.0])],
