@@ -81,6 +81,8 @@ pub struct CityRun {
     pub budget_s: f64,
     /// World loads timed (the median is reported).
     pub loads: usize,
+    /// Every flight gets the reference (`reference` is then `flights`).
+    pub every_reference: bool,
 }
 
 impl CityRun {
@@ -94,6 +96,7 @@ impl CityRun {
                 reference_limit: REFERENCE_LIMIT,
                 budget_s: 10.0,
                 loads: 1,
+                every_reference: false,
             }
         } else {
             CityRun {
@@ -103,8 +106,16 @@ impl CityRun {
                 reference_limit: REFERENCE_LIMIT,
                 budget_s: 60.0,
                 loads: 3,
+                every_reference: false,
             }
         }
+    }
+
+    /// Every flight gets the full-roadmap reference, at every size up to `reference_limit`.
+    pub fn reference_every_flight(&mut self) {
+        self.reference = self.flights;
+        self.every_reference = true;
+        self.budget_s = f64::INFINITY;
     }
 
     /// Reference flights of `kind` for a city of `buildings` (asked for): all up to 600
@@ -113,7 +124,7 @@ impl CityRun {
     fn reference_count(&self, kind: usize, buildings: usize) -> usize {
         if buildings > self.reference_limit {
             0
-        } else if buildings <= 600 {
+        } else if buildings <= 600 || self.every_reference {
             self.flights[kind]
         } else if buildings <= 2_500 {
             (self.reference[kind] * 5).min(self.flights[kind])
@@ -272,6 +283,9 @@ pub struct KindFigures {
     pub budget_stopped: bool,
     /// Plan time, index built beforehand, ms.
     pub plan_ms: Summary,
+    /// Flights flown on the network's own walk: neither stuck (`PlanStats::fallback`) nor
+    /// given way to the corridor's shortest path (`PlanStats::detour_fallback`).
+    pub walk_flown: usize,
     /// Final roadmap vertices (`PlanStats::vertices`).
     pub roadmap_vertices: Summary,
     /// Final roadmap edges (`PlanStats::edges`).
@@ -351,7 +365,7 @@ fn kind_figures(
     let started = Instant::now();
     let (mut t, mut v, mut e, mut peak) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut lengths = Vec::new();
-    let mut failed = 0;
+    let (mut failed, mut walk_flown) = (0, 0);
     let mut budget_stopped = false;
     for (k, f) in flights.iter().enumerate() {
         if k > 0 && started.elapsed().as_secs_f64() > budget_s {
@@ -370,6 +384,7 @@ fn kind_figures(
                 e.push(p.stats.edges as f64);
                 peak.push(bytes as f64);
                 lengths.push(Some(p.length));
+                walk_flown += usize::from(!p.stats.fallback && !p.stats.detour_fallback);
             }
             Err(_) => {
                 failed += 1;
@@ -404,6 +419,7 @@ fn kind_figures(
         failed,
         budget_stopped,
         plan_ms: summarize(&mut t),
+        walk_flown,
         roadmap_vertices: summarize(&mut v),
         roadmap_edges: summarize(&mut e),
         peak_heap_bytes: HEAP.is_fed().then(|| summarize(&mut peak)),

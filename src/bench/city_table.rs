@@ -43,9 +43,9 @@ pub fn city_table(sizes: &[SizeFigures], random: &[RandomFigure]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| buildings | flight | flights | plan median | plan p99 | roadmap vertices / edges (median) | peak heap median / max | length / full roadmap, max (flights) |"
+        "| buildings | flight | flights | plan median | plan p99 | network's walk flown | roadmap vertices / edges (median) | peak heap median / max | length / full roadmap, max (flights) |"
     );
-    let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- |");
+    let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     for size in sizes {
         for k in &size.kinds {
             let flights = match (k.failed, k.budget_stopped) {
@@ -76,11 +76,12 @@ pub fn city_table(sizes: &[SizeFigures], random: &[RandomFigure]) -> String {
             };
             let _ = writeln!(
                 s,
-                "| {} | {} | {flights} | {} | {} | {} / {} | {heap} | {reference} |",
+                "| {} | {} | {flights} | {} | {} | {} | {} / {} | {heap} | {reference} |",
                 count(size.buildings as f64),
                 k.kind.name(),
                 millis(k.plan_ms.median),
                 millis(k.plan_ms.p99),
+                count(k.walk_flown as f64),
                 count(k.roadmap_vertices.median),
                 count(k.roadmap_edges.median),
             );

@@ -62,7 +62,21 @@ fn tiny_run(reference_limit: usize) -> CityRun {
         reference_limit,
         budget_s: 60.0,
         loads: 1,
+        every_reference: false,
     }
+}
+
+#[test]
+fn every_flight_up_to_the_limit_gets_the_reference_when_asked() {
+    let mut run = CityRun::new(1, false);
+    let counts = |run: &CityRun, n| [0, 1, 2].map(|k| run.reference_count(k, n));
+    assert_eq!(counts(&run, 8_000), [4, 8, 300]);
+    assert_eq!(counts(&run, 2_000), [20, 40, 300]);
+    run.reference_every_flight();
+    assert_eq!(counts(&run, 8_000), [100, 100, 300]);
+    assert_eq!(counts(&run, 2_000), [100, 100, 300]);
+    assert_eq!(counts(&run, 32_000), [0, 0, 0]);
+    assert!(run.budget_s.is_infinite());
 }
 
 #[test]

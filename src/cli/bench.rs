@@ -21,6 +21,11 @@ pub struct CityScaleArgs {
         value_parser = clap::value_parser!(u64).range(20..=100_000)
     )]
     pub city_sizes: Vec<u64>,
+    /// Compare every flight of every city up to 8,000 buildings with its full-roadmap plan,
+    /// not a sample of the long ones (the 8,000-building city's 200 long flights take some
+    /// 15 minutes more).
+    #[arg(long, requires = "city_scale")]
+    pub city_reference_all: bool,
 }
 
 /// The `city_scale` section; prints its tables (with the random cities' `random` figures of the
@@ -29,7 +34,10 @@ fn city_scale(
     args: &BenchArgs,
     random: &[bench::RandomFigure],
 ) -> anyhow::Result<serde_json::Value> {
-    let run = bench::CityRun::new(args.seed, args.quick);
+    let mut run = bench::CityRun::new(args.seed, args.quick);
+    if args.city.city_reference_all {
+        run.reference_every_flight();
+    }
     let sizes: Vec<usize> = if args.city.city_sizes.is_empty() {
         bench::CITY_SIZES.to_vec()
     } else {
@@ -163,7 +171,13 @@ mod tests {
         assert!(c.city_scale);
         assert_eq!(c.city_sizes, [500, 2000]);
         let c = bench(&["--city-scale"]).unwrap();
-        assert!(c.city_scale && c.city_sizes.is_empty());
+        assert!(c.city_scale && c.city_sizes.is_empty() && !c.city_reference_all);
+        assert!(
+            bench(&["--city-scale", "--city-reference-all"])
+                .unwrap()
+                .city_reference_all
+        );
+        assert!(bench(&["--city-reference-all"]).is_err());
         assert!(!bench(&[]).unwrap().city_scale);
         // Sizes without the bench, out of range, or with a bench that skips the planner.
         assert!(bench(&["--city-sizes", "500"]).is_err());

@@ -181,6 +181,9 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
             "fallback": s.fallback,
             "vertex_fallback": s.vertex_fallback,
             "roadmaps": s.roadmaps,
+            "corridor_m": s.corridor,
+            "walk_detour": s.walk_detour,
+            "detour_fallback": s.detour_fallback,
             "plan_time_us": plan_time_us,
         });
         println!("{out}");
@@ -195,8 +198,21 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
             println!("  [{:.2}, {:.2}, {:.2}]", p.x, p.y, p.z);
         }
         println!(
-            "roadmap: {} vertices, {} edges; network: {} iterations (residual {:.1e}); fallback: {}; {} us",
-            s.vertices, s.edges, s.iterations, s.residual, s.fallback, plan_time_us
+            "roadmap: {} vertices, {} edges; network: {} iterations (residual {:.1e}); fallback: {}{}; {} us",
+            s.vertices,
+            s.edges,
+            s.iterations,
+            s.residual,
+            s.fallback,
+            if s.detour_fallback {
+                format!(
+                    " (the walk was {:.1} % longer than the corridor's shortest path, which is flown)",
+                    100.0 * (s.walk_detour - 1.0)
+                )
+            } else {
+                String::new()
+            },
+            plan_time_us
         );
     }
     if let Some(svg) = &args.svg {

@@ -147,6 +147,7 @@ impl Planner {
             stats.roadmaps += 1;
             if let Some((seq, _)) = self.pick(&map, stats) {
                 stats.corridor = half_width;
+                let seq = self.bounded_detour(&map, seq, stats);
                 return Some(Self::found(&map, &seq, stats));
             }
             // Every vertex in, or none added by the last widening: a wider corridor would

@@ -223,3 +223,44 @@ fn a_corridors_edges_are_exactly_its_free_pairs_within_the_edge_bound() {
         }
     }
 }
+
+#[test]
+fn a_walk_much_longer_than_the_corridors_shortest_path_gives_way_to_it() {
+    let (world, far) = city(2000);
+    let planner = Planner::new(world.clone(), PlannerConfig::default());
+    let reference = full(&world);
+    let corners = [
+        (
+            Vec3::new(-10., -10., 30.),
+            Vec3::new(far.x + 10., far.y + 10., 30.),
+        ),
+        (
+            Vec3::new(far.x + 10., -10., 30.),
+            Vec3::new(-10., far.y + 10., 30.),
+        ),
+        (
+            Vec3::new(-10., far.y * 0.5, 60.),
+            Vec3::new(far.x + 10., far.y * 0.4, 60.),
+        ),
+    ];
+    let mut kept = [0, 0];
+    for (s, t) in corners.into_iter().flat_map(|(a, b)| [(a, b), (b, a)]) {
+        let plan = planner.plan(s, t).unwrap();
+        let d = plan.stats.walk_detour;
+        assert!(d > 0.0 && plan.stats.corridor > 0.0, "{:?}", plan.stats);
+        let over = d > 1.0 + detour::CORRIDOR_DETOUR_LIMIT;
+        assert_eq!(plan.stats.detour_fallback, over, "{:?}", plan.stats);
+        kept[usize::from(over)] += 1;
+        assert_clear(&world, &plan.path);
+        let full_plan = reference.plan(s, t).unwrap();
+        assert!(
+            plan.length <= 1.02 * full_plan.length,
+            "{} against {} ({:?})",
+            plan.length,
+            full_plan.length,
+            plan.stats
+        );
+    }
+    // Both ways out of the check are taken on these flights.
+    assert!(kept[0] > 0 && kept[1] > 0, "{kept:?}");
+}

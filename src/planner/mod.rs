@@ -1,11 +1,13 @@
 //! The upper layer: obstacle-free 3-D paths through a city of buffered boxes, by the
 //! Grossberg network on a visibility graph (the paper's section II.A), with A*/Dijkstra on the
 //! same graph as the reference and fallback; at city scale in a corridor around the straight
-//! line ([`corridor`]). Pure: no I/O, no clock.
+//! line ([`corridor`]), the walk there pulled taut and held near the shortest path
+//! ([`detour`]). Pure: no I/O, no clock.
 //!
 //! May import: the model crate (geometry, world) only.
 
 pub mod corridor;
+pub mod detour;
 pub mod grossberg;
 pub use crate::geometry::index;
 pub mod path;
@@ -184,6 +186,13 @@ pub struct PlanStats {
     pub roadmaps: usize,
     /// Half-width of the corridor the final roadmap was built in (metres; 0: none).
     pub corridor: f64,
+    /// In a corridor: the network's walk, pulled taut and through the shortcut pass, over the
+    /// shortest path on the same roadmap (0: not measured: no corridor, Dijkstra, or a stuck
+    /// walk).
+    pub walk_detour: f64,
+    /// In a corridor, the taut walk was more than [`detour::CORRIDOR_DETOUR_LIMIT`] longer
+    /// than the corridor's shortest path, and that path is the plan.
+    pub detour_fallback: bool,
 }
 
 /// A planned path.
@@ -191,7 +200,8 @@ pub struct PlanStats {
 pub struct Plan {
     /// Waypoints, first = start, last = goal (after the shortcut pass if enabled).
     pub path: Vec<Vec3>,
-    /// The algorithm's own path before the shortcut pass.
+    /// The algorithm's own path before the shortcut pass (in a corridor, the walk pulled taut
+    /// or the shortest path: [`detour`]).
     pub raw_path: Vec<Vec3>,
     /// Length of `path` (metres).
     pub length: f64,

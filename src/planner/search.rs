@@ -32,6 +32,15 @@ impl PartialOrd for Entry {
 /// The shortest start-to-goal node sequence and its length, or `None` when the goal is not
 /// reachable on this roadmap.
 pub fn shortest_path(map: &Roadmap) -> Option<(Vec<usize>, f64)> {
+    shortest_path_through(map, |_| true)
+}
+
+/// The shortest start-to-goal node sequence through only the nodes `allowed` says yes to
+/// (the start and the goal always), and its length.
+pub fn shortest_path_through(
+    map: &Roadmap,
+    allowed: impl Fn(usize) -> bool,
+) -> Option<(Vec<usize>, f64)> {
     let pts = map.points();
     let goal = pts[GOAL];
     let h = |i: usize| (pts[i] - goal).norm();
@@ -53,6 +62,9 @@ pub fn shortest_path(map: &Roadmap) -> Option<(Vec<usize>, f64)> {
         }
         for e in map.neighbours(node) {
             let to = e.to as usize;
+            if to != GOAL && !allowed(to) {
+                continue;
+            }
             let nd = dist[node] + e.len;
             if nd < dist[to] {
                 dist[to] = nd;
