@@ -196,12 +196,14 @@ pub fn spawn(
                     shared.counters.replans.fetch_add(1, Ordering::Relaxed);
                     let ms = shared.clock.elapsed().saturating_sub(started).as_secs_f64() * 1e3;
                     tracing::info!(
-                        "plan made: {:.0} m, {} waypoints, to {:.0},{:.0},{:.0}, in {ms:.0} ms",
+                        "plan made: {:.0} m, {} waypoints, to {:.0},{:.0},{:.0}, in {ms:.0} ms, by {} on {} vertices",
                         fp.plan.length,
                         fp.plan.path.len(),
                         g.x,
                         g.y,
-                        g.z
+                        g.z,
+                        fp.plan.stats.chosen_by(),
+                        fp.plan.stats.vertices
                     );
                     let text = format!(
                         "Plan: {} waypoints, {:.0} m",

@@ -195,6 +195,26 @@ pub struct PlanStats {
     pub detour_fallback: bool,
 }
 
+impl PlanStats {
+    /// What chose the path, for logs: the network's walk, or the shortest path and why.
+    pub fn chosen_by(&self) -> String {
+        if self.fallback {
+            "the shortest path (the network's walk got stuck)".into()
+        } else if self.detour_fallback {
+            format!(
+                "the corridor's shortest path (the network's walk was {:.1} % longer)",
+                100.0 * (self.walk_detour - 1.0)
+            )
+        } else if self.iterations > 0 {
+            "the network's walk".into()
+        } else if (self.vertices, self.edges) == (2, 1) {
+            "the free straight line".into()
+        } else {
+            "the shortest path".into()
+        }
+    }
+}
+
 /// A planned path.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
@@ -463,5 +483,34 @@ mod tests {
         assert!(matches!(e, PlanError::AboveCeiling { .. }), "{e}");
         assert!(e.to_string().contains("ceiling"), "{e}");
         assert!(p.check_point("goal", &Vec3::new(0., 50., 19.)).is_ok());
+    }
+
+    #[test]
+    fn a_plan_says_what_chose_it() {
+        let over = wall(None)
+            .plan(Vec3::new(0., 0., 10.), Vec3::new(200., 0., 10.))
+            .unwrap();
+        assert_eq!(over.stats.chosen_by(), "the network's walk");
+        let straight = PlanStats {
+            vertices: 2,
+            edges: 1,
+            ..PlanStats::default()
+        };
+        assert_eq!(straight.chosen_by(), "the free straight line");
+        let stuck = PlanStats {
+            fallback: true,
+            ..over.stats.clone()
+        };
+        assert!(stuck.chosen_by().contains("stuck"), "{}", stuck.chosen_by());
+        let detour = PlanStats {
+            detour_fallback: true,
+            walk_detour: 1.034,
+            ..PlanStats::default()
+        };
+        assert!(
+            detour.chosen_by().contains("3.4 % longer"),
+            "{}",
+            detour.chosen_by()
+        );
     }
 }
