@@ -22,8 +22,8 @@ pub struct CityScaleArgs {
     )]
     pub city_sizes: Vec<u64>,
     /// Compare every flight of every city up to 8,000 buildings with its full-roadmap plan,
-    /// not a sample of the long ones (the 8,000-building city's 200 long flights take some
-    /// 15 minutes more).
+    /// not a sample of the long ones (about 10 minutes in all: a full plan through 8,000
+    /// buildings takes 1-6 s).
     #[arg(long, requires = "city_scale")]
     pub city_reference_all: bool,
 }
