@@ -214,3 +214,56 @@ fn a_mission_file_the_stack_would_refuse_is_refused_naming_the_flag_and_the_item
     assert!(missing.contains("none.plan"), "{missing}");
     let _ = std::fs::remove_file(path);
 }
+
+#[test]
+fn the_weather_flags_fill_the_air_in_the_local_frame() {
+    let c = parse(&[]).unwrap();
+    assert!(c.air.is_still());
+    let c = parse(&[
+        "--wind",
+        "10,-2,1",
+        "--gust",
+        "3",
+        "--drag",
+        "0.2",
+        "--lag",
+        "0.3",
+        "--position-noise",
+        "0.5",
+        "--glitch",
+        "60,5,0",
+    ])
+    .unwrap();
+    // NED in, z up kept: a wind 1 m/s down is -1 up.
+    assert_eq!(c.air.wind, Vec3::new(10.0, -2.0, -1.0));
+    assert_eq!((c.air.gust_rms, c.air.gust_tau_s), (3.0, 3.0));
+    assert_eq!(
+        (c.air.drag, c.air.lag_s, c.air.position_noise_m),
+        (0.2, 0.3, 0.5)
+    );
+    let g = c.air.glitch.unwrap();
+    assert_eq!((g.at_s, g.north, g.east), (60.0, 5.0, 0.0));
+    let c = parse(&["--wind", "0,-8", "--gust", "2,10"]).unwrap();
+    assert_eq!(c.air.wind, Vec3::new(0.0, -8.0, 0.0));
+    assert_eq!(c.air.gust_tau_s, 10.0);
+}
+
+#[test]
+fn bad_weather_values_name_their_flag() {
+    let err = |args: &[&str]| parse(args).unwrap_err().to_string();
+    assert!(
+        err(&["--drag", "-1"]).starts_with("--drag "),
+        "{}",
+        err(&["--drag", "-1"])
+    );
+    assert!(err(&["--lag", "20"]).starts_with("--lag "));
+    assert!(err(&["--position-noise", "nan"]).starts_with("--position-noise "));
+    assert!(err(&["--wind", "200,0"]).starts_with("--wind "));
+    assert!(err(&["--gust", "1,-3"]).starts_with("--gust (its TAU) "));
+    assert!(err(&["--glitch", "-1,5,0"]).starts_with("--glitch "));
+    assert!(err(&["--wind", "1"]).contains("N,E"));
+    assert!(err(&["--glitch", "1,2"]).contains("T,N,E"));
+    // Not for the fixed-wing yet: refused, never ignored.
+    let fw = err(&["--model", "fixed-wing", "--wind", "5,0"]);
+    assert!(fw.contains("not modelled yet"), "{fw}");
+}

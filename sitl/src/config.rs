@@ -3,7 +3,7 @@
 //! library refuses a bad config with an error naming the field instead of panicking. The
 //! binary only turns arguments into a config.
 //!
-//! May import the modules the config names (`codec`, `earth`, `faults`, `fence`, `fixed_wing`,
+//! May import the modules the config names (`air`, `codec`, `earth`, `faults`, `fence`, `fixed_wing`,
 //! `mission`, `params`, `stack`, `telemetry`); never `core` or `run`, which read it.
 
 use mavlink::dialects::common::MavVtolState;
@@ -17,6 +17,7 @@ use skylane_model::sim_clock::SimClock;
 use skylane_model::vehicle::Profile;
 use skylane_model::world::World;
 
+use crate::air::AirConfig;
 use crate::earth::Earth;
 use crate::faults::FaultConfig;
 use crate::fence::{Fence, FenceItem};
@@ -68,6 +69,9 @@ pub struct SitlConfig {
     pub lockstep: Option<SimClock>,
     /// Link faults.
     pub faults: FaultConfig,
+    /// The weather, the airframe's response and the estimator's error (still air, an ideal
+    /// airframe and exact telemetry by default; the double integrator only, so far).
+    pub air: AirConfig,
     /// Seed of the faults.
     pub seed: u64,
     /// Ground-truth CSV.
@@ -127,6 +131,7 @@ impl SitlConfig {
             time_scale: 1.0,
             lockstep: None,
             faults: FaultConfig::default(),
+            air: AirConfig::default(),
             seed: 1,
             record: None,
             home: Home {
@@ -186,6 +191,8 @@ impl SitlConfig {
     /// - a fixed-wing start: heading finite within [`MAX_HEADING_DEG`], speed within
     ///   [`FwLimits`];
     /// - `faults`: probabilities in [0, 1], latency in [0, [`MAX_LATENCY_S`]] s;
+    /// - `air` in its ranges ([`AirConfig::check`]), and still air for a fixed-wing (its
+    ///   airspeed model in wind is not built yet: refused, not ignored);
     /// - `home` and `ekf_origin` a latitude in [-85, 85], a longitude in [-180, 180] and a
     ///   finite altitude; `ekf_origin_after` finite, 0 or more;
     /// - `fence` a fence [`Fence::new`] accepts on the world around `home`;
@@ -259,6 +266,7 @@ impl SitlConfig {
             )?;
         }
         self.validate_faults()?;
+        self.validate_air()?;
         check_place("home", self.home)?;
         if let Some(o) = self.ekf_origin {
             check_place("ekf_origin", o)?;
@@ -395,6 +403,20 @@ impl SitlConfig {
             refuse(
                 "faults.latency",
                 format!("{} s must be in [0, {MAX_LATENCY_S}] s", num(f.latency)),
+            )?;
+        }
+        Ok(())
+    }
+
+    fn validate_air(&self) -> Result<(), SitlConfigError> {
+        if let Err(e) = self.air.check() {
+            refuse(format!("air.{}", e.field), e.problem)?;
+        }
+        if !self.air.is_still() && matches!(self.model, VehicleModel::FixedWing(_)) {
+            refuse(
+                "air",
+                "is for the double integrator: the fixed-wing's airspeed in wind is not modelled yet"
+                    .into(),
             )?;
         }
         Ok(())

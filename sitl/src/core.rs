@@ -127,6 +127,7 @@ impl Core {
                 };
                 personality.fit(&mut v, cfg.link_mode == LinkMode::Normal);
                 v.vtol = cfg.vtol;
+                v.set_air(cfg.air, cfg.seed ^ (u64::from(id) << 32));
                 v
             })
             .collect();

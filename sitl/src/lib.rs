@@ -7,7 +7,7 @@
 //! The modules form layers, each importing only those below it (no import circle; every
 //! module's opening comment says what it may import):
 //!
-//! 1. leaves: `clock`, `codec`, `earth`, `faults`, `setpoint`, `link`;
+//! 1. leaves: `air`, `clock`, `codec`, `earth`, `faults`, `setpoint`, `link`;
 //! 2. the airframes: `fixed_wing`, then `vehicle`; the messages: `telemetry`;
 //! 3. the personalities: `stack` (PX4, ArduPilot behind one `Personality` interface);
 //! 4. what a stack holds: `params`, `fence`, then `mission`; the pacing and the recording:
@@ -15,6 +15,7 @@
 //! 5. what the SITL is started with: `config`;
 //! 6. `core` (the deterministic simulation), then `run` (its I/O shell).
 
+pub mod air;
 pub mod clock;
 pub mod codec;
 pub mod config;

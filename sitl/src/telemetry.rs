@@ -41,9 +41,10 @@ pub fn heartbeat(v: &SimVehicle, autopilot: MavAutopilot, custom_mode: u32) -> M
     })
 }
 
-/// LOCAL_POSITION_NED (NED: z = -height) in the autopilot's frame.
+/// LOCAL_POSITION_NED (NED: z = -height) of the estimate ([`SimVehicle::sensed`]) in the
+/// autopilot's frame.
 pub fn local_position(v: &SimVehicle, time_boot_ms: u32, earth: &Earth) -> MavMessage {
-    let s = v.state;
+    let s = v.sensed();
     let p = earth.to_local(&s.pos);
     MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
         time_boot_ms,
@@ -78,10 +79,10 @@ pub fn attitude(v: &SimVehicle, time_boot_ms: u32) -> Option<MavMessage> {
     }))
 }
 
-/// GLOBAL_POSITION_INT of the truth; `relative_alt` above home (the EKF origin); `hdg` is a
+/// GLOBAL_POSITION_INT of the estimate ([`SimVehicle::sensed`]); `relative_alt` above home (the EKF origin); `hdg` is a
 /// fixed-wing's heading, unknown (`u16::MAX`) for the double integrator.
 pub fn global_position(v: &SimVehicle, time_boot_ms: u32, earth: &Earth) -> MavMessage {
-    let s = v.state;
+    let s = v.sensed();
     let home = earth.ekf_origin().map_or(0.0, |o| o.alt);
     let g = earth.global_of(&s.pos).unwrap_or(Home {
         lat: 0.0,
@@ -107,7 +108,7 @@ pub fn global_position(v: &SimVehicle, time_boot_ms: u32, earth: &Earth) -> MavM
 /// GLOBAL_POSITION_INT of a vehicle without a global position, as ArduPilot sends it (its
 /// never-set Location: latitude, longitude and altitudes 0; the velocity its EKF has).
 pub fn global_position_without_fix(v: &SimVehicle, time_boot_ms: u32) -> MavMessage {
-    let s = v.state;
+    let s = v.sensed();
     MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
         time_boot_ms,
         lat: 0,

@@ -10,12 +10,17 @@
 //! (the model is an autopilot-held point, no gravity); a fixed-wing starts armed and flying,
 //! and one disarmed in the air (only a forced disarm can) falls: a ground collision below it.
 //!
-//! May import: `fixed_wing`, `setpoint`. Never the personalities (`stack`), which build on
+//! The double integrator flies in [`Air`] (still by default): its controllers (the setpoint
+//! laws, hold, land, take-off) act on the estimate ([`SimVehicle::sensed`]), which is also
+//! what the telemetry reports; the physics and the collision judge use the true state.
+//!
+//! May import: `air`, `fixed_wing`, `setpoint`. Never the personalities (`stack`), which build on
 //! it, nor the core.
 
 use skylane_model::geometry::{BoxIndex, Vec3};
 use skylane_model::vehicle::{Profile, State};
 
+use crate::air::{Air, AirConfig};
 use crate::fixed_wing::{FixedWing, FwStart};
 pub use crate::setpoint::Setpoint;
 
@@ -137,6 +142,9 @@ pub enum Event {
     LandDisarmed,
     /// Touched a raw building (index) or the ground (`None`) at a position.
     Collision(Option<usize>, Vec3),
+    /// The position estimate stepped (a GPS glitch or an EKF reset) by this much (north,
+    /// east, up), metres.
+    PositionReset(Vec3),
 }
 
 /// A simulated vehicle.
@@ -180,6 +188,8 @@ pub struct SimVehicle {
     pub vtol: Option<mavlink::dialects::common::MavVtolState>,
     /// How its LAND descends (the personality's numbers).
     pub landing: Landing,
+    /// The air it flies in and its estimator's error ([`SimVehicle::set_air`]).
+    pub air: Air,
     hold_at: Option<Vec3>,
     /// LAND: where it began (it descends there).
     land_at: Option<Vec3>,
@@ -214,6 +224,7 @@ impl SimVehicle {
             guided_wp: None,
             vtol: None,
             landing: Landing::default(),
+            air: Air::new(AirConfig::default(), u64::from(sysid)),
             hold_at: Some(start),
             land_at: None,
             landed_since: None,
@@ -230,6 +241,16 @@ impl SimVehicle {
             hold_at: None,
             ..SimVehicle::new(sysid, start, Profile::fixed_wing())
         }
+    }
+
+    /// Flies in the air of `cfg` from now on, drawn from `seed`.
+    pub fn set_air(&mut self, cfg: AirConfig, seed: u64) {
+        self.air = Air::new(cfg, seed);
+    }
+
+    /// What the estimator reports: the true state with the air's estimator error.
+    pub fn sensed(&self) -> State {
+        self.air.sensed(&self.state)
     }
 
     /// Whether a setpoint arrived within the offboard loss timeout.
@@ -273,6 +294,9 @@ impl SimVehicle {
     /// One physics step of `dt` at time `t` among the raw `buildings` (indexed once, so that
     /// the judge costs the boxes of one grid cell, not a scan of the whole city each step).
     pub fn step(&mut self, t: f64, dt: f64, buildings: &BoxIndex, events: &mut Vec<Event>) {
+        if let Some(jump) = self.air.advance(t, dt) {
+            events.push(Event::PositionReset(jump));
+        }
         if self.crashed || !self.armed {
             self.acc = Vec3::zeros();
             self.state.vel = Vec3::zeros();
@@ -322,7 +346,7 @@ impl SimVehicle {
     }
 
     fn fly_double_integrator(&mut self, t: f64, dt: f64, events: &mut Vec<Event>) {
-        let s = self.state;
+        let s = self.sensed();
         let guided = match self.rules {
             Rules::Guided(g) if self.mode == Mode::Offboard => Some(g),
             _ => None,
@@ -348,8 +372,13 @@ impl SimVehicle {
             }
             _ => self.hold_accel(),
         };
-        let a = clamp(wanted, self.profile.a_max);
-        let mut next = s.step(&a, dt);
+        let commanded = clamp(wanted, self.profile.a_max);
+        let a = if self.landed() {
+            commanded
+        } else {
+            self.air.respond(commanded, dt) + self.air.drag(&self.state.vel)
+        };
+        let mut next = self.state.step(&a, dt);
         let speed = next.vel.norm();
         if speed > self.profile.v_max {
             next.vel *= self.profile.v_max / speed;
@@ -392,7 +421,7 @@ impl SimVehicle {
         let Some(to) = self.takeoff_to else {
             return self.hold_accel();
         };
-        let s = self.state;
+        let s = self.sensed();
         let left = to - s.pos.z;
         if left < 0.05 && s.vel.z.abs() < 0.3 {
             self.takeoff_to = None;
@@ -408,7 +437,7 @@ impl SimVehicle {
 
     /// LAND: hold the place it began, descend at the stack's speed for the height.
     fn land_accel(&mut self) -> Vec3 {
-        let s = self.state;
+        let s = self.sensed();
         let at = *self.land_at.get_or_insert(s.pos);
         let down = self.landing.descent(s.pos.z.max(0.0));
         let mut a = (at - s.pos) * 1.0 - s.vel * 2.0;
@@ -435,7 +464,7 @@ impl SimVehicle {
     }
 
     fn hold_accel(&mut self) -> Vec3 {
-        let s = self.state;
+        let s = self.sensed();
         if self.hold_at.is_none() && s.vel.norm() < 0.3 {
             self.hold_at = Some(s.pos);
         }
@@ -458,5 +487,7 @@ fn clamp(a: Vec3, max: f64) -> Vec3 {
     if n > max { a * (max / n) } else { a }
 }
 
+#[cfg(test)]
+mod air_tests;
 #[cfg(test)]
 mod tests;

@@ -9,6 +9,7 @@ use mavlink::MavHeader;
 use mavlink::dialects::common::*;
 use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::Profile;
+use skylane_sitl::air::AirConfig;
 use skylane_sitl::codec::encode;
 use skylane_sitl::core::Core;
 use skylane_sitl::faults::FaultConfig;
@@ -32,6 +33,20 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
             latency: 0.05,
             duplicate: 0.05,
             reorder: 0.05,
+        },
+        // Weather on the double integrator (the fixed-wing flies still air): the gusts and
+        // the estimator's noise are seeded too.
+        air: match model {
+            VehicleModel::DoubleIntegrator => AirConfig {
+                wind: Vec3::new(3.0, -2.0, 0.0),
+                gust_rms: 2.0,
+                gust_tau_s: 3.0,
+                drag: 0.2,
+                lag_s: 0.2,
+                position_noise_m: 0.5,
+                glitch: None,
+            },
+            VehicleModel::FixedWing(_) => AirConfig::default(),
         },
         seed,
         record: None,

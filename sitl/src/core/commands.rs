@@ -392,6 +392,14 @@ pub(super) fn event_text(e: &Event) -> (MavSeverity, String) {
             critical,
             format!("collision: ground at {:.1},{:.1}", p.x, p.y),
         ),
+        // The SITL's own words (see the personalities for what each stack signals).
+        Event::PositionReset(d) => (
+            MavSeverity::MAV_SEVERITY_WARNING,
+            format!(
+                "position estimate reset: stepped {:.1} m north, {:.1} m east",
+                d.x, d.y
+            ),
+        ),
     }
 }
 
