@@ -45,6 +45,9 @@ mpc:
   time_limit_ms: 20.0       # Clarabel's time limit per tick, 0.05..=1000
   solver: ipm               # first solver each tick: ipm (the specialised interior-point
                             # solver, Clarabel when it fails) | clarabel (Clarabel only)
+  disturbance_bandwidth: 0.0  # rad/s, 0..=10: a multicopter's command carries the negative of
+                            # the air's push (wind, drag) estimated from the telemetry at this
+                            # bandwidth; 0 = off (the default until the wind campaigns pass)
 
 mavlink:
   links:                    # the first is the autopilot's; others e.g. a ground station's

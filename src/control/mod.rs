@@ -23,6 +23,7 @@
 
 mod carrot;
 pub mod dialect;
+pub mod disturbance;
 mod engage;
 pub mod streams;
 mod tick_io;
@@ -44,6 +45,7 @@ use crate::geometry::Vec3;
 use crate::mpc::{Horizon, Mpc, MpcConfig, MpcError, MpcStats, Source, safety};
 use crate::surveil::airframe_limit;
 use crate::vehicle::{Profile, ProfileKind, State};
+use disturbance::DisturbanceObserver;
 
 /// A rollout reference is flown only while it reaches this far (seconds) past now: a shorter
 /// one means the planner stalled.
@@ -126,6 +128,8 @@ pub struct VehicleControl {
     withheld: Option<Withheld>,
     /// The acceleration last sent (what the autopilot flies between two ticks).
     sent: Vec3,
+    /// The air's disturbance (`mpc.disturbance_bandwidth` above 0, multicopters only).
+    disturbance: Option<DisturbanceObserver>,
 }
 
 impl std::fmt::Debug for VehicleControl {
@@ -142,6 +146,10 @@ impl VehicleControl {
     /// A controller for `settings` (errors: invalid profile or MPC settings).
     pub fn new(settings: ControlSettings) -> Result<Self, MpcError> {
         let mpc = Mpc::new(settings.profile, settings.mpc.clone())?;
+        let omega = settings.mpc.disturbance_bandwidth;
+        let multicopter = settings.profile.kind == ProfileKind::Multicopter;
+        let disturbance = (omega > 0.0 && multicopter && settings.airframe.is_none())
+            .then(|| DisturbanceObserver::new(omega, settings.profile.a_max));
         let mut engage = Engage::default();
         if settings.auto_engage {
             engage.request();
@@ -161,7 +169,13 @@ impl VehicleControl {
             engage_held: false,
             withheld: None,
             sent: Vec3::zeros(),
+            disturbance,
         })
+    }
+
+    /// The air's disturbance as estimated now, m/s² (`None`: not estimated).
+    pub fn disturbance(&self) -> Option<Vec3> {
+        self.disturbance.as_ref().map(DisturbanceObserver::estimate)
     }
 
     /// Holds engaging (no mode, arm or take-off command; setpoints still stream) while `held`:
@@ -270,6 +284,9 @@ impl VehicleControl {
                 ev.went_stale = true;
             }
             self.streaming_since = None;
+            if let Some(d) = self.disturbance.as_mut() {
+                d.reset();
+            }
             return tick;
         }
         ev.fresh = true;
@@ -297,10 +314,15 @@ impl VehicleControl {
         // starts where the vehicle is when the setpoint leaves.
         // (None sent this tick, nothing to carry into the next.)
         let sent = std::mem::replace(&mut self.sent, Vec3::zeros());
+        // What the vehicle does under the last command: that command and the air's push.
+        let pushed = match (self.disturbance.as_mut(), obs.at) {
+            (Some(d), Some(at)) => sent + d.update(at, &obs.state.vel, &sent),
+            _ => sent,
+        };
         let gap = obs.at.map_or(0.0, |at| now - at).clamp(0.0, MAX_PREDICT_S);
         let predicted = State {
-            pos: obs.state.pos + obs.state.vel * gap + sent * (0.5 * gap * gap),
-            vel: obs.state.vel + sent * gap,
+            pos: obs.state.pos + obs.state.vel * gap + pushed * (0.5 * gap * gap),
+            vel: obs.state.vel + pushed * gap,
         };
         let state = &predicted;
         let dt = self.mpc.dt();
@@ -410,6 +432,13 @@ impl VehicleControl {
     fn track(&mut self, state: &State, heading: f64, ev: &mut Events) -> Vec3 {
         let cmd = self.mpc.control(state, &self.horizon);
         ev.fallback = cmd.source == Source::Fallback;
+        if let Some(d) = &self.disturbance {
+            // The MPC flies its own model; the command carries the air's push against it,
+            // within the limit.
+            let acc = cmd.acc - d.estimate();
+            let (n, a_max) = (acc.norm(), self.settings.profile.a_max);
+            return if n > a_max { acc * (a_max / n) } else { acc };
+        }
         match &self.settings.airframe {
             Some(lim) => {
                 let acc = airframe_limit(&cmd.acc, &state.vel, heading, lim);
@@ -424,6 +453,8 @@ impl VehicleControl {
 
 #[cfg(test)]
 mod carrot_tests;
+#[cfg(test)]
+mod disturbance_tests;
 #[cfg(test)]
 mod stack_tests;
 #[cfg(test)]

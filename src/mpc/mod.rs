@@ -60,6 +60,9 @@ pub struct MpcConfig {
     pub time_limit_ms: f64,
     /// First solver: `ipm` (specialised, Clarabel as its backup) or `clarabel`.
     pub solver: SolverKind,
+    /// Bandwidth of the disturbance estimate (rad/s) whose negative the multicopter's
+    /// command carries (`control::disturbance`); 0: none.
+    pub disturbance_bandwidth: f64,
 }
 
 impl Default for MpcConfig {
@@ -74,6 +77,7 @@ impl Default for MpcConfig {
             tolerance: 1e-6,
             time_limit_ms: 20.0,
             solver: SolverKind::Ipm,
+            disturbance_bandwidth: 0.0,
         }
     }
 }
@@ -81,7 +85,7 @@ impl Default for MpcConfig {
 impl MpcConfig {
     /// Checks every key's range; names the first that is wrong.
     pub fn validate(&self) -> Result<(), MpcConfigError> {
-        let checks: [(&'static str, f64, f64, f64); 7] = [
+        let checks: [(&'static str, f64, f64, f64); 8] = [
             ("mpc.dt", self.dt, 0.01, 0.5),
             ("mpc.q_pos", self.q_pos, 1e-6, 1e6),
             ("mpc.q_vel", self.q_vel, 0.0, 1e6),
@@ -89,6 +93,12 @@ impl MpcConfig {
             ("mpc.du_max", self.du_max, 0.0, 100.0),
             ("mpc.tolerance", self.tolerance, 1e-12, 1e-2),
             ("mpc.time_limit_ms", self.time_limit_ms, 0.05, 1000.0),
+            (
+                "mpc.disturbance_bandwidth",
+                self.disturbance_bandwidth,
+                0.0,
+                10.0,
+            ),
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {

@@ -9,7 +9,7 @@
 
 use super::visibility::Roadmap;
 use super::{Algorithm, PlanStats, Planner, path, search};
-use crate::geometry::Vec3;
+use crate::geometry::{Vec3, point_segment_distance};
 
 /// The walk is pulled taut through the roadmap's vertices within this distance (metres) of
 /// its polyline: less than a city block (80-120 m in the bench's grid), so the taut path keeps
@@ -21,18 +21,6 @@ pub const CORRIDOR_TAUT_RADIUS_M: f64 = 80.0;
 /// much of the full roadmap's walk too, whenever that walk's route lies in the corridor.
 pub const CORRIDOR_DETOUR_LIMIT: f64 = 0.02;
 
-/// Distance from `p` to the segment `a`–`b`.
-fn segment_distance(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
-    let d = b - a;
-    let len2 = d.norm_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(&d) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + d * t)).norm()
-}
-
 /// Which of `map`'s nodes lie within `radius` of the polyline through `walk`'s nodes.
 fn near_walk(map: &Roadmap, walk: &[usize], radius: f64) -> Vec<bool> {
     let pts = map.points();
@@ -40,7 +28,7 @@ fn near_walk(map: &Roadmap, walk: &[usize], radius: f64) -> Vec<bool> {
     pts.iter()
         .map(|p| {
             line.windows(2)
-                .any(|w| segment_distance(p, &w[0], &w[1]) <= radius)
+                .any(|w| point_segment_distance(p, &w[0], &w[1]) <= radius)
         })
         .collect()
 }
@@ -88,16 +76,6 @@ mod tests {
     use crate::planner::index::BoxIndex;
     use crate::planner::vertices::VertexMode;
     use crate::planner::visibility::{GOAL, START, VertexSpec};
-
-    #[test]
-    fn a_point_is_measured_to_the_nearest_point_of_the_segment() {
-        let (a, b) = (Vec3::zeros(), Vec3::new(10.0, 0.0, 0.0));
-        let d = |x, y| segment_distance(&Vec3::new(x, y, 0.0), &a, &b);
-        assert!((d(5.0, 3.0) - 3.0).abs() < 1e-12);
-        assert!((d(-3.0, 4.0) - 5.0).abs() < 1e-12);
-        assert!((d(13.0, 4.0) - 5.0).abs() < 1e-12);
-        assert!((segment_distance(&Vec3::new(0.0, 2.0, 0.0), &a, &a) - 2.0).abs() < 1e-12);
-    }
 
     #[test]
     fn the_taut_path_through_a_walks_neighbourhood_keeps_its_side_of_a_wall() {

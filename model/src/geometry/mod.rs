@@ -9,7 +9,9 @@ mod segment;
 
 pub use aabb::Aabb;
 pub use index::BoxIndex;
-pub use segment::{Interior, Segment, segment_below_ground, segment_hits_box};
+pub use segment::{
+    Interior, Segment, point_segment_distance, segment_below_ground, segment_hits_box,
+};
 
 /// A point or vector in the local frame (x north, y east, z up), metres.
 pub type Vec3 = nalgebra::Vector3<f64>;

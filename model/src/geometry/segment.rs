@@ -169,6 +169,18 @@ pub fn segment_below_ground(a: &Vec3, b: &Vec3) -> bool {
     a.z < -TOL || b.z < -TOL
 }
 
+/// Distance from `p` to the segment `a`-`b` (to `a` when the segment is a point).
+pub fn point_segment_distance(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
+    let d = b - a;
+    let len2 = d.norm_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(&d) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + d * t)).norm()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -372,5 +384,16 @@ mod tests {
             &v(15.0, 5e-7, 5.0),
             &sliver
         ));
+    }
+
+    #[test]
+    fn a_point_is_measured_to_the_nearest_point_of_the_segment() {
+        let (a, b) = (Vec3::zeros(), Vec3::new(10.0, 0.0, 0.0));
+        let d = |x, y| point_segment_distance(&Vec3::new(x, y, 0.0), &a, &b);
+        assert!((d(5.0, 3.0) - 3.0).abs() < 1e-12);
+        assert!((d(-3.0, 4.0) - 5.0).abs() < 1e-12);
+        assert!((d(13.0, 4.0) - 5.0).abs() < 1e-12);
+        let on_a_point = point_segment_distance(&Vec3::new(0.0, 2.0, 0.0), &a, &a);
+        assert!((on_a_point - 2.0).abs() < 1e-12);
     }
 }
