@@ -47,7 +47,8 @@ mpc:
                             # solver, Clarabel when it fails) | clarabel (Clarabel only)
   disturbance_bandwidth: 0.0  # rad/s, 0..=10: a multicopter's command carries the negative of
                             # the air's push (wind, drag) estimated from the telemetry at this
-                            # bandwidth; 0 = off (the default until the wind campaigns pass)
+                            # bandwidth (1.5 measured best, see README "What skylane does in
+                            # wind"); 0 = off, the default until the mission flights pass with it
 
 mavlink:
   links:                    # the first is the autopilot's; others e.g. a ground station's

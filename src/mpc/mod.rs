@@ -61,7 +61,8 @@ pub struct MpcConfig {
     /// First solver: `ipm` (specialised, Clarabel as its backup) or `clarabel`.
     pub solver: SolverKind,
     /// Bandwidth of the disturbance estimate (rad/s) whose negative the multicopter's
-    /// command carries (`control::disturbance`); 0: none.
+    /// command carries (`control::disturbance`); 0: none (the default for now). 1.5 measured
+    /// best: below an attitude loop's lag of 0.3 s (3.3 rad/s), where 3 rad/s let it through.
     pub disturbance_bandwidth: f64,
 }
 
