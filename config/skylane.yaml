@@ -45,10 +45,10 @@ mpc:
   time_limit_ms: 20.0       # Clarabel's time limit per tick, 0.05..=1000
   solver: ipm               # first solver each tick: ipm (the specialised interior-point
                             # solver, Clarabel when it fails) | clarabel (Clarabel only)
-  disturbance_bandwidth: 0.0  # rad/s, 0..=10: a multicopter's command carries the negative of
+  disturbance_bandwidth: 1.5  # rad/s, 0..=10: a multicopter's command carries the negative of
                             # the air's push (wind, drag) estimated from the telemetry at this
-                            # bandwidth (1.5 measured best, see README "What skylane does in
-                            # wind"); 0 = off, the default until the mission flights pass with it
+                            # bandwidth while the autopilot flies skylane's setpoints (1.5
+                            # measured best, see README "What skylane does in wind"); 0 = off
 
 mavlink:
   links:                    # the first is the autopilot's; others e.g. a ground station's

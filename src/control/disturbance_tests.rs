@@ -2,7 +2,7 @@
 //! without the disturbance estimate, in the same run: the estimate must cut the mean distance
 //! from the path at least threefold, and every command stays within `a_max`.
 
-use super::tests::PX4_QUAD;
+use super::tests::{PX4_OFFBOARD, PX4_QUAD};
 use super::*;
 use crate::flight::{Scenario, prepare};
 use crate::planner::PlannerConfig;
@@ -51,6 +51,8 @@ fn fly(bandwidth: f64) -> (f64, f64, f64) {
             state: s,
             at: Some(t),
             identity: Some(PX4_QUAD),
+            armed: true,
+            custom_mode: PX4_OFFBOARD,
             position_rate_hz: Some(50.0),
             ..Observation::default()
         };
@@ -90,4 +92,33 @@ fn the_estimate_cuts_the_tracking_error_in_a_steady_wind_at_least_threefold() {
         "{worst_with} vs {worst_without}"
     );
     assert!(top <= Profile::multicopter().a_max * (1.0 + 1e-9), "{top}");
+}
+
+#[test]
+fn nothing_is_estimated_while_the_autopilot_does_not_fly_the_setpoints() {
+    // Disarmed on the ground: the path's command is not flown, the velocity stays zero.
+    let mpc = MpcConfig {
+        disturbance_bandwidth: 1.5,
+        ..MpcConfig::default()
+    };
+    let profile = Profile::multicopter();
+    let mut core = VehicleControl::new(ControlSettings::goto(profile, mpc, 0.5, false)).unwrap();
+    let dt = core.dt();
+    for k in 0..200 {
+        let t = k as f64 * dt;
+        let obs = Observation {
+            state: State {
+                pos: Vec3::zeros(),
+                vel: Vec3::zeros(),
+            },
+            at: Some(t),
+            identity: Some(PX4_QUAD),
+            position_rate_hz: Some(50.0),
+            ..Observation::default()
+        };
+        // Asked to brake from rest, then nudged by a made-up command: still nothing flown.
+        core.sent = Vec3::new(2.0, 0.0, 0.0);
+        core.tick(t, &obs, Guide::None);
+    }
+    assert_eq!(core.disturbance(), Some(Vec3::zeros()));
 }

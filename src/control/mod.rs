@@ -315,8 +315,18 @@ impl VehicleControl {
         // (None sent this tick, nothing to carry into the next.)
         let sent = std::mem::replace(&mut self.sent, Vec3::zeros());
         // What the vehicle does under the last command: that command and the air's push.
+        // Only while the autopilot flies skylane's setpoints does the difference between them
+        // and the telemetry tell the air's push: on the ground, in another mode or in the
+        // autopilot's own take-off it tells nothing, and the estimate starts afresh.
+        let flown = obs.armed
+            && !self.engage.taking_off()
+            && matches!(&dialect, Some(Ok(d)) if d.in_control(obs.custom_mode));
         let pushed = match (self.disturbance.as_mut(), obs.at) {
-            (Some(d), Some(at)) => sent + d.update(at, &obs.state.vel, &sent),
+            (Some(d), Some(at)) if flown => sent + d.update(at, &obs.state.vel, &sent),
+            (Some(d), _) => {
+                d.reset();
+                sent
+            }
             _ => sent,
         };
         let gap = obs.at.map_or(0.0, |at| now - at).clamp(0.0, MAX_PREDICT_S);

@@ -61,8 +61,8 @@ pub struct MpcConfig {
     /// First solver: `ipm` (specialised, Clarabel as its backup) or `clarabel`.
     pub solver: SolverKind,
     /// Bandwidth of the disturbance estimate (rad/s) whose negative the multicopter's
-    /// command carries (`control::disturbance`); 0: none (the default for now). 1.5 measured
-    /// best: below an attitude loop's lag of 0.3 s (3.3 rad/s), where 3 rad/s let it through.
+    /// command carries (`control::disturbance`); 0: none. The default 1.5 measured best: below
+    /// an attitude loop's lag of 0.3 s (3.3 rad/s), where 3 rad/s let it through.
     pub disturbance_bandwidth: f64,
 }
 
@@ -78,7 +78,7 @@ impl Default for MpcConfig {
             tolerance: 1e-6,
             time_limit_ms: 20.0,
             solver: SolverKind::Ipm,
-            disturbance_bandwidth: 0.0,
+            disturbance_bandwidth: 1.5,
         }
     }
 }
