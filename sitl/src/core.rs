@@ -32,6 +32,7 @@ use crate::stack::{Personality, SetpointRefusal};
 use crate::telemetry;
 use crate::vehicle::{Event, Setpoint, SimVehicle};
 
+mod clearance;
 mod commands;
 
 /// Counters printed at exit.
@@ -54,6 +55,9 @@ pub struct Counters {
     /// Geofence breaches judged: entries into an exclusion shape or out of the inclusion
     /// shapes, not steps spent there.
     pub fence_breaches: u64,
+    /// The true track's closest approach to a raw building, millimetres (`None`: never within
+    /// 50 m); [`Counters::closest_approach_m`].
+    pub closest_approach_mm: Option<u64>,
     /// How the wall-clock pacing went (filled in by the I/O shell, `run`).
     pub pace: PaceStats,
 }
@@ -260,6 +264,12 @@ impl Core {
                     sysid: v.sysid,
                     msg: telemetry::statustext(sev, &text).into(),
                 });
+            }
+        }
+        if step % clearance::EVERY_STEPS == 0 {
+            for v in &self.vehicles {
+                let near = clearance::nearest(&self.buildings, &v.state.pos);
+                self.counters.note_clearance(near);
             }
         }
         self.tell_origin(t);

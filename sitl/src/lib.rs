@@ -7,7 +7,7 @@
 //! The modules form layers, each importing only those below it (no import circle; every
 //! module's opening comment says what it may import):
 //!
-//! 1. leaves: `air`, `clock`, `codec`, `earth`, `faults`, `setpoint`, `link`;
+//! 1. leaves: `air` (and its flags, `weather_args`), `clock`, `codec`, `earth`, `faults`, `setpoint`, `link`;
 //! 2. the airframes: `fixed_wing`, then `vehicle`; the messages: `telemetry`;
 //! 3. the personalities: `stack` (PX4, ArduPilot behind one `Personality` interface);
 //! 4. what a stack holds: `params`, `fence`, then `mission`; the pacing and the recording:
@@ -34,6 +34,7 @@ pub mod setpoint;
 pub mod stack;
 pub mod telemetry;
 pub mod vehicle;
+pub mod weather_args;
 
 pub use config::{SitlConfig, SitlConfigError, VehicleModel};
 pub use run::{RunError, Sitl, run};

@@ -13,7 +13,6 @@ use mavlink::dialects::common::MavVtolState;
 use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::{Profile, ProfileKind};
 use skylane_model::world::World;
-use skylane_sitl::air::{AirConfig, Glitch};
 use skylane_sitl::config::LinkMode;
 use skylane_sitl::faults::FaultConfig;
 use skylane_sitl::fixed_wing::FwStart;
@@ -125,28 +124,9 @@ struct Args {
     /// Probability a datagram is reordered.
     #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     reorder: f64,
-    /// Mean wind N,E[,D], m/s: the air's velocity in NED (`--wind 0,-8` blows toward the
-    /// west) [default: still air].
-    #[arg(long, value_parser = parse_wind, allow_hyphen_values = true)]
-    wind: Option<Vec3>,
-    /// Gusts RMS[,TAU]: rms m/s per horizontal axis (vertical 0.3 of it), correlation time TAU
-    /// seconds [default: 3]; seeded by --seed.
-    #[arg(long, value_parser = parse_gust, allow_hyphen_values = true)]
-    gust: Option<(f64, f64)>,
-    /// Linear drag against the air, 1/s (the acceleration -K (v - wind)).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
-    drag: f64,
-    /// First-order lag of the achieved acceleration behind the commanded one, seconds.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
-    lag: f64,
-    /// The reported position's slow wander, rms metres per horizontal axis, with white
-    /// velocity noise of 0.1 (m/s)/m; collisions are judged on the true position.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
-    position_noise: f64,
-    /// A step T,N,E in the reported position at simulated second T (N, E metres), as after a
-    /// GPS glitch or an EKF reset.
-    #[arg(long, value_parser = parse_glitch, allow_hyphen_values = true)]
-    glitch: Option<Glitch>,
+    /// The weather and the airframe's response.
+    #[command(flatten)]
+    weather: skylane_sitl::weather_args::WeatherArgs,
     /// Seed of the fault injection (and of the gusts and the position noise).
     #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     seed: u64,
@@ -239,38 +219,6 @@ enum LinkModeArg {
 fn parse_point(s: &str) -> anyhow::Result<Vec3> {
     let [x, y, z] = skylane_model::parse::numbers::<3>(s, "X,Y,Z").map_err(anyhow::Error::msg)?;
     Ok(Vec3::new(x, y, z))
-}
-
-/// Parses `--wind N,E[,D]` (NED, m/s) into the local frame (z up).
-fn parse_wind(s: &str) -> anyhow::Result<Vec3> {
-    let [n, e, d] = match s.split(',').count() {
-        2 => {
-            let [n, e] =
-                skylane_model::parse::numbers::<2>(s, "N,E").map_err(anyhow::Error::msg)?;
-            [n, e, 0.0]
-        }
-        _ => skylane_model::parse::numbers::<3>(s, "N,E,D").map_err(anyhow::Error::msg)?,
-    };
-    Ok(Vec3::new(n, e, -d))
-}
-
-/// Parses `--gust RMS[,TAU]`.
-fn parse_gust(s: &str) -> anyhow::Result<(f64, f64)> {
-    if s.contains(',') {
-        let [rms, tau] =
-            skylane_model::parse::numbers::<2>(s, "RMS,TAU").map_err(anyhow::Error::msg)?;
-        Ok((rms, tau))
-    } else {
-        let [rms] = skylane_model::parse::numbers::<1>(s, "RMS").map_err(anyhow::Error::msg)?;
-        Ok((rms, skylane_sitl::air::GUST_TAU_S))
-    }
-}
-
-/// Parses `--glitch T,N,E`.
-fn parse_glitch(s: &str) -> anyhow::Result<Glitch> {
-    let [at_s, north, east] =
-        skylane_model::parse::numbers::<3>(s, "T,N,E").map_err(anyhow::Error::msg)?;
-    Ok(Glitch { at_s, north, east })
 }
 
 /// Parses `--origin LAT,LON,ALT` (and `--ekf-origin`).
@@ -373,15 +321,7 @@ fn config(a: Args) -> anyhow::Result<SitlConfig> {
             duplicate: a.duplicate,
             reorder: a.reorder,
         },
-        air: AirConfig {
-            wind: a.wind.unwrap_or_else(Vec3::zeros),
-            gust_rms: a.gust.map_or(0.0, |g| g.0),
-            gust_tau_s: a.gust.map_or(0.0, |g| g.1),
-            drag: a.drag,
-            lag_s: a.lag,
-            position_noise_m: a.position_noise,
-            glitch: a.glitch,
-        },
+        air: a.weather.air(),
         seed: a.seed,
         record: a.record,
         home,
@@ -422,6 +362,9 @@ fn flag_of(field: &str) -> String {
     {
         return format!("--start (vehicle {})", i + 1);
     }
+    if let Some(air) = field.strip_prefix("air.") {
+        return skylane_sitl::weather_args::flag_of(air).to_string();
+    }
     let flag = match field {
         "starts" => "--start",
         "time_scale" => "--time-scale",
@@ -436,13 +379,6 @@ fn flag_of(field: &str) -> String {
         "faults.reorder" => "--reorder",
         "faults.latency" => "--latency-ms",
         "air" => "--wind, --gust, --drag, --lag, --position-noise and --glitch",
-        "air.wind" => "--wind",
-        "air.gust" => "--gust",
-        "air.gust_tau" => "--gust (its TAU)",
-        "air.drag" => "--drag",
-        "air.lag" => "--lag",
-        "air.position_noise" => "--position-noise",
-        "air.glitch" => "--glitch",
         f if f.starts_with("home.") => "--origin",
         f if f.starts_with("ekf_origin.") => "--ekf-origin",
         "ekf_origin_after" => "--ekf-origin-after",

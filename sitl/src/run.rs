@@ -164,7 +164,7 @@ fn fly(
 /// slipped; 0 means it kept its physics rate).
 pub fn summary(c: &Counters) -> String {
     format!(
-        "skylane-sitl: {} messages, {} setpoints ({} refused), {} commands, {} MAVLink 1 frames and {} undecodable refused, {} for other systems, {} dropped by fault injection, {} collisions, {} fence breaches, {} physics-rate slips",
+        "skylane-sitl: {} messages, {} setpoints ({} refused), {} commands, {} MAVLink 1 frames and {} undecodable refused, {} for other systems, {} dropped by fault injection, {} collisions, {} fence breaches, {} physics-rate slips, closest approach {}",
         c.decode.decoded,
         c.setpoints,
         c.setpoints_refused,
@@ -175,7 +175,11 @@ pub fn summary(c: &Counters) -> String {
         c.fault_drops,
         c.collisions,
         c.fence_breaches,
-        c.pace.slips
+        c.pace.slips,
+        c.closest_approach_m().map_or_else(
+            || "beyond 50 m of every raw building".to_string(),
+            |d| format!("{d:.2} m to a raw building")
+        )
     )
 }
 
@@ -219,7 +223,10 @@ mod tests {
         c.collisions = 1;
         let s = summary(&c);
         assert!(
-            s.ends_with(", 1 collisions, 0 fence breaches, 3 physics-rate slips"),
+            s.ends_with(
+                ", 1 collisions, 0 fence breaches, 3 physics-rate slips, closest approach \
+                 beyond 50 m of every raw building"
+            ),
             "{s}"
         );
     }

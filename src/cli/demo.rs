@@ -10,9 +10,11 @@ use indicatif::{ProgressBar, ProgressStyle};
 use tokio_util::sync::CancellationToken;
 
 use super::DemoArgs;
+use super::demo_summary::{AirWatch, Summary};
 use crate::config::RawConfig;
 use crate::daemon::{Clock, Daemon};
 use crate::plot::{TrajectoryFigure, write_trajectory_svg};
+use crate::vehicle::ProfileKind;
 use crate::world::World;
 
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
@@ -29,6 +31,17 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let file = args.world.as_deref();
     super::preflight::check_point(&world, file, "start", args.from).context("--from")?;
     super::preflight::check_point(&world, file, "goal", args.to).context("--to")?;
+    let air = args.weather.air();
+    air.check().map_err(|e| {
+        let flag = skylane_sitl::weather_args::flag_of(e.field);
+        anyhow!("{flag} {}", e.problem)
+    })?;
+    if !air.is_still() && args.profile == ProfileKind::FixedWing {
+        return Err(anyhow!(
+            "the weather flags are for the multicopter: the fixed-wing's airspeed in wind is \
+             not modelled yet"
+        ));
+    }
     let mut cfg = RawConfig::default();
     cfg.vehicle.profile = args.profile;
     // The daemon binds a port the OS picks and the SITL is pointed at the bound address, so no
@@ -63,6 +76,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             world: Some(world.clone()),
             time_scale: args.time_scale,
             lockstep: Some(sim),
+            air,
+            seed: args.seed,
             ..skylane_sitl::SitlConfig::new(
                 vec![format!("udpout:{daemon_addr}")],
                 vec![args.from],
@@ -87,10 +102,16 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         // and then its offboard-loss failsafe (1 s simulated), the demo asks again, as a
         // ground station would by sending the goal again, and counts it.
         let (mut was_offboard, mut reengaged) = (false, 0u32);
+        let mut air_watch = AirWatch::default();
         loop {
             tokio::time::sleep(Duration::from_millis(20)).await;
             let t = *daemon.telemetry.borrow();
             let offboard = t.custom_mode == skylane_model::px4::OFFBOARD;
+            let held = daemon.shared.counters.no_headway.load(Ordering::Relaxed) > 0;
+            if air_watch.saw(daemon.shared.now(), offboard && t.armed, held, t.state.pos) {
+                outcome = Err(anyhow!("held: the air is beyond the airframe"));
+                break;
+            }
             if was_offboard && !offboard && t.custom_mode == skylane_model::px4::HOLD {
                 daemon
                     .shared
@@ -148,55 +169,28 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         let (vmin, vmax) = speeds.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
         let amax = samples.iter().map(|s| s.acc.norm()).fold(0.0f64, f64::max);
         let time = samples.last().map(|s| s.t).unwrap_or(0.0);
-        println!(
-            "skylane demo: {} from {} to {}",
-            profile.kind.name(),
-            skylane_model::show::point(&args.from),
-            skylane_model::show::point(&args.to)
-        );
-        println!(
-            "  result             {}",
-            if outcome.is_ok() {
-                "goal reached"
-            } else {
-                "NOT reached"
-            }
-        );
-        println!("  distance flown     {flown:.0} m (straight line {total:.0} m)");
-        println!(
-            "  time               {time:.1} s (simulated, x{} wall)",
-            args.time_scale
-        );
-        println!(
-            "  min clearance      {clearance:.1} m to the raw buildings (buffer {} m)",
-            world.buffer
-        );
-        println!(
-            "  speed              {vmin:.1} .. {vmax:.1} m/s (limit {} m/s)",
-            profile.v_max
-        );
-        println!(
-            "  |acceleration|     0 .. {amax:.2} m/s² (limit {} m/s²)",
-            profile.a_max
-        );
-        println!(
-            "  replans            {}; solver fallbacks {}; setpoints {}; stale {}; re-engaged {}",
-            counters.replans,
-            counters.solver_fallbacks,
-            counters.setpoints,
-            counters.stale,
-            reengaged
-        );
-        let pace = sitl_counters.pace;
-        println!(
-            "  SITL               {} setpoints taken, {} refused; lockstep waits {} ({:.2} s \
-             wall); slips {}",
-            sitl_counters.setpoints,
-            sitl_counters.setpoints_refused,
-            pace.lockstep_waits,
-            pace.lockstep_wait_us as f64 * 1e-6,
-            pace.slips
-        );
+        let summary = Summary {
+            profile: profile.kind.name(),
+            from: args.from,
+            to: args.to,
+            reached: outcome.is_ok(),
+            flown_m: flown,
+            straight_m: total,
+            time_s: time,
+            time_scale: args.time_scale,
+            clearance_m: clearance,
+            true_clearance_m: sitl_counters.closest_approach_m(),
+            buffer_m: world.buffer,
+            speed_mps: (vmin, vmax),
+            v_max: profile.v_max,
+            acc_max: amax,
+            a_max: profile.a_max,
+            counters,
+            reengaged,
+            sitl: sitl_counters,
+            air: air_watch.report(),
+        };
+        summary.print(args.json)?;
         if let Some(p) = plan {
             let title = format!("skylane demo: {flown:.0} m flown, min clearance {clearance:.1} m");
             let fig = TrajectoryFigure {
@@ -208,7 +202,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 title: &title,
             };
             write_trajectory_svg(&args.svg, &fig)?;
-            println!("  figure             {}", args.svg.display());
+            if !args.json {
+                println!("  figure             {}", args.svg.display());
+            }
         }
         if clearance <= 0.0 {
             return Err(anyhow!("the flight touched a building"));

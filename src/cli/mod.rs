@@ -5,6 +5,7 @@
 
 mod bench;
 mod demo;
+mod demo_summary;
 mod import;
 mod outputs;
 mod plan;
@@ -191,6 +192,16 @@ pub struct DemoArgs {
     /// Where to write the flight figure.
     #[arg(long, default_value = "skylane-demo.svg")]
     pub svg: PathBuf,
+    /// The SITL's air (multicopter only; default: still air, an ideal airframe, exact
+    /// telemetry), as `skylane-sitl` takes it.
+    #[command(flatten)]
+    pub weather: skylane_sitl::weather_args::WeatherArgs,
+    /// Seed of the gusts and the position noise.
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
+    pub seed: u64,
+    /// The summary as one JSON object on standard output instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `skylane check-config` arguments.

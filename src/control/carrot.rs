@@ -1,6 +1,7 @@
 //! ArduPlane's carrot: the point ahead on the reference that a `DO_REPOSITION` flies to,
 //! far enough ahead that the plane never reaches it (and starts circling) between two.
 
+use super::VehicleControl;
 use crate::geometry::Vec3;
 use crate::mpc::Horizon;
 use crate::vehicle::Profile;
@@ -49,4 +50,35 @@ pub fn ahead(horizon: &Horizon, dt: f64) -> Option<Vec3> {
         CARROT_AHEAD_S
     };
     Some(end + vel * (ahead_s - n as f64 * dt).max(0.0))
+}
+
+/// The carrot hold after a refusal.
+impl VehicleControl {
+    /// The autopilot refused a carrot (ArduPlane's DENIED for a point outside its fence,
+    /// FAILED outside GUIDED, or a frame it does not take): no more carrots, so the plane
+    /// circles the last one it took, until a new plan ([`VehicleControl::resume_carrots`]),
+    /// a new goal or the pilot hands control back. True (say it) if this refusal at `now`
+    /// started the hold and none was said in the last [`CARROT_REFUSAL_SAID_S`]: once per
+    /// burst, not once per carrot, nor once per replan.
+    pub fn carrot_refused(&mut self, now: f64) -> bool {
+        let new = !std::mem::replace(&mut self.carrots_held, true);
+        let due = self
+            .carrot_refusal_said
+            .is_none_or(|at| now - at >= CARROT_REFUSAL_SAID_S);
+        if new && due {
+            self.carrot_refusal_said = Some(now);
+        }
+        new && due
+    }
+
+    /// A new plan (the planner replanned: a new world, a stray from the plan): carrots held
+    /// after a refusal are tried again on it.
+    pub fn resume_carrots(&mut self) {
+        self.carrots_held = false;
+    }
+
+    /// True while carrots are held after a refusal ([`VehicleControl::carrot_refused`]).
+    pub fn carrots_held(&self) -> bool {
+        self.carrots_held
+    }
 }

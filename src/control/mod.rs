@@ -25,6 +25,7 @@ mod carrot;
 pub mod dialect;
 pub mod disturbance;
 mod engage;
+pub mod headway;
 pub mod streams;
 mod tick_io;
 pub mod vtol;
@@ -46,6 +47,7 @@ use crate::mpc::{Horizon, Mpc, MpcConfig, MpcError, MpcStats, Source, safety};
 use crate::surveil::airframe_limit;
 use crate::vehicle::{Profile, ProfileKind, State};
 use disturbance::DisturbanceObserver;
+use headway::{Headway, HeadwayChange, Sample};
 
 /// A rollout reference is flown only while it reaches this far (seconds) past now: a shorter
 /// one means the planner stalled.
@@ -130,6 +132,8 @@ pub struct VehicleControl {
     sent: Vec3,
     /// The air's disturbance (`mpc.disturbance_bandwidth` above 0, multicopters only).
     disturbance: Option<DisturbanceObserver>,
+    /// The judge of headway against the air (multicopters only, [`headway`]).
+    headway: Option<Headway>,
 }
 
 impl std::fmt::Debug for VehicleControl {
@@ -148,8 +152,10 @@ impl VehicleControl {
         let mpc = Mpc::new(settings.profile, settings.mpc.clone())?;
         let omega = settings.mpc.disturbance_bandwidth;
         let multicopter = settings.profile.kind == ProfileKind::Multicopter;
-        let disturbance = (omega > 0.0 && multicopter && settings.airframe.is_none())
-            .then(|| DisturbanceObserver::new(omega, settings.profile.a_max));
+        let own = multicopter && settings.airframe.is_none();
+        let a_max = settings.profile.a_max;
+        let disturbance = (omega > 0.0 && own).then(|| DisturbanceObserver::new(omega, a_max));
+        let headway = own.then(|| Headway::new(a_max));
         let mut engage = Engage::default();
         if settings.auto_engage {
             engage.request();
@@ -170,6 +176,7 @@ impl VehicleControl {
             withheld: None,
             sent: Vec3::zeros(),
             disturbance,
+            headway,
         })
     }
 
@@ -199,38 +206,13 @@ impl VehicleControl {
         &self.settings
     }
 
-    /// The autopilot refused a carrot (ArduPlane's DENIED for a point outside its fence,
-    /// FAILED outside GUIDED, or a frame it does not take): no more carrots, so the plane
-    /// circles the last one it took, until a new plan ([`VehicleControl::resume_carrots`]),
-    /// a new goal or the pilot hands control back. True (say it) if this refusal at `now`
-    /// started the hold and none was said in the last [`CARROT_REFUSAL_SAID_S`]: once per
-    /// burst, not once per carrot, nor once per replan.
-    pub fn carrot_refused(&mut self, now: f64) -> bool {
-        let new = !std::mem::replace(&mut self.carrots_held, true);
-        let due = self
-            .carrot_refusal_said
-            .is_none_or(|at| now - at >= CARROT_REFUSAL_SAID_S);
-        if new && due {
-            self.carrot_refusal_said = Some(now);
-        }
-        new && due
-    }
-
-    /// A new plan (the planner replanned: a new world, a stray from the plan): carrots held
-    /// after a refusal are tried again on it.
-    pub fn resume_carrots(&mut self) {
-        self.carrots_held = false;
-    }
-
-    /// True while carrots are held after a refusal ([`VehicleControl::carrot_refused`]).
-    pub fn carrots_held(&self) -> bool {
-        self.carrots_held
-    }
-
     /// A new goal or target: engage again (clearing an override) if `auto_engage` is on;
     /// carrots held after a refusal flow again.
     pub fn request_engage(&mut self) {
         self.carrots_held = false;
+        if let Some(h) = self.headway.as_mut() {
+            h.reset();
+        }
         if self.settings.auto_engage {
             self.engage.request();
             self.low_rate_said = false;
@@ -339,10 +321,34 @@ impl VehicleControl {
         let profile = self.settings.profile;
         let mut first_altitude = None;
         let mut ahead = None;
+        if !matches!(guide, Guide::Path(..)) {
+            // No path, nothing to make headway on: judged afresh on the next one.
+            self.judge_headway(false, &Sample::default(), Vec3::zeros());
+        }
         let acc = match guide {
             Guide::Path(reference, goal) => {
-                reference.horizon(state, dt, &mut self.horizon);
-                let acc = self.track(state, obs.heading, ev);
+                let hold = self.headway.as_ref().and_then(Headway::hold);
+                let acc = match hold {
+                    Some(at) => headway::hold_at(&at, state, self.disturbance(), &profile, dt),
+                    None => {
+                        reference.horizon(state, dt, &mut self.horizon);
+                        self.track(state, obs.heading, ev)
+                    }
+                };
+                let asked = if hold.is_some() {
+                    0.0
+                } else {
+                    self.horizon.vel[0].norm()
+                };
+                let sample = Sample {
+                    now,
+                    pos: state.pos,
+                    progress: reference.progress(),
+                    asked_mps: asked,
+                    command: acc.norm(),
+                    push: self.disturbance(),
+                };
+                ev.headway = self.judge_headway(flown, &sample, acc);
                 ev.at_goal =
                     reference.finished() && crate::flight::arrived(profile.kind, state, &goal);
                 first_altitude = Some(reference.first_altitude());
@@ -436,6 +442,24 @@ impl VehicleControl {
             });
         }
         tick
+    }
+
+    /// The headway judge's view of a tick that sent `acc`, while the autopilot flies the
+    /// setpoints (`flown`; otherwise it starts afresh); leaving a hold, the MPC starts from
+    /// the hold's command.
+    fn judge_headway(&mut self, flown: bool, sample: &Sample, acc: Vec3) -> HeadwayChange {
+        let Some(h) = self.headway.as_mut() else {
+            return HeadwayChange::None;
+        };
+        if !flown {
+            h.reset();
+            return HeadwayChange::None;
+        }
+        let change = h.tick(sample);
+        if change == HeadwayChange::Regained {
+            self.mpc.reset(acc);
+        }
+        change
     }
 
     /// The MPC on the horizon already filled in, then the airframe split (if any).

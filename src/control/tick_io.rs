@@ -2,6 +2,7 @@
 //! ([`Tick`], with its [`Events`] and [`Track`]): plain data, re-exported by the parent.
 //! It imports only its parent's siblings' types and the model crate.
 
+use super::headway::HeadwayChange;
 use super::{Change, EngageCommand, Identity, StreamRequest, VtolState, WithheldChange};
 use crate::geometry::Vec3;
 use crate::mpc::reference::PathReference;
@@ -66,6 +67,8 @@ pub struct Events {
     pub taking_off: bool,
     /// A VTOL's setpoints just stopped (why) or started again ([`super::vtol`]).
     pub withheld: WithheldChange,
+    /// The air just left no headway (the vehicle holds) or room again ([`super::headway`]).
+    pub headway: HeadwayChange,
 }
 
 /// Where a setpoint puts the vehicle one model step ahead on the MPC's trajectory, for a

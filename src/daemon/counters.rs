@@ -53,6 +53,8 @@ pub struct Counters {
     pub bad_signatures: AtomicU64,
     /// Signing on: frames signed with our key but an old or repeated timestamp (replays).
     pub replayed: AtomicU64,
+    /// Times the air left no headway and the vehicle held ([`crate::control::headway`]).
+    pub no_headway: AtomicU64,
 }
 
 /// A copy of the counters.
@@ -82,6 +84,7 @@ pub struct CounterSnapshot {
     pub unsigned_refused: u64,
     pub bad_signatures: u64,
     pub replayed: u64,
+    pub no_headway: u64,
 }
 
 impl Counters {
@@ -112,6 +115,7 @@ impl Counters {
             unsigned_refused: g(&self.unsigned_refused),
             bad_signatures: g(&self.bad_signatures),
             replayed: g(&self.replayed),
+            no_headway: g(&self.no_headway),
         }
     }
 }

@@ -266,14 +266,18 @@ impl PathReference {
             let (a, b) = (self.pts[i], self.pts[i + 1]);
             let ab = b - a;
             let l2 = ab.norm_squared();
+            let len = l2.sqrt();
+            // Never behind the last projection: a vehicle that fell back behind it (the
+            // estimate's noise, a gust) projects onto it, not onto a far segment ahead.
             let t = if l2 > 0.0 {
-                ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
+                let behind = ((self.s_last - self.cum[i]) / len).clamp(0.0, 1.0);
+                ((p - a).dot(&ab) / l2).clamp(behind, 1.0)
             } else {
                 0.0
             };
             let d = (a + ab * t - p).norm();
-            let s = self.cum[i] + t * l2.sqrt();
-            if d < best.0 - 1e-9 && s >= self.s_last - 1e-9 {
+            let s = self.cum[i] + t * len;
+            if d < best.0 - 1e-9 {
                 best = (d, i, s);
             }
         }
@@ -315,6 +319,26 @@ mod tests {
             Vec3::new(100., 0., 10.),
             Vec3::new(100., 100., 10.),
         ]
+    }
+
+    /// Found in issue 28's weather: a vehicle a few centimetres behind its last projection
+    /// (the estimate's noise) was projected onto the next corner, 100 m ahead, and the
+    /// reference ran away from it.
+    #[test]
+    fn a_vehicle_that_falls_back_behind_its_projection_is_not_projected_far_ahead() {
+        let p = Profile::multicopter();
+        let mut r = PathReference::new(&l_path(), &p, 10.0, None).unwrap();
+        let mut h = Horizon::default();
+        let at = |x: f64, y: f64| State {
+            pos: Vec3::new(x, y, 10.0),
+            vel: Vec3::zeros(),
+        };
+        r.horizon(&at(5.0, 0.0), 0.02, &mut h);
+        assert!((r.progress() - 5.0).abs() < 1e-6, "{}", r.progress());
+        r.horizon(&at(4.9, 0.3), 0.02, &mut h);
+        assert!((r.progress() - 5.0).abs() < 1e-6, "{}", r.progress());
+        r.horizon(&at(-0.2, 0.0), 0.02, &mut h);
+        assert!((r.progress() - 5.0).abs() < 1e-6, "{}", r.progress());
     }
 
     #[test]

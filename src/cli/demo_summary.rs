@@ -1,0 +1,215 @@
+//! The demo's summary (text, or one JSON object with `--json`) and its watch on the air: when
+//! the daemon said the air left no headway, where the vehicle held, and how far it strayed
+//! from there while the demo kept watching.
+
+use serde_json::json;
+use skylane_model::show::point;
+
+use crate::daemon::CounterSnapshot;
+use crate::geometry::Vec3;
+
+/// After the daemon says it holds for want of headway, the demo watches the hold this long
+/// (simulated seconds), then ends the flight.
+pub const HOLD_WATCHED_S: f64 = 20.0;
+
+/// The demo's watch on engaging and on a hold for want of headway.
+#[derive(Debug, Default)]
+pub struct AirWatch {
+    engaged_at: Option<f64>,
+    held: Option<(f64, Vec3)>,
+    strayed_m: f64,
+}
+
+/// What the watch saw.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct AirReport {
+    /// When the autopilot first flew the setpoints (armed, in OFFBOARD), simulated seconds.
+    pub engaged_at_s: Option<f64>,
+    /// When the daemon said it holds for want of headway.
+    pub no_headway_at_s: Option<f64>,
+    /// How far the vehicle was from where that was said, at most, while watched (metres).
+    pub held_within_m: Option<f64>,
+}
+
+impl AirWatch {
+    /// One look at simulated `now`: engaged, whether the daemon has said it holds, and the
+    /// position. True once the hold has been watched for [`HOLD_WATCHED_S`].
+    pub fn saw(&mut self, now: f64, engaged: bool, held: bool, pos: Vec3) -> bool {
+        if engaged && self.engaged_at.is_none() {
+            self.engaged_at = Some(now);
+        }
+        if held && self.held.is_none() {
+            self.held = Some((now, pos));
+        }
+        match self.held {
+            Some((at, from)) => {
+                self.strayed_m = self.strayed_m.max((pos - from).norm());
+                now - at >= HOLD_WATCHED_S
+            }
+            None => false,
+        }
+    }
+
+    /// What was seen.
+    pub fn report(&self) -> AirReport {
+        AirReport {
+            engaged_at_s: self.engaged_at,
+            no_headway_at_s: self.held.map(|h| h.0),
+            held_within_m: self.held.map(|_| self.strayed_m),
+        }
+    }
+}
+
+/// The demo flight's figures.
+#[derive(Debug)]
+pub struct Summary {
+    /// The profile's name.
+    pub profile: &'static str,
+    /// Start.
+    pub from: Vec3,
+    /// Goal.
+    pub to: Vec3,
+    /// The goal was reached.
+    pub reached: bool,
+    /// Distance flown (metres, the daemon's telemetry).
+    pub flown_m: f64,
+    /// Straight-line distance start to goal.
+    pub straight_m: f64,
+    /// Flight time, simulated seconds.
+    pub time_s: f64,
+    /// The time scale.
+    pub time_scale: f64,
+    /// Minimum clearance to the raw buildings in the daemon's telemetry (the estimate).
+    pub clearance_m: f64,
+    /// The SITL's true track's closest approach to a raw building (`None`: beyond 50 m).
+    pub true_clearance_m: Option<f64>,
+    /// The world's buffer.
+    pub buffer_m: f64,
+    /// Speed range flown.
+    pub speed_mps: (f64, f64),
+    /// The profile's speed limit.
+    pub v_max: f64,
+    /// Largest |acceleration| sent.
+    pub acc_max: f64,
+    /// The profile's acceleration limit.
+    pub a_max: f64,
+    /// The daemon's counters.
+    pub counters: CounterSnapshot,
+    /// Times the demo asked to engage again after the offboard failsafe.
+    pub reengaged: u32,
+    /// The SITL's counters.
+    pub sitl: skylane_sitl::core::Counters,
+    /// The watch on the air.
+    pub air: AirReport,
+}
+
+impl Summary {
+    /// Prints the summary: text, or one JSON object.
+    pub fn print(&self, as_json: bool) -> anyhow::Result<()> {
+        let c = &self.counters;
+        let pace = &self.sitl.pace;
+        if as_json {
+            let row = |p: &Vec3| [p.x, p.y, p.z];
+            let v = json!({
+                "profile": self.profile,
+                "from": row(&self.from),
+                "to": row(&self.to),
+                "reached": self.reached,
+                "flown_m": self.flown_m,
+                "time_s": self.time_s,
+                "clearance_m": self.clearance_m,
+                "true_clearance_m": self.true_clearance_m,
+                "buffer_m": self.buffer_m,
+                "speed_max_mps": self.speed_mps.1,
+                "acc_max": self.acc_max,
+                "collisions": self.sitl.collisions,
+                "replans": c.replans,
+                "solver_fallbacks": c.solver_fallbacks,
+                "refused_commands": c.refused_commands,
+                "no_headway": c.no_headway,
+                "engaged_at_s": self.air.engaged_at_s,
+                "no_headway_at_s": self.air.no_headway_at_s,
+                "held_within_m": self.air.held_within_m,
+                "sitl_refused": self.sitl.setpoints_refused,
+                "lockstep_waits": pace.lockstep_waits,
+                "slips": pace.slips,
+            });
+            println!("{}", serde_json::to_string(&v)?);
+            return Ok(());
+        }
+        let (from, to) = (point(&self.from), point(&self.to));
+        println!("skylane demo: {} from {from} to {to}", self.profile);
+        let result = match (self.reached, self.air.no_headway_at_s) {
+            (true, _) => "goal reached".to_string(),
+            (false, Some(at)) => format!(
+                "NOT reached: no headway against the air, held from {at:.1} s (within {:.1} m)",
+                self.air.held_within_m.unwrap_or(0.0)
+            ),
+            (false, None) => "NOT reached".to_string(),
+        };
+        println!("  result             {result}");
+        println!(
+            "  distance flown     {:.0} m (straight line {:.0} m)",
+            self.flown_m, self.straight_m
+        );
+        println!(
+            "  time               {:.1} s (simulated, x{} wall)",
+            self.time_s, self.time_scale
+        );
+        println!(
+            "  min clearance      {:.1} m to the raw buildings (buffer {} m)",
+            self.clearance_m, self.buffer_m
+        );
+        if let Some(d) = self.true_clearance_m.filter(|_| !self.air_is_ideal()) {
+            println!("  true clearance     {d:.1} m (the SITL's true track)");
+        }
+        println!(
+            "  speed              {:.1} .. {:.1} m/s (limit {} m/s)",
+            self.speed_mps.0, self.speed_mps.1, self.v_max
+        );
+        println!(
+            "  |acceleration|     0 .. {:.2} m/s² (limit {} m/s²)",
+            self.acc_max, self.a_max
+        );
+        println!(
+            "  replans            {}; solver fallbacks {}; setpoints {}; stale {}; re-engaged {}",
+            c.replans, c.solver_fallbacks, c.setpoints, c.stale, self.reengaged
+        );
+        println!(
+            "  SITL               {} setpoints taken, {} refused; lockstep waits {} ({:.2} s \
+             wall); slips {}; {} collisions",
+            self.sitl.setpoints,
+            self.sitl.setpoints_refused,
+            pace.lockstep_waits,
+            pace.lockstep_wait_us as f64 * 1e-6,
+            pace.slips,
+            self.sitl.collisions
+        );
+        Ok(())
+    }
+
+    /// Whether the true track is the telemetry (no position noise): then one clearance says it.
+    fn air_is_ideal(&self) -> bool {
+        self.true_clearance_m
+            .is_none_or(|d| (d - self.clearance_m).abs() < 0.05)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hold_is_watched_for_its_time_and_the_stray_from_it_kept() {
+        let mut w = AirWatch::default();
+        assert!(!w.saw(1.0, false, false, Vec3::zeros()));
+        assert!(!w.saw(2.0, true, false, Vec3::zeros()));
+        assert!(!w.saw(9.0, true, true, Vec3::new(50.0, 0.0, 30.0)));
+        assert!(!w.saw(19.0, true, true, Vec3::new(53.0, 4.0, 30.0)));
+        assert!(w.saw(29.0, true, true, Vec3::new(51.0, 0.0, 30.0)));
+        let r = w.report();
+        assert_eq!(r.engaged_at_s, Some(2.0));
+        assert_eq!(r.no_headway_at_s, Some(9.0));
+        assert_eq!(r.held_within_m, Some(5.0));
+    }
+}

@@ -1,0 +1,91 @@
+//! What the daemon says when the air leaves a vehicle no headway and it holds, and when it
+//! flies on ([`crate::control::headway`]): a journal line with the figures and a STATUSTEXT
+//! to every peer, and the `no_headway` counter.
+
+use std::sync::atomic::Ordering;
+
+use mavlink::dialects::ardupilotmega::MavSeverity;
+use tokio::sync::mpsc;
+
+use super::{Outgoing, Shared};
+use crate::control::headway::{HeadwayChange, NoHeadway, ROOM_SHARE, WINDOW_S};
+
+/// Says `change` for the vehicle `who` names ("" for a goto mission's one vehicle).
+pub(super) fn report(
+    shared: &Shared,
+    out: &mpsc::Sender<Outgoing>,
+    change: &HeadwayChange,
+    who: &str,
+) {
+    match change {
+        HeadwayChange::None => {}
+        HeadwayChange::Lost(n) => {
+            shared.counters.no_headway.fetch_add(1, Ordering::Relaxed);
+            tracing::warn!("{who}{}", journal(n, shared.config.profile().a_max));
+            shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &statustext(n));
+        }
+        HeadwayChange::Regained => {
+            tracing::info!(
+                "{who}the air leaves room again (holding took at most {:.0} % of a_max for {WINDOW_S} s): flying the path",
+                ROOM_SHARE * 100.0
+            );
+            let text = "skylane: headway back, flying on";
+            shared.say(out, MavSeverity::MAV_SEVERITY_NOTICE, text);
+        }
+    }
+}
+
+/// The journal's line for a loss of headway.
+fn journal(n: &NoHeadway, a_max: f64) -> String {
+    let air = match n.push_from() {
+        Some((push, from)) => format!(
+            "the air pushes {push:.2} m/s² from {from:.0}° (the disturbance estimate; a_max {a_max} m/s²)"
+        ),
+        None => "the air's push is not estimated (mpc.disturbance_bandwidth 0)".to_string(),
+    };
+    format!(
+        "the air is beyond the airframe: at full command the vehicle made {:.1} m/s of the \
+         {:.1} m/s its path asks for over {WINDOW_S} s; {air}; holding at {} until holding \
+         takes at most {:.0} % of a_max for {WINDOW_S} s, a new goal or the pilot",
+        n.made_mps,
+        n.asked_mps,
+        skylane_model::show::point(&n.hold),
+        ROOM_SHARE * 100.0
+    )
+}
+
+/// The STATUSTEXT for a loss of headway (at most 50 characters).
+fn statustext(n: &NoHeadway) -> String {
+    match n.push_from() {
+        Some((push, from)) => {
+            format!("skylane: no headway, hold; air {push:.1}m/s2 from {from:.0}")
+        }
+        None => "skylane: no headway against the air, holding".to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Vec3;
+
+    #[test]
+    fn the_statustext_names_the_push_and_where_the_air_blows_from_within_50_characters() {
+        let n = NoHeadway {
+            made_mps: 2.6,
+            asked_mps: 8.0,
+            push: Some(Vec3::new(-2.97, -2.97, 0.0)),
+            hold: Vec3::new(1.0, 2.0, 30.0),
+        };
+        let text = statustext(&n);
+        assert_eq!(text, "skylane: no headway, hold; air 4.2m/s2 from 45");
+        assert!(text.len() <= 50);
+        let unknown = statustext(&NoHeadway { push: None, ..n });
+        assert!(unknown.len() <= 50, "{unknown}");
+        let line = journal(&n, 5.0);
+        assert!(
+            line.contains("made 2.6 m/s of the 8.0 m/s") && line.contains("from 45°"),
+            "{line}"
+        );
+    }
+}

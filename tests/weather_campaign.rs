@@ -1,0 +1,194 @@
+//! Issue 28's campaign: `skylane demo` (the real daemon and the real SITL over UDP on
+//! loopback, in lockstep) flies six seeded dense random cities (buffer 15 m) corner to corner
+//! in the SITL's weather, the wind turned 60° further for each city (the first straight
+//! against the flight, the fourth straight behind it), at two levels:
+//!
+//! - lag 0.3 s, wind 10 m/s + 3 m/s gusts, drag 0.2/s, position noise 0.5 m: every flight
+//!   arrives with 0 collisions and the true track (the SITL's) keeps at least buffer - 2 m
+//!   from the raw buildings;
+//! - lag 0.5 s, wind 14 m/s + 4 m/s gusts, drag 0.3/s, noise 1 m: 0 collisions; a flight
+//!   arrives or says it has no headway and holds (strays at most [`HOLD_STRAY_M`] from where it
+//!   said so in the 20 s the demo watches); straight into the wind (0.3 (14 + v) <= 5 m/s²
+//!   leaves at most 2.7 m/s of the 8 asked) it says so within 10 s of engaging.
+//!
+//! Prints one line per flight (the README's table). Run alone:
+//! `cargo test --release --test weather_campaign -- --nocapture`.
+// clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
+#![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
+
+mod common;
+
+use std::path::Path;
+
+use serde_json::Value;
+use skylane::geometry::Vec3;
+use skylane::world::{RandomCity, World, random_city};
+
+/// The cities' seeds.
+const SEEDS: [u64; 6] = [1, 2, 3, 4, 5, 6];
+/// Buffer of the campaign's cities, metres.
+const BUFFER_M: f64 = 15.0;
+/// The largest stray from a hold point allowed in the 14 m/s air (metres): the push there
+/// (4.2 m/s² at rest, gusts up to 1.2 m/s² more) leaves the hold little authority; the hold
+/// points are 20 m clear of the buffered buildings.
+const HOLD_STRAY_M: f64 = 20.0;
+
+/// A weather level.
+struct Level {
+    wind_mps: f64,
+    gust: &'static str,
+    drag: &'static str,
+    lag: &'static str,
+    noise: &'static str,
+}
+
+const CALM_ENOUGH: Level = Level {
+    wind_mps: 10.0,
+    gust: "3",
+    drag: "0.2",
+    lag: "0.3",
+    noise: "0.5",
+};
+
+const BEYOND: Level = Level {
+    wind_mps: 14.0,
+    gust: "4",
+    drag: "0.3",
+    lag: "0.5",
+    noise: "1",
+};
+
+/// A dense city: 45 buildings in 1 km x 1 km, streets 10 m between the buffered footprints.
+fn city(seed: u64) -> World {
+    let spec = RandomCity {
+        buildings: 45,
+        extent: 1000.0,
+        buffer: BUFFER_M,
+        footprint: (30.0, 120.0),
+        street: 10.0,
+    };
+    random_city(seed, &spec)
+}
+
+/// A point near (x, y) at height z, at least 5 m clear of every buffered building.
+fn free_near(world: &World, x: f64, y: f64, z: f64) -> Vec3 {
+    let buffered = world.buffered();
+    (0..20)
+        .flat_map(|i| (0..20).map(move |j| Vec3::new(x - 20.0 * i as f64, y - 20.0 * j as f64, z)))
+        .map(|p| Vec3::new(p.x.abs(), p.y.abs(), p.z))
+        .find(|p| buffered.iter().all(|b| b.distance(p) > 5.0))
+        .expect("a free point")
+}
+
+/// One flight's summary (`skylane demo --json`).
+fn fly(dir: &Path, seed: u64, level: &Level) -> Value {
+    let world = city(seed);
+    let file = dir.join(format!("city-{seed}.yaml"));
+    std::fs::write(&file, world.to_yaml()).unwrap();
+    let from = free_near(&world, 0.0, 0.0, 30.0);
+    let to = free_near(&world, 1000.0, 1000.0, 35.0);
+    // Toward the start for the first city, then 60° further round for each.
+    let toward = (225.0 + 60.0 * (seed - 1) as f64).to_radians();
+    let (n, e) = (level.wind_mps * toward.cos(), level.wind_mps * toward.sin());
+    let point = |p: &Vec3| format!("{},{},{}", p.x, p.y, p.z);
+    let (from_s, to_s, wind) = (point(&from), point(&to), format!("{n:.3},{e:.3}"));
+    let svg = dir.join(format!("flight-{seed}-{}.svg", level.wind_mps));
+    let args = [
+        "demo",
+        "--world",
+        file.to_str().unwrap(),
+        "--from",
+        &from_s,
+        "--to",
+        &to_s,
+        "--time-scale",
+        "50",
+        "--json",
+        "--svg",
+        svg.to_str().unwrap(),
+        "--seed",
+        &seed.to_string(),
+        "--wind",
+        &wind,
+        "--gust",
+        level.gust,
+        "--drag",
+        level.drag,
+        "--lag",
+        level.lag,
+        "--position-noise",
+        level.noise,
+    ];
+    let out = common::skylane(&args);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let json = text.lines().rev().find(|l| l.starts_with('{'));
+    let Some(v) = json.and_then(|l| serde_json::from_str::<Value>(l).ok()) else {
+        panic!(
+            "seed {seed}: no summary\n{text}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    };
+    let f = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    println!(
+        "wind {:>2} m/s toward {:>3.0}° seed {seed}: reached {:<5} true clearance {:>5.2} m, \
+         collisions {}, no headway at {:>5.1} s (engaged {:.1} s, held within {:.1} m), \
+         {:.0} s",
+        level.wind_mps,
+        toward.to_degrees().rem_euclid(360.0),
+        v["reached"],
+        f("true_clearance_m"),
+        v["collisions"],
+        f("no_headway_at_s"),
+        f("engaged_at_s"),
+        f("held_within_m"),
+        f("time_s"),
+    );
+    v
+}
+
+/// The six flights of a level, three at a time.
+fn campaign(level: &'static Level) -> Vec<(u64, Value)> {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().to_path_buf();
+    let mut all = Vec::new();
+    for chunk in SEEDS.chunks(3) {
+        let runs: Vec<_> = chunk
+            .iter()
+            .map(|&seed| {
+                let path = path.clone();
+                std::thread::spawn(move || (seed, fly(&path, seed, level)))
+            })
+            .collect();
+        all.extend(runs.into_iter().map(|r| r.join().unwrap()));
+    }
+    all
+}
+
+#[test]
+fn in_10_mps_of_gusty_wind_every_flight_arrives_clear_of_the_buildings() {
+    for (seed, v) in campaign(&CALM_ENOUGH) {
+        assert_eq!(v["reached"], true, "seed {seed}: {v}");
+        assert_eq!(v["collisions"], 0, "seed {seed}: {v}");
+        assert_eq!(v["no_headway"], 0, "seed {seed}: {v}");
+        let clearance = v["true_clearance_m"].as_f64().unwrap_or(f64::NAN);
+        assert!(clearance >= BUFFER_M - 2.0, "seed {seed}: {v}");
+    }
+}
+
+#[test]
+fn in_14_mps_a_flight_that_cannot_make_headway_says_so_and_holds() {
+    let flights = campaign(&BEYOND);
+    for (seed, v) in &flights {
+        assert_eq!(v["collisions"], 0, "seed {seed}: {v}");
+        if v["reached"] != true {
+            assert!(v["no_headway"].as_u64() >= Some(1), "seed {seed}: {v}");
+            let stray = v["held_within_m"].as_f64().unwrap_or(f64::NAN);
+            assert!(stray <= HOLD_STRAY_M, "seed {seed}: {v}");
+        }
+    }
+    // Straight into the wind: no headway from the start, said within 10 s of engaging.
+    let (_, head) = &flights[0];
+    let said = head["no_headway_at_s"].as_f64().unwrap_or(f64::NAN);
+    let engaged = head["engaged_at_s"].as_f64().unwrap_or(f64::NAN);
+    assert!(said - engaged <= 10.0, "{head}");
+}
