@@ -45,6 +45,15 @@ class City:
         raise AssertionError("no free point")
 
 
+def messages(conn, wall_s):
+    """The messages `conn` hears within `wall_s` wall seconds, as they come."""
+    deadline = time.monotonic() + wall_s
+    while time.monotonic() < deadline:
+        m = conn.recv_match(blocking=True, timeout=1)
+        if m is not None:
+            yield m
+
+
 def wait_position(gcs, pred, wall_s):
     """The first LOCAL_POSITION_NED the GCS hears within `wall_s` wall seconds that satisfies
     `pred`, or None."""

@@ -8,11 +8,10 @@ arms, commands the take-off and flies the city once it is up."""
 
 import math
 import subprocess
-import time
 
 from pymavlink import mavutil
 
-from city import City, distance, stop
+from city import City, distance, messages, stop
 from conftest import ROOT, SITL, free_port
 
 SKYLANE = ROOT / "target" / "release" / "skylane"
@@ -59,11 +58,7 @@ def fly(tmp_path, faults, stack="px4"):
     try:
         clearance, closest, texts, offboard = float("inf"), float("inf"), [], False
         climb = 0.0  # the height reached straight above the start
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
-            m = gcs.recv_match(blocking=True, timeout=1)
-            if m is None:
-                continue
+        for m in messages(gcs, 120):
             kind = m.get_type()
             if kind == "LOCAL_POSITION_NED":
                 p = (m.x, m.y, -m.z)

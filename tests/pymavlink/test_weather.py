@@ -1,0 +1,63 @@
+"""Air beyond the airframe as a ground station sees it: skylane-sitl blowing 14 m/s straight
+against the default city flight (drag 0.3/s: 4.2 m/s² of the multicopter's 5 at rest) and
+`skylane run --auto-engage` over UDP; a pymavlink GCS on the SITL's second link and the
+daemon's ground-station link hears the daemon's WARNING STATUSTEXT saying it has no headway within 10 s of OFFBOARD, and the vehicle
+hold near where it was said instead of crawling on."""
+
+import math
+import subprocess
+
+from pymavlink import mavutil
+
+from city import messages, stop
+from conftest import PX4_OFFBOARD, ROOT, SITL, free_port
+
+SKYLANE = ROOT / "target" / "release" / "skylane"
+WORLD = ROOT / "config" / "worlds" / "city.yaml"
+START, GOAL = (20.0, 20.0, 40.0), (1980.0, 1980.0, 60.0)
+# Toward the south-west at 14 m/s: straight against a flight to the north-east.
+WIND = f"{-14 / math.sqrt(2):.3f},{-14 / math.sqrt(2):.3f}"
+
+
+def test_a_headwind_beyond_the_airframe_is_said_within_10_s_and_the_vehicle_holds():
+    daemon_port, gcs_port = free_port(), free_port()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
+    point = lambda p: ",".join(map(str, p))
+    sitl = subprocess.Popen(
+        [str(SITL), "--world", str(WORLD), "--start", point(START), "--time-scale", "8",
+         "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}",
+         "--wind", WIND, "--drag", "0.3"],
+        stderr=subprocess.PIPE, text=True)
+    daemon = subprocess.Popen(
+        [str(SKYLANE), "run", "--world", str(WORLD), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
+         "--mavlink", f"udpout:127.0.0.1:{gcs_port}", "--goal", point(GOAL), "--auto-engage", "--time-scale", "8"],
+        stderr=subprocess.PIPE, text=True)
+    try:
+        engaged_at = said_at = held_at = None
+        text, stray, now = None, 0.0, 0.0
+        for m in messages(gcs, 60):
+            kind = m.get_type()
+            if kind == "LOCAL_POSITION_NED" and m.get_srcSystem() == 1:
+                now = m.time_boot_ms / 1000.0
+                p = (m.x, m.y, -m.z)
+                if said_at is not None:
+                    held_at = held_at or p
+                    stray = max(stray, math.dist(p, held_at))
+                    if now - said_at >= 20.0:
+                        break
+            elif kind == "HEARTBEAT" and m.get_srcSystem() == 1 and engaged_at is None:
+                if m.custom_mode == PX4_OFFBOARD and m.base_mode & 128:
+                    engaged_at = now
+            elif kind == "STATUSTEXT" and "no headway" in m.text and said_at is None:
+                said_at, text = now, m
+        assert engaged_at is not None, "never engaged"
+        assert said_at is not None, "no headway never said"
+        assert text.severity == mavutil.mavlink.MAV_SEVERITY_WARNING, text
+        assert "air" in text.text and "from" in text.text, text.text
+        assert said_at - engaged_at <= 10.0, (engaged_at, said_at)
+        assert now - said_at >= 20.0, "the hold was not watched for 20 s"
+        # 0.8 m/s² of authority left against the push: it holds, it does not crawl on.
+        assert stray < 10.0, stray
+    finally:
+        sitl_err = stop(daemon, sitl)
+    assert ", 0 collisions" in sitl_err, sitl_err[-500:]
