@@ -476,3 +476,13 @@ fn config_messages_print_bounded_readable_numbers() {
         "{e}"
     );
 }
+
+#[test]
+fn the_demo_refuses_weather_it_cannot_fly_naming_the_flag() {
+    let err = refused(&["demo", "--drag", "-1"]);
+    assert!(err.contains("--drag must be in 0..=10"), "{err}");
+    let err = refused(&["demo", "--gust", "1,-2"]);
+    assert!(err.contains("--gust (its TAU)"), "{err}");
+    let err = refused(&["demo", "--profile", "fixed-wing", "--wind", "5,0"]);
+    assert!(err.contains("for the multicopter"), "{err}");
+}

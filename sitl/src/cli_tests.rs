@@ -263,7 +263,10 @@ fn bad_weather_values_name_their_flag() {
     assert!(err(&["--glitch", "-1,5,0"]).starts_with("--glitch "));
     assert!(err(&["--wind", "1"]).contains("N,E"));
     assert!(err(&["--glitch", "1,2"]).contains("T,N,E"));
-    // Not for the fixed-wing yet: refused, never ignored.
-    let fw = err(&["--model", "fixed-wing", "--wind", "5,0"]);
-    assert!(fw.contains("not modelled yet"), "{fw}");
+    // A fixed-wing holds its airspeed: drag is refused, never ignored.
+    let fw = err(&["--model", "fixed-wing", "--drag", "0.2"]);
+    assert!(
+        fw.starts_with("--drag ") && fw.contains("holds its airspeed"),
+        "{fw}"
+    );
 }

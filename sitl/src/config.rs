@@ -191,8 +191,8 @@ impl SitlConfig {
     /// - a fixed-wing start: heading finite within [`MAX_HEADING_DEG`], speed within
     ///   [`FwLimits`];
     /// - `faults`: probabilities in [0, 1], latency in [0, [`MAX_LATENCY_S`]] s;
-    /// - `air` in its ranges ([`AirConfig::check`]), and still air for a fixed-wing (its
-    ///   airspeed model in wind is not built yet: refused, not ignored);
+    /// - `air` in its ranges ([`AirConfig::check`]), and no drag for a fixed-wing (it holds
+    ///   its airspeed: refused, not ignored);
     /// - `home` and `ekf_origin` a latitude in [-85, 85], a longitude in [-180, 180] and a
     ///   finite altitude; `ekf_origin_after` finite, 0 or more;
     /// - `fence` a fence [`Fence::new`] accepts on the world around `home`;
@@ -412,11 +412,10 @@ impl SitlConfig {
         if let Err(e) = self.air.check() {
             refuse(format!("air.{}", e.field), e.problem)?;
         }
-        if !self.air.is_still() && matches!(self.model, VehicleModel::FixedWing(_)) {
+        if self.air.drag > 0.0 && matches!(self.model, VehicleModel::FixedWing(_)) {
             refuse(
-                "air",
-                "is for the double integrator: the fixed-wing's airspeed in wind is not modelled yet"
-                    .into(),
+                "air.drag",
+                "is for the double integrator: a fixed-wing holds its airspeed".into(),
             )?;
         }
         Ok(())

@@ -19,14 +19,13 @@ use mavlink::dialects::common::{
 use skylane_model::geometry::BoxIndex;
 
 use crate::clock::PHYSICS_HZ;
-use crate::codec::{DecodeStats, Wire, decode_with_items, encode_wire};
+use crate::codec::{Wire, decode_with_items, encode_wire};
 use crate::config::{LinkMode, SitlConfig, VehicleModel};
 use crate::earth::Earth;
 use crate::faults::Faults;
 use crate::fence::switch::FenceSwitch;
 use crate::link::Inbound;
 use crate::mission::{FenceServer, MissionServer};
-use crate::pace::PaceStats;
 use crate::params::Params;
 use crate::stack::{Personality, SetpointRefusal};
 use crate::telemetry;
@@ -34,33 +33,9 @@ use crate::vehicle::{Event, Setpoint, SimVehicle};
 
 mod clearance;
 mod commands;
+mod counters;
 
-/// Counters printed at exit.
-#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
-pub struct Counters {
-    /// Frame-level decode results.
-    pub decode: DecodeStats,
-    /// Setpoints taken.
-    pub setpoints: u64,
-    /// Setpoints refused (frame, NaN, absurd, empty mask).
-    pub setpoints_refused: u64,
-    /// Messages for other system ids or components.
-    pub other_targets: u64,
-    /// Commands answered.
-    pub commands: u64,
-    /// Datagrams dropped by fault injection.
-    pub fault_drops: u64,
-    /// Collisions judged (with a building or the ground).
-    pub collisions: u64,
-    /// Geofence breaches judged: entries into an exclusion shape or out of the inclusion
-    /// shapes, not steps spent there.
-    pub fence_breaches: u64,
-    /// The true track's closest approach to a raw building, millimetres (`None`: never within
-    /// 50 m); [`Counters::closest_approach_m`].
-    pub closest_approach_mm: Option<u64>,
-    /// How the wall-clock pacing went (filled in by the I/O shell, `run`).
-    pub pace: PaceStats,
-}
+pub use counters::Counters;
 
 /// Where an outgoing datagram goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -266,12 +241,7 @@ impl Core {
                 });
             }
         }
-        if step % clearance::EVERY_STEPS == 0 {
-            for v in &self.vehicles {
-                let near = clearance::nearest(&self.buildings, &v.state.pos);
-                self.counters.note_clearance(near);
-            }
-        }
+        self.measure_clearance(step);
         self.tell_origin(t);
         let ms = (t * 1000.0).round() as u32;
         for (i, v) in self.vehicles.iter().enumerate() {
@@ -293,6 +263,9 @@ impl Core {
             }
             // ArduPilot sends only HEARTBEAT on a port nobody asked streams of.
             let streams = self.personality.streams(v);
+            if step % 50 == 0 && streams {
+                self.out.push(all(telemetry::vfr_hud(v, &self.earth)));
+            }
             if step % 25 == 0 && streams {
                 if self.earth.gps() {
                     self.out

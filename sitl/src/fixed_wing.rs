@@ -18,6 +18,12 @@
 //! [`FwState::step`]. Hold is PX4's fixed-wing loiter: a steady clockwise (seen from above,
 //! right wing down) circle at [`HOLD_BANK_DEG`], speed held.
 //!
+//! In wind ([`FixedWing::wind`], the air's velocity) the plane flies airspeed: its speed, its
+//! limits and its stall are the air-relative ones, and the ground track is the air velocity
+//! plus the wind. The laws know the wind (as PX4's do from its wind estimate) and fly the
+//! demanded ground velocity's air-relative part; a bank command reaches the bank through a
+//! first-order lag of [`FixedWing::lag_s`] (the turn's response).
+//!
 //! May import: `setpoint`. Never `vehicle`, which carries it.
 
 use skylane_model::fixed_wing::{FwControl, FwLimits, FwState, G, angle_diff};
@@ -67,6 +73,12 @@ pub struct FixedWing {
     pub limits: FwLimits,
     /// Bank rate over the last step, rad/s.
     pub roll_rate: f64,
+    /// The air's velocity (m/s, z up; its horizontal part carries the plane).
+    pub wind: Vec3,
+    /// First-order lag of the bank command, seconds (0: none).
+    pub lag_s: f64,
+    /// The bank command after the lag, radians.
+    lagged_bank: f64,
 }
 
 impl FixedWing {
@@ -95,16 +107,28 @@ impl FixedWing {
             alt: start.z,
             limits,
             roll_rate: 0.0,
+            wind: Vec3::zeros(),
+            lag_s: 0.0,
+            lagged_bank: 0.0,
         }
     }
 
-    /// Position and velocity in the local frame (z up, vertical velocity 0).
+    /// Position and ground velocity in the local frame (z up, vertical velocity 0).
     pub fn kinematics(&self) -> State {
-        let (vx, vy) = self.state.velocity();
         State {
             pos: Vec3::new(self.state.x, self.state.y, self.alt),
-            vel: Vec3::new(vx, vy, 0.0),
+            vel: self.air_velocity() + self.horizontal_wind(),
         }
+    }
+
+    /// The velocity through the air (airspeed along the heading), m/s.
+    pub fn air_velocity(&self) -> Vec3 {
+        let (vx, vy) = self.state.velocity();
+        Vec3::new(vx, vy, 0.0)
+    }
+
+    fn horizontal_wind(&self) -> Vec3 {
+        Vec3::new(self.wind.x, self.wind.y, 0.0)
     }
 
     /// Heading rate `g tan(phi) / V`, rad/s.
@@ -149,8 +173,10 @@ impl FixedWing {
         }
     }
 
+    /// The law toward the ground velocity `v`: its air-relative part in wind.
     fn velocity_control(&self, v: Vec3, ff: Vec3) -> FwControl {
         let (t, n) = self.axes();
+        let v = v - self.horizontal_wind();
         let speed = v.x.hypot(v.y);
         let rate = if speed >= MIN_DIRECTION {
             K_HEADING * angle_diff(v.y.atan2(v.x), self.state.psi)
@@ -189,9 +215,23 @@ impl FixedWing {
         }
     }
 
-    /// Holds `c` (clamped and rate-limited by the model) for `dt` seconds.
+    /// Holds `c` (clamped and rate-limited by the model, the bank through the lag) for `dt`
+    /// seconds, carried by the wind.
     pub fn step(&mut self, c: FwControl, dt: f64) {
-        let next = self.state.step(c, &self.limits, dt);
+        let c = if self.lag_s > 0.0 && c.bank.is_finite() {
+            let k = 1.0 - (-dt / self.lag_s).exp();
+            self.lagged_bank += (c.bank - self.lagged_bank) * k;
+            FwControl {
+                bank: self.lagged_bank,
+                ..c
+            }
+        } else {
+            self.lagged_bank = c.bank;
+            c
+        };
+        let mut next = self.state.step(c, &self.limits, dt);
+        next.x += self.wind.x * dt;
+        next.y += self.wind.y * dt;
         self.roll_rate = if dt > 0.0 {
             (next.phi - self.state.phi) / dt
         } else {
@@ -266,6 +306,56 @@ mod tests {
         assert!(behind.bank > 0.0);
         let none = p.control(Setpoint::Velocity(Vec3::zeros(), Vec3::zeros()));
         assert_eq!(none.bank, 0.0);
+    }
+
+    #[test]
+    fn in_wind_it_flies_airspeed_and_the_ground_track_is_airspeed_plus_wind() {
+        let dt = 1.0 / 250.0;
+        let mut p = plane(0.0);
+        p.wind = Vec3::new(0.0, 10.0, 0.0);
+        // No command: 22 m/s north through the air, carried 10 m/s east.
+        for _ in 0..250 {
+            p.step(p.control(Setpoint::Accel(Vec3::zeros())), dt);
+        }
+        let k = p.kinematics();
+        assert!(
+            (k.vel - Vec3::new(22.0, 10.0, 0.0)).norm() < 1e-9,
+            "{:?}",
+            k.vel
+        );
+        assert!(
+            (k.pos - Vec3::new(22.0, 10.0, 50.0)).norm() < 1e-6,
+            "{:?}",
+            k.pos
+        );
+        assert!((p.state.v - 22.0).abs() < 1e-12);
+        // Asked for 20 m/s over the ground due north in that crosswind: it crabs into the wind
+        // (heading west of north) at an airspeed above 20 m/s, and tracks north.
+        let north = Setpoint::Velocity(Vec3::new(20.0, 0.0, 0.0), Vec3::zeros());
+        for _ in 0..(60 * 250) {
+            p.step(p.control(north), dt);
+        }
+        let v = p.kinematics().vel;
+        assert!((v.x - 20.0).abs() < 0.1 && v.y.abs() < 0.1, "{v:?}");
+        assert!(p.state.psi < -0.3 && p.state.v > 22.0, "{:?}", p.state);
+    }
+
+    #[test]
+    fn a_lagged_bank_command_is_reached_later() {
+        let dt = 1.0 / 250.0;
+        let (mut quick, mut slow) = (plane(0.0), plane(0.0));
+        slow.lag_s = 0.5;
+        let turn = Setpoint::Accel(Vec3::new(0.0, 3.0, 0.0));
+        for _ in 0..125 {
+            quick.step(quick.control(turn), dt);
+            slow.step(slow.control(turn), dt);
+        }
+        assert!(
+            slow.state.phi > 0.0 && slow.state.phi < quick.state.phi,
+            "{} {}",
+            slow.state.phi,
+            quick.state.phi
+        );
     }
 
     #[test]

@@ -79,6 +79,30 @@ pub fn attitude(v: &SimVehicle, time_boot_ms: u32) -> Option<MavMessage> {
     }))
 }
 
+/// VFR_HUD: the airspeed (a fixed-wing's, or the speed through the air of the double
+/// integrator), the ground speed and the climb of the estimate, the altitude above mean sea
+/// level, the heading (a fixed-wing's; 0 for the double integrator) and no throttle figure.
+pub fn vfr_hud(v: &SimVehicle, earth: &Earth) -> MavMessage {
+    let s = v.sensed();
+    let airspeed = match &v.fixed_wing {
+        Some(p) => p.state.v,
+        None => (v.state.vel - v.air.wind()).norm(),
+    };
+    let home = earth.ekf_origin().map_or(0.0, |o| o.alt);
+    let heading = v
+        .fixed_wing
+        .as_ref()
+        .map_or(0.0, |p| p.state.psi.to_degrees().rem_euclid(360.0));
+    MavMessage::VFR_HUD(VFR_HUD_DATA {
+        airspeed: airspeed as f32,
+        groundspeed: s.vel.x.hypot(s.vel.y) as f32,
+        alt: (home + s.pos.z) as f32,
+        climb: s.vel.z as f32,
+        heading: (heading.round() as i16) % 360,
+        throttle: 0,
+    })
+}
+
 /// GLOBAL_POSITION_INT of the estimate ([`SimVehicle::sensed`]); `relative_alt` above home (the EKF origin); `hdg` is a
 /// fixed-wing's heading, unknown (`u16::MAX`) for the double integrator.
 pub fn global_position(v: &SimVehicle, time_boot_ms: u32, earth: &Earth) -> MavMessage {

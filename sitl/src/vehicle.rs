@@ -246,6 +246,9 @@ impl SimVehicle {
     /// Flies in the air of `cfg` from now on, drawn from `seed`.
     pub fn set_air(&mut self, cfg: AirConfig, seed: u64) {
         self.air = Air::new(cfg, seed);
+        if let Some(plane) = self.fixed_wing.as_mut() {
+            plane.lag_s = cfg.lag_s;
+        }
     }
 
     /// What the estimator reports: the true state with the air's estimator error.
@@ -399,9 +402,11 @@ impl SimVehicle {
     fn fly_fixed_wing(&mut self, dt: f64) {
         let (mode, setpoint, rules) = (self.mode, self.setpoint, self.rules);
         let wp = self.guided_wp.unwrap_or(self.state.pos);
+        let wind = self.air.wind();
         let Some(plane) = self.fixed_wing.as_mut() else {
             return;
         };
+        plane.wind = wind;
         let control = match (mode, setpoint, rules) {
             (Mode::Offboard, _, Rules::Guided(g)) => plane.guided_control(wp, g.loiter_radius_m),
             (Mode::Offboard, Some(sp), _) => plane.control(sp),

@@ -38,8 +38,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     })?;
     if !air.is_still() && args.profile == ProfileKind::FixedWing {
         return Err(anyhow!(
-            "the weather flags are for the multicopter: the fixed-wing's airspeed in wind is \
-             not modelled yet"
+            "the weather flags are for the multicopter: skylane's fixed-wing speed limits are \
+             not airspeed limits in wind yet"
         ));
     }
     let mut cfg = RawConfig::default();

@@ -1,5 +1,5 @@
 """skylane-sitl --model fixed-wing driven by pymavlink: aircraft that fly from the start, loiter in
-Hold, report ATTITUDE, refuse acceleration-only setpoints as PX4's fixed-wing does, and bank and
+Hold, fly airspeed in wind (VFR_HUD), report ATTITUDE, refuse acceleration-only setpoints as PX4's fixed-wing does, and bank and
 turn as a position/velocity stream with a cross-track acceleration asks."""
 
 import math
@@ -118,3 +118,22 @@ def test_fixed_wing_record_adds_heading_and_bank(sitl, tmp_path):
     assert {c[1] for c in cells} == {"1", "2"}
     assert all(float(c[4]) == 50.0 and c[11] == "hold" and c[12] == "1" for c in cells)  # default start height
     assert abs(float(cells[-1][15]) - math.radians(15)) < 1e-9
+
+
+def test_in_wind_a_fixed_wing_flies_airspeed_and_vfr_hud_tells_it_from_ground_speed(sitl):
+    # 10 m/s toward the east: round the Hold loiter the airspeed stays 22 m/s while the ground
+    # speed runs from 12 (into the wind) to 32 (with it), and the circle drifts east.
+    s = sitl("--model", "fixed-wing", "--start", "0,0,60", "--heading", "0", "--wind", "0,10",
+             "--time-scale", "20")
+    first = s.recv("LOCAL_POSITION_NED")
+    airspeeds, ground, last = [], [], first
+    while last.time_boot_ms - first.time_boot_ms < 60_000:  # more than a lap (52 s)
+        m = s.recv(["VFR_HUD", "LOCAL_POSITION_NED"])
+        if m.get_type() == "VFR_HUD":
+            airspeeds.append(m.airspeed)
+        else:
+            ground.append(ground_speed(m))
+            last = m
+    assert airspeeds and all(abs(a - 22.0) < 0.01 for a in airspeeds), airspeeds[:5]
+    assert min(ground) < 12.5 and max(ground) > 31.5, (min(ground), max(ground))
+    assert last.y - first.y > 400.0, (first, last)  # 10 m/s for 60 s, less the circle's part

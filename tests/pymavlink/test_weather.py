@@ -1,8 +1,9 @@
-"""Air beyond the airframe as a ground station sees it: skylane-sitl blowing 14 m/s straight
-against the default city flight (drag 0.3/s: 4.2 m/s² of the multicopter's 5 at rest) and
-`skylane run --auto-engage` over UDP; a pymavlink GCS on the SITL's second link and the
-daemon's ground-station link hears the daemon's WARNING STATUSTEXT saying it has no headway within 10 s of OFFBOARD, and the vehicle
-hold near where it was said instead of crawling on."""
+"""Weather as a ground station sees it. Air beyond the airframe: skylane-sitl blowing 14 m/s
+straight against the default city flight (drag 0.3/s: 4.2 m/s² of the multicopter's 5 at rest)
+and `skylane run --auto-engage` over UDP; a pymavlink GCS on the SITL's second link and on the
+daemon's ground-station link hears the daemon's WARNING STATUSTEXT saying it has no headway
+within 10 s of OFFBOARD, and the vehicle holds near where it was said instead of crawling on.
+And VFR_HUD's airspeed from a multicopter holding still in wind."""
 
 import math
 import subprocess
@@ -61,3 +62,12 @@ def test_a_headwind_beyond_the_airframe_is_said_within_10_s_and_the_vehicle_hold
     finally:
         sitl_err = stop(daemon, sitl)
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
+
+
+def test_a_multicopter_holding_in_wind_reports_the_wind_as_its_airspeed(sitl):
+    s = sitl("--start", "0,0,30", "--wind", "6,0", "--drag", "0.2", "--time-scale", "10")
+    # PX4's hold brakes against the drag: after a few seconds still over the ground.
+    first = s.recv("LOCAL_POSITION_NED")
+    s.recv("LOCAL_POSITION_NED", cond=lambda m: m.time_boot_ms > first.time_boot_ms + 20_000)
+    hud = s.recv("VFR_HUD")
+    assert hud.groundspeed < 0.5 and abs(hud.airspeed - 6.0) < 0.5, hud

@@ -5,7 +5,7 @@
 
 use skylane_model::geometry::{BoxIndex, Vec3};
 
-use super::Counters;
+use super::{Core, Counters};
 
 /// The closest approach is measured every this many physics steps (250 Hz / 5 = 50 Hz).
 pub const EVERY_STEPS: u64 = 5;
@@ -24,6 +24,20 @@ pub fn nearest(buildings: &BoxIndex, p: &Vec3) -> Option<f64> {
         .map(|b| b.distance(p))
         .filter(|d| *d <= NEAR_M)
         .reduce(f64::min)
+}
+
+impl Core {
+    /// Every [`EVERY_STEPS`] physics steps: each vehicle's true distance to the nearest raw
+    /// building, kept if it is the closest approach yet.
+    pub(super) fn measure_clearance(&mut self, step: u64) {
+        if step % EVERY_STEPS != 0 {
+            return;
+        }
+        for v in &self.vehicles {
+            let near = nearest(&self.buildings, &v.state.pos);
+            self.counters.note_clearance(near);
+        }
+    }
 }
 
 impl Counters {
