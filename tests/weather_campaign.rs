@@ -11,6 +11,8 @@
 //!   said so in the 20 s the demo watches); straight into the wind (0.3 (14 + v) <= 5 m/s²
 //!   leaves at most 2.7 m/s of the 8 asked) it says so within 10 s of engaging.
 //!
+//! And a 20 m step of the position estimate mid-flight: said, held, clear of the buildings.
+//!
 //! Prints one line per flight (the README's table). Run alone:
 //! `cargo test --release --test weather_campaign -- --nocapture`.
 // clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
@@ -131,16 +133,18 @@ fn fly(dir: &Path, seed: u64, level: &Level) -> Value {
     let f = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
     println!(
         "wind {:>2} m/s toward {:>3.0}° seed {seed}: reached {:<5} true clearance {:>5.2} m, \
-         collisions {}, no headway at {:>5.1} s (engaged {:.1} s, held within {:.1} m), \
-         {:.0} s",
+         collisions {}, held at {:>5.1} s (engaged {:.1} s, held within {:.1} m; no headway \
+         {}, position jumps {}), {:.0} s",
         level.wind_mps,
         toward.to_degrees().rem_euclid(360.0),
         v["reached"],
         f("true_clearance_m"),
         v["collisions"],
-        f("no_headway_at_s"),
+        f("held_at_s"),
         f("engaged_at_s"),
         f("held_within_m"),
+        v["no_headway"],
+        v["position_jumps"],
         f("time_s"),
     );
     v
@@ -170,6 +174,8 @@ fn in_10_mps_of_gusty_wind_every_flight_arrives_clear_of_the_buildings() {
         assert_eq!(v["reached"], true, "seed {seed}: {v}");
         assert_eq!(v["collisions"], 0, "seed {seed}: {v}");
         assert_eq!(v["no_headway"], 0, "seed {seed}: {v}");
+        // The estimate's wander and noise are no step.
+        assert_eq!(v["position_jumps"], 0, "seed {seed}: {v}");
         let clearance = v["true_clearance_m"].as_f64().unwrap_or(f64::NAN);
         assert!(clearance >= BUFFER_M - 2.0, "seed {seed}: {v}");
     }
@@ -180,6 +186,7 @@ fn in_14_mps_a_flight_that_cannot_make_headway_says_so_and_holds() {
     let flights = campaign(&BEYOND);
     for (seed, v) in &flights {
         assert_eq!(v["collisions"], 0, "seed {seed}: {v}");
+        assert_eq!(v["position_jumps"], 0, "seed {seed}: {v}");
         if v["reached"] != true {
             assert!(v["no_headway"].as_u64() >= Some(1), "seed {seed}: {v}");
             let stray = v["held_within_m"].as_f64().unwrap_or(f64::NAN);
@@ -188,7 +195,53 @@ fn in_14_mps_a_flight_that_cannot_make_headway_says_so_and_holds() {
     }
     // Straight into the wind: no headway from the start, said within 10 s of engaging.
     let (_, head) = &flights[0];
-    let said = head["no_headway_at_s"].as_f64().unwrap_or(f64::NAN);
+    let said = head["held_at_s"].as_f64().unwrap_or(f64::NAN);
     let engaged = head["engaged_at_s"].as_f64().unwrap_or(f64::NAN);
     assert!(said - engaged <= 10.0, "{head}");
+}
+
+#[test]
+fn a_step_of_the_position_estimate_is_said_and_held_clear_of_the_buildings() {
+    // Still air; 40 s into the flight the estimate steps 20 m east (a GPS glitch): flying on
+    // would carry the true track 20 m off the plan, across the 15 m buffer.
+    let dir = tempfile::tempdir().unwrap();
+    let world = city(1);
+    let file = dir.path().join("city.yaml");
+    std::fs::write(&file, world.to_yaml()).unwrap();
+    let point = |p: &Vec3| format!("{},{},{}", p.x, p.y, p.z);
+    let from = point(&free_near(&world, 0.0, 0.0, 30.0));
+    let to = point(&free_near(&world, 1000.0, 1000.0, 35.0));
+    let svg = dir.path().join("flight.svg");
+    let out = common::skylane(&[
+        "demo",
+        "--world",
+        file.to_str().unwrap(),
+        "--from",
+        &from,
+        "--to",
+        &to,
+        "--time-scale",
+        "50",
+        "--json",
+        "--svg",
+        svg.to_str().unwrap(),
+        "--glitch",
+        "40,0,20",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let v: Value = text
+        .lines()
+        .rev()
+        .find_map(|l| serde_json::from_str(l).ok())
+        .unwrap_or_else(|| panic!("no summary: {text}"));
+    println!("glitch 20 m east at 40 s: {v}");
+    assert_eq!(v["position_jumps"], 1, "{v}");
+    assert_eq!(v["reached"], false, "{v}");
+    assert_eq!(v["collisions"], 0, "{v}");
+    let held_at = v["held_at_s"].as_f64().unwrap_or(f64::NAN);
+    assert!((40.0..41.0).contains(&held_at), "{v}");
+    // Stopping from cruise (8 m/s) at a_max takes 6.4 m, along the clear path.
+    assert!(v["held_within_m"].as_f64().unwrap_or(f64::NAN) < 8.0, "{v}");
+    let clearance = v["true_clearance_m"].as_f64().unwrap_or(f64::NAN);
+    assert!(clearance >= BUFFER_M - 2.0, "{v}");
 }

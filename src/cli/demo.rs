@@ -107,9 +107,21 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             tokio::time::sleep(Duration::from_millis(20)).await;
             let t = *daemon.telemetry.borrow();
             let offboard = t.custom_mode == skylane_model::px4::OFFBOARD;
-            let held = daemon.shared.counters.no_headway.load(Ordering::Relaxed) > 0;
-            if air_watch.saw(daemon.shared.now(), offboard && t.armed, held, t.state.pos) {
-                outcome = Err(anyhow!("held: the air is beyond the airframe"));
+            let counters = &daemon.shared.counters;
+            let air = counters.no_headway.load(Ordering::Relaxed) > 0;
+            let jumped = counters.position_jumps.load(Ordering::Relaxed) > 0;
+            if air_watch.saw(
+                daemon.shared.now(),
+                offboard && t.armed,
+                air || jumped,
+                t.state.pos,
+            ) {
+                let why = if air {
+                    "the air is beyond the airframe"
+                } else {
+                    "the position estimate stepped"
+                };
+                outcome = Err(anyhow!("held: {why}"));
                 break;
             }
             if was_offboard && !offboard && t.custom_mode == skylane_model::px4::HOLD {

@@ -1,6 +1,6 @@
-//! The demo's summary (text, or one JSON object with `--json`) and its watch on the air: when
-//! the daemon said the air left no headway, where the vehicle held, and how far it strayed
-//! from there while the demo kept watching.
+//! The demo's summary (text, or one JSON object with `--json`) and its watch on the holds: when
+//! the daemon said the vehicle holds (the air left no headway, the position estimate stepped),
+//! where it held, and how far it strayed from there while the demo kept watching.
 
 use serde_json::json;
 use skylane_model::show::point;
@@ -8,7 +8,7 @@ use skylane_model::show::point;
 use crate::daemon::CounterSnapshot;
 use crate::geometry::Vec3;
 
-/// After the daemon says it holds for want of headway, the demo watches the hold this long
+/// After the daemon says it holds, the demo watches the hold this long
 /// (simulated seconds), then ends the flight.
 pub const HOLD_WATCHED_S: f64 = 20.0;
 
@@ -25,8 +25,8 @@ pub struct AirWatch {
 pub struct AirReport {
     /// When the autopilot first flew the setpoints (armed, in OFFBOARD), simulated seconds.
     pub engaged_at_s: Option<f64>,
-    /// When the daemon said it holds for want of headway.
-    pub no_headway_at_s: Option<f64>,
+    /// When the daemon said it holds (for want of headway, or after a position step).
+    pub held_at_s: Option<f64>,
     /// How far the vehicle was from where that was said, at most, while watched (metres).
     pub held_within_m: Option<f64>,
 }
@@ -54,7 +54,7 @@ impl AirWatch {
     pub fn report(&self) -> AirReport {
         AirReport {
             engaged_at_s: self.engaged_at,
-            no_headway_at_s: self.held.map(|h| h.0),
+            held_at_s: self.held.map(|h| h.0),
             held_within_m: self.held.map(|_| self.strayed_m),
         }
     }
@@ -127,8 +127,9 @@ impl Summary {
                 "solver_fallbacks": c.solver_fallbacks,
                 "refused_commands": c.refused_commands,
                 "no_headway": c.no_headway,
+                "position_jumps": c.position_jumps,
                 "engaged_at_s": self.air.engaged_at_s,
-                "no_headway_at_s": self.air.no_headway_at_s,
+                "held_at_s": self.air.held_at_s,
                 "held_within_m": self.air.held_within_m,
                 "sitl_refused": self.sitl.setpoints_refused,
                 "lockstep_waits": pace.lockstep_waits,
@@ -139,11 +140,16 @@ impl Summary {
         }
         let (from, to) = (point(&self.from), point(&self.to));
         println!("skylane demo: {} from {from} to {to}", self.profile);
-        let result = match (self.reached, self.air.no_headway_at_s) {
+        let result = match (self.reached, self.air.held_at_s) {
             (true, _) => "goal reached".to_string(),
             (false, Some(at)) => format!(
-                "NOT reached: no headway against the air, held from {at:.1} s (within {:.1} m)",
-                self.air.held_within_m.unwrap_or(0.0)
+                "NOT reached: held from {at:.1} s (within {:.1} m): {}",
+                self.air.held_within_m.unwrap_or(0.0),
+                if c.no_headway > 0 {
+                    "no headway against the air"
+                } else {
+                    "the position estimate stepped"
+                }
             ),
             (false, None) => "NOT reached".to_string(),
         };
@@ -209,7 +215,7 @@ mod tests {
         assert!(w.saw(29.0, true, true, Vec3::new(51.0, 0.0, 30.0)));
         let r = w.report();
         assert_eq!(r.engaged_at_s, Some(2.0));
-        assert_eq!(r.no_headway_at_s, Some(9.0));
+        assert_eq!(r.held_at_s, Some(9.0));
         assert_eq!(r.held_within_m, Some(5.0));
     }
 }

@@ -102,6 +102,8 @@ pub struct Headway {
     a_max: f64,
     window: Option<Window>,
     hold: Option<Vec3>,
+    /// The hold is not the air's ([`Headway::pin`]): room in the air does not end it.
+    pinned: bool,
 }
 
 impl Headway {
@@ -111,6 +113,7 @@ impl Headway {
             a_max,
             window: None,
             hold: None,
+            pinned: false,
         }
     }
 
@@ -123,6 +126,15 @@ impl Headway {
     pub fn reset(&mut self) {
         self.window = None;
         self.hold = None;
+        self.pinned = false;
+    }
+
+    /// Holds at `at` until [`Headway::reset`] (a new goal, control handed over or back),
+    /// whatever the air does: the position estimate stepped ([`super::jump`]).
+    pub fn pin(&mut self, at: Vec3) {
+        self.hold = Some(at);
+        self.pinned = true;
+        self.window = None;
     }
 
     /// One tick, flying the path or holding: a change at the end of a window.
@@ -172,7 +184,7 @@ impl Headway {
                     HeadwayChange::None
                 }
             }
-            Some(_) if w.roomy => {
+            Some(_) if w.roomy && !self.pinned => {
                 self.hold = None;
                 HeadwayChange::Regained
             }
@@ -284,6 +296,16 @@ mod tests {
         // A replan: the new path's arc length starts again from 0, which is no loss of headway.
         f.s = 0.0;
         assert_eq!(f.fly(3.0, 8.0, 8.0, 5.0).1, HeadwayChange::None);
+        assert_eq!(f.h.hold(), None);
+    }
+
+    #[test]
+    fn a_pinned_hold_ends_only_on_a_reset() {
+        let mut f = Flight::new();
+        f.h.pin(Vec3::new(1.0, 2.0, 30.0));
+        assert_eq!(f.fly(20.0, 0.0, 0.0, 0.5).1, HeadwayChange::None);
+        assert_eq!(f.h.hold(), Some(Vec3::new(1.0, 2.0, 30.0)));
+        f.h.reset();
         assert_eq!(f.h.hold(), None);
     }
 

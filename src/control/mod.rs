@@ -26,6 +26,8 @@ pub mod dialect;
 pub mod disturbance;
 mod engage;
 pub mod headway;
+mod holds;
+pub mod jump;
 pub mod streams;
 mod tick_io;
 pub mod vtol;
@@ -47,7 +49,8 @@ use crate::mpc::{Horizon, Mpc, MpcConfig, MpcError, MpcStats, Source, safety};
 use crate::surveil::airframe_limit;
 use crate::vehicle::{Profile, ProfileKind, State};
 use disturbance::DisturbanceObserver;
-use headway::{Headway, HeadwayChange, Sample};
+use headway::{Headway, Sample};
+use jump::JumpWatch;
 
 /// A rollout reference is flown only while it reaches this far (seconds) past now: a shorter
 /// one means the planner stalled.
@@ -134,6 +137,8 @@ pub struct VehicleControl {
     disturbance: Option<DisturbanceObserver>,
     /// The judge of headway against the air (multicopters only, [`headway`]).
     headway: Option<Headway>,
+    /// The watch for steps in the position estimate ([`jump`]).
+    jumps: JumpWatch,
 }
 
 impl std::fmt::Debug for VehicleControl {
@@ -177,6 +182,7 @@ impl VehicleControl {
             sent: Vec3::zeros(),
             disturbance,
             headway,
+            jumps: JumpWatch::default(),
         })
     }
 
@@ -269,9 +275,11 @@ impl VehicleControl {
             if let Some(d) = self.disturbance.as_mut() {
                 d.reset();
             }
+            self.jumps.reset();
             return tick;
         }
         ev.fresh = true;
+        ev.position_jump = self.watch_jumps(obs);
         if self.stale {
             self.stale = false;
             ev.resumed = true;
@@ -442,24 +450,6 @@ impl VehicleControl {
             });
         }
         tick
-    }
-
-    /// The headway judge's view of a tick that sent `acc`, while the autopilot flies the
-    /// setpoints (`flown`; otherwise it starts afresh); leaving a hold, the MPC starts from
-    /// the hold's command.
-    fn judge_headway(&mut self, flown: bool, sample: &Sample, acc: Vec3) -> HeadwayChange {
-        let Some(h) = self.headway.as_mut() else {
-            return HeadwayChange::None;
-        };
-        if !flown {
-            h.reset();
-            return HeadwayChange::None;
-        }
-        let change = h.tick(sample);
-        if change == HeadwayChange::Regained {
-            self.mpc.reset(acc);
-        }
-        change
     }
 
     /// The MPC on the horizon already filled in, then the airframe split (if any).

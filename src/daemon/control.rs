@@ -297,7 +297,7 @@ pub(super) fn report(
             );
         }
     }
-    super::headway_said::report(shared, out, &ev.headway, &who);
+    super::holds_said::report(shared, out, ev, &who);
     if ev.fallback {
         c.solver_fallbacks.fetch_add(1, Ordering::Relaxed);
     }

@@ -55,6 +55,8 @@ pub struct Counters {
     pub replayed: AtomicU64,
     /// Times the air left no headway and the vehicle held ([`crate::control::headway`]).
     pub no_headway: AtomicU64,
+    /// Steps of the position estimate seen ([`crate::control::jump`]).
+    pub position_jumps: AtomicU64,
 }
 
 /// A copy of the counters.
@@ -85,6 +87,7 @@ pub struct CounterSnapshot {
     pub bad_signatures: u64,
     pub replayed: u64,
     pub no_headway: u64,
+    pub position_jumps: u64,
 }
 
 impl Counters {
@@ -116,6 +119,7 @@ impl Counters {
             bad_signatures: g(&self.bad_signatures),
             replayed: g(&self.replayed),
             no_headway: g(&self.no_headway),
+            position_jumps: g(&self.position_jumps),
         }
     }
 }

@@ -27,7 +27,7 @@ mod error;
 pub mod fence;
 pub mod goal_index;
 pub mod goal_tag;
-mod headway_said;
+mod holds_said;
 pub mod link;
 pub mod loop_waits;
 pub mod messages;

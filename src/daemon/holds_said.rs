@@ -1,6 +1,7 @@
-//! What the daemon says when the air leaves a vehicle no headway and it holds, and when it
-//! flies on ([`crate::control::headway`]): a journal line with the figures and a STATUSTEXT
-//! to every peer, and the `no_headway` counter.
+//! What the daemon says when a vehicle holds: the air leaves it no headway, and when it flies
+//! on ([`crate::control::headway`]); the position estimate stepped ([`crate::control::jump`]).
+//! A journal line with the figures, a STATUSTEXT to every peer, and the `no_headway` and
+//! `position_jumps` counters.
 
 use std::sync::atomic::Ordering;
 
@@ -8,16 +9,23 @@ use mavlink::dialects::ardupilotmega::MavSeverity;
 use tokio::sync::mpsc;
 
 use super::{Outgoing, Shared};
+use crate::control::Events;
 use crate::control::headway::{HeadwayChange, NoHeadway, ROOM_SHARE, WINDOW_S};
+use crate::geometry::Vec3;
 
-/// Says `change` for the vehicle `who` names ("" for a goto mission's one vehicle).
-pub(super) fn report(
-    shared: &Shared,
-    out: &mpsc::Sender<Outgoing>,
-    change: &HeadwayChange,
-    who: &str,
-) {
-    match change {
+/// Says what `ev` holds of the holds for the vehicle `who` names ("" for a goto mission's one
+/// vehicle).
+pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events, who: &str) {
+    if let Some(step) = ev.position_jump {
+        shared
+            .counters
+            .position_jumps
+            .fetch_add(1, Ordering::Relaxed);
+        tracing::warn!("{who}{}", jump_journal(&step));
+        let text = format!("skylane: position jumped {:.1} m, holding", step.norm());
+        shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
+    }
+    match &ev.headway {
         HeadwayChange::None => {}
         HeadwayChange::Lost(n) => {
             shared.counters.no_headway.fetch_add(1, Ordering::Relaxed);
@@ -33,6 +41,20 @@ pub(super) fn report(
             shared.say(out, MavSeverity::MAV_SEVERITY_NOTICE, text);
         }
     }
+}
+
+/// The journal's line for a step of the position estimate.
+fn jump_journal(step: &Vec3) -> String {
+    format!(
+        "the position estimate stepped {:.1} m (north {:.1}, east {:.1}, up {:.1}) between two \
+         samples, beyond what the velocity explains: a GPS glitch or an EKF reset; which \
+         estimate is right cannot be told, so a multicopter holds where it is now said to be \
+         until a new goal or the pilot",
+        step.norm(),
+        step.x,
+        step.y,
+        step.z
+    )
 }
 
 /// The journal's line for a loss of headway.
@@ -67,7 +89,6 @@ fn statustext(n: &NoHeadway) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Vec3;
 
     #[test]
     fn the_statustext_names_the_push_and_where_the_air_blows_from_within_50_characters() {
@@ -83,6 +104,8 @@ mod tests {
         let unknown = statustext(&NoHeadway { push: None, ..n });
         assert!(unknown.len() <= 50, "{unknown}");
         let line = journal(&n, 5.0);
+        let jump = jump_journal(&Vec3::new(20.0, 0.0, 0.0));
+        assert!(jump.contains("stepped 20.0 m (north 20.0"), "{jump}");
         assert!(
             line.contains("made 2.6 m/s of the 8.0 m/s") && line.contains("from 45°"),
             "{line}"

@@ -1,0 +1,43 @@
+//! The vehicle-control core's holds: the headway judge's view of each tick ([`super::headway`])
+//! and the watch for steps in the position estimate ([`super::jump`]), which pins the hold.
+//! Part of the core: imports as the core does.
+
+use super::headway::{HeadwayChange, Sample};
+use super::{Observation, VehicleControl};
+use crate::geometry::Vec3;
+
+impl VehicleControl {
+    /// The headway judge's view of a tick that sent `acc`, while the autopilot flies the
+    /// setpoints (`flown`; otherwise it starts afresh); leaving a hold, the MPC starts from
+    /// the hold's command.
+    pub(super) fn judge_headway(
+        &mut self,
+        flown: bool,
+        sample: &Sample,
+        acc: Vec3,
+    ) -> HeadwayChange {
+        let Some(h) = self.headway.as_mut() else {
+            return HeadwayChange::None;
+        };
+        if !flown {
+            h.reset();
+            return HeadwayChange::None;
+        }
+        let change = h.tick(sample);
+        if change == HeadwayChange::Regained {
+            self.mpc.reset(acc);
+        }
+        change
+    }
+
+    /// A new telemetry sample that stepped more than [`super::jump::JUMP_M`] from where its
+    /// velocity put it: the step (said by the daemon); a multicopter holds where it is now
+    /// said to be until a new goal or a hand-over.
+    pub(super) fn watch_jumps(&mut self, obs: &Observation) -> Option<Vec3> {
+        let step = self.jumps.sample(obs.at?, &obs.state)?;
+        if let Some(h) = self.headway.as_mut() {
+            h.pin(obs.state.pos);
+        }
+        Some(step)
+    }
+}

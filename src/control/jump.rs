@@ -1,0 +1,76 @@
+//! A step in the position estimate: a GPS glitch or an EKF reset moves the reported position
+//! by metres between two samples while the vehicle itself moved as its velocity says. Which of
+//! the two estimates is right cannot be told from here, and the buffer was sized for an
+//! estimate that is right: so a multicopter holds where it is now said to be (the truth does
+//! not move) until a new goal or the pilot decides, and the daemon says so.
+//!
+//! Pure and allocation-free; a leaf of `control`.
+
+use crate::geometry::Vec3;
+use crate::vehicle::State;
+
+/// A sample further than this (metres) from where the previous one and the velocities put it
+/// is a step of the estimate, not motion (a multicopter at `a_max` over a 20 ms sample
+/// interval moves 1 mm off its velocity's line; 3 m is far beyond noise and lost samples).
+pub const JUMP_M: f64 = 3.0;
+/// Samples further apart than this (seconds) are not compared: over a long gap the velocity
+/// no longer says where the vehicle went.
+pub const MAX_GAP_S: f64 = 1.0;
+
+/// Watches consecutive telemetry samples for a step.
+#[derive(Debug, Clone, Default)]
+pub struct JumpWatch {
+    last: Option<(f64, State)>,
+}
+
+impl JumpWatch {
+    /// The sample `state` measured at `at`: the step beyond what the velocities explain since
+    /// the previous sample, if it is more than [`JUMP_M`]. The same sample twice, or an older
+    /// one, is not a new sample.
+    pub fn sample(&mut self, at: f64, state: &State) -> Option<Vec3> {
+        let step = match self.last {
+            Some((t, _)) if at <= t => return None,
+            Some((t, prev)) if at - t <= MAX_GAP_S => {
+                let moved = (prev.vel + state.vel) * (0.5 * (at - t));
+                Some(state.pos - prev.pos - moved)
+            }
+            _ => None,
+        };
+        self.last = Some((at, *state));
+        step.filter(|s| s.norm() > JUMP_M && s.iter().all(|c| c.is_finite()))
+    }
+
+    /// Forgets the previous sample (stale telemetry: the next one is not compared).
+    pub fn reset(&mut self) {
+        self.last = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(x: f64, vx: f64) -> State {
+        State {
+            pos: Vec3::new(x, 0.0, 30.0),
+            vel: Vec3::new(vx, 0.0, 0.0),
+        }
+    }
+
+    #[test]
+    fn motion_at_speed_is_not_a_step_and_a_glitch_is() {
+        let mut w = JumpWatch::default();
+        assert_eq!(w.sample(0.0, &at(0.0, 15.0)), None);
+        // 15 m/s for 20 ms, and accelerating: motion.
+        assert_eq!(w.sample(0.02, &at(0.3, 15.1)), None);
+        // The same sample again: nothing new.
+        assert_eq!(w.sample(0.02, &at(0.3, 15.1)), None);
+        // A 20 m step east at the next sample.
+        let mut s = at(0.602, 15.1);
+        s.pos.y += 20.0;
+        let step = w.sample(0.04, &s).unwrap_or_default();
+        assert!((step - Vec3::new(0.0, 20.0, 0.0)).norm() < 0.01, "{step:?}");
+        // After a long gap nothing is compared.
+        assert_eq!(w.sample(2.0, &at(500.0, 0.0)), None);
+    }
+}
