@@ -99,7 +99,17 @@ class Flight:
              "--mavlink", f"udpin:127.0.0.1:{self.cmd_port}", "--mission", "autopilot", "--auto-engage",
              "--time-scale", SCALE],
             stderr=self.log.open("w"))
-        self.cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        # Known to the daemon before the mission starts: a udpin link learns its peer from
+        # its first datagram, and what it said before (the take-off's MISSION_ITEM_REACHED,
+        # a second in at x12) would reach nobody.
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            self.cmd.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            m = self.cmd.recv_match(blocking=True, timeout=0.1)
+            if m is not None and m.get_srcComponent() == 191:
+                self.note(self.cmd, m)
+                return
+        raise AssertionError("the daemon never answered on the ground-station link")
 
     def pump(self, until, wall_s):
         """Reads both links until `until(self)` or `wall_s` wall seconds; True if it held."""
