@@ -226,7 +226,9 @@ impl FixedWing {
                 ..c
             }
         } else {
-            self.lagged_bank = c.bank;
+            if c.bank.is_finite() {
+                self.lagged_bank = c.bank;
+            }
             c
         };
         let mut next = self.state.step(c, &self.limits, dt);

@@ -89,6 +89,7 @@ pub fn vfr_hud(v: &SimVehicle, earth: &Earth) -> MavMessage {
         None => (v.state.vel - v.air.wind()).norm(),
     };
     let home = earth.ekf_origin().map_or(0.0, |o| o.alt);
+    let alt = earth.global_of(&s.pos).map_or(home + s.pos.z, |g| g.alt);
     let heading = v
         .fixed_wing
         .as_ref()
@@ -96,7 +97,7 @@ pub fn vfr_hud(v: &SimVehicle, earth: &Earth) -> MavMessage {
     MavMessage::VFR_HUD(VFR_HUD_DATA {
         airspeed: airspeed as f32,
         groundspeed: s.vel.x.hypot(s.vel.y) as f32,
-        alt: (home + s.pos.z) as f32,
+        alt: alt as f32,
         climb: s.vel.z as f32,
         heading: (heading.round() as i16) % 360,
         throttle: 0,

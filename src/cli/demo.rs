@@ -110,12 +110,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             let counters = &daemon.shared.counters;
             let air = counters.no_headway.load(Ordering::Relaxed) > 0;
             let jumped = counters.position_jumps.load(Ordering::Relaxed) > 0;
-            if air_watch.saw(
-                daemon.shared.now(),
-                offboard && t.armed,
-                air || jumped,
-                t.state.pos,
-            ) {
+            let engaged = offboard && t.armed;
+            let watched = air_watch.saw(daemon.shared.now(), engaged, air || jumped, t.state.pos);
+            // A flight at its goal has arrived, whatever held it on the way.
+            if watched && !daemon.shared.goal_reached.load(Ordering::Relaxed) {
                 let why = if air {
                     "the air is beyond the airframe"
                 } else {

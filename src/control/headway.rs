@@ -129,6 +129,15 @@ impl Headway {
         self.pinned = false;
     }
 
+    /// No path this tick: the window is dropped; a hold for want of headway ends, a pinned
+    /// one stays.
+    pub fn no_path(&mut self) {
+        self.window = None;
+        if !self.pinned {
+            self.hold = None;
+        }
+    }
+
     /// Holds at `at` until [`Headway::reset`] (a new goal, control handed over or back),
     /// whatever the air does: the position estimate stepped ([`super::jump`]).
     pub fn pin(&mut self, at: Vec3) {
@@ -304,6 +313,9 @@ mod tests {
         let mut f = Flight::new();
         f.h.pin(Vec3::new(1.0, 2.0, 30.0));
         assert_eq!(f.fly(20.0, 0.0, 0.0, 0.5).1, HeadwayChange::None);
+        assert_eq!(f.h.hold(), Some(Vec3::new(1.0, 2.0, 30.0)));
+        // No path for a while (a plan failed): still held.
+        f.h.no_path();
         assert_eq!(f.h.hold(), Some(Vec3::new(1.0, 2.0, 30.0)));
         f.h.reset();
         assert_eq!(f.h.hold(), None);

@@ -331,7 +331,7 @@ impl VehicleControl {
         let mut ahead = None;
         if !matches!(guide, Guide::Path(..)) {
             // No path, nothing to make headway on: judged afresh on the next one.
-            self.judge_headway(false, &Sample::default(), Vec3::zeros());
+            self.no_path();
         }
         let acc = match guide {
             Guide::Path(reference, goal) => {

@@ -69,9 +69,9 @@ pub struct Events {
     pub withheld: WithheldChange,
     /// The air just left no headway (the vehicle holds) or room again ([`super::headway`]).
     pub headway: HeadwayChange,
-    /// The position estimate just stepped by this much (metres, z up; [`super::jump`]); a
-    /// multicopter holds.
-    pub position_jump: Option<Vec3>,
+    /// The position estimate just stepped by this much (metres, z up; [`super::jump`]), and
+    /// whether the vehicle holds for it (a multicopter does).
+    pub position_jump: Option<(Vec3, bool)>,
 }
 
 /// Where a setpoint puts the vehicle one model step ahead on the MPC's trajectory, for a

@@ -16,13 +16,17 @@ use crate::geometry::Vec3;
 /// Says what `ev` holds of the holds for the vehicle `who` names ("" for a goto mission's one
 /// vehicle).
 pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events, who: &str) {
-    if let Some(step) = ev.position_jump {
+    if let Some((step, held)) = ev.position_jump {
         shared
             .counters
             .position_jumps
             .fetch_add(1, Ordering::Relaxed);
-        tracing::warn!("{who}{}", jump_journal(&step));
-        let text = format!("skylane: position jumped {:.1} m, holding", step.norm());
+        tracing::warn!("{who}{}", jump_journal(&step, held));
+        let text = format!(
+            "skylane: position jumped {:.1} m{}",
+            step.norm(),
+            if held { ", holding" } else { "" }
+        );
         shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
     }
     match &ev.headway {
@@ -44,12 +48,16 @@ pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events,
 }
 
 /// The journal's line for a step of the position estimate.
-fn jump_journal(step: &Vec3) -> String {
+fn jump_journal(step: &Vec3, held: bool) -> String {
+    let then = if held {
+        "holding where it is now said to be until a new goal or the pilot"
+    } else {
+        "not held (this vehicle cannot stop): the pilot should judge the estimate"
+    };
     format!(
         "the position estimate stepped {:.1} m (north {:.1}, east {:.1}, up {:.1}) between two \
          samples, beyond what the velocity explains: a GPS glitch or an EKF reset; which \
-         estimate is right cannot be told, so a multicopter holds where it is now said to be \
-         until a new goal or the pilot",
+         estimate is right cannot be told; {then}",
         step.norm(),
         step.x,
         step.y,
@@ -104,7 +112,7 @@ mod tests {
         let unknown = statustext(&NoHeadway { push: None, ..n });
         assert!(unknown.len() <= 50, "{unknown}");
         let line = journal(&n, 5.0);
-        let jump = jump_journal(&Vec3::new(20.0, 0.0, 0.0));
+        let jump = jump_journal(&Vec3::new(20.0, 0.0, 0.0), true);
         assert!(jump.contains("stepped 20.0 m (north 20.0"), "{jump}");
         assert!(
             line.contains("made 2.6 m/s of the 8.0 m/s") && line.contains("from 45°"),
