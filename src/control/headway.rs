@@ -3,7 +3,8 @@
 //! headway its path asks for will not get there in any useful time. It says so, with the air's
 //! push as the disturbance estimate has it, and holds where it is ([`hold_at`]) instead of
 //! crawling on silently; it flies on once holding takes at most [`ROOM_SHARE`] of `a_max` for a
-//! whole window (the air has left room for the path), or on a new goal or a hand-back.
+//! whole window (the air has left room for the path), after a hold that grows with each loss
+//! on the same goal, or on a new goal or a hand-back.
 //!
 //! Judged over fixed windows of [`WINDOW_S`]: air beyond the airframe from some instant on
 //! fills the next whole window, so it is said at most `2 WINDOW_S` (8 s) after it began.
@@ -26,6 +27,10 @@ pub const MIN_ASKED_M: f64 = 4.0;
 /// Holding with commands of at most this share of `a_max` for a whole window leaves room to
 /// fly the path again.
 pub const ROOM_SHARE: f64 = 0.6;
+/// After the n-th loss of headway on one goal the hold lasts at least `WINDOW_S 2^(n-1)`
+/// (at most [`MAX_BACKOFF_WINDOWS`] windows) before room ends it: air that leaves room to hold
+/// but not to fly is said ever more rarely, not every few seconds.
+pub const MAX_BACKOFF_WINDOWS: f64 = 16.0;
 /// The position hold's gains: 1/s² on the position error and 1/s on the velocity (a pole pair
 /// at about 0.7 rad/s, damped 0.85).
 const HOLD_KP: f64 = 0.5;
@@ -102,6 +107,9 @@ pub struct Headway {
     a_max: f64,
     window: Option<Window>,
     hold: Option<Vec3>,
+    /// When the hold began (simulated seconds) and how many losses of headway this goal saw.
+    held_since: f64,
+    losses: u32,
     /// The hold is not the air's ([`Headway::pin`]): room in the air does not end it.
     pinned: bool,
 }
@@ -114,6 +122,8 @@ impl Headway {
             window: None,
             hold: None,
             pinned: false,
+            held_since: 0.0,
+            losses: 0,
         }
     }
 
@@ -127,6 +137,7 @@ impl Headway {
         self.window = None;
         self.hold = None;
         self.pinned = false;
+        self.losses = 0;
     }
 
     /// No path this tick: the window is dropped; a hold for want of headway ends, a pinned
@@ -144,6 +155,12 @@ impl Headway {
         self.hold = Some(at);
         self.pinned = true;
         self.window = None;
+    }
+
+    /// The shortest hold before room may end it (seconds).
+    fn backoff(&self) -> f64 {
+        let doublings = self.losses.saturating_sub(1).min(8);
+        WINDOW_S * f64::from(1u32 << doublings).min(MAX_BACKOFF_WINDOWS)
     }
 
     /// One tick, flying the path or holding: a change at the end of a window.
@@ -183,6 +200,8 @@ impl Headway {
                 let fighting = f64::from(w.full) >= FULL_TICKS_SHARE * f64::from(w.ticks);
                 if w.asked_m >= MIN_ASKED_M && made < HEADWAY_SHARE * w.asked_m && fighting {
                     self.hold = Some(s.pos);
+                    self.held_since = s.now;
+                    self.losses = self.losses.saturating_add(1);
                     HeadwayChange::Lost(NoHeadway {
                         made_mps: made.max(0.0) / span,
                         asked_mps: w.asked_m / span,
@@ -193,7 +212,7 @@ impl Headway {
                     HeadwayChange::None
                 }
             }
-            Some(_) if w.roomy && !self.pinned => {
+            Some(_) if w.roomy && !self.pinned && s.now - self.held_since >= self.backoff() => {
                 self.hold = None;
                 HeadwayChange::Regained
             }
@@ -319,6 +338,36 @@ mod tests {
         assert_eq!(f.h.hold(), Some(Vec3::new(1.0, 2.0, 30.0)));
         f.h.reset();
         assert_eq!(f.h.hold(), None);
+    }
+
+    #[test]
+    fn air_that_leaves_room_to_hold_but_not_to_fly_is_said_ever_more_rarely() {
+        let mut f = Flight::new();
+        let mut held_for = Vec::new();
+        for _ in 0..4 {
+            let (lost_after, lost) = f.fly(12.0, 1.0, 8.0, 5.0);
+            assert!(matches!(lost, HeadwayChange::Lost(_)));
+            // Room to hold at once: the hold lasts at least the back-off.
+            let mut t = 12.0 - lost_after;
+            while f.fly(0.02, 0.0, 0.0, 1.0).1 != HeadwayChange::Regained {
+                t += 0.02;
+                assert!(t < 200.0);
+            }
+            held_for.push(t);
+        }
+        // At least 4, 8, 16 and 32 s: the n-th hold lasts the back-off at least.
+        for (i, held) in held_for.iter().enumerate() {
+            assert!(*held >= WINDOW_S * f64::from(1u32 << i), "{held_for:?}");
+        }
+        // A new goal starts the back-off again.
+        f.h.reset();
+        assert!(matches!(
+            f.fly(12.0, 1.0, 8.0, 5.0).1,
+            HeadwayChange::Lost(_)
+        ));
+        let (after, back) = f.fly(12.0, 0.0, 0.0, 1.0);
+        assert_eq!(back, HeadwayChange::Regained);
+        assert!(after <= 2.0 * WINDOW_S, "{after}");
     }
 
     #[test]
