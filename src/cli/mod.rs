@@ -10,6 +10,7 @@ mod import;
 mod outputs;
 mod plan;
 pub mod preflight;
+mod random_city;
 mod report;
 mod run;
 mod simulate;
@@ -377,24 +378,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Surveil(args) => surveil::run(&args),
         Command::Report(args) => report::run(&args),
         Command::ImportGeojson(args) => import::run(&args),
-        Command::RandomCity(args) => {
-            let spec = crate::world::RandomCity::with_density(args.buildings as usize);
-            let world = crate::world::random_city(args.seed, &spec);
-            let text = format!(
-                "# Random city: seed {}, {} buildings in {:.0} m x {:.0} m (skylane random-city)\n{}",
-                args.seed,
-                world.obstacles.len(),
-                spec.extent,
-                spec.extent,
-                world.to_yaml()
-            );
-            match &args.out {
-                Some(path) => std::fs::write(path, text)
-                    .map_err(|e| anyhow::anyhow!("cannot write '{}': {e}", path.display()))?,
-                None => print!("{text}"),
-            }
-            Ok(())
-        }
+        Command::RandomCity(args) => random_city::run(&args),
     }
 }
 

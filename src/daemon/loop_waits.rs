@@ -5,10 +5,11 @@
 
 use std::sync::atomic::Ordering;
 
+use mavlink::dialects::ardupilotmega::MavSeverity;
 use tokio::sync::mpsc;
 
 use super::anchor::{LocalFrame, OriginRequests, OriginWait};
-use super::waits::{FenceStage, MissionWait, NoPlan, Seen, Waits};
+use super::waits::{FenceStage, MissionWait, Moment, NoPlan, Saying, Seen, Waits};
 use super::{Outgoing, Shared, Telemetry};
 use crate::control::{ENGAGE_AFTER_S, MIN_ENGAGE_RATE_HZ, Phase, VehicleControl};
 
@@ -137,5 +138,22 @@ impl LoopWaits {
             (false, true) if failures > self.failures_at_plan => Some(NoPlan::Failed),
             (false, true) => Some(NoPlan::Planning),
         }
+    }
+}
+
+impl Shared {
+    /// Says a wait's moment ([`super::waits::Waits::next`]): the journal and a STATUSTEXT to every
+    /// peer; `vehicle` names a fleet vehicle.
+    pub fn tell(&self, out: &mpsc::Sender<Outgoing>, saying: &Saying, vehicle: Option<u8>) {
+        let who = vehicle.map_or_else(String::new, |id| format!("vehicle {id}: "));
+        let line = saying.journal(&who);
+        let severity = if saying.moment == Moment::Ended {
+            tracing::info!("{line}");
+            MavSeverity::MAV_SEVERITY_INFO
+        } else {
+            tracing::warn!("{line}");
+            MavSeverity::MAV_SEVERITY_WARNING
+        };
+        self.say(out, severity, &saying.text(vehicle));
     }
 }

@@ -215,21 +215,6 @@ impl Shared {
     pub fn say(&self, out: &mpsc::Sender<Outgoing>, severity: MavSeverity, text: &str) {
         self.queue(out, Dest::All, messages::statustext(severity, text));
     }
-
-    /// Says a wait's moment ([`waits::Waits::next`]): the journal and a STATUSTEXT to every
-    /// peer; `vehicle` names a fleet vehicle.
-    pub fn tell(&self, out: &mpsc::Sender<Outgoing>, saying: &waits::Saying, vehicle: Option<u8>) {
-        let who = vehicle.map_or_else(String::new, |id| format!("vehicle {id}: "));
-        let line = saying.journal(&who);
-        let severity = if saying.moment == waits::Moment::Ended {
-            tracing::info!("{line}");
-            MavSeverity::MAV_SEVERITY_INFO
-        } else {
-            tracing::warn!("{line}");
-            MavSeverity::MAV_SEVERITY_WARNING
-        };
-        self.say(out, severity, &saying.text(vehicle));
-    }
 }
 
 /// Handles for the outside (tests, the demo): channels and the shared state.
