@@ -11,7 +11,8 @@
 //!   said so in the 20 s the demo watches); straight into the wind (0.3 (14 + v) <= 5 m/s²
 //!   leaves at most 2.7 m/s of the 8 asked) it says so within 10 s of engaging.
 //!
-//! And a 20 m step of the position estimate mid-flight: said, held, clear of the buildings.
+//! And steps of the position estimate mid-flight: 20 m is said and held clear of the
+//! buildings; 5 m (within half the buffer) is said, held, then flown on from: it arrives.
 //!
 //! Prints one line per flight (the README's table). Run alone:
 //! `cargo test --release --test weather_campaign -- --nocapture`.
@@ -200,10 +201,9 @@ fn in_14_mps_a_flight_that_cannot_make_headway_says_so_and_holds() {
     assert!(said - engaged <= 10.0, "{head}");
 }
 
-#[test]
-fn a_step_of_the_position_estimate_is_said_and_held_clear_of_the_buildings() {
-    // Still air; 40 s into the flight the estimate steps 20 m east (a GPS glitch): flying on
-    // would carry the true track 20 m off the plan, across the 15 m buffer.
+/// City 1 flown in still air with the SITL's `--glitch` (at, north, east): the demo's summary
+/// and its journal (stderr).
+fn glitch_flight(glitch: &str) -> (Value, String) {
     let dir = tempfile::tempdir().unwrap();
     let world = city(1);
     let file = dir.path().join("city.yaml");
@@ -226,7 +226,7 @@ fn a_step_of_the_position_estimate_is_said_and_held_clear_of_the_buildings() {
         "--svg",
         svg.to_str().unwrap(),
         "--glitch",
-        "40,0,20",
+        glitch,
     ]);
     let text = String::from_utf8_lossy(&out.stdout);
     let v: Value = text
@@ -234,14 +234,49 @@ fn a_step_of_the_position_estimate_is_said_and_held_clear_of_the_buildings() {
         .rev()
         .find_map(|l| serde_json::from_str(l).ok())
         .unwrap_or_else(|| panic!("no summary: {text}"));
-    println!("glitch 20 m east at 40 s: {v}");
+    println!("glitch {glitch}: {v}");
+    (v, String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn a_large_step_of_the_position_estimate_is_said_and_held_clear_of_the_buildings() {
+    // Still air; 40 s into the flight the estimate steps 20 m east (a GPS glitch): flying on
+    // would carry the true track 20 m off the plan, across the 15 m buffer.
+    let (v, journal) = glitch_flight("40,0,20");
     assert_eq!(v["position_jumps"], 1, "{v}");
     assert_eq!(v["reached"], false, "{v}");
+    assert_eq!(v["holds_ended"], 0, "{v}");
     assert_eq!(v["collisions"], 0, "{v}");
+    assert!(
+        journal.contains("until a new goal or the pilot"),
+        "{journal}"
+    );
+    // The demo looks every 20 ms of wall time: a second of simulated time at x50.
     let held_at = v["held_at_s"].as_f64().unwrap_or(f64::NAN);
-    assert!((40.0..41.0).contains(&held_at), "{v}");
+    assert!((40.0..42.0).contains(&held_at), "{v}");
     // Stopping from cruise (8 m/s) at a_max takes 6.4 m, along the clear path.
     assert!(v["held_within_m"].as_f64().unwrap_or(f64::NAN) < 8.0, "{v}");
     let clearance = v["true_clearance_m"].as_f64().unwrap_or(f64::NAN);
     assert!(clearance >= BUFFER_M - 2.0, "{v}");
+}
+
+#[test]
+fn after_a_5_m_step_the_flight_holds_then_flies_on_and_arrives() {
+    // Within half the buffer: whichever estimate is wrong, 10 m of the 15 m stay.
+    let (v, journal) = glitch_flight("40,5,0");
+    assert_eq!(v["position_jumps"], 1, "{v}");
+    assert_eq!(v["holds_ended"], 1, "{v}");
+    assert_eq!(v["reached"], true, "{v}");
+    assert_eq!(v["collisions"], 0, "{v}");
+    // The step beyond the motion between the two samples: about 5 m north.
+    assert!(
+        journal.contains("the position estimate stepped 4.9 m (north 4.9")
+            || journal.contains("the position estimate stepped 5.0 m (north 5.0"),
+        "{journal}"
+    );
+    // The demo looks every 20 ms of wall time: a second of simulated time at x50.
+    let held_at = v["held_at_s"].as_f64().unwrap_or(f64::NAN);
+    assert!((40.0..42.0).contains(&held_at), "{v}");
+    let clearance = v["true_clearance_m"].as_f64().unwrap_or(f64::NAN);
+    assert!(clearance >= BUFFER_M - 2.0 - 5.0, "{v}");
 }

@@ -109,9 +109,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             let offboard = t.custom_mode == skylane_model::px4::OFFBOARD;
             let counters = &daemon.shared.counters;
             let air = counters.no_headway.load(Ordering::Relaxed) > 0;
-            let jumped = counters.position_jumps.load(Ordering::Relaxed) > 0;
             let engaged = offboard && t.armed;
-            let watched = air_watch.saw(daemon.shared.now(), engaged, air || jumped, t.state.pos);
+            let holding = daemon.shared.holding.load(Ordering::Relaxed);
+            let watched = air_watch.saw(daemon.shared.now(), engaged, holding, t.state.pos);
             // A flight at its goal has arrived, whatever held it on the way.
             if watched && !daemon.shared.goal_reached.load(Ordering::Relaxed) {
                 let why = if air {

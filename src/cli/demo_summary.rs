@@ -12,11 +12,14 @@ use crate::geometry::Vec3;
 /// (simulated seconds), then ends the flight.
 pub const HOLD_WATCHED_S: f64 = 20.0;
 
-/// The demo's watch on engaging and on a hold for want of headway.
+/// The demo's watch on engaging and on the holds (for want of headway, after a position
+/// step): each hold is watched while it lasts; one watched for [`HOLD_WATCHED_S`] ends the
+/// flight.
 #[derive(Debug, Default)]
 pub struct AirWatch {
     engaged_at: Option<f64>,
-    held: Option<(f64, Vec3)>,
+    first_held_at: Option<f64>,
+    hold: Option<(f64, Vec3)>,
     strayed_m: f64,
 }
 
@@ -25,37 +28,35 @@ pub struct AirWatch {
 pub struct AirReport {
     /// When the autopilot first flew the setpoints (armed, in OFFBOARD), simulated seconds.
     pub engaged_at_s: Option<f64>,
-    /// When the daemon said it holds (for want of headway, or after a position step).
+    /// When the vehicle first held (for want of headway, or after a position step).
     pub held_at_s: Option<f64>,
-    /// How far the vehicle was from where that was said, at most, while watched (metres).
+    /// How far the vehicle was from where each hold began, at most, while held (metres).
     pub held_within_m: Option<f64>,
 }
 
 impl AirWatch {
-    /// One look at simulated `now`: engaged, whether the daemon has said it holds, and the
-    /// position. True once the hold has been watched for [`HOLD_WATCHED_S`].
-    pub fn saw(&mut self, now: f64, engaged: bool, held: bool, pos: Vec3) -> bool {
+    /// One look at simulated `now`: engaged, whether the vehicle holds, and the position.
+    /// True once the hold it is in has lasted [`HOLD_WATCHED_S`].
+    pub fn saw(&mut self, now: f64, engaged: bool, holding: bool, pos: Vec3) -> bool {
         if engaged && self.engaged_at.is_none() {
             self.engaged_at = Some(now);
         }
-        if held && self.held.is_none() {
-            self.held = Some((now, pos));
+        if !holding {
+            self.hold = None;
+            return false;
         }
-        match self.held {
-            Some((at, from)) => {
-                self.strayed_m = self.strayed_m.max((pos - from).norm());
-                now - at >= HOLD_WATCHED_S
-            }
-            None => false,
-        }
+        self.first_held_at.get_or_insert(now);
+        let (at, from) = *self.hold.get_or_insert((now, pos));
+        self.strayed_m = self.strayed_m.max((pos - from).norm());
+        now - at >= HOLD_WATCHED_S
     }
 
     /// What was seen.
     pub fn report(&self) -> AirReport {
         AirReport {
             engaged_at_s: self.engaged_at,
-            held_at_s: self.held.map(|h| h.0),
-            held_within_m: self.held.map(|_| self.strayed_m),
+            held_at_s: self.first_held_at,
+            held_within_m: self.first_held_at.map(|_| self.strayed_m),
         }
     }
 }
@@ -128,6 +129,7 @@ impl Summary {
                 "refused_commands": c.refused_commands,
                 "no_headway": c.no_headway,
                 "position_jumps": c.position_jumps,
+                "holds_ended": c.holds_ended,
                 "engaged_at_s": self.air.engaged_at_s,
                 "held_at_s": self.air.held_at_s,
                 "held_within_m": self.air.held_within_m,
@@ -217,5 +219,20 @@ mod tests {
         assert_eq!(r.engaged_at_s, Some(2.0));
         assert_eq!(r.held_at_s, Some(9.0));
         assert_eq!(r.held_within_m, Some(5.0));
+    }
+
+    #[test]
+    fn a_hold_that_ends_is_not_watched_on_and_the_next_is_watched_afresh() {
+        let mut w = AirWatch::default();
+        assert!(!w.saw(9.0, true, true, Vec3::new(50.0, 0.0, 30.0)));
+        assert!(!w.saw(14.0, true, true, Vec3::new(51.0, 0.0, 30.0)));
+        // Flying on: far from the hold, not a stray.
+        assert!(!w.saw(20.0, true, false, Vec3::new(150.0, 0.0, 30.0)));
+        assert!(!w.saw(35.0, true, true, Vec3::new(300.0, 0.0, 30.0)));
+        assert!(!w.saw(50.0, true, true, Vec3::new(302.0, 0.0, 30.0)));
+        assert!(w.saw(55.0, true, true, Vec3::new(302.0, 0.0, 30.0)));
+        let r = w.report();
+        assert_eq!(r.held_at_s, Some(9.0));
+        assert_eq!(r.held_within_m, Some(2.0));
     }
 }

@@ -46,6 +46,9 @@ pub enum HeadwayChange {
     Lost(NoHeadway),
     /// Room again: the path is flown again.
     Regained,
+    /// The position estimate held still after a small step ([`Headway::pin`]): the path is
+    /// flown again from the new estimate.
+    Steady,
 }
 
 /// The window that found no headway.
@@ -112,6 +115,9 @@ pub struct Headway {
     losses: u32,
     /// The hold is not the air's ([`Headway::pin`]): room in the air does not end it.
     pinned: bool,
+    /// When a pinned hold ends by itself (simulated seconds; `None`: only a new goal or a
+    /// hand-over ends it).
+    steady_at: Option<f64>,
 }
 
 impl Headway {
@@ -122,6 +128,7 @@ impl Headway {
             window: None,
             hold: None,
             pinned: false,
+            steady_at: None,
             held_since: 0.0,
             losses: 0,
         }
@@ -137,6 +144,7 @@ impl Headway {
         self.window = None;
         self.hold = None;
         self.pinned = false;
+        self.steady_at = None;
         self.losses = 0;
     }
 
@@ -149,9 +157,13 @@ impl Headway {
         }
     }
 
-    /// Holds at `at` until [`Headway::reset`] (a new goal, control handed over or back),
-    /// whatever the air does: the position estimate stepped ([`super::jump`]).
-    pub fn pin(&mut self, at: Vec3) {
+    /// Holds at `at` whatever the air does, the position estimate having stepped
+    /// ([`super::jump`]): until the first tick at or after `steady_at` (simulated seconds),
+    /// or with `None` until [`Headway::reset`] (a new goal, control handed over or back). A
+    /// hold that waits for a reset keeps waiting whatever later steps say.
+    pub fn pin(&mut self, at: Vec3, steady_at: Option<f64>) {
+        let waits_for_reset = self.pinned && self.steady_at.is_none();
+        self.steady_at = if waits_for_reset { None } else { steady_at };
         self.hold = Some(at);
         self.pinned = true;
         self.window = None;
@@ -165,6 +177,13 @@ impl Headway {
 
     /// One tick, flying the path or holding: a change at the end of a window.
     pub fn tick(&mut self, s: &Sample) -> HeadwayChange {
+        if self.pinned && self.steady_at.is_some_and(|t| s.now >= t) {
+            self.hold = None;
+            self.pinned = false;
+            self.steady_at = None;
+            self.window = None;
+            return HeadwayChange::Steady;
+        }
         if self.window.is_some_and(|w| s.progress < w.latest) {
             // Progress never goes back on one path: this is a new plan, judged afresh.
             self.window = None;
@@ -330,13 +349,29 @@ mod tests {
     #[test]
     fn a_pinned_hold_ends_only_on_a_reset() {
         let mut f = Flight::new();
-        f.h.pin(Vec3::new(1.0, 2.0, 30.0));
+        f.h.pin(Vec3::new(1.0, 2.0, 30.0), None);
+        // A later small step does not shorten a hold that waits for the pilot.
+        f.h.pin(Vec3::new(1.0, 2.0, 30.0), Some(f.t + 1.0));
         assert_eq!(f.fly(20.0, 0.0, 0.0, 0.5).1, HeadwayChange::None);
         assert_eq!(f.h.hold(), Some(Vec3::new(1.0, 2.0, 30.0)));
         // No path for a while (a plan failed): still held.
         f.h.no_path();
         assert_eq!(f.h.hold(), Some(Vec3::new(1.0, 2.0, 30.0)));
         f.h.reset();
+        assert_eq!(f.h.hold(), None);
+    }
+
+    #[test]
+    fn a_hold_pinned_until_steady_ends_at_its_time_and_a_new_step_starts_it_again() {
+        let mut f = Flight::new();
+        let at = Vec3::new(1.0, 2.0, 30.0);
+        f.h.pin(at, Some(f.t + 5.0));
+        assert_eq!(f.fly(3.0, 0.0, 0.0, 4.5).1, HeadwayChange::None);
+        // Another step 3 s in: five seconds from it.
+        f.h.pin(at, Some(f.t + 5.0));
+        let (after, steady) = f.fly(10.0, 0.0, 0.0, 4.5);
+        assert_eq!(steady, HeadwayChange::Steady);
+        assert!((after - 5.0).abs() < 0.05, "{after}");
         assert_eq!(f.h.hold(), None);
     }
 

@@ -2,7 +2,8 @@
 //! and the watch for steps in the position estimate ([`super::jump`]), which pins the hold.
 //! Part of the core: imports as the core does.
 
-use super::headway::{HeadwayChange, Sample};
+use super::headway::{Headway, HeadwayChange, Sample};
+use super::jump::{PositionStep, STEADY_S, StepHold};
 use super::{Observation, VehicleControl};
 use crate::geometry::Vec3;
 
@@ -42,18 +43,35 @@ impl VehicleControl {
     }
 
     /// A new telemetry sample that stepped more than [`super::jump::JUMP_M`] from where its
-    /// velocity put it: the step (said by the daemon), and whether the vehicle holds (a
-    /// multicopter, where it is now said to be, until a new goal or a hand-over; a fixed-wing
-    /// cannot stop).
-    pub(super) fn watch_jumps(&mut self, obs: &Observation) -> Option<(Vec3, bool)> {
-        let step = self.jumps.sample(obs.at?, &obs.state)?;
-        let held = match self.headway.as_mut() {
+    /// velocity put it: the step (said by the daemon), and how the vehicle holds (a
+    /// multicopter where it is now said to be, [`StepHold`]; a fixed-wing cannot stop).
+    pub(super) fn watch_jumps(&mut self, obs: &Observation) -> Option<PositionStep> {
+        let at = obs.at?;
+        let step = self.jumps.sample(at, &obs.state)?;
+        let hold = match self.headway.as_mut() {
             Some(h) => {
-                h.pin(obs.state.pos);
-                true
+                let hold = StepHold::for_step(step.norm(), self.buffer_m);
+                let steady_at = (hold == StepHold::UntilSteady).then_some(at + STEADY_S);
+                h.pin(obs.state.pos, steady_at);
+                hold
             }
-            None => false,
+            None => StepHold::NotHeld,
         };
-        Some((step, held))
+        Some(PositionStep { step, hold })
+    }
+
+    /// The planning buffer of the plan flown (metres): steps of the position estimate up to
+    /// [`super::jump::FLY_ON_SHARE`] of it are flown on from once the estimate is steady.
+    pub fn set_planning_buffer(&mut self, buffer_m: f64) {
+        self.buffer_m = if buffer_m.is_finite() {
+            buffer_m.max(0.0)
+        } else {
+            0.0
+        };
+    }
+
+    /// Whether the vehicle holds for want of headway or after a position step.
+    pub(super) fn holding(&self) -> bool {
+        self.headway.as_ref().and_then(Headway::hold).is_some()
     }
 }

@@ -1,8 +1,11 @@
 //! A step in the position estimate: a GPS glitch or an EKF reset moves the reported position
 //! by metres between two samples while the vehicle itself moved as its velocity says. Which of
 //! the two estimates is right cannot be told from here, and the buffer was sized for an
-//! estimate that is right: so a multicopter holds where it is now said to be (the truth does
-//! not move) until a new goal or the pilot decides, and the daemon says so.
+//! estimate that is right. So a multicopter holds where it is now said to be (the truth does
+//! not move) and the daemon says so. A step of at most [`FLY_ON_SHARE`] of the planning buffer
+//! leaves, whichever estimate is wrong, at least the rest of the buffer as margin: after
+//! [`STEADY_S`] without a further step the path is flown on from the new estimate. A larger
+//! one holds until a new goal or the pilot decides.
 //!
 //! Pure and allocation-free; a leaf of `control`.
 
@@ -16,6 +19,44 @@ pub const JUMP_M: f64 = 3.0;
 /// Samples further apart than this (seconds) are not compared: over a long gap the velocity
 /// no longer says where the vehicle went.
 pub const MAX_GAP_S: f64 = 1.0;
+
+/// A step of at most this share of the planning buffer is flown on from once the estimate
+/// holds still ([`StepHold::UntilSteady`]).
+pub const FLY_ON_SHARE: f64 = 0.5;
+/// Seconds without a further step before a small step's hold ends: an EKF that reset to a
+/// glitching GPS may reset back when it recovers, within a few seconds.
+pub const STEADY_S: f64 = 5.0;
+
+/// How a vehicle holds after a step of its position estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepHold {
+    /// Not held: the vehicle cannot stop (a fixed-wing); the pilot should judge.
+    NotHeld,
+    /// Held for [`STEADY_S`] without a further step, then the path is flown on.
+    UntilSteady,
+    /// Held until a new goal or a hand-over: the step was too large to fly on from.
+    UntilPilot,
+}
+
+impl StepHold {
+    /// The hold for a multicopter's `step` (metres) through a plan buffered by `buffer_m`.
+    pub fn for_step(step: f64, buffer_m: f64) -> Self {
+        if step <= FLY_ON_SHARE * buffer_m {
+            StepHold::UntilSteady
+        } else {
+            StepHold::UntilPilot
+        }
+    }
+}
+
+/// A step of the position estimate as a tick saw it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionStep {
+    /// The step beyond what the velocity explains, metres (z up).
+    pub step: Vec3,
+    /// What the vehicle does for it.
+    pub hold: StepHold,
+}
 
 /// Watches consecutive telemetry samples for a step.
 #[derive(Debug, Clone, Default)]
@@ -72,5 +113,14 @@ mod tests {
         assert!((step - Vec3::new(0.0, 20.0, 0.0)).norm() < 0.01, "{step:?}");
         // After a long gap nothing is compared.
         assert_eq!(w.sample(2.0, &at(500.0, 0.0)), None);
+    }
+
+    #[test]
+    fn a_step_within_half_the_buffer_is_flown_on_from_and_a_larger_one_waits() {
+        assert_eq!(StepHold::for_step(5.0, 15.0), StepHold::UntilSteady);
+        assert_eq!(StepHold::for_step(7.5, 15.0), StepHold::UntilSteady);
+        assert_eq!(StepHold::for_step(7.6, 15.0), StepHold::UntilPilot);
+        // No plan's buffer known: nothing is flown on from.
+        assert_eq!(StepHold::for_step(3.1, 0.0), StepHold::UntilPilot);
     }
 }

@@ -137,8 +137,9 @@ pub struct VehicleControl {
     disturbance: Option<DisturbanceObserver>,
     /// The judge of headway against the air (multicopters only, [`headway`]).
     headway: Option<Headway>,
-    /// The watch for steps in the position estimate ([`jump`]).
+    /// The watch for steps in the position estimate ([`jump`]), and the flown plan's buffer.
     jumps: JumpWatch,
+    buffer_m: f64,
 }
 
 impl std::fmt::Debug for VehicleControl {
@@ -183,6 +184,7 @@ impl VehicleControl {
             disturbance,
             headway,
             jumps: JumpWatch::default(),
+            buffer_m: 0.0,
         })
     }
 
@@ -357,6 +359,7 @@ impl VehicleControl {
                     push: self.disturbance(),
                 };
                 ev.headway = self.judge_headway(flown, &sample, acc);
+                ev.holding = self.holding();
                 ev.at_goal =
                     reference.finished() && crate::flight::arrived(profile.kind, state, &goal);
                 first_altitude = Some(reference.first_altitude());

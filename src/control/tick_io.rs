@@ -3,6 +3,7 @@
 //! It imports only its parent's siblings' types and the model crate.
 
 use super::headway::HeadwayChange;
+use super::jump::PositionStep;
 use super::{Change, EngageCommand, Identity, StreamRequest, VtolState, WithheldChange};
 use crate::geometry::Vec3;
 use crate::mpc::reference::PathReference;
@@ -69,9 +70,12 @@ pub struct Events {
     pub withheld: WithheldChange,
     /// The air just left no headway (the vehicle holds) or room again ([`super::headway`]).
     pub headway: HeadwayChange,
-    /// The position estimate just stepped by this much (metres, z up; [`super::jump`]), and
-    /// whether the vehicle holds for it (a multicopter does).
-    pub position_jump: Option<(Vec3, bool)>,
+    /// The position estimate just stepped, and how the vehicle holds for it
+    /// ([`super::jump`]).
+    pub position_jump: Option<PositionStep>,
+    /// The vehicle holds where it is for want of headway or after a position step, instead of
+    /// flying its path (a state).
+    pub holding: bool,
 }
 
 /// Where a setpoint puts the vehicle one model step ahead on the MPC's trajectory, for a

@@ -66,15 +66,17 @@ pub async fn run(
     while let Some(started) = pacer.next(&shared, &mut tel, &cancel).await {
         let t = *tel.borrow();
         let replanned = plan.has_changed().unwrap_or(false);
-        if replanned {
-            reference = plan.borrow_and_update().as_ref().map(|p| p.reference());
-        }
-        let now = shared.now();
         let Some(core) = cores.first_mut() else { break };
         if replanned {
+            let latest = plan.borrow_and_update();
+            reference = latest.as_ref().map(|p| p.reference());
+            if let Some(p) = latest.as_ref() {
+                core.set_planning_buffer(p.buffer);
+            }
             // A refused carrot holds until a new plan: it is tried on the new one.
             core.resume_carrots();
         }
+        let now = shared.now();
         // A goal from the ground is a new request to engage (and clears an override).
         if requests.changed(&shared) {
             core.request_engage();
@@ -108,6 +110,7 @@ pub async fn run(
         }
         let ev = &decided.events;
         report(&shared, &out, ev, core.dialect(&obs), None);
+        shared.holding.store(ev.holding, Ordering::Relaxed);
         if ev.went_stale || ev.resumed {
             shared.healthy.store(ev.resumed, Ordering::Relaxed);
         }

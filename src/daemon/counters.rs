@@ -57,6 +57,8 @@ pub struct Counters {
     pub no_headway: AtomicU64,
     /// Steps of the position estimate seen ([`crate::control::jump`]).
     pub position_jumps: AtomicU64,
+    /// Holds that ended by themselves: headway back, or the estimate steady after a step.
+    pub holds_ended: AtomicU64,
 }
 
 /// A copy of the counters.
@@ -88,6 +90,7 @@ pub struct CounterSnapshot {
     pub replayed: u64,
     pub no_headway: u64,
     pub position_jumps: u64,
+    pub holds_ended: u64,
 }
 
 impl Counters {
@@ -120,6 +123,7 @@ impl Counters {
             replayed: g(&self.replayed),
             no_headway: g(&self.no_headway),
             position_jumps: g(&self.position_jumps),
+            holds_ended: g(&self.holds_ended),
         }
     }
 }

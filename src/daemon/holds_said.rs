@@ -1,7 +1,7 @@
 //! What the daemon says when a vehicle holds: the air leaves it no headway, and when it flies
 //! on ([`crate::control::headway`]); the position estimate stepped ([`crate::control::jump`]).
-//! A journal line with the figures, a STATUSTEXT to every peer, and the `no_headway` and
-//! `position_jumps` counters.
+//! A journal line with the figures, a STATUSTEXT to every peer, and the `no_headway`,
+//! `position_jumps` and `holds_ended` counters.
 
 use std::sync::atomic::Ordering;
 
@@ -11,22 +11,23 @@ use tokio::sync::mpsc;
 use super::{Outgoing, Shared};
 use crate::control::Events;
 use crate::control::headway::{HeadwayChange, NoHeadway, ROOM_SHARE, WINDOW_S};
+use crate::control::jump::{FLY_ON_SHARE, PositionStep, STEADY_S, StepHold};
 use crate::geometry::Vec3;
 
 /// Says what `ev` holds of the holds for the vehicle `who` names ("" for a goto mission's one
 /// vehicle).
 pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events, who: &str) {
-    if let Some((step, held)) = ev.position_jump {
+    if let Some(PositionStep { step, hold }) = ev.position_jump {
         shared
             .counters
             .position_jumps
             .fetch_add(1, Ordering::Relaxed);
-        tracing::warn!("{who}{}", jump_journal(&step, held));
-        let text = format!(
-            "skylane: position jumped {:.1} m{}",
-            step.norm(),
-            if held { ", holding" } else { "" }
-        );
+        tracing::warn!("{who}{}", jump_journal(&step, hold));
+        let then = match hold {
+            StepHold::NotHeld => "",
+            StepHold::UntilSteady | StepHold::UntilPilot => ", holding",
+        };
+        let text = format!("skylane: position jumped {:.1} m{then}", step.norm());
         shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
     }
     match &ev.headway {
@@ -37,6 +38,7 @@ pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events,
             shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &statustext(n));
         }
         HeadwayChange::Regained => {
+            shared.counters.holds_ended.fetch_add(1, Ordering::Relaxed);
             tracing::info!(
                 "{who}the air leaves room again (holding took at most {:.0} % of a_max for {WINDOW_S} s): flying the path",
                 ROOM_SHARE * 100.0
@@ -44,15 +46,33 @@ pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events,
             let text = "skylane: headway back, flying on";
             shared.say(out, MavSeverity::MAV_SEVERITY_NOTICE, text);
         }
+        HeadwayChange::Steady => {
+            shared.counters.holds_ended.fetch_add(1, Ordering::Relaxed);
+            tracing::info!(
+                "{who}the position estimate held still for {STEADY_S} s after its step: flying the path on from the new estimate"
+            );
+            let text = "skylane: position steady, flying on";
+            shared.say(out, MavSeverity::MAV_SEVERITY_NOTICE, text);
+        }
     }
 }
 
 /// The journal's line for a step of the position estimate.
-fn jump_journal(step: &Vec3, held: bool) -> String {
-    let then = if held {
-        "holding where it is now said to be until a new goal or the pilot"
-    } else {
-        "not held (this vehicle cannot stop): the pilot should judge the estimate"
+fn jump_journal(step: &Vec3, hold: StepHold) -> String {
+    let then = match hold {
+        StepHold::UntilSteady => format!(
+            "holding where it is now said to be; within {:.0} % of the planning buffer, the \
+             path is flown on from the new estimate after {STEADY_S} s without a further step",
+            FLY_ON_SHARE * 100.0
+        ),
+        StepHold::UntilPilot => format!(
+            "over {:.0} % of the planning buffer: holding where it is now said to be until a \
+             new goal or the pilot",
+            FLY_ON_SHARE * 100.0
+        ),
+        StepHold::NotHeld => {
+            "not held (this vehicle cannot stop): the pilot should judge the estimate".to_string()
+        }
     };
     format!(
         "the position estimate stepped {:.1} m (north {:.1}, east {:.1}, up {:.1}) between two \
@@ -112,8 +132,10 @@ mod tests {
         let unknown = statustext(&NoHeadway { push: None, ..n });
         assert!(unknown.len() <= 50, "{unknown}");
         let line = journal(&n, 5.0);
-        let jump = jump_journal(&Vec3::new(20.0, 0.0, 0.0), true);
+        let jump = jump_journal(&Vec3::new(20.0, 0.0, 0.0), StepHold::UntilPilot);
         assert!(jump.contains("stepped 20.0 m (north 20.0"), "{jump}");
+        let small = jump_journal(&Vec3::new(0.0, 5.0, 0.0), StepHold::UntilSteady);
+        assert!(small.contains("flown on from the new estimate"), "{small}");
         assert!(
             line.contains("made 2.6 m/s of the 8.0 m/s") && line.contains("from 45°"),
             "{line}"

@@ -103,6 +103,8 @@ pub struct Shared {
     pub healthy: AtomicBool,
     /// The goal reached (said once per goal; the mission reads [`Shared::goal_tag`]).
     pub goal_reached: AtomicBool,
+    /// The goto vehicle holds instead of flying its path (no headway, a position step).
+    pub holding: AtomicBool,
     /// Which goal was reached: each goal's generation ([`goal_tag::GoalTag`]).
     pub goal_tag: goal_tag::GoalTag,
     /// The autopilot's geofence is known (downloaded, its limits read) or went unanswered: a
@@ -163,6 +165,7 @@ impl Shared {
             counters: Counters::default(),
             healthy: AtomicBool::new(true),
             goal_reached: AtomicBool::new(false),
+            holding: AtomicBool::new(false),
             goal_tag: goal_tag::GoalTag::default(),
             fence_settled: AtomicBool::new(false),
             fence_blocked: AtomicBool::new(false),
