@@ -14,6 +14,9 @@
 //! And steps of the position estimate mid-flight: 20 m is said and held clear of the
 //! buildings; 5 m (within half the buffer) is said, held, then flown on from: it arrives.
 //!
+//! And in a steady 8 m/s wind the disturbance estimate cuts the mean path error at least 3x
+//! against the same flight without it.
+//!
 //! Prints one line per flight (the README's table). Run alone:
 //! `cargo test --release --test weather_campaign -- --nocapture`.
 // clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
@@ -279,4 +282,58 @@ fn after_a_5_m_step_the_flight_holds_then_flies_on_and_arrives() {
     assert!((40.0..42.0).contains(&held_at), "{v}");
     let clearance = v["true_clearance_m"].as_f64().unwrap_or(f64::NAN);
     assert!(clearance >= BUFFER_M - 2.0 - 5.0, "{v}");
+}
+
+/// The default city's demo flight (2.8 km) in a steady 8 m/s wind (drag 0.2/s, no gusts, no
+/// noise: the telemetry is the truth) at disturbance-estimate bandwidth `omega`.
+fn steady_wind_flight(omega: &'static str) -> Value {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("flight.svg");
+    let out = common::skylane(&[
+        "demo",
+        "--time-scale",
+        "50",
+        "--json",
+        "--svg",
+        svg.to_str().unwrap(),
+        "--wind",
+        "8,0",
+        "--drag",
+        "0.2",
+        "--disturbance-bandwidth",
+        omega,
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let v: Value = text
+        .lines()
+        .rev()
+        .find_map(|l| serde_json::from_str(l).ok())
+        .unwrap_or_else(|| panic!("no summary: {text}"));
+    println!("steady 8 m/s wind, bandwidth {omega}: {v}");
+    v
+}
+
+#[test]
+fn in_a_steady_8_mps_wind_the_estimate_cuts_the_path_error_at_least_threefold() {
+    let runs: Vec<_> = ["0", "1.5"]
+        .into_iter()
+        .map(|omega| std::thread::spawn(move || steady_wind_flight(omega)))
+        .collect();
+    let [without, with] = runs
+        .into_iter()
+        .map(|r| r.join().unwrap())
+        .collect::<Vec<_>>()
+        .try_into()
+        .unwrap();
+    for v in [&without, &with] {
+        assert_eq!(v["reached"], true, "{v}");
+        assert_eq!(v["collisions"], 0, "{v}");
+    }
+    let mean = |v: &Value| v["path_error_mean_m"].as_f64().unwrap_or(f64::NAN);
+    println!(
+        "mean path error: {:.3} m without the estimate, {:.3} m with it",
+        mean(&without),
+        mean(&with)
+    );
+    assert!(mean(&with) * 3.0 <= mean(&without), "{without}\n{with}");
 }

@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use tokio_util::sync::CancellationToken;
 
 use super::DemoArgs;
-use super::demo_summary::{AirWatch, Summary};
+use super::demo_summary::{AirWatch, PathError, Summary};
 use crate::config::RawConfig;
 use crate::daemon::{Clock, Daemon};
 use crate::plot::{TrajectoryFigure, write_trajectory_svg};
@@ -50,6 +50,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     cfg.mission.goal = Some([args.to.x, args.to.y, args.to.z]);
     cfg.mission.auto_engage = true;
     cfg.control.time_scale = args.time_scale;
+    if let Some(w) = args.disturbance_bandwidth {
+        cfg.mpc.disturbance_bandwidth = w;
+    }
     let cfg = cfg.validate()?;
     let profile = cfg.profile();
     // A start enclosed by buildings (or a goal no path reaches) could never fly either: plan
@@ -60,7 +63,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         goal: args.to,
         initial_velocity: None,
     };
-    crate::flight::prepare(&scenario, profile, &cfg.planner)
+    let planned = crate::flight::prepare(&scenario, profile, &cfg.planner)
         .map_err(|e| anyhow!("--from/--to: {e}"))?;
     let rt = crate::daemon::runtime().context("tokio runtime")?;
     rt.block_on(async move {
@@ -179,6 +182,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         let (vmin, vmax) = speeds.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
         let amax = samples.iter().map(|s| s.acc.norm()).fold(0.0f64, f64::max);
         let time = samples.last().map(|s| s.t).unwrap_or(0.0);
+        let engaged_at = air_watch.report().engaged_at_s.unwrap_or(f64::INFINITY);
+        let engaged = samples.iter().filter(|s| s.t >= engaged_at).map(|s| s.pos);
+        let path_error = PathError::of(engaged, &planned.plan.path);
         let summary = Summary {
             profile: profile.kind.name(),
             from: args.from,
@@ -199,6 +205,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             reengaged,
             sitl: sitl_counters,
             air: air_watch.report(),
+            path_error,
         };
         summary.print(args.json)?;
         if let Some(p) = plan {

@@ -6,7 +6,7 @@ use serde_json::json;
 use skylane_model::show::point;
 
 use crate::daemon::CounterSnapshot;
-use crate::geometry::Vec3;
+use crate::geometry::{Vec3, point_segment_distance};
 
 /// After the daemon says it holds, the demo watches the hold this long
 /// (simulated seconds), then ends the flight.
@@ -61,6 +61,38 @@ impl AirWatch {
     }
 }
 
+/// How far the flown track (the telemetry, from engaging on) kept from the planned path.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PathError {
+    /// Mean distance, metres (`None`: no sample).
+    pub mean_m: Option<f64>,
+    /// Largest distance, metres.
+    pub max_m: Option<f64>,
+}
+
+impl PathError {
+    /// The distances of `track` from the polyline `path`.
+    pub fn of(track: impl Iterator<Item = Vec3>, path: &[Vec3]) -> Self {
+        let (mut sum, mut max, mut n) = (0.0, 0.0f64, 0u32);
+        for p in track {
+            let d = path
+                .windows(2)
+                .map(|w| point_segment_distance(&p, &w[0], &w[1]))
+                .fold(f64::INFINITY, f64::min);
+            if d.is_finite() {
+                sum += d;
+                max = max.max(d);
+                n += 1;
+            }
+        }
+        let some = n > 0;
+        PathError {
+            mean_m: some.then(|| sum / f64::from(n)),
+            max_m: some.then_some(max),
+        }
+    }
+}
+
 /// The demo flight's figures.
 #[derive(Debug)]
 pub struct Summary {
@@ -102,6 +134,8 @@ pub struct Summary {
     pub sitl: skylane_sitl::core::Counters,
     /// The watch on the air.
     pub air: AirReport,
+    /// The track's distance from the planned path.
+    pub path_error: PathError,
 }
 
 impl Summary {
@@ -133,6 +167,8 @@ impl Summary {
                 "engaged_at_s": self.air.engaged_at_s,
                 "held_at_s": self.air.held_at_s,
                 "held_within_m": self.air.held_within_m,
+                "path_error_mean_m": self.path_error.mean_m,
+                "path_error_max_m": self.path_error.max_m,
                 "sitl_refused": self.sitl.setpoints_refused,
                 "lockstep_waits": pace.lockstep_waits,
                 "slips": pace.slips,
@@ -168,6 +204,9 @@ impl Summary {
             "  min clearance      {:.1} m to the raw buildings (buffer {} m)",
             self.clearance_m, self.buffer_m
         );
+        if let (Some(mean), Some(max)) = (self.path_error.mean_m, self.path_error.max_m) {
+            println!("  off the path       mean {mean:.2} m, worst {max:.1} m (from engaging)");
+        }
         if let Some(d) = self.true_clearance_m.filter(|_| !self.air_is_ideal()) {
             println!("  true clearance     {d:.1} m (the SITL's true track)");
         }
@@ -219,6 +258,26 @@ mod tests {
         assert_eq!(r.engaged_at_s, Some(2.0));
         assert_eq!(r.held_at_s, Some(9.0));
         assert_eq!(r.held_within_m, Some(5.0));
+    }
+
+    #[test]
+    fn the_path_error_is_the_mean_and_worst_distance_from_the_polyline() {
+        let path = [
+            Vec3::new(0.0, 0.0, 30.0),
+            Vec3::new(100.0, 0.0, 30.0),
+            Vec3::new(100.0, 100.0, 30.0),
+        ];
+        let track = [
+            Vec3::new(50.0, 1.0, 30.0),
+            Vec3::new(103.0, 50.0, 30.0),
+            Vec3::new(100.0, 100.0, 32.0),
+        ];
+        let e = PathError::of(track.into_iter(), &path);
+        assert!((e.mean_m.unwrap_or_default() - 2.0).abs() < 1e-12, "{e:?}");
+        assert_eq!(e.max_m, Some(3.0));
+        assert_eq!(PathError::of(std::iter::empty(), &path).mean_m, None);
+        // No segment: nothing measured.
+        assert_eq!(PathError::of(track.into_iter(), &path[..1]).max_m, None);
     }
 
     #[test]

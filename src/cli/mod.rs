@@ -200,6 +200,9 @@ pub struct DemoArgs {
     /// Seed of the gusts and the position noise.
     #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub seed: u64,
+    /// `mpc.disturbance_bandwidth` (rad/s; 0 turns the air's estimate off).
+    #[arg(long, allow_negative_numbers = true)]
+    pub disturbance_bandwidth: Option<f64>,
     /// The summary as one JSON object on standard output instead of text.
     #[arg(long)]
     pub json: bool,
