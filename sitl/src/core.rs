@@ -265,6 +265,15 @@ impl Core {
             let streams = self.personality.streams(v);
             if step % 50 == 0 && streams {
                 self.out.push(all(telemetry::vfr_hud(v, &self.earth)));
+                let usec = (t * 1e6) as u64;
+                if let Some(w) = telemetry::wind(v, self.personality.autopilot(), usec) {
+                    let (dest, sysid) = (Target::All, v.sysid);
+                    self.out.push(Out {
+                        dest,
+                        sysid,
+                        msg: w,
+                    });
+                }
             }
             if step % 25 == 0 && streams {
                 if self.earth.gps() {
@@ -341,6 +350,13 @@ impl Core {
                     }
                     Ok(sp) => {
                         self.counters.setpoints += 1;
+                        let plane = |i: usize| self.vehicles[i].fixed_wing.as_ref();
+                        if hit
+                            .iter()
+                            .any(|&i| plane(i).is_some_and(|p| p.asks_beyond(&sp)))
+                        {
+                            self.counters.airspeed_beyond += 1;
+                        }
                         for i in hit {
                             self.vehicles[i].set_setpoint(sp, t);
                         }

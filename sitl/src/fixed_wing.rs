@@ -42,6 +42,9 @@ pub const K_HEADING: f64 = 0.5;
 pub const K_POSITION: f64 = 0.2;
 /// Horizontal velocity demand below which the velocity law keeps the heading, m/s.
 pub const MIN_DIRECTION: f64 = 0.5;
+/// How far (m/s) a setpoint's airspeed may be outside the airframe's range before it counts as
+/// asking beyond it ([`FixedWing::asks_beyond`]).
+pub const AIRSPEED_SLACK: f64 = 0.5;
 
 /// How a fixed-wing starts: heading and airspeed, level.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -125,6 +128,17 @@ impl FixedWing {
     pub fn air_velocity(&self) -> Vec3 {
         let (vx, vy) = self.state.velocity();
         Vec3::new(vx, vy, 0.0)
+    }
+
+    /// Whether a position or velocity setpoint asks for an airspeed (its velocity's horizontal
+    /// part less the wind) outside the airframe's range by more than [`AIRSPEED_SLACK`].
+    pub fn asks_beyond(&self, sp: &Setpoint) -> bool {
+        let v = match sp {
+            Setpoint::Accel(_) => return false,
+            Setpoint::Velocity(v, _) | Setpoint::Position(_, v, _) => v,
+        };
+        let air = (Vec3::new(v.x, v.y, 0.0) - self.horizontal_wind()).norm();
+        air < self.limits.v_min - AIRSPEED_SLACK || air > self.limits.v_max + AIRSPEED_SLACK
     }
 
     fn horizontal_wind(&self) -> Vec3 {

@@ -179,7 +179,10 @@ pub fn summary(c: &Counters) -> String {
         c.closest_approach_m().map_or_else(
             || "beyond 50 m of every raw building".to_string(),
             |d| format!("{d:.2} m to a raw building")
-        )
+        ),
+    ) + &format!(
+        ", {} setpoints asking a fixed-wing for an airspeed beyond its airframe",
+        c.airspeed_beyond
     )
 }
 
@@ -225,7 +228,8 @@ mod tests {
         assert!(
             s.ends_with(
                 ", 1 collisions, 0 fence breaches, 3 physics-rate slips, closest approach \
-                 beyond 50 m of every raw building"
+                 beyond 50 m of every raw building, 0 setpoints asking a fixed-wing for an \
+                 airspeed beyond its airframe"
             ),
             "{s}"
         );

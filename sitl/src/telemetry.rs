@@ -7,6 +7,7 @@ use mavlink::dialects::common::*;
 use skylane_model::fixed_wing::angle_diff;
 use skylane_model::vehicle::ProfileKind;
 
+use crate::codec::Wire;
 use crate::earth::Earth;
 use crate::vehicle::SimVehicle;
 
@@ -102,6 +103,39 @@ pub fn vfr_hud(v: &SimVehicle, earth: &Earth) -> MavMessage {
         heading: (heading.round() as i16) % 360,
         throttle: 0,
     })
+}
+
+/// The stack's wind estimate, for a fixed-wing (both stacks estimate the wind from the
+/// airspeed; the double integrator sends none): PX4's WIND_COV (`MavlinkStreamWindCov::send`:
+/// north and east, `wind_z` 0, `var_horiz` the sum of the two variances) or ArduPlane's WIND
+/// (`GCS_MAVLINK_Plane::send_wind`: the bearing it blows from, degrees; the 3-D speed; the
+/// vertical part, down). The SITL's estimate is the air's true velocity now.
+pub fn wind(v: &SimVehicle, autopilot: MavAutopilot, time_usec: u64) -> Option<Wire> {
+    v.fixed_wing.as_ref()?;
+    let w = v.air.wind();
+    let gust = v.air.config().gust_rms;
+    if autopilot == MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA {
+        // ArduPilot's WIND (168) is not in the crate's common dialect: by its wire layout.
+        let from = (-w.y).atan2(-w.x).to_degrees() as f32;
+        let fields = [from, w.norm() as f32, -w.z as f32];
+        let payload = fields.iter().flat_map(|f| f.to_le_bytes()).collect();
+        return Some(Wire::Raw {
+            id: 168,
+            extra: 1,
+            payload,
+        });
+    }
+    Some(Wire::Msg(MavMessage::WIND_COV(WIND_COV_DATA {
+        time_usec,
+        wind_x: w.x as f32,
+        wind_y: w.y as f32,
+        wind_z: 0.0,
+        var_horiz: (2.0 * gust * gust) as f32,
+        var_vert: 0.0,
+        wind_alt: f32::NAN,
+        horiz_accuracy: 0.0,
+        vert_accuracy: 0.0,
+    })))
 }
 
 /// GLOBAL_POSITION_INT of the estimate ([`SimVehicle::sensed`]); `relative_alt` above home (the EKF origin); `hdg` is a

@@ -39,7 +39,7 @@ pub use carrot::{
 pub use dialect::{Airframe, AutopilotChoice, Dialect, Identity, Refusal, SetpointKind};
 pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
 pub use streams::{MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
-pub use tick_io::{Events, Guide, Observation, Tick, Track};
+pub use tick_io::{Events, Guide, Observation, Tick, Track, WIND_MAX_AGE_S};
 pub use vtol::{VtolState, Withheld, WithheldChange};
 
 use skylane_model::fixed_wing::FwLimits;
@@ -327,6 +327,10 @@ impl VehicleControl {
             vel: obs.state.vel + pushed * gap,
         };
         let state = &predicted;
+        if fixed_wing {
+            // A fixed-wing's limits are airspeed limits: relative to the autopilot's wind.
+            self.mpc.set_wind(obs.wind.unwrap_or_else(Vec3::zeros));
+        }
         let dt = self.mpc.dt();
         let profile = self.settings.profile;
         let mut first_altitude = None;

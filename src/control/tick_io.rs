@@ -32,7 +32,14 @@ pub struct Observation {
     pub home_z: Option<f64>,
     /// A VTOL's fresh `EXTENDED_SYS_STATE.vtol_state` (`None`: none, or too old).
     pub vtol_state: Option<VtolState>,
+    /// The autopilot's fresh wind estimate, the air's velocity, m/s, z up (`None`: none, or
+    /// older than [`WIND_MAX_AGE_S`]).
+    pub wind: Option<Vec3>,
 }
+
+/// A wind estimate older than this (simulated seconds) is not flown by: a fixed-wing's speed
+/// limits then bound its ground speed, as in still air.
+pub const WIND_MAX_AGE_S: f64 = 5.0;
 
 /// What the vehicle follows this tick.
 #[derive(Debug)]

@@ -9,6 +9,7 @@ use mavlink::dialects::ardupilotmega::MavAutopilot;
 use skylane_model::geo::{GeoPoint, Plane};
 
 use crate::config::MAX_FLEET;
+use crate::control::WIND_MAX_AGE_S;
 use crate::control::dialect::Stack;
 use crate::control::vtol::VTOL_STATE_MAX_AGE_S;
 use crate::control::{AutopilotChoice, Identity, Observation, RateMeter, VtolState, dialect};
@@ -61,6 +62,9 @@ pub struct Telemetry {
     pub vtol_at: Option<f64>,
     /// The stack `mavlink.autopilot` forces (with its projection), or `Auto`.
     pub choice: AutopilotChoice,
+    /// The autopilot's newest wind estimate (the air's velocity, m/s, z up) and when it
+    /// arrived, simulated seconds (`None`: never).
+    pub wind: Option<(Vec3, f64)>,
 }
 
 /// Where the vehicle was on the Earth and in the local frame at one moment: turns a nearby
@@ -157,6 +161,10 @@ impl Telemetry {
                 self.vtol_at
                     .is_some_and(|at| now - at <= VTOL_STATE_MAX_AGE_S)
             }),
+            wind: self
+                .wind
+                .filter(|(_, at)| now - at <= WIND_MAX_AGE_S)
+                .map(|(w, _)| w),
         }
     }
 
@@ -194,6 +202,7 @@ impl Telemetry {
                     });
                 }
             }
+            Report::Wind(w) => self.wind = Some((w, now)),
             Report::Attitude { roll, yaw } => {
                 self.roll = roll;
                 self.yaw = yaw;

@@ -173,6 +173,8 @@ pub struct Mpc {
     last: Vec3,
     stats: MpcStats,
     du: Increments,
+    /// The air's velocity the speed limits are relative to (zero: ground speeds).
+    wind: Vec3,
 }
 
 impl Mpc {
@@ -227,6 +229,7 @@ impl Mpc {
             last: Vec3::zeros(),
             stats: MpcStats::default(),
             du: Increments::zeros(),
+            wind: Vec3::zeros(),
         })
     }
 
@@ -243,6 +246,17 @@ impl Mpc {
     /// Counters so far.
     pub fn stats(&self) -> MpcStats {
         self.stats
+    }
+
+    /// The air's velocity (m/s, z up) the speed limits hold in from now: a fixed-wing's are
+    /// airspeed limits, `v - wind`. Zero (the default, and for anything not finite): they
+    /// bound the ground speed.
+    pub fn set_wind(&mut self, wind: Vec3) {
+        self.wind = if wind.iter().all(|c| c.is_finite()) {
+            wind
+        } else {
+            Vec3::zeros()
+        };
     }
 
     /// Forgets the previous command (after a pause in control).
@@ -269,9 +283,10 @@ impl Mpc {
             lin,
             unconstrained,
         } = self.axis.terms(state, &self.last, horizon);
-        let dir = direction(&state.vel, horizon);
+        let air_vel = state.vel - self.wind;
+        let dir = direction(&air_vel, horizon);
         self.program
-            .update(&free, &self.last, &dir, dir.dot(&state.vel));
+            .update(&free, &self.last, &dir, dir.dot(&air_vel), &self.wind);
         let mut source = Source::Fallback;
         let mut iters = 0;
         if self.config.solver == SolverKind::Ipm {
@@ -305,7 +320,7 @@ impl Mpc {
         } else {
             self.last + self.du.fixed_rows::<3>(0)
         };
-        let acc = safety::limit(&raw, &state.vel, &self.profile, self.config.dt);
+        let acc = safety::limit(&raw, &air_vel, &self.profile, self.config.dt);
         self.last = acc;
         Command { acc, source }
     }
@@ -322,9 +337,10 @@ impl Mpc {
             lin,
             unconstrained,
         } = self.axis.terms(state, &self.last, horizon);
-        let dir = direction(&state.vel, horizon);
+        let air_vel = state.vel - self.wind;
+        let dir = direction(&air_vel, horizon);
         self.program
-            .update(&free, &self.last, &dir, dir.dot(&state.vel));
+            .update(&free, &self.last, &dir, dir.dot(&air_vel), &self.wind);
         let (mut a, mut b) = (Increments::zeros(), Increments::zeros());
         let ipm = self
             .ipm
@@ -342,8 +358,8 @@ impl Mpc {
     }
 }
 
-/// Unit direction for the minimum-speed halfspace: the current velocity, or the reference's
-/// first velocity when the vehicle is (nearly) still.
+/// Unit direction for the minimum-speed halfspace: the current velocity (through the air),
+/// or the reference's first velocity when the vehicle is (nearly) still.
 fn direction(vel: &Vec3, horizon: &Horizon) -> Vec3 {
     if vel.norm() > 0.5 {
         return vel.normalize();
@@ -355,3 +371,6 @@ fn direction(vel: &Vec3, horizon: &Horizon) -> Vec3 {
         Vec3::x()
     }
 }
+
+#[cfg(test)]
+mod wind_tests;

@@ -11,7 +11,8 @@
 //!    at full acceleration instead of an infeasible one. Without a minimum speed these rows
 //!    read `0 <= 1` (kept so that the program has one fixed shape);
 //! 3. `‖a_m‖ <= a_max`, m = 0..HU-1 (second-order cones of 4; later steps hold `a_{HU-1}`);
-//! 4. `‖v_k‖ <= v_max` (second-order cones of 4).
+//! 4. `‖v_k - wind‖ <= v_max` (second-order cones of 4), or, for a vehicle above `v_max`
+//!    now, what it surely slows to by step k (see [`Program::update`]).
 //!
 //! Rows 2 and 4 are imposed at the steps [`VEL_STEPS`] = 1..=HU and HZ only, which is exact:
 //! after the control horizon the acceleration is constant, so v_k is affine in k on HU..=HZ,
@@ -272,13 +273,16 @@ impl Program {
     }
 
     /// Writes this tick's data: the free response (Ψx + Γu_prev, positions relative to the
-    /// vehicle), the previous control, the unit direction of flight `dir` and the speed along
-    /// it now. The minimum-speed floor at step k is `v_min`, or, when the vehicle is too slow
-    /// to reach that, what it surely reaches: `along + 0.9 a_max (k - turn) dt`, where `turn`
-    /// steps of `du_max` suffice to swing any acceleration round to `a_max` along `dir`.
-    pub fn update(&mut self, free: &Stacked, u_prev: &Vec3, dir: &Vec3, along: f64) {
+    /// vehicle), the previous control, the unit direction of flight through the air `dir`,
+    /// the airspeed along it now, and the wind `air` (the air's velocity, held over the
+    /// horizon; zero: the speeds are ground speeds). The speed limits bound `v_k - air`. The
+    /// ceiling at step k is `v_max`, or, above it now, what it surely slows to:
+    /// `along - 0.9 a_max (k - turn) dt`. The minimum-speed floor at step k is `v_min`, or, when the vehicle is too slow to reach
+    /// that, what it surely reaches: `along + 0.9 a_max (k - turn) dt`, where `turn` steps of
+    /// `du_max` suffice to swing any acceleration round to `a_max` along `dir`.
+    pub fn update(&mut self, free: &Stacked, u_prev: &Vec3, dir: &Vec3, along: f64, air: &Vec3) {
         self.dir = *dir;
-        let vel = |k: usize, axis: usize| free[6 * (k - 1) + 3 + axis];
+        let vel = |k: usize, axis: usize| free[6 * (k - 1) + 3 + axis] - air[axis];
         for (row, &k) in VEL_STEPS.iter().enumerate() {
             if self.limits.v_min > 0.0 {
                 let dv = dir.x * vel(k, 0) + dir.y * vel(k, 1) + dir.z * vel(k, 2);
@@ -294,6 +298,14 @@ impl Program {
                     self.g[(MIN0 + row, col)] = -dir[col % 3] * self.theta_v[(row, col)];
                 }
             }
+            // Above v_max now (a gust, a wind estimate that just changed): the ceiling is
+            // what it surely slows to by step k, so the program stays feasible.
+            let slowed = along - REACH * self.limits.a_max * (k as f64 - self.turn_steps) * self.dt;
+            self.h[VEL0 + 4 * row] = if slowed.is_finite() {
+                self.limits.v_max.max(slowed)
+            } else {
+                self.limits.v_max
+            };
             for axis in 0..3 {
                 self.h[VEL0 + 4 * row + 1 + axis] = vel(k, axis);
             }
@@ -361,6 +373,7 @@ mod tests {
                 &Vec3::new(1.0, -0.5, 0.2),
                 &Vec3::new(0.6, 0.8, 0.0),
                 20.0,
+                &Vec3::zeros(),
             );
             let x = SVector::<f64, NDU>::from_fn(|i, _| (i as f64 * 1.3).sin());
             let v = SVector::<f64, M>::from_fn(|i, _| (i as f64 * 0.7).cos());

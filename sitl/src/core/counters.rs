@@ -24,6 +24,9 @@ pub struct Counters {
     /// Geofence breaches judged: entries into an exclusion shape or out of the inclusion
     /// shapes, not steps spent there.
     pub fence_breaches: u64,
+    /// Fixed-wing setpoints whose velocity asks for an airspeed (its horizontal part less the
+    /// wind) outside the airframe's range by more than [`crate::fixed_wing::AIRSPEED_SLACK`].
+    pub airspeed_beyond: u64,
     /// The true track's closest approach to a raw building, millimetres (`None`: never within
     /// 50 m); [`Counters::closest_approach_m`].
     pub closest_approach_mm: Option<u64>,

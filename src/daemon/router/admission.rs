@@ -20,6 +20,8 @@ pub fn is_telemetry(msg: &MavMessage) -> bool {
             | MavMessage::SYS_STATUS(_)
             | MavMessage::FENCE_STATUS(_)
             | MavMessage::EXTENDED_SYS_STATE(_)
+            | MavMessage::WIND_COV(_)
+            | MavMessage::WIND(_)
             | MavMessage::HOME_POSITION(_)
             | MavMessage::GPS_GLOBAL_ORIGIN(_)
             | MavMessage::AUTOPILOT_VERSION(_)

@@ -89,6 +89,9 @@ pub enum Report {
     },
     /// EXTENDED_SYS_STATE's `vtol_state`.
     Vtol(MavVtolState),
+    /// The autopilot's wind estimate (WIND_COV, ArduPilot's WIND): the air's velocity, m/s,
+    /// z up.
+    Wind(Vec3),
 }
 
 /// A message to send back.

@@ -4,7 +4,7 @@
 
 use mavlink::dialects::ardupilotmega::{
     GLOBAL_POSITION_INT_DATA, LOCAL_POSITION_NED_DATA, MavCmd, MavMessage, MavModeFlag, MavResult,
-    MavSeverity,
+    MavSeverity, WIND_COV_DATA, WIND_DATA,
 };
 use skylane_model::geo::GeoPoint;
 
@@ -126,6 +126,46 @@ pub(super) fn located(
     } else {
         Effects::counted(Count::BadTelemetry)
     }
+}
+
+/// Largest plausible wind, m/s.
+const MAX_WIND: f64 = 80.0;
+
+/// The wind for `slot`, if every part is finite and plausible.
+fn wind(slot: Slot, w: Vec3) -> Effects {
+    if w.iter().all(|c| c.is_finite()) && w.norm() <= MAX_WIND {
+        Effects {
+            report: Some((slot, Report::Wind(w))),
+            ..Effects::default()
+        }
+    } else {
+        Effects::counted(Count::BadTelemetry)
+    }
+}
+
+/// PX4's WIND_COV (`MavlinkStreamWindCov::send`): north, east and down, m/s.
+pub(super) fn wind_cov(slot: Slot, w: &WIND_COV_DATA) -> Effects {
+    let (n, e, d) = (
+        f64::from(w.wind_x),
+        f64::from(w.wind_y),
+        f64::from(w.wind_z),
+    );
+    wind(slot, Vec3::new(n, e, -d))
+}
+
+/// ArduPilot's WIND (`GCS_MAVLINK_Plane::send_wind`): the bearing the wind blows from
+/// (degrees), its 3-D speed, its vertical part (down), m/s.
+pub(super) fn ardupilot_wind(slot: Slot, w: &WIND_DATA) -> Effects {
+    let (from, speed, down) = (
+        f64::from(w.direction).to_radians(),
+        f64::from(w.speed),
+        f64::from(w.speed_z),
+    );
+    let level = (speed * speed - down * down).max(0.0).sqrt();
+    wind(
+        slot,
+        Vec3::new(-level * from.cos(), -level * from.sin(), -down),
+    )
 }
 
 /// HEARTBEAT's armed flag and custom mode.

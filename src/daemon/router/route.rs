@@ -20,7 +20,9 @@ use super::goals::{
 };
 use super::mission;
 use super::place;
-use super::reports::{autopilot_says, global, heartbeat, located, position};
+use super::reports::{
+    ardupilot_wind, autopilot_says, global, heartbeat, located, position, wind_cov,
+};
 use super::surveil::surveil_message;
 use crate::config::MissionKind;
 use crate::control::dialect::stack_of;
@@ -97,6 +99,8 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             report: Some((Slot::Autopilot, Report::Vtol(e.vtol_state))),
             ..Effects::default()
         },
+        MavMessage::WIND_COV(w) if from_autopilot => wind_cov(Slot::Autopilot, w),
+        MavMessage::WIND(w) if from_autopilot => ardupilot_wind(Slot::Autopilot, w),
         // Before the goal paths: the autopilot's answers to our downloads are not goals.
         _ if from_autopilot
             && (fence_news(id, msg, stack).is_some() || mission::news(ctx, msg).is_some()) =>

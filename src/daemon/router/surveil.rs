@@ -9,7 +9,9 @@ use super::admission::for_us;
 use super::commands::target_verdict;
 use super::effects::{Context, Count, Effects, Reply, Report, Slot};
 use super::place::{self, Place, Unplaceable};
-use super::reports::{MAX_ROLL, autopilot_says, global, heartbeat, located, position};
+use super::reports::{
+    MAX_ROLL, ardupilot_wind, autopilot_says, global, heartbeat, located, position, wind_cov,
+};
 use crate::daemon::anchor::Anchor;
 use crate::daemon::surveil::TargetFix;
 
@@ -63,6 +65,14 @@ pub(super) fn surveil_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage
                 report: Some((s, heartbeat(hb))),
                 ..Effects::default()
             },
+            None => counted(Count::Foreign),
+        },
+        MavMessage::WIND_COV(w) => match slot {
+            Some(s) => wind_cov(s, w),
+            None => counted(Count::Foreign),
+        },
+        MavMessage::WIND(w) => match slot {
+            Some(s) => ardupilot_wind(s, w),
             None => counted(Count::Foreign),
         },
         MavMessage::EXTENDED_SYS_STATE(e) => Effects {

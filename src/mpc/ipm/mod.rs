@@ -384,7 +384,13 @@ mod tests {
         let c = Condensed::new(0.1);
         let mut prog = Program::new(&c, limits);
         let free = Stacked::from_fn(|i, _| if i % 6 == 3 { 20.0 } else { 0.0 });
-        prog.update(&free, &Vec3::new(0.5, 0.0, 0.0), &Vec3::x(), 20.0);
+        prog.update(
+            &free,
+            &Vec3::new(0.5, 0.0, 0.0),
+            &Vec3::x(),
+            20.0,
+            &Vec3::zeros(),
+        );
         // Axes alike and uncoupled, as the controller's cost is (H = H̄ ⊗ I₃).
         let hess = SMatrix::<f64, NDU, NDU>::from_fn(|i, j| match (i % 3 == j % 3, i == j) {
             (_, true) => 2.0,

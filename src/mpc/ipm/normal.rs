@@ -239,6 +239,7 @@ mod tests {
             &crate::geometry::Vec3::new(1.0, -0.5, 0.2),
             &dir,
             20.0,
+            &crate::geometry::Vec3::zeros(),
         );
         prog
     }
