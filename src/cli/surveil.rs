@@ -24,6 +24,10 @@ pub struct SurveilArgs {
     /// Target velocity "VX,VY" m/s (the paper's moving case: 4.6,0).
     #[arg(long, default_value = "0,0", value_parser = parse_pair, allow_hyphen_values = true)]
     pub target_velocity: [f64; 2],
+    /// Wind "N,E" m/s, the air's velocity (the ground track is airspeed plus wind; below the
+    /// airframe's 18 m/s minimum airspeed).
+    #[arg(long, default_value = "0,0", value_parser = parse_pair, allow_hyphen_values = true)]
+    pub wind: [f64; 2],
     /// World file whose `no_fly_zones` reaching 100 m are avoided (default: none).
     #[arg(long)]
     pub world: Option<PathBuf>,
@@ -101,14 +105,25 @@ pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
         Some(p) => World::load(p)?,
         None => World::from_boxes(0.0, []),
     };
-    let scenario = Scenario::new(a.vehicles as usize, a.target, a.target_velocity, &world);
+    let mut scenario = Scenario::new(a.vehicles as usize, a.target, a.target_velocity, &world);
+    let (wind, v_min) = (a.wind[0].hypot(a.wind[1]), scenario.limits.v_min);
+    if wind >= v_min {
+        anyhow::bail!(
+            "--wind: {wind:.1} m/s is not below the airframe's {v_min} m/s minimum airspeed: \
+             the fleet could not hold its ground against it"
+        );
+    }
+    scenario.wind = a.wind;
     let cfg = PlannerConfig {
         nodes: a.nodes,
         horizon_s: a.horizon,
         ..PlannerConfig::default()
     };
+    // Guidance is tuned for the scenario it plans in: the air mass (a target moving against
+    // the wind); in still air, the ground.
+    let planned_in = scenario.seen_from_the_air(0.0);
     let mut guidance: Box<dyn Guidance> = match a.baseline {
-        Some(BaselineKind::Orbit) => Box::new(OrbitBaseline::new(&scenario)),
+        Some(BaselineKind::Orbit) => Box::new(OrbitBaseline::new(&planned_in)),
         None => {
             let backend = if a.exact {
                 Backend::Exact
@@ -117,13 +132,13 @@ pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
                     Networks::shipped().context("the shipped networks do not load")?,
                 ))
             };
-            Box::new(FleetPlanner::new(cfg, backend, &scenario)?)
+            Box::new(FleetPlanner::new(cfg, backend, &planned_in)?)
         }
     };
     let started = std::time::Instant::now();
     let clock = || started.elapsed();
     let run = if a.compare_exact {
-        let mut exact = FleetPlanner::new(cfg, Backend::Exact, &scenario)?;
+        let mut exact = FleetPlanner::new(cfg, Backend::Exact, &planned_in)?;
         fly_compared(&scenario, guidance.as_mut(), &mut exact, a.duration, &clock)
     } else {
         fly(&scenario, guidance.as_mut(), a.duration, &clock)

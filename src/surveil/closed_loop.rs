@@ -157,13 +157,15 @@ fn fly_inner(
     for k in 0..=steps {
         let t = k as f64 * RECORD_DT;
         if k < steps && k % per_call == 0 {
+            // Planned in the air mass (in still air, the ground itself).
+            let air = scenario.seen_from_the_air(t);
             let started = clock();
-            let c = guidance.controls(t, &fleet, scenario);
+            let c = guidance.controls(t, &fleet, &air);
             if guidance.replanned() {
                 times.push(clock().saturating_sub(started).as_secs_f64() * 1e3);
                 if let Some(e) = exact.as_deref_mut() {
                     let started = clock();
-                    e.controls(t, &fleet, scenario);
+                    e.controls(t, &fleet, &air);
                     if e.replanned() {
                         exact_times.push(clock().saturating_sub(started).as_secs_f64() * 1e3);
                     }
@@ -174,8 +176,12 @@ fn fly_inner(
         }
         trajectory.push(record(scenario, t, &fleet, &controls));
         if k < steps {
+            let [wn, we] = scenario.wind;
             for (s, c) in fleet.iter_mut().zip(&controls) {
                 *s = s.step(*c, &scenario.limits, RECORD_DT);
+                // The ground track: the air's motion on top of the airspeed's.
+                s.x += wn * RECORD_DT;
+                s.y += we * RECORD_DT;
             }
         }
     }
@@ -315,6 +321,48 @@ mod tests {
         fn controls(&mut self, _: f64, f: &[FwState], _: &Scenario) -> Vec<FwControl> {
             vec![self.0; f.len()]
         }
+    }
+
+    /// Wind is a change of frame: a stationary target in a wind `w` is, to the fleet, a calm
+    /// target moving at `-w`. The same law flown both ways keeps the same track relative to
+    /// the target, the same headings and the same view.
+    #[test]
+    fn a_fleet_in_wind_flies_as_it_would_round_a_target_moving_against_the_wind() {
+        let world = World::from_boxes(0.0, []);
+        let mut windy = Scenario::new(2, [0.0, 0.0], [0.0, 0.0], &world);
+        windy.wind = [8.0, -3.0];
+        let moving = Scenario::new(2, [0.0, 0.0], [-8.0, 3.0], &world);
+        // The law tuned for the frame it flies in (the air mass: a moving target).
+        let fly_law = |sc: &Scenario| {
+            let mut law = crate::surveil::baseline::OrbitBaseline::new(&sc.seen_from_the_air(0.0));
+            fly(sc, &mut law, 20.0, &no_clock)
+        };
+        let (a, b) = (fly_law(&windy), fly_law(&moving));
+        let mut worst = 0.0f64;
+        for (sa, sb) in a.trajectory.iter().zip(&b.trajectory) {
+            for (va, vb) in sa.vehicles.iter().zip(&sb.vehicles) {
+                for c in 0..2 {
+                    let ra = va.pos[c] - sa.target[c];
+                    let rb = vb.pos[c] - sb.target[c];
+                    worst = worst.max((ra - rb).abs());
+                }
+                assert!(
+                    (va.heading - vb.heading).abs() < 1e-6,
+                    "at {} s: {} {} {:?} {:?}",
+                    sa.t,
+                    va.heading,
+                    vb.heading,
+                    va.pos,
+                    vb.pos
+                );
+                assert_eq!(va.in_view, vb.in_view, "at {} s", sa.t);
+            }
+        }
+        assert!(worst < 1e-6, "{worst} m apart");
+        // And the wind shows on the ground: the windy fleet drifted 8 m/s north of its air
+        // track, the target stayed put.
+        let last = a.trajectory.last().map(|s| s.target);
+        assert_eq!(last, Some([0.0, 0.0, 0.0]));
     }
 
     #[test]

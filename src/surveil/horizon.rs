@@ -65,8 +65,10 @@ pub struct Problem<'a> {
     pub target: [f64; 2],
     /// Target velocity, assumed constant over the horizon.
     pub target_velocity: [f64; 2],
-    /// No-fly zones.
+    /// No-fly zones, where they are at the first node.
     pub zones: &'a [Zone],
+    /// Their velocity (north, east), m/s: minus the wind when planning in the air mass.
+    pub zone_drift: [f64; 2],
     /// Segments in the horizon (nodes - 1).
     pub segments: usize,
     /// Extra segments after the horizon that hold the last segment's controls (a steady
@@ -286,8 +288,11 @@ impl<'p, 'w> Objective<'p, 'w> {
                     ds[0] += k * dx;
                     ds[1] += k * dy;
                 }
+                // The zones at this sample: a shift, whose derivative is nil.
+                let t_j = dt * (j + 1) as f64;
+                let (zx, zy) = (x - p.zone_drift[0] * t_j, y - p.zone_drift[1] * t_j);
                 for zone in p.zones {
-                    let (d, gz) = zone.signed_distance(x, y);
+                    let (d, gz) = zone.signed_distance(zx, zy);
                     if d < w.zone_margin {
                         let depth = (w.zone_margin - d) / w.zone_margin;
                         cost += dt * w.zone * depth * depth;

@@ -11,6 +11,7 @@ fn problem<'a>(fleet: &'a [FwState], zones: &'a [Zone]) -> Problem<'a> {
         target: [600.0, 250.0],
         target_velocity: [4.6, 0.0],
         zones,
+        zone_drift: [0.0; 2],
         segments: 3,
         tail: 2,
         segment_s: 2.0,

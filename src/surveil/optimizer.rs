@@ -185,6 +185,7 @@ impl FleetPlanner {
             target: scenario.target_at(t),
             target_velocity: scenario.target_velocity,
             zones: &scenario.zones,
+            zone_drift: scenario.zone_drift,
             segments: self.cfg.nodes - 1,
             tail: self.cfg.tail,
             segment_s: self.segment_s,

@@ -59,6 +59,11 @@ pub struct Scenario {
     pub altitude: f64,
     /// No-fly zones that reach the flight altitude.
     pub zones: Vec<Zone>,
+    /// The zones' velocity in this scenario's frame (north, east), m/s: zero on the ground,
+    /// minus the wind seen from the air ([`Scenario::seen_from_the_air`]).
+    pub zone_drift: [f64; 2],
+    /// The wind (north, east), m/s: the ground track is the airspeed plus it.
+    pub wind: [f64; 2],
     /// Airframe limits.
     pub limits: FwLimits,
     /// Camera.
@@ -89,6 +94,8 @@ impl Scenario {
             target_velocity,
             altitude: DEFAULT_ALTITUDE,
             zones: zones_at(world, DEFAULT_ALTITUDE),
+            zone_drift: [0.0; 2],
+            wind: [0.0; 2],
             limits: FwLimits::default(),
             camera: Camera::default(),
         }
@@ -100,6 +107,22 @@ impl Scenario {
             self.target[0] + self.target_velocity[0] * t,
             self.target[1] + self.target_velocity[1] * t,
         ]
+    }
+
+    /// The scenario as a planner in the air mass sees it from time `t` on: positions as on
+    /// the ground at `t`, the UAVs flying their calm kinematics, the target moving at its
+    /// velocity less the wind and the zones drifting against it. Plans are sequences of
+    /// airspeed and bank commands, the same in either frame, so a planner of calm air plans
+    /// for the wind unchanged.
+    pub fn seen_from_the_air(&self, t: f64) -> Scenario {
+        let [wn, we] = self.wind;
+        Scenario {
+            target: [self.target[0] + wn * t, self.target[1] + we * t],
+            target_velocity: [self.target_velocity[0] - wn, self.target_velocity[1] - we],
+            zone_drift: [self.zone_drift[0] - wn, self.zone_drift[1] - we],
+            wind: [0.0; 2],
+            ..self.clone()
+        }
     }
 
     /// True when UAV state `s` sees the target at time `t`.
@@ -138,6 +161,16 @@ mod tests {
         let (d, g) = z.signed_distance(0.0, 8.0);
         assert!((d + 2.0).abs() < 1e-12 && g == [0.0, 1.0]);
         assert!(z.contains(10.0, 0.0) && !z.contains(10.1, 0.0));
+    }
+
+    #[test]
+    fn from_the_air_the_target_is_where_it_is_now_and_moves_against_the_wind() {
+        let mut sc = Scenario::new(2, [100.0, 50.0], [4.6, 0.0], &World::from_boxes(0.0, []));
+        sc.wind = [8.0, -2.0];
+        let air = sc.seen_from_the_air(30.0);
+        assert_eq!(air.target_at(30.0), sc.target_at(30.0));
+        assert_eq!(air.target_velocity, [4.6 - 8.0, 2.0]);
+        assert_eq!((air.zone_drift, air.wind), ([-8.0, 2.0], [0.0, 0.0]));
     }
 
     #[test]
