@@ -94,6 +94,19 @@ fn check_target_velocity([vn, ve]: [f64; 2]) -> anyhow::Result<()> {
     ))
 }
 
+/// Refuses a wind at or above the airframe's minimum airspeed `v_min`: the fleet could not
+/// hold its ground against it.
+fn check_wind([wn, we]: [f64; 2], v_min: f64) -> anyhow::Result<()> {
+    let wind = wn.hypot(we);
+    if wind < v_min {
+        return Ok(());
+    }
+    Err(anyhow::anyhow!(
+        "--wind: {wind:.1} m/s is not below the airframe's {v_min} m/s minimum airspeed: the \
+         fleet could not hold its ground against it"
+    ))
+}
+
 /// Runs `skylane surveil`.
 pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
     super::outputs::refuse_writing_onto_inputs(
@@ -106,13 +119,7 @@ pub fn run(a: &SurveilArgs) -> anyhow::Result<()> {
         None => World::from_boxes(0.0, []),
     };
     let mut scenario = Scenario::new(a.vehicles as usize, a.target, a.target_velocity, &world);
-    let (wind, v_min) = (a.wind[0].hypot(a.wind[1]), scenario.limits.v_min);
-    if wind >= v_min {
-        anyhow::bail!(
-            "--wind: {wind:.1} m/s is not below the airframe's {v_min} m/s minimum airspeed: \
-             the fleet could not hold its ground against it"
-        );
-    }
+    check_wind(a.wind, scenario.limits.v_min)?;
     scenario.wind = a.wind;
     let cfg = PlannerConfig {
         nodes: a.nodes,
@@ -212,6 +219,9 @@ mod tests {
 
     #[test]
     fn refuses_a_target_faster_than_the_config_allows() {
+        assert!(check_wind([8.0, 0.0], 18.0).is_ok());
+        let e = check_wind([0.0, -18.0], 18.0).unwrap_err().to_string();
+        assert!(e.contains("--wind: 18.0 m/s"), "{e}");
         assert!(check_target_velocity([4.6, 0.0]).is_ok());
         assert!(check_target_velocity([15.0, 0.0]).is_ok());
         let e = check_target_velocity([100.0, 0.0]).unwrap_err().to_string();
