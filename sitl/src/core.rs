@@ -14,7 +14,7 @@ use std::net::SocketAddr;
 
 use mavlink::MavHeader;
 use mavlink::dialects::common::{
-    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavCmd, MavFrame, MavMessage, MavSeverity,
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavAutopilot, MavCmd, MavFrame, MavMessage, MavSeverity,
 };
 use skylane_model::geometry::BoxIndex;
 
@@ -276,6 +276,11 @@ impl Core {
                 }
             }
             if step % 25 == 0 && streams {
+                if self.personality.autopilot() == MavAutopilot::MAV_AUTOPILOT_PX4 {
+                    let usec = (t * 1e6) as u64;
+                    self.out
+                        .extend(telemetry::odometry(v, usec, &self.earth).map(all));
+                }
                 if self.earth.gps() {
                     self.out
                         .push(all(telemetry::global_position(v, ms, &self.earth)));

@@ -58,6 +58,33 @@ pub fn local_position(v: &SimVehicle, time_boot_ms: u32, earth: &Earth) -> MavMe
     })
 }
 
+/// PX4's ODOMETRY of the estimate (`MavlinkStreamOdometry::send`: LOCAL_NED, the velocity in
+/// the body frame, `reset_counter` the estimator's resets), for the double integrator (no
+/// attitude: the body frame is the local one; `None` for a fixed-wing). Its `reset_counter`
+/// counts the position steps `--glitch` made, as PX4's counts its EKF's resets.
+pub fn odometry(v: &SimVehicle, time_usec: u64, earth: &Earth) -> Option<MavMessage> {
+    if v.fixed_wing.is_some() {
+        return None;
+    }
+    let s = v.sensed();
+    let p = earth.to_local(&s.pos);
+    Some(MavMessage::ODOMETRY(ODOMETRY_DATA {
+        time_usec,
+        x: p.x as f32,
+        y: p.y as f32,
+        z: -p.z as f32,
+        q: [1.0, 0.0, 0.0, 0.0],
+        vx: s.vel.x as f32,
+        vy: s.vel.y as f32,
+        vz: -s.vel.z as f32,
+        frame_id: MavFrame::MAV_FRAME_LOCAL_NED,
+        child_frame_id: MavFrame::MAV_FRAME_BODY_FRD,
+        reset_counter: v.air.resets(),
+        estimator_type: MavEstimatorType::MAV_ESTIMATOR_TYPE_AUTOPILOT,
+        ..ODOMETRY_DATA::default()
+    }))
+}
+
 /// ATTITUDE of a fixed-wing (`None` for the double integrator): roll = bank, pitch 0,
 /// yaw = heading in (-pi, pi], and the body rates of a level coordinated turn
 /// (`p = phi'`, `q = psi' sin phi`, `r = psi' cos phi`; zero once crashed).

@@ -45,9 +45,18 @@ impl VehicleControl {
     /// A new telemetry sample that stepped more than [`super::jump::JUMP_M`] from where its
     /// velocity put it: the step (said by the daemon), and how the vehicle holds (a
     /// multicopter where it is now said to be, [`StepHold`]; a fixed-wing cannot stop).
-    pub(super) fn watch_jumps(&mut self, obs: &Observation) -> Option<PositionStep> {
-        let at = obs.at?;
-        let step = self.jumps.sample(at, &obs.state)?;
+    /// Also true when the stack's reset counter (ODOMETRY's) just changed. A reported reset
+    /// does not make the new estimate the right one (an EKF resets to a glitching GPS too):
+    /// it names the step, the hold is by its size all the same.
+    pub(super) fn watch_jumps(&mut self, obs: &Observation) -> (Option<PositionStep>, bool) {
+        let Some(at) = obs.at else {
+            return (None, false);
+        };
+        let reported = self.jumps.resets(at, obs.resets);
+        let step = self.jumps.sample(at, &obs.state);
+        let Some(step) = step else {
+            return (None, reported);
+        };
         let hold = match self.headway.as_mut() {
             Some(h) => {
                 let hold = StepHold::for_step(step.norm(), self.buffer_m);
@@ -57,7 +66,13 @@ impl VehicleControl {
             }
             None => StepHold::NotHeld,
         };
-        Some(PositionStep { step, hold })
+        let reported_near = self.jumps.reported_near(at);
+        let step = PositionStep {
+            step,
+            hold,
+            reported: reported_near,
+        };
+        (Some(step), reported)
     }
 
     /// The planning buffer of the plan flown (metres): steps of the position estimate up to

@@ -56,12 +56,22 @@ pub struct PositionStep {
     pub step: Vec3,
     /// What the vehicle does for it.
     pub hold: StepHold,
+    /// The stack reported an estimator reset near it (ODOMETRY's `reset_counter`).
+    pub reported: bool,
 }
 
-/// Watches consecutive telemetry samples for a step.
+/// A step and the stack's report of an estimator reset (ODOMETRY `reset_counter`) at most
+/// this far apart (seconds) are one reset: the counter comes at its own rate (PX4: ODOMETRY
+/// beside LOCAL_POSITION_NED), before or after the step is seen.
+pub const REPORTED_WITHIN_S: f64 = 1.0;
+
+/// Watches consecutive telemetry samples for a step, and the stack's reset counter.
 #[derive(Debug, Clone, Default)]
 pub struct JumpWatch {
     last: Option<(f64, State)>,
+    /// The reset counter last seen, and when it last changed.
+    resets: Option<u8>,
+    reset_at: Option<f64>,
 }
 
 impl JumpWatch {
@@ -79,6 +89,24 @@ impl JumpWatch {
         };
         self.last = Some((at, *state));
         step.filter(|s| s.norm() > JUMP_M && s.iter().all(|c| c.is_finite()))
+    }
+
+    /// The stack's reset counter as of a sample at `at` (`None`: it sends none): true when
+    /// it just changed, an estimator reset the stack itself reports.
+    pub fn resets(&mut self, at: f64, count: Option<u8>) -> bool {
+        let Some(n) = count else { return false };
+        let changed = self.resets.is_some_and(|was| was != n);
+        self.resets = Some(n);
+        if changed {
+            self.reset_at = Some(at);
+        }
+        changed
+    }
+
+    /// Whether the stack reported a reset within [`REPORTED_WITHIN_S`] of `at`.
+    pub fn reported_near(&self, at: f64) -> bool {
+        self.reset_at
+            .is_some_and(|r| (r - at).abs() <= REPORTED_WITHIN_S)
     }
 
     /// Forgets the previous sample (stale telemetry: the next one is not compared).
@@ -113,6 +141,25 @@ mod tests {
         assert!((step - Vec3::new(0.0, 20.0, 0.0)).norm() < 0.01, "{step:?}");
         // After a long gap nothing is compared.
         assert_eq!(w.sample(2.0, &at(500.0, 0.0)), None);
+    }
+
+    #[test]
+    fn a_reset_counter_that_changes_is_a_reported_reset_near_its_step() {
+        let mut w = JumpWatch::default();
+        assert!(!w.resets(0.0, None));
+        assert!(
+            !w.resets(0.1, Some(0)),
+            "the first count heard is no change"
+        );
+        assert!(!w.resets(0.2, Some(0)));
+        let mut s = at(0.0, 0.0);
+        w.sample(0.2, &s);
+        s.pos.x += 20.0;
+        assert!(w.sample(0.22, &s).is_some());
+        // The counter comes 80 ms after the step.
+        assert!(w.resets(0.3, Some(1)));
+        assert!(w.reported_near(0.22) && w.reported_near(0.3));
+        assert!(!w.reported_near(2.0));
     }
 
     #[test]

@@ -281,7 +281,7 @@ impl VehicleControl {
             return tick;
         }
         ev.fresh = true;
-        ev.position_jump = self.watch_jumps(obs);
+        (ev.position_jump, ev.estimator_reset) = self.watch_jumps(obs);
         if self.stale {
             self.stale = false;
             ev.resumed = true;

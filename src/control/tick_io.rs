@@ -35,6 +35,8 @@ pub struct Observation {
     /// The autopilot's fresh wind estimate, the air's velocity, m/s, z up (`None`: none, or
     /// older than [`WIND_MAX_AGE_S`]).
     pub wind: Option<Vec3>,
+    /// The estimator's reset count (ODOMETRY `reset_counter`; `None`: the stack sends none).
+    pub resets: Option<u8>,
 }
 
 /// A wind estimate older than this (simulated seconds) is not flown by: a fixed-wing's speed
@@ -80,6 +82,9 @@ pub struct Events {
     /// The position estimate just stepped, and how the vehicle holds for it
     /// ([`super::jump`]).
     pub position_jump: Option<PositionStep>,
+    /// The stack just reported an estimator reset (ODOMETRY's `reset_counter` changed): a
+    /// step near it is the estimator's own correction.
+    pub estimator_reset: bool,
     /// The vehicle holds where it is for want of headway or after a position step, instead of
     /// flying its path (a state).
     pub holding: bool,

@@ -11,24 +11,35 @@ use tokio::sync::mpsc;
 use super::{Outgoing, Shared};
 use crate::control::Events;
 use crate::control::headway::{HeadwayChange, NoHeadway, ROOM_SHARE, WINDOW_S};
-use crate::control::jump::{FLY_ON_SHARE, PositionStep, STEADY_S, StepHold};
+use crate::control::jump::{FLY_ON_SHARE, PositionStep, REPORTED_WITHIN_S, STEADY_S, StepHold};
 use crate::geometry::Vec3;
 
 /// Says what `ev` holds of the holds for the vehicle `who` names ("" for a goto mission's one
 /// vehicle).
 pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events, who: &str) {
-    if let Some(PositionStep { step, hold }) = ev.position_jump {
+    if let Some(PositionStep {
+        step,
+        hold,
+        reported,
+    }) = ev.position_jump
+    {
         shared
             .counters
             .position_jumps
             .fetch_add(1, Ordering::Relaxed);
-        tracing::warn!("{who}{}", jump_journal(&step, hold));
+        tracing::warn!("{who}{}", jump_journal(&step, hold, reported));
         let then = match hold {
             StepHold::NotHeld => "",
             StepHold::UntilSteady | StepHold::UntilPilot => ", holding",
         };
         let text = format!("skylane: position jumped {:.1} m{then}", step.norm());
         shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
+    }
+    if ev.estimator_reset {
+        tracing::warn!(
+            "{who}the autopilot reports an estimator reset (ODOMETRY reset_counter changed); a \
+             position step within {REPORTED_WITHIN_S} s of it is that reset"
+        );
     }
     match &ev.headway {
         HeadwayChange::None => {}
@@ -58,7 +69,7 @@ pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events,
 }
 
 /// The journal's line for a step of the position estimate.
-fn jump_journal(step: &Vec3, hold: StepHold) -> String {
+fn jump_journal(step: &Vec3, hold: StepHold, reported: bool) -> String {
     let then = match hold {
         StepHold::UntilSteady => format!(
             "holding where it is now said to be; within {:.0} % of the planning buffer, the \
@@ -74,10 +85,15 @@ fn jump_journal(step: &Vec3, hold: StepHold) -> String {
             "not held (this vehicle cannot stop): the pilot should judge the estimate".to_string()
         }
     };
+    let cause = if reported {
+        "the autopilot reports it as its estimator's reset (ODOMETRY reset_counter), which \
+         does not say which estimate is right: an EKF resets to a glitching GPS too"
+    } else {
+        "a GPS glitch or an EKF reset; which estimate is right cannot be told"
+    };
     format!(
         "the position estimate stepped {:.1} m (north {:.1}, east {:.1}, up {:.1}) between two \
-         samples, beyond what the velocity explains: a GPS glitch or an EKF reset; which \
-         estimate is right cannot be told; {then}",
+         samples, beyond what the velocity explains: {cause}; {then}",
         step.norm(),
         step.x,
         step.y,
@@ -132,9 +148,13 @@ mod tests {
         let unknown = statustext(&NoHeadway { push: None, ..n });
         assert!(unknown.len() <= 50, "{unknown}");
         let line = journal(&n, 5.0);
-        let jump = jump_journal(&Vec3::new(20.0, 0.0, 0.0), StepHold::UntilPilot);
+        let jump = jump_journal(&Vec3::new(20.0, 0.0, 0.0), StepHold::UntilPilot, true);
+        assert!(
+            jump.contains("reports it as its estimator's reset"),
+            "{jump}"
+        );
         assert!(jump.contains("stepped 20.0 m (north 20.0"), "{jump}");
-        let small = jump_journal(&Vec3::new(0.0, 5.0, 0.0), StepHold::UntilSteady);
+        let small = jump_journal(&Vec3::new(0.0, 5.0, 0.0), StepHold::UntilSteady, false);
         assert!(small.contains("flown on from the new estimate"), "{small}");
         assert!(
             line.contains("made 2.6 m/s of the 8.0 m/s") && line.contains("from 45°"),

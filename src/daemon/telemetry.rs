@@ -65,6 +65,8 @@ pub struct Telemetry {
     /// The autopilot's newest wind estimate (the air's velocity, m/s, z up) and when it
     /// arrived, simulated seconds (`None`: never).
     pub wind: Option<(Vec3, f64)>,
+    /// ODOMETRY's newest `reset_counter` (`None`: never heard; PX4 sends it).
+    pub resets: Option<u8>,
 }
 
 /// Where the vehicle was on the Earth and in the local frame at one moment: turns a nearby
@@ -165,6 +167,7 @@ impl Telemetry {
                 .wind
                 .filter(|(_, at)| now - at <= WIND_MAX_AGE_S)
                 .map(|(w, _)| w),
+            resets: self.resets,
         }
     }
 
@@ -203,6 +206,7 @@ impl Telemetry {
                 }
             }
             Report::Wind(w) => self.wind = Some((w, now)),
+            Report::Resets(n) => self.resets = Some(n),
             Report::Attitude { roll, yaw } => {
                 self.roll = roll;
                 self.yaw = yaw;

@@ -21,6 +21,7 @@ pub fn is_telemetry(msg: &MavMessage) -> bool {
             | MavMessage::FENCE_STATUS(_)
             | MavMessage::EXTENDED_SYS_STATE(_)
             | MavMessage::WIND_COV(_)
+            | MavMessage::ODOMETRY(_)
             | MavMessage::WIND(_)
             | MavMessage::HOME_POSITION(_)
             | MavMessage::GPS_GLOBAL_ORIGIN(_)

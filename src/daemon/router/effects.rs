@@ -89,6 +89,8 @@ pub enum Report {
     },
     /// EXTENDED_SYS_STATE's `vtol_state`.
     Vtol(MavVtolState),
+    /// ODOMETRY's `reset_counter`: how many times the estimator reset (PX4).
+    Resets(u8),
     /// The autopilot's wind estimate (WIND_COV, ArduPilot's WIND): the air's velocity, m/s,
     /// z up.
     Wind(Vec3),

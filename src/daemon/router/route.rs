@@ -100,6 +100,10 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             ..Effects::default()
         },
         MavMessage::WIND_COV(w) if from_autopilot => wind_cov(Slot::Autopilot, w),
+        MavMessage::ODOMETRY(o) if from_autopilot => Effects {
+            report: Some((Slot::Autopilot, Report::Resets(o.reset_counter))),
+            ..Effects::default()
+        },
         MavMessage::WIND(w) if from_autopilot => ardupilot_wind(Slot::Autopilot, w),
         // Before the goal paths: the autopilot's answers to our downloads are not goals.
         _ if from_autopilot
