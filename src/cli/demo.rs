@@ -113,7 +113,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             let counters = &daemon.shared.counters;
             let air = counters.no_headway.load(Ordering::Relaxed) > 0;
             let engaged = offboard && t.armed;
-            let holding = daemon.shared.holding.load(Ordering::Relaxed);
+            // A hold for want of headway is watched from the first one on (air that left no
+            // headway once is judged by that hold); a position step's hold while it lasts.
+            let holding = air || daemon.shared.holding.load(Ordering::Relaxed);
             let watched = air_watch.saw(daemon.shared.now(), engaged, holding, t.state.pos);
             // A flight at its goal has arrived, whatever held it on the way.
             if watched && !daemon.shared.goal_reached.load(Ordering::Relaxed) {
