@@ -29,6 +29,46 @@ pub const ZONE_MARGIN: f64 = 35.0;
 pub const RADIUS_STEP: f64 = 60.0;
 /// Preferred smallest orbit radius, metres.
 pub const PREFERRED_RADIUS: f64 = 150.0;
+/// The smallest radius [`preferred_radius`] tries, metres.
+pub const MIN_RADIUS: f64 = 100.0;
+/// The camera margin (radians) an orbit keeps at its fastest point to be taken as it is.
+pub const FIT_MARGIN: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+/// The first orbit's radius: [`PREFERRED_RADIUS`], or smaller round a target that moves
+/// through the air (a moving target, or wind). On an orbit round it the speed relative to
+/// the target peaks at the airspeed plus the target's speed, and so does the bank the orbit
+/// needs, `atan(v^2 / (g r))`, while the camera sees the target only while the bank is below
+/// `atan(h / r) - depression + half_fov`: a smaller radius raises that ceiling faster than the
+/// need. The largest radius (in 5 m steps, down to [`MIN_RADIUS`]) whose fastest point keeps
+/// [`FIT_MARGIN`] under the ceiling and the bank within the airframe's; if none does, the one
+/// that comes closest.
+pub fn preferred_radius(sc: &Scenario) -> f64 {
+    let [tn, te] = sc.target_velocity;
+    let u = tn.hypot(te);
+    let margin = |r: f64| {
+        let v = hold_speed(sc, r) + u;
+        let need = (v * v / (G * r)).atan();
+        let ceiling = (sc.altitude / r).atan() - sc.camera.depression + sc.camera.half_fov;
+        if need <= sc.limits.bank_max {
+            ceiling - need
+        } else {
+            f64::NEG_INFINITY
+        }
+    };
+    let mut best = (PREFERRED_RADIUS, f64::NEG_INFINITY);
+    let mut r = PREFERRED_RADIUS;
+    while r >= MIN_RADIUS {
+        let m = margin(r);
+        if m >= FIT_MARGIN {
+            return r;
+        }
+        if m > best.1 {
+            best = (r, m);
+        }
+        r -= 5.0;
+    }
+    best.0
+}
 
 impl OrbitBaseline {
     /// Seconds between the law's updates.
@@ -36,7 +76,7 @@ impl OrbitBaseline {
 
     /// Baseline for `scenario`.
     pub fn new(scenario: &Scenario) -> Self {
-        Self::with_radii(scenario, PREFERRED_RADIUS, RADIUS_STEP)
+        Self::with_radii(scenario, preferred_radius(scenario), RADIUS_STEP)
     }
 
     /// Baseline with the smallest orbit radius `r0` and `step` metres between UAVs' orbits.
@@ -158,6 +198,23 @@ mod tests {
             sc.target_velocity = [4.6, 0.0];
         }
         sc
+    }
+
+    #[test]
+    fn the_orbit_tightens_only_round_a_target_too_fast_through_the_air_for_the_camera() {
+        let at = |v: f64| {
+            let mut sc = case(false, false);
+            sc.target_velocity = [v, 0.0];
+            preferred_radius(&sc)
+        };
+        // Calm, the paper's 4.6 m/s and 7 m/s: the orbit keeps its camera margin at 150 m.
+        assert_eq!(at(0.0), PREFERRED_RADIUS);
+        assert_eq!(at(4.6), PREFERRED_RADIUS);
+        assert_eq!(at(7.0), PREFERRED_RADIUS);
+        // 8 m/s (a calm target's, or wind's): at 150 m the fastest point banks past the
+        // camera's ceiling; the radius that comes closest is smaller.
+        let r = at(8.0);
+        assert!((MIN_RADIUS..PREFERRED_RADIUS).contains(&r), "{r}");
     }
 
     #[test]
