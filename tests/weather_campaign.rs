@@ -86,6 +86,18 @@ fn free_near(world: &World, x: f64, y: f64, z: f64) -> Vec3 {
         .expect("a free point")
 }
 
+/// The summary `skylane demo --json` printed (its last JSON line) in `out`.
+fn summary(out: &std::process::Output) -> Value {
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.lines()
+        .rev()
+        .find_map(|l| serde_json::from_str(l).ok())
+        .unwrap_or_else(|| {
+            let err = String::from_utf8_lossy(&out.stderr);
+            panic!("no summary\n{text}\n{err}")
+        })
+}
+
 /// One flight's summary (`skylane demo --json`).
 fn fly(dir: &Path, seed: u64, level: &Level) -> Value {
     let world = city(seed);
@@ -125,15 +137,7 @@ fn fly(dir: &Path, seed: u64, level: &Level) -> Value {
         "--position-noise",
         level.noise,
     ];
-    let out = common::skylane(&args);
-    let text = String::from_utf8_lossy(&out.stdout);
-    let json = text.lines().rev().find(|l| l.starts_with('{'));
-    let Some(v) = json.and_then(|l| serde_json::from_str::<Value>(l).ok()) else {
-        panic!(
-            "seed {seed}: no summary\n{text}\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    };
+    let v = summary(&common::skylane(&args));
     let f = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
     println!(
         "wind {:>2} m/s toward {:>3.0}° seed {seed}: reached {:<5} true clearance {:>5.2} m, \
@@ -231,12 +235,7 @@ fn glitch_flight(glitch: &str) -> (Value, String) {
         "--glitch",
         glitch,
     ]);
-    let text = String::from_utf8_lossy(&out.stdout);
-    let v: Value = text
-        .lines()
-        .rev()
-        .find_map(|l| serde_json::from_str(l).ok())
-        .unwrap_or_else(|| panic!("no summary: {text}"));
+    let v = summary(&out);
     println!("glitch {glitch}: {v}");
     (v, String::from_utf8_lossy(&out.stderr).into_owned())
 }
@@ -303,12 +302,7 @@ fn steady_wind_flight(omega: &'static str) -> Value {
         "--disturbance-bandwidth",
         omega,
     ]);
-    let text = String::from_utf8_lossy(&out.stdout);
-    let v: Value = text
-        .lines()
-        .rev()
-        .find_map(|l| serde_json::from_str(l).ok())
-        .unwrap_or_else(|| panic!("no summary: {text}"));
+    let v = summary(&out);
     println!("steady 8 m/s wind, bandwidth {omega}: {v}");
     v
 }
