@@ -472,7 +472,8 @@ impl VehicleControl {
         }
         match &self.settings.airframe {
             Some(lim) => {
-                let acc = airframe_limit(&cmd.acc, &state.vel, heading, lim);
+                // Split along the heading: the velocity through the air.
+                let acc = airframe_limit(&cmd.acc, &(state.vel - self.mpc.wind()), heading, lim);
                 // The MPC's next increment starts from what is actually flown.
                 self.mpc.reset(acc);
                 acc

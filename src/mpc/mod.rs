@@ -259,6 +259,11 @@ impl Mpc {
         };
     }
 
+    /// The air's velocity the speed limits are relative to ([`Mpc::set_wind`]).
+    pub fn wind(&self) -> Vec3 {
+        self.wind
+    }
+
     /// Forgets the previous command (after a pause in control).
     pub fn reset(&mut self, last: Vec3) {
         self.ipm.forget();

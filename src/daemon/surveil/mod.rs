@@ -17,6 +17,7 @@
 
 pub mod control;
 pub mod planner;
+pub mod wind;
 
 use std::sync::Arc;
 

@@ -24,6 +24,9 @@ use crate::world::World;
 /// Seconds (simulated) between reminders that there is no target.
 const NAG_S: f64 = 10.0;
 
+/// A change of the fleet's wind (m/s) beyond this builds the guidance again.
+const WIND_CHANGE_MPS: f64 = 1.0;
+
 /// What the current guidance was built for.
 struct Built {
     guidance: Box<dyn Guidance + Send>,
@@ -105,6 +108,8 @@ pub fn spawn(
                 pace(&shared, &cancel, started, period);
                 continue;
             }
+            // Planned in the air mass: the fleet's own wind estimate (still air without one).
+            let wind = super::wind::fleet_wind(snapshot.vehicles(), &active, now);
             let mut states: Vec<FwState> = Vec::with_capacity(active.len());
             let mut heights = Vec::with_capacity(active.len());
             for &i in &active {
@@ -112,7 +117,7 @@ pub fn spawn(
                 let att = v.attitude_at.is_some_and(|at| now - at <= fresh);
                 let age = v.at.map_or(0.0, |at| (now - at).max(0.0));
                 let s = fw_state(
-                    &v.state,
+                    &super::wind::through_the_air(&v.state, wind),
                     att.then_some(v.roll),
                     att.then_some(v.yaw),
                     age,
@@ -133,17 +138,19 @@ pub fn spawn(
                 continue;
             }
             let world_changed = world.has_changed().unwrap_or(false);
-            let stale_build = built
-                .as_ref()
-                .is_none_or(|b| b.target != fix || b.active != active);
+            let stale_build = built.as_ref().is_none_or(|b| {
+                let [dn, de] = [b.scenario.wind[0] - wind[0], b.scenario.wind[1] - wind[1]];
+                b.target != fix || b.active != active || dn.hypot(de) > WIND_CHANGE_MPS
+            });
             if world_changed || stale_build {
                 let w = world.borrow_and_update().clone();
                 let mut scenario = Scenario::new(active.len(), fix.pos, fix.vel, &w);
                 scenario.altitude = cfg.surveil.altitude;
                 scenario.zones = zones_at(&w, cfg.surveil.altitude);
                 scenario.starts = states.clone();
+                scenario.wind = wind;
                 let made = catch_unwind(AssertUnwindSafe(|| {
-                    guidance(cfg.surveil.guidance, &scenario)
+                    guidance(cfg.surveil.guidance, &scenario.seen_from_the_air(0.0))
                 }));
                 match made {
                     Ok(g) => {
@@ -167,11 +174,13 @@ pub fn spawn(
                 continue;
             };
             let dt = cfg.mpc.dt;
+            let t = now - fix.at;
+            let air = b.scenario.seen_from_the_air(t);
             let result = catch_unwind(AssertUnwindSafe(|| {
                 rollout(
                     b.guidance.as_mut(),
-                    &b.scenario,
-                    now - fix.at,
+                    &air,
+                    t,
                     &states,
                     &heights,
                     cfg.surveil.horizon_s,
@@ -185,7 +194,8 @@ pub fn spawn(
                 continue;
             };
             let mut refs = vec![None; snapshot.vehicles().len()];
-            for (&i, s) in active.iter().zip(samples) {
+            for (&i, mut s) in active.iter().zip(samples) {
+                super::wind::onto_the_ground(&mut s, b.scenario.wind, dt);
                 let r = Reference {
                     t0: now,
                     dt,

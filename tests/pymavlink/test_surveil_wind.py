@@ -1,0 +1,67 @@
+"""The surveil mission live in wind: two `skylane-sitl --model fixed-wing` PX4s in an 8 m/s
+wind (their ground tracks airspeed plus wind, their estimate sent as WIND_COV) and one
+`skylane run` with `mission.kind: surveil`, the target at the origin. skylane plans the fleet in
+the air mass from the vehicles' own wind estimate and flies the rollout carried back onto the
+ground. The judge: the GCS's own reading of each SITL's position and attitude through the
+camera model of tests/surveil_judge.py, after the approach."""
+
+import subprocess
+import sys
+
+from pymavlink import mavutil
+
+from conftest import PX4_OFFBOARD, ROOT, SITL, free_port
+from test_surveil_flight import APPROACH_S, FLEET, MIN_COVERAGE, SCALE, WATCH_S, Fleet
+
+sys.path.insert(0, str(ROOT / "tests"))
+
+SKYLANE = ROOT / "target" / "release" / "skylane"
+WIND = "8,0"  # toward the north, the fleet's heading at the start
+
+
+def test_two_fixed_wings_keep_the_target_in_view_in_an_8_mps_wind(tmp_path):
+    daemon_port, gcs_port = free_port(), free_port()
+    config = tmp_path / "surveil.yaml"
+    config.write_text(
+        f"""mission:
+  kind: surveil
+  auto_engage: true
+mavlink:
+  links: [udpin:127.0.0.1:{daemon_port}]
+control:
+  time_scale: {SCALE}
+surveil:
+  fleet: [{FLEET[0]}, {FLEET[1]}]
+  target: [0.0, 0.0]
+"""
+    )
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
+    log = tmp_path / "skylane.log"
+    procs = [subprocess.Popen([str(SKYLANE), "run", "--config", str(config)], stderr=log.open("w"))]
+    sitl_logs = []
+    for i, sysid in enumerate(FLEET):
+        err = tmp_path / f"sitl-{sysid}.log"
+        sitl_logs.append(err)
+        procs.append(subprocess.Popen(
+            [str(SITL), "--model", "fixed-wing", "--sysid", str(sysid), "--start", f"-800,{-300 + 600 * i},100",
+             "--heading", "0", "--speed", "22", "--time-scale", str(SCALE), "--autopilot", "px4", "--wind", WIND,
+             "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
+            stderr=err.open("w"),
+        ))
+    try:
+        fleet = Fleet(gcs)
+        fleet.pump(APPROACH_S)
+        coverage = fleet.coverage((0.0, 0.0), WATCH_S)
+        print(f"8 m/s wind: target in view {coverage:.2f} of the time after the approach")
+        assert coverage >= MIN_COVERAGE, f"target in view {coverage:.2f} of the time"
+        for sysid in FLEET:
+            assert fleet.share_in(PX4_OFFBOARD, sysid, APPROACH_S, APPROACH_S + WATCH_S) > 0.9
+    finally:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=10)
+    for err in sitl_logs:
+        text = err.read_text()
+        assert ", 0 collisions" in text, text[-600:]
+        assert ", 0 setpoints asking a fixed-wing for an airspeed beyond its airframe" in text, text[-600:]
