@@ -280,18 +280,26 @@ impl Mpc {
         self.last + t.unconstrained.fixed_rows::<3>(0)
     }
 
-    /// One control tick: the acceleration to apply now.
-    pub fn control(&mut self, state: &State, horizon: &Horizon) -> Command {
-        self.stats.ticks += 1;
-        let Terms {
-            free,
-            lin,
-            unconstrained,
-        } = self.axis.terms(state, &self.last, horizon);
+    /// This tick's cost terms with the program written for them, and the velocity through
+    /// the air the limits bound.
+    fn prepare(&mut self, state: &State, horizon: &Horizon) -> (Terms, Vec3) {
+        let terms = self.axis.terms(state, &self.last, horizon);
         let air_vel = state.vel - self.wind;
         let dir = direction(&air_vel, horizon);
         self.program
-            .update(&free, &self.last, &dir, dir.dot(&air_vel), &self.wind);
+            .update(&terms.free, &self.last, &dir, dir.dot(&air_vel), &self.wind);
+        (terms, air_vel)
+    }
+
+    /// One control tick: the acceleration to apply now.
+    pub fn control(&mut self, state: &State, horizon: &Horizon) -> Command {
+        self.stats.ticks += 1;
+        let (
+            Terms {
+                lin, unconstrained, ..
+            },
+            air_vel,
+        ) = self.prepare(state, horizon);
         let mut source = Source::Fallback;
         let mut iters = 0;
         if self.config.solver == SolverKind::Ipm {
@@ -337,15 +345,12 @@ impl Mpc {
         state: &State,
         horizon: &Horizon,
     ) -> (Option<Vec3>, Option<Vec3>) {
-        let Terms {
-            free,
-            lin,
-            unconstrained,
-        } = self.axis.terms(state, &self.last, horizon);
-        let air_vel = state.vel - self.wind;
-        let dir = direction(&air_vel, horizon);
-        self.program
-            .update(&free, &self.last, &dir, dir.dot(&air_vel), &self.wind);
+        let (
+            Terms {
+                lin, unconstrained, ..
+            },
+            _,
+        ) = self.prepare(state, horizon);
         let (mut a, mut b) = (Increments::zeros(), Increments::zeros());
         let ipm = self
             .ipm
