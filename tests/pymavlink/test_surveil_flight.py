@@ -33,6 +33,41 @@ MIN_COVERAGE = 0.75  # the orbiter keeps it in view nearly all the time once the
 NEAR_M = {FLEET[0]: 350.0, FLEET[1]: 800.0}
 
 
+def surveil_config(tmp_path, ports, target):
+    """A surveil mission's config for FLEET, listening on `ports`, the target at `target`."""
+    links = ", ".join(f"udpin:127.0.0.1:{p}" for p in ports)
+    config = tmp_path / "surveil.yaml"
+    config.write_text(
+        f"""mission:
+  kind: surveil
+  auto_engage: true
+mavlink:
+  links: [{links}]
+control:
+  time_scale: {SCALE}
+surveil:
+  fleet: [{FLEET[0]}, {FLEET[1]}]
+  target: [{target[0]}, {target[1]}]
+"""
+    )
+    return config
+
+
+def fleet_sitls(stack, daemon_port, gcs_port, extra=(), logs=None):
+    """FLEET's SITLs at the paper's start (UAV i at -800, -300 + 600 i, heading north), as
+    `stack`, with `extra` flags; their stderr into `logs/sitl-SYSID.log` (else dropped)."""
+    procs = []
+    for i, sysid in enumerate(FLEET):
+        err = (logs / f"sitl-{sysid}.log").open("w") if logs else subprocess.DEVNULL
+        procs.append(subprocess.Popen(
+            [str(SITL), "--model", "fixed-wing", "--sysid", str(sysid), "--start", f"-800,{-300 + 600 * i},100",
+             "--heading", "0", "--speed", "22", "--time-scale", str(SCALE), "--autopilot", stack, *extra,
+             "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
+            stderr=err,
+        ))
+    return procs
+
+
 class Fleet:
     """The newest LOCAL_POSITION_NED and ATTITUDE of each aircraft, as the GCS reads them."""
 
@@ -98,31 +133,12 @@ STACKS = {"px4": (PX4_OFFBOARD, PX4_HOLD), "ardupilot": (15, 15)}
 def test_two_fixed_wings_keep_a_moving_roi_in_view(tmp_path, stack):
     flying, stopped = STACKS[stack]
     daemon_port, cmd_port, gcs_port = free_port(), free_port(), free_port()
-    config = tmp_path / "surveil.yaml"
-    config.write_text(
-        f"""mission:
-  kind: surveil
-  auto_engage: true
-mavlink:
-  links: [udpin:127.0.0.1:{daemon_port}, udpin:127.0.0.1:{cmd_port}]
-control:
-  time_scale: {SCALE}
-surveil:
-  fleet: [{FLEET[0]}, {FLEET[1]}]
-  target: [{FIRST[0]}, {FIRST[1]}]
-"""
-    )
+    config = surveil_config(tmp_path, [daemon_port, cmd_port], FIRST)
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
     cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255, source_component=190)
     log = tmp_path / "skylane.log"
     procs = [subprocess.Popen([str(SKYLANE), "run", "--config", str(config)], stderr=log.open("w"))]
-    for i, sysid in enumerate(FLEET):
-        procs.append(subprocess.Popen(
-            [str(SITL), "--model", "fixed-wing", "--sysid", str(sysid), "--start", f"-800,{-300 + 600 * i},100",
-             "--heading", "0", "--speed", "22", "--time-scale", str(SCALE), "--autopilot", stack,
-             "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
-            stderr=subprocess.DEVNULL,
-        ))
+    procs += fleet_sitls(stack, daemon_port, gcs_port)
     try:
         fleet = Fleet(gcs)
         fleet.pump(APPROACH_S)

@@ -6,14 +6,11 @@ ground. The judge: the GCS's own reading of each SITL's position and attitude th
 camera model of tests/surveil_judge.py, after the approach."""
 
 import subprocess
-import sys
 
 from pymavlink import mavutil
 
-from conftest import PX4_OFFBOARD, ROOT, SITL, free_port
-from test_surveil_flight import APPROACH_S, FLEET, MIN_COVERAGE, SCALE, WATCH_S, Fleet
-
-sys.path.insert(0, str(ROOT / "tests"))
+from conftest import PX4_OFFBOARD, ROOT, free_port
+from test_surveil_flight import APPROACH_S, FLEET, MIN_COVERAGE, WATCH_S, Fleet, fleet_sitls, surveil_config
 
 SKYLANE = ROOT / "target" / "release" / "skylane"
 WIND = "8,0"  # toward the north, the fleet's heading at the start
@@ -21,33 +18,11 @@ WIND = "8,0"  # toward the north, the fleet's heading at the start
 
 def test_two_fixed_wings_keep_the_target_in_view_in_an_8_mps_wind(tmp_path):
     daemon_port, gcs_port = free_port(), free_port()
-    config = tmp_path / "surveil.yaml"
-    config.write_text(
-        f"""mission:
-  kind: surveil
-  auto_engage: true
-mavlink:
-  links: [udpin:127.0.0.1:{daemon_port}]
-control:
-  time_scale: {SCALE}
-surveil:
-  fleet: [{FLEET[0]}, {FLEET[1]}]
-  target: [0.0, 0.0]
-"""
-    )
+    config = surveil_config(tmp_path, [daemon_port], (0.0, 0.0))
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
     log = tmp_path / "skylane.log"
     procs = [subprocess.Popen([str(SKYLANE), "run", "--config", str(config)], stderr=log.open("w"))]
-    sitl_logs = []
-    for i, sysid in enumerate(FLEET):
-        err = tmp_path / f"sitl-{sysid}.log"
-        sitl_logs.append(err)
-        procs.append(subprocess.Popen(
-            [str(SITL), "--model", "fixed-wing", "--sysid", str(sysid), "--start", f"-800,{-300 + 600 * i},100",
-             "--heading", "0", "--speed", "22", "--time-scale", str(SCALE), "--autopilot", "px4", "--wind", WIND,
-             "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
-            stderr=err.open("w"),
-        ))
+    procs += fleet_sitls("px4", daemon_port, gcs_port, ["--wind", WIND], logs=tmp_path)
     try:
         fleet = Fleet(gcs)
         fleet.pump(APPROACH_S)
@@ -61,7 +36,7 @@ surveil:
             p.terminate()
         for p in procs:
             p.wait(timeout=10)
-    for err in sitl_logs:
-        text = err.read_text()
+    for sysid in FLEET:
+        text = (tmp_path / f"sitl-{sysid}.log").read_text()
         assert ", 0 collisions" in text, text[-600:]
         assert ", 0 setpoints asking a fixed-wing for an airspeed beyond its airframe" in text, text[-600:]
