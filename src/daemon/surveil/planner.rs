@@ -33,6 +33,8 @@ struct Built {
     scenario: Scenario,
     target: TargetFix,
     active: Vec<usize>,
+    /// The wind the guidance was built for (the scenario's follows the newest estimate).
+    wind: [f64; 2],
 }
 
 /// Starts the fleet planner thread.
@@ -139,7 +141,7 @@ pub fn spawn(
             }
             let world_changed = world.has_changed().unwrap_or(false);
             let stale_build = built.as_ref().is_none_or(|b| {
-                let [dn, de] = [b.scenario.wind[0] - wind[0], b.scenario.wind[1] - wind[1]];
+                let [dn, de] = [b.wind[0] - wind[0], b.wind[1] - wind[1]];
                 b.target != fix || b.active != active || dn.hypot(de) > WIND_CHANGE_MPS
             });
             if world_changed || stale_build {
@@ -159,6 +161,7 @@ pub fn spawn(
                             scenario,
                             target: fix,
                             active: active.clone(),
+                            wind,
                         })
                     }
                     Err(_) => {
@@ -174,6 +177,8 @@ pub fn spawn(
                 continue;
             };
             let dt = cfg.mpc.dt;
+            // The states, the air mass and the way back to the ground all in the newest wind.
+            b.scenario.wind = wind;
             let t = now - fix.at;
             let air = b.scenario.seen_from_the_air(t);
             let result = catch_unwind(AssertUnwindSafe(|| {
