@@ -142,7 +142,7 @@ fn fly(dir: &Path, seed: u64, level: &Level) -> Value {
     println!(
         "wind {:>2} m/s toward {:>3.0}° seed {seed}: reached {:<5} true clearance {:>5.2} m, \
          collisions {}, held at {:>5.1} s (engaged {:.1} s, held within {:.1} m; no headway \
-         {}, position jumps {}), {:.0} s",
+         {}, position jumps {}), {:.0} s, path error mean {:.2} max {:.2} m",
         level.wind_mps,
         toward.to_degrees().rem_euclid(360.0),
         v["reached"],
@@ -154,6 +154,8 @@ fn fly(dir: &Path, seed: u64, level: &Level) -> Value {
         v["no_headway"],
         v["position_jumps"],
         f("time_s"),
+        f("path_error_mean_m"),
+        f("path_error_max_m"),
     );
     v
 }

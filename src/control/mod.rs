@@ -345,6 +345,8 @@ impl VehicleControl {
                 let acc = match hold {
                     Some(at) => headway::hold_at(&at, state, self.disturbance(), &profile, dt),
                     None => {
+                        let push = self.disturbance().map_or(0.0, |d| d.norm());
+                        reference.set_authority(profile.a_max - push, profile.a_max, fixed_wing);
                         reference.horizon(state, dt, &mut self.horizon);
                         self.track(state, obs.heading, ev)
                     }
@@ -461,14 +463,14 @@ impl VehicleControl {
 
     /// The MPC on the horizon already filled in, then the airframe split (if any).
     fn track(&mut self, state: &State, heading: f64, ev: &mut Events) -> Vec3 {
+        // The MPC flies its own model; the command it answers carries the air's push
+        // against it, within the limit, and its acceleration limit is on that command.
+        let push = self.disturbance();
+        self.mpc.set_push(push.unwrap_or_else(Vec3::zeros));
         let cmd = self.mpc.control(state, &self.horizon);
         ev.fallback = cmd.source == Source::Fallback;
-        if let Some(d) = &self.disturbance {
-            // The MPC flies its own model; the command carries the air's push against it,
-            // within the limit.
-            let acc = cmd.acc - d.estimate();
-            let (n, a_max) = (acc.norm(), self.settings.profile.a_max);
-            return if n > a_max { acc * (a_max / n) } else { acc };
+        if push.is_some() {
+            return cmd.acc;
         }
         match &self.settings.airframe {
             Some(lim) => {

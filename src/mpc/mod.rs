@@ -134,7 +134,8 @@ pub enum Source {
 /// One tick's output.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Command {
-    /// Acceleration to apply until the next tick (finite, `|a| <= a_max`).
+    /// Acceleration to send until the next tick: the model's less the air's push (finite,
+    /// `|a| <= a_max`).
     pub acc: Vec3,
     /// Solver or fallback.
     pub source: Source,
@@ -175,6 +176,8 @@ pub struct Mpc {
     du: Increments,
     /// The air's velocity the speed limits are relative to (zero: ground speeds).
     wind: Vec3,
+    /// The acceleration the air adds to what is sent ([`Mpc::set_push`]).
+    push: Vec3,
 }
 
 impl Mpc {
@@ -230,6 +233,7 @@ impl Mpc {
             stats: MpcStats::default(),
             du: Increments::zeros(),
             wind: Vec3::zeros(),
+            push: Vec3::zeros(),
         })
     }
 
@@ -264,6 +268,19 @@ impl Mpc {
         self.wind
     }
 
+    /// The acceleration (m/s²) the air adds to whatever is sent, as estimated from now on:
+    /// the model's acceleration is the command plus it, so the acceleration limit bounds
+    /// the command, `a - push`, and [`Mpc::control`] answers the command. Zero (the default,
+    /// and for anything not finite): no push, the command is the model's acceleration. Held
+    /// within `a_max`.
+    pub fn set_push(&mut self, push: Vec3) {
+        self.push = if push.iter().all(|c| c.is_finite()) {
+            safety::clamp_norm(push, self.profile.a_max)
+        } else {
+            Vec3::zeros()
+        };
+    }
+
     /// Forgets the previous command (after a pause in control).
     pub fn reset(&mut self, last: Vec3) {
         self.ipm.forget();
@@ -286,8 +303,14 @@ impl Mpc {
         let terms = self.axis.terms(state, &self.last, horizon);
         let air_vel = state.vel - self.wind;
         let dir = direction(&air_vel, horizon);
-        self.program
-            .update(&terms.free, &self.last, &dir, dir.dot(&air_vel), &self.wind);
+        self.program.update(
+            &terms.free,
+            &self.last,
+            &dir,
+            dir.dot(&air_vel),
+            &self.wind,
+            &self.push,
+        );
         (terms, air_vel)
     }
 
@@ -333,8 +356,9 @@ impl Mpc {
         } else {
             self.last + self.du.fixed_rows::<3>(0)
         };
-        let acc = safety::limit(&raw, &air_vel, &self.profile, self.config.dt);
-        self.last = acc;
+        let acc = safety::limit_pushed(&raw, &self.push, &air_vel, &self.profile, self.config.dt);
+        // The model's acceleration: what is sent and what the air adds.
+        self.last = acc + self.push;
         Command { acc, source }
     }
 
@@ -382,5 +406,7 @@ fn direction(vel: &Vec3, horizon: &Horizon) -> Vec3 {
     }
 }
 
+#[cfg(test)]
+mod push_tests;
 #[cfg(test)]
 mod wind_tests;

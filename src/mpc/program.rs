@@ -10,7 +10,8 @@
 //!    or slowed by its autopilot's hold) gets a feasible program that climbs back to `v_min`
 //!    at full acceleration instead of an infeasible one. Without a minimum speed these rows
 //!    read `0 <= 1` (kept so that the program has one fixed shape);
-//! 3. `‖a_m‖ <= a_max`, m = 0..HU-1 (second-order cones of 4; later steps hold `a_{HU-1}`);
+//! 3. `‖a_m - push‖ <= a_max`, m = 0..HU-1 (second-order cones of 4; later steps hold
+//!    `a_{HU-1}`; `push` is the air's, zero unless estimated);
 //! 4. `‖v_k - wind‖ <= v_max` (second-order cones of 4), or, for a vehicle above `v_max`
 //!    now, what it surely slows to by step k (see [`Program::update`]).
 //!
@@ -277,17 +278,29 @@ impl Program {
     /// the airspeed along it now, and the wind `air` (the air's velocity, held over the
     /// horizon; zero: the speeds are ground speeds). The speed limits bound `v_k - air`. The
     /// ceiling at step k is `v_max`, or, above it now, what it surely slows to:
-    /// `along - 0.9 a_max (k - turn) dt`. The minimum-speed floor at step k is `v_min`, or, when the vehicle is too slow to reach
-    /// that, what it surely reaches: `along + 0.9 a_max (k - turn) dt`, where `turn` steps of
-    /// `du_max` suffice to swing any acceleration round to `a_max` along `dir`.
-    pub fn update(&mut self, free: &Stacked, u_prev: &Vec3, dir: &Vec3, along: f64, air: &Vec3) {
+    /// `along - 0.9 a_max (k - turn) dt`. The minimum-speed floor at step k is `v_min`, or, when
+    /// the vehicle is too slow to reach that, what it surely reaches: `along + 0.9 a_max (k -
+    /// turn) dt`, where `turn` steps of
+    /// `du_max` suffice to swing any acceleration round to `a_max` along `dir`. The air's
+    /// `push` (m/s², added to whatever is sent) centres the acceleration cones: the command
+    /// sent, `a_m - push`, is what `a_max` bounds, and the speeds' reach assumes only
+    /// `a_max - |push|`.
+    pub fn update(
+        &mut self,
+        free: &Stacked,
+        u_prev: &Vec3,
+        dir: &Vec3,
+        along: f64,
+        air: &Vec3,
+        push: &Vec3,
+    ) {
+        let reach_acc = REACH * (self.limits.a_max - push.norm()).max(0.0);
         self.dir = *dir;
         let vel = |k: usize, axis: usize| free[6 * (k - 1) + 3 + axis] - air[axis];
         for (row, &k) in VEL_STEPS.iter().enumerate() {
             if self.limits.v_min > 0.0 {
                 let dv = dir.x * vel(k, 0) + dir.y * vel(k, 1) + dir.z * vel(k, 2);
-                let reachable =
-                    along + REACH * self.limits.a_max * (k as f64 - self.turn_steps) * self.dt;
+                let reachable = along + reach_acc * (k as f64 - self.turn_steps) * self.dt;
                 let floor = if reachable.is_finite() {
                     self.limits.v_min.min(reachable)
                 } else {
@@ -300,7 +313,7 @@ impl Program {
             }
             // Above v_max now (a gust, a wind estimate that just changed): the ceiling is
             // what it surely slows to by step k, so the program stays feasible.
-            let slowed = along - REACH * self.limits.a_max * (k as f64 - self.turn_steps) * self.dt;
+            let slowed = along - reach_acc * (k as f64 - self.turn_steps) * self.dt;
             self.h[VEL0 + 4 * row] = if slowed.is_finite() {
                 self.limits.v_max.max(slowed)
             } else {
@@ -312,7 +325,7 @@ impl Program {
         }
         for m in 0..HU {
             for axis in 0..3 {
-                self.h[ACC0 + 4 * m + 1 + axis] = u_prev[axis];
+                self.h[ACC0 + 4 * m + 1 + axis] = u_prev[axis] - push[axis];
             }
         }
     }
@@ -374,6 +387,7 @@ mod tests {
                 &Vec3::new(0.6, 0.8, 0.0),
                 20.0,
                 &Vec3::zeros(),
+                &Vec3::new(0.5, 0.0, 0.0),
             );
             let x = SVector::<f64, NDU>::from_fn(|i, _| (i as f64 * 1.3).sin());
             let v = SVector::<f64, M>::from_fn(|i, _| (i as f64 * 0.7).cos());

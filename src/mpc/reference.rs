@@ -17,6 +17,9 @@ pub use super::fillet::TURN_SHARE;
 const LOOK_AHEAD: f64 = 80.0;
 /// Share of `a_max` used to slow down along the path.
 pub const BRAKE_SHARE: f64 = 0.5;
+/// The least share of its speed profile below cruise a push of the air slows the reference
+/// to ([`PathReference::set_authority`]).
+pub const MIN_SLOW_SHARE: f64 = 0.5;
 
 /// Reference positions and velocities at steps 1..=HZ ahead.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -110,6 +113,8 @@ pub struct PathReference {
     cruise: f64,
     brake: f64,
     creep: f64,
+    /// The share of the speed profile below cruise flown now ([`PathReference::set_authority`]).
+    slow_share: f64,
     loiter: Option<Loiter>,
     seg: usize,
     s_last: f64,
@@ -157,6 +162,7 @@ impl PathReference {
             cruise: profile.cruise,
             brake,
             creep: 0.3,
+            slow_share: 1.0,
             loiter: if profile.kind == ProfileKind::FixedWing {
                 loiter
             } else {
@@ -198,11 +204,26 @@ impl PathReference {
         self.loiter.as_ref()
     }
 
+    /// The acceleration (m/s²) left to the vehicle of its `a_max` after the air's push: the
+    /// corners' speeds were set for `TURN_SHARE` of `a_max` sideways, and where less is left
+    /// the speed profile below cruise (the corners, the stop, the braking to both) is flown at
+    /// `sqrt(left / (TURN_SHARE a_max))` of itself (at least [`MIN_SLOW_SHARE`]): the arcs'
+    /// sideways acceleration then fits in what is left. A fixed-wing keeps its profile (its
+    /// corner speeds are bounded below by its stall).
+    pub fn set_authority(&mut self, left: f64, a_max: f64, fixed_wing: bool) {
+        let want = TURN_SHARE * a_max;
+        self.slow_share = if fixed_wing || !(left.is_finite() && want > 0.0) || left >= want {
+            1.0
+        } else {
+            (left.max(0.0) / want).sqrt().max(MIN_SLOW_SHARE)
+        };
+    }
+
     /// Speed the profile asks for at arc length `s`.
     pub fn speed_at(&self, s: f64) -> f64 {
         let i = self.segment_of(s);
-        let v =
-            (self.cap[i + 1].powi(2) + 2.0 * self.brake * (self.cum[i + 1] - s).max(0.0)).sqrt();
+        let v = self.slow_share
+            * (self.cap[i + 1].powi(2) + 2.0 * self.brake * (self.cum[i + 1] - s).max(0.0)).sqrt();
         let v = v.min(self.cruise);
         if self.loiter.is_none() && s < self.length() {
             v.max(self.creep.min(self.cruise))
@@ -339,6 +360,28 @@ mod tests {
         assert!((r.progress() - 5.0).abs() < 1e-6, "{}", r.progress());
         r.horizon(&at(-0.2, 0.0), 0.02, &mut h);
         assert!((r.progress() - 5.0).abs() < 1e-6, "{}", r.progress());
+    }
+
+    #[test]
+    fn with_less_authority_left_the_corners_are_slower_and_the_legs_are_not() {
+        let p = Profile::multicopter();
+        let mut r = PathReference::new(&l_path(), &p, 10.0, None).unwrap();
+        let corner = r.speed_at(100.0);
+        // Enough left: as it was.
+        r.set_authority(TURN_SHARE * p.a_max, p.a_max, false);
+        assert!((r.speed_at(100.0) - corner).abs() < 1e-12);
+        // A quarter of the turn's share left: half the corner's speed, cruise on the leg.
+        r.set_authority(0.25 * TURN_SHARE * p.a_max, p.a_max, false);
+        assert!((r.speed_at(100.0) - 0.5 * corner).abs() < 1e-9);
+        assert!((r.speed_at(0.0) - p.cruise).abs() < 1e-9);
+        // Nothing left (or nonsense): never below the least share.
+        for left in [-3.0, f64::NAN] {
+            r.set_authority(left, p.a_max, false);
+            assert!(r.speed_at(100.0) >= MIN_SLOW_SHARE * corner - 1e-9);
+        }
+        // A fixed-wing keeps its profile.
+        r.set_authority(0.0, p.a_max, true);
+        assert!((r.speed_at(100.0) - corner).abs() < 1e-12);
     }
 
     #[test]

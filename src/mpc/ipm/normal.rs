@@ -240,6 +240,7 @@ mod tests {
             &dir,
             20.0,
             &crate::geometry::Vec3::zeros(),
+            &crate::geometry::Vec3::zeros(),
         );
         prog
     }

@@ -22,6 +22,7 @@ fn problem() -> (SMatrix<f64, NDU, NDU>, Program) {
         &Vec3::x(),
         20.0,
         &Vec3::zeros(),
+        &Vec3::zeros(),
     );
     // Axes alike and uncoupled, as the controller's cost is (H = H̄ ⊗ I₃).
     let hess = SMatrix::<f64, NDU, NDU>::from_fn(|i, j| match (i % 3 == j % 3, i == j) {
