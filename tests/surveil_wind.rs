@@ -3,7 +3,9 @@
 //! parallel. With the wind toward the north and the east coverage stays within 2 points of
 //! the calm figure; toward the south and the west it is 3-4 points below (README, "Surveillance
 //! in wind"), and stays above 85 % (it was 76-78 % before the orbit's radius came from the
-//! camera's geometry). Run alone: `cargo test --release --test surveil_wind -- --nocapture`.
+//! camera's geometry); the loss is all in the approach (into the air mass's chase of the
+//! target): over the four directions, and in each from 60 s on, coverage is within 2 points of
+//! calm. Run alone: `cargo test --release --test surveil_wind -- --nocapture`.
 // clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
 #![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
@@ -11,8 +13,12 @@ mod common;
 
 use serde_json::Value;
 
-/// Coverage (0..1) of one run in `wind` ("N,E").
-fn coverage(wind: &'static str) -> f64 {
+/// Seconds after which the fleet has come from its start 850 m away and settled round the
+/// target in every direction of the wind (the last blind spell toward the south ends 43 s in).
+const SETTLED_S: f64 = 60.0;
+
+/// Coverage (0..1) of one run in `wind` ("N,E"): over the whole run, and from [`SETTLED_S`].
+fn coverage(wind: &'static str) -> (f64, f64) {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("run.json");
     let out = common::skylane(&[
@@ -31,8 +37,27 @@ fn coverage(wind: &'static str) -> f64 {
     );
     let run: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let c = run["summary"]["coverage"].as_f64().unwrap_or(f64::NAN);
-    println!("wind {wind}: coverage {:.1} %", c * 100.0);
-    c
+    let settled: Vec<bool> = run["trajectory"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["t"].as_f64().unwrap_or(f64::NAN) >= SETTLED_S)
+        .map(|s| {
+            s["vehicles"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|v| v["in_view"] == true)
+        })
+        .collect();
+    assert!(!settled.is_empty());
+    let after = settled.iter().filter(|&&v| v).count() as f64 / settled.len() as f64;
+    println!(
+        "wind {wind}: coverage {:.1} %, from {SETTLED_S} s {:.1} %",
+        c * 100.0,
+        after * 100.0
+    );
+    (c, after)
 }
 
 #[test]
@@ -42,13 +67,22 @@ fn in_an_8_mps_wind_the_fleet_keeps_the_target_in_view() {
         .iter()
         .map(|&w| std::thread::spawn(move || coverage(w)))
         .collect();
-    let c: Vec<f64> = runs.into_iter().map(|r| r.join().unwrap()).collect();
-    let calm = c[0];
+    let c: Vec<(f64, f64)> = runs.into_iter().map(|r| r.join().unwrap()).collect();
+    let (calm, calm_after) = c[0];
     assert!(calm > 0.9, "calm {calm}");
-    for (w, cov) in winds.iter().zip(&c).skip(1).take(2) {
+    for (w, (cov, _)) in winds.iter().zip(&c).skip(1).take(2) {
         assert!(*cov >= calm - 0.02, "wind {w}: {cov} against calm {calm}");
     }
-    for (w, cov) in winds.iter().zip(&c).skip(3) {
+    for (w, (cov, _)) in winds.iter().zip(&c).skip(3) {
         assert!(*cov >= 0.85, "wind {w}: {cov}");
+    }
+    // Over the four directions, and in every one once settled, within 2 points of calm.
+    let mean = c[1..].iter().map(|(cov, _)| cov).sum::<f64>() / 4.0;
+    assert!(mean >= calm - 0.02, "mean {mean} against calm {calm}");
+    for (w, (_, after)) in winds.iter().zip(&c).skip(1) {
+        assert!(
+            *after >= calm_after - 0.02,
+            "wind {w}: {after} from {SETTLED_S} s against calm {calm_after}"
+        );
     }
 }
