@@ -49,6 +49,9 @@ mpc:
                             # the air's push (wind, drag) estimated from the telemetry at this
                             # bandwidth while the autopilot flies skylane's setpoints (1.5
                             # measured best, see README "What skylane does in wind"); 0 = off
+  estimate_sigmas: 3.0      # 0..=10: a multicopter holds while this many of the autopilot's
+                            # reported position deviations (PX4's ODOMETRY) exceed half the
+                            # planning buffer, until they fit again for 5 s; 0 = not judged
 
 mavlink:
   links:                    # the first is the autopilot's; others e.g. a ground station's

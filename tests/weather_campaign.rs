@@ -210,9 +210,9 @@ fn in_14_mps_a_flight_that_cannot_make_headway_says_so_and_holds() {
     assert!(said - engaged <= 10.0, "{head}");
 }
 
-/// City 1 flown in still air with the SITL's `--glitch` (at, north, east): the demo's summary
-/// and its journal (stderr).
-fn glitch_flight(glitch: &str) -> (Value, String) {
+/// City 1 flown in still air with the SITL's estimate fault `flag` (`--glitch T,N,E`,
+/// `--gps-loss T,D`) at `value`: the demo's summary and its journal (stderr).
+fn estimate_flight(flag: &str, value: &str) -> (Value, String) {
     let dir = tempfile::tempdir().unwrap();
     let world = city(1);
     let file = dir.path().join("city.yaml");
@@ -234,11 +234,11 @@ fn glitch_flight(glitch: &str) -> (Value, String) {
         "--json",
         "--svg",
         svg.to_str().unwrap(),
-        "--glitch",
-        glitch,
+        flag,
+        value,
     ]);
     let v = summary(&out);
-    println!("glitch {glitch}: {v}");
+    println!("{flag} {value}: {v}");
     (v, String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
@@ -246,7 +246,7 @@ fn glitch_flight(glitch: &str) -> (Value, String) {
 fn a_large_step_of_the_position_estimate_is_said_and_held_clear_of_the_buildings() {
     // Still air; 40 s into the flight the estimate steps 20 m east (a GPS glitch): flying on
     // would carry the true track 20 m off the plan, across the 15 m buffer.
-    let (v, journal) = glitch_flight("40,0,20");
+    let (v, journal) = estimate_flight("--glitch", "40,0,20");
     assert_eq!(v["position_jumps"], 1, "{v}");
     assert_eq!(v["reached"], false, "{v}");
     assert_eq!(v["holds_ended"], 0, "{v}");
@@ -267,7 +267,7 @@ fn a_large_step_of_the_position_estimate_is_said_and_held_clear_of_the_buildings
 #[test]
 fn after_a_5_m_step_the_flight_holds_then_flies_on_and_arrives() {
     // Within half the buffer: whichever estimate is wrong, 10 m of the 15 m stay.
-    let (v, journal) = glitch_flight("40,5,0");
+    let (v, journal) = estimate_flight("--glitch", "40,5,0");
     assert_eq!(v["position_jumps"], 1, "{v}");
     assert_eq!(v["holds_ended"], 1, "{v}");
     assert_eq!(v["reached"], true, "{v}");
@@ -283,6 +283,26 @@ fn after_a_5_m_step_the_flight_holds_then_flies_on_and_arrives() {
     assert!((40.0..42.0).contains(&held_at), "{v}");
     let clearance = v["true_clearance_m"].as_f64().unwrap_or(f64::NAN);
     assert!(clearance >= BUFFER_M - 2.0 - 5.0, "{v}");
+}
+
+#[test]
+fn without_gps_the_uncertain_estimate_is_said_and_held_then_flown_on_to_the_goal() {
+    // 40 s in, GPS is lost for 20 s: the estimate drifts 0.3 m/s and its reported deviation
+    // grows 0.5 m/s, past the 2.5 m that 3 deviations in half the 15 m buffer allow at 45 s.
+    // At 60 s it steps back onto GPS (6 m, within half the buffer).
+    let (v, journal) = estimate_flight("--gps-loss", "40,20");
+    assert_eq!(v["uncertain"], 1, "{v}");
+    assert_eq!(v["position_jumps"], 1, "{v}");
+    assert_eq!(v["reached"], true, "{v}");
+    assert_eq!(v["collisions"], 0, "{v}");
+    assert!(
+        journal.contains("the position estimate is uncertain"),
+        "{journal}"
+    );
+    let held_at = v["held_at_s"].as_f64().unwrap_or(f64::NAN);
+    assert!((44.0..47.0).contains(&held_at), "{v}");
+    let clearance = v["true_clearance_m"].as_f64().unwrap_or(f64::NAN);
+    assert!(clearance >= BUFFER_M - 2.0 - 6.0, "{v}");
 }
 
 /// The default city's demo flight (2.8 km) in a steady 8 m/s wind (drag 0.2/s, no gusts, no

@@ -2,20 +2,23 @@
 //! mean wind with seeded Ornstein-Uhlenbeck gusts, linear drag against the air, a first-order
 //! lag between the acceleration asked for and the one achieved, and the estimator's error on
 //! what the telemetry reports (a slow wander of the position, white noise on the velocity, and
-//! one position step at a set time, as after a GPS glitch or an EKF reset). The default,
+//! one position step at a set time, as after a GPS glitch or an EKF reset; a spell without GPS,
+//! [`crate::gps_loss`], and the horizontal deviation the estimator reports). The default,
 //! [`AirConfig::default`], is still air and an ideal airframe: the double integrator exactly as
 //! before. Times are simulated seconds; every draw comes from the vehicle's own seeded stream.
 //!
 //! The vehicle's true state (what collisions are judged on) moves by the physics here; the
 //! autopilot's controllers and the telemetry see [`Air::sensed`].
 //!
-//! A leaf: it imports nothing of the crate.
+//! Imports only `gps_loss` of the crate.
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::State;
+
+use crate::gps_loss::{DeadReckoning, GpsLoss};
 
 /// The gusts' correlation time when `--gust` gives none, seconds.
 pub const GUST_TAU_S: f64 = 3.0;
@@ -64,6 +67,8 @@ pub struct AirConfig {
     pub position_noise_m: f64,
     /// One position step in the telemetry.
     pub glitch: Option<Glitch>,
+    /// One spell without GPS.
+    pub gps_loss: Option<GpsLoss>,
 }
 
 impl AirConfig {
@@ -101,6 +106,15 @@ impl AirConfig {
                 return bad("glitch", "needs a time >= 0 s and a step of at most 10 km");
             }
         }
+        if self.gps_loss.is_some_and(|l| !l.is_valid()) {
+            return bad(
+                "gps_loss",
+                &format!(
+                    "needs a time >= 0 s and a length in (0, {}] s",
+                    crate::gps_loss::MAX_LOSS_S
+                ),
+            );
+        }
         Ok(())
     }
 }
@@ -116,6 +130,7 @@ pub struct Air {
     achieved: Vec3,
     glitched: bool,
     resets: u8,
+    reckoning: DeadReckoning,
 }
 
 /// An Ornstein-Uhlenbeck step of `x` (stationary rms `rms`, correlation time `tau`) over `dt`,
@@ -141,6 +156,11 @@ impl Air {
             achieved: Vec3::zeros(),
             glitched: false,
             resets: 0,
+            // Its own stream, so the other draws are the same with or without a spell.
+            reckoning: DeadReckoning::new(
+                ChaCha8Rng::seed_from_u64(seed ^ 0x6e55_0000_0000_0002)
+                    .gen_range(0.0..std::f64::consts::TAU),
+            ),
         }
     }
 
@@ -195,14 +215,29 @@ impl Air {
                 self.velocity_noise[i] = sigma * n;
             }
         }
-        match self.cfg.glitch {
+        let mut step = match self.cfg.glitch {
             Some(g) if !self.glitched && t >= g.at_s => {
                 self.glitched = true;
                 self.resets = self.resets.wrapping_add(1);
                 Some(Vec3::new(g.north, g.east, 0.0))
             }
             _ => None,
+        };
+        if let Some(back) = self
+            .cfg
+            .gps_loss
+            .and_then(|l| self.reckoning.advance(&l, t, dt))
+        {
+            self.resets = self.resets.wrapping_add(1);
+            step = Some(step.unwrap_or_else(Vec3::zeros) + back);
         }
+        step
+    }
+
+    /// The horizontal standard deviation the estimator reports for its position now, metres:
+    /// the wander's rms, grown while GPS is lost.
+    pub fn position_sigma(&self) -> f64 {
+        self.cfg.position_noise_m.hypot(self.reckoning.growth())
     }
 
     /// The acceleration the airframe achieves over a step of `dt` when `commanded` is asked
@@ -224,7 +259,7 @@ impl Air {
 
     /// What the estimator reports for the true state `s`.
     pub fn sensed(&self, s: &State) -> State {
-        let mut pos = s.pos + self.wander;
+        let mut pos = s.pos + self.wander + self.reckoning.drift();
         if let Some(g) = self.cfg.glitch.filter(|_| self.glitched) {
             pos += Vec3::new(g.north, g.east, 0.0);
         }
@@ -377,5 +412,35 @@ mod tests {
             east: 0.0,
         });
         assert_eq!(bad(AirConfig { glitch, ..base }), Some("glitch"));
+        let gps_loss = Some(GpsLoss {
+            at_s: 1.0,
+            for_s: -2.0,
+        });
+        assert_eq!(bad(AirConfig { gps_loss, ..base }), Some("gps_loss"));
+    }
+
+    #[test]
+    fn without_gps_the_estimate_drifts_its_deviation_grows_and_it_resets_once() {
+        let cfg = AirConfig {
+            position_noise_m: 0.5,
+            gps_loss: Some(GpsLoss {
+                at_s: 2.0,
+                for_s: 10.0,
+            }),
+            ..AirConfig::default()
+        };
+        let mut air = Air::new(cfg, 3);
+        let dt = 0.05;
+        let mut steps = 0;
+        let mut widest: f64 = 0.0;
+        for k in 0..400 {
+            let t = k as f64 * dt;
+            steps += usize::from(air.advance(t, dt).is_some());
+            widest = widest.max(air.position_sigma());
+        }
+        assert_eq!((steps, air.resets()), (1, 1));
+        // 0.5 m usually, sqrt(0.5^2 + (0.5 * 10)^2) at the spell's end.
+        assert!((widest - 0.5f64.hypot(5.0)).abs() < 0.05, "{widest}");
+        assert!((air.position_sigma() - 0.5).abs() < 1e-12);
     }
 }

@@ -7,7 +7,7 @@
 //! The modules form layers, each importing only those below it (no import circle; every
 //! module's opening comment says what it may import):
 //!
-//! 1. leaves: `air` (and its flags, `weather_args`), `clock`, `codec`, `earth`, `faults`, `setpoint`, `link`;
+//! 1. leaves: `gps_loss`, then `air` (and its flags, `weather_args`), `clock`, `codec`, `earth`, `faults`, `setpoint`, `link`;
 //! 2. the airframes: `fixed_wing`, then `vehicle`; the messages: `telemetry`;
 //! 3. the personalities: `stack` (PX4, ArduPilot behind one `Personality` interface);
 //! 4. what a stack holds: `params`, `fence`, then `mission`; the pacing and the recording:
@@ -24,6 +24,7 @@ pub mod earth;
 pub mod faults;
 pub mod fence;
 pub mod fixed_wing;
+pub mod gps_loss;
 pub mod link;
 pub mod mission;
 pub mod pace;

@@ -378,7 +378,7 @@ fn flag_of(field: &str) -> String {
         "faults.duplicate" => "--duplicate",
         "faults.reorder" => "--reorder",
         "faults.latency" => "--latency-ms",
-        "air" => "--wind, --gust, --drag, --lag, --position-noise and --glitch",
+        "air" => "--wind, --gust, --drag, --lag, --position-noise, --glitch and --gps-loss",
         f if f.starts_with("home.") => "--origin",
         f if f.starts_with("ekf_origin.") => "--ekf-origin",
         "ekf_origin_after" => "--ekf-origin-after",

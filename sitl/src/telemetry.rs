@@ -80,9 +80,22 @@ pub fn odometry(v: &SimVehicle, time_usec: u64, earth: &Earth) -> Option<MavMess
         frame_id: MavFrame::MAV_FRAME_LOCAL_NED,
         child_frame_id: MavFrame::MAV_FRAME_BODY_FRD,
         reset_counter: v.air.resets(),
+        pose_covariance: pose_covariance(v.air.position_sigma()),
         estimator_type: MavEstimatorType::MAV_ESTIMATOR_TYPE_AUTOPILOT,
         ..ODOMETRY_DATA::default()
     }))
+}
+
+/// ODOMETRY's pose covariance as PX4 fills it (`MavlinkStreamOdometry::send`): the position's
+/// variances on the diagonal (entries 0, 6, 11 of the upper triangle), the rest NaN; `sigma`
+/// is the horizontal standard deviation (the vertical is [`crate::air::VERTICAL_SHARE`] of it).
+fn pose_covariance(sigma: f64) -> [f32; 21] {
+    let mut c = [f32::NAN; 21];
+    let var = (sigma * sigma) as f32;
+    c[0] = var;
+    c[6] = var;
+    c[11] = ((sigma * crate::air::VERTICAL_SHARE).powi(2)) as f32;
+    c
 }
 
 /// ATTITUDE of a fixed-wing (`None` for the double integrator): roll = bank, pitch 0,

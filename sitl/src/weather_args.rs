@@ -1,4 +1,5 @@
-//! The weather flags (`--wind`, `--gust`, `--drag`, `--lag`, `--position-noise`, `--glitch`)
+//! The weather flags (`--wind`, `--gust`, `--drag`, `--lag`, `--position-noise`, `--glitch`,
+//! `--gps-loss`)
 //! as one set of command-line arguments, so `skylane-sitl` and `skylane demo` take the same
 //! words for the same air ([`WeatherArgs::air`]).
 //!
@@ -7,6 +8,7 @@
 use skylane_model::geometry::Vec3;
 
 use crate::air::{AirConfig, GUST_TAU_S, Glitch};
+use crate::gps_loss::GpsLoss;
 
 /// The air a SITL vehicle flies in, from the command line (default: still air, an ideal
 /// airframe, exact telemetry).
@@ -34,6 +36,11 @@ pub struct WeatherArgs {
     /// GPS glitch or an EKF reset.
     #[arg(long, value_parser = parse_glitch, allow_hyphen_values = true)]
     pub glitch: Option<Glitch>,
+    /// GPS lost T,D: from simulated second T for D seconds the estimate dead-reckons (its
+    /// error drifts 0.3 m/s, the horizontal deviation it reports grows 0.5 m/s), then steps
+    /// back onto GPS (one reset).
+    #[arg(long, value_parser = parse_gps_loss)]
+    pub gps_loss: Option<GpsLoss>,
 }
 
 impl WeatherArgs {
@@ -48,6 +55,7 @@ impl WeatherArgs {
             lag_s: self.lag,
             position_noise_m: self.position_noise,
             glitch: self.glitch,
+            gps_loss: self.gps_loss,
         }
     }
 }
@@ -63,6 +71,7 @@ pub fn flag_of(field: &str) -> &'static str {
         "lag" => "--lag",
         "position_noise" => "--position-noise",
         "glitch" => "--glitch",
+        "gps_loss" => "--gps-loss",
         _ => "a weather flag",
     }
 }
@@ -97,6 +106,12 @@ fn parse_glitch(s: &str) -> anyhow::Result<Glitch> {
     let [at_s, north, east] =
         skylane_model::parse::numbers::<3>(s, "T,N,E").map_err(anyhow::Error::msg)?;
     Ok(Glitch { at_s, north, east })
+}
+
+/// Parses `--gps-loss T,D`.
+fn parse_gps_loss(s: &str) -> anyhow::Result<GpsLoss> {
+    let [at_s, for_s] = skylane_model::parse::numbers::<2>(s, "T,D").map_err(anyhow::Error::msg)?;
+    Ok(GpsLoss { at_s, for_s })
 }
 
 #[cfg(test)]

@@ -45,6 +45,11 @@ fn config(seed: u64, model: VehicleModel) -> SitlConfig {
                 lag_s: 0.2,
                 position_noise_m: 0.5,
                 glitch: None,
+                // The dead reckoning's drift is drawn from the seed too.
+                gps_loss: Some(skylane_sitl::gps_loss::GpsLoss {
+                    at_s: 1.0,
+                    for_s: 2.0,
+                }),
             },
             VehicleModel::FixedWing(_) => AirConfig::default(),
         },

@@ -164,6 +164,7 @@ impl Summary {
                 "no_headway": c.no_headway,
                 "position_jumps": c.position_jumps,
                 "holds_ended": c.holds_ended,
+                "uncertain": c.uncertain,
                 "engaged_at_s": self.air.engaged_at_s,
                 "held_at_s": self.air.held_at_s,
                 "held_within_m": self.air.held_within_m,

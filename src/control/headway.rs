@@ -169,6 +169,17 @@ impl Headway {
         self.window = None;
     }
 
+    /// Holds (still) at least until `until` (simulated seconds): a pinned hold keeps its
+    /// point and ends no sooner (one that waits for a reset keeps waiting); otherwise, as
+    /// [`Headway::pin`] at `at`.
+    pub fn hold_steady(&mut self, at: Vec3, until: f64) {
+        if !self.pinned {
+            self.pin(at, Some(until));
+        } else if let Some(t) = self.steady_at.as_mut() {
+            *t = t.max(until);
+        }
+    }
+
     /// The shortest hold before room may end it (seconds).
     fn backoff(&self) -> f64 {
         let doublings = self.losses.saturating_sub(1).min(8);

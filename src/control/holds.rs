@@ -4,7 +4,8 @@
 
 use super::headway::{Headway, HeadwayChange, Sample};
 use super::jump::{PositionStep, STEADY_S, StepHold};
-use super::{Observation, VehicleControl};
+use super::uncertain::UncertainChange;
+use super::{Events, Observation, VehicleControl};
 use crate::geometry::Vec3;
 
 impl VehicleControl {
@@ -42,13 +43,31 @@ impl VehicleControl {
         }
     }
 
+    /// The position estimate's watches on a fresh sample: a step ([`Self::watch_jumps`]), the
+    /// stack's reset report, and its reported accuracy. While the estimate is uncertain
+    /// ([`super::uncertain`]) a multicopter holds where it is said to be, until
+    /// [`STEADY_S`] after its deviation is back within what the buffer holds.
+    pub(super) fn watch_estimate(&mut self, obs: &Observation, ev: &mut Events) {
+        (ev.position_jump, ev.estimator_reset) = self.watch_jumps(obs);
+        let sigmas = self.settings.mpc.estimate_sigmas;
+        ev.uncertain = self
+            .uncertain
+            .judge(obs.position_sigma, self.buffer_m, sigmas);
+        // Held through the sample that finds it accurate again, so the wait starts there.
+        let ended = matches!(ev.uncertain, UncertainChange::Ended { .. });
+        let held = self.uncertain.uncertain() || ended;
+        if let (true, Some(h), Some(at)) = (held, self.headway.as_mut(), obs.at) {
+            h.hold_steady(obs.state.pos, at + STEADY_S);
+        }
+    }
+
     /// A new telemetry sample that stepped more than [`super::jump::JUMP_M`] from where its
     /// velocity put it: the step (said by the daemon), and how the vehicle holds (a
     /// multicopter where it is now said to be, [`StepHold`]; a fixed-wing cannot stop).
     /// Also true when the stack's reset counter (ODOMETRY's) just changed. A reported reset
     /// does not make the new estimate the right one (an EKF resets to a glitching GPS too):
     /// it names the step, the hold is by its size all the same.
-    pub(super) fn watch_jumps(&mut self, obs: &Observation) -> (Option<PositionStep>, bool) {
+    fn watch_jumps(&mut self, obs: &Observation) -> (Option<PositionStep>, bool) {
         let Some(at) = obs.at else {
             return (None, false);
         };

@@ -30,6 +30,7 @@ mod holds;
 pub mod jump;
 pub mod streams;
 mod tick_io;
+pub mod uncertain;
 pub mod vtol;
 
 pub use carrot::{
@@ -39,7 +40,7 @@ pub use carrot::{
 pub use dialect::{Airframe, AutopilotChoice, Dialect, Identity, Refusal, SetpointKind};
 pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
 pub use streams::{MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
-pub use tick_io::{Events, Guide, Observation, Tick, Track, WIND_MAX_AGE_S};
+pub use tick_io::{Events, Guide, Observation, SIGMA_MAX_AGE_S, Tick, Track, WIND_MAX_AGE_S};
 pub use vtol::{VtolState, Withheld, WithheldChange};
 
 use skylane_model::fixed_wing::FwLimits;
@@ -51,6 +52,7 @@ use crate::vehicle::{Profile, ProfileKind, State};
 use disturbance::DisturbanceObserver;
 use headway::{Headway, Sample};
 use jump::JumpWatch;
+use uncertain::UncertainWatch;
 
 /// A rollout reference is flown only while it reaches this far (seconds) past now: a shorter
 /// one means the planner stalled.
@@ -137,8 +139,10 @@ pub struct VehicleControl {
     disturbance: Option<DisturbanceObserver>,
     /// The judge of headway against the air (multicopters only, [`headway`]).
     headway: Option<Headway>,
-    /// The watch for steps in the position estimate ([`jump`]), and the flown plan's buffer.
+    /// The watches for steps in the position estimate ([`jump`]) and for its reported
+    /// accuracy ([`uncertain`]), and the flown plan's buffer.
     jumps: JumpWatch,
+    uncertain: UncertainWatch,
     buffer_m: f64,
 }
 
@@ -184,6 +188,7 @@ impl VehicleControl {
             disturbance,
             headway,
             jumps: JumpWatch::default(),
+            uncertain: UncertainWatch::default(),
             buffer_m: 0.0,
         })
     }
@@ -281,7 +286,7 @@ impl VehicleControl {
             return tick;
         }
         ev.fresh = true;
-        (ev.position_jump, ev.estimator_reset) = self.watch_jumps(obs);
+        self.watch_estimate(obs, ev);
         if self.stale {
             self.stale = false;
             ev.resumed = true;

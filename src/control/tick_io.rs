@@ -4,6 +4,7 @@
 
 use super::headway::HeadwayChange;
 use super::jump::PositionStep;
+use super::uncertain::UncertainChange;
 use super::{Change, EngageCommand, Identity, StreamRequest, VtolState, WithheldChange};
 use crate::geometry::Vec3;
 use crate::mpc::reference::PathReference;
@@ -37,7 +38,13 @@ pub struct Observation {
     pub wind: Option<Vec3>,
     /// The estimator's reset count (ODOMETRY `reset_counter`; `None`: the stack sends none).
     pub resets: Option<u8>,
+    /// The estimator's fresh horizontal standard deviation of the position, metres (ODOMETRY's
+    /// covariance; `None`: not given, or older than [`SIGMA_MAX_AGE_S`]).
+    pub position_sigma: Option<f64>,
 }
+
+/// An estimator's deviation older than this (simulated seconds) is not judged by.
+pub const SIGMA_MAX_AGE_S: f64 = 2.0;
 
 /// A wind estimate older than this (simulated seconds) is not flown by: a fixed-wing's speed
 /// limits then bound its ground speed, as in still air.
@@ -85,6 +92,9 @@ pub struct Events {
     /// The stack just reported an estimator reset (ODOMETRY's `reset_counter` changed): a
     /// step near it is the estimator's own correction.
     pub estimator_reset: bool,
+    /// The estimator's reported deviation just went over what the buffer holds (the vehicle
+    /// holds) or back under it ([`super::uncertain`]).
+    pub uncertain: UncertainChange,
     /// The vehicle holds where it is for want of headway or after a position step, instead of
     /// flying its path (a state).
     pub holding: bool,

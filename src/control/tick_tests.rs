@@ -51,3 +51,42 @@ fn a_tick_starts_from_the_state_carried_to_it_under_the_last_setpoint() {
     // v = 5 + 0.04 * (-4) = 4.84, braked at -0.8 v.
     assert!((late.x - (-0.8 * 4.84)).abs() < 1e-9, "{late:?}");
 }
+
+#[test]
+fn an_uncertain_estimate_holds_until_its_deviation_is_back_for_five_seconds() {
+    use super::tests::PX4_OFFBOARD;
+    use super::uncertain::UncertainChange;
+    let (mut r, g) = ahead();
+    let mut c = VehicleControl::new(settings(false)).unwrap();
+    c.set_planning_buffer(15.0);
+    // Flown (armed, OFFBOARD); the deviation 0.5 m, then 3 m (over the 2.5 m that three of
+    // them in half of 15 m allow) from 2 s to 6 s, then 0.5 m again.
+    let sigma = |t: f64| if (2.0..6.0).contains(&t) { 3.0 } else { 0.5 };
+    let mut starts = Vec::new();
+    let mut ends = Vec::new();
+    let mut held = Vec::new();
+    for k in 0..300 {
+        let now = k as f64 * DT;
+        let obs = Observation {
+            armed: true,
+            custom_mode: PX4_OFFBOARD,
+            position_sigma: Some(sigma(now)),
+            ..hovering(now)
+        };
+        let t = c.tick(now, &obs, Guide::Path(&mut r, g));
+        match t.events.uncertain {
+            UncertainChange::Started { .. } => starts.push(now),
+            UncertainChange::Ended { .. } => ends.push(now),
+            UncertainChange::None => {}
+        }
+        held.push((now, t.events.holding));
+    }
+    assert_eq!(starts.len(), 1, "{starts:?}");
+    assert_eq!(ends.len(), 1, "{ends:?}");
+    assert!((starts[0] - 2.0).abs() < 1e-6 && (ends[0] - 6.0).abs() < 1e-6);
+    // Held from the start of it to 5 s after its end, and not before or after.
+    for (now, holding) in held {
+        let want = (2.0..11.0 - 1e-6).contains(&now);
+        assert_eq!(holding, want, "at {now:.2} s");
+    }
+}

@@ -59,6 +59,9 @@ pub struct Counters {
     pub position_jumps: AtomicU64,
     /// Holds that ended by themselves: headway back, or the estimate steady after a step.
     pub holds_ended: AtomicU64,
+    /// Times the estimator's reported deviation went over what the buffer holds
+    /// ([`crate::control::uncertain`]).
+    pub uncertain: AtomicU64,
 }
 
 /// A copy of the counters.
@@ -91,6 +94,7 @@ pub struct CounterSnapshot {
     pub no_headway: u64,
     pub position_jumps: u64,
     pub holds_ended: u64,
+    pub uncertain: u64,
 }
 
 impl Counters {
@@ -124,6 +128,7 @@ impl Counters {
             no_headway: g(&self.no_headway),
             position_jumps: g(&self.position_jumps),
             holds_ended: g(&self.holds_ended),
+            uncertain: g(&self.uncertain),
         }
     }
 }

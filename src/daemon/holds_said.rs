@@ -1,7 +1,8 @@
 //! What the daemon says when a vehicle holds: the air leaves it no headway, and when it flies
-//! on ([`crate::control::headway`]); the position estimate stepped ([`crate::control::jump`]).
-//! A journal line with the figures, a STATUSTEXT to every peer, and the `no_headway`,
-//! `position_jumps` and `holds_ended` counters.
+//! on ([`crate::control::headway`]); the position estimate stepped ([`crate::control::jump`]);
+//! the estimator reports a deviation beyond what the buffer holds
+//! ([`crate::control::uncertain`]). A journal line with the figures, a STATUSTEXT to every
+//! peer, and the `no_headway`, `position_jumps`, `uncertain` and `holds_ended` counters.
 
 use std::sync::atomic::Ordering;
 
@@ -12,6 +13,7 @@ use super::{Outgoing, Shared};
 use crate::control::Events;
 use crate::control::headway::{HeadwayChange, NoHeadway, ROOM_SHARE, WINDOW_S};
 use crate::control::jump::{FLY_ON_SHARE, PositionStep, REPORTED_WITHIN_S, STEADY_S, StepHold};
+use crate::control::uncertain::UncertainChange;
 use crate::geometry::Vec3;
 
 /// Says what `ev` holds of the holds for the vehicle `who` names ("" for a goto mission's one
@@ -41,6 +43,30 @@ pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events,
              position step within {REPORTED_WITHIN_S} s of it is that reset"
         );
     }
+    match ev.uncertain {
+        UncertainChange::None => {}
+        UncertainChange::Started {
+            sigma_m,
+            limit_m,
+            sigmas,
+        } => {
+            shared.counters.uncertain.fetch_add(1, Ordering::Relaxed);
+            let holds = shared.config.profile().kind == crate::vehicle::ProfileKind::Multicopter;
+            tracing::warn!(
+                "{who}{}",
+                uncertain_journal(sigma_m, limit_m, sigmas, holds)
+            );
+            let then = if holds { ", holding" } else { "" };
+            let text = format!("skylane: position uncertain {sigma_m:.1}m{then}");
+            shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
+        }
+        UncertainChange::Ended { sigma_m } => {
+            tracing::info!(
+                "{who}the estimator's deviation is back to {sigma_m:.1} m, within what the \
+                 buffer holds: flying on after {STEADY_S} s of it"
+            );
+        }
+    }
     match &ev.headway {
         HeadwayChange::None => {}
         HeadwayChange::Lost(n) => {
@@ -60,7 +86,7 @@ pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events,
         HeadwayChange::Steady => {
             shared.counters.holds_ended.fetch_add(1, Ordering::Relaxed);
             tracing::info!(
-                "{who}the position estimate held still for {STEADY_S} s after its step: flying the path on from the new estimate"
+                "{who}the position estimate held still (and within what the buffer holds) for {STEADY_S} s: flying the path on from it"
             );
             let text = "skylane: position steady, flying on";
             shared.say(out, MavSeverity::MAV_SEVERITY_NOTICE, text);
@@ -98,6 +124,24 @@ fn jump_journal(step: &Vec3, hold: StepHold, reported: bool) -> String {
         step.x,
         step.y,
         step.z
+    )
+}
+
+/// The journal's line for an estimate gone uncertain.
+fn uncertain_journal(sigma_m: f64, limit_m: f64, sigmas: f64, holds: bool) -> String {
+    let then = if holds {
+        format!(
+            "holding where it is said to be until the deviation is back within that for \
+             {STEADY_S} s (a new goal holds too; the pilot may take over)"
+        )
+    } else {
+        "not held (this vehicle cannot stop): the pilot should judge the estimate".to_string()
+    };
+    format!(
+        "the position estimate is uncertain: the autopilot reports a horizontal deviation of \
+         {sigma_m:.1} m (ODOMETRY's covariance), and {sigmas} of them are more than {:.0} % \
+         of the planning buffer (the most it holds: {limit_m:.1} m); {then}",
+        FLY_ON_SHARE * 100.0
     )
 }
 
@@ -154,6 +198,12 @@ mod tests {
             "{jump}"
         );
         assert!(jump.contains("stepped 20.0 m (north 20.0"), "{jump}");
+        let unsure = uncertain_journal(3.1, 2.5, 3.0, true);
+        assert!(
+            unsure.contains("deviation of 3.1 m") && unsure.contains("2.5 m"),
+            "{unsure}"
+        );
+        assert!("skylane: position uncertain 12.3m, holding".len() <= 50);
         let small = jump_journal(&Vec3::new(0.0, 5.0, 0.0), StepHold::UntilSteady, false);
         assert!(small.contains("flown on from the new estimate"), "{small}");
         assert!(

@@ -9,10 +9,10 @@ use mavlink::dialects::ardupilotmega::MavAutopilot;
 use skylane_model::geo::{GeoPoint, Plane};
 
 use crate::config::MAX_FLEET;
-use crate::control::WIND_MAX_AGE_S;
 use crate::control::dialect::Stack;
 use crate::control::vtol::VTOL_STATE_MAX_AGE_S;
 use crate::control::{AutopilotChoice, Identity, Observation, RateMeter, VtolState, dialect};
+use crate::control::{SIGMA_MAX_AGE_S, WIND_MAX_AGE_S};
 use crate::daemon::anchor::{Anchor, Anchored};
 use crate::daemon::router::Report;
 use crate::geometry::Vec3;
@@ -67,6 +67,9 @@ pub struct Telemetry {
     pub wind: Option<(Vec3, f64)>,
     /// ODOMETRY's newest `reset_counter` (`None`: never heard; PX4 sends it).
     pub resets: Option<u8>,
+    /// ODOMETRY's newest horizontal standard deviation of the position, metres, and when it
+    /// arrived (`None`: never, or not given).
+    pub position_sigma: Option<(f64, f64)>,
 }
 
 /// Where the vehicle was on the Earth and in the local frame at one moment: turns a nearby
@@ -168,6 +171,10 @@ impl Telemetry {
                 .filter(|(_, at)| now - at <= WIND_MAX_AGE_S)
                 .map(|(w, _)| w),
             resets: self.resets,
+            position_sigma: self
+                .position_sigma
+                .filter(|(_, at)| now - at <= SIGMA_MAX_AGE_S)
+                .map(|(s, _)| s),
         }
     }
 
@@ -206,7 +213,13 @@ impl Telemetry {
                 }
             }
             Report::Wind(w) => self.wind = Some((w, now)),
-            Report::Resets(n) => self.resets = Some(n),
+            Report::Odometry {
+                resets,
+                horizontal_sigma,
+            } => {
+                self.resets = Some(resets);
+                self.position_sigma = horizontal_sigma.map(|s| (s, now));
+            }
             Report::Attitude { roll, yaw } => {
                 self.roll = roll;
                 self.yaw = yaw;

@@ -64,6 +64,10 @@ pub struct MpcConfig {
     /// command carries (`control::disturbance`); 0: none. The default 1.5 measured best: below
     /// an attitude loop's lag of 0.3 s (3.3 rad/s), where 3 rad/s let it through.
     pub disturbance_bandwidth: f64,
+    /// Standard deviations of the autopilot's reported position estimate (PX4's ODOMETRY)
+    /// that half the planning buffer must hold, or a multicopter holds until they fit again
+    /// (`control::uncertain`); 0: not judged.
+    pub estimate_sigmas: f64,
 }
 
 impl Default for MpcConfig {
@@ -79,6 +83,7 @@ impl Default for MpcConfig {
             time_limit_ms: 20.0,
             solver: SolverKind::Ipm,
             disturbance_bandwidth: 1.5,
+            estimate_sigmas: 3.0,
         }
     }
 }
@@ -86,7 +91,7 @@ impl Default for MpcConfig {
 impl MpcConfig {
     /// Checks every key's range; names the first that is wrong.
     pub fn validate(&self) -> Result<(), MpcConfigError> {
-        let checks: [(&'static str, f64, f64, f64); 8] = [
+        let checks: [(&'static str, f64, f64, f64); 9] = [
             ("mpc.dt", self.dt, 0.01, 0.5),
             ("mpc.q_pos", self.q_pos, 1e-6, 1e6),
             ("mpc.q_vel", self.q_vel, 0.0, 1e6),
@@ -100,6 +105,7 @@ impl MpcConfig {
                 0.0,
                 10.0,
             ),
+            ("mpc.estimate_sigmas", self.estimate_sigmas, 0.0, 10.0),
         ];
         for (key, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {

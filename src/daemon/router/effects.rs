@@ -89,8 +89,14 @@ pub enum Report {
     },
     /// EXTENDED_SYS_STATE's `vtol_state`.
     Vtol(MavVtolState),
-    /// ODOMETRY's `reset_counter`: how many times the estimator reset (PX4).
-    Resets(u8),
+    /// ODOMETRY (PX4): `reset_counter`, how many times the estimator reset, and the position's
+    /// horizontal standard deviation from its covariance, metres (`None`: not given).
+    Odometry {
+        /// `reset_counter`.
+        resets: u8,
+        /// The larger of the north and east standard deviations.
+        horizontal_sigma: Option<f64>,
+    },
     /// The autopilot's wind estimate (WIND_COV, ArduPilot's WIND): the air's velocity, m/s,
     /// z up.
     Wind(Vec3),

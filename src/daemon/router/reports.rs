@@ -168,6 +168,30 @@ pub(super) fn ardupilot_wind(slot: Slot, w: &WIND_DATA) -> Effects {
     )
 }
 
+/// The horizontal standard deviation in ODOMETRY's pose covariance (PX4's
+/// `MavlinkStreamOdometry::send` puts the position's variances at entries 0 and 6 of the
+/// upper triangle; MAVLink: NaN in the first entry when unknown): the larger of north and
+/// east, metres; `None` when either is not a finite variance (>= 0).
+pub(super) fn horizontal_sigma(cov: &[f32; 21]) -> Option<f64> {
+    let (n, e) = (f64::from(cov[0]), f64::from(cov[6]));
+    let ok = |v: f64| v.is_finite() && v >= 0.0;
+    (ok(n) && ok(e)).then(|| n.max(e).sqrt())
+}
+
+#[cfg(test)]
+#[test]
+fn the_horizontal_sigma_is_read_from_the_covariance_or_not_at_all() {
+    let mut cov = [f32::NAN; 21];
+    assert_eq!(horizontal_sigma(&cov), None);
+    cov[0] = 4.0;
+    cov[6] = 9.0;
+    assert_eq!(horizontal_sigma(&cov), Some(3.0));
+    cov[6] = -1.0;
+    assert_eq!(horizontal_sigma(&cov), None);
+    cov[6] = f32::INFINITY;
+    assert_eq!(horizontal_sigma(&cov), None);
+}
+
 /// HEARTBEAT's armed flag and custom mode.
 pub(super) fn heartbeat(hb: &mavlink::dialects::ardupilotmega::HEARTBEAT_DATA) -> Report {
     Report::Heartbeat {

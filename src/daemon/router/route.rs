@@ -21,7 +21,8 @@ use super::goals::{
 use super::mission;
 use super::place;
 use super::reports::{
-    ardupilot_wind, autopilot_says, global, heartbeat, located, position, wind_cov,
+    ardupilot_wind, autopilot_says, global, heartbeat, horizontal_sigma, located, position,
+    wind_cov,
 };
 use super::surveil::surveil_message;
 use crate::config::MissionKind;
@@ -101,7 +102,13 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
         },
         MavMessage::WIND_COV(w) if from_autopilot => wind_cov(Slot::Autopilot, w),
         MavMessage::ODOMETRY(o) if from_autopilot => Effects {
-            report: Some((Slot::Autopilot, Report::Resets(o.reset_counter))),
+            report: Some((
+                Slot::Autopilot,
+                Report::Odometry {
+                    resets: o.reset_counter,
+                    horizontal_sigma: horizontal_sigma(&o.pose_covariance),
+                },
+            )),
             ..Effects::default()
         },
         MavMessage::WIND(w) if from_autopilot => ardupilot_wind(Slot::Autopilot, w),
