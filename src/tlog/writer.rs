@@ -230,9 +230,15 @@ fn write_loop(
         }
     };
     let mut flushed = Instant::now();
+    // Frames are stamped by their senders (the receive and the send tasks) before they are
+    // queued, so two can arrive out of stamp order; the clock can step back too. A tlog's
+    // stamps run forward (pymavlink's readers expect it): each is at least the last.
+    let mut last_us = 0u64;
     loop {
         match rx.recv_timeout(FLUSH) {
             Ok(Msg::Frame { t_us, len, bytes }) => {
+                let t_us = t_us.max(last_us);
+                last_us = t_us;
                 let frame = &bytes[..usize::from(len)];
                 match log
                     .write_all(&t_us.to_be_bytes())
@@ -309,6 +315,39 @@ mod tests {
         let bare = dir.path().join("bare");
         std::fs::write(&bare, b"x").unwrap();
         assert_eq!(free_path(&bare), Some(dir.path().join("bare.1")));
+    }
+
+    #[test]
+    fn frames_from_several_threads_are_stamped_in_the_order_written() {
+        // Without the writer's clamp this failed about one run in five.
+        let dir = std::env::temp_dir().join(format!("skylane-tlog-mt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.tlog");
+        let w = Arc::new(TlogWriter::create(&path, &header(), Arc::default()).unwrap());
+        let senders: Vec<_> = (0..4u8)
+            .map(|id| {
+                let w = w.clone();
+                std::thread::spawn(move || {
+                    for seq in 0..200u8 {
+                        let h = MavHeader {
+                            system_id: u32::from(id) + 1,
+                            component_id: 191,
+                            sequence: seq,
+                        };
+                        w.frame(&link::encode(h, &messages::heartbeat(true)));
+                    }
+                })
+            })
+            .collect();
+        for s in senders {
+            s.join().unwrap();
+        }
+        w.close();
+        let data = std::fs::read(&path).unwrap();
+        let (recs, _) = super::super::read(&data);
+        assert!(recs.len() > 100, "{}", recs.len());
+        assert!(recs.windows(2).all(|p| p[0].t_us <= p[1].t_us));
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
