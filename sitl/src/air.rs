@@ -234,6 +234,11 @@ impl Air {
         step
     }
 
+    /// How long the estimator has been without GPS now, seconds (0 with GPS).
+    pub fn gps_lost_s(&self) -> f64 {
+        self.reckoning.lost_s()
+    }
+
     /// The horizontal standard deviation the estimator reports for its position now, metres:
     /// the wander's rms, grown while GPS is lost.
     pub fn position_sigma(&self) -> f64 {

@@ -14,7 +14,7 @@ use std::net::SocketAddr;
 
 use mavlink::MavHeader;
 use mavlink::dialects::common::{
-    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavAutopilot, MavCmd, MavFrame, MavMessage, MavSeverity,
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, MavCmd, MavFrame, MavMessage, MavSeverity,
 };
 use skylane_model::geometry::BoxIndex;
 
@@ -245,11 +245,12 @@ impl Core {
         self.tell_origin(t);
         let ms = (t * 1000.0).round() as u32;
         for (i, v) in self.vehicles.iter().enumerate() {
-            let all = |msg: MavMessage| Out {
+            let wire = |msg: Wire| Out {
                 dest: Target::All,
                 sysid: v.sysid,
-                msg: msg.into(),
+                msg,
             };
+            let all = |msg: MavMessage| wire(msg.into());
             let due = |every: Option<u64>| every.is_some_and(|n| step % n == 0);
             // No local position without an EKF origin (ArduPilot's `send_local_position`).
             if due(v.position_every) && self.earth.has_origin(t) {
@@ -266,21 +267,13 @@ impl Core {
             if step % 50 == 0 && streams {
                 self.out.push(all(telemetry::vfr_hud(v, &self.earth)));
                 let usec = (t * 1e6) as u64;
-                if let Some(w) = telemetry::wind(v, self.personality.autopilot(), usec) {
-                    let (dest, sysid) = (Target::All, v.sysid);
-                    self.out.push(Out {
-                        dest,
-                        sysid,
-                        msg: w,
-                    });
-                }
+                let wind = telemetry::wind(v, self.personality.autopilot(), usec);
+                self.out.extend(wind.map(wire));
             }
             if step % 25 == 0 && streams {
-                if self.personality.autopilot() == MavAutopilot::MAV_AUTOPILOT_PX4 {
-                    let usec = (t * 1e6) as u64;
-                    self.out
-                        .extend(telemetry::odometry(v, usec, &self.earth).map(all));
-                }
+                let (autopilot, usec) = (self.personality.autopilot(), (t * 1e6) as u64);
+                let report = telemetry::estimator(v, autopilot, usec, &self.earth);
+                self.out.extend(report.map(wire));
                 if self.earth.gps() {
                     self.out
                         .push(all(telemetry::global_position(v, ms, &self.earth)));

@@ -39,6 +39,7 @@ pub struct DeadReckoning {
     toward: Vec3,
     drift: Vec3,
     growth: f64,
+    lost_s: f64,
     over: bool,
 }
 
@@ -59,11 +60,13 @@ impl DeadReckoning {
         }
         if t < loss.at_s + loss.for_s {
             self.drift += self.toward * (DRIFT_MPS * dt);
-            self.growth = GROWTH_MPS * (t - loss.at_s);
+            self.lost_s = t - loss.at_s;
+            self.growth = GROWTH_MPS * self.lost_s;
             return None;
         }
         self.over = true;
         self.growth = 0.0;
+        self.lost_s = 0.0;
         Some(-std::mem::replace(&mut self.drift, Vec3::zeros()))
     }
 
@@ -75,6 +78,11 @@ impl DeadReckoning {
     /// What the spell adds to the reported horizontal standard deviation now, metres.
     pub fn growth(&self) -> f64 {
         self.growth
+    }
+
+    /// How long GPS has been lost now, seconds (0 with GPS).
+    pub fn lost_s(&self) -> f64 {
+        self.lost_s
     }
 }
 

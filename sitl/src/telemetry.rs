@@ -86,6 +86,45 @@ pub fn odometry(v: &SimVehicle, time_usec: u64, earth: &Earth) -> Option<MavMess
     }))
 }
 
+/// ArduPilot's EKF without GPS for this long (seconds) stops giving a horizontal position: its
+/// `gpsRetryTimeNoTAS_ms` (7000, set in the EKF3 constructor, `AP_NavEKF3.cpp`), after which `posTimeout` clears
+/// `horiz_pos_abs` and `horiz_pos_rel` (`NavEKF2_core::updateFilterStatus`, EKF3's alike).
+pub const ARDUPILOT_POS_TIMEOUT_S: f64 = 7.0;
+
+/// The estimator's own report, for the double integrator (`None` for a fixed-wing): PX4's
+/// ODOMETRY ([`odometry`]), or ArduPilot's EKF_STATUS_REPORT (193, not in the crate's common
+/// dialect: by its wire layout) with the flags of a healthy GPS navigation (attitude,
+/// velocities, horizontal position relative and absolute, vertical position, both predicted
+/// positions), the horizontal positions and the predicted absolute one cleared after
+/// [`ARDUPILOT_POS_TIMEOUT_S`] without GPS; its variances (innovation test ratios) 0.
+pub fn estimator(
+    v: &SimVehicle,
+    autopilot: MavAutopilot,
+    time_usec: u64,
+    earth: &Earth,
+) -> Option<Wire> {
+    if autopilot != MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA {
+        return odometry(v, time_usec, earth).map(Wire::Msg);
+    }
+    if v.fixed_wing.is_some() {
+        return None;
+    }
+    // EKF_STATUS_FLAGS: ATTITUDE 1, VELOCITY_HORIZ 2, VELOCITY_VERT 4, POS_HORIZ_REL 8,
+    // POS_HORIZ_ABS 16, POS_VERT_ABS 32, PRED_POS_HORIZ_REL 256, PRED_POS_HORIZ_ABS 512.
+    let flags: u16 = if v.air.gps_lost_s() >= ARDUPILOT_POS_TIMEOUT_S {
+        1 | 2 | 4 | 32 | 256
+    } else {
+        1 | 2 | 4 | 8 | 16 | 32 | 256 | 512
+    };
+    let mut payload: Vec<u8> = [0f32; 5].iter().flat_map(|f| f.to_le_bytes()).collect();
+    payload.extend_from_slice(&flags.to_le_bytes());
+    Some(Wire::Raw {
+        id: 193,
+        extra: 71,
+        payload,
+    })
+}
+
 /// ODOMETRY's pose covariance as PX4 fills it (`MavlinkStreamOdometry::send`): the position's
 /// variances on the diagonal (entries 0, 6, 11 of the upper triangle), the rest NaN; `sigma`
 /// is the horizontal standard deviation (the vertical is [`crate::air::VERTICAL_SHARE`] of it).

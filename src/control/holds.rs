@@ -50,9 +50,8 @@ impl VehicleControl {
     pub(super) fn watch_estimate(&mut self, obs: &Observation, ev: &mut Events) {
         (ev.position_jump, ev.estimator_reset) = self.watch_jumps(obs);
         let sigmas = self.settings.mpc.estimate_sigmas;
-        ev.uncertain = self
-            .uncertain
-            .judge(obs.position_sigma, self.buffer_m, sigmas);
+        let (sigma, lost) = (obs.position_sigma, obs.position_lost);
+        ev.uncertain = self.uncertain.judge(sigma, lost, self.buffer_m, sigmas);
         // Held through the sample that finds it accurate again, so the wait starts there.
         let ended = matches!(ev.uncertain, UncertainChange::Ended { .. });
         let held = self.uncertain.uncertain() || ended;

@@ -41,6 +41,9 @@ pub struct Observation {
     /// The estimator's fresh horizontal standard deviation of the position, metres (ODOMETRY's
     /// covariance; `None`: not given, or older than [`SIGMA_MAX_AGE_S`]).
     pub position_sigma: Option<f64>,
+    /// The autopilot's EKF says it has no horizontal position (ArduPilot's fresh
+    /// EKF_STATUS_REPORT flags; `None`: not said, or older than [`SIGMA_MAX_AGE_S`]).
+    pub position_lost: Option<bool>,
 }
 
 /// An estimator's deviation older than this (simulated seconds) is not judged by.

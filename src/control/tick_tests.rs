@@ -52,41 +52,54 @@ fn a_tick_starts_from_the_state_carried_to_it_under_the_last_setpoint() {
     assert!((late.x - (-0.8 * 4.84)).abs() < 1e-9, "{late:?}");
 }
 
-#[test]
-fn an_uncertain_estimate_holds_until_its_deviation_is_back_for_five_seconds() {
+/// A hovering core told by `report(now)` (an observation's deviation and EKF word) about its
+/// estimate for 15 s with a 15 m planning buffer: when it went uncertain, when accurate
+/// again, and whether it held at each tick.
+fn estimate_judged(
+    report: impl Fn(f64) -> (Option<f64>, Option<bool>),
+) -> (Vec<f64>, Vec<f64>, Vec<(f64, bool)>) {
     use super::tests::PX4_OFFBOARD;
     use super::uncertain::UncertainChange;
     let (mut r, g) = ahead();
     let mut c = VehicleControl::new(settings(false)).unwrap();
     c.set_planning_buffer(15.0);
-    // Flown (armed, OFFBOARD); the deviation 0.5 m, then 3 m (over the 2.5 m that three of
-    // them in half of 15 m allow) from 2 s to 6 s, then 0.5 m again.
-    let sigma = |t: f64| if (2.0..6.0).contains(&t) { 3.0 } else { 0.5 };
-    let mut starts = Vec::new();
-    let mut ends = Vec::new();
-    let mut held = Vec::new();
+    let (mut starts, mut ends, mut held) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..300 {
         let now = k as f64 * DT;
+        let (position_sigma, position_lost) = report(now);
         let obs = Observation {
             armed: true,
             custom_mode: PX4_OFFBOARD,
-            position_sigma: Some(sigma(now)),
+            position_sigma,
+            position_lost,
             ..hovering(now)
         };
         let t = c.tick(now, &obs, Guide::Path(&mut r, g));
         match t.events.uncertain {
-            UncertainChange::Started { .. } => starts.push(now),
+            UncertainChange::Started { .. } | UncertainChange::Lost => starts.push(now),
             UncertainChange::Ended { .. } => ends.push(now),
             UncertainChange::None => {}
         }
         held.push((now, t.events.holding));
     }
-    assert_eq!(starts.len(), 1, "{starts:?}");
-    assert_eq!(ends.len(), 1, "{ends:?}");
-    assert!((starts[0] - 2.0).abs() < 1e-6 && (ends[0] - 6.0).abs() < 1e-6);
-    // Held from the start of it to 5 s after its end, and not before or after.
-    for (now, holding) in held {
-        let want = (2.0..11.0 - 1e-6).contains(&now);
-        assert_eq!(holding, want, "at {now:.2} s");
+    (starts, ends, held)
+}
+
+#[test]
+fn an_uncertain_estimate_holds_until_it_is_accurate_again_for_five_seconds() {
+    // A deviation of 3 m (over the 2.5 m that three of them in half of 15 m allow) from 2 s
+    // to 6 s, else 0.5 m; then an EKF that says it has no horizontal position from 2 s to 6 s.
+    let during = |t: f64| (2.0..6.0).contains(&t);
+    let deviation = |t: f64| (Some(if during(t) { 3.0 } else { 0.5 }), None);
+    let no_position = |t: f64| (None, Some(during(t)));
+    for (starts, ends, held) in [estimate_judged(deviation), estimate_judged(no_position)] {
+        assert_eq!(starts.len(), 1, "{starts:?}");
+        assert_eq!(ends.len(), 1, "{ends:?}");
+        assert!((starts[0] - 2.0).abs() < 1e-6 && (ends[0] - 6.0).abs() < 1e-6);
+        // Held from the start of it to 5 s after its end, and not before or after.
+        for (now, holding) in held {
+            let want = (2.0..11.0 - 1e-6).contains(&now);
+            assert_eq!(holding, want, "at {now:.2} s");
+        }
     }
 }

@@ -1,10 +1,11 @@
-//! The estimator's own word on its accuracy: ODOMETRY's horizontal standard deviation (PX4)
-//! against the planning buffer. While `mpc.estimate_sigmas` (default [`SIGMAS`]) deviations
-//! are more than half the buffer
-//! ([`FLY_ON_SHARE`]) the buffer no longer keeps the vehicle clear whichever way the estimate
-//! is wrong: it is uncertain. A deviation that stops coming while uncertain keeps it
-//! uncertain (not heard is not accurate); one never given is not judged (ArduPilot sends
-//! none: its EKF_STATUS_REPORT's variances are test ratios, not metres). Pure, no allocation.
+//! The estimator's own word on its accuracy, against the planning buffer: PX4's ODOMETRY
+//! gives its horizontal standard deviation, and while `mpc.estimate_sigmas` (default
+//! [`SIGMAS`]) of them are more than half the buffer ([`FLY_ON_SHARE`]) the buffer no longer
+//! keeps the vehicle clear whichever way the estimate is off; ArduPilot's EKF_STATUS_REPORT
+//! gives no metres (its variances are innovation test ratios) but says when the EKF has no
+//! horizontal position at all. Either makes the estimate uncertain. A deviation that stops
+//! coming while uncertain keeps it uncertain (not heard is not accurate); one never given is
+//! not judged. Pure, no allocation.
 
 use super::jump::FLY_ON_SHARE;
 
@@ -26,17 +27,26 @@ pub enum UncertainChange {
         /// How many of them half the buffer holds.
         sigmas: f64,
     },
-    /// Accurate again: the deviation reported (metres).
+    /// Uncertain from now: the autopilot's EKF reports no horizontal position.
+    Lost,
+    /// Accurate again: the deviation reported (metres; `None`: none given).
     Ended {
         /// The deviation reported, metres.
-        sigma_m: f64,
+        sigma_m: Option<f64>,
     },
 }
 
-/// Watches the estimator's reported deviation.
+/// Why the estimate is uncertain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Cause {
+    Deviation,
+    NoPosition,
+}
+
+/// Watches the estimator's reported accuracy.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct UncertainWatch {
-    uncertain: bool,
+    cause: Option<Cause>,
 }
 
 /// The largest deviation (metres) a planning buffer of `buffer_m` holds, `sigmas` of them
@@ -47,37 +57,52 @@ pub fn limit_m(buffer_m: f64, sigmas: f64) -> Option<f64> {
 }
 
 impl UncertainWatch {
-    /// Judges the deviation `sigma` (metres; `None`: not given now) for a plan of buffer
-    /// `buffer_m`, `sigmas` of them to be held in half of it (0: not judged).
-    pub fn judge(&mut self, sigma: Option<f64>, buffer_m: f64, sigmas: f64) -> UncertainChange {
-        let Some(limit) = limit_m(buffer_m, sigmas) else {
+    /// Judges the deviation `sigma` (metres; `None`: not given now) and the EKF's word that it
+    /// has no horizontal position (`lost`; `None`: not said now) for a plan of buffer
+    /// `buffer_m`, `sigmas` deviations to be held in half of it (0: nothing judged).
+    pub fn judge(
+        &mut self,
+        sigma: Option<f64>,
+        lost: Option<bool>,
+        buffer_m: f64,
+        sigmas: f64,
+    ) -> UncertainChange {
+        if !(sigmas.is_finite() && sigmas > 0.0) {
             return UncertainChange::None;
-        };
-        match (self.uncertain, sigma) {
-            (false, Some(s)) if s.is_nan() || s > limit => {
-                self.uncertain = true;
-                UncertainChange::Started {
-                    sigma_m: s,
-                    limit_m: limit,
-                    sigmas,
+        }
+        let limit = limit_m(buffer_m, sigmas);
+        let fits = |s: f64| limit.is_some_and(|l| s <= l);
+        match self.cause {
+            None if lost == Some(true) => {
+                self.cause = Some(Cause::NoPosition);
+                UncertainChange::Lost
+            }
+            None => match (sigma, limit) {
+                (Some(s), Some(l)) if !fits(s) => {
+                    self.cause = Some(Cause::Deviation);
+                    UncertainChange::Started {
+                        sigma_m: s,
+                        limit_m: l,
+                        sigmas,
+                    }
                 }
+                _ => UncertainChange::None,
+            },
+            Some(Cause::NoPosition) if lost == Some(false) => {
+                self.cause = None;
+                UncertainChange::Ended { sigma_m: sigma }
             }
-            (true, Some(s)) if s <= limit => {
-                self.uncertain = false;
-                UncertainChange::Ended { sigma_m: s }
+            Some(Cause::Deviation) if sigma.is_some_and(fits) => {
+                self.cause = None;
+                UncertainChange::Ended { sigma_m: sigma }
             }
-            _ => UncertainChange::None,
+            Some(_) => UncertainChange::None,
         }
     }
 
     /// Whether the estimate is uncertain now.
     pub fn uncertain(&self) -> bool {
-        self.uncertain
-    }
-
-    /// Forgets the judgement (a new goal: judged afresh on the next sample).
-    pub fn reset(&mut self) {
-        self.uncertain = false;
+        self.cause.is_some()
     }
 }
 
@@ -90,9 +115,12 @@ mod tests {
         let mut w = UncertainWatch::default();
         // Buffer 15 m: 7.5 m hold 3 deviations of 2.5 m.
         assert_eq!(limit_m(15.0, SIGMAS), Some(2.5));
-        assert_eq!(w.judge(Some(0.5), 15.0, SIGMAS), UncertainChange::None);
         assert_eq!(
-            w.judge(Some(3.0), 15.0, SIGMAS),
+            w.judge(Some(0.5), None, 15.0, SIGMAS),
+            UncertainChange::None
+        );
+        assert_eq!(
+            w.judge(Some(3.0), None, 15.0, SIGMAS),
             UncertainChange::Started {
                 sigma_m: 3.0,
                 limit_m: 2.5,
@@ -101,27 +129,65 @@ mod tests {
         );
         assert!(w.uncertain());
         // Not heard: still uncertain. Nonsense: still uncertain.
-        assert_eq!(w.judge(None, 15.0, SIGMAS), UncertainChange::None);
-        assert_eq!(w.judge(Some(f64::NAN), 15.0, SIGMAS), UncertainChange::None);
+        assert_eq!(w.judge(None, None, 15.0, SIGMAS), UncertainChange::None);
+        assert_eq!(
+            w.judge(Some(f64::NAN), None, 15.0, SIGMAS),
+            UncertainChange::None
+        );
         assert!(w.uncertain());
         assert_eq!(
-            w.judge(Some(2.0), 15.0, SIGMAS),
-            UncertainChange::Ended { sigma_m: 2.0 }
+            w.judge(Some(2.0), None, 15.0, SIGMAS),
+            UncertainChange::Ended { sigma_m: Some(2.0) }
         );
         assert!(!w.uncertain());
         // A NaN deviation is not an accurate one.
         assert!(matches!(
-            w.judge(Some(f64::NAN), 15.0, SIGMAS),
+            w.judge(Some(f64::NAN), None, 15.0, SIGMAS),
             UncertainChange::Started { .. }
         ));
     }
 
     #[test]
+    fn an_ekf_without_a_horizontal_position_is_uncertain_until_it_has_one() {
+        let mut w = UncertainWatch::default();
+        assert_eq!(
+            w.judge(None, Some(false), 15.0, SIGMAS),
+            UncertainChange::None
+        );
+        assert_eq!(
+            w.judge(None, Some(true), 15.0, SIGMAS),
+            UncertainChange::Lost
+        );
+        // Its report stops: still uncertain; a buffer unknown does not end it either.
+        assert_eq!(w.judge(None, None, 15.0, SIGMAS), UncertainChange::None);
+        assert_eq!(
+            w.judge(None, Some(true), 0.0, SIGMAS),
+            UncertainChange::None
+        );
+        assert!(w.uncertain());
+        assert_eq!(
+            w.judge(None, Some(false), 15.0, SIGMAS),
+            UncertainChange::Ended { sigma_m: None }
+        );
+        // Without a buffer a lost position is still judged.
+        assert_eq!(
+            w.judge(None, Some(true), 0.0, SIGMAS),
+            UncertainChange::Lost
+        );
+    }
+
+    #[test]
     fn without_a_buffer_or_a_deviation_nothing_is_judged() {
         let mut w = UncertainWatch::default();
-        assert_eq!(w.judge(Some(100.0), 0.0, SIGMAS), UncertainChange::None);
-        assert_eq!(w.judge(None, 15.0, SIGMAS), UncertainChange::None);
-        assert_eq!(w.judge(Some(100.0), 15.0, 0.0), UncertainChange::None);
+        assert_eq!(
+            w.judge(Some(100.0), None, 0.0, SIGMAS),
+            UncertainChange::None
+        );
+        assert_eq!(w.judge(None, None, 15.0, SIGMAS), UncertainChange::None);
+        assert_eq!(
+            w.judge(Some(100.0), Some(true), 15.0, 0.0),
+            UncertainChange::None
+        );
         assert!(!w.uncertain());
     }
 }

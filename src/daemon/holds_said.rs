@@ -60,11 +60,22 @@ pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events,
             let text = format!("skylane: position uncertain {sigma_m:.1}m{then}");
             shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
         }
+        UncertainChange::Lost => {
+            shared.counters.uncertain.fetch_add(1, Ordering::Relaxed);
+            let holds = shared.config.profile().kind == crate::vehicle::ProfileKind::Multicopter;
+            tracing::warn!("{who}{}", lost_journal(holds));
+            let then = if holds { ", holding" } else { "" };
+            let text = format!("skylane: EKF has no position{then}");
+            shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
+        }
         UncertainChange::Ended { sigma_m } => {
-            tracing::info!(
-                "{who}the estimator's deviation is back to {sigma_m:.1} m, within what the \
-                 buffer holds: flying on after {STEADY_S} s of it"
-            );
+            let now = match sigma_m {
+                Some(s) => format!(
+                    "the estimator's deviation is back to {s:.1} m, within what the buffer holds"
+                ),
+                None => "the autopilot's EKF has a horizontal position again".to_string(),
+            };
+            tracing::info!("{who}{now}: flying on after {STEADY_S} s of it");
         }
     }
     match &ev.headway {
@@ -145,6 +156,23 @@ fn uncertain_journal(sigma_m: f64, limit_m: f64, sigmas: f64, holds: bool) -> St
     )
 }
 
+/// The journal's line for an EKF without a horizontal position.
+fn lost_journal(holds: bool) -> String {
+    let then = if holds {
+        format!(
+            "holding where it was last said to be until it has one again for {STEADY_S} s \
+             (the autopilot's own failsafe may take over; the pilot may)"
+        )
+    } else {
+        "not held (this vehicle cannot stop): the pilot should judge the estimate".to_string()
+    };
+    format!(
+        "the position estimate is uncertain: the autopilot's EKF reports no horizontal \
+         position (EKF_STATUS_REPORT: neither the relative nor the absolute one, as an \
+         ArduPilot EKF without GPS for 7 s does); {then}"
+    )
+}
+
 /// The journal's line for a loss of headway.
 fn journal(n: &NoHeadway, a_max: f64) -> String {
     let air = match n.push_from() {
@@ -198,6 +226,7 @@ mod tests {
             "{jump}"
         );
         assert!(jump.contains("stepped 20.0 m (north 20.0"), "{jump}");
+        assert!(lost_journal(true).contains("no horizontal position"));
         let unsure = uncertain_journal(3.1, 2.5, 3.0, true);
         assert!(
             unsure.contains("deviation of 3.1 m") && unsure.contains("2.5 m"),

@@ -70,6 +70,9 @@ pub struct Telemetry {
     /// ODOMETRY's newest horizontal standard deviation of the position, metres, and when it
     /// arrived (`None`: never, or not given).
     pub position_sigma: Option<(f64, f64)>,
+    /// ArduPilot's newest EKF_STATUS_REPORT: whether its EKF has a horizontal position, and
+    /// when it arrived (`None`: never).
+    pub ekf_position: Option<(bool, f64)>,
 }
 
 /// Where the vehicle was on the Earth and in the local frame at one moment: turns a nearby
@@ -175,6 +178,10 @@ impl Telemetry {
                 .position_sigma
                 .filter(|(_, at)| now - at <= SIGMA_MAX_AGE_S)
                 .map(|(s, _)| s),
+            position_lost: self
+                .ekf_position
+                .filter(|(_, at)| now - at <= SIGMA_MAX_AGE_S)
+                .map(|(has, _)| !has),
         }
     }
 
@@ -213,6 +220,9 @@ impl Telemetry {
                 }
             }
             Report::Wind(w) => self.wind = Some((w, now)),
+            Report::EkfStatus {
+                horizontal_position,
+            } => self.ekf_position = Some((horizontal_position, now)),
             Report::Odometry {
                 resets,
                 horizontal_sigma,

@@ -60,8 +60,8 @@ def control_mode(autopilot):
     return PX4_OFFBOARD if autopilot == "px4" else ARDU_GUIDED
 
 
-def watch(gcs, cmd, autopilot, wall_s, until_arrived):
-    """Listens for `wall_s` (or until at the goal): whether engaged (armed in the control mode)
+def watch(gcs, cmd, autopilot, wall_s, until_arrived, goal=GOAL):
+    """Listens for `wall_s` (or until at `goal`): whether engaged (armed in the control mode)
     was seen, the closest LOCAL_POSITION_NED to the goal, skylane's texts on the command link."""
     engaged, closest, texts = False, math.inf, []
     deadline, beat = time.monotonic() + wall_s, 0.0
@@ -81,7 +81,7 @@ def watch(gcs, cmd, autopilot, wall_s, until_arrived):
                 engaged |= m.custom_mode == control_mode(autopilot) and bool(m.base_mode & 128)
             continue
         p = (m.x, m.y, -m.z)
-        closest = min(closest, math.dist(p, GOAL))
+        closest = min(closest, math.dist(p, goal))
         if until_arrived and closest < 1.5 and math.hypot(m.vx, m.vy, m.vz) < 0.3:
             break
     return engaged, closest, texts

@@ -97,6 +97,12 @@ pub enum Report {
         /// The larger of the north and east standard deviations.
         horizontal_sigma: Option<f64>,
     },
+    /// ArduPilot's EKF_STATUS_REPORT: whether its EKF has a horizontal position (relative or
+    /// absolute, not in constant-position mode).
+    EkfStatus {
+        /// It has one.
+        horizontal_position: bool,
+    },
     /// The autopilot's wind estimate (WIND_COV, ArduPilot's WIND): the air's velocity, m/s,
     /// z up.
     Wind(Vec3),

@@ -3,8 +3,8 @@
 //! the autopilot says that the journal should show. Imports only [`super::effects`].
 
 use mavlink::dialects::ardupilotmega::{
-    GLOBAL_POSITION_INT_DATA, LOCAL_POSITION_NED_DATA, MavCmd, MavMessage, MavModeFlag, MavResult,
-    MavSeverity, WIND_COV_DATA, WIND_DATA,
+    EkfStatusFlags, GLOBAL_POSITION_INT_DATA, LOCAL_POSITION_NED_DATA, MavCmd, MavMessage,
+    MavModeFlag, MavResult, MavSeverity, WIND_COV_DATA, WIND_DATA,
 };
 use skylane_model::geo::GeoPoint;
 
@@ -176,6 +176,27 @@ pub(super) fn horizontal_sigma(cov: &[f32; 21]) -> Option<f64> {
     let (n, e) = (f64::from(cov[0]), f64::from(cov[6]));
     let ok = |v: f64| v.is_finite() && v >= 0.0;
     (ok(n) && ok(e)).then(|| n.max(e).sqrt())
+}
+
+/// Whether ArduPilot's EKF_STATUS_REPORT flags give a horizontal position: relative or
+/// absolute (`NavEKF2_core::updateFilterStatus` clears both on `posTimeout`, EKF3's alike),
+/// and not the constant-position mode of an EKF without aiding.
+pub(super) fn has_horizontal_position(flags: EkfStatusFlags) -> bool {
+    flags.intersects(EkfStatusFlags::EKF_POS_HORIZ_REL | EkfStatusFlags::EKF_POS_HORIZ_ABS)
+        && !flags.contains(EkfStatusFlags::EKF_CONST_POS_MODE)
+}
+
+#[cfg(test)]
+#[test]
+fn the_ekf_has_a_horizontal_position_while_it_says_so_and_is_not_in_constant_position_mode() {
+    use EkfStatusFlags as F;
+    let healthy = F::EKF_ATTITUDE | F::EKF_POS_HORIZ_REL | F::EKF_POS_HORIZ_ABS;
+    assert!(has_horizontal_position(healthy));
+    assert!(has_horizontal_position(F::EKF_POS_HORIZ_REL));
+    assert!(!has_horizontal_position(
+        F::EKF_ATTITUDE | F::EKF_POS_VERT_ABS
+    ));
+    assert!(!has_horizontal_position(healthy | F::EKF_CONST_POS_MODE));
 }
 
 #[cfg(test)]

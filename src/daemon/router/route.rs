@@ -21,8 +21,8 @@ use super::goals::{
 use super::mission;
 use super::place;
 use super::reports::{
-    ardupilot_wind, autopilot_says, global, heartbeat, horizontal_sigma, located, position,
-    wind_cov,
+    ardupilot_wind, autopilot_says, global, has_horizontal_position, heartbeat, horizontal_sigma,
+    located, position, wind_cov,
 };
 use super::surveil::surveil_message;
 use crate::config::MissionKind;
@@ -112,6 +112,15 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             ..Effects::default()
         },
         MavMessage::WIND(w) if from_autopilot => ardupilot_wind(Slot::Autopilot, w),
+        MavMessage::EKF_STATUS_REPORT(e) if from_autopilot => Effects {
+            report: Some((
+                Slot::Autopilot,
+                Report::EkfStatus {
+                    horizontal_position: has_horizontal_position(e.flags),
+                },
+            )),
+            ..Effects::default()
+        },
         // Before the goal paths: the autopilot's answers to our downloads are not goals.
         _ if from_autopilot
             && (fence_news(id, msg, stack).is_some() || mission::news(ctx, msg).is_some()) =>
