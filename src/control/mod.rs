@@ -30,6 +30,7 @@ mod holds;
 pub mod jump;
 pub mod streams;
 mod tick_io;
+mod tracking;
 pub mod uncertain;
 pub mod vtol;
 
@@ -46,8 +47,7 @@ pub use vtol::{VtolState, Withheld, WithheldChange};
 use skylane_model::fixed_wing::FwLimits;
 
 use crate::geometry::Vec3;
-use crate::mpc::{Horizon, Mpc, MpcConfig, MpcError, MpcStats, Source, safety};
-use crate::surveil::airframe_limit;
+use crate::mpc::{Horizon, Mpc, MpcConfig, MpcError, MpcStats, safety};
 use crate::vehicle::{Profile, ProfileKind, State};
 use disturbance::DisturbanceObserver;
 use headway::{Headway, Sample};
@@ -464,29 +464,6 @@ impl VehicleControl {
             });
         }
         tick
-    }
-
-    /// The MPC on the horizon already filled in, then the airframe split (if any).
-    fn track(&mut self, state: &State, heading: f64, ev: &mut Events) -> Vec3 {
-        // The MPC flies its own model; the command it answers carries the air's push
-        // against it, within the limit, and its acceleration limit is on that command.
-        let push = self.disturbance();
-        self.mpc.set_push(push.unwrap_or_else(Vec3::zeros));
-        let cmd = self.mpc.control(state, &self.horizon);
-        ev.fallback = cmd.source == Source::Fallback;
-        if push.is_some() {
-            return cmd.acc;
-        }
-        match &self.settings.airframe {
-            Some(lim) => {
-                // Split along the heading: the velocity through the air.
-                let acc = airframe_limit(&cmd.acc, &(state.vel - self.mpc.wind()), heading, lim);
-                // The MPC's next increment starts from what is actually flown.
-                self.mpc.reset(acc);
-                acc
-            }
-            None => cmd.acc,
-        }
     }
 }
 
