@@ -7,20 +7,12 @@ STATUSTEXT on the command link, a journal line), holds, and once the estimate is
 vehicle's LOCAL_POSITION_NED as a ground station hears it, skylane's texts, its journal and the
 SITL's exit summary."""
 
-import os
-import subprocess
-
 import pytest
-from pymavlink import mavutil
 
 from city import stop
-from conftest import SITL, free_port
-from test_anchor import SKYLANE
 from test_fence import join
-from test_fence_items import Journal
-from test_no_gps import watch
+from test_no_gps import launch_with, watch
 
-SCALE = 8  # simulated seconds per wall second, both processes
 GOAL = (300.0, 0.0, 10.0)
 SAID = {"px4": "skylane: position uncertain", "ardupilot": "skylane: EKF has no position"}
 
@@ -28,20 +20,7 @@ SAID = {"px4": "skylane: position uncertain", "ardupilot": "skylane: EKF has no 
 def launch(tmp_path, autopilot, start):
     world = tmp_path / "open.yaml"
     world.write_text("buffer: 15.0\nobstacles: []\n")
-    daemon_port, gcs_port, cmd_port = free_port(), free_port(), free_port()
-    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
-    sitl = subprocess.Popen(
-        [str(SITL), "--world", str(world), "--start", ",".join(map(str, start)), "--time-scale", str(SCALE),
-         "--autopilot", autopilot, "--gps-loss", "20,20",
-         "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
-        stderr=subprocess.PIPE, text=True)
-    argv = [str(SKYLANE), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
-            "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--goal", ",".join(map(str, GOAL)),
-            "--auto-engage", "--time-scale", str(SCALE)]
-    daemon = subprocess.Popen(argv, stderr=subprocess.PIPE, text=True, env={**os.environ, "RUST_LOG": "info"})
-    daemon.journal = Journal(daemon)
-    cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{cmd_port}", source_system=255)
-    return gcs, cmd, sitl, daemon
+    return launch_with(world, autopilot, start, ["--gps-loss", "20,20"], GOAL)
 
 
 @pytest.mark.parametrize("autopilot,start", [("px4", (0.0, 0.0, 10.0)), ("ardupilot", (0.0, 0.0, 0.0))])

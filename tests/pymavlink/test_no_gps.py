@@ -39,16 +39,23 @@ def launch(tmp_path, autopilot, start, with_origin):
     corners = ", ".join(f"[{lat:.7f}, {lon:.7f}]" for lat, lon, _ in (to_earth(x, y, 0.0) for x, y in ZONE))
     fence = tmp_path / "fence.yaml"
     fence.write_text(f"exclusion_polygons: [[{corners}]]\n")
+    flags = ["--no-gps", "--fence", str(fence), "--origin", ",".join(map(str, ORIGIN))]
+    return launch_with(world, autopilot, start, flags, GOAL)
+
+
+def launch_with(world, autopilot, start, sitl_flags, goal):
+    """A SITL as `autopilot` at `start` with `sitl_flags` and skylane flying to `goal` in
+    `world` (`--auto-engage`, journal read as it comes), both at SCALE, a ground station on
+    the SITL's second link and a command link to skylane: (gcs, cmd, sitl, daemon)."""
     daemon_port, gcs_port, cmd_port = free_port(), free_port(), free_port()
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
     sitl = subprocess.Popen(
         [str(SITL), "--world", str(world), "--start", ",".join(map(str, start)), "--time-scale", str(SCALE),
-         "--autopilot", autopilot, "--no-gps", "--fence", str(fence),
-         "--origin", ",".join(map(str, ORIGIN)),
+         "--autopilot", autopilot, *sitl_flags,
          "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}"],
         stderr=subprocess.PIPE, text=True)
     argv = [str(SKYLANE), "run", "--world", str(world), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
-            "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--goal", ",".join(map(str, GOAL)),
+            "--mavlink", f"udpin:127.0.0.1:{cmd_port}", "--goal", ",".join(map(str, goal)),
             "--auto-engage", "--time-scale", str(SCALE)]
     daemon = subprocess.Popen(argv, stderr=subprocess.PIPE, text=True, env={**os.environ, "RUST_LOG": "info"})
     daemon.journal = Journal(daemon)
