@@ -87,8 +87,9 @@ pub fn odometry(v: &SimVehicle, time_usec: u64, earth: &Earth) -> Option<MavMess
 }
 
 /// ArduPilot's EKF without GPS for this long (seconds) stops giving a horizontal position: its
-/// `gpsRetryTimeNoTAS_ms` (7000, set in the EKF3 constructor, `AP_NavEKF3.cpp`), after which `posTimeout` clears
-/// `horiz_pos_abs` and `horiz_pos_rel` (`NavEKF2_core::updateFilterStatus`, EKF3's alike).
+/// `gpsRetryTimeNoTAS_ms` (7000, set in the EKF3 constructor, `AP_NavEKF3.cpp`), after which
+/// `posTimeout` clears `horiz_pos_abs` and `horiz_pos_rel` (`NavEKF2_core::updateFilterStatus`,
+/// EKF3's alike).
 pub const ARDUPILOT_POS_TIMEOUT_S: f64 = 7.0;
 
 /// The estimator's own report, for the double integrator (`None` for a fixed-wing): PX4's

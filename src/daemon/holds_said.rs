@@ -16,6 +16,9 @@ use crate::control::jump::{FLY_ON_SHARE, PositionStep, REPORTED_WITHIN_S, STEADY
 use crate::control::uncertain::UncertainChange;
 use crate::geometry::Vec3;
 
+/// What the journal says of a vehicle that cannot stop for a doubtful estimate.
+const NOT_HELD: &str = "not held (this vehicle cannot stop): the pilot should judge the estimate";
+
 /// Says what `ev` holds of the holds for the vehicle `who` names ("" for a goto mission's one
 /// vehicle).
 pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events, who: &str) {
@@ -45,27 +48,23 @@ pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events,
     }
     match ev.uncertain {
         UncertainChange::None => {}
-        UncertainChange::Started {
-            sigma_m,
-            limit_m,
-            sigmas,
-        } => {
+        UncertainChange::Started { .. } | UncertainChange::Lost => {
             shared.counters.uncertain.fetch_add(1, Ordering::Relaxed);
             let holds = shared.config.profile().kind == crate::vehicle::ProfileKind::Multicopter;
-            tracing::warn!(
-                "{who}{}",
-                uncertain_journal(sigma_m, limit_m, sigmas, holds)
-            );
+            let (line, what) = match ev.uncertain {
+                UncertainChange::Started {
+                    sigma_m,
+                    limit_m,
+                    sigmas,
+                } => (
+                    uncertain_journal(sigma_m, limit_m, sigmas, holds),
+                    format!("position uncertain {sigma_m:.1}m"),
+                ),
+                _ => (lost_journal(holds), "EKF has no position".to_string()),
+            };
+            tracing::warn!("{who}{line}");
             let then = if holds { ", holding" } else { "" };
-            let text = format!("skylane: position uncertain {sigma_m:.1}m{then}");
-            shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
-        }
-        UncertainChange::Lost => {
-            shared.counters.uncertain.fetch_add(1, Ordering::Relaxed);
-            let holds = shared.config.profile().kind == crate::vehicle::ProfileKind::Multicopter;
-            tracing::warn!("{who}{}", lost_journal(holds));
-            let then = if holds { ", holding" } else { "" };
-            let text = format!("skylane: EKF has no position{then}");
+            let text = format!("skylane: {what}{then}");
             shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
         }
         UncertainChange::Ended { sigma_m } => {
@@ -118,9 +117,7 @@ fn jump_journal(step: &Vec3, hold: StepHold, reported: bool) -> String {
              new goal or the pilot",
             FLY_ON_SHARE * 100.0
         ),
-        StepHold::NotHeld => {
-            "not held (this vehicle cannot stop): the pilot should judge the estimate".to_string()
-        }
+        StepHold::NotHeld => NOT_HELD.to_string(),
     };
     let cause = if reported {
         "the autopilot reports it as its estimator's reset (ODOMETRY reset_counter), which \
@@ -146,7 +143,7 @@ fn uncertain_journal(sigma_m: f64, limit_m: f64, sigmas: f64, holds: bool) -> St
              {STEADY_S} s (a new goal holds too; the pilot may take over)"
         )
     } else {
-        "not held (this vehicle cannot stop): the pilot should judge the estimate".to_string()
+        NOT_HELD.to_string()
     };
     format!(
         "the position estimate is uncertain: the autopilot reports a horizontal deviation of \
@@ -164,7 +161,7 @@ fn lost_journal(holds: bool) -> String {
              (the autopilot's own failsafe may take over; the pilot may)"
         )
     } else {
-        "not held (this vehicle cannot stop): the pilot should judge the estimate".to_string()
+        NOT_HELD.to_string()
     };
     format!(
         "the position estimate is uncertain: the autopilot's EKF reports no horizontal \
