@@ -270,10 +270,12 @@ impl Core {
                 let wind = telemetry::wind(v, self.personality.autopilot(), usec);
                 self.out.extend(wind.map(wire));
             }
-            if step % 25 == 0 && streams {
+            if due(v.estimator_every) {
                 let (autopilot, usec) = (self.personality.autopilot(), (t * 1e6) as u64);
                 let report = telemetry::estimator(v, autopilot, usec, &self.earth);
                 self.out.extend(report.map(wire));
+            }
+            if step % 25 == 0 && streams {
                 if self.earth.gps() {
                     self.out
                         .push(all(telemetry::global_position(v, ms, &self.earth)));

@@ -153,8 +153,9 @@ struct Args {
     /// Stop after this many simulated seconds.
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
-    /// PX4's MAVLink instance mode (MAV_n_MODE): onboard sends LOCAL_POSITION_NED at 50 Hz,
-    /// normal at 1 Hz until a SET_MESSAGE_INTERVAL asks for more.
+    /// PX4's MAVLink instance mode (MAV_n_MODE): onboard sends LOCAL_POSITION_NED at 50 Hz and
+    /// ODOMETRY at 10 Hz, normal LOCAL_POSITION_NED at 1 Hz and no ODOMETRY until a
+    /// SET_MESSAGE_INTERVAL asks for more.
     #[arg(long, value_enum, default_value = "onboard")]
     link_mode: LinkModeArg,
     /// The flight stack to behave as: px4, or ardupilot (ArduCopter: GUIDED 4, LOITER 5,

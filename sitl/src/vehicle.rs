@@ -23,6 +23,9 @@ use skylane_model::vehicle::{Profile, State};
 use crate::air::{Air, AirConfig};
 use crate::fixed_wing::{FixedWing, FwStart};
 pub use crate::setpoint::Setpoint;
+pub use landing::Landing;
+
+mod landing;
 
 /// PX4's offboard loss timeout `COM_OF_LOSS_T`, seconds: the offboard rule a new vehicle
 /// flies by ([`Rules::default`]) until a personality fits it.
@@ -82,53 +85,6 @@ pub enum Mode {
     Land,
 }
 
-/// How the stack's LAND descends and ends: the descent speed goes from `fast_mps` above
-/// `fast_above_m` to `slow_mps` below `slow_below_m`, linearly between (PX4's `math::gradual` in
-/// `FlightTaskAuto::_prepareLandSetpoints`; ArduCopter's `land_run_vertical_control`, its
-/// `sqrt_controller` taken as its linear part), height above the ground (z = 0); landed for
-/// `disarm_after_s`, it disarms ([`Event::LandDisarmed`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Landing {
-    /// The final descent speed (PX4 `MPC_LAND_SPEED`, ArduCopter `LAND_SPEED`), m/s.
-    pub slow_mps: f64,
-    /// The descent speed high up (PX4 `MPC_Z_V_AUTO_DN`, ArduCopter `WPNAV_SPEED_DN`), m/s.
-    pub fast_mps: f64,
-    /// Below this height, the final speed (PX4 `MPC_LAND_ALT2`, ArduCopter `LAND_ALT_LOW`), m.
-    pub slow_below_m: f64,
-    /// Above this height, the fast speed (PX4 `MPC_LAND_ALT1`), m.
-    pub fast_above_m: f64,
-    /// Landed this long, it disarms (PX4 `COM_DISARM_LAND`, ArduCopter's land detector
-    /// `LAND_DETECTOR_TRIGGER_SEC`), s.
-    pub disarm_after_s: f64,
-}
-
-impl Default for Landing {
-    /// PX4's defaults (`mc_pos_control_params.c`, `commander_params.c`).
-    fn default() -> Self {
-        Landing {
-            slow_mps: 0.7,
-            fast_mps: 1.5,
-            slow_below_m: 5.0,
-            fast_above_m: 10.0,
-            disarm_after_s: 2.0,
-        }
-    }
-}
-
-impl Landing {
-    /// The descent speed at `height` above the ground, m/s (positive down).
-    pub fn descent(&self, height: f64) -> f64 {
-        let (lo, hi) = (self.slow_below_m, self.fast_above_m.max(self.slow_below_m));
-        if height <= lo || hi <= lo {
-            self.slow_mps
-        } else if height >= hi {
-            self.fast_mps
-        } else {
-            self.slow_mps + (self.fast_mps - self.slow_mps) * (height - lo) / (hi - lo)
-        }
-    }
-}
-
 /// Something the vehicle reports.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Event {
@@ -176,6 +132,8 @@ pub struct SimVehicle {
     pub position_every: Option<u64>,
     /// ATTITUDE's period in physics steps (`None`: not sent).
     pub attitude_every: Option<u64>,
+    /// The estimator report's period in physics steps (`None`: not sent).
+    pub estimator_every: Option<u64>,
     /// The rules its offboard mode flies by.
     pub rules: Rules,
     /// ArduCopter: the altitude a take-off climbs to.
@@ -199,7 +157,8 @@ pub struct SimVehicle {
 
 impl SimVehicle {
     /// A disarmed vehicle in hold at `start`, with the default [`Rules`] (PX4's) and
-    /// LOCAL_POSITION_NED and ATTITUDE every 5th step, until a personality fits it.
+    /// LOCAL_POSITION_NED and ATTITUDE every 5th step and the estimator report every 25th,
+    /// until a personality fits it.
     pub fn new(sysid: u8, start: Vec3, profile: Profile) -> Self {
         let every = Some(5);
         SimVehicle {
@@ -218,6 +177,7 @@ impl SimVehicle {
             fixed_wing: None,
             position_every: every,
             attitude_every: every,
+            estimator_every: Some(25),
             rules: Rules::default(),
             takeoff_to: None,
             armed_at: f64::NEG_INFINITY,

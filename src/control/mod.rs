@@ -40,7 +40,7 @@ pub use carrot::{
 };
 pub use dialect::{Airframe, AutopilotChoice, Dialect, Identity, Refusal, SetpointKind};
 pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
-pub use streams::{MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
+pub use streams::{Known, MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
 pub use tick_io::{Events, Guide, Observation, SIGMA_MAX_AGE_S, Tick, Track, WIND_MAX_AGE_S};
 pub use vtol::{VtolState, Withheld, WithheldChange};
 
@@ -265,9 +265,13 @@ impl VehicleControl {
         let mut tick = Tick::default();
         let dialect = self.dialect(obs);
         if let Some(Ok(d)) = &dialect {
-            tick.streams = self
-                .streams
-                .due(now, d, obs.position_rate_hz, obs.vtol_state.is_some());
+            let known = Known {
+                vtol_state: obs.vtol_state.is_some(),
+                estimator: obs.estimator_report,
+            };
+            tick.streams = self.streams.due(now, d, obs.position_rate_hz, known);
+            tick.events.estimator_unheard =
+                self.settings.mpc.estimate_sigmas > 0.0 && self.streams.estimator_unheard(now);
         }
         let ev = &mut tick.events;
         let fresh = obs

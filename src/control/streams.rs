@@ -8,7 +8,13 @@
 //! ([`super::vtol`]), and PX4 may not send it often enough or at all (0.1 Hz in MINIMAL mode,
 //! nothing in CUSTOM, MAGIC, IRIDIUM: `Mavlink::configure_streams_to_default`), so for a VTOL
 //! the request asks for EXTENDED_SYS_STATE at [`VTOL_STATE_RATE_HZ`] too, and is repeated
-//! every [`REQUEST_EVERY_S`] while the state is not known.
+//! every [`REQUEST_EVERY_S`] while the state is not known. A multicopter's hold on an
+//! uncertain estimate ([`super::uncertain`]) reads the stack's estimator report, which neither
+//! stack sends unasked on a ground-station link: PX4 streams ODOMETRY only in the Onboard,
+//! ExtVision and Config modes (`Mavlink::configure_streams_to_default`), ArduPilot
+//! EKF_STATUS_REPORT only in its `SRn_EXTRA3` group (`GCS_Mavlink.cpp`, `STREAM_EXTRA3_msgs`).
+//! So while none is fresh the request asks for it at [`ESTIMATOR_RATE_HZ`] (a rate it already
+//! sends is not touched), every [`ESTIMATOR_REQUEST_EVERY_S`] when that is all it lacks.
 
 use super::dialect::{Airframe, Dialect, Stack};
 
@@ -19,6 +25,15 @@ pub const MIN_ENGAGE_RATE_HZ: f64 = 10.0;
 /// The EXTENDED_SYS_STATE rate asked of a VTOL, Hz: several reports in the
 /// [`super::vtol::VTOL_STATE_MAX_AGE_S`] a state stays known.
 pub const VTOL_STATE_RATE_HZ: f64 = 2.0;
+/// The estimator report's rate asked for, Hz: several reports in the
+/// [`super::tick_io::SIGMA_MAX_AGE_S`] a report is judged by, and little of a telemetry radio.
+pub const ESTIMATOR_RATE_HZ: f64 = 2.0;
+/// When only the estimator report is missing, ask again this often, seconds (a stack that
+/// cannot send it is not asked every [`REQUEST_EVERY_S`] for a whole flight).
+pub const ESTIMATOR_REQUEST_EVERY_S: f64 = 10.0;
+/// The estimator report not come this long after it was first asked for (seconds), the
+/// request says so, once ([`StreamRequests::estimator_unheard`]).
+pub const ESTIMATOR_UNHEARD_S: f64 = 10.0;
 /// A rate this share of [`WANTED_RATE_HZ`] or more is not asked for again.
 const GOOD_ENOUGH: f64 = 0.8;
 /// The rate is measured over windows of this many seconds.
@@ -70,38 +85,76 @@ pub struct StreamRequest {
     pub attitude: bool,
     /// `EXTENDED_SYS_STATE` too, at [`VTOL_STATE_RATE_HZ`] (a VTOL's `vtol_state`).
     pub vtol_state: bool,
+    /// The stack's estimator report too, at [`ESTIMATOR_RATE_HZ`] (PX4 ODOMETRY, ArduPilot
+    /// EKF_STATUS_REPORT): a multicopter's, while none is fresh.
+    pub estimator: bool,
+}
+
+/// Which of the asked-for reports are fresh.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Known {
+    /// A VTOL's `vtol_state`.
+    pub vtol_state: bool,
+    /// The stack's estimator report (a deviation or the EKF's flags).
+    pub estimator: bool,
 }
 
 /// When to ask: at once on the first heartbeat, then every [`REQUEST_EVERY_S`] while the
-/// position rate is short of [`WANTED_RATE_HZ`] or (a VTOL) its `vtol_state` is not known.
+/// position rate is short of [`WANTED_RATE_HZ`] or (a VTOL) its `vtol_state` is not known,
+/// and every [`ESTIMATOR_REQUEST_EVERY_S`] while (a multicopter) only its estimator report is.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StreamRequests {
     next: Option<f64>,
+    estimator_asked: Option<f64>,
+    unheard_said: bool,
 }
 
 impl StreamRequests {
     /// The request due at `now` for a vehicle of `dialect` whose position rate is `rate` and
-    /// (a VTOL) whose `vtol_state` is fresh if `vtol_known`.
+    /// whose fresh reports are `known`.
     pub fn due(
         &mut self,
         now: f64,
         dialect: &Dialect,
         rate: Option<f64>,
-        vtol_known: bool,
+        known: Known,
     ) -> Option<StreamRequest> {
         let position_good = rate.is_some_and(|r| r >= GOOD_ENOUGH * WANTED_RATE_HZ);
-        if position_good && (!dialect.vtol || vtol_known) {
+        let vtol_good = !dialect.vtol || known.vtol_state;
+        let estimator = dialect.airframe == Airframe::Copter && !known.estimator;
+        if !estimator {
+            self.estimator_asked = None;
+        }
+        if (position_good && vtol_good && !estimator) || self.next.is_some_and(|n| now < n) {
             return None;
         }
-        if self.next.is_some_and(|next| now < next) {
-            return None;
+        let every = if position_good && vtol_good {
+            ESTIMATOR_REQUEST_EVERY_S
+        } else {
+            REQUEST_EVERY_S
+        };
+        self.next = Some(now + every);
+        if estimator {
+            self.estimator_asked.get_or_insert(now);
         }
-        self.next = Some(now + REQUEST_EVERY_S);
         Some(StreamRequest {
             stack: dialect.stack,
             attitude: dialect.airframe == Airframe::Plane,
             vtol_state: dialect.vtol,
+            estimator,
         })
+    }
+
+    /// True once, at `now`, when the estimator report has not come in the
+    /// [`ESTIMATOR_UNHEARD_S`] since it was first asked for: the uncertain-estimate hold then
+    /// has nothing to judge by.
+    pub fn estimator_unheard(&mut self, now: f64) -> bool {
+        let late = self
+            .estimator_asked
+            .is_some_and(|at| now - at >= ESTIMATOR_UNHEARD_S);
+        let say = late && !self.unheard_said;
+        self.unheard_said |= late;
+        say
     }
 }
 
@@ -138,20 +191,26 @@ mod tests {
             stack: Stack::Px4,
             attitude: false,
             vtol_state: false,
+            estimator: false,
         });
-        assert_eq!(r.due(0.0, &px4, None, false), want);
-        assert_eq!(r.due(1.9, &px4, Some(1.0), false), None);
-        assert_eq!(r.due(2.0, &px4, Some(1.0), false), want);
-        assert_eq!(r.due(10.0, &px4, Some(49.0), false), None, "good enough");
+        let known = Known {
+            vtol_state: false,
+            estimator: true,
+        };
+        assert_eq!(r.due(0.0, &px4, None, known), want);
+        assert_eq!(r.due(1.9, &px4, Some(1.0), known), None);
+        assert_eq!(r.due(2.0, &px4, Some(1.0), known), want);
+        assert_eq!(r.due(10.0, &px4, Some(49.0), known), None, "good enough");
         let plane = Dialect {
             stack: Stack::ArduPilot,
             airframe: Airframe::Plane,
             vtol: false,
         };
-        let asked = StreamRequests::default().due(0.0, &plane, Some(0.0), false);
+        let asked = StreamRequests::default().due(0.0, &plane, Some(0.0), Known::default());
         assert_eq!(
-            asked.map(|a| (a.stack, a.attitude)),
-            Some((Stack::ArduPilot, true))
+            asked.map(|a| (a.stack, a.attitude, a.estimator)),
+            Some((Stack::ArduPilot, true, false)),
+            "a plane's estimator report is not asked for"
         );
     }
 
@@ -167,14 +226,59 @@ mod tests {
             stack: Stack::Px4,
             attitude: false,
             vtol_state: true,
+            estimator: false,
         });
-        assert_eq!(r.due(0.0, &vtol, None, false), want, "at once");
+        let (unknown, known) = (
+            Known {
+                vtol_state: false,
+                estimator: true,
+            },
+            Known {
+                vtol_state: true,
+                estimator: true,
+            },
+        );
+        assert_eq!(r.due(0.0, &vtol, None, unknown), want, "at once");
         // The positions come at 50 Hz, but no vtol_state (PX4 in MINIMAL or CUSTOM mode):
         // asked again.
-        assert_eq!(r.due(1.0, &vtol, Some(50.0), false), None, "not yet");
-        assert_eq!(r.due(2.0, &vtol, Some(50.0), false), want);
-        assert_eq!(r.due(10.0, &vtol, Some(50.0), true), None, "known and good");
+        assert_eq!(r.due(1.0, &vtol, Some(50.0), unknown), None, "not yet");
+        assert_eq!(r.due(2.0, &vtol, Some(50.0), unknown), want);
+        assert_eq!(
+            r.due(10.0, &vtol, Some(50.0), known),
+            None,
+            "known and good"
+        );
         // Lost again (the stream's rate cut): asked again.
-        assert_eq!(r.due(11.0, &vtol, Some(50.0), false), want);
+        assert_eq!(r.due(11.0, &vtol, Some(50.0), unknown), want);
+    }
+
+    #[test]
+    fn a_multicopters_missing_estimator_report_is_asked_for_every_ten_seconds() {
+        let copter = Dialect {
+            stack: Stack::ArduPilot,
+            airframe: Airframe::Copter,
+            vtol: false,
+        };
+        let mut r = StreamRequests::default();
+        let missing = Known::default();
+        let first = r.due(0.0, &copter, None, missing);
+        assert_eq!(first.map(|a| a.estimator), Some(true), "with the position");
+        // The position is good from 1 s on: the report alone is asked for every 10 s.
+        assert_eq!(r.due(2.0, &copter, Some(50.0), missing), first);
+        assert_eq!(r.due(4.0, &copter, Some(50.0), missing), None);
+        assert_eq!(r.due(11.9, &copter, Some(50.0), missing), None);
+        assert_eq!(r.due(12.0, &copter, Some(50.0), missing), first);
+        let fresh = Known {
+            vtol_state: false,
+            estimator: true,
+        };
+        assert!(!r.estimator_unheard(9.9));
+        assert!(r.estimator_unheard(10.0), "said at 10 s");
+        assert!(!r.estimator_unheard(11.0), "once");
+        assert_eq!(r.due(30.0, &copter, Some(50.0), fresh), None, "it comes");
+        let mut heard = StreamRequests::default();
+        let _ = heard.due(0.0, &copter, None, missing);
+        let _ = heard.due(2.0, &copter, Some(50.0), fresh);
+        assert!(!heard.estimator_unheard(20.0), "it came in time");
     }
 }

@@ -44,6 +44,9 @@ pub struct Observation {
     /// The autopilot's EKF says it has no horizontal position (ArduPilot's fresh
     /// EKF_STATUS_REPORT flags; `None`: not said, or older than [`SIGMA_MAX_AGE_S`]).
     pub position_lost: Option<bool>,
+    /// An estimator report (PX4 ODOMETRY, ArduPilot EKF_STATUS_REPORT) came within
+    /// [`SIGMA_MAX_AGE_S`], whatever it said: it need not be asked for.
+    pub estimator_report: bool,
 }
 
 /// An estimator's deviation older than this (simulated seconds) is not judged by.
@@ -98,6 +101,9 @@ pub struct Events {
     /// The estimator's reported deviation just went over what the buffer holds (the vehicle
     /// holds) or back under it ([`super::uncertain`]).
     pub uncertain: UncertainChange,
+    /// A multicopter's estimator report, asked for, has not come ([`super::streams`]): the
+    /// uncertain estimate is not judged (said once).
+    pub estimator_unheard: bool,
     /// The vehicle holds where it is for want of headway or after a position step, instead of
     /// flying its path (a state).
     pub holding: bool,

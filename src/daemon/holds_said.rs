@@ -1,7 +1,7 @@
 //! What the daemon says when a vehicle holds: the air leaves it no headway, and when it flies
 //! on ([`crate::control::headway`]); the position estimate stepped ([`crate::control::jump`]);
 //! the estimator reports a deviation beyond what the buffer holds
-//! ([`crate::control::uncertain`]). A journal line with the figures, a STATUSTEXT to every
+//! ([`crate::control::uncertain`]), or sends no report to judge by. A journal line with the figures, a STATUSTEXT to every
 //! peer, and the `no_headway`, `position_jumps`, `uncertain` and `holds_ended` counters.
 
 use std::sync::atomic::Ordering;
@@ -13,6 +13,7 @@ use super::{Outgoing, Shared};
 use crate::control::Events;
 use crate::control::headway::{HeadwayChange, NoHeadway, ROOM_SHARE, WINDOW_S};
 use crate::control::jump::{FLY_ON_SHARE, PositionStep, REPORTED_WITHIN_S, STEADY_S, StepHold};
+use crate::control::streams::ESTIMATOR_UNHEARD_S;
 use crate::control::uncertain::UncertainChange;
 use crate::geometry::Vec3;
 
@@ -45,6 +46,15 @@ pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events,
             "{who}the autopilot reports an estimator reset (ODOMETRY reset_counter changed); a \
              position step within {REPORTED_WITHIN_S} s of it is that reset"
         );
+    }
+    if ev.estimator_unheard {
+        tracing::warn!(
+            "{who}the autopilot sends no estimator report (PX4 ODOMETRY, ArduPilot \
+             EKF_STATUS_REPORT), asked for {ESTIMATOR_UNHEARD_S} s: an uncertain or lost \
+             position estimate will not be seen or held for"
+        );
+        let text = "skylane: no estimator report, accuracy unjudged";
+        shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, text);
     }
     match ev.uncertain {
         UncertainChange::None => {}

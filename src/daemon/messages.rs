@@ -3,7 +3,7 @@
 use mavlink::dialects::ardupilotmega::*;
 
 use crate::control::dialect::Stack;
-use crate::control::streams::{VTOL_STATE_RATE_HZ, WANTED_RATE_HZ};
+use crate::control::streams::{ESTIMATOR_RATE_HZ, VTOL_STATE_RATE_HZ, WANTED_RATE_HZ};
 use crate::control::{StreamRequest, Track};
 use crate::geometry::Vec3;
 
@@ -124,15 +124,20 @@ pub fn mission_ack(result: MavMissionResult, requester: (u8, u8)) -> MavMessage 
 /// for LOCAL_POSITION_NED (and ATTITUDE), param3 0 (the stack's default target, which
 /// ArduPilot requires: `GCS_MAVLINK::handle_command_set_message_interval`), and on ArduPilot
 /// REQUEST_DATA_STREAM for the POSITION (and EXTRA1) group too, for firmware that ignores the
-/// interval or a link with `MAVn_OPTIONS` stream overrides. At most four messages, no heap.
+/// interval or a link with `MAVn_OPTIONS` stream overrides. No heap.
 /// (REQUEST_DATA_STREAM is deprecated in common.xml, but ArduPilot's `SRn_*` groups are still
 /// set by it: `GCS_MAVLINK::handle_request_data_stream`.) A VTOL's request adds
-/// EXTENDED_SYS_STATE at [`VTOL_STATE_RATE_HZ`] (five messages at most).
+/// EXTENDED_SYS_STATE at [`VTOL_STATE_RATE_HZ`]; a request for the estimator report adds it at
+/// [`ESTIMATOR_RATE_HZ`]: ODOMETRY, or ArduPilot's EKF_STATUS_REPORT by SET_MESSAGE_INTERVAL
+/// alone (`GCS_MAVLINK::mavlink_id_to_ap_message_id` maps it; its EXTRA3 group at the
+/// position's rate would flood the link). Six messages at most.
 #[allow(deprecated)]
 pub fn stream_requests(req: StreamRequest, target: (u8, u8)) -> impl Iterator<Item = MavMessage> {
     const LOCAL_POSITION_NED: f32 = 32.0;
     const ATTITUDE: f32 = 30.0;
     const EXTENDED_SYS_STATE: f32 = 245.0;
+    const ODOMETRY: f32 = 331.0;
+    const EKF_STATUS_REPORT: f32 = 193.0;
     let every = |id: f32, hz: f64| {
         command(
             MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
@@ -151,6 +156,11 @@ pub fn stream_requests(req: StreamRequest, target: (u8, u8)) -> impl Iterator<It
         })
     };
     let ardupilot = req.stack == Stack::ArduPilot;
+    let estimator = if ardupilot {
+        EKF_STATUS_REPORT
+    } else {
+        ODOMETRY
+    };
     [
         Some(interval(LOCAL_POSITION_NED)),
         req.attitude.then(|| interval(ATTITUDE)),
@@ -158,6 +168,7 @@ pub fn stream_requests(req: StreamRequest, target: (u8, u8)) -> impl Iterator<It
         (ardupilot && req.attitude).then(|| stream(MavDataStream::MAV_DATA_STREAM_EXTRA1)),
         req.vtol_state
             .then(|| every(EXTENDED_SYS_STATE, VTOL_STATE_RATE_HZ)),
+        req.estimator.then(|| every(estimator, ESTIMATOR_RATE_HZ)),
     ]
     .into_iter()
     .flatten()
@@ -288,6 +299,7 @@ mod tests {
             stack: Stack::Px4,
             attitude: false,
             vtol_state: true,
+            estimator: false,
         };
         let asked: Vec<_> = stream_requests(req, (1, 1))
             .filter_map(|m| match m {
@@ -301,6 +313,32 @@ mod tests {
             ..req
         };
         assert_eq!(stream_requests(plain, (1, 1)).count(), 1);
+    }
+
+    #[test]
+    fn a_missing_estimator_report_is_asked_for_at_2_hz_by_its_stacks_id() {
+        let asked = |stack| -> Vec<_> {
+            let req = StreamRequest {
+                stack,
+                attitude: false,
+                vtol_state: false,
+                estimator: true,
+            };
+            stream_requests(req, (1, 1))
+                .filter_map(|m| match m {
+                    MavMessage::COMMAND_LONG(c) => Some((c.param1, c.param2)),
+                    _ => None,
+                })
+                .collect()
+        };
+        assert_eq!(
+            asked(Stack::Px4),
+            vec![(32.0, 20_000.0), (331.0, 500_000.0)]
+        );
+        assert_eq!(
+            asked(Stack::ArduPilot),
+            vec![(32.0, 20_000.0), (193.0, 500_000.0)]
+        );
     }
 
     #[test]

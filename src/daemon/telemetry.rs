@@ -73,6 +73,9 @@ pub struct Telemetry {
     /// ArduPilot's newest EKF_STATUS_REPORT: whether its EKF has a horizontal position, and
     /// when it arrived (`None`: never).
     pub ekf_position: Option<(bool, f64)>,
+    /// When the newest estimator report (ODOMETRY or EKF_STATUS_REPORT, whatever it said)
+    /// arrived, simulated seconds (`None`: never).
+    pub estimator_at: Option<f64>,
 }
 
 /// Where the vehicle was on the Earth and in the local frame at one moment: turns a nearby
@@ -182,6 +185,9 @@ impl Telemetry {
                 .ekf_position
                 .filter(|(_, at)| now - at <= SIGMA_MAX_AGE_S)
                 .map(|(has, _)| !has),
+            estimator_report: self
+                .estimator_at
+                .is_some_and(|at| now - at <= SIGMA_MAX_AGE_S),
         }
     }
 
@@ -222,12 +228,16 @@ impl Telemetry {
             Report::Wind(w) => self.wind = Some((w, now)),
             Report::EkfStatus {
                 horizontal_position,
-            } => self.ekf_position = Some((horizontal_position, now)),
+            } => {
+                self.ekf_position = Some((horizontal_position, now));
+                self.estimator_at = Some(now);
+            }
             Report::Odometry {
                 resets,
                 horizontal_sigma,
             } => {
                 self.resets = Some(resets);
+                self.estimator_at = Some(now);
                 self.position_sigma = horizontal_sigma.map(|s| (s, now));
             }
             Report::Attitude { roll, yaw } => {

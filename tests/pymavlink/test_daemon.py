@@ -23,6 +23,7 @@ class Autopilot:
         self.position = (0.0, 0.0, -30.0)
         self.period = period
         self.sent = 0
+        self.intervals = {}  # SET_MESSAGE_INTERVAL asked of it: message id -> microseconds
         self.paused = False
         self.running = True
         self.thread = threading.Thread(target=self.loop, daemon=True)
@@ -41,12 +42,16 @@ class Autopilot:
             time.sleep(self.period)
 
     def setpoints(self, seconds):
-        """Setpoints received in `seconds` of wall time, with their arrival times."""
+        """Setpoints received in `seconds` of wall time, with their arrival times (the message
+        intervals asked for on the way are kept in `intervals`)."""
         got = []
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            m = self.mav.recv_match(type="SET_POSITION_TARGET_LOCAL_NED", blocking=True, timeout=0.1)
-            if m is not None:
+            m = self.mav.recv_match(type=["SET_POSITION_TARGET_LOCAL_NED", "COMMAND_LONG"], blocking=True, timeout=0.1)
+            if m is not None and m.get_type() == "COMMAND_LONG":
+                if m.command == M.MAV_CMD_SET_MESSAGE_INTERVAL:
+                    self.intervals[int(m.param1)] = m.param2
+            elif m is not None:
                 got.append((time.monotonic(), m))
         return got
 
@@ -59,6 +64,7 @@ def test_daemon_as_seen_by_an_autopilot_and_a_ground_station():
         text=True,
     )
     ap = Autopilot(port)
+    started = time.monotonic()
     try:
         # Setpoints stream (20 Hz nominal; >= 10 Hz asked, so a loaded machine passes),
         # acceleration-only, local NED, for us.
@@ -111,9 +117,16 @@ def test_daemon_as_seen_by_an_autopilot_and_a_ground_station():
             (M.MAV_CMD_DO_SET_ROI_LOCATION, M.MAV_RESULT_UNSUPPORTED),
             (M.MAV_CMD_DO_SET_ROI_NONE, M.MAV_RESULT_UNSUPPORTED)], roi
 
+        # It sends no ODOMETRY: skylane asked for it at 2 Hz (and LOCAL_POSITION_NED at 50 Hz),
+        # and 10 s on says the estimate's accuracy is not judged.
+        ap.setpoints(max(0.0, 12.0 - (time.monotonic() - started)))
+        assert ap.intervals.get(331) == 500_000 and ap.intervals.get(32) == 20_000, ap.intervals
+
         # SIGTERM: exit code 0 within 3 s.
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=3) == 0
+        journal = proc.stderr.read()
+        assert "the autopilot sends no estimator report" in journal, journal[-2000:]
     finally:
         ap.running = False
         if proc.poll() is None:

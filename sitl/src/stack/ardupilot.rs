@@ -54,6 +54,7 @@ impl Personality for ArduPilot {
         v.landing = LANDING;
         v.position_every = None;
         v.attitude_every = None;
+        v.estimator_every = None;
     }
 
     fn custom_mode(&self, v: &SimVehicle) -> u32 {
@@ -438,7 +439,7 @@ pub fn command(v: &mut SimVehicle, cmd: MavCmd, p: [f32; 7], t: f64) -> Outcome 
 }
 
 /// REQUEST_DATA_STREAM: `rate_hz` 0 or `start` false stops the stream. POSITION carries
-/// LOCAL_POSITION_NED, EXTRA1 ATTITUDE, ALL both.
+/// LOCAL_POSITION_NED, EXTRA1 ATTITUDE, EXTRA3 EKF_STATUS_REPORT, ALL all three.
 #[allow(deprecated)]
 pub fn data_stream(v: &mut SimVehicle, stream: MavDataStream, rate_hz: u16, start: bool) {
     let every = (start && rate_hz > 0)
@@ -446,9 +447,11 @@ pub fn data_stream(v: &mut SimVehicle, stream: MavDataStream, rate_hz: u16, star
     match stream {
         MavDataStream::MAV_DATA_STREAM_POSITION => v.position_every = every,
         MavDataStream::MAV_DATA_STREAM_EXTRA1 => v.attitude_every = every,
+        MavDataStream::MAV_DATA_STREAM_EXTRA3 => v.estimator_every = every,
         MavDataStream::MAV_DATA_STREAM_ALL => {
             v.position_every = every;
             v.attitude_every = every;
+            v.estimator_every = every;
         }
         _ => {}
     }

@@ -53,7 +53,8 @@ impl Personality for Px4 {
         Plane::Px4
     }
 
-    /// OFFBOARD with `COM_OF_LOSS_T`; a `Normal` link also gets LOCAL_POSITION_NED at 1 Hz.
+    /// OFFBOARD with `COM_OF_LOSS_T`; a `Normal` link also gets LOCAL_POSITION_NED at 1 Hz and
+    /// no ODOMETRY (Onboard streams it: `Mavlink::configure_streams_to_default`; at 10 Hz here).
     fn fit(&self, v: &mut SimVehicle, normal_link: bool) {
         v.rules = Rules::Offboard {
             loss_s: OFFBOARD_LOSS_S,
@@ -61,6 +62,7 @@ impl Personality for Px4 {
         v.landing = LANDING;
         if normal_link {
             v.position_every = Some(u64::from(PHYSICS_HZ));
+            v.estimator_every = None;
         }
     }
 
