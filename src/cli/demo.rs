@@ -38,8 +38,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     })?;
     if !air.is_still() && args.profile == ProfileKind::FixedWing {
         return Err(anyhow!(
-            "the weather flags are for the multicopter: skylane's fixed-wing speed limits are \
-             not airspeed limits in wind yet"
+            "the weather flags are for the multicopter: the demo's fixed-wing is the double \
+             integrator with a plane's speed limits, which has no airspeed and sends no wind \
+             estimate; fly a plane in wind with `skylane-sitl --model fixed-wing` and \
+             `skylane run` (README, \"A fixed-wing's limits are airspeed limits\")"
         ));
     }
     let mut cfg = RawConfig::default();
