@@ -14,6 +14,8 @@
 //! And steps of the position estimate mid-flight: 20 m is said and held clear of the
 //! buildings; 5 m (within half the buffer) is said, held, then flown on from: it arrives.
 //!
+//! And a flight pushed beyond half its buffer from its path while making headway says so.
+//!
 //! And in a steady 8 m/s wind the disturbance estimate cuts the mean path error at least 3x
 //! against the same flight without it.
 //!
@@ -208,6 +210,39 @@ fn in_14_mps_a_flight_that_cannot_make_headway_says_so_and_holds() {
     let said = head["held_at_s"].as_f64().unwrap_or(f64::NAN);
     let engaged = head["engaged_at_s"].as_f64().unwrap_or(f64::NAN);
     assert!(said - engaged <= 10.0, "{head}");
+}
+
+#[test]
+fn pushed_beyond_the_margin_while_making_headway_it_says_so() {
+    // The demo's city in gusts stronger than the campaign's (5 m/s rms on 9 m/s, lag 0.6 s):
+    // the corners carry the vehicle past half the 15 m buffer while it makes headway.
+    let out = common::skylane(&[
+        "demo",
+        "--time-scale",
+        "50",
+        "--json",
+        "--wind",
+        "0,9",
+        "--gust",
+        "5",
+        "--lag",
+        "0.6",
+        "--drag",
+        "0.3",
+        "--seed",
+        "2",
+    ]);
+    let v = summary(&out);
+    let journal = String::from_utf8_lossy(&out.stderr);
+    println!("gusts 5 m/s on 9, lag 0.6 s: {v}");
+    assert_eq!(v["collisions"], 0, "{v}");
+    let worst = v["path_error_max_m"].as_f64().unwrap_or(f64::NAN);
+    assert!(worst > 0.5 * BUFFER_M, "never beyond the margin: {v}");
+    assert!(v["off_path"].as_u64() >= Some(1), "{v}");
+    assert!(
+        journal.contains("the margin cannot be kept") && journal.contains("the air pushes"),
+        "{journal}"
+    );
 }
 
 /// City 1 flown in still air with the SITL's estimate fault `flag` (`--glitch T,N,E`,

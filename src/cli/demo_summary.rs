@@ -165,6 +165,7 @@ impl Summary {
                 "position_jumps": c.position_jumps,
                 "holds_ended": c.holds_ended,
                 "uncertain": c.uncertain,
+                "off_path": c.off_path,
                 "engaged_at_s": self.air.engaged_at_s,
                 "held_at_s": self.air.held_at_s,
                 "held_within_m": self.air.held_within_m,

@@ -67,11 +67,17 @@ pub struct NoHeadway {
 impl NoHeadway {
     /// The push's magnitude (m/s²) and the compass bearing (degrees) the air blows from.
     pub fn push_from(&self) -> Option<(f64, f64)> {
-        self.push.map(|p| {
-            let toward = p.y.atan2(p.x).to_degrees();
-            (p.norm(), (toward + 180.0).rem_euclid(360.0))
-        })
+        push_from(self.push)
     }
+}
+
+/// A push's magnitude (m/s²) and the compass bearing (degrees) the air blows from (`None`:
+/// not estimated).
+pub fn push_from(push: Option<Vec3>) -> Option<(f64, f64)> {
+    push.map(|p| {
+        let toward = p.y.atan2(p.x).to_degrees();
+        (p.norm(), (toward + 180.0).rem_euclid(360.0))
+    })
 }
 
 /// One judging window's sums.

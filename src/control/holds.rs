@@ -1,9 +1,11 @@
-//! The vehicle-control core's holds: the headway judge's view of each tick ([`super::headway`])
-//! and the watch for steps in the position estimate ([`super::jump`]), which pins the hold.
+//! The vehicle-control core's holds: the headway judge's view of each tick ([`super::headway`]),
+//! the watch for steps in the position estimate ([`super::jump`]), which pins the hold, and
+//! the watch on the margin the buffer leaves ([`super::off_path`]).
 //! Part of the core: imports as the core does.
 
 use super::headway::{Headway, HeadwayChange, Sample};
 use super::jump::{PositionStep, STEADY_S, StepHold};
+use super::off_path::OffPathChange;
 use super::uncertain::UncertainChange;
 use super::{Events, Observation, VehicleControl};
 use crate::geometry::Vec3;
@@ -91,6 +93,30 @@ impl VehicleControl {
             reported: reported_near,
         };
         (Some(step), reported)
+    }
+
+    /// The margin's watch on a tick at `now` that found the vehicle `off_m` from its path,
+    /// while the autopilot flies the setpoints (`flown`; otherwise it starts afresh)
+    /// ([`super::off_path`]): an excursion beyond the margin carries the air's push.
+    pub(super) fn watch_margin(&mut self, now: f64, off_m: f64, flown: bool) -> OffPathChange {
+        let air = self.disturbance();
+        let Some(w) = self.off_path.as_mut() else {
+            return OffPathChange::None;
+        };
+        if !flown {
+            w.reset();
+            return OffPathChange::None;
+        }
+        match w.judge(now, off_m, self.buffer_m) {
+            OffPathChange::Beyond {
+                off_m, margin_m, ..
+            } => OffPathChange::Beyond {
+                off_m,
+                margin_m,
+                push: air,
+            },
+            change => change,
+        }
     }
 
     /// The planning buffer of the plan flown (metres): steps of the position estimate up to

@@ -28,6 +28,7 @@ mod engage;
 pub mod headway;
 mod holds;
 pub mod jump;
+pub mod off_path;
 pub mod streams;
 mod tick_io;
 mod tracking;
@@ -52,6 +53,7 @@ use crate::vehicle::{Profile, ProfileKind, State};
 use disturbance::DisturbanceObserver;
 use headway::{Headway, Sample};
 use jump::JumpWatch;
+use off_path::OffPathWatch;
 use uncertain::UncertainWatch;
 
 /// A rollout reference is flown only while it reaches this far (seconds) past now: a shorter
@@ -144,6 +146,8 @@ pub struct VehicleControl {
     jumps: JumpWatch,
     uncertain: UncertainWatch,
     buffer_m: f64,
+    /// The watch on the margin the buffer leaves ([`off_path`], multicopters only).
+    off_path: Option<OffPathWatch>,
 }
 
 impl std::fmt::Debug for VehicleControl {
@@ -166,6 +170,7 @@ impl VehicleControl {
         let a_max = settings.profile.a_max;
         let disturbance = (omega > 0.0 && own).then(|| DisturbanceObserver::new(omega, a_max));
         let headway = own.then(|| Headway::new(a_max));
+        let off_path = own.then(OffPathWatch::default);
         let mut engage = Engage::default();
         if settings.auto_engage {
             engage.request();
@@ -190,6 +195,7 @@ impl VehicleControl {
             jumps: JumpWatch::default(),
             uncertain: UncertainWatch::default(),
             buffer_m: 0.0,
+            off_path,
         })
     }
 
@@ -357,6 +363,7 @@ impl VehicleControl {
                         let push = self.disturbance().map_or(0.0, |d| d.norm());
                         reference.set_authority(profile.a_max - push, profile.a_max, fixed_wing);
                         reference.horizon(state, dt, &mut self.horizon);
+                        ev.off_path = self.watch_margin(now, reference.off_path(), flown);
                         self.track(state, obs.heading, ev)
                     }
                 };

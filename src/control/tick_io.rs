@@ -4,6 +4,7 @@
 
 use super::headway::HeadwayChange;
 use super::jump::PositionStep;
+use super::off_path::OffPathChange;
 use super::uncertain::UncertainChange;
 use super::{Change, EngageCommand, Identity, StreamRequest, VtolState, WithheldChange};
 use crate::geometry::Vec3;
@@ -104,6 +105,9 @@ pub struct Events {
     /// A multicopter's estimator report, asked for, has not come ([`super::streams`]): the
     /// uncertain estimate is not judged (said once).
     pub estimator_unheard: bool,
+    /// The vehicle was just pushed beyond the margin its buffer leaves, or is back near its
+    /// path ([`super::off_path`]).
+    pub off_path: OffPathChange,
     /// The vehicle holds where it is for want of headway or after a position step, instead of
     /// flying its path (a state).
     pub holding: bool,

@@ -62,6 +62,9 @@ pub struct Counters {
     /// Times the estimator's reported deviation went over what the buffer holds
     /// ([`crate::control::uncertain`]).
     pub uncertain: AtomicU64,
+    /// Times a vehicle was pushed beyond the margin its buffer leaves
+    /// ([`crate::control::off_path`]).
+    pub off_path: AtomicU64,
 }
 
 /// A copy of the counters.
@@ -95,6 +98,7 @@ pub struct CounterSnapshot {
     pub position_jumps: u64,
     pub holds_ended: u64,
     pub uncertain: u64,
+    pub off_path: u64,
 }
 
 impl Counters {
@@ -129,6 +133,7 @@ impl Counters {
             position_jumps: g(&self.position_jumps),
             holds_ended: g(&self.holds_ended),
             uncertain: g(&self.uncertain),
+            off_path: g(&self.off_path),
         }
     }
 }

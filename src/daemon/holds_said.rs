@@ -1,7 +1,8 @@
 //! What the daemon says when a vehicle holds: the air leaves it no headway, and when it flies
 //! on ([`crate::control::headway`]); the position estimate stepped ([`crate::control::jump`]);
 //! the estimator reports a deviation beyond what the buffer holds
-//! ([`crate::control::uncertain`]), or sends no report to judge by. A journal line with the figures, a STATUSTEXT to every
+//! ([`crate::control::uncertain`]), or sends no report to judge by; the vehicle was pushed
+//! beyond the margin its buffer leaves ([`crate::control::off_path`]). A journal line with the figures, a STATUSTEXT to every
 //! peer, and the `no_headway`, `position_jumps`, `uncertain` and `holds_ended` counters.
 
 use std::sync::atomic::Ordering;
@@ -11,8 +12,9 @@ use tokio::sync::mpsc;
 
 use super::{Outgoing, Shared};
 use crate::control::Events;
-use crate::control::headway::{HeadwayChange, NoHeadway, ROOM_SHARE, WINDOW_S};
+use crate::control::headway::{self, HeadwayChange, NoHeadway, ROOM_SHARE, WINDOW_S};
 use crate::control::jump::{FLY_ON_SHARE, PositionStep, REPORTED_WITHIN_S, STEADY_S, StepHold};
+use crate::control::off_path::{self, OffPathChange};
 use crate::control::streams::ESTIMATOR_UNHEARD_S;
 use crate::control::uncertain::UncertainChange;
 use crate::geometry::Vec3;
@@ -86,6 +88,23 @@ pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events,
             };
             tracing::info!("{who}{now}: flying on after {STEADY_S} s of it");
         }
+    }
+    match ev.off_path {
+        OffPathChange::None => {}
+        OffPathChange::Beyond {
+            off_m,
+            margin_m,
+            push,
+        } => {
+            shared.counters.off_path.fetch_add(1, Ordering::Relaxed);
+            let a_max = shared.config.profile().a_max;
+            tracing::warn!("{who}{}", off_path_journal(off_m, margin_m, push, a_max));
+            let text = off_path_statustext(off_m, push);
+            shared.say(out, MavSeverity::MAV_SEVERITY_WARNING, &text);
+        }
+        OffPathChange::Back => tracing::info!(
+            "{who}back near the path for {STEADY_S} s (within a quarter of the planning buffer)"
+        ),
     }
     match &ev.headway {
         HeadwayChange::None => {}
@@ -182,12 +201,7 @@ fn lost_journal(holds: bool) -> String {
 
 /// The journal's line for a loss of headway.
 fn journal(n: &NoHeadway, a_max: f64) -> String {
-    let air = match n.push_from() {
-        Some((push, from)) => format!(
-            "the air pushes {push:.2} m/s² from {from:.0}° (the disturbance estimate; a_max {a_max} m/s²)"
-        ),
-        None => "the air's push is not estimated (mpc.disturbance_bandwidth 0)".to_string(),
-    };
+    let air = air_words(n.push, a_max);
     format!(
         "the air is beyond the airframe: at full command the vehicle made {:.1} m/s of the \
          {:.1} m/s its path asks for over {WINDOW_S} s; {air}; holding at {} until holding \
@@ -197,6 +211,37 @@ fn journal(n: &NoHeadway, a_max: f64) -> String {
         skylane_model::show::point(&n.hold),
         ROOM_SHARE * 100.0
     )
+}
+
+/// The journal's words for the air's push (the disturbance estimate) against `a_max`.
+fn air_words(push: Option<Vec3>, a_max: f64) -> String {
+    match headway::push_from(push) {
+        Some((push, from)) => format!(
+            "the air pushes {push:.2} m/s² from {from:.0}° (the disturbance estimate; a_max {a_max} m/s²)"
+        ),
+        None => "the air's push is not estimated (mpc.disturbance_bandwidth 0)".to_string(),
+    }
+}
+
+/// The journal's line for a vehicle pushed beyond its margin.
+fn off_path_journal(off_m: f64, margin_m: f64, push: Option<Vec3>, a_max: f64) -> String {
+    format!(
+        "the margin cannot be kept: the vehicle is {off_m:.1} m from its path, more than the \
+         {margin_m:.1} m half the planning buffer leaves; {}; flying on: the pilot should \
+         judge the air (said again after {STEADY_S} s within {:.1} m of the path)",
+        air_words(push, a_max),
+        off_path::BACK_SHARE * margin_m / FLY_ON_SHARE
+    )
+}
+
+/// The STATUSTEXT for a vehicle pushed beyond its margin (at most 50 characters).
+fn off_path_statustext(off_m: f64, push: Option<Vec3>) -> String {
+    match headway::push_from(push) {
+        Some((push, from)) => {
+            format!("skylane: {off_m:.1}m off path; air {push:.1}m/s2 from {from:.0}")
+        }
+        None => format!("skylane: {off_m:.1}m off path, margin lost"),
+    }
 }
 
 /// The STATUSTEXT for a loss of headway (at most 50 characters).
@@ -244,6 +289,21 @@ mod tests {
         assert!(small.contains("flown on from the new estimate"), "{small}");
         assert!(
             line.contains("made 2.6 m/s of the 8.0 m/s") && line.contains("from 45°"),
+            "{line}"
+        );
+    }
+
+    #[test]
+    fn off_its_path_the_words_carry_the_distance_the_margin_and_the_air() {
+        let push = Some(Vec3::new(0.0, -3.2, 0.0));
+        let text = off_path_statustext(123.4, push);
+        assert_eq!(text, "skylane: 123.4m off path; air 3.2m/s2 from 90");
+        assert!(off_path_statustext(123.4, None).len() <= 50);
+        let line = off_path_journal(8.1, 7.5, push, 5.0);
+        assert!(
+            line.contains("8.1 m from its path, more than the 7.5 m")
+                && line.contains("from 90°")
+                && line.contains("within 3.8 m"),
             "{line}"
         );
     }

@@ -119,6 +119,8 @@ pub struct PathReference {
     seg: usize,
     s_last: f64,
     in_loiter: bool,
+    /// The distance from the path at the last projection, metres.
+    off_path: f64,
 }
 
 impl PathReference {
@@ -171,6 +173,7 @@ impl PathReference {
             seg: 0,
             s_last: 0.0,
             in_loiter: false,
+            off_path: 0.0,
         })
     }
 
@@ -182,6 +185,13 @@ impl PathReference {
     /// Arc length of the vehicle's last projection.
     pub fn progress(&self) -> f64 {
         self.s_last
+    }
+
+    /// The vehicle's distance from the path at the last projection, metres: from the nearest
+    /// of the projection's segment and its two neighbours (a corner cut short is near the next
+    /// leg before the projection, which never goes back, reaches it).
+    pub fn off_path(&self) -> f64 {
+        self.off_path
     }
 
     /// The goal (last path point).
@@ -304,6 +314,10 @@ impl PathReference {
         }
         self.seg = best.1;
         self.s_last = best.2.max(self.s_last);
+        let near = self.seg.saturating_sub(1)..=(self.seg + 1).min(n - 2);
+        self.off_path = near
+            .map(|i| distance_to_segment(p, &self.pts[i], &self.pts[i + 1]))
+            .fold(best.0, f64::min);
     }
 
     fn segment_of(&self, s: f64) -> usize {
@@ -328,6 +342,18 @@ impl PathReference {
         let dir = (b - a) / l;
         (a + dir * (s - self.cum[i]).clamp(0.0, l), dir)
     }
+}
+
+/// Distance from `p` to the segment `a`-`b`, metres.
+fn distance_to_segment(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
+    let ab = b - a;
+    let l2 = ab.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - p).norm()
 }
 
 #[cfg(test)]
@@ -382,6 +408,22 @@ mod tests {
         // A fixed-wing keeps its profile.
         r.set_authority(0.0, p.a_max, true);
         assert!((r.speed_at(100.0) - corner).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_distance_from_the_path_counts_the_next_leg_before_the_projection_reaches_it() {
+        let p = Profile::multicopter();
+        let mut r = PathReference::new(&l_path(), &p, 10.0, None).unwrap();
+        let mut h = Horizon::default();
+        let at = |x: f64, y: f64| State {
+            pos: Vec3::new(x, y, 10.0),
+            vel: Vec3::zeros(),
+        };
+        r.horizon(&at(50.0, 8.0), 0.02, &mut h);
+        assert!((r.off_path() - 8.0).abs() < 1e-9, "{}", r.off_path());
+        // Past the corner, beside the second leg: 3 m from it.
+        r.horizon(&at(97.0, 60.0), 0.02, &mut h);
+        assert!((r.off_path() - 3.0).abs() < 1e-6, "{}", r.off_path());
     }
 
     #[test]
