@@ -8,7 +8,7 @@
 
 use super::condensed::HZ;
 use super::fillet::{Rounded, TurnTooSharp, round_corners};
-use crate::geometry::Vec3;
+use crate::geometry::{Vec3, point_segment_distance};
 use crate::vehicle::{Profile, ProfileKind, State};
 
 pub use super::fillet::TURN_SHARE;
@@ -316,7 +316,7 @@ impl PathReference {
         self.s_last = best.2.max(self.s_last);
         let near = self.seg.saturating_sub(1)..=(self.seg + 1).min(n - 2);
         self.off_path = near
-            .map(|i| distance_to_segment(p, &self.pts[i], &self.pts[i + 1]))
+            .map(|i| point_segment_distance(p, &self.pts[i], &self.pts[i + 1]))
             .fold(best.0, f64::min);
     }
 
@@ -344,21 +344,17 @@ impl PathReference {
     }
 }
 
-/// Distance from `p` to the segment `a`-`b`, metres.
-fn distance_to_segment(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
-    let ab = b - a;
-    let l2 = ab.norm_squared();
-    let t = if l2 > 0.0 {
-        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + ab * t - p).norm()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// At rest at (x, y), 10 m up.
+    fn at(x: f64, y: f64) -> State {
+        State {
+            pos: Vec3::new(x, y, 10.0),
+            vel: Vec3::zeros(),
+        }
+    }
 
     fn l_path() -> Vec<Vec3> {
         vec![
@@ -376,10 +372,6 @@ mod tests {
         let p = Profile::multicopter();
         let mut r = PathReference::new(&l_path(), &p, 10.0, None).unwrap();
         let mut h = Horizon::default();
-        let at = |x: f64, y: f64| State {
-            pos: Vec3::new(x, y, 10.0),
-            vel: Vec3::zeros(),
-        };
         r.horizon(&at(5.0, 0.0), 0.02, &mut h);
         assert!((r.progress() - 5.0).abs() < 1e-6, "{}", r.progress());
         r.horizon(&at(4.9, 0.3), 0.02, &mut h);
@@ -415,10 +407,6 @@ mod tests {
         let p = Profile::multicopter();
         let mut r = PathReference::new(&l_path(), &p, 10.0, None).unwrap();
         let mut h = Horizon::default();
-        let at = |x: f64, y: f64| State {
-            pos: Vec3::new(x, y, 10.0),
-            vel: Vec3::zeros(),
-        };
         r.horizon(&at(50.0, 8.0), 0.02, &mut h);
         assert!((r.off_path() - 8.0).abs() < 1e-9, "{}", r.off_path());
         // Past the corner, beside the second leg: 3 m from it.
