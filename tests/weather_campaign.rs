@@ -215,7 +215,8 @@ fn in_14_mps_a_flight_that_cannot_make_headway_says_so_and_holds() {
 #[test]
 fn pushed_beyond_the_margin_while_making_headway_it_says_so() {
     // The demo's city in gusts stronger than the campaign's (5 m/s rms on 9 m/s, lag 0.6 s):
-    // the corners carry the vehicle past half the 15 m buffer while it makes headway.
+    // the gusts carry the vehicle past half the 15 m buffer while it makes headway, first as
+    // it engages (the disturbance estimate starts from zero there), then mid-flight.
     let out = common::skylane(&[
         "demo",
         "--time-scale",
@@ -230,7 +231,7 @@ fn pushed_beyond_the_margin_while_making_headway_it_says_so() {
         "--drag",
         "0.3",
         "--seed",
-        "2",
+        "1",
     ]);
     let v = summary(&out);
     let journal = String::from_utf8_lossy(&out.stderr);
@@ -238,7 +239,10 @@ fn pushed_beyond_the_margin_while_making_headway_it_says_so() {
     assert_eq!(v["collisions"], 0, "{v}");
     let worst = v["path_error_max_m"].as_f64().unwrap_or(f64::NAN);
     assert!(worst > 0.5 * BUFFER_M, "never beyond the margin: {v}");
-    assert!(v["off_path"].as_u64() >= Some(1), "{v}");
+    assert!(
+        v["off_path"].as_u64() >= Some(2),
+        "said once per excursion: {v}"
+    );
     assert!(
         journal.contains("the margin cannot be kept") && journal.contains("the air pushes"),
         "{journal}"

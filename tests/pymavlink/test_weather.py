@@ -3,7 +3,11 @@ straight against the default city flight (drag 0.3/s: 4.2 m/s² of the multicopt
 and `skylane run --auto-engage` over UDP; a pymavlink GCS on the SITL's second link and on the
 daemon's ground-station link hears the daemon's WARNING STATUSTEXT saying it has no headway
 within 10 s of OFFBOARD, and the vehicle holds near where it was said instead of crawling on.
-And VFR_HUD's airspeed from a multicopter holding still in wind."""
+Gusts stronger than the airframe's margin (5 m/s rms on 9 m/s, lag 0.6 s): the vehicle is
+pushed more than half its buffer off its path while making headway (first within 2 s of
+engaging, while the disturbance estimate, which starts there, settles), and the ground
+station hears the WARNING with the air's push. And VFR_HUD's airspeed from a multicopter holding still
+in wind."""
 
 import math
 import subprocess
@@ -59,6 +63,41 @@ def test_a_headwind_beyond_the_airframe_is_said_within_10_s_and_the_vehicle_hold
         assert now - said_at >= 20.0, "the hold was not watched for 20 s"
         # 0.8 m/s² of authority left against the push: it holds, it does not crawl on.
         assert stray < 10.0, stray
+    finally:
+        sitl_err = stop(daemon, sitl)
+    assert ", 0 collisions" in sitl_err, sitl_err[-500:]
+
+
+def test_pushed_beyond_its_margin_in_gusts_the_vehicle_says_so_with_the_air():
+    daemon_port, gcs_port = free_port(), free_port()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
+    point = lambda p: ",".join(map(str, p))
+    sitl = subprocess.Popen(
+        [str(SITL), "--world", str(WORLD), "--start", point(START), "--time-scale", "8",
+         "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}",
+         "--wind", "0,9", "--gust", "5", "--lag", "0.6", "--drag", "0.3", "--seed", "2"],
+        stderr=subprocess.PIPE, text=True)
+    daemon = subprocess.Popen(
+        [str(SKYLANE), "run", "--world", str(WORLD), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
+         "--mavlink", f"udpout:127.0.0.1:{gcs_port}", "--goal", point(GOAL), "--auto-engage", "--time-scale", "8"],
+        stderr=subprocess.PIPE, text=True)
+    try:
+        text, engaged, now = None, False, 0.0
+        for m in messages(gcs, 60):
+            kind = m.get_type()
+            if kind == "LOCAL_POSITION_NED" and m.get_srcSystem() == 1:
+                now = m.time_boot_ms / 1000.0
+                if now > 120.0:
+                    break
+            elif kind == "HEARTBEAT" and m.get_srcSystem() == 1:
+                engaged = engaged or (m.custom_mode == PX4_OFFBOARD and m.base_mode & 128 != 0)
+            elif kind == "STATUSTEXT" and "off path" in m.text:
+                text = m
+                break
+        assert engaged, "never engaged"
+        assert text is not None, f"not said in {now:.0f} s"
+        assert text.severity == mavutil.mavlink.MAV_SEVERITY_WARNING, text
+        assert "air" in text.text and "from" in text.text, text.text
     finally:
         sitl_err = stop(daemon, sitl)
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
