@@ -1,7 +1,9 @@
 //! The margin the planning buffer gives, watched while the vehicle makes headway: a multicopter
 //! pushed more than [`FLY_ON_SHARE`] of the buffer from its path (a gust, lag through a corner)
 //! has lost the margin the plan assumed, and that is said, with the air's push, once per
-//! excursion: it is back once within [`BACK_SHARE`] of the buffer for [`STEADY_S`]. The
+//! excursion: it is back once within [`BACK_SHARE`] of the buffer for [`STEADY_S`]. A vehicle
+//! that has not yet been within the margin of its path (an ArduCopter climbing to it in its
+//! own take-off) has not left it: judged from the first tick within it. The
 //! vehicle flies on: stopping it on its path was measured (48 gusty flights, ARCHITECTURE.md)
 //! to cost arrivals for no clear gain in clearance. Pure, no allocation.
 
@@ -34,6 +36,7 @@ pub enum OffPathChange {
 /// Watches the vehicle's distance from its path.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct OffPathWatch {
+    joined: bool,
     beyond: bool,
     back_since: Option<f64>,
 }
@@ -46,6 +49,10 @@ impl OffPathWatch {
             return OffPathChange::None;
         }
         let margin_m = FLY_ON_SHARE * buffer_m;
+        if !self.joined {
+            self.joined = off_m <= margin_m;
+            return OffPathChange::None;
+        }
         if !self.beyond {
             if off_m > margin_m {
                 self.beyond = true;
@@ -64,7 +71,8 @@ impl OffPathWatch {
         }
         let since = *self.back_since.get_or_insert(now);
         if now - since >= STEADY_S {
-            *self = OffPathWatch::default();
+            self.beyond = false;
+            self.back_since = None;
             return OffPathChange::Back;
         }
         OffPathChange::None
@@ -114,10 +122,25 @@ mod tests {
         for (off, buffer) in [(50.0, 0.0), (50.0, f64::NAN), (f64::NAN, 15.0)] {
             assert_eq!(w.judge(0.0, off, buffer), OffPathChange::None);
         }
-        let _ = w.judge(0.0, 9.0, 15.0);
-        w.reset();
+        let _ = w.judge(0.0, 1.0, 15.0);
         assert!(matches!(
-            w.judge(1.0, 9.0, 15.0),
+            w.judge(0.1, 9.0, 15.0),
+            OffPathChange::Beyond { .. }
+        ));
+        w.reset();
+        assert_eq!(w.judge(1.0, 9.0, 15.0), OffPathChange::None, "not joined");
+    }
+
+    #[test]
+    fn a_vehicle_climbing_to_its_path_has_not_left_it() {
+        let mut w = OffPathWatch::default();
+        // An ArduCopter's take-off: 10 m below the path's first point, then up to it.
+        for (k, off) in [10.0, 9.0, 8.0].iter().enumerate() {
+            assert_eq!(w.judge(k as f64, *off, 15.0), OffPathChange::None);
+        }
+        assert_eq!(w.judge(3.0, 2.0, 15.0), OffPathChange::None);
+        assert!(matches!(
+            w.judge(4.0, 8.0, 15.0),
             OffPathChange::Beyond { .. }
         ));
     }

@@ -40,6 +40,8 @@ def test_without_gps_skylane_says_so_holds_and_then_arrives(tmp_path, autopilot,
     journal = daemon.journal.text()
     assert engaged, f"never engaged: {journal[-1500:]}"
     assert any(t.startswith(SAID[autopilot]) for t in texts), texts
+    # Still air: never off its path (an ArduCopter's own take-off climbs to it first).
+    assert not any("off path" in t for t in texts), texts
     assert "the position estimate is uncertain" in journal, journal[-2000:]
     assert "flying on after 5 s of it" in journal, journal[-2000:]
     assert closest < 1.5, f"goal not reached (closest {closest:.1f} m): {journal[-1500:]}"
