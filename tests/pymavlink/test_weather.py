@@ -24,19 +24,27 @@ START, GOAL = (20.0, 20.0, 40.0), (1980.0, 1980.0, 60.0)
 WIND = f"{-14 / math.sqrt(2):.3f},{-14 / math.sqrt(2):.3f}"
 
 
-def test_a_headwind_beyond_the_airframe_is_said_within_10_s_and_the_vehicle_holds():
+def fly(weather):
+    """skylane-sitl in `weather` (its flags) over the default city and `skylane run
+    --auto-engage` to the far corner, both at x8; a ground station hears the SITL's second link
+    and the daemon's ground-station link: (gcs, sitl, daemon)."""
     daemon_port, gcs_port = free_port(), free_port()
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
     point = lambda p: ",".join(map(str, p))
     sitl = subprocess.Popen(
         [str(SITL), "--world", str(WORLD), "--start", point(START), "--time-scale", "8",
          "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}",
-         "--wind", WIND, "--drag", "0.3"],
+         *weather],
         stderr=subprocess.PIPE, text=True)
     daemon = subprocess.Popen(
         [str(SKYLANE), "run", "--world", str(WORLD), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
          "--mavlink", f"udpout:127.0.0.1:{gcs_port}", "--goal", point(GOAL), "--auto-engage", "--time-scale", "8"],
         stderr=subprocess.PIPE, text=True)
+    return gcs, sitl, daemon
+
+
+def test_a_headwind_beyond_the_airframe_is_said_within_10_s_and_the_vehicle_holds():
+    gcs, sitl, daemon = fly(["--wind", WIND, "--drag", "0.3"])
     try:
         engaged_at = said_at = held_at = None
         text, stray, now = None, 0.0, 0.0
@@ -69,18 +77,7 @@ def test_a_headwind_beyond_the_airframe_is_said_within_10_s_and_the_vehicle_hold
 
 
 def test_pushed_beyond_its_margin_in_gusts_the_vehicle_says_so_with_the_air():
-    daemon_port, gcs_port = free_port(), free_port()
-    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
-    point = lambda p: ",".join(map(str, p))
-    sitl = subprocess.Popen(
-        [str(SITL), "--world", str(WORLD), "--start", point(START), "--time-scale", "8",
-         "--mavlink", f"udpout:127.0.0.1:{daemon_port}", "--mavlink", f"udpout:127.0.0.1:{gcs_port}",
-         "--wind", "0,9", "--gust", "5", "--lag", "0.6", "--drag", "0.3", "--seed", "2"],
-        stderr=subprocess.PIPE, text=True)
-    daemon = subprocess.Popen(
-        [str(SKYLANE), "run", "--world", str(WORLD), "--mavlink", f"udpin:127.0.0.1:{daemon_port}",
-         "--mavlink", f"udpout:127.0.0.1:{gcs_port}", "--goal", point(GOAL), "--auto-engage", "--time-scale", "8"],
-        stderr=subprocess.PIPE, text=True)
+    gcs, sitl, daemon = fly(["--wind", "0,9", "--gust", "5", "--lag", "0.6", "--drag", "0.3", "--seed", "2"])
     try:
         text, engaged, now = None, False, 0.0
         for m in messages(gcs, 60):
