@@ -31,6 +31,12 @@ pub const RADIUS_STEP: f64 = 60.0;
 pub const PREFERRED_RADIUS: f64 = 150.0;
 /// The smallest radius [`preferred_radius`] tries, metres.
 pub const MIN_RADIUS: f64 = 100.0;
+/// Distance beyond the circle over which the course turns from the air mass's field to the
+/// target frame's ([`OrbitBaseline`]'s lead), metres.
+pub const LEAD_SPAN: f64 = 1000.0;
+/// Speed (m/s) at which the target runs from a UAV along the line of sight above which the
+/// UAV chases it at full speed until it sees it.
+pub const CHASE_MPS: f64 = 1.0;
 /// The camera margin (radians) an orbit keeps at its fastest point to be taken as it is.
 pub const FIT_MARGIN: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
@@ -110,23 +116,40 @@ impl OrbitBaseline {
         theta + std::f64::consts::FRAC_PI_2 + (self.k_field * (d - r) / r).atan()
     }
 
+    /// The field's course from `(x, y)` (airspeed `v`) round the circle of radius `r` at `c`,
+    /// turned against the target's motion through the air `w` by the wind triangle, fully
+    /// [`LEAD_SPAN`] beyond the circle and not at all on it: far out the field is then a course
+    /// over the target's frame (the chaser leads a target that runs from it), on the circle
+    /// the air-mass field that holds the settled orbit with the target in view.
+    fn steer(&self, x: f64, y: f64, v: f64, c: [f64; 2], r: f64, w: [f64; 2]) -> f64 {
+        let field = self.course(x, y, c, r);
+        let beyond = ((x - c[0]).hypot(y - c[1]) - r) / LEAD_SPAN;
+        let across = -w[0] * field.sin() + w[1] * field.cos();
+        field + beyond.clamp(0.0, 1.0) * (across / v.max(1.0)).clamp(-1.0, 1.0).asin()
+    }
+
     fn control(&self, i: usize, s: &FwState, t: f64, sc: &Scenario) -> FwControl {
         let (r, vh) = (self.radii[i], self.speeds[i]);
         let c = sc.target_at(t);
-        let chi = self.course(s.x, s.y, c, r);
+        let w = sc.target_velocity;
+        let chi = self.steer(s.x, s.y, s.v, c, r, w);
         // Bank feed-forward: the turn rate that follows the field half a second ahead.
         let h = 0.5;
-        let w = sc.target_velocity;
         let (vn, ve) = s.velocity();
         let ahead = [c[0] + w[0] * h, c[1] + w[1] * h];
-        let chi_ahead = self.course(s.x + vn * h, s.y + ve * h, ahead, r);
+        let chi_ahead = self.steer(s.x + vn * h, s.y + ve * h, s.v, ahead, r, w);
         let ff = (s.v * angle_diff(chi_ahead, chi) / h / G).atan();
         let bank = ff + self.k_course * angle_diff(chi, s.psi);
         let d = (s.x - c[0]).hypot(s.y - c[1]);
         let gap = d - r;
         let va = self.arrive_speed.max(vh);
         let brake = (s.v * s.v - va * va).max(0.0) / (2.0 * sc.limits.accel_max);
-        let accel = if gap > brake + self.brake_margin {
+        // A target that runs from the UAV along the line of sight (one moving through the air:
+        // wind, or its own motion) is not caught at hold speed, and the slower the chaser the
+        // more it crabs, turning the camera off the target: until it has the target in view
+        // it keeps full speed.
+        let receding = d > 1e-9 && (w[0] * (c[0] - s.x) + w[1] * (c[1] - s.y)) / d > CHASE_MPS;
+        let accel = if gap > brake + self.brake_margin || (receding && !sc.sees(s, t)) {
             sc.limits.accel_max
         } else {
             self.k_speed * (vh - s.v)
