@@ -1,11 +1,11 @@
 //! Issue 28, item 3: the surveillance fleet in wind. `skylane surveil` (the networks, two
 //! UAVs, 300 s, a stationary target) flown calm and in an 8 m/s wind from four directions, in
-//! parallel. With the wind toward the north and the east coverage stays within 2 points of
-//! the calm figure; toward the south and the west it is 3-4 points below (README, "Surveillance
-//! in wind"), and stays above 85 % (it was 76-78 % before the orbit's radius came from the
-//! camera's geometry); the loss is all in the approach (into the air mass's chase of the
-//! target): over the four directions, and in each from 60 s on, coverage is within 2 points of
-//! calm. Run alone: `cargo test --release --test surveil_wind -- --nocapture`.
+//! parallel. With the wind toward the north, the east and the west coverage stays within 2
+//! points of the calm figure; toward the south (a headwind from the start, in which the
+//! orbiter cannot be on station before about 40 s against 28 s calm) it is about 3 points
+//! below (README, "Surveillance in wind") and stays above 88 %; the loss is all in the
+//! approach: over the four directions, and in each from 60 s on, coverage is within 2 points
+//! of calm. Run alone: `cargo test --release --test surveil_wind -- --nocapture`.
 // clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
 #![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
@@ -14,7 +14,7 @@ mod common;
 use serde_json::Value;
 
 /// Seconds after which the fleet has come from its start 850 m away and settled round the
-/// target in every direction of the wind (the last blind spell toward the south ends 43 s in).
+/// target in every direction of the wind (the last blind spell toward the south ends 40 s in).
 const SETTLED_S: f64 = 60.0;
 
 /// Coverage (0..1) of one run in `wind` ("N,E"): over the whole run, and from [`SETTLED_S`].
@@ -70,12 +70,13 @@ fn in_an_8_mps_wind_the_fleet_keeps_the_target_in_view() {
     let c: Vec<(f64, f64)> = runs.into_iter().map(|r| r.join().unwrap()).collect();
     let (calm, calm_after) = c[0];
     assert!(calm > 0.9, "calm {calm}");
-    for (w, (cov, _)) in winds.iter().zip(&c).skip(1).take(2) {
-        assert!(*cov >= calm - 0.02, "wind {w}: {cov} against calm {calm}");
+    // Toward the north, the east and the west.
+    for i in [1, 2, 4] {
+        let (w, cov) = (winds[i], c[i].0);
+        assert!(cov >= calm - 0.02, "wind {w}: {cov} against calm {calm}");
     }
-    for (w, (cov, _)) in winds.iter().zip(&c).skip(3) {
-        assert!(*cov >= 0.85, "wind {w}: {cov}");
-    }
+    // Toward the south: the headwind's approach.
+    assert!(c[3].0 >= 0.88, "wind {}: {}", winds[3], c[3].0);
     // Over the four directions, and in every one once settled, within 2 points of calm.
     let mean = c[1..].iter().map(|(cov, _)| cov).sum::<f64>() / 4.0;
     assert!(mean >= calm - 0.02, "mean {mean} against calm {calm}");

@@ -240,6 +240,55 @@ mod tests {
         assert!((MIN_RADIUS..PREFERRED_RADIUS).contains(&r), "{r}");
     }
 
+    /// Speed at the first sample with the target in view, and the least speed flown from
+    /// the first sample at top speed until then.
+    fn speeds_until_first_sight(sc: &Scenario) -> (f64, f64) {
+        let run = fly(sc, &mut OrbitBaseline::new(sc), 90.0, &no_clock);
+        let v = |s: &crate::surveil::Step| s.vehicles[0].speed;
+        let top = run.trajectory.iter().position(|s| v(s) >= sc.limits.v_max);
+        let seen = run.trajectory.iter().position(|s| s.vehicles[0].in_view);
+        let (top, seen) = (top.unwrap(), seen.unwrap());
+        let least = run.trajectory[top..=seen]
+            .iter()
+            .map(v)
+            .fold(f64::INFINITY, f64::min);
+        (v(&run.trajectory[seen]), least)
+    }
+
+    #[test]
+    fn a_target_that_runs_from_the_orbiter_is_chased_at_full_speed_until_seen() {
+        let mut sc = case(false, false);
+        sc.starts.truncate(1);
+        // A target still on the ground is met at hold speed.
+        let (at_sight, _) = speeds_until_first_sight(&sc);
+        assert!(at_sight < 21.0, "{at_sight}");
+        // One running north from the fleet at 8 m/s (a headwind, seen from the air) is
+        // chased at the airframe's top speed until the camera has it.
+        sc.target_velocity = [8.0, 0.0];
+        let (at_sight, least) = speeds_until_first_sight(&sc);
+        assert!(least >= sc.limits.v_max - 1e-9, "slowed to {least}");
+        assert!(at_sight >= sc.limits.v_max - 1e-9, "{at_sight}");
+    }
+
+    #[test]
+    fn in_still_air_the_course_is_the_fields_and_far_out_it_leads_a_moving_target() {
+        let law = OrbitBaseline::new(&case(false, false));
+        let r = law.radii[0];
+        let field = law.course(-800.0, 0.0, [0.0; 2], r);
+        assert_eq!(law.steer(-800.0, 0.0, 27.0, [0.0; 2], r, [0.0; 2]), field);
+        // A target moving east is led (the course turns east of the field's), fully a
+        // LEAD_SPAN beyond the circle; on the circle the field is flown as it is.
+        let field = law.course(-(r + LEAD_SPAN), 0.0, [0.0; 2], r);
+        let lead = law.steer(-(r + LEAD_SPAN), 0.0, 27.0, [0.0; 2], r, [0.0, 8.0]) - field;
+        assert!(lead > 0.25, "{lead}");
+        assert!(
+            (lead - (8.0 * field.cos() / 27.0).asin()).abs() < 1e-12,
+            "{lead}"
+        );
+        let on = law.steer(-r, 0.0, 27.0, [0.0; 2], r, [0.0, 8.0]);
+        assert_eq!(on, law.course(-r, 0.0, [0.0; 2], r));
+    }
+
     #[test]
     fn orbits_clear_the_zone_and_each_other() {
         let sc = case(true, false);

@@ -3,9 +3,13 @@ wind (their ground tracks airspeed plus wind, their estimate sent as WIND_COV) a
 `skylane run` with `mission.kind: surveil`, the target at the origin. skylane plans the fleet in
 the air mass from the vehicles' own wind estimate and flies the rollout carried back onto the
 ground. The judge: the GCS's own reading of each SITL's position and attitude through the
-camera model of tests/surveil_judge.py, after the approach."""
+camera model of tests/surveil_judge.py, after the approach. Flown with the wind toward the
+north (the fleet's heading at the start) and toward the south (a headwind all the approach, in
+which the orbit law chases the target at full speed until its camera has it)."""
 
 import subprocess
+
+import pytest
 
 from pymavlink import mavutil
 
@@ -13,21 +17,20 @@ from conftest import PX4_OFFBOARD, ROOT, free_port
 from test_surveil_flight import APPROACH_S, FLEET, MIN_COVERAGE, WATCH_S, Fleet, fleet_sitls, surveil_config
 
 SKYLANE = ROOT / "target" / "release" / "skylane"
-WIND = "8,0"  # toward the north, the fleet's heading at the start
 
-
-def test_two_fixed_wings_keep_the_target_in_view_in_an_8_mps_wind(tmp_path):
+@pytest.mark.parametrize("wind", ["8,0", "-8,0"])
+def test_two_fixed_wings_keep_the_target_in_view_in_an_8_mps_wind(tmp_path, wind):
     daemon_port, gcs_port = free_port(), free_port()
     config = surveil_config(tmp_path, [daemon_port], (0.0, 0.0))
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
     log = tmp_path / "skylane.log"
     procs = [subprocess.Popen([str(SKYLANE), "run", "--config", str(config)], stderr=log.open("w"))]
-    procs += fleet_sitls("px4", daemon_port, gcs_port, ["--wind", WIND], logs=tmp_path)
+    procs += fleet_sitls("px4", daemon_port, gcs_port, ["--wind", wind], logs=tmp_path)
     try:
         fleet = Fleet(gcs)
         fleet.pump(APPROACH_S)
         coverage = fleet.coverage((0.0, 0.0), WATCH_S)
-        print(f"8 m/s wind: target in view {coverage:.2f} of the time after the approach")
+        print(f"wind {wind}: target in view {coverage:.2f} of the time after the approach")
         assert coverage >= MIN_COVERAGE, f"target in view {coverage:.2f} of the time"
         for sysid in FLEET:
             assert fleet.share_in(PX4_OFFBOARD, sysid, APPROACH_S, APPROACH_S + WATCH_S) > 0.9
