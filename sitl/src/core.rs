@@ -2,7 +2,8 @@
 //! into the stack's personality ([`crate::stack`]: PX4 or ArduPilot), telemetry at PX4's
 //! rates out through the fault line. No sockets and no clock: step k is at k/250 s
 //! ([`crate::clock`]), so the same inputs at the same steps give the same trajectory.
-//! Telemetry: LOCAL_POSITION_NED (and ATTITUDE for a fixed-wing) at 50 Hz, GLOBAL_POSITION_INT
+//! Telemetry: LOCAL_POSITION_NED and ATTITUDE (a fixed-wing's bank and heading, a
+//! multicopter's lean along its thrust) at 50 Hz, GLOBAL_POSITION_INT
 //! at 10 Hz, HEARTBEAT, SYS_STATUS, EXTENDED_SYS_STATE and MISSION_CURRENT (as the stack fills
 //! it) at 1 Hz. Each vehicle holds a geofence ([`crate::fence`]) and a mission, both served by
 //! [`crate::mission`]; the core judges the fence's breaches as it judges collisions. Whatever
@@ -258,9 +259,7 @@ impl Core {
                     .push(all(telemetry::local_position(v, ms, &self.earth)));
             }
             if due(v.attitude_every) {
-                if let Some(att) = telemetry::attitude(v, ms) {
-                    self.out.push(all(att));
-                }
+                self.out.push(all(telemetry::attitude(v, ms)));
             }
             // ArduPilot sends only HEARTBEAT on a port nobody asked streams of.
             let streams = self.personality.streams(v);

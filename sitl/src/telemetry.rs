@@ -4,7 +4,8 @@
 //! May import: `earth`, `vehicle`. Never the personalities (`stack`), which may build on it.
 
 use mavlink::dialects::common::*;
-use skylane_model::fixed_wing::angle_diff;
+use skylane_model::fixed_wing::{G, angle_diff};
+use skylane_model::geometry::Vec3;
 use skylane_model::vehicle::ProfileKind;
 
 use crate::codec::Wire;
@@ -138,18 +139,26 @@ fn pose_covariance(sigma: f64) -> [f32; 21] {
     c
 }
 
-/// ATTITUDE of a fixed-wing (`None` for the double integrator): roll = bank, pitch 0,
-/// yaw = heading in (-pi, pi], and the body rates of a level coordinated turn
-/// (`p = phi'`, `q = psi' sin phi`, `r = psi' cos phi`; zero once crashed).
-pub fn attitude(v: &SimVehicle, time_boot_ms: u32) -> Option<MavMessage> {
-    let plane = v.fixed_wing.as_ref()?;
+/// ATTITUDE: a fixed-wing's roll = bank, pitch 0, yaw = heading in (-pi, pi], and the body
+/// rates of a level coordinated turn (`p = phi'`, `q = psi' sin phi`, `r = psi' cos phi`;
+/// zero once crashed); the double integrator's ([`lean`]) leans along its thrust, yaw 0.
+pub fn attitude(v: &SimVehicle, time_boot_ms: u32) -> MavMessage {
+    let Some(plane) = v.fixed_wing.as_ref() else {
+        let (roll, pitch) = lean(&v.thrust);
+        return MavMessage::ATTITUDE(ATTITUDE_DATA {
+            time_boot_ms,
+            roll: roll as f32,
+            pitch: pitch as f32,
+            ..Default::default()
+        });
+    };
     let s = plane.state;
     let (roll_rate, turn) = if v.crashed {
         (0.0, 0.0)
     } else {
         (plane.roll_rate, plane.heading_rate())
     };
-    Some(MavMessage::ATTITUDE(ATTITUDE_DATA {
+    MavMessage::ATTITUDE(ATTITUDE_DATA {
         time_boot_ms,
         roll: s.phi as f32,
         pitch: 0.0,
@@ -157,7 +166,22 @@ pub fn attitude(v: &SimVehicle, time_boot_ms: u32) -> Option<MavMessage> {
         rollspeed: roll_rate as f32,
         pitchspeed: (turn * s.phi.sin()) as f32,
         yawspeed: (turn * s.phi.cos()) as f32,
-    }))
+    })
+}
+
+/// Roll and pitch (radians, yaw 0: the body's x axis north) of a multicopter whose rotors'
+/// thrust gives the acceleration `thrust` (m/s², z up) on top of holding its weight: the
+/// body's z axis lies along the specific force `thrust + g`, so a push north pitches the nose
+/// down and one east rolls right.
+pub fn lean(thrust: &Vec3) -> (f64, f64) {
+    let up = thrust.z + G;
+    let total = thrust.norm_squared() - thrust.z * thrust.z + up * up;
+    if total <= 0.0 || !total.is_finite() {
+        return (0.0, 0.0);
+    }
+    let roll = (thrust.y / total.sqrt()).clamp(-1.0, 1.0).asin();
+    let pitch = (-thrust.x).atan2(up);
+    (roll, pitch)
 }
 
 /// VFR_HUD: the airspeed (a fixed-wing's, or the speed through the air of the double
@@ -424,4 +448,21 @@ pub fn command_ack(command: MavCmd, result: MavResult, requester: (u8, u8)) -> M
         target_component: requester.1,
         ..Default::default()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_multicopter_leans_along_its_thrust() {
+        assert_eq!(lean(&Vec3::zeros()), (0.0, 0.0));
+        // North: nose down by atan(a / g); east: right wing down by the same.
+        let (roll, pitch) = lean(&Vec3::new(2.0, 0.0, 0.0));
+        assert!(roll.abs() < 1e-12 && (pitch + (2.0 / G).atan()).abs() < 1e-12);
+        let (roll, pitch) = lean(&Vec3::new(0.0, 2.0, 0.0));
+        assert!((roll - (2.0 / G).atan()).abs() < 1e-12 && pitch.abs() < 1e-12);
+        // Free fall has no direction to lean: level.
+        assert_eq!(lean(&Vec3::new(0.0, 0.0, -G)), (0.0, 0.0));
+    }
 }

@@ -148,6 +148,10 @@ pub struct SimVehicle {
     pub landing: Landing,
     /// The air it flies in and its estimator's error ([`SimVehicle::set_air`]).
     pub air: Air,
+    /// The double integrator's thrust acceleration, m/s², z up: what its attitude loop
+    /// achieved of the command, before the air's drag (zero on the ground). Its ATTITUDE
+    /// leans along it.
+    pub thrust: Vec3,
     hold_at: Option<Vec3>,
     /// LAND: where it began (it descends there).
     land_at: Option<Vec3>,
@@ -185,6 +189,7 @@ impl SimVehicle {
             vtol: None,
             landing: Landing::default(),
             air: Air::new(AirConfig::default(), u64::from(sysid)),
+            thrust: Vec3::zeros(),
             hold_at: Some(start),
             land_at: None,
             landed_since: None,
@@ -337,9 +342,11 @@ impl SimVehicle {
         };
         let commanded = clamp(wanted, self.profile.a_max);
         let a = if self.landed() {
+            self.thrust = Vec3::zeros();
             commanded
         } else {
-            self.air.respond(commanded, dt) + self.air.drag(&self.state.vel)
+            self.thrust = self.air.respond(commanded, dt);
+            self.thrust + self.air.drag(&self.state.vel)
         };
         let mut next = self.state.step(&a, dt);
         let speed = next.vel.norm();

@@ -8,6 +8,9 @@
 //! and the command sent is its output less the estimate (ARCHITECTURE.md, "A controller that
 //! knows the air").
 //!
+//! While the autopilot flies its own controller the command it flies is read from its lean
+//! ([`super::lean`], horizontal only), so the estimate is ready when skylane takes over.
+//!
 //! Velocity only: a position glitch or an EKF reset does not kick the estimate. Pure, no
 //! allocation.
 
@@ -25,6 +28,10 @@ pub struct DisturbanceObserver {
     velocity: Vec3,
     estimate: Vec3,
     last_at: Option<f64>,
+    /// The last sample was taken under the autopilot's lean, not skylane's command.
+    leaning: bool,
+    /// The first sample under skylane's command after leaning came: not yet taken.
+    handed: bool,
 }
 
 impl DisturbanceObserver {
@@ -37,6 +44,8 @@ impl DisturbanceObserver {
             velocity: Vec3::zeros(),
             estimate: Vec3::zeros(),
             last_at: None,
+            leaning: false,
+            handed: false,
         }
     }
 
@@ -49,29 +58,58 @@ impl DisturbanceObserver {
     pub fn reset(&mut self) {
         self.estimate = Vec3::zeros();
         self.last_at = None;
+        self.leaning = false;
+        self.handed = false;
+    }
+
+    /// Takes the velocity `vel` measured at `at` while the autopilot flies its own controller,
+    /// of whose command only the horizontal thrust its lean shows (`thrust`) is known: as
+    /// [`Self::update`], the vertical estimate held at zero. Returns the estimate.
+    pub fn update_leaning(&mut self, at: f64, vel: &Vec3, thrust: &Vec3) -> Vec3 {
+        self.observe(at, vel, thrust, true);
+        self.estimate.z = 0.0;
+        self.estimate
+    }
+
+    /// The estimate skylane took over with, once: `Some` on the first sample under its
+    /// command after samples under the autopilot's lean ([`Self::update_leaning`]).
+    pub fn take_handover(&mut self) -> Option<Vec3> {
+        std::mem::take(&mut self.handed).then_some(self.estimate)
     }
 
     /// Takes the velocity `vel` measured at `at` (seconds), after `applied` (m/s², the
     /// command the autopilot flew since the last sample); a sample no newer than the last is
     /// ignored. Returns the estimate.
     pub fn update(&mut self, at: f64, vel: &Vec3, applied: &Vec3) -> Vec3 {
+        self.observe(at, vel, applied, false);
+        self.estimate
+    }
+
+    /// One sample, `leaning` when `applied` is read from the autopilot's lean. The sample
+    /// that spans a change between the lean and skylane's command (the mode switched at some
+    /// instant between two samples: which command was flown is not known) only takes the
+    /// velocity, as after a gap; the estimate is carried across.
+    fn observe(&mut self, at: f64, vel: &Vec3, applied: &Vec3, leaning: bool) {
         let finite = |v: &Vec3| v.iter().all(|c| c.is_finite());
         if !at.is_finite() || !finite(vel) || !finite(applied) {
-            return self.estimate;
+            return;
         }
         let Some(last) = self.last_at else {
             self.velocity = *vel;
             self.last_at = Some(at);
-            return self.estimate;
+            self.leaning = leaning;
+            return;
         };
         let dt = at - last;
         if dt <= 0.0 {
-            return self.estimate;
+            return;
         }
         self.last_at = Some(at);
-        if dt > MAX_SAMPLE_GAP_S {
+        let switched = leaning != std::mem::replace(&mut self.leaning, leaning);
+        self.handed |= switched && !leaning;
+        if dt > MAX_SAMPLE_GAP_S || switched {
             self.velocity = *vel;
-            return self.estimate;
+            return;
         }
         // Both error poles at rho: k1 = 1 - rho^2, k2 dt = (1 - rho)^2.
         let rho = (-self.omega * dt).exp();
@@ -84,7 +122,6 @@ impl DisturbanceObserver {
         if n > self.limit {
             self.estimate *= self.limit / n;
         }
-        self.estimate
     }
 }
 
@@ -112,6 +149,34 @@ mod tests {
             let est = observe(&mut obs, d, Vec3::new(0.5, 0.0, -0.3), dt, 10.0);
             assert!((est - d).norm() < 0.01, "dt {dt}: {est:?}");
         }
+    }
+
+    #[test]
+    fn an_autopilot_holding_against_the_air_shows_the_push_in_its_lean() {
+        // Holding still against a push d: its thrust is -d; climbing, vertically unknown.
+        let d = Vec3::new(0.0, 2.7, 0.0);
+        let mut obs = DisturbanceObserver::new(1.5, 5.0);
+        let climbing = Vec3::new(0.0, 0.0, 1.0);
+        for k in 0..=100 {
+            let est = obs.update_leaning(f64::from(k) * 0.1, &climbing, &-d);
+            assert_eq!(est.z, 0.0);
+        }
+        let leant = obs.estimate();
+        assert!((leant - d).norm() < 0.01, "{leant:?}");
+        assert_eq!(obs.take_handover(), None, "not handed over yet");
+        // skylane takes over (levelling off): the sample across the switch keeps the
+        // estimate, which is said once.
+        obs.update(10.1, &Vec3::zeros(), &Vec3::new(5.0, 0.0, 0.0));
+        assert_eq!(obs.take_handover(), Some(leant));
+        assert_eq!(obs.take_handover(), None);
+        obs.update(10.2, &Vec3::zeros(), &-d);
+        assert_eq!(obs.take_handover(), None);
+        assert!((obs.estimate() - d).norm() < 0.05, "{:?}", obs.estimate());
+        // A reset between the lean and skylane's command: nothing to hand over.
+        obs.update_leaning(10.3, &Vec3::zeros(), &-d);
+        obs.reset();
+        obs.update(10.4, &Vec3::zeros(), &Vec3::zeros());
+        assert_eq!(obs.take_handover(), None);
     }
 
     #[test]

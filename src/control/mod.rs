@@ -28,7 +28,9 @@ mod engage;
 pub mod headway;
 mod holds;
 pub mod jump;
+pub mod lean;
 pub mod off_path;
+mod push;
 pub mod streams;
 mod tick_io;
 mod tracking;
@@ -41,8 +43,11 @@ pub use carrot::{
 };
 pub use dialect::{Airframe, AutopilotChoice, Dialect, Identity, Refusal, SetpointKind};
 pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
+pub use lean::Attitude;
 pub use streams::{Known, MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
-pub use tick_io::{Events, Guide, Observation, SIGMA_MAX_AGE_S, Tick, Track, WIND_MAX_AGE_S};
+pub use tick_io::{
+    ATTITUDE_MAX_AGE_S, Events, Guide, Observation, SIGMA_MAX_AGE_S, Tick, Track, WIND_MAX_AGE_S,
+};
 pub use vtol::{VtolState, Withheld, WithheldChange};
 
 use skylane_model::fixed_wing::FwLimits;
@@ -274,6 +279,7 @@ impl VehicleControl {
             let known = Known {
                 vtol_state: obs.vtol_state.is_some(),
                 estimator: obs.estimator_report,
+                attitude: obs.attitude.is_some(),
             };
             tick.streams = self.streams.due(now, d, obs.position_rate_hz, known);
             tick.events.estimator_unheard =
@@ -321,21 +327,13 @@ impl VehicleControl {
         // starts where the vehicle is when the setpoint leaves.
         // (None sent this tick, nothing to carry into the next.)
         let sent = std::mem::replace(&mut self.sent, Vec3::zeros());
-        // What the vehicle does under the last command: that command and the air's push.
-        // Only while the autopilot flies skylane's setpoints does the difference between them
-        // and the telemetry tell the air's push: on the ground, in another mode or in the
-        // autopilot's own take-off it tells nothing, and the estimate starts afresh.
+        // What the vehicle does under the last command: that command and the air's push
+        // (from the difference between skylane's setpoints and the telemetry while the
+        // autopilot flies them, from its lean while it flies itself: `push.rs`).
         let flown = obs.armed
             && !self.engage.taking_off()
             && matches!(&dialect, Some(Ok(d)) if d.in_control(obs.custom_mode));
-        let pushed = match (self.disturbance.as_mut(), obs.at) {
-            (Some(d), Some(at)) if flown => sent + d.update(at, &obs.state.vel, &sent),
-            (Some(d), _) => {
-                d.reset();
-                sent
-            }
-            _ => sent,
-        };
+        let pushed = self.observe_push(obs, flown, sent, ev);
         let gap = obs.at.map_or(0.0, |at| now - at).clamp(0.0, MAX_PREDICT_S);
         let predicted = State {
             pos: obs.state.pos + obs.state.vel * gap + pushed * (0.5 * gap * gap),

@@ -15,6 +15,12 @@
 //! EKF_STATUS_REPORT only in its `SRn_EXTRA3` group (`GCS_Mavlink.cpp`, `STREAM_EXTRA3_msgs`).
 //! So while none is fresh the request asks for it at [`ESTIMATOR_RATE_HZ`] (a rate it already
 //! sends is not touched), every [`ESTIMATOR_REQUEST_EVERY_S`] when that is all it lacks.
+//! Likewise a multicopter's ATTITUDE, whose lean tells the air's push while the autopilot flies
+//! itself ([`super::lean`]): PX4 streams it at 15 Hz in Normal mode
+//! (`Mavlink::configure_streams_to_default`), ArduPilot only in its `SRn_EXTRA1` group
+//! (`STREAM_EXTRA1_msgs`), so while none is fresh it is asked for at [`LEAN_RATE_HZ`] by
+//! SET_MESSAGE_INTERVAL alone (the group's other messages at the position's rate would flood
+//! a serial link).
 
 use super::dialect::{Airframe, Dialect, Stack};
 
@@ -31,6 +37,10 @@ pub const ESTIMATOR_RATE_HZ: f64 = 2.0;
 /// When only the estimator report is missing, ask again this often, seconds (a stack that
 /// cannot send it is not asked every [`REQUEST_EVERY_S`] for a whole flight).
 pub const ESTIMATOR_REQUEST_EVERY_S: f64 = 10.0;
+
+/// The rate at which a multicopter's ATTITUDE is asked for, Hz: the lean changes with the
+/// air, at the disturbance estimate's bandwidth, not with the position.
+pub const LEAN_RATE_HZ: f64 = 10.0;
 /// The estimator report not come this long after it was first asked for (seconds), the
 /// request says so, once ([`StreamRequests::estimator_unheard`]).
 pub const ESTIMATOR_UNHEARD_S: f64 = 10.0;
@@ -88,6 +98,9 @@ pub struct StreamRequest {
     /// The stack's estimator report too, at [`ESTIMATOR_RATE_HZ`] (PX4 ODOMETRY, ArduPilot
     /// EKF_STATUS_REPORT): a multicopter's, while none is fresh.
     pub estimator: bool,
+    /// `ATTITUDE` at [`LEAN_RATE_HZ`]: a multicopter's lean ([`super::lean`]), while none is
+    /// fresh.
+    pub lean: bool,
 }
 
 /// Which of the asked-for reports are fresh.
@@ -97,6 +110,8 @@ pub struct Known {
     pub vtol_state: bool,
     /// The stack's estimator report (a deviation or the EKF's flags).
     pub estimator: bool,
+    /// ATTITUDE.
+    pub attitude: bool,
 }
 
 /// When to ask: at once on the first heartbeat, then every [`REQUEST_EVERY_S`] while the
@@ -121,11 +136,14 @@ impl StreamRequests {
     ) -> Option<StreamRequest> {
         let position_good = rate.is_some_and(|r| r >= GOOD_ENOUGH * WANTED_RATE_HZ);
         let vtol_good = !dialect.vtol || known.vtol_state;
-        let estimator = dialect.airframe == Airframe::Copter && !known.estimator;
+        let copter = dialect.airframe == Airframe::Copter;
+        let estimator = copter && !known.estimator;
+        let lean = copter && !known.attitude;
         if !estimator {
             self.estimator_asked = None;
         }
-        if (position_good && vtol_good && !estimator) || self.next.is_some_and(|n| now < n) {
+        let missing = estimator || lean;
+        if (position_good && vtol_good && !missing) || self.next.is_some_and(|n| now < n) {
             return None;
         }
         let every = if position_good && vtol_good {
@@ -142,6 +160,7 @@ impl StreamRequests {
             attitude: dialect.airframe == Airframe::Plane,
             vtol_state: dialect.vtol,
             estimator,
+            lean,
         })
     }
 
@@ -192,10 +211,12 @@ mod tests {
             attitude: false,
             vtol_state: false,
             estimator: false,
+            lean: false,
         });
         let known = Known {
             vtol_state: false,
             estimator: true,
+            attitude: true,
         };
         assert_eq!(r.due(0.0, &px4, None, known), want);
         assert_eq!(r.due(1.9, &px4, Some(1.0), known), None);
@@ -227,15 +248,18 @@ mod tests {
             attitude: false,
             vtol_state: true,
             estimator: false,
+            lean: false,
         });
         let (unknown, known) = (
             Known {
                 vtol_state: false,
                 estimator: true,
+                attitude: true,
             },
             Known {
                 vtol_state: true,
                 estimator: true,
+                attitude: true,
             },
         );
         assert_eq!(r.due(0.0, &vtol, None, unknown), want, "at once");
@@ -271,6 +295,7 @@ mod tests {
         let fresh = Known {
             vtol_state: false,
             estimator: true,
+            attitude: true,
         };
         assert!(!r.estimator_unheard(9.9));
         assert!(r.estimator_unheard(10.0), "said at 10 s");
@@ -280,5 +305,39 @@ mod tests {
         let _ = heard.due(0.0, &copter, None, missing);
         let _ = heard.due(2.0, &copter, Some(50.0), fresh);
         assert!(!heard.estimator_unheard(20.0), "it came in time");
+    }
+
+    #[test]
+    fn a_multicopters_missing_attitude_is_asked_for_and_a_planes_is_not_leaned_on() {
+        let copter = Dialect {
+            stack: Stack::ArduPilot,
+            airframe: Airframe::Copter,
+            vtol: false,
+        };
+        let no_attitude = Known {
+            vtol_state: false,
+            estimator: true,
+            attitude: false,
+        };
+        let mut r = StreamRequests::default();
+        let asked = r.due(0.0, &copter, Some(50.0), no_attitude);
+        assert_eq!(asked.map(|a| (a.lean, a.estimator)), Some((true, false)));
+        assert_eq!(r.due(9.9, &copter, Some(50.0), no_attitude), None);
+        assert_eq!(
+            r.due(10.0, &copter, Some(50.0), no_attitude),
+            asked,
+            "every 10 s"
+        );
+        let known = Known {
+            attitude: true,
+            ..no_attitude
+        };
+        assert_eq!(r.due(20.0, &copter, Some(50.0), known), None, "it comes");
+        let plane = Dialect {
+            airframe: Airframe::Plane,
+            ..copter
+        };
+        let asked = StreamRequests::default().due(0.0, &plane, None, no_attitude);
+        assert_eq!(asked.map(|a| (a.attitude, a.lean)), Some((true, false)));
     }
 }

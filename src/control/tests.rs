@@ -371,9 +371,11 @@ fn a_slow_position_stream_is_asked_up_and_never_engaged_on() {
         "{asked:?}"
     );
     assert_eq!(low, 1, "said once");
-    // The rate arrives (with the estimator report): no more asking, and engaging starts.
+    // The rate arrives (with the estimator report and the attitude): no more asking, and
+    // engaging starts.
     let fine = Observation {
         estimator_report: true,
+        attitude: Some(Attitude::default()),
         ..hovering(10.0)
     };
     let t = c.tick(10.0, &fine, Guide::Path(&mut r, g));

@@ -6,7 +6,7 @@ use super::headway::HeadwayChange;
 use super::jump::PositionStep;
 use super::off_path::OffPathChange;
 use super::uncertain::UncertainChange;
-use super::{Change, EngageCommand, Identity, StreamRequest, VtolState, WithheldChange};
+use super::{Attitude, Change, EngageCommand, Identity, StreamRequest, VtolState, WithheldChange};
 use crate::geometry::Vec3;
 use crate::mpc::reference::PathReference;
 use crate::surveil::Reference;
@@ -48,7 +48,12 @@ pub struct Observation {
     /// An estimator report (PX4 ODOMETRY, ArduPilot EKF_STATUS_REPORT) came within
     /// [`SIGMA_MAX_AGE_S`], whatever it said: it need not be asked for.
     pub estimator_report: bool,
+    /// The fresh attitude (ATTITUDE, within [`ATTITUDE_MAX_AGE_S`]; `None`: none).
+    pub attitude: Option<Attitude>,
 }
+
+/// An attitude older than this (simulated seconds) tells nothing of how the vehicle leans now.
+pub const ATTITUDE_MAX_AGE_S: f64 = 0.5;
 
 /// An estimator's deviation older than this (simulated seconds) is not judged by.
 pub const SIGMA_MAX_AGE_S: f64 = 2.0;
@@ -108,6 +113,9 @@ pub struct Events {
     /// The vehicle was just pushed beyond the margin its buffer leaves, or is back near its
     /// path ([`super::off_path`]).
     pub off_path: OffPathChange,
+    /// skylane just took over from the autopilot's own controller with the air's push its
+    /// lean showed, m/s² (`None`: not this tick, or nothing was read from a lean).
+    pub push_at_takeover: Option<Vec3>,
     /// The vehicle holds where it is for want of headway or after a position step, instead of
     /// flying its path (a state).
     pub holding: bool,

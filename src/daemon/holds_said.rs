@@ -3,7 +3,8 @@
 //! the estimator reports a deviation beyond what the buffer holds
 //! ([`crate::control::uncertain`]), or sends no report to judge by; the vehicle was pushed
 //! beyond the margin its buffer leaves ([`crate::control::off_path`]). A journal line with the figures, a STATUSTEXT to every
-//! peer, and the `no_headway`, `position_jumps`, `uncertain` and `holds_ended` counters.
+//! peer, and the `no_headway`, `position_jumps`, `uncertain` and `holds_ended` counters; and
+//! (a journal line) the air's push skylane takes over with from the autopilot's lean.
 
 use std::sync::atomic::Ordering;
 
@@ -88,6 +89,10 @@ pub(super) fn report(shared: &Shared, out: &mpsc::Sender<Outgoing>, ev: &Events,
             };
             tracing::info!("{who}{now}: flying on after {STEADY_S} s of it");
         }
+    }
+    if let Some(push) = ev.push_at_takeover {
+        let a_max = shared.config.profile().a_max;
+        tracing::info!("{who}{}", takeover_journal(push, a_max));
     }
     match ev.off_path {
         OffPathChange::None => {}
@@ -223,6 +228,16 @@ fn air_words(push: Option<Vec3>, a_max: f64) -> String {
     }
 }
 
+/// The journal's line for taking over from the autopilot's own controller with the push its
+/// lean showed.
+fn takeover_journal(push: Vec3, a_max: f64) -> String {
+    format!(
+        "taking over from the autopilot's own control with {} as its lean showed it (from \
+         ATTITUDE), not from zero",
+        air_words(Some(push), a_max)
+    )
+}
+
 /// The journal's line for a vehicle pushed beyond its margin.
 fn off_path_journal(off_m: f64, margin_m: f64, push: Option<Vec3>, a_max: f64) -> String {
     format!(
@@ -304,6 +319,15 @@ mod tests {
             line.contains("8.1 m from its path, more than the 7.5 m")
                 && line.contains("from 90°")
                 && line.contains("within 3.8 m"),
+            "{line}"
+        );
+    }
+
+    #[test]
+    fn taking_over_the_journal_names_the_push_read_from_the_lean() {
+        let line = takeover_journal(Vec3::new(0.0, 2.7, 0.0), 5.0);
+        assert!(
+            line.contains("pushes 2.70 m/s² from 270°") && line.contains("ATTITUDE"),
             "{line}"
         );
     }

@@ -3,7 +3,9 @@
 use mavlink::dialects::ardupilotmega::*;
 
 use crate::control::dialect::Stack;
-use crate::control::streams::{ESTIMATOR_RATE_HZ, VTOL_STATE_RATE_HZ, WANTED_RATE_HZ};
+use crate::control::streams::{
+    ESTIMATOR_RATE_HZ, LEAN_RATE_HZ, VTOL_STATE_RATE_HZ, WANTED_RATE_HZ,
+};
 use crate::control::{StreamRequest, Track};
 use crate::geometry::Vec3;
 
@@ -130,7 +132,9 @@ pub fn mission_ack(result: MavMissionResult, requester: (u8, u8)) -> MavMessage 
 /// EXTENDED_SYS_STATE at [`VTOL_STATE_RATE_HZ`]; a request for the estimator report adds it at
 /// [`ESTIMATOR_RATE_HZ`]: ODOMETRY, or ArduPilot's EKF_STATUS_REPORT by SET_MESSAGE_INTERVAL
 /// alone (`GCS_MAVLINK::mavlink_id_to_ap_message_id` maps it; its EXTRA3 group at the
-/// position's rate would flood the link). Six messages at most.
+/// position's rate would flood the link); a request for a multicopter's lean adds ATTITUDE at
+/// [`LEAN_RATE_HZ`] (by SET_MESSAGE_INTERVAL alone, for the same reason). Seven messages at
+/// most.
 #[allow(deprecated)]
 pub fn stream_requests(req: StreamRequest, target: (u8, u8)) -> impl Iterator<Item = MavMessage> {
     const LOCAL_POSITION_NED: f32 = 32.0;
@@ -169,6 +173,7 @@ pub fn stream_requests(req: StreamRequest, target: (u8, u8)) -> impl Iterator<It
         req.vtol_state
             .then(|| every(EXTENDED_SYS_STATE, VTOL_STATE_RATE_HZ)),
         req.estimator.then(|| every(estimator, ESTIMATOR_RATE_HZ)),
+        req.lean.then(|| every(ATTITUDE, LEAN_RATE_HZ)),
     ]
     .into_iter()
     .flatten()
@@ -300,6 +305,7 @@ mod tests {
             attitude: false,
             vtol_state: true,
             estimator: false,
+            lean: false,
         };
         let asked: Vec<_> = stream_requests(req, (1, 1))
             .filter_map(|m| match m {
@@ -323,6 +329,7 @@ mod tests {
                 attitude: false,
                 vtol_state: false,
                 estimator: true,
+                lean: false,
             };
             stream_requests(req, (1, 1))
                 .filter_map(|m| match m {
@@ -338,6 +345,28 @@ mod tests {
         assert_eq!(
             asked(Stack::ArduPilot),
             vec![(32.0, 20_000.0), (193.0, 500_000.0)]
+        );
+    }
+
+    #[test]
+    fn a_missing_lean_is_asked_for_at_10_hz_by_the_interval_alone() {
+        let req = StreamRequest {
+            stack: Stack::ArduPilot,
+            attitude: false,
+            vtol_state: false,
+            estimator: false,
+            lean: true,
+        };
+        let asked: Vec<_> = stream_requests(req, (1, 1))
+            .map(|m| match m {
+                MavMessage::COMMAND_LONG(c) => Some((c.param1, c.param2)),
+                _ => None,
+            })
+            .collect();
+        // The position's interval, its POSITION group, and ATTITUDE (30) at 100 ms; no EXTRA1.
+        assert_eq!(
+            asked,
+            vec![Some((32.0, 20_000.0)), None, Some((30.0, 100_000.0))]
         );
     }
 

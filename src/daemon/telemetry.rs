@@ -11,8 +11,8 @@ use skylane_model::geo::{GeoPoint, Plane};
 use crate::config::MAX_FLEET;
 use crate::control::dialect::Stack;
 use crate::control::vtol::VTOL_STATE_MAX_AGE_S;
+use crate::control::{ATTITUDE_MAX_AGE_S, Attitude, SIGMA_MAX_AGE_S, WIND_MAX_AGE_S};
 use crate::control::{AutopilotChoice, Identity, Observation, RateMeter, VtolState, dialect};
-use crate::control::{SIGMA_MAX_AGE_S, WIND_MAX_AGE_S};
 use crate::daemon::anchor::{Anchor, Anchored};
 use crate::daemon::router::Report;
 use crate::geometry::Vec3;
@@ -41,6 +41,8 @@ pub struct Telemetry {
     pub position_rate: RateMeter,
     /// Bank (ATTITUDE roll), radians, right wing down positive.
     pub roll: f64,
+    /// ATTITUDE pitch, radians, nose up positive.
+    pub pitch: f64,
     /// Heading (ATTITUDE yaw), radians from north toward east.
     pub yaw: f64,
     /// When the attitude arrived, simulated seconds (`None`: never).
@@ -188,6 +190,14 @@ impl Telemetry {
             estimator_report: self
                 .estimator_at
                 .is_some_and(|at| now - at <= SIGMA_MAX_AGE_S),
+            attitude: self
+                .attitude_at
+                .filter(|at| now - at <= ATTITUDE_MAX_AGE_S)
+                .map(|_| Attitude {
+                    roll: self.roll,
+                    pitch: self.pitch,
+                    yaw: self.yaw,
+                }),
         }
     }
 
@@ -240,8 +250,9 @@ impl Telemetry {
                 self.estimator_at = Some(now);
                 self.position_sigma = horizontal_sigma.map(|s| (s, now));
             }
-            Report::Attitude { roll, yaw } => {
+            Report::Attitude { roll, pitch, yaw } => {
                 self.roll = roll;
+                self.pitch = pitch;
                 self.yaw = yaw;
                 self.attitude_at = Some(now);
             }

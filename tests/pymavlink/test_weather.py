@@ -6,22 +6,28 @@ within 10 s of OFFBOARD, and the vehicle holds near where it was said instead of
 Gusts stronger than the airframe's margin (5 m/s rms on 9 m/s, lag 0.6 s): the vehicle is
 pushed more than half its buffer off its path while making headway (first within 2 s of
 engaging, while the disturbance estimate, which starts there, settles), and the ground
-station hears the WARNING with the air's push. And VFR_HUD's airspeed from a multicopter holding still
-in wind."""
+station hears the WARNING with the air's push. An ArduCopter taking off in GUIDED in a steady
+crosswind leans against it; skylane reads the push from its ATTITUDE (which ArduPilot sends
+only when asked) and takes over with it. And VFR_HUD's airspeed from a multicopter holding
+still in wind."""
 
 import math
+import re
 import subprocess
 
 from pymavlink import mavutil
 
 from city import messages, stop
 from conftest import PX4_OFFBOARD, ROOT, SITL, free_port
+from test_fence import join
+from test_no_gps import launch_with, watch
 
 SKYLANE = ROOT / "target" / "release" / "skylane"
 WORLD = ROOT / "config" / "worlds" / "city.yaml"
 START, GOAL = (20.0, 20.0, 40.0), (1980.0, 1980.0, 60.0)
 # Toward the south-west at 14 m/s: straight against a flight to the north-east.
 WIND = f"{-14 / math.sqrt(2):.3f},{-14 / math.sqrt(2):.3f}"
+OPEN_GOAL = (300.0, 0.0, 10.0)
 
 
 def fly(weather):
@@ -98,6 +104,30 @@ def test_pushed_beyond_its_margin_in_gusts_the_vehicle_says_so_with_the_air():
     finally:
         sitl_err = stop(daemon, sitl)
     assert ", 0 collisions" in sitl_err, sitl_err[-500:]
+
+
+def test_an_arducopter_taking_off_in_a_crosswind_is_taken_over_with_the_push_its_lean_shows(tmp_path):
+    # 9 m/s toward the east, drag 0.3/s: 2.7 m/s² from the west (270°) on a vehicle at rest.
+    world = tmp_path / "open.yaml"
+    world.write_text("buffer: 15.0\nobstacles: []\n")
+    flags = ["--wind", "0,9", "--drag", "0.3"]
+    gcs, cmd, sitl, daemon = launch_with(world, "ardupilot", (0.0, 0.0, 0.0), flags, OPEN_GOAL)
+    try:
+        join(gcs, cmd)
+        engaged, closest, _ = watch(gcs, cmd, "ardupilot", 60, until_arrived=True, goal=OPEN_GOAL)
+    finally:
+        sitl_err = stop(daemon, sitl)
+    journal = daemon.journal.text()
+    assert engaged, f"never engaged: {journal[-1500:]}"
+    said = re.search(r"taking over from the autopilot's own control with the air pushes "
+                     r"([0-9.]+) m/s² from ([0-9]+)°", journal)
+    assert said, journal[-2000:]
+    push, bearing = float(said.group(1)), float(said.group(2))
+    # Still converging at the end of a 4 s climb, and the drift downwind eases the drag.
+    assert abs(push - 2.7) < 0.5 and abs(bearing - 270.0) < 10.0, said.group(0)
+    assert closest < 1.5, f"goal not reached (closest {closest:.1f} m): {journal[-1500:]}"
+    assert ", 0 collisions" in sitl_err, sitl_err[-500:]
+    print(f"ArduCopter in a 9 m/s crosswind: {said.group(0)}")
 
 
 def test_a_multicopter_holding_in_wind_reports_the_wind_as_its_airspeed(sitl):

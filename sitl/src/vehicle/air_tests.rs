@@ -57,6 +57,28 @@ fn with_drag_a_zero_acceleration_drifts_to_the_winds_velocity() {
 }
 
 #[test]
+fn holding_in_wind_it_leans_into_the_air_against_the_drag() {
+    let air = AirConfig {
+        wind: Vec3::new(0.0, 9.0, 0.0),
+        drag: 0.3,
+        lag_s: 0.3,
+        ..AirConfig::default()
+    };
+    let mut v = flying(air, Vec3::zeros());
+    v.set_mode(Mode::Hold);
+    fly(&mut v, 0.0, 30.0, &none());
+    // Settled: its thrust cancels the drag of 9 m/s of wind, 2.7 m/s² toward the west.
+    assert!(v.state.vel.norm() < 0.01, "{:?}", v.state.vel);
+    assert!(
+        (v.thrust - Vec3::new(0.0, -2.7, 0.0)).norm() < 0.01,
+        "{:?}",
+        v.thrust
+    );
+    let (roll, pitch) = crate::telemetry::lean(&v.thrust);
+    assert!((roll + (2.7f64 / 9.81).atan()).abs() < 1e-3 && pitch.abs() < 1e-6);
+}
+
+#[test]
 fn the_commanded_acceleration_is_reached_through_the_lag() {
     let air = AirConfig {
         lag_s: 0.3,

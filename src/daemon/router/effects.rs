@@ -69,10 +69,12 @@ pub enum Report {
     Origin(GeoPoint),
     /// HOME_POSITION's position on the Earth.
     Home(GeoPoint),
-    /// ATTITUDE roll and yaw, radians.
+    /// ATTITUDE roll, pitch and yaw, radians.
     Attitude {
-        /// Bank.
+        /// Bank, right wing down positive.
         roll: f64,
+        /// Pitch, nose up positive.
+        pitch: f64,
         /// Heading.
         yaw: f64,
     },

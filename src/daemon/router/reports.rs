@@ -3,10 +3,11 @@
 //! the autopilot says that the journal should show. Imports only [`super::effects`].
 
 use mavlink::dialects::ardupilotmega::{
-    EkfStatusFlags, GLOBAL_POSITION_INT_DATA, LOCAL_POSITION_NED_DATA, MavCmd, MavMessage,
-    MavModeFlag, MavResult, MavSeverity, WIND_COV_DATA, WIND_DATA,
+    ATTITUDE_DATA, EkfStatusFlags, GLOBAL_POSITION_INT_DATA, LOCAL_POSITION_NED_DATA, MavCmd,
+    MavMessage, MavModeFlag, MavResult, MavSeverity, WIND_COV_DATA, WIND_DATA,
 };
 use skylane_model::geo::GeoPoint;
+use std::f64::consts::PI;
 
 use super::effects::{Count, Effects, Report, Slot};
 use crate::config::MavlinkConfig;
@@ -19,7 +20,7 @@ const MAX_POS: f64 = 1.0e6;
 const MAX_SPEED: f64 = 300.0;
 
 /// Largest plausible bank or pitch in ATTITUDE, radians.
-pub(super) const MAX_ROLL: f64 = std::f64::consts::FRAC_PI_2;
+const MAX_ROLL: f64 = std::f64::consts::FRAC_PI_2;
 
 /// What the autopilot tells us that the journal should show: a COMMAND_ACK refusing one of
 /// our commands (any of [`SENT_COMMANDS`], addressed to us or to nobody in particular), with
@@ -132,6 +133,22 @@ pub(super) fn located(
 const MAX_WIND: f64 = 80.0;
 
 /// The wind for `slot`, if every part is finite and plausible.
+/// ATTITUDE checked: roll and pitch within [`MAX_ROLL`], yaw within two turns, all finite.
+pub(super) fn attitude(slot: Slot, a: &ATTITUDE_DATA) -> Effects {
+    let (roll, pitch, yaw) = (f64::from(a.roll), f64::from(a.pitch), f64::from(a.yaw));
+    let bounded = |x: f64, limit: f64| x.is_finite() && x.abs() <= limit;
+    if !(bounded(roll, MAX_ROLL) && bounded(pitch, MAX_ROLL) && bounded(yaw, 2.0 * PI)) {
+        return Effects {
+            count: Some(Count::BadTelemetry),
+            ..Effects::default()
+        };
+    }
+    Effects {
+        report: Some((slot, Report::Attitude { roll, pitch, yaw })),
+        ..Effects::default()
+    }
+}
+
 fn wind(slot: Slot, w: Vec3) -> Effects {
     if w.iter().all(|c| c.is_finite()) && w.norm() <= MAX_WIND {
         Effects {

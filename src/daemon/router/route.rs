@@ -21,8 +21,8 @@ use super::goals::{
 use super::mission;
 use super::place;
 use super::reports::{
-    ardupilot_wind, autopilot_says, global, has_horizontal_position, heartbeat, horizontal_sigma,
-    located, position, wind_cov,
+    ardupilot_wind, attitude, autopilot_says, global, has_horizontal_position, heartbeat,
+    horizontal_sigma, located, position, wind_cov,
 };
 use super::surveil::surveil_message;
 use crate::config::MissionKind;
@@ -101,6 +101,7 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             ..Effects::default()
         },
         MavMessage::WIND_COV(w) if from_autopilot => wind_cov(Slot::Autopilot, w),
+        MavMessage::ATTITUDE(a) if from_autopilot => attitude(Slot::Autopilot, a),
         MavMessage::ODOMETRY(o) if from_autopilot => Effects {
             report: Some((
                 Slot::Autopilot,

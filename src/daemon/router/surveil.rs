@@ -10,7 +10,7 @@ use super::commands::target_verdict;
 use super::effects::{Context, Count, Effects, Reply, Report, Slot};
 use super::place::{self, Place, Unplaceable};
 use super::reports::{
-    MAX_ROLL, ardupilot_wind, autopilot_says, global, heartbeat, located, position, wind_cov,
+    ardupilot_wind, attitude, autopilot_says, global, heartbeat, located, position, wind_cov,
 };
 use crate::daemon::anchor::Anchor;
 use crate::daemon::surveil::TargetFix;
@@ -45,21 +45,10 @@ pub(super) fn surveil_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage
             Some(s) => located(s, o.latitude, o.longitude, o.altitude, Report::Home),
             None => counted(Count::Foreign),
         },
-        MavMessage::ATTITUDE(a) => {
-            let Some(s) = slot else {
-                return counted(Count::Foreign);
-            };
-            let (roll, yaw) = (f64::from(a.roll), f64::from(a.yaw));
-            if !(roll.is_finite() && yaw.is_finite() && roll.abs() <= MAX_ROLL)
-                || yaw.abs() > 2.0 * std::f64::consts::PI
-            {
-                return counted(Count::BadTelemetry);
-            }
-            Effects {
-                report: Some((s, Report::Attitude { roll, yaw })),
-                ..Effects::default()
-            }
-        }
+        MavMessage::ATTITUDE(a) => match slot {
+            Some(s) => attitude(s, a),
+            None => counted(Count::Foreign),
+        },
         MavMessage::HEARTBEAT(hb) => match slot {
             Some(s) => Effects {
                 report: Some((s, heartbeat(hb))),

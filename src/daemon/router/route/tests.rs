@@ -190,6 +190,24 @@ fn the_autopilots_position_and_heartbeat_are_stored_and_others_counted() {
             }
         ))
     );
+    // A multicopter's lean (the air's push while the autopilot flies itself).
+    let lean = MavMessage::ATTITUDE(ATTITUDE_DATA {
+        roll: -0.27,
+        pitch: 0.1,
+        yaw: 3.0,
+        ..Default::default()
+    });
+    let fx = decide(&cfg, from(1, 1), lean, Auth::Unsigned);
+    let Some((Slot::Autopilot, Report::Attitude { roll, pitch, yaw })) = fx.report else {
+        panic!("{fx:?}");
+    };
+    assert_eq!(
+        (roll, pitch, yaw),
+        (f64::from(-0.27f32), f64::from(0.1f32), 3.0)
+    );
+    let foreign = MavMessage::ATTITUDE(ATTITUDE_DATA::default());
+    let fx = decide(&cfg, from(2, 1), foreign, Auth::Unsigned);
+    assert_eq!(fx.report, None, "another system's attitude is not ours");
 }
 
 #[test]
@@ -374,6 +392,12 @@ fn fleet_telemetry_goes_to_its_slot_and_strangers_are_counted() {
     ));
     let fx = decide(&cfg, from(11, 1), att(2.0), Auth::Unsigned);
     assert_eq!(fx.count, Some(Count::BadTelemetry), "roll beyond 90°");
+    let nose_up = MavMessage::ATTITUDE(ATTITUDE_DATA {
+        pitch: f32::NAN,
+        ..Default::default()
+    });
+    let fx = decide(&cfg, from(11, 1), nose_up, Auth::Unsigned);
+    assert_eq!(fx.count, Some(Count::BadTelemetry), "pitch not a number");
 }
 
 #[test]
