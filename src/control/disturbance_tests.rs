@@ -39,7 +39,13 @@ fn multicopter(bandwidth: f64) -> VehicleControl {
         disturbance_bandwidth: bandwidth,
         ..MpcConfig::default()
     };
-    VehicleControl::new(ControlSettings::goto(Profile::multicopter(), mpc, 0.5, false)).unwrap()
+    VehicleControl::new(ControlSettings::goto(
+        Profile::multicopter(),
+        mpc,
+        0.5,
+        false,
+    ))
+    .unwrap()
 }
 
 /// Distance from `p` to the polyline `path`.
