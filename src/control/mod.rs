@@ -321,6 +321,10 @@ impl VehicleControl {
         if withheld.is_some() {
             self.streaming_since = None;
             self.mpc.reset(Vec3::zeros());
+            // The air's push on a VTOL's other airframe is not this one's.
+            if let Some(d) = self.disturbance.as_mut() {
+                d.reset();
+            }
             return tick;
         }
         // From the instant it was measured to now, under the acceleration last sent: the MPC

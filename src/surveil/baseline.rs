@@ -21,6 +21,9 @@ pub struct OrbitBaseline {
     pub brake_margin: f64,
     /// Speed to arrive at.
     pub arrive_speed: f64,
+    /// Whether each UAV (by fleet index) has had the target in view: a chase of a target
+    /// that runs from it ends there, for good.
+    pub acquired: Vec<bool>,
 }
 
 /// Clearance kept between an orbit and a no-fly zone, metres.
@@ -49,18 +52,7 @@ pub const FIT_MARGIN: f64 = 0.5 * std::f64::consts::PI / 180.0;
 /// [`FIT_MARGIN`] under the ceiling and the bank within the airframe's; if none does, the one
 /// that comes closest.
 pub fn preferred_radius(sc: &Scenario) -> f64 {
-    let [tn, te] = sc.target_velocity;
-    let u = tn.hypot(te);
-    let margin = |r: f64| {
-        let v = hold_speed(sc, r) + u;
-        let need = (v * v / (G * r)).atan();
-        let ceiling = (sc.altitude / r).atan() - sc.camera.depression + sc.camera.half_fov;
-        if need <= sc.limits.bank_max {
-            ceiling - need
-        } else {
-            f64::NEG_INFINITY
-        }
-    };
+    let margin = |r: f64| orbit_margin(sc, r);
     let mut best = (PREFERRED_RADIUS, f64::NEG_INFINITY);
     let mut r = PREFERRED_RADIUS;
     while r >= MIN_RADIUS {
@@ -74,6 +66,21 @@ pub fn preferred_radius(sc: &Scenario) -> f64 {
         r -= 5.0;
     }
     best.0
+}
+
+/// How far (radians) the bank an orbit of radius `r` needs where it is fastest relative to
+/// the target stays under the camera's ceiling there (negative: the camera loses the target
+/// once a lap; minus infinity: the airframe cannot bank that far).
+pub fn orbit_margin(sc: &Scenario, r: f64) -> f64 {
+    let [tn, te] = sc.target_velocity;
+    let v = hold_speed(sc, r) + tn.hypot(te);
+    let need = (v * v / (G * r)).atan();
+    let ceiling = (sc.altitude / r).atan() - sc.camera.depression + sc.camera.half_fov;
+    if need <= sc.limits.bank_max {
+        ceiling - need
+    } else {
+        f64::NEG_INFINITY
+    }
 }
 
 impl OrbitBaseline {
@@ -106,6 +113,7 @@ impl OrbitBaseline {
             k_speed: 0.5,
             brake_margin: if moving { 20.0 } else { 0.0 },
             arrive_speed: 18.0,
+            acquired: Vec::new(),
         }
     }
 
@@ -128,7 +136,7 @@ impl OrbitBaseline {
         field + beyond.clamp(0.0, 1.0) * (across / v.max(1.0)).clamp(-1.0, 1.0).asin()
     }
 
-    fn control(&self, i: usize, s: &FwState, t: f64, sc: &Scenario) -> FwControl {
+    fn control(&self, i: usize, s: &FwState, t: f64, sc: &Scenario, chase: bool) -> FwControl {
         let (r, vh) = (self.radii[i], self.speeds[i]);
         let c = sc.target_at(t);
         let w = sc.target_velocity;
@@ -146,10 +154,11 @@ impl OrbitBaseline {
         let brake = (s.v * s.v - va * va).max(0.0) / (2.0 * sc.limits.accel_max);
         // A target that runs from the UAV along the line of sight (one moving through the air:
         // wind, or its own motion) is not caught at hold speed, and the slower the chaser the
-        // more it crabs, turning the camera off the target: until it has the target in view
-        // it keeps full speed.
+        // more it crabs, turning the camera off the target: until it first has the target in
+        // view (`chase`) it keeps full speed. Not after: on a settled orbit more speed needs
+        // more bank, which would take the camera further off a target lost for a moment.
         let receding = d > 1e-9 && (w[0] * (c[0] - s.x) + w[1] * (c[1] - s.y)) / d > CHASE_MPS;
-        let accel = if gap > brake + self.brake_margin || (receding && !sc.sees(s, t)) {
+        let accel = if gap > brake + self.brake_margin || (chase && receding && !sc.sees(s, t)) {
             sc.limits.accel_max
         } else {
             self.k_speed * (vh - s.v)
@@ -191,11 +200,16 @@ impl Guidance for OrbitBaseline {
     }
 
     fn controls(&mut self, t: f64, fleet: &[FwState], scenario: &Scenario) -> Vec<FwControl> {
-        fleet
-            .iter()
-            .enumerate()
-            .map(|(i, s)| self.control(i.min(self.radii.len() - 1), s, t, scenario))
-            .collect()
+        if self.acquired.len() < fleet.len() {
+            self.acquired.resize(fleet.len(), false);
+        }
+        let mut out = Vec::with_capacity(fleet.len());
+        for (i, s) in fleet.iter().enumerate() {
+            let chase = !self.acquired[i];
+            out.push(self.control(i.min(self.radii.len() - 1), s, t, scenario, chase));
+            self.acquired[i] |= scenario.sees(s, t);
+        }
+        out
     }
 }
 
@@ -241,8 +255,8 @@ mod tests {
     }
 
     /// Speed at the first sample with the target in view, and the least speed flown from
-    /// the first sample at top speed until then.
-    fn speeds_until_first_sight(sc: &Scenario) -> (f64, f64) {
+    /// the first sample at top speed until then; and the last speed (after 90 s).
+    fn speeds_until_first_sight(sc: &Scenario) -> (f64, f64, f64) {
         let run = fly(sc, &mut OrbitBaseline::new(sc), 90.0, &no_clock);
         let v = |s: &crate::surveil::Step| s.vehicles[0].speed;
         let top = run.trajectory.iter().position(|s| v(s) >= sc.limits.v_max);
@@ -252,7 +266,8 @@ mod tests {
             .iter()
             .map(v)
             .fold(f64::INFINITY, f64::min);
-        (v(&run.trajectory[seen]), least)
+        let last = run.trajectory.last().map_or(f64::NAN, v);
+        (v(&run.trajectory[seen]), least, last)
     }
 
     #[test]
@@ -260,14 +275,16 @@ mod tests {
         let mut sc = case(false, false);
         sc.starts.truncate(1);
         // A target still on the ground is met at hold speed.
-        let (at_sight, _) = speeds_until_first_sight(&sc);
+        let (at_sight, _, _) = speeds_until_first_sight(&sc);
         assert!(at_sight < 21.0, "{at_sight}");
         // One running north from the fleet at 8 m/s (a headwind, seen from the air) is
         // chased at the airframe's top speed until the camera has it.
         sc.target_velocity = [8.0, 0.0];
-        let (at_sight, least) = speeds_until_first_sight(&sc);
+        let (at_sight, least, last) = speeds_until_first_sight(&sc);
         assert!(least >= sc.limits.v_max - 1e-9, "slowed to {least}");
         assert!(at_sight >= sc.limits.v_max - 1e-9, "{at_sight}");
+        // Seen once, it is not chased again: the orbit settles at its hold speed.
+        assert!(last < 20.0, "still at {last} m/s");
     }
 
     #[test]

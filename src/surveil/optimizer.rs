@@ -322,7 +322,12 @@ impl Guidance for FleetPlanner {
         // Replan every segment, and at once if time ran backwards or the fleet changed.
         self.replanned = stale || t >= self.next_replan - 1e-9 || t < self.plan_t - 1e-9;
         if self.replanned {
-            self.orbit = Some(OrbitBaseline::new(scenario));
+            // Rebuilt for the scenario as it is now; which orbiters have had the target stays.
+            let acquired = self.orbit.take().map(|o| o.acquired).unwrap_or_default();
+            self.orbit = Some(OrbitBaseline {
+                acquired,
+                ..OrbitBaseline::new(scenario)
+            });
             self.replan(t, fleet, scenario);
             self.plan_t = t;
             self.next_replan = t + self.segment_s;
