@@ -83,6 +83,15 @@ pub fn orbit_margin(sc: &Scenario, r: f64) -> f64 {
     }
 }
 
+/// How far (radians) the camera falls short of the target once a lap on the best orbit round
+/// a target moving through the air as in `sc` (wind, or its own motion), when it does by more
+/// than [`FIT_MARGIN`] (`None`: the orbit keeps it in view). Coverage falls steeply past it:
+/// 90-95 % at 8 m/s of wind (0.06° short), 79-84 % at 8.5 m/s (1.1°), 73-76 % at 9 m/s.
+pub fn camera_shortfall(sc: &Scenario) -> Option<f64> {
+    let margin = orbit_margin(sc, preferred_radius(sc));
+    (margin < -FIT_MARGIN).then_some(-margin)
+}
+
 impl OrbitBaseline {
     /// Seconds between the law's updates.
     pub const PERIOD: f64 = 0.1;
@@ -304,6 +313,23 @@ mod tests {
         );
         let on = law.steer(-r, 0.0, 27.0, [0.0; 2], r, [0.0, 8.0]);
         assert_eq!(on, law.course(-r, 0.0, [0.0; 2], r));
+    }
+
+    #[test]
+    fn a_target_too_fast_through_the_air_for_any_orbit_is_named() {
+        let at = |v: f64| {
+            let mut sc = case(false, false);
+            sc.target_velocity = [0.0, v];
+            camera_shortfall(&sc)
+        };
+        assert_eq!(at(0.0), None);
+        assert_eq!(at(8.0), None, "8 m/s: within the margin");
+        let short = at(9.0).unwrap();
+        assert!(
+            (2.0..2.5).contains(&short.to_degrees()),
+            "{}",
+            short.to_degrees()
+        );
     }
 
     #[test]

@@ -20,7 +20,7 @@ mod train;
 
 pub use activation::{TANH_MAX_ERROR, tanh_approx};
 pub use airframe::{MIN_TRACK_SPEED, airframe_limit, airframe_profile, fw_state};
-pub use baseline::OrbitBaseline;
+pub use baseline::{OrbitBaseline, camera_shortfall};
 pub use closed_loop::{
     MinMean, PlanTime, RECORD_DT, Run, Step, Stopwatch, Summary, VehicleSample, fly, fly_compared,
     no_clock,

@@ -5,7 +5,8 @@ the air mass from the vehicles' own wind estimate and flies the rollout carried 
 ground. The judge: the GCS's own reading of each SITL's position and attitude through the
 camera model of tests/surveil_judge.py, after the approach. Flown with the wind toward the
 north (the fleet's heading at the start) and toward the south (a headwind all the approach, in
-which the orbit law chases the target at full speed until its camera has it)."""
+which the orbit law chases the target at full speed until its camera has it). In 9 m/s no orbit
+keeps the fixed camera on the target once a lap, and skylane says so."""
 
 import subprocess
 
@@ -43,3 +44,24 @@ def test_two_fixed_wings_keep_the_target_in_view_in_an_8_mps_wind(tmp_path, wind
         text = (tmp_path / f"sitl-{sysid}.log").read_text()
         assert ", 0 collisions" in text, text[-600:]
         assert ", 0 setpoints asking a fixed-wing for an airspeed beyond its airframe" in text, text[-600:]
+    assert "more than an orbit can keep" not in log.read_text(), "8 m/s is within what it keeps"
+
+
+def test_a_wind_beyond_what_an_orbit_keeps_in_view_is_said(tmp_path):
+    daemon_port, gcs_port = free_port(), free_port()
+    config = surveil_config(tmp_path, [daemon_port], (0.0, 0.0))
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
+    log = tmp_path / "skylane.log"
+    procs = [subprocess.Popen([str(SKYLANE), "run", "--config", str(config)], stderr=log.open("w"))]
+    procs += fleet_sitls("px4", daemon_port, gcs_port, ["--wind", "9,0"], logs=tmp_path)
+    try:
+        Fleet(gcs).pump(20.0)
+    finally:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=10)
+    journal = log.read_text()
+    said = [line for line in journal.splitlines() if "more than an orbit can keep" in line]
+    assert len(said) == 1, journal[-2000:]
+    assert "wind of 9.0 m/s" in said[0] and "WARN" in said[0], said[0]

@@ -18,7 +18,9 @@ use tokio_util::sync::CancellationToken;
 use super::FleetTelemetry;
 use super::{FleetPlan, SharedPlan, TargetFix, guidance};
 use crate::daemon::{Dest, Outgoing, Shared, messages};
-use crate::surveil::{Guidance, Reference, Scenario, fw_state, rollout, zones_at};
+use crate::surveil::{
+    Guidance, Reference, Scenario, camera_shortfall, fw_state, rollout, zones_at,
+};
 use crate::world::World;
 
 /// Seconds (simulated) between reminders that there is no target.
@@ -60,6 +62,7 @@ pub fn spawn(
         let mut nagged: Option<f64> = None;
         let mut last_active: Option<usize> = None;
         let mut failed = false;
+        let mut short_said = false;
         while !cancel.is_cancelled() {
             let started = shared.now();
             let period = built
@@ -151,9 +154,13 @@ pub fn spawn(
                 scenario.zones = zones_at(&w, cfg.surveil.altitude);
                 scenario.starts = states.clone();
                 scenario.wind = wind;
-                let made = catch_unwind(AssertUnwindSafe(|| {
-                    guidance(cfg.surveil.guidance, &scenario.seen_from_the_air(0.0))
-                }));
+                let air = scenario.seen_from_the_air(0.0);
+                let short = camera_shortfall(&air);
+                if short.is_some() != short_said {
+                    short_said = short.is_some();
+                    say_shortfall(&say, wind, short);
+                }
+                let made = catch_unwind(AssertUnwindSafe(|| guidance(cfg.surveil.guidance, &air)));
                 match made {
                     Ok(g) => {
                         built = Some(Built {
@@ -221,6 +228,28 @@ pub fn spawn(
             pace(&shared, &cancel, started, period);
         }
     })
+}
+
+/// Says that the fleet's wind (`wind`, m/s) leaves the orbit's camera `short` of the target
+/// once a lap (radians), or that it no longer does.
+fn say_shortfall(say: &impl Fn(MavSeverity, &str), wind: [f64; 2], short: Option<f64>) {
+    let speed = wind[0].hypot(wind[1]);
+    match short {
+        Some(short) => {
+            tracing::warn!(
+                "the fleet's wind of {speed:.1} m/s is more than an orbit can keep the target in \
+                 view in: where the orbit is fastest relative to the target the bank it needs \
+                 lifts the camera {:.1}° off it, once a lap (coverage falls steeply past 8 m/s: \
+                 73-76 % at 9 m/s); flying on, the pilot should judge",
+                short.to_degrees()
+            );
+            let text = format!("skylane: wind {speed:.1}m/s, orbit loses target");
+            say(MavSeverity::MAV_SEVERITY_WARNING, &text);
+        }
+        None => tracing::info!(
+            "the fleet's wind of {speed:.1} m/s lets the orbit keep the target in view again"
+        ),
+    }
 }
 
 /// A guidance that panicked: no plan (the vehicles get no setpoints), counted, said once.
