@@ -19,14 +19,30 @@ from test_surveil_flight import APPROACH_S, FLEET, MIN_COVERAGE, WATCH_S, Fleet,
 
 SKYLANE = ROOT / "target" / "release" / "skylane"
 
-@pytest.mark.parametrize("wind", ["8,0", "-8,0"])
-def test_two_fixed_wings_keep_the_target_in_view_in_an_8_mps_wind(tmp_path, wind):
+
+def launch(tmp_path, wind):
+    """`skylane run` flying the surveil mission (target at the origin) and two PX4
+    fixed-wing SITLs in `wind`: (gcs, the daemon's journal file, the processes)."""
     daemon_port, gcs_port = free_port(), free_port()
     config = surveil_config(tmp_path, [daemon_port], (0.0, 0.0))
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
     log = tmp_path / "skylane.log"
     procs = [subprocess.Popen([str(SKYLANE), "run", "--config", str(config)], stderr=log.open("w"))]
     procs += fleet_sitls("px4", daemon_port, gcs_port, ["--wind", wind], logs=tmp_path)
+    return gcs, log, procs
+
+
+def stop(procs):
+    """Terminates the processes and waits for them."""
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        p.wait(timeout=10)
+
+
+@pytest.mark.parametrize("wind", ["8,0", "-8,0"])
+def test_two_fixed_wings_keep_the_target_in_view_in_an_8_mps_wind(tmp_path, wind):
+    gcs, log, procs = launch(tmp_path, wind)
     try:
         fleet = Fleet(gcs)
         fleet.pump(APPROACH_S)
@@ -36,10 +52,7 @@ def test_two_fixed_wings_keep_the_target_in_view_in_an_8_mps_wind(tmp_path, wind
         for sysid in FLEET:
             assert fleet.share_in(PX4_OFFBOARD, sysid, APPROACH_S, APPROACH_S + WATCH_S) > 0.9
     finally:
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            p.wait(timeout=10)
+        stop(procs)
     for sysid in FLEET:
         text = (tmp_path / f"sitl-{sysid}.log").read_text()
         assert ", 0 collisions" in text, text[-600:]
@@ -48,19 +61,11 @@ def test_two_fixed_wings_keep_the_target_in_view_in_an_8_mps_wind(tmp_path, wind
 
 
 def test_a_wind_beyond_what_an_orbit_keeps_in_view_is_said(tmp_path):
-    daemon_port, gcs_port = free_port(), free_port()
-    config = surveil_config(tmp_path, [daemon_port], (0.0, 0.0))
-    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
-    log = tmp_path / "skylane.log"
-    procs = [subprocess.Popen([str(SKYLANE), "run", "--config", str(config)], stderr=log.open("w"))]
-    procs += fleet_sitls("px4", daemon_port, gcs_port, ["--wind", "9,0"], logs=tmp_path)
+    gcs, log, procs = launch(tmp_path, "9,0")
     try:
         Fleet(gcs).pump(20.0)
     finally:
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            p.wait(timeout=10)
+        stop(procs)
     journal = log.read_text()
     said = [line for line in journal.splitlines() if "more than an orbit can keep" in line]
     assert len(said) == 1, journal[-2000:]
