@@ -184,6 +184,8 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
 #[cfg(test)]
 mod ack_tests;
 #[cfg(test)]
+mod attitude_tests;
+#[cfg(test)]
 mod fence_tests;
 #[cfg(test)]
 mod global_tests;

@@ -1,8 +1,8 @@
 //! Every command path of the router, without sockets.
 
 use mavlink::dialects::ardupilotmega::{
-    ATTITUDE_DATA, COMMAND_INT_DATA, COMMAND_LONG_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA,
-    MavAutopilot, MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, MavSeverity, MavType,
+    COMMAND_INT_DATA, COMMAND_LONG_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA, MavAutopilot,
+    MavCmd, MavFrame, MavMessage, MavModeFlag, MavResult, MavSeverity, MavType,
 };
 
 use super::*;
@@ -45,7 +45,8 @@ pub(super) fn from(system: u32, component: u8) -> MavHeader {
     }
 }
 
-fn decide(cfg: &Config, h: MavHeader, msg: MavMessage, auth: Auth) -> Effects {
+/// The decision with the default world, an empty fleet and goto vehicle.
+pub(super) fn decide(cfg: &Config, h: MavHeader, msg: MavMessage, auth: Auth) -> Effects {
     let w = world();
     let fleet = FleetTelemetry::new(&cfg.surveil.fleet, None);
     decide_with(cfg, &w, (&fleet, &Telemetry::default()), h, msg, auth)
@@ -190,24 +191,6 @@ fn the_autopilots_position_and_heartbeat_are_stored_and_others_counted() {
             }
         ))
     );
-    // A multicopter's lean (the air's push while the autopilot flies itself).
-    let lean = MavMessage::ATTITUDE(ATTITUDE_DATA {
-        roll: -0.27,
-        pitch: 0.1,
-        yaw: 3.0,
-        ..Default::default()
-    });
-    let fx = decide(&cfg, from(1, 1), lean, Auth::Unsigned);
-    let Some((Slot::Autopilot, Report::Attitude { roll, pitch, yaw })) = fx.report else {
-        panic!("{fx:?}");
-    };
-    assert_eq!(
-        (roll, pitch, yaw),
-        (f64::from(-0.27f32), f64::from(0.1f32), 3.0)
-    );
-    let foreign = MavMessage::ATTITUDE(ATTITUDE_DATA::default());
-    let fx = decide(&cfg, from(2, 1), foreign, Auth::Unsigned);
-    assert_eq!(fx.report, None, "another system's attitude is not ours");
 }
 
 #[test]
@@ -378,26 +361,6 @@ fn fleet_telemetry_goes_to_its_slot_and_strangers_are_counted() {
     assert_eq!(fx.count, Some(Count::Foreign));
     let fx = decide(&cfg, from(11, 2), position(3.0), Auth::Unsigned);
     assert_eq!(fx.count, Some(Count::Foreign), "wrong component");
-    let att = |roll: f32| {
-        MavMessage::ATTITUDE(ATTITUDE_DATA {
-            roll,
-            yaw: 1.0,
-            ..Default::default()
-        })
-    };
-    let fx = decide(&cfg, from(11, 1), att(0.3), Auth::Unsigned);
-    assert!(matches!(
-        fx.report,
-        Some((Slot::Vehicle(0), Report::Attitude { .. }))
-    ));
-    let fx = decide(&cfg, from(11, 1), att(2.0), Auth::Unsigned);
-    assert_eq!(fx.count, Some(Count::BadTelemetry), "roll beyond 90°");
-    let nose_up = MavMessage::ATTITUDE(ATTITUDE_DATA {
-        pitch: f32::NAN,
-        ..Default::default()
-    });
-    let fx = decide(&cfg, from(11, 1), nose_up, Auth::Unsigned);
-    assert_eq!(fx.count, Some(Count::BadTelemetry), "pitch not a number");
 }
 
 #[test]
