@@ -1,11 +1,10 @@
 //! Issue 28, item 3: the surveillance fleet in wind. `skylane surveil` (the networks, two
 //! UAVs, 300 s, a stationary target) flown calm and in an 8 m/s wind from four directions, in
-//! parallel. With the wind toward the north, the east and the west coverage stays within 2
-//! points of the calm figure; toward the south (a headwind from the start, in which the
-//! orbiter cannot be on station before about 40 s against 28 s calm) it is about 3 points
-//! below (README, "Surveillance in wind") and stays above 88 %; the loss is all in the
-//! approach: over the four directions, and in each from 60 s on, coverage is within 2 points
-//! of calm. Run alone: `cargo test --release --test surveil_wind -- --nocapture`.
+//! parallel: in every direction coverage stays within 2 points of the calm figure, over the
+//! whole run and from 60 s on. Toward the south (a headwind from the start, in which the
+//! orbiter cannot be on station before about 40 s against 28 s calm) the margin is the
+//! narrowest, about half a point (README, "Surveillance in wind"). Run alone:
+//! `cargo test --release --test surveil_wind -- --nocapture`.
 // clippy.toml lets #[test] fns unwrap but not their helpers (rust-clippy#11119).
 #![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 
@@ -70,17 +69,9 @@ fn in_an_8_mps_wind_the_fleet_keeps_the_target_in_view() {
     let c: Vec<(f64, f64)> = runs.into_iter().map(|r| r.join().unwrap()).collect();
     let (calm, calm_after) = c[0];
     assert!(calm > 0.9, "calm {calm}");
-    // Toward the north, the east and the west.
-    for i in [1, 2, 4] {
-        let (w, cov) = (winds[i], c[i].0);
-        assert!(cov >= calm - 0.02, "wind {w}: {cov} against calm {calm}");
-    }
-    // Toward the south: the headwind's approach.
-    assert!(c[3].0 >= 0.88, "wind {}: {}", winds[3], c[3].0);
-    // Over the four directions, and in every one once settled, within 2 points of calm.
-    let mean = c[1..].iter().map(|(cov, _)| cov).sum::<f64>() / 4.0;
-    assert!(mean >= calm - 0.02, "mean {mean} against calm {calm}");
-    for (w, (_, after)) in winds.iter().zip(&c).skip(1) {
+    // Within 2 points of calm over the whole run and once settled, in every direction.
+    for (w, (cov, after)) in winds.iter().zip(&c).skip(1) {
+        assert!(*cov >= calm - 0.02, "wind {w}: {cov} against calm {calm}");
         assert!(
             *after >= calm_after - 0.02,
             "wind {w}: {after} from {SETTLED_S} s against calm {calm_after}"

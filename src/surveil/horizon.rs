@@ -19,42 +19,7 @@ use skylane_model::fixed_wing::{FwLimits, FwState};
 
 use super::Zone;
 use super::models::{SUBSAMPLES, SegIn, SegmentModel, ViewEval, ViewIn, ViewModel, ViewOut};
-
-/// Weights of the objective's terms.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Weights {
-    /// Weight of the wide score (per UAV, per second).
-    pub wide: f64,
-    /// Penalty per second at a full margin's depth inside a no-fly zone's margin.
-    pub zone: f64,
-    /// Margin kept from no-fly zones, metres.
-    pub zone_margin: f64,
-    /// Penalty per second at zero distance between two UAVs.
-    pub separation: f64,
-    /// Distance below which separation is penalised, metres.
-    pub separation_goal: f64,
-    /// Penalty on squared normalised acceleration and bank changes, per segment.
-    pub effort: f64,
-    /// Penalty per second at one leash length beyond the leash from the target.
-    pub leash: f64,
-    /// Distance from the target beyond which a UAV is pulled back, metres.
-    pub leash_m: f64,
-}
-
-impl Default for Weights {
-    fn default() -> Self {
-        Weights {
-            wide: 0.1,
-            zone: 60.0,
-            zone_margin: 40.0,
-            separation: 60.0,
-            separation_goal: 80.0,
-            effort: 0.02,
-            leash: 1.0,
-            leash_m: 500.0,
-        }
-    }
-}
+use super::weights::Weights;
 
 /// One horizon problem: the fleet now, the target track, the zones.
 #[derive(Debug, Clone)]

@@ -9,6 +9,7 @@ mod activation;
 pub mod airframe;
 mod baseline;
 mod closed_loop;
+mod descent;
 mod guidance;
 mod horizon;
 mod models;
@@ -17,6 +18,7 @@ mod optimizer;
 pub mod rollout;
 mod scenario;
 mod train;
+mod weights;
 
 pub use activation::{TANH_MAX_ERROR, tanh_approx};
 pub use airframe::{MIN_TRACK_SPEED, airframe_limit, airframe_profile, fw_state};
@@ -25,11 +27,13 @@ pub use closed_loop::{
     MinMean, PlanTime, RECORD_DT, Run, Step, Stopwatch, Summary, VehicleSample, fly, fly_compared,
     no_clock,
 };
+pub use descent::descend;
 pub use guidance::Guidance;
-pub use horizon::{Objective, Problem, Weights, Workspace, evaluate};
+pub use horizon::{Objective, Problem, Workspace, evaluate};
 pub use models::{ExactSegment, ExactView, Networks, SegmentModel, ViewModel};
 pub use network::{Mlp, NetworkError};
-pub use optimizer::{Backend, FleetPlanner, PlannerConfig, PlannerError, descend};
+pub use optimizer::{Backend, FleetPlanner, PlannerConfig, PlannerError};
 pub use rollout::{Reference, rollout};
 pub use scenario::{DEFAULT_ALTITUDE, MIN_SEPARATION, Scenario, Zone, zones_at};
 pub use train::{Fit, TrainConfig, segment_output_names, train_segment, train_view};
+pub use weights::Weights;

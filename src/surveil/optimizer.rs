@@ -5,8 +5,10 @@
 use skylane_model::fixed_wing::{FwControl, FwState};
 
 use super::baseline::OrbitBaseline;
-use super::horizon::{Objective, Problem, Weights, Workspace};
+use super::descent::descend;
+use super::horizon::{Objective, Problem, Workspace};
 use super::models::{ExactSegment, ExactView, Networks, SUBSAMPLES, SegmentModel, ViewModel};
+use super::weights::Weights;
 use super::{Guidance, Scenario};
 
 /// Which models the planner differentiates.
@@ -190,7 +192,7 @@ impl FleetPlanner {
             tail: self.cfg.tail,
             segment_s: self.segment_s,
             limits: scenario.limits,
-            weights: self.cfg.weights,
+            weights: self.weights(k),
             fixed: &orbit.samples[..k],
         };
         let exact_seg = ExactSegment {
@@ -221,6 +223,21 @@ impl FleetPlanner {
         }
         self.plan = best.1;
         best.0
+    }
+
+    /// The objective's weights with `k` orbiters: the approach's leash until every orbiter
+    /// has had the target in view (until then only the free UAVs can see it), the settled
+    /// one after and for a lone UAV.
+    fn weights(&self, k: usize) -> Weights {
+        let on_station = self
+            .orbit
+            .as_ref()
+            .is_some_and(|o| o.acquired.len() >= k && o.acquired[..k].iter().all(|&a| a));
+        if k > 0 && !on_station {
+            self.cfg.weights.approaching()
+        } else {
+            self.cfg.weights
+        }
     }
 
     /// Starting points: the previous plan shifted by a segment, the orbit law's rollout, and
@@ -357,78 +374,53 @@ impl Guidance for FleetPlanner {
     }
 }
 
-/// Projected gradient descent on the box `[-1, 1]^n` with Barzilai-Borwein steps and Armijo
-/// backtracking. `f(z, Some(g))` returns the cost and writes the gradient.
-pub fn descend(
-    mut z: Vec<f64>,
-    iterations: usize,
-    mut f: impl FnMut(&[f64], Option<&mut [f64]>) -> f64,
-) -> (f64, Vec<f64>) {
-    let n = z.len();
-    z.iter_mut().for_each(|v| *v = v.clamp(-1.0, 1.0));
-    let mut g = vec![0.0; n];
-    let mut cost = f(&z, Some(&mut g));
-    let (mut trial, mut g_trial) = (vec![0.0; n], vec![0.0; n]);
-    let gmax = g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let mut alpha = if gmax > 0.0 { 0.2 / gmax } else { 1.0 };
-    for _ in 0..iterations {
-        let mut accepted = false;
-        for _ in 0..12 {
-            let mut slope = 0.0;
-            for k in 0..n {
-                trial[k] = (z[k] - alpha * g[k]).clamp(-1.0, 1.0);
-                slope += g[k] * (trial[k] - z[k]);
-            }
-            if slope > -1e-12 {
-                return (cost, z);
-            }
-            let c = f(&trial, Some(&mut g_trial));
-            if c.is_finite() && c <= cost + 1e-4 * slope {
-                let (mut ss, mut sy) = (0.0, 0.0);
-                for k in 0..n {
-                    let s = trial[k] - z[k];
-                    ss += s * s;
-                    sy += s * (g_trial[k] - g[k]);
-                }
-                alpha = if sy > 1e-12 {
-                    (ss / sy).clamp(1e-5, 1e3)
-                } else {
-                    alpha * 2.0
-                };
-                std::mem::swap(&mut z, &mut trial);
-                std::mem::swap(&mut g, &mut g_trial);
-                cost = c;
-                accepted = true;
-                break;
-            }
-            alpha *= 0.5;
-        }
-        if !accepted {
-            break;
-        }
-    }
-    (cost, z)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn descent_finds_a_box_constrained_minimum() {
-        // (z0 - 2)² + (z1 + 0.3)²: the minimum on the box is (1, -0.3).
-        let (c, z) = descend(vec![0.0, 0.5], 50, |z, g| {
-            if let Some(g) = g {
-                g[0] = 2.0 * (z[0] - 2.0);
-                g[1] = 2.0 * (z[1] + 0.3);
-            }
-            (z[0] - 2.0).powi(2) + (z[1] + 0.3).powi(2)
-        });
-        assert!(
-            (z[0] - 1.0).abs() < 1e-9 && (z[1] + 0.3).abs() < 1e-6,
-            "{z:?}"
+    fn the_free_uavs_leash_is_slack_until_the_orbiter_has_the_target() {
+        let sc = Scenario::new(
+            2,
+            [0.0; 2],
+            [0.0; 2],
+            &skylane_model::world::World::from_boxes(0.0, []),
         );
-        assert!((c - 1.0).abs() < 1e-6);
+        let cfg = PlannerConfig::default();
+        let mut planner = FleetPlanner::new(cfg, Backend::Exact, &sc).unwrap();
+        let approach = cfg.weights.approaching();
+        assert!(approach.leash < cfg.weights.leash && approach.leash_m > cfg.weights.leash_m);
+        assert_eq!(planner.weights(1), approach);
+        assert_eq!(
+            planner.weights(0),
+            cfg.weights,
+            "a lone UAV keeps the settled leash"
+        );
+        planner.orbit = Some(OrbitBaseline {
+            acquired: vec![true, false],
+            ..OrbitBaseline::new(&sc)
+        });
+        assert_eq!(planner.weights(1), cfg.weights);
+    }
+
+    #[test]
+    fn in_a_headwind_the_free_uav_sees_the_target_long_before_the_orbiter_can() {
+        // 8 m/s toward the south: the orbiter, flying into it from 850 m, is not on station
+        // before about 40 s; the free UAV, no longer pulled in first, sees from about 8 s.
+        use crate::surveil::{fly, no_clock};
+        let mut sc = Scenario::new(
+            2,
+            [0.0; 2],
+            [0.0; 2],
+            &skylane_model::world::World::from_boxes(0.0, []),
+        );
+        sc.wind = [-8.0, 0.0];
+        let nets = Box::new(Networks::shipped().unwrap());
+        let cfg = PlannerConfig::default();
+        let mut planner =
+            FleetPlanner::new(cfg, Backend::Networks(nets), &sc.seen_from_the_air(0.0)).unwrap();
+        let run = fly(&sc, &mut planner, 14.0, &no_clock);
+        assert!(run.summary.coverage > 0.0, "not in view in the first 14 s");
     }
 
     #[test]
