@@ -378,14 +378,19 @@ impl Guidance for FleetPlanner {
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_free_uavs_leash_is_slack_until_the_orbiter_has_the_target() {
-        let sc = Scenario::new(
+    /// Two UAVs at the default start, a stationary target at the origin, no zones, calm.
+    fn two_uavs() -> Scenario {
+        Scenario::new(
             2,
             [0.0; 2],
             [0.0; 2],
             &skylane_model::world::World::from_boxes(0.0, []),
-        );
+        )
+    }
+
+    #[test]
+    fn the_free_uavs_leash_is_slack_until_the_orbiter_has_the_target() {
+        let sc = two_uavs();
         let cfg = PlannerConfig::default();
         let mut planner = FleetPlanner::new(cfg, Backend::Exact, &sc).unwrap();
         let approach = cfg.weights.approaching();
@@ -408,12 +413,7 @@ mod tests {
         // 8 m/s toward the south: the orbiter, flying into it from 850 m, is not on station
         // before about 40 s; the free UAV, no longer pulled in first, sees from about 8 s.
         use crate::surveil::{fly, no_clock};
-        let mut sc = Scenario::new(
-            2,
-            [0.0; 2],
-            [0.0; 2],
-            &skylane_model::world::World::from_boxes(0.0, []),
-        );
+        let mut sc = two_uavs();
         sc.wind = [-8.0, 0.0];
         let nets = Box::new(Networks::shipped().unwrap());
         let cfg = PlannerConfig::default();
@@ -425,12 +425,7 @@ mod tests {
 
     #[test]
     fn rejects_a_horizon_the_networks_were_not_trained_for() {
-        let sc = Scenario::new(
-            2,
-            [0.0; 2],
-            [0.0; 2],
-            &skylane_model::world::World::from_boxes(0.0, []),
-        );
+        let sc = two_uavs();
         let nets = Box::new(Networks::shipped().unwrap());
         let cfg = PlannerConfig {
             horizon_s: 12.0,
@@ -444,12 +439,7 @@ mod tests {
     #[test]
     fn beats_the_orbit_baseline_over_a_no_fly_zone() {
         use crate::surveil::{OrbitBaseline, Zone, fly, no_clock};
-        let mut sc = Scenario::new(
-            2,
-            [0.0; 2],
-            [0.0; 2],
-            &skylane_model::world::World::from_boxes(0.0, []),
-        );
+        let mut sc = two_uavs();
         sc.zones = vec![Zone {
             min: [-100.0, -100.0],
             max: [100.0, 100.0],
