@@ -269,6 +269,9 @@ impl Core {
                 let wind = telemetry::wind(v, self.personality.autopilot(), usec);
                 self.out.extend(wind.map(wire));
             }
+            if due(v.extended_every) {
+                self.out.push(all(telemetry::extended_sys_state(v)));
+            }
             if due(v.estimator_every) {
                 let (autopilot, usec) = (self.personality.autopilot(), (t * 1e6) as u64);
                 let report = telemetry::estimator(v, autopilot, usec, &self.earth);
@@ -294,7 +297,6 @@ impl Core {
                     for m in self.fence_reports(i) {
                         self.out.push(all(m));
                     }
-                    self.out.push(all(telemetry::extended_sys_state(v)));
                     let fence_id = self.fences[i].fence_id();
                     let current = self.missions[i].plan().mission_current(fence_id);
                     self.out.push(all(current));

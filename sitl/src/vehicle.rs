@@ -134,6 +134,8 @@ pub struct SimVehicle {
     pub attitude_every: Option<u64>,
     /// The estimator report's period in physics steps (`None`: not sent).
     pub estimator_every: Option<u64>,
+    /// EXTENDED_SYS_STATE's period in physics steps (`None`: not sent).
+    pub extended_every: Option<u64>,
     /// The rules its offboard mode flies by.
     pub rules: Rules,
     /// ArduCopter: the altitude a take-off climbs to.
@@ -182,6 +184,7 @@ impl SimVehicle {
             position_every: every,
             attitude_every: every,
             estimator_every: Some(25),
+            extended_every: Some(u64::from(crate::clock::PHYSICS_HZ)),
             rules: Rules::default(),
             takeoff_to: None,
             armed_at: f64::NEG_INFINITY,

@@ -73,6 +73,12 @@ fn land_from_15_m(stack: Stack, land: MavMessage) -> (Core, Vec<MavMessage>) {
             start_stop: 1,
         },
     )));
+    // EXTENDED_SYS_STATE is in none of ArduPilot's stream groups: asked by interval (1 Hz).
+    let mut interval = long(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, 245.0);
+    if let MavMessage::COMMAND_LONG(c) = &mut interval {
+        c.param2 = 1e6;
+    }
+    core.offer(packet(&interval));
     core.offer(packet(&long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1.0)));
     let mut out = Vec::new();
     let mut seen = Vec::new();

@@ -226,3 +226,51 @@ fn nothing_is_estimated_while_the_autopilot_does_not_fly_the_setpoints() {
     }
     assert_eq!(core.disturbance(), Some(Vec3::zeros()));
 }
+
+/// Standing armed on a roof 10 m above home, tilted 5° as the roof is, under the autopilot's
+/// own hold for 3 s, then switched to OFFBOARD: the push taken over with, the autopilot's land
+/// detector saying `on_ground`.
+fn push_taken_on_a_roof(on_ground: Option<bool>) -> Option<Vec3> {
+    let (sc, _, mut reference) = round_the_block();
+    let mut core = multicopter(1.5);
+    let dt = core.dt();
+    let mut taken = None;
+    for k in 0..(4.0 / dt) as usize {
+        let t = k as f64 * dt;
+        let obs = Observation {
+            state: State {
+                pos: sc.start,
+                vel: Vec3::zeros(),
+            },
+            at: Some(t),
+            identity: Some(PX4_QUAD),
+            armed: true,
+            custom_mode: if t < 3.0 {
+                skylane_model::px4::custom_mode(skylane_model::px4::MAIN_POSCTL, 0)
+            } else {
+                PX4_OFFBOARD
+            },
+            position_rate_hz: Some(50.0),
+            home_z: Some(sc.start.z - 10.0),
+            attitude: Some(Attitude {
+                roll: 5f64.to_radians(),
+                pitch: 0.0,
+                yaw: 0.0,
+            }),
+            on_ground,
+            ..Observation::default()
+        };
+        let tick = core.tick(t, &obs, Guide::Path(&mut reference, sc.goal));
+        taken = taken.or(tick.events.push_at_takeover);
+    }
+    taken
+}
+
+#[test]
+fn a_lean_on_the_ground_above_home_is_the_ground_s_not_the_air_s() {
+    // Height above home alone reads the roof's tilt as a push of g tan 5° = 0.86 m/s².
+    let unsaid = push_taken_on_a_roof(None);
+    assert!(unsaid.is_some_and(|d| d.norm() > 0.5), "{unsaid:?}");
+    assert_eq!(push_taken_on_a_roof(Some(true)), None, "on the ground");
+    assert!(push_taken_on_a_roof(Some(false)).is_some(), "in the air");
+}

@@ -46,7 +46,8 @@ pub use engage::{Change, Engage, EngageCommand, Heard, MAX_BACKOFF_S, Phase};
 pub use lean::Attitude;
 pub use streams::{Known, MIN_ENGAGE_RATE_HZ, RateMeter, StreamRequest, StreamRequests};
 pub use tick_io::{
-    ATTITUDE_MAX_AGE_S, Events, Guide, Observation, SIGMA_MAX_AGE_S, Tick, Track, WIND_MAX_AGE_S,
+    ATTITUDE_MAX_AGE_S, Events, Guide, LANDED_STATE_MAX_AGE_S, Observation, SIGMA_MAX_AGE_S, Tick,
+    Track, WIND_MAX_AGE_S,
 };
 pub use vtol::{VtolState, Withheld, WithheldChange};
 
@@ -280,6 +281,7 @@ impl VehicleControl {
                 vtol_state: obs.vtol_state.is_some(),
                 estimator: obs.estimator_report,
                 attitude: obs.attitude.is_some(),
+                landed: obs.on_ground.is_some(),
             };
             tick.streams = self.streams.due(now, d, obs.position_rate_hz, known);
             tick.events.estimator_unheard =

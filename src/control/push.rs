@@ -8,7 +8,8 @@ use super::{Events, Observation, VehicleControl};
 use crate::geometry::Vec3;
 
 /// Height above home (metres) from which a multicopter's lean is read as thrust: below it
-/// the vehicle may stand tilted on the ground.
+/// the vehicle may stand tilted on the ground. Above it too, where the autopilot's land
+/// detector says it is on the ground (a roof higher than home): [`Observation::on_ground`].
 pub const LEAN_MIN_HEIGHT_M: f64 = 2.0;
 
 impl VehicleControl {
@@ -36,6 +37,7 @@ impl VehicleControl {
             return sent + push;
         }
         let aloft = obs.armed
+            && obs.on_ground != Some(true)
             && obs
                 .home_z
                 .is_some_and(|home| obs.state.pos.z - home >= LEAN_MIN_HEIGHT_M);

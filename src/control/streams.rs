@@ -20,7 +20,10 @@
 //! (`Mavlink::configure_streams_to_default`), ArduPilot only in its `SRn_EXTRA1` group
 //! (`STREAM_EXTRA1_msgs`), so while none is fresh it is asked for at [`LEAN_RATE_HZ`] by
 //! SET_MESSAGE_INTERVAL alone (the group's other messages at the position's rate would flood
-//! a serial link).
+//! a serial link). And a multicopter's EXTENDED_SYS_STATE, whose `landed_state` keeps the lean
+//! unread on the ground above home (a roof): PX4 streams it at 1 Hz in Normal mode, ArduCopter
+//! in none of its `SRn_` groups (`GCS_Mavlink.cpp`), so while none is fresh it is asked for at
+//! [`VTOL_STATE_RATE_HZ`].
 
 use super::dialect::{Airframe, Dialect, Stack};
 
@@ -93,8 +96,9 @@ pub struct StreamRequest {
     pub stack: Stack,
     /// `ATTITUDE` too (a plane's heading and bank).
     pub attitude: bool,
-    /// `EXTENDED_SYS_STATE` too, at [`VTOL_STATE_RATE_HZ`] (a VTOL's `vtol_state`).
-    pub vtol_state: bool,
+    /// `EXTENDED_SYS_STATE` too, at [`VTOL_STATE_RATE_HZ`]: a VTOL's `vtol_state`, and a
+    /// multicopter's `landed_state` while none is fresh.
+    pub extended_state: bool,
     /// The stack's estimator report too, at [`ESTIMATOR_RATE_HZ`] (PX4 ODOMETRY, ArduPilot
     /// EKF_STATUS_REPORT): a multicopter's, while none is fresh.
     pub estimator: bool,
@@ -112,6 +116,8 @@ pub struct Known {
     pub estimator: bool,
     /// ATTITUDE.
     pub attitude: bool,
+    /// The autopilot's `landed_state`.
+    pub landed: bool,
 }
 
 /// When to ask: at once on the first heartbeat, then every [`REQUEST_EVERY_S`] while the
@@ -139,10 +145,11 @@ impl StreamRequests {
         let copter = dialect.airframe == Airframe::Copter;
         let estimator = copter && !known.estimator;
         let lean = copter && !known.attitude;
+        let landed = copter && !known.landed;
         if !estimator {
             self.estimator_asked = None;
         }
-        let missing = estimator || lean;
+        let missing = estimator || lean || landed;
         if (position_good && vtol_good && !missing) || self.next.is_some_and(|n| now < n) {
             return None;
         }
@@ -158,7 +165,7 @@ impl StreamRequests {
         Some(StreamRequest {
             stack: dialect.stack,
             attitude: dialect.airframe == Airframe::Plane,
-            vtol_state: dialect.vtol,
+            extended_state: dialect.vtol || landed,
             estimator,
             lean,
         })
@@ -209,7 +216,7 @@ mod tests {
         let want = Some(StreamRequest {
             stack: Stack::Px4,
             attitude: false,
-            vtol_state: false,
+            extended_state: false,
             estimator: false,
             lean: false,
         });
@@ -217,6 +224,7 @@ mod tests {
             vtol_state: false,
             estimator: true,
             attitude: true,
+            landed: true,
         };
         assert_eq!(r.due(0.0, &px4, None, known), want);
         assert_eq!(r.due(1.9, &px4, Some(1.0), known), None);
@@ -246,7 +254,7 @@ mod tests {
         let want = Some(StreamRequest {
             stack: Stack::Px4,
             attitude: false,
-            vtol_state: true,
+            extended_state: true,
             estimator: false,
             lean: false,
         });
@@ -255,11 +263,13 @@ mod tests {
                 vtol_state: false,
                 estimator: true,
                 attitude: true,
+                landed: true,
             },
             Known {
                 vtol_state: true,
                 estimator: true,
                 attitude: true,
+                landed: true,
             },
         );
         assert_eq!(r.due(0.0, &vtol, None, unknown), want, "at once");
@@ -296,6 +306,7 @@ mod tests {
             vtol_state: false,
             estimator: true,
             attitude: true,
+            landed: true,
         };
         assert!(!r.estimator_unheard(9.9));
         assert!(r.estimator_unheard(10.0), "said at 10 s");
@@ -307,35 +318,60 @@ mod tests {
         assert!(!heard.estimator_unheard(20.0), "it came in time");
     }
 
-    #[test]
-    fn a_multicopters_missing_attitude_is_asked_for_and_a_planes_is_not_leaned_on() {
+    /// A multicopter missing only what `missing` lacks is asked for it (`asked` reads the
+    /// request's flag) every 10 s until it comes, and a plane never.
+    fn asked_of_a_multicopter_only(
+        missing: Known,
+        found: Known,
+        asked: fn(&StreamRequest) -> bool,
+    ) {
         let copter = Dialect {
             stack: Stack::ArduPilot,
             airframe: Airframe::Copter,
             vtol: false,
         };
-        let no_attitude = Known {
-            vtol_state: false,
-            estimator: true,
-            attitude: false,
-        };
         let mut r = StreamRequests::default();
-        let asked = r.due(0.0, &copter, Some(50.0), no_attitude);
-        assert_eq!(asked.map(|a| (a.lean, a.estimator)), Some((true, false)));
-        assert_eq!(r.due(9.9, &copter, Some(50.0), no_attitude), None);
+        let first = r.due(0.0, &copter, Some(50.0), missing);
+        assert!(first.as_ref().is_some_and(asked), "{first:?}");
+        assert_eq!(first.map(|a| a.estimator), Some(false));
+        assert_eq!(r.due(9.9, &copter, Some(50.0), missing), None);
         assert_eq!(
-            r.due(10.0, &copter, Some(50.0), no_attitude),
-            asked,
+            r.due(10.0, &copter, Some(50.0), missing),
+            first,
             "every 10 s"
         );
-        let known = Known {
-            attitude: true,
-            ..no_attitude
-        };
-        assert_eq!(r.due(20.0, &copter, Some(50.0), known), None, "it comes");
+        assert_eq!(r.due(20.0, &copter, Some(50.0), found), None, "it comes");
         let plane = Dialect {
             airframe: Airframe::Plane,
             ..copter
+        };
+        let planes = StreamRequests::default().due(0.0, &plane, None, missing);
+        assert!(planes.as_ref().is_some_and(|a| !asked(a)), "{planes:?}");
+    }
+
+    #[test]
+    fn a_multicopters_missing_attitude_and_landed_state_are_asked_for_and_a_planes_are_not() {
+        let found = Known {
+            vtol_state: false,
+            estimator: true,
+            attitude: true,
+            landed: true,
+        };
+        let no_attitude = Known {
+            attitude: false,
+            ..found
+        };
+        asked_of_a_multicopter_only(no_attitude, found, |a| a.lean);
+        let no_landed = Known {
+            landed: false,
+            ..found
+        };
+        asked_of_a_multicopter_only(no_landed, found, |a| a.extended_state);
+        // A plane's ATTITUDE is asked for, but at the position's rate, not for the lean.
+        let plane = Dialect {
+            stack: Stack::ArduPilot,
+            airframe: Airframe::Plane,
+            vtol: false,
         };
         let asked = StreamRequests::default().due(0.0, &plane, None, no_attitude);
         assert_eq!(asked.map(|a| (a.attitude, a.lean)), Some((true, false)));

@@ -371,11 +371,12 @@ fn a_slow_position_stream_is_asked_up_and_never_engaged_on() {
         "{asked:?}"
     );
     assert_eq!(low, 1, "said once");
-    // The rate arrives (with the estimator report and the attitude): no more asking, and
-    // engaging starts.
+    // The rate arrives (with the estimator report, the attitude and the landed state): no
+    // more asking, and engaging starts.
     let fine = Observation {
         estimator_report: true,
         attitude: Some(Attitude::default()),
+        on_ground: Some(false),
         ..hovering(10.0)
     };
     let t = c.tick(10.0, &fine, Guide::Path(&mut r, g));

@@ -50,7 +50,15 @@ pub struct Observation {
     pub estimator_report: bool,
     /// The fresh attitude (ATTITUDE, within [`ATTITUDE_MAX_AGE_S`]; `None`: none).
     pub attitude: Option<Attitude>,
+    /// The autopilot's own land detector: a fresh `EXTENDED_SYS_STATE.landed_state` of
+    /// ON_GROUND (true) or IN_AIR, TAKEOFF, LANDING (false); `None`: UNDEFINED, none, or
+    /// older than [`LANDED_STATE_MAX_AGE_S`].
+    pub on_ground: Option<bool>,
 }
+
+/// A landed state older than this (simulated seconds) is not judged by: PX4 sends it at
+/// 1 Hz in Normal mode (`Mavlink::configure_streams_to_default`).
+pub const LANDED_STATE_MAX_AGE_S: f64 = 3.0;
 
 /// An attitude older than this (simulated seconds) tells nothing of how the vehicle leans now.
 pub const ATTITUDE_MAX_AGE_S: f64 = 0.5;

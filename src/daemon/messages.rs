@@ -128,8 +128,8 @@ pub fn mission_ack(result: MavMissionResult, requester: (u8, u8)) -> MavMessage 
 /// REQUEST_DATA_STREAM for the POSITION (and EXTRA1) group too, for firmware that ignores the
 /// interval or a link with `MAVn_OPTIONS` stream overrides. No heap.
 /// (REQUEST_DATA_STREAM is deprecated in common.xml, but ArduPilot's `SRn_*` groups are still
-/// set by it: `GCS_MAVLINK::handle_request_data_stream`.) A VTOL's request adds
-/// EXTENDED_SYS_STATE at [`VTOL_STATE_RATE_HZ`]; a request for the estimator report adds it at
+/// set by it: `GCS_MAVLINK::handle_request_data_stream`.) A VTOL's request, and a multicopter's
+/// without a landed state, adds EXTENDED_SYS_STATE at [`VTOL_STATE_RATE_HZ`]; a request for the estimator report adds it at
 /// [`ESTIMATOR_RATE_HZ`]: ODOMETRY, or ArduPilot's EKF_STATUS_REPORT by SET_MESSAGE_INTERVAL
 /// alone (`GCS_MAVLINK::mavlink_id_to_ap_message_id` maps it; its EXTRA3 group at the
 /// position's rate would flood the link); a request for a multicopter's lean adds ATTITUDE at
@@ -170,7 +170,7 @@ pub fn stream_requests(req: StreamRequest, target: (u8, u8)) -> impl Iterator<It
         req.attitude.then(|| interval(ATTITUDE)),
         ardupilot.then(|| stream(MavDataStream::MAV_DATA_STREAM_POSITION)),
         (ardupilot && req.attitude).then(|| stream(MavDataStream::MAV_DATA_STREAM_EXTRA1)),
-        req.vtol_state
+        req.extended_state
             .then(|| every(EXTENDED_SYS_STATE, VTOL_STATE_RATE_HZ)),
         req.estimator.then(|| every(estimator, ESTIMATOR_RATE_HZ)),
         req.lean.then(|| every(ATTITUDE, LEAN_RATE_HZ)),
@@ -303,7 +303,7 @@ mod tests {
         let req = StreamRequest {
             stack: Stack::Px4,
             attitude: false,
-            vtol_state: true,
+            extended_state: true,
             estimator: false,
             lean: false,
         };
@@ -315,7 +315,7 @@ mod tests {
             .collect();
         assert_eq!(asked, vec![(32.0, 20_000.0), (245.0, 500_000.0)]);
         let plain = StreamRequest {
-            vtol_state: false,
+            extended_state: false,
             ..req
         };
         assert_eq!(stream_requests(plain, (1, 1)).count(), 1);
@@ -327,7 +327,7 @@ mod tests {
             let req = StreamRequest {
                 stack,
                 attitude: false,
-                vtol_state: false,
+                extended_state: false,
                 estimator: true,
                 lean: false,
             };
@@ -353,7 +353,7 @@ mod tests {
         let req = StreamRequest {
             stack: Stack::ArduPilot,
             attitude: false,
-            vtol_state: false,
+            extended_state: false,
             estimator: false,
             lean: true,
         };

@@ -5,13 +5,15 @@
 //! none counts as heard until the EKF origin is known. Fixed-size, so the fast loop copies
 //! them out of their `watch` without allocating.
 
-use mavlink::dialects::ardupilotmega::MavAutopilot;
+use mavlink::dialects::ardupilotmega::{MavAutopilot, MavLandedState};
 use skylane_model::geo::{GeoPoint, Plane};
 
 use crate::config::MAX_FLEET;
 use crate::control::dialect::Stack;
 use crate::control::vtol::VTOL_STATE_MAX_AGE_S;
-use crate::control::{ATTITUDE_MAX_AGE_S, Attitude, SIGMA_MAX_AGE_S, WIND_MAX_AGE_S};
+use crate::control::{
+    ATTITUDE_MAX_AGE_S, Attitude, LANDED_STATE_MAX_AGE_S, SIGMA_MAX_AGE_S, WIND_MAX_AGE_S,
+};
 use crate::control::{AutopilotChoice, Identity, Observation, RateMeter, VtolState, dialect};
 use crate::daemon::anchor::{Anchor, Anchored};
 use crate::daemon::router::Report;
@@ -62,6 +64,9 @@ pub struct Telemetry {
     pub vtol_state: Option<VtolState>,
     /// When it arrived, simulated seconds (`None`: never).
     pub vtol_at: Option<f64>,
+    /// The newest EXTENDED_SYS_STATE `landed_state` as on the ground (true) or not, and when
+    /// it arrived (`None`: UNDEFINED, or never heard).
+    pub on_ground: Option<(bool, f64)>,
     /// The stack `mavlink.autopilot` forces (with its projection), or `Auto`.
     pub choice: AutopilotChoice,
     /// The autopilot's newest wind estimate (the air's velocity, m/s, z up) and when it
@@ -190,6 +195,10 @@ impl Telemetry {
             estimator_report: self
                 .estimator_at
                 .is_some_and(|at| now - at <= SIGMA_MAX_AGE_S),
+            on_ground: self
+                .on_ground
+                .filter(|(_, at)| now - at <= LANDED_STATE_MAX_AGE_S)
+                .map(|(g, _)| g),
             attitude: self
                 .attitude_at
                 .filter(|at| now - at <= ATTITUDE_MAX_AGE_S)
@@ -221,9 +230,10 @@ impl Telemetry {
                 }
             }
             Report::Home(home) => self.home = Some(home),
-            Report::Vtol(s) => {
-                self.vtol_state = VtolState::from_mav(s);
+            Report::Extended { vtol, landed } => {
+                self.vtol_state = VtolState::from_mav(vtol);
                 self.vtol_at = Some(now);
+                self.on_ground = on_ground(landed).map(|g| (g, now));
             }
             Report::Global { lat, lon, alt } => {
                 if self.at.is_some() {
@@ -287,7 +297,7 @@ impl Telemetry {
         if let Report::Origin(o) = *report {
             return self.origin_news(o);
         }
-        if let Report::Vtol(s) = *report {
+        if let Report::Extended { vtol: s, .. } = *report {
             let (was, now) = (self.vtol_state, VtolState::from_mav(s));
             let name = |s: Option<VtolState>| s.map_or("UNDEFINED", VtolState::name);
             let id = self.sysid;
@@ -394,6 +404,16 @@ impl Telemetry {
     /// Telemetry no older than `max_age` simulated seconds at `now`.
     pub fn fresh(&self, now: f64, max_age: f64) -> bool {
         self.at.is_some_and(|at| now - at <= max_age)
+    }
+}
+
+/// `landed_state` as on the ground or not (`None`: UNDEFINED). TAKEOFF and LANDING are in the
+/// air, as QGroundControl reads them (`Vehicle::_handleExtendedSysState`).
+fn on_ground(landed: MavLandedState) -> Option<bool> {
+    match landed {
+        MavLandedState::MAV_LANDED_STATE_ON_GROUND => Some(true),
+        MavLandedState::MAV_LANDED_STATE_UNDEFINED => None,
+        _ => Some(false),
     }
 }
 

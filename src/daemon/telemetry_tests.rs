@@ -69,14 +69,18 @@ fn ardupilot_modes_are_named_from_its_own_table() {
 /// not tell a VTOL in forward flight from one hovering.
 #[test]
 fn extended_sys_state_vtol_state_is_read_and_goes_stale() {
-    use mavlink::dialects::ardupilotmega::MavVtolState;
+    use mavlink::dialects::ardupilotmega::{MavLandedState, MavVtolState};
     let mut t = Telemetry {
         sysid: 1,
         ..Telemetry::default()
     };
-    let fw = Report::Vtol(MavVtolState::MAV_VTOL_STATE_FW);
-    let mc = Report::Vtol(MavVtolState::MAV_VTOL_STATE_MC);
-    let undefined = Report::Vtol(MavVtolState::MAV_VTOL_STATE_UNDEFINED);
+    let state = |vtol| Report::Extended {
+        vtol,
+        landed: MavLandedState::MAV_LANDED_STATE_IN_AIR,
+    };
+    let fw = state(MavVtolState::MAV_VTOL_STATE_FW);
+    let mc = state(MavVtolState::MAV_VTOL_STATE_MC);
+    let undefined = state(MavVtolState::MAV_VTOL_STATE_UNDEFINED);
     assert_eq!(t.news(&undefined, AUTO), None, "not a VTOL: nothing to say");
     assert_eq!(t.news(&mc, AUTO).unwrap(), "system 1: VTOL state MC");
     t.apply(&mc, 1.0);
@@ -92,6 +96,40 @@ fn extended_sys_state_vtol_state_is_read_and_goes_stale() {
     );
     t.apply(&undefined, 3.0);
     assert_eq!(t.observation(3.0).vtol_state, None);
+}
+
+/// The autopilot's land detector (`landed_state`): on the ground or not while fresh,
+/// TAKEOFF and LANDING in the air, UNDEFINED as nothing said.
+#[test]
+fn extended_sys_state_landed_state_is_read_and_goes_stale() {
+    use mavlink::dialects::ardupilotmega::{MavLandedState as L, MavVtolState};
+    let mut t = Telemetry::new(1, None);
+    let landed = |landed| Report::Extended {
+        vtol: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
+        landed,
+    };
+    assert_eq!(t.observation(0.0).on_ground, None, "never heard");
+    t.apply(&landed(L::MAV_LANDED_STATE_ON_GROUND), 1.0);
+    assert_eq!(t.observation(1.0).on_ground, Some(true));
+    assert_eq!(
+        t.observation(1.0 + LANDED_STATE_MAX_AGE_S + 0.1).on_ground,
+        None,
+        "stale"
+    );
+    for (i, s) in [
+        L::MAV_LANDED_STATE_TAKEOFF,
+        L::MAV_LANDED_STATE_IN_AIR,
+        L::MAV_LANDED_STATE_LANDING,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let at = 2.0 + i as f64;
+        t.apply(&landed(s), at);
+        assert_eq!(t.observation(at).on_ground, Some(false), "{s:?}");
+    }
+    t.apply(&landed(L::MAV_LANDED_STATE_UNDEFINED), 6.0);
+    assert_eq!(t.observation(6.0).on_ground, None);
 }
 
 /// Issue 25, item 9: `mavlink.autopilot: ardupilot` forced the stack (modes, commands) but the

@@ -74,6 +74,8 @@ def start(sitl, stack, *args):
     s = sitl("--autopilot", stack, "--time-scale", "8", *args)
     if stack == "ardupilot":  # streams only once asked (SRn_ rates 0)
         s.mav.mav.request_data_stream_send(1, 1, M.MAV_DATA_STREAM_ALL, 10, 1)
+        # EXTENDED_SYS_STATE is in none of its groups: asked by interval (1 Hz).
+        assert s.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, 245, 1e6).result == M.MAV_RESULT_ACCEPTED
     return s
 
 

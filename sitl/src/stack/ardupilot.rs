@@ -55,6 +55,8 @@ impl Personality for ArduPilot {
         v.position_every = None;
         v.attitude_every = None;
         v.estimator_every = None;
+        // In none of its `SRn_` groups (`GCS_Mavlink.cpp`): sent only when asked by interval.
+        v.extended_every = None;
     }
 
     fn custom_mode(&self, v: &SimVehicle) -> u32 {

@@ -274,6 +274,8 @@ pub const AUTOPILOT_VERSION_ID: u32 = 148;
 pub const LOCAL_POSITION_NED_ID: u32 = 32;
 /// Message id of ATTITUDE.
 pub const ATTITUDE_ID: u32 = 30;
+/// Message id of EXTENDED_SYS_STATE.
+pub const EXTENDED_SYS_STATE_ID: u32 = 245;
 /// Message id of ODOMETRY (PX4's estimator report).
 pub const ODOMETRY_ID: u32 = 331;
 /// Message id of EKF_STATUS_REPORT (ArduPilot's estimator report).
@@ -322,7 +324,8 @@ pub enum SetpointRefusal {
 }
 
 /// MAV_CMD_SET_MESSAGE_INTERVAL (both stacks): param1 the message id, param2 the interval in
-/// µs (-1 stop, 0 default). Either estimator report's id sets the period of the stack's own.
+/// µs (-1 stop, 0 default). Either estimator report's id sets the period of the stack's own;
+/// EXTENDED_SYS_STATE's is set too (ArduPilot sends it only so).
 pub fn message_interval(v: &mut SimVehicle, p: [f32; 3]) -> Outcome {
     let every = match p[1] {
         -1.0 => None,
@@ -337,6 +340,7 @@ pub fn message_interval(v: &mut SimVehicle, p: [f32; 3]) -> Outcome {
         LOCAL_POSITION_NED_ID => v.position_every = every,
         ATTITUDE_ID => v.attitude_every = every,
         ODOMETRY_ID | EKF_STATUS_REPORT_ID => v.estimator_every = every,
+        EXTENDED_SYS_STATE_ID => v.extended_every = every,
         // Other streams are not modelled; MAVSDK asks for many.
         _ => {}
     }

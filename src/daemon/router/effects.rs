@@ -6,7 +6,8 @@
 use std::sync::Arc;
 
 use mavlink::dialects::ardupilotmega::{
-    MavAutopilot, MavCmd, MavMissionResult, MavResult, MavSeverity, MavType, MavVtolState,
+    MavAutopilot, MavCmd, MavLandedState, MavMissionResult, MavResult, MavSeverity, MavType,
+    MavVtolState,
 };
 use skylane_model::geo::GeoPoint;
 
@@ -89,8 +90,13 @@ pub enum Report {
         /// MAV_AUTOPILOT.
         autopilot: MavAutopilot,
     },
-    /// EXTENDED_SYS_STATE's `vtol_state`.
-    Vtol(MavVtolState),
+    /// EXTENDED_SYS_STATE: a VTOL's `vtol_state` and the autopilot's `landed_state`.
+    Extended {
+        /// `vtol_state` (UNDEFINED from a vehicle that is not a VTOL).
+        vtol: MavVtolState,
+        /// `landed_state`, the autopilot's own land detector.
+        landed: MavLandedState,
+    },
     /// ODOMETRY (PX4): `reset_counter`, how many times the estimator reset, and the position's
     /// horizontal standard deviation from its covariance, metres (`None`: not given).
     Odometry {

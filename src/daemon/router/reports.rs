@@ -3,8 +3,9 @@
 //! the autopilot says that the journal should show. Imports only [`super::effects`].
 
 use mavlink::dialects::ardupilotmega::{
-    ATTITUDE_DATA, EkfStatusFlags, GLOBAL_POSITION_INT_DATA, LOCAL_POSITION_NED_DATA, MavCmd,
-    MavMessage, MavModeFlag, MavResult, MavSeverity, WIND_COV_DATA, WIND_DATA,
+    ATTITUDE_DATA, EXTENDED_SYS_STATE_DATA, EkfStatusFlags, GLOBAL_POSITION_INT_DATA,
+    LOCAL_POSITION_NED_DATA, MavCmd, MavMessage, MavModeFlag, MavResult, MavSeverity,
+    WIND_COV_DATA, WIND_DATA,
 };
 use skylane_model::geo::GeoPoint;
 use std::f64::consts::PI;
@@ -231,6 +232,14 @@ fn the_horizontal_sigma_is_read_from_the_covariance_or_not_at_all() {
 }
 
 /// HEARTBEAT's armed flag and custom mode.
+/// EXTENDED_SYS_STATE as it is: both fields are enums the codec has checked.
+pub(super) fn extended(e: &EXTENDED_SYS_STATE_DATA) -> Report {
+    Report::Extended {
+        vtol: e.vtol_state,
+        landed: e.landed_state,
+    }
+}
+
 pub(super) fn heartbeat(hb: &mavlink::dialects::ardupilotmega::HEARTBEAT_DATA) -> Report {
     Report::Heartbeat {
         armed: hb

@@ -21,7 +21,7 @@ use super::goals::{
 use super::mission;
 use super::place;
 use super::reports::{
-    ardupilot_wind, attitude, autopilot_says, global, has_horizontal_position, heartbeat,
+    ardupilot_wind, attitude, autopilot_says, extended, global, has_horizontal_position, heartbeat,
     horizontal_sigma, located, position, wind_cov,
 };
 use super::surveil::surveil_message;
@@ -97,7 +97,7 @@ fn goto_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage) -> Effects {
             ..Effects::default()
         },
         MavMessage::EXTENDED_SYS_STATE(e) if from_autopilot => Effects {
-            report: Some((Slot::Autopilot, Report::Vtol(e.vtol_state))),
+            report: Some((Slot::Autopilot, extended(e))),
             ..Effects::default()
         },
         MavMessage::WIND_COV(w) if from_autopilot => wind_cov(Slot::Autopilot, w),

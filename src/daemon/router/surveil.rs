@@ -10,7 +10,8 @@ use super::commands::target_verdict;
 use super::effects::{Context, Count, Effects, Reply, Report, Slot};
 use super::place::{self, Place, Unplaceable};
 use super::reports::{
-    ardupilot_wind, attitude, autopilot_says, global, heartbeat, located, position, wind_cov,
+    ardupilot_wind, attitude, autopilot_says, extended, global, heartbeat, located, position,
+    wind_cov,
 };
 use crate::daemon::anchor::Anchor;
 use crate::daemon::surveil::TargetFix;
@@ -65,7 +66,7 @@ pub(super) fn surveil_message(ctx: &Context<'_>, h: &MavHeader, msg: &MavMessage
             None => counted(Count::Foreign),
         },
         MavMessage::EXTENDED_SYS_STATE(e) => Effects {
-            report: slot.map(|s| (s, Report::Vtol(e.vtol_state))),
+            report: slot.map(|s| (s, extended(e))),
             ..Effects::default()
         },
         MavMessage::COMMAND_INT(c) if for_us(id, c.target_system, c.target_component) => {

@@ -75,6 +75,21 @@ fn data_streams_set_the_rates() {
 }
 
 #[test]
+#[allow(deprecated)]
+fn extended_sys_state_comes_only_when_asked_by_interval() {
+    let mut v = landed();
+    assert_eq!(v.extended_every, None, "in none of the SRn_ groups");
+    data_stream(&mut v, MavDataStream::MAV_DATA_STREAM_ALL, 10, true);
+    assert_eq!(v.extended_every, None);
+    let interval = MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL;
+    assert_eq!(
+        send(&mut v, interval, 245.0, 500_000.0, 0.0),
+        MavResult::MAV_RESULT_ACCEPTED
+    );
+    assert_eq!(v.extended_every, Some(125), "2 Hz");
+}
+
+#[test]
 fn arducopter_lands_by_mode_9_or_nav_land() {
     let mut v = landed();
     v.state.pos.z = 10.0;
