@@ -41,12 +41,8 @@ pub struct Telemetry {
     pub home: Option<GeoPoint>,
     /// LOCAL_POSITION_NED's rate.
     pub position_rate: RateMeter,
-    /// Bank (ATTITUDE roll), radians, right wing down positive.
-    pub roll: f64,
-    /// ATTITUDE pitch, radians, nose up positive.
-    pub pitch: f64,
-    /// Heading (ATTITUDE yaw), radians from north toward east.
-    pub yaw: f64,
+    /// The newest ATTITUDE (level, heading north, until one comes); its yaw is the heading.
+    pub attitude: Attitude,
     /// When the attitude arrived, simulated seconds (`None`: never).
     pub attitude_at: Option<f64>,
     /// Armed, from the heartbeat.
@@ -167,7 +163,7 @@ impl Telemetry {
             position_rate_hz: self.position_rate.rate(now),
             state: self.state,
             at: self.at,
-            heading: self.yaw,
+            heading: self.attitude.yaw,
             armed: self.armed,
             custom_mode: self.custom_mode,
             identity: self.identity,
@@ -202,11 +198,7 @@ impl Telemetry {
             attitude: self
                 .attitude_at
                 .filter(|at| now - at <= ATTITUDE_MAX_AGE_S)
-                .map(|_| Attitude {
-                    roll: self.roll,
-                    pitch: self.pitch,
-                    yaw: self.yaw,
-                }),
+                .map(|_| self.attitude),
         }
     }
 
@@ -260,10 +252,8 @@ impl Telemetry {
                 self.estimator_at = Some(now);
                 self.position_sigma = horizontal_sigma.map(|s| (s, now));
             }
-            Report::Attitude { roll, pitch, yaw } => {
-                self.roll = roll;
-                self.pitch = pitch;
-                self.yaw = yaw;
+            Report::Attitude(a) => {
+                self.attitude = a;
                 self.attitude_at = Some(now);
             }
             Report::Heartbeat {

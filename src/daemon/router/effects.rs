@@ -12,6 +12,7 @@ use mavlink::dialects::ardupilotmega::{
 use skylane_model::geo::GeoPoint;
 
 use crate::config::Config;
+use crate::control::Attitude;
 use crate::daemon::Telemetry;
 use crate::daemon::autopilot_mission::MissionNews;
 use crate::daemon::fence::{Fence, FenceNews};
@@ -71,14 +72,7 @@ pub enum Report {
     /// HOME_POSITION's position on the Earth.
     Home(GeoPoint),
     /// ATTITUDE roll, pitch and yaw, radians.
-    Attitude {
-        /// Bank, right wing down positive.
-        roll: f64,
-        /// Pitch, nose up positive.
-        pitch: f64,
-        /// Heading.
-        yaw: f64,
-    },
+    Attitude(Attitude),
     /// HEARTBEAT's armed flag, custom mode, vehicle type and autopilot.
     Heartbeat {
         /// Armed.

@@ -12,6 +12,7 @@ use std::f64::consts::PI;
 
 use super::effects::{Count, Effects, Report, Slot};
 use crate::config::MavlinkConfig;
+use crate::control::Attitude;
 use crate::daemon::messages::SENT_COMMANDS;
 use crate::geometry::Vec3;
 use crate::vehicle::State;
@@ -145,7 +146,7 @@ pub(super) fn attitude(slot: Slot, a: &ATTITUDE_DATA) -> Effects {
         };
     }
     Effects {
-        report: Some((slot, Report::Attitude { roll, pitch, yaw })),
+        report: Some((slot, Report::Attitude(Attitude { roll, pitch, yaw }))),
         ..Effects::default()
     }
 }

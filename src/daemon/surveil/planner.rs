@@ -123,8 +123,8 @@ pub fn spawn(
                 let age = v.at.map_or(0.0, |at| (now - at).max(0.0));
                 let s = fw_state(
                     &super::wind::through_the_air(&v.state, wind),
-                    att.then_some(v.roll),
-                    att.then_some(v.yaw),
+                    att.then_some(v.attitude.roll),
+                    att.then_some(v.attitude.yaw),
                     age,
                     &limits,
                 );

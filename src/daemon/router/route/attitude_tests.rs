@@ -18,11 +18,11 @@ fn a_goto_autopilots_attitude_is_stored_and_anothers_is_not() {
         ..Default::default()
     });
     let fx = decide(&cfg, from(1, 1), lean, Auth::Unsigned);
-    let Some((Slot::Autopilot, Report::Attitude { roll, pitch, yaw })) = fx.report else {
+    let Some((Slot::Autopilot, Report::Attitude(a))) = fx.report else {
         panic!("{fx:?}");
     };
     assert_eq!(
-        (roll, pitch, yaw),
+        (a.roll, a.pitch, a.yaw),
         (f64::from(-0.27f32), f64::from(0.1f32), 3.0)
     );
     let foreign = MavMessage::ATTITUDE(ATTITUDE_DATA::default());
@@ -43,7 +43,7 @@ fn a_fleet_vehicles_attitude_is_stored_and_an_absurd_one_counted() {
     let fx = decide(&cfg, from(11, 1), att(0.3), Auth::Unsigned);
     assert!(matches!(
         fx.report,
-        Some((Slot::Vehicle(0), Report::Attitude { .. }))
+        Some((Slot::Vehicle(0), Report::Attitude(_)))
     ));
     let fx = decide(&cfg, from(11, 1), att(2.0), Auth::Unsigned);
     assert_eq!(fx.count, Some(Count::BadTelemetry), "roll beyond 90°");
