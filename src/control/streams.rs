@@ -31,14 +31,15 @@ use super::dialect::{Airframe, Dialect, Stack};
 pub const WANTED_RATE_HZ: f64 = 50.0;
 /// Below this position rate (Hz) the core does not engage.
 pub const MIN_ENGAGE_RATE_HZ: f64 = 10.0;
-/// The EXTENDED_SYS_STATE rate asked of a VTOL, Hz: several reports in the
+/// The EXTENDED_SYS_STATE rate asked of a VTOL or a multicopter, Hz: several reports in the
 /// [`super::vtol::VTOL_STATE_MAX_AGE_S`] a state stays known.
 pub const VTOL_STATE_RATE_HZ: f64 = 2.0;
 /// The estimator report's rate asked for, Hz: several reports in the
 /// [`super::tick_io::SIGMA_MAX_AGE_S`] a report is judged by, and little of a telemetry radio.
 pub const ESTIMATOR_RATE_HZ: f64 = 2.0;
-/// When only the estimator report is missing, ask again this often, seconds (a stack that
-/// cannot send it is not asked every [`REQUEST_EVERY_S`] for a whole flight).
+/// When only a multicopter's estimator report, lean or landed state is missing, ask again this
+/// often, seconds (a stack that cannot send one is not asked every [`REQUEST_EVERY_S`] for a
+/// whole flight).
 pub const ESTIMATOR_REQUEST_EVERY_S: f64 = 10.0;
 
 /// The rate at which a multicopter's ATTITUDE is asked for, Hz: the lean changes with the
@@ -122,7 +123,8 @@ pub struct Known {
 
 /// When to ask: at once on the first heartbeat, then every [`REQUEST_EVERY_S`] while the
 /// position rate is short of [`WANTED_RATE_HZ`] or (a VTOL) its `vtol_state` is not known,
-/// and every [`ESTIMATOR_REQUEST_EVERY_S`] while (a multicopter) only its estimator report is.
+/// and every [`ESTIMATOR_REQUEST_EVERY_S`] while (a multicopter) only its estimator report,
+/// its attitude or its landed state is.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StreamRequests {
     next: Option<f64>,

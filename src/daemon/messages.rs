@@ -129,8 +129,8 @@ pub fn mission_ack(result: MavMissionResult, requester: (u8, u8)) -> MavMessage 
 /// interval or a link with `MAVn_OPTIONS` stream overrides. No heap.
 /// (REQUEST_DATA_STREAM is deprecated in common.xml, but ArduPilot's `SRn_*` groups are still
 /// set by it: `GCS_MAVLINK::handle_request_data_stream`.) A VTOL's request, and a multicopter's
-/// without a landed state, adds EXTENDED_SYS_STATE at [`VTOL_STATE_RATE_HZ`]; a request for the estimator report adds it at
-/// [`ESTIMATOR_RATE_HZ`]: ODOMETRY, or ArduPilot's EKF_STATUS_REPORT by SET_MESSAGE_INTERVAL
+/// without a landed state, adds EXTENDED_SYS_STATE at [`VTOL_STATE_RATE_HZ`]; a request for
+/// the estimator report adds it at [`ESTIMATOR_RATE_HZ`]: ODOMETRY, or ArduPilot's EKF_STATUS_REPORT by SET_MESSAGE_INTERVAL
 /// alone (`GCS_MAVLINK::mavlink_id_to_ap_message_id` maps it; its EXTRA3 group at the
 /// position's rate would flood the link); a request for a multicopter's lean adds ATTITUDE at
 /// [`LEAN_RATE_HZ`] (by SET_MESSAGE_INTERVAL alone, for the same reason). Seven messages at

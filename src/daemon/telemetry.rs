@@ -1,5 +1,6 @@
 //! What the router hears from a vehicle ([`Telemetry`]: LOCAL_POSITION_NED, ATTITUDE,
-//! HEARTBEAT, EXTENDED_SYS_STATE's `vtol_state`, GPS_GLOBAL_ORIGIN and HOME_POSITION, with the simulated time each arrived) and
+//! HEARTBEAT, EXTENDED_SYS_STATE's `vtol_state` and `landed_state`, GPS_GLOBAL_ORIGIN and
+//! HOME_POSITION, with the simulated time each arrived) and
 //! the fleet's telemetry, one slot per `surveil.fleet` entry. A goto mission's vehicle is one
 //! [`Telemetry`]. Positions are kept in world coordinates ([`Anchor`]): with a world origin,
 //! none counts as heard until the EKF origin is known. Fixed-size, so the fast loop copies
@@ -402,8 +403,10 @@ impl Telemetry {
 fn on_ground(landed: MavLandedState) -> Option<bool> {
     match landed {
         MavLandedState::MAV_LANDED_STATE_ON_GROUND => Some(true),
-        MavLandedState::MAV_LANDED_STATE_UNDEFINED => None,
-        _ => Some(false),
+        MavLandedState::MAV_LANDED_STATE_IN_AIR
+        | MavLandedState::MAV_LANDED_STATE_TAKEOFF
+        | MavLandedState::MAV_LANDED_STATE_LANDING => Some(false),
+        _ => None,
     }
 }
 

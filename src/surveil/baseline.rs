@@ -126,6 +126,35 @@ impl OrbitBaseline {
         }
     }
 
+    /// The law's controls for `fleet` at `t`, each UAV chasing until [`OrbitBaseline::acquired`]
+    /// says it has had the target in view; latches nothing.
+    pub(super) fn fleet_controls(
+        &self,
+        t: f64,
+        fleet: &[FwState],
+        sc: &Scenario,
+    ) -> Vec<FwControl> {
+        fleet
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let chase = !self.acquired.get(i).copied().unwrap_or(false);
+                self.control(i.min(self.radii.len() - 1), s, t, sc, chase)
+            })
+            .collect()
+    }
+
+    /// Latches [`OrbitBaseline::acquired`] for the UAVs of `fleet` that see the target at `t`
+    /// (their real states, never predicted ones).
+    pub(super) fn latch(&mut self, t: f64, fleet: &[FwState], sc: &Scenario) {
+        if self.acquired.len() < fleet.len() {
+            self.acquired.resize(fleet.len(), false);
+        }
+        for (seen, s) in self.acquired.iter_mut().zip(fleet) {
+            *seen |= sc.sees(s, t);
+        }
+    }
+
     fn course(&self, x: f64, y: f64, c: [f64; 2], r: f64) -> f64 {
         let (dx, dy) = (x - c[0], y - c[1]);
         let d = dx.hypot(dy);
@@ -209,16 +238,21 @@ impl Guidance for OrbitBaseline {
     }
 
     fn controls(&mut self, t: f64, fleet: &[FwState], scenario: &Scenario) -> Vec<FwControl> {
-        if self.acquired.len() < fleet.len() {
-            self.acquired.resize(fleet.len(), false);
-        }
-        let mut out = Vec::with_capacity(fleet.len());
-        for (i, s) in fleet.iter().enumerate() {
-            let chase = !self.acquired[i];
-            out.push(self.control(i.min(self.radii.len() - 1), s, t, scenario, chase));
-            self.acquired[i] |= scenario.sees(s, t);
-        }
+        let out = self.fleet_controls(t, fleet, scenario);
+        self.latch(t, fleet, scenario);
         out
+    }
+
+    fn predict(&mut self, t: f64, fleet: &[FwState], scenario: &Scenario) -> Vec<FwControl> {
+        self.fleet_controls(t, fleet, scenario)
+    }
+
+    fn acquired(&self) -> Vec<bool> {
+        self.acquired.clone()
+    }
+
+    fn keep_acquired(&mut self, acquired: &[bool]) {
+        self.acquired = acquired.to_vec();
     }
 }
 
@@ -244,6 +278,28 @@ mod tests {
             sc.target_velocity = [4.6, 0.0];
         }
         sc
+    }
+
+    #[test]
+    fn only_a_real_sight_is_latched_and_a_rebuilt_law_keeps_it() {
+        let sc = case(false, false);
+        let mut law = OrbitBaseline::new(&sc);
+        // 150 m west of the target, heading north: it is off the right wing, in view.
+        let seeing = [FwState {
+            x: 0.0,
+            y: -150.0,
+            v: 20.0,
+            psi: 0.0,
+            phi: 0.0,
+        }];
+        assert!(sc.sees(&seeing[0], 0.0));
+        let _ = law.predict(0.0, &seeing, &sc);
+        assert!(!law.acquired().contains(&true), "a predicted sight");
+        let _ = law.controls(0.0, &seeing, &sc);
+        assert_eq!(law.acquired(), vec![true]);
+        let mut rebuilt = OrbitBaseline::new(&sc);
+        rebuilt.keep_acquired(&law.acquired());
+        assert_eq!(rebuilt.acquired(), vec![true]);
     }
 
     #[test]

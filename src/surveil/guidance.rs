@@ -12,7 +12,8 @@ pub trait Guidance {
     /// Controls for every UAV at time `t` (one per entry of `fleet`).
     fn controls(&mut self, t: f64, fleet: &[FwState], scenario: &Scenario) -> Vec<FwControl>;
     /// Controls at predicted states (a rollout of the plan into the future), without
-    /// replanning; laws without a plan answer as [`Guidance::controls`] does.
+    /// replanning and without taking a predicted sight for a real one; laws without a plan or
+    /// a latch answer as [`Guidance::controls`] does.
     fn predict(&mut self, t: f64, fleet: &[FwState], scenario: &Scenario) -> Vec<FwControl> {
         self.controls(t, fleet, scenario)
     }
@@ -21,4 +22,12 @@ pub trait Guidance {
     fn replanned(&self) -> bool {
         true
     }
+    /// Which UAVs have had the target in view, for a law that latches it (the orbit law's
+    /// chase); empty for others.
+    fn acquired(&self) -> Vec<bool> {
+        Vec::new()
+    }
+    /// Takes over `acquired` from the law this one replaces, built anew for the same target
+    /// and fleet (a new wind, a new world): a settled orbit does not chase again.
+    fn keep_acquired(&mut self, _acquired: &[bool]) {}
 }

@@ -150,7 +150,7 @@ impl FleetPlanner {
             segment_s,
             plan: Vec::new(),
             ws: Workspace::default(),
-            orbit: None,
+            orbit: Some(OrbitBaseline::new(scenario)),
             plan_t: 0.0,
             next_replan: f64::NEG_INFINITY,
             replanned: false,
@@ -349,13 +349,17 @@ impl Guidance for FleetPlanner {
             self.plan_t = t;
             self.next_replan = t + self.segment_s;
         }
-        self.predict(t, fleet, scenario)
+        let out = self.predict(t, fleet, scenario);
+        if let Some(orbit) = self.orbit.as_mut() {
+            orbit.latch(t, &fleet[..k], scenario);
+        }
+        out
     }
 
     fn predict(&mut self, t: f64, fleet: &[FwState], scenario: &Scenario) -> Vec<FwControl> {
         let k = self.orbiters(fleet.len());
-        let mut out = match self.orbit.as_mut() {
-            Some(orbit) => orbit.controls(t, &fleet[..k], scenario),
+        let mut out = match self.orbit.as_ref() {
+            Some(orbit) => orbit.fleet_controls(t, &fleet[..k], scenario),
             None => vec![FwControl::default(); k],
         };
         let segments = self.cfg.nodes - 1;
@@ -371,6 +375,19 @@ impl Guidance for FleetPlanner {
 
     fn replanned(&self) -> bool {
         self.replanned
+    }
+
+    fn acquired(&self) -> Vec<bool> {
+        self.orbit
+            .as_ref()
+            .map(|o| o.acquired.clone())
+            .unwrap_or_default()
+    }
+
+    fn keep_acquired(&mut self, acquired: &[bool]) {
+        if let Some(orbit) = self.orbit.as_mut() {
+            orbit.acquired = acquired.to_vec();
+        }
     }
 }
 
@@ -401,11 +418,20 @@ mod tests {
             cfg.weights,
             "a lone UAV keeps the settled leash"
         );
-        planner.orbit = Some(OrbitBaseline {
-            acquired: vec![true, false],
-            ..OrbitBaseline::new(&sc)
-        });
+        // A rollout's predicted sight is not the orbiter's real one.
+        let seeing = FwState {
+            x: 0.0,
+            y: -150.0,
+            v: 20.0,
+            psi: 0.0,
+            phi: 0.0,
+        };
+        assert!(sc.sees(&seeing, 0.0));
+        let _ = planner.predict(0.0, &[seeing, sc.starts[1]], &sc);
+        assert_eq!(planner.weights(1), approach, "predicted");
+        planner.keep_acquired(&[true, false]);
         assert_eq!(planner.weights(1), cfg.weights);
+        assert_eq!(planner.acquired(), vec![true, false], "kept");
     }
 
     #[test]

@@ -232,7 +232,6 @@ fn the_horizontal_sigma_is_read_from_the_covariance_or_not_at_all() {
     assert_eq!(horizontal_sigma(&cov), None);
 }
 
-/// HEARTBEAT's armed flag and custom mode.
 /// EXTENDED_SYS_STATE as it is: both fields are enums the codec has checked.
 pub(super) fn extended(e: &EXTENDED_SYS_STATE_DATA) -> Report {
     Report::Extended {
@@ -241,6 +240,7 @@ pub(super) fn extended(e: &EXTENDED_SYS_STATE_DATA) -> Report {
     }
 }
 
+/// HEARTBEAT's armed flag and custom mode.
 pub(super) fn heartbeat(hb: &mavlink::dialects::ardupilotmega::HEARTBEAT_DATA) -> Report {
     Report::Heartbeat {
         armed: hb

@@ -160,9 +160,18 @@ pub fn spawn(
                     short_said = short.is_some();
                     say_shortfall(&say, wind, short);
                 }
+                // Rebuilt for the same target and fleet (new wind, new world): who has had
+                // the target in view stays, so a settled orbit does not chase it again.
+                let seen = built
+                    .as_ref()
+                    .filter(|b| b.target == fix && b.active == active)
+                    .map(|b| b.guidance.acquired());
                 let made = catch_unwind(AssertUnwindSafe(|| guidance(cfg.surveil.guidance, &air)));
                 match made {
-                    Ok(g) => {
+                    Ok(mut g) => {
+                        if let Some(seen) = seen {
+                            g.keep_acquired(&seen);
+                        }
                         built = Some(Built {
                             guidance: g,
                             scenario,
