@@ -175,7 +175,7 @@ pub fn attitude(v: &SimVehicle, time_boot_ms: u32) -> MavMessage {
 /// down and one east rolls right.
 pub fn lean(thrust: &Vec3) -> (f64, f64) {
     let up = thrust.z + G;
-    let total = thrust.norm_squared() - thrust.z * thrust.z + up * up;
+    let total = thrust.x * thrust.x + thrust.y * thrust.y + up * up;
     if total <= 0.0 || !total.is_finite() {
         return (0.0, 0.0);
     }

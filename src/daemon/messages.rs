@@ -298,6 +298,16 @@ pub const SENT_COMMANDS: [MavCmd; 6] = [
 mod tests {
     use super::*;
 
+    /// The (message id, interval µs) of every command `req` sends.
+    fn intervals_asked(req: StreamRequest) -> Vec<(f32, f32)> {
+        stream_requests(req, (1, 1))
+            .filter_map(|m| match m {
+                MavMessage::COMMAND_LONG(c) => Some((c.param1, c.param2)),
+                _ => None,
+            })
+            .collect()
+    }
+
     #[test]
     fn a_vtols_stream_request_asks_for_extended_sys_state_at_2_hz() {
         let req = StreamRequest {
@@ -307,13 +317,10 @@ mod tests {
             estimator: false,
             lean: false,
         };
-        let asked: Vec<_> = stream_requests(req, (1, 1))
-            .filter_map(|m| match m {
-                MavMessage::COMMAND_LONG(c) => Some((c.param1, c.param2)),
-                _ => None,
-            })
-            .collect();
-        assert_eq!(asked, vec![(32.0, 20_000.0), (245.0, 500_000.0)]);
+        assert_eq!(
+            intervals_asked(req),
+            vec![(32.0, 20_000.0), (245.0, 500_000.0)]
+        );
         let plain = StreamRequest {
             extended_state: false,
             ..req
@@ -331,12 +338,7 @@ mod tests {
                 estimator: true,
                 lean: false,
             };
-            stream_requests(req, (1, 1))
-                .filter_map(|m| match m {
-                    MavMessage::COMMAND_LONG(c) => Some((c.param1, c.param2)),
-                    _ => None,
-                })
-                .collect()
+            intervals_asked(req)
         };
         assert_eq!(
             asked(Stack::Px4),

@@ -176,26 +176,14 @@ impl Telemetry {
                 self.vtol_at
                     .is_some_and(|at| now - at <= VTOL_STATE_MAX_AGE_S)
             }),
-            wind: self
-                .wind
-                .filter(|(_, at)| now - at <= WIND_MAX_AGE_S)
-                .map(|(w, _)| w),
+            wind: fresh(self.wind, now, WIND_MAX_AGE_S),
             resets: self.resets,
-            position_sigma: self
-                .position_sigma
-                .filter(|(_, at)| now - at <= SIGMA_MAX_AGE_S)
-                .map(|(s, _)| s),
-            position_lost: self
-                .ekf_position
-                .filter(|(_, at)| now - at <= SIGMA_MAX_AGE_S)
-                .map(|(has, _)| !has),
+            position_sigma: fresh(self.position_sigma, now, SIGMA_MAX_AGE_S),
+            position_lost: fresh(self.ekf_position, now, SIGMA_MAX_AGE_S).map(|has| !has),
             estimator_report: self
                 .estimator_at
                 .is_some_and(|at| now - at <= SIGMA_MAX_AGE_S),
-            on_ground: self
-                .on_ground
-                .filter(|(_, at)| now - at <= LANDED_STATE_MAX_AGE_S)
-                .map(|(g, _)| g),
+            on_ground: fresh(self.on_ground, now, LANDED_STATE_MAX_AGE_S),
             attitude: self
                 .attitude_at
                 .filter(|at| now - at <= ATTITUDE_MAX_AGE_S)
@@ -396,6 +384,13 @@ impl Telemetry {
     pub fn fresh(&self, now: f64, max_age: f64) -> bool {
         self.at.is_some_and(|at| now - at <= max_age)
     }
+}
+
+/// A value stamped with the simulated time it arrived, if no older than `max_age` at `now`.
+fn fresh<T>(stamped: Option<(T, f64)>, now: f64, max_age: f64) -> Option<T> {
+    stamped
+        .filter(|(_, at)| now - at <= max_age)
+        .map(|(v, _)| v)
 }
 
 /// `landed_state` as on the ground or not (`None`: UNDEFINED). TAKEOFF and LANDING are in the
